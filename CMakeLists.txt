@@ -1,0 +1,68 @@
+cmake_minimum_required(VERSION 3.22)
+# C is needed by the code idlc generates for transport/.
+project(mvpd VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_C_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+option(MVPD_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(MVPD_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+set(MVPD_SANITIZE "" CACHE STRING "Sanitizer build: '', 'address' (ASan+UBSan) or 'thread' (TSan)")
+
+if(MVPD_SANITIZE STREQUAL "address")
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+elseif(MVPD_SANITIZE STREQUAL "thread")
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+elseif(NOT MVPD_SANITIZE STREQUAL "")
+  message(FATAL_ERROR "MVPD_SANITIZE must be '', 'address' or 'thread', not '${MVPD_SANITIZE}'")
+endif()
+
+include(GNUInstallDirs)
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+
+# Fixture root: golden data made with the MvP authors' code, never copied into the repo.
+set(MVPD_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH "Location of the shared fixtures")
+get_filename_component(MVPD_SHARED_DIR "${MVPD_SHARED_DIR}" ABSOLUTE)
+
+find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 REQUIRED)
+
+if(MVPD_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  enable_testing()
+endif()
+
+# Bottom layer.
+add_subdirectory(config)
+add_subdirectory(calibration)
+# Middle layer: side by side, ignorant of each other.
+foreach(module capture inference transport)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()
+# Top layer.
+add_subdirectory(service)
+
+if(MVPD_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()

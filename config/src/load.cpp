@@ -1,0 +1,611 @@
+#include "mvpd/config/load.hpp"
+
+#include <filesystem>
+#include <map>
+#include <regex>
+#include <set>
+
+#include "mvpd/base/yaml.hpp"
+#include "mvpd/calibration/import.hpp"
+#include "mvpd/calibration/yaml_io.hpp"
+
+namespace mvpd::config {
+namespace fs = std::filesystem;
+
+const char* to_string(SourceType type) {
+  switch (type) {
+    case SourceType::kV4l2: return "v4l2";
+    case SourceType::kGige: return "gige";
+    case SourceType::kReplay: return "replay";
+    case SourceType::kSynthetic: return "synthetic";
+  }
+  return "?";
+}
+const char* to_string(TriggerMode mode) {
+  switch (mode) {
+    case TriggerMode::kFreeRun: return "free-run";
+    case TriggerMode::kSoftware: return "software";
+    case TriggerMode::kHardware: return "hardware";
+  }
+  return "?";
+}
+const char* to_string(RingPolicy policy) {
+  return policy == RingPolicy::kLatest ? "latest" : "lossless";
+}
+const char* to_string(Reliability reliability) {
+  return reliability == Reliability::kBestEffort ? "best-effort" : "reliable";
+}
+
+namespace {
+
+const std::vector<std::string> kTopKeys = {"rig", "cameras", "sync", "inference", "transport",
+                                           "service"};
+const std::vector<std::string> kRigKeys = {"name", "units", "axes"};
+const std::vector<std::string> kCameraKeys = {"name", "source", "calibration"};
+const std::vector<std::string> kCommonSourceKeys = {
+    "type", "width", "height", "fps", "pixel_format", "exposure_us", "gain_db",
+    "trigger", "trigger_line", "buffers"};
+const std::map<std::string, std::vector<std::string>> kSourceKeys = {
+    {"v4l2", {"device"}},
+    {"gige", {"address", "serial", "camera_name", "packet_size", "packet_resend", "offset_x",
+              "offset_y"}},
+    {"replay", {"path", "camera", "loop", "realtime"}},
+    {"synthetic", {"persons", "seed"}},
+};
+const std::map<std::string, std::vector<std::string>> kPixelFormats = {
+    {"v4l2", {"yuyv", "mjpeg", "grey", "rgb24", "nv12"}},
+    {"gige", {"mono8", "bayer_rg8", "bayer_gr8", "bayer_bg8", "rgb8"}},
+    {"replay", {"rgb24"}},
+    {"synthetic", {"rgb24"}},
+};
+const std::vector<std::string> kCalibrationRefKeys = {"file", "camera", "format"};
+const std::vector<std::string> kSyncKeys = {"tolerance_ms", "match", "use_device_timestamps",
+                                            "incomplete", "ring_size", "ring_policy",
+                                            "max_wait_ms"};
+const std::vector<std::string> kInferenceKeys = {"model_config", "checkpoint", "device",
+                                                 "precision", "score_threshold", "threads"};
+const std::vector<std::string> kTransportKeys = {"domain", "topics", "ros2_compatible", "qos",
+                                                 "cyclonedds_xml", "publish_timeout_ms"};
+const std::vector<std::string> kTopicKeys = {"poses", "skeleton", "status"};
+const std::vector<std::string> kQosKeys = {"reliability", "history_depth", "deadline_ms",
+                                           "liveliness_ms"};
+const std::vector<std::string> kServiceKeys = {"log_level", "watchdog_s", "metrics_interval_s"};
+
+class Loader {
+ public:
+  Loader(const std::string& path, Diagnostics& diagnostics)
+      : reader_(path, diagnostics), diagnostics_(diagnostics) {
+    std::error_code ec;
+    const fs::path abs = fs::absolute(path, ec);
+    rig_.source_file = ec ? path : abs.lexically_normal().string();
+    base_dir_ = fs::path(rig_.source_file).parent_path();
+  }
+
+  Result<RigConfig> load() {
+    auto root = reader_.load_file();
+    if (!root) return diagnostics_.to_error();
+    if (root->IsNull()) {
+      reader_.error(*root, "the file is empty; a rig needs at least 'cameras'");
+      return diagnostics_.to_error();
+    }
+    if (!reader_.expect_map(*root, "the rig file")) return diagnostics_.to_error();
+    reader_.check_keys(*root, kTopKeys, "the rig file");
+    parse_rig((*root)["rig"]);
+    if (!(*root)["cameras"]) {
+      reader_.error(*root, "the rig file has no 'cameras' list");
+    } else {
+      parse_cameras((*root)["cameras"]);
+    }
+    if ((*root)["sync"]) parse_sync((*root)["sync"]);
+    if ((*root)["inference"]) parse_inference((*root)["inference"], (*root)["cameras"]);
+    if ((*root)["transport"]) parse_transport((*root)["transport"]);
+    if ((*root)["service"]) parse_service((*root)["service"]);
+    if (!diagnostics_.empty()) return diagnostics_.to_error();
+    return std::move(rig_);
+  }
+
+ private:
+  std::string resolve_path(const std::string& p) const {
+    if (p.empty()) return p;
+    fs::path path(p);
+    if (path.is_relative()) path = base_dir_ / path;
+    return path.lexically_normal().string();
+  }
+
+  // A path that must exist; recorded as a problem at `node` otherwise.
+  std::optional<std::string> existing_file(const YAML::Node& node, const std::string& what) {
+    auto s = reader_.string(node, what);
+    if (!s) return std::nullopt;
+    const std::string path = resolve_path(*s);
+    std::error_code ec;
+    if (!fs::exists(path, ec)) {
+      reader_.error(node, what + ": file '" + path + "' does not exist");
+      return std::nullopt;
+    }
+    return path;
+  }
+
+  void parse_rig(const YAML::Node& node) {
+    rig_.name = fs::path(rig_.source_file).stem().string();
+    if (!node) return;
+    if (!reader_.expect_map(node, "rig")) return;
+    reader_.check_keys(node, kRigKeys, "rig");
+    if (node["name"]) {
+      if (auto s = reader_.string(node["name"], "rig.name")) {
+        if (s->empty()) reader_.error(node["name"], "rig.name must not be empty");
+        rig_.name = *s;
+      }
+    }
+    if (node["units"]) {
+      if (auto s = reader_.choice(node["units"], "rig.units", {"mm", "m"})) rig_.units = *s;
+    }
+    if (node["axes"]) {
+      // MvP regresses joints in a z-up world: a y-down (Panoptic) calibration must be converted
+      // on import (`mvpctl calib import --panoptic` does), not declared here.
+      if (auto s = reader_.choice(node["axes"], "rig.axes", {"z-up"})) rig_.axes = *s;
+    }
+  }
+
+  double unit_to_mm() const { return rig_.units == "m" ? 1000.0 : 1.0; }
+
+  void parse_cameras(const YAML::Node& node) {
+    if (!reader_.expect_sequence(node, "cameras")) return;
+    if (node.size() == 0) {
+      reader_.error(node, "cameras must list at least one camera");
+      return;
+    }
+    std::map<std::string, YAML::Mark> names;
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      const YAML::Node c = node[i];
+      const std::string where = "cameras[" + std::to_string(i) + "]";
+      if (!reader_.expect_map(c, where)) continue;
+      reader_.check_keys(c, kCameraKeys, where);
+      CameraConfig cam;
+      if (!c["name"]) {
+        reader_.error(c, where + " has no 'name'");
+      } else if (auto s = reader_.string(c["name"], where + ".name")) {
+        static const std::regex kName("[A-Za-z0-9_.-]{1,64}");
+        if (!std::regex_match(*s, kName)) {
+          reader_.error(c["name"], where + ".name '" + *s +
+                                       "' must be 1-64 letters, digits, '_', '.' or '-'");
+        } else if (auto it = names.find(*s); it != names.end()) {
+          reader_.error(c["name"], "duplicate camera name '" + *s + "' (first used on line " +
+                                       std::to_string(it->second.line + 1) + ")");
+        } else {
+          names.emplace(*s, c["name"].Mark());
+        }
+        cam.name = *s;
+      }
+      const std::string label = cam.name.empty() ? where : "camera '" + cam.name + "'";
+      cam.calibration.name = cam.name;
+      calibration_ok_ = false;
+      if (!c["calibration"]) {
+        reader_.error(c, label + " has no calibration (inline K, dist, R, t or {file, camera})");
+      } else {
+        parse_calibration(c["calibration"], label, cam);
+      }
+      if (!c["source"]) {
+        reader_.error(c, label + " has no 'source'");
+      } else {
+        parse_source(c["source"], label, cam);
+      }
+      rig_.cameras.push_back(std::move(cam));
+    }
+  }
+
+  void parse_calibration(const YAML::Node& node, const std::string& label, CameraConfig& cam) {
+    if (!reader_.expect_map(node, label + " calibration")) return;
+    if (!node["file"]) {
+      calib::Camera parsed = cam.calibration;
+      parsed.name = cam.name.empty() ? "calibration" : cam.name;
+      const std::size_t before = diagnostics_.size();
+      calib::parse_inline_calibration(node, reader_.file(), unit_to_mm(), parsed, diagnostics_);
+      parsed.name = cam.name;
+      if (diagnostics_.size() == before) {
+        cam.calibration = parsed;
+        calibration_ok_ = true;
+      }
+      return;
+    }
+    reader_.check_keys(node, kCalibrationRefKeys, label + " calibration");
+    auto file = existing_file(node["file"], label + " calibration.file");
+    std::string wanted = cam.name;
+    if (node["camera"]) {
+      if (auto s = reader_.string(node["camera"], label + " calibration.camera")) wanted = *s;
+    }
+    std::string format = "auto";
+    if (node["format"]) {
+      if (auto s = reader_.choice(node["format"], label + " calibration.format",
+                                  {"auto", "rig", "panoptic", "shelf", "campus", "opencv"})) {
+        format = *s;
+      }
+    }
+    if (!file) return;
+    if (format == "auto") {
+      const std::string ext = fs::path(*file).extension().string();
+      format = ext == ".json" ? "panoptic" : "rig";
+      if (format == "rig") {
+        // OpenCV FileStorage files announce themselves on their first line.
+        std::FILE* f = std::fopen(file->c_str(), "rb");
+        char head[6] = {0};
+        if (f != nullptr) {
+          const std::size_t n = std::fread(head, 1, 5, f);
+          head[n] = '\0';
+          std::fclose(f);
+        }
+        if (std::string(head) == "%YAML") format = "opencv";
+      }
+    }
+    Result<std::vector<calib::Camera>> loaded = std::vector<calib::Camera>{};
+    if (format == "panoptic") {
+      loaded = calib::import_panoptic(*file, {wanted});
+    } else if (format == "shelf" || format == "campus") {
+      const int* size = format == "shelf" ? calib::kShelfImageSize : calib::kCampusImageSize;
+      loaded = calib::import_voxelpose(*file, size[0], size[1], "");
+    } else if (format == "opencv") {
+      auto one = calib::import_opencv(*file, wanted, 1.0);
+      if (one.ok()) loaded = std::vector<calib::Camera>{one.value()};
+      else loaded = one.error();
+    } else {
+      loaded = calib::load_rig_cameras(*file);
+    }
+    if (!loaded.ok()) {
+      reader_.error(node["file"], label + " calibration: " + loaded.error().message);
+      return;
+    }
+    for (const calib::Camera& c : loaded.value()) {
+      if (c.name == wanted) {
+        cam.calibration = c;
+        cam.calibration.name = cam.name;
+        calibration_ok_ = true;
+        return;
+      }
+    }
+    reader_.error(node["camera"] ? node["camera"] : node["file"],
+                  label + " calibration: '" + *file + "' has no camera named '" + wanted + "'");
+  }
+
+  void parse_source(const YAML::Node& node, const std::string& label, CameraConfig& cam) {
+    const std::string where = label + " source";
+    if (!reader_.expect_map(node, where)) return;
+    SourceConfig& s = cam.source;
+    if (!node["type"]) {
+      reader_.error(node, where + " has no 'type' (v4l2, gige, replay or synthetic)");
+      return;
+    }
+    auto type = reader_.choice(node["type"], where + ".type", {"v4l2", "gige", "replay", "synthetic"});
+    if (!type) return;
+    s.type = *type == "v4l2" ? SourceType::kV4l2
+             : *type == "gige" ? SourceType::kGige
+             : *type == "replay" ? SourceType::kReplay
+                                 : SourceType::kSynthetic;
+    std::vector<std::string> allowed = kCommonSourceKeys;
+    const auto& specific = kSourceKeys.at(*type);
+    allowed.insert(allowed.end(), specific.begin(), specific.end());
+    reader_.check_keys(node, allowed, where + " (type " + *type + ")");
+
+    auto int_field = [&](const char* key, int& out, long long lo, long long hi) {
+      if (node[key])
+        if (auto v = reader_.integer(node[key], where + "." + key, lo, hi)) out = static_cast<int>(*v);
+    };
+    auto text_field = [&](const char* key, std::string& out) {
+      if (node[key])
+        if (auto v = reader_.string(node[key], where + "." + key)) out = *v;
+    };
+    auto bool_field = [&](const char* key, bool& out) {
+      if (node[key])
+        if (auto v = reader_.boolean(node[key], where + "." + key)) out = *v;
+    };
+    auto auto_or_number = [&](const char* key, std::optional<double>& out, double lo, double hi) {
+      if (!node[key]) return;
+      if (node[key].IsScalar() && node[key].Scalar() == "auto") {
+        out.reset();
+      } else if (auto v = reader_.number(node[key], where + "." + key + " (a number or 'auto')", lo, hi)) {
+        out = *v;
+      }
+    };
+    int_field("width", s.width, 1, 16384);
+    int_field("height", s.height, 1, 16384);
+    if (node["fps"])
+      if (auto v = reader_.number(node["fps"], where + ".fps", 0.1, 1000)) s.fps = *v;
+    const auto& formats = kPixelFormats.at(*type);
+    s.pixel_format = formats.front();
+    if (node["pixel_format"])
+      if (auto v = reader_.choice(node["pixel_format"], where + ".pixel_format", formats))
+        s.pixel_format = *v;
+    auto_or_number("exposure_us", s.exposure_us, 1, 1e7);
+    auto_or_number("gain_db", s.gain_db, -20, 60);
+    if (node["trigger"]) {
+      if (auto v = reader_.choice(node["trigger"], where + ".trigger",
+                                  {"free-run", "software", "hardware"})) {
+        s.trigger = *v == "free-run" ? TriggerMode::kFreeRun
+                    : *v == "software" ? TriggerMode::kSoftware
+                                       : TriggerMode::kHardware;
+      }
+    }
+    text_field("trigger_line", s.trigger_line);
+    int_field("buffers", s.buffers, 2, 64);
+
+    switch (s.type) {
+      case SourceType::kV4l2:
+        if (!node["device"]) reader_.error(node, where + " (v4l2) needs 'device', e.g. /dev/video0");
+        text_field("device", s.device);
+        if (s.trigger == TriggerMode::kSoftware)
+          reader_.error(node["trigger"], where + ": V4L2 cameras cannot be software-triggered");
+        break;
+      case SourceType::kGige: {
+        text_field("address", s.address);
+        text_field("serial", s.serial);
+        text_field("camera_name", s.camera_name);
+        const int given = !s.address.empty() + !s.serial.empty() + !s.camera_name.empty();
+        if (given != 1)
+          reader_.error(node, where + " (gige) needs exactly one of 'address', 'serial' or "
+                                      "'camera_name'");
+        if (!s.address.empty()) {
+          static const std::regex kIpv4(
+              "((25[0-5]|2[0-4][0-9]|1?[0-9]?[0-9])\\.){3}(25[0-5]|2[0-4][0-9]|1?[0-9]?[0-9])");
+          if (!std::regex_match(s.address, kIpv4))
+            reader_.error(node["address"], where + ".address '" + s.address +
+                                               "' is not an IPv4 address");
+        }
+        int_field("packet_size", s.packet_size, 0, 16384);
+        bool resend = s.packet_resend != 0;
+        bool_field("packet_resend", resend);
+        s.packet_resend = resend;
+        int_field("offset_x", s.offset_x, 0, 16384);
+        int_field("offset_y", s.offset_y, 0, 16384);
+        break;
+      }
+      case SourceType::kReplay:
+        if (!node["path"]) {
+          reader_.error(node, where + " (replay) needs 'path', the recording directory");
+        } else if (auto p = reader_.string(node["path"], where + ".path")) {
+          s.path = resolve_path(*p);
+          std::error_code ec;
+          if (!fs::is_directory(s.path, ec))
+            reader_.error(node["path"], where + ".path: recording directory '" + s.path +
+                                            "' does not exist");
+        }
+        text_field("camera", s.replay_camera);
+        if (s.replay_camera.empty()) s.replay_camera = cam.name;
+        bool_field("loop", s.loop);
+        bool_field("realtime", s.realtime);
+        break;
+      case SourceType::kSynthetic:
+        int_field("persons", s.persons, 0, 100);
+        if (node["seed"])
+          if (auto v = reader_.integer(node["seed"], where + ".seed", 0, (1LL << 62)))
+            s.seed = static_cast<std::uint64_t>(*v);
+        break;
+    }
+    // A source running at another size than the calibration would silently break projection.
+    const calib::Camera& c = cam.calibration;
+    if (c.width > 0 && s.width == 0) s.width = c.width;
+    if (c.height > 0 && s.height == 0) s.height = c.height;
+    if (c.width == 0 && s.width > 0) cam.calibration.width = s.width;
+    if (c.height == 0 && s.height > 0) cam.calibration.height = s.height;
+    if (c.width > 0 && (s.width != c.width || s.height != c.height)) {
+      reader_.error(node, where + " is " + std::to_string(s.width) + "x" + std::to_string(s.height) +
+                              " but the camera was calibrated at " + std::to_string(c.width) + "x" +
+                              std::to_string(c.height));
+    }
+    if (calibration_ok_ && cam.calibration.width == 0) {
+      reader_.error(node, where + ": the image size is unknown (give width and height in the "
+                                  "source or the calibration)");
+    }
+  }
+
+  void parse_sync(const YAML::Node& node) {
+    if (!reader_.expect_map(node, "sync")) return;
+    reader_.check_keys(node, kSyncKeys, "sync");
+    SyncConfig& s = rig_.sync;
+    if (node["tolerance_ms"])
+      if (auto v = reader_.number(node["tolerance_ms"], "sync.tolerance_ms", 0, 10000)) s.tolerance_ms = *v;
+    if (node["max_wait_ms"])
+      if (auto v = reader_.number(node["max_wait_ms"], "sync.max_wait_ms", 0, 60000)) s.max_wait_ms = *v;
+    if (node["match"])
+      if (auto v = reader_.choice(node["match"], "sync.match", {"timestamp", "trigger"}))
+        s.match = *v == "trigger" ? SyncMatch::kTrigger : SyncMatch::kTimestamp;
+    if (node["use_device_timestamps"])
+      if (auto v = reader_.boolean(node["use_device_timestamps"], "sync.use_device_timestamps"))
+        s.use_device_timestamps = *v;
+    if (node["incomplete"]) reader_.choice(node["incomplete"], "sync.incomplete", {"drop"});
+    if (node["ring_size"])
+      if (auto v = reader_.integer(node["ring_size"], "sync.ring_size", 1, 1024)) s.ring_size = *v;
+    if (node["ring_policy"])
+      if (auto v = reader_.choice(node["ring_policy"], "sync.ring_policy", {"latest", "lossless"}))
+        s.ring_policy = *v == "latest" ? RingPolicy::kLatest : RingPolicy::kLossless;
+  }
+
+  // The number of views an official MvP model config was built for.
+  std::optional<int> model_views(const std::string& path, const YAML::Node& at) {
+    Diagnostics inner;
+    YamlReader model_reader(path, inner);
+    auto root = model_reader.load_file();
+    if (!root || !root->IsMap()) {
+      reader_.error(at, "inference.model_config: '" + path + "' is not a YAML mapping" +
+                            (inner.empty() ? "" : " (" + inner.items().front().format() + ")"));
+      return std::nullopt;
+    }
+    YAML::Node views = (*root)["DECODER"] ? (*root)["DECODER"]["num_views"] : YAML::Node();
+    if (!views || views.IsNull()) views = (*root)["DATASET"] ? (*root)["DATASET"]["CAMERA_NUM"] : YAML::Node();
+    if (!views) {
+      reader_.error(at, "inference.model_config: '" + path +
+                            "' has neither DECODER.num_views nor DATASET.CAMERA_NUM; is it an MvP "
+                            "model config?");
+      return std::nullopt;
+    }
+    auto v = model_reader.integer(views, "number of views", 1, 64);
+    if (!v) {
+      reader_.error(at, "inference.model_config: " + inner.items().back().format());
+      return std::nullopt;
+    }
+    return static_cast<int>(*v);
+  }
+
+  void parse_inference(const YAML::Node& node, const YAML::Node& cameras_node) {
+    if (!reader_.expect_map(node, "inference")) return;
+    reader_.check_keys(node, kInferenceKeys, "inference");
+    InferenceConfig& s = rig_.inference;
+    s.enabled = true;
+    if (!node["model_config"]) reader_.error(node, "inference needs 'model_config'");
+    if (!node["checkpoint"]) reader_.error(node, "inference needs 'checkpoint'");
+    if (node["model_config"]) {
+      if (auto p = existing_file(node["model_config"], "inference.model_config")) {
+        s.model_config = *p;
+        if (auto views = model_views(*p, node["model_config"])) {
+          s.model_views = *views;
+          const int cameras = static_cast<int>(rig_.cameras.size());
+          if (cameras > 0 && cameras != *views) {
+            reader_.error(cameras_node, "the rig has " + std::to_string(cameras) +
+                                            " cameras but the model in '" + *p + "' takes " +
+                                            std::to_string(*views) + " views");
+          }
+        }
+      }
+    }
+    if (node["checkpoint"])
+      if (auto p = existing_file(node["checkpoint"], "inference.checkpoint")) s.checkpoint = *p;
+    if (node["device"]) {
+      if (auto v = reader_.string(node["device"], "inference.device")) {
+        static const std::regex kDevice("cpu|cuda(:[0-9]{1,2})?");
+        if (!std::regex_match(*v, kDevice))
+          reader_.error(node["device"], "inference.device must be cpu, cuda or cuda:N, not '" + *v + "'");
+        s.device = *v;
+      }
+    }
+    if (node["precision"])
+      if (auto v = reader_.choice(node["precision"], "inference.precision", {"fp32", "fp16"})) {
+        s.precision = *v;
+        if (*v == "fp16" && s.device == "cpu")
+          reader_.error(node["precision"], "inference.precision fp16 needs a cuda device");
+      }
+    if (node["score_threshold"])
+      if (auto v = reader_.number(node["score_threshold"], "inference.score_threshold", 0, 1))
+        s.score_threshold = *v;
+    if (node["threads"])
+      if (auto v = reader_.integer(node["threads"], "inference.threads", 0, 256)) s.threads = *v;
+  }
+
+  void parse_transport(const YAML::Node& node) {
+    if (!reader_.expect_map(node, "transport")) return;
+    reader_.check_keys(node, kTransportKeys, "transport");
+    TransportConfig& s = rig_.transport;
+    // DDS maps domain ids to UDP ports; ids above 232 overflow the port range.
+    if (node["domain"])
+      if (auto v = reader_.integer(node["domain"], "transport.domain", 0, 232)) s.domain = *v;
+    if (node["topics"] && reader_.expect_map(node["topics"], "transport.topics")) {
+      const YAML::Node t = node["topics"];
+      reader_.check_keys(t, kTopicKeys, "transport.topics");
+      static const std::regex kTopic("[A-Za-z_][A-Za-z0-9_/]{0,200}");
+      auto topic = [&](const char* key, std::string& out) {
+        if (!t[key]) return;
+        auto v = reader_.string(t[key], std::string("transport.topics.") + key);
+        if (!v) return;
+        if (!std::regex_match(*v, kTopic)) {
+          reader_.error(t[key], std::string("transport.topics.") + key + " '" + *v +
+                                    "' must start with a letter or '_' and hold only letters, "
+                                    "digits, '_' and '/'");
+          return;
+        }
+        out = *v;
+      };
+      topic("poses", s.pose_topic);
+      topic("skeleton", s.skeleton_topic);
+      topic("status", s.status_topic);
+    }
+    if (node["ros2_compatible"])
+      if (auto v = reader_.boolean(node["ros2_compatible"], "transport.ros2_compatible"))
+        s.ros2_compatible = *v;
+    if (node["qos"] && reader_.expect_map(node["qos"], "transport.qos")) {
+      const YAML::Node q = node["qos"];
+      reader_.check_keys(q, kQosKeys, "transport.qos");
+      if (q["reliability"])
+        if (auto v = reader_.choice(q["reliability"], "transport.qos.reliability",
+                                    {"best-effort", "reliable"}))
+          s.qos.reliability = *v == "reliable" ? Reliability::kReliable : Reliability::kBestEffort;
+      if (q["history_depth"])
+        if (auto v = reader_.integer(q["history_depth"], "transport.qos.history_depth", 1, 10000))
+          s.qos.history_depth = *v;
+      if (q["deadline_ms"])
+        if (auto v = reader_.number(q["deadline_ms"], "transport.qos.deadline_ms", 0, 3.6e6))
+          s.qos.deadline_ms = *v;
+      if (q["liveliness_ms"])
+        if (auto v = reader_.number(q["liveliness_ms"], "transport.qos.liveliness_ms", 0, 3.6e6))
+          s.qos.liveliness_ms = *v;
+    }
+    if (node["cyclonedds_xml"]) {
+      if (auto v = reader_.string(node["cyclonedds_xml"], "transport.cyclonedds_xml")) {
+        const bool inline_xml = v->find('<') != std::string::npos;
+        if (inline_xml) {
+          s.cyclonedds_xml = *v;
+        } else {
+          std::string p = v->rfind("file://", 0) == 0 ? v->substr(7) : *v;
+          p = resolve_path(p);
+          std::error_code ec;
+          if (!fs::exists(p, ec))
+            reader_.error(node["cyclonedds_xml"], "transport.cyclonedds_xml: file '" + p +
+                                                      "' does not exist (inline XML must start "
+                                                      "with '<')");
+          s.cyclonedds_xml = "file://" + p;
+        }
+      }
+    }
+    if (node["publish_timeout_ms"])
+      if (auto v = reader_.number(node["publish_timeout_ms"], "transport.publish_timeout_ms", 0, 1000))
+        s.publish_timeout_ms = *v;
+  }
+
+  void parse_service(const YAML::Node& node) {
+    if (!reader_.expect_map(node, "service")) return;
+    reader_.check_keys(node, kServiceKeys, "service");
+    ServiceConfig& s = rig_.service;
+    if (node["log_level"])
+      if (auto v = reader_.choice(node["log_level"], "service.log_level",
+                                  {"trace", "debug", "info", "warn", "error", "critical", "off"}))
+        s.log_level = *v;
+    if (node["watchdog_s"])
+      if (auto v = reader_.number(node["watchdog_s"], "service.watchdog_s", 0.1, 3600)) s.watchdog_s = *v;
+    if (node["metrics_interval_s"])
+      if (auto v = reader_.number(node["metrics_interval_s"], "service.metrics_interval_s", 0.1, 3600))
+        s.metrics_interval_s = *v;
+  }
+
+  YamlReader reader_;
+  Diagnostics& diagnostics_;
+  RigConfig rig_;
+  fs::path base_dir_;
+  bool calibration_ok_ = false;  // of the camera being parsed; avoids cascaded messages
+};
+
+}  // namespace
+
+Result<RigConfig> load_rig_config(const std::string& path, Diagnostics& diagnostics) {
+  try {
+    return Loader(path, diagnostics).load();
+  } catch (const std::exception& e) {
+    // yaml-cpp throws on some pathological inputs even after a successful parse (e.g. deep
+    // recursion in conversions); never let that escape as a crash.
+    diagnostics.add(path, 0, 0, std::string("cannot read the rig file: ") + e.what());
+    return diagnostics.to_error();
+  }
+}
+
+std::string summary(const RigConfig& rig) {
+  std::map<std::string, int> kinds;
+  for (const auto& c : rig.cameras) kinds[to_string(c.source.type)]++;
+  std::string k;
+  for (const auto& [name, n] : kinds) k += (k.empty() ? "" : ", ") + std::to_string(n) + " " + name;
+  std::string s = rig.source_file + ": OK: rig '" + rig.name + "', " +
+                  std::to_string(rig.cameras.size()) + " camera" +
+                  (rig.cameras.size() == 1 ? "" : "s") + " (" + k + ")";
+  if (rig.inference.enabled) {
+    s += ", model " + std::to_string(rig.inference.model_views) + " views on " + rig.inference.device;
+  } else {
+    s += ", no inference";
+  }
+  s += ", DDS domain " + std::to_string(rig.transport.domain);
+  return s;
+}
+
+}  // namespace mvpd::config

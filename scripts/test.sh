@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Builds (if needed) and runs the whole test suite through ctest inside a private network
+# namespace: a fresh netns with only loopback up (multicast on, for DDS discovery), so no test can
+# put a packet on a real network. Extra arguments go to ctest (e.g. -R capture).
+#
+#   scripts/test.sh                 build/ (Release)
+#   MVPD_BUILD_DIR=build-asan scripts/test.sh   another build tree (e.g. a sanitizer preset)
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$here"
+build="${MVPD_BUILD_DIR:-build}"
+jobs="${MVPD_JOBS:-$(nproc)}"
+
+if [[ ! -f "$build/CMakeCache.txt" ]]; then
+  cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
+fi
+cmake --build "$build" -j "$jobs"
+
+if [[ "${MVPD_IN_NETNS:-0}" != "1" ]]; then
+  if ! unshare -n true 2>/dev/null; then
+    echo "test.sh: cannot create a private network namespace (needs root or user namespaces);" \
+         "refusing to run tests that could reach a real network" >&2
+    exit 1
+  fi
+  exec unshare -n env MVPD_IN_NETNS=1 "$0" "$@"
+fi
+
+ip link set lo up
+ip link set lo multicast on
+# Nothing but loopback may exist here; fail closed if that ever changes.
+if ip -o link show | grep -v ': lo:' | grep -q .; then
+  echo "test.sh: unexpected network interfaces in the test namespace" >&2
+  ip -o link show >&2
+  exit 1
+fi
+cd "$build"
+ctest --output-on-failure -j "$jobs" --timeout 600 "$@"

@@ -1,0 +1,12 @@
+# mvpctl: the command-line tool. Each module's subcommands live in their own cmd_<module>.cpp and
+# are registered in mvpctl/main.cpp.
+add_executable(mvpctl
+  mvpctl/main.cpp
+  mvpctl/cmd_config.cpp
+  mvpctl/cmd_calib.cpp)
+target_link_libraries(mvpctl PRIVATE mvpd::config mvpd::calibration mvpd::base CLI11::CLI11
+  nlohmann_json::nlohmann_json spdlog::spdlog)
+target_compile_definitions(mvpctl PRIVATE MVPD_VERSION="${PROJECT_VERSION}")
+target_compile_options(mvpctl PRIVATE -Wall -Wextra)
+# (module sections below: each owner adds its sources and links here)
+install(TARGETS mvpctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,19 @@
+// mvpctl subcommands. Each add_*_commands() registers one module's subcommands on the app; a
+// subcommand reports failure by throwing CLI::RuntimeError(exit_code) after printing its one-line
+// message to stderr (exit 2 = bad input, 1 = runtime failure).
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace mvpd::cli {
+
+inline constexpr int kExitBadInput = 2;
+inline constexpr int kExitFailure = 1;
+
+// Prints "mvpctl: <message>" to stderr and aborts the subcommand with `code`.
+[[noreturn]] void fail(int code, const std::string& message);
+
+void add_config_commands(CLI::App& app);
+void add_calib_commands(CLI::App& app);
+
+}  // namespace mvpd::cli

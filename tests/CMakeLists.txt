@@ -1,0 +1,22 @@
+# One GoogleTest binary per module (tests/<module>/), plus end-to-end tests. Every test runs
+# inside scripts/test.sh's private network namespace.
+#
+# mvpd_test_paths(target): compiles the fixture root, the source tree and the mvpctl binary
+# into a test so it can find them however ctest is started.
+function(mvpd_test_paths target)
+  target_compile_definitions(${target} PRIVATE
+    MVPD_SHARED_DIR="${MVPD_SHARED_DIR}"
+    MVPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    MVPD_BINARY_DIR="${PROJECT_BINARY_DIR}"
+    MVPCTL_PATH="$<TARGET_FILE:mvpctl>")
+endfunction()
+
+add_library(mvpd_test_support INTERFACE)
+target_include_directories(mvpd_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(mvpd_test_support INTERFACE GTest::gtest_main GTest::gmock)
+
+foreach(module config calibration capture inference transport service)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()

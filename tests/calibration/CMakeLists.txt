@@ -1,0 +1,5 @@
+add_executable(test_calibration camera_test.cpp import_test.cpp)
+target_link_libraries(test_calibration PRIVATE mvpd::calibration mvpd_test_support nlohmann_json::nlohmann_json)
+mvpd_test_paths(test_calibration)
+add_dependencies(test_calibration mvpctl)
+gtest_discover_tests(test_calibration TEST_PREFIX "calibration." DISCOVERY_TIMEOUT 60)

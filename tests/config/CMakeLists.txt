@@ -1,0 +1,5 @@
+add_executable(test_config config_test.cpp diagnostics_test.cpp)
+target_link_libraries(test_config PRIVATE mvpd::config mvpd_test_support yaml-cpp)
+mvpd_test_paths(test_config)
+add_dependencies(test_config mvpctl)
+gtest_discover_tests(test_config TEST_PREFIX "config." DISCOVERY_TIMEOUT 60)
