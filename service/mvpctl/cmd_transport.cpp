@@ -1,0 +1,521 @@
+// mvpctl echo | pub | stats: the pose stream from the command line (like `ros2 topic echo/pub`).
+//
+// Transport options come from defaults, then `--config rig.yaml` (its transport section), then
+// flags. SIGINT/SIGTERM end a command cleanly (DDS entities deleted, so peers see the writer or
+// reader leave at once): the signals are blocked before any DDS thread exists and a sigwait
+// thread turns them into a wake-up.
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <pthread.h>
+#include <signal.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <functional>
+#include <iostream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "commands.hpp"
+#include "mvpd/config/load.hpp"
+#include "mvpd/transport/publisher.hpp"
+#include "mvpd/transport/subscriber.hpp"
+#include "mvpd/transport/synthetic.hpp"
+#include "transport_options.hpp"
+
+namespace mvpd::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+namespace tp = mvpd::transport;
+
+// Flags shared by echo, pub and stats.
+struct TransportFlags {
+  std::string config_file;
+  int domain = 0;
+  std::string topic;
+  std::string reliability;
+  int history = 1;
+  double deadline_ms = 0;
+  double liveliness_ms = 0;
+  std::string xml;
+  bool loopback = false;
+  bool ros2 = false;
+  double publish_timeout_ms = 5;
+  CLI::Option* domain_opt = nullptr;
+  CLI::Option* topic_opt = nullptr;
+  CLI::Option* history_opt = nullptr;
+  CLI::Option* deadline_opt = nullptr;
+  CLI::Option* liveliness_opt = nullptr;
+  CLI::Option* timeout_opt = nullptr;
+};
+
+void add_transport_flags(CLI::App* cmd, TransportFlags& f, bool publisher) {
+  cmd->add_option("--config", f.config_file, "rig YAML file: use its transport section");
+  f.domain_opt = cmd->add_option("--domain", f.domain, "DDS domain id (0..232)");
+  f.topic_opt = cmd->add_option("--topic", f.topic, "pose topic name (default mvpd/poses)");
+  cmd->add_option("--reliability", f.reliability, "best_effort or reliable");
+  f.history_opt = cmd->add_option("--history", f.history, "KEEP_LAST history depth");
+  f.deadline_opt = cmd->add_option("--deadline-ms", f.deadline_ms, "QoS deadline (0 = none)");
+  f.liveliness_opt =
+      cmd->add_option("--liveliness-ms", f.liveliness_ms, "QoS liveliness lease (0 = none)");
+  cmd->add_option("--cyclonedds-xml", f.xml, "Cyclone DDS configuration: inline XML or a file");
+  cmd->add_flag("--loopback", f.loopback,
+                "keep DDS traffic on 127.0.0.1 (unicast discovery), unless --cyclonedds-xml");
+  cmd->add_flag("--ros2", f.ros2, "ROS 2 topic names (rt/ prefix)");
+  if (publisher) {
+    f.timeout_opt = cmd->add_option("--publish-timeout-ms", f.publish_timeout_ms,
+                                    "bound on how long one publish may block (reliable)");
+  }
+}
+
+// Defaults <- rig file <- flags. Exits 2 with one message on any bad value.
+tp::Options resolve_options(const TransportFlags& f) {
+  tp::Options o;
+  if (!f.config_file.empty()) {
+    Diagnostics diagnostics;
+    auto rig = config::load_rig_config(f.config_file, diagnostics);
+    if (!rig.ok()) {
+      std::cerr << diagnostics.format();
+      fail(kExitBadInput, f.config_file + ": invalid rig file");
+    }
+    o = service::to_transport_options(rig->transport);
+  }
+  if (f.domain_opt->count()) o.domain = f.domain;
+  if (f.topic_opt->count()) o.pose_topic = f.topic;
+  if (!f.reliability.empty()) {
+    auto r = tp::parse_reliability(f.reliability);
+    if (!r.ok()) fail(kExitBadInput, "--reliability: " + r.error().message);
+    o.qos.reliability = *r;
+  }
+  if (f.history_opt->count()) o.qos.history_depth = f.history;
+  if (f.deadline_opt->count()) o.qos.deadline_ms = f.deadline_ms;
+  if (f.liveliness_opt->count()) o.qos.liveliness_ms = f.liveliness_ms;
+  if (!f.xml.empty()) {
+    o.cyclonedds_xml = f.xml;
+  } else if (f.loopback) {
+    o.cyclonedds_xml = tp::kLoopbackXml;
+  }
+  if (f.ros2) o.ros2_compatible = true;
+  if (f.timeout_opt && f.timeout_opt->count()) o.publish_timeout_ms = f.publish_timeout_ms;
+  if (auto st = tp::validate(o); !st.ok()) fail(kExitBadInput, st.error().message);
+  return o;
+}
+
+[[noreturn]] void fail_create(const Error& error) {
+  fail(error.code == ErrorCode::kInvalidInput || error.code == ErrorCode::kNotFound
+           ? kExitBadInput
+           : kExitFailure,
+       error.message);
+}
+
+// Turns SIGINT/SIGTERM into a stop request. Construct before any DDS entity so every DDS thread
+// inherits the blocked mask and the signal can only reach the sigwait thread.
+class StopSignal {
+ public:
+  StopSignal() {
+    sigset_t set;
+    sigemptyset(&set);
+    sigaddset(&set, SIGINT);
+    sigaddset(&set, SIGTERM);
+    sigaddset(&set, SIGUSR1);  // our own wake-up at destruction
+    pthread_sigmask(SIG_BLOCK, &set, &old_);
+    thread_ = std::thread([this, set] {
+      int sig = 0;
+      sigwait(&set, &sig);
+      std::lock_guard<std::mutex> lock(mutex_);
+      stopped_ = true;
+      cv_.notify_all();
+      if (hook_) hook_();  // under the lock: on_stop({}) waits for a running hook
+    });
+  }
+  ~StopSignal() {
+    pthread_kill(thread_.native_handle(), SIGUSR1);
+    thread_.join();
+    pthread_sigmask(SIG_SETMASK, &old_, nullptr);
+  }
+  StopSignal(const StopSignal&) = delete;
+  StopSignal& operator=(const StopSignal&) = delete;
+
+  // Interrupts `reader` on a stop for as long as this object lives (declare it after the reader).
+  class Interrupts {
+   public:
+    Interrupts(StopSignal& stop, transport::PoseReader& reader) : stop_(stop) {
+      stop_.on_stop([&reader] { reader.interrupt(); });
+    }
+    ~Interrupts() { stop_.on_stop({}); }
+    Interrupts(const Interrupts&) = delete;
+    Interrupts& operator=(const Interrupts&) = delete;
+
+   private:
+    StopSignal& stop_;
+  };
+
+  // Called (on the signal thread, under a lock: keep it short) when a stop arrives; at once if
+  // one already has. on_stop({}) removes the hook and waits for a running one to finish.
+  void on_stop(std::function<void()> hook) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    hook_ = std::move(hook);
+    if (stopped_ && hook_) hook_();
+  }
+  bool stopped() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return stopped_;
+  }
+  // Sleeps until `t` or a stop; true when stopped.
+  bool wait_until(Clock::time_point t) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    return cv_.wait_until(lock, t, [this] { return stopped_; });
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::condition_variable cv_;
+  bool stopped_ = false;
+  std::function<void()> hook_;
+  sigset_t old_{};
+  std::thread thread_;
+};
+
+std::string json_frame(const tp::PoseFrame& f) {
+  std::string s;
+  s.reserve(64 + f.persons.size() * 15 * 70);
+  s += fmt::format("{{\"seq\": {}, \"stamp_ns\": {}, \"publish_ns\": {}, \"rig\": {}, ", f.seq,
+                   f.stamp_ns, f.publish_ns, nlohmann::json(f.rig).dump());
+  s += fmt::format("\"skeleton_id\": {}, \"persons\": [", f.skeleton_id);
+  for (std::size_t i = 0; i < f.persons.size(); ++i) {
+    const auto& p = f.persons[i];
+    s += fmt::format("{}{{\"id\": {}, \"score\": {}, \"joints\": [", i ? ", " : "", p.id, p.score);
+    for (std::size_t j = 0; j < p.joints.size(); ++j) {
+      const auto& q = p.joints[j];
+      s += fmt::format("{}{{\"x\": {}, \"y\": {}, \"z\": {}, \"confidence\": {}}}", j ? ", " : "",
+                       q.x, q.y, q.z, q.confidence);
+    }
+    s += "]}";
+  }
+  s += "]}";
+  return s;
+}
+
+std::string text_frame(const tp::PoseFrame& f) {
+  std::string s = fmt::format("rig: {}\nseq: {}\nstamp_ns: {}\npublish_ns: {}\nskeleton_id: {}\n",
+                              f.rig, f.seq, f.stamp_ns, f.publish_ns, f.skeleton_id);
+  s += f.persons.empty() ? "persons: []\n" : "persons:\n";
+  for (const auto& p : f.persons) {
+    s += fmt::format("- id: {}\n  score: {}\n  joints:  # x y z confidence (m)\n", p.id, p.score);
+    for (const auto& q : p.joints) {
+      s += fmt::format("  - [{:.4f}, {:.4f}, {:.4f}, {:.3f}]\n", q.x, q.y, q.z, q.confidence);
+    }
+  }
+  s += "---\n";
+  return s;
+}
+
+std::string where(const tp::Options& o) {
+  return fmt::format("'{}' (domain {})", tp::dds_topic_name(o, o.pose_topic), o.domain);
+}
+
+std::chrono::nanoseconds seconds_or_forever(double s) {
+  if (s <= 0) return std::chrono::nanoseconds::max();
+  return std::chrono::nanoseconds(static_cast<std::int64_t>(s * 1e9));
+}
+
+// ---- echo -------------------------------------------------------------------------------------
+
+struct EchoArgs {
+  TransportFlags flags;
+  bool json = false;
+  int count = 0;
+  double timeout_s = 0;
+  bool skeleton = false;
+};
+
+void run_echo(const EchoArgs& a) {
+  const tp::Options options = resolve_options(a.flags);
+  if (a.count < 0) fail(kExitBadInput, "--count must be >= 0");
+  if (!(a.timeout_s >= 0)) fail(kExitBadInput, "--timeout must be >= 0");
+  StopSignal stop;
+  tp::ReaderTopics topics;
+  topics.skeleton = a.skeleton;
+  auto reader = tp::PoseReader::create(options, topics);
+  if (!reader.ok()) fail_create(reader.error());
+  tp::PoseReader& r = **reader;
+  StopSignal::Interrupts interrupts(stop, r);
+  const auto limit = seconds_or_forever(a.timeout_s);
+  const auto start = Clock::now();
+  auto left = [&]() -> std::chrono::nanoseconds {
+    if (limit == std::chrono::nanoseconds::max()) return limit;
+    return std::max(std::chrono::nanoseconds::zero(), limit - (Clock::now() - start));
+  };
+
+  if (a.skeleton) {
+    auto s = r.take_skeleton(left());
+    if (!s.ok()) fail(kExitFailure, s.error().message);
+    if (!*s) {
+      if (stop.stopped()) return;
+      fail(kExitFailure, fmt::format("no skeleton on '{}' (domain {}) within {} s",
+                                     tp::dds_topic_name(options, options.skeleton_topic),
+                                     options.domain, a.timeout_s));
+    }
+    const tp::Skeleton& k = **s;
+    if (a.json) {
+      nlohmann::json j = {{"rig", k.rig}, {"skeleton_id", k.skeleton_id}, {"name", k.name},
+                          {"joint_names", k.joint_names}};
+      j["bones"] = nlohmann::json::array();
+      for (const auto& b : k.bones) j["bones"].push_back({b.joint_a, b.joint_b});
+      std::cout << j.dump() << std::endl;
+    } else {
+      std::cout << fmt::format("rig: {}\nskeleton_id: {}\nname: {}\njoints: [{}]\nbones: {}\n",
+                               k.rig, k.skeleton_id, k.name, fmt::join(k.joint_names, ", "),
+                               k.bones.size());
+    }
+    return;
+  }
+
+  int received = 0;
+  while (a.count == 0 || received < a.count) {
+    auto f = r.take_frame(left());
+    if (!f.ok()) fail(kExitFailure, f.error().message);
+    if (!*f) {
+      if (stop.stopped()) return;
+      fail(kExitFailure,
+           received == 0
+               ? fmt::format("no pose frame on {} within {} s", where(options), a.timeout_s)
+               : fmt::format("only {} of {} pose frames on {} within {} s", received, a.count,
+                             where(options), a.timeout_s));
+    }
+    std::cout << (a.json ? json_frame((*f)->frame) + "\n" : text_frame((*f)->frame));
+    std::cout.flush();
+    if (!std::cout) return;  // stdout closed (e.g. `| head`): nothing left to do
+    ++received;
+  }
+}
+
+// ---- pub --------------------------------------------------------------------------------------
+
+struct PubArgs {
+  TransportFlags flags;
+  bool synthetic = false;
+  int persons = 3;
+  double rate = 30;
+  std::uint64_t count = 0;
+  std::uint64_t first_seq = 0;
+  std::string rig = "synthetic";
+  int wait_subscribers = 0;
+  double wait_timeout_s = 10;
+  bool quiet = false;
+};
+
+void run_pub(const PubArgs& a) {
+  const tp::Options options = resolve_options(a.flags);
+  if (!a.synthetic) fail(kExitBadInput, "pub needs --synthetic (the only frame source so far)");
+  if (a.persons < 0 || a.persons > 1000) fail(kExitBadInput, "--persons must be in 0..1000");
+  if (!(a.rate >= 0) || a.rate > 100000) fail(kExitBadInput, "--rate must be in 0..100000 Hz");
+  StopSignal stop;
+  auto publisher = tp::PosePublisher::create(options);
+  if (!publisher.ok()) fail_create(publisher.error());
+  tp::PosePublisher& pub = **publisher;
+  if (auto st = pub.publish_skeleton(tp::panoptic15_skeleton(a.rig)); !st.ok()) {
+    fail(kExitFailure, st.error().message);
+  }
+  if (a.wait_subscribers > 0) {
+    auto ok = pub.wait_for_subscribers(
+        a.wait_subscribers,
+        std::chrono::milliseconds(static_cast<std::int64_t>(a.wait_timeout_s * 1000)));
+    if (!ok.ok()) fail(kExitFailure, ok.error().message);
+    if (!*ok) {
+      fail(kExitFailure, fmt::format("fewer than {} subscribers on {} after {} s",
+                                     a.wait_subscribers, where(options), a.wait_timeout_s));
+    }
+  }
+  if (!a.quiet) {
+    std::cout << fmt::format("publishing on {}: rig '{}', {} persons, {} ({})", where(options),
+                             a.rig, a.persons,
+                             a.rate > 0 ? fmt::format("{} Hz", a.rate) : "as fast as possible",
+                             tp::to_string(options.qos.reliability))
+              << std::endl;
+  }
+  const auto period = a.rate > 0 ? std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / a.rate))
+                                 : std::chrono::nanoseconds::zero();
+  auto next = Clock::now();
+  auto next_status = next;
+  std::uint64_t sent = 0;
+  while (a.count == 0 || sent < a.count) {
+    if (period.count() > 0) {
+      if (stop.wait_until(next)) break;
+      next += period;
+      // After a stall, resume the rate rather than bursting to catch up.
+      if (Clock::now() > next + period) next = Clock::now();
+    } else if (stop.stopped()) {
+      break;
+    }
+    auto frame = tp::make_synthetic_frame(a.rig, a.first_seq + sent, a.persons, tp::monotonic_ns());
+    Status st = pub.publish(frame);
+    if (!st.ok() && st.error().code != ErrorCode::kTimeout) fail(kExitFailure, st.error().message);
+    ++sent;
+    if (Clock::now() >= next_status) {
+      next_status += std::chrono::seconds(1);
+      tp::PipelineStatus status;
+      status.rig = a.rig;
+      status.stamp_ns = tp::monotonic_ns();
+      status.state = "running";
+      status.inference_fps = static_cast<float>(a.rate);
+      status.frames_published = pub.counters().frames_published;
+      status.publish_drops = pub.counters().frames_dropped;
+      (void)pub.publish_status(status);  // best effort by design
+    }
+  }
+  if (!a.quiet) {
+    const auto c = pub.counters();
+    std::cout << fmt::format("published {} frames ({} dropped at the publish timeout)",
+                             c.frames_published, c.frames_dropped)
+              << std::endl;
+  }
+}
+
+// ---- stats ------------------------------------------------------------------------------------
+
+struct StatsArgs {
+  TransportFlags flags;
+  int count = 0;
+  double duration_s = 10;
+  double timeout_s = 10;
+  bool json = false;
+};
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const double rank = p / 100.0 * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(rank));
+  const auto hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (v[hi] - v[lo]) * (rank - static_cast<double>(lo));
+}
+
+void run_stats(const StatsArgs& a) {
+  const tp::Options options = resolve_options(a.flags);
+  if (a.count < 0) fail(kExitBadInput, "--count must be >= 0");
+  StopSignal stop;
+  auto reader = tp::PoseReader::create(options, tp::ReaderTopics{false, false});
+  if (!reader.ok()) fail_create(reader.error());
+  tp::PoseReader& r = **reader;
+  StopSignal::Interrupts interrupts(stop, r);
+
+  std::vector<double> latency_ms, transit_ms;
+  std::uint64_t frames = 0, gaps = 0, missing = 0, restarts = 0, persons = 0;
+  std::optional<std::uint64_t> last_seq;
+  std::int64_t first_ns = 0, last_ns = 0;
+  // The wait for the first frame is bounded by --timeout; measuring then runs --duration.
+  auto deadline = Clock::now() + seconds_or_forever(a.timeout_s);
+  if (a.timeout_s <= 0) deadline = Clock::time_point::max();
+  while (a.count == 0 || frames < static_cast<std::uint64_t>(a.count)) {
+    const auto now = Clock::now();
+    if (now >= deadline) break;
+    const auto wait = deadline == Clock::time_point::max()
+                          ? std::chrono::nanoseconds::max()
+                          : std::chrono::duration_cast<std::chrono::nanoseconds>(deadline - now);
+    auto f = r.take_frame(wait);
+    if (!f.ok()) fail(kExitFailure, f.error().message);
+    if (!*f) break;
+    const auto& rf = **f;
+    if (frames == 0) {
+      first_ns = rf.receive_ns;
+      deadline = a.duration_s > 0 ? Clock::now() + seconds_or_forever(a.duration_s)
+                                  : Clock::time_point::max();
+    }
+    last_ns = rf.receive_ns;
+    ++frames;
+    persons += rf.frame.persons.size();
+    latency_ms.push_back(static_cast<double>(rf.receive_ns - rf.frame.stamp_ns) / 1e6);
+    transit_ms.push_back(static_cast<double>(rf.receive_ns - rf.frame.publish_ns) / 1e6);
+    if (last_seq) {
+      if (rf.frame.seq > *last_seq + 1) {
+        ++gaps;
+        missing += rf.frame.seq - *last_seq - 1;
+      } else if (rf.frame.seq <= *last_seq) {
+        ++restarts;
+      }
+    }
+    last_seq = rf.frame.seq;
+  }
+  if (frames == 0) {
+    if (stop.stopped()) return;
+    fail(kExitFailure, fmt::format("no pose frame on {} within {} s", where(options), a.timeout_s));
+  }
+  const double span_s = static_cast<double>(last_ns - first_ns) / 1e9;
+  const double rate = frames > 1 && span_s > 0 ? static_cast<double>(frames - 1) / span_s : 0;
+  if (a.json) {
+    nlohmann::json j = {{"frames", frames},
+                        {"rate_hz", rate},
+                        {"persons_mean", static_cast<double>(persons) / frames},
+                        {"latency_p50_ms", percentile(latency_ms, 50)},
+                        {"latency_p99_ms", percentile(latency_ms, 99)},
+                        {"latency_max_ms", percentile(latency_ms, 100)},
+                        {"transit_p50_ms", percentile(transit_ms, 50)},
+                        {"transit_p99_ms", percentile(transit_ms, 99)},
+                        {"gaps", gaps},
+                        {"missing", missing},
+                        {"restarts", restarts}};
+    std::cout << j.dump() << std::endl;
+  } else {
+    std::cout << fmt::format(
+        "frames {}  rate {:.1f} Hz  persons {:.1f}\n"
+        "latency capture->receipt p50 {:.3f} ms  p99 {:.3f} ms  max {:.3f} ms\n"
+        "latency publish->receipt p50 {:.3f} ms  p99 {:.3f} ms\n"
+        "sequence gaps {} ({} frames missing), restarts {}\n",
+        frames, rate, static_cast<double>(persons) / frames, percentile(latency_ms, 50),
+        percentile(latency_ms, 99), percentile(latency_ms, 100), percentile(transit_ms, 50),
+        percentile(transit_ms, 99), gaps, missing, restarts);
+  }
+}
+
+}  // namespace
+
+void add_transport_commands(CLI::App& app) {
+  static EchoArgs echo;
+  CLI::App* e = app.add_subcommand("echo", "Print pose frames received on the pose topic");
+  add_transport_flags(e, echo.flags, false);
+  e->add_flag("--json", echo.json, "one JSON object per line");
+  e->add_option("--count", echo.count, "exit 0 after this many frames (0 = run until stopped)");
+  e->add_option("--timeout", echo.timeout_s,
+                "exit 1 when --count frames have not arrived within this many seconds (0 = none)");
+  e->add_flag("--skeleton", echo.skeleton, "print the (transient-local) skeleton and exit");
+  e->callback([] { run_echo(echo); });
+
+  static PubArgs pub;
+  CLI::App* p = app.add_subcommand("pub", "Publish pose frames (synthetic) on the pose topic");
+  add_transport_flags(p, pub.flags, true);
+  p->add_flag("--synthetic", pub.synthetic, "publish synthetic persons (required)");
+  p->add_option("--persons", pub.persons, "persons per frame")->capture_default_str();
+  p->add_option("--rate", pub.rate, "frames per second (0 = as fast as possible)")
+      ->capture_default_str();
+  p->add_option("--count", pub.count, "frames to publish (0 = until stopped)");
+  p->add_option("--first-seq", pub.first_seq, "sequence number of the first frame");
+  p->add_option("--rig", pub.rig, "rig name in the frames")->capture_default_str();
+  p->add_option("--wait-subscribers", pub.wait_subscribers,
+                "before publishing, wait for this many pose subscribers");
+  p->add_option("--wait-timeout", pub.wait_timeout_s, "seconds --wait-subscribers may wait")
+      ->capture_default_str();
+  p->add_flag("--quiet", pub.quiet, "no start and summary lines on stdout");
+  p->callback([] { run_pub(pub); });
+
+  static StatsArgs stats;
+  CLI::App* s = app.add_subcommand(
+      "stats", "Receive rate, latency p50/p99 and sequence gaps of the pose stream");
+  add_transport_flags(s, stats.flags, false);
+  s->add_option("--count", stats.count, "stop after this many frames (0 = use --duration)");
+  s->add_option("--duration", stats.duration_s, "seconds to measure after the first frame")
+      ->capture_default_str();
+  s->add_option("--timeout", stats.timeout_s, "seconds to wait for the first frame (0 = forever)")
+      ->capture_default_str();
+  s->add_flag("--json", stats.json, "print the summary as one JSON object");
+  s->callback([] { run_stats(stats); });
+}
+
+}  // namespace mvpd::cli

@@ -1,0 +1,61 @@
+# mvpd::transport — pose frames, skeleton and pipeline status over Cyclone DDS (C API).
+# Also the installed client library: find_package(mvpd) gives mvpd::transport and mvpd::client.
+find_package(CycloneDDS REQUIRED)
+
+# IDL -> C with idlc. Not idlc_generate(): its INTERFACE library would make every consumer of the
+# installed package compile the generated sources; here they are compiled into mvpd_transport.
+set(MVPD_IDL_OUT ${CMAKE_CURRENT_BINARY_DIR}/idl)
+set(MVPD_IDL ${CMAKE_CURRENT_SOURCE_DIR}/idl/mvpd_msgs.idl)
+find_program(MVPD_IDLC idlc REQUIRED)  # cyclonedds-tools
+add_custom_command(
+  OUTPUT ${MVPD_IDL_OUT}/mvpd_msgs.c ${MVPD_IDL_OUT}/mvpd_msgs.h
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${MVPD_IDL_OUT}
+  COMMAND ${MVPD_IDLC} -Wno-implicit-extensibility -o ${MVPD_IDL_OUT} ${MVPD_IDL}
+  DEPENDS ${MVPD_IDL}
+  COMMENT "idlc mvpd_msgs.idl"
+  VERBATIM)
+
+add_library(mvpd_transport
+  src/types.cpp
+  src/options.cpp
+  src/participant.cpp
+  src/convert.cpp
+  src/publisher.cpp
+  src/subscriber.cpp
+  ${MVPD_IDL_OUT}/mvpd_msgs.c)
+add_library(mvpd::transport ALIAS mvpd_transport)
+set_target_properties(mvpd_transport PROPERTIES EXPORT_NAME transport OUTPUT_NAME mvpd_transport)
+target_include_directories(mvpd_transport
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${MVPD_IDL_OUT} ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(mvpd_transport PUBLIC mvpd::base Threads::Threads
+  PRIVATE CycloneDDS::ddsc spdlog::spdlog)
+target_compile_options(mvpd_transport PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra>)
+
+# What a client application links: the subscriber API (same library; the name is the promise).
+add_library(mvpd_client INTERFACE)
+add_library(mvpd::client ALIAS mvpd_client)
+set_target_properties(mvpd_client PROPERTIES EXPORT_NAME client)
+target_link_libraries(mvpd_client INTERFACE mvpd_transport)
+
+# ---- install / export -------------------------------------------------------------------------
+# mvpd_base comes along: the transport headers use mvpd::Result.
+include(CMakePackageConfigHelpers)
+set(MVPD_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/mvpd)
+install(TARGETS mvpd_transport mvpd_client mvpd_base EXPORT mvpdTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/mvpd/transport DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mvpd)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/base/include/mvpd/base
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mvpd)
+install(FILES idl/mvpd_msgs.idl DESTINATION ${CMAKE_INSTALL_DATADIR}/mvpd/idl)
+install(DIRECTORY ros2/ DESTINATION ${CMAKE_INSTALL_DATADIR}/mvpd/ros2/mvpd_msgs)
+install(EXPORT mvpdTargets NAMESPACE mvpd:: DESTINATION ${MVPD_CMAKE_DIR})
+configure_package_config_file(cmake/mvpdConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/mvpdConfig.cmake INSTALL_DESTINATION ${MVPD_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/mvpdConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/mvpdConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/mvpdConfigVersion.cmake DESTINATION ${MVPD_CMAKE_DIR})

@@ -1,0 +1,61 @@
+// PosePublisher: writes pose frames, the skeleton and pipeline status to DDS.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+
+#include "mvpd/base/result.hpp"
+#include "mvpd/transport/options.hpp"
+#include "mvpd/transport/types.hpp"
+
+namespace mvpd::transport {
+
+struct PublisherCounters {
+  std::uint64_t frames_published = 0;
+  std::uint64_t frames_dropped = 0;  // publish() ran into the timeout bound (reliable only)
+};
+
+class PosePublisher {
+ public:
+  // Creates a participant on options.domain and one writer per topic:
+  //   poses:    options.qos (reliability, KEEP_LAST depth, deadline, liveliness), volatile
+  //   skeleton: reliable, TRANSIENT_LOCAL, KEEP_LAST 1, so late subscribers learn joint names
+  //   status:   best effort, KEEP_LAST 1
+  // Blocking: participant creation (tens of ms). Errors: kInvalidInput for bad options or a
+  // Cyclone XML that Cyclone rejects (its complaint is in the message), kUnavailable when DDS
+  // cannot start (e.g. no usable network interface).
+  static Result<std::unique_ptr<PosePublisher>> create(const Options& options);
+  ~PosePublisher();
+  PosePublisher(const PosePublisher&) = delete;
+  PosePublisher& operator=(const PosePublisher&) = delete;
+
+  // Publishes one frame; sets publish_ns to monotonic_ns() when it is 0.
+  // Thread-safe (serialised internally). Blocking: never longer than options.publish_timeout_ms
+  // plus the time to serialise the frame (~20 us for 100 persons); best effort never waits for
+  // peers at all. Errors: kTimeout when reliable delivery could not queue the frame in time (the
+  // frame is dropped and counted), kInternal for other DDS failures.
+  Status publish(const PoseFrame& frame);
+
+  // Publishes the skeleton (kept for late joiners). Same blocking bound and errors as publish().
+  Status publish_skeleton(const Skeleton& skeleton);
+  // Publishes a status sample; meant to be called once a second. Best effort, never waits.
+  Status publish_status(const PipelineStatus& status);
+
+  // Blocks until at least `count` pose readers are matched or `timeout` passes; returns whether
+  // they were. For tools and tests that must not publish into the void. Thread-safe.
+  Result<bool> wait_for_subscribers(int count, std::chrono::milliseconds timeout);
+  // Pose readers currently matched.
+  int matched_subscribers() const;
+
+  PublisherCounters counters() const;
+
+  struct Impl;
+
+ private:
+  explicit PosePublisher(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace mvpd::transport

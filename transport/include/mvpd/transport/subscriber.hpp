@@ -1,0 +1,100 @@
+// Receiving the pose stream: PoseReader (pull, blocking with timeout) and PoseSubscriber (a
+// thread that calls your function for each frame). Both are what the installed client library
+// (find_package(mvpd), target mvpd::client) offers; see docs/transport.md for an example.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <thread>
+
+#include "mvpd/base/result.hpp"
+#include "mvpd/transport/options.hpp"
+#include "mvpd/transport/types.hpp"
+
+namespace mvpd::transport {
+
+struct ReceivedFrame {
+  PoseFrame frame;
+  std::int64_t receive_ns = 0;  // monotonic_ns() when the frame was taken from DDS
+};
+
+// Which topics a reader subscribes to. The pose topic is always read.
+struct ReaderTopics {
+  bool skeleton = true;
+  bool status = false;
+};
+
+class PoseReader {
+ public:
+  // Creates a participant and readers with the same QoS as the publisher side of `options`
+  // (a best-effort reader also matches a reliable publisher; a reliable one only a reliable
+  // publisher). Blocking and errors as PosePublisher::create().
+  static Result<std::unique_ptr<PoseReader>> create(const Options& options,
+                                                    ReaderTopics topics = {});
+  ~PoseReader();
+  PoseReader(const PoseReader&) = delete;
+  PoseReader& operator=(const PoseReader&) = delete;
+
+  // Takes the oldest unread frame, waiting up to `timeout` for one. Returns nullopt when the
+  // timeout passed or interrupt() was called. Call from one thread at a time.
+  // Errors: kInternal for DDS failures.
+  Result<std::optional<ReceivedFrame>> take_frame(std::chrono::nanoseconds timeout);
+  // The latest skeleton (TRANSIENT_LOCAL, so one published before this reader existed arrives
+  // too), waiting up to `timeout`. nullopt on timeout/interrupt. One thread at a time.
+  Result<std::optional<Skeleton>> take_skeleton(std::chrono::nanoseconds timeout);
+  // The next status sample, waiting up to `timeout`. Needs ReaderTopics::status.
+  Result<std::optional<PipelineStatus>> take_status(std::chrono::nanoseconds timeout);
+
+  // Waits up to `timeout` until any subscribed topic has data. Returns false on timeout or after
+  // interrupt(). Use it with take_*(0) to serve several topics from one thread.
+  Result<bool> wait(std::chrono::nanoseconds timeout);
+
+  // Wakes a take_*() blocked in another thread (it returns nullopt) and makes later calls return
+  // at once. Thread-safe and cheap; not async-signal-safe (call it from a signal-waiting thread).
+  void interrupt();
+
+  bool interrupted() const;
+
+  // Pose writers currently matched.
+  int matched_publishers() const;
+
+  struct Impl;
+
+ private:
+  explicit PoseReader(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+// Calls `on_frame` for every pose frame and `on_skeleton` for every skeleton, on a thread it owns,
+// from construction until destruction. The callbacks run one at a time on that thread; a slow
+// callback makes DDS drop frames per the QoS history depth (never blocks the publisher longer
+// than its bound).
+class PoseSubscriber {
+ public:
+  using FrameCallback = std::function<void(const ReceivedFrame&)>;
+  using SkeletonCallback = std::function<void(const Skeleton&)>;
+
+  // Errors as PoseReader::create(); no thread is started on error.
+  static Result<std::unique_ptr<PoseSubscriber>> create(const Options& options,
+                                                        FrameCallback on_frame,
+                                                        SkeletonCallback on_skeleton = {});
+  // Stops and joins the thread; blocks while a callback is running.
+  ~PoseSubscriber();
+  PoseSubscriber(const PoseSubscriber&) = delete;
+  PoseSubscriber& operator=(const PoseSubscriber&) = delete;
+
+ private:
+  PoseSubscriber(std::unique_ptr<PoseReader> reader, FrameCallback on_frame,
+                 SkeletonCallback on_skeleton);
+  void run();
+
+  std::unique_ptr<PoseReader> reader_;
+  FrameCallback on_frame_;
+  SkeletonCallback on_skeleton_;
+  std::thread thread_;
+};
+
+}  // namespace mvpd::transport

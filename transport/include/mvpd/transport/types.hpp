@@ -1,0 +1,102 @@
+// Plain C++ types of the mvpd pose stream. They mirror transport/idl/mvpd_msgs.idl field by
+// field; transport/ converts between these and the generated C types, so no user of the library
+// sees a DDS header. Lengths are metres in the calibration's world frame; times are nanoseconds of
+// CLOCK_MONOTONIC on the publishing host.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace mvpd::transport {
+
+// Same layout as the wire type (four floats), so a person's joints go to DDS without a copy.
+struct Joint {
+  float x = 0;
+  float y = 0;
+  float z = 0;
+  float confidence = 0;  // 0..1
+
+  bool operator==(const Joint& o) const {
+    return x == o.x && y == o.y && z == o.z && confidence == o.confidence;
+  }
+};
+
+struct Person {
+  float score = 0;         // 0..1
+  std::uint32_t id = 0;    // track id; 0 until tracking exists
+  std::vector<Joint> joints;
+
+  bool operator==(const Person& o) const {
+    return score == o.score && id == o.id && joints == o.joints;
+  }
+};
+
+struct PoseFrame {
+  std::string rig;
+  std::uint64_t seq = 0;         // frame-set sequence number
+  std::int64_t stamp_ns = 0;     // capture time (mean camera time of the frame set)
+  std::int64_t publish_ns = 0;   // set by PosePublisher::publish() when left 0
+  std::uint32_t skeleton_id = 0; // the Skeleton whose joint indices `joints` follow
+  std::vector<Person> persons;
+
+  // Everything but publish_ns, which the publisher fills in.
+  bool same_content(const PoseFrame& o) const {
+    return rig == o.rig && seq == o.seq && stamp_ns == o.stamp_ns && skeleton_id == o.skeleton_id &&
+           persons == o.persons;
+  }
+};
+
+struct Bone {
+  std::uint16_t joint_a = 0;
+  std::uint16_t joint_b = 0;
+  bool operator==(const Bone& o) const { return joint_a == o.joint_a && joint_b == o.joint_b; }
+};
+
+struct Skeleton {
+  std::string rig;
+  std::uint32_t skeleton_id = 0;
+  std::string name;
+  std::vector<std::string> joint_names;
+  std::vector<Bone> bones;
+
+  bool operator==(const Skeleton& o) const {
+    return rig == o.rig && skeleton_id == o.skeleton_id && name == o.name &&
+           joint_names == o.joint_names && bones == o.bones;
+  }
+};
+
+struct CameraStatus {
+  std::string name;
+  float fps = 0;
+  std::uint64_t frames = 0;
+  std::uint64_t drops = 0;
+};
+
+struct PipelineStatus {
+  std::string rig;
+  std::int64_t stamp_ns = 0;
+  std::string state;  // "starting", "running", "degraded", "stopping"
+  std::vector<CameraStatus> cameras;
+  std::uint64_t sync_drops = 0;
+  float inference_fps = 0;
+  float inference_p50_ms = 0;
+  float inference_p99_ms = 0;
+  std::uint64_t frames_published = 0;
+  std::uint64_t publish_drops = 0;
+};
+
+// Skeleton ids used by mvpd. A PoseFrame's skeleton_id names one of these.
+inline constexpr std::uint32_t kSkeletonPanoptic15 = 1;
+inline constexpr std::uint32_t kSkeletonShelf14 = 2;
+
+// The 15 CMU Panoptic joints MvP predicts (neck, nose, mid-hip, left arm, left leg, right arm,
+// right leg) with their bones.
+Skeleton panoptic15_skeleton(const std::string& rig);
+// The 14 Shelf/Campus joints (ankles to head top) the model converts to for those data sets.
+Skeleton shelf14_skeleton(const std::string& rig);
+
+// CLOCK_MONOTONIC in nanoseconds: the clock of stamp_ns and publish_ns.
+std::int64_t monotonic_ns();
+
+}  // namespace mvpd::transport

@@ -1,0 +1,2 @@
+uint16 joint_a
+uint16 joint_b

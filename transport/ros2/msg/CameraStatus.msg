@@ -1,0 +1,4 @@
+string name
+float32 fps
+uint64 frames
+uint64 drops

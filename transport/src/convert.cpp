@@ -1,0 +1,141 @@
+#include "convert.hpp"
+
+#include <cstring>
+#include <type_traits>
+
+namespace mvpd::transport::detail {
+
+static_assert(sizeof(Joint) == sizeof(mvpd_msgs_msg_dds__Joint_) &&
+                  std::is_trivially_copyable_v<Joint>,
+              "Joint must keep the wire layout of Joint_ (four floats) for the memcpy below");
+
+namespace {
+char* borrow(const std::string& s) { return const_cast<char*>(s.c_str()); }
+}  // namespace
+
+void to_wire(const PoseFrame& f, PoseScratch& scratch, mvpd_msgs_msg_dds__PoseFrame_& out) {
+  std::size_t total_joints = 0;
+  for (const auto& p : f.persons) total_joints += p.joints.size();
+  scratch.persons.resize(f.persons.size());
+  scratch.joints.resize(total_joints);
+  std::size_t next = 0;
+  for (std::size_t i = 0; i < f.persons.size(); ++i) {
+    const Person& p = f.persons[i];
+    auto& w = scratch.persons[i];
+    w.score = p.score;
+    w.id = p.id;
+    w.joints._length = w.joints._maximum = static_cast<uint32_t>(p.joints.size());
+    w.joints._buffer = scratch.joints.data() + next;
+    w.joints._release = false;
+    if (!p.joints.empty()) {
+      std::memcpy(scratch.joints.data() + next, p.joints.data(), p.joints.size() * sizeof(Joint));
+    }
+    next += p.joints.size();
+  }
+  out.rig = borrow(f.rig);
+  out.seq = f.seq;
+  out.stamp_ns = f.stamp_ns;
+  out.publish_ns = f.publish_ns;
+  out.skeleton_id = f.skeleton_id;
+  out.persons._length = out.persons._maximum = static_cast<uint32_t>(f.persons.size());
+  out.persons._buffer = scratch.persons.data();
+  out.persons._release = false;
+}
+
+PoseFrame from_wire(const mvpd_msgs_msg_dds__PoseFrame_& in) {
+  PoseFrame f;
+  f.rig = in.rig ? in.rig : "";
+  f.seq = in.seq;
+  f.stamp_ns = in.stamp_ns;
+  f.publish_ns = in.publish_ns;
+  f.skeleton_id = in.skeleton_id;
+  f.persons.resize(in.persons._length);
+  for (uint32_t i = 0; i < in.persons._length; ++i) {
+    const auto& w = in.persons._buffer[i];
+    Person& p = f.persons[i];
+    p.score = w.score;
+    p.id = w.id;
+    p.joints.resize(w.joints._length);
+    if (w.joints._length > 0) {
+      std::memcpy(static_cast<void*>(p.joints.data()), w.joints._buffer, w.joints._length * sizeof(Joint));
+    }
+  }
+  return f;
+}
+
+void to_wire(const Skeleton& s, SkeletonScratch& scratch, mvpd_msgs_msg_dds__Skeleton_& out) {
+  scratch.names.resize(s.joint_names.size());
+  for (std::size_t i = 0; i < s.joint_names.size(); ++i) scratch.names[i] = borrow(s.joint_names[i]);
+  scratch.bones.resize(s.bones.size());
+  for (std::size_t i = 0; i < s.bones.size(); ++i) {
+    scratch.bones[i].joint_a = s.bones[i].joint_a;
+    scratch.bones[i].joint_b = s.bones[i].joint_b;
+  }
+  out.rig = borrow(s.rig);
+  out.skeleton_id = s.skeleton_id;
+  out.name = borrow(s.name);
+  out.joint_names._length = out.joint_names._maximum = static_cast<uint32_t>(scratch.names.size());
+  out.joint_names._buffer = scratch.names.data();
+  out.joint_names._release = false;
+  out.bones._length = out.bones._maximum = static_cast<uint32_t>(scratch.bones.size());
+  out.bones._buffer = scratch.bones.data();
+  out.bones._release = false;
+}
+
+Skeleton from_wire(const mvpd_msgs_msg_dds__Skeleton_& in) {
+  Skeleton s;
+  s.rig = in.rig ? in.rig : "";
+  s.skeleton_id = in.skeleton_id;
+  s.name = in.name ? in.name : "";
+  for (uint32_t i = 0; i < in.joint_names._length; ++i) {
+    s.joint_names.emplace_back(in.joint_names._buffer[i] ? in.joint_names._buffer[i] : "");
+  }
+  for (uint32_t i = 0; i < in.bones._length; ++i) {
+    s.bones.push_back(Bone{in.bones._buffer[i].joint_a, in.bones._buffer[i].joint_b});
+  }
+  return s;
+}
+
+void to_wire(const PipelineStatus& s, StatusScratch& scratch,
+             mvpd_msgs_msg_dds__PipelineStatus_& out) {
+  scratch.cameras.resize(s.cameras.size());
+  for (std::size_t i = 0; i < s.cameras.size(); ++i) {
+    auto& w = scratch.cameras[i];
+    w.name = borrow(s.cameras[i].name);
+    w.fps = s.cameras[i].fps;
+    w.frames = s.cameras[i].frames;
+    w.drops = s.cameras[i].drops;
+  }
+  out.rig = borrow(s.rig);
+  out.stamp_ns = s.stamp_ns;
+  out.state = borrow(s.state);
+  out.cameras._length = out.cameras._maximum = static_cast<uint32_t>(scratch.cameras.size());
+  out.cameras._buffer = scratch.cameras.data();
+  out.cameras._release = false;
+  out.sync_drops = s.sync_drops;
+  out.inference_fps = s.inference_fps;
+  out.inference_p50_ms = s.inference_p50_ms;
+  out.inference_p99_ms = s.inference_p99_ms;
+  out.frames_published = s.frames_published;
+  out.publish_drops = s.publish_drops;
+}
+
+PipelineStatus from_wire(const mvpd_msgs_msg_dds__PipelineStatus_& in) {
+  PipelineStatus s;
+  s.rig = in.rig ? in.rig : "";
+  s.stamp_ns = in.stamp_ns;
+  s.state = in.state ? in.state : "";
+  for (uint32_t i = 0; i < in.cameras._length; ++i) {
+    const auto& w = in.cameras._buffer[i];
+    s.cameras.push_back(CameraStatus{w.name ? w.name : "", w.fps, w.frames, w.drops});
+  }
+  s.sync_drops = in.sync_drops;
+  s.inference_fps = in.inference_fps;
+  s.inference_p50_ms = in.inference_p50_ms;
+  s.inference_p99_ms = in.inference_p99_ms;
+  s.frames_published = in.frames_published;
+  s.publish_drops = in.publish_drops;
+  return s;
+}
+
+}  // namespace mvpd::transport::detail

@@ -1,0 +1,36 @@
+// Conversions between the plain C++ types and the idlc-generated C types. to_wire() points the C
+// struct into the C++ object and a scratch buffer (no allocation once the scratch has grown);
+// from_wire() copies out of a (loaned) C sample.
+#pragma once
+
+#include <vector>
+
+#include "mvpd/transport/types.hpp"
+#include "mvpd_msgs.h"
+
+namespace mvpd::transport::detail {
+
+struct PoseScratch {
+  std::vector<mvpd_msgs_msg_dds__Person_> persons;
+  std::vector<mvpd_msgs_msg_dds__Joint_> joints;
+};
+// `out` borrows from `frame` and `scratch`: use it before either changes.
+void to_wire(const PoseFrame& frame, PoseScratch& scratch, mvpd_msgs_msg_dds__PoseFrame_& out);
+PoseFrame from_wire(const mvpd_msgs_msg_dds__PoseFrame_& in);
+
+struct SkeletonScratch {
+  std::vector<char*> names;
+  std::vector<mvpd_msgs_msg_dds__Bone_> bones;
+};
+void to_wire(const Skeleton& skeleton, SkeletonScratch& scratch,
+             mvpd_msgs_msg_dds__Skeleton_& out);
+Skeleton from_wire(const mvpd_msgs_msg_dds__Skeleton_& in);
+
+struct StatusScratch {
+  std::vector<mvpd_msgs_msg_dds__CameraStatus_> cameras;
+};
+void to_wire(const PipelineStatus& status, StatusScratch& scratch,
+             mvpd_msgs_msg_dds__PipelineStatus_& out);
+PipelineStatus from_wire(const mvpd_msgs_msg_dds__PipelineStatus_& in);
+
+}  // namespace mvpd::transport::detail

@@ -1,0 +1,159 @@
+#include "participant.hpp"
+
+#include <spdlog/spdlog.h>
+#include <sys/stat.h>
+
+#include <map>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace mvpd::transport::detail {
+
+struct DomainRef {
+  DdsEntity domain;
+  std::string xml;
+};
+
+namespace {
+
+std::mutex g_domains_mutex;  // guards g_domains and the Cyclone log sink swap
+std::map<int, std::weak_ptr<DomainRef>> g_domains;
+
+// Collects what Cyclone logs while a domain or participant is being created, so that a rejected
+// configuration becomes one error message rather than lines on stderr.
+struct LogCapture {
+  std::mutex mutex;
+  std::vector<std::string> lines;
+
+  static void sink(void* self, const dds_log_data_t* data) {
+    auto* capture = static_cast<LogCapture*>(self);
+    std::string text(data->message + data->hdrsize, data->size - data->hdrsize);
+    while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
+    if (text.empty()) return;
+    std::lock_guard<std::mutex> lock(capture->mutex);
+    capture->lines.push_back(std::move(text));
+  }
+  std::string joined() {
+    std::lock_guard<std::mutex> lock(mutex);
+    std::string all;
+    for (const auto& line : lines) all += (all.empty() ? "" : "; ") + line;
+    return all;
+  }
+};
+
+class ScopedLogCapture {
+ public:
+  explicit ScopedLogCapture(LogCapture& capture) { dds_set_log_sink(&LogCapture::sink, &capture); }
+  ~ScopedLogCapture() { dds_set_log_sink(nullptr, nullptr); }
+};
+
+bool is_file(const std::string& path) {
+  struct stat st {};
+  return ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode);
+}
+
+// Turns Options::cyclonedds_xml into what dds_create_domain() takes.
+Result<std::string> resolve_xml(const std::string& xml) {
+  std::size_t first = xml.find_first_not_of(" \t\r\n");
+  if (first != std::string::npos && xml[first] == '<') return xml;
+  if (xml.rfind("file://", 0) == 0) {
+    if (!is_file(xml.substr(7))) {
+      return make_error(ErrorCode::kNotFound,
+                        "transport.cyclonedds_xml: file '" + xml.substr(7) + "' does not exist");
+    }
+    return xml;
+  }
+  if (is_file(xml)) return "file://" + xml;
+  return make_error(ErrorCode::kInvalidInput,
+                    "transport.cyclonedds_xml: '" + xml.substr(0, 60) +
+                        "' is neither inline XML (starting with '<') nor an existing file");
+}
+
+}  // namespace
+
+Participant::~Participant() = default;
+
+Result<Participant> Participant::create(const Options& options) {
+  MVPD_TRY(validate(options));
+  Participant p;
+  std::lock_guard<std::mutex> lock(g_domains_mutex);
+  LogCapture capture;
+  ScopedLogCapture scoped(capture);
+  const std::string domain_text = "DDS domain " + std::to_string(options.domain);
+  if (!options.cyclonedds_xml.empty()) {
+    MVPD_ASSIGN_OR_RETURN(std::string xml, resolve_xml(options.cyclonedds_xml));
+    auto& slot = g_domains[options.domain];
+    p.domain_ = slot.lock();
+    if (p.domain_ && p.domain_->xml != xml) {
+      spdlog::warn("{} already configured in this process; ignoring a different Cyclone XML",
+                   domain_text);
+    }
+    if (!p.domain_) {
+      dds_entity_t d = dds_create_domain(static_cast<dds_domainid_t>(options.domain), xml.c_str());
+      if (d == DDS_RETCODE_PRECONDITION_NOT_MET) {
+        // Created implicitly by a participant without XML: join it as it is.
+        spdlog::warn("{} already exists in this process without the given Cyclone XML",
+                     domain_text);
+      } else if (d < 0) {
+        std::string why = capture.joined();
+        return make_error(ErrorCode::kInvalidInput,
+                          "transport.cyclonedds_xml: Cyclone DDS rejected the configuration" +
+                              (why.empty() ? std::string(" (") + dds_strretcode(d) + ")"
+                                           : ": " + why));
+      } else {
+        p.domain_ = std::make_shared<DomainRef>();
+        p.domain_->domain = DdsEntity(d);
+        p.domain_->xml = xml;
+        slot = p.domain_;
+      }
+    }
+  }
+  dds_entity_t pp =
+      dds_create_participant(static_cast<dds_domainid_t>(options.domain), nullptr, nullptr);
+  if (pp < 0) {
+    std::string why = capture.joined();
+    return make_error(ErrorCode::kUnavailable,
+                      "cannot join " + domain_text + ": " +
+                          (why.empty() ? std::string(dds_strretcode(pp)) : why));
+  }
+  p.participant_ = DdsEntity(pp);
+  for (const auto& line : capture.lines) spdlog::debug("cyclonedds: {}", line);
+  return p;
+}
+
+void fill_qos(dds_qos_t* qos, const Options& options, TopicKind kind, bool for_writer) {
+  const dds_duration_t max_blocking =
+      static_cast<dds_duration_t>(options.publish_timeout_ms * 1e6);
+  // ROS 2 (rmw_cyclonedds) speaks XCDR1; our @final types need nothing newer.
+  const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
+  dds_qset_data_representation(qos, 1, &xcdr1);
+  switch (kind) {
+    case TopicKind::kPoses: {
+      const auto& q = options.qos;
+      dds_qset_reliability(qos,
+                           q.reliability == Reliability::kReliable ? DDS_RELIABILITY_RELIABLE
+                                                                   : DDS_RELIABILITY_BEST_EFFORT,
+                           max_blocking);
+      dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, q.history_depth);
+      dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
+      dds_qset_deadline(qos, q.deadline_ms > 0 ? static_cast<dds_duration_t>(q.deadline_ms * 1e6)
+                                               : DDS_INFINITY);
+      dds_qset_liveliness(qos, DDS_LIVELINESS_AUTOMATIC,
+                          q.liveliness_ms > 0 ? static_cast<dds_duration_t>(q.liveliness_ms * 1e6)
+                                              : DDS_INFINITY);
+      break;
+    }
+    case TopicKind::kSkeleton:
+      dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, max_blocking);
+      dds_qset_durability(qos, DDS_DURABILITY_TRANSIENT_LOCAL);
+      dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 1);
+      break;
+    case TopicKind::kStatus:
+      dds_qset_reliability(qos, DDS_RELIABILITY_BEST_EFFORT, 0);
+      dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, for_writer ? 1 : 8);
+      break;
+  }
+}
+
+}  // namespace mvpd::transport::detail
