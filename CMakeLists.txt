@@ -60,6 +60,10 @@ foreach(module capture inference transport)
     add_subdirectory(${module})
   endif()
 endforeach()
+# Pose-accuracy metrics (LibTorch-free), beside inference.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/inference/evaluation/CMakeLists.txt)
+  add_subdirectory(inference/evaluation)
+endif()
 # Top layer.
 add_subdirectory(service)
 
