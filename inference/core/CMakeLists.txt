@@ -1,0 +1,30 @@
+# mvpd::inference_core — the MvP network, checkpoint reader and tensor-op preprocessing. Depends on
+# LibTorch and the header-only mvpd/base/result.hpp only, so it also builds stand-alone on a GPU
+# machine that has nothing but a (CUDA) LibTorch and a compiler:
+#   cmake -S inference/core -B build-core -DCMAKE_PREFIX_PATH=/path/to/libtorch && cmake --build build-core
+if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
+  cmake_minimum_required(VERSION 3.18)
+  project(mvpd_inference_core LANGUAGES CXX)
+  set(CMAKE_CXX_STANDARD 17)
+  set(CMAKE_CXX_STANDARD_REQUIRED ON)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  if(NOT CMAKE_BUILD_TYPE)
+    set(CMAKE_BUILD_TYPE Release)
+  endif()
+  find_package(Torch REQUIRED)
+  set(MVPD_CORE_STANDALONE ON)
+endif()
+
+add_library(mvpd_inference_core STATIC
+  src/model_config.cpp
+  src/view_geometry.cpp
+  src/checkpoint.cpp
+  src/network.cpp
+  src/preprocess.cpp)
+add_library(mvpd::inference_core ALIAS mvpd_inference_core)
+target_include_directories(mvpd_inference_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  # Only the header-only Result/Error of mvpd::base, so no spdlog/yaml dependency here.
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/../../config/base/include>)
+target_link_libraries(mvpd_inference_core PUBLIC ${TORCH_LIBRARIES})
+target_compile_options(mvpd_inference_core PRIVATE -Wall -Wextra -Wno-unused-parameter)

@@ -1,0 +1,436 @@
+// MvP forward pass in functional ATen. Each step names the official code it mirrors; the
+// operation order follows the authors' float32 code where rounding could differ.
+#include "mvpd/inference/network.hpp"
+
+#include <ATen/ATen.h>
+
+#include <cmath>
+
+namespace mvpd::inference {
+namespace {
+
+at::Tensor inverse_sigmoid(const at::Tensor& x, double eps = 1e-5) {
+  auto y = x.clamp(0, 1);
+  auto x1 = y.clamp_min(eps);
+  auto x2 = (1 - y).clamp_min(eps);
+  return at::log(x1 / x2);
+}
+
+struct ResNetSpec {
+  bool bottleneck;
+  std::array<int, 4> blocks;
+};
+
+ResNetSpec resnet_spec(int layers) {
+  switch (layers) {
+    case 18: return {false, {2, 2, 2, 2}};
+    case 34: return {false, {3, 4, 6, 3}};
+    case 50: return {true, {3, 4, 6, 3}};
+    case 101: return {true, {3, 4, 23, 3}};
+    default: return {true, {3, 8, 36, 3}};
+  }
+}
+
+}  // namespace
+
+Result<MvPNetwork> MvPNetwork::create(const ModelConfig& config, const TensorDict& weights,
+                                      const std::string& checkpoint_path, at::Device device,
+                                      bool backbone_half) {
+  MVPD_TRY(config.validate());
+  MVPD_TRY(validate_state_dict(weights, config, checkpoint_path));
+  if (backbone_half && !device.is_cuda())
+    return make_error(ErrorCode::kInvalidInput, "half precision is only supported on CUDA");
+  MvPNetwork net;
+  net.config_ = config;
+  net.device_ = device;
+  net.backbone_half_ = backbone_half;
+  for (const auto& spec : official_state_dict_layout(config)) {
+    if (!spec.used || spec.name.rfind("decoder.pose_embed.", 0) == 0) continue;
+    at::Tensor t = weights.find(spec.name)->to(device, at::kFloat).contiguous();
+    if (backbone_half && spec.name.rfind("backbone.", 0) == 0)
+      net.weights_half_[spec.name] = t.to(at::kHalf);
+    net.weights_[spec.name] = std::move(t);
+  }
+  return net;
+}
+
+const at::Tensor& MvPNetwork::w(const std::string& name) const {
+  auto it = weights_.find(name);
+  TORCH_CHECK(it != weights_.end(), "internal: weight ", name, " not loaded");
+  return it->second;
+}
+
+at::Tensor MvPNetwork::linear(const at::Tensor& x, const std::string& name) const {
+  return at::linear(x, w(name + ".weight"), w(name + ".bias"));
+}
+
+at::Tensor MvPNetwork::batch_norm(const at::Tensor& x, const std::string& name) const {
+  const auto& m = backbone_half_ ? weights_half_ : weights_;
+  return at::batch_norm(x, m.at(name + ".weight"), m.at(name + ".bias"),
+                        m.at(name + ".running_mean"), m.at(name + ".running_var"),
+                        /*training=*/false, 0.1, 1e-5, /*cudnn_enabled=*/true);
+}
+
+at::Tensor MvPNetwork::activation(const at::Tensor& x) const {
+  return config_.activation == "gelu" ? at::gelu(x) : at::relu(x);
+}
+
+at::Tensor MvPNetwork::mlp(const at::Tensor& x, const std::string& name) const {
+  at::Tensor y = x;
+  for (int i = 0; i < config_.pose_embed_layer; ++i) {
+    y = linear(y, name + ".layers." + std::to_string(i));
+    if (i < config_.pose_embed_layer - 1) y = at::relu(y);
+  }
+  return y;
+}
+
+// lib/models/pose_resnet.py PoseResNet.forward; the decoder consumes the raw ConvTranspose2d
+// outputs (before their BatchNorm + ReLU), reversed.
+std::vector<at::Tensor> MvPNetwork::backbone(const at::Tensor& images) const {
+  const auto& m = backbone_half_ ? weights_half_ : weights_;
+  auto conv = [&](const at::Tensor& x, const std::string& name, int64_t stride, int64_t pad) {
+    return at::conv2d(x, m.at(name), {}, stride, pad);
+  };
+  at::Tensor x = backbone_half_ ? images.to(at::kHalf) : images;
+  x = at::relu(batch_norm(conv(x, "backbone.conv1.weight", 2, 3), "backbone.bn1"));
+  x = at::max_pool2d(x, 3, 2, 1);
+  const auto spec = resnet_spec(config_.resnet_layers);
+  for (int stage = 0; stage < 4; ++stage) {
+    for (int b = 0; b < spec.blocks[stage]; ++b) {
+      const std::string p =
+          "backbone.layer" + std::to_string(stage + 1) + "." + std::to_string(b);
+      const int64_t stride = (stage > 0 && b == 0) ? 2 : 1;
+      at::Tensor out;
+      if (spec.bottleneck) {
+        out = at::relu(batch_norm(conv(x, p + ".conv1.weight", 1, 0), p + ".bn1"));
+        out = at::relu(batch_norm(conv(out, p + ".conv2.weight", stride, 1), p + ".bn2"));
+        out = batch_norm(conv(out, p + ".conv3.weight", 1, 0), p + ".bn3");
+      } else {
+        out = at::relu(batch_norm(conv(x, p + ".conv1.weight", stride, 1), p + ".bn1"));
+        out = batch_norm(conv(out, p + ".conv2.weight", 1, 1), p + ".bn2");
+      }
+      at::Tensor residual = x;
+      if (m.count(p + ".downsample.0.weight"))
+        residual = batch_norm(conv(x, p + ".downsample.0.weight", stride, 0), p + ".downsample.1");
+      x = at::relu(out + residual);
+    }
+  }
+  std::vector<at::Tensor> raw;
+  const int n = static_cast<int>(config_.deconv_kernels.size());
+  for (int i = 0; i < n; ++i) {
+    const int k = config_.deconv_kernels[i];
+    const int64_t padding = k == 2 ? 0 : 1;
+    const int64_t output_padding = k == 3 ? 1 : 0;
+    const std::string p = "backbone.deconv_layers." + std::to_string(3 * i);
+    at::Tensor bias;
+    if (config_.deconv_with_bias) bias = m.at(p + ".bias");
+    at::Tensor y = at::conv_transpose2d(x, m.at(p + ".weight"), bias, 2, padding, output_padding);
+    raw.push_back(y);
+    if (i + 1 < n)
+      x = at::relu(batch_norm(y, "backbone.deconv_layers." + std::to_string(3 * i + 1)));
+  }
+  std::vector<at::Tensor> levels;
+  for (int i = 0; i < n; ++i)
+    for (int l : config_.use_feat_level)
+      if (l == i) levels.push_back(raw[i].to(at::kFloat));
+  std::reverse(levels.begin(), levels.end());
+  return levels;
+}
+
+// position_encoding.py get_rays_new / get_2d_coords. Rays are computed exactly in float64
+// (normalize(R^T K_l^-1 [i, j, 1]), K_l = affine @ K with rows 0-1 scaled by W_l / IMAGE_W per
+// level); the official float32 formula differs only by its ~2e-4 cancellation noise.
+std::vector<at::Tensor> MvPNetwork::camera_embeddings(const std::vector<at::Tensor>& features,
+                                                      const std::vector<ViewInput>& views) const {
+  std::vector<at::Tensor> out;
+  const auto& mode = config_.projattn_posembed_mode;
+  if (mode == "ablation_not_use_rayconv") return out;
+  const int64_t V = static_cast<int64_t>(views.size());
+  for (const auto& f : features) {
+    const int64_t h = f.size(2), wd = f.size(3);
+    if (mode == "use_2d_coordconv") {
+      auto i = at::linspace(0, wd - 1, wd, at::kFloat) / static_cast<double>(wd);
+      auto j = at::linspace(0, h - 1, h, at::kFloat) / static_cast<double>(h);
+      auto grid = at::stack({i.unsqueeze(0).expand({h, wd}), j.unsqueeze(1).expand({h, wd})}, -1);
+      out.push_back(grid.unsqueeze(0).expand({V, h, wd, 2}).contiguous().to(device_));
+      continue;
+    }
+    const double ratio = static_cast<double>(wd) / config_.image_width;
+    auto rays = at::empty({V, h, wd, 3}, at::kDouble);
+    auto acc = rays.accessor<double, 4>();
+    for (int64_t v = 0; v < V; ++v) {
+      const auto& cam = views[v].camera;
+      const auto& A = views[v].affine;
+      // K_crop = [A; 0 0 1] @ K, K = [[fx, 0, cx], [0, fy, cy], [0, 0, 1]].
+      const double m00 = A[0] * cam.fx, m01 = A[1] * cam.fy, m02 = A[0] * cam.cx + A[1] * cam.cy + A[2];
+      const double m10 = A[3] * cam.fx, m11 = A[4] * cam.fy, m12 = A[3] * cam.cx + A[4] * cam.cy + A[5];
+      const double a = m00 * ratio, b = m01 * ratio, c = m02 * ratio;
+      const double d = m10 * ratio, e = m11 * ratio, g = m12 * ratio;
+      const double det = a * e - b * d;
+      for (int64_t y = 0; y < h; ++y)
+        for (int64_t x = 0; x < wd; ++x) {
+          const double u = x - c, q = y - g;
+          const double xc = (e * u - b * q) / det, yc = (a * q - d * u) / det;
+          double r[3];
+          for (int k = 0; k < 3; ++k) r[k] = cam.R[0][k] * xc + cam.R[1][k] * yc + cam.R[2][k];
+          const double n = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+          for (int k = 0; k < 3; ++k) acc[v][y][x][k] = r[k] / n;
+        }
+    }
+    out.push_back(rays.to(at::kFloat).to(device_));
+  }
+  return out;
+}
+
+at::Tensor MvPNetwork::to_mm(const at::Tensor& normalized) const {
+  auto opts = normalized.options();
+  auto size = at::tensor(std::vector<float>(config_.space_size.begin(), config_.space_size.end()), opts);
+  auto center = at::tensor(std::vector<float>(config_.space_center.begin(), config_.space_center.end()), opts);
+  return normalized * size + center - size / 2.0;
+}
+
+// ms_deform_attn-style core of ProjAttn (lib/models/ops/modules/projattn.py). The official CUDA
+// kernel equals bilinear grid_sample (zeros, align_corners=False) at 2 * loc - 1.
+at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
+                                            const at::Tensor& reference,
+                                            const std::vector<at::Tensor>& features,
+                                            const std::vector<at::Tensor>& rays) const {
+  const std::string p = "decoder.layers." + std::to_string(layer) + ".proj_attn";
+  const int64_t V = query.size(0), Lq = query.size(1), C = query.size(2);
+  const int64_t H = config_.nhead, P = config_.dec_n_points, D = C / H;
+  const int64_t F = static_cast<int64_t>(features.size());
+
+  auto sample_grid = at::clamp(reference * 2.0 - 1.0, -1.1, 1.1);
+  std::vector<at::Tensor> ref_feats, flat_feats, flat_rays;
+  for (int64_t l = 0; l < F; ++l) {
+    auto g = sample_grid.slice(2, l, l + 1);  // [V, Lq, 1, 2]
+    ref_feats.push_back(at::grid_sampler(features[l], g, 0, 0, false).squeeze(-1).permute({0, 2, 1}));
+    flat_feats.push_back(features[l].flatten(2));
+    if (!rays.empty()) flat_rays.push_back(rays[l].flatten(1, 2));
+  }
+  at::Tensor input_flatten = at::cat(flat_feats, -1).permute({0, 2, 1});
+  if (!rays.empty()) input_flatten = at::cat({input_flatten, at::cat(flat_rays, 1)}, -1);
+  const int64_t len_in = input_flatten.size(1);
+  at::Tensor value = linear(input_flatten, p + ".rayconv").view({V, len_in, H, D});
+
+  auto x = at::stack(ref_feats, 2) + query.unsqueeze(2);  // [V, Lq, F, C]
+  // The official views reinterpret the [.., F, H*1*P*2] linear output as (H, F, P, 2): the level
+  // and head axes of the flat memory are scrambled because num_feature_levels is 1 in the config.
+  auto offsets = linear(x, p + ".sampling_offsets").view({V, Lq, H, F, P, 2});
+  auto weights = linear(x, p + ".attention_weights").view({V, Lq, H, F * P});
+  weights = at::softmax(weights, -1).view({V, Lq, H, F, P});
+
+  std::vector<int64_t> starts;
+  std::vector<at::Tensor> normalizers;
+  int64_t start = 0;
+  std::vector<at::Tensor> sampled;
+  auto locations_base = reference.unsqueeze(2).unsqueeze(4);  // [V, Lq, 1, F, 1, 2]
+  std::vector<float> norm;
+  for (const auto& f : features) {
+    norm.push_back(static_cast<float>(f.size(3)));
+    norm.push_back(static_cast<float>(f.size(2)));
+  }
+  auto normalizer = at::tensor(norm, query.options()).view({1, 1, 1, F, 1, 2});
+  auto locations = locations_base + offsets / normalizer;  // [V, Lq, H, F, P, 2]
+  auto grids = 2 * locations - 1;
+  for (int64_t l = 0; l < F; ++l) {
+    const int64_t h = features[l].size(2), wd = features[l].size(3);
+    auto value_l = value.slice(1, start, start + h * wd)
+                       .flatten(2)
+                       .transpose(1, 2)
+                       .reshape({V * H, D, h, wd});
+    auto grid_l = grids.select(3, l).transpose(1, 2).flatten(0, 1);  // [V*H, Lq, P, 2]
+    sampled.push_back(at::grid_sampler(value_l, grid_l, 0, 0, false));  // [V*H, D, Lq, P]
+    start += h * wd;
+  }
+  auto attn = weights.transpose(1, 2).reshape({V * H, 1, Lq, F * P});
+  auto output = (at::stack(sampled, -2).flatten(-2) * attn).sum(-1).view({V, H * D, Lq});
+  output = output.transpose(1, 2).contiguous();
+  return linear(output, p + ".output_proj");
+}
+
+// lib/models/mvp_decoder.py MvPDecoderLayer.forward (batch 1, post-norm, dropout inactive).
+at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
+                                     const at::Tensor& query_pos, const at::Tensor& reference,
+                                     const std::vector<at::Tensor>& features,
+                                     const std::vector<at::Tensor>& rays,
+                                     const std::vector<ViewInput>& views,
+                                     LayerTrace* trace) const {
+  const std::string p = "decoder.layers." + std::to_string(layer);
+  const int64_t Q = tgt_in.size(1), C = tgt_in.size(2), H = config_.nhead, hd = C / H;
+  const int64_t V = static_cast<int64_t>(views.size());
+  const auto fopts = tgt_in.options();
+
+  // Self-attention (nn.MultiheadAttention, q = k = tgt + pos, v = tgt; torch 1.13 math path).
+  at::Tensor tgt = tgt_in;
+  {
+    const auto& in_w = w(p + ".self_attn.in_proj_weight");
+    const auto& in_b = w(p + ".self_attn.in_proj_bias");
+    auto qk = tgt + query_pos;
+    auto q = at::linear(qk, in_w.slice(0, 0, C), in_b.slice(0, 0, C)).view({Q, H, hd}).transpose(0, 1);
+    auto k = at::linear(qk, in_w.slice(0, C, 2 * C), in_b.slice(0, C, 2 * C)).view({Q, H, hd}).transpose(0, 1);
+    auto v = at::linear(tgt, in_w.slice(0, 2 * C), in_b.slice(0, 2 * C)).view({Q, H, hd}).transpose(0, 1);
+    q = q / std::sqrt(static_cast<double>(hd));
+    auto attn = at::softmax(at::bmm(q, k.transpose(-2, -1)), -1);
+    auto out = at::bmm(attn, v).transpose(0, 1).contiguous().view({1, Q, C});
+    out = linear(out, p + ".self_attn.out_proj");
+    tgt = at::layer_norm(tgt + out, {C}, w(p + ".norm2.weight"), w(p + ".norm2.bias"), 1e-5);
+  }
+
+  // Project the current 3-D estimates into every view (lib/utils/cameras.py, float32).
+  std::vector<float> Rv, Tv, fv, cv, kv, pv, Av;
+  float max_wh = 0;
+  std::vector<float> whv;
+  for (const auto& view : views) {
+    const auto& cam = view.camera;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) Rv.push_back(static_cast<float>(cam.R[r][c]));
+    for (double t : cam.T) Tv.push_back(static_cast<float>(t));
+    fv.insert(fv.end(), {static_cast<float>(cam.fx), static_cast<float>(cam.fy)});
+    cv.insert(cv.end(), {static_cast<float>(cam.cx), static_cast<float>(cam.cy)});
+    for (double k : cam.k) kv.push_back(static_cast<float>(k));
+    for (double q : cam.p) pv.push_back(static_cast<float>(q));
+    for (double a : view.affine) Av.push_back(static_cast<float>(a));
+    whv.insert(whv.end(), {static_cast<float>(cam.width), static_cast<float>(cam.height)});
+    max_wh = std::max({max_wh, static_cast<float>(cam.width), static_cast<float>(cam.height)});
+  }
+  auto R = at::tensor(Rv, fopts).view({1, V, 3, 3});
+  auto T = at::tensor(Tv, fopts).view({1, V, 3, 1});
+  auto f = at::tensor(fv, fopts).view({1, V, 2, 1});
+  auto c = at::tensor(cv, fopts).view({1, V, 2, 1});
+  auto kk = at::tensor(kv, fopts).view({1, V, 3, 1});
+  auto pp = at::tensor(pv, fopts).view({1, V, 2, 1});
+  auto trans = at::tensor(Av, fopts).view({1, V, 2, 3});
+  auto wh = at::tensor(whv, fopts).view({1, V, 1, 2});
+
+  auto ref_abs = to_mm(reference).unsqueeze(1).expand({1, V, Q, 3});  // [1, V, Q, 3]
+  auto xcam = at::matmul(R, ref_abs.transpose(2, 3) - T);               // [1, V, 3, Q]
+  auto y = xcam.slice(2, 0, 2) / (xcam.slice(2, 2, 3) + 1e-5);          // [1, V, 2, Q]
+  auto r2 = (y * y).sum(2, true);                                       // [1, V, 1, Q]
+  auto r2exp = at::cat({r2, r2 * r2, r2 * r2 * r2}, 2);                 // [1, V, 3, Q]
+  auto radial = 1 + (kk * r2exp).sum(2);                                // [1, V, Q]
+  auto tan = pp.select(2, 0) * y.select(2, 1) + pp.select(2, 1) * y.select(2, 0);
+  auto corr = (radial + 2 * tan).unsqueeze(2);
+  auto ptan = at::stack({pp.select(2, 1), pp.select(2, 0)}, 2);         // [1, V, 2, 1]
+  y = y * corr + at::matmul(ptan, r2);
+  auto px = (f * y + c).transpose(2, 3);                                // [1, V, Q, 2]
+
+  auto bounding = (px.select(3, 0) >= 0) & (px.select(3, 1) >= 0) &
+                  (px.select(3, 0) < wh.select(3, 0)) & (px.select(3, 1) < wh.select(3, 1));
+  auto clamped = at::clamp(px, -1.0, static_cast<double>(max_wh));
+  auto homo = at::cat({clamped, at::ones({1, V, Q, 1}, fopts)}, -1);
+  auto net_px = at::matmul(homo, trans.transpose(2, 3));
+  auto img_size = at::tensor(std::vector<float>{static_cast<float>(config_.image_width),
+                                                static_cast<float>(config_.image_height)}, fopts);
+  auto ref2d = (net_px / img_size).flatten(0, 1).unsqueeze(2);          // [V, Q, 1, 2]
+  const int64_t F = static_cast<int64_t>(features.size());
+  std::vector<float> shape_wh, shape_wh1;
+  for (const auto& feat : features) {
+    shape_wh.insert(shape_wh.end(), {static_cast<float>(feat.size(3)), static_cast<float>(feat.size(2))});
+    shape_wh1.insert(shape_wh1.end(), {static_cast<float>(feat.size(3) - 1), static_cast<float>(feat.size(2) - 1)});
+  }
+  auto ref_levels = ref2d.expand({V, Q, F, 2}) * at::tensor(shape_wh, fopts).view({F, 2}) /
+                    at::tensor(shape_wh1, fopts).view({F, 2});
+
+  auto query = (tgt + query_pos).expand({V, Q, C});
+  auto attn_out = projective_attention(layer, query, ref_levels, features, rays);  // [V, Q, C]
+  if (trace) {
+    trace->ref_points_2d_px = px;
+    trace->bounding = bounding;
+    trace->projattn_reference_points = ref_levels;
+    trace->projattn_output = attn_out;
+  }
+  auto tgt2 = bounding.unsqueeze(-1) * attn_out.view({1, V, Q, C});   // [1, V, Q, C]
+
+  const auto& fuse = config_.fuse_view_feats;
+  if (fuse == "mean") {
+    tgt2 = tgt2.mean(1);
+  } else if (fuse == "cat_proj") {
+    tgt2 = linear(tgt2.permute({0, 2, 1, 3}).contiguous().view({1, Q, V * C}), p + ".fuse_view_projction");
+  } else if (fuse == "sum_proj") {
+    tgt2 = linear(tgt2.sum(1), p + ".fuse_view_projction");
+  } else if (fuse == "attn_fuse_dot_prod" || fuse == "attn_fuse_dot_prod_proj") {
+    auto weight = at::matmul(tgt2.permute({0, 2, 1, 3}), tgt.unsqueeze(-1)).softmax(-2);
+    tgt2 = (tgt2.transpose(1, 2) * weight).sum(-2);
+    if (fuse == "attn_fuse_dot_prod_proj") tgt2 = linear(tgt2, p + ".fuse_view_projction");
+  } else {  // attn_fuse_subtract(_proj)
+    auto weight = linear(at::relu(tgt2 - tgt.unsqueeze(1)), p + ".attn_proj.1");
+    tgt2 = (weight * tgt2).sum(1);
+    if (fuse == "attn_fuse_subtract_proj") tgt2 = linear(tgt2, p + ".fuse_view_projction");
+  }
+  tgt = at::layer_norm(tgt + tgt2, {C}, w(p + ".norm1.weight"), w(p + ".norm1.bias"), 1e-5);
+  auto ffn = linear(activation(linear(tgt, p + ".linear1")), p + ".linear2");
+  return at::layer_norm(tgt + ffn, {C}, w(p + ".norm3.weight"), w(p + ".norm3.bias"), 1e-5);
+}
+
+// multi_view_pose_transformer.py MultiviewPosetransformer.forward after the backbone, with
+// MvPDecoder's refinement loop and the per-layer heads.
+NetworkOutput MvPNetwork::decode(std::vector<at::Tensor> features,
+                                 const std::vector<ViewInput>& views, std::vector<at::Tensor> rays,
+                                 bool trace) const {
+  TORCH_CHECK(static_cast<int>(views.size()) == config_.num_views, "expected ",
+              config_.num_views, " views, got ", views.size());
+  NetworkOutput out;
+  const int64_t C = config_.d_model, N = config_.num_instance, J = config_.num_keypoints;
+  if (rays.empty()) rays = camera_embeddings(features, views);
+
+  at::Tensor embeds;
+  if (config_.query_embed_type == "per_joint") {
+    embeds = w("query_embed.weight");
+  } else {
+    embeds = (w("joint_embedding.weight").unsqueeze(0) + w("instance_embedding.weight").unsqueeze(1))
+                 .flatten(0, 1);
+    if (config_.query_embed_type == "image_person_joint") embeds = embeds + w("image_embedding.weight");
+  }
+  auto query_pos = embeds.slice(1, 0, C).unsqueeze(0);
+  auto tgt = embeds.slice(1, C).unsqueeze(0);
+
+  at::Tensor reference;
+  if (config_.query_adaptation) {
+    std::vector<at::Tensor> pooled;
+    for (int l = 0; l < 3; ++l) pooled.push_back(at::adaptive_avg_pool2d(features[l], {1, 1}));
+    auto feats = at::cat(pooled, 1).squeeze().view({1, -1});
+    auto ref_feats = linear(feats, "reference_feats").unsqueeze(0);
+    reference = at::sigmoid(linear(query_pos + ref_feats, "reference_points"));
+  } else {
+    reference = at::sigmoid(linear(query_pos, "reference_points"));
+  }
+  out.reference_points_init = reference;
+
+  at::Tensor output = tgt;
+  for (int l = 0; l < config_.num_decoder_layers; ++l) {
+    LayerTrace lt;
+    output = decoder_layer(l, output, query_pos, reference, features, rays, views,
+                           trace ? &lt : nullptr);
+    const std::string ls = std::to_string(l);
+    auto coord = at::sigmoid(mlp(output, "pose_embed." + ls) + inverse_sigmoid(reference));
+    if (config_.with_pose_refine) reference = coord;
+    out.hs.push_back(output);
+    out.references.push_back(reference);
+
+    auto joint_logits = linear(output, "class_embed." + ls).view({1, N, J, 2});
+    at::Tensor logits;
+    if (config_.pred_class_fuse == "mean") {
+      logits = inverse_sigmoid(joint_logits.sigmoid().mean(2));
+    } else if (config_.pred_class_fuse == "feat_mean_pool") {
+      logits = joint_logits.mean(2);
+    } else {
+      logits = linear(std::get<0>(output.view({1, N, J, C}).max(2)), "class_embed." + ls);
+    }
+    if (config_.convert_joint_format_indices) {
+      const auto& idx = *config_.convert_joint_format_indices;
+      auto index = at::tensor(std::vector<int64_t>(idx.begin(), idx.end()), at::kLong).to(device_);
+      coord = coord.view({1, N, J, 3}).index_select(2, index).flatten(1, 2);
+      joint_logits = joint_logits.index_select(2, index);
+    }
+    out.logits.push_back(logits);
+    out.poses.push_back(coord);
+    out.joint_logits.push_back(joint_logits);
+    if (trace) out.trace.push_back(std::move(lt));
+  }
+  out.features = std::move(features);
+  out.rays = std::move(rays);
+  return out;
+}
+
+}  // namespace mvpd::inference

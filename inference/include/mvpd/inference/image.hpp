@@ -1,0 +1,24 @@
+// Image input for the official preprocessing: reading frames as the authors' dataset does
+// (cv::imread IMREAD_COLOR | IMREAD_IGNORE_ORIENTATION, BGR) and the exact affine crop
+// (cv::cvtColor BGR->RGB when COLOR_RGB, cv::warpAffine INTER_LINEAR, constant 0 border).
+//
+// LibTorch-free. Thread-safe; load_image blocks on file I/O.
+#pragma once
+
+#include <opencv2/core/mat.hpp>
+
+#include <string>
+
+#include "mvpd/base/result.hpp"
+#include "mvpd/inference/view_geometry.hpp"
+
+namespace mvpd::inference {
+
+// 8-bit 3-channel BGR image; kNotFound / kInvalidInput naming the file when unreadable.
+Result<cv::Mat> load_image(const std::string& path);
+
+// The network-size uint8 crop, channels RGB when `to_rgb` (else BGR as given).
+cv::Mat crop_exact(const cv::Mat& bgr, const Affine2x3& affine, int net_width, int net_height,
+                   bool to_rgb);
+
+}  // namespace mvpd::inference

@@ -1,0 +1,80 @@
+// The inference entry point for the rest of mvpd (mvpctl infer/bench, the daemon's worker):
+// raw frames of one synchronized frame set in, 3-D poses out. LibTorch stays behind this
+// header (pimpl), so including it costs no torch compile time.
+//
+// Threading: a Pipeline may be created on any thread; run() must not be called concurrently on
+// the same Pipeline (it reuses cached per-rig tensors); separate Pipelines are independent.
+// run() blocks for the whole forward pass. Errors are returned, never thrown: kInvalidInput for
+// bad frames (count, size, type) and kInternal for LibTorch failures.
+#pragma once
+
+#include <opencv2/core/mat.hpp>
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mvpd/base/result.hpp"
+#include "mvpd/inference/model_config.hpp"
+#include "mvpd/inference/view_geometry.hpp"
+
+namespace mvpd::inference {
+
+struct PipelineOptions {
+  std::string device = "cpu";  // "cpu", "cuda", "cuda:N"
+  int threads = 0;             // CPU intra-op threads; 0 leaves LibTorch's setting
+  bool half = false;           // CUDA only: run the backbone in float16
+  // false: the official path (cv::warpAffine on the host, then upload). true: upload the raw
+  // uint8 frame once and crop with tensor ops on the device (bit-identical, see preprocess.hpp).
+  bool device_preprocess = false;
+};
+
+struct PersonPose {
+  int query = 0;                                // instance index among the N queries
+  float score = 0;                              // sigmoid of the grouped class logit
+  std::vector<std::array<float, 3>> joints_mm;  // J joints, world millimetres
+  std::vector<float> joint_scores;              // per-joint sigmoid of the class logit
+};
+
+struct LayerCandidates {
+  std::vector<float> logits;                                 // N values, before sigmoid
+  std::vector<std::vector<std::array<float, 3>>> poses_mm;  // N x J x 3
+};
+
+struct StageTimes {
+  double preprocess_ms = 0, backbone_ms = 0, decoder_ms = 0, postprocess_ms = 0, total_ms = 0;
+};
+
+struct FrameResult {
+  std::vector<PersonPose> persons;      // score > threshold, query order
+  std::vector<LayerCandidates> layers;  // every decoder layer, when requested
+  StageTimes timing;
+};
+
+class Pipeline {
+ public:
+  // Loads and validates the checkpoint against `config`, moves it to the device. `cameras` are
+  // the views in model order (their count must equal DATASET.CAMERA_NUM).
+  static Result<std::unique_ptr<Pipeline>> create(const ModelConfig& config,
+                                                  const std::string& checkpoint_path,
+                                                  std::vector<ViewCamera> cameras,
+                                                  const PipelineOptions& options);
+  ~Pipeline();
+  Pipeline(const Pipeline&) = delete;
+  Pipeline& operator=(const Pipeline&) = delete;
+
+  // frames: 8-bit BGR images as cv::imread returns them, in view order, each of its camera's
+  // raw size. threshold: keep persons with score > threshold.
+  Result<FrameResult> run(const std::vector<cv::Mat>& frames, double threshold,
+                          bool with_layers = false);
+
+  const ModelConfig& config() const;
+
+ private:
+  struct Impl;
+  explicit Pipeline(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace mvpd::inference

@@ -1,0 +1,41 @@
+#include "mvpd/inference/image.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <filesystem>
+
+namespace mvpd::inference {
+
+Result<cv::Mat> load_image(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    return make_error(ErrorCode::kNotFound, "image " + path + ": no such file");
+  cv::Mat img;
+  try {
+    img = cv::imread(path, cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
+  } catch (const cv::Exception& e) {
+    return make_error(ErrorCode::kInvalidInput, "image " + path + ": cannot decode (" + e.msg + ")");
+  }
+  if (img.empty())
+    return make_error(ErrorCode::kInvalidInput,
+                      "image " + path + ": not a readable image (unknown format or corrupt data)");
+  return img;
+}
+
+cv::Mat crop_exact(const cv::Mat& bgr, const Affine2x3& affine, int net_width, int net_height,
+                   bool to_rgb) {
+  cv::Mat src;  // never convert in place: `bgr` belongs to the caller
+  if (to_rgb)
+    cv::cvtColor(bgr, src, cv::COLOR_BGR2RGB);
+  else
+    src = bgr;
+  cv::Mat m(2, 3, CV_64F);
+  for (int i = 0; i < 6; ++i) m.at<double>(i / 3, i % 3) = affine[i];
+  cv::Mat out;
+  cv::warpAffine(src, out, m, cv::Size(net_width, net_height), cv::INTER_LINEAR,
+                 cv::BORDER_CONSTANT, cv::Scalar());
+  return out;
+}
+
+}  // namespace mvpd::inference

@@ -1,0 +1,188 @@
+// Pipeline: the one choke point where LibTorch exceptions become mvpd::Error.
+#include "mvpd/inference/pipeline.hpp"
+
+#include <ATen/ATen.h>
+#include <ATen/Parallel.h>
+
+#include <chrono>
+
+#include "mvpd/inference/checkpoint.hpp"
+#include "mvpd/inference/image.hpp"
+#include "mvpd/inference/network.hpp"
+#include "mvpd/inference/preprocess.hpp"
+
+namespace mvpd::inference {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// Waits for queued device work (CUDA is asynchronous) so stage times are real.
+void sync(const at::Tensor& t) {
+  if (t.defined() && t.is_cuda()) (void)t.flatten()[0].item<float>();
+}
+
+Error internal(const std::string& what, const std::exception& e) {
+  std::string msg = e.what();
+  if (auto* c10e = dynamic_cast<const c10::Error*>(&e)) msg = c10e->what_without_backtrace();
+  return make_error(ErrorCode::kInternal, what + ": " + msg);
+}
+
+}  // namespace
+
+struct Pipeline::Impl {
+  ModelConfig config;
+  PipelineOptions options;
+  std::vector<ViewInput> views;
+  std::unique_ptr<MvPNetwork> net;
+  std::vector<at::Tensor> rays;  // per-rig cache, computed on the first run
+};
+
+Pipeline::Pipeline(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Pipeline::~Pipeline() = default;
+const ModelConfig& Pipeline::config() const { return impl_->config; }
+
+Result<std::unique_ptr<Pipeline>> Pipeline::create(const ModelConfig& config,
+                                                   const std::string& checkpoint_path,
+                                                   std::vector<ViewCamera> cameras,
+                                                   const PipelineOptions& options) {
+  MVPD_TRY(config.validate());
+  if (static_cast<int>(cameras.size()) != config.num_views)
+    return make_error(ErrorCode::kInvalidInput,
+                      "the model takes " + std::to_string(config.num_views) +
+                          " views (DATASET.CAMERA_NUM) but " + std::to_string(cameras.size()) +
+                          " cameras were given");
+  auto impl = std::make_unique<Impl>();
+  impl->config = config;
+  impl->options = options;
+  for (auto& cam : cameras) {
+    if (cam.width <= 0 || cam.height <= 0)
+      return make_error(ErrorCode::kInvalidInput, "a camera has no image size");
+    ViewInput v;
+    v.camera = cam;
+    v.affine = official_affine(cam.width, cam.height, config.image_width, config.image_height);
+    impl->views.push_back(v);
+  }
+  try {
+    if (options.threads > 0) at::set_num_threads(options.threads);
+    at::Device device(options.device);
+    if (device.is_cuda() && !at::hasCUDA())
+      return make_error(ErrorCode::kInvalidInput,
+                        "device " + options.device + ": this LibTorch build has no CUDA support");
+    if (!device.is_cpu() && !device.is_cuda())
+      return make_error(ErrorCode::kInvalidInput, "device " + options.device + " is not cpu or cuda");
+    MVPD_ASSIGN_OR_RETURN(TensorDict weights, read_tensor_file(checkpoint_path));
+    MVPD_ASSIGN_OR_RETURN(MvPNetwork net,
+                          MvPNetwork::create(config, weights, checkpoint_path, device, options.half));
+    impl->net = std::make_unique<MvPNetwork>(std::move(net));
+  } catch (const c10::Error& e) {
+    // at::Device throws for malformed device strings.
+    return make_error(ErrorCode::kInvalidInput,
+                      "device '" + options.device + "': " + e.what_without_backtrace());
+  } catch (const std::exception& e) {
+    return internal("loading the model", e);
+  }
+  return std::unique_ptr<Pipeline>(new Pipeline(std::move(impl)));
+}
+
+Result<FrameResult> Pipeline::run(const std::vector<cv::Mat>& frames, double threshold,
+                                  bool with_layers) {
+  Impl& s = *impl_;
+  const ModelConfig& c = s.config;
+  if (static_cast<int>(frames.size()) != c.num_views)
+    return make_error(ErrorCode::kInvalidInput,
+                      "the model takes " + std::to_string(c.num_views) + " images, got " +
+                          std::to_string(frames.size()));
+  for (std::size_t v = 0; v < frames.size(); ++v) {
+    const auto& f = frames[v];
+    const auto& cam = s.views[v].camera;
+    if (f.empty() || f.type() != CV_8UC3)
+      return make_error(ErrorCode::kInvalidInput,
+                        "image " + std::to_string(v) + " is not an 8-bit 3-channel image");
+    if (f.cols != cam.width || f.rows != cam.height)
+      return make_error(ErrorCode::kInvalidInput,
+                        "image " + std::to_string(v) + " is " + std::to_string(f.cols) + "x" +
+                            std::to_string(f.rows) + " but its camera is calibrated for " +
+                            std::to_string(cam.width) + "x" + std::to_string(cam.height));
+  }
+  FrameResult result;
+  try {
+    at::NoGradGuard no_grad;
+    const auto device = s.net->device();
+    const auto t0 = Clock::now();
+    std::vector<at::Tensor> inputs;
+    for (std::size_t v = 0; v < frames.size(); ++v) {
+      const auto& view = s.views[v];
+      if (s.options.device_preprocess) {
+        cv::Mat f = frames[v].isContinuous() ? frames[v] : frames[v].clone();
+        auto raw = at::from_blob(f.data, {f.rows, f.cols, 3}, at::kByte).to(device);
+        auto crop = warp_affine_linear_u8(raw, view.affine, c.image_width, c.image_height);
+        inputs.push_back(normalize_image(crop, c.color_rgb));
+      } else {
+        cv::Mat crop = crop_exact(frames[v], view.affine, c.image_width, c.image_height, c.color_rgb);
+        auto t = at::from_blob(crop.data, {crop.rows, crop.cols, 3}, at::kByte).to(device);
+        inputs.push_back(normalize_image(t, false));
+      }
+    }
+    auto batch = at::stack(inputs);
+    sync(batch);
+    const auto t1 = Clock::now();
+    auto features = s.net->backbone(batch);
+    sync(features.back());
+    const auto t2 = Clock::now();
+    if (s.rays.empty()) s.rays = s.net->camera_embeddings(features, s.views);
+    auto out = s.net->decode(features, s.views, s.rays, false);
+    sync(out.poses.back());
+    const auto t3 = Clock::now();
+
+    const int N = c.num_instance, J = c.output_joints();
+    auto to_host = [](const at::Tensor& t) { return t.detach().to(at::kCPU, at::kFloat).contiguous(); };
+    auto scores = to_host(out.logits.back().select(2, 1).sigmoid().view({N}));
+    auto poses = to_host(s.net->to_mm(out.poses.back()).view({N, J, 3}));
+    auto joint_scores = to_host(out.joint_logits.back().select(3, 1).sigmoid().view({N, J}));
+    auto sa = scores.accessor<float, 1>();
+    auto pa = poses.accessor<float, 3>();
+    auto ja = joint_scores.accessor<float, 2>();
+    for (int n = 0; n < N; ++n) {
+      if (!(sa[n] > threshold)) continue;
+      PersonPose p;
+      p.query = n;
+      p.score = sa[n];
+      for (int j = 0; j < J; ++j) {
+        p.joints_mm.push_back({pa[n][j][0], pa[n][j][1], pa[n][j][2]});
+        p.joint_scores.push_back(ja[n][j]);
+      }
+      result.persons.push_back(std::move(p));
+    }
+    if (with_layers) {
+      for (std::size_t l = 0; l < out.logits.size(); ++l) {
+        auto logits = to_host(out.logits[l].select(2, 1).view({N}));
+        auto lp = to_host(s.net->to_mm(out.poses[l]).view({N, J, 3}));
+        auto la = logits.accessor<float, 1>();
+        auto lpa = lp.accessor<float, 3>();
+        LayerCandidates layer;
+        for (int n = 0; n < N; ++n) {
+          layer.logits.push_back(la[n]);
+          std::vector<std::array<float, 3>> pose;
+          for (int j = 0; j < J; ++j) pose.push_back({lpa[n][j][0], lpa[n][j][1], lpa[n][j][2]});
+          layer.poses_mm.push_back(std::move(pose));
+        }
+        result.layers.push_back(std::move(layer));
+      }
+    }
+    const auto t4 = Clock::now();
+    result.timing.preprocess_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+    result.timing.backbone_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
+    result.timing.decoder_ms = std::chrono::duration<double, std::milli>(t3 - t2).count();
+    result.timing.postprocess_ms = std::chrono::duration<double, std::milli>(t4 - t3).count();
+    result.timing.total_ms = ms_since(t0);
+  } catch (const std::exception& e) {
+    return internal("inference failed", e);
+  }
+  return result;
+}
+
+}  // namespace mvpd::inference

@@ -1,0 +1,171 @@
+// Stage-by-stage parity of the C++ MvP network with the authors' PyTorch code on the r18-3view
+// reference fixture (official checkpoint format, official config YAML, official preprocessed
+// inputs), at the tolerances the fixture README derives from a float64 re-run.
+#include <ATen/ATen.h>
+#include <ATen/Parallel.h>
+#include <gtest/gtest.h>
+
+#include <memory>
+
+#include "fixture.hpp"
+#include "mvpd/inference/network.hpp"
+#include "mvpd/inference/official_config.hpp"
+
+namespace mvpd::inference {
+namespace {
+
+using test::get;
+using test::max_abs_diff;
+
+// Prints a measured gap so the test log documents how close the port is.
+double measured(const std::string& what, double value) {
+  std::cout << "[ measured ] " << what << " = " << value << "\n";
+  return value;
+}
+
+// max |a - b| / (1 + |b|): for projected pixels, which reach 1e12 for points near a camera plane.
+#define MEASURED(expr) measured(#expr, (expr))
+
+double max_rel_diff(const at::Tensor& a, const at::Tensor& b) {
+  auto bd = b.to(at::kDouble);
+  return ((a.to(at::kDouble) - bd).abs() / (1 + bd.abs())).max().item<double>();
+}
+
+struct Run {
+  ModelConfig config;
+  std::unique_ptr<MvPNetwork> net;
+  TensorDict inputs, expected;
+  NetworkOutput out;
+};
+
+// One forward pass shared by the tests of this file (the suite must stay fast on 2 cores).
+const Run& run() {
+  static std::unique_ptr<Run> r = [] {
+    at::set_num_threads(2);
+    auto run = std::make_unique<Run>();
+    auto cfg = load_official_config(test::fixture("model_config.yaml"));
+    EXPECT_TRUE(cfg.ok()) << (cfg.ok() ? "" : cfg.error().message);
+    if (!cfg.ok()) return run;
+    run->config = cfg.value();
+    const std::string ckpt = test::fixture("model.pth.tar");
+    auto weights = read_tensor_file(ckpt);
+    EXPECT_TRUE(weights.ok()) << (weights.ok() ? "" : weights.error().message);
+    if (!weights.ok()) return run;
+    auto net = MvPNetwork::create(run->config, weights.value(), ckpt, at::kCPU);
+    EXPECT_TRUE(net.ok()) << (net.ok() ? "" : net.error().message);
+    if (!net.ok()) return run;
+    run->net = std::make_unique<MvPNetwork>(std::move(net).value());
+    run->inputs = test::read_fixture("inputs.pt");
+    run->expected = test::read_fixture("expected.pt");
+    at::NoGradGuard no_grad;
+    auto features = run->net->backbone(get(run->inputs, "views"));
+    run->out = run->net->decode(features, test::views_from_inputs(run->inputs), {}, true);
+    return run;
+  }();
+  return *r;
+}
+
+class Parity : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    MVPD_REQUIRE_FIXTURE();
+    ASSERT_TRUE(run().net) << "network could not be built from the fixture";
+  }
+  const NetworkOutput& out() const { return run().out; }
+  at::Tensor expected(const std::string& key) const { return get(run().expected, key); }
+};
+
+// Catches a wrong PoseResNet (block layout, deconv padding, BN in eval mode, level order, taking
+// features after instead of before the deconv BatchNorm).
+TEST_F(Parity, BackboneLevelsWithinRelative1e4) {
+  ASSERT_EQ(out().features.size(), 3u);
+  for (int l = 0; l < 3; ++l) {
+    auto want = expected("backbone_level_" + std::to_string(l));
+    const double scale = want.abs().max().item<double>();
+    EXPECT_LE(MEASURED(max_abs_diff(out().features[l], want) / scale), 1e-4) << "level " << l;
+  }
+}
+
+// Catches ray errors: K scaling per level (non-accumulating), transpose of R, pixel grid offset.
+TEST_F(Parity, CameraRaysMatchWithinFloat32Noise) {
+  for (int l = 0; l < 3; ++l)
+    EXPECT_LE(MEASURED(max_abs_diff(out().rays[l], expected("camera_rays_level_" + std::to_string(l)))),
+              1e-3)
+        << "level " << l;
+}
+
+// Catches query embedding order (instance-major) and the query-adaptation pooling layout.
+TEST_F(Parity, InitialReferencePoints) {
+  EXPECT_LE(MEASURED(max_abs_diff(out().reference_points_init, expected("reference_points_init"))), 1e-5);
+}
+
+// Catches projection (distortion model, R (X - T)), clamping, the affine crop and per-level
+// normalisation: the projected pixels and projective-attention reference points of each layer.
+// Tolerances: float32 rounding of the refined 3-D points, amplified by the projection of a few
+// ill-conditioned queries (README: "query 59"); 1e-4 of the image is 0.03 network pixels.
+TEST_F(Parity, ProjectionAndReferencePointsPerLayer) {
+  ASSERT_EQ(out().trace.size(), 3u);
+  for (int l = 0; l < 3; ++l) {
+    const std::string p = "layer_" + std::to_string(l) + "_";
+    EXPECT_LE(MEASURED(max_rel_diff(out().trace[l].ref_points_2d_px, expected(p + "ref_points_2d_projected_px"))),
+              5e-3)
+        << "layer " << l;
+    EXPECT_LE(MEASURED(max_abs_diff(out().trace[l].projattn_reference_points,
+                           expected(p + "projattn_reference_points"))),
+              1e-4)
+        << "layer " << l;
+  }
+}
+
+// Catches any flip of the visibility mask (evaluated before clamping, against raw W x H).
+TEST_F(Parity, BoundingMasksExact) {
+  for (int l = 0; l < 3; ++l) {
+    auto want = expected("layer_" + std::to_string(l) + "_bounding");
+    EXPECT_TRUE(at::equal(out().trace[l].bounding, want)) << "layer " << l;
+  }
+}
+
+// Catches the scrambled offset/weight reshape of ProjAttn, the softmax axis, rayconv input
+// layout (level-major, features then ray) and the deformable sampling convention. A layout error
+// gives O(1) relative differences; float32 rounding of the sampling locations gives ~1e-4.
+TEST_F(Parity, ProjectiveAttentionOutputPerLayer) {
+  for (int l = 0; l < 3; ++l) {
+    auto want = expected("layer_" + std::to_string(l) + "_projattn_output");
+    const double scale = want.abs().max().item<double>();
+    EXPECT_LE(MEASURED(max_abs_diff(out().trace[l].projattn_output, want) / scale), 5e-4) << "layer " << l;
+  }
+}
+
+// Catches decoder-layer errors (post-norm order, view fusion, FFN) and refinement.
+TEST_F(Parity, DecoderHiddenStatesAndReferences) {
+  auto hs = expected("decoder_hs");
+  auto refs = expected("decoder_inter_references");
+  for (int l = 0; l < 3; ++l) {
+    EXPECT_LE(MEASURED(max_abs_diff(out().hs[l], hs[l])), 1e-3) << "layer " << l;
+    EXPECT_LE(MEASURED(max_abs_diff(out().references[l], refs[l])), 1e-5) << "layer " << l;
+  }
+}
+
+// The acceptance numbers: every layer's logits (1e-4) and poses (1e-5 normalised, 0.05 mm).
+TEST_F(Parity, LogitsAndPosesEveryLayer) {
+  for (int l = 0; l < 3; ++l) {
+    const std::string s = std::to_string(l);
+    EXPECT_LE(MEASURED(max_abs_diff(out().logits[l], expected("pred_logits_" + s))), 1e-4) << "layer " << l;
+    EXPECT_LE(MEASURED(max_abs_diff(out().poses[l], expected("pred_poses_" + s))), 1e-5) << "layer " << l;
+    EXPECT_LE(MEASURED(max_abs_diff(run().net->to_mm(out().poses[l]), expected("pred_poses_mm_" + s))), 0.05)
+        << "layer " << l;
+  }
+}
+
+// Catches score/threshold post-processing: final scores (1e-5) and exact valid flags.
+TEST_F(Parity, FinalScoresAndValidFlags) {
+  auto scores = out().logits.back().select(2, 1).sigmoid().view({-1});
+  EXPECT_LE(MEASURED(max_abs_diff(scores, expected("final_scores"))), 1e-5);
+  auto valid = (scores > run().config.default_threshold()).to(at::kFloat) - 1;
+  EXPECT_TRUE(at::equal(valid, expected("final_valid")));
+  auto poses = run().net->to_mm(out().poses.back()).view({run().config.num_instance, -1, 3});
+  EXPECT_LE(MEASURED(max_abs_diff(poses, expected("final_poses_mm"))), 0.05);
+}
+
+}  // namespace
+}  // namespace mvpd::inference
