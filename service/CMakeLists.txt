@@ -9,4 +9,7 @@ target_link_libraries(mvpctl PRIVATE mvpd::config mvpd::calibration mvpd::base C
 target_compile_definitions(mvpctl PRIVATE MVPD_VERSION="${PROJECT_VERSION}")
 target_compile_options(mvpctl PRIVATE -Wall -Wextra)
 # (module sections below: each owner adds its sources and links here)
+# capture: mvpctl record | replay-info | fake-gige
+target_sources(mvpctl PRIVATE mvpctl/cmd_capture.cpp)
+target_link_libraries(mvpctl PRIVATE mvpd::capture)
 install(TARGETS mvpctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

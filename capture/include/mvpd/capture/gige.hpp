@@ -1,0 +1,76 @@
+// GigE Vision cameras through Aravis (`source: gige`).
+//
+// Opened by IP address (no discovery traffic), or by serial number / device id (Aravis then
+// BROADCASTS a discovery packet: only inside a private network namespace in tests). Sets pixel
+// format (Mono8, BayerRG8/GR8/BG8 debayered to bgr8, RGB8), ROI, frame rate, exposure, gain,
+// trigger mode (free-run, software, hardware line), packet size and resend; pushes a stream
+// buffer pool of `buffers` buffers; enables PTP when the camera offers it. Incomplete and
+// timed-out buffers and frame-id gaps count as drops. A lost control channel (Aravis'
+// "control-lost" signal, from its heartbeat thread: the handler only sets a flag) makes next()
+// report kUnavailable, and the camera thread reconnects.
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <string>
+
+#include "mvpd/capture/source.hpp"
+#include "mvpd/config/rig.hpp"
+
+namespace mvpd::capture {
+
+class GigeSource final : public Source {
+ public:
+  GigeSource(std::string name, int camera_index, const config::SourceConfig& config);
+  ~GigeSource() override;
+
+  // Fires the camera's software trigger (trigger: software). Any thread; thread-safe with
+  // next(). Errors: kInvalidInput when the camera is not software-triggered, kUnavailable.
+  Status software_trigger();
+  // Statistics from the Aravis stream since open().
+  std::uint64_t incomplete_buffers() const { return incomplete_.load(); }
+  bool ptp_enabled() const { return ptp_; }
+  std::string device_id() const { return device_id_; }
+
+ protected:
+  Status do_open() override;
+  Status do_start() override;
+  Result<Frame> do_next(int timeout_ms) override;
+  void do_stop() override;
+  void do_close() override;
+
+ private:
+  struct Impl;
+  static void on_control_lost(void* device, void* self);
+  config::SourceConfig config_;
+  std::unique_ptr<Impl> impl_;
+  std::shared_ptr<BufferPool> pool_;
+  std::atomic<bool> control_lost_{false};
+  std::atomic<std::uint64_t> incomplete_{0};
+  bool have_id_ = false;
+  std::uint64_t last_id_ = 0;
+  bool ptp_ = false;
+  std::string device_id_;
+  PixelFormat raw_format_ = PixelFormat::kGray8;
+};
+
+// Aravis's GigE Vision fake camera (real GVCP/GVSP over UDP) serving on `address` (an interface
+// address such as 127.0.0.1) in this process: for tests, demos (`mvpctl fake-gige`) and
+// benchmarks. Move-only; the camera thread stops when destroyed.
+class FakeGigeCamera {
+ public:
+  static Result<FakeGigeCamera> start(const std::string& interface_address,
+                                      const std::string& serial);
+  FakeGigeCamera(FakeGigeCamera&& other) noexcept : camera_(other.camera_) {
+    other.camera_ = nullptr;
+  }
+  FakeGigeCamera& operator=(FakeGigeCamera&&) = delete;
+  ~FakeGigeCamera();
+  bool running() const;
+
+ private:
+  explicit FakeGigeCamera(void* camera) : camera_(camera) {}
+  void* camera_;  // ArvGvFakeCamera*
+};
+
+}  // namespace mvpd::capture

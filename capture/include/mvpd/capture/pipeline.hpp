@@ -1,0 +1,104 @@
+// The capture side of mvpd: one Source and one owned thread (CameraRunner) per camera, a
+// Synchronizer assembling frame sets, and the FrameSetRing the consumer pops from.
+//
+//   camera threads --Frame--> Synchronizer --FrameSet--> FrameSetRing --pop()--> consumer
+//
+// A camera whose device is lost is closed and re-opened with exponential back-off (100 ms up to
+// 2 s) by its own thread while the other cameras keep running; its partial sets are dropped and
+// counted by the synchronizer meanwhile.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "mvpd/capture/ring.hpp"
+#include "mvpd/capture/source.hpp"
+#include "mvpd/capture/synchronizer.hpp"
+#include "mvpd/capture/synthetic.hpp"
+#include "mvpd/config/rig.hpp"
+
+namespace mvpd::capture {
+
+class V4l2Syscalls;
+
+struct PipelineOptions {
+  std::optional<config::RingPolicy> ring_policy;  // overrides sync.ring_policy (recording: lossless)
+  V4l2Syscalls* v4l2 = nullptr;                   // nullptr: the kernel
+  int wait_timeout_ms = 200;                      // camera thread wait per next() call
+  std::size_t sync_queue_depth = 16;
+};
+
+// Creates the source of one camera of the rig (not opened). Synthetic cameras with equal
+// persons/seed/fps share `scenes` entries. Errors: kInvalidInput for a source type this build
+// lacks.
+Result<std::unique_ptr<Source>> make_source(const config::RigConfig& rig, int camera_index,
+                                            const PipelineOptions& options,
+                                            std::vector<std::shared_ptr<SyntheticScene>>& scenes);
+
+struct CameraStatus {
+  std::string name;
+  CameraState state = CameraState::kClosed;
+  CameraCountersSnapshot counters;
+  std::string last_error;
+};
+
+class CapturePipeline {
+ public:
+  // From a rig: one source per camera. Blocking: none (devices are opened by start()).
+  static Result<std::unique_ptr<CapturePipeline>> create(const config::RigConfig& rig,
+                                                         const PipelineOptions& options = {});
+  // From ready-made sources (tests, benchmarks). sources[i] must have camera_index i.
+  CapturePipeline(std::vector<std::unique_ptr<Source>> sources, const SyncOptions& sync,
+                  std::size_t ring_size, config::RingPolicy policy,
+                  const PipelineOptions& options = {});
+  ~CapturePipeline();
+  CapturePipeline(const CapturePipeline&) = delete;
+  CapturePipeline& operator=(const CapturePipeline&) = delete;
+
+  // Opens and starts every camera (blocking, device I/O), then starts the camera threads.
+  // Errors: the first camera that cannot be opened (nothing is left running). Call once.
+  Status start();
+  // Closes the ring (waking the consumer and blocked producers), interrupts and joins the camera
+  // threads, closes the cameras. Idempotent; called by the destructor.
+  void stop();
+
+  // Consumer side; see FrameSetRing::pop. Thread-safe with respect to the camera threads.
+  bool pop(FrameSet& out, int timeout_ms) { return ring_->pop(out, timeout_ms); }
+  FrameSetRing& ring() { return *ring_; }
+  const Synchronizer& synchronizer() const { return *sync_; }
+  int num_cameras() const { return static_cast<int>(runners_.size()); }
+  const Source& source(int index) const { return *runners_[static_cast<std::size_t>(index)]->source; }
+  std::vector<CameraStatus> camera_status() const;
+  // Ground truth available (all cameras synthetic, sharing one scene).
+  bool has_ground_truth() const { return ground_truth_scene_ != nullptr; }
+
+ private:
+  struct Runner {
+    std::unique_ptr<Source> source;
+    std::thread thread;
+    mutable std::mutex error_mutex;
+    std::string last_error;
+  };
+  void run_camera(Runner& runner);
+  bool wait_backoff(int ms);
+  static void fill_ground_truth(void* context, std::int64_t index, std::vector<PersonPose>& out);
+
+  PipelineOptions options_;
+  std::vector<std::unique_ptr<Runner>> runners_;
+  std::unique_ptr<FrameSetRing> ring_;
+  std::unique_ptr<Synchronizer> sync_;
+  std::vector<std::shared_ptr<SyntheticScene>> scenes_;
+  SyntheticScene* ground_truth_scene_ = nullptr;
+  std::mutex stop_mutex_;
+  std::condition_variable stop_cv_;
+  std::atomic<bool> stopping_{false};
+  bool started_ = false;
+};
+
+}  // namespace mvpd::capture

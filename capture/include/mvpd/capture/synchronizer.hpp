@@ -1,0 +1,120 @@
+// Groups the frames of all cameras into frame sets (one frame per camera) and pushes them into a
+// FrameSetRing.
+//
+// Matching: in kTimestamp mode frames match when their timestamps (host receive time, or the
+// device clock with use_device_timestamps) lie within tolerance_ms of each other; in kTrigger
+// mode when their trigger index (sequence number counted from each camera's first frame) is
+// equal. Memory is bounded: each camera has a fixed queue of `queue_depth` frames.
+//
+// Where every frame goes (the tests check the sum exactly):
+//   matched    part of an emitted set
+//   unmatched  older than the other cameras' oldest frames by more than the tolerance: its
+//              partners will never come (a faster camera, a dropped frame elsewhere)
+//   expired    waited max_wait_ms for the missing views; the group it belonged to is counted
+//              once in incomplete_sets (MvP needs every view, so partial sets are not emitted)
+//   overflow   the camera's queue was full (all others stalled for longer than the queue)
+//   pending    still queued
+// Clock jumps (device timestamps): a frame whose device time goes backwards, or forwards by more
+// than 1 s beyond the host time elapsed, re-bases that camera's timeline so that it continues
+// from its previous frame; counted in clock_jumps.
+#pragma once
+
+#include <cstdint>
+#include <mutex>
+#include <vector>
+
+#include "mvpd/capture/frame.hpp"
+#include "mvpd/capture/ring.hpp"
+#include "mvpd/config/rig.hpp"
+
+namespace mvpd::capture {
+
+struct SyncCameraStats {
+  std::uint64_t pushed = 0, matched = 0, unmatched = 0, expired = 0, overflow = 0, pending = 0;
+  std::uint64_t clock_jumps = 0;
+};
+
+struct SyncStats {
+  std::uint64_t sets_emitted = 0;
+  std::uint64_t incomplete_sets = 0;
+  std::uint64_t sets_rejected = 0;   // ring closed
+  std::int64_t skew_last_ns = 0;
+  std::int64_t skew_max_ns = 0;
+  double skew_mean_ns = 0;
+  std::vector<SyncCameraStats> cameras;
+};
+
+struct SyncOptions {
+  int num_cameras = 1;
+  config::SyncMatch match = config::SyncMatch::kTimestamp;
+  bool use_device_timestamps = false;
+  std::int64_t tolerance_ns = 5'000'000;
+  std::int64_t max_wait_ns = 100'000'000;
+  std::size_t queue_depth = 16;   // per camera
+  int max_persons = 8;
+  static SyncOptions from_config(const config::SyncConfig& sync, int num_cameras);
+};
+
+class Synchronizer {
+ public:
+  Synchronizer(const SyncOptions& options, FrameSetRing& ring);
+
+  // Called by camera threads (thread-safe). Takes the frame, emits every set that became
+  // complete, expires stale groups. Blocks while a lossless ring is full (back-pressure on the
+  // camera threads). `now_ns` is the arrival time used for expiry (CLOCK_MONOTONIC).
+  void push(Frame frame, std::int64_t now_ns);
+  // Expires stale partial groups without a new frame (a camera thread whose wait timed out).
+  void tick(std::int64_t now_ns);
+
+  // Optional: fills a set's ground truth from its frames' scene index (synthetic/replay rigs).
+  // Called under the synchronizer's lock, in a camera thread; must not block.
+  using GroundTruthFn = void (*)(void* context, std::int64_t scene_index,
+                                 std::vector<PersonPose>& out);
+  void set_ground_truth(GroundTruthFn fn, void* context);
+
+  SyncStats stats() const;
+
+ private:
+  struct Entry {
+    Frame frame;
+    std::int64_t key = 0;      // matching key: aligned timestamp or trigger index
+    std::int64_t arrival = 0;  // now_ns at push, for expiry
+  };
+  struct Queue {
+    std::vector<Entry> entries;  // fixed capacity ring
+    std::size_t head = 0, size = 0;
+    Entry& front() { return entries[head]; }
+    void pop_front() {
+      entries[head].frame = Frame{};
+      head = (head + 1) % entries.size();
+      --size;
+    }
+    Entry& push_back() {
+      Entry& e = entries[(head + size) % entries.size()];
+      ++size;
+      return e;
+    }
+  };
+  struct Timeline {
+    bool started = false;
+    std::uint64_t first_seq = 0;
+    std::int64_t last_device = 0, last_host = 0, correction = 0;
+  };
+
+  std::int64_t key_of(const Frame& frame, int camera);
+  void assemble(std::int64_t now_ns);
+  bool expire(std::int64_t now_ns);
+
+  const SyncOptions options_;
+  FrameSetRing& ring_;
+  mutable std::mutex mutex_;
+  std::vector<Queue> queues_;
+  std::vector<Timeline> timelines_;
+  FrameSet scratch_;
+  GroundTruthFn ground_truth_fn_ = nullptr;
+  void* ground_truth_context_ = nullptr;
+  SyncStats stats_;
+  double skew_sum_ = 0;
+};
+
+}  // namespace mvpd::capture

@@ -1,0 +1,82 @@
+// Synthetic cameras (`source: synthetic`): procedurally walking people rendered into each
+// calibrated camera of the rig, with the ground-truth 3D joints of every frame.
+//
+// People are capsule bodies on the 15 Panoptic joints, in this order (mm, rig world frame, z up):
+//   0 neck, 1 nose, 2 mid-hip, 3 l-shoulder, 4 l-elbow, 5 l-wrist, 6 l-hip, 7 l-knee, 8 l-ankle,
+//   9 r-shoulder, 10 r-elbow, 11 r-wrist, 12 r-hip, 13 r-knee, 14 r-ankle.
+// Each walks a circle of its own around the capture volume (so it keeps turning), swinging arms
+// and legs; the circles overlap, so people pass in front of each other (painter's order occludes).
+// Everything is a pure function of (seed, person count, frame index): the same rig renders the
+// same pixels on every run and machine (integer OpenCV rasterisation, no random state).
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <vector>
+
+#include "mvpd/capture/source.hpp"
+#include "mvpd/config/rig.hpp"
+
+namespace mvpd::capture {
+
+class SyntheticScene {
+ public:
+  SyntheticScene(int persons, std::uint64_t seed, double fps);
+
+  // Joints of every person at frame `index` (time index / fps). Pure; thread-safe.
+  void poses(std::int64_t index, std::vector<PersonPose>& out) const;
+  int persons() const { return static_cast<int>(people_.size()); }
+  double fps() const { return fps_; }
+  std::uint64_t seed() const { return seed_; }
+  std::int64_t period_ns() const { return period_ns_; }
+  // The CLOCK_MONOTONIC time of frame 0, fixed by the first camera that starts, so that all
+  // cameras of the rig sharing the scene show frame k at the same instant. Thread-safe.
+  std::int64_t epoch_ns();
+
+ private:
+  struct Person {
+    double cx, cy, radius, speed, phase, direction, scale;
+  };
+  std::vector<Person> people_;
+  std::uint64_t seed_;
+  double fps_;
+  std::int64_t period_ns_;
+  std::mutex mutex_;
+  std::int64_t epoch_ = -1;
+};
+
+class SyntheticSource final : public Source {
+ public:
+  // `scene` is shared by every synthetic camera of the rig with the same seed/persons/fps.
+  SyntheticSource(std::string name, int camera_index, const config::CameraConfig& camera,
+                  std::shared_ptr<SyntheticScene> scene);
+  ~SyntheticSource() override;
+
+  // Renders frame `index` into `out` (geometry().width x height, bgr8 or gray8, packed rows).
+  // Pure apart from `out`; valid after open(). Thread-safe.
+  void render(std::int64_t index, std::uint8_t* out) const;
+  void interrupt() override;
+
+ protected:
+  Status do_open() override;
+  Status do_start() override;
+  Result<Frame> do_next(int timeout_ms) override;
+  void do_stop() override;
+  void do_close() override;
+
+ private:
+  config::CameraConfig camera_;
+  calib::Camera calib_;  // scaled to the output size
+  std::shared_ptr<SyntheticScene> scene_;
+  std::shared_ptr<BufferPool> pool_;
+  std::vector<std::uint8_t> background_;  // BGR
+  std::int64_t next_index_ = 0;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  bool interrupted_ = false;
+};
+
+}  // namespace mvpd::capture

@@ -1,0 +1,385 @@
+#include "mvpd/capture/gige.hpp"
+
+#include <arv.h>
+
+#include <cmath>
+#include <cstring>
+#include <opencv2/imgproc.hpp>
+
+#include <spdlog/spdlog.h>
+
+namespace mvpd::capture {
+
+namespace {
+
+// Owns one GObject reference.
+template <typename T>
+class GPtr {
+ public:
+  GPtr() = default;
+  explicit GPtr(T* p) : p_(p) {}
+  GPtr(GPtr&& o) noexcept : p_(o.p_) { o.p_ = nullptr; }
+  GPtr& operator=(GPtr&& o) noexcept {
+    if (this != &o) {
+      reset();
+      p_ = o.p_;
+      o.p_ = nullptr;
+    }
+    return *this;
+  }
+  GPtr(const GPtr&) = delete;
+  GPtr& operator=(const GPtr&) = delete;
+  ~GPtr() { reset(); }
+  T* get() const { return p_; }
+  explicit operator bool() const { return p_ != nullptr; }
+  void reset() {
+    if (p_ != nullptr) g_object_unref(p_);
+    p_ = nullptr;
+  }
+
+ private:
+  T* p_ = nullptr;
+};
+
+// Takes a GError, returns its message and frees it.
+std::string take(GError*& err) {
+  std::string m = err != nullptr ? err->message : "unknown error";
+  g_clear_error(&err);
+  return m;
+}
+
+const char* genicam_name(PixelFormat f) {
+  switch (f) {
+    case PixelFormat::kGray8: return "Mono8";
+    case PixelFormat::kBayerRg8: return "BayerRG8";
+    case PixelFormat::kBayerGr8: return "BayerGR8";
+    case PixelFormat::kBayerBg8: return "BayerBG8";
+    case PixelFormat::kRgb8: return "RGB8Packed";
+    default: return nullptr;
+  }
+}
+
+}  // namespace
+
+struct GigeSource::Impl {
+  GPtr<ArvCamera> camera;
+  GPtr<ArvStream> stream;
+  gulong lost_handler = 0;
+  guint payload = 0;
+  bool acquiring = false;
+};
+
+GigeSource::GigeSource(std::string name, int camera_index, const config::SourceConfig& config)
+    : Source(std::move(name), camera_index), config_(config), impl_(std::make_unique<Impl>()) {}
+
+GigeSource::~GigeSource() { close(); }
+
+void GigeSource::on_control_lost(void*, void* self) {
+  // Aravis heartbeat thread: only flag it; the camera thread acts on it.
+  static_cast<GigeSource*>(self)->control_lost_.store(true, std::memory_order_release);
+}
+
+Status GigeSource::do_open() {
+  PixelFormat want = PixelFormat::kGray8;
+  if (!config_.pixel_format.empty()) {
+    auto f = parse_pixel_format(config_.pixel_format);
+    if (!f.ok()) return error(ErrorCode::kInvalidInput, f.error().message);
+    want = *f;
+  }
+  if (genicam_name(want) == nullptr) {
+    return error(ErrorCode::kInvalidInput,
+                 std::string("pixel format ") + to_string(want) +
+                     " is not supported for GigE cameras (mono8, bayer_rg8, bayer_gr8, bayer_bg8, rgb8)");
+  }
+  raw_format_ = want;
+  std::string id;
+  if (!config_.address.empty()) {
+    id = config_.address;  // on a local subnet Aravis opens it without discovery
+  } else if (!config_.serial.empty()) {
+    id = config_.serial;
+  } else {
+    id = config_.camera_name;
+  }
+  if (id.empty()) {
+    return error(ErrorCode::kInvalidInput, "gige source needs address, serial or camera_name");
+  }
+  control_lost_.store(false);
+  GError* err = nullptr;
+  impl_->camera = GPtr<ArvCamera>(arv_camera_new(id.c_str(), &err));
+  if (!impl_->camera) {
+    return error(ErrorCode::kUnavailable, "cannot open GigE camera '" + id + "': " + take(err));
+  }
+  ArvCamera* cam = impl_->camera.get();
+  ArvDevice* device = arv_camera_get_device(cam);
+  impl_->lost_handler =
+      g_signal_connect(device, "control-lost", G_CALLBACK(&GigeSource::on_control_lost), this);
+  const char* dev_id = arv_camera_get_device_id(cam, nullptr);
+  device_id_ = dev_id != nullptr ? dev_id : id;
+
+  auto check = [&](const std::string& what) -> Status {
+    if (err == nullptr) return {};
+    return error(ErrorCode::kInvalidInput, "camera " + id + ": " + what + ": " + take(err));
+  };
+
+  arv_camera_set_acquisition_mode(cam, ARV_ACQUISITION_MODE_CONTINUOUS, &err);
+  MVPD_TRY(check("setting continuous acquisition"));
+  arv_camera_set_pixel_format_from_string(cam, genicam_name(want), &err);
+  if (err != nullptr && want == PixelFormat::kRgb8) {  // SFNC 2 spelling
+    g_clear_error(&err);
+    arv_camera_set_pixel_format_from_string(cam, "RGB8", &err);
+  }
+  MVPD_TRY(check(std::string("setting pixel format ") + genicam_name(want)));
+
+  gint x = 0, y = 0, w = 0, h = 0;
+  arv_camera_get_region(cam, &x, &y, &w, &h, &err);
+  MVPD_TRY(check("reading the region"));
+  const int rw = config_.width > 0 ? config_.width : w;
+  const int rh = config_.height > 0 ? config_.height : h;
+  arv_camera_set_region(cam, config_.offset_x, config_.offset_y, rw, rh, &err);
+  MVPD_TRY(check("setting the region " + std::to_string(rw) + "x" + std::to_string(rh) + "+" +
+                 std::to_string(config_.offset_x) + "+" + std::to_string(config_.offset_y)));
+  arv_camera_get_region(cam, &x, &y, &w, &h, &err);
+  MVPD_TRY(check("reading the region"));
+  if (w != rw || h != rh) {
+    return error(ErrorCode::kInvalidInput, "camera " + id + " set its region to " +
+                                               std::to_string(w) + "x" + std::to_string(h) +
+                                               " instead of " + std::to_string(rw) + "x" +
+                                               std::to_string(rh));
+  }
+
+  // Trigger before frame rate: some cameras lock AcquisitionFrameRate while triggered.
+  switch (config_.trigger) {
+    case config::TriggerMode::kFreeRun:
+      arv_camera_clear_triggers(cam, &err);
+      if (err != nullptr) g_clear_error(&err);  // cameras without trigger support free-run anyway
+      if (config_.fps > 0 && arv_camera_is_frame_rate_available(cam, nullptr)) {
+        arv_camera_set_frame_rate(cam, config_.fps, &err);
+        MVPD_TRY(check("setting the frame rate"));
+      }
+      break;
+    case config::TriggerMode::kSoftware:
+      arv_camera_set_trigger(cam, "Software", &err);
+      MVPD_TRY(check("enabling the software trigger"));
+      break;
+    case config::TriggerMode::kHardware:
+      arv_camera_set_trigger(cam, config_.trigger_line.c_str(), &err);
+      MVPD_TRY(check("enabling the hardware trigger on " + config_.trigger_line));
+      break;
+  }
+  if (config_.exposure_us) {
+    if (arv_camera_is_exposure_auto_available(cam, nullptr)) {
+      arv_camera_set_exposure_time_auto(cam, ARV_AUTO_OFF, &err);
+      MVPD_TRY(check("disabling auto exposure"));
+    }
+    arv_camera_set_exposure_time(cam, *config_.exposure_us, &err);
+    MVPD_TRY(check("setting the exposure time"));
+  } else if (arv_camera_is_exposure_auto_available(cam, nullptr)) {
+    arv_camera_set_exposure_time_auto(cam, ARV_AUTO_CONTINUOUS, &err);
+    MVPD_TRY(check("enabling auto exposure"));
+  }
+  if (config_.gain_db) {
+    if (arv_camera_is_gain_auto_available(cam, nullptr)) {
+      arv_camera_set_gain_auto(cam, ARV_AUTO_OFF, &err);
+      MVPD_TRY(check("disabling auto gain"));
+    }
+    arv_camera_set_gain(cam, *config_.gain_db, &err);
+    MVPD_TRY(check("setting the gain"));
+  } else if (arv_camera_is_gain_auto_available(cam, nullptr)) {
+    arv_camera_set_gain_auto(cam, ARV_AUTO_CONTINUOUS, &err);
+    MVPD_TRY(check("enabling auto gain"));
+  }
+
+  if (arv_camera_is_gv_device(cam)) {
+    if (config_.packet_size > 0) {
+      arv_camera_gv_set_packet_size(cam, config_.packet_size, &err);
+      MVPD_TRY(check("setting the packet size"));
+    } else {
+      arv_camera_gv_auto_packet_size(cam, &err);
+      if (err != nullptr) {
+        spdlog::warn("camera '{}': packet size negotiation failed ({}); keeping the default",
+                     name(), take(err));
+      }
+    }
+    // PTP: device timestamps on a shared clock, when the camera has it.
+    for (const char* feature : {"PtpEnable", "GevIEEE1588"}) {
+      if (arv_camera_is_feature_available(cam, feature, nullptr)) {
+        arv_camera_set_boolean(cam, feature, TRUE, &err);
+        if (err == nullptr) {
+          ptp_ = true;
+          break;
+        }
+        g_clear_error(&err);
+      }
+    }
+  }
+
+  impl_->payload = arv_camera_get_payload(cam, &err);
+  MVPD_TRY(check("reading the payload size"));
+  impl_->stream = GPtr<ArvStream>(arv_camera_create_stream(cam, nullptr, nullptr, &err));
+  if (!impl_->stream) {
+    return error(ErrorCode::kUnavailable, "camera " + id + ": cannot create stream: " + take(err));
+  }
+  if (ARV_IS_GV_STREAM(impl_->stream.get())) {
+    g_object_set(impl_->stream.get(), "packet-resend",
+                 config_.packet_resend ? ARV_GV_STREAM_PACKET_RESEND_ALWAYS
+                                       : ARV_GV_STREAM_PACKET_RESEND_NEVER,
+                 nullptr);
+  }
+  const int nbuf = std::max(2, config_.buffers);
+  for (int i = 0; i < nbuf; ++i) {
+    arv_stream_push_buffer(impl_->stream.get(), arv_buffer_new(impl_->payload, nullptr));
+  }
+  geometry_.width = w;
+  geometry_.height = h;
+  geometry_.format = want == PixelFormat::kGray8 ? PixelFormat::kGray8 : PixelFormat::kBgr8;
+  geometry_.fps = config_.fps;
+  if (arv_camera_is_frame_rate_available(cam, nullptr)) {
+    const double fps = arv_camera_get_frame_rate(cam, nullptr);
+    if (fps > 0) geometry_.fps = fps;
+  }
+  pool_ = BufferPool::create(pool_size_, static_cast<std::size_t>(w) * h *
+                                             static_cast<std::size_t>(bytes_per_pixel(geometry_.format)));
+  spdlog::info("camera '{}': GigE {} {}x{} {} at {:.2f} fps, {} buffers of {} bytes{}", name(),
+               device_id_, w, h, genicam_name(want), geometry_.fps, nbuf, impl_->payload,
+               ptp_ ? ", PTP" : "");
+  return {};
+}
+
+Status GigeSource::do_start() {
+  GError* err = nullptr;
+  arv_camera_start_acquisition(impl_->camera.get(), &err);
+  if (err != nullptr) {
+    return error(ErrorCode::kUnavailable, "starting acquisition: " + take(err));
+  }
+  impl_->acquiring = true;
+  have_id_ = false;
+  return {};
+}
+
+Status GigeSource::software_trigger() {
+  if (config_.trigger != config::TriggerMode::kSoftware) {
+    return error(ErrorCode::kInvalidInput, "not configured for software triggering");
+  }
+  if (state() != CameraState::kStreaming || !impl_->camera) {
+    return error(ErrorCode::kUnavailable, std::string("software_trigger() in state ") + to_string(state()));
+  }
+  GError* err = nullptr;
+  arv_camera_software_trigger(impl_->camera.get(), &err);
+  if (err != nullptr) return error(ErrorCode::kUnavailable, "software trigger: " + take(err));
+  return {};
+}
+
+Result<Frame> GigeSource::do_next(int timeout_ms) {
+  if (control_lost_.load(std::memory_order_acquire)) {
+    return error(ErrorCode::kUnavailable, "control channel lost");
+  }
+  ArvBuffer* buffer = arv_stream_timeout_pop_buffer(impl_->stream.get(),
+                                                     static_cast<guint64>(timeout_ms) * 1000);
+  if (buffer == nullptr) {
+    if (control_lost_.load(std::memory_order_acquire)) {
+      return error(ErrorCode::kUnavailable, "control channel lost");
+    }
+    return error(ErrorCode::kTimeout, "no frame within " + std::to_string(timeout_ms) + " ms");
+  }
+  const std::int64_t host_ns = monotonic_ns();
+  // Give the buffer back to the stream whatever happens below.
+  struct Requeue {
+    ArvStream* stream;
+    ArvBuffer* buffer;
+    ~Requeue() { arv_stream_push_buffer(stream, buffer); }
+  } requeue{impl_->stream.get(), buffer};
+
+  const std::uint64_t id = arv_buffer_get_frame_id(buffer);
+  if (have_id_ && id > last_id_ + 1) {
+    counters_.drops.fetch_add(id - last_id_ - 1, std::memory_order_relaxed);
+  }
+  have_id_ = true;
+  last_id_ = id;
+  const ArvBufferStatus status = arv_buffer_get_status(buffer);
+  if (status != ARV_BUFFER_STATUS_SUCCESS) {
+    incomplete_.fetch_add(1, std::memory_order_relaxed);
+    counters_.drops.fetch_add(1, std::memory_order_relaxed);
+    return error(ErrorCode::kIo, "incomplete buffer " + std::to_string(id) + " (status " +
+                                     std::to_string(static_cast<int>(status)) + ")");
+  }
+  std::size_t size = 0;
+  const auto* data = static_cast<const std::uint8_t*>(arv_buffer_get_data(buffer, &size));
+  const int w = arv_buffer_get_image_width(buffer);
+  const int h = arv_buffer_get_image_height(buffer);
+  const int in_bpp = raw_format_ == PixelFormat::kRgb8 ? 3 : 1;
+  if (w != geometry_.width || h != geometry_.height ||
+      size < static_cast<std::size_t>(w) * h * in_bpp) {
+    counters_.decode_errors.fetch_add(1, std::memory_order_relaxed);
+    return error(ErrorCode::kIo, "buffer " + std::to_string(id) + " has an unexpected size");
+  }
+  Frame frame;
+  frame.buffer = pool_->acquire();
+  if (!frame.buffer) {
+    counters_.drops.fetch_add(1, std::memory_order_relaxed);
+    return error(ErrorCode::kIo, "no free frame buffer (consumer too slow)");
+  }
+  auto* in = const_cast<std::uint8_t*>(data);
+  cv::Mat out(h, w, geometry_.format == PixelFormat::kGray8 ? CV_8UC1 : CV_8UC3, frame.buffer.data());
+  switch (raw_format_) {
+    case PixelFormat::kGray8: std::memcpy(out.data, in, static_cast<std::size_t>(w) * h); break;
+    // OpenCV names Bayer patterns by the second row: GenICam RG = OpenCV BG, and so on.
+    case PixelFormat::kBayerRg8: cv::cvtColor(cv::Mat(h, w, CV_8UC1, in), out, cv::COLOR_BayerBG2BGR); break;
+    case PixelFormat::kBayerGr8: cv::cvtColor(cv::Mat(h, w, CV_8UC1, in), out, cv::COLOR_BayerGB2BGR); break;
+    case PixelFormat::kBayerBg8: cv::cvtColor(cv::Mat(h, w, CV_8UC1, in), out, cv::COLOR_BayerRG2BGR); break;
+    case PixelFormat::kRgb8: cv::cvtColor(cv::Mat(h, w, CV_8UC3, in), out, cv::COLOR_RGB2BGR); break;
+    default: return error(ErrorCode::kInternal, "unhandled pixel format");
+  }
+  frame.width = w;
+  frame.height = h;
+  frame.stride = w * bytes_per_pixel(geometry_.format);
+  frame.format = geometry_.format;
+  frame.seq = id;
+  frame.device_ts_ns = static_cast<std::int64_t>(arv_buffer_get_timestamp(buffer));
+  frame.host_ts_ns = host_ns;
+  return frame;
+}
+
+void GigeSource::do_stop() {
+  if (impl_->acquiring && impl_->camera) {
+    GError* err = nullptr;
+    arv_camera_stop_acquisition(impl_->camera.get(), &err);
+    if (err != nullptr) g_clear_error(&err);  // a lost camera cannot be stopped: fine
+  }
+  impl_->acquiring = false;
+}
+
+void GigeSource::do_close() {
+  do_stop();
+  impl_->stream.reset();  // frees the stream buffers it holds
+  if (impl_->camera && impl_->lost_handler != 0) {
+    g_signal_handler_disconnect(arv_camera_get_device(impl_->camera.get()), impl_->lost_handler);
+  }
+  impl_->lost_handler = 0;
+  impl_->camera.reset();
+  pool_.reset();
+}
+
+Result<FakeGigeCamera> FakeGigeCamera::start(const std::string& interface_address,
+                                             const std::string& serial) {
+  ArvGvFakeCamera* cam = arv_gv_fake_camera_new(interface_address.c_str(), serial.c_str());
+  if (cam == nullptr) {
+    return make_error(ErrorCode::kUnavailable, "cannot start the GigE Vision fake camera on " + interface_address);
+  }
+  if (!arv_gv_fake_camera_is_running(cam)) {
+    g_object_unref(cam);
+    return make_error(ErrorCode::kUnavailable,
+                      "the GigE Vision fake camera could not bind " + interface_address +
+                          " (is the interface up? port 3956 in use?)");
+  }
+  return FakeGigeCamera(cam);
+}
+
+FakeGigeCamera::~FakeGigeCamera() {
+  if (camera_ != nullptr) g_object_unref(static_cast<ArvGvFakeCamera*>(camera_));
+}
+
+bool FakeGigeCamera::running() const {
+  return camera_ != nullptr && arv_gv_fake_camera_is_running(static_cast<ArvGvFakeCamera*>(camera_));
+}
+
+}  // namespace mvpd::capture

@@ -1,0 +1,219 @@
+#include "mvpd/capture/pipeline.hpp"
+
+#include <algorithm>
+#include <chrono>
+
+#include <spdlog/spdlog.h>
+
+#include "mvpd/capture/v4l2.hpp"
+#ifdef MVPD_CAPTURE_HAVE_GIGE
+#include "mvpd/capture/gige.hpp"
+#endif
+#include "mvpd/capture/replay.hpp"
+
+namespace mvpd::capture {
+
+Result<std::unique_ptr<Source>> make_source(const config::RigConfig& rig, int camera_index,
+                                            const PipelineOptions& options,
+                                            std::vector<std::shared_ptr<SyntheticScene>>& scenes) {
+  const config::CameraConfig& cam = rig.cameras[static_cast<std::size_t>(camera_index)];
+  const config::SourceConfig& src = cam.source;
+  switch (src.type) {
+    case config::SourceType::kV4l2:
+      return std::unique_ptr<Source>(new V4l2Source(
+          cam.name, camera_index, src, options.v4l2 ? *options.v4l2 : real_v4l2_syscalls()));
+    case config::SourceType::kSynthetic: {
+      // One scene per (persons, seed, fps): cameras sharing it see the same people.
+      std::shared_ptr<SyntheticScene> scene;
+      for (const auto& s : scenes) {
+        if (s->persons() == src.persons && s->fps() == src.fps && s->seed() == src.seed) scene = s;
+      }
+      if (!scene) {
+        scene = std::make_shared<SyntheticScene>(src.persons, src.seed, src.fps);
+        scenes.push_back(scene);
+      }
+      return std::unique_ptr<Source>(new SyntheticSource(cam.name, camera_index, cam, scene));
+    }
+    case config::SourceType::kReplay:
+      return std::unique_ptr<Source>(new ReplaySource(cam.name, camera_index, src));
+    case config::SourceType::kGige:
+#ifdef MVPD_CAPTURE_HAVE_GIGE
+      return std::unique_ptr<Source>(new GigeSource(cam.name, camera_index, src));
+#else
+      return make_error(ErrorCode::kInvalidInput,
+                        "camera '" + cam.name + "': this build has no GigE Vision support (Aravis)");
+#endif
+  }
+  return make_error(ErrorCode::kInternal, "unknown source type");
+}
+
+Result<std::unique_ptr<CapturePipeline>> CapturePipeline::create(const config::RigConfig& rig,
+                                                                  const PipelineOptions& options) {
+  if (rig.cameras.empty()) return make_error(ErrorCode::kInvalidInput, "the rig has no cameras");
+  std::vector<std::unique_ptr<Source>> sources;
+  std::vector<std::shared_ptr<SyntheticScene>> scenes;
+  for (int i = 0; i < static_cast<int>(rig.cameras.size()); ++i) {
+    MVPD_ASSIGN_OR_RETURN(auto s, make_source(rig, i, options, scenes));
+    sources.push_back(std::move(s));
+  }
+  SyncOptions sync = SyncOptions::from_config(rig.sync, static_cast<int>(rig.cameras.size()));
+  sync.queue_depth = options.sync_queue_depth;
+  int max_persons = 1;
+  for (const auto& s : scenes) max_persons = std::max(max_persons, s->persons());
+  sync.max_persons = max_persons;
+  const auto policy = options.ring_policy.value_or(rig.sync.ring_policy);
+  auto p = std::make_unique<CapturePipeline>(std::move(sources), sync,
+                                             static_cast<std::size_t>(std::max(1, rig.sync.ring_size)),
+                                             policy, options);
+  p->scenes_ = scenes;
+  bool all_synthetic = true;
+  for (const auto& c : rig.cameras) all_synthetic = all_synthetic && c.source.type == config::SourceType::kSynthetic;
+  if (all_synthetic && scenes.size() == 1) {
+    p->ground_truth_scene_ = scenes.front().get();
+    p->sync_->set_ground_truth(&CapturePipeline::fill_ground_truth, p->ground_truth_scene_);
+  }
+  return p;
+}
+
+void CapturePipeline::fill_ground_truth(void* context, std::int64_t index,
+                                        std::vector<PersonPose>& out) {
+  static_cast<SyntheticScene*>(context)->poses(index, out);
+}
+
+CapturePipeline::CapturePipeline(std::vector<std::unique_ptr<Source>> sources,
+                                 const SyncOptions& sync, std::size_t ring_size,
+                                 config::RingPolicy policy, const PipelineOptions& options)
+    : options_(options) {
+  SyncOptions so = sync;
+  so.num_cameras = static_cast<int>(sources.size());
+  ring_ = std::make_unique<FrameSetRing>(ring_size, so.num_cameras, policy, so.max_persons);
+  sync_ = std::make_unique<Synchronizer>(so, *ring_);
+  // Frames may sit in the synchronizer queue, the ring, the consumer's set and in flight.
+  const std::size_t pool = so.queue_depth + ring_size + 4;
+  for (auto& s : sources) {
+    s->set_pool_size(pool);
+    auto r = std::make_unique<Runner>();
+    r->source = std::move(s);
+    runners_.push_back(std::move(r));
+  }
+}
+
+CapturePipeline::~CapturePipeline() { stop(); }
+
+Status CapturePipeline::start() {
+  if (started_) return make_error(ErrorCode::kInternal, "capture pipeline started twice");
+  for (auto& r : runners_) {
+    Status s = r->source->open();
+    if (s.ok()) s = r->source->start();
+    if (!s.ok()) {
+      for (auto& o : runners_) o->source->close();
+      return s;
+    }
+  }
+  started_ = true;
+  for (auto& r : runners_) {
+    Runner* runner = r.get();
+    r->thread = std::thread([this, runner] { run_camera(*runner); });
+  }
+  return {};
+}
+
+bool CapturePipeline::wait_backoff(int ms) {
+  std::unique_lock<std::mutex> lock(stop_mutex_);
+  return !stop_cv_.wait_for(lock, std::chrono::milliseconds(ms), [&] { return stopping_.load(); });
+}
+
+void CapturePipeline::run_camera(Runner& r) {
+  Source& src = *r.source;
+  int backoff_ms = 100;
+  bool lost = false;
+  auto set_error = [&](const std::string& msg) {
+    std::lock_guard<std::mutex> lock(r.error_mutex);
+    r.last_error = msg;
+  };
+  while (!stopping_.load(std::memory_order_acquire)) {
+    if (src.state() != CameraState::kStreaming) {
+      // Lost (or never streaming): close and try again with back-off; the rest of the rig runs on.
+      src.close();
+      Status s = src.open();
+      if (s.ok()) s = src.start();
+      if (!s.ok()) {
+        set_error(s.error().message);
+        src.close();
+        if (!wait_backoff(backoff_ms)) break;
+        backoff_ms = std::min(2000, backoff_ms * 2);
+        continue;
+      }
+      if (lost) {
+        src.counters().reconnects.fetch_add(1, std::memory_order_relaxed);
+        spdlog::info("camera '{}': reconnected", src.name());
+      }
+      lost = false;
+      backoff_ms = 100;
+    }
+    Result<Frame> f = src.next(options_.wait_timeout_ms);
+    if (f.ok()) {
+      sync_->push(std::move(f).value(), monotonic_ns());
+      continue;
+    }
+    const Error& e = f.error();
+    switch (e.code) {
+      case ErrorCode::kTimeout:
+        sync_->tick(monotonic_ns());
+        break;
+      case ErrorCode::kUnavailable:
+        spdlog::warn("{}; retrying", e.message);
+        set_error(e.message);
+        lost = true;
+        sync_->tick(monotonic_ns());
+        break;
+      case ErrorCode::kNotFound:  // end of a non-looping replay: nothing more will come
+        set_error(e.message);
+        {
+          std::unique_lock<std::mutex> lock(stop_mutex_);
+          stop_cv_.wait(lock, [&] { return stopping_.load(); });
+        }
+        break;
+      default:  // one bad frame (counted by the source): keep streaming
+        spdlog::debug("{}", e.message);
+        set_error(e.message);
+        sync_->tick(monotonic_ns());
+        break;
+    }
+  }
+  src.close();
+}
+
+void CapturePipeline::stop() {
+  {
+    std::lock_guard<std::mutex> lock(stop_mutex_);
+    if (stopping_.exchange(true)) {
+      // Already stopping or stopped; still join below if needed.
+    }
+  }
+  stop_cv_.notify_all();
+  ring_->close();
+  for (auto& r : runners_) r->source->interrupt();
+  for (auto& r : runners_) {
+    if (r->thread.joinable()) r->thread.join();
+  }
+  if (!started_) {
+    for (auto& r : runners_) r->source->close();
+  }
+}
+
+std::vector<CameraStatus> CapturePipeline::camera_status() const {
+  std::vector<CameraStatus> out;
+  for (const auto& r : runners_) {
+    CameraStatus s;
+    s.name = r->source->name();
+    s.state = r->source->state();
+    s.counters = snapshot(r->source->counters());
+    std::lock_guard<std::mutex> lock(r->error_mutex);
+    s.last_error = r->last_error;
+    out.push_back(s);
+  }
+  return out;
+}
+
+}  // namespace mvpd::capture

@@ -1,0 +1,471 @@
+#include "mvpd/capture/recording.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+
+#include <spdlog/spdlog.h>
+
+#include "mvpd/capture/jpeg.hpp"
+
+namespace mvpd::capture {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+constexpr int kFormatVersion = 1;
+
+Error io_error(const std::string& path, const std::string& what, int err) {
+  return make_error(ErrorCode::kIo, path + ": " + what + ": " + std::strerror(err));
+}
+
+Status write_all(int fd, const void* data, std::size_t size, const std::string& path) {
+  const auto* p = static_cast<const std::uint8_t*>(data);
+  while (size > 0) {
+    const ssize_t n = ::write(fd, p, size);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return io_error(path, "write failed", errno);
+    }
+    p += n;
+    size -= static_cast<std::size_t>(n);
+  }
+  return {};
+}
+
+// Writes a whole file atomically: a reader sees the old content or the new, never a part.
+Status write_file_atomic(const std::string& path, const std::string& content) {
+  const std::string tmp = path + ".tmp";
+  UniqueFd fd(::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
+  if (!fd) return io_error(tmp, "cannot create", errno);
+  MVPD_TRY(write_all(fd.get(), content.data(), content.size(), tmp));
+  if (::fdatasync(fd.get()) != 0) return io_error(tmp, "fdatasync failed", errno);
+  fd.reset();
+  if (::rename(tmp.c_str(), path.c_str()) != 0) return io_error(path, "rename failed", errno);
+  return {};
+}
+
+const char* extension(Codec codec) { return codec == Codec::kPng ? ".png.bin" : ".mjpeg"; }
+
+}  // namespace
+
+UniqueFd& UniqueFd::operator=(UniqueFd&& o) noexcept {
+  if (this != &o) {
+    reset();
+    fd_ = o.fd_;
+    o.fd_ = -1;
+  }
+  return *this;
+}
+
+void UniqueFd::reset() {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+}
+
+const char* to_string(Codec codec) { return codec == Codec::kPng ? "png" : "mjpeg"; }
+
+Result<Codec> parse_codec(const std::string& name) {
+  if (name == "png" || name == "lossless") return Codec::kPng;
+  if (name == "mjpeg" || name == "jpeg") return Codec::kMjpeg;
+  return make_error(ErrorCode::kInvalidInput,
+                    "unknown codec '" + name + "' (use png for lossless or mjpeg)");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Recorder
+
+Result<std::unique_ptr<Recorder>> Recorder::create(const std::string& dir,
+                                                   const std::string& rig_name,
+                                                   const std::string& rig_yaml,
+                                                   const std::vector<std::string>& names,
+                                                   const std::vector<FrameGeometry>& geometry,
+                                                   const RecorderOptions& options) {
+  std::error_code ec;
+  if (fs::exists(dir, ec)) {
+    if (!fs::is_directory(dir, ec)) {
+      return make_error(ErrorCode::kInvalidInput, dir + ": exists and is not a directory");
+    }
+    if (!fs::is_empty(dir, ec)) {
+      return make_error(ErrorCode::kInvalidInput,
+                        dir + ": directory is not empty (refusing to overwrite a recording)");
+    }
+  } else if (!fs::create_directories(dir, ec)) {
+    return make_error(ErrorCode::kIo, dir + ": cannot create directory: " + ec.message());
+  }
+  std::unique_ptr<Recorder> r(new Recorder());
+  r->dir_ = dir;
+  r->options_ = options;
+  json manifest;
+  manifest["format"] = "mvpd-recording";
+  manifest["version"] = kFormatVersion;
+  manifest["rig"] = rig_name;
+  manifest["codec"] = to_string(options.codec);
+  manifest["index"] = "index.jsonl";
+  manifest["rig_yaml"] = "rig.yaml";
+  json cams = json::array();
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    RecordedCamera c;
+    c.name = names[i];
+    c.width = geometry[i].width;
+    c.height = geometry[i].height;
+    c.format = geometry[i].format;
+    c.codec = options.codec;
+    c.file = names[i] + extension(options.codec);
+    cams.push_back({{"name", c.name},
+                    {"width", c.width},
+                    {"height", c.height},
+                    {"pixel_format", to_string(c.format)},
+                    {"codec", to_string(c.codec)},
+                    {"file", c.file},
+                    {"fps", geometry[i].fps}});
+    const std::string path = dir + "/" + c.file;
+    UniqueFd fd(::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_APPEND | O_CLOEXEC, 0644));
+    if (!fd) return io_error(path, "cannot create", errno);
+    r->fds_.push_back(std::move(fd));
+    r->offsets_.push_back(0);
+    r->cameras_.push_back(c);
+  }
+  manifest["cameras"] = cams;
+  MVPD_TRY(write_file_atomic(dir + "/rig.yaml", rig_yaml));
+  const std::string index_path = dir + "/index.jsonl";
+  r->index_fd_ = UniqueFd(::open(index_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_APPEND | O_CLOEXEC, 0644));
+  if (!r->index_fd_) return io_error(index_path, "cannot create", errno);
+  // The manifest last: a directory with a manifest is a recording.
+  MVPD_TRY(write_file_atomic(dir + "/recording.json", manifest.dump(2) + "\n"));
+  r->encoded_.resize(names.size());
+  r->last_sync_ns_ = monotonic_ns();
+  return r;
+}
+
+Recorder::~Recorder() {
+  Status s = finish();
+  if (!s.ok()) spdlog::error("{}", s.error().message);
+}
+
+Status Recorder::write(const FrameSet& set) {
+  const std::size_t n = cameras_.size();
+  if (set.frames.size() != n) {
+    return make_error(ErrorCode::kInternal, "frame set has " + std::to_string(set.frames.size()) +
+                                                " frames, the recording " + std::to_string(n));
+  }
+  std::vector<std::string> errors(n);
+  cv::parallel_for_(cv::Range(0, static_cast<int>(n)), [&](const cv::Range& range) {
+    for (int c = range.start; c < range.end; ++c) {
+      const Frame& f = set.frames[static_cast<std::size_t>(c)];
+      const RecordedCamera& cam = cameras_[static_cast<std::size_t>(c)];
+      if (f.empty() || f.width != cam.width || f.height != cam.height || f.format != cam.format) {
+        errors[static_cast<std::size_t>(c)] =
+            "camera '" + cam.name + "': frame does not match the recording's " +
+            std::to_string(cam.width) + "x" + std::to_string(cam.height) + " " +
+            to_string(cam.format);
+        continue;
+      }
+      auto& out = encoded_[static_cast<std::size_t>(c)];
+      if (cam.codec == Codec::kPng) {
+        const cv::Mat m(f.height, f.width, f.format == PixelFormat::kGray8 ? CV_8UC1 : CV_8UC3,
+                        const_cast<std::uint8_t*>(f.data()), static_cast<std::size_t>(f.stride));
+        try {
+          if (!cv::imencode(".png", m, out, {cv::IMWRITE_PNG_COMPRESSION, options_.png_compression})) {
+            errors[static_cast<std::size_t>(c)] = "PNG encoding failed";
+          }
+        } catch (const cv::Exception& e) {
+          errors[static_cast<std::size_t>(c)] = std::string("PNG encoding failed: ") + e.what();
+        }
+      } else {
+        Status s = encode_jpeg(f.data(), f.width, f.height, f.stride, f.format,
+                               options_.jpeg_quality, out);
+        if (!s.ok()) errors[static_cast<std::size_t>(c)] = s.error().message;
+      }
+    }
+  });
+  for (const auto& e : errors) {
+    if (!e.empty()) return make_error(ErrorCode::kInternal, e);
+  }
+  json frames = json::array();
+  for (std::size_t c = 0; c < n; ++c) {
+    const Frame& f = set.frames[c];
+    const auto& bytes = encoded_[c];
+    MVPD_TRY(write_all(fds_[c].get(), bytes.data(), bytes.size(), dir_ + "/" + cameras_[c].file));
+    frames.push_back({f.seq, f.device_ts_ns, f.host_ts_ns, offsets_[c], bytes.size()});
+    offsets_[c] += bytes.size();
+    bytes_ += bytes.size();
+  }
+  json line = {{"set", sets_},
+               {"src", set.index},
+               {"ts", set.timestamp_ns},
+               {"skew", set.skew_ns},
+               {"frames", frames}};
+  if (set.has_ground_truth) {
+    json gt = json::array();
+    for (const auto& p : set.ground_truth) {
+      json joints = json::array();
+      for (const auto& j : p.joints) joints.push_back({j[0], j[1], j[2]});
+      gt.push_back({{"id", p.id}, {"joints", joints}});
+    }
+    line["gt"] = gt;
+  }
+  line_ = line.dump();
+  line_ += '\n';
+  // One write() per line: after a kill the index ends with a whole line or a partial one, never
+  // a line whose frames were not written yet.
+  MVPD_TRY(write_all(index_fd_.get(), line_.data(), line_.size(), dir_ + "/index.jsonl"));
+  ++sets_;
+  const std::int64_t now = monotonic_ns();
+  if (now - last_sync_ns_ > static_cast<std::int64_t>(options_.sync_interval_s * 1e9)) {
+    for (auto& fd : fds_) ::fdatasync(fd.get());  // data before the index that refers to it
+    ::fdatasync(index_fd_.get());
+    last_sync_ns_ = now;
+  }
+  return {};
+}
+
+Status Recorder::finish() {
+  if (finished_) return {};
+  finished_ = true;
+  for (std::size_t c = 0; c < fds_.size(); ++c) {
+    if (::fdatasync(fds_[c].get()) != 0) return io_error(dir_ + "/" + cameras_[c].file, "fdatasync", errno);
+  }
+  if (index_fd_ && ::fdatasync(index_fd_.get()) != 0) {
+    return io_error(dir_ + "/index.jsonl", "fdatasync", errno);
+  }
+  fds_.clear();
+  index_fd_.reset();
+  return {};
+}
+
+// ---------------------------------------------------------------------------------------------
+// Recording (reader)
+
+int Recording::camera_index(const std::string& name) const {
+  for (std::size_t i = 0; i < cameras_.size(); ++i) {
+    if (cameras_[i].name == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+Result<Recording> Recording::open(const std::string& dir_in) {
+  Recording rec;
+  std::string dir = dir_in;
+  while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
+  rec.dir_ = dir;
+  const std::string manifest_path = dir + "/recording.json";
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) {
+    return make_error(ErrorCode::kNotFound, dir + ": no such recording directory");
+  }
+  std::ifstream mf(manifest_path);
+  if (!mf) {
+    return make_error(ErrorCode::kNotFound,
+                      manifest_path + ": missing (not a recording made by mvpctl record)");
+  }
+  json manifest;
+  try {
+    manifest = json::parse(mf);
+  } catch (const json::exception& e) {
+    return make_error(ErrorCode::kInvalidInput, manifest_path + ": not valid JSON: " + e.what());
+  }
+  try {
+    if (manifest.value("format", "") != "mvpd-recording") {
+      return make_error(ErrorCode::kInvalidInput, manifest_path + ": not an mvpd recording manifest");
+    }
+    if (manifest.value("version", 0) != kFormatVersion) {
+      return make_error(ErrorCode::kInvalidInput,
+                        manifest_path + ": unsupported recording version " +
+                            std::to_string(manifest.value("version", 0)));
+    }
+    rec.rig_name_ = manifest.value("rig", "");
+    const auto& cams = manifest.at("cameras");
+    if (!cams.is_array() || cams.empty()) {
+      return make_error(ErrorCode::kInvalidInput, manifest_path + ": 'cameras' must be a non-empty list");
+    }
+    for (std::size_t i = 0; i < cams.size(); ++i) {
+      const auto& c = cams[i];
+      RecordedCamera rc;
+      rc.name = c.at("name").get<std::string>();
+      rc.width = c.at("width").get<int>();
+      rc.height = c.at("height").get<int>();
+      auto fmt = parse_pixel_format(c.at("pixel_format").get<std::string>());
+      auto codec = parse_codec(c.at("codec").get<std::string>());
+      rc.file = c.at("file").get<std::string>();
+      const std::string where = manifest_path + ": camera " + std::to_string(i) + ": ";
+      if (!fmt.ok()) return make_error(ErrorCode::kInvalidInput, where + fmt.error().message);
+      if (!codec.ok()) return make_error(ErrorCode::kInvalidInput, where + codec.error().message);
+      rc.format = *fmt;
+      rc.codec = *codec;
+      if ((rc.format != PixelFormat::kBgr8 && rc.format != PixelFormat::kGray8) || rc.width <= 0 ||
+          rc.height <= 0 || rc.width > 16384 || rc.height > 16384 ||
+          rc.file.find('/') != std::string::npos) {
+        return make_error(ErrorCode::kInvalidInput, where + "invalid size, pixel format or file name");
+      }
+      rec.cameras_.push_back(rc);
+    }
+  } catch (const json::exception& e) {
+    return make_error(ErrorCode::kInvalidInput, manifest_path + ": " + e.what());
+  }
+
+  const std::size_t n = rec.cameras_.size();
+  std::vector<std::uint64_t> data_size(n);
+  for (std::size_t c = 0; c < n; ++c) {
+    const std::string path = dir + "/" + rec.cameras_[c].file;
+    UniqueFd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
+    if (!fd) return io_error(path, "cannot open camera data file", errno);
+    struct stat st {};
+    if (::fstat(fd.get(), &st) != 0) return io_error(path, "fstat", errno);
+    data_size[c] = static_cast<std::uint64_t>(st.st_size);
+    rec.fds_.push_back(std::move(fd));
+  }
+
+  const std::string index_path = dir + "/index.jsonl";
+  std::ifstream in(index_path, std::ios::binary);
+  if (!in) return make_error(ErrorCode::kNotFound, index_path + ": missing");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  const std::string text = buffer.str();
+  std::vector<std::uint64_t> expect_offset(n, 0);
+  std::size_t pos = 0;
+  int line_no = 0;
+  while (pos < text.size()) {
+    const std::size_t end = text.find('\n', pos);
+    ++line_no;
+    const std::string where = index_path + ":" + std::to_string(line_no) + ": ";
+    if (end == std::string::npos) {
+      rec.truncation_ = where + "partial last line ignored (recording was interrupted)";
+      break;
+    }
+    const std::string line = text.substr(pos, end - pos);
+    const bool last_line = end + 1 >= text.size();
+    pos = end + 1;
+    json j;
+    try {
+      j = json::parse(line);
+    } catch (const json::exception&) {
+      if (last_line) {
+        rec.truncation_ = where + "damaged last line ignored";
+        break;
+      }
+      return make_error(ErrorCode::kInvalidInput, where + "not a valid index line (corrupt index)");
+    }
+    RecordedSet s;
+    bool past_end = false;
+    try {
+      if (j.at("set").get<std::uint64_t>() != rec.sets_.size()) {
+        return make_error(ErrorCode::kInvalidInput,
+                          where + "set number " + std::to_string(j.at("set").get<std::uint64_t>()) +
+                              " out of order (expected " + std::to_string(rec.sets_.size()) + ")");
+      }
+      s.source_index = j.at("src").get<std::uint64_t>();
+      s.timestamp_ns = j.at("ts").get<std::int64_t>();
+      s.skew_ns = j.at("skew").get<std::int64_t>();
+      const auto& frames = j.at("frames");
+      if (!frames.is_array() || frames.size() != n) {
+        return make_error(ErrorCode::kInvalidInput, where + "expected " + std::to_string(n) +
+                                                        " frames (one per camera)");
+      }
+      for (std::size_t c = 0; c < n; ++c) {
+        const auto& f = frames[c];
+        RecordedFrame rf;
+        rf.seq = f.at(0).get<std::uint64_t>();
+        rf.device_ts_ns = f.at(1).get<std::int64_t>();
+        rf.host_ts_ns = f.at(2).get<std::int64_t>();
+        rf.offset = f.at(3).get<std::uint64_t>();
+        rf.size = f.at(4).get<std::uint32_t>();
+        if (rf.offset != expect_offset[c]) {
+          return make_error(ErrorCode::kInvalidInput,
+                            where + "camera '" + rec.cameras_[c].name + "' frame of set " +
+                                std::to_string(rec.sets_.size()) + " at offset " +
+                                std::to_string(rf.offset) + ", expected " +
+                                std::to_string(expect_offset[c]) + " (corrupt index)");
+        }
+        expect_offset[c] += rf.size;
+        if (rf.offset + rf.size > data_size[c]) past_end = true;
+        s.frames.push_back(rf);
+      }
+      if (j.contains("gt")) {
+        for (const auto& p : j.at("gt")) {
+          PersonPose pose;
+          pose.id = p.at("id").get<int>();
+          const auto& joints = p.at("joints");
+          if (joints.size() != kNumJoints) {
+            return make_error(ErrorCode::kInvalidInput, where + "ground truth needs 15 joints");
+          }
+          for (int k = 0; k < kNumJoints; ++k) {
+            for (int a = 0; a < 3; ++a) pose.joints[k][a] = joints.at(k).at(a).get<double>();
+          }
+          s.ground_truth.push_back(pose);
+        }
+      }
+    } catch (const json::exception& e) {
+      return make_error(ErrorCode::kInvalidInput, where + e.what());
+    }
+    if (past_end) {
+      // Frame bytes missing: the data file was cut (power loss). Everything from here is gone.
+      rec.truncation_ = where + "set " + std::to_string(rec.sets_.size()) +
+                        " points past the end of a camera file; recording truncated there";
+      break;
+    }
+    rec.sets_.push_back(std::move(s));
+  }
+  return rec;
+}
+
+Status Recording::read_frame(int camera, std::size_t set, std::uint8_t* out,
+                             std::size_t out_bytes) {
+  if (camera < 0 || camera >= static_cast<int>(cameras_.size()) || set >= sets_.size()) {
+    return make_error(ErrorCode::kInternal, "read_frame: no such camera or set");
+  }
+  const RecordedCamera& cam = cameras_[static_cast<std::size_t>(camera)];
+  const RecordedFrame& rf = sets_[set].frames[static_cast<std::size_t>(camera)];
+  const std::string where = dir_ + "/" + cam.file + ": frame " + std::to_string(set) + " (set " +
+                            std::to_string(set) + ", camera '" + cam.name + "'): ";
+  const int bpp = bytes_per_pixel(cam.format);
+  const std::size_t need = static_cast<std::size_t>(cam.width) * cam.height * bpp;
+  if (out_bytes < need) return make_error(ErrorCode::kInternal, where + "output buffer too small");
+  scratch_.resize(rf.size);
+  std::size_t got = 0;
+  while (got < rf.size) {
+    const ssize_t r = ::pread(fds_[static_cast<std::size_t>(camera)].get(), scratch_.data() + got,
+                              rf.size - got, static_cast<off_t>(rf.offset + got));
+    if (r < 0 && errno == EINTR) continue;
+    if (r < 0) return io_error(where, "read failed", errno);
+    if (r == 0) return make_error(ErrorCode::kInvalidInput, where + "data file ends inside the frame");
+    got += static_cast<std::size_t>(r);
+  }
+  if (cam.codec == Codec::kMjpeg) {
+    Status s = decode_jpeg(scratch_.data(), scratch_.size(), cam.width, cam.height, cam.format,
+                           out, cam.width * bpp);
+    if (!s.ok()) return make_error(ErrorCode::kInvalidInput, where + s.error().message);
+    return {};
+  }
+  static const std::uint8_t kPngSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+  if (scratch_.size() < 8 || std::memcmp(scratch_.data(), kPngSignature, 8) != 0) {
+    return make_error(ErrorCode::kInvalidInput, where + "not a PNG image (corrupt data)");
+  }
+  cv::Mat img;
+  try {
+    img = cv::imdecode(cv::Mat(1, static_cast<int>(scratch_.size()), CV_8UC1, scratch_.data()),
+                       cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    return make_error(ErrorCode::kInvalidInput, where + "PNG decoding failed: " + e.what());
+  }
+  const int want_type = cam.format == PixelFormat::kGray8 ? CV_8UC1 : CV_8UC3;
+  if (img.empty() || img.cols != cam.width || img.rows != cam.height || img.type() != want_type) {
+    return make_error(ErrorCode::kInvalidInput, where + "corrupt PNG image");
+  }
+  cv::Mat dst(cam.height, cam.width, want_type, out);
+  img.copyTo(dst);
+  return {};
+}
+
+}  // namespace mvpd::capture

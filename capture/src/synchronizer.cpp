@@ -1,0 +1,176 @@
+#include "mvpd/capture/synchronizer.hpp"
+
+#include <algorithm>
+#include <limits>
+
+namespace mvpd::capture {
+
+namespace {
+constexpr std::int64_t kJumpThresholdNs = 1'000'000'000;
+}
+
+SyncOptions SyncOptions::from_config(const config::SyncConfig& sync, int num_cameras) {
+  SyncOptions o;
+  o.num_cameras = num_cameras;
+  o.match = sync.match;
+  o.use_device_timestamps = sync.use_device_timestamps;
+  o.tolerance_ns = static_cast<std::int64_t>(sync.tolerance_ms * 1e6);
+  o.max_wait_ns = static_cast<std::int64_t>(sync.max_wait_ms * 1e6);
+  return o;
+}
+
+Synchronizer::Synchronizer(const SyncOptions& options, FrameSetRing& ring)
+    : options_(options), ring_(ring) {
+  const auto n = static_cast<std::size_t>(std::max(1, options_.num_cameras));
+  queues_.resize(n);
+  for (auto& q : queues_) q.entries.resize(std::max<std::size_t>(1, options_.queue_depth));
+  timelines_.resize(n);
+  scratch_.frames.resize(n);
+  scratch_.ground_truth.reserve(static_cast<std::size_t>(options_.max_persons));
+  stats_.cameras.resize(n);
+}
+
+void Synchronizer::set_ground_truth(GroundTruthFn fn, void* context) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  ground_truth_fn_ = fn;
+  ground_truth_context_ = context;
+}
+
+std::int64_t Synchronizer::key_of(const Frame& frame, int camera) {
+  Timeline& tl = timelines_[static_cast<std::size_t>(camera)];
+  if (options_.match == config::SyncMatch::kTrigger) {
+    if (!tl.started) {
+      tl.started = true;
+      tl.first_seq = frame.seq;
+    }
+    return static_cast<std::int64_t>(frame.seq - tl.first_seq);
+  }
+  if (!options_.use_device_timestamps) return frame.host_ts_ns;
+  if (tl.started) {
+    const std::int64_t d_dev = frame.device_ts_ns - tl.last_device;
+    const std::int64_t d_host = frame.host_ts_ns - tl.last_host;
+    if (d_dev < 0 || d_dev > d_host + kJumpThresholdNs) {
+      // Glue the new timeline onto the old one using the host time that passed (bounded so a
+      // consumer stall does not move this camera away from the others).
+      const std::int64_t step = std::clamp<std::int64_t>(d_host, 0, kJumpThresholdNs);
+      tl.correction += step - d_dev;
+      ++stats_.cameras[static_cast<std::size_t>(camera)].clock_jumps;
+    }
+  }
+  tl.started = true;
+  tl.last_device = frame.device_ts_ns;
+  tl.last_host = frame.host_ts_ns;
+  return frame.device_ts_ns + tl.correction;
+}
+
+void Synchronizer::push(Frame frame, std::int64_t now_ns) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const int cam = frame.camera;
+  if (cam < 0 || cam >= static_cast<int>(queues_.size())) return;  // not ours: released
+  auto& q = queues_[static_cast<std::size_t>(cam)];
+  auto& cs = stats_.cameras[static_cast<std::size_t>(cam)];
+  ++cs.pushed;
+  if (q.size == q.entries.size()) {
+    q.pop_front();
+    ++cs.overflow;
+  }
+  const std::int64_t key = key_of(frame, cam);
+  Entry& e = q.push_back();
+  e.frame = std::move(frame);
+  e.key = key;
+  e.arrival = now_ns;
+  assemble(now_ns);
+}
+
+void Synchronizer::tick(std::int64_t now_ns) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  assemble(now_ns);
+}
+
+bool Synchronizer::expire(std::int64_t now_ns) {
+  // The oldest queued frame, if it waited too long for its partners, takes its group with it.
+  std::size_t oldest = queues_.size();
+  for (std::size_t c = 0; c < queues_.size(); ++c) {
+    if (queues_[c].size == 0) continue;
+    if (oldest == queues_.size() || queues_[c].front().key < queues_[oldest].front().key) {
+      oldest = c;
+    }
+  }
+  if (oldest == queues_.size()) return false;
+  const Entry& o = queues_[oldest].front();
+  if (now_ns - o.arrival <= options_.max_wait_ns) return false;
+  const std::int64_t tol = options_.match == config::SyncMatch::kTrigger ? 0 : options_.tolerance_ns;
+  const std::int64_t limit = o.key + tol;
+  for (std::size_t c = 0; c < queues_.size(); ++c) {
+    auto& q = queues_[c];
+    if (q.size > 0 && q.front().key <= limit) {
+      q.pop_front();
+      ++stats_.cameras[c].expired;
+    }
+  }
+  ++stats_.incomplete_sets;
+  return true;
+}
+
+void Synchronizer::assemble(std::int64_t now_ns) {
+  const std::int64_t tol = options_.match == config::SyncMatch::kTrigger ? 0 : options_.tolerance_ns;
+  for (;;) {
+    bool all = true;
+    for (auto& q : queues_) all = all && q.size > 0;
+    if (!all) {
+      if (expire(now_ns)) continue;
+      return;
+    }
+    std::int64_t kmax = std::numeric_limits<std::int64_t>::min();
+    for (auto& q : queues_) kmax = std::max(kmax, q.front().key);
+    bool dropped = false;
+    for (std::size_t c = 0; c < queues_.size(); ++c) {
+      auto& q = queues_[c];
+      while (q.size > 0 && q.front().key < kmax - tol) {
+        q.pop_front();
+        ++stats_.cameras[c].unmatched;
+        dropped = true;
+      }
+    }
+    if (dropped) continue;  // some queue may be empty now, or hold a later head: re-evaluate
+    // All heads lie in [kmax - tol, kmax]: a complete set.
+    std::int64_t tmin = std::numeric_limits<std::int64_t>::max();
+    std::int64_t tmax = std::numeric_limits<std::int64_t>::min();
+    for (std::size_t c = 0; c < queues_.size(); ++c) {
+      auto& q = queues_[c];
+      Frame& f = q.front().frame;
+      const std::int64_t ts = options_.use_device_timestamps ? f.device_ts_ns + timelines_[c].correction
+                                                             : f.host_ts_ns;
+      tmin = std::min(tmin, ts);
+      tmax = std::max(tmax, ts);
+      scratch_.frames[c] = std::move(f);
+      q.pop_front();
+      ++stats_.cameras[c].matched;
+    }
+    scratch_.index = stats_.sets_emitted;
+    scratch_.timestamp_ns = tmin;
+    scratch_.skew_ns = tmax - tmin;
+    scratch_.ground_truth.clear();
+    scratch_.has_ground_truth = false;
+    if (ground_truth_fn_ != nullptr && scratch_.frames[0].scene_index >= 0) {
+      ground_truth_fn_(ground_truth_context_, scratch_.frames[0].scene_index,
+                       scratch_.ground_truth);
+      scratch_.has_ground_truth = true;
+    }
+    stats_.skew_last_ns = scratch_.skew_ns;
+    stats_.skew_max_ns = std::max(stats_.skew_max_ns, scratch_.skew_ns);
+    skew_sum_ += static_cast<double>(scratch_.skew_ns);
+    ++stats_.sets_emitted;
+    if (!ring_.push(scratch_)) ++stats_.sets_rejected;
+  }
+}
+
+SyncStats Synchronizer::stats() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  SyncStats s = stats_;
+  s.skew_mean_ns = s.sets_emitted > 0 ? skew_sum_ / static_cast<double>(s.sets_emitted) : 0.0;
+  for (std::size_t c = 0; c < queues_.size(); ++c) s.cameras[c].pending = queues_[c].size;
+  return s;
+}
+
+}  // namespace mvpd::capture

@@ -1,0 +1,249 @@
+// mvpctl record | replay-info | fake-gige
+#include <poll.h>
+#include <signal.h>
+#include <sys/signalfd.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "commands.hpp"
+#include "mvpd/capture/pipeline.hpp"
+#include "mvpd/capture/recording.hpp"
+#ifdef MVPD_CAPTURE_HAVE_GIGE
+#include "mvpd/capture/gige.hpp"
+#endif
+#include "mvpd/config/load.hpp"
+
+namespace mvpd::cli {
+
+namespace {
+
+namespace cap = mvpd::capture;
+
+int exit_code_for(const Error& e) {
+  return (e.code == ErrorCode::kInvalidInput || e.code == ErrorCode::kNotFound) ? kExitBadInput
+                                                                                : kExitFailure;
+}
+
+// SIGINT/SIGTERM as a file descriptor: blocked for every thread started after this, read by the
+// command's own loop, so that a stopped recording is finished cleanly.
+class StopSignals {
+ public:
+  StopSignals() {
+    sigemptyset(&mask_);
+    sigaddset(&mask_, SIGINT);
+    sigaddset(&mask_, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &mask_, &old_);
+    fd_ = signalfd(-1, &mask_, SFD_NONBLOCK | SFD_CLOEXEC);
+  }
+  ~StopSignals() {
+    if (fd_ >= 0) ::close(fd_);
+    pthread_sigmask(SIG_SETMASK, &old_, nullptr);
+  }
+  bool raised() {
+    if (fd_ < 0) return false;
+    signalfd_siginfo info{};
+    return ::read(fd_, &info, sizeof(info)) == static_cast<ssize_t>(sizeof(info));
+  }
+  // Waits up to timeout_ms for a signal.
+  bool wait(int timeout_ms) {
+    pollfd p{fd_, POLLIN, 0};
+    return ::poll(&p, 1, timeout_ms) > 0 && raised();
+  }
+
+ private:
+  sigset_t mask_{}, old_{};
+  int fd_ = -1;
+};
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const double idx = p * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(idx));
+  const auto hi = std::min(v.size() - 1, lo + 1);
+  return v[lo] + (v[hi] - v[lo]) * (idx - static_cast<double>(lo));
+}
+
+struct RecordFlags {
+  std::string config;
+  std::string out;
+  double duration = 0;
+  long frames = 0;
+  std::string codec = "png";
+  int jpeg_quality = 90;
+};
+
+void run_record(const RecordFlags& f) {
+  if (f.duration <= 0 && f.frames <= 0) fail(kExitBadInput, "record: give --duration S or --frames N");
+  auto codec = cap::parse_codec(f.codec);
+  if (!codec.ok()) fail(kExitBadInput, "--codec: " + codec.error().message);
+  if (f.jpeg_quality < 1 || f.jpeg_quality > 100) fail(kExitBadInput, "--jpeg-quality must be 1..100");
+  Diagnostics diagnostics;
+  auto rig = config::load_rig_config(f.config, diagnostics);
+  if (!rig.ok()) {
+    std::cerr << diagnostics.format();
+    fail(kExitBadInput, f.config + ": invalid rig configuration");
+  }
+  StopSignals signals;  // before any capture thread starts, so they inherit the mask
+  cap::PipelineOptions options;
+  options.ring_policy = config::RingPolicy::kLossless;  // a recording loses nothing it can keep
+  auto pipeline = cap::CapturePipeline::create(*rig, options);
+  if (!pipeline.ok()) fail(exit_code_for(pipeline.error()), pipeline.error().message);
+  cap::CapturePipeline& p = **pipeline;
+  if (Status s = p.start(); !s.ok()) fail(exit_code_for(s.error()), s.error().message);
+
+  std::vector<std::string> names;
+  std::vector<cap::FrameGeometry> geometry;
+  for (int i = 0; i < p.num_cameras(); ++i) {
+    names.push_back(p.source(i).name());
+    geometry.push_back(p.source(i).geometry());
+  }
+  cap::RecorderOptions ro;
+  ro.codec = *codec;
+  ro.jpeg_quality = f.jpeg_quality;
+  auto recorder = cap::Recorder::create(f.out, rig->name, config::to_yaml(*rig), names, geometry, ro);
+  if (!recorder.ok()) {
+    p.stop();
+    fail(exit_code_for(recorder.error()), recorder.error().message);
+  }
+  const std::int64_t start = cap::monotonic_ns();
+  const std::int64_t end = f.duration > 0 ? start + static_cast<std::int64_t>(f.duration * 1e9) : 0;
+  cap::FrameSet set;
+  bool interrupted = false;
+  std::optional<Error> failure;
+  while (true) {
+    if (f.frames > 0 && static_cast<long>((*recorder)->sets_written()) >= f.frames) break;
+    if (end > 0 && cap::monotonic_ns() >= end) break;
+    if (signals.raised()) {
+      interrupted = true;
+      break;
+    }
+    if (!p.pop(set, 100)) continue;
+    if (Status s = (*recorder)->write(set); !s.ok()) {
+      failure = s.error();
+      break;
+    }
+  }
+  const double seconds = static_cast<double>(cap::monotonic_ns() - start) / 1e9;
+  p.stop();
+  Status finished = (*recorder)->finish();
+  if (failure) fail(kExitFailure, failure->message);
+  if (!finished.ok()) fail(kExitFailure, finished.error().message);
+  const auto sync = p.synchronizer().stats();
+  std::uint64_t drops = 0, errors = 0, reconnects = 0;
+  for (const auto& c : p.camera_status()) {
+    drops += c.counters.drops;
+    errors += c.counters.decode_errors;
+    reconnects += c.counters.reconnects;
+  }
+  std::printf("recorded %llu frame sets from %d cameras to %s (%.1f MB, %.2f s%s)\n",
+              static_cast<unsigned long long>((*recorder)->sets_written()), p.num_cameras(),
+              f.out.c_str(), static_cast<double>((*recorder)->bytes_written()) / 1e6, seconds,
+              interrupted ? ", interrupted" : "");
+  std::printf("incomplete sets dropped: %llu, camera frame drops: %llu, decode errors: %llu, "
+              "reconnects: %llu, max skew %.3f ms\n",
+              static_cast<unsigned long long>(sync.incomplete_sets),
+              static_cast<unsigned long long>(drops), static_cast<unsigned long long>(errors),
+              static_cast<unsigned long long>(reconnects), static_cast<double>(sync.skew_max_ns) / 1e6);
+}
+
+void run_replay_info(const std::string& dir, bool verify) {
+  auto rec = cap::Recording::open(dir);
+  if (!rec.ok()) fail(exit_code_for(rec.error()), rec.error().message);
+  cap::Recording& r = *rec;
+  const auto& sets = r.sets();
+  std::printf("recording: %s\n", r.dir().c_str());
+  std::printf("rig: %s\n", r.rig_name().c_str());
+  std::printf("cameras: %zu\n", r.cameras().size());
+  for (const auto& c : r.cameras()) {
+    std::printf("  %-16s %dx%d %s %s (%s)\n", c.name.c_str(), c.width, c.height,
+                cap::to_string(c.format), cap::to_string(c.codec), c.file.c_str());
+  }
+  std::printf("frame sets: %zu\n", sets.size());
+  if (!sets.empty()) {
+    const double duration = static_cast<double>(sets.back().timestamp_ns - sets.front().timestamp_ns) / 1e9;
+    std::printf("duration: %.3f s\n", duration);
+    std::printf("rate: %.2f sets/s\n", duration > 0 ? static_cast<double>(sets.size() - 1) / duration : 0.0);
+    std::vector<double> skew;
+    for (const auto& s : sets) skew.push_back(static_cast<double>(s.skew_ns) / 1e6);
+    double mean = 0;
+    for (double v : skew) mean += v;
+    mean /= static_cast<double>(skew.size());
+    std::printf("skew: mean %.3f ms, p50 %.3f ms, p99 %.3f ms, max %.3f ms\n", mean,
+                percentile(skew, 0.5), percentile(skew, 0.99), *std::max_element(skew.begin(), skew.end()));
+    std::uint64_t gaps = 0;
+    for (std::size_t i = 1; i < sets.size(); ++i) gaps += sets[i].source_index - sets[i - 1].source_index - 1;
+    std::printf("sets skipped while recording: %llu\n", static_cast<unsigned long long>(gaps));
+    std::printf("ground truth: %s\n", sets.front().ground_truth.empty()
+                                          ? "no"
+                                          : (std::to_string(sets.front().ground_truth.size()) + " persons").c_str());
+  }
+  if (!r.truncation_note().empty()) std::printf("truncated: %s\n", r.truncation_note().c_str());
+  if (verify) {
+    std::vector<std::uint8_t> buf;
+    for (std::size_t s = 0; s < sets.size(); ++s) {
+      for (int c = 0; c < static_cast<int>(r.cameras().size()); ++c) {
+        const auto& cam = r.cameras()[static_cast<std::size_t>(c)];
+        buf.resize(static_cast<std::size_t>(cam.width) * cam.height * cap::bytes_per_pixel(cam.format));
+        Status st = r.read_frame(c, s, buf.data(), buf.size());
+        if (!st.ok()) fail(kExitBadInput, st.error().message);
+      }
+    }
+    std::printf("verified: every frame decodes\n");
+  }
+}
+
+}  // namespace
+
+void add_capture_commands(CLI::App& app) {
+  static RecordFlags record_flags;
+  CLI::App* record = app.add_subcommand("record", "Record synchronized frame sets from a rig");
+  record->add_option("--config", record_flags.config, "rig YAML file")->required();
+  record->add_option("--out", record_flags.out, "new (or empty) output directory")->required();
+  auto* duration = record->add_option("--duration", record_flags.duration, "seconds to record");
+  auto* frames = record->add_option("--frames", record_flags.frames, "frame sets to record");
+  duration->excludes(frames);
+  record->add_option("--codec", record_flags.codec, "png (lossless, default) or mjpeg");
+  record->add_option("--jpeg-quality", record_flags.jpeg_quality, "MJPEG quality 1..100 (90)");
+  record->callback([] { run_record(record_flags); });
+
+  static std::string info_dir;
+  static bool info_verify = false;
+  CLI::App* info = app.add_subcommand("replay-info", "Describe a recording (cameras, sets, rate, skew)");
+  info->add_option("DIR", info_dir, "recording directory")->required();
+  info->add_flag("--verify", info_verify, "decode every frame");
+  info->callback([] { run_replay_info(info_dir, info_verify); });
+
+#ifdef MVPD_CAPTURE_HAVE_GIGE
+  static std::string fake_address = "127.0.0.1";
+  static std::string fake_serial = "MVPD-FAKE-0";
+  static double fake_seconds = 0;
+  CLI::App* fake = app.add_subcommand(
+      "fake-gige", "Serve Aravis's GigE Vision fake camera on a loopback address until stopped");
+  fake->add_option("--address", fake_address, "loopback address to bind (127.0.0.1)");
+  fake->add_option("--serial", fake_serial, "serial number the camera reports");
+  fake->add_option("--seconds", fake_seconds, "stop after this many seconds (0 = on SIGINT/SIGTERM)");
+  fake->callback([] {
+    // Test tool: it must never answer on a real network.
+    if (fake_address.rfind("127.", 0) != 0) fail(kExitBadInput, "--address must be a loopback address (127.x.x.x)");
+    StopSignals signals;
+    auto cam = cap::FakeGigeCamera::start(fake_address, fake_serial);
+    if (!cam.ok()) fail(kExitFailure, cam.error().message);
+    std::printf("fake GigE camera %s serving on %s\n", fake_serial.c_str(), fake_address.c_str());
+    std::fflush(stdout);
+    const std::int64_t end = fake_seconds > 0 ? cap::monotonic_ns() + static_cast<std::int64_t>(fake_seconds * 1e9) : 0;
+    while (!signals.wait(200)) {
+      if (end > 0 && cap::monotonic_ns() >= end) break;
+    }
+  });
+#endif
+}
+
+}  // namespace mvpd::cli
