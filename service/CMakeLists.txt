@@ -12,4 +12,7 @@ target_compile_options(mvpctl PRIVATE -Wall -Wextra)
 # capture: mvpctl record | replay-info | fake-gige
 target_sources(mvpctl PRIVATE mvpctl/cmd_capture.cpp)
 target_link_libraries(mvpctl PRIVATE mvpd::capture)
+# transport: mvpctl echo | pub | stats
+target_sources(mvpctl PRIVATE mvpctl/cmd_transport.cpp)
+target_link_libraries(mvpctl PRIVATE mvpd::transport)
 install(TARGETS mvpctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

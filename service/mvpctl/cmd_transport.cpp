@@ -40,6 +40,8 @@ struct TransportFlags {
   std::string config_file;
   int domain = 0;
   std::string topic;
+  std::string skeleton_topic;
+  std::string status_topic;
   std::string reliability;
   int history = 1;
   double deadline_ms = 0;
@@ -60,6 +62,8 @@ void add_transport_flags(CLI::App* cmd, TransportFlags& f, bool publisher) {
   cmd->add_option("--config", f.config_file, "rig YAML file: use its transport section");
   f.domain_opt = cmd->add_option("--domain", f.domain, "DDS domain id (0..232)");
   f.topic_opt = cmd->add_option("--topic", f.topic, "pose topic name (default mvpd/poses)");
+  cmd->add_option("--skeleton-topic", f.skeleton_topic, "skeleton topic (default mvpd/skeleton)");
+  cmd->add_option("--status-topic", f.status_topic, "status topic (default mvpd/status)");
   cmd->add_option("--reliability", f.reliability, "best_effort or reliable");
   f.history_opt = cmd->add_option("--history", f.history, "KEEP_LAST history depth");
   f.deadline_opt = cmd->add_option("--deadline-ms", f.deadline_ms, "QoS deadline (0 = none)");
@@ -89,6 +93,8 @@ tp::Options resolve_options(const TransportFlags& f) {
   }
   if (f.domain_opt->count()) o.domain = f.domain;
   if (f.topic_opt->count()) o.pose_topic = f.topic;
+  if (!f.skeleton_topic.empty()) o.skeleton_topic = f.skeleton_topic;
+  if (!f.status_topic.empty()) o.status_topic = f.status_topic;
   if (!f.reliability.empty()) {
     auto r = tp::parse_reliability(f.reliability);
     if (!r.ok()) fail(kExitBadInput, "--reliability: " + r.error().message);

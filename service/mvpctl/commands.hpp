@@ -15,6 +15,7 @@ inline constexpr int kExitFailure = 1;
 
 void add_config_commands(CLI::App& app);
 void add_calib_commands(CLI::App& app);
+void add_transport_commands(CLI::App& app);  // echo, pub, stats (cmd_transport.cpp)
 void add_capture_commands(CLI::App& app);  // record, replay-info, fake-gige (cmd_capture.cpp)
 
 }  // namespace mvpd::cli

@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
 
   mvpd::cli::add_config_commands(app);
   mvpd::cli::add_calib_commands(app);
+  mvpd::cli::add_transport_commands(app);
   mvpd::cli::add_capture_commands(app);
 
   try {

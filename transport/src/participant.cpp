@@ -28,7 +28,8 @@ struct LogCapture {
 
   static void sink(void* self, const dds_log_data_t* data) {
     auto* capture = static_cast<LogCapture*>(self);
-    std::string text(data->message + data->hdrsize, data->size - data->hdrsize);
+    // `message` excludes the timestamp header the default sink would print (hdrsize).
+    std::string text(data->message, data->size);
     while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
     if (text.empty()) return;
     std::lock_guard<std::mutex> lock(capture->mutex);

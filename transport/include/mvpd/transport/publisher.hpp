@@ -32,10 +32,12 @@ class PosePublisher {
   PosePublisher& operator=(const PosePublisher&) = delete;
 
   // Publishes one frame; sets publish_ns to monotonic_ns() when it is 0.
-  // Thread-safe (serialised internally). Blocking: never longer than options.publish_timeout_ms
-  // plus the time to serialise the frame (~20 us for 100 persons); best effort never waits for
-  // peers at all. Errors: kTimeout when reliable delivery could not queue the frame in time (the
-  // frame is dropped and counted), kInternal for other DDS failures.
+  // Thread-safe (serialised internally). Blocking: bounded by options.publish_timeout_ms plus the
+  // time to serialise and hand the frame to the socket (tens of microseconds for 100 persons).
+  // The pose writer is KEEP_LAST, which Cyclone DDS never throttles for slow or stalled reliable
+  // readers (they lose their oldest unacknowledged frames instead); the timeout is DDS's
+  // max_blocking_time and bounds any wait that remains. Errors: kTimeout when DDS reports the
+  // bound was hit (the frame is dropped and counted), kInternal for other DDS failures.
   Status publish(const PoseFrame& frame);
 
   // Publishes the skeleton (kept for late joiners). Same blocking bound and errors as publish().

@@ -1,0 +1,25 @@
+# Transport tests: real Cyclone DDS, publisher and subscriber in separate processes (this test
+# binary and mvpctl children), loopback only. Run inside scripts/test.sh's network namespace.
+add_executable(transport_test
+  transport_unit_test.cpp
+  transport_process_test.cpp
+  transport_cli_test.cpp)
+target_link_libraries(transport_test PRIVATE mvpd::transport mvpd_test_support
+  nlohmann_json::nlohmann_json)
+mvpd_test_paths(transport_test)
+add_dependencies(transport_test mvpctl)
+gtest_discover_tests(transport_test TEST_PREFIX "transport."
+  PROPERTIES TIMEOUT 90 LABELS transport)
+
+# The installed client package: install this build to a temporary prefix and build the example
+# subscriber against it with find_package(mvpd).
+add_test(NAME transport.install.ExampleBuildsAgainstInstalledPackage
+  COMMAND ${CMAKE_COMMAND}
+    -DBUILD_DIR=${PROJECT_BINARY_DIR}
+    -DEXAMPLE_DIR=${PROJECT_SOURCE_DIR}/transport/examples/pose_client
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_test
+    -DGENERATOR=${CMAKE_GENERATOR}
+    -DMVPCTL=$<TARGET_FILE:mvpctl>
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
+set_tests_properties(transport.install.ExampleBuildsAgainstInstalledPackage PROPERTIES
+  TIMEOUT 240 LABELS transport)

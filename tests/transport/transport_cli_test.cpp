@@ -1,0 +1,194 @@
+// mvpctl echo / pub / stats as users run them: two mvpctl processes talking over loopback DDS,
+// and bad transport flags giving one clear line and exit 2, never a crash or hang.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <nlohmann/json.hpp>
+
+#include "child.hpp"
+#include "mvpd/transport/options.hpp"
+
+namespace tp = mvpd::transport;
+using namespace std::chrono_literals;
+using mvpd_test::PipedChild;
+using mvpd_test::unique_topic;
+
+namespace {
+
+std::vector<std::string> mvpctl(const std::string& sub, const std::string& topic,
+                                std::vector<std::string> extra) {
+  std::vector<std::string> argv = {MVPCTL_PATH,       sub,
+                                   "--loopback",      "--topic",
+                                   topic,             "--skeleton-topic",
+                                   topic + "_skeleton", "--status-topic",
+                                   topic + "_status"};
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  return argv;
+}
+
+int count_lines(const std::string& s) {
+  int n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+
+// The "done when": pub --synthetic --persons 10 --rate 30 in one process, echo --json
+// --count 5 --timeout 20 in another. Catches wrong JSON shape, person/joint counts, sequence
+// order, or echo not exiting 0 after --count frames.
+TEST(TransportCli, EchoPrintsFiveJsonFramesFromPub) {
+  const std::string topic = unique_topic("cli");
+  PipedChild pub(mvpctl("pub", topic, {"--synthetic", "--persons", "10", "--rate", "30"}));
+  PipedChild echo(mvpctl("echo", topic, {"--json", "--count", "5", "--timeout", "20"}));
+  std::vector<std::string> lines;
+  ASSERT_EQ(echo.wait(30s, &lines), 0) << echo.stderr_text() << pub.stderr_text();
+  ASSERT_EQ(lines.size(), 5u);
+  std::int64_t prev_seq = -1;
+  for (const auto& line : lines) {
+    const auto j = nlohmann::json::parse(line);
+    for (const char* key : {"seq", "stamp_ns", "publish_ns", "rig", "persons"}) {
+      EXPECT_TRUE(j.contains(key)) << key;
+    }
+    EXPECT_EQ(j["rig"], "synthetic");
+    const auto seq = j["seq"].get<std::int64_t>();
+    EXPECT_GT(seq, prev_seq);
+    prev_seq = seq;
+    ASSERT_EQ(j["persons"].size(), 10u);
+    for (const auto& p : j["persons"]) {
+      EXPECT_TRUE(p.contains("id") && p.contains("score"));
+      ASSERT_EQ(p["joints"].size(), 15u);
+      for (const auto& q : p["joints"]) {
+        for (const char* key : {"x", "y", "z", "confidence"}) ASSERT_TRUE(q[key].is_number());
+      }
+    }
+  }
+  EXPECT_TRUE(echo.stderr_text().empty()) << echo.stderr_text();
+}
+
+// Catches echo hanging, or exiting 0, or printing a stack of messages when nothing publishes.
+TEST(TransportCli, EchoWithoutPublisherTimesOutWithOneLine) {
+  PipedChild echo(mvpctl("echo", unique_topic("silent"), {"--json", "--count", "5", "--timeout", "1"}));
+  std::vector<std::string> lines;
+  const auto t0 = std::chrono::steady_clock::now();
+  const int rc = echo.wait(15s, &lines);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 10s);
+  EXPECT_EQ(rc, 1);
+  EXPECT_TRUE(lines.empty());
+  const std::string err = echo.stderr_text();
+  EXPECT_EQ(count_lines(err), 1) << err;
+  EXPECT_NE(err.find("no pose frame"), std::string::npos) << err;
+}
+
+// Catches the human-readable echo format and --skeleton printing nothing useful.
+TEST(TransportCli, EchoTextAndSkeleton) {
+  const std::string topic = unique_topic("text");
+  PipedChild pub(mvpctl("pub", topic, {"--synthetic", "--persons", "2", "--rate", "30", "--rig", "txt"}));
+  PipedChild echo(mvpctl("echo", topic, {"--count", "1", "--timeout", "20"}));
+  std::vector<std::string> lines;
+  ASSERT_EQ(echo.wait(30s, &lines), 0) << echo.stderr_text();
+  std::string all;
+  for (const auto& l : lines) all += l + "\n";
+  EXPECT_NE(all.find("rig: txt"), std::string::npos) << all;
+  EXPECT_NE(all.find("persons:"), std::string::npos) << all;
+  EXPECT_EQ(all.substr(all.size() - 4), "---\n");
+
+  PipedChild skel(mvpctl("echo", topic, {"--skeleton", "--json", "--timeout", "20"}));
+  lines.clear();
+  ASSERT_EQ(skel.wait(30s, &lines), 0) << skel.stderr_text();
+  ASSERT_EQ(lines.size(), 1u);
+  const auto j = nlohmann::json::parse(lines[0]);
+  EXPECT_EQ(j["name"], "panoptic15");
+  EXPECT_EQ(j["joint_names"].size(), 15u);
+  EXPECT_EQ(j["rig"], "txt");
+}
+
+// Catches stats miscounting frames or sequence gaps, or not reporting latency.
+TEST(TransportCli, StatsReportsRateLatencyAndGaps) {
+  const std::string topic = unique_topic("stats");
+  PipedChild stats(mvpctl("stats", topic, {"--count", "40", "--json", "--timeout", "20",
+                                      "--reliability", "reliable", "--history", "64"}));
+  // Two publishers in turn, the second starting at seq 30: one gap of 10 frames (20..29).
+  {
+    PipedChild pub(mvpctl("pub", topic, {"--synthetic", "--persons", "5", "--rate", "100", "--count",
+                                    "20", "--reliability", "reliable", "--history", "64",
+                                    "--publish-timeout-ms", "1000", "--wait-subscribers", "1"}));
+    EXPECT_EQ(pub.wait(30s), 0) << pub.stderr_text();
+  }
+  PipedChild pub2(mvpctl("pub", topic, {"--synthetic", "--persons", "5", "--rate", "100", "--count",
+                                   "20", "--first-seq", "30", "--reliability", "reliable",
+                                   "--history", "64", "--publish-timeout-ms", "1000",
+                                   "--wait-subscribers", "1"}));
+  std::vector<std::string> lines;
+  ASSERT_EQ(stats.wait(40s, &lines), 0) << stats.stderr_text();
+  ASSERT_EQ(lines.size(), 1u);
+  const auto j = nlohmann::json::parse(lines[0]);
+  EXPECT_EQ(j["frames"], 40);
+  EXPECT_EQ(j["gaps"], 1);
+  EXPECT_EQ(j["missing"], 10);  // 20..29
+  EXPECT_EQ(j["restarts"], 0);
+  EXPECT_EQ(j["persons_mean"], 5.0);
+  EXPECT_GT(j["latency_p50_ms"].get<double>(), 0.0);
+  EXPECT_GE(j["latency_p99_ms"].get<double>(), j["latency_p50_ms"].get<double>());
+  EXPECT_GT(j["rate_hz"].get<double>(), 0.0);
+}
+
+struct BadFlag {
+  const char* name;
+  std::vector<std::string> flags;
+  const char* expected;
+  const char* topic = nullptr;  // pose topic instead of a unique one
+};
+// Names the case in test output instead of dumping its bytes.
+void PrintTo(const BadFlag& c, std::ostream* os) { *os << c.name; }
+
+class TransportCliRejects
+    : public ::testing::TestWithParam<std::tuple<const char*, BadFlag>> {};
+
+// Catches bad transport configuration crashing, hanging, exiting 0 or 1, or printing more than
+// one line, for every transport subcommand.
+TEST_P(TransportCliRejects, OneLineExit2) {
+  const auto& [sub, bad] = GetParam();
+  std::vector<std::string> extra = bad.flags;
+  if (std::string(sub) == "pub") {
+    extra.push_back("--synthetic");
+  } else {
+    extra.insert(extra.end(), {"--timeout", "1"});
+  }
+  const std::string topic = bad.topic ? bad.topic : unique_topic("bad");
+  PipedChild child(mvpctl(sub, topic, extra));
+  std::vector<std::string> lines;
+  EXPECT_EQ(child.wait(20s, &lines), 2);
+  const std::string err = child.stderr_text();
+  EXPECT_EQ(count_lines(err), 1) << err;
+  EXPECT_NE(err.find(bad.expected), std::string::npos) << err;
+  EXPECT_EQ(err.rfind("mvpctl: ", 0), 0u) << err;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Flags, TransportCliRejects,
+    ::testing::Combine(
+        ::testing::Values("echo", "pub", "stats"),
+        ::testing::Values(
+            BadFlag{"unknown_qos_word", {"--reliability", "sometimes"}, "unknown reliability"},
+            BadFlag{"domain_out_of_range", {"--domain", "300"}, "transport.domain"},
+            BadFlag{"malformed_xml", {"--cyclonedds-xml", "<CycloneDDS><Domain"},
+                    "Cyclone DDS rejected the configuration"},
+            BadFlag{"unknown_xml_element",
+                    {"--cyclonedds-xml", "<CycloneDDS><Domain id=\"any\"><Nope/></Domain>"
+                                         "</CycloneDDS>"},
+                    "Nope: unknown element"},
+            BadFlag{"missing_xml_file", {"--cyclonedds-xml", "/nonexistent/c.xml"},
+                    "neither inline XML"},
+            BadFlag{"zero_history", {"--history", "0"}, "history_depth"},
+            BadFlag{"bad_topic", {}, "pose_topic", "no spaces"})),
+    [](const auto& info) {
+      return std::string(std::get<0>(info.param)) + "_" + std::get<1>(info.param).name;
+    });
+
+// Catches pub silently doing nothing without a frame source.
+TEST(TransportCli, PubNeedsSynthetic) {
+  PipedChild pub(mvpctl("pub", unique_topic("nosrc"), {}));
+  EXPECT_EQ(pub.wait(20s), 2);
+  EXPECT_NE(pub.stderr_text().find("--synthetic"), std::string::npos);
+}
+
+}  // namespace
