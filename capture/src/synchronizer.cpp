@@ -1,6 +1,7 @@
 #include "mvpd/capture/synchronizer.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <limits>
 
 namespace mvpd::capture {
@@ -64,12 +65,22 @@ std::int64_t Synchronizer::key_of(const Frame& frame, int camera) {
 }
 
 void Synchronizer::push(Frame frame, std::int64_t now_ns) {
-  std::lock_guard<std::mutex> lock(mutex_);
+  std::unique_lock<std::mutex> lock(mutex_);
   const int cam = frame.camera;
   if (cam < 0 || cam >= static_cast<int>(queues_.size())) return;  // not ours: released
   auto& q = queues_[static_cast<std::size_t>(cam)];
   auto& cs = stats_.cameras[static_cast<std::size_t>(cam)];
   ++cs.pushed;
+  if (ring_.policy() == config::RingPolicy::kLossless) {
+    // Lossless: a camera that runs ahead of the others (replay as fast as possible) waits for
+    // them instead of losing frames. The wait is bounded so that expiry still runs when the
+    // others have stalled; a closed ring ends it.
+    while (q.size == q.entries.size() && !ring_.closed()) {
+      space_.wait_for(lock, std::chrono::milliseconds(20));
+      now_ns = std::max(now_ns, monotonic_ns());
+      assemble(now_ns);
+    }
+  }
   if (q.size == q.entries.size()) {
     q.pop_front();
     ++cs.overflow;
@@ -109,6 +120,7 @@ bool Synchronizer::expire(std::int64_t now_ns) {
     }
   }
   ++stats_.incomplete_sets;
+  space_.notify_all();
   return true;
 }
 
@@ -162,6 +174,7 @@ void Synchronizer::assemble(std::int64_t now_ns) {
     skew_sum_ += static_cast<double>(scratch_.skew_ns);
     ++stats_.sets_emitted;
     if (!ring_.push(scratch_)) ++stats_.sets_rejected;
+    space_.notify_all();
   }
 }
 

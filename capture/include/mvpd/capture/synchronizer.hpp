@@ -12,13 +12,16 @@
 //              partners will never come (a faster camera, a dropped frame elsewhere)
 //   expired    waited max_wait_ms for the missing views; the group it belonged to is counted
 //              once in incomplete_sets (MvP needs every view, so partial sets are not emitted)
-//   overflow   the camera's queue was full (all others stalled for longer than the queue)
+//   overflow   the camera's queue was full (all others stalled for longer than the queue);
+//              with a lossless ring the camera thread waits for room instead (bounded waits,
+//              expiry keeps running), so overflow happens only in latest mode
 //   pending    still queued
 // Clock jumps (device timestamps): a frame whose device time goes backwards, or forwards by more
 // than 1 s beyond the host time elapsed, re-bases that camera's timeline so that it continues
 // from its previous frame; counted in clock_jumps.
 #pragma once
 
+#include <condition_variable>
 #include <cstdint>
 #include <mutex>
 #include <vector>
@@ -108,6 +111,7 @@ class Synchronizer {
   const SyncOptions options_;
   FrameSetRing& ring_;
   mutable std::mutex mutex_;
+  std::condition_variable space_;  // lossless: a queue has room again
   std::vector<Queue> queues_;
   std::vector<Timeline> timelines_;
   FrameSet scratch_;

@@ -1,0 +1,196 @@
+// GigE Vision tests against Aravis's own fake cameras: the GigE Vision fake camera (real GVCP and
+// GVSP over UDP on 127.0.0.1, opened by address: no discovery packet) and the in-process Fake
+// interface. Run inside scripts/test.sh's private network namespace.
+#include <arv.h>
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <fstream>
+#include <thread>
+
+#include "capture_util.hpp"
+#include "mvpd/capture/gige.hpp"
+#include "mvpd/capture/pipeline.hpp"
+
+namespace {
+
+using namespace mvpd::capture;
+using mvpd::ErrorCode;
+using mvpd::Result;
+namespace cfg = mvpd::config;
+
+cfg::SourceConfig gige_config() {
+  cfg::SourceConfig c;
+  c.type = cfg::SourceType::kGige;
+  c.address = "127.0.0.1";
+  c.pixel_format = "mono8";
+  c.width = 128;
+  c.height = 96;
+  c.fps = 50;
+  c.buffers = 6;
+  c.packet_size = 1400;
+  return c;
+}
+
+Result<Frame> next_frame(Source& s, int tries = 25) {
+  for (int i = 0;; ++i) {
+    auto f = s.next(200);
+    if (f.ok() || f.error().code != ErrorCode::kTimeout || i >= tries) return f;
+  }
+}
+
+// True inside a private network namespace with nothing but loopback: only there may a test let
+// Aravis broadcast (opening by serial number).
+bool only_loopback() {
+  std::ifstream dev("/proc/net/dev");
+  std::string line;
+  int interfaces = 0;
+  bool other = false;
+  while (std::getline(dev, line)) {
+    const auto colon = line.find(':');
+    if (colon == std::string::npos) continue;
+    ++interfaces;
+    std::string name = line.substr(0, colon);
+    name.erase(0, name.find_first_not_of(' '));
+    if (name != "lo") other = true;
+  }
+  return interfaces > 0 && !other;
+}
+
+// Catches: opening by address, ROI/pixel format/rate not applied, frames not arriving over GVSP,
+// frame ids or timestamps missing.
+TEST(Gige, FakeGvCameraStreamsOverLoopback) {
+  auto fake = FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-1");
+  ASSERT_TRUE(fake.ok()) << fake.error().message;
+  GigeSource src("gige0", 0, gige_config());
+  auto s = src.open();
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  EXPECT_EQ(src.geometry().width, 128);
+  EXPECT_EQ(src.geometry().height, 96);
+  EXPECT_EQ(src.geometry().format, PixelFormat::kGray8);
+  EXPECT_NE(src.device_id().find("MVPD-TEST-1"), std::string::npos) << src.device_id();
+  ASSERT_TRUE(src.start().ok());
+  std::uint64_t last_seq = 0;
+  for (int i = 0; i < 5; ++i) {
+    auto f = next_frame(src);
+    ASSERT_TRUE(f.ok()) << f.error().message;
+    EXPECT_EQ(f->width, 128);
+    EXPECT_EQ(f->height, 96);
+    if (i > 0) EXPECT_GT(f->seq, last_seq);
+    last_seq = f->seq;
+    EXPECT_GT(f->host_ts_ns, 0);
+  }
+  EXPECT_EQ(src.counters().frames.load(), 5u);
+  src.close();
+}
+
+// Catches: software trigger not wired (no frame without a trigger, one per trigger).
+TEST(Gige, SoftwareTrigger) {
+  auto fake = FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-2");
+  ASSERT_TRUE(fake.ok());
+  auto c = gige_config();
+  c.trigger = cfg::TriggerMode::kSoftware;
+  GigeSource src("gige0", 0, c);
+  ASSERT_TRUE(src.open().ok());
+  ASSERT_TRUE(src.start().ok());
+  auto none = src.next(300);
+  ASSERT_FALSE(none.ok());
+  EXPECT_EQ(none.error().code, ErrorCode::kTimeout) << "frame without a trigger";
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_TRUE(src.software_trigger().ok());
+    auto f = next_frame(src, 10);
+    ASSERT_TRUE(f.ok()) << f.error().message;
+  }
+  src.close();
+}
+
+// Catches: a vanished camera (control channel lost) not being reported and reconnected.
+TEST(Gige, ControlChannelLossIsRecovered) {
+  auto fake = std::make_unique<FakeGigeCamera>(std::move(FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-3").value()));
+  std::vector<std::unique_ptr<Source>> sources;
+  sources.push_back(std::make_unique<GigeSource>("gige0", 0, gige_config()));
+  SyncOptions so;
+  PipelineOptions po;
+  po.wait_timeout_ms = 200;
+  CapturePipeline p(std::move(sources), so, 4, cfg::RingPolicy::kLatest, po);
+  ASSERT_TRUE(p.start().ok());
+  FrameSet set;
+  ASSERT_TRUE(p.pop(set, 3000));
+  fake.reset();  // the camera disappears
+  const auto t0 = std::chrono::steady_clock::now();
+  while (p.camera_status()[0].state == CameraState::kStreaming &&
+         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(15)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_NE(p.camera_status()[0].state, CameraState::kStreaming) << "loss never noticed";
+  fake = std::make_unique<FakeGigeCamera>(std::move(FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-3").value()));
+  const auto t1 = std::chrono::steady_clock::now();
+  while (p.camera_status()[0].counters.reconnects == 0 &&
+         std::chrono::steady_clock::now() - t1 < std::chrono::seconds(15)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  EXPECT_EQ(p.camera_status()[0].counters.reconnects, 1u);
+  EXPECT_TRUE(p.pop(set, 3000));
+  p.stop();
+}
+
+// Catches: a wrong address not failing cleanly (kUnavailable, address named, nothing leaked).
+TEST(Gige, NoCameraAtAddress) {
+  auto c = gige_config();
+  c.address = "127.0.0.2";
+  GigeSource src("gige0", 0, c);
+  auto s = src.open();
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.error().code, ErrorCode::kUnavailable);
+  EXPECT_NE(s.error().message.find("127.0.0.2"), std::string::npos);
+}
+
+// Catches: opening by serial number not working (discovery); only inside a private namespace.
+TEST(Gige, OpenBySerialInsidePrivateNamespace) {
+  if (!only_loopback()) GTEST_SKIP() << "not in a private network namespace: no broadcasts";
+  auto fake = FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-4");
+  ASSERT_TRUE(fake.ok());
+  auto c = gige_config();
+  c.address.clear();
+  c.serial = "MVPD-TEST-4";
+  GigeSource src("gige0", 0, c);
+  auto s = src.open();
+  if (!s.ok() && s.error().message.find("not found") != std::string::npos) {
+    GTEST_SKIP() << "discovery on loopback found nothing here: " << s.error().message;
+  }
+  ASSERT_TRUE(s.ok()) << s.error().message;
+}
+
+struct BayerCase {
+  const char* format;
+};
+class GigeFakeInterface : public ::testing::TestWithParam<BayerCase> {};
+
+// Catches: wrong debayering (OpenCV names Bayer patterns by the second row) and pixel formats
+// not set: the in-process Fake camera delivers each format, converted to bgr8 (or gray8).
+TEST_P(GigeFakeInterface, PixelFormats) {
+  arv_enable_interface("Fake");
+  auto c = gige_config();
+  c.address.clear();
+  c.camera_name = "Fake_1";
+  c.pixel_format = GetParam().format;
+  c.width = 64;
+  c.height = 64;
+  c.packet_size = 0;
+  GigeSource src("fake", 0, c);
+  auto s = src.open();
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  ASSERT_TRUE(src.start().ok());
+  auto f = next_frame(src);
+  ASSERT_TRUE(f.ok()) << f.error().message;
+  EXPECT_EQ(f->format, std::string(GetParam().format) == "mono8" ? PixelFormat::kGray8 : PixelFormat::kBgr8);
+  EXPECT_EQ(f->width, 64);
+  src.close();
+}
+INSTANTIATE_TEST_SUITE_P(All, GigeFakeInterface,
+                         ::testing::Values(BayerCase{"mono8"}, BayerCase{"bayer_rg8"},
+                                           BayerCase{"bayer_gr8"}, BayerCase{"bayer_bg8"},
+                                           BayerCase{"rgb8"}),
+                         [](const auto& info) { return std::string(info.param.format); });
+
+}  // namespace

@@ -1,0 +1,209 @@
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "capture_util.hpp"
+#include "mvpd/capture/synchronizer.hpp"
+
+namespace {
+
+using namespace mvpd::capture;
+using capture_test::make_frame;
+using mvpd::config::RingPolicy;
+using mvpd::config::SyncMatch;
+
+constexpr std::int64_t kMs = 1'000'000;
+constexpr std::int64_t kPeriod = 33 * kMs;
+
+struct Fixture {
+  explicit Fixture(int cams, SyncMatch match = SyncMatch::kTimestamp, bool device = false,
+                   std::size_t depth = 16, RingPolicy policy = RingPolicy::kLatest)
+      : pool(BufferPool::create(4096, 1)), ring(1024, cams, policy) {
+    SyncOptions o;
+    o.num_cameras = cams;
+    o.match = match;
+    o.use_device_timestamps = device;
+    o.tolerance_ns = 5 * kMs;
+    o.max_wait_ns = 100 * kMs;
+    o.queue_depth = depth;
+    sync = std::make_unique<Synchronizer>(o, ring);
+  }
+  void push(int cam, std::uint64_t seq, std::int64_t ts, std::int64_t now) {
+    sync->push(make_frame(*pool, cam, seq, ts), now);
+  }
+  void push_dev(int cam, std::uint64_t seq, std::int64_t dev, std::int64_t host) {
+    Frame f = make_frame(*pool, cam, seq, dev);
+    f.host_ts_ns = host;
+    sync->push(std::move(f), host);
+  }
+  // Every frame pushed is matched, unmatched, expired, overflowed or pending: nothing vanishes.
+  void expect_accounted() {
+    auto s = sync->stats();
+    for (const auto& c : s.cameras) {
+      EXPECT_EQ(c.pushed, c.matched + c.unmatched + c.expired + c.overflow + c.pending);
+      EXPECT_EQ(c.matched, s.sets_emitted);
+    }
+  }
+  std::shared_ptr<BufferPool> pool;
+  FrameSetRing ring;
+  std::unique_ptr<Synchronizer> sync;
+};
+
+// Catches: sets not emitted when all cameras agree, wrong skew, wrong frame order in the set.
+TEST(Synchronizer, MatchesWithinToleranceAndRecordsSkew) {
+  Fixture fx(3, SyncMatch::kTimestamp, false, 16, RingPolicy::kLossless);
+  for (int k = 0; k < 10; ++k) {
+    const std::int64_t t = 1000 * kMs + k * kPeriod;
+    fx.push(2, k, t + 2 * kMs, t);
+    fx.push(0, k, t, t);
+    fx.push(1, k, t + 1 * kMs, t);
+  }
+  auto s = fx.sync->stats();
+  EXPECT_EQ(s.sets_emitted, 10u);
+  EXPECT_EQ(s.incomplete_sets, 0u);
+  EXPECT_EQ(s.skew_max_ns, 2 * kMs);
+  FrameSet out;
+  ASSERT_TRUE(fx.ring.pop(out, 0));
+  for (int c = 0; c < 3; ++c) EXPECT_EQ(out.frames[c].camera, c);
+  EXPECT_EQ(out.skew_ns, 2 * kMs);
+  EXPECT_EQ(out.timestamp_ns, 1000 * kMs);
+  fx.expect_accounted();
+}
+
+// Catches: a faster camera's extra frames blocking matching or growing memory (rate mismatch).
+TEST(Synchronizer, RateMismatchDropsTheFasterCamerasExtraFrames) {
+  Fixture fx(2);
+  // cam0 at 30 fps, cam1 at 60 fps: every second cam1 frame has no partner.
+  std::int64_t now = 0;
+  for (int k = 0; k < 60; ++k) {
+    const std::int64_t t0 = k * 2 * 16 * kMs;
+    fx.push(1, 2 * k, t0, now = t0);
+    fx.push(0, k, t0 + 1 * kMs, now = t0 + kMs);
+    fx.push(1, 2 * k + 1, t0 + 16 * kMs, now = t0 + 16 * kMs);
+  }
+  auto s = fx.sync->stats();
+  EXPECT_EQ(s.sets_emitted, 60u);
+  EXPECT_GE(s.cameras[1].unmatched, 59u);
+  EXPECT_LE(s.cameras[1].pending, 2u);
+  fx.expect_accounted();
+}
+
+// Catches: a stalled camera making the others queue without bound, or incomplete sets not
+// counted; and recovery once it comes back.
+TEST(Synchronizer, StalledCameraExpiresPartialSetsAndRecovers) {
+  Fixture fx(3, SyncMatch::kTimestamp, false, 8);
+  std::int64_t t = 0;
+  for (int k = 0; k < 100; ++k) {  // cam2 stalls for frames 10..89
+    t = k * kPeriod;
+    fx.push(0, k, t, t);
+    fx.push(1, k, t, t);
+    if (k < 10 || k >= 90) fx.push(2, k, t, t);
+  }
+  auto s = fx.sync->stats();
+  EXPECT_EQ(s.sets_emitted, 20u);
+  // Each stalled instant either expired (one incomplete set) or overflowed the bounded queue.
+  EXPECT_GE(s.incomplete_sets + s.cameras[0].overflow, 70u);
+  for (const auto& c : s.cameras) EXPECT_LE(c.pending, 8u);
+  fx.expect_accounted();
+}
+
+// Catches: a camera that starts late preventing sets forever, or the early frames piling up.
+TEST(Synchronizer, LateStartingCamera) {
+  Fixture fx(2);
+  for (int k = 0; k < 50; ++k) {
+    const std::int64_t t = k * kPeriod;
+    fx.push(0, k, t, t);
+    if (k >= 30) fx.push(1, k - 30, t + kMs, t + kMs);
+  }
+  auto s = fx.sync->stats();
+  EXPECT_EQ(s.sets_emitted, 20u);
+  EXPECT_EQ(s.cameras[0].expired, 30u - s.cameras[0].overflow - s.cameras[0].unmatched);
+  fx.expect_accounted();
+}
+
+// Catches: a device clock that jumps (camera reboot) stopping all matching for that camera.
+TEST(Synchronizer, DeviceClockJumpIsRebased) {
+  Fixture fx(2, SyncMatch::kTimestamp, true);
+  for (int k = 0; k < 40; ++k) {
+    const std::int64_t host = 5000 * kMs + k * kPeriod;
+    const std::int64_t dev = k * kPeriod;
+    // cam1's clock jumps forward by an hour at k = 20.
+    const std::int64_t dev1 = k < 20 ? dev + kMs : dev + kMs + 3600LL * 1000 * kMs;
+    fx.push_dev(0, k, dev, host);
+    fx.push_dev(1, k, dev1, host + kMs);
+  }
+  auto s = fx.sync->stats();
+  EXPECT_EQ(s.cameras[1].clock_jumps, 1u);
+  EXPECT_GE(s.sets_emitted, 38u);
+  // And backwards.
+  Fixture back(2, SyncMatch::kTimestamp, true);
+  for (int k = 0; k < 40; ++k) {
+    const std::int64_t host = 5000 * kMs + k * kPeriod;
+    const std::int64_t dev = 1'000'000 * kMs + k * kPeriod;
+    const std::int64_t dev1 = k < 20 ? dev : k * kPeriod;  // reset to near zero
+    back.push_dev(0, k, dev, host);
+    back.push_dev(1, k, dev1, host);
+  }
+  EXPECT_EQ(back.sync->stats().cameras[1].clock_jumps, 1u);
+  EXPECT_GE(back.sync->stats().sets_emitted, 38u);
+  fx.expect_accounted();
+  back.expect_accounted();
+}
+
+// Catches: trigger mode matching by time instead of by trigger index.
+TEST(Synchronizer, TriggerIndexMatching) {
+  Fixture fx(2, SyncMatch::kTrigger);
+  // Different first sequence numbers, timestamps 20 ms apart (beyond tolerance): still one set
+  // per trigger. cam1 misses trigger 5.
+  for (int k = 0; k < 10; ++k) {
+    const std::int64_t t = k * kPeriod;
+    fx.push(0, 100 + k, t, t);
+    if (k != 5) fx.push(1, 7 + k, t + 20 * kMs, t);
+  }
+  auto s = fx.sync->stats();
+  EXPECT_EQ(s.sets_emitted, 9u);
+  fx.expect_accounted();
+}
+
+// Catches: the queue growing beyond its depth when nothing can ever match.
+TEST(Synchronizer, QueueDepthBoundsMemory) {
+  Fixture fx(2, SyncMatch::kTimestamp, false, 4);
+  for (int k = 0; k < 1000; ++k) fx.push(0, k, k * kPeriod, 0);  // now fixed: nothing expires
+  auto s = fx.sync->stats();
+  EXPECT_EQ(s.cameras[0].pending, 4u);
+  EXPECT_EQ(s.cameras[0].overflow, 996u);
+  EXPECT_EQ(fx.pool->available(), 4096u - 4u);
+  fx.expect_accounted();
+}
+
+// Catches: a lossless (replay/recording) rig losing frames of a camera that runs ahead: it must
+// wait for the others instead of overflowing its queue.
+TEST(Synchronizer, LosslessAppliesBackPressureInsteadOfOverflow) {
+  Fixture fx(2, SyncMatch::kTimestamp, false, 4, RingPolicy::kLossless);
+  const std::int64_t base = monotonic_ns();
+  std::thread ahead([&] {
+    for (int k = 0; k < 20; ++k) fx.push(0, k, base + k * kPeriod, monotonic_ns());
+  });
+  for (int k = 0; k < 20; ++k) fx.push(1, k, base + k * kPeriod, monotonic_ns());
+  ahead.join();
+  auto s = fx.sync->stats();
+  EXPECT_EQ(s.sets_emitted, 20u);
+  EXPECT_EQ(s.cameras[0].overflow, 0u);
+  fx.expect_accounted();
+}
+
+// Catches races between camera threads pushing concurrently (TSan).
+TEST(Synchronizer, ConcurrentPushFromCameraThreads) {
+  Fixture fx(4);
+  std::vector<std::thread> threads;
+  for (int c = 0; c < 4; ++c) {
+    threads.emplace_back([&fx, c] {
+      for (int k = 0; k < 300; ++k) fx.push(c, k, k * kPeriod, k * kPeriod);
+    });
+  }
+  for (auto& t : threads) t.join();
+  fx.expect_accounted();
+  EXPECT_GT(fx.sync->stats().sets_emitted, 0u);
+}
+
+}  // namespace

@@ -1,0 +1,116 @@
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "capture_util.hpp"
+#include "mvpd/capture/pipeline.hpp"
+#include "mvpd/capture/synthetic.hpp"
+
+namespace {
+
+using namespace mvpd::capture;
+
+std::vector<std::uint8_t> render(const mvpd::config::RigConfig& rig, int cam, std::int64_t index) {
+  auto scene = std::make_shared<SyntheticScene>(rig.cameras[cam].source.persons,
+                                                rig.cameras[cam].source.seed, 30);
+  SyntheticSource src("s", cam, rig.cameras[cam], scene);
+  EXPECT_TRUE(src.open().ok());
+  std::vector<std::uint8_t> out(static_cast<std::size_t>(src.geometry().width) * src.geometry().height * 3);
+  src.render(index, out.data());
+  return out;
+}
+
+// Catches: nondeterminism (uninitialised memory, time or random state in the renderer).
+TEST(Synthetic, DeterministicFromSeed) {
+  auto rig = capture_test::synthetic_rig(2, 160, 120);
+  EXPECT_EQ(render(rig, 0, 17), render(rig, 0, 17));
+  EXPECT_NE(render(rig, 0, 17), render(rig, 0, 18)) << "people do not move";
+  EXPECT_NE(render(rig, 0, 17), render(rig, 1, 17)) << "cameras see the same image";
+  auto other = capture_test::synthetic_rig(2, 160, 120, 30, 3, 8);
+  EXPECT_NE(render(rig, 0, 17), render(other, 0, 17)) << "seed ignored";
+}
+
+// Catches: ground truth that is not the rendered people: every person's joints must project
+// into the image onto non-background pixels in most views, bones have plausible lengths, people
+// stand (z up) and walk (positions change).
+TEST(Synthetic, GroundTruthMatchesTheRenderedPeople) {
+  auto rig = capture_test::synthetic_rig(5, 320, 240);
+  SyntheticScene scene(3, 7, 30);
+  std::vector<PersonPose> poses, later;
+  scene.poses(30, poses);
+  scene.poses(60, later);
+  ASSERT_EQ(poses.size(), 3u);
+  for (std::size_t p = 0; p < poses.size(); ++p) {
+    const auto& j = poses[p].joints;
+    EXPECT_GT(j[1][2], j[0][2]);   // nose above neck
+    EXPECT_GT(j[0][2], j[2][2]);   // neck above mid-hip
+    EXPECT_LT(j[8][2], 200.0);     // ankles near the floor
+    EXPECT_LT(j[14][2], 200.0);
+    const double thigh = std::hypot(j[7][0] - j[6][0], j[7][1] - j[6][1], j[7][2] - j[6][2]);
+    EXPECT_NEAR(thigh, 440, 60);
+    const double moved = std::hypot(later[p].joints[2][0] - j[2][0], later[p].joints[2][1] - j[2][1]);
+    EXPECT_GT(moved, 300) << "person " << p << " does not walk";
+  }
+  int hits = 0, total = 0;
+  for (int c = 0; c < 5; ++c) {
+    auto scene_ptr = std::make_shared<SyntheticScene>(3, 7, 30);
+    SyntheticSource src("s", c, rig.cameras[c], scene_ptr);
+    ASSERT_TRUE(src.open().ok());
+    std::vector<std::uint8_t> img(320 * 240 * 3), empty(320 * 240 * 3);
+    src.render(30, img.data());
+    SyntheticScene none(0, 7, 30);
+    auto none_ptr = std::make_shared<SyntheticScene>(0, 7, 30);
+    SyntheticSource bg("bg", c, rig.cameras[c], none_ptr);
+    ASSERT_TRUE(bg.open().ok());
+    bg.render(30, empty.data());
+    for (const auto& p : poses) {
+      for (int k : {0, 2, 6, 12}) {  // torso joints are always inside a drawn capsule
+        const auto uv = mvpd::calib::project_point(rig.cameras[c].calibration, p.joints[k]);
+        const int u = static_cast<int>(uv[0]), v = static_cast<int>(uv[1]);
+        if (u < 0 || v < 0 || u >= 320 || v >= 240) continue;
+        ++total;
+        const std::size_t off = (static_cast<std::size_t>(v) * 320 + u) * 3;
+        if (std::memcmp(&img[off], &empty[off], 3) != 0) ++hits;
+      }
+    }
+  }
+  EXPECT_GT(total, 40);
+  EXPECT_GE(hits, total * 9 / 10) << "joints project onto the background";
+}
+
+// Catches: frame sets without ground truth, or ground truth of another instant than the pixels.
+TEST(Synthetic, PipelineEmitsGroundTruthWithEverySet) {
+  auto rig = capture_test::synthetic_rig(3, 64, 48);
+  rig.sync.ring_policy = mvpd::config::RingPolicy::kLossless;
+  auto p = CapturePipeline::create(rig);
+  ASSERT_TRUE(p.ok()) << p.error().message;
+  ASSERT_TRUE((*p)->has_ground_truth());
+  ASSERT_TRUE((*p)->start().ok());
+  SyntheticScene scene(3, 7, 30);
+  FrameSet set;
+  for (int i = 0; i < 5; ++i) {
+    ASSERT_TRUE((*p)->pop(set, 2000));
+    ASSERT_TRUE(set.has_ground_truth);
+    ASSERT_EQ(set.ground_truth.size(), 3u);
+    for (const auto& f : set.frames) EXPECT_EQ(f.scene_index, set.frames[0].scene_index);
+    std::vector<PersonPose> expect;
+    scene.poses(set.frames[0].scene_index, expect);
+    EXPECT_EQ(expect[1].joints[5], set.ground_truth[1].joints[5]);
+    EXPECT_EQ(set.skew_ns, 0);
+  }
+  (*p)->stop();
+}
+
+// Catches: an image size that is not the calibrated one being accepted silently.
+TEST(Synthetic, BadSizeIsRejected) {
+  auto rig = capture_test::synthetic_rig(1, 64, 48);
+  rig.cameras[0].source.width = -5;
+  rig.cameras[0].calibration.width = 0;
+  auto scene = std::make_shared<SyntheticScene>(1, 1, 30);
+  SyntheticSource src("s", 0, rig.cameras[0], scene);
+  auto s = src.open();
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.error().code, mvpd::ErrorCode::kInvalidInput);
+}
+
+}  // namespace
