@@ -15,4 +15,7 @@ target_link_libraries(mvpctl PRIVATE mvpd::capture)
 # transport: mvpctl echo | pub | stats
 target_sources(mvpctl PRIVATE mvpctl/cmd_transport.cpp)
 target_link_libraries(mvpctl PRIVATE mvpd::transport)
+# evaluation: mvpctl eval
+target_sources(mvpctl PRIVATE mvpctl/cmd_eval.cpp)
+target_link_libraries(mvpctl PRIVATE mvpd::evaluation)
 install(TARGETS mvpctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,28 @@
+// Paper-style tables and JSON documents for the metrics. Pure functions; any thread.
+#pragma once
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "mvpd/evaluation/frames.hpp"
+#include "mvpd/evaluation/panoptic.hpp"
+#include "mvpd/evaluation/pcp.hpp"
+
+namespace mvpd::evaluation {
+
+// {"metrics": {thresholds_mm, ap, recall, ap_by_threshold, recall_by_threshold, mpjpe_mm,
+// recall_500mm}, "counts": {...}} with the key names of the fixtures' expected.json. An infinite
+// MPJPE (nothing matched) is written as null. With include_entries, also "eval_list".
+nlohmann::json to_json(const PanopticMetrics& metrics, bool include_entries = false);
+
+// {"metrics": {actor_pcp, avg_pcp, bone_person_pcp: {group: [per actor]}, recall_500mm},
+// "counts": {...}}.
+nlohmann::json to_json(const PcpMetrics& metrics);
+
+// The layout of the MvP paper's tables: AP25..AP150, Recall@500 and MPJPE (percent, mm), then
+// recall per threshold; or PCP per bone group and actor with the average.
+std::string format_table(const PanopticMetrics& metrics);
+std::string format_table(const PcpMetrics& metrics, Style style);
+
+}  // namespace mvpd::evaluation

@@ -1,0 +1,392 @@
+#include "mvpd/evaluation/input.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+namespace mvpd::evaluation {
+
+const char* style_name(Style style) {
+  switch (style) {
+    case Style::kPanoptic:
+      return "panoptic";
+    case Style::kShelf:
+      return "shelf";
+    case Style::kCampus:
+      return "campus";
+  }
+  return "?";
+}
+
+float to_float32(double v) {
+  volatile float f = static_cast<float>(v);
+  return f;
+}
+
+float add_float32(float a, float b) {
+  volatile float s = a + b;
+  return s;
+}
+
+const std::array<const char*, kShelfJoints> kShelfJointNames{
+    "R-Ankle",    "R-Knee",     "R-Hip",   "L-Hip",  "L-Knee",      "L-Ankle",  "R-Wrist",
+    "R-Elbow",    "R-Shoulder", "L-Shoulder", "L-Elbow", "L-Wrist", "Bottom-Head", "Top-Head"};
+
+Result<Style> parse_style(std::string_view name) {
+  if (name == "panoptic") return Style::kPanoptic;
+  if (name == "shelf") return Style::kShelf;
+  if (name == "campus") return Style::kCampus;
+  return make_error(ErrorCode::kInvalidInput, "unknown evaluation format '" + std::string(name) +
+                                                  "' (expected panoptic, shelf or campus)");
+}
+
+namespace {
+
+using nlohmann::json;
+
+// Collects the first problem with its place; parsing stops at the first error.
+class Parser {
+ public:
+  Parser(const std::string& file, const InputOptions& options) : file_(file), options_(options) {}
+
+  Error error(const std::string& where, const std::string& what) const {
+    return make_error(ErrorCode::kInvalidInput, file_ + ": " + where + ": " + what);
+  }
+
+  Result<double> number(const json& value, const std::string& where) const {
+    if (!value.is_number()) {
+      return error(where, "expected a number, got " + describe(value));
+    }
+    const double v = value.get<double>();
+    if (!std::isfinite(v)) return error(where, "the number is not finite");
+    return v;
+  }
+
+  // joints_mm ([[x, y, z], ...], millimetres) or joints_m (metres). *absent: the value is null.
+  Result<std::vector<Point3>> joints(const json& person, const std::string& where, bool allow_null,
+                                     bool* absent) const {
+    const char* key = nullptr;
+    double scale = 1.0;
+    if (person.contains("joints_mm")) {
+      key = "joints_mm";
+    } else if (person.contains("joints_m")) {
+      key = "joints_m";
+      scale = 1000.0;  // gt = actor_3d[a][fi] * 1000.0 in the official code
+    } else {
+      return error(where, "missing \"joints_mm\" (or \"joints_m\")");
+    }
+    const json& list = person.at(key);
+    const std::string here = where + "." + key;
+    if (list.is_null()) {
+      if (!allow_null) return error(here, "is null, but a predicted row needs joints");
+      *absent = true;
+      return std::vector<Point3>{};
+    }
+    if (!list.is_array() || list.empty()) {
+      return error(here, "expected a non-empty list of [x, y, z] joints, got " + describe(list));
+    }
+    std::vector<Point3> out;
+    out.reserve(list.size());
+    for (std::size_t j = 0; j < list.size(); ++j) {
+      const json& p = list[j];
+      const std::string pj = here + "[" + std::to_string(j) + "]";
+      if (!p.is_array() || p.size() != 3) {
+        return error(pj, "expected [x, y, z], got " + describe(p));
+      }
+      Point3 point;
+      for (std::size_t c = 0; c < 3; ++c) {
+        MVPD_ASSIGN_OR_RETURN(const double v, number(p[c], pj + "[" + std::to_string(c) + "]"));
+        point[c] = v * scale;
+      }
+      out.push_back(point);
+    }
+    if (absent) *absent = false;
+    return out;
+  }
+
+  Status check_joint_count(std::size_t count, const std::string& where) {
+    if (num_joints_ == 0) {
+      num_joints_ = count;
+      first_joints_place_ = where;
+      return {};
+    }
+    if (count != num_joints_) {
+      return error(where, "expected " + std::to_string(num_joints_) +
+                              " joints like " + first_joints_place_ + ", got " +
+                              std::to_string(count));
+    }
+    return {};
+  }
+
+  Result<GtPerson> gt_person(const json& value, const std::string& where) {
+    GtPerson g;
+    if (value.is_null()) {
+      saw_shelf_marker_ = true;  // an absent actor slot
+      return g;
+    }
+    if (!value.is_object()) return error(where, "expected an object or null, got " + describe(value));
+    if (value.contains("actor")) {
+      saw_shelf_marker_ = true;
+      const json& a = value.at("actor");
+      if (!a.is_number_integer() || a.get<std::int64_t>() < 0 || a.get<std::int64_t>() > 1000) {
+        return error(where + ".actor", "expected an actor index 0..1000, got " + describe(a));
+      }
+      g.actor = a.get<int>();
+    }
+    if (value.contains("joints_m") && !value.contains("joints_mm")) saw_shelf_marker_ = true;
+    bool absent = false;
+    MVPD_ASSIGN_OR_RETURN(g.joints_mm, joints(value, where, /*allow_null=*/true, &absent));
+    if (absent) {
+      saw_shelf_marker_ = true;
+      return g;
+    }
+    const std::string jkey = value.contains("joints_mm") ? ".joints_mm" : ".joints_m";
+    MVPD_TRY(check_joint_count(g.joints_mm.size(), where + jkey));
+    const char* vis_key =
+        value.contains("vis") ? "vis" : (value.contains("visibility") ? "visibility" : nullptr);
+    if (vis_key != nullptr) {
+      saw_vis_ = true;
+      const json& vis = value.at(vis_key);
+      const std::string here = where + "." + vis_key;
+      if (!vis.is_array() || vis.size() != g.joints_mm.size()) {
+        return error(here, "expected " + std::to_string(g.joints_mm.size()) +
+                               " visibility flags (one per joint), got " + describe(vis));
+      }
+      for (std::size_t j = 0; j < vis.size(); ++j) {
+        const json& f = vis[j];
+        if (f.is_boolean()) {
+          g.visible.push_back(f.get<bool>() ? 1 : 0);
+        } else if (f.is_number()) {
+          // joints_3d_vis[:, 0] > 0
+          g.visible.push_back(f.get<double>() > 0 ? 1 : 0);
+        } else {
+          return error(here + "[" + std::to_string(j) + "]",
+                       "expected 0/1 or true/false, got " + describe(f));
+        }
+      }
+    }
+    return g;
+  }
+
+  Result<PredRow> pred_row(const json& value, const std::string& where) {
+    if (!value.is_object()) return error(where, "expected an object, got " + describe(value));
+    PredRow p;
+    MVPD_ASSIGN_OR_RETURN(p.joints_mm, joints(value, where, /*allow_null=*/false, nullptr));
+    const std::string jkey = value.contains("joints_mm") ? ".joints_mm" : ".joints_m";
+    MVPD_TRY(check_joint_count(p.joints_mm.size(), where + jkey));
+    const bool has_score = value.contains("score");
+    if (has_score) {
+      MVPD_ASSIGN_OR_RETURN(p.score, number(value.at("score"), where + ".score"));
+    }
+    const bool use_threshold =
+        options_.score_threshold.has_value() &&
+        (options_.threshold_all_rows || !value.contains("valid"));
+    if (use_threshold) {
+      if (!has_score) {
+        return error(where, "has no \"score\" to compare with the score threshold");
+      }
+    } else if (value.contains("valid")) {
+      const json& v = value.at("valid");
+      if (v.is_boolean()) {
+        p.valid = v.get<bool>() ? 0.0 : -1.0;
+      } else {
+        MVPD_ASSIGN_OR_RETURN(p.valid, number(v, where + ".valid"));
+      }
+    } else {
+      return error(where, "has no \"valid\" flag and no score threshold was given "
+                          "(mvpctl eval --threshold T sets valid = score > T ? 0 : -1)");
+    }
+    if (!has_score) missing_score_place_ = missing_score_place_.empty() ? where : missing_score_place_;
+    if (options_.round_predictions_to_float32) {
+      for (Point3& point : p.joints_mm) {
+        for (double& c : point) c = static_cast<double>(to_float32(c));
+      }
+      p.score = static_cast<double>(to_float32(p.score));
+    }
+    // validate_3d computes (score > inference_conf_thr).float() - 1 on a float32 torch tensor,
+    // where the Python threshold is converted to float32 first (0.3f > 0.3 is false).
+    if (use_threshold) {
+      const bool above =
+          options_.round_predictions_to_float32
+              ? to_float32(p.score) > to_float32(*options_.score_threshold)
+              : p.score > *options_.score_threshold;
+      p.valid = above ? 0.0 : -1.0;
+    }
+    return p;
+  }
+
+  Result<EvalInput> document(const json& doc) {
+    EvalInput input;
+    const json* frames = &doc;
+    std::optional<Style> file_style;
+    if (doc.is_object()) {
+      for (const auto& item : doc.items()) {
+        static const char* kKeys[] = {"format", "num_actors", "frames"};
+        bool known = false;
+        for (const char* k : kKeys) known = known || item.key() == k;
+        if (!known && item.key().rfind("_", 0) != 0 && item.key() != "comment") {
+          return error(item.key(), "unknown key (expected \"format\", \"num_actors\" or \"frames\")");
+        }
+      }
+      if (!doc.contains("frames")) return error("top level", "missing \"frames\"");
+      frames = &doc.at("frames");
+      if (doc.contains("format")) {
+        const json& f = doc.at("format");
+        if (!f.is_string()) return error("format", "expected a string, got " + describe(f));
+        auto s = parse_style(f.get<std::string>());
+        if (!s.ok()) return error("format", s.error().message);
+        file_style = s.value();
+      }
+      if (doc.contains("num_actors")) {
+        const json& n = doc.at("num_actors");
+        if (!n.is_number_integer() || n.get<std::int64_t>() < 1 || n.get<std::int64_t>() > 1000) {
+          return error("num_actors", "expected an integer 1..1000, got " + describe(n));
+        }
+        input.num_actors = n.get<std::size_t>();
+      }
+    } else if (!doc.is_array()) {
+      return error("top level", "expected a list of frames or an object with \"frames\", got " +
+                                    describe(doc));
+    }
+    if (!frames->is_array()) return error("frames", "expected a list, got " + describe(*frames));
+    if (frames->empty()) return error("frames", "the list of frames is empty");
+    input.frames.reserve(frames->size());
+    for (std::size_t i = 0; i < frames->size(); ++i) {
+      const json& f = (*frames)[i];
+      const std::string where = "frames[" + std::to_string(i) + "]";
+      if (!f.is_object()) return error(where, "expected an object, got " + describe(f));
+      Frame frame;
+      frame.frame = static_cast<std::int64_t>(i);
+      if (f.contains("frame")) {
+        if (!f.at("frame").is_number_integer()) {
+          return error(where + ".frame", "expected an integer, got " + describe(f.at("frame")));
+        }
+        frame.frame = f.at("frame").get<std::int64_t>();
+      }
+      for (const char* key : {"gt", "pred"}) {
+        if (!f.contains(key)) return error(where, std::string("missing \"") + key + "\"");
+        if (!f.at(key).is_array()) {
+          return error(where + "." + key, "expected a list, got " + describe(f.at(key)));
+        }
+      }
+      const json& gt = f.at("gt");
+      for (std::size_t k = 0; k < gt.size(); ++k) {
+        MVPD_ASSIGN_OR_RETURN(GtPerson g,
+                              gt_person(gt[k], where + ".gt[" + std::to_string(k) + "]"));
+        frame.gt.push_back(std::move(g));
+      }
+      const json& pred = f.at("pred");
+      for (std::size_t r = 0; r < pred.size(); ++r) {
+        MVPD_ASSIGN_OR_RETURN(PredRow p,
+                              pred_row(pred[r], where + ".pred[" + std::to_string(r) + "]"));
+        frame.pred.push_back(std::move(p));
+      }
+      input.frames.push_back(std::move(frame));
+    }
+    input.num_joints = num_joints_;
+    if (num_joints_ == 0) {
+      return error("frames", "no frame has a ground-truth person or a predicted row");
+    }
+
+    if (options_.style) {
+      input.style = *options_.style;
+      input.style_reason = "--format";
+    } else if (file_style) {
+      input.style = *file_style;
+      input.style_reason = "the file's \"format\"";
+    } else if (saw_shelf_marker_) {
+      input.style = Style::kShelf;
+      input.style_reason = "GT entries with \"actor\", \"joints_m\" or null (Shelf/Campus-style)";
+    } else if (saw_vis_) {
+      input.style = Style::kPanoptic;
+      input.style_reason = "GT entries with visibility flags (Panoptic-style)";
+    } else if (num_joints_ == kShelfJoints) {
+      input.style = Style::kShelf;
+      input.style_reason = "14 joints (the Shelf/Campus skeleton)";
+    } else {
+      input.style = Style::kPanoptic;
+      input.style_reason = std::to_string(num_joints_) + " joints (not the 14-joint Shelf skeleton)";
+    }
+    if (input.style != Style::kPanoptic && num_joints_ != kShelfJoints) {
+      return error(first_joints_place_,
+                   std::string(style_name(input.style)) + "-style PCP needs the 14 Shelf joints, "
+                   "got " + std::to_string(num_joints_));
+    }
+    if (input.style == Style::kPanoptic && !missing_score_place_.empty()) {
+      return error(missing_score_place_,
+                   "has no \"score\", which Panoptic-style AP needs to rank predictions");
+    }
+    return input;
+  }
+
+  static std::string describe(const json& v) {
+    std::string text = v.dump();
+    if (text.size() > 40) text = text.substr(0, 37) + "...";
+    return text;
+  }
+
+ private:
+  const std::string& file_;
+  const InputOptions& options_;
+  std::size_t num_joints_ = 0;
+  std::string first_joints_place_;
+  std::string missing_score_place_;
+  bool saw_shelf_marker_ = false;
+  bool saw_vis_ = false;
+};
+
+// 1-based line and column of a byte offset, for JSON syntax errors.
+std::pair<std::size_t, std::size_t> line_column(std::string_view text, std::size_t offset) {
+  std::size_t line = 1, column = 1;
+  for (std::size_t i = 0; i < offset && i < text.size(); ++i) {
+    if (text[i] == '\n') {
+      ++line;
+      column = 1;
+    } else {
+      ++column;
+    }
+  }
+  return {line, column};
+}
+
+}  // namespace
+
+Result<EvalInput> parse_eval_input(std::string_view text, const std::string& file,
+                                   const InputOptions& options) {
+  json doc;
+  try {
+    doc = json::parse(text.begin(), text.end());
+  } catch (const json::parse_error& e) {
+    // e.byte is 1-based and points just past the offending character.
+    const auto [line, column] = line_column(text, e.byte > 0 ? e.byte - 1 : 0);
+    std::string what = e.what();
+    // "[json.exception.parse_error.101] parse error at line 1, column 2: syntax error ..."
+    const std::size_t colon = what.find(": ");
+    if (colon != std::string::npos) what = what.substr(colon + 2);
+    return make_error(ErrorCode::kInvalidInput, file + ":" + std::to_string(line) + ":" +
+                                                    std::to_string(column) +
+                                                    ": invalid JSON: " + what);
+  }
+  Parser parser(file, options);
+  return parser.document(doc);
+}
+
+Result<EvalInput> load_eval_input(const std::string& path, const InputOptions& options) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    return make_error(ErrorCode::kInvalidInput, path + ": is a directory, not a JSON file");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    return make_error(ErrorCode::kNotFound, path + ": cannot open the file for reading");
+  }
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  if (in.bad()) return make_error(ErrorCode::kIo, path + ": read error");
+  return parse_eval_input(buffer.str(), path, options);
+}
+
+}  // namespace mvpd::evaluation

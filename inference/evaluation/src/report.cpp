@@ -1,0 +1,180 @@
+#include "mvpd/evaluation/report.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace mvpd::evaluation {
+namespace {
+
+// "%g"-free fixed formatting so tables line up; NaN/inf spelled out.
+std::string fixed(double v, int width, int precision) {
+  char buf[64];
+  if (std::isnan(v)) {
+    std::snprintf(buf, sizeof buf, "%*s", width, "nan");
+  } else if (std::isinf(v)) {
+    std::snprintf(buf, sizeof buf, "%*s", width, v > 0 ? "inf" : "-inf");
+  } else {
+    std::snprintf(buf, sizeof buf, "%*.*f", width, precision, v);
+  }
+  return buf;
+}
+
+std::string threshold_key(double t) {
+  char buf[32];
+  if (t == std::floor(t) && std::fabs(t) < 1e15) {
+    std::snprintf(buf, sizeof buf, "%.0f", t);
+  } else {
+    std::snprintf(buf, sizeof buf, "%g", t);
+  }
+  return buf;
+}
+
+nlohmann::json finite_or_null(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
+
+}  // namespace
+
+nlohmann::json to_json(const PanopticMetrics& m, bool include_entries) {
+  nlohmann::json metrics;
+  nlohmann::json thresholds = nlohmann::json::array(), ap = nlohmann::json::array(),
+                 recall = nlohmann::json::array();
+  nlohmann::json ap_by = nlohmann::json::object(), recall_by = nlohmann::json::object();
+  for (const ThresholdResult& t : m.thresholds) {
+    thresholds.push_back(t.threshold_mm);
+    ap.push_back(t.ap);
+    recall.push_back(t.recall);
+    ap_by[threshold_key(t.threshold_mm)] = t.ap;
+    recall_by[threshold_key(t.threshold_mm)] = t.recall;
+  }
+  metrics["thresholds_mm"] = thresholds;
+  metrics["ap"] = ap;
+  metrics["recall"] = recall;
+  metrics["ap_by_threshold"] = ap_by;
+  metrics["recall_by_threshold"] = recall_by;
+  metrics["mpjpe_mm"] = finite_or_null(m.mpjpe_mm);
+  metrics["recall_500mm"] = m.recall_500mm;
+  metrics["recall_threshold_mm"] = m.recall_threshold_mm;
+  nlohmann::json counts{{"frames", m.frames},
+                        {"frames_without_gt", m.frames_without_gt},
+                        {"total_gt", m.total_gt},
+                        {"num_eval_entries", m.entries.size()},
+                        {"kept_rows", m.kept_rows},
+                        {"dropped_rows", m.dropped_rows},
+                        {"mpjpe_matched", m.mpjpe_matched}};
+  nlohmann::json tp = nlohmann::json::object();
+  for (const ThresholdResult& t : m.thresholds) {
+    tp[threshold_key(t.threshold_mm)] = {{"tp", t.true_positives}, {"fp", t.false_positives}};
+  }
+  counts["by_threshold"] = tp;
+  nlohmann::json doc{{"format", "panoptic"}, {"metrics", metrics}, {"counts", counts}};
+  if (include_entries) {
+    nlohmann::json entries = nlohmann::json::array();
+    for (const EvalEntry& e : m.entries) {
+      entries.push_back({{"frame_index", e.frame_index},
+                         {"row", e.row},
+                         {"gt_id", e.gt_id},
+                         {"mpjpe", finite_or_null(e.mpjpe_mm)},
+                         {"score", e.score}});
+    }
+    doc["eval_list"] = {{"entries", entries}, {"sorted_order", m.sorted_order}};
+  }
+  return doc;
+}
+
+nlohmann::json to_json(const PcpMetrics& m) {
+  nlohmann::json bones = nlohmann::json::object();
+  const auto& groups = pcp_bone_groups();
+  for (std::size_t g = 0; g < groups.size(); ++g) bones[groups[g].name] = m.bone_person_pcp[g];
+  nlohmann::json metrics{{"actor_pcp", m.actor_pcp},
+                         {"avg_pcp", finite_or_null(m.avg_pcp)},
+                         {"avg_pcp_actors", m.average_actors},
+                         {"bone_person_pcp", bones},
+                         {"recall_500mm", m.recall_500mm},
+                         {"recall_threshold_mm", m.recall_threshold_mm}};
+  nlohmann::json counts{{"frames", m.frames},
+                        {"num_actors", m.actor_pcp.size()},
+                        {"total_gt", m.total_gt},
+                        {"match_gt", m.match_gt},
+                        {"kept_rows", m.kept_rows},
+                        {"dropped_rows", m.dropped_rows},
+                        {"correct_parts", m.correct_parts},
+                        {"total_parts", m.total_parts},
+                        {"frames_without_predictions", m.frames_without_predictions}};
+  // Key order of nlohmann::json objects is alphabetical; the group order is in pcp_bone_groups.
+  return {{"metrics", metrics}, {"counts", counts}};
+}
+
+std::string format_table(const PanopticMetrics& m) {
+  std::ostringstream out;
+  out << "Panoptic-style evaluation: " << m.frames << " frames, " << m.total_gt
+      << " GT persons, " << m.entries.size() << " kept predictions";
+  if (m.frames_without_gt) out << " (" << m.frames_without_gt << " frames without GT skipped)";
+  out << "\n\n";
+  std::string header, values, recalls;
+  for (const ThresholdResult& t : m.thresholds) {
+    char name[32];
+    std::snprintf(name, sizeof name, "AP%s", threshold_key(t.threshold_mm).c_str());
+    char cell[40];
+    std::snprintf(cell, sizeof cell, "%8s", name);
+    header += cell;
+    values += fixed(100.0 * t.ap, 8, 2);
+    recalls += fixed(100.0 * t.recall, 8, 2);
+  }
+  char recall_name[40];
+  std::snprintf(recall_name, sizeof recall_name, "Recall@%s",
+                threshold_key(m.recall_threshold_mm).c_str());
+  char cell[64];
+  std::snprintf(cell, sizeof cell, " | %11s | %10s", recall_name, "MPJPE(mm)");
+  out << "            " << header << cell << "\n";
+  out << "AP (%)      " << values << " | " << fixed(100.0 * m.recall_500mm, 11, 2) << " | "
+      << fixed(m.mpjpe_mm, 10, 2) << "\n";
+  out << "Recall (%)  " << recalls << "\n";
+  return out.str();
+}
+
+std::string format_table(const PcpMetrics& m, Style style) {
+  std::ostringstream out;
+  const char* name = style == Style::kCampus ? "Campus" : "Shelf";
+  out << name << "-style PCP (%): " << m.frames << " frames, " << m.actor_pcp.size()
+      << " actors, " << m.total_gt << " actor-frames";
+  if (m.frames_without_predictions) {
+    out << " (" << m.frames_without_predictions
+        << " frames had no kept prediction: counted as misses)";
+  }
+  out << "\n\n";
+  char cell[64];
+  std::snprintf(cell, sizeof cell, "%-12s", "");
+  out << cell;
+  for (std::size_t a = 0; a < m.actor_pcp.size(); ++a) {
+    std::snprintf(cell, sizeof cell, " %8s", ("Actor " + std::to_string(a + 1)).c_str());
+    out << cell;
+  }
+  std::snprintf(cell, sizeof cell, " | Average(1-%zu)", m.average_actors);
+  out << cell << "\n";
+  const auto& groups = pcp_bone_groups();
+  auto row = [&](const std::string& label, const std::vector<double>& v) {
+    std::snprintf(cell, sizeof cell, "%-12s", label.c_str());
+    out << cell;
+    double sum = 0.0;
+    for (std::size_t a = 0; a < v.size(); ++a) {
+      out << " " << fixed(100.0 * v[a], 8, 2);
+      if (a < m.average_actors) sum += v[a];
+    }
+    out << " | " << fixed(m.average_actors ? 100.0 * sum / m.average_actors : NAN, 13, 2)
+        << "\n";
+  };
+  for (std::size_t g = 0; g < groups.size(); ++g) row(groups[g].name, m.bone_person_pcp[g]);
+  std::snprintf(cell, sizeof cell, "%-12s", "Total");
+  out << cell;
+  for (double v : m.actor_pcp) out << " " << fixed(100.0 * v, 8, 2);
+  out << " | " << fixed(100.0 * m.avg_pcp, 13, 2) << "\n";
+  std::snprintf(cell, sizeof cell, "\nRecall@%s mm: %.2f %% (%zu of %zu actor-frames)\n",
+                threshold_key(m.recall_threshold_mm).c_str(), 100.0 * m.recall_500mm,
+                m.match_gt, m.total_gt);
+  out << cell;
+  return out.str();
+}
+
+}  // namespace mvpd::evaluation

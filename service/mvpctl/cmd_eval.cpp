@@ -1,0 +1,153 @@
+// mvpctl eval: the accuracy metrics of the MvP paper (AP@25..150 mm, Recall@500 mm and MPJPE for
+// Panoptic-style data; PCP per actor, average and per bone group for Shelf/Campus-style data),
+// computed exactly as the official evaluation code does. docs/evaluation.md has the definitions.
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "mvpd/evaluation/input.hpp"
+#include "mvpd/evaluation/panoptic.hpp"
+#include "mvpd/evaluation/pcp.hpp"
+#include "mvpd/evaluation/report.hpp"
+
+namespace mvpd::cli {
+namespace {
+
+namespace ev = mvpd::evaluation;
+
+struct EvalArgs {
+  std::string input;
+  std::string format = "auto";
+  std::string json_out;
+  double threshold = 0.0;
+  CLI::Option* threshold_opt = nullptr;
+  bool threshold_all = false;
+  std::vector<double> thresholds_mm;
+  double recall_mm = 500.0;
+  std::size_t actors = 0;
+  bool entries = false;
+};
+
+void write_json(const std::string& path, const nlohmann::json& doc) {
+  const std::string text = doc.dump(1) + "\n";
+  if (path == "-") {
+    std::cout << text;
+    return;
+  }
+  // Write beside the target and rename, so a failed run never leaves half a file behind.
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) fail(kExitFailure, "cannot write '" + tmp + "'");
+    out << text;
+    out.flush();
+    if (!out) fail(kExitFailure, "cannot write '" + tmp + "'");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    fail(kExitFailure, "cannot write '" + path + "'");
+  }
+}
+
+void run_eval(const EvalArgs& a) {
+  ev::InputOptions options;
+  if (a.format != "auto") {
+    auto style = ev::parse_style(a.format);
+    if (!style.ok()) fail(kExitBadInput, "--format: " + style.error().message);
+    options.style = style.value();
+  }
+  if (a.threshold_opt->count()) {
+    if (!std::isfinite(a.threshold)) fail(kExitBadInput, "--threshold: must be a finite number");
+    options.score_threshold = a.threshold;
+  } else if (a.threshold_all) {
+    fail(kExitBadInput, "--threshold-all-rows needs --threshold T");
+  }
+  options.threshold_all_rows = a.threshold_all;
+  for (double t : a.thresholds_mm) {
+    if (!(std::isfinite(t) && t > 0)) {
+      fail(kExitBadInput, "--thresholds-mm: every threshold must be a positive number of mm");
+    }
+  }
+  if (!(std::isfinite(a.recall_mm) && a.recall_mm > 0)) {
+    fail(kExitBadInput, "--recall-mm: must be a positive number of mm");
+  }
+
+  auto input = ev::load_eval_input(a.input, options);
+  if (!input.ok()) fail(kExitBadInput, input.error().message);
+  spdlog::info("{}: {} frames, {} joints, {}-style ({})", a.input, input->frames.size(),
+               input->num_joints, ev::style_name(input->style), input->style_reason);
+
+  nlohmann::json doc;
+  std::string table;
+  if (input->style == ev::Style::kPanoptic) {
+    ev::PanopticOptions po;
+    if (!a.thresholds_mm.empty()) po.thresholds_mm = a.thresholds_mm;
+    po.recall_threshold_mm = a.recall_mm;
+    po.mpjpe_threshold_mm = a.recall_mm;
+    auto metrics = ev::evaluate_panoptic(input->frames, po);
+    if (!metrics.ok()) fail(kExitBadInput, a.input + ": " + metrics.error().message);
+    if (metrics->frames_without_gt > 0) {
+      spdlog::warn("{}: {} frames have no GT person and were skipped, as the official code does",
+                   a.input, metrics->frames_without_gt);
+    }
+    doc = ev::to_json(*metrics, a.entries);
+    table = ev::format_table(*metrics);
+  } else {
+    ev::PcpOptions po;
+    po.num_actors = a.actors ? a.actors : input->num_actors;
+    po.recall_threshold_mm = a.recall_mm;
+    auto metrics = ev::evaluate_pcp(input->frames, po);
+    if (!metrics.ok()) fail(kExitBadInput, a.input + ": " + metrics.error().message);
+    if (metrics->frames_without_predictions > 0) {
+      spdlog::warn("{}: {} frames have an actor but no kept prediction; the official code "
+                   "crashes there, we count their actors as misses",
+                   a.input, metrics->frames_without_predictions);
+    }
+    doc = ev::to_json(*metrics);
+    doc["format"] = ev::style_name(input->style);
+    table = ev::format_table(*metrics, input->style);
+  }
+  doc["input"] = a.input;
+  doc["format_reason"] = input->style_reason;
+  if (options.score_threshold) doc["score_threshold"] = *options.score_threshold;
+
+  if (a.json_out != "-") std::cout << table;
+  if (!a.json_out.empty()) write_json(a.json_out, doc);
+}
+
+}  // namespace
+
+void add_eval_commands(CLI::App& app) {
+  static EvalArgs args;
+  CLI::App* cmd = app.add_subcommand(
+      "eval", "Accuracy metrics of the MvP paper (AP/Recall/MPJPE or PCP) on predictions with GT");
+  cmd->add_option("FILE", args.input, "frames JSON: per frame, GT persons and predicted rows")
+      ->required();
+  cmd->add_option("--format", args.format, "panoptic, shelf, campus, or auto (from the file)")
+      ->check(CLI::IsMember({"auto", "panoptic", "shelf", "campus"}))
+      ->capture_default_str();
+  cmd->add_option("--json", args.json_out, "also write the metrics as JSON to this file (- = stdout)");
+  args.threshold_opt = cmd->add_option(
+      "--threshold", args.threshold,
+      "score threshold for rows without \"valid\": valid = score > T ? 0 : -1");
+  cmd->add_flag("--threshold-all-rows", args.threshold_all,
+                "apply --threshold to every row, replacing the file's \"valid\"");
+  cmd->add_option("--thresholds-mm", args.thresholds_mm,
+                  "Panoptic AP thresholds in mm (default 25,50,75,100,125,150)")
+      ->delimiter(',');
+  cmd->add_option("--recall-mm", args.recall_mm, "Recall/MPJPE match distance in mm")
+      ->capture_default_str();
+  cmd->add_option("--actors", args.actors, "Shelf/Campus: number of actors (default: from the data)")
+      ->check(CLI::Range(1, 1000));
+  cmd->add_flag("--entries", args.entries, "Panoptic: include the per-prediction eval_list in --json");
+  cmd->callback([] { run_eval(args); });
+}
+
+}  // namespace mvpd::cli
