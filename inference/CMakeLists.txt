@@ -15,10 +15,14 @@ add_library(mvpd_inference
   src/official_config.cpp
   src/image.cpp
   src/cameras.cpp
-  src/pipeline.cpp)
+  src/pipeline.cpp
+  src/bench.cpp)
 add_library(mvpd::inference ALIAS mvpd_inference)
 target_include_directories(mvpd_inference PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  # The core's torch-free headers (model_config.hpp, view_geometry.hpp) are part of this API;
+  # the core itself (and LibTorch's flags) stays a private dependency.
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/core/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(mvpd_inference
   PUBLIC mvpd::base mvpd::calibration opencv_core

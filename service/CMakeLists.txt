@@ -15,6 +15,9 @@ target_link_libraries(mvpctl PRIVATE mvpd::capture)
 # transport: mvpctl echo | pub | stats
 target_sources(mvpctl PRIVATE mvpctl/cmd_transport.cpp)
 target_link_libraries(mvpctl PRIVATE mvpd::transport)
+# inference: mvpctl infer | bench
+target_sources(mvpctl PRIVATE mvpctl/cmd_infer.cpp mvpctl/cmd_bench.cpp)
+target_link_libraries(mvpctl PRIVATE mvpd::inference)
 # evaluation: mvpctl eval
 target_sources(mvpctl PRIVATE mvpctl/cmd_eval.cpp)
 target_link_libraries(mvpctl PRIVATE mvpd::evaluation)

@@ -11,8 +11,14 @@ target_link_libraries(inference_tests PRIVATE mvpd::inference mvpd::inference_co
   mvpd_test_support opencv_imgproc opencv_imgcodecs)
 mvpd_test_paths(inference_tests)
 target_compile_options(inference_tests PRIVATE -Wall -Wextra -Wno-unused-parameter)
-gtest_discover_tests(inference_tests TEST_PREFIX "inference." DISCOVERY_TIMEOUT 60
-  PROPERTIES LABELS inference)
+# One ctest per suite (not per test): the parity suite shares one forward pass inside its process,
+# and every process start loads LibTorch, so per-test processes would triple the suite's time.
+foreach(suite Checkpoint Cases/MalformedArchive OfficialConfig Cases/OfficialConfigErrors Parity
+              Preprocess Cases/WarpMatchesOpenCv)
+  string(REPLACE "Cases/" "" name ${suite})
+  add_test(NAME inference.${name} COMMAND inference_tests --gtest_filter=${suite}.*)
+  set_tests_properties(inference.${name} PROPERTIES LABELS inference)
+endforeach()
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/check_infer.py)
 add_test(NAME inference.mvpctl_infer_end_to_end

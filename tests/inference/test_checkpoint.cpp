@@ -193,3 +193,48 @@ TEST(Checkpoint, ReadsFixtureTensorDicts) {
 
 }  // namespace
 }  // namespace mvpd::inference
+
+namespace mvpd::inference {
+namespace {
+
+struct BadPickle {
+  const char* name;
+  const char* python_bytes;  // data.pkl content as a Python bytes expression
+  const char* fragment;      // expected in the error message
+};
+
+class MalformedArchive : public ::testing::TestWithParam<BadPickle> {};
+
+// Catches crashes, hangs or silent success of the pickle interpreter on hostile data.pkl
+// content inside an otherwise valid torch.save archive.
+TEST_P(MalformedArchive, RejectedWithAMessage) {
+  if (!have_python_torch()) GTEST_SKIP() << "/usr/bin/python3 with torch not available";
+  const auto path = temp_dir() / (std::string(GetParam().name) + ".pth");
+  ASSERT_EQ(run_python(std::string("import zipfile\n"
+                                   "with zipfile.ZipFile('") + path.string() + "', 'w') as z:\n"
+                       "    z.writestr('archive/version', '3\\n')\n"
+                       "    z.writestr('archive/data.pkl', " + GetParam().python_bytes + ")\n"),
+            0);
+  auto r = read_tensor_file(path.string());
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find(path.string()), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find(GetParam().fragment), std::string::npos) << r.error().message;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, MalformedArchive,
+    ::testing::Values(
+        BadPickle{"empty", "b''", "ends without STOP"},
+        BadPickle{"truncated_string", "b'\\x80\\x02X\\xff\\xff\\x00\\x00ab'", "truncated"},
+        BadPickle{"bad_opcode", "b'\\x80\\x02\\xfe.'", "unsupported pickle opcode 0xfe"},
+        BadPickle{"underflow", "b'\\x80\\x02R.'", "stack underflow"},
+        BadPickle{"memo", "b'\\x80\\x02h\\x07.'", "memo entry 7 missing"},
+        BadPickle{"not_dict", "b'\\x80\\x02K\\x05.'", "not a dict of tensors"},
+        BadPickle{"missing_storage",
+                  "b'\\x80\\x02}X\\x01\\x00\\x00\\x00actorch._utils\\n_rebuild_tensor_v2\\n(X\\x07\\x00\\x00\\x00storagectorch\\nFloatStorage\\nX\\x01\\x00\\x00\\x000X\\x03\\x00\\x00\\x00cpuK\\x04tQK\\x00K\\x04\\x85K\\x01\\x85\\x89NtRs.'",
+                  "storage record data/0 is missing"},
+        BadPickle{"non_tensor", "b'\\x80\\x02}X\\x01\\x00\\x00\\x00aK\\x01s.'", "entry 'a' is not a tensor"}),
+    [](const auto& info) { return std::string(info.param.name); });
+
+}  // namespace
+}  // namespace mvpd::inference

@@ -47,6 +47,7 @@ TEST(OfficialConfig, ShelfJointConversionAndFlowLists) {
 }
 
 struct BadConfig {
+  const char* name;
   const char* yaml;
   const char* expected_fragment;
 };
@@ -65,18 +66,19 @@ TEST_P(OfficialConfigErrors, OneSentenceNamingThePlace) {
 INSTANTIATE_TEST_SUITE_P(
     Cases, OfficialConfigErrors,
     ::testing::Values(
-        BadConfig{"DECODER: {nhead: eight, projattn_posembed_mode: use_rayconv}\n",
+        BadConfig{"wrong_type", "DECODER: {nhead: eight, projattn_posembed_mode: use_rayconv}\n",
                   "cfg.yaml:1:"},
-        BadConfig{"DECODER:\n  nheads: 8\n", "cfg.yaml:2:3: unknown key DECODER.nheads (did you mean 'nhead'?)"},
-        BadConfig{"NETWRK: {}\n", "unknown section 'NETWRK' (did you mean 'NETWORK'?)"},
-        BadConfig{"NETWORK: {IMAGE_SIZE: [1, 2, 3]}\n", "NETWORK.IMAGE_SIZE must be [width, height]"},
-        BadConfig{"POSE_RESNET: {NUM_LAYERS: 42}\nDECODER: {projattn_posembed_mode: use_rayconv}\n",
+        BadConfig{"unknown_key", "DECODER:\n  nheads: 8\n", "cfg.yaml:2:3: unknown key DECODER.nheads (did you mean 'nhead'?)"},
+        BadConfig{"unknown_section", "NETWRK: {}\n", "unknown section 'NETWRK' (did you mean 'NETWORK'?)"},
+        BadConfig{"image_size", "NETWORK: {IMAGE_SIZE: [1, 2, 3]}\n", "NETWORK.IMAGE_SIZE must be [width, height]"},
+        BadConfig{"resnet_depth", "POSE_RESNET: {NUM_LAYERS: 42}\nDECODER: {projattn_posembed_mode: use_rayconv}\n",
                   "POSE_RESNET.NUM_LAYERS must be 18, 34, 50, 101 or 152"},
-        BadConfig{"DECODER: {num_feature_levels: 3, projattn_posembed_mode: use_rayconv}\n",
+        BadConfig{"feature_levels", "DECODER: {num_feature_levels: 3, projattn_posembed_mode: use_rayconv}\n",
                   "DECODER.num_feature_levels must be 1"},
-        BadConfig{"DECODER: {projattn_posembed_mode: no_use}\n", "projattn_posembed_mode"},
-        BadConfig{"DECODER: [1, 2\n", "not valid YAML"},
-        BadConfig{"- just\n- a list\n", "not an MvP config"}));
+        BadConfig{"posembed_mode", "DECODER: {projattn_posembed_mode: no_use}\n", "projattn_posembed_mode"},
+        BadConfig{"broken_yaml", "DECODER: [1, 2\n", "not valid YAML"},
+        BadConfig{"not_a_mapping", "- just\n- a list\n", "not an MvP config"}),
+    [](const auto& info) { return std::string(info.param.name); });
 
 TEST(OfficialConfig, MissingFileIsNotFound) {
   auto cfg = load_official_config("/nonexistent/cfg.yaml");

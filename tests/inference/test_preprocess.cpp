@@ -95,6 +95,7 @@ TEST(Preprocess, BothPathsReproduceFixtureViewsExactly) {
 }
 
 struct WarpCase {
+  const char* name;
   int src_w, src_h, dst_w, dst_h;
   double angle_deg, scale;
 };
@@ -122,11 +123,12 @@ TEST_P(WarpMatchesOpenCv, ByteExact) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Cases, WarpMatchesOpenCv,
-                         ::testing::Values(WarpCase{640, 360, 320, 192, 0, 0.5},
-                                           WarpCase{200, 150, 320, 240, 0, 1.7},
-                                           WarpCase{300, 200, 300, 200, 17.5, 1.0},
-                                           WarpCase{257, 129, 160, 96, -33, 0.61},
-                                           WarpCase{128, 128, 256, 256, 90, 2.3}));
+                         ::testing::Values(WarpCase{"half", 640, 360, 320, 192, 0, 0.5},
+                                           WarpCase{"upscale", 200, 150, 320, 240, 0, 1.7},
+                                           WarpCase{"rotate", 300, 200, 300, 200, 17.5, 1.0},
+                                           WarpCase{"odd_sizes", 257, 129, 160, 96, -33, 0.61},
+                                           WarpCase{"past_border", 128, 128, 256, 256, 90, 2.3}),
+                         [](const auto& info) { return std::string(info.param.name); });
 
 }  // namespace
 }  // namespace mvpd::inference

@@ -289,6 +289,8 @@ class Unpickler {
     if (fn->kind != Value::Kind::kGlobal) return make(Value::Kind::kObject);
     const std::string& name = fn->s;
     if (name == "collections.OrderedDict") return make(Value::Kind::kDict);
+    // torch::pickle_save (TorchScript pickler) tags typed containers: restore_type_tag(obj, type).
+    if (name == "torch.jit._pickle.restore_type_tag" && !args->items.empty()) return args->items[0];
     if (name == "torch._utils._rebuild_tensor_v2" || name == "torch._utils._rebuild_tensor") {
       if (args->items.size() < 4) throw PickleError{"_rebuild_tensor_v2 with too few arguments"};
       const auto& storage = args->items[0];

@@ -1,0 +1,138 @@
+#include "mvpd/inference/bench.hpp"
+
+#include <ATen/ATen.h>
+#include <caffe2/serialize/inline_container.h>
+#include <torch/csrc/jit/serialization/pickle.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <unistd.h>
+
+#include "mvpd/inference/checkpoint.hpp"
+
+namespace mvpd::inference {
+namespace {
+
+// A ring of cameras around the capture volume, looking at its centre (Panoptic-like HD).
+std::vector<ViewCamera> synthetic_rig(const ModelConfig& c, int views, int width, int height) {
+  std::vector<ViewCamera> cams;
+  const double cx0 = c.space_center[0], cy0 = c.space_center[1];
+  for (int v = 0; v < views; ++v) {
+    const double a = 2 * M_PI * v / views;
+    const double eye[3] = {cx0 + 3500 * std::cos(a), cy0 + 3500 * std::sin(a), 1500};
+    const double target[3] = {cx0, cy0, 900};
+    double z[3], x[3], y[3];
+    double n = 0;
+    for (int k = 0; k < 3; ++k) z[k] = target[k] - eye[k], n += z[k] * z[k];
+    for (double& e : z) e /= std::sqrt(n);
+    const double up[3] = {0, 0, 1};
+    x[0] = z[1] * up[2] - z[2] * up[1];
+    x[1] = z[2] * up[0] - z[0] * up[2];
+    x[2] = z[0] * up[1] - z[1] * up[0];
+    n = std::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+    for (double& e : x) e /= n;
+    // Image y points down: y = z x x.
+    y[0] = z[1] * x[2] - z[2] * x[1];
+    y[1] = z[2] * x[0] - z[0] * x[2];
+    y[2] = z[0] * x[1] - z[1] * x[0];
+    ViewCamera cam;
+    for (int k = 0; k < 3; ++k) cam.R[0][k] = x[k], cam.R[1][k] = y[k], cam.R[2][k] = z[k];
+    cam.T = {eye[0], eye[1], eye[2]};
+    cam.fx = cam.fy = 1500.0 * width / 1920.0;
+    cam.cx = width / 2.0;
+    cam.cy = height / 2.0;
+    cam.width = width;
+    cam.height = height;
+    cams.push_back(cam);
+  }
+  return cams;
+}
+
+// Random weights with the official shapes, written as a torch.save-compatible file so the
+// Pipeline loads them through the normal checkpoint path.
+Result<std::string> random_checkpoint(const ModelConfig& c) {
+  at::manual_seed(1);
+  c10::impl::GenericDict dict(c10::StringType::get(), c10::TensorType::get());
+  for (const auto& spec : official_state_dict_layout(c)) {
+    std::vector<int64_t> shape(spec.shape.begin(), spec.shape.end());
+    at::Tensor t;
+    if (spec.integer) {
+      t = at::zeros(shape, at::kLong);
+    } else if (spec.name.find("running_var") != std::string::npos) {
+      t = at::ones(shape) + 0.1 * at::rand(shape);
+    } else {
+      t = 0.02 * at::randn(shape);
+    }
+    dict.insert(spec.name, t);
+  }
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("mvpd_bench_" + std::to_string(::getpid()) + ".pth");
+  try {
+    // torch::pickle_save writes a plain dict (no OrderedDict), which our reader accepts.
+    std::vector<char> bytes = torch::jit::pickle_save(c10::IValue(dict));
+    std::FILE* f = std::fopen(path.c_str(), "wb");
+    if (!f) return make_error(ErrorCode::kIo, "cannot write " + path.string());
+    std::fwrite(bytes.data(), 1, bytes.size(), f);
+    std::fclose(f);
+  } catch (const std::exception& e) {
+    return make_error(ErrorCode::kInternal, std::string("writing random weights: ") + e.what());
+  }
+  return path.string();
+}
+
+StageTimes pick(std::vector<StageTimes> runs, bool median) {
+  StageTimes out;
+  auto stat = [&](double StageTimes::*field) {
+    std::vector<double> v;
+    for (const auto& r : runs) v.push_back(r.*field);
+    std::sort(v.begin(), v.end());
+    out.*field = median ? v[v.size() / 2] : v.front();
+  };
+  stat(&StageTimes::preprocess_ms);
+  stat(&StageTimes::backbone_ms);
+  stat(&StageTimes::decoder_ms);
+  stat(&StageTimes::postprocess_ms);
+  stat(&StageTimes::total_ms);
+  return out;
+}
+
+}  // namespace
+
+Result<BenchResult> run_benchmark(ModelConfig config, const BenchCase& bench) {
+  config.num_views = bench.views;
+  config.num_instance = bench.instances;
+  MVPD_TRY(config.validate());
+  std::string checkpoint = bench.checkpoint;
+  bool temporary = false;
+  if (checkpoint.empty()) {
+    MVPD_ASSIGN_OR_RETURN(checkpoint, random_checkpoint(config));
+    temporary = true;
+  }
+  auto pipeline = Pipeline::create(config, checkpoint,
+                                   synthetic_rig(config, bench.views, bench.raw_width, bench.raw_height),
+                                   bench.options);
+  if (temporary) std::filesystem::remove(checkpoint);
+  if (!pipeline.ok()) return pipeline.error();
+  std::vector<cv::Mat> frames;
+  cv::RNG rng(7);
+  for (int v = 0; v < bench.views; ++v) {
+    cv::Mat f(bench.raw_height, bench.raw_width, CV_8UC3);
+    rng.fill(f, cv::RNG::UNIFORM, 0, 256);
+    frames.push_back(f);
+  }
+  std::vector<StageTimes> runs;
+  BenchResult result;
+  for (int i = 0; i <= bench.iterations; ++i) {
+    MVPD_ASSIGN_OR_RETURN(FrameResult r, pipeline.value()->run(frames, config.default_threshold()));
+    if (i > 0) runs.push_back(r.timing);  // run 0 warms caches and the allocator
+    result.persons = static_cast<int>(r.persons.size());
+  }
+  result.median = pick(runs, true);
+  result.min = pick(runs, false);
+  return result;
+}
+
+}  // namespace mvpd::inference

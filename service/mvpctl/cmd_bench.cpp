@@ -1,0 +1,178 @@
+// mvpctl bench: per-stage inference timing and peak memory over views x query instances.
+// Each configuration runs in a forked child (the parent never touches LibTorch before forking),
+// so its peak resident memory is that child's own ru_maxrss.
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "mvpd/inference/bench.hpp"
+#include "mvpd/inference/official_config.hpp"
+
+namespace mvpd::cli {
+namespace {
+
+namespace inf = mvpd::inference;
+
+struct BenchArgs {
+  std::string model_config, checkpoint, device = "cpu", json;
+  std::vector<int> views{1, 2, 3, 4, 5, 6, 7, 8};
+  std::vector<int> instances{10};
+  int iterations = 3;
+  int threads = 0;
+  int width = 1920, height = 1080;
+  bool half = false, device_preprocess = false;
+};
+
+struct CaseOutcome {
+  bool ok = false;
+  std::string error;
+  inf::BenchResult result;
+  long peak_rss_kb = 0;
+};
+
+// Runs one case in a child process; the result comes back over a pipe as JSON.
+CaseOutcome run_case(const inf::ModelConfig& cfg, const inf::BenchCase& bc) {
+  CaseOutcome out;
+  int fds[2];
+  if (::pipe(fds) != 0) {
+    out.error = "pipe() failed";
+    return out;
+  }
+  std::fflush(nullptr);
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    out.error = "fork() failed";
+    return out;
+  }
+  if (pid == 0) {
+    ::close(fds[0]);
+    nlohmann::json j;
+    auto r = inf::run_benchmark(cfg, bc);
+    if (r.ok()) {
+      auto stage = [](const inf::StageTimes& t) {
+        return nlohmann::json{{"preprocess", t.preprocess_ms}, {"backbone", t.backbone_ms},
+                              {"decoder", t.decoder_ms}, {"postprocess", t.postprocess_ms},
+                              {"total", t.total_ms}};
+      };
+      j = {{"median", stage(r->median)}, {"min", stage(r->min)}, {"persons", r->persons}};
+    } else {
+      j = {{"error", r.error().message}};
+    }
+    const std::string s = j.dump();
+    ssize_t off = 0;
+    while (off < static_cast<ssize_t>(s.size())) {
+      const ssize_t n = ::write(fds[1], s.data() + off, s.size() - off);
+      if (n <= 0) break;
+      off += n;
+    }
+    ::close(fds[1]);
+    ::_exit(0);
+  }
+  ::close(fds[1]);
+  std::string text;
+  char buf[4096];
+  for (ssize_t n; (n = ::read(fds[0], buf, sizeof buf)) > 0;) text.append(buf, n);
+  ::close(fds[0]);
+  int status = 0;
+  struct rusage usage {};
+  ::wait4(pid, &status, 0, &usage);
+  out.peak_rss_kb = usage.ru_maxrss;
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || text.empty()) {
+    out.error = "benchmark child process failed";
+    return out;
+  }
+  auto j = nlohmann::json::parse(text, nullptr, false);
+  if (j.is_discarded()) {
+    out.error = "benchmark child returned malformed output";
+  } else if (j.contains("error")) {
+    out.error = j["error"].get<std::string>();
+  } else {
+    auto stage = [](const nlohmann::json& s) {
+      inf::StageTimes t;
+      t.preprocess_ms = s["preprocess"];
+      t.backbone_ms = s["backbone"];
+      t.decoder_ms = s["decoder"];
+      t.postprocess_ms = s["postprocess"];
+      t.total_ms = s["total"];
+      return t;
+    };
+    out.result.median = stage(j["median"]);
+    out.result.min = stage(j["min"]);
+    out.result.persons = j["persons"];
+    out.ok = true;
+  }
+  return out;
+}
+
+void run_bench(const BenchArgs& a) {
+  auto cfg = inf::load_official_config(a.model_config);
+  if (!cfg.ok()) fail(kExitBadInput, cfg.error().message);
+  if (a.iterations < 1) fail(kExitBadInput, "--iterations must be at least 1");
+  nlohmann::json all = nlohmann::json::array();
+  std::printf("| views | instances | preprocess ms | backbone ms | decoder ms | postprocess ms | total ms | peak RSS MiB |\n");
+  std::printf("|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  for (int v : a.views) {
+    for (int n : a.instances) {
+      inf::BenchCase bc;
+      bc.views = v;
+      bc.instances = n;
+      bc.iterations = a.iterations;
+      bc.raw_width = a.width;
+      bc.raw_height = a.height;
+      bc.checkpoint = a.checkpoint;
+      bc.options.device = a.device;
+      bc.options.threads = a.threads > 0 ? a.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+      bc.options.half = a.half;
+      bc.options.device_preprocess = a.device_preprocess;
+      const CaseOutcome o = run_case(cfg.value(), bc);
+      if (!o.ok) fail(kExitFailure, "bench views=" + std::to_string(v) + " instances=" + std::to_string(n) + ": " + o.error);
+      const auto& t = o.result.median;
+      std::printf("| %d | %d | %.1f | %.1f | %.1f | %.2f | %.1f | %.0f |\n", v, n, t.preprocess_ms,
+                  t.backbone_ms, t.decoder_ms, t.postprocess_ms, t.total_ms, o.peak_rss_kb / 1024.0);
+      std::fflush(stdout);
+      all.push_back({{"views", v}, {"instances", n}, {"median_ms", {{"preprocess", t.preprocess_ms},
+                     {"backbone", t.backbone_ms}, {"decoder", t.decoder_ms},
+                     {"postprocess", t.postprocess_ms}, {"total", t.total_ms}}},
+                     {"min_total_ms", o.result.min.total_ms}, {"peak_rss_kb", o.peak_rss_kb}});
+    }
+  }
+  if (!a.json.empty()) {
+    FILE* f = std::fopen(a.json.c_str(), "w");
+    if (!f) fail(kExitBadInput, "--json " + a.json + ": cannot write the file");
+    const std::string s = all.dump(2) + "\n";
+    std::fwrite(s.data(), 1, s.size(), f);
+    std::fclose(f);
+  }
+}
+
+}  // namespace
+
+void add_bench_commands(CLI::App& app) {
+  auto a = std::make_shared<BenchArgs>();
+  auto* cmd = app.add_subcommand("bench", "Time MvP inference per stage over view and instance counts");
+  cmd->add_option("--model-config", a->model_config, "official MvP config YAML (the architecture)")
+      ->required()->check(CLI::ExistingFile);
+  cmd->add_option("--checkpoint", a->checkpoint, "weights to use (default: random weights; "
+                  "then any --views/--instances work)");
+  cmd->add_option("--views", a->views, "view counts to time (e.g. 1,2,5)")->delimiter(',');
+  cmd->add_option("--instances", a->instances, "query instance counts (e.g. 10,50,100)")->delimiter(',');
+  cmd->add_option("--iterations", a->iterations, "timed runs per case after one warm-up")->capture_default_str();
+  cmd->add_option("--device", a->device, "cpu, cuda or cuda:N")->capture_default_str();
+  cmd->add_option("--threads", a->threads, "CPU threads (default: all cores)");
+  cmd->add_option("--width", a->width, "raw frame width")->capture_default_str();
+  cmd->add_option("--height", a->height, "raw frame height")->capture_default_str();
+  cmd->add_flag("--half", a->half, "CUDA: backbone in float16");
+  cmd->add_flag("--device-preprocess", a->device_preprocess, "crop with tensor ops on the device");
+  cmd->add_option("--json", a->json, "also write the results as JSON here");
+  cmd->callback([a] { run_bench(*a); });
+}
+
+}  // namespace mvpd::cli
