@@ -20,4 +20,5 @@ void add_bench_commands(CLI::App& app);      // bench (cmd_bench.cpp)
 void add_transport_commands(CLI::App& app);  // echo, pub, stats (cmd_transport.cpp)
 void add_capture_commands(CLI::App& app);  // record, replay-info, fake-gige (cmd_capture.cpp)
 
+void add_eval_commands(CLI::App& app);  // eval (cmd_eval.cpp)
 }  // namespace mvpd::cli
