@@ -105,7 +105,11 @@ Status GigeSource::do_open() {
   }
   control_lost_.store(false);
   GError* err = nullptr;
-  impl_->camera = GPtr<ArvCamera>(arv_camera_new(id.c_str(), &err));
+  {
+    GPtr<ArvCamera> opened(arv_camera_new(id.c_str(), &err));
+    std::lock_guard<std::mutex> lock(camera_mutex_);
+    impl_->camera = std::move(opened);
+  }
   if (!impl_->camera) {
     return error(ErrorCode::kUnavailable, "cannot open GigE camera '" + id + "': " + take(err));
   }
@@ -260,6 +264,7 @@ Status GigeSource::software_trigger() {
   if (config_.trigger != config::TriggerMode::kSoftware) {
     return error(ErrorCode::kInvalidInput, "not configured for software triggering");
   }
+  std::lock_guard<std::mutex> lock(camera_mutex_);
   if (state() != CameraState::kStreaming || !impl_->camera) {
     return error(ErrorCode::kUnavailable, std::string("software_trigger() in state ") + to_string(state()));
   }
@@ -355,6 +360,7 @@ void GigeSource::do_close() {
     g_signal_handler_disconnect(arv_camera_get_device(impl_->camera.get()), impl_->lost_handler);
   }
   impl_->lost_handler = 0;
+  std::lock_guard<std::mutex> lock(camera_mutex_);
   impl_->camera.reset();
   pool_.reset();
 }

@@ -58,7 +58,7 @@ Result<std::unique_ptr<CapturePipeline>> CapturePipeline::create(const config::R
   }
   SyncOptions sync = SyncOptions::from_config(rig.sync, static_cast<int>(rig.cameras.size()));
   sync.queue_depth = options.sync_queue_depth;
-  int max_persons = 1;
+  int max_persons = 8;
   for (const auto& s : scenes) max_persons = std::max(max_persons, s->persons());
   sync.max_persons = max_persons;
   const auto policy = options.ring_policy.value_or(rig.sync.ring_policy);
@@ -72,7 +72,30 @@ Result<std::unique_ptr<CapturePipeline>> CapturePipeline::create(const config::R
     p->ground_truth_scene_ = scenes.front().get();
     p->sync_->set_ground_truth(&CapturePipeline::fill_ground_truth, p->ground_truth_scene_);
   }
+  bool all_replay_one_dir = true;
+  for (const auto& c : rig.cameras) {
+    all_replay_one_dir = all_replay_one_dir && c.source.type == config::SourceType::kReplay &&
+                         c.source.path == rig.cameras.front().source.path;
+  }
+  if (all_replay_one_dir) {
+    // Replayed synthetic recordings carry their ground truth: a copy owned by the pipeline, so
+    // that no camera thread reads another camera's source.
+    auto rec = Recording::open(rig.cameras.front().source.path);
+    if (rec.ok() && !rec->sets().empty() && !rec->sets().front().ground_truth.empty()) {
+      for (const auto& s : rec->sets()) p->recorded_ground_truth_.push_back(s.ground_truth);
+      p->sync_->set_ground_truth(&CapturePipeline::fill_recorded_ground_truth, p.get());
+    }
+  }
   return p;
+}
+
+void CapturePipeline::fill_recorded_ground_truth(void* context, std::int64_t index,
+                                                 std::vector<PersonPose>& out) {
+  const auto& gt = static_cast<CapturePipeline*>(context)->recorded_ground_truth_;
+  out.clear();
+  if (index >= 0 && static_cast<std::size_t>(index) < gt.size()) {
+    out = gt[static_cast<std::size_t>(index)];  // capacity reserved: no allocation
+  }
 }
 
 void CapturePipeline::fill_ground_truth(void* context, std::int64_t index,
@@ -115,7 +138,30 @@ Status CapturePipeline::start() {
     Runner* runner = r.get();
     r->thread = std::thread([this, runner] { run_camera(*runner); });
   }
+  double trigger_fps = 0;
+  for (auto& r : runners_) {
+    if (r->source->software_triggered()) trigger_fps = std::max(trigger_fps, r->source->geometry().fps);
+  }
+  if (trigger_fps > 0) trigger_thread_ = std::thread([this, trigger_fps] { run_trigger(trigger_fps); });
   return {};
+}
+
+void CapturePipeline::run_trigger(double fps) {
+  const auto period = std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / fps));
+  auto next = std::chrono::steady_clock::now() + period;
+  std::unique_lock<std::mutex> lock(stop_mutex_);
+  while (!stop_cv_.wait_until(lock, next, [&] { return stopping_.load(); })) {
+    lock.unlock();
+    // Back to back, so that all cameras expose as close together as the network allows; a
+    // camera that is reconnecting just misses this trigger (its frames' absence is counted).
+    for (auto& r : runners_) {
+      if (r->source->software_triggered() && r->source->state() == CameraState::kStreaming) {
+        (void)r->source->software_trigger();
+      }
+    }
+    next += period;
+    lock.lock();
+  }
 }
 
 bool CapturePipeline::wait_backoff(int ms) {
@@ -194,6 +240,7 @@ void CapturePipeline::stop() {
   stop_cv_.notify_all();
   ring_->close();
   for (auto& r : runners_) r->source->interrupt();
+  if (trigger_thread_.joinable()) trigger_thread_.join();
   for (auto& r : runners_) {
     if (r->thread.joinable()) r->thread.join();
   }

@@ -104,6 +104,35 @@ TEST(Gige, SoftwareTrigger) {
   src.close();
 }
 
+// Catches: software-triggered cameras not being fired together by the pipeline (no sets), or
+// trigger-index matching failing across two different cameras.
+TEST(Gige, PipelineFiresSoftwareTriggersForAllCameras) {
+  auto fake = FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-5");
+  ASSERT_TRUE(fake.ok());
+  arv_enable_interface("Fake");
+  auto gv = gige_config();
+  gv.trigger = cfg::TriggerMode::kSoftware;
+  gv.fps = 20;
+  auto inproc = gige_config();
+  inproc.address.clear();
+  inproc.camera_name = "Fake_1";
+  inproc.packet_size = 0;
+  inproc.trigger = cfg::TriggerMode::kSoftware;
+  inproc.fps = 20;
+  std::vector<std::unique_ptr<Source>> sources;
+  sources.push_back(std::make_unique<GigeSource>("gv", 0, gv));
+  sources.push_back(std::make_unique<GigeSource>("inproc", 1, inproc));
+  SyncOptions so;
+  so.match = cfg::SyncMatch::kTrigger;
+  so.max_wait_ns = 500'000'000;
+  CapturePipeline p(std::move(sources), so, 8, cfg::RingPolicy::kLossless);
+  ASSERT_TRUE(p.start().ok());
+  FrameSet set;
+  for (int i = 0; i < 5; ++i) ASSERT_TRUE(p.pop(set, 3000)) << "no triggered set " << i;
+  p.stop();
+  EXPECT_GE(p.synchronizer().stats().sets_emitted, 5u);
+}
+
 // Catches: a vanished camera (control channel lost) not being reported and reconnected.
 TEST(Gige, ControlChannelLossIsRecovered) {
   auto fake = std::make_unique<FakeGigeCamera>(std::move(FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-3").value()));

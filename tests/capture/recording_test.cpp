@@ -292,6 +292,36 @@ TEST(Recording, MvpctlRecordAndReplayInfo) {
   // rig.yaml is stored and is itself a valid rig.
   auto check = mvpd_test::run({MVPCTL_PATH, "config", "check", dir + "/rig.yaml"});
   EXPECT_EQ(check.exit_code, 0) << check.err;
+  // A replay rig pointing at the recording (calibrations from its rig.yaml), recorded again in
+  // lossless mode, gives byte-identical camera files and identical stamps: bit-exact replay
+  // through the whole CLI path.
+  std::string replay_yaml = "rig: {name: replay}\ncameras:\n";
+  for (int i = 0; i < 3; ++i) {
+    replay_yaml += "  - name: cam" + std::to_string(i) + "\n    source: {type: replay, path: " + dir +
+                   ", realtime: false}\n    calibration: {file: " + dir + "/rig.yaml, camera: cam" +
+                   std::to_string(i) + "}\n";
+  }
+  replay_yaml += "sync: {ring_policy: lossless}\n";
+  const std::string replay_rig = tmp.write("replay.yaml", replay_yaml);
+  auto rcheck = mvpd_test::run({MVPCTL_PATH, "config", "check", replay_rig});
+  ASSERT_EQ(rcheck.exit_code, 0) << rcheck.err;
+  const std::string dir2 = tmp.file("again");
+  auto rerec = mvpd_test::run({MVPCTL_PATH, "record", "--config", replay_rig, "--out", dir2, "--frames", "12"});
+  ASSERT_EQ(rerec.exit_code, 0) << rerec.err;
+  for (int i = 0; i < 3; ++i) {
+    const std::string f = "/cam" + std::to_string(i) + ".png.bin";
+    EXPECT_EQ(slurp(dir + f), slurp(dir2 + f)) << f << " differs after replay";
+  }
+  auto r1 = Recording::open(dir), r2 = Recording::open(dir2);
+  ASSERT_TRUE(r1.ok() && r2.ok());
+  ASSERT_EQ(r2->sets().size(), 12u);
+  for (std::size_t k = 0; k < 12; ++k) {
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_EQ(r1->sets()[k].frames[c].seq, r2->sets()[k].frames[c].seq);
+      EXPECT_EQ(r1->sets()[k].frames[c].device_ts_ns, r2->sets()[k].frames[c].device_ts_ns);
+      EXPECT_EQ(r1->sets()[k].frames[c].host_ts_ns, r2->sets()[k].frames[c].host_ts_ns);
+    }
+  }
   // Bad input: exit 2 with the place named.
   auto again = mvpd_test::run({MVPCTL_PATH, "record", "--config", rig, "--out", dir, "--frames", "1"});
   EXPECT_EQ(again.exit_code, 2);

@@ -12,6 +12,7 @@
 
 #include <atomic>
 #include <memory>
+#include <mutex>
 #include <string>
 
 #include "mvpd/capture/source.hpp"
@@ -26,7 +27,10 @@ class GigeSource final : public Source {
 
   // Fires the camera's software trigger (trigger: software). Any thread; thread-safe with
   // next(). Errors: kInvalidInput when the camera is not software-triggered, kUnavailable.
-  Status software_trigger();
+  Status software_trigger() override;
+  bool software_triggered() const override {
+    return config_.trigger == config::TriggerMode::kSoftware;
+  }
   // Statistics from the Aravis stream since open().
   std::uint64_t incomplete_buffers() const { return incomplete_.load(); }
   bool ptp_enabled() const { return ptp_; }
@@ -44,6 +48,7 @@ class GigeSource final : public Source {
   static void on_control_lost(void* device, void* self);
   config::SourceConfig config_;
   std::unique_ptr<Impl> impl_;
+  std::mutex camera_mutex_;  // the ArvCamera's lifetime vs. software_trigger() from the trigger thread
   std::shared_ptr<BufferPool> pool_;
   std::atomic<bool> control_lost_{false};
   std::atomic<std::uint64_t> incomplete_{0};

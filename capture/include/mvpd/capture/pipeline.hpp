@@ -5,7 +5,8 @@
 //
 // A camera whose device is lost is closed and re-opened with exponential back-off (100 ms up to
 // 2 s) by its own thread while the other cameras keep running; its partial sets are dropped and
-// counted by the synchronizer meanwhile.
+// counted by the synchronizer meanwhile. Software-triggered cameras are fired together by one
+// trigger thread at the highest fps among them.
 #pragma once
 
 #include <atomic>
@@ -75,8 +76,11 @@ class CapturePipeline {
   int num_cameras() const { return static_cast<int>(runners_.size()); }
   const Source& source(int index) const { return *runners_[static_cast<std::size_t>(index)]->source; }
   std::vector<CameraStatus> camera_status() const;
-  // Ground truth available (all cameras synthetic, sharing one scene).
-  bool has_ground_truth() const { return ground_truth_scene_ != nullptr; }
+  // Ground truth available (all cameras synthetic sharing one scene, or all replaying one
+  // recording that has ground truth).
+  bool has_ground_truth() const {
+    return ground_truth_scene_ != nullptr || !recorded_ground_truth_.empty();
+  }
 
  private:
   struct Runner {
@@ -86,8 +90,11 @@ class CapturePipeline {
     std::string last_error;
   };
   void run_camera(Runner& runner);
+  void run_trigger(double fps);
   bool wait_backoff(int ms);
   static void fill_ground_truth(void* context, std::int64_t index, std::vector<PersonPose>& out);
+  static void fill_recorded_ground_truth(void* context, std::int64_t index,
+                                         std::vector<PersonPose>& out);
 
   PipelineOptions options_;
   std::vector<std::unique_ptr<Runner>> runners_;
@@ -95,9 +102,11 @@ class CapturePipeline {
   std::unique_ptr<Synchronizer> sync_;
   std::vector<std::shared_ptr<SyntheticScene>> scenes_;
   SyntheticScene* ground_truth_scene_ = nullptr;
+  std::vector<std::vector<PersonPose>> recorded_ground_truth_;  // per recorded set
   std::mutex stop_mutex_;
   std::condition_variable stop_cv_;
   std::atomic<bool> stopping_{false};
+  std::thread trigger_thread_;  // fires software-triggered cameras together
   bool started_ = false;
 };
 

@@ -56,6 +56,13 @@ class Source {
   void close();
   // Makes a blocked next() return kTimeout soon (used when stopping). Any thread.
   virtual void interrupt() {}
+  // Software-triggered cameras (trigger: software): the pipeline's trigger thread fires all of
+  // them together once per frame interval. Any thread; thread-safe with the camera thread.
+  // Errors: kUnavailable while the camera is not streaming.
+  virtual bool software_triggered() const { return false; }
+  virtual Status software_trigger() {
+    return make_error(ErrorCode::kInvalidInput, "camera '" + name_ + "' has no software trigger");
+  }
 
   CameraState state() const { return state_.load(std::memory_order_acquire); }
   const std::string& name() const { return name_; }
