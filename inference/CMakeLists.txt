@@ -16,6 +16,7 @@ add_library(mvpd_inference
   src/image.cpp
   src/cameras.cpp
   src/pipeline.cpp
+  src/model_init.cpp
   src/bench.cpp)
 add_library(mvpd::inference ALIAS mvpd_inference)
 target_include_directories(mvpd_inference PUBLIC

@@ -19,6 +19,7 @@ add_library(mvpd_inference_core STATIC
   src/model_config.cpp
   src/view_geometry.cpp
   src/checkpoint.cpp
+  src/checkpoint_writer.cpp
   src/network.cpp
   src/preprocess.cpp)
 add_library(mvpd::inference_core ALIAS mvpd_inference_core)

@@ -130,9 +130,12 @@ Result<FrameResult> Pipeline::run(const std::vector<cv::Mat>& frames, double thr
     auto batch = at::stack(inputs);
     sync(batch);
     const auto t1 = Clock::now();
+    auto cancelled = [&] { return s.options.cancel != nullptr && s.options.cancel->load(); };
+    if (cancelled()) return make_error(ErrorCode::kCancelled, "inference cancelled");
     auto features = s.net->backbone(batch);
     sync(features.back());
     const auto t2 = Clock::now();
+    if (cancelled()) return make_error(ErrorCode::kCancelled, "inference cancelled");
     if (s.rays.empty()) s.rays = s.net->camera_embeddings(features, s.views);
     auto out = s.net->decode(features, s.views, s.rays, false);
     sync(out.poses.back());

@@ -31,10 +31,11 @@ int main(int argc, char** argv) {
 
   mvpd::cli::add_config_commands(app);
   mvpd::cli::add_calib_commands(app);
+  mvpd::cli::add_model_commands(app);
   mvpd::cli::add_inference_commands(app);
   mvpd::cli::add_bench_commands(app);
-  mvpd::cli::add_transport_commands(app);
   mvpd::cli::add_capture_commands(app);
+  mvpd::cli::add_transport_commands(app);
   mvpd::cli::add_eval_commands(app);
 
   try {

@@ -1,28 +1,3 @@
-// The one place where the rig YAML's transport section (config::TransportConfig) becomes
-// transport::Options. mvpctl and the mvpd daemon both use it. Header-only.
+// Moved to service/include/mvpd/service/transport_options.hpp (shared with the daemon).
 #pragma once
-
-#include "mvpd/config/rig.hpp"
-#include "mvpd/transport/options.hpp"
-
-namespace mvpd::service {
-
-inline transport::Options to_transport_options(const config::TransportConfig& c) {
-  transport::Options o;
-  o.domain = c.domain;
-  o.pose_topic = c.pose_topic;
-  o.skeleton_topic = c.skeleton_topic;
-  o.status_topic = c.status_topic;
-  o.ros2_compatible = c.ros2_compatible;
-  o.qos.reliability = c.qos.reliability == config::Reliability::kReliable
-                          ? transport::Reliability::kReliable
-                          : transport::Reliability::kBestEffort;
-  o.qos.history_depth = c.qos.history_depth;
-  o.qos.deadline_ms = c.qos.deadline_ms;
-  o.qos.liveliness_ms = c.qos.liveliness_ms;
-  o.cyclonedds_xml = c.cyclonedds_xml;
-  o.publish_timeout_ms = c.publish_timeout_ms;
-  return o;
-}
-
-}  // namespace mvpd::service
+#include "mvpd/service/transport_options.hpp"

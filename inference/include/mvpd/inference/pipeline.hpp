@@ -11,6 +11,7 @@
 #include <opencv2/core/mat.hpp>
 
 #include <array>
+#include <atomic>
 #include <memory>
 #include <string>
 #include <vector>
@@ -28,6 +29,9 @@ struct PipelineOptions {
   // false: the official path (cv::warpAffine on the host, then upload). true: upload the raw
   // uint8 frame once and crop with tensor ops on the device (bit-identical, see preprocess.hpp).
   bool device_preprocess = false;
+  // Borrowed; when set and true, run() gives up between stages (after preprocessing, after the
+  // backbone) with kCancelled, so a shutdown need not wait for a whole forward pass.
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 struct PersonPose {

@@ -22,6 +22,7 @@ enum class ErrorCode {
   kIo,             // read/write/system-call failure
   kUnavailable,    // a device or peer that is gone or busy; retrying may help
   kTimeout,        // a bounded wait ran out
+  kCancelled,      // the caller asked the operation to stop (shutdown)
   kInternal,       // a bug or an exception from a dependency converted at a module boundary
 };
 

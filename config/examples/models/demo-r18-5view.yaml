@@ -1,0 +1,56 @@
+# MvP model configuration of the mvpd demo, in the official sail-sg/mvp config format (the
+# sections and keys of configs/panoptic/best_model_config.yaml that shape the network).
+# A light model for interactive speed on a 2-core CPU: PoseResNet-18 backbone, 256x192 input,
+# 3 decoder layers, 10 person queries of the 15 Panoptic joints, 5 views.
+#
+# Its checkpoint, demo-r18-5view.pth, is written by scripts/setup.sh with
+#   mvpctl model init --model-config demo-r18-5view.yaml --seed 1 -o demo-r18-5view.pth
+# It is UNTRAINED (seeded initial weights): the demo's poses show that the pipeline runs end to
+# end, not where the synthetic people are.
+BACKBONE_MODEL: pose_resnet
+MODEL: multi_person_posenet
+DATASET:
+  COLOR_RGB: true
+  TRAIN_DATASET: synthetic
+  TEST_DATASET: synthetic
+  ROOTIDX: 2
+  CAMERA_NUM: 5
+NETWORK:
+  IMAGE_SIZE: [256, 192]
+  HEATMAP_SIZE: [64, 48]
+  NUM_JOINTS: 15
+POSE_RESNET:
+  FINAL_CONV_KERNEL: 1
+  DECONV_WITH_BIAS: false
+  NUM_DECONV_LAYERS: 3
+  NUM_DECONV_FILTERS: [256, 256, 256]
+  NUM_DECONV_KERNELS: [4, 4, 4]
+  NUM_LAYERS: 18
+MULTI_PERSON:
+  SPACE_SIZE: [8000.0, 8000.0, 2000.0]
+  SPACE_CENTER: [0.0, 0.0, 1000.0]
+  MAX_PEOPLE_NUM: 10
+DECODER:
+  d_model: 256
+  nhead: 8
+  dim_feedforward: 1024
+  dropout: 0.1
+  activation: relu
+  num_feature_levels: 1
+  dec_n_points: 4
+  num_decoder_layers: 3
+  return_intermediate_dec: true
+  num_instance: 10
+  num_keypoints: 15
+  with_pose_refine: true
+  aux_loss: true
+  pred_class_fuse: mean
+  fuse_view_feats: cat_proj
+  query_embed_type: person_joint
+  projattn_posembed_mode: use_rayconv
+  num_views: 5
+  pose_embed_layer: 3
+  use_feat_level: [0, 1, 2]
+  query_adaptation: true
+  inference_conf_thr: [0.1]
+  convert_joint_format_indices: null

@@ -1,0 +1,33 @@
+// Fixed-memory latency statistics: a log-scaled histogram from 1 us to ~100 s, so p50/p99 can be
+// reported forever without keeping samples. record() is wait-free (relaxed atomics) and may be
+// called from any thread; snapshot()/reset() from one reporting thread.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+
+namespace mvpd::service {
+
+class LatencyHistogram {
+ public:
+  static constexpr int kBuckets = 200;  // 8 buckets per octave from 1 us
+
+  void record_ns(std::int64_t ns);
+
+  struct Summary {
+    std::uint64_t count = 0;
+    double p50_ms = 0;
+    double p99_ms = 0;
+    double max_ms = 0;
+  };
+  // Summary of what was recorded since the last reset().
+  Summary summary() const;
+  void reset();
+
+ private:
+  std::array<std::atomic<std::uint64_t>, kBuckets> buckets_{};
+  std::atomic<std::int64_t> max_ns_{0};
+};
+
+}  // namespace mvpd::service

@@ -1,0 +1,155 @@
+// mvpd: the multi-camera 3D pose daemon. See docs/service.md.
+//
+//   mvpd --config rig.yaml [--log-level L] [--check]
+//
+// Exit codes: 0 clean stop, 2 bad configuration (nothing started), 1 runtime failure.
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <csignal>
+#include <iostream>
+#include <thread>
+
+#include "mvpd/base/log.hpp"
+#include "mvpd/config/load.hpp"
+#include "mvpd/service/check.hpp"
+#include "mvpd/service/daemon.hpp"
+#include "mvpd/service/notify.hpp"
+#include "mvpd/service/signals.hpp"
+
+namespace {
+
+constexpr int kExitOk = 0;
+constexpr int kExitFailure = 1;
+constexpr int kExitBadConfig = 2;
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"mvpd — real-time multi-camera 3D human pose service"};
+  std::string config_path;
+  std::string log_level;
+  bool check_only = false;
+  long stall_after = -1;
+  app.add_option("-c,--config", config_path, "rig YAML file")->required();
+  app.add_option("--log-level", log_level,
+                 "trace, debug, info, warn, error, critical, off (default: service.log_level)");
+  app.add_flag("--check", check_only,
+               "validate config, calibration, checkpoint and cameras, then exit without streaming");
+  app.add_option("--debug-stall-after", stall_after,
+                 "testing: the inference worker hangs after N frame sets")
+      ->group("");
+  app.set_version_flag("--version", std::string("mvpd ") + MVPD_VERSION);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return e.get_exit_code() == 0 ? code : kExitBadConfig;
+  }
+
+  // Before any thread exists, so every thread inherits the blocked signal mask.
+  auto signals = mvpd::service::SignalSet::open();
+  if (!signals.ok()) {
+    std::cerr << "mvpd: " << signals.error().message << "\n";
+    return kExitFailure;
+  }
+  if (auto s = mvpd::setup_logging(log_level.empty() ? "info" : log_level); !s.ok()) {
+    std::cerr << "mvpd: --log-level: " << s.error().message << "\n";
+    return kExitBadConfig;
+  }
+
+  mvpd::Diagnostics diagnostics;
+  auto rig = mvpd::config::load_rig_config(config_path, diagnostics);
+  if (!rig.ok()) {
+    std::cerr << diagnostics.format();
+    std::cerr << "mvpd: " << config_path << ": " << diagnostics.size()
+              << " problem(s); nothing was started\n";
+    return kExitBadConfig;
+  }
+  if (log_level.empty()) (void)mvpd::set_log_level(rig->service.log_level);
+
+  if (check_only) {
+    auto report = mvpd::service::check_rig(rig.value());
+    for (const auto& line : report.lines) std::cout << line << "\n";
+    if (!report.ok) {
+      std::cerr << "mvpd: " << config_path << ": check failed\n";
+      return kExitBadConfig;
+    }
+    std::cout << config_path << ": check passed\n";
+    return kExitOk;
+  }
+
+  mvpd::service::SystemdNotifier notifier;
+  notifier.status("starting");
+  mvpd::service::DaemonOptions options;
+  options.stall_after_sets = stall_after;
+  auto daemon = mvpd::service::Daemon::create(rig.value(), options);
+  if (!daemon.ok()) {
+    spdlog::critical("{}", daemon.error().message);
+    return daemon.error().code == mvpd::ErrorCode::kInvalidInput ||
+                   daemon.error().code == mvpd::ErrorCode::kNotFound
+               ? kExitBadConfig
+               : kExitFailure;
+  }
+  if (auto s = (*daemon)->start(); !s.ok()) {
+    spdlog::critical("cannot start: {}", s.error().message);
+    return kExitFailure;
+  }
+  spdlog::info("mvpd started: rig '{}', {} cameras", rig->name, rig->cameras.size());
+
+  int exit_code = kExitOk;
+  bool stopping = false;
+  std::thread stopper;
+  std::atomic<bool> stopped{false};
+  while (!stopped.load()) {
+    const auto signal = signals->wait(std::chrono::milliseconds(250));
+    if (signal == SIGTERM || signal == SIGINT) {
+      if (stopping) {
+        // A second request while the first is in progress: the operator wants out now.
+        spdlog::warn("second {} during shutdown: forcing exit", signal == SIGTERM ? "SIGTERM" : "SIGINT");
+        std::_Exit(kExitFailure);
+      }
+      stopping = true;
+      spdlog::info("{}: stopping", signal == SIGTERM ? "SIGTERM" : "SIGINT");
+      notifier.stopping();
+      // Stop on another thread so this one keeps answering signals (a second SIGTERM).
+      stopper = std::thread([&] {
+        (*daemon)->stop();
+        stopped.store(true);
+      });
+    } else if (signal == SIGHUP && !stopping) {
+      notifier.reloading();
+      mvpd::Diagnostics reload_diagnostics;
+      auto next = mvpd::config::load_rig_config(rig->source_file, reload_diagnostics);
+      if (!next.ok()) {
+        spdlog::error("SIGHUP: {} has problems, keeping the running configuration:\n{}",
+                      rig->source_file, reload_diagnostics.format());
+      } else {
+        const std::string restart = (*daemon)->reload(next.value());
+        spdlog::info("SIGHUP: reloaded {}{}", rig->source_file,
+                     restart.empty() ? "" : "; " + restart);
+      }
+      notifier.ready();
+    }
+    if (!stopping) {
+      (*daemon)->tick(notifier);
+      const std::string fatal = (*daemon)->fatal_error();
+      if (!fatal.empty()) {
+        spdlog::critical("{}", fatal);
+        exit_code = kExitFailure;
+        stopping = true;
+        notifier.stopping();
+        stopper = std::thread([&] {
+          (*daemon)->stop();
+          stopped.store(true);
+        });
+      }
+    }
+  }
+  if (stopper.joinable()) stopper.join();
+  daemon->reset();  // flushes and deletes the DDS writers
+  spdlog::info("mvpd stopped");
+  return exit_code;
+}
