@@ -106,9 +106,10 @@ void run_eval(const EvalArgs& a) {
     auto metrics = ev::evaluate_pcp(input->frames, po);
     if (!metrics.ok()) fail(kExitBadInput, a.input + ": " + metrics.error().message);
     if (metrics->frames_without_predictions > 0) {
-      spdlog::warn("{}: {} frames have an actor but no kept prediction; the official code "
-                   "crashes there, we count their actors as misses",
-                   a.input, metrics->frames_without_predictions);
+      spdlog::warn(
+          "{}: {} frames have an actor but no kept prediction; the official code "
+          "crashes there, we count their actors as misses",
+          a.input, metrics->frames_without_predictions);
     }
     doc = ev::to_json(*metrics);
     doc["format"] = ev::style_name(input->style);
@@ -133,10 +134,11 @@ void add_eval_commands(CLI::App& app) {
   cmd->add_option("--format", args.format, "panoptic, shelf, campus, or auto (from the file)")
       ->check(CLI::IsMember({"auto", "panoptic", "shelf", "campus"}))
       ->capture_default_str();
-  cmd->add_option("--json", args.json_out, "also write the metrics as JSON to this file (- = stdout)");
-  args.threshold_opt = cmd->add_option(
-      "--threshold", args.threshold,
-      "score threshold for rows without \"valid\": valid = score > T ? 0 : -1");
+  cmd->add_option("--json", args.json_out,
+                  "also write the metrics as JSON to this file (- = stdout)");
+  args.threshold_opt =
+      cmd->add_option("--threshold", args.threshold,
+                      "score threshold for rows without \"valid\": valid = score > T ? 0 : -1");
   cmd->add_flag("--threshold-all-rows", args.threshold_all,
                 "apply --threshold to every row, replacing the file's \"valid\"");
   cmd->add_option("--thresholds-mm", args.thresholds_mm,
@@ -144,9 +146,11 @@ void add_eval_commands(CLI::App& app) {
       ->delimiter(',');
   cmd->add_option("--recall-mm", args.recall_mm, "Recall/MPJPE match distance in mm")
       ->capture_default_str();
-  cmd->add_option("--actors", args.actors, "Shelf/Campus: number of actors (default: from the data)")
+  cmd->add_option("--actors", args.actors,
+                  "Shelf/Campus: number of actors (default: from the data)")
       ->check(CLI::Range(1, 1000));
-  cmd->add_flag("--entries", args.entries, "Panoptic: include the per-prediction eval_list in --json");
+  cmd->add_flag("--entries", args.entries,
+                "Panoptic: include the per-prediction eval_list in --json");
   cmd->callback([] { run_eval(args); });
 }
 

@@ -4,7 +4,8 @@ add_executable(test_evaluation
   pcp_test.cpp
   input_test.cpp
   fixture_test.cpp
-  cli_test.cpp)
+  cli_test.cpp
+  worked_example_test.cpp)
 target_link_libraries(test_evaluation PRIVATE mvpd::evaluation mvpd_test_support
   nlohmann_json::nlohmann_json)
 mvpd_test_paths(test_evaluation)

@@ -24,9 +24,9 @@ inline std::vector<Point3> panoptic_person(double x, double y = 0.0) {
 // 250 mm, upper arms sqrt(100^2 + 250^2), head 200 mm (Bottom-Head to Top-Head), torso 600 mm
 // (hip centre (x, y, 900) to Bottom-Head (x, y, 1500)).
 inline std::vector<Point3> shelf_person(double x, double y = 0.0) {
-  const double t[14][3] = {{-100, 0, 80},   {-100, 0, 500},  {-100, 0, 900}, {100, 0, 900},
-                           {100, 0, 500},   {100, 0, 80},    {-300, 0, 900}, {-300, 0, 1150},
-                           {-200, 0, 1400}, {200, 0, 1400},  {300, 0, 1150}, {300, 0, 900},
+  const double t[14][3] = {{-100, 0, 80},   {-100, 0, 500}, {-100, 0, 900}, {100, 0, 900},
+                           {100, 0, 500},   {100, 0, 80},   {-300, 0, 900}, {-300, 0, 1150},
+                           {-200, 0, 1400}, {200, 0, 1400}, {300, 0, 1150}, {300, 0, 900},
                            {0, 0, 1500},    {0, 0, 1700}};
   std::vector<Point3> joints;
   for (const auto& p : t) joints.push_back({x + p[0], y + p[1], p[2]});

@@ -40,8 +40,8 @@ TEST(Cli, PanopticFixture) {
   const auto dir = fixture_dir("panoptic-small");
   if (!std::filesystem::exists(dir / "frames.json")) GTEST_SKIP() << dir << " is absent";
   mvpd_test::TempDir tmp;
-  const auto r = mvpd_test::run({MVPCTL_PATH, "eval", (dir / "frames.json").string(), "--json",
-                                 tmp.file("m.json")});
+  const auto r = mvpd_test::run(
+      {MVPCTL_PATH, "eval", (dir / "frames.json").string(), "--json", tmp.file("m.json")});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("AP25"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("Recall@500"), std::string::npos) << r.out;
@@ -59,8 +59,8 @@ TEST(Cli, ShelfFixture) {
   const auto dir = fixture_dir("shelf-small");
   if (!std::filesystem::exists(dir / "frames.json")) GTEST_SKIP() << dir << " is absent";
   mvpd_test::TempDir tmp;
-  const auto r = mvpd_test::run({MVPCTL_PATH, "eval", (dir / "frames.json").string(), "--json",
-                                 tmp.file("m.json")});
+  const auto r = mvpd_test::run(
+      {MVPCTL_PATH, "eval", (dir / "frames.json").string(), "--json", tmp.file("m.json")});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("Actor 4"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("Upper arms"), std::string::npos) << r.out;
@@ -85,9 +85,9 @@ TEST(Cli, ScoreThresholdMode) {
               std::to_string(100 * j) + "]";
   }
   joints += "]";
-  const std::string file = tmp.write(
-      "p.json", "[{\"gt\": [{\"joints_mm\": " + joints + "}], \"pred\": [{\"joints_mm\": " +
-                    joints + ", \"score\": 0.6}]}]");
+  const std::string file =
+      tmp.write("p.json", "[{\"gt\": [{\"joints_mm\": " + joints +
+                              "}], \"pred\": [{\"joints_mm\": " + joints + ", \"score\": 0.6}]}]");
   auto r = mvpd_test::run({MVPCTL_PATH, "eval", file, "--threshold", "0.5", "--json", "-"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   json doc = json::parse(r.out);

@@ -25,8 +25,8 @@ std::filesystem::path fixture_dir(const std::string& name) {
   return mvpd_test::fixture("eval/" + name);
 }
 
-#define REQUIRE_FIXTURE(name)                                                            \
-  if (!std::filesystem::exists(fixture_dir(name) / "expected.json")) {                   \
+#define REQUIRE_FIXTURE(name)                                                              \
+  if (!std::filesystem::exists(fixture_dir(name) / "expected.json")) {                     \
     GTEST_SKIP() << "fixture " << fixture_dir(name) << " is absent (set MVPD_SHARED_DIR)"; \
   }
 
@@ -132,9 +132,9 @@ TEST(Fixture, ShelfSmallMatchesOfficialCode) {
     const auto& groups = ev::pcp_bone_groups();
     double worst = 0.0;
     for (std::size_t g = 0; g < groups.size(); ++g) {
-      worst = std::max(worst, max_abs_diff(std::string("bone_person_pcp ") + groups[g].name,
-                                           m->bone_person_pcp[g],
-                                           em.at("bone_person_pcp").at(groups[g].name)));
+      worst = std::max(
+          worst, max_abs_diff(std::string("bone_person_pcp ") + groups[g].name,
+                              m->bone_person_pcp[g], em.at("bone_person_pcp").at(groups[g].name)));
     }
     max_abs_diff("recall_500mm", {m->recall_500mm}, json::array({em.at("recall_500mm")}));
     EXPECT_EQ(m->actor_pcp.size(), expected.at("num_actors").get<std::size_t>());
@@ -151,8 +151,8 @@ TEST(Fixture, JsonReportUsesTheFixtureKeys) {
   ASSERT_TRUE(m.ok());
   const json ours = ev::to_json(*m).at("metrics");
   const json expected = read_json(fixture_dir("panoptic-small") / "expected.json").at("metrics");
-  for (const char* key : {"ap", "recall", "ap_by_threshold", "recall_by_threshold", "mpjpe_mm",
-                          "recall_500mm"}) {
+  for (const char* key :
+       {"ap", "recall", "ap_by_threshold", "recall_by_threshold", "mpjpe_mm", "recall_500mm"}) {
     EXPECT_EQ(ours.at(key), expected.at(key)) << key;
   }
 }

@@ -48,9 +48,10 @@ TEST(Input, ShelfStyleIsDetected) {
   std::string j14m = "[";
   for (int j = 0; j < 14; ++j) j14m += std::string(j ? ", " : "") + "[0.00123, 1.5, 0.25]";
   j14m += "]";
-  const std::string doc = "[{\"gt\": [{\"actor\": 0, \"joints_m\": " + j14m +
-                          "}, {\"actor\": 1, \"joints_m\": null}], \"pred\": [{\"joints_mm\": " +
-                          joints(14) + ", \"score\": 0.2, \"valid\": -1}]}]";
+  const std::string doc =
+      "[{\"gt\": [{\"actor\": 0, \"joints_m\": " + j14m +
+      "}, {\"actor\": 1, \"joints_m\": null}], \"pred\": [{\"joints_mm\": " + joints(14) +
+      ", \"score\": 0.2, \"valid\": -1}]}]";
   auto r = ev::parse_eval_input(doc, "s.json");
   ASSERT_TRUE(r.ok()) << r.error().message;
   EXPECT_EQ(r->style, ev::Style::kShelf);
@@ -63,9 +64,11 @@ TEST(Input, ShelfStyleIsDetected) {
 
 // Catches the object form or --format being ignored.
 TEST(Input, ObjectFormAndExplicitFormat) {
-  const std::string doc = "{\"format\": \"campus\", \"num_actors\": 3, \"frames\": [{\"gt\": "
-                          "[{\"joints_mm\": " + joints(14) + "}], \"pred\": [{\"joints_mm\": " +
-                          joints(14) + ", \"score\": 0.5, \"valid\": 0}]}]}";
+  const std::string doc =
+      "{\"format\": \"campus\", \"num_actors\": 3, \"frames\": [{\"gt\": "
+      "[{\"joints_mm\": " +
+      joints(14) + "}], \"pred\": [{\"joints_mm\": " + joints(14) +
+      ", \"score\": 0.5, \"valid\": 0}]}]}";
   auto r = ev::parse_eval_input(doc, "c.json");
   ASSERT_TRUE(r.ok()) << r.error().message;
   EXPECT_EQ(r->style, ev::Style::kCampus);
@@ -103,8 +106,9 @@ TEST(Input, ScoreThresholdLikeValidate3d) {
 // Catches double-precision predictions where the official code holds float32: a coordinate of
 // 0.1 mm becomes float(0.1).
 TEST(Input, PredictionsAreRoundedToFloat32) {
-  const std::string doc = "[{\"gt\": [{\"joints_mm\": [[0.1, 0, 0]]}], \"pred\": [{\"joints_mm\": "
-                          "[[0.1, 0, 0]], \"score\": 0.1, \"valid\": 0}]}]";
+  const std::string doc =
+      "[{\"gt\": [{\"joints_mm\": [[0.1, 0, 0]]}], \"pred\": [{\"joints_mm\": "
+      "[[0.1, 0, 0]], \"score\": 0.1, \"valid\": 0}]}]";
   auto r = ev::parse_eval_input(doc, "f.json");
   ASSERT_TRUE(r.ok()) << r.error().message;
   EXPECT_EQ(r->frames[0].gt[0].joints_mm[0][0], 0.1);
@@ -119,7 +123,9 @@ struct BadCase {
 };
 
 // Keeps the ctest names stable (gtest would print the parameter's bytes).
-void PrintTo(const BadCase& c, std::ostream* os) { *os << c.name; }
+void PrintTo(const BadCase& c, std::ostream* os) {
+  *os << c.name;
+}
 
 class BadInput : public ::testing::TestWithParam<BadCase> {};
 
@@ -157,13 +163,14 @@ INSTANTIATE_TEST_SUITE_P(
                 "[{\"gt\": [], \"pred\": [{\"joints_mm\": " + joints(15) + ", \"score\": 1}]}]",
                 "frames[0].pred[0]: has no \"valid\" flag"},
         BadCase{"no score",
-                "[{\"gt\": [{\"joints_mm\": " + joints(15) + "}], \"pred\": [{\"joints_mm\": " +
-                    joints(15) + ", \"valid\": 0}]}]",
+                "[{\"gt\": [{\"joints_mm\": " + joints(15) +
+                    "}], \"pred\": [{\"joints_mm\": " + joints(15) + ", \"valid\": 0}]}]",
                 "frames[0].pred[0]: has no \"score\""},
         BadCase{"shelf joints",
                 "[{\"gt\": [{\"actor\": 0, \"joints_mm\": " + joints(15) + "}], \"pred\": []}]",
                 "shelf-style PCP needs the 14 Shelf joints"},
-        BadCase{"format", "{\"format\": \"coco\", \"frames\": []}", "format: unknown evaluation format"},
+        BadCase{"format", "{\"format\": \"coco\", \"frames\": []}",
+                "format: unknown evaluation format"},
         BadCase{"unknown key", "{\"frame\": [], \"frames\": []}", "frame: unknown key"}),
     [](const ::testing::TestParamInfo<BadCase>& info) {
       std::string n = info.param.name;

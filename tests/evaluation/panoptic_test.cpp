@@ -36,8 +36,8 @@ Frame frame(std::vector<GtPerson> gts, std::vector<PredRow> preds) {
 // recall steps of 1/(3+e), each at the running-max precision 3/(3+e)), not 1.
 TEST(Panoptic, PerfectPredictions) {
   const auto a = panoptic_person(0), b = panoptic_person(2000), c = panoptic_person(-2000);
-  const auto m = evaluate({frame({gt(a), gt(b)}, {pred(a, 0.9), pred(b, 0.8)}),
-                           frame({gt(c)}, {pred(c, 0.7)})});
+  const auto m = evaluate(
+      {frame({gt(a), gt(b)}, {pred(a, 0.9), pred(b, 0.8)}), frame({gt(c)}, {pred(c, 0.7)})});
   ASSERT_EQ(m.thresholds.size(), 6u);
   EXPECT_EQ(m.total_gt, 3u);
   for (const auto& t : m.thresholds) {
@@ -70,7 +70,7 @@ TEST(Panoptic, OneMissedPerson) {
 // MPJPE counts only the first (higher-score) match.
 TEST(Panoptic, DuplicatePredictions) {
   const auto a = panoptic_person(0);
-  const auto m = evaluate({frame({gt(a)}, {pred(shifted(a, 3, 4, 0), 0.9),       // 5 mm
+  const auto m = evaluate({frame({gt(a)}, {pred(shifted(a, 3, 4, 0), 0.9),      // 5 mm
                                            pred(shifted(a, 6, 8, 0), 0.8)})});  // 10 mm
   const auto& t25 = m.thresholds.at(0);
   EXPECT_EQ(t25.true_positives, 1u);
@@ -89,7 +89,7 @@ TEST(Panoptic, DuplicatePredictions) {
 // FP; MPJPE is 40, not 5.
 TEST(Panoptic, DuplicateWithHigherScoreClaimsFirst) {
   const auto a = panoptic_person(0);
-  const auto m = evaluate({frame({gt(a)}, {pred(shifted(a, 24, 32, 0), 0.9),     // 40 mm
+  const auto m = evaluate({frame({gt(a)}, {pred(shifted(a, 24, 32, 0), 0.9),    // 40 mm
                                            pred(shifted(a, 3, 4, 0), 0.8)})});  // 5 mm
   EXPECT_NEAR(m.thresholds.at(0).ap, (1.0 / (1.0 + e)) * (1.0 / (2.0 + e)), 1e-15);
   EXPECT_NEAR(m.thresholds.at(1).ap, (1.0 / (1.0 + e)) * (1.0 / (1.0 + e)), 1e-15);
@@ -101,16 +101,16 @@ TEST(Panoptic, DuplicateWithHigherScoreClaimsFirst) {
 // at position 1 (AP ~ 1).
 TEST(Panoptic, TiesKeepInsertionOrder) {
   const auto a = panoptic_person(0);
-  const auto m = evaluate({frame({gt(a)}, {pred(shifted(a, 24, 32, 0), 0.5),
-                                           pred(shifted(a, 3, 4, 0), 0.5)})});
+  const auto m = evaluate(
+      {frame({gt(a)}, {pred(shifted(a, 24, 32, 0), 0.5), pred(shifted(a, 3, 4, 0), 0.5)})});
   EXPECT_NEAR(m.thresholds.at(0).ap, (1.0 / (1.0 + e)) * (1.0 / (2.0 + e)), 1e-15);
   EXPECT_EQ(m.mpjpe_mm, 40.0);
   ASSERT_EQ(m.sorted_order.size(), 2u);
   EXPECT_EQ(m.sorted_order[0], 0u);
   // Across frames too: frame 0's entries precede frame 1's on equal scores.
   const auto b = panoptic_person(3000);
-  const auto m2 = evaluate({frame({gt(a)}, {pred(shifted(a, 24, 32, 0), 0.5)}),
-                            frame({gt(b)}, {pred(b, 0.5)})});
+  const auto m2 = evaluate(
+      {frame({gt(a)}, {pred(shifted(a, 24, 32, 0), 0.5)}), frame({gt(b)}, {pred(b, 0.5)})});
   EXPECT_EQ(m2.sorted_order, (std::vector<std::size_t>{0, 1}));
 }
 
@@ -118,7 +118,8 @@ TEST(Panoptic, TiesKeepInsertionOrder) {
 // claimed, so it is an FP even though it lies within the threshold of the other person.
 TEST(Panoptic, ClaimedNearestPersonIsNotReassigned) {
   const auto a = panoptic_person(0), b = panoptic_person(300);
-  const auto m = evaluate({frame({gt(a), gt(b)}, {pred(a, 0.9), pred(shifted(a, 100, 0, 0), 0.8)})});
+  const auto m =
+      evaluate({frame({gt(a), gt(b)}, {pred(a, 0.9), pred(shifted(a, 100, 0, 0), 0.8)})});
   ASSERT_EQ(m.entries.size(), 2u);
   EXPECT_EQ(m.entries[1].gt_id, 0);
   EXPECT_EQ(m.entries[1].mpjpe_mm, 100.0);
@@ -134,17 +135,17 @@ TEST(Panoptic, ClaimedNearestPersonIsNotReassigned) {
 TEST(Panoptic, ThresholdSweep) {
   const auto a = panoptic_person(0), b = panoptic_person(2000), c = panoptic_person(4000);
   const auto far = panoptic_person(20000, 20000);
-  const auto m = evaluate({frame({gt(a), gt(b), gt(c)},
-                                 {pred(shifted(a, 3, 4, 0), 0.9), pred(far, 0.85),
-                                  pred(shifted(b, 18, 24, 0), 0.8),      // 30 mm
-                                  pred(shifted(c, 36, 48, 0), 0.7)})});  // 60 mm
+  const auto m =
+      evaluate({frame({gt(a), gt(b), gt(c)}, {pred(shifted(a, 3, 4, 0), 0.9), pred(far, 0.85),
+                                              pred(shifted(b, 18, 24, 0), 0.8),      // 30 mm
+                                              pred(shifted(c, 36, 48, 0), 0.7)})});  // 60 mm
   const double r = 1.0 / (3.0 + e);
   const double ap25 = r * (1.0 / (1.0 + e));
   const double ap50 = r * (1.0 / (1.0 + e)) + r * (2.0 / (3.0 + e));
   const double ap75 = r * (1.0 / (1.0 + e)) + 2.0 * r * (3.0 / (4.0 + e));
   const double expected[6] = {ap25, ap50, ap75, ap75, ap75, ap75};
-  const double recall[6] = {1 / (3 + e), 2 / (3 + e), 3 / (3 + e), 3 / (3 + e), 3 / (3 + e),
-                            3 / (3 + e)};
+  const double recall[6] = {1 / (3 + e), 2 / (3 + e), 3 / (3 + e),
+                            3 / (3 + e), 3 / (3 + e), 3 / (3 + e)};
   ASSERT_EQ(m.thresholds.size(), 6u);
   for (int i = 0; i < 6; ++i) {
     EXPECT_NEAR(m.thresholds[i].ap, expected[i], 1e-15) << m.thresholds[i].threshold_mm;

@@ -28,7 +28,9 @@ Frame frame(std::vector<GtPerson> gts, std::vector<PredRow> preds) {
 }
 
 // Four actors 1.5 m apart in frame order 0..3.
-std::vector<Point3> actor(int a) { return shelf_person(1500.0 * a); }
+std::vector<Point3> actor(int a) {
+  return shelf_person(1500.0 * a);
+}
 
 std::size_t group_index(const char* name) {
   const auto& groups = ev::pcp_bone_groups();
@@ -123,8 +125,7 @@ TEST(Pcp, RecallIsStrictAndFarMatchesStillScoreParts) {
 TEST(Pcp, OnePredictionMayServeSeveralActors) {
   const auto a0 = actor(0);
   const auto a1 = shifted(a0, 0, 100, 0);
-  const auto m =
-      evaluate({frame({gt(a0, 0), gt(a1, 1)}, {pred(a0, 0.9), pred(actor(3), 0.95)})});
+  const auto m = evaluate({frame({gt(a0, 0), gt(a1, 1)}, {pred(a0, 0.9), pred(actor(3), 0.95)})});
   EXPECT_EQ(m.match_gt, 2u);
   EXPECT_EQ(m.correct_parts[0], 10.0);
   EXPECT_EQ(m.correct_parts[1], 10.0);
@@ -135,9 +136,9 @@ TEST(Pcp, OnePredictionMayServeSeveralActors) {
 TEST(Pcp, AverageIsOverFirstThreeActors) {
   auto p1 = actor(1);
   p1[13][2] += 300.0;  // head wrong: 9/10
-  const auto m = evaluate({frame({gt(actor(0), 0), gt(actor(1), 1), gt(actor(2), 2),
-                                  gt(shifted(actor(3), 0, 5000, 0), 3)},
-                                 {pred(actor(0), 0.9), pred(p1, 0.9), pred(actor(2), 0.9)})});
+  const auto m = evaluate({frame(
+      {gt(actor(0), 0), gt(actor(1), 1), gt(actor(2), 2), gt(shifted(actor(3), 0, 5000, 0), 3)},
+      {pred(actor(0), 0.9), pred(p1, 0.9), pred(actor(2), 0.9)})});
   EXPECT_EQ(m.actor_pcp[3], 0.0);
   EXPECT_EQ(m.actor_pcp[1], 9.0 / (10.0 + e8));
   const double first3[3] = {m.actor_pcp[0], m.actor_pcp[1], m.actor_pcp[2]};
@@ -151,9 +152,9 @@ TEST(Pcp, AverageIsOverFirstThreeActors) {
 TEST(Pcp, AbsentActorsAreNotCounted) {
   ev::PcpOptions options;
   options.num_actors = 4;
-  const auto m = evaluate(
-      {frame({gt(actor(0), 0), absent(1), gt(actor(2), 2)}, {pred(actor(0), 0.9), pred(actor(2), 0.8)})},
-      options);
+  const auto m = evaluate({frame({gt(actor(0), 0), absent(1), gt(actor(2), 2)},
+                                 {pred(actor(0), 0.9), pred(actor(2), 0.8)})},
+                          options);
   EXPECT_EQ(m.total_gt, 2u);
   EXPECT_EQ(m.actor_pcp[1], 0.0);
   EXPECT_EQ(m.actor_pcp[3], 0.0);
@@ -164,8 +165,8 @@ TEST(Pcp, AbsentActorsAreNotCounted) {
 // Catches dropped rows used for matching: the exact row is dropped (valid -1), so the actor is
 // matched to the far kept row and scores nothing.
 TEST(Pcp, DroppedRowsAreIgnored) {
-  const auto m = evaluate({frame({gt(actor(0), 0)},
-                                 {pred(actor(0), 0.9, -1.0), pred(shifted(actor(0), 0, 3000, 0), 0.1)})});
+  const auto m = evaluate({frame(
+      {gt(actor(0), 0)}, {pred(actor(0), 0.9, -1.0), pred(shifted(actor(0), 0, 3000, 0), 0.1)})});
   EXPECT_EQ(m.dropped_rows, 1u);
   EXPECT_EQ(m.correct_parts[0], 0.0);
   EXPECT_EQ(m.match_gt, 0u);

@@ -32,8 +32,8 @@ float add_float32(float a, float b) {
 }
 
 const std::array<const char*, kShelfJoints> kShelfJointNames{
-    "R-Ankle",    "R-Knee",     "R-Hip",   "L-Hip",  "L-Knee",      "L-Ankle",  "R-Wrist",
-    "R-Elbow",    "R-Shoulder", "L-Shoulder", "L-Elbow", "L-Wrist", "Bottom-Head", "Top-Head"};
+    "R-Ankle", "R-Knee",     "R-Hip",      "L-Hip",   "L-Knee",  "L-Ankle",     "R-Wrist",
+    "R-Elbow", "R-Shoulder", "L-Shoulder", "L-Elbow", "L-Wrist", "Bottom-Head", "Top-Head"};
 
 Result<Style> parse_style(std::string_view name) {
   if (name == "panoptic") return Style::kPanoptic;
@@ -114,9 +114,8 @@ class Parser {
       return {};
     }
     if (count != num_joints_) {
-      return error(where, "expected " + std::to_string(num_joints_) +
-                              " joints like " + first_joints_place_ + ", got " +
-                              std::to_string(count));
+      return error(where, "expected " + std::to_string(num_joints_) + " joints like " +
+                              first_joints_place_ + ", got " + std::to_string(count));
     }
     return {};
   }
@@ -127,7 +126,8 @@ class Parser {
       saw_shelf_marker_ = true;  // an absent actor slot
       return g;
     }
-    if (!value.is_object()) return error(where, "expected an object or null, got " + describe(value));
+    if (!value.is_object())
+      return error(where, "expected an object or null, got " + describe(value));
     if (value.contains("actor")) {
       saw_shelf_marker_ = true;
       const json& a = value.at("actor");
@@ -181,9 +181,8 @@ class Parser {
     if (has_score) {
       MVPD_ASSIGN_OR_RETURN(p.score, number(value.at("score"), where + ".score"));
     }
-    const bool use_threshold =
-        options_.score_threshold.has_value() &&
-        (options_.threshold_all_rows || !value.contains("valid"));
+    const bool use_threshold = options_.score_threshold.has_value() &&
+                               (options_.threshold_all_rows || !value.contains("valid"));
     if (use_threshold) {
       if (!has_score) {
         return error(where, "has no \"score\" to compare with the score threshold");
@@ -196,10 +195,12 @@ class Parser {
         MVPD_ASSIGN_OR_RETURN(p.valid, number(v, where + ".valid"));
       }
     } else {
-      return error(where, "has no \"valid\" flag and no score threshold was given "
-                          "(mvpctl eval --threshold T sets valid = score > T ? 0 : -1)");
+      return error(where,
+                   "has no \"valid\" flag and no score threshold was given "
+                   "(mvpctl eval --threshold T sets valid = score > T ? 0 : -1)");
     }
-    if (!has_score) missing_score_place_ = missing_score_place_.empty() ? where : missing_score_place_;
+    if (!has_score)
+      missing_score_place_ = missing_score_place_.empty() ? where : missing_score_place_;
     if (options_.round_predictions_to_float32) {
       for (Point3& point : p.joints_mm) {
         for (double& c : point) c = static_cast<double>(to_float32(c));
@@ -209,10 +210,9 @@ class Parser {
     // validate_3d computes (score > inference_conf_thr).float() - 1 on a float32 torch tensor,
     // where the Python threshold is converted to float32 first (0.3f > 0.3 is false).
     if (use_threshold) {
-      const bool above =
-          options_.round_predictions_to_float32
-              ? to_float32(p.score) > to_float32(*options_.score_threshold)
-              : p.score > *options_.score_threshold;
+      const bool above = options_.round_predictions_to_float32
+                             ? to_float32(p.score) > to_float32(*options_.score_threshold)
+                             : p.score > *options_.score_threshold;
       p.valid = above ? 0.0 : -1.0;
     }
     return p;
@@ -228,7 +228,8 @@ class Parser {
         bool known = false;
         for (const char* k : kKeys) known = known || item.key() == k;
         if (!known && item.key().rfind("_", 0) != 0 && item.key() != "comment") {
-          return error(item.key(), "unknown key (expected \"format\", \"num_actors\" or \"frames\")");
+          return error(item.key(),
+                       "unknown key (expected \"format\", \"num_actors\" or \"frames\")");
         }
       }
       if (!doc.contains("frames")) return error("top level", "missing \"frames\"");
@@ -248,8 +249,8 @@ class Parser {
         input.num_actors = n.get<std::size_t>();
       }
     } else if (!doc.is_array()) {
-      return error("top level", "expected a list of frames or an object with \"frames\", got " +
-                                    describe(doc));
+      return error("top level",
+                   "expected a list of frames or an object with \"frames\", got " + describe(doc));
     }
     if (!frames->is_array()) return error("frames", "expected a list, got " + describe(*frames));
     if (frames->empty()) return error("frames", "the list of frames is empty");
@@ -308,12 +309,14 @@ class Parser {
       input.style_reason = "14 joints (the Shelf/Campus skeleton)";
     } else {
       input.style = Style::kPanoptic;
-      input.style_reason = std::to_string(num_joints_) + " joints (not the 14-joint Shelf skeleton)";
+      input.style_reason =
+          std::to_string(num_joints_) + " joints (not the 14-joint Shelf skeleton)";
     }
     if (input.style != Style::kPanoptic && num_joints_ != kShelfJoints) {
-      return error(first_joints_place_,
-                   std::string(style_name(input.style)) + "-style PCP needs the 14 Shelf joints, "
-                   "got " + std::to_string(num_joints_));
+      return error(first_joints_place_, std::string(style_name(input.style)) +
+                                            "-style PCP needs the 14 Shelf joints, "
+                                            "got " +
+                                            std::to_string(num_joints_));
     }
     if (input.style == Style::kPanoptic && !missing_score_place_.empty()) {
       return error(missing_score_place_,

@@ -172,8 +172,7 @@ double matched_mpjpe(const std::vector<EvalEntry>& entries, const std::vector<st
   return numpy_mean(mpjpes);
 }
 
-double recall_at(const std::vector<EvalEntry>& entries, std::size_t total_gt,
-                 double threshold_mm) {
+double recall_at(const std::vector<EvalEntry>& entries, std::size_t total_gt, double threshold_mm) {
   std::set<std::int64_t> ids;
   for (const EvalEntry& e : entries) {
     if (e.mpjpe_mm < threshold_mm) ids.insert(e.gt_id);

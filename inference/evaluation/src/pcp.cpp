@@ -15,7 +15,7 @@ const std::array<std::array<int, 2>, 9> kPcpLimbs{
     {{0, 1}, {1, 2}, {3, 4}, {4, 5}, {6, 7}, {7, 8}, {9, 10}, {10, 11}, {12, 13}}};
 
 const std::vector<BoneGroup>& pcp_bone_groups() {
-  static const std::vector<BoneGroup> groups{{"Head", {8}},       {"Torso", {9}},
+  static const std::vector<BoneGroup> groups{{"Head", {8}},          {"Torso", {9}},
                                              {"Upper arms", {5, 6}}, {"Lower arms", {4, 7}},
                                              {"Upper legs", {1, 2}}, {"Lower legs", {0, 3}}};
   return groups;
@@ -71,9 +71,9 @@ Result<PcpMetrics> evaluate_pcp(const std::vector<Frame>& frames, const PcpOptio
   }
   if (num_actors == 0) num_actors = any_actor ? largest + 1 : 0;
   if (any_actor && largest >= num_actors) {
-    return make_error(ErrorCode::kInvalidInput,
-                      "actor index " + std::to_string(largest) + " is out of range for " +
-                          std::to_string(num_actors) + " actors");
+    return make_error(ErrorCode::kInvalidInput, "actor index " + std::to_string(largest) +
+                                                    " is out of range for " +
+                                                    std::to_string(num_actors) + " actors");
   }
 
   PcpMetrics m;
@@ -104,8 +104,7 @@ Result<PcpMetrics> evaluate_pcp(const std::vector<Frame>& frames, const PcpOptio
       if (!g.present()) continue;
       if (by_actor[actor] != nullptr) {
         return make_error(ErrorCode::kInvalidInput, frame_place(fi, frame) + ": actor " +
-                                                        std::to_string(actor) +
-                                                        " appears twice");
+                                                        std::to_string(actor) + " appears twice");
       }
       by_actor[actor] = &g;
     }
@@ -183,13 +182,11 @@ Result<PcpMetrics> evaluate_pcp(const std::vector<Frame>& frames, const PcpOptio
       // np.sum(bone_correct_parts[:, v], axis=-1) / (total_parts / 10 * len(v) + 1e-8)
       double correct = 0.0;
       for (int b : group.bones) correct += m.bone_correct[a][b];
-      row[a] = correct / (m.total_parts[a] / 10.0 * static_cast<double>(group.bones.size()) +
-                          1e-8);
+      row[a] = correct / (m.total_parts[a] / 10.0 * static_cast<double>(group.bones.size()) + 1e-8);
     }
     m.bone_person_pcp.push_back(std::move(row));
   }
-  m.recall_500mm =
-      static_cast<double>(m.match_gt) / (static_cast<double>(m.total_gt) + 1e-8);
+  m.recall_500mm = static_cast<double>(m.match_gt) / (static_cast<double>(m.total_gt) + 1e-8);
   return m;
 }
 

@@ -34,6 +34,10 @@ nlohmann::json finite_or_null(double v) {
   return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
 }
 
+std::string count(std::size_t n, const char* one, const char* many) {
+  return std::to_string(n) + " " + (n == 1 ? one : many);
+}
+
 }  // namespace
 
 nlohmann::json to_json(const PanopticMetrics& m, bool include_entries) {
@@ -87,12 +91,10 @@ nlohmann::json to_json(const PcpMetrics& m) {
   nlohmann::json bones = nlohmann::json::object();
   const auto& groups = pcp_bone_groups();
   for (std::size_t g = 0; g < groups.size(); ++g) bones[groups[g].name] = m.bone_person_pcp[g];
-  nlohmann::json metrics{{"actor_pcp", m.actor_pcp},
-                         {"avg_pcp", finite_or_null(m.avg_pcp)},
-                         {"avg_pcp_actors", m.average_actors},
-                         {"bone_person_pcp", bones},
-                         {"recall_500mm", m.recall_500mm},
-                         {"recall_threshold_mm", m.recall_threshold_mm}};
+  nlohmann::json metrics{
+      {"actor_pcp", m.actor_pcp},           {"avg_pcp", finite_or_null(m.avg_pcp)},
+      {"avg_pcp_actors", m.average_actors}, {"bone_person_pcp", bones},
+      {"recall_500mm", m.recall_500mm},     {"recall_threshold_mm", m.recall_threshold_mm}};
   nlohmann::json counts{{"frames", m.frames},
                         {"num_actors", m.actor_pcp.size()},
                         {"total_gt", m.total_gt},
@@ -108,9 +110,12 @@ nlohmann::json to_json(const PcpMetrics& m) {
 
 std::string format_table(const PanopticMetrics& m) {
   std::ostringstream out;
-  out << "Panoptic-style evaluation: " << m.frames << " frames, " << m.total_gt
-      << " GT persons, " << m.entries.size() << " kept predictions";
-  if (m.frames_without_gt) out << " (" << m.frames_without_gt << " frames without GT skipped)";
+  out << "Panoptic-style evaluation: " << count(m.frames, "frame", "frames") << ", "
+      << count(m.total_gt, "GT person", "GT persons") << ", "
+      << count(m.entries.size(), "kept prediction", "kept predictions");
+  if (m.frames_without_gt) {
+    out << " (" << count(m.frames_without_gt, "frame", "frames") << " without GT skipped)";
+  }
   out << "\n\n";
   std::string header, values, recalls;
   for (const ThresholdResult& t : m.thresholds) {
@@ -137,11 +142,12 @@ std::string format_table(const PanopticMetrics& m) {
 std::string format_table(const PcpMetrics& m, Style style) {
   std::ostringstream out;
   const char* name = style == Style::kCampus ? "Campus" : "Shelf";
-  out << name << "-style PCP (%): " << m.frames << " frames, " << m.actor_pcp.size()
-      << " actors, " << m.total_gt << " actor-frames";
+  out << name << "-style PCP (%): " << count(m.frames, "frame", "frames") << ", "
+      << count(m.actor_pcp.size(), "actor", "actors") << ", "
+      << count(m.total_gt, "actor-frame", "actor-frames");
   if (m.frames_without_predictions) {
-    out << " (" << m.frames_without_predictions
-        << " frames had no kept prediction: counted as misses)";
+    out << " (" << count(m.frames_without_predictions, "frame", "frames")
+        << " without a kept prediction: counted as misses)";
   }
   out << "\n\n";
   char cell[64];
@@ -162,8 +168,7 @@ std::string format_table(const PcpMetrics& m, Style style) {
       out << " " << fixed(100.0 * v[a], 8, 2);
       if (a < m.average_actors) sum += v[a];
     }
-    out << " | " << fixed(m.average_actors ? 100.0 * sum / m.average_actors : NAN, 13, 2)
-        << "\n";
+    out << " | " << fixed(m.average_actors ? 100.0 * sum / m.average_actors : NAN, 13, 2) << "\n";
   };
   for (std::size_t g = 0; g < groups.size(); ++g) row(groups[g].name, m.bone_person_pcp[g]);
   std::snprintf(cell, sizeof cell, "%-12s", "Total");
@@ -171,8 +176,8 @@ std::string format_table(const PcpMetrics& m, Style style) {
   for (double v : m.actor_pcp) out << " " << fixed(100.0 * v, 8, 2);
   out << " | " << fixed(100.0 * m.avg_pcp, 13, 2) << "\n";
   std::snprintf(cell, sizeof cell, "\nRecall@%s mm: %.2f %% (%zu of %zu actor-frames)\n",
-                threshold_key(m.recall_threshold_mm).c_str(), 100.0 * m.recall_500mm,
-                m.match_gt, m.total_gt);
+                threshold_key(m.recall_threshold_mm).c_str(), 100.0 * m.recall_500mm, m.match_gt,
+                m.total_gt);
   out << cell;
   return out.str();
 }

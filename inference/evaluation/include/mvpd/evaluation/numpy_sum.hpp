@@ -19,10 +19,14 @@ double numpy_pairwise_sum(const double* data, std::size_t n);
 
 // np.sum(a) for a 1-D float64 array (chunked by numpy's 8192-element buffer).
 double numpy_sum(const double* data, std::size_t n);
-inline double numpy_sum(const std::vector<double>& a) { return numpy_sum(a.data(), a.size()); }
+inline double numpy_sum(const std::vector<double>& a) {
+  return numpy_sum(a.data(), a.size());
+}
 
 // np.mean(a): numpy_sum / n; NaN for an empty array (numpy warns and returns nan).
 double numpy_mean(const double* data, std::size_t n);
-inline double numpy_mean(const std::vector<double>& a) { return numpy_mean(a.data(), a.size()); }
+inline double numpy_mean(const std::vector<double>& a) {
+  return numpy_mean(a.data(), a.size());
+}
 
 }  // namespace mvpd::evaluation

@@ -47,10 +47,10 @@ struct PanopticMetrics {
   double recall_threshold_mm = 500.0;
   std::size_t total_gt = 0;
   std::size_t frames = 0;
-  std::size_t frames_without_gt = 0;  // skipped entirely, as the official code does
-  std::size_t kept_rows = 0;          // rows with valid >= 0 in frames that have GT
-  std::size_t dropped_rows = 0;       // rows with valid < 0 in frames that have GT
-  std::vector<EvalEntry> entries;     // the official eval_list, in insertion order
+  std::size_t frames_without_gt = 0;      // skipped entirely, as the official code does
+  std::size_t kept_rows = 0;              // rows with valid >= 0 in frames that have GT
+  std::size_t dropped_rows = 0;           // rows with valid < 0 in frames that have GT
+  std::vector<EvalEntry> entries;         // the official eval_list, in insertion order
   std::vector<std::size_t> sorted_order;  // indices into entries after the stable score sort
 };
 

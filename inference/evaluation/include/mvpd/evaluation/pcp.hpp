@@ -44,8 +44,8 @@ struct PcpMetrics {
   std::vector<std::vector<double>> bone_person_pcp;
   double recall_500mm = 0.0;  // match_gt / (total_gt + 1e-8)
   double recall_threshold_mm = 500.0;
-  std::size_t total_gt = 0;  // present (actor, frame) pairs
-  std::size_t match_gt = 0;  // of those, nearest kept pred within recall_threshold_mm
+  std::size_t total_gt = 0;           // present (actor, frame) pairs
+  std::size_t match_gt = 0;           // of those, nearest kept pred within recall_threshold_mm
   std::vector<double> correct_parts;  // per actor
   std::vector<double> total_parts;    // per actor
   std::vector<std::array<double, kPcpParts>> bone_correct;  // per actor, per bone
