@@ -167,5 +167,30 @@ TEST_F(Parity, FinalScoresAndValidFlags) {
   EXPECT_LE(MEASURED(max_abs_diff(poses, expected("final_poses_mm"))), 0.05);
 }
 
+// Catches a divergence between the fast evaluation order (polyphase deconvs, rayconv after
+// sampling) and the authors' literal order: both must meet the acceptance tolerances.
+TEST_F(Parity, LiteralOperationOrderAlsoMatches) {
+  auto cfg = load_official_config(test::fixture("model_config.yaml"));
+  ASSERT_TRUE(cfg.ok());
+  const std::string ckpt = test::fixture("model.pth.tar");
+  auto weights = read_tensor_file(ckpt);
+  ASSERT_TRUE(weights.ok());
+  auto net = MvPNetwork::create(cfg.value(), weights.value(), ckpt, at::kCPU);
+  ASSERT_TRUE(net.ok());
+  net->set_literal_order(true);
+  at::NoGradGuard no_grad;
+  auto features = net->backbone(get(run().inputs, "views"));
+  for (int l = 0; l < 3; ++l) {
+    auto want = expected("backbone_level_" + std::to_string(l));
+    EXPECT_LE(MEASURED(max_abs_diff(features[l], want) / want.abs().max().item<double>()), 1e-4);
+  }
+  auto out = net->decode(features, test::views_from_inputs(run().inputs));
+  for (int l = 0; l < 3; ++l) {
+    const std::string s = std::to_string(l);
+    EXPECT_LE(MEASURED(max_abs_diff(out.logits[l], expected("pred_logits_" + s))), 1e-4);
+    EXPECT_LE(MEASURED(max_abs_diff(net->to_mm(out.poses[l]), expected("pred_poses_mm_" + s))), 0.05);
+  }
+}
+
 }  // namespace
 }  // namespace mvpd::inference

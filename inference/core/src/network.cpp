@@ -51,6 +51,22 @@ Result<MvPNetwork> MvPNetwork::create(const ModelConfig& config, const TensorDic
       net.weights_half_[spec.name] = t.to(at::kHalf);
     net.weights_[spec.name] = std::move(t);
   }
+  for (std::size_t i = 0; i < config.deconv_kernels.size(); ++i) {
+    if (config.deconv_kernels[i] != 4) continue;
+    const std::string name = "backbone.deconv_layers." + std::to_string(3 * i) + ".weight";
+    const at::Tensor& wt = net.weights_.at(name);  // [Cin, Cout, 4, 4]
+    // Output row 2m + r takes input rows (m - 1, m) for r = 0 and (m, m + 1) for r = 1 with
+    // kernel rows (3, 1) and (2, 0): tap t of phase r is kernel row 3 - r - 2t (same for columns).
+    std::vector<at::Tensor> phases;
+    for (int ry = 0; ry < 2; ++ry)
+      for (int rx = 0; rx < 2; ++rx) {
+        auto rows = at::tensor(std::vector<int64_t>{3 - ry, 1 - ry}, at::kLong).to(device);
+        auto cols = at::tensor(std::vector<int64_t>{3 - rx, 1 - rx}, at::kLong).to(device);
+        phases.push_back(wt.index_select(2, rows).index_select(3, cols).transpose(0, 1));
+      }
+    at::Tensor poly = at::cat(phases, 0).contiguous();  // [4 * Cout, Cin, 2, 2]
+    net.polyphase_[name] = backbone_half ? poly.to(at::kHalf) : poly;
+  }
   return net;
 }
 
@@ -124,7 +140,26 @@ std::vector<at::Tensor> MvPNetwork::backbone(const at::Tensor& images) const {
     const std::string p = "backbone.deconv_layers." + std::to_string(3 * i);
     at::Tensor bias;
     if (config_.deconv_with_bias) bias = m.at(p + ".bias");
-    at::Tensor y = at::conv_transpose2d(x, m.at(p + ".weight"), bias, 2, padding, output_padding);
+    at::Tensor y;
+    auto poly = polyphase_.find(p + ".weight");
+    if (!literal_ && poly != polyphase_.end()) {
+      const int64_t B = x.size(0), H = x.size(2), W = x.size(3);
+      const int64_t C = poly->second.size(0) / 4;
+      auto z = at::conv2d(x, poly->second, {}, 1, 1);  // [B, 4C, H + 1, W + 1]
+      std::vector<at::Tensor> rows;
+      for (int64_t ry = 0; ry < 2; ++ry) {
+        std::vector<at::Tensor> cols;
+        for (int64_t rx = 0; rx < 2; ++rx)
+          cols.push_back(z.slice(1, (2 * ry + rx) * C, (2 * ry + rx + 1) * C)
+                             .slice(2, ry, ry + H)
+                             .slice(3, rx, rx + W));
+        rows.push_back(at::stack(cols, -1));  // [B, C, H, W, 2]
+      }
+      y = at::stack(rows, 3).reshape({B, C, 2 * H, 2 * W});  // [B, C, H, 2, W, 2]
+      if (bias.defined()) y = y + bias.view({1, -1, 1, 1});
+    } else {
+      y = at::conv_transpose2d(x, m.at(p + ".weight"), bias, 2, padding, output_padding);
+    }
     raw.push_back(y);
     if (i + 1 < n)
       x = at::relu(batch_norm(y, "backbone.deconv_layers." + std::to_string(3 * i + 1)));
@@ -208,11 +243,6 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
     flat_feats.push_back(features[l].flatten(2));
     if (!rays.empty()) flat_rays.push_back(rays[l].flatten(1, 2));
   }
-  at::Tensor input_flatten = at::cat(flat_feats, -1).permute({0, 2, 1});
-  if (!rays.empty()) input_flatten = at::cat({input_flatten, at::cat(flat_rays, 1)}, -1);
-  const int64_t len_in = input_flatten.size(1);
-  at::Tensor value = linear(input_flatten, p + ".rayconv").view({V, len_in, H, D});
-
   auto x = at::stack(ref_feats, 2) + query.unsqueeze(2);  // [V, Lq, F, C]
   // The official views reinterpret the [.., F, H*1*P*2] linear output as (H, F, P, 2): the level
   // and head axes of the flat memory are scrambled because num_feature_levels is 1 in the config.
@@ -220,32 +250,62 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
   auto weights = linear(x, p + ".attention_weights").view({V, Lq, H, F * P});
   weights = at::softmax(weights, -1).view({V, Lq, H, F, P});
 
-  std::vector<int64_t> starts;
-  std::vector<at::Tensor> normalizers;
-  int64_t start = 0;
-  std::vector<at::Tensor> sampled;
-  auto locations_base = reference.unsqueeze(2).unsqueeze(4);  // [V, Lq, 1, F, 1, 2]
   std::vector<float> norm;
   for (const auto& f : features) {
     norm.push_back(static_cast<float>(f.size(3)));
     norm.push_back(static_cast<float>(f.size(2)));
   }
   auto normalizer = at::tensor(norm, query.options()).view({1, 1, 1, F, 1, 2});
-  auto locations = locations_base + offsets / normalizer;  // [V, Lq, H, F, P, 2]
+  auto locations = reference.unsqueeze(2).unsqueeze(4) + offsets / normalizer;  // [V,Lq,H,F,P,2]
   auto grids = 2 * locations - 1;
-  for (int64_t l = 0; l < F; ++l) {
-    const int64_t h = features[l].size(2), wd = features[l].size(3);
-    auto value_l = value.slice(1, start, start + h * wd)
-                       .flatten(2)
-                       .transpose(1, 2)
-                       .reshape({V * H, D, h, wd});
-    auto grid_l = grids.select(3, l).transpose(1, 2).flatten(0, 1);  // [V*H, Lq, P, 2]
-    sampled.push_back(at::grid_sampler(value_l, grid_l, 0, 0, false));  // [V*H, D, Lq, P]
-    start += h * wd;
+
+  at::Tensor output;
+  if (literal_) {
+    at::Tensor input_flatten = at::cat(flat_feats, -1).permute({0, 2, 1});
+    if (!rays.empty()) input_flatten = at::cat({input_flatten, at::cat(flat_rays, 1)}, -1);
+    const int64_t len_in = input_flatten.size(1);
+    at::Tensor value = linear(input_flatten, p + ".rayconv").view({V, len_in, H, D});
+    std::vector<at::Tensor> sampled;
+    int64_t start = 0;
+    for (int64_t l = 0; l < F; ++l) {
+      const int64_t h = features[l].size(2), wd = features[l].size(3);
+      auto value_l = value.slice(1, start, start + h * wd)
+                         .flatten(2)
+                         .transpose(1, 2)
+                         .reshape({V * H, D, h, wd});
+      auto grid_l = grids.select(3, l).transpose(1, 2).flatten(0, 1);  // [V*H, Lq, P, 2]
+      sampled.push_back(at::grid_sampler(value_l, grid_l, 0, 0, false));  // [V*H, D, Lq, P]
+      start += h * wd;
+    }
+    auto attn = weights.transpose(1, 2).reshape({V * H, 1, Lq, F * P});
+    output = (at::stack(sampled, -2).flatten(-2) * attn).sum(-1).view({V, H * D, Lq});
+    output = output.transpose(1, 2).contiguous();
+  } else {
+    // Bilinear sampling (zeros outside) is linear, so sample [feature, ray, 1] first and apply
+    // rayconv to the attention-weighted sum: sum a * (W x + b) = W (sum a x) + b (sum a * 1).
+    at::Tensor acc;  // [V, Cin + 1, Lq, H]
+    for (int64_t l = 0; l < F; ++l) {
+      const int64_t h = features[l].size(2), wd = features[l].size(3);
+      std::vector<at::Tensor> parts{features[l]};
+      if (!rays.empty()) parts.push_back(rays[l].permute({0, 3, 1, 2}));
+      parts.push_back(at::ones({V, 1, h, wd}, features[l].options()));
+      auto input = at::cat(parts, 1);                               // [V, Cin+1, h, w]
+      auto grid = grids.select(3, l).reshape({V, Lq, H * P, 2});
+      auto s = at::grid_sampler(input, grid, 0, 0, false);          // [V, Cin+1, Lq, H*P]
+      auto a = weights.select(3, l).unsqueeze(1);                   // [V, 1, Lq, H, P]
+      auto term = (s.view({V, -1, Lq, H, P}) * a).sum(-1);          // [V, Cin+1, Lq, H]
+      acc = acc.defined() ? acc + term : term;
+    }
+    acc = acc.permute({0, 2, 3, 1});                                // [V, Lq, H, Cin+1]
+    const auto& rw = w(p + ".rayconv.weight");  // [C, Cin]
+    const auto& rb = w(p + ".rayconv.bias");
+    const int64_t cin = rw.size(1);
+    auto wh = rw.view({H, D, cin});
+    auto xs = acc.slice(3, 0, cin);                                          // [V, Lq, H, Cin]
+    auto ones = acc.slice(3, cin, cin + 1);                                  // [V, Lq, H, 1]
+    output = at::einsum("vqhc,hdc->vqhd", {xs, wh}) + ones * rb.view({H, D});
+    output = output.reshape({V, Lq, H * D});
   }
-  auto attn = weights.transpose(1, 2).reshape({V * H, 1, Lq, F * P});
-  auto output = (at::stack(sampled, -2).flatten(-2) * attn).sum(-1).view({V, H * D, Lq});
-  output = output.transpose(1, 2).contiguous();
   return linear(output, p + ".output_proj");
 }
 

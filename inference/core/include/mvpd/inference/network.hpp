@@ -69,6 +69,16 @@ class MvPNetwork {
   // Normalised [.., 3] -> world mm (norm2absolute, float32).
   at::Tensor to_mm(const at::Tensor& normalized) const;
 
+  // Two evaluation orders, equal in exact arithmetic, differing only by float32 rounding
+  // (measured against the fixture in tests/inference/test_parity.cpp):
+  //  - fast (default): stride-2 k4 ConvTranspose2d as four 2x2 polyphase convolutions (which run
+  //    on oneDNN instead of LibTorch's im2col + BLAS transposed-conv path), and ProjAttn's rayconv
+  //    applied after the bilinear sampling (sample(Wx + b) = W sample(x) + b sample(1)), so the
+  //    linear runs on the V*Q*H sampled vectors instead of on every pixel of every level;
+  //  - literal: the authors' operation order (conv_transpose2d; rayconv on all pixels).
+  void set_literal_order(bool literal) { literal_ = literal; }
+  bool literal_order() const { return literal_; }
+
  private:
   const at::Tensor& w(const std::string& name) const;
   at::Tensor linear(const at::Tensor& x, const std::string& name) const;
@@ -87,6 +97,9 @@ class MvPNetwork {
   ModelConfig config_;
   at::Device device_{at::kCPU};
   bool backbone_half_ = false;
+  bool literal_ = false;
+  // Polyphase 2x2 kernels of the k4/s2/p1 deconvs ([4 * Cout, Cin, 2, 2]), by weight name.
+  std::unordered_map<std::string, at::Tensor> polyphase_;
   std::unordered_map<std::string, at::Tensor> weights_;
   std::unordered_map<std::string, at::Tensor> weights_half_;  // backbone in fp16
 };
