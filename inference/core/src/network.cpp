@@ -229,7 +229,8 @@ at::Tensor MvPNetwork::to_mm(const at::Tensor& normalized) const {
 at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
                                             const at::Tensor& reference,
                                             const std::vector<at::Tensor>& features,
-                                            const std::vector<at::Tensor>& rays) const {
+                                            const std::vector<at::Tensor>& rays,
+                                            const at::Tensor& value_rows) const {
   const std::string p = "decoder.layers." + std::to_string(layer) + ".proj_attn";
   const int64_t V = query.size(0), Lq = query.size(1), C = query.size(2);
   const int64_t H = config_.nhead, P = config_.dec_n_points, D = C / H;
@@ -281,28 +282,45 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
     output = (at::stack(sampled, -2).flatten(-2) * attn).sum(-1).view({V, H * D, Lq});
     output = output.transpose(1, 2).contiguous();
   } else {
-    // Bilinear sampling (zeros outside) is linear, so sample [feature, ray, 1] first and apply
-    // rayconv to the attention-weighted sum: sum a * (W x + b) = W (sum a x) + b (sum a * 1).
-    at::Tensor acc;  // [V, Cin + 1, Lq, H]
+    // Bilinear sampling (zeros outside) is linear, so gather [feature, ray] first and apply
+    // rayconv to the attention-weighted sum: sum a * (W x + b) = W (sum a x) + b (sum a).
+    // The bilinear corners of every (level, point) are one weighted bag per (view, query, head):
+    // the same arithmetic as grid_sample(bilinear, zeros, align_corners=False).
+    std::vector<at::Tensor> indices, bag_weights;
+    int64_t start = 0;
+    const int64_t rows_per_view = value_rows.size(0) / V;
+    auto view_base = (at::arange(V, at::TensorOptions().dtype(at::kLong).device(query.device())) *
+                      rows_per_view).view({V, 1, 1, 1});
     for (int64_t l = 0; l < F; ++l) {
       const int64_t h = features[l].size(2), wd = features[l].size(3);
-      std::vector<at::Tensor> parts{features[l]};
-      if (!rays.empty()) parts.push_back(rays[l].permute({0, 3, 1, 2}));
-      parts.push_back(at::ones({V, 1, h, wd}, features[l].options()));
-      auto input = at::cat(parts, 1);                               // [V, Cin+1, h, w]
-      auto grid = grids.select(3, l).reshape({V, Lq, H * P, 2});
-      auto s = at::grid_sampler(input, grid, 0, 0, false);          // [V, Cin+1, Lq, H*P]
-      auto a = weights.select(3, l).unsqueeze(1);                   // [V, 1, Lq, H, P]
-      auto term = (s.view({V, -1, Lq, H, P}) * a).sum(-1);          // [V, Cin+1, Lq, H]
-      acc = acc.defined() ? acc + term : term;
+      auto loc = locations.select(3, l);  // [V, Lq, H, P, 2]
+      auto x = (loc.select(-1, 0) * static_cast<double>(wd) - 0.5).clamp(-2, wd + 1);
+      auto y = (loc.select(-1, 1) * static_cast<double>(h) - 0.5).clamp(-2, h + 1);
+      auto x0 = x.floor(), y0 = y.floor();
+      auto fx = x - x0, fy = y - y0;
+      auto xi = x0.to(at::kLong), yi = y0.to(at::kLong);
+      auto a = weights.select(3, l);  // [V, Lq, H, P]
+      for (int dy = 0; dy < 2; ++dy)
+        for (int dx = 0; dx < 2; ++dx) {
+          auto cx = xi + dx, cy = yi + dy;
+          auto valid = (cx >= 0) & (cx < wd) & (cy >= 0) & (cy < h);
+          auto wgt = (dx ? fx : 1 - fx) * (dy ? fy : 1 - fy) * a * valid.to(a.scalar_type());
+          indices.push_back(view_base + start + cy.clamp(0, h - 1) * wd + cx.clamp(0, wd - 1));
+          bag_weights.push_back(wgt);
+        }
+      start += h * wd;
     }
-    acc = acc.permute({0, 2, 3, 1});                                // [V, Lq, H, Cin+1]
+    auto idx = at::stack(indices, -1).reshape({-1});
+    auto bw = at::stack(bag_weights, -1).reshape({-1}).contiguous();
+    const int64_t bag = F * P * 4;
+    auto offsets = at::arange(0, idx.numel(), bag, idx.options());
+    auto xs = std::get<0>(at::embedding_bag(value_rows, idx, offsets, false, /*mode sum*/ 0, false, bw))
+                  .view({V, Lq, H, -1});                                 // [V, Lq, H, Cin]
+    auto ones = bw.view({V, Lq, H, bag}).sum(-1, true);                  // [V, Lq, H, 1]
     const auto& rw = w(p + ".rayconv.weight");  // [C, Cin]
     const auto& rb = w(p + ".rayconv.bias");
     const int64_t cin = rw.size(1);
     auto wh = rw.view({H, D, cin});
-    auto xs = acc.slice(3, 0, cin);                                          // [V, Lq, H, Cin]
-    auto ones = acc.slice(3, cin, cin + 1);                                  // [V, Lq, H, 1]
     output = at::einsum("vqhc,hdc->vqhd", {xs, wh}) + ones * rb.view({H, D});
     output = output.reshape({V, Lq, H * D});
   }
@@ -314,6 +332,7 @@ at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
                                      const at::Tensor& query_pos, const at::Tensor& reference,
                                      const std::vector<at::Tensor>& features,
                                      const std::vector<at::Tensor>& rays,
+                                     const at::Tensor& value_rows,
                                      const std::vector<ViewInput>& views,
                                      LayerTrace* trace) const {
   const std::string p = "decoder.layers." + std::to_string(layer);
@@ -393,7 +412,7 @@ at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
                     at::tensor(shape_wh1, fopts).view({F, 2});
 
   auto query = (tgt + query_pos).expand({V, Q, C});
-  auto attn_out = projective_attention(layer, query, ref_levels, features, rays);  // [V, Q, C]
+  auto attn_out = projective_attention(layer, query, ref_levels, features, rays, value_rows);
   if (trace) {
     trace->ref_points_2d_px = px;
     trace->bounding = bounding;
@@ -457,10 +476,23 @@ NetworkOutput MvPNetwork::decode(std::vector<at::Tensor> features,
   }
   out.reference_points_init = reference;
 
+  // Pixel-major [feature, ray] rows of every view and level, shared by the layers' ProjAttn.
+  at::Tensor value_rows;
+  if (!literal_) {
+    std::vector<at::Tensor> rows;
+    for (std::size_t l = 0; l < features.size(); ++l) {
+      std::vector<at::Tensor> parts{features[l].permute({0, 2, 3, 1})};  // [V, h, w, C]
+      if (!rays.empty()) parts.push_back(rays[l]);
+      rows.push_back(at::cat(parts, -1).flatten(1, 2));  // [V, h*w, Cin]
+    }
+    value_rows = at::cat(rows, 1);
+    value_rows = value_rows.reshape({-1, value_rows.size(2)}).contiguous();
+  }
+
   at::Tensor output = tgt;
   for (int l = 0; l < config_.num_decoder_layers; ++l) {
     LayerTrace lt;
-    output = decoder_layer(l, output, query_pos, reference, features, rays, views,
+    output = decoder_layer(l, output, query_pos, reference, features, rays, value_rows, views,
                            trace ? &lt : nullptr);
     const std::string ls = std::to_string(l);
     auto coord = at::sigmoid(mlp(output, "pose_embed." + ls) + inverse_sigmoid(reference));

@@ -74,7 +74,8 @@ class MvPNetwork {
   //  - fast (default): stride-2 k4 ConvTranspose2d as four 2x2 polyphase convolutions (which run
   //    on oneDNN instead of LibTorch's im2col + BLAS transposed-conv path), and ProjAttn's rayconv
   //    applied after the bilinear sampling (sample(Wx + b) = W sample(x) + b sample(1)), so the
-  //    linear runs on the V*Q*H sampled vectors instead of on every pixel of every level;
+  //    linear runs on the V*Q*H sampled vectors instead of on every pixel of every level; the
+  //    attention-weighted bilinear gather itself is one embedding_bag over pixel-major rows;
   //  - literal: the authors' operation order (conv_transpose2d; rayconv on all pixels).
   void set_literal_order(bool literal) { literal_ = literal; }
   bool literal_order() const { return literal_; }
@@ -87,12 +88,13 @@ class MvPNetwork {
   at::Tensor mlp(const at::Tensor& x, const std::string& name) const;
   at::Tensor decoder_layer(int layer, const at::Tensor& tgt, const at::Tensor& query_pos,
                            const at::Tensor& reference, const std::vector<at::Tensor>& features,
-                           const std::vector<at::Tensor>& rays,
+                           const std::vector<at::Tensor>& rays, const at::Tensor& value_rows,
                            const std::vector<ViewInput>& views, LayerTrace* trace) const;
   at::Tensor projective_attention(int layer, const at::Tensor& query,
                                   const at::Tensor& reference,
                                   const std::vector<at::Tensor>& features,
-                                  const std::vector<at::Tensor>& rays) const;
+                                  const std::vector<at::Tensor>& rays,
+                                  const at::Tensor& value_rows) const;
 
   ModelConfig config_;
   at::Device device_{at::kCPU};
