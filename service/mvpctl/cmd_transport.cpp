@@ -79,8 +79,9 @@ void add_transport_flags(CLI::App* cmd, TransportFlags& f, bool publisher) {
   }
 }
 
-// Defaults <- rig file <- flags. Exits 2 with one message on any bad value.
-tp::Options resolve_options(const TransportFlags& f) {
+// Defaults <- rig file <- flags. Exits 2 with one message on any bad value. `rig_name` gets the
+// rig file's name when there is one.
+tp::Options resolve_options(const TransportFlags& f, std::string* rig_name = nullptr) {
   tp::Options o;
   if (!f.config_file.empty()) {
     Diagnostics diagnostics;
@@ -90,6 +91,7 @@ tp::Options resolve_options(const TransportFlags& f) {
       fail(kExitBadInput, f.config_file + ": invalid rig file");
     }
     o = service::to_transport_options(rig->transport);
+    if (rig_name) *rig_name = rig->name;
   }
   if (f.domain_opt->count()) o.domain = f.domain;
   if (f.topic_opt->count()) o.pose_topic = f.topic;
@@ -313,13 +315,17 @@ struct PubArgs {
   std::uint64_t count = 0;
   std::uint64_t first_seq = 0;
   std::string rig = "synthetic";
+  bool rig_set = false;
   int wait_subscribers = 0;
   double wait_timeout_s = 10;
   bool quiet = false;
 };
 
-void run_pub(const PubArgs& a) {
-  const tp::Options options = resolve_options(a.flags);
+void run_pub(const PubArgs& args) {
+  PubArgs a = args;
+  std::string rig_name;
+  const tp::Options options = resolve_options(a.flags, &rig_name);
+  if (!a.rig_set && !rig_name.empty()) a.rig = rig_name;
   if (!a.synthetic) fail(kExitBadInput, "pub needs --synthetic (the only frame source so far)");
   if (a.persons < 0 || a.persons > 1000) fail(kExitBadInput, "--persons must be in 0..1000");
   if (!(a.rate >= 0) || a.rate > 100000) fail(kExitBadInput, "--rate must be in 0..100000 Hz");
@@ -375,6 +381,12 @@ void run_pub(const PubArgs& a) {
       status.frames_published = pub.counters().frames_published;
       status.publish_drops = pub.counters().frames_dropped;
       (void)pub.publish_status(status);  // best effort by design
+    }
+  }
+  // Reliable subscribers get the last frames too (best effort: returns at once).
+  if (options.qos.reliability == tp::Reliability::kReliable && !stop.stopped()) {
+    if (auto st = pub.flush(std::chrono::seconds(5)); !st.ok()) {
+      std::cerr << "mvpctl: " << st.error().message << "\n";
     }
   }
   if (!a.quiet) {
@@ -503,7 +515,9 @@ void add_transport_commands(CLI::App& app) {
       ->capture_default_str();
   p->add_option("--count", pub.count, "frames to publish (0 = until stopped)");
   p->add_option("--first-seq", pub.first_seq, "sequence number of the first frame");
-  p->add_option("--rig", pub.rig, "rig name in the frames")->capture_default_str();
+  p->add_option("--rig", pub.rig, "rig name in the frames (default: the --config rig's name)")
+      ->capture_default_str()
+      ->each([](const std::string&) { pub.rig_set = true; });
   p->add_option("--wait-subscribers", pub.wait_subscribers,
                 "before publishing, wait for this many pose subscribers");
   p->add_option("--wait-timeout", pub.wait_timeout_s, "seconds --wait-subscribers may wait")

@@ -8,8 +8,12 @@ target_link_libraries(transport_test PRIVATE mvpd::transport mvpd_test_support
   nlohmann_json::nlohmann_json)
 mvpd_test_paths(transport_test)
 add_dependencies(transport_test mvpctl)
+set(transport_test_env "")
+if(MVPD_SANITIZE STREQUAL "thread")
+  set(transport_test_env "TSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/tsan.supp")
+endif()
 gtest_discover_tests(transport_test TEST_PREFIX "transport."
-  PROPERTIES TIMEOUT 90 LABELS transport)
+  PROPERTIES TIMEOUT 90 LABELS transport ENVIRONMENT "${transport_test_env}")
 
 # The installed client package: install this build to a temporary prefix and build the example
 # subscriber against it with find_package(mvpd).

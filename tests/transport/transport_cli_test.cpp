@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "child.hpp"
+#include "mvpd_test/process.hpp"
 #include "mvpd/transport/options.hpp"
 
 namespace tp = mvpd::transport;
@@ -183,6 +184,76 @@ INSTANTIATE_TEST_SUITE_P(
     [](const auto& info) {
       return std::string(std::get<0>(info.param)) + "_" + std::get<1>(info.param).name;
     });
+
+std::string rig_yaml(const std::string& transport_section) {
+  return R"(rig:
+  name: cfgrig
+cameras:
+  - name: cam0
+    source: {type: synthetic, fps: 30, width: 64, height: 48}
+    calibration:
+      width: 64
+      height: 48
+      K: [[50, 0, 32], [0, 50, 24], [0, 0, 1]]
+      dist: [0, 0, 0, 0, 0]
+      R: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]
+      t: [0, 0, 3000]
+)" + transport_section;
+}
+
+// Catches the rig file's transport section not reaching DDS (domain, topics, QoS, XML) or the
+// rig name not being used: pub and echo agree only through the file here.
+TEST(TransportCli, ConfigFileSetsDomainTopicsAndQos) {
+  mvpd_test::TempDir dir;
+  const std::string topic = unique_topic("cfg");
+  const std::string rig = dir.write("rig.yaml", rig_yaml(
+      "transport:\n  domain: 7\n  topics:\n    poses: " + topic + "\n    skeleton: " + topic +
+      "_skeleton\n    status: " + topic + "_status\n  qos:\n    reliability: reliable\n"
+      "    history_depth: 50\n  cyclonedds_xml: '" + tp::kLoopbackXml + "'\n"));
+  auto args = [&](const std::string& sub, std::vector<std::string> extra) {
+    std::vector<std::string> argv = {MVPCTL_PATH, sub, "--config", rig};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return argv;
+  };
+  PipedChild pub(args("pub", {"--synthetic", "--persons", "3", "--rate", "30"}));
+  PipedChild echo(args("echo", {"--json", "--count", "2", "--timeout", "20"}));
+  std::vector<std::string> lines;
+  ASSERT_EQ(echo.wait(30s, &lines), 0) << echo.stderr_text() << pub.stderr_text();
+  ASSERT_EQ(lines.size(), 2u);
+  EXPECT_EQ(nlohmann::json::parse(lines[0])["rig"], "cfgrig");
+  auto line = pub.read_line(5s);
+  ASSERT_TRUE(line);
+  EXPECT_NE(line->find("(domain 7)"), std::string::npos) << *line;
+  EXPECT_NE(line->find("(reliable)"), std::string::npos) << *line;
+  // The same topic on the default domain sees nothing: the domain came from the file.
+  PipedChild other(mvpctl("echo", topic, {"--count", "1", "--timeout", "2"}));
+  EXPECT_EQ(other.wait(20s), 1);
+}
+
+// Catches an unknown QoS word in the rig file being accepted or crashing the tool.
+TEST(TransportCli, ConfigFileWithUnknownQosWordIsRejected) {
+  mvpd_test::TempDir dir;
+  const std::string rig =
+      dir.write("rig.yaml", rig_yaml("transport:\n  qos:\n    reliability: sometimes\n"));
+  PipedChild echo({MVPCTL_PATH, "echo", "--config", rig, "--timeout", "1"});
+  EXPECT_EQ(echo.wait(20s), 2);
+  const std::string err = echo.stderr_text();
+  EXPECT_NE(err.find("rig.yaml"), std::string::npos) << err;
+  EXPECT_NE(err.find("reliability"), std::string::npos) << err;
+}
+
+// Catches the ROS 2 switch not putting ROS 2's "rt/" prefix on the wire: a plain DDS reader of
+// "rt/<topic>" must get the frames of `pub --ros2 --topic <topic>`, one of "<topic>" must not.
+TEST(TransportCli, Ros2SwitchPrefixesWireTopicNames) {
+  const std::string topic = unique_topic("ros2");
+  PipedChild pub(mvpctl("pub", topic, {"--ros2", "--synthetic", "--persons", "1", "--rate", "50"}));
+  PipedChild prefixed(mvpctl("echo", "rt/" + topic, {"--json", "--count", "2", "--timeout", "20"}));
+  PipedChild plain(mvpctl("echo", topic, {"--json", "--count", "1", "--timeout", "3"}));
+  PipedChild ros2(mvpctl("echo", topic, {"--ros2", "--json", "--count", "2", "--timeout", "20"}));
+  EXPECT_EQ(prefixed.wait(30s), 0) << prefixed.stderr_text();
+  EXPECT_EQ(ros2.wait(30s), 0) << ros2.stderr_text();
+  EXPECT_EQ(plain.wait(30s), 1) << "frames arrived without the rt/ prefix";
+}
 
 // Catches pub silently doing nothing without a frame source.
 TEST(TransportCli, PubNeedsSynthetic) {

@@ -140,6 +140,17 @@ Result<bool> PosePublisher::wait_for_subscribers(int count, std::chrono::millise
   return false;
 }
 
+Status PosePublisher::flush(std::chrono::milliseconds timeout) {
+  const dds_return_t rc = dds_wait_for_acks(
+      impl_->pose_writer.get(),
+      std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count());
+  if (rc == DDS_RETCODE_OK) return {};
+  if (rc == DDS_RETCODE_TIMEOUT) {
+    return make_error(ErrorCode::kTimeout, "pose frames not acknowledged by every reader in time");
+  }
+  return detail::dds_error(ErrorCode::kInternal, "waiting for acknowledgements", rc);
+}
+
 PublisherCounters PosePublisher::counters() const {
   return PublisherCounters{impl_->published.load(), impl_->dropped.load()};
 }

@@ -194,6 +194,20 @@ PoseSubscriber::~PoseSubscriber() {
   thread_.join();
 }
 
+namespace {
+// A user callback that throws must not take the process down with std::terminate on our thread.
+template <typename F>
+void deliver(F&& call) {
+  try {
+    call();
+  } catch (const std::exception& e) {
+    spdlog::error("pose subscriber callback threw: {}", e.what());
+  } catch (...) {
+    spdlog::error("pose subscriber callback threw a non-standard exception");
+  }
+}
+}  // namespace
+
 void PoseSubscriber::run() {
   constexpr auto kNoWait = std::chrono::nanoseconds::zero();
   while (true) {
@@ -210,7 +224,7 @@ void PoseSubscriber::run() {
       while (true) {
         auto s = reader_->take_skeleton(kNoWait);
         if (!s.ok() || !*s) break;
-        on_skeleton_(**s);
+        deliver([&] { on_skeleton_(**s); });
       }
     }
     while (true) {
@@ -220,7 +234,7 @@ void PoseSubscriber::run() {
         break;
       }
       if (!*f) break;
-      if (on_frame_) on_frame_(**f);
+      if (on_frame_) deliver([&] { on_frame_(**f); });
     }
   }
 }

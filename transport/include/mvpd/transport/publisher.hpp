@@ -48,6 +48,11 @@ class PosePublisher {
   // Blocks until at least `count` pose readers are matched or `timeout` passes; returns whether
   // they were. For tools and tests that must not publish into the void. Thread-safe.
   Result<bool> wait_for_subscribers(int count, std::chrono::milliseconds timeout);
+  // Waits until every reliable reader has acknowledged all pose frames (e.g. before exiting, so
+  // the last frames are not lost), at most `timeout`. Never call it from the inference worker.
+  // Errors: kTimeout when some reader did not acknowledge in time.
+  Status flush(std::chrono::milliseconds timeout);
+
   // Pose readers currently matched.
   int matched_subscribers() const;
 

@@ -69,9 +69,9 @@ class PoseReader {
 };
 
 // Calls `on_frame` for every pose frame and `on_skeleton` for every skeleton, on a thread it owns,
-// from construction until destruction. The callbacks run one at a time on that thread; a slow
-// callback makes DDS drop frames per the QoS history depth (never blocks the publisher longer
-// than its bound).
+// from construction until destruction. The callbacks run one at a time on that thread (an
+// exception they throw is logged and dropped). A slow callback makes DDS drop this subscriber's
+// oldest frames per the QoS history depth; it never slows the publisher down.
 class PoseSubscriber {
  public:
   using FrameCallback = std::function<void(const ReceivedFrame&)>;
