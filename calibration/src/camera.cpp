@@ -37,7 +37,9 @@ Vec3 Camera::center() const {
   return {-rt[0], -rt[1], -rt[2]};
 }
 
-Vec3 Camera::viewing_direction() const { return {R[2][0], R[2][1], R[2][2]}; }
+Vec3 Camera::viewing_direction() const {
+  return {R[2][0], R[2][1], R[2][2]};
+}
 
 namespace {
 
@@ -58,7 +60,8 @@ void project_points(const Camera& camera, const double* world, std::size_t n, do
   const Vec3 c = camera.center();
   const Mat3& R = camera.R;
   for (std::size_t i = 0; i < n; ++i) {
-    const double dx = world[3 * i] - c[0], dy = world[3 * i + 1] - c[1], dz = world[3 * i + 2] - c[2];
+    const double dx = world[3 * i] - c[0], dy = world[3 * i + 1] - c[1],
+                 dz = world[3 * i + 2] - c[2];
     const double xc = R[0][0] * dx + R[0][1] * dy + R[0][2] * dz;
     const double yc = R[1][0] * dx + R[1][1] * dy + R[1][2] * dz;
     const double zc = R[2][0] * dx + R[2][1] * dy + R[2][2] * dz;

@@ -32,7 +32,8 @@ Result<json> read_json(const std::string& path) {
   try {
     return json::parse(text);
   } catch (const json::out_of_range&) {
-    return make_error(ErrorCode::kInvalidInput, path + ": not valid JSON (a number is out of range)");
+    return make_error(ErrorCode::kInvalidInput,
+                      path + ": not valid JSON (a number is out of range)");
   } catch (const json::parse_error& e) {
     // Turn the byte offset into line:column, the way editors show places.
     int line = 1, column = 1;
@@ -45,8 +46,7 @@ Result<json> read_json(const std::string& path) {
       }
     }
     return make_error(ErrorCode::kInvalidInput, path + ":" + std::to_string(line) + ":" +
-                                                    std::to_string(column) +
-                                                    ": not valid JSON");
+                                                    std::to_string(column) + ": not valid JSON");
   }
 }
 
@@ -180,7 +180,8 @@ Result<std::vector<Camera>> import_voxelpose(const std::string& path, int width,
                                              const std::string& name_prefix) {
   MVPD_ASSIGN_OR_RETURN(json doc, read_json(path));
   if (!doc.is_object() || doc.empty()) {
-    return bad(path, "not a Shelf/Campus calibration file (expected {\"0\": {R, T, fx, ...}, ...})");
+    return bad(path,
+               "not a Shelf/Campus calibration file (expected {\"0\": {R, T, fx, ...}, ...})");
   }
   std::vector<std::pair<int, Camera>> cams;
   for (auto it = doc.begin(); it != doc.end(); ++it) {
@@ -217,7 +218,8 @@ Result<std::vector<Camera>> import_voxelpose(const std::string& path, int width,
     if (auto s = validate_camera(cam); !s.ok()) return bad(path, where + ": " + s.error().message);
     cams.emplace_back(static_cast<int>(index), std::move(cam));
   }
-  std::sort(cams.begin(), cams.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::sort(cams.begin(), cams.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
   std::vector<Camera> out;
   for (auto& c : cams) out.push_back(std::move(c.second));
   return out;
@@ -276,7 +278,8 @@ Result<Camera> import_opencv(const std::string& path, const std::string& name, d
   Camera cam;
   cam.name = name;
   const YAML::Node k = first_of(*root, {"camera_matrix", "K", "cameraMatrix", "M"});
-  const YAML::Node d = first_of(*root, {"distortion_coefficients", "D", "dist_coeffs", "distCoeffs"});
+  const YAML::Node d =
+      first_of(*root, {"distortion_coefficients", "D", "dist_coeffs", "distCoeffs"});
   const YAML::Node w = first_of(*root, {"image_width", "width"});
   const YAML::Node h = first_of(*root, {"image_height", "height"});
   const YAML::Node r = first_of(*root, {"R", "rotation_matrix"});
@@ -297,7 +300,8 @@ Result<Camera> import_opencv(const std::string& path, const std::string& name, d
       } else {
         for (std::size_t i = 0; i < 5 && i < v.size(); ++i) cam.dist[i] = v[i];
         for (std::size_t i = 5; i < v.size(); ++i)
-          if (v[i] != 0) reader.error(d, "only 5 distortion coefficients (k1 k2 p1 p2 k3) are supported");
+          if (v[i] != 0)
+            reader.error(d, "only 5 distortion coefficients (k1 k2 p1 p2 k3) are supported");
       }
     }
   }
@@ -348,8 +352,8 @@ Result<std::vector<Camera>> load_rig_cameras(const std::string& path) {
     }
     if (c["calibration"]["file"]) {
       reader.error(c["calibration"], "camera '" + cam.name +
-                                          "' refers to a calibration file; load the rig with "
-                                          "`mvpctl config show` to resolve it");
+                                         "' refers to a calibration file; load the rig with "
+                                         "`mvpctl config show` to resolve it");
       continue;
     }
     if (parse_inline_calibration(c["calibration"], path, unit_to_mm, cam, diagnostics)) {

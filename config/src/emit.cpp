@@ -7,7 +7,9 @@
 namespace mvpd::config {
 namespace {
 
-YAML::Node num(double v) { return YAML::Node(format_double(v)); }
+YAML::Node num(double v) {
+  return YAML::Node(format_double(v));
+}
 
 template <typename T>
 void kv(YAML::Emitter& out, const char* key, const T& value) {
@@ -45,8 +47,14 @@ void emit_source(YAML::Emitter& out, const SourceConfig& s) {
   kv(out, "height", s.height);
   kv(out, "fps", num(s.fps));
   kv(out, "pixel_format", s.pixel_format);
-  if (s.exposure_us) kv(out, "exposure_us", num(*s.exposure_us)); else kv(out, "exposure_us", "auto");
-  if (s.gain_db) kv(out, "gain_db", num(*s.gain_db)); else kv(out, "gain_db", "auto");
+  if (s.exposure_us)
+    kv(out, "exposure_us", num(*s.exposure_us));
+  else
+    kv(out, "exposure_us", "auto");
+  if (s.gain_db)
+    kv(out, "gain_db", num(*s.gain_db));
+  else
+    kv(out, "gain_db", "auto");
   kv(out, "trigger", to_string(s.trigger));
   kv(out, "trigger_line", s.trigger_line);
   kv(out, "buffers", s.buffers);

@@ -14,18 +14,25 @@ namespace fs = std::filesystem;
 
 const char* to_string(SourceType type) {
   switch (type) {
-    case SourceType::kV4l2: return "v4l2";
-    case SourceType::kGige: return "gige";
-    case SourceType::kReplay: return "replay";
-    case SourceType::kSynthetic: return "synthetic";
+    case SourceType::kV4l2:
+      return "v4l2";
+    case SourceType::kGige:
+      return "gige";
+    case SourceType::kReplay:
+      return "replay";
+    case SourceType::kSynthetic:
+      return "synthetic";
   }
   return "?";
 }
 const char* to_string(TriggerMode mode) {
   switch (mode) {
-    case TriggerMode::kFreeRun: return "free-run";
-    case TriggerMode::kSoftware: return "software";
-    case TriggerMode::kHardware: return "hardware";
+    case TriggerMode::kFreeRun:
+      return "free-run";
+    case TriggerMode::kSoftware:
+      return "software";
+    case TriggerMode::kHardware:
+      return "hardware";
   }
   return "?";
 }
@@ -38,17 +45,17 @@ const char* to_string(Reliability reliability) {
 
 namespace {
 
-const std::vector<std::string> kTopKeys = {"rig", "cameras", "sync", "inference", "transport",
-                                           "service"};
+const std::vector<std::string> kTopKeys = {"rig",       "cameras",   "sync",
+                                           "inference", "transport", "service"};
 const std::vector<std::string> kRigKeys = {"name", "units", "axes"};
 const std::vector<std::string> kCameraKeys = {"name", "source", "calibration"};
 const std::vector<std::string> kCommonSourceKeys = {
-    "type", "width", "height", "fps", "pixel_format", "exposure_us", "gain_db",
-    "trigger", "trigger_line", "buffers"};
+    "type",        "width",   "height",  "fps",          "pixel_format",
+    "exposure_us", "gain_db", "trigger", "trigger_line", "buffers"};
 const std::map<std::string, std::vector<std::string>> kSourceKeys = {
     {"v4l2", {"device"}},
-    {"gige", {"address", "serial", "camera_name", "packet_size", "packet_resend", "offset_x",
-              "offset_y"}},
+    {"gige",
+     {"address", "serial", "camera_name", "packet_size", "packet_resend", "offset_x", "offset_y"}},
     {"replay", {"path", "camera", "loop", "realtime"}},
     {"synthetic", {"persons", "seed"}},
 };
@@ -59,13 +66,13 @@ const std::map<std::string, std::vector<std::string>> kPixelFormats = {
     {"synthetic", {"rgb24"}},
 };
 const std::vector<std::string> kCalibrationRefKeys = {"file", "camera", "format"};
-const std::vector<std::string> kSyncKeys = {"tolerance_ms", "match", "use_device_timestamps",
-                                            "incomplete", "ring_size", "ring_policy",
+const std::vector<std::string> kSyncKeys = {"tolerance_ms", "match",     "use_device_timestamps",
+                                            "incomplete",   "ring_size", "ring_policy",
                                             "max_wait_ms"};
-const std::vector<std::string> kInferenceKeys = {"model_config", "checkpoint", "device",
-                                                 "precision", "score_threshold", "threads"};
-const std::vector<std::string> kTransportKeys = {"domain", "topics", "ros2_compatible", "qos",
-                                                 "cyclonedds_xml", "publish_timeout_ms"};
+const std::vector<std::string> kInferenceKeys = {"model_config", "checkpoint",      "device",
+                                                 "precision",    "score_threshold", "threads"};
+const std::vector<std::string> kTransportKeys = {"domain", "topics",         "ros2_compatible",
+                                                 "qos",    "cyclonedds_xml", "publish_timeout_ms"};
 const std::vector<std::string> kTopicKeys = {"poses", "skeleton", "status"};
 const std::vector<std::string> kQosKeys = {"reliability", "history_depth", "deadline_ms",
                                            "liveliness_ms"};
@@ -166,8 +173,8 @@ class Loader {
       } else if (auto s = reader_.string(c["name"], where + ".name")) {
         static const std::regex kName("[A-Za-z0-9_.-]{1,64}");
         if (!std::regex_match(*s, kName)) {
-          reader_.error(c["name"], where + ".name '" + *s +
-                                       "' must be 1-64 letters, digits, '_', '.' or '-'");
+          reader_.error(c["name"],
+                        where + ".name '" + *s + "' must be 1-64 letters, digits, '_', '.' or '-'");
         } else if (auto it = names.find(*s); it != names.end()) {
           reader_.error(c["name"], "duplicate camera name '" + *s + "' (first used on line " +
                                        std::to_string(it->second.line + 1) + ")");
@@ -244,8 +251,10 @@ class Loader {
       loaded = calib::import_voxelpose(*file, size[0], size[1], "");
     } else if (format == "opencv") {
       auto one = calib::import_opencv(*file, wanted, 1.0);
-      if (one.ok()) loaded = std::vector<calib::Camera>{one.value()};
-      else loaded = one.error();
+      if (one.ok())
+        loaded = std::vector<calib::Camera>{one.value()};
+      else
+        loaded = one.error();
     } else {
       loaded = calib::load_rig_cameras(*file);
     }
@@ -273,10 +282,11 @@ class Loader {
       reader_.error(node, where + " has no 'type' (v4l2, gige, replay or synthetic)");
       return;
     }
-    auto type = reader_.choice(node["type"], where + ".type", {"v4l2", "gige", "replay", "synthetic"});
+    auto type =
+        reader_.choice(node["type"], where + ".type", {"v4l2", "gige", "replay", "synthetic"});
     if (!type) return;
-    s.type = *type == "v4l2" ? SourceType::kV4l2
-             : *type == "gige" ? SourceType::kGige
+    s.type = *type == "v4l2"     ? SourceType::kV4l2
+             : *type == "gige"   ? SourceType::kGige
              : *type == "replay" ? SourceType::kReplay
                                  : SourceType::kSynthetic;
     std::vector<std::string> allowed = kCommonSourceKeys;
@@ -286,7 +296,8 @@ class Loader {
 
     auto int_field = [&](const char* key, int& out, long long lo, long long hi) {
       if (node[key])
-        if (auto v = reader_.integer(node[key], where + "." + key, lo, hi)) out = static_cast<int>(*v);
+        if (auto v = reader_.integer(node[key], where + "." + key, lo, hi))
+          out = static_cast<int>(*v);
     };
     auto text_field = [&](const char* key, std::string& out) {
       if (node[key])
@@ -300,7 +311,8 @@ class Loader {
       if (!node[key]) return;
       if (node[key].IsScalar() && node[key].Scalar() == "auto") {
         out.reset();
-      } else if (auto v = reader_.number(node[key], where + "." + key + " (a number or 'auto')", lo, hi)) {
+      } else if (auto v = reader_.number(node[key], where + "." + key + " (a number or 'auto')", lo,
+                                         hi)) {
         out = *v;
       }
     };
@@ -318,7 +330,7 @@ class Loader {
     if (node["trigger"]) {
       if (auto v = reader_.choice(node["trigger"], where + ".trigger",
                                   {"free-run", "software", "hardware"})) {
-        s.trigger = *v == "free-run" ? TriggerMode::kFreeRun
+        s.trigger = *v == "free-run"   ? TriggerMode::kFreeRun
                     : *v == "software" ? TriggerMode::kSoftware
                                        : TriggerMode::kHardware;
       }
@@ -328,7 +340,8 @@ class Loader {
 
     switch (s.type) {
       case SourceType::kV4l2:
-        if (!node["device"]) reader_.error(node, where + " (v4l2) needs 'device', e.g. /dev/video0");
+        if (!node["device"])
+          reader_.error(node, where + " (v4l2) needs 'device', e.g. /dev/video0");
         text_field("device", s.device);
         if (s.trigger == TriggerMode::kSoftware)
           reader_.error(node["trigger"], where + ": V4L2 cameras cannot be software-triggered");
@@ -339,14 +352,15 @@ class Loader {
         text_field("camera_name", s.camera_name);
         const int given = !s.address.empty() + !s.serial.empty() + !s.camera_name.empty();
         if (given != 1)
-          reader_.error(node, where + " (gige) needs exactly one of 'address', 'serial' or "
-                                      "'camera_name'");
+          reader_.error(node, where +
+                                  " (gige) needs exactly one of 'address', 'serial' or "
+                                  "'camera_name'");
         if (!s.address.empty()) {
           static const std::regex kIpv4(
               "((25[0-5]|2[0-4][0-9]|1?[0-9]?[0-9])\\.){3}(25[0-5]|2[0-4][0-9]|1?[0-9]?[0-9])");
           if (!std::regex_match(s.address, kIpv4))
-            reader_.error(node["address"], where + ".address '" + s.address +
-                                               "' is not an IPv4 address");
+            reader_.error(node["address"],
+                          where + ".address '" + s.address + "' is not an IPv4 address");
         }
         int_field("packet_size", s.packet_size, 0, 16384);
         bool resend = s.packet_resend != 0;
@@ -363,8 +377,8 @@ class Loader {
           s.path = resolve_path(*p);
           std::error_code ec;
           if (!fs::is_directory(s.path, ec))
-            reader_.error(node["path"], where + ".path: recording directory '" + s.path +
-                                            "' does not exist");
+            reader_.error(node["path"],
+                          where + ".path: recording directory '" + s.path + "' does not exist");
         }
         text_field("camera", s.replay_camera);
         if (s.replay_camera.empty()) s.replay_camera = cam.name;
@@ -385,13 +399,14 @@ class Loader {
     if (c.width == 0 && s.width > 0) cam.calibration.width = s.width;
     if (c.height == 0 && s.height > 0) cam.calibration.height = s.height;
     if (c.width > 0 && (s.width != c.width || s.height != c.height)) {
-      reader_.error(node, where + " is " + std::to_string(s.width) + "x" + std::to_string(s.height) +
-                              " but the camera was calibrated at " + std::to_string(c.width) + "x" +
-                              std::to_string(c.height));
+      reader_.error(node, where + " is " + std::to_string(s.width) + "x" +
+                              std::to_string(s.height) + " but the camera was calibrated at " +
+                              std::to_string(c.width) + "x" + std::to_string(c.height));
     }
     if (calibration_ok_ && cam.calibration.width == 0) {
-      reader_.error(node, where + ": the image size is unknown (give width and height in the "
-                                  "source or the calibration)");
+      reader_.error(node, where +
+                              ": the image size is unknown (give width and height in the "
+                              "source or the calibration)");
     }
   }
 
@@ -400,9 +415,11 @@ class Loader {
     reader_.check_keys(node, kSyncKeys, "sync");
     SyncConfig& s = rig_.sync;
     if (node["tolerance_ms"])
-      if (auto v = reader_.number(node["tolerance_ms"], "sync.tolerance_ms", 0, 10000)) s.tolerance_ms = *v;
+      if (auto v = reader_.number(node["tolerance_ms"], "sync.tolerance_ms", 0, 10000))
+        s.tolerance_ms = *v;
     if (node["max_wait_ms"])
-      if (auto v = reader_.number(node["max_wait_ms"], "sync.max_wait_ms", 0, 60000)) s.max_wait_ms = *v;
+      if (auto v = reader_.number(node["max_wait_ms"], "sync.max_wait_ms", 0, 60000))
+        s.max_wait_ms = *v;
     if (node["match"])
       if (auto v = reader_.choice(node["match"], "sync.match", {"timestamp", "trigger"}))
         s.match = *v == "trigger" ? SyncMatch::kTrigger : SyncMatch::kTimestamp;
@@ -428,7 +445,8 @@ class Loader {
       return std::nullopt;
     }
     YAML::Node views = (*root)["DECODER"] ? (*root)["DECODER"]["num_views"] : YAML::Node();
-    if (!views || views.IsNull()) views = (*root)["DATASET"] ? (*root)["DATASET"]["CAMERA_NUM"] : YAML::Node();
+    if (!views || views.IsNull())
+      views = (*root)["DATASET"] ? (*root)["DATASET"]["CAMERA_NUM"] : YAML::Node();
     if (!views) {
       reader_.error(at, "inference.model_config: '" + path +
                             "' has neither DECODER.num_views nor DATASET.CAMERA_NUM; is it an MvP "
@@ -470,7 +488,8 @@ class Loader {
       if (auto v = reader_.string(node["device"], "inference.device")) {
         static const std::regex kDevice("cpu|cuda(:[0-9]{1,2})?");
         if (!std::regex_match(*v, kDevice))
-          reader_.error(node["device"], "inference.device must be cpu, cuda or cuda:N, not '" + *v + "'");
+          reader_.error(node["device"],
+                        "inference.device must be cpu, cuda or cuda:N, not '" + *v + "'");
         s.device = *v;
       }
     }
@@ -552,7 +571,8 @@ class Loader {
       }
     }
     if (node["publish_timeout_ms"])
-      if (auto v = reader_.number(node["publish_timeout_ms"], "transport.publish_timeout_ms", 0, 1000))
+      if (auto v =
+              reader_.number(node["publish_timeout_ms"], "transport.publish_timeout_ms", 0, 1000))
         s.publish_timeout_ms = *v;
   }
 
@@ -565,9 +585,11 @@ class Loader {
                                   {"trace", "debug", "info", "warn", "error", "critical", "off"}))
         s.log_level = *v;
     if (node["watchdog_s"])
-      if (auto v = reader_.number(node["watchdog_s"], "service.watchdog_s", 0.1, 3600)) s.watchdog_s = *v;
+      if (auto v = reader_.number(node["watchdog_s"], "service.watchdog_s", 0.1, 3600))
+        s.watchdog_s = *v;
     if (node["metrics_interval_s"])
-      if (auto v = reader_.number(node["metrics_interval_s"], "service.metrics_interval_s", 0.1, 3600))
+      if (auto v =
+              reader_.number(node["metrics_interval_s"], "service.metrics_interval_s", 0.1, 3600))
         s.metrics_interval_s = *v;
   }
 
@@ -600,7 +622,8 @@ std::string summary(const RigConfig& rig) {
                   std::to_string(rig.cameras.size()) + " camera" +
                   (rig.cameras.size() == 1 ? "" : "s") + " (" + k + ")";
   if (rig.inference.enabled) {
-    s += ", model " + std::to_string(rig.inference.model_views) + " views on " + rig.inference.device;
+    s += ", model " + std::to_string(rig.inference.model_views) + " views on " +
+         rig.inference.device;
   } else {
     s += ", no inference";
   }

@@ -30,8 +30,8 @@ std::vector<std::string> split_names(const std::vector<std::string>& items) {
     std::size_t start = 0;
     while (start <= item.size()) {
       const std::size_t comma = item.find(',', start);
-      const std::string name = item.substr(start, comma == std::string::npos ? std::string::npos
-                                                                             : comma - start);
+      const std::string name =
+          item.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
       if (!name.empty()) names.push_back(name);
       if (comma == std::string::npos) break;
       start = comma + 1;
@@ -41,8 +41,11 @@ std::vector<std::string> split_names(const std::vector<std::string>& items) {
 }
 
 void run_import(const ImportArgs& a) {
-  const int sources = !a.panoptic.empty() + !a.shelf.empty() + !a.campus.empty() + !a.opencv.empty();
-  if (sources != 1) fail(kExitBadInput, "calib import: give exactly one of --panoptic, --shelf, --campus, --opencv");
+  const int sources =
+      !a.panoptic.empty() + !a.shelf.empty() + !a.campus.empty() + !a.opencv.empty();
+  if (sources != 1)
+    fail(kExitBadInput,
+         "calib import: give exactly one of --panoptic, --shelf, --campus, --opencv");
   const std::vector<std::string> names = split_names(a.cameras);
   std::vector<calib::Camera> cameras;
   std::string provenance;
@@ -61,7 +64,8 @@ void run_import(const ImportArgs& a) {
     if (!names.empty()) {
       std::vector<calib::Camera> chosen;
       for (const auto& n : names) {
-        auto it = std::find_if(cameras.begin(), cameras.end(), [&](const auto& c) { return c.name == n; });
+        auto it = std::find_if(cameras.begin(), cameras.end(),
+                               [&](const auto& c) { return c.name == n; });
         if (it == cameras.end()) fail(kExitBadInput, file + ": no camera named '" + n + "'");
         chosen.push_back(*it);
       }
@@ -73,15 +77,18 @@ void run_import(const ImportArgs& a) {
     if (!names.empty() && names.size() != a.opencv.size())
       fail(kExitBadInput, "calib import: --cameras must name one camera per --opencv file");
     for (std::size_t i = 0; i < a.opencv.size(); ++i) {
-      const std::string name = names.empty() ? std::filesystem::path(a.opencv[i]).stem().string() : names[i];
+      const std::string name =
+          names.empty() ? std::filesystem::path(a.opencv[i]).stem().string() : names[i];
       auto r = calib::import_opencv(a.opencv[i], name, scale);
       if (!r.ok()) fail(kExitBadInput, r.error().message);
       cameras.push_back(std::move(r).value());
     }
     provenance = "imported from OpenCV FileStorage files";
   }
-  const std::string rig_name = a.rig_name.empty() ? std::filesystem::path(a.output).stem().string() : a.rig_name;
-  const std::string text = calib::write_rig_yaml(rig_name.empty() ? "rig" : rig_name, cameras, provenance);
+  const std::string rig_name =
+      a.rig_name.empty() ? std::filesystem::path(a.output).stem().string() : a.rig_name;
+  const std::string text =
+      calib::write_rig_yaml(rig_name.empty() ? "rig" : rig_name, cameras, provenance);
   if (a.output.empty() || a.output == "-") {
     std::cout << text;
     return;
@@ -142,10 +149,11 @@ void run_show(const std::string& path, bool as_json) {
     const calib::Vec3 zero{0, 0, 0};
     const calib::Vec2 o = calib::project_point(c, zero);
     const double depth = c.t[2];
-    std::printf("%-12s %dx%d  centre [%.1f, %.1f, %.1f]  looking [%.3f, %.3f, %.3f]  f %.1f x %.1f px  "
-                "c (%.1f, %.1f)\n",
-                c.name.c_str(), c.width, c.height, C[0], C[1], C[2], d[0], d[1], d[2], c.fx(), c.fy(),
-                c.cx(), c.cy());
+    std::printf(
+        "%-12s %dx%d  centre [%.1f, %.1f, %.1f]  looking [%.3f, %.3f, %.3f]  f %.1f x %.1f px  "
+        "c (%.1f, %.1f)\n",
+        c.name.c_str(), c.width, c.height, C[0], C[1], C[2], d[0], d[1], d[2], c.fx(), c.fy(),
+        c.cx(), c.cy());
     if (depth > 0) {
       const bool inside = o[0] >= 0 && o[0] < c.width && o[1] >= 0 && o[1] < c.height;
       std::printf("%-12s world origin -> (%.1f, %.1f) px%s\n", "", o[0], o[1],
@@ -164,24 +172,34 @@ void add_calib_commands(CLI::App& app) {
 
   static ImportArgs import_args;
   CLI::App* imp = calib->add_subcommand("import", "Convert a calibration into an mvpd rig YAML");
-  auto* p = imp->add_option("--panoptic", import_args.panoptic, "CMU Panoptic calibration_<seq>.json")->check(CLI::ExistingFile);
-  auto* s = imp->add_option("--shelf", import_args.shelf, "VoxelPose/MvP Shelf calibration JSON")->check(CLI::ExistingFile);
-  auto* c = imp->add_option("--campus", import_args.campus, "VoxelPose/MvP Campus calibration JSON")->check(CLI::ExistingFile);
-  auto* o = imp->add_option("--opencv", import_args.opencv, "OpenCV FileStorage YAML, one per camera")->check(CLI::ExistingFile);
+  auto* p =
+      imp->add_option("--panoptic", import_args.panoptic, "CMU Panoptic calibration_<seq>.json")
+          ->check(CLI::ExistingFile);
+  auto* s = imp->add_option("--shelf", import_args.shelf, "VoxelPose/MvP Shelf calibration JSON")
+                ->check(CLI::ExistingFile);
+  auto* c = imp->add_option("--campus", import_args.campus, "VoxelPose/MvP Campus calibration JSON")
+                ->check(CLI::ExistingFile);
+  auto* o =
+      imp->add_option("--opencv", import_args.opencv, "OpenCV FileStorage YAML, one per camera")
+          ->check(CLI::ExistingFile);
   p->excludes(s)->excludes(c)->excludes(o);
   s->excludes(c)->excludes(o);
   c->excludes(o);
-  imp->add_option("--cameras", import_args.cameras, "cameras to keep, in view order (00_03,00_06,...)");
-  imp->add_option("--unit", import_args.unit, "translation unit of --opencv files")->check(CLI::IsMember({"mm", "cm", "m"}));
+  imp->add_option("--cameras", import_args.cameras,
+                  "cameras to keep, in view order (00_03,00_06,...)");
+  imp->add_option("--unit", import_args.unit, "translation unit of --opencv files")
+      ->check(CLI::IsMember({"mm", "cm", "m"}));
   imp->add_option("--name", import_args.rig_name, "rig name (default: output file stem)");
   imp->add_option("-o,--output", import_args.output, "rig YAML to write (default: stdout)");
   imp->callback([] { run_import(import_args); });
 
   static std::string show_path;
   static bool show_json = false;
-  CLI::App* show = calib->add_subcommand("show", "Per camera: centre, viewing direction, focal length, origin reprojection");
+  CLI::App* show = calib->add_subcommand(
+      "show", "Per camera: centre, viewing direction, focal length, origin reprojection");
   show->add_option("FILE", show_path, "rig YAML (or Panoptic calibration JSON)")->required();
-  show->add_flag("--json", show_json, "machine-readable: {\"cameras\": [{name, width, height, K, dist, R, t, center}]}");
+  show->add_flag("--json", show_json,
+                 "machine-readable: {\"cameras\": [{name, width, height, K, dist, R, t, center}]}");
   show->callback([] { run_show(show_path, show_json); });
 }
 

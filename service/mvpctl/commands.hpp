@@ -15,10 +15,10 @@ inline constexpr int kExitFailure = 1;
 
 void add_config_commands(CLI::App& app);
 void add_calib_commands(CLI::App& app);
-void add_model_commands(CLI::App& app);  // model init (cmd_model.cpp)
+void add_model_commands(CLI::App& app);      // model init (cmd_model.cpp)
 void add_inference_commands(CLI::App& app);  // infer (cmd_infer.cpp)
 void add_bench_commands(CLI::App& app);      // bench (cmd_bench.cpp)
-void add_capture_commands(CLI::App& app);  // record, replay-info, fake-gige (cmd_capture.cpp)
+void add_capture_commands(CLI::App& app);    // record, replay-info, fake-gige (cmd_capture.cpp)
 void add_transport_commands(CLI::App& app);  // echo, pub, stats (cmd_transport.cpp)
 
 void add_eval_commands(CLI::App& app);  // eval (cmd_eval.cpp)

@@ -108,7 +108,8 @@ int main(int argc, char** argv) {
     if (signal == SIGTERM || signal == SIGINT) {
       if (stopping) {
         // A second request while the first is in progress: the operator wants out now.
-        spdlog::warn("second {} during shutdown: forcing exit", signal == SIGTERM ? "SIGTERM" : "SIGINT");
+        spdlog::warn("second {} during shutdown: forcing exit",
+                     signal == SIGTERM ? "SIGTERM" : "SIGINT");
         std::_Exit(kExitFailure);
       }
       stopping = true;

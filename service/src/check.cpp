@@ -36,8 +36,9 @@ CheckReport check_rig(const config::RigConfig& rig) {
       inference::PipelineOptions po;
       po.device = rig.inference.device;
       // 0 = every core (LibTorch alone would default to one thread here).
-    po.threads = rig.inference.threads > 0 ? rig.inference.threads
-                                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+      po.threads = rig.inference.threads > 0
+                       ? rig.inference.threads
+                       : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
       po.half = rig.inference.precision == "fp16";
       auto pipeline = inference::Pipeline::create(model.value(), rig.inference.checkpoint,
                                                   std::move(cameras), po);
@@ -64,8 +65,8 @@ CheckReport check_rig(const config::RigConfig& rig) {
       continue;
     }
     (*source)->close();
-    pass("camera " + name + " (" + config::to_string(rig.cameras[static_cast<std::size_t>(i)].source.type) +
-         ") opens");
+    pass("camera " + name + " (" +
+         config::to_string(rig.cameras[static_cast<std::size_t>(i)].source.type) + ") opens");
   }
   if (auto s = transport::validate(to_transport_options(rig.transport)); !s.ok()) {
     fail(s.error().message);

@@ -22,14 +22,20 @@
 namespace mvpd::service {
 namespace {
 
-std::int64_t now_ns() { return capture::monotonic_ns(); }
+std::int64_t now_ns() {
+  return capture::monotonic_ns();
+}
 
 const char* state_name(capture::CameraState s) {
   switch (s) {
-    case capture::CameraState::kClosed: return "closed";
-    case capture::CameraState::kOpened: return "opened";
-    case capture::CameraState::kStreaming: return "streaming";
-    case capture::CameraState::kLost: return "lost";
+    case capture::CameraState::kClosed:
+      return "closed";
+    case capture::CameraState::kOpened:
+      return "opened";
+    case capture::CameraState::kStreaming:
+      return "streaming";
+    case capture::CameraState::kLost:
+      return "lost";
   }
   return "?";
 }
@@ -48,7 +54,9 @@ Daemon::Daemon(const config::RigConfig& rig, const DaemonOptions& options)
   last_camera_frames_.assign(rig.cameras.size(), 0);
 }
 
-Daemon::~Daemon() { stop(); }
+Daemon::~Daemon() {
+  stop();
+}
 
 Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
                                                const DaemonOptions& options) {
@@ -62,15 +70,16 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
     inference::PipelineOptions po;
     po.device = rig.inference.device;
     // 0 = every core (LibTorch alone would default to one thread here).
-    po.threads = rig.inference.threads > 0 ? rig.inference.threads
-                                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    po.threads = rig.inference.threads > 0
+                     ? rig.inference.threads
+                     : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     po.half = rig.inference.precision == "fp16";
     po.cancel = &d->stopping_;  // a shutdown drops the set in flight between stages
-    spdlog::info("loading model {} ({} views) on {}", rig.inference.checkpoint,
-                 model->num_views, po.device);
-    MVPD_ASSIGN_OR_RETURN(d->inference_, inference::Pipeline::create(model.value(),
-                                                                      rig.inference.checkpoint,
-                                                                      std::move(cameras), po));
+    spdlog::info("loading model {} ({} views) on {}", rig.inference.checkpoint, model->num_views,
+                 po.device);
+    MVPD_ASSIGN_OR_RETURN(d->inference_,
+                          inference::Pipeline::create(model.value(), rig.inference.checkpoint,
+                                                      std::move(cameras), po));
   }
   MVPD_ASSIGN_OR_RETURN(d->publisher_,
                         transport::PosePublisher::create(to_transport_options(rig.transport)));
@@ -121,7 +130,8 @@ void Daemon::run_worker() {
       continue;
     }
     const std::uint64_t n = sets_in_.fetch_add(1) + 1;
-    if (options_.stall_after_sets >= 0 && n > static_cast<std::uint64_t>(options_.stall_after_sets)) {
+    if (options_.stall_after_sets >= 0 &&
+        n > static_cast<std::uint64_t>(options_.stall_after_sets)) {
       spdlog::warn("debug: inference worker stalls now (--debug-stall-after {})",
                    options_.stall_after_sets);
       std::unique_lock<std::mutex> lock(stop_mutex_);
@@ -136,7 +146,8 @@ void Daemon::run_worker() {
     for (std::size_t i = 0; i < set.frames.size() && i < views.size(); ++i) {
       const capture::Frame& f = set.frames[i];
       stamp_sum += f.host_ts_ns;
-      cv::Mat wrapped(f.height, f.width, f.format == capture::PixelFormat::kGray8 ? CV_8UC1 : CV_8UC3,
+      cv::Mat wrapped(f.height, f.width,
+                      f.format == capture::PixelFormat::kGray8 ? CV_8UC1 : CV_8UC3,
                       const_cast<std::uint8_t*>(f.data()), static_cast<std::size_t>(f.stride));
       if (f.format == capture::PixelFormat::kGray8) {
         cv::cvtColor(wrapped, converted[i], cv::COLOR_GRAY2BGR);
@@ -145,8 +156,9 @@ void Daemon::run_worker() {
         views[i] = wrapped;  // no copy: the pooled buffer stays alive until set.clear()
       }
     }
-    const std::int64_t stamp = set.frames.empty() ? set.timestamp_ns
-                                                  : stamp_sum / static_cast<std::int64_t>(set.frames.size());
+    const std::int64_t stamp = set.frames.empty()
+                                   ? set.timestamp_ns
+                                   : stamp_sum / static_cast<std::int64_t>(set.frames.size());
     auto result = inference_->run(views, threshold_.load());
     for (auto& v : views) v.release();
     set.clear();
@@ -204,8 +216,8 @@ void Daemon::run_worker() {
 Health Daemon::health() const {
   Health h;
   const std::int64_t now = now_ns();
-  h.worker_alive = stopping_.load() ||
-                   (now - heartbeat_ns_.load()) < static_cast<std::int64_t>(rig_.service.watchdog_s * 1e9);
+  h.worker_alive = stopping_.load() || (now - heartbeat_ns_.load()) <
+                                           static_cast<std::int64_t>(rig_.service.watchdog_s * 1e9);
   h.frames_flowing = inference_ ? frames_published_.load() > 0 : sets_in_.load() > 0;
   std::string lost;
   int streaming = 0;
@@ -228,7 +240,8 @@ Health Daemon::health() const {
   }
   char line[512];
   const auto lat = inference_latency_.summary();
-  std::snprintf(line, sizeof line, "%s: %d/%zu cameras streaming, %llu sets, %llu published, inference p50 %.0f ms",
+  std::snprintf(line, sizeof line,
+                "%s: %d/%zu cameras streaming, %llu sets, %llu published, inference p50 %.0f ms",
                 h.state.c_str(), streaming, rig_.cameras.size(),
                 static_cast<unsigned long long>(sets_in_.load()),
                 static_cast<unsigned long long>(frames_published_.load()), lat.p50_ms);
@@ -272,7 +285,8 @@ void Daemon::publish_status_and_log(bool log) {
   status.sync_drops = sync.incomplete_sets;
   const auto inf = inference_latency_.summary();
   const auto e2e = end_to_end_latency_.summary();
-  status.inference_fps = static_cast<float>((sets_inferred_.load() - last_metrics_inferred_) / interval_s);
+  status.inference_fps =
+      static_cast<float>((sets_inferred_.load() - last_metrics_inferred_) / interval_s);
   status.inference_p50_ms = static_cast<float>(inf.p50_ms);
   status.inference_p99_ms = static_cast<float>(inf.p99_ms);
   status.frames_published = frames_published_.load();
@@ -287,15 +301,16 @@ void Daemon::publish_status_and_log(bool log) {
   last_metrics_ns_ = now;
   last_metrics_inferred_ = sets_inferred_.load();
   last_metrics_sets_ = sets_in_.load();
-  spdlog::info("health: {} | cameras: {} | sync: {} sets, {} incomplete, skew max {:.1f} ms | "
-               "ring: {}/{} used, {} dropped | inference: {:.1f} sets/s, p50 {:.0f} ms p99 {:.0f} ms "
-               "(pre {:.0f} / backbone {:.0f} / decoder {:.0f} ms p50), {} errors | end-to-end p50 "
-               "{:.0f} ms p99 {:.0f} ms | published {}",
-               h.state, cam_line, sync.sets_emitted, sync.incomplete_sets, sync.skew_max_ns / 1e6,
-               ring.size, ring.capacity, ring.dropped, status.inference_fps, inf.p50_ms, inf.p99_ms,
-               preprocess_latency_.summary().p50_ms, backbone_latency_.summary().p50_ms,
-               decoder_latency_.summary().p50_ms, inference_errors_.load(), e2e.p50_ms, e2e.p99_ms,
-               frames_published_.load());
+  spdlog::info(
+      "health: {} | cameras: {} | sync: {} sets, {} incomplete, skew max {:.1f} ms | "
+      "ring: {}/{} used, {} dropped | inference: {:.1f} sets/s, p50 {:.0f} ms p99 {:.0f} ms "
+      "(pre {:.0f} / backbone {:.0f} / decoder {:.0f} ms p50), {} errors | end-to-end p50 "
+      "{:.0f} ms p99 {:.0f} ms | published {}",
+      h.state, cam_line, sync.sets_emitted, sync.incomplete_sets, sync.skew_max_ns / 1e6, ring.size,
+      ring.capacity, ring.dropped, status.inference_fps, inf.p50_ms, inf.p99_ms,
+      preprocess_latency_.summary().p50_ms, backbone_latency_.summary().p50_ms,
+      decoder_latency_.summary().p50_ms, inference_errors_.load(), e2e.p50_ms, e2e.p99_ms,
+      frames_published_.load());
 }
 
 void Daemon::tick(SystemdNotifier& notifier) {
@@ -318,7 +333,8 @@ void Daemon::tick(SystemdNotifier& notifier) {
     notifier.watchdog();
     last_ping_ns_ = now;
   }
-  const bool log_due = now - last_metrics_ns_ >= static_cast<std::int64_t>(rig_.service.metrics_interval_s * 1e9);
+  const bool log_due =
+      now - last_metrics_ns_ >= static_cast<std::int64_t>(rig_.service.metrics_interval_s * 1e9);
   if (log_due || now - last_status_publish_ns_ >= 1'000'000'000) {
     publish_status_and_log(log_due);
     last_status_publish_ns_ = now;
@@ -346,25 +362,28 @@ std::string Daemon::reload(const config::RigConfig& rig) {
                       a.source.device != b.source.device || a.source.address != b.source.address ||
                       a.source.fps != b.source.fps || a.source.width != b.source.width ||
                       a.calibration.K != b.calibration.K || a.calibration.R != b.calibration.R ||
-                      a.calibration.t != b.calibration.t || a.calibration.dist != b.calibration.dist;
+                      a.calibration.t != b.calibration.t ||
+                      a.calibration.dist != b.calibration.dist;
   }
   if (cameras_changed) restart.push_back("cameras/calibration");
-  if (rig.sync.tolerance_ms != rig_.sync.tolerance_ms || rig.sync.ring_size != rig_.sync.ring_size ||
-      rig.sync.ring_policy != rig_.sync.ring_policy || rig.sync.match != rig_.sync.match)
+  if (rig.sync.tolerance_ms != rig_.sync.tolerance_ms ||
+      rig.sync.ring_size != rig_.sync.ring_size || rig.sync.ring_policy != rig_.sync.ring_policy ||
+      rig.sync.match != rig_.sync.match)
     restart.push_back("sync");
   if (rig.inference.model_config != rig_.inference.model_config ||
       rig.inference.checkpoint != rig_.inference.checkpoint ||
       rig.inference.device != rig_.inference.device ||
       rig.inference.precision != rig_.inference.precision ||
-      rig.inference.threads != rig_.inference.threads || rig.inference.enabled != rig_.inference.enabled)
+      rig.inference.threads != rig_.inference.threads ||
+      rig.inference.enabled != rig_.inference.enabled)
     restart.push_back("inference model/device");
   const auto& t = rig.transport;
   const auto& o = rig_.transport;
-  if (t.domain != o.domain || t.pose_topic != o.pose_topic || t.skeleton_topic != o.skeleton_topic ||
-      t.status_topic != o.status_topic || t.ros2_compatible != o.ros2_compatible ||
-      t.qos.reliability != o.qos.reliability || t.qos.history_depth != o.qos.history_depth ||
-      t.qos.deadline_ms != o.qos.deadline_ms || t.qos.liveliness_ms != o.qos.liveliness_ms ||
-      t.cyclonedds_xml != o.cyclonedds_xml)
+  if (t.domain != o.domain || t.pose_topic != o.pose_topic ||
+      t.skeleton_topic != o.skeleton_topic || t.status_topic != o.status_topic ||
+      t.ros2_compatible != o.ros2_compatible || t.qos.reliability != o.qos.reliability ||
+      t.qos.history_depth != o.qos.history_depth || t.qos.deadline_ms != o.qos.deadline_ms ||
+      t.qos.liveliness_ms != o.qos.liveliness_ms || t.cyclonedds_xml != o.cyclonedds_xml)
     restart.push_back("transport (DDS QoS is fixed when a writer is created)");
   if (rig.name != rig_.name) restart.push_back("rig name");
   // Keep what is live; remember the rest as it runs now so the next SIGHUP compares correctly.

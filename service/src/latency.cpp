@@ -38,7 +38,8 @@ LatencyHistogram::Summary LatencyHistogram::summary() const {
   s.max_ms = static_cast<double>(max_ns_.load(std::memory_order_relaxed)) / 1e6;
   if (s.count == 0) return s;
   auto percentile = [&](double q) {
-    const std::uint64_t rank = static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(s.count)));
+    const std::uint64_t rank =
+        static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(s.count)));
     std::uint64_t seen = 0;
     for (int i = 0; i < kBuckets; ++i) {
       seen += counts[i];

@@ -19,10 +19,20 @@ void SystemdNotifier::send(const std::string& message) {
   if (enabled_) sd_notify(0, message.c_str());
 }
 
-void SystemdNotifier::ready() { send("READY=1"); }
-void SystemdNotifier::status(const std::string& line) { send("STATUS=" + line); }
-void SystemdNotifier::watchdog() { send("WATCHDOG=1"); }
-void SystemdNotifier::stopping() { send("STOPPING=1"); }
-void SystemdNotifier::reloading() { send("RELOADING=1"); }
+void SystemdNotifier::ready() {
+  send("READY=1");
+}
+void SystemdNotifier::status(const std::string& line) {
+  send("STATUS=" + line);
+}
+void SystemdNotifier::watchdog() {
+  send("WATCHDOG=1");
+}
+void SystemdNotifier::stopping() {
+  send("STOPPING=1");
+}
+void SystemdNotifier::reloading() {
+  send("RELOADING=1");
+}
 
 }  // namespace mvpd::service

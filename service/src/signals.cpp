@@ -28,7 +28,9 @@ Result<SignalSet> SignalSet::open() {
   return SignalSet(fd);
 }
 
-SignalSet::SignalSet(SignalSet&& other) noexcept : fd_(other.fd_) { other.fd_ = -1; }
+SignalSet::SignalSet(SignalSet&& other) noexcept : fd_(other.fd_) {
+  other.fd_ = -1;
+}
 
 SignalSet& SignalSet::operator=(SignalSet&& other) noexcept {
   if (this != &other) {

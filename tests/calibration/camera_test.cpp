@@ -82,8 +82,10 @@ TEST_P(RoundTrip, ProjectThenRayRecoversDirection) {
     project_points(c, world.data(), 1, uv);
     double dir[3];
     pixel_rays(c, uv, 1, dir);
-    const double n = std::sqrt(cam_pt[0] * cam_pt[0] + cam_pt[1] * cam_pt[1] + cam_pt[2] * cam_pt[2]);
-    for (int k = 0; k < 3; ++k) EXPECT_NEAR(dir[k], w0[k] / n, 1e-7) << GetParam().name << " point " << i;
+    const double n =
+        std::sqrt(cam_pt[0] * cam_pt[0] + cam_pt[1] * cam_pt[1] + cam_pt[2] * cam_pt[2]);
+    for (int k = 0; k < 3; ++k)
+      EXPECT_NEAR(dir[k], w0[k] / n, 1e-7) << GetParam().name << " point " << i;
   }
 }
 
@@ -91,7 +93,8 @@ INSTANTIATE_TEST_SUITE_P(Lenses, RoundTrip,
                          ::testing::Values(DistortionCase{"pinhole", {0, 0, 0, 0, 0}},
                                            DistortionCase{"barrel", {-0.25, 0.08, 0, 0, -0.01}},
                                            DistortionCase{"pincushion", {0.12, 0.01, 0, 0, 0}},
-                                           DistortionCase{"tangential", {-0.1, 0.02, 0.002, -0.003, 0}}),
+                                           DistortionCase{"tangential",
+                                                          {-0.1, 0.02, 0.002, -0.003, 0}}),
                          [](const auto& info) { return std::string(info.param.name); });
 
 // Catches a vectorised path that differs from the single-point one (stride bugs).

@@ -14,7 +14,9 @@ namespace {
 
 using nlohmann::json;
 
-std::filesystem::path fixture_dir() { return mvpd_test::fixture("mvp/r18-3view"); }
+std::filesystem::path fixture_dir() {
+  return mvpd_test::fixture("mvp/r18-3view");
+}
 
 json read_json(const std::filesystem::path& p) {
   std::ifstream in(p);
@@ -92,10 +94,23 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         BadJson{"truncated", "{\"cameras\": [{\"name\": \"a\", \"K\": [[1,", ":1:"},
         BadJson{"not_panoptic", "{\"foo\": 1}", "no \"cameras\""},
-        BadJson{"missing_R", "{\"cameras\": [{\"name\": \"a\", \"K\": [[1,0,0],[0,1,0],[0,0,1]], \"t\": [[0],[0],[0]], \"distCoef\": [0,0,0,0,0], \"resolution\": [10,10]}]}", "no \"R\""},
-        BadJson{"string_in_K", "{\"cameras\": [{\"name\": \"a\", \"K\": [[\"x\",0,0],[0,1,0],[0,0,1]], \"R\": [[1,0,0],[0,1,0],[0,0,1]], \"t\": [[0],[0],[0]], \"distCoef\": [0,0,0,0,0], \"resolution\": [10,10]}]}", ".K must be a 3x3"},
-        BadJson{"not_rotation", "{\"cameras\": [{\"name\": \"a\", \"K\": [[1,0,0],[0,1,0],[0,0,1]], \"R\": [[2,0,0],[0,1,0],[0,0,1]], \"t\": [[0],[0],[0]], \"distCoef\": [0,0,0,0,0], \"resolution\": [10,10]}]}", "orthonormal"},
-        BadJson{"huge_number", "{\"cameras\": [{\"name\": \"a\", \"K\": [[1e999,0,0],[0,1,0],[0,0,1]]}]}", "not valid JSON"},
+        BadJson{"missing_R",
+                "{\"cameras\": [{\"name\": \"a\", \"K\": [[1,0,0],[0,1,0],[0,0,1]], \"t\": "
+                "[[0],[0],[0]], \"distCoef\": [0,0,0,0,0], \"resolution\": [10,10]}]}",
+                "no \"R\""},
+        BadJson{"string_in_K",
+                "{\"cameras\": [{\"name\": \"a\", \"K\": [[\"x\",0,0],[0,1,0],[0,0,1]], \"R\": "
+                "[[1,0,0],[0,1,0],[0,0,1]], \"t\": [[0],[0],[0]], \"distCoef\": [0,0,0,0,0], "
+                "\"resolution\": [10,10]}]}",
+                ".K must be a 3x3"},
+        BadJson{"not_rotation",
+                "{\"cameras\": [{\"name\": \"a\", \"K\": [[1,0,0],[0,1,0],[0,0,1]], \"R\": "
+                "[[2,0,0],[0,1,0],[0,0,1]], \"t\": [[0],[0],[0]], \"distCoef\": [0,0,0,0,0], "
+                "\"resolution\": [10,10]}]}",
+                "orthonormal"},
+        BadJson{"huge_number",
+                "{\"cameras\": [{\"name\": \"a\", \"K\": [[1e999,0,0],[0,1,0],[0,0,1]]}]}",
+                "not valid JSON"},
         BadJson{"binary", "\xff\xfe\x00garbage", "not valid JSON"}),
     [](const auto& info) { return std::string(info.param.name); });
 
@@ -203,14 +218,17 @@ TEST(CalibCli, ImportThenShowJson) {
   ASSERT_EQ(doc["cameras"].size(), expected.size());
   for (std::size_t v = 0; v < expected.size(); ++v) {
     for (int i = 0; i < 3; ++i) {
-      EXPECT_NEAR(doc["cameras"][v]["center"][i].get<double>(), expected[v]["T"][i][0].get<double>(), 1e-9);
-      EXPECT_NEAR(doc["cameras"][v]["t"][i].get<double>(), expected[v]["standard_T"][i][0].get<double>(), 1e-9);
+      EXPECT_NEAR(doc["cameras"][v]["center"][i].get<double>(),
+                  expected[v]["T"][i][0].get<double>(), 1e-9);
+      EXPECT_NEAR(doc["cameras"][v]["t"][i].get<double>(),
+                  expected[v]["standard_T"][i][0].get<double>(), 1e-9);
     }
   }
   auto text = mvpd_test::run({MVPCTL_PATH, "calib", "show", rig});
   EXPECT_EQ(text.exit_code, 0);
   EXPECT_NE(text.out.find("00_12"), std::string::npos);
-  auto bad = mvpd_test::run({MVPCTL_PATH, "calib", "import", "--panoptic", dir.write("x.json", "{"), "-o", rig});
+  auto bad = mvpd_test::run(
+      {MVPCTL_PATH, "calib", "import", "--panoptic", dir.write("x.json", "{"), "-o", rig});
   EXPECT_EQ(bad.exit_code, 2);
 }
 

@@ -114,7 +114,9 @@ TEST_P(Malformed, RejectedWithPlace) {
   ASSERT_FALSE(d.empty());
   bool found = false;
   for (const auto& item : d.items()) {
-    EXPECT_EQ(item.file.find(path) != std::string::npos || fs::path(item.file) == fs::absolute(path), true)
+    EXPECT_EQ(
+        item.file.find(path) != std::string::npos || fs::path(item.file) == fs::absolute(path),
+        true)
         << item.format();
     const std::string place = std::to_string(item.line) + ":" + std::to_string(item.column);
     if (std::regex_search(item.message, std::regex(GetParam().message)) &&
@@ -139,32 +141,35 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"bad_choice", good_with("synthetic", "usb"), "5:20",
                 "type must be one of v4l2, gige, replay, synthetic"},
         BadCase{"missing_calibration",
-                "cameras:\n  - name: a\n    source: {type: synthetic, width: 10, height: 10}\n", "2:5",
-                "has no calibration"},
+                "cameras:\n  - name: a\n    source: {type: synthetic, width: 10, height: 10}\n",
+                "2:5", "has no calibration"},
         BadCase{"duplicate_names",
-                std::string(kGoodRig) + "  - name: a\n    source: {type: synthetic}\n    calibration:\n"
-                                        "      K: [[500, 0, 320], [0, 500, 180], [0, 0, 1]]\n"
-                                        "      R: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\n      t: [0, 0, 1]\n"
-                                        "      width: 640\n      height: 360\n",
+                std::string(kGoodRig) +
+                    "  - name: a\n    source: {type: synthetic}\n    calibration:\n"
+                    "      K: [[500, 0, 320], [0, 500, 180], [0, 0, 1]]\n"
+                    "      R: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\n      t: [0, 0, 1]\n"
+                    "      width: 640\n      height: 360\n",
                 "13:11", "duplicate camera name 'a'"},
-        BadCase{"missing_file", good_with("    calibration:\n", "    calibration: {file: nowhere.yaml}\n    x:\n"),
+        BadCase{"missing_file",
+                good_with("    calibration:\n", "    calibration: {file: nowhere.yaml}\n    x:\n"),
                 "", "does not exist"},
         BadCase{"not_rotation", good_with("[0, 1, 0]]", "[0, 2, 0]]"), "11:10", "not a rotation"},
-        BadCase{"truncated", std::string(kGoodRig).substr(0, 120), "", "YAML syntax error|must|missing|has no"},
+        BadCase{"truncated", std::string(kGoodRig).substr(0, 120), "",
+                "YAML syntax error|must|missing|has no"},
         BadCase{"syntax", "cameras: [a, b\n", "", "YAML syntax error"},
         BadCase{"non_utf8", std::string("rig:\n  name: \xff\xfe\n"), "2:9", "not valid UTF-8"},
-        BadCase{"empty", "", "", "empty"},
-        BadCase{"scalar_root", "42\n", "", "must be a mapping"},
+        BadCase{"empty", "", "", "empty"}, BadCase{"scalar_root", "42\n", "", "must be a mapping"},
         BadCase{"size_mismatch", good_with("fps: 30", "fps: 30, width: 1920, height: 1080"), "",
                 "calibrated at 640x360"},
         BadCase{"bad_domain", std::string(kGoodRig) + "transport: {domain: 500}\n", "13:21",
                 "transport.domain must be between 0 and 232"},
-        BadCase{"bad_qos", std::string(kGoodRig) + "transport: {qos: {reliability: sometimes}}\n", "",
-                "reliability must be one of best-effort, reliable"},
+        BadCase{"bad_qos", std::string(kGoodRig) + "transport: {qos: {reliability: sometimes}}\n",
+                "", "reliability must be one of best-effort, reliable"},
         BadCase{"gige_needs_address",
                 good_with("{type: synthetic, fps: 30}", "{type: gige, address: 300.1.1.1}"), "",
                 "not an IPv4 address"},
-        BadCase{"model_missing", std::string(kGoodRig) + "inference: {model_config: m.yaml, checkpoint: c.pth}\n",
+        BadCase{"model_missing",
+                std::string(kGoodRig) + "inference: {model_config: m.yaml, checkpoint: c.pth}\n",
                 "", "does not exist"}),
     [](const auto& info) { return std::string(info.param.name); });
 
@@ -174,12 +179,14 @@ TEST(CrossChecks, CameraCountMatchesModelViews) {
   mvpd_test::TempDir dir;
   dir.write("model.yaml", "DATASET:\n  CAMERA_NUM: 5\nDECODER:\n  num_views: 5\n");
   dir.write("ckpt.pth", "x");
-  const std::string path = dir.write(
-      "rig.yaml", std::string(kGoodRig) + "inference: {model_config: model.yaml, checkpoint: ckpt.pth}\n");
+  const std::string path =
+      dir.write("rig.yaml", std::string(kGoodRig) +
+                                "inference: {model_config: model.yaml, checkpoint: ckpt.pth}\n");
   Diagnostics d;
   auto rig = load_rig_config(path, d);
   ASSERT_FALSE(rig.ok());
-  EXPECT_NE(d.format().find("the rig has 1 cameras but the model"), std::string::npos) << d.format();
+  EXPECT_NE(d.format().find("the rig has 1 cameras but the model"), std::string::npos)
+      << d.format();
   dir.write("model.yaml", "DATASET:\n  CAMERA_NUM: 1\n");
   Diagnostics d2;
   auto ok = load_rig_config(path, d2);

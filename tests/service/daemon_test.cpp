@@ -7,8 +7,8 @@
 #include <chrono>
 #include <filesystem>
 #include <memory>
-#include <thread>
 #include <sstream>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -30,9 +30,10 @@ class DaemonTest : public ::testing::Test {
   static void SetUpTestSuite() {
     // One checkpoint for the whole suite: model init takes a few seconds.
     checkpoint_dir_ = new mvpd_test::TempDir();
-    const std::string model = (fs::path(MVPD_SOURCE_DIR) / "tests/service/data/tiny-3view.yaml").string();
-    auto r = mvpd_test::run({kMvpctl, "model", "init", "--model-config", model, "--seed", "3",
-                             "-o", checkpoint_dir_->file("tiny.pth")});
+    const std::string model =
+        (fs::path(MVPD_SOURCE_DIR) / "tests/service/data/tiny-3view.yaml").string();
+    auto r = mvpd_test::run({kMvpctl, "model", "init", "--model-config", model, "--seed", "3", "-o",
+                             checkpoint_dir_->file("tiny.pth")});
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
   static void TearDownTestSuite() {
@@ -50,8 +51,10 @@ class DaemonTest : public ::testing::Test {
         << "}, calibration: {file: " << (examples / "synthetic-5cam.yaml").string() << "}}\n";
     }
     y << "sync: {ring_size: 2, ring_policy: latest}\n"
-      << "inference:\n  model_config: " << (fs::path(MVPD_SOURCE_DIR) / "tests/service/data/tiny-3view.yaml").string()
-      << "\n  checkpoint: " << checkpoint_dir_->file("tiny.pth") << "\n  score_threshold: 0.0\n  threads: 1\n"
+      << "inference:\n  model_config: "
+      << (fs::path(MVPD_SOURCE_DIR) / "tests/service/data/tiny-3view.yaml").string()
+      << "\n  checkpoint: " << checkpoint_dir_->file("tiny.pth")
+      << "\n  score_threshold: 0.0\n  threads: 1\n"
       << "transport: {domain: " << domain << ", qos: {reliability: reliable, history_depth: 16}}\n"
       << "service: {log_level: info, watchdog_s: " << watchdog_s << ", metrics_interval_s: 1"
       << extra_service << "}\n";
@@ -102,7 +105,8 @@ TEST_F(DaemonTest, StreamsPosesAndStopsCleanly) {
 
 // A bad rig file makes mvpd exit 2 with the problems listed and nothing started.
 TEST_F(DaemonTest, BadConfigExitsTwoBeforeStarting) {
-  const std::string bad = dir_.write("bad.yaml", "cameras:\n  - name: a\n    source: {type: webcam}\n");
+  const std::string bad =
+      dir_.write("bad.yaml", "cameras:\n  - name: a\n    source: {type: webcam}\n");
   auto r = mvpd_test::run({kMvpd, "--config", bad});
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("bad.yaml:3:"), std::string::npos) << r.err;
@@ -214,7 +218,8 @@ TEST_F(DaemonTest, ReloadOnSighup) {
   EXPECT_NE(log.find("need a restart"), std::string::npos) << log;
   dir_.write("rig.yaml", "cameras: [\n");
   daemon.signal(SIGHUP);
-  for (int i = 0; i < 200 && daemon.err().find("keeping the running configuration") == std::string::npos; ++i)
+  for (int i = 0;
+       i < 200 && daemon.err().find("keeping the running configuration") == std::string::npos; ++i)
     std::this_thread::sleep_for(50ms);
   EXPECT_NE(daemon.err().find("keeping the running configuration"), std::string::npos);
   ASSERT_TRUE(daemon.running());
@@ -288,7 +293,8 @@ TEST(SystemdUnit, Verifies) {
   const auto begin = text.find("ExecStart=") + 10;
   text.replace(begin, text.find(' ', begin) - begin, kMvpd);
   mvpd_test::TempDir dir;
-  auto as_installed = mvpd_test::run({"/usr/bin/systemd-analyze", "verify", dir.write("mvpd.service", text)});
+  auto as_installed =
+      mvpd_test::run({"/usr/bin/systemd-analyze", "verify", dir.write("mvpd.service", text)});
   EXPECT_EQ(as_installed.exit_code, 0) << as_installed.err;
   EXPECT_EQ(as_installed.err, "") << as_installed.err;
 }

@@ -11,7 +11,8 @@ namespace {
 // Catches percentiles off by more than one bucket (9 %) or a wrong rank.
 TEST(LatencyHistogram, Percentiles) {
   LatencyHistogram h;
-  for (int i = 1; i <= 100; ++i) h.record_ns(static_cast<std::int64_t>(i) * 1'000'000);  // 1..100 ms
+  for (int i = 1; i <= 100; ++i)
+    h.record_ns(static_cast<std::int64_t>(i) * 1'000'000);  // 1..100 ms
   const auto s = h.summary();
   EXPECT_EQ(s.count, 100u);
   EXPECT_NEAR(s.p50_ms, 50, 50 * 0.09);

@@ -28,7 +28,7 @@ class SdPriorityFlag final : public spdlog::custom_flag_formatter {
 }  // namespace
 
 Result<int> parse_log_level(std::string_view name) {
-  static constexpr std::string_view kNames[] = {"trace", "debug", "info", "warn",
+  static constexpr std::string_view kNames[] = {"trace", "debug",    "info", "warn",
                                                 "error", "critical", "off"};
   for (int i = 0; i < 7; ++i) {
     if (name == kNames[i]) return i;

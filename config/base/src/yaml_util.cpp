@@ -19,11 +19,16 @@ std::size_t first_invalid_utf8(const std::string& s) {
   while (i < s.size()) {
     const unsigned char c = static_cast<unsigned char>(s[i]);
     int extra = 0;
-    if (c < 0x80) extra = 0;
-    else if ((c & 0xE0) == 0xC0 && c >= 0xC2) extra = 1;
-    else if ((c & 0xF0) == 0xE0) extra = 2;
-    else if ((c & 0xF8) == 0xF0 && c <= 0xF4) extra = 3;
-    else return i;
+    if (c < 0x80)
+      extra = 0;
+    else if ((c & 0xE0) == 0xC0 && c >= 0xC2)
+      extra = 1;
+    else if ((c & 0xF0) == 0xE0)
+      extra = 2;
+    else if ((c & 0xF8) == 0xF0 && c <= 0xF4)
+      extra = 3;
+    else
+      return i;
     if (i + extra >= s.size() && extra > 0) return i;  // truncated sequence
     for (int k = 1; k <= extra; ++k) {
       if ((static_cast<unsigned char>(s[i + k]) & 0xC0) != 0x80) return i;
@@ -48,11 +53,16 @@ void line_column_of(const std::string& s, std::size_t offset, int& line, int& co
 
 std::string kind_name(const YAML::Node& node) {
   switch (node.Type()) {
-    case YAML::NodeType::Null: return "nothing";
-    case YAML::NodeType::Scalar: return "'" + node.Scalar() + "'";
-    case YAML::NodeType::Sequence: return "a list";
-    case YAML::NodeType::Map: return "a mapping";
-    default: return "nothing";
+    case YAML::NodeType::Null:
+      return "nothing";
+    case YAML::NodeType::Scalar:
+      return "'" + node.Scalar() + "'";
+    case YAML::NodeType::Sequence:
+      return "a list";
+    case YAML::NodeType::Map:
+      return "a mapping";
+    default:
+      return "nothing";
   }
 }
 
@@ -255,19 +265,25 @@ bool YamlReader::matrix(const YAML::Node& node, const std::string& what, int row
       for (int c = 0; c < cols; ++c) {
         auto v = number(row[c], what + "[" + std::to_string(r) + "][" + std::to_string(c) + "]",
                         -1e300, 1e300);
-        if (v) out[r * cols + c] = *v; else ok = false;
+        if (v)
+          out[r * cols + c] = *v;
+        else
+          ok = false;
       }
     }
     return ok;
   }
   if (static_cast<int>(node.size()) != rows * cols) {
-    error(node, what + " must be a " + shape + " list of numbers (" +
-                    std::to_string(rows * cols) + " values), not " + std::to_string(node.size()));
+    error(node, what + " must be a " + shape + " list of numbers (" + std::to_string(rows * cols) +
+                    " values), not " + std::to_string(node.size()));
     return false;
   }
   for (int i = 0; i < rows * cols; ++i) {
     auto v = number(node[i], what + "[" + std::to_string(i) + "]", -1e300, 1e300);
-    if (v) out[i] = *v; else ok = false;
+    if (v)
+      out[i] = *v;
+    else
+      ok = false;
   }
   return ok;
 }

@@ -3,9 +3,9 @@
 // size, stride, requires_grad=False, OrderedDict())), storages in data/<n>.
 #include "mvpd/inference/checkpoint_writer.hpp"
 
+#include <ATen/CPUGeneratorImpl.h>
 #include <ATen/Functions.h>
 #include <ATen/core/Generator.h>
-#include <ATen/CPUGeneratorImpl.h>
 #include <c10/util/Exception.h>
 #include <caffe2/serialize/inline_container.h>
 
@@ -79,17 +79,28 @@ class PickleWriter {
 
 const char* storage_name(c10::ScalarType t) {
   switch (t) {
-    case at::kFloat: return "FloatStorage";
-    case at::kHalf: return "HalfStorage";
-    case at::kDouble: return "DoubleStorage";
-    case at::kBFloat16: return "BFloat16Storage";
-    case at::kLong: return "LongStorage";
-    case at::kInt: return "IntStorage";
-    case at::kShort: return "ShortStorage";
-    case at::kChar: return "CharStorage";
-    case at::kByte: return "ByteStorage";
-    case at::kBool: return "BoolStorage";
-    default: return nullptr;
+    case at::kFloat:
+      return "FloatStorage";
+    case at::kHalf:
+      return "HalfStorage";
+    case at::kDouble:
+      return "DoubleStorage";
+    case at::kBFloat16:
+      return "BFloat16Storage";
+    case at::kLong:
+      return "LongStorage";
+    case at::kInt:
+      return "IntStorage";
+    case at::kShort:
+      return "ShortStorage";
+    case at::kChar:
+      return "CharStorage";
+    case at::kByte:
+      return "ByteStorage";
+    case at::kBool:
+      return "BoolStorage";
+    default:
+      return nullptr;
   }
 }
 
@@ -114,9 +125,9 @@ Status write_tensor_file(const std::string& path, const TensorDict& dict) {
       auto it = storages.find(key);
       if (it == storages.end()) {
         // The whole storage is written, so views keep their offset and strides.
-        at::Tensor flat = at::empty({static_cast<long>(original.storage().nbytes() /
-                                                       original.element_size())},
-                                    original.options());
+        at::Tensor flat =
+            at::empty({static_cast<long>(original.storage().nbytes() / original.element_size())},
+                      original.options());
         flat.set_(original.storage(), 0, {flat.numel()}, {1});
         at::Tensor cpu = flat.to(at::kCPU).contiguous().clone();
         const std::string record = std::to_string(records.size());
@@ -163,13 +174,15 @@ Status write_tensor_file(const std::string& path, const TensorDict& dict) {
     }
     return {};
   } catch (const c10::Error& e) {
-    return make_error(ErrorCode::kIo, path + ": cannot write the checkpoint: " + e.what_without_backtrace());
+    return make_error(ErrorCode::kIo,
+                      path + ": cannot write the checkpoint: " + e.what_without_backtrace());
   } catch (const std::exception& e) {
     return make_error(ErrorCode::kIo, path + ": cannot write the checkpoint: " + e.what());
   }
 }
 
-Result<TensorDict> initialized_state_dict(const ModelConfig& config, std::uint64_t seed, bool half) {
+Result<TensorDict> initialized_state_dict(const ModelConfig& config, std::uint64_t seed,
+                                          bool half) {
   MVPD_TRY(config.validate());
   try {
     at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(seed);
@@ -177,7 +190,8 @@ Result<TensorDict> initialized_state_dict(const ModelConfig& config, std::uint64
     std::map<std::string, at::Tensor> by_name;
     const auto layout = official_state_dict_layout(config);
     auto ends_with = [](const std::string& s, const std::string& suffix) {
-      return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+      return s.size() >= suffix.size() &&
+             s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
     };
     for (const auto& spec : layout) {
       // The official model registers decoder.pose_embed as the same modules as pose_embed.
@@ -209,7 +223,8 @@ Result<TensorDict> initialized_state_dict(const ModelConfig& config, std::uint64
       } else if (shape.size() >= 2 && spec.name.rfind("backbone.", 0) == 0) {
         t = at::normal(0.0, 0.001, shape, gen);
       } else if (shape.size() == 2 && spec.name.find("embed") != std::string::npos &&
-                 !ends_with(spec.name, "layers.0.weight") && spec.name.find("layers.") == std::string::npos) {
+                 !ends_with(spec.name, "layers.0.weight") &&
+                 spec.name.find("layers.") == std::string::npos) {
         t = at::normal(0.0, 1.0, shape, gen);  // nn.Embedding
       } else if (shape.size() >= 2) {
         const double fan_in = static_cast<double>(shape[1]);
@@ -225,8 +240,8 @@ Result<TensorDict> initialized_state_dict(const ModelConfig& config, std::uint64
     }
     return dict;
   } catch (const c10::Error& e) {
-    return make_error(ErrorCode::kInternal, std::string("cannot initialise the model: ") +
-                                                e.what_without_backtrace());
+    return make_error(ErrorCode::kInternal,
+                      std::string("cannot initialise the model: ") + e.what_without_backtrace());
   }
 }
 

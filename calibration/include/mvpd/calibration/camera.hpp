@@ -18,12 +18,12 @@ using Mat3 = std::array<std::array<double, 3>, 3>;  // row-major: m[row][col]
 
 struct Camera {
   std::string name;
-  int width = 0;   // raw image size in pixels
+  int width = 0;  // raw image size in pixels
   int height = 0;
-  Mat3 K{};                            // [[fx, s, cx], [0, fy, cy], [0, 0, 1]]
-  std::array<double, 5> dist{};        // k1, k2, p1, p2, k3
-  Mat3 R{};                            // world -> camera rotation
-  Vec3 t{};                            // world -> camera translation, mm
+  Mat3 K{};                      // [[fx, s, cx], [0, fy, cy], [0, 0, 1]]
+  std::array<double, 5> dist{};  // k1, k2, p1, p2, k3
+  Mat3 R{};                      // world -> camera rotation
+  Vec3 t{};                      // world -> camera translation, mm
 
   double fx() const { return K[0][0]; }
   double fy() const { return K[1][1]; }
@@ -44,7 +44,8 @@ Vec2 project_point(const Camera& camera, const Vec3& world);
 
 // Inverse of the distortion model by fixed-point iteration (as cv::undistortPoints does):
 // returns normalised image coordinates (x, y) with z = 1 in the camera frame.
-void undistort_points(const Camera& camera, const double* pixels, std::size_t n, double* normalized);
+void undistort_points(const Camera& camera, const double* pixels, std::size_t n,
+                      double* normalized);
 
 // Unit direction, in world coordinates, of the ray through each pixel (distortion removed).
 void pixel_rays(const Camera& camera, const double* pixels, std::size_t n, double* directions);

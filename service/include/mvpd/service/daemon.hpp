@@ -39,10 +39,10 @@ struct DaemonOptions {
 };
 
 struct Health {
-  std::string state;           // starting, running, degraded, stopping
-  std::string summary;         // one line, for STATUS= and the log
-  bool frames_flowing = false; // at least one frame set went through the whole pipeline
-  bool worker_alive = false;   // the worker made progress within service.watchdog_s
+  std::string state;            // starting, running, degraded, stopping
+  std::string summary;          // one line, for STATUS= and the log
+  bool frames_flowing = false;  // at least one frame set went through the whole pipeline
+  bool worker_alive = false;    // the worker made progress within service.watchdog_s
 };
 
 class Daemon {

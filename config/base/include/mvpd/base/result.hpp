@@ -17,13 +17,13 @@ namespace mvpd {
 
 // Coarse classes let callers pick an exit code or a retry policy without parsing messages.
 enum class ErrorCode {
-  kInvalidInput,   // malformed file, bad value, wrong shape: the user must fix something
-  kNotFound,       // a file, device or key that does not exist
-  kIo,             // read/write/system-call failure
-  kUnavailable,    // a device or peer that is gone or busy; retrying may help
-  kTimeout,        // a bounded wait ran out
-  kCancelled,      // the caller asked the operation to stop (shutdown)
-  kInternal,       // a bug or an exception from a dependency converted at a module boundary
+  kInvalidInput,  // malformed file, bad value, wrong shape: the user must fix something
+  kNotFound,      // a file, device or key that does not exist
+  kIo,            // read/write/system-call failure
+  kUnavailable,   // a device or peer that is gone or busy; retrying may help
+  kTimeout,       // a bounded wait ran out
+  kCancelled,     // the caller asked the operation to stop (shutdown)
+  kInternal,      // a bug or an exception from a dependency converted at a module boundary
 };
 
 struct Error {
@@ -34,12 +34,15 @@ struct Error {
   Error with_context(const std::string& context) const& { return {code, context + message}; }
 };
 
-inline Error make_error(ErrorCode code, std::string message) { return Error{code, std::move(message)}; }
+inline Error make_error(ErrorCode code, std::string message) {
+  return Error{code, std::move(message)};
+}
 
 template <typename T>
 class [[nodiscard]] Result {
  public:
-  Result(T value) : storage_(std::in_place_index<0>, std::move(value)) {}  // NOLINT: implicit by design
+  Result(T value)
+      : storage_(std::in_place_index<0>, std::move(value)) {}  // NOLINT: implicit by design
   Result(Error error) : storage_(std::in_place_index<1>, std::move(error)) {}  // NOLINT
 
   bool ok() const noexcept { return storage_.index() == 0; }
@@ -102,9 +105,9 @@ using Status = Result<void>;
 }  // namespace mvpd
 
 // Propagates an error from an expression returning Result<...>/Status.
-#define MVPD_TRY(expr)                                    \
-  do {                                                    \
-    auto mvpd_try_result_ = (expr);                       \
+#define MVPD_TRY(expr)                                                      \
+  do {                                                                      \
+    auto mvpd_try_result_ = (expr);                                         \
     if (!mvpd_try_result_.ok()) return std::move(mvpd_try_result_).error(); \
   } while (0)
 
