@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -33,6 +34,7 @@ struct EvalArgs {
   double recall_mm = 500.0;
   std::size_t actors = 0;
   bool entries = false;
+  std::vector<double> sweep;
 };
 
 void write_json(const std::string& path, const nlohmann::json& doc) {
@@ -56,12 +58,82 @@ void write_json(const std::string& path, const nlohmann::json& doc) {
   }
 }
 
+ev::PanopticOptions panoptic_options(const EvalArgs& a) {
+  ev::PanopticOptions po;
+  if (!a.thresholds_mm.empty()) po.thresholds_mm = a.thresholds_mm;
+  po.recall_threshold_mm = a.recall_mm;
+  po.mpjpe_threshold_mm = a.recall_mm;
+  return po;
+}
+
+ev::PcpOptions pcp_options(const EvalArgs& a, const ev::EvalInput& input) {
+  ev::PcpOptions po;
+  po.num_actors = a.actors ? a.actors : input.num_actors;
+  po.recall_threshold_mm = a.recall_mm;
+  return po;
+}
+
+ev::PanopticMetrics run_panoptic(const EvalArgs& a, const ev::EvalInput& input) {
+  auto metrics = ev::evaluate_panoptic(input.frames, panoptic_options(a));
+  if (!metrics.ok()) fail(kExitBadInput, a.input + ": " + metrics.error().message);
+  if (metrics->frames_without_gt > 0) {
+    spdlog::warn("{}: {} frames have no GT person and were skipped, as the official code does",
+                 a.input, metrics->frames_without_gt);
+  }
+  return std::move(metrics).value();
+}
+
+ev::PcpMetrics run_pcp(const EvalArgs& a, const ev::EvalInput& input) {
+  auto metrics = ev::evaluate_pcp(input.frames, pcp_options(a, input));
+  if (!metrics.ok()) fail(kExitBadInput, a.input + ": " + metrics.error().message);
+  if (metrics->frames_without_predictions > 0) {
+    spdlog::warn(
+        "{}: {} frames have an actor but no kept prediction; the official code crashes there, "
+        "we count their actors as misses",
+        a.input, metrics->frames_without_predictions);
+  }
+  return std::move(metrics).value();
+}
+
+// --sweep: the same input at several confidence thresholds, one table line each.
+void run_sweep(const EvalArgs& a, ev::EvalInput& input, nlohmann::json& doc, std::string& table) {
+  nlohmann::json points = nlohmann::json::array();
+  if (input.style == ev::Style::kPanoptic) {
+    std::vector<ev::PanopticSweepPoint> sweep;
+    for (double t : a.sweep) {
+      ev::apply_score_threshold(input.frames, t);
+      sweep.push_back({t, run_panoptic(a, input)});
+      nlohmann::json point = ev::to_json(sweep.back().metrics);
+      point["score_threshold"] = t;
+      point.erase("format");
+      points.push_back(point);
+    }
+    table = ev::format_sweep(sweep);
+    doc["format"] = "panoptic";
+  } else {
+    std::vector<ev::PcpSweepPoint> sweep;
+    for (double t : a.sweep) {
+      ev::apply_score_threshold(input.frames, t);
+      sweep.push_back({t, run_pcp(a, input)});
+      nlohmann::json point = ev::to_json(sweep.back().metrics);
+      point["score_threshold"] = t;
+      points.push_back(point);
+    }
+    table = ev::format_sweep(sweep);
+    doc["format"] = ev::style_name(input.style);
+  }
+  doc["sweep"] = points;
+}
+
 void run_eval(const EvalArgs& a) {
   ev::InputOptions options;
   if (a.format != "auto") {
     auto style = ev::parse_style(a.format);
     if (!style.ok()) fail(kExitBadInput, "--format: " + style.error().message);
     options.style = style.value();
+  }
+  if (a.threshold_opt->count() && !a.sweep.empty()) {
+    fail(kExitBadInput, "give either --threshold or --sweep, not both");
   }
   if (a.threshold_opt->count()) {
     if (!std::isfinite(a.threshold)) fail(kExitBadInput, "--threshold: must be a finite number");
@@ -70,6 +142,14 @@ void run_eval(const EvalArgs& a) {
     fail(kExitBadInput, "--threshold-all-rows needs --threshold T");
   }
   options.threshold_all_rows = a.threshold_all;
+  for (double t : a.sweep) {
+    if (!std::isfinite(t)) fail(kExitBadInput, "--sweep: every threshold must be a finite number");
+  }
+  if (!a.sweep.empty()) {
+    // Every row's flag comes from its score; rows need no "valid".
+    options.score_threshold = a.sweep.front();
+    options.threshold_all_rows = true;
+  }
   for (double t : a.thresholds_mm) {
     if (!(std::isfinite(t) && t > 0)) {
       fail(kExitBadInput, "--thresholds-mm: every threshold must be a positive number of mm");
@@ -86,38 +166,21 @@ void run_eval(const EvalArgs& a) {
 
   nlohmann::json doc;
   std::string table;
-  if (input->style == ev::Style::kPanoptic) {
-    ev::PanopticOptions po;
-    if (!a.thresholds_mm.empty()) po.thresholds_mm = a.thresholds_mm;
-    po.recall_threshold_mm = a.recall_mm;
-    po.mpjpe_threshold_mm = a.recall_mm;
-    auto metrics = ev::evaluate_panoptic(input->frames, po);
-    if (!metrics.ok()) fail(kExitBadInput, a.input + ": " + metrics.error().message);
-    if (metrics->frames_without_gt > 0) {
-      spdlog::warn("{}: {} frames have no GT person and were skipped, as the official code does",
-                   a.input, metrics->frames_without_gt);
-    }
-    doc = ev::to_json(*metrics, a.entries);
-    table = ev::format_table(*metrics);
+  if (!a.sweep.empty()) {
+    run_sweep(a, *input, doc, table);
+  } else if (input->style == ev::Style::kPanoptic) {
+    const ev::PanopticMetrics metrics = run_panoptic(a, *input);
+    doc = ev::to_json(metrics, a.entries);
+    table = ev::format_table(metrics);
   } else {
-    ev::PcpOptions po;
-    po.num_actors = a.actors ? a.actors : input->num_actors;
-    po.recall_threshold_mm = a.recall_mm;
-    auto metrics = ev::evaluate_pcp(input->frames, po);
-    if (!metrics.ok()) fail(kExitBadInput, a.input + ": " + metrics.error().message);
-    if (metrics->frames_without_predictions > 0) {
-      spdlog::warn(
-          "{}: {} frames have an actor but no kept prediction; the official code "
-          "crashes there, we count their actors as misses",
-          a.input, metrics->frames_without_predictions);
-    }
-    doc = ev::to_json(*metrics);
+    const ev::PcpMetrics metrics = run_pcp(a, *input);
+    doc = ev::to_json(metrics);
     doc["format"] = ev::style_name(input->style);
-    table = ev::format_table(*metrics, input->style);
+    table = ev::format_table(metrics, input->style);
   }
   doc["input"] = a.input;
   doc["format_reason"] = input->style_reason;
-  if (options.score_threshold) doc["score_threshold"] = *options.score_threshold;
+  if (options.score_threshold && a.sweep.empty()) doc["score_threshold"] = *options.score_threshold;
 
   if (a.json_out != "-") std::cout << table;
   if (!a.json_out.empty()) write_json(a.json_out, doc);
@@ -149,6 +212,9 @@ void add_eval_commands(CLI::App& app) {
   cmd->add_option("--actors", args.actors,
                   "Shelf/Campus: number of actors (default: from the data)")
       ->check(CLI::Range(1, 1000));
+  cmd->add_option("--sweep", args.sweep,
+                  "confidence sweep: evaluate with valid = score > T for each T (e.g. 0.1,0.2,0.3)")
+      ->delimiter(',');
   cmd->add_flag("--entries", args.entries,
                 "Panoptic: include the per-prediction eval_list in --json");
   cmd->callback([] { run_eval(args); });

@@ -104,6 +104,24 @@ TEST(Cli, ScoreThresholdMode) {
       << r.err;
 }
 
+// Catches --sweep not re-deriving the flags per threshold: one table line and one JSON point per
+// T, with fewer kept rows as T grows (worked example of docs/evaluation.md: 6, 4, 3, 0).
+TEST(Cli, ConfidenceSweep) {
+  const std::string file =
+      std::string(MVPD_SOURCE_DIR) + "/tests/evaluation/data/worked_panoptic.json";
+  auto r =
+      mvpd_test::run({MVPCTL_PATH, "eval", file, "--sweep", "0.1,0.65,0.75,0.95", "--json", "-"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json doc = json::parse(r.out);
+  ASSERT_EQ(doc.at("sweep").size(), 4u);
+  std::vector<std::size_t> kept;
+  for (const json& p : doc.at("sweep")) kept.push_back(p.at("counts").at("num_eval_entries"));
+  EXPECT_EQ(kept, (std::vector<std::size_t>{6, 4, 3, 0}));
+  EXPECT_EQ(doc.at("sweep").at(0).at("score_threshold"), 0.1);
+  r = mvpd_test::run({MVPCTL_PATH, "eval", file, "--sweep", "0.5", "--threshold", "0.5"});
+  EXPECT_EQ(r.exit_code, 2);
+}
+
 // Catches bad input crashing or exiting 0/1: exit 2 with one line naming file and place.
 TEST(Cli, BadInputExitsTwo) {
   mvpd_test::TempDir tmp;

@@ -60,3 +60,30 @@ TEST(WorkedExample, Shelf) {
   EXPECT_EQ(m->recall_500mm, 2.0 / (3.0 + 1e-8));
   EXPECT_EQ(m->bone_person_pcp[0][0], 0.0);  // Head of actor 1: wrong in both frames
 }
+
+// Catches a confidence sweep that keeps stale flags: on the Panoptic example, T = 0.75 keeps rows
+// 0-2 only (the 60 mm hit drops out: AP75 = r1/(1+e) + r1 * 2/(3+e), MPJPE (5 + 30) / 2), and
+// T = 0.1 brings back the exact but dropped row of B (score 0.2), which becomes a second TP at
+// 25 mm.
+TEST(WorkedExample, ConfidenceSweep) {
+  auto input = ev::load_eval_input(kData + "worked_panoptic.json");
+  ASSERT_TRUE(input.ok()) << input.error().message;
+  const double e = 1e-5, r1 = 1.0 / (3.0 + e);
+
+  ev::apply_score_threshold(input->frames, 0.75);
+  auto m = ev::evaluate_panoptic(input->frames);
+  ASSERT_TRUE(m.ok());
+  EXPECT_EQ(m->entries.size(), 3u);
+  EXPECT_NEAR(m->thresholds[2].ap, r1 / (1.0 + e) + r1 * (2.0 / (3.0 + e)), 1e-15);
+  EXPECT_EQ(m->mpjpe_mm, 17.5);
+
+  ev::apply_score_threshold(input->frames, 0.1);
+  m = ev::evaluate_panoptic(input->frames);
+  ASSERT_TRUE(m.ok());
+  EXPECT_EQ(m->entries.size(), 6u);
+  EXPECT_EQ(m->thresholds[0].true_positives, 2u);
+
+  // A score equal to the threshold (in float32) is not above it.
+  ev::apply_score_threshold(input->frames, 0.9);
+  EXPECT_FALSE(input->frames[0].pred[0].kept());
+}

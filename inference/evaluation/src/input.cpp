@@ -392,4 +392,11 @@ Result<EvalInput> load_eval_input(const std::string& path, const InputOptions& o
   return parse_eval_input(buffer.str(), path, options);
 }
 
+void apply_score_threshold(std::vector<Frame>& frames, double threshold) {
+  const float t = to_float32(threshold);
+  for (Frame& frame : frames) {
+    for (PredRow& row : frame.pred) row.valid = to_float32(row.score) > t ? 0.0 : -1.0;
+  }
+}
+
 }  // namespace mvpd::evaluation

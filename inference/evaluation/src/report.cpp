@@ -182,4 +182,57 @@ std::string format_table(const PcpMetrics& m, Style style) {
   return out.str();
 }
 
+std::string format_sweep(const std::vector<PanopticSweepPoint>& points) {
+  std::ostringstream out;
+  out << "Confidence sweep (a row is kept iff score > T):\n\n";
+  if (points.empty()) return out.str();
+  char cell[64];
+  std::snprintf(cell, sizeof cell, "%8s", "T");
+  out << cell;
+  for (const ThresholdResult& t : points.front().metrics.thresholds) {
+    std::snprintf(cell, sizeof cell, "%8s", ("AP" + threshold_key(t.threshold_mm)).c_str());
+    out << cell;
+  }
+  std::snprintf(cell, sizeof cell, " | %11s | %10s | %6s\n",
+                ("Recall@" + threshold_key(points.front().metrics.recall_threshold_mm)).c_str(),
+                "MPJPE(mm)", "kept");
+  out << cell;
+  for (const PanopticSweepPoint& p : points) {
+    out << fixed(p.score_threshold, 8, 3);
+    for (const ThresholdResult& t : p.metrics.thresholds) out << fixed(100.0 * t.ap, 8, 2);
+    std::snprintf(cell, sizeof cell, " | %11.2f | ", 100.0 * p.metrics.recall_500mm);
+    out << cell << fixed(p.metrics.mpjpe_mm, 10, 2);
+    std::snprintf(cell, sizeof cell, " | %6zu\n", p.metrics.entries.size());
+    out << cell;
+  }
+  return out.str();
+}
+
+std::string format_sweep(const std::vector<PcpSweepPoint>& points) {
+  std::ostringstream out;
+  out << "Confidence sweep, PCP (%) (a row is kept iff score > T):\n\n";
+  if (points.empty()) return out.str();
+  char cell[64];
+  std::snprintf(cell, sizeof cell, "%8s", "T");
+  out << cell;
+  for (std::size_t a = 0; a < points.front().metrics.actor_pcp.size(); ++a) {
+    std::snprintf(cell, sizeof cell, " %8s", ("Actor " + std::to_string(a + 1)).c_str());
+    out << cell;
+  }
+  std::snprintf(
+      cell, sizeof cell, " | %12s | %10s | %6s\n",
+      ("Average(1-" + std::to_string(points.front().metrics.average_actors) + ")").c_str(),
+      "Recall@500", "kept");
+  out << cell;
+  for (const PcpSweepPoint& p : points) {
+    out << fixed(p.score_threshold, 8, 3);
+    for (double v : p.metrics.actor_pcp) out << " " << fixed(100.0 * v, 8, 2);
+    out << " | " << fixed(100.0 * p.metrics.avg_pcp, 12, 2) << " | "
+        << fixed(100.0 * p.metrics.recall_500mm, 10, 2);
+    std::snprintf(cell, sizeof cell, " | %6zu\n", p.metrics.kept_rows);
+    out << cell;
+  }
+  return out.str();
+}
+
 }  // namespace mvpd::evaluation

@@ -59,4 +59,8 @@ Result<EvalInput> parse_eval_input(std::string_view text, const std::string& fil
 // Reads and parses `path`; a missing or unreadable file is an error naming it.
 Result<EvalInput> load_eval_input(const std::string& path, const InputOptions& options = {});
 
+// Re-derives every row's flag from its score: valid = score > threshold ? 0 : -1, compared in
+// float32 like validate_3d (for a confidence-threshold sweep over one parsed input).
+void apply_score_threshold(std::vector<Frame>& frames, double threshold);
+
 }  // namespace mvpd::evaluation

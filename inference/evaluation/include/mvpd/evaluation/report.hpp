@@ -2,6 +2,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -24,5 +25,17 @@ nlohmann::json to_json(const PcpMetrics& metrics);
 // recall per threshold; or PCP per bone group and actor with the average.
 std::string format_table(const PanopticMetrics& metrics);
 std::string format_table(const PcpMetrics& metrics, Style style);
+
+// One line per confidence threshold T of a sweep (rows kept iff score > T).
+struct PanopticSweepPoint {
+  double score_threshold = 0.0;
+  PanopticMetrics metrics;
+};
+struct PcpSweepPoint {
+  double score_threshold = 0.0;
+  PcpMetrics metrics;
+};
+std::string format_sweep(const std::vector<PanopticSweepPoint>& points);
+std::string format_sweep(const std::vector<PcpSweepPoint>& points);
 
 }  // namespace mvpd::evaluation
