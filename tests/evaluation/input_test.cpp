@@ -145,6 +145,8 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         BadCase{"syntax", "[{\"gt\": [],\n  \"pred\": [}]", "bad.json:2:12: invalid JSON"},
         BadCase{"not a list", "42", "top level: expected a list of frames"},
+        BadCase{"overflow", "[{\"gt\": [{\"joints_mm\": [[1e400, 0, 0]]}], \"pred\": []}]",
+                "bad.json: invalid JSON: number overflow parsing '1e400'"},
         BadCase{"empty", "[]", "frames: the list of frames is empty"},
         BadCase{"no pred", "[{\"gt\": []}]", "frames[0]: missing \"pred\""},
         BadCase{"joint count",

@@ -341,6 +341,17 @@ class Parser {
   bool saw_vis_ = false;
 };
 
+// "[json.exception.parse_error.101] parse error at line 1, column 2: syntax error ..." -> the
+// part after the first ": ".
+std::string strip_prefix(const std::string& what) {
+  const std::size_t colon = what.find(": ");
+  if (what.rfind("[json.exception.", 0) == 0 && colon != std::string::npos) {
+    return what.substr(colon + 2);
+  }
+  const std::size_t bracket = what.find("] ");
+  return bracket != std::string::npos ? what.substr(bracket + 2) : what;
+}
+
 // 1-based line and column of a byte offset, for JSON syntax errors.
 std::pair<std::size_t, std::size_t> line_column(std::string_view text, std::size_t offset) {
   std::size_t line = 1, column = 1;
@@ -365,16 +376,21 @@ Result<EvalInput> parse_eval_input(std::string_view text, const std::string& fil
   } catch (const json::parse_error& e) {
     // e.byte is 1-based and points just past the offending character.
     const auto [line, column] = line_column(text, e.byte > 0 ? e.byte - 1 : 0);
-    std::string what = e.what();
-    // "[json.exception.parse_error.101] parse error at line 1, column 2: syntax error ..."
-    const std::size_t colon = what.find(": ");
-    if (colon != std::string::npos) what = what.substr(colon + 2);
     return make_error(ErrorCode::kInvalidInput, file + ":" + std::to_string(line) + ":" +
                                                     std::to_string(column) +
-                                                    ": invalid JSON: " + what);
+                                                    ": invalid JSON: " + strip_prefix(e.what()));
+  } catch (const json::exception& e) {
+    // e.g. out_of_range 406, "number overflow parsing '1e400'": no position is known.
+    return make_error(ErrorCode::kInvalidInput, file + ": invalid JSON: " + strip_prefix(e.what()));
   }
-  Parser parser(file, options);
-  return parser.document(doc);
+  // The parser checks types before every access; this is the choke point should one be missed.
+  try {
+    Parser parser(file, options);
+    return parser.document(doc);
+  } catch (const json::exception& e) {
+    return make_error(ErrorCode::kInvalidInput,
+                      file + ": unexpected JSON content: " + strip_prefix(e.what()));
+  }
 }
 
 Result<EvalInput> load_eval_input(const std::string& path, const InputOptions& options) {
