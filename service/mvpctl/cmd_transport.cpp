@@ -117,9 +117,8 @@ tp::Options resolve_options(const TransportFlags& f, std::string* rig_name = nul
 }
 
 [[noreturn]] void fail_create(const Error& error) {
-  fail(error.code == ErrorCode::kInvalidInput || error.code == ErrorCode::kNotFound
-           ? kExitBadInput
-           : kExitFailure,
+  fail(error.code == ErrorCode::kInvalidInput || error.code == ErrorCode::kNotFound ? kExitBadInput
+                                                                                    : kExitFailure,
        error.message);
 }
 
@@ -242,15 +241,50 @@ struct EchoArgs {
   int count = 0;
   double timeout_s = 0;
   bool skeleton = false;
+  bool status = false;
 };
+
+std::string json_status(const tp::PipelineStatus& s) {
+  nlohmann::json cams = nlohmann::json::array();
+  for (const auto& c : s.cameras) {
+    cams.push_back({{"name", c.name}, {"fps", c.fps}, {"frames", c.frames}, {"drops", c.drops}});
+  }
+  return nlohmann::json{{"rig", s.rig},
+                        {"stamp_ns", s.stamp_ns},
+                        {"state", s.state},
+                        {"cameras", cams},
+                        {"sync_drops", s.sync_drops},
+                        {"inference_fps", s.inference_fps},
+                        {"inference_p50_ms", s.inference_p50_ms},
+                        {"inference_p99_ms", s.inference_p99_ms},
+                        {"frames_published", s.frames_published},
+                        {"publish_drops", s.publish_drops}}
+      .dump();
+}
+
+std::string text_status(const tp::PipelineStatus& s) {
+  std::string t =
+      fmt::format("rig: {}\nstamp_ns: {}\nstate: {}\ncameras:\n", s.rig, s.stamp_ns, s.state);
+  for (const auto& c : s.cameras) {
+    t += fmt::format("- {}: {:.1f} fps, {} frames, {} drops\n", c.name, c.fps, c.frames, c.drops);
+  }
+  t += fmt::format(
+      "sync_drops: {}\ninference: {:.1f} fps, p50 {:.1f} ms, p99 {:.1f} ms\n"
+      "published: {} ({} dropped)\n---\n",
+      s.sync_drops, s.inference_fps, s.inference_p50_ms, s.inference_p99_ms, s.frames_published,
+      s.publish_drops);
+  return t;
+}
 
 void run_echo(const EchoArgs& a) {
   const tp::Options options = resolve_options(a.flags);
   if (a.count < 0) fail(kExitBadInput, "--count must be >= 0");
   if (!(a.timeout_s >= 0)) fail(kExitBadInput, "--timeout must be >= 0");
   StopSignal stop;
+  if (a.skeleton && a.status) fail(kExitBadInput, "--skeleton and --status exclude each other");
   tp::ReaderTopics topics;
   topics.skeleton = a.skeleton;
+  topics.status = a.status;
   auto reader = tp::PoseReader::create(options, topics);
   if (!reader.ok()) fail_create(reader.error());
   tp::PoseReader& r = **reader;
@@ -273,7 +307,9 @@ void run_echo(const EchoArgs& a) {
     }
     const tp::Skeleton& k = **s;
     if (a.json) {
-      nlohmann::json j = {{"rig", k.rig}, {"skeleton_id", k.skeleton_id}, {"name", k.name},
+      nlohmann::json j = {{"rig", k.rig},
+                          {"skeleton_id", k.skeleton_id},
+                          {"name", k.name},
                           {"joint_names", k.joint_names}};
       j["bones"] = nlohmann::json::array();
       for (const auto& b : k.bones) j["bones"].push_back({b.joint_a, b.joint_b});
@@ -282,6 +318,22 @@ void run_echo(const EchoArgs& a) {
       std::cout << fmt::format("rig: {}\nskeleton_id: {}\nname: {}\njoints: [{}]\nbones: {}\n",
                                k.rig, k.skeleton_id, k.name, fmt::join(k.joint_names, ", "),
                                k.bones.size());
+    }
+    return;
+  }
+
+  if (a.status) {
+    for (int received = 0; a.count == 0 || received < a.count; ++received) {
+      auto st = r.take_status(left());
+      if (!st.ok()) fail(kExitFailure, st.error().message);
+      if (!*st) {
+        if (stop.stopped()) return;
+        fail(kExitFailure, fmt::format("no status on '{}' (domain {}) within {} s",
+                                       tp::dds_topic_name(options, options.status_topic),
+                                       options.domain, a.timeout_s));
+      }
+      std::cout << (a.json ? json_status(**st) + "\n" : text_status(**st)) << std::flush;
+      if (!std::cout) return;
     }
     return;
   }
@@ -504,6 +556,7 @@ void add_transport_commands(CLI::App& app) {
   e->add_option("--timeout", echo.timeout_s,
                 "exit 1 when --count frames have not arrived within this many seconds (0 = none)");
   e->add_flag("--skeleton", echo.skeleton, "print the (transient-local) skeleton and exit");
+  e->add_flag("--status", echo.status, "print pipeline status samples instead of pose frames");
   e->callback([] { run_echo(echo); });
 
   static PubArgs pub;

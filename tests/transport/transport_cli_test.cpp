@@ -6,8 +6,8 @@
 #include <nlohmann/json.hpp>
 
 #include "child.hpp"
-#include "mvpd_test/process.hpp"
 #include "mvpd/transport/options.hpp"
+#include "mvpd_test/process.hpp"
 
 namespace tp = mvpd::transport;
 using namespace std::chrono_literals;
@@ -18,10 +18,14 @@ namespace {
 
 std::vector<std::string> mvpctl(const std::string& sub, const std::string& topic,
                                 std::vector<std::string> extra) {
-  std::vector<std::string> argv = {MVPCTL_PATH,       sub,
-                                   "--loopback",      "--topic",
-                                   topic,             "--skeleton-topic",
-                                   topic + "_skeleton", "--status-topic",
+  std::vector<std::string> argv = {MVPCTL_PATH,
+                                   sub,
+                                   "--loopback",
+                                   "--topic",
+                                   topic,
+                                   "--skeleton-topic",
+                                   topic + "_skeleton",
+                                   "--status-topic",
                                    topic + "_status"};
   argv.insert(argv.end(), extra.begin(), extra.end());
   return argv;
@@ -67,7 +71,8 @@ TEST(TransportCli, EchoPrintsFiveJsonFramesFromPub) {
 
 // Catches echo hanging, or exiting 0, or printing a stack of messages when nothing publishes.
 TEST(TransportCli, EchoWithoutPublisherTimesOutWithOneLine) {
-  PipedChild echo(mvpctl("echo", unique_topic("silent"), {"--json", "--count", "5", "--timeout", "1"}));
+  PipedChild echo(
+      mvpctl("echo", unique_topic("silent"), {"--json", "--count", "5", "--timeout", "1"}));
   std::vector<std::string> lines;
   const auto t0 = std::chrono::steady_clock::now();
   const int rc = echo.wait(15s, &lines);
@@ -82,7 +87,8 @@ TEST(TransportCli, EchoWithoutPublisherTimesOutWithOneLine) {
 // Catches the human-readable echo format and --skeleton printing nothing useful.
 TEST(TransportCli, EchoTextAndSkeleton) {
   const std::string topic = unique_topic("text");
-  PipedChild pub(mvpctl("pub", topic, {"--synthetic", "--persons", "2", "--rate", "30", "--rig", "txt"}));
+  PipedChild pub(
+      mvpctl("pub", topic, {"--synthetic", "--persons", "2", "--rate", "30", "--rig", "txt"}));
   PipedChild echo(mvpctl("echo", topic, {"--count", "1", "--timeout", "20"}));
   std::vector<std::string> lines;
   ASSERT_EQ(echo.wait(30s, &lines), 0) << echo.stderr_text();
@@ -102,22 +108,42 @@ TEST(TransportCli, EchoTextAndSkeleton) {
   EXPECT_EQ(j["rig"], "txt");
 }
 
+// Catches the status topic not reaching a subscriber in another process (pub sends one a second).
+TEST(TransportCli, EchoStatus) {
+  const std::string topic = unique_topic("status");
+  PipedChild pub(
+      mvpctl("pub", topic, {"--synthetic", "--persons", "1", "--rate", "50", "--rig", "st"}));
+  PipedChild echo(mvpctl("echo", topic, {"--status", "--json", "--count", "2", "--timeout", "20"}));
+  std::vector<std::string> lines;
+  ASSERT_EQ(echo.wait(30s, &lines), 0) << echo.stderr_text();
+  ASSERT_EQ(lines.size(), 2u);
+  const auto first = nlohmann::json::parse(lines[0]);
+  const auto second = nlohmann::json::parse(lines[1]);
+  EXPECT_EQ(first["rig"], "st");
+  EXPECT_EQ(first["state"], "running");
+  EXPECT_GT(second["stamp_ns"].get<std::int64_t>(), first["stamp_ns"].get<std::int64_t>());
+  EXPECT_GE(second["frames_published"].get<std::uint64_t>(),
+            first["frames_published"].get<std::uint64_t>());
+}
+
 // Catches stats miscounting frames or sequence gaps, or not reporting latency.
 TEST(TransportCli, StatsReportsRateLatencyAndGaps) {
   const std::string topic = unique_topic("stats");
-  PipedChild stats(mvpctl("stats", topic, {"--count", "40", "--json", "--timeout", "20",
-                                      "--reliability", "reliable", "--history", "64"}));
+  PipedChild stats(mvpctl("stats", topic,
+                          {"--count", "40", "--json", "--timeout", "20", "--reliability",
+                           "reliable", "--history", "64"}));
   // Two publishers in turn, the second starting at seq 30: one gap of 10 frames (20..29).
   {
-    PipedChild pub(mvpctl("pub", topic, {"--synthetic", "--persons", "5", "--rate", "100", "--count",
-                                    "20", "--reliability", "reliable", "--history", "64",
-                                    "--publish-timeout-ms", "1000", "--wait-subscribers", "1"}));
+    PipedChild pub(mvpctl("pub", topic,
+                          {"--synthetic", "--persons", "5", "--rate", "100", "--count", "20",
+                           "--reliability", "reliable", "--history", "64", "--publish-timeout-ms",
+                           "1000", "--wait-subscribers", "1"}));
     EXPECT_EQ(pub.wait(30s), 0) << pub.stderr_text();
   }
-  PipedChild pub2(mvpctl("pub", topic, {"--synthetic", "--persons", "5", "--rate", "100", "--count",
-                                   "20", "--first-seq", "30", "--reliability", "reliable",
-                                   "--history", "64", "--publish-timeout-ms", "1000",
-                                   "--wait-subscribers", "1"}));
+  PipedChild pub2(mvpctl("pub", topic,
+                         {"--synthetic", "--persons", "5", "--rate", "100", "--count", "20",
+                          "--first-seq", "30", "--reliability", "reliable", "--history", "64",
+                          "--publish-timeout-ms", "1000", "--wait-subscribers", "1"}));
   std::vector<std::string> lines;
   ASSERT_EQ(stats.wait(40s, &lines), 0) << stats.stderr_text();
   ASSERT_EQ(lines.size(), 1u);
@@ -139,10 +165,11 @@ struct BadFlag {
   const char* topic = nullptr;  // pose topic instead of a unique one
 };
 // Names the case in test output instead of dumping its bytes.
-void PrintTo(const BadFlag& c, std::ostream* os) { *os << c.name; }
+void PrintTo(const BadFlag& c, std::ostream* os) {
+  *os << c.name;
+}
 
-class TransportCliRejects
-    : public ::testing::TestWithParam<std::tuple<const char*, BadFlag>> {};
+class TransportCliRejects : public ::testing::TestWithParam<std::tuple<const char*, BadFlag>> {};
 
 // Catches bad transport configuration crashing, hanging, exiting 0 or 1, or printing more than
 // one line, for every transport subcommand.
@@ -171,13 +198,16 @@ INSTANTIATE_TEST_SUITE_P(
         ::testing::Values(
             BadFlag{"unknown_qos_word", {"--reliability", "sometimes"}, "unknown reliability"},
             BadFlag{"domain_out_of_range", {"--domain", "300"}, "transport.domain"},
-            BadFlag{"malformed_xml", {"--cyclonedds-xml", "<CycloneDDS><Domain"},
+            BadFlag{"malformed_xml",
+                    {"--cyclonedds-xml", "<CycloneDDS><Domain"},
                     "Cyclone DDS rejected the configuration"},
             BadFlag{"unknown_xml_element",
-                    {"--cyclonedds-xml", "<CycloneDDS><Domain id=\"any\"><Nope/></Domain>"
-                                         "</CycloneDDS>"},
+                    {"--cyclonedds-xml",
+                     "<CycloneDDS><Domain id=\"any\"><Nope/></Domain>"
+                     "</CycloneDDS>"},
                     "Nope: unknown element"},
-            BadFlag{"missing_xml_file", {"--cyclonedds-xml", "/nonexistent/c.xml"},
+            BadFlag{"missing_xml_file",
+                    {"--cyclonedds-xml", "/nonexistent/c.xml"},
                     "neither inline XML"},
             BadFlag{"zero_history", {"--history", "0"}, "history_depth"},
             BadFlag{"bad_topic", {}, "pose_topic", "no spaces"})),
@@ -206,10 +236,12 @@ cameras:
 TEST(TransportCli, ConfigFileSetsDomainTopicsAndQos) {
   mvpd_test::TempDir dir;
   const std::string topic = unique_topic("cfg");
-  const std::string rig = dir.write("rig.yaml", rig_yaml(
-      "transport:\n  domain: 7\n  topics:\n    poses: " + topic + "\n    skeleton: " + topic +
-      "_skeleton\n    status: " + topic + "_status\n  qos:\n    reliability: reliable\n"
-      "    history_depth: 50\n  cyclonedds_xml: '" + tp::kLoopbackXml + "'\n"));
+  const std::string rig = dir.write(
+      "rig.yaml", rig_yaml("transport:\n  domain: 7\n  topics:\n    poses: " + topic +
+                           "\n    skeleton: " + topic + "_skeleton\n    status: " + topic +
+                           "_status\n  qos:\n    reliability: reliable\n"
+                           "    history_depth: 50\n  cyclonedds_xml: '" +
+                           tp::kLoopbackXml + "'\n"));
   auto args = [&](const std::string& sub, std::vector<std::string> extra) {
     std::vector<std::string> argv = {MVPCTL_PATH, sub, "--config", rig};
     argv.insert(argv.end(), extra.begin(), extra.end());

@@ -5,9 +5,9 @@
 #include <signal.h>
 
 #include <chrono>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <thread>
-#include <fstream>
 
 #include "child.hpp"
 #include "mvpd/transport/publisher.hpp"
@@ -16,8 +16,8 @@
 
 namespace tp = mvpd::transport;
 using namespace std::chrono_literals;
-using mvpd_test::PipedChild;
 using mvpd_test::loopback_options;
+using mvpd_test::PipedChild;
 using mvpd_test::unique_topic;
 
 namespace {
@@ -25,12 +25,10 @@ namespace {
 // mvpctl argv for `sub` ("pub" or "echo") on the topics of `o`, loopback only.
 std::vector<std::string> mvpctl(const std::string& sub, const tp::Options& o,
                                 std::vector<std::string> extra) {
-  std::vector<std::string> argv = {MVPCTL_PATH,       sub,
-                                   "--loopback",      "--domain",
-                                   std::to_string(o.domain), "--topic",
-                                   o.pose_topic,      "--skeleton-topic",
-                                   o.skeleton_topic,  "--status-topic",
-                                   o.status_topic};
+  std::vector<std::string> argv = {
+      MVPCTL_PATH,   sub,          "--loopback",       "--domain",       std::to_string(o.domain),
+      "--topic",     o.pose_topic, "--skeleton-topic", o.skeleton_topic, "--status-topic",
+      o.status_topic};
   argv.insert(argv.end(), extra.begin(), extra.end());
   return argv;
 }
@@ -41,7 +39,9 @@ struct ReliableCase {
   int rate;
 };
 // Names the case in test output instead of dumping its bytes.
-void PrintTo(const ReliableCase& c, std::ostream* os) { *os << c.persons << " persons"; }
+void PrintTo(const ReliableCase& c, std::ostream* os) {
+  *os << c.persons << " persons";
+}
 
 class ReliableStream : public ::testing::TestWithParam<ReliableCase> {};
 
@@ -55,16 +55,17 @@ TEST_P(ReliableStream, FramesArriveIntactAndInOrder) {
   auto reader = tp::PoseReader::create(o);
   ASSERT_TRUE(reader.ok()) << reader.error().message;
 
-  PipedChild pub(mvpctl("pub", o,
-                   {"--synthetic", "--persons", std::to_string(c.persons), "--rate",
-                    std::to_string(c.rate), "--count", std::to_string(c.frames), "--rig", "relrig",
-                    "--reliability", "reliable", "--history", std::to_string(c.frames),
-                    "--publish-timeout-ms", "1000", "--wait-subscribers", "1"}));
+  PipedChild pub(
+      mvpctl("pub", o,
+             {"--synthetic", "--persons", std::to_string(c.persons), "--rate",
+              std::to_string(c.rate), "--count", std::to_string(c.frames), "--rig", "relrig",
+              "--reliability", "reliable", "--history", std::to_string(c.frames),
+              "--publish-timeout-ms", "1000", "--wait-subscribers", "1"}));
   for (int i = 0; i < c.frames; ++i) {
     auto got = (*reader)->take_frame(20s);
     ASSERT_TRUE(got.ok()) << got.error().message;
-    ASSERT_TRUE(*got) << "frame " << i << " did not arrive; publisher stderr: "
-                      << pub.stderr_text();
+    ASSERT_TRUE(*got) << "frame " << i
+                      << " did not arrive; publisher stderr: " << pub.stderr_text();
     const tp::PoseFrame& f = (*got)->frame;
     ASSERT_EQ(f.seq, static_cast<std::uint64_t>(i)) << "out of order or lost";
     const auto expected = tp::make_synthetic_frame("relrig", f.seq, c.persons, f.stamp_ns);
@@ -93,7 +94,8 @@ INSTANTIATE_TEST_SUITE_P(Persons, ReliableStream,
 // must still learn the joint names.
 TEST(TransportProcess, LateJoinerReceivesSkeleton) {
   auto o = loopback_options(unique_topic("late"));
-  PipedChild pub(mvpctl("pub", o, {"--synthetic", "--persons", "2", "--rate", "20", "--rig", "late"}));
+  PipedChild pub(
+      mvpctl("pub", o, {"--synthetic", "--persons", "2", "--rate", "20", "--rig", "late"}));
   // The start line comes after the skeleton was written.
   auto line = pub.read_line(20s);
   ASSERT_TRUE(line) << pub.stderr_text();
@@ -124,7 +126,9 @@ TEST(TransportProcess, SubscriberKilledAndRestarted) {
   std::atomic<std::uint64_t> published{0};
   std::thread publisher([&] {
     for (std::uint64_t seq = 0; !stop; ++seq) {
-      if (!(*pub)->publish(tp::make_synthetic_frame("subrestart", seq, 10, tp::monotonic_ns())).ok()) {
+      if (!(*pub)
+               ->publish(tp::make_synthetic_frame("subrestart", seq, 10, tp::monotonic_ns()))
+               .ok()) {
         ++publish_errors;
       }
       published = seq + 1;
@@ -132,10 +136,13 @@ TEST(TransportProcess, SubscriberKilledAndRestarted) {
     }
   });
   auto echo_args = [&](int count) {
-    return mvpctl("echo", o, {"--json", "--reliability", "reliable", "--history", "4", "--count",
-                              std::to_string(count), "--timeout", "20"});
+    return mvpctl("echo", o,
+                  {"--json", "--reliability", "reliable", "--history", "4", "--count",
+                   std::to_string(count), "--timeout", "20"});
   };
-  auto seq_of = [](const std::string& line) { return nlohmann::json::parse(line)["seq"].get<std::uint64_t>(); };
+  auto seq_of = [](const std::string& line) {
+    return nlohmann::json::parse(line)["seq"].get<std::uint64_t>();
+  };
 
   std::uint64_t last_seen = 0;
   {
@@ -177,8 +184,9 @@ TEST_P(PublisherRestart, SubscriberSeesTheNewPublisher) {
   auto reader = tp::PoseReader::create(o);
   ASSERT_TRUE(reader.ok()) << reader.error().message;
   auto pub_args = [&](int first_seq) {
-    return mvpctl("pub", o, {"--synthetic", "--persons", "3", "--rate", "50", "--first-seq",
-                             std::to_string(first_seq), "--rig", "restart"});
+    return mvpctl("pub", o,
+                  {"--synthetic", "--persons", "3", "--rate", "50", "--first-seq",
+                   std::to_string(first_seq), "--rig", "restart"});
   };
   {
     PipedChild first(pub_args(0));
@@ -273,9 +281,9 @@ TEST(TransportProcess, PublishNeverBlocksOnAStalledReliableSubscriber) {
     ASSERT_TRUE(st.ok()) << st.error().message;
   }
   // 20 ms bound; generous slack for a loaded 2-core machine, far below an unbounded wait.
-  EXPECT_LT(longest, 20ms + 250ms) << "publish blocked for "
-                                   << std::chrono::duration<double, std::milli>(longest).count()
-                                   << " ms";
+  EXPECT_LT(longest, 20ms + 250ms)
+      << "publish blocked for " << std::chrono::duration<double, std::milli>(longest).count()
+      << " ms";
   EXPECT_EQ((*pub)->counters().frames_dropped, 0u);
 
   // The subscriber resumes and gets frames published after it woke up.

@@ -9,10 +9,10 @@
 #include <thread>
 
 #include "child.hpp"
-#include "mvpd_test/process.hpp"
 #include "mvpd/transport/publisher.hpp"
 #include "mvpd/transport/subscriber.hpp"
 #include "mvpd/transport/synthetic.hpp"
+#include "mvpd_test/process.hpp"
 
 namespace tp = mvpd::transport;
 using namespace std::chrono_literals;
@@ -27,7 +27,9 @@ struct BadOption {
   const char* expected;  // substring of the message: names the field
 };
 // Names the case in test output instead of dumping its bytes.
-void PrintTo(const BadOption& c, std::ostream* os) { *os << c.name; }
+void PrintTo(const BadOption& c, std::ostream* os) {
+  *os << c.name;
+}
 
 class ValidateRejects : public ::testing::TestWithParam<BadOption> {};
 
@@ -39,8 +41,7 @@ TEST_P(ValidateRejects, NamesTheField) {
   auto st = tp::validate(o);
   ASSERT_FALSE(st.ok());
   EXPECT_EQ(st.error().code, mvpd::ErrorCode::kInvalidInput);
-  EXPECT_NE(st.error().message.find(GetParam().expected), std::string::npos)
-      << st.error().message;
+  EXPECT_NE(st.error().message.find(GetParam().expected), std::string::npos) << st.error().message;
   // create() validates too: the same error, and no participant is made.
   auto pub = tp::PosePublisher::create(o);
   ASSERT_FALSE(pub.ok());
@@ -54,12 +55,10 @@ INSTANTIATE_TEST_SUITE_P(
         BadOption{"domain_too_big", [](tp::Options& o) { o.domain = 233; }, "transport.domain"},
         BadOption{"empty_topic", [](tp::Options& o) { o.pose_topic = ""; }, "pose_topic"},
         BadOption{"topic_space", [](tp::Options& o) { o.pose_topic = "a b"; }, "pose_topic"},
-        BadOption{"topic_digit", [](tp::Options& o) { o.skeleton_topic = "1x"; },
-                  "skeleton_topic"},
+        BadOption{"topic_digit", [](tp::Options& o) { o.skeleton_topic = "1x"; }, "skeleton_topic"},
         BadOption{"same_topics", [](tp::Options& o) { o.status_topic = o.pose_topic; },
                   "must differ"},
-        BadOption{"depth_zero", [](tp::Options& o) { o.qos.history_depth = 0; },
-                  "history_depth"},
+        BadOption{"depth_zero", [](tp::Options& o) { o.qos.history_depth = 0; }, "history_depth"},
         BadOption{"deadline_negative", [](tp::Options& o) { o.qos.deadline_ms = -1; },
                   "deadline_ms"},
         BadOption{"liveliness_nan", [](tp::Options& o) { o.qos.liveliness_ms = 0.0 / 0.0; },
@@ -95,7 +94,9 @@ struct BadXml {
   const char* expected;
 };
 // Names the case in test output instead of dumping its bytes.
-void PrintTo(const BadXml& c, std::ostream* os) { *os << c.name; }
+void PrintTo(const BadXml& c, std::ostream* os) {
+  *os << c.name;
+}
 
 class CycloneXmlRejected : public ::testing::TestWithParam<BadXml> {};
 
@@ -117,10 +118,10 @@ TEST_P(CycloneXmlRejected, WithCyclonesReason) {
 INSTANTIATE_TEST_SUITE_P(
     Xml, CycloneXmlRejected,
     ::testing::Values(
-        BadXml{"truncated", "<CycloneDDS><Domain", mvpd::ErrorCode::kInvalidInput,
-               "parser error"},
-        BadXml{"unknown_element", "<CycloneDDS><Domain id=\"any\"><Bogus>1</Bogus></Domain>"
-                                  "</CycloneDDS>",
+        BadXml{"truncated", "<CycloneDDS><Domain", mvpd::ErrorCode::kInvalidInput, "parser error"},
+        BadXml{"unknown_element",
+               "<CycloneDDS><Domain id=\"any\"><Bogus>1</Bogus></Domain>"
+               "</CycloneDDS>",
                mvpd::ErrorCode::kInvalidInput, "Bogus: unknown element"},
         BadXml{"bad_value",
                "<CycloneDDS><Domain id=\"any\"><General><MaxMessageSize>abc</MaxMessageSize>"
@@ -128,8 +129,8 @@ INSTANTIATE_TEST_SUITE_P(
                mvpd::ErrorCode::kInvalidInput, "invalid value"},
         BadXml{"missing_file", "/nonexistent/cyclonedds.xml", mvpd::ErrorCode::kInvalidInput,
                "neither inline XML"},
-        BadXml{"missing_file_uri", "file:///nonexistent/cyclonedds.xml",
-               mvpd::ErrorCode::kNotFound, "does not exist"}),
+        BadXml{"missing_file_uri", "file:///nonexistent/cyclonedds.xml", mvpd::ErrorCode::kNotFound,
+               "does not exist"}),
     [](const auto& info) { return std::string(info.param.name); });
 
 // Catches a config file path not being passed through (only inline XML working).

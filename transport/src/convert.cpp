@@ -10,7 +10,9 @@ static_assert(sizeof(Joint) == sizeof(mvpd_msgs_msg_dds__Joint_) &&
               "Joint must keep the wire layout of Joint_ (four floats) for the memcpy below");
 
 namespace {
-char* borrow(const std::string& s) { return const_cast<char*>(s.c_str()); }
+char* borrow(const std::string& s) {
+  return const_cast<char*>(s.c_str());
+}
 }  // namespace
 
 void to_wire(const PoseFrame& f, PoseScratch& scratch, mvpd_msgs_msg_dds__PoseFrame_& out) {
@@ -57,7 +59,8 @@ PoseFrame from_wire(const mvpd_msgs_msg_dds__PoseFrame_& in) {
     p.id = w.id;
     p.joints.resize(w.joints._length);
     if (w.joints._length > 0) {
-      std::memcpy(static_cast<void*>(p.joints.data()), w.joints._buffer, w.joints._length * sizeof(Joint));
+      std::memcpy(static_cast<void*>(p.joints.data()), w.joints._buffer,
+                  w.joints._length * sizeof(Joint));
     }
   }
   return f;
@@ -65,7 +68,8 @@ PoseFrame from_wire(const mvpd_msgs_msg_dds__PoseFrame_& in) {
 
 void to_wire(const Skeleton& s, SkeletonScratch& scratch, mvpd_msgs_msg_dds__Skeleton_& out) {
   scratch.names.resize(s.joint_names.size());
-  for (std::size_t i = 0; i < s.joint_names.size(); ++i) scratch.names[i] = borrow(s.joint_names[i]);
+  for (std::size_t i = 0; i < s.joint_names.size(); ++i)
+    scratch.names[i] = borrow(s.joint_names[i]);
   scratch.bones.resize(s.bones.size());
   for (std::size_t i = 0; i < s.bones.size(); ++i) {
     scratch.bones[i].joint_a = s.bones[i].joint_a;

@@ -22,8 +22,7 @@ struct SkeletonScratch {
   std::vector<char*> names;
   std::vector<mvpd_msgs_msg_dds__Bone_> bones;
 };
-void to_wire(const Skeleton& skeleton, SkeletonScratch& scratch,
-             mvpd_msgs_msg_dds__Skeleton_& out);
+void to_wire(const Skeleton& skeleton, SkeletonScratch& scratch, mvpd_msgs_msg_dds__Skeleton_& out);
 Skeleton from_wire(const mvpd_msgs_msg_dds__Skeleton_& in);
 
 struct StatusScratch {

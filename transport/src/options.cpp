@@ -17,9 +17,8 @@ const char* const kLoopbackXml =
 Result<Reliability> parse_reliability(std::string_view word) {
   if (word == "best_effort" || word == "best-effort") return Reliability::kBestEffort;
   if (word == "reliable") return Reliability::kReliable;
-  return make_error(ErrorCode::kInvalidInput,
-                    "unknown reliability '" + std::string(word) +
-                        "' (expected best_effort or reliable)");
+  return make_error(ErrorCode::kInvalidInput, "unknown reliability '" + std::string(word) +
+                                                  "' (expected best_effort or reliable)");
 }
 
 const char* to_string(Reliability reliability) {

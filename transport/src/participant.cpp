@@ -98,10 +98,10 @@ Result<Participant> Participant::create(const Options& options) {
                      domain_text);
       } else if (d < 0) {
         std::string why = capture.joined();
-        return make_error(ErrorCode::kInvalidInput,
-                          "transport.cyclonedds_xml: Cyclone DDS rejected the configuration" +
-                              (why.empty() ? std::string(" (") + dds_strretcode(d) + ")"
-                                           : ": " + why));
+        return make_error(
+            ErrorCode::kInvalidInput,
+            "transport.cyclonedds_xml: Cyclone DDS rejected the configuration" +
+                (why.empty() ? std::string(" (") + dds_strretcode(d) + ")" : ": " + why));
       } else {
         p.domain_ = std::make_shared<DomainRef>();
         p.domain_->domain = DdsEntity(d);
@@ -124,8 +124,7 @@ Result<Participant> Participant::create(const Options& options) {
 }
 
 void fill_qos(dds_qos_t* qos, const Options& options, TopicKind kind, bool for_writer) {
-  const dds_duration_t max_blocking =
-      static_cast<dds_duration_t>(options.publish_timeout_ms * 1e6);
+  const dds_duration_t max_blocking = static_cast<dds_duration_t>(options.publish_timeout_ms * 1e6);
   // ROS 2 (rmw_cyclonedds) speaks XCDR1; our @final types need nothing newer.
   const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
   dds_qset_data_representation(qos, 1, &xcdr1);
@@ -138,11 +137,11 @@ void fill_qos(dds_qos_t* qos, const Options& options, TopicKind kind, bool for_w
                            max_blocking);
       dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, q.history_depth);
       dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
-      dds_qset_deadline(qos, q.deadline_ms > 0 ? static_cast<dds_duration_t>(q.deadline_ms * 1e6)
-                                               : DDS_INFINITY);
-      dds_qset_liveliness(qos, DDS_LIVELINESS_AUTOMATIC,
-                          q.liveliness_ms > 0 ? static_cast<dds_duration_t>(q.liveliness_ms * 1e6)
-                                              : DDS_INFINITY);
+      dds_qset_deadline(
+          qos, q.deadline_ms > 0 ? static_cast<dds_duration_t>(q.deadline_ms * 1e6) : DDS_INFINITY);
+      dds_qset_liveliness(
+          qos, DDS_LIVELINESS_AUTOMATIC,
+          q.liveliness_ms > 0 ? static_cast<dds_duration_t>(q.liveliness_ms * 1e6) : DDS_INFINITY);
       break;
     }
     case TopicKind::kSkeleton:

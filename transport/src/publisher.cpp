@@ -48,8 +48,9 @@ Status write_result(dds_return_t rc, const char* what, std::atomic<std::uint64_t
   if (rc == DDS_RETCODE_TIMEOUT) {
     if (dropped) ++*dropped;
     return make_error(ErrorCode::kTimeout,
-                      std::string(what) + " dropped: reliable delivery did not catch up within "
-                                          "the publish timeout");
+                      std::string(what) +
+                          " dropped: reliable delivery did not catch up within "
+                          "the publish timeout");
   }
   return detail::dds_error(ErrorCode::kInternal, std::string("cannot publish ") + what, rc);
 }
@@ -61,9 +62,8 @@ Result<std::unique_ptr<PosePublisher>> PosePublisher::create(const Options& opti
   auto impl = std::make_unique<Impl>(std::move(participant));
   impl->options = options;
   const dds_entity_t pp = impl->participant.get();
-  MVPD_ASSIGN_OR_RETURN(impl->pose_topic,
-                        make_topic(pp, &mvpd_msgs_msg_dds__PoseFrame__desc,
-                                   dds_topic_name(options, options.pose_topic)));
+  MVPD_ASSIGN_OR_RETURN(impl->pose_topic, make_topic(pp, &mvpd_msgs_msg_dds__PoseFrame__desc,
+                                                     dds_topic_name(options, options.pose_topic)));
   MVPD_ASSIGN_OR_RETURN(impl->skeleton_topic,
                         make_topic(pp, &mvpd_msgs_msg_dds__Skeleton__desc,
                                    dds_topic_name(options, options.skeleton_topic)));
@@ -87,8 +87,8 @@ Status PosePublisher::publish(const PoseFrame& frame) {
   mvpd_msgs_msg_dds__PoseFrame_ wire{};
   detail::to_wire(frame, impl_->pose_scratch, wire);
   if (wire.publish_ns == 0) wire.publish_ns = monotonic_ns();
-  Status st = write_result(dds_write(impl_->pose_writer.get(), &wire), "pose frame",
-                           &impl_->dropped);
+  Status st =
+      write_result(dds_write(impl_->pose_writer.get(), &wire), "pose frame", &impl_->dropped);
   if (st.ok()) ++impl_->published;
   return st;
 }
@@ -115,9 +115,9 @@ int PosePublisher::matched_subscribers() const {
 
 Result<bool> PosePublisher::wait_for_subscribers(int count, std::chrono::milliseconds timeout) {
   const dds_entity_t writer = impl_->pose_writer.get();
-  MVPD_ASSIGN_OR_RETURN(DdsEntity waitset,
-                        detail::checked(dds_create_waitset(impl_->participant.get()),
-                                        "cannot create DDS waitset"));
+  MVPD_ASSIGN_OR_RETURN(
+      DdsEntity waitset,
+      detail::checked(dds_create_waitset(impl_->participant.get()), "cannot create DDS waitset"));
   // The attached writer triggers the waitset on a PUBLICATION_MATCHED change; reading the status
   // in matched_subscribers() resets it, so every wake-up is a new change, never a busy loop.
   dds_return_t rc = dds_set_status_mask(writer, DDS_PUBLICATION_MATCHED_STATUS);
@@ -141,9 +141,9 @@ Result<bool> PosePublisher::wait_for_subscribers(int count, std::chrono::millise
 }
 
 Status PosePublisher::flush(std::chrono::milliseconds timeout) {
-  const dds_return_t rc = dds_wait_for_acks(
-      impl_->pose_writer.get(),
-      std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count());
+  const dds_return_t rc =
+      dds_wait_for_acks(impl_->pose_writer.get(),
+                        std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count());
   if (rc == DDS_RETCODE_OK) return {};
   if (rc == DDS_RETCODE_TIMEOUT) {
     return make_error(ErrorCode::kTimeout, "pose frames not acknowledged by every reader in time");

@@ -49,8 +49,8 @@ Status open_topic(PoseReader::Impl& impl, TopicReader& out, const dds_topic_desc
   MVPD_ASSIGN_OR_RETURN(out.condition,
                         detail::checked(dds_create_readcondition(out.reader.get(), DDS_ANY_STATE),
                                         "cannot create DDS read condition"));
-  MVPD_ASSIGN_OR_RETURN(out.waitset, detail::checked(dds_create_waitset(pp),
-                                                     "cannot create DDS waitset"));
+  MVPD_ASSIGN_OR_RETURN(out.waitset,
+                        detail::checked(dds_create_waitset(pp), "cannot create DDS waitset"));
   for (dds_entity_t ws : {out.waitset.get(), impl.any_set.get()}) {
     dds_return_t rc = dds_waitset_attach(ws, out.condition.get(), 0);
     if (rc < 0) return detail::dds_error(ErrorCode::kInternal, "cannot attach DDS condition", rc);
@@ -162,7 +162,9 @@ void PoseReader::interrupt() {
   dds_set_guardcondition(impl_->guard.get(), true);
 }
 
-bool PoseReader::interrupted() const { return impl_->interrupted.load(); }
+bool PoseReader::interrupted() const {
+  return impl_->interrupted.load();
+}
 
 int PoseReader::matched_publishers() const {
   dds_subscription_matched_status_t st{};

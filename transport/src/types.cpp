@@ -13,10 +13,10 @@ Skeleton panoptic15_skeleton(const std::string& rig) {
   s.skeleton_id = kSkeletonPanoptic15;
   s.name = "panoptic15";
   // Joint order of the MvP / VoxelPose Panoptic models.
-  s.joint_names = {"neck",       "nose",        "mid_hip",     "l_shoulder", "l_elbow",
-                   "l_wrist",    "l_hip",       "l_knee",      "l_ankle",    "r_shoulder",
-                   "r_elbow",    "r_wrist",     "r_hip",       "r_knee",     "r_ankle"};
-  s.bones = {{0, 1}, {0, 2}, {0, 3}, {3, 4},  {4, 5},   {0, 9},   {9, 10},
+  s.joint_names = {"neck",    "nose",    "mid_hip", "l_shoulder", "l_elbow",
+                   "l_wrist", "l_hip",   "l_knee",  "l_ankle",    "r_shoulder",
+                   "r_elbow", "r_wrist", "r_hip",   "r_knee",     "r_ankle"};
+  s.bones = {{0, 1},   {0, 2}, {0, 3},  {3, 4}, {4, 5}, {0, 9},   {9, 10},
              {10, 11}, {2, 6}, {2, 12}, {6, 7}, {7, 8}, {12, 13}, {13, 14}};
   return s;
 }
@@ -26,10 +26,10 @@ Skeleton shelf14_skeleton(const std::string& rig) {
   s.rig = rig;
   s.skeleton_id = kSkeletonShelf14;
   s.name = "shelf14";
-  s.joint_names = {"r_ankle",   "r_knee",     "r_hip",   "l_hip",   "l_knee",
-                   "l_ankle",   "r_wrist",    "r_elbow", "r_shoulder", "l_shoulder",
-                   "l_elbow",   "l_wrist",    "neck",    "head_top"};
-  s.bones = {{0, 1}, {1, 2}, {3, 4},  {4, 5},  {6, 7},  {7, 8},  {9, 10},
+  s.joint_names = {"r_ankle", "r_knee",  "r_hip",   "l_hip",      "l_knee",
+                   "l_ankle", "r_wrist", "r_elbow", "r_shoulder", "l_shoulder",
+                   "l_elbow", "l_wrist", "neck",    "head_top"};
+  s.bones = {{0, 1},   {1, 2}, {3, 4}, {4, 5},  {6, 7},  {7, 8},  {9, 10},
              {10, 11}, {2, 3}, {8, 9}, {8, 12}, {9, 12}, {12, 13}};
   return s;
 }

@@ -23,8 +23,8 @@ struct Joint {
 };
 
 struct Person {
-  float score = 0;         // 0..1
-  std::uint32_t id = 0;    // track id; 0 until tracking exists
+  float score = 0;       // 0..1
+  std::uint32_t id = 0;  // track id; 0 until tracking exists
   std::vector<Joint> joints;
 
   bool operator==(const Person& o) const {
@@ -34,10 +34,10 @@ struct Person {
 
 struct PoseFrame {
   std::string rig;
-  std::uint64_t seq = 0;         // frame-set sequence number
-  std::int64_t stamp_ns = 0;     // capture time (mean camera time of the frame set)
-  std::int64_t publish_ns = 0;   // set by PosePublisher::publish() when left 0
-  std::uint32_t skeleton_id = 0; // the Skeleton whose joint indices `joints` follow
+  std::uint64_t seq = 0;          // frame-set sequence number
+  std::int64_t stamp_ns = 0;      // capture time (mean camera time of the frame set)
+  std::int64_t publish_ns = 0;    // set by PosePublisher::publish() when left 0
+  std::uint32_t skeleton_id = 0;  // the Skeleton whose joint indices `joints` follow
   std::vector<Person> persons;
 
   // Everything but publish_ns, which the publisher fills in.
