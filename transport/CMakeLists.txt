@@ -40,22 +40,27 @@ set_target_properties(mvpd_client PROPERTIES EXPORT_NAME client)
 target_link_libraries(mvpd_client INTERFACE mvpd_transport)
 
 # ---- install / export -------------------------------------------------------------------------
-# mvpd_base comes along: the transport headers use mvpd::Result.
+# mvpd_base comes along (as mvpd::base): the transport headers use mvpd::Result.
 include(CMakePackageConfigHelpers)
 set(MVPD_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/mvpd)
-install(TARGETS mvpd_transport mvpd_client mvpd_base EXPORT mvpdTargets
+set_target_properties(mvpd_base PROPERTIES EXPORT_NAME base)
+# Component "client": `cmake --install build --component client` installs just the client package.
+install(TARGETS mvpd_transport mvpd_client mvpd_base EXPORT mvpdTargets COMPONENT client
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(DIRECTORY include/mvpd/transport DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mvpd)
+install(DIRECTORY include/mvpd/transport DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mvpd
+  COMPONENT client)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/base/include/mvpd/base
-  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mvpd)
-install(FILES idl/mvpd_msgs.idl DESTINATION ${CMAKE_INSTALL_DATADIR}/mvpd/idl)
-install(DIRECTORY ros2/ DESTINATION ${CMAKE_INSTALL_DATADIR}/mvpd/ros2/mvpd_msgs)
-install(EXPORT mvpdTargets NAMESPACE mvpd:: DESTINATION ${MVPD_CMAKE_DIR})
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mvpd COMPONENT client)
+install(FILES idl/mvpd_msgs.idl DESTINATION ${CMAKE_INSTALL_DATADIR}/mvpd/idl COMPONENT client)
+install(DIRECTORY ros2/ DESTINATION ${CMAKE_INSTALL_DATADIR}/mvpd/ros2/mvpd_msgs
+  COMPONENT client)
+install(EXPORT mvpdTargets NAMESPACE mvpd:: DESTINATION ${MVPD_CMAKE_DIR} COMPONENT client)
 configure_package_config_file(cmake/mvpdConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/mvpdConfig.cmake INSTALL_DESTINATION ${MVPD_CMAKE_DIR})
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/mvpdConfigVersion.cmake
   VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/mvpdConfig.cmake
-  ${CMAKE_CURRENT_BINARY_DIR}/mvpdConfigVersion.cmake DESTINATION ${MVPD_CMAKE_DIR})
+  ${CMAKE_CURRENT_BINARY_DIR}/mvpdConfigVersion.cmake DESTINATION ${MVPD_CMAKE_DIR}
+  COMPONENT client)

@@ -1,4 +1,4 @@
-# Installs BUILD_DIR to a fresh prefix, builds EXAMPLE_DIR against it with find_package(mvpd),
+# Installs BUILD_DIR's client component to a fresh prefix, builds EXAMPLE_DIR against it with find_package(mvpd),
 # then runs the example against `mvpctl pub` (loopback) and checks it printed frames.
 # Catches: headers or libraries missing from the install, a broken package config, the client
 # library not linking or not receiving.
@@ -10,7 +10,8 @@ function(run)
     message(FATAL_ERROR "failed (${rc}): ${ARGN}\n${out}\n${err}")
   endif()
 endfunction()
-run(${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${prefix})
+# Only the client component: what a client machine gets, independent of the other modules.
+run(${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${prefix} --component client)
 run(${CMAKE_COMMAND} -S ${EXAMPLE_DIR} -B ${WORK_DIR}/example -G ${GENERATOR}
   -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH=${prefix})
 run(${CMAKE_COMMAND} --build ${WORK_DIR}/example)
