@@ -64,6 +64,10 @@ endforeach()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/inference/evaluation/CMakeLists.txt)
   add_subdirectory(inference/evaluation)
 endif()
+# Training (LibTorch autograd), beside inference.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/inference/training/CMakeLists.txt)
+  add_subdirectory(inference/training)
+endif()
 # Top layer.
 add_subdirectory(service)
 
