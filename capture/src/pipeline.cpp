@@ -58,6 +58,15 @@ Result<std::unique_ptr<CapturePipeline>> CapturePipeline::create(const config::R
   }
   SyncOptions sync = SyncOptions::from_config(rig.sync, static_cast<int>(rig.cameras.size()));
   sync.queue_depth = options.sync_queue_depth;
+  bool all_fast_replay = true;
+  for (const auto& c : rig.cameras) {
+    all_fast_replay = all_fast_replay && c.source.type == config::SourceType::kReplay && !c.source.realtime;
+  }
+  if (all_fast_replay) {
+    // Files do not stall and every recorded set is complete: a camera thread that starts late
+    // (a loaded machine) must not make the others' first frames expire.
+    sync.max_wait_ns = std::max<std::int64_t>(sync.max_wait_ns, 10'000'000'000LL);
+  }
   int max_persons = 8;
   for (const auto& s : scenes) max_persons = std::max(max_persons, s->persons());
   sync.max_persons = max_persons;
@@ -215,6 +224,7 @@ void CapturePipeline::run_camera(Runner& r) {
         break;
       case ErrorCode::kNotFound:  // end of a non-looping replay: nothing more will come
         set_error(e.message);
+        r.finished.store(true, std::memory_order_release);
         {
           std::unique_lock<std::mutex> lock(stop_mutex_);
           stop_cv_.wait(lock, [&] { return stopping_.load(); });
@@ -247,6 +257,13 @@ void CapturePipeline::stop() {
   if (!started_) {
     for (auto& r : runners_) r->source->close();
   }
+}
+
+bool CapturePipeline::finished() const {
+  for (const auto& r : runners_) {
+    if (!r->finished.load(std::memory_order_acquire)) return false;
+  }
+  return !runners_.empty();
 }
 
 std::vector<CameraStatus> CapturePipeline::camera_status() const {

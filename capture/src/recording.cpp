@@ -145,13 +145,69 @@ Result<std::unique_ptr<Recorder>> Recorder::create(const std::string& dir,
   // The manifest last: a directory with a manifest is a recording.
   MVPD_TRY(write_file_atomic(dir + "/recording.json", manifest.dump(2) + "\n"));
   r->encoded_.resize(names.size());
+  r->errors_.resize(names.size());
   r->last_sync_ns_ = monotonic_ns();
+  const std::size_t cores = std::max(1u, std::thread::hardware_concurrency());
+  const std::size_t workers = std::min(names.size(), cores) - 1;
+  for (std::size_t i = 0; i < workers; ++i) {
+    Recorder* self = r.get();
+    r->workers_.emplace_back([self] { self->worker(); });
+  }
   return r;
 }
 
 Recorder::~Recorder() {
+  {
+    std::lock_guard<std::mutex> lock(work_mutex_);
+    quit_ = true;
+  }
+  work_cv_.notify_all();
+  for (auto& t : workers_) t.join();
   Status s = finish();
   if (!s.ok()) spdlog::error("{}", s.error().message);
+}
+
+void Recorder::worker() {
+  std::unique_lock<std::mutex> lock(work_mutex_);
+  std::uint64_t seen = 0;
+  for (;;) {
+    work_cv_.wait(lock, [&] { return quit_ || generation_ != seen; });
+    if (quit_) return;
+    seen = generation_;
+    while (current_ != nullptr && next_camera_ < cameras_.size()) {
+      const std::size_t c = next_camera_++;
+      const FrameSet* set = current_;
+      lock.unlock();
+      Status st = encode(*set, c);
+      lock.lock();
+      if (!st.ok()) errors_[c] = st.error().message;
+      if (--pending_ == 0) done_cv_.notify_all();
+    }
+  }
+}
+
+Status Recorder::encode(const FrameSet& set, std::size_t c) {
+  const Frame& f = set.frames[c];
+  const RecordedCamera& cam = cameras_[c];
+  if (f.empty() || f.width != cam.width || f.height != cam.height || f.format != cam.format) {
+    return make_error(ErrorCode::kInternal, "camera '" + cam.name + "': frame does not match the recording's " +
+                                                std::to_string(cam.width) + "x" + std::to_string(cam.height) +
+                                                " " + to_string(cam.format));
+  }
+  auto& out = encoded_[c];
+  if (cam.codec == Codec::kPng) {
+    const cv::Mat m(f.height, f.width, f.format == PixelFormat::kGray8 ? CV_8UC1 : CV_8UC3,
+                    const_cast<std::uint8_t*>(f.data()), static_cast<std::size_t>(f.stride));
+    try {
+      if (!cv::imencode(".png", m, out, {cv::IMWRITE_PNG_COMPRESSION, options_.png_compression})) {
+        return make_error(ErrorCode::kInternal, "camera '" + cam.name + "': PNG encoding failed");
+      }
+    } catch (const cv::Exception& e) {
+      return make_error(ErrorCode::kInternal, std::string("PNG encoding failed: ") + e.what());
+    }
+    return {};
+  }
+  return encode_jpeg(f.data(), f.width, f.height, f.stride, f.format, options_.jpeg_quality, out);
 }
 
 Status Recorder::write(const FrameSet& set) {
@@ -160,38 +216,27 @@ Status Recorder::write(const FrameSet& set) {
     return make_error(ErrorCode::kInternal, "frame set has " + std::to_string(set.frames.size()) +
                                                 " frames, the recording " + std::to_string(n));
   }
-  std::vector<std::string> errors(n);
-  cv::parallel_for_(cv::Range(0, static_cast<int>(n)), [&](const cv::Range& range) {
-    for (int c = range.start; c < range.end; ++c) {
-      const Frame& f = set.frames[static_cast<std::size_t>(c)];
-      const RecordedCamera& cam = cameras_[static_cast<std::size_t>(c)];
-      if (f.empty() || f.width != cam.width || f.height != cam.height || f.format != cam.format) {
-        errors[static_cast<std::size_t>(c)] =
-            "camera '" + cam.name + "': frame does not match the recording's " +
-            std::to_string(cam.width) + "x" + std::to_string(cam.height) + " " +
-            to_string(cam.format);
-        continue;
-      }
-      auto& out = encoded_[static_cast<std::size_t>(c)];
-      if (cam.codec == Codec::kPng) {
-        const cv::Mat m(f.height, f.width, f.format == PixelFormat::kGray8 ? CV_8UC1 : CV_8UC3,
-                        const_cast<std::uint8_t*>(f.data()), static_cast<std::size_t>(f.stride));
-        try {
-          if (!cv::imencode(".png", m, out, {cv::IMWRITE_PNG_COMPRESSION, options_.png_compression})) {
-            errors[static_cast<std::size_t>(c)] = "PNG encoding failed";
-          }
-        } catch (const cv::Exception& e) {
-          errors[static_cast<std::size_t>(c)] = std::string("PNG encoding failed: ") + e.what();
-        }
-      } else {
-        Status s = encode_jpeg(f.data(), f.width, f.height, f.stride, f.format,
-                               options_.jpeg_quality, out);
-        if (!s.ok()) errors[static_cast<std::size_t>(c)] = s.error().message;
-      }
+  {
+    std::unique_lock<std::mutex> lock(work_mutex_);
+    current_ = &set;
+    next_camera_ = 0;
+    pending_ = n;
+    for (auto& e : errors_) e.clear();
+    ++generation_;
+    work_cv_.notify_all();
+    while (next_camera_ < n) {  // the calling thread encodes too
+      const std::size_t c = next_camera_++;
+      lock.unlock();
+      Status st = encode(set, c);
+      lock.lock();
+      if (!st.ok()) errors_[c] = st.error().message;
+      --pending_;
     }
-  });
-  for (const auto& e : errors) {
-    if (!e.empty()) return make_error(ErrorCode::kInternal, e);
+    done_cv_.wait(lock, [&] { return pending_ == 0; });
+    current_ = nullptr;
+    for (const auto& e : errors_) {
+      if (!e.empty()) return make_error(ErrorCode::kInternal, e);
+    }
   }
   json frames = json::array();
   for (std::size_t c = 0; c < n; ++c) {

@@ -125,7 +125,10 @@ void run_record(const RecordFlags& f) {
       interrupted = true;
       break;
     }
-    if (!p.pop(set, 100)) continue;
+    if (!p.pop(set, 100)) {
+      if (p.finished()) break;  // a replayed recording ended: nothing more will come
+      continue;
+    }
     if (Status s = (*recorder)->write(set); !s.ok()) {
       failure = s.error();
       break;

@@ -76,6 +76,9 @@ class CapturePipeline {
   int num_cameras() const { return static_cast<int>(runners_.size()); }
   const Source& source(int index) const { return *runners_[static_cast<std::size_t>(index)]->source; }
   std::vector<CameraStatus> camera_status() const;
+  // True once every camera has reached the end of its stream (non-looping replays): nothing
+  // more will come once the ring is drained. Any thread.
+  bool finished() const;
   // Ground truth available (all cameras synthetic sharing one scene, or all replaying one
   // recording that has ground truth).
   bool has_ground_truth() const {
@@ -88,6 +91,7 @@ class CapturePipeline {
     std::thread thread;
     mutable std::mutex error_mutex;
     std::string last_error;
+    std::atomic<bool> finished{false};  // the source reached its end (non-looping replay)
   };
   void run_camera(Runner& runner);
   void run_trigger(double fps);

@@ -12,8 +12,11 @@
 // loss loses at most that much).
 #pragma once
 
+#include <condition_variable>
 #include <cstdint>
 #include <memory>
+#include <mutex>
+#include <thread>
 #include <string>
 #include <vector>
 
@@ -133,6 +136,8 @@ class Recorder {
 
  private:
   Recorder() = default;
+  Status encode(const FrameSet& set, std::size_t camera);
+  void worker();
   std::string dir_;
   RecorderOptions options_;
   std::vector<RecordedCamera> cameras_;
@@ -145,6 +150,16 @@ class Recorder {
   std::vector<std::vector<std::uint8_t>> encoded_;
   std::string line_;
   bool finished_ = false;
+  // Encoders: the cameras of a set are encoded in parallel by the calling thread and these
+  // owned workers (one fewer than min(cameras, cores)), joined by the destructor.
+  std::vector<std::thread> workers_;
+  std::mutex work_mutex_;
+  std::condition_variable work_cv_, done_cv_;
+  std::uint64_t generation_ = 0;
+  std::size_t next_camera_ = 0, pending_ = 0;
+  const FrameSet* current_ = nullptr;
+  std::vector<std::string> errors_;
+  bool quit_ = false;
 };
 
 }  // namespace mvpd::capture
