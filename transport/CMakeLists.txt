@@ -39,6 +39,15 @@ add_library(mvpd::client ALIAS mvpd_client)
 set_target_properties(mvpd_client PROPERTIES EXPORT_NAME client)
 target_link_libraries(mvpd_client INTERFACE mvpd_transport)
 
+# Publish cost benchmark (Google Benchmark); transport/bench/bench_transport.sh runs it.
+if(MVPD_BUILD_BENCHMARKS)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_executable(transport_publish_bench bench/publish_bench.cpp)
+    target_link_libraries(transport_publish_bench PRIVATE mvpd::transport benchmark::benchmark)
+  endif()
+endif()
+
 # ---- install / export -------------------------------------------------------------------------
 # mvpd_base comes along (as mvpd::base): the transport headers use mvpd::Result.
 include(CMakePackageConfigHelpers)

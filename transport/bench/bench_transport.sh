@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Transport benchmark: publish-to-receive latency and maximum sustained rate of the pose stream
+# Transport benchmark: publish() cost (transport_publish_bench, if built), publish-to-receive
+# latency and maximum sustained rate of the pose stream
 # between two mvpctl processes on loopback, for 1, 10 and 100 persons per frame. Runs itself in a
 # private network namespace (nothing leaves the machine). Not a test: numbers go to
 # docs/performance.md with the machine they were measured on.
@@ -30,6 +31,11 @@ run() {  # persons rate count -> stats JSON
   rm -f /tmp/bench_stats.$$
 }
 
+bench="$build/transport/transport_publish_bench"
+if [[ -x "$bench" ]]; then
+  echo "# publish() cost to the caller (Google Benchmark; sub: 0 none, 1 best effort, 2 reliable)"
+  "$bench" --benchmark_min_time=0.5
+fi
 echo "# $(date -u +%FT%TZ) $(uname -r) $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg)"
 echo "# latency at 30 Hz (reliable, 600 frames) and 1 kHz (reliable, 3000 frames)"
 for p in 1 10 100; do

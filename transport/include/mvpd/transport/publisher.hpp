@@ -33,7 +33,8 @@ class PosePublisher {
 
   // Publishes one frame; sets publish_ns to monotonic_ns() when it is 0.
   // Thread-safe (serialised internally). Blocking: bounded by options.publish_timeout_ms plus the
-  // time to serialise and hand the frame to the socket (tens of microseconds for 100 persons).
+  // time to serialise and hand the frame to the socket (about 0.05 ms for 100 persons on the
+  // 2-core dev machine, 0.1-0.2 ms wall with a subscriber: docs/performance.md).
   // The pose writer is KEEP_LAST, which Cyclone DDS never throttles for slow or stalled reliable
   // readers (they lose their oldest unacknowledged frames instead); the timeout is DDS's
   // max_blocking_time and bounds any wait that remains. Errors: kTimeout when DDS reports the
