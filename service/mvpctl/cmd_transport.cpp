@@ -457,6 +457,7 @@ struct StatsArgs {
   double duration_s = 10;
   double timeout_s = 10;
   bool json = false;
+  double interval_s = 0;
 };
 
 double percentile(std::vector<double> v, double p) {
@@ -481,6 +482,9 @@ void run_stats(const StatsArgs& a) {
   std::uint64_t frames = 0, gaps = 0, missing = 0, restarts = 0, persons = 0;
   std::optional<std::uint64_t> last_seq;
   std::int64_t first_ns = 0, last_ns = 0;
+  std::vector<double> window_ms;  // --interval: publish->receipt latencies of this interval
+  std::int64_t window_start_ns = 0;
+  std::uint64_t window_frames = 0;
   // The wait for the first frame is bounded by --timeout; measuring then runs --duration.
   auto deadline = Clock::now() + seconds_or_forever(a.timeout_s);
   if (a.timeout_s <= 0) deadline = Clock::time_point::max();
@@ -513,6 +517,24 @@ void run_stats(const StatsArgs& a) {
       }
     }
     last_seq = rf.frame.seq;
+    // Live view: one line per interval of what arrived in it.
+    if (a.interval_s > 0 && !a.json) {
+      window_ms.push_back(transit_ms.back());
+      const double since_s = static_cast<double>(rf.receive_ns - window_start_ns) / 1e9;
+      if (frames == 1) {
+        window_start_ns = rf.receive_ns;
+        window_frames = frames;
+      } else if (since_s >= a.interval_s) {
+        std::cout << fmt::format("{:7.1f} s  {:6.1f} Hz  p50 {:.3f} ms  p99 {:.3f} ms  gaps {}\n",
+                                 static_cast<double>(rf.receive_ns - first_ns) / 1e9,
+                                 static_cast<double>(frames - window_frames) / since_s,
+                                 percentile(window_ms, 50), percentile(window_ms, 99), gaps)
+                  << std::flush;
+        window_ms.clear();
+        window_start_ns = rf.receive_ns;
+        window_frames = frames;
+      }
+    }
   }
   if (frames == 0) {
     if (stop.stopped()) return;
@@ -588,6 +610,8 @@ void add_transport_commands(CLI::App& app) {
   s->add_option("--timeout", stats.timeout_s, "seconds to wait for the first frame (0 = forever)")
       ->capture_default_str();
   s->add_flag("--json", stats.json, "print the summary as one JSON object");
+  s->add_option("--interval", stats.interval_s,
+                "also print rate and latency every this many seconds (text output only)");
   s->callback([] { run_stats(stats); });
 }
 
