@@ -16,11 +16,11 @@ run(${CMAKE_COMMAND} -S ${EXAMPLE_DIR} -B ${WORK_DIR}/example -G ${GENERATOR}
   -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH=${prefix})
 run(${CMAKE_COMMAND} --build ${WORK_DIR}/example)
 
-# Receive 3 frames from a synthetic publisher on a topic of its own.
+# Receive 3 frames from a synthetic publisher on topics of its own (tests run in parallel).
 string(RANDOM LENGTH 8 ALPHABET abcdefghijklmnopqrstuvwxyz suffix)
 set(topic "install_test_${suffix}/poses")
 execute_process(
-  COMMAND sh -c "\"$0\" pub --loopback --synthetic --persons 4 --rate 50 --topic \"$1\" --quiet & p=$!; POSE_CLIENT_LOOPBACK=1 timeout 30 \"$2\" 3 0 \"$1\"; rc=$?; kill $p; wait $p; exit $rc"
+  COMMAND sh -c "\"$0\" pub --loopback --synthetic --persons 4 --rate 50 --topic \"$1\" --skeleton-topic \"$1_skeleton\" --status-topic \"$1_status\" --quiet & p=$!; POSE_CLIENT_LOOPBACK=1 timeout 30 \"$2\" 3 0 \"$1\"; rc=$?; kill $p; wait $p; exit $rc"
           ${MVPCTL} ${topic} ${WORK_DIR}/example/pose_client
   RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
