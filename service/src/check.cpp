@@ -1,13 +1,8 @@
-#include <algorithm>
-#include <thread>
-
 #include "mvpd/service/check.hpp"
 
+#include "inference_setup.hpp"
 #include "mvpd/calibration/import.hpp"
 #include "mvpd/capture/pipeline.hpp"
-#include "mvpd/inference/cameras.hpp"
-#include "mvpd/inference/official_config.hpp"
-#include "mvpd/inference/pipeline.hpp"
 #include "mvpd/service/transport_options.hpp"
 #include "mvpd/transport/options.hpp"
 
@@ -27,27 +22,13 @@ CheckReport check_rig(const config::RigConfig& rig) {
     }
   }
   if (rig.inference.enabled) {
-    auto model = inference::load_official_config(rig.inference.model_config);
-    if (!model.ok()) {
-      fail(model.error().message);
+    auto pipeline = make_inference_pipeline(rig, nullptr);
+    if (pipeline.ok()) {
+      pass("checkpoint " + rig.inference.checkpoint + " matches " + rig.inference.model_config +
+           " (" + std::to_string((*pipeline)->config().num_views) + " views) on " +
+           rig.inference.device);
     } else {
-      std::vector<inference::ViewCamera> cameras;
-      for (const auto& c : rig.cameras) cameras.push_back(inference::to_view_camera(c.calibration));
-      inference::PipelineOptions po;
-      po.device = rig.inference.device;
-      // 0 = every core (LibTorch alone would default to one thread here).
-      po.threads = rig.inference.threads > 0
-                       ? rig.inference.threads
-                       : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-      po.half = rig.inference.precision == "fp16";
-      auto pipeline = inference::Pipeline::create(model.value(), rig.inference.checkpoint,
-                                                  std::move(cameras), po);
-      if (pipeline.ok()) {
-        pass("checkpoint " + rig.inference.checkpoint + " matches " + rig.inference.model_config +
-             " (" + std::to_string(model->num_views) + " views) on " + po.device);
-      } else {
-        fail(pipeline.error().message);
-      }
+      fail(pipeline.error().message);
     }
   } else {
     pass("no inference section: capture and transport only");

@@ -1,6 +1,3 @@
-#include <algorithm>
-#include <thread>
-
 #include "mvpd/service/daemon.hpp"
 
 #include <spdlog/spdlog.h>
@@ -11,11 +8,9 @@
 #include <cmath>
 #include <cstdio>
 
+#include "inference_setup.hpp"
 #include "mvpd/base/log.hpp"
 #include "mvpd/capture/pipeline.hpp"
-#include "mvpd/inference/cameras.hpp"
-#include "mvpd/inference/official_config.hpp"
-#include "mvpd/inference/pipeline.hpp"
 #include "mvpd/service/transport_options.hpp"
 #include "mvpd/transport/publisher.hpp"
 
@@ -63,23 +58,9 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
   std::unique_ptr<Daemon> d(new Daemon(rig, options));
   MVPD_ASSIGN_OR_RETURN(d->capture_, capture::CapturePipeline::create(rig));
   if (rig.inference.enabled) {
-    auto model = inference::load_official_config(rig.inference.model_config);
-    if (!model.ok()) return model.error();
-    std::vector<inference::ViewCamera> cameras;
-    for (const auto& c : rig.cameras) cameras.push_back(inference::to_view_camera(c.calibration));
-    inference::PipelineOptions po;
-    po.device = rig.inference.device;
-    // 0 = every core (LibTorch alone would default to one thread here).
-    po.threads = rig.inference.threads > 0
-                     ? rig.inference.threads
-                     : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    po.half = rig.inference.precision == "fp16";
-    po.cancel = &d->stopping_;  // a shutdown drops the set in flight between stages
-    spdlog::info("loading model {} ({} views) on {}", rig.inference.checkpoint, model->num_views,
-                 po.device);
-    MVPD_ASSIGN_OR_RETURN(d->inference_,
-                          inference::Pipeline::create(model.value(), rig.inference.checkpoint,
-                                                      std::move(cameras), po));
+    spdlog::info("loading model {} on {}", rig.inference.checkpoint, rig.inference.device);
+    // A shutdown drops the set in flight between stages instead of finishing it.
+    MVPD_ASSIGN_OR_RETURN(d->inference_, make_inference_pipeline(rig, &d->stopping_));
   }
   MVPD_ASSIGN_OR_RETURN(d->publisher_,
                         transport::PosePublisher::create(to_transport_options(rig.transport)));
