@@ -13,6 +13,7 @@
 #include <cstring>
 #include <opencv2/imgproc.hpp>
 #include <thread>
+#include <time.h>
 
 #include "mvpd/capture/jpeg.hpp"
 #include "mvpd/capture/pipeline.hpp"
@@ -125,9 +126,12 @@ class CopySource final : public Source {
     f.height = kH;
     f.stride = kW * 3;
     f.format = PixelFormat::kBgr8;
-    f.seq = seq_++;
-    // A common time base: frame k of every camera is "exposed" at the same instant.
-    f.host_ts_ns = f.device_ts_ns = mvpd::capture::monotonic_ns();
+    f.seq = seq_;
+    // A virtual common clock (frame k of every camera exposed at k * 33.3 ms) so that the
+    // synchronizer matches frame k of all cameras; host time is when the copy finished.
+    f.device_ts_ns = static_cast<std::int64_t>(seq_) * 33'333'333;
+    f.host_ts_ns = mvpd::capture::monotonic_ns();
+    ++seq_;
     return f;
   }
   void do_stop() override {}
@@ -145,26 +149,32 @@ void BM_CapturePath(benchmark::State& state) {
   std::vector<std::unique_ptr<Source>> sources;
   for (int i = 0; i < cams; ++i) sources.push_back(std::make_unique<CopySource>(i, image));
   SyncOptions so;
-  so.tolerance_ns = 50'000'000;  // free-running copies: match whatever is concurrent
-  so.max_wait_ns = 200'000'000;
-  CapturePipeline p(std::move(sources), so, 4, cfg::RingPolicy::kLatest);
+  so.use_device_timestamps = true;
+  so.tolerance_ns = 1'000'000;
+  so.max_wait_ns = 1'000'000'000;
+  // Lossless: cameras that run ahead wait, so the figure is the throughput of the hot path.
+  CapturePipeline p(std::move(sources), so, 4, cfg::RingPolicy::kLossless);
   if (!p.start().ok()) {
     state.SkipWithError("start failed");
     return;
   }
   FrameSet set;
-  std::vector<double> latency_ms;
+  std::vector<double> latency_ms;  // capture (copy done) -> set in the ring
   std::uint64_t sets = 0;
+  timespec c0{}, c1{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c0);
   const auto t0 = monotonic_ns();
   for (auto _ : state) {
     if (!p.pop(set, 2000)) continue;
     std::int64_t newest = 0;
     for (const auto& f : set.frames) newest = std::max(newest, f.host_ts_ns);
-    latency_ms.push_back(static_cast<double>(monotonic_ns() - newest) / 1e6);
+    latency_ms.push_back(static_cast<double>(set.emitted_ns - newest) / 1e6);
     ++sets;
   }
   const double seconds = static_cast<double>(monotonic_ns() - t0) / 1e9;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c1);
   p.stop();
+  const double cpu_s = static_cast<double>(c1.tv_sec - c0.tv_sec) + (c1.tv_nsec - c0.tv_nsec) / 1e9;
   std::uint64_t frames = 0;
   for (const auto& c : p.camera_status()) frames += c.counters.frames;
   std::sort(latency_ms.begin(), latency_ms.end());
@@ -173,11 +183,9 @@ void BM_CapturePath(benchmark::State& state) {
   };
   state.counters["sets_per_s"] = static_cast<double>(sets) / seconds;
   state.counters["frames_per_s"] = static_cast<double>(frames) / seconds;
-  state.counters["us_per_frame_cpu"] =
-      frames > 0 ? seconds * 1e6 * std::min<double>(cams, std::thread::hardware_concurrency()) / static_cast<double>(frames) : 0;
-  state.counters["latency_p50_ms"] = pct(0.5);
-  state.counters["latency_p99_ms"] = pct(0.99);
-  state.counters["ring_dropped"] = static_cast<double>(p.ring().stats().dropped);
+  state.counters["cpu_us_per_frame"] = frames > 0 ? cpu_s * 1e6 / static_cast<double>(frames) : 0;
+  state.counters["to_ring_p50_ms"] = pct(0.5);
+  state.counters["to_ring_p99_ms"] = pct(0.99);
 }
 BENCHMARK(BM_CapturePath)->Arg(1)->Arg(2)->Arg(4)->Arg(8)->Iterations(200)->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -198,14 +206,21 @@ void BM_Synthetic1080p30(benchmark::State& state) {
     return;
   }
   FrameSet set;
-  std::vector<double> latency_ms;
+  std::vector<double> latency_ms, to_ring_ms;
   std::uint64_t sets = 0;
   const auto t0 = monotonic_ns();
   for (auto _ : state) {
     if (!(*p)->pop(set, 2000)) continue;
+    // Age of the newest set when the consumer gets it (frames are stamped when due, so this
+    // includes rendering), and due -> in the ring.
     latency_ms.push_back(static_cast<double>(monotonic_ns() - set.timestamp_ns) / 1e6);
+    to_ring_ms.push_back(static_cast<double>(set.emitted_ns - set.timestamp_ns) / 1e6);
     ++sets;
   }
+  std::sort(to_ring_ms.begin(), to_ring_ms.end());
+  state.counters["to_ring_p50_ms"] = to_ring_ms.empty() ? 0 : to_ring_ms[to_ring_ms.size() / 2];
+  state.counters["to_ring_p99_ms"] =
+      to_ring_ms.empty() ? 0 : to_ring_ms[static_cast<std::size_t>(0.99 * (to_ring_ms.size() - 1))];
   const double seconds = static_cast<double>(monotonic_ns() - t0) / 1e9;
   (*p)->stop();
   std::sort(latency_ms.begin(), latency_ms.end());

@@ -120,6 +120,7 @@ void FrameSet::clear() {
   has_ground_truth = false;
   skew_ns = 0;
   timestamp_ns = 0;
+  emitted_ns = 0;
 }
 
 CameraCountersSnapshot snapshot(const CameraCounters& c) {

@@ -25,6 +25,7 @@ void FrameSetRing::move_into_slot(FrameSet& from, FrameSet& slot) {
   slot.index = from.index;
   slot.timestamp_ns = from.timestamp_ns;
   slot.skew_ns = from.skew_ns;
+  slot.emitted_ns = from.emitted_ns;
   slot.has_ground_truth = from.has_ground_truth;
   from.clear();
 }

@@ -173,6 +173,7 @@ void Synchronizer::assemble(std::int64_t now_ns) {
     stats_.skew_max_ns = std::max(stats_.skew_max_ns, scratch_.skew_ns);
     skew_sum_ += static_cast<double>(scratch_.skew_ns);
     ++stats_.sets_emitted;
+    scratch_.emitted_ns = monotonic_ns();
     if (!ring_.push(scratch_)) ++stats_.sets_rejected;
     space_.notify_all();
   }

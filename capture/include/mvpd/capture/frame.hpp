@@ -123,6 +123,7 @@ struct FrameSet {
   std::vector<Frame> frames;        // frames[i].camera == i
   std::int64_t timestamp_ns = 0;    // the matched timestamp (the earliest frame's)
   std::int64_t skew_ns = 0;         // max minus min matched timestamp
+  std::int64_t emitted_ns = 0;      // CLOCK_MONOTONIC when the synchronizer completed the set
   std::vector<PersonPose> ground_truth;  // synthetic and replayed-synthetic rigs only
   bool has_ground_truth = false;
 
