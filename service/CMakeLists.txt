@@ -46,6 +46,11 @@ target_link_libraries(mvpctl PRIVATE mvpd::inference)
 # evaluation: mvpctl eval
 target_sources(mvpctl PRIVATE mvpctl/cmd_eval.cpp)
 target_link_libraries(mvpctl PRIVATE mvpd::evaluation)
+# training: mvpctl train | train plot
+if(TARGET mvpd::training)
+  target_sources(mvpctl PRIVATE mvpctl/cmd_train.cpp)
+  target_link_libraries(mvpctl PRIVATE mvpd::training)
+endif()
 install(TARGETS mvpctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # Installation: binaries above; the systemd unit (ExecStart with the installed path), a sample

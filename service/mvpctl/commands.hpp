@@ -22,4 +22,5 @@ void add_capture_commands(CLI::App& app);    // record, replay-info, fake-gige (
 void add_transport_commands(CLI::App& app);  // echo, pub, stats (cmd_transport.cpp)
 
 void add_eval_commands(CLI::App& app);  // eval (cmd_eval.cpp)
+void add_train_commands(CLI::App& app);  // train, train plot (cmd_train.cpp)
 }  // namespace mvpd::cli

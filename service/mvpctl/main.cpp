@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   mvpd::cli::add_capture_commands(app);
   mvpd::cli::add_transport_commands(app);
   mvpd::cli::add_eval_commands(app);
+  mvpd::cli::add_train_commands(app);
 
   try {
     app.parse(argc, argv);

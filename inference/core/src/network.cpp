@@ -492,11 +492,11 @@ NetworkOutput MvPNetwork::decode(std::vector<at::Tensor> features,
   at::Tensor output = tgt;
   for (int l = 0; l < config_.num_decoder_layers; ++l) {
     LayerTrace lt;
-    output = decoder_layer(l, output, query_pos, reference, features, rays, value_rows, views,
-                           trace ? &lt : nullptr);
+    output = decoder_layer(l, output, query_pos, detach_refs_ ? reference.detach() : reference,
+                           features, rays, value_rows, views, trace ? &lt : nullptr);
     const std::string ls = std::to_string(l);
     auto coord = at::sigmoid(mlp(output, "pose_embed." + ls) + inverse_sigmoid(reference));
-    if (config_.with_pose_refine) reference = coord;
+    if (config_.with_pose_refine) reference = detach_refs_ ? coord.detach() : coord;
     out.hs.push_back(output);
     out.references.push_back(reference);
 

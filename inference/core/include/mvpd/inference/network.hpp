@@ -80,6 +80,12 @@ class MvPNetwork {
   void set_literal_order(bool literal) { literal_ = literal; }
   bool literal_order() const { return literal_; }
 
+  // Training graph (values unchanged): the reference points fed to each layer's camera
+  // projection, and carried from layer to layer, are detached as in the authors' MvPDecoder
+  // (`reference_points = new_reference_points.detach()`, detach_refpoints_cameraprj_firstlayer);
+  // the first layer's pose output still back-propagates into the initial reference points.
+  void set_detach_references(bool detach) { detach_refs_ = detach; }
+
  private:
   const at::Tensor& w(const std::string& name) const;
   at::Tensor linear(const at::Tensor& x, const std::string& name) const;
@@ -100,6 +106,7 @@ class MvPNetwork {
   at::Device device_{at::kCPU};
   bool backbone_half_ = false;
   bool literal_ = false;
+  bool detach_refs_ = false;
   // Polyphase 2x2 kernels of the k4/s2/p1 deconvs ([4 * Cout, Cin, 2, 2]), by weight name.
   std::unordered_map<std::string, at::Tensor> polyphase_;
   std::unordered_map<std::string, at::Tensor> weights_;

@@ -1,0 +1,201 @@
+// Each function names the official code it follows; shapes are batch 1.
+#include "mvpd/training/criterion.hpp"
+
+#include <ATen/ATen.h>
+
+#include <cmath>
+
+#include "mvpd/training/hungarian.hpp"
+
+namespace mvpd::training {
+namespace {
+
+at::Tensor space_tensor(const std::array<double, 3>& v, const at::TensorOptions& opts) {
+  return at::tensor(std::vector<float>{static_cast<float>(v[0]), static_cast<float>(v[1]),
+                                       static_cast<float>(v[2])},
+                    opts.dtype(at::kFloat));
+}
+
+}  // namespace
+
+at::Tensor norm_to_mm(const at::Tensor& normalized, const inference::ModelConfig& model) {
+  auto size = space_tensor(model.space_size, normalized.options());
+  auto center = space_tensor(model.space_center, normalized.options());
+  return normalized * size + center - size / 2.0;
+}
+
+at::Tensor mm_to_norm(const at::Tensor& mm, const inference::ModelConfig& model) {
+  auto size = space_tensor(model.space_size, mm.options());
+  auto center = space_tensor(model.space_center, mm.options());
+  return (mm - center + size / 2.0) / size;
+}
+
+at::Tensor sigmoid_focal_loss(const at::Tensor& logits, const at::Tensor& targets,
+                              double num_samples, double alpha, double gamma) {
+  auto prob = logits.sigmoid();
+  auto ce = at::binary_cross_entropy_with_logits(logits, targets, {}, {}, at::Reduction::None);
+  auto p_t = prob * targets + (1 - prob) * (1 - targets);
+  auto loss = ce * at::pow(1 - p_t, gamma);
+  if (alpha >= 0) loss = (alpha * targets + (1 - alpha) * (1 - targets)) * loss;
+  return loss.mean(1).sum() / num_samples;
+}
+
+at::Tensor matching_cost(const at::Tensor& logits, const at::Tensor& poses_norm,
+                         const at::Tensor& gt_mm, const inference::ModelConfig& model,
+                         const LossConfig& config) {
+  at::NoGradGuard no_grad;
+  const int64_t N = poses_norm.size(0), G = gt_mm.size(0);
+  auto prob = logits.detach().sigmoid().select(1, 1);  // class 1 = person
+  const double a = config.focal_alpha, g = config.focal_gamma;
+  auto neg = (1 - a) * at::pow(prob, g) * (-(1 - prob + 1e-8).log());
+  auto pos = a * at::pow(1 - prob, g) * (-(prob + 1e-8).log());
+  auto cost_class = (pos - neg).unsqueeze(1).expand({N, G});
+  at::Tensor out_pose = poses_norm.detach(), tgt_pose = gt_mm;
+  if (config.abs_match) {
+    out_pose = norm_to_mm(out_pose, model);
+  } else {
+    tgt_pose = mm_to_norm(tgt_pose, model);
+  }
+  auto cost_pose = at::cdist(out_pose.reshape({N, -1}), tgt_pose.reshape({G, -1}), 1);
+  if (config.abs_match) cost_pose = 0.01 * cost_pose;
+  return config.cost_pose * cost_pose + config.cost_class * cost_class;
+}
+
+std::vector<std::pair<int64_t, int64_t>> match(const at::Tensor& logits,
+                                               const at::Tensor& poses_norm,
+                                               const at::Tensor& gt_mm,
+                                               const inference::ModelConfig& model,
+                                               const LossConfig& config) {
+  std::vector<std::pair<int64_t, int64_t>> out;
+  if (gt_mm.size(0) == 0) return out;
+  auto c = matching_cost(logits, poses_norm, gt_mm, model, config).to(at::kCPU, at::kDouble)
+               .contiguous();
+  const int rows = static_cast<int>(c.size(0)), cols = static_cast<int>(c.size(1));
+  std::vector<double> cost(c.data_ptr<double>(), c.data_ptr<double>() + c.numel());
+  for (auto [r, k] : linear_sum_assignment(cost, rows, cols)) out.emplace_back(r, k);
+  return out;
+}
+
+// project_point_radial: x_cam = R (X - T); y = x_cam[:2] / (x_cam[2] + 1e-5); radial (k1 r2 + k2 r4 +
+// k3 r6) and tangential (p1, p2) distortion; pixels = f * y + c.
+at::Tensor project_pose(const at::Tensor& points_mm, const inference::ViewCamera& cam) {
+  auto opts = points_mm.options();
+  std::vector<float> Rv;
+  for (const auto& row : cam.R)
+    for (double x : row) Rv.push_back(static_cast<float>(x));
+  auto R = at::tensor(Rv, opts).view({3, 3});
+  auto T = at::tensor(std::vector<float>{static_cast<float>(cam.T[0]), static_cast<float>(cam.T[1]),
+                                         static_cast<float>(cam.T[2])}, opts);
+  auto shape = points_mm.sizes().vec();
+  auto x = points_mm.reshape({-1, 3});
+  auto xcam = at::matmul(x - T, R.t());  // [n, 3]
+  auto y = xcam.slice(1, 0, 2) / (xcam.slice(1, 2, 3) + 1e-5);
+  auto r2 = (y * y).sum(1, true);
+  auto radial = 1 + cam.k[0] * r2 + cam.k[1] * r2 * r2 + cam.k[2] * r2 * r2 * r2;
+  auto y0 = y.slice(1, 0, 1), y1 = y.slice(1, 1, 2);
+  auto tan = cam.p[0] * y1 + cam.p[1] * y0;
+  auto corr = radial + 2 * tan;
+  auto yd = y * corr + at::cat({cam.p[1] * r2, cam.p[0] * r2}, 1);
+  auto f = at::tensor(std::vector<float>{static_cast<float>(cam.fx), static_cast<float>(cam.fy)}, opts);
+  auto c = at::tensor(std::vector<float>{static_cast<float>(cam.cx), static_cast<float>(cam.cy)}, opts);
+  auto px = yd * f + c;
+  shape.back() = 2;
+  return px.reshape(shape);
+}
+
+Losses compute_losses(const inference::NetworkOutput& out, const Target& target,
+                      const std::vector<inference::ViewInput>& views,
+                      const inference::ModelConfig& model, const LossConfig& config) {
+  const int64_t N = model.num_instance, J = model.output_joints();
+  const int64_t G = target.joints_mm.size(0);
+  const int64_t V = static_cast<int64_t>(views.size());
+  const auto opts = out.logits.back().options();
+  // Official: num_samples = clamp(sum num_person / world_size, min=1).
+  const double num_samples = std::max<double>(1.0, static_cast<double>(G));
+  auto gt_mm = target.joints_mm.to(opts.device(), at::kFloat);
+  auto vis3d = target.vis.to(opts.device(), at::kFloat);
+
+  // joints_vis of every view: the ground-truth joint projects into the raw image.
+  std::vector<at::Tensor> gt_px, vis2d;
+  if (config.use_perprojection && G > 0) {
+    for (const auto& view : views) {
+      auto px = project_pose(gt_mm, view.camera);  // [G, J, 2]
+      auto inside = (px.select(2, 0) >= 0) & (px.select(2, 1) >= 0) &
+                    (px.select(2, 0) < view.camera.width) & (px.select(2, 1) < view.camera.height);
+      gt_px.push_back(px);
+      vis2d.push_back(inside.to(at::kFloat) * vis3d);
+    }
+  }
+
+  Losses losses;
+  const int64_t L = static_cast<int64_t>(out.logits.size());
+  const int64_t first = config.aux_loss ? 0 : L - 1;
+  at::Tensor total = at::zeros({}, opts);
+  for (int64_t l = 0; l < L; ++l) {
+    LayerLosses ll;
+    auto logits = out.logits[l].squeeze(0);                // [N, 2]
+    auto poses = out.poses[l].squeeze(0).view({N, J, 3});  // normalised
+    const auto pairs = match(logits, poses, gt_mm, model, config);
+
+    // loss_labels: one-hot of class 1 for matched predictions, all-zero rows otherwise.
+    auto onehot = at::zeros({N, 2}, opts);
+    std::vector<int64_t> src, tgt;
+    for (auto [s, t] : pairs) {
+      src.push_back(s);
+      tgt.push_back(t);
+    }
+    auto src_idx = at::tensor(src, at::TensorOptions().dtype(at::kLong)).to(opts.device());
+    auto tgt_idx = at::tensor(tgt, at::TensorOptions().dtype(at::kLong)).to(opts.device());
+    if (!src.empty()) onehot.index_put_({src_idx, at::ones_like(src_idx)}, 1.0);
+    ll.ce = sigmoid_focal_loss(logits.unsqueeze(0), onehot.unsqueeze(0), num_samples,
+                               config.focal_alpha, config.focal_gamma) * static_cast<double>(N);
+
+    {
+      at::NoGradGuard ng;
+      auto prob = logits.detach().sigmoid().select(1, 1);
+      ll.cardinality_error = std::abs((prob > 0.5).sum().item<double>() - static_cast<double>(G));
+      if (!src.empty()) {
+        auto matched = logits.detach().index_select(0, src_idx).argmax(1);
+        ll.class_error = 100.0 - 100.0 * (matched == 1).to(at::kDouble).mean().item<double>();
+      }
+    }
+
+    if (src.empty()) {
+      ll.perjoint = at::zeros({}, opts);
+      ll.perprojection = at::zeros({}, opts);
+    } else {
+      // loss_poses with loss_pose_normalize False: L1 in mm, weighted by joints_3d_vis.
+      auto src_mm = norm_to_mm(poses.index_select(0, src_idx), model);  // [M, J, 3]
+      auto tgt_mm = gt_mm.index_select(0, tgt_idx);
+      auto w3 = vis3d.index_select(0, tgt_idx).unsqueeze(-1);
+      auto l1 = (src_mm * w3 - tgt_mm * w3).abs();
+      ll.perjoint = (l1.sum(0) / num_samples).mean();
+      if (config.use_perprojection) {
+        std::vector<at::Tensor> per_view;
+        for (int64_t v = 0; v < V; ++v) {
+          auto pp = project_pose(src_mm, views[v].camera);
+          auto gp = gt_px[v].index_select(0, tgt_idx);
+          auto w2 = vis2d[v].index_select(0, tgt_idx).unsqueeze(-1);
+          per_view.push_back((pp * w2 - gp * w2).abs());  // [M, J, 2]
+        }
+        auto all = at::cat(per_view, 0);
+        auto proj = (all.sum(0) / (num_samples * static_cast<double>(V))).mean();
+        // Official guard against exploding projections (points behind a camera).
+        if (proj.item<double>() > 1e5) proj = proj * 0.0;
+        ll.perprojection = proj;
+      } else {
+        ll.perprojection = at::zeros({}, opts);
+      }
+    }
+    if (l >= first) {
+      total = total + config.weight_ce * ll.ce + config.weight_perjoint * ll.perjoint;
+      if (config.use_perprojection && config.weight_perprojection != 0)
+        total = total + config.weight_perprojection * ll.perprojection;
+    }
+    losses.layers.push_back(std::move(ll));
+  }
+  losses.total = total;
+  return losses;
+}
+
+}  // namespace mvpd::training

@@ -1,0 +1,86 @@
+// Training curves as a PNG with OpenCV drawing: one panel per metric, epochs on x.
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "mvpd/training/trainer.hpp"
+
+namespace mvpd::training {
+namespace {
+
+void panel(cv::Mat& img, cv::Rect r, const std::string& title, const std::vector<double>& x,
+           const std::vector<double>& y) {
+  cv::rectangle(img, r, cv::Scalar(180, 180, 180), 1);
+  cv::putText(img, title, {r.x + 8, r.y + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 0}, 1,
+              cv::LINE_AA);
+  if (y.empty()) return;
+  double lo = *std::min_element(y.begin(), y.end()), hi = *std::max_element(y.begin(), y.end());
+  if (hi - lo < 1e-12) {
+    hi += 0.5;
+    lo -= 0.5;
+  }
+  const double x0 = x.front(), x1 = std::max(x.back(), x.front() + 1);
+  const int L = r.x + 60, R = r.x + r.width - 10, T = r.y + 28, B = r.y + r.height - 24;
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.4g", hi);
+  cv::putText(img, buf, {r.x + 4, T + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.35, {60, 60, 60}, 1, cv::LINE_AA);
+  std::snprintf(buf, sizeof buf, "%.4g", lo);
+  cv::putText(img, buf, {r.x + 4, B}, cv::FONT_HERSHEY_SIMPLEX, 0.35, {60, 60, 60}, 1, cv::LINE_AA);
+  std::snprintf(buf, sizeof buf, "epoch %.0f .. %.0f", x0, x.back());
+  cv::putText(img, buf, {L, B + 16}, cv::FONT_HERSHEY_SIMPLEX, 0.35, {60, 60, 60}, 1, cv::LINE_AA);
+  cv::line(img, {L, B}, {R, B}, {120, 120, 120});
+  cv::line(img, {L, T}, {L, B}, {120, 120, 120});
+  std::vector<cv::Point> pts;
+  for (std::size_t i = 0; i < y.size(); ++i) {
+    const int px = L + static_cast<int>(std::lround((x[i] - x0) / (x1 - x0) * (R - L)));
+    const int py = B - static_cast<int>(std::lround((y[i] - lo) / (hi - lo) * (B - T)));
+    pts.push_back({px, py});
+  }
+  cv::polylines(img, pts, false, cv::Scalar(200, 80, 20), 2, cv::LINE_AA);
+  for (const auto& p : pts) cv::circle(img, p, 2, cv::Scalar(200, 80, 20), -1, cv::LINE_AA);
+}
+
+}  // namespace
+
+Status plot_metrics(const std::string& metrics_jsonl, const std::string& png_path) {
+  std::ifstream f(metrics_jsonl);
+  if (!f) return make_error(ErrorCode::kNotFound, metrics_jsonl + ": cannot open");
+  const char* keys[] = {"loss", "loss_ce", "loss_pose_perjoint", "mpjpe_mm",
+                        "loss_pose_perprojection", "class_error"};
+  const char* titles[] = {"total loss (all layers, weighted)", "focal loss (final layer)",
+                          "3-D joint L1 (final layer, mm)", "MPJPE matched (final layer, mm)",
+                          "2-D projection L1 (final layer, px)", "class error (%)"};
+  std::vector<double> x;
+  std::vector<std::vector<double>> ys(6);
+  std::string line;
+  int n = 0;
+  while (std::getline(f, line)) {
+    ++n;
+    if (line.empty()) continue;
+    try {
+      auto j = nlohmann::json::parse(line);
+      x.push_back(j.at("epoch").get<double>());
+      for (int k = 0; k < 6; ++k) ys[k].push_back(j.at(keys[k]).get<double>());
+    } catch (const nlohmann::json::exception& e) {
+      return make_error(ErrorCode::kInvalidInput,
+                        metrics_jsonl + ":" + std::to_string(n) + ": " + e.what());
+    }
+  }
+  if (x.empty())
+    return make_error(ErrorCode::kInvalidInput, metrics_jsonl + ": no epochs logged yet");
+  cv::Mat img(720, 960, CV_8UC3, cv::Scalar(255, 255, 255));
+  for (int k = 0; k < 6; ++k)
+    panel(img, cv::Rect((k % 2) * 480 + 5, (k / 2) * 240 + 5, 470, 230), titles[k], x, ys[k]);
+  try {
+    if (!cv::imwrite(png_path, img)) return make_error(ErrorCode::kIo, "cannot write " + png_path);
+  } catch (const cv::Exception& e) {
+    return make_error(ErrorCode::kIo, "cannot write " + png_path + ": " + e.what());
+  }
+  return {};
+}
+
+}  // namespace mvpd::training
