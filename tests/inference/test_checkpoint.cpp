@@ -89,7 +89,16 @@ TEST(Checkpoint, LayoutMatchesOfficialFiveViewKeys) {
   }
   EXPECT_EQ(i, layout.size());
   EXPECT_EQ(i, 575u);
-  (void)unique_elements;
+  // The README's count of unique parameter elements (nn.Parameters only, aliases counted once).
+  for (const auto& spec : layout) {
+    if (spec.name.rfind("decoder.pose_embed.", 0) == 0 || spec.integer ||
+        spec.name.find(".running_") != std::string::npos || spec.name == "criterion.empty_weight")
+      continue;
+    long long n = 1;
+    for (long d : spec.shape) n *= d;
+    unique_elements += n;
+  }
+  EXPECT_EQ(unique_elements, 43446704);
 }
 
 // Catches fp16 files loading wrong or being rejected, and the 'state_dict' wrapper and
