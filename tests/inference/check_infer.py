@@ -40,11 +40,18 @@ def check(cond, what):
 
 os.makedirs(work, exist_ok=True)
 expected = torch.load(os.path.join(fixture, "expected.pt"))
-for extra in ([], ["--device-preprocess"]):
-    out_path = os.path.join(work, "infer_raw%s.json" % ("_devpre" if extra else ""))
-    proc = subprocess.run(base + ["--images"] + images + ["--raw", "-o", out_path] + extra,
+# The same cameras as an mvpd rig YAML (written by mvpctl calib import) must give the same poses.
+rig = os.path.join(work, "rig.yaml")
+proc = subprocess.run([mvpctl, "calib", "import", "--panoptic", os.path.join(fixture, "calibration.json"),
+                       "--cameras", ",".join(cams), "-o", rig], capture_output=True, text=True)
+check(proc.returncode == 0, "mvpctl calib import exit %d: %s" % (proc.returncode, proc.stderr))
+rig_base = base[:base.index("--calibration")] + ["--calibration", rig, "--threads", "2"]
+runs = [("exact", base, []), ("device-preprocess", base, ["--device-preprocess"]), ("rig-yaml", rig_base, [])]
+for label, command, extra in runs:
+    out_path = os.path.join(work, "infer_raw_%s.json" % label)
+    proc = subprocess.run(command + ["--images"] + images + ["--raw", "-o", out_path] + extra,
                           capture_output=True, text=True)
-    check(proc.returncode == 0, "mvpctl infer %s exit %d: %s" % (extra, proc.returncode, proc.stderr))
+    check(proc.returncode == 0, "mvpctl infer %s exit %d: %s" % (label, proc.returncode, proc.stderr))
     if proc.returncode != 0:
         continue
     out = json.load(open(out_path))
@@ -61,7 +68,7 @@ for extra in ([], ["--device-preprocess"]):
             continue
         worst_pose = max(worst_pose, (poses - want_poses).abs().max().item())
         worst_logit = max(worst_logit, (logits - want_logits).abs().max().item())
-    print("%s: max |pose diff| %.6f mm, max |logit diff| %.3g" % (extra or "exact", worst_pose, worst_logit))
+    print("%s: max |pose diff| %.6f mm, max |logit diff| %.3g" % (label, worst_pose, worst_logit))
     check(worst_pose <= 0.5, "poses within 0.5 mm (got %.6f)" % worst_pose)
     check(worst_logit <= 1e-3, "logits within 1e-3 (got %.3g)" % worst_logit)
     # Persons: exactly the queries with final_valid == 0 (score > 0.1), in query order.
