@@ -24,21 +24,6 @@ struct ImportArgs {
   std::string unit = "mm";
 };
 
-std::vector<std::string> split_names(const std::vector<std::string>& items) {
-  std::vector<std::string> names;
-  for (const std::string& item : items) {
-    std::size_t start = 0;
-    while (start <= item.size()) {
-      const std::size_t comma = item.find(',', start);
-      const std::string name =
-          item.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-      if (!name.empty()) names.push_back(name);
-      if (comma == std::string::npos) break;
-      start = comma + 1;
-    }
-  }
-  return names;
-}
 
 void run_import(const ImportArgs& a) {
   const int sources =
@@ -46,7 +31,7 @@ void run_import(const ImportArgs& a) {
   if (sources != 1)
     fail(kExitBadInput,
          "calib import: give exactly one of --panoptic, --shelf, --campus, --opencv");
-  const std::vector<std::string> names = split_names(a.cameras);
+  const std::vector<std::string> names = a.cameras;
   std::vector<calib::Camera> cameras;
   std::string provenance;
   if (!a.panoptic.empty()) {
@@ -186,7 +171,8 @@ void add_calib_commands(CLI::App& app) {
   s->excludes(c)->excludes(o);
   c->excludes(o);
   imp->add_option("--cameras", import_args.cameras,
-                  "cameras to keep, in view order (00_03,00_06,...)");
+                  "cameras to keep, in view order (00_03,00_06,...)")
+      ->delimiter(',');
   imp->add_option("--unit", import_args.unit, "translation unit of --opencv files")
       ->check(CLI::IsMember({"mm", "cm", "m"}));
   imp->add_option("--name", import_args.rig_name, "rig name (default: output file stem)");

@@ -35,20 +35,6 @@ int exit_code_for(const Error& e) {
                                                                                 : kExitFailure;
 }
 
-std::vector<std::string> split_names(const std::vector<std::string>& items) {
-  std::vector<std::string> names;
-  for (const std::string& item : items) {
-    std::size_t start = 0;
-    while (start <= item.size()) {
-      const std::size_t comma = item.find(',', start);
-      std::string name = item.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-      if (!name.empty()) names.push_back(std::move(name));
-      if (comma == std::string::npos) break;
-      start = comma + 1;
-    }
-  }
-  return names;
-}
 
 // Panoptic JSON (as MvP's panoptic.py converts it) or an mvpd rig YAML, in view order.
 std::vector<calib::Camera> load_cameras(const std::string& path, const std::vector<std::string>& names) {
@@ -85,7 +71,7 @@ nlohmann::json point(const std::array<float, 3>& p) { return {p[0], p[1], p[2]};
 void run_infer(const InferArgs& a) {
   auto cfg = inf::load_official_config(a.model_config);
   if (!cfg.ok()) fail(exit_code_for(cfg.error()), cfg.error().message);
-  const auto cams = load_cameras(a.calibration, split_names(a.cameras));
+  const auto cams = load_cameras(a.calibration, a.cameras);
   if (static_cast<int>(cams.size()) != cfg->num_views)
     fail(kExitBadInput, a.calibration + " gives " + std::to_string(cams.size()) +
                             " cameras but the model " + a.model_config + " takes " +
@@ -158,7 +144,8 @@ void add_inference_commands(CLI::App& app) {
   cmd->add_option("--checkpoint", args->checkpoint, "official checkpoint (torch.save state dict)")->required();
   cmd->add_option("--calibration", args->calibration, "Panoptic calibration JSON or mvpd rig YAML")
       ->required()->check(CLI::ExistingFile);
-  cmd->add_option("--cameras", args->cameras, "camera names choosing and ordering the views (NAME,...)");
+  cmd->add_option("--cameras", args->cameras, "camera names choosing and ordering the views (NAME,...)")
+      ->delimiter(',');
   cmd->add_option("--images", args->images, "one image per view, in view order")->required();
   cmd->add_option("--device", args->device, "cpu, cuda or cuda:N")->capture_default_str();
   cmd->add_option("--threads", args->threads, "CPU threads (default: all cores)");
