@@ -1,0 +1,124 @@
+// The authors' focal loss, matching cost and set criterion against hand-computed values
+// (numbers from the formulas of lib/models/multi_view_pose_transformer.py and matcher.py,
+// evaluated in double precision by hand/python).
+#include <ATen/ATen.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "mvpd/training/criterion.hpp"
+
+namespace inf = mvpd::inference;
+namespace tr = mvpd::training;
+
+namespace {
+
+inf::ModelConfig space_config() {
+  inf::ModelConfig m;
+  m.space_size = {8000, 8000, 2000};
+  m.space_center = {0, 0, 1000};
+  return m;
+}
+
+}  // namespace
+
+// Catches a wrong modulating factor, alpha weighting or reduction (mean over queries, sum, / n).
+TEST(Criterion, FocalLossHandValues) {
+  // Element (x=0, t=0): 0.75 * 0.25 * ln 2; element (x=ln 3, t=1): 0.25 * 0.0625 * -ln 0.75.
+  auto logits = at::tensor({0.0f, static_cast<float>(std::log(3.0))}).view({1, 1, 2});
+  auto targets = at::tensor({0.0f, 1.0f}).view({1, 1, 2});
+  EXPECT_NEAR(tr::sigmoid_focal_loss(logits, targets, 1, 0.25, 2).item<double>(),
+              0.13446012873704882, 1e-6);
+  EXPECT_NEAR(tr::sigmoid_focal_loss(logits, targets, 2, 0.25, 2).item<double>(),
+              0.13446012873704882 / 2, 1e-6);
+  // Two queries: .mean(1) averages over them.
+  auto l2 = at::tensor({0.0f, static_cast<float>(std::log(3.0)), 0.0f, static_cast<float>(std::log(3.0))})
+                .view({1, 2, 2});
+  auto t2 = at::tensor({0.0f, 1.0f, 0.0f, 1.0f}).view({1, 2, 2});
+  EXPECT_NEAR(tr::sigmoid_focal_loss(l2, t2, 1, 0.25, 2).item<double>(), 0.13446012873704882,
+              1e-6);
+}
+
+// Catches a wrong class-cost sign/column, a missing 0.01 mm scale ('abs') or the wrong space in
+// 'norm' — the two modes pick different predictions here.
+TEST(Criterion, MatchingCostHandValues) {
+  const auto model = space_config();
+  // Prediction 0: logit 0 (p = 0.5) at the gt; prediction 1: logit ln 3 (p = 0.75), 100 mm off.
+  auto logits = at::tensor({0.0f, 0.0f, 0.0f, static_cast<float>(std::log(3.0))}).view({2, 2});
+  auto poses = at::tensor({0.5f, 0.5f, 0.5f, 0.5125f, 0.5f, 0.5f}).view({2, 1, 3});
+  auto gt = at::tensor({0.0f, 0.0f, 1000.0f}).view({1, 1, 3});
+  tr::LossConfig abs;
+  abs.abs_match = true;
+  auto c = tr::matching_cost(logits, poses, gt, model, abs);
+  ASSERT_EQ(c.sizes(), (at::IntArrayRef{2, 1}));
+  EXPECT_NEAR(c[0][0].item<double>(), -0.17328679013998632, 1e-5);
+  EXPECT_NEAR(c[1][0].item<double>(), 3.8393042309025427, 1e-4);
+  EXPECT_EQ(tr::match(logits, poses, gt, model, abs),
+            (std::vector<std::pair<int64_t, int64_t>>{{0, 0}}));
+  tr::LossConfig norm;
+  norm.abs_match = false;
+  auto n = tr::matching_cost(logits, poses, gt, model, norm);
+  EXPECT_NEAR(n[0][0].item<double>(), -0.17328679013998632, 1e-5);
+  EXPECT_NEAR(n[1][0].item<double>(), -1.098195769097457, 1e-5);
+  EXPECT_EQ(tr::match(logits, poses, gt, model, norm),
+            (std::vector<std::pair<int64_t, int64_t>>{{1, 0}}));
+}
+
+// Catches a projection that ignores R, T, the principal point or the +1e-5 guard's place.
+TEST(Criterion, ProjectPose) {
+  inf::ViewCamera cam;
+  cam.R = {{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}};
+  cam.T = {0, 0, -1000};
+  cam.fx = 500;
+  cam.fy = 400;
+  cam.cx = 320;
+  cam.cy = 240;
+  auto px = tr::project_pose(at::tensor({100.0f, -50.0f, 1000.0f}).view({1, 3}), cam);
+  // x_cam = (100, -50, 2000): (320 + 500 * 0.05, 240 - 400 * 0.025).
+  EXPECT_NEAR(px[0][0].item<double>(), 345.0, 1e-3);
+  EXPECT_NEAR(px[0][1].item<double>(), 230.0, 1e-3);
+}
+
+// The whole criterion on a hand-made two-layer output: a perfect final layer has zero pose
+// losses; the first layer, 40 mm off in x on every joint, has L1 = 40 / 3 per coordinate mean.
+// Catches wrong per-layer matching, normalisation by num_samples or the loss weights.
+TEST(Criterion, SetCriterionHandValues) {
+  auto model = space_config();
+  model.num_instance = 2;
+  model.num_keypoints = 2;
+  const int64_t N = 2, J = 2;
+  auto gt_mm = at::tensor({100.0f, 200.0f, 900.0f, 150.0f, 250.0f, 1300.0f}).view({1, J, 3});
+  auto gt_norm = tr::mm_to_norm(gt_mm, model);
+  auto far = at::full({1, J, 3}, 0.9f);
+  inf::NetworkOutput out;
+  auto shifted = gt_norm.clone();
+  shifted.select(2, 0).add_(40.0 / 8000.0);
+  // Layer 0: query 1 is the person (shifted), layer 1: query 0 is the person (exact).
+  out.poses.push_back(at::cat({far, shifted}, 0).view({1, N * J, 3}));
+  out.poses.push_back(at::cat({gt_norm, far}, 0).view({1, N * J, 3}));
+  out.logits.push_back(at::tensor({0.0f, -4.0f, 0.0f, 2.0f}).view({1, N, 2}));
+  out.logits.push_back(at::tensor({0.0f, 2.0f, 0.0f, -4.0f}).view({1, N, 2}));
+  tr::Target target;
+  target.joints_mm = gt_mm;
+  target.vis = at::ones({1, J});
+  tr::LossConfig cfg;
+  cfg.use_perprojection = false;
+  const auto losses = tr::compute_losses(out, target, {}, model, cfg);
+  ASSERT_EQ(losses.layers.size(), 2u);
+  EXPECT_NEAR(losses.layers[0].perjoint.item<double>(), 40.0 / 3.0, 2e-3);
+  EXPECT_NEAR(losses.layers[1].perjoint.item<double>(), 0.0, 2e-3);
+  // Focal loss of each layer: query matched has target (0, 1), the other (0, 0); * N / 1.
+  auto focal = [](double x, double t) {
+    const double p = 1 / (1 + std::exp(-x));
+    const double ce = -(t * std::log(p) + (1 - t) * std::log(1 - p));
+    const double pt = p * t + (1 - p) * (1 - t);
+    return (0.25 * t + 0.75 * (1 - t)) * ce * (1 - pt) * (1 - pt);
+  };
+  const double ce = (focal(0, 0) + focal(-4, 0) + focal(0, 0) + focal(2, 1)) / 2 * 2;
+  EXPECT_NEAR(losses.layers[0].ce.item<double>(), ce, 1e-5);
+  EXPECT_NEAR(losses.layers[1].ce.item<double>(), ce, 1e-5);
+  EXPECT_NEAR(losses.total.item<double>(), 2 * (2 * ce) + 5 * (40.0 / 3.0), 1e-2);
+  // Without aux_loss only the final layer counts.
+  cfg.aux_loss = false;
+  EXPECT_NEAR(tr::compute_losses(out, target, {}, model, cfg).total.item<double>(), 2 * ce, 1e-4);
+}

@@ -1,0 +1,205 @@
+// `mvpctl train` end to end on a tiny model (tests/training/data): the loss falls, a resumed run
+// repeats the uninterrupted run's trajectory, the checkpoint loads with our reader (official
+// layout) and with torch.load, `mvpctl train plot` draws the curves, bad input exits 2.
+#include <ATen/ATen.h>
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "mvpd/inference/checkpoint.hpp"
+#include "mvpd/inference/official_config.hpp"
+
+namespace fs = std::filesystem;
+namespace inf = mvpd::inference;
+
+namespace {
+
+const std::string kData = std::string(MVPD_SOURCE_DIR) + "/tests/training/data";
+
+std::string tmp_dir(const std::string& name) {
+  const fs::path p = fs::path(MVPD_BINARY_DIR) / "tests" / "training" / "runs" / name;
+  fs::remove_all(p);
+  fs::create_directories(p.parent_path());
+  return p.string();
+}
+
+int run(const std::string& args, const std::string& log) {
+  const std::string cmd = std::string(MVPCTL_PATH) + " train " + args + " > " + log + " 2>&1";
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+std::string base_args(const std::string& out) {
+  return "--config " + kData + "/tiny-rig.yaml --model-config " + kData +
+         "/tiny-model.yaml --out " + out +
+         " --seed 3 --threads 2 --print-every 50 --freeze-backbone";
+}
+
+// Total loss per iteration from iterations.csv.
+std::vector<double> losses(const std::string& dir) {
+  std::ifstream f(fs::path(dir) / "iterations.csv");
+  std::string line;
+  std::vector<double> out;
+  std::getline(f, line);
+  while (std::getline(f, line)) {
+    std::stringstream ss(line);
+    std::string it, loss;
+    std::getline(ss, it, ',');
+    std::getline(ss, loss, ',');
+    out.push_back(std::stod(loss));
+  }
+  return out;
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+double mean(const std::vector<double>& v, std::size_t from, std::size_t to) {
+  double s = 0;
+  for (std::size_t i = from; i < to; ++i) s += v[i];
+  return s / static_cast<double>(to - from);
+}
+
+// One run shared by the checks below (training is the slow part; ctest starts one process per
+// test, so they are sections of one test).
+std::string dir_;
+int rc_ = -1;
+
+}  // namespace
+
+// The loss falls substantially on a fixed synthetic person: catches a broken gradient path
+// (no requires_grad, detached outputs, optimizer not stepping) or a wrong sign.
+void check_loss_falls() {
+  ASSERT_EQ(rc_, 0) << slurp(dir_ + ".log");
+  const auto l = losses(dir_);
+  ASSERT_EQ(l.size(), 120u);
+  const double first = mean(l, 0, 10), last = mean(l, 110, 120);
+  std::cerr << "loss first 10 mean " << first << ", last 10 mean " << last << "\n";
+  EXPECT_LT(last, 0.5 * first);
+  // Per-epoch metrics log: one line per epoch of 20 iterations, with the loss terms.
+  const std::string m = slurp(dir_ + "/metrics.jsonl");
+  EXPECT_EQ(std::count(m.begin(), m.end(), '\n'), 6);
+  EXPECT_NE(m.find("\"loss_pose_perjoint\""), std::string::npos);
+  // The progress line reports loss terms and throughput.
+  const std::string log = slurp(dir_ + ".log");
+  EXPECT_NE(log.find("it/s"), std::string::npos) << log;
+  EXPECT_NE(log.find("ce "), std::string::npos) << log;
+}
+
+// The model file is an official state dict: our reader and validator accept it for the model
+// config, and python's torch.load sees the official names in order (catches extra optimizer
+// entries in the model file, lost aliases, wrong dtypes).
+void check_checkpoint_loads() {
+  ASSERT_EQ(rc_, 0) << slurp(dir_ + ".log");
+  const std::string model = dir_ + "/model.pth";
+  auto dict = inf::read_tensor_file(model);
+  ASSERT_TRUE(dict.ok()) << dict.error().message;
+  auto cfg = inf::load_official_config(kData + "/tiny-model.yaml");
+  ASSERT_TRUE(cfg.ok()) << cfg.error().message;
+  auto st = inf::validate_state_dict(dict.value(), cfg.value(), model);
+  EXPECT_TRUE(st.ok()) << st.error().message;
+  // Trained weights differ from the seeded init (the file is not the initial state).
+  auto opt = inf::read_tensor_file(dir_ + "/optimizer.pth");
+  ASSERT_TRUE(opt.ok()) << opt.error().message;
+  ASSERT_NE(opt->find("step"), nullptr);
+  EXPECT_EQ(opt->find("step")->item<int64_t>(), 120);
+
+  const std::string expected = dir_ + "/expected_names.txt";
+  {
+    std::ofstream f(expected);
+    for (const auto& spec : inf::official_state_dict_layout(cfg.value())) {
+      f << spec.name << " ";
+      for (std::size_t i = 0; i < spec.shape.size(); ++i) f << (i ? "x" : "") << spec.shape[i];
+      f << "\n";
+    }
+  }
+  const std::string cmd = "/usr/bin/python3 " + std::string(MVPD_SOURCE_DIR) +
+                          "/tests/training/check_torch_load.py " + model + " " + expected +
+                          " > " + dir_ + ".py.log 2>&1";
+  if (!fs::exists("/usr/bin/python3")) {
+    std::cerr << "torch.load check skipped: no /usr/bin/python3\n";
+    return;
+  }
+  const int rc = std::system(cmd.c_str());
+  const int code = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  if (code == 77) {
+    std::cerr << "torch.load check skipped: /usr/bin/python3 has no torch\n";
+    return;
+  }
+  EXPECT_EQ(code, 0) << slurp(dir_ + ".py.log");
+}
+
+// `mvpctl train plot` turns the metrics log into a PNG.
+void check_plot() {
+  ASSERT_EQ(rc_, 0) << slurp(dir_ + ".log");
+  const std::string png = dir_ + "/curves.png";
+  const std::string cmd = std::string(MVPCTL_PATH) + " train plot " + dir_ + " -o " + png;
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  EXPECT_GT(fs::file_size(png), 1000u);
+}
+
+TEST(TrainRun, LossFallsCheckpointLoadsPlot) {
+  dir_ = tmp_dir("main");
+  rc_ = run(base_args(dir_) + " --iterations 120 --epoch-size 20 --lr 0.002", dir_ + ".log");
+  {
+    SCOPED_TRACE("loss falls");
+    check_loss_falls();
+  }
+  {
+    SCOPED_TRACE("checkpoint loads");
+    check_checkpoint_loads();
+  }
+  {
+    SCOPED_TRACE("plot");
+    check_plot();
+  }
+}
+
+// Stopping after 8 iterations and resuming to 16 gives the same per-iteration losses as one
+// run of 16 (catches lost Adam moments or step count, a reset LR schedule, re-initialised
+// weights, or a data order that depends on the invocation). Epochs of 5 put the stop mid-epoch.
+TEST(TrainResume, ReproducesUninterruptedRun) {
+  const std::string a = tmp_dir("straight"), b = tmp_dir("stopped"), c = tmp_dir("resumed");
+  const std::string common = " --iterations 16 --epoch-size 5 --lr 0.002";
+  ASSERT_EQ(run(base_args(a) + common, a + ".log"), 0) << slurp(a + ".log");
+  ASSERT_EQ(run(base_args(b) + common + " --stop-after 8", b + ".log"), 0) << slurp(b + ".log");
+  ASSERT_EQ(losses(b).size(), 8u);
+  ASSERT_EQ(run(base_args(c) + common + " --resume " + b, c + ".log"), 0) << slurp(c + ".log");
+  const auto la = losses(a), lc = losses(c);
+  ASSERT_EQ(la.size(), 16u);
+  ASSERT_EQ(lc.size(), 16u);
+  for (std::size_t i = 0; i < la.size(); ++i)
+    EXPECT_NEAR(lc[i], la[i], 1e-4 * std::abs(la[i])) << "iteration " << i;
+  const std::string mc = slurp(c + "/metrics.jsonl");
+  EXPECT_EQ(std::count(mc.begin(), mc.end(), '\n'), 3);  // epochs 0-2 (iterations 5, 10, 15)
+  // Identical epoch averages, the mid-epoch resume included (throughput aside).
+  const std::regex speed("\"iterations_per_s\":[^,}]*");
+  EXPECT_EQ(std::regex_replace(mc, speed, ""),
+            std::regex_replace(slurp(a + "/metrics.jsonl"), speed, ""));
+}
+
+// Bad input: a missing model config, a non-synthetic rig and --init with --resume exit 2.
+TEST(TrainCli, BadInputExits2) {
+  const std::string d = tmp_dir("bad");
+  EXPECT_EQ(run("--config " + kData + "/tiny-rig.yaml --model-config /nonexistent.yaml --out " + d,
+                d + ".1.log"),
+            2)
+      << slurp(d + ".1.log");
+  EXPECT_EQ(run(base_args(d) + " --init x.pth --resume y", d + ".2.log"), 2) << slurp(d + ".2.log");
+  EXPECT_EQ(run("--config " + std::string(MVPD_SOURCE_DIR) +
+                    "/config/examples/gige-fake.yaml --model-config " + kData +
+                    "/tiny-model.yaml --out " + d,
+                d + ".3.log"),
+            2)
+      << slurp(d + ".3.log");
+}
