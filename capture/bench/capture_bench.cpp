@@ -9,11 +9,11 @@
 // capture-to-consumer latency (frame stamped -> set popped) p50/p99.
 #include <benchmark/benchmark.h>
 
+#include <time.h>
 #include <algorithm>
 #include <cstring>
 #include <opencv2/imgproc.hpp>
 #include <thread>
-#include <time.h>
 
 #include "mvpd/capture/jpeg.hpp"
 #include "mvpd/capture/pipeline.hpp"
@@ -103,7 +103,8 @@ BENCHMARK(BM_SyntheticRender)->Unit(benchmark::kMillisecond);
 // A camera that delivers a prepared 1080p frame as fast as the pipeline takes it.
 class CopySource final : public Source {
  public:
-  CopySource(int index, const cv::Mat& image) : Source("copy" + std::to_string(index), index), image_(image) {}
+  CopySource(int index, const cv::Mat& image)
+      : Source("copy" + std::to_string(index), index), image_(image) {}
   ~CopySource() override { close(); }
 
  protected:
@@ -179,7 +180,8 @@ void BM_CapturePath(benchmark::State& state) {
   for (const auto& c : p.camera_status()) frames += c.counters.frames;
   std::sort(latency_ms.begin(), latency_ms.end());
   auto pct = [&](double q) {
-    return latency_ms.empty() ? 0.0 : latency_ms[static_cast<std::size_t>(q * (latency_ms.size() - 1))];
+    return latency_ms.empty() ? 0.0
+                              : latency_ms[static_cast<std::size_t>(q * (latency_ms.size() - 1))];
   };
   state.counters["sets_per_s"] = static_cast<double>(sets) / seconds;
   state.counters["frames_per_s"] = static_cast<double>(frames) / seconds;
@@ -187,7 +189,14 @@ void BM_CapturePath(benchmark::State& state) {
   state.counters["to_ring_p50_ms"] = pct(0.5);
   state.counters["to_ring_p99_ms"] = pct(0.99);
 }
-BENCHMARK(BM_CapturePath)->Arg(1)->Arg(2)->Arg(4)->Arg(8)->Iterations(200)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_CapturePath)
+    ->Arg(1)
+    ->Arg(2)
+    ->Arg(4)
+    ->Arg(8)
+    ->Iterations(200)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // Synthetic cameras at 1080p, 30 fps: does the machine keep up, and how old is the newest set?
 void BM_Synthetic1080p30(benchmark::State& state) {
@@ -232,7 +241,13 @@ void BM_Synthetic1080p30(benchmark::State& state) {
   for (const auto& c : (*p)->camera_status()) drops += c.counters.drops;
   state.counters["camera_drops"] = static_cast<double>(drops);
 }
-BENCHMARK(BM_Synthetic1080p30)->Arg(1)->Arg(4)->Arg(8)->Iterations(60)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Synthetic1080p30)
+    ->Arg(1)
+    ->Arg(4)
+    ->Arg(8)
+    ->Iterations(60)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 

@@ -10,16 +10,26 @@ namespace mvpd::capture {
 
 const char* to_string(PixelFormat format) {
   switch (format) {
-    case PixelFormat::kGray8: return "gray8";
-    case PixelFormat::kBgr8: return "bgr8";
-    case PixelFormat::kRgb8: return "rgb8";
-    case PixelFormat::kYuyv: return "yuyv";
-    case PixelFormat::kNv12: return "nv12";
-    case PixelFormat::kMjpeg: return "mjpeg";
-    case PixelFormat::kBayerRg8: return "bayer_rg8";
-    case PixelFormat::kBayerGr8: return "bayer_gr8";
-    case PixelFormat::kBayerBg8: return "bayer_bg8";
-    case PixelFormat::kUnknown: break;
+    case PixelFormat::kGray8:
+      return "gray8";
+    case PixelFormat::kBgr8:
+      return "bgr8";
+    case PixelFormat::kRgb8:
+      return "rgb8";
+    case PixelFormat::kYuyv:
+      return "yuyv";
+    case PixelFormat::kNv12:
+      return "nv12";
+    case PixelFormat::kMjpeg:
+      return "mjpeg";
+    case PixelFormat::kBayerRg8:
+      return "bayer_rg8";
+    case PixelFormat::kBayerGr8:
+      return "bayer_gr8";
+    case PixelFormat::kBayerBg8:
+      return "bayer_bg8";
+    case PixelFormat::kUnknown:
+      break;
   }
   return "unknown";
 }
@@ -47,11 +57,15 @@ int bytes_per_pixel(PixelFormat format) {
     case PixelFormat::kGray8:
     case PixelFormat::kBayerRg8:
     case PixelFormat::kBayerGr8:
-    case PixelFormat::kBayerBg8: return 1;
+    case PixelFormat::kBayerBg8:
+      return 1;
     case PixelFormat::kBgr8:
-    case PixelFormat::kRgb8: return 3;
-    case PixelFormat::kYuyv: return 2;
-    default: return 0;
+    case PixelFormat::kRgb8:
+      return 3;
+    case PixelFormat::kYuyv:
+      return 2;
+    default:
+      return 0;
   }
 }
 

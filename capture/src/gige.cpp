@@ -50,16 +50,49 @@ std::string take(GError*& err) {
 
 const char* genicam_name(PixelFormat f) {
   switch (f) {
-    case PixelFormat::kGray8: return "Mono8";
-    case PixelFormat::kBayerRg8: return "BayerRG8";
-    case PixelFormat::kBayerGr8: return "BayerGR8";
-    case PixelFormat::kBayerBg8: return "BayerBG8";
-    case PixelFormat::kRgb8: return "RGB8Packed";
-    default: return nullptr;
+    case PixelFormat::kGray8:
+      return "Mono8";
+    case PixelFormat::kBayerRg8:
+      return "BayerRG8";
+    case PixelFormat::kBayerGr8:
+      return "BayerGR8";
+    case PixelFormat::kBayerBg8:
+      return "BayerBG8";
+    case PixelFormat::kRgb8:
+      return "RGB8Packed";
+    default:
+      return nullptr;
   }
 }
 
 }  // namespace
+
+Status convert_genicam(PixelFormat raw, const std::uint8_t* data, int w, int h, std::uint8_t* dst) {
+  auto* in = const_cast<std::uint8_t*>(data);
+  cv::Mat out(h, w, raw == PixelFormat::kGray8 ? CV_8UC1 : CV_8UC3, dst);
+  switch (raw) {
+    case PixelFormat::kGray8:
+      std::memcpy(dst, in, static_cast<std::size_t>(w) * h);
+      break;
+    // OpenCV names Bayer patterns by the second row's first two pixels: GenICam RG (first row
+    // R G) is OpenCV BG, and so on.
+    case PixelFormat::kBayerRg8:
+      cv::cvtColor(cv::Mat(h, w, CV_8UC1, in), out, cv::COLOR_BayerBG2BGR);
+      break;
+    case PixelFormat::kBayerGr8:
+      cv::cvtColor(cv::Mat(h, w, CV_8UC1, in), out, cv::COLOR_BayerGB2BGR);
+      break;
+    case PixelFormat::kBayerBg8:
+      cv::cvtColor(cv::Mat(h, w, CV_8UC1, in), out, cv::COLOR_BayerRG2BGR);
+      break;
+    case PixelFormat::kRgb8:
+      cv::cvtColor(cv::Mat(h, w, CV_8UC3, in), out, cv::COLOR_RGB2BGR);
+      break;
+    default:
+      return make_error(ErrorCode::kInternal, "unhandled GenICam pixel format");
+  }
+  return {};
+}
 
 struct GigeSource::Impl {
   GPtr<ArvCamera> camera;
@@ -72,7 +105,9 @@ struct GigeSource::Impl {
 GigeSource::GigeSource(std::string name, int camera_index, const config::SourceConfig& config)
     : Source(std::move(name), camera_index), config_(config), impl_(std::make_unique<Impl>()) {}
 
-GigeSource::~GigeSource() { close(); }
+GigeSource::~GigeSource() {
+  close();
+}
 
 void GigeSource::on_control_lost(void*, void* self) {
   // Aravis heartbeat thread: only flag it; the camera thread acts on it.
@@ -87,9 +122,10 @@ Status GigeSource::do_open() {
     want = *f;
   }
   if (genicam_name(want) == nullptr) {
-    return error(ErrorCode::kInvalidInput,
-                 std::string("pixel format ") + to_string(want) +
-                     " is not supported for GigE cameras (mono8, bayer_rg8, bayer_gr8, bayer_bg8, rgb8)");
+    return error(
+        ErrorCode::kInvalidInput,
+        std::string("pixel format ") + to_string(want) +
+            " is not supported for GigE cameras (mono8, bayer_rg8, bayer_gr8, bayer_bg8, rgb8)");
   }
   raw_format_ = want;
   std::string id;
@@ -241,8 +277,9 @@ Status GigeSource::do_open() {
     const double fps = arv_camera_get_frame_rate(cam, nullptr);
     if (fps > 0) geometry_.fps = fps;
   }
-  pool_ = BufferPool::create(pool_size_, static_cast<std::size_t>(w) * h *
-                                             static_cast<std::size_t>(bytes_per_pixel(geometry_.format)));
+  pool_ = BufferPool::create(pool_size_,
+                             static_cast<std::size_t>(w) * h *
+                                 static_cast<std::size_t>(bytes_per_pixel(geometry_.format)));
   spdlog::info("camera '{}': GigE {} {}x{} {} at {:.2f} fps, {} buffers of {} bytes{}", name(),
                device_id_, w, h, genicam_name(want), geometry_.fps, nbuf, impl_->payload,
                ptp_ ? ", PTP" : "");
@@ -266,7 +303,8 @@ Status GigeSource::software_trigger() {
   }
   std::lock_guard<std::mutex> lock(camera_mutex_);
   if (state() != CameraState::kStreaming || !impl_->camera) {
-    return error(ErrorCode::kUnavailable, std::string("software_trigger() in state ") + to_string(state()));
+    return error(ErrorCode::kUnavailable,
+                 std::string("software_trigger() in state ") + to_string(state()));
   }
   GError* err = nullptr;
   arv_camera_software_trigger(impl_->camera.get(), &err);
@@ -278,8 +316,8 @@ Result<Frame> GigeSource::do_next(int timeout_ms) {
   if (control_lost_.load(std::memory_order_acquire)) {
     return error(ErrorCode::kUnavailable, "control channel lost");
   }
-  ArvBuffer* buffer = arv_stream_timeout_pop_buffer(impl_->stream.get(),
-                                                     static_cast<guint64>(timeout_ms) * 1000);
+  ArvBuffer* buffer =
+      arv_stream_timeout_pop_buffer(impl_->stream.get(), static_cast<guint64>(timeout_ms) * 1000);
   if (buffer == nullptr) {
     if (control_lost_.load(std::memory_order_acquire)) {
       return error(ErrorCode::kUnavailable, "control channel lost");
@@ -323,16 +361,8 @@ Result<Frame> GigeSource::do_next(int timeout_ms) {
     counters_.drops.fetch_add(1, std::memory_order_relaxed);
     return error(ErrorCode::kIo, "no free frame buffer (consumer too slow)");
   }
-  auto* in = const_cast<std::uint8_t*>(data);
-  cv::Mat out(h, w, geometry_.format == PixelFormat::kGray8 ? CV_8UC1 : CV_8UC3, frame.buffer.data());
-  switch (raw_format_) {
-    case PixelFormat::kGray8: std::memcpy(out.data, in, static_cast<std::size_t>(w) * h); break;
-    // OpenCV names Bayer patterns by the second row: GenICam RG = OpenCV BG, and so on.
-    case PixelFormat::kBayerRg8: cv::cvtColor(cv::Mat(h, w, CV_8UC1, in), out, cv::COLOR_BayerBG2BGR); break;
-    case PixelFormat::kBayerGr8: cv::cvtColor(cv::Mat(h, w, CV_8UC1, in), out, cv::COLOR_BayerGB2BGR); break;
-    case PixelFormat::kBayerBg8: cv::cvtColor(cv::Mat(h, w, CV_8UC1, in), out, cv::COLOR_BayerRG2BGR); break;
-    case PixelFormat::kRgb8: cv::cvtColor(cv::Mat(h, w, CV_8UC3, in), out, cv::COLOR_RGB2BGR); break;
-    default: return error(ErrorCode::kInternal, "unhandled pixel format");
+  if (Status st = convert_genicam(raw_format_, data, w, h, frame.buffer.data()); !st.ok()) {
+    return std::move(st).error();
   }
   frame.width = w;
   frame.height = h;
@@ -369,13 +399,14 @@ Result<FakeGigeCamera> FakeGigeCamera::start(const std::string& interface_addres
                                              const std::string& serial) {
   ArvGvFakeCamera* cam = arv_gv_fake_camera_new(interface_address.c_str(), serial.c_str());
   if (cam == nullptr) {
-    return make_error(ErrorCode::kUnavailable, "cannot start the GigE Vision fake camera on " + interface_address);
+    return make_error(ErrorCode::kUnavailable,
+                      "cannot start the GigE Vision fake camera on " + interface_address);
   }
   if (!arv_gv_fake_camera_is_running(cam)) {
     g_object_unref(cam);
-    return make_error(ErrorCode::kUnavailable,
-                      "the GigE Vision fake camera could not bind " + interface_address +
-                          " (is the interface up? port 3956 in use?)");
+    return make_error(ErrorCode::kUnavailable, "the GigE Vision fake camera could not bind " +
+                                                   interface_address +
+                                                   " (is the interface up? port 3956 in use?)");
   }
   return FakeGigeCamera(cam);
 }
@@ -385,7 +416,8 @@ FakeGigeCamera::~FakeGigeCamera() {
 }
 
 bool FakeGigeCamera::running() const {
-  return camera_ != nullptr && arv_gv_fake_camera_is_running(static_cast<ArvGvFakeCamera*>(camera_));
+  return camera_ != nullptr &&
+         arv_gv_fake_camera_is_running(static_cast<ArvGvFakeCamera*>(camera_));
 }
 
 }  // namespace mvpd::capture

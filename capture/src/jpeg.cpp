@@ -92,7 +92,8 @@ Status encode_jpeg(const std::uint8_t* pixels, int width, int height, int stride
   jpeg_set_quality(&info, quality, TRUE);
   jpeg_start_compress(&info, TRUE);
   while (info.next_scanline < info.image_height) {
-    JSAMPROW row = const_cast<std::uint8_t*>(pixels) + static_cast<std::size_t>(info.next_scanline) * stride;
+    JSAMPROW row =
+        const_cast<std::uint8_t*>(pixels) + static_cast<std::size_t>(info.next_scanline) * stride;
     jpeg_write_scanlines(&info, &row, 1);
   }
   jpeg_finish_compress(&info);

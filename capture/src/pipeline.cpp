@@ -40,15 +40,16 @@ Result<std::unique_ptr<Source>> make_source(const config::RigConfig& rig, int ca
 #ifdef MVPD_CAPTURE_HAVE_GIGE
       return std::unique_ptr<Source>(new GigeSource(cam.name, camera_index, src));
 #else
-      return make_error(ErrorCode::kInvalidInput,
-                        "camera '" + cam.name + "': this build has no GigE Vision support (Aravis)");
+      return make_error(
+          ErrorCode::kInvalidInput,
+          "camera '" + cam.name + "': this build has no GigE Vision support (Aravis)");
 #endif
   }
   return make_error(ErrorCode::kInternal, "unknown source type");
 }
 
 Result<std::unique_ptr<CapturePipeline>> CapturePipeline::create(const config::RigConfig& rig,
-                                                                  const PipelineOptions& options) {
+                                                                 const PipelineOptions& options) {
   if (rig.cameras.empty()) return make_error(ErrorCode::kInvalidInput, "the rig has no cameras");
   std::vector<std::unique_ptr<Source>> sources;
   std::vector<std::shared_ptr<SyntheticScene>> scenes;
@@ -60,7 +61,8 @@ Result<std::unique_ptr<CapturePipeline>> CapturePipeline::create(const config::R
   sync.queue_depth = options.sync_queue_depth;
   bool all_fast_replay = true;
   for (const auto& c : rig.cameras) {
-    all_fast_replay = all_fast_replay && c.source.type == config::SourceType::kReplay && !c.source.realtime;
+    all_fast_replay =
+        all_fast_replay && c.source.type == config::SourceType::kReplay && !c.source.realtime;
   }
   if (all_fast_replay) {
     // Files do not stall and every recorded set is complete: a camera thread that starts late
@@ -71,12 +73,13 @@ Result<std::unique_ptr<CapturePipeline>> CapturePipeline::create(const config::R
   for (const auto& s : scenes) max_persons = std::max(max_persons, s->persons());
   sync.max_persons = max_persons;
   const auto policy = options.ring_policy.value_or(rig.sync.ring_policy);
-  auto p = std::make_unique<CapturePipeline>(std::move(sources), sync,
-                                             static_cast<std::size_t>(std::max(1, rig.sync.ring_size)),
-                                             policy, options);
+  auto p = std::make_unique<CapturePipeline>(
+      std::move(sources), sync, static_cast<std::size_t>(std::max(1, rig.sync.ring_size)), policy,
+      options);
   p->scenes_ = scenes;
   bool all_synthetic = true;
-  for (const auto& c : rig.cameras) all_synthetic = all_synthetic && c.source.type == config::SourceType::kSynthetic;
+  for (const auto& c : rig.cameras)
+    all_synthetic = all_synthetic && c.source.type == config::SourceType::kSynthetic;
   if (all_synthetic && scenes.size() == 1) {
     p->ground_truth_scene_ = scenes.front().get();
     p->sync_->set_ground_truth(&CapturePipeline::fill_ground_truth, p->ground_truth_scene_);
@@ -130,7 +133,9 @@ CapturePipeline::CapturePipeline(std::vector<std::unique_ptr<Source>> sources,
   }
 }
 
-CapturePipeline::~CapturePipeline() { stop(); }
+CapturePipeline::~CapturePipeline() {
+  stop();
+}
 
 Status CapturePipeline::start() {
   if (started_) return make_error(ErrorCode::kInternal, "capture pipeline started twice");
@@ -149,9 +154,11 @@ Status CapturePipeline::start() {
   }
   double trigger_fps = 0;
   for (auto& r : runners_) {
-    if (r->source->software_triggered()) trigger_fps = std::max(trigger_fps, r->source->geometry().fps);
+    if (r->source->software_triggered())
+      trigger_fps = std::max(trigger_fps, r->source->geometry().fps);
   }
-  if (trigger_fps > 0) trigger_thread_ = std::thread([this, trigger_fps] { run_trigger(trigger_fps); });
+  if (trigger_fps > 0)
+    trigger_thread_ = std::thread([this, trigger_fps] { run_trigger(trigger_fps); });
   return {};
 }
 

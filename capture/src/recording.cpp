@@ -56,7 +56,9 @@ Status write_file_atomic(const std::string& path, const std::string& content) {
   return {};
 }
 
-const char* extension(Codec codec) { return codec == Codec::kPng ? ".png.bin" : ".mjpeg"; }
+const char* extension(Codec codec) {
+  return codec == Codec::kPng ? ".png.bin" : ".mjpeg";
+}
 
 }  // namespace
 
@@ -74,7 +76,9 @@ void UniqueFd::reset() {
   fd_ = -1;
 }
 
-const char* to_string(Codec codec) { return codec == Codec::kPng ? "png" : "mjpeg"; }
+const char* to_string(Codec codec) {
+  return codec == Codec::kPng ? "png" : "mjpeg";
+}
 
 Result<Codec> parse_codec(const std::string& name) {
   if (name == "png" || name == "lossless") return Codec::kPng;
@@ -140,7 +144,8 @@ Result<std::unique_ptr<Recorder>> Recorder::create(const std::string& dir,
   manifest["cameras"] = cams;
   MVPD_TRY(write_file_atomic(dir + "/rig.yaml", rig_yaml));
   const std::string index_path = dir + "/index.jsonl";
-  r->index_fd_ = UniqueFd(::open(index_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_APPEND | O_CLOEXEC, 0644));
+  r->index_fd_ = UniqueFd(
+      ::open(index_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_APPEND | O_CLOEXEC, 0644));
   if (!r->index_fd_) return io_error(index_path, "cannot create", errno);
   // The manifest last: a directory with a manifest is a recording.
   MVPD_TRY(write_file_atomic(dir + "/recording.json", manifest.dump(2) + "\n"));
@@ -190,9 +195,10 @@ Status Recorder::encode(const FrameSet& set, std::size_t c) {
   const Frame& f = set.frames[c];
   const RecordedCamera& cam = cameras_[c];
   if (f.empty() || f.width != cam.width || f.height != cam.height || f.format != cam.format) {
-    return make_error(ErrorCode::kInternal, "camera '" + cam.name + "': frame does not match the recording's " +
-                                                std::to_string(cam.width) + "x" + std::to_string(cam.height) +
-                                                " " + to_string(cam.format));
+    return make_error(ErrorCode::kInternal,
+                      "camera '" + cam.name + "': frame does not match the recording's " +
+                          std::to_string(cam.width) + "x" + std::to_string(cam.height) + " " +
+                          to_string(cam.format));
   }
   auto& out = encoded_[c];
   if (cam.codec == Codec::kPng) {
@@ -280,7 +286,8 @@ Status Recorder::finish() {
   if (finished_) return {};
   finished_ = true;
   for (std::size_t c = 0; c < fds_.size(); ++c) {
-    if (::fdatasync(fds_[c].get()) != 0) return io_error(dir_ + "/" + cameras_[c].file, "fdatasync", errno);
+    if (::fdatasync(fds_[c].get()) != 0)
+      return io_error(dir_ + "/" + cameras_[c].file, "fdatasync", errno);
   }
   if (index_fd_ && ::fdatasync(index_fd_.get()) != 0) {
     return io_error(dir_ + "/index.jsonl", "fdatasync", errno);
@@ -323,17 +330,19 @@ Result<Recording> Recording::open(const std::string& dir_in) {
   }
   try {
     if (manifest.value("format", "") != "mvpd-recording") {
-      return make_error(ErrorCode::kInvalidInput, manifest_path + ": not an mvpd recording manifest");
+      return make_error(ErrorCode::kInvalidInput,
+                        manifest_path + ": not an mvpd recording manifest");
     }
     if (manifest.value("version", 0) != kFormatVersion) {
-      return make_error(ErrorCode::kInvalidInput,
-                        manifest_path + ": unsupported recording version " +
-                            std::to_string(manifest.value("version", 0)));
+      return make_error(ErrorCode::kInvalidInput, manifest_path +
+                                                      ": unsupported recording version " +
+                                                      std::to_string(manifest.value("version", 0)));
     }
     rec.rig_name_ = manifest.value("rig", "");
     const auto& cams = manifest.at("cameras");
     if (!cams.is_array() || cams.empty()) {
-      return make_error(ErrorCode::kInvalidInput, manifest_path + ": 'cameras' must be a non-empty list");
+      return make_error(ErrorCode::kInvalidInput,
+                        manifest_path + ": 'cameras' must be a non-empty list");
     }
     for (std::size_t i = 0; i < cams.size(); ++i) {
       const auto& c = cams[i];
@@ -352,7 +361,8 @@ Result<Recording> Recording::open(const std::string& dir_in) {
       if ((rc.format != PixelFormat::kBgr8 && rc.format != PixelFormat::kGray8) || rc.width <= 0 ||
           rc.height <= 0 || rc.width > 16384 || rc.height > 16384 ||
           rc.file.find('/') != std::string::npos) {
-        return make_error(ErrorCode::kInvalidInput, where + "invalid size, pixel format or file name");
+        return make_error(ErrorCode::kInvalidInput,
+                          where + "invalid size, pixel format or file name");
       }
       rec.cameras_.push_back(rc);
     }
@@ -415,8 +425,8 @@ Result<Recording> Recording::open(const std::string& dir_in) {
       s.skew_ns = j.at("skew").get<std::int64_t>();
       const auto& frames = j.at("frames");
       if (!frames.is_array() || frames.size() != n) {
-        return make_error(ErrorCode::kInvalidInput, where + "expected " + std::to_string(n) +
-                                                        " frames (one per camera)");
+        return make_error(ErrorCode::kInvalidInput,
+                          where + "expected " + std::to_string(n) + " frames (one per camera)");
       }
       for (std::size_t c = 0; c < n; ++c) {
         const auto& f = frames[c];
@@ -484,12 +494,13 @@ Status Recording::read_frame(int camera, std::size_t set, std::uint8_t* out,
                               rf.size - got, static_cast<off_t>(rf.offset + got));
     if (r < 0 && errno == EINTR) continue;
     if (r < 0) return io_error(where, "read failed", errno);
-    if (r == 0) return make_error(ErrorCode::kInvalidInput, where + "data file ends inside the frame");
+    if (r == 0)
+      return make_error(ErrorCode::kInvalidInput, where + "data file ends inside the frame");
     got += static_cast<std::size_t>(r);
   }
   if (cam.codec == Codec::kMjpeg) {
-    Status s = decode_jpeg(scratch_.data(), scratch_.size(), cam.width, cam.height, cam.format,
-                           out, cam.width * bpp);
+    Status s = decode_jpeg(scratch_.data(), scratch_.size(), cam.width, cam.height, cam.format, out,
+                           cam.width * bpp);
     if (!s.ok()) return make_error(ErrorCode::kInvalidInput, where + s.error().message);
     return {};
   }

@@ -7,7 +7,9 @@ namespace mvpd::capture {
 ReplaySource::ReplaySource(std::string name, int camera_index, const config::SourceConfig& config)
     : Source(std::move(name), camera_index), config_(config) {}
 
-ReplaySource::~ReplaySource() { close(); }
+ReplaySource::~ReplaySource() {
+  close();
+}
 
 Status ReplaySource::do_open() {
   auto rec = Recording::open(config_.path);
@@ -28,8 +30,9 @@ Status ReplaySource::do_open() {
   const auto& sets = recording_->sets();
   double fps = 0;
   if (sets.size() > 1) {
-    const double span = static_cast<double>(sets.back().frames[static_cast<std::size_t>(camera_)].host_ts_ns -
-                                            sets.front().frames[static_cast<std::size_t>(camera_)].host_ts_ns);
+    const double span =
+        static_cast<double>(sets.back().frames[static_cast<std::size_t>(camera_)].host_ts_ns -
+                            sets.front().frames[static_cast<std::size_t>(camera_)].host_ts_ns);
     if (span > 0) fps = (sets.size() - 1) * 1e9 / span;
   }
   geometry_ = {cam.width, cam.height, cam.format, fps};
@@ -52,8 +55,9 @@ Status ReplaySource::do_start() {
   std::lock_guard<std::mutex> lock(mutex_);
   interrupted_ = false;
   start_host_ns_ = monotonic_ns();
-  first_ts_ns_ = recording_->sets()[position_].frames[static_cast<std::size_t>(camera_)].host_ts_ns +
-                 loop_offset_ns_;
+  first_ts_ns_ =
+      recording_->sets()[position_].frames[static_cast<std::size_t>(camera_)].host_ts_ns +
+      loop_offset_ns_;
   return {};
 }
 
@@ -74,9 +78,9 @@ Result<Frame> ReplaySource::do_next(int timeout_ms) {
     // keep increasing.
     const auto& first = sets.front().frames[cam];
     const auto& last = sets.back().frames[cam];
-    const std::int64_t step =
-        sets.size() > 1 ? (last.host_ts_ns - first.host_ts_ns) / static_cast<std::int64_t>(sets.size() - 1)
-                        : 33'333'333;
+    const std::int64_t step = sets.size() > 1 ? (last.host_ts_ns - first.host_ts_ns) /
+                                                    static_cast<std::int64_t>(sets.size() - 1)
+                                              : 33'333'333;
     loop_offset_ns_ += last.host_ts_ns - first.host_ts_ns + step;
     position_ = 0;
   }

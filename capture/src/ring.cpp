@@ -74,7 +74,8 @@ bool FrameSetRing::pop(FrameSet& out, int timeout_ms) {
   }
   // A consumer's set may start empty: give it the slot's shape once, so that the swap hands the
   // slot back a vector of the right size (first pop only; no allocation afterwards).
-  if (out.frames.size() != slots_[head_].frames.size()) out.frames.resize(slots_[head_].frames.size());
+  if (out.frames.size() != slots_[head_].frames.size())
+    out.frames.resize(slots_[head_].frames.size());
   if (out.ground_truth.capacity() < slots_[head_].ground_truth.capacity()) {
     out.ground_truth.reserve(slots_[head_].ground_truth.capacity());
   }

@@ -4,10 +4,14 @@ namespace mvpd::capture {
 
 const char* to_string(CameraState state) {
   switch (state) {
-    case CameraState::kClosed: return "closed";
-    case CameraState::kOpened: return "opened";
-    case CameraState::kStreaming: return "streaming";
-    case CameraState::kLost: return "lost";
+    case CameraState::kClosed:
+      return "closed";
+    case CameraState::kOpened:
+      return "opened";
+    case CameraState::kStreaming:
+      return "streaming";
+    case CameraState::kLost:
+      return "lost";
   }
   return "?";
 }

@@ -110,7 +110,8 @@ bool Synchronizer::expire(std::int64_t now_ns) {
   if (oldest == queues_.size()) return false;
   const Entry& o = queues_[oldest].front();
   if (now_ns - o.arrival <= options_.max_wait_ns) return false;
-  const std::int64_t tol = options_.match == config::SyncMatch::kTrigger ? 0 : options_.tolerance_ns;
+  const std::int64_t tol =
+      options_.match == config::SyncMatch::kTrigger ? 0 : options_.tolerance_ns;
   const std::int64_t limit = o.key + tol;
   for (std::size_t c = 0; c < queues_.size(); ++c) {
     auto& q = queues_[c];
@@ -125,7 +126,8 @@ bool Synchronizer::expire(std::int64_t now_ns) {
 }
 
 void Synchronizer::assemble(std::int64_t now_ns) {
-  const std::int64_t tol = options_.match == config::SyncMatch::kTrigger ? 0 : options_.tolerance_ns;
+  const std::int64_t tol =
+      options_.match == config::SyncMatch::kTrigger ? 0 : options_.tolerance_ns;
   for (;;) {
     bool all = true;
     for (auto& q : queues_) all = all && q.size > 0;
@@ -151,8 +153,8 @@ void Synchronizer::assemble(std::int64_t now_ns) {
     for (std::size_t c = 0; c < queues_.size(); ++c) {
       auto& q = queues_[c];
       Frame& f = q.front().frame;
-      const std::int64_t ts = options_.use_device_timestamps ? f.device_ts_ns + timelines_[c].correction
-                                                             : f.host_ts_ns;
+      const std::int64_t ts =
+          options_.use_device_timestamps ? f.device_ts_ns + timelines_[c].correction : f.host_ts_ns;
       tmin = std::min(tmin, ts);
       tmax = std::max(tmax, ts);
       scratch_.frames[c] = std::move(f);

@@ -30,18 +30,18 @@ struct Capsule {
 
 // The body: limbs between Panoptic joints.
 const Capsule kCapsules[] = {
-    {0, 2, 150, 0.0, 0},    // torso
-    {3, 9, 60, 0.05, 0},    // shoulders
-    {6, 12, 80, 0.05, 0},   // pelvis
-    {0, 0, 105, -0.1, 150}, // head
+    {0, 2, 150, 0.0, 0},                            // torso
+    {3, 9, 60, 0.05, 0},                            // shoulders
+    {6, 12, 80, 0.05, 0},                           // pelvis
+    {0, 0, 105, -0.1, 150},                         // head
     {3, 4, 50, 0.15, 0},    {4, 5, 42, 0.15, 0},    // left arm
     {9, 10, 50, 0.3, 0},    {10, 11, 42, 0.3, 0},   // right arm
     {6, 7, 75, 0.2, 0},     {7, 8, 58, 0.2, 0},     // left leg
     {12, 13, 75, 0.35, 0},  {13, 14, 58, 0.35, 0},  // right leg
 };
 
-const cv::Scalar kPalette[] = {{40, 40, 200}, {200, 80, 30}, {40, 170, 40}, {20, 180, 220},
-                               {180, 40, 180}, {200, 200, 40}, {90, 90, 90}, {30, 100, 160}};
+const cv::Scalar kPalette[] = {{40, 40, 200},  {200, 80, 30},  {40, 170, 40}, {20, 180, 220},
+                               {180, 40, 180}, {200, 200, 40}, {90, 90, 90},  {30, 100, 160}};
 
 }  // namespace
 
@@ -76,10 +76,10 @@ void SyntheticScene::poses(std::int64_t index, std::vector<PersonPose>& out) con
     const double theta = s.phase + s.direction * s.speed / s.radius * t;
     const double bx = s.cx + s.radius * std::cos(theta);
     const double by = s.cy + s.radius * std::sin(theta);
-    const double heading = theta + s.direction * kPi / 2;  // tangent to the circle
-    const double fx = std::cos(heading), fy = std::sin(heading);   // forward
-    const double lx = -fy, ly = fx;                                // left
-    const double gait = 2 * kPi * s.speed * t / 1300.0;            // one stride per 1.3 m
+    const double heading = theta + s.direction * kPi / 2;         // tangent to the circle
+    const double fx = std::cos(heading), fy = std::sin(heading);  // forward
+    const double lx = -fy, ly = fx;                               // left
+    const double gait = 2 * kPi * s.speed * t / 1300.0;           // one stride per 1.3 m
     const double k = s.scale;
     auto at = [&](double f, double l, double z) -> calib::Vec3 {
       return {bx + f * fx + l * lx, by + f * fy + l * ly, z};
@@ -103,9 +103,11 @@ void SyntheticScene::poses(std::int64_t index, std::vector<PersonPose>& out) con
       j[hip] = at(0, side * 100 * k, 950 * k + bob);
       j[knee] = {j[hip][0] + fx * std::sin(swing) * 440 * k,
                  j[hip][1] + fy * std::sin(swing) * 440 * k, j[hip][2] - std::cos(swing) * 440 * k};
-      const double bend = swing - 0.5 * std::max(0.0, std::sin(gait + (side > 0 ? 0 : kPi) + kPi / 2));
+      const double bend =
+          swing - 0.5 * std::max(0.0, std::sin(gait + (side > 0 ? 0 : kPi) + kPi / 2));
       j[ankle] = {j[knee][0] + fx * std::sin(bend) * 430 * k,
-                  j[knee][1] + fy * std::sin(bend) * 430 * k, j[knee][2] - std::cos(bend) * 430 * k};
+                  j[knee][1] + fy * std::sin(bend) * 430 * k,
+                  j[knee][2] - std::cos(bend) * 430 * k};
     };
     const double swing = 0.45 * std::sin(gait);
     arm(+1, -0.8 * swing, 3, 4, 5);
@@ -121,7 +123,9 @@ SyntheticSource::SyntheticSource(std::string name, int camera_index,
                                  std::shared_ptr<SyntheticScene> scene)
     : Source(std::move(name), camera_index), camera_(camera), scene_(std::move(scene)) {}
 
-SyntheticSource::~SyntheticSource() { close(); }
+SyntheticSource::~SyntheticSource() {
+  close();
+}
 
 Status SyntheticSource::do_open() {
   const auto& cal = camera_.calibration;
@@ -150,15 +154,18 @@ Status SyntheticSource::do_open() {
     if (*f == PixelFormat::kGray8) {
       format = PixelFormat::kGray8;
     } else if (*f != PixelFormat::kBgr8 && *f != PixelFormat::kRgb8) {
-      return error(ErrorCode::kInvalidInput, "synthetic cameras render colour (rgb24, bgr8) or "
-                                             "mono8, not " + camera_.source.pixel_format);
+      return error(ErrorCode::kInvalidInput,
+                   "synthetic cameras render colour (rgb24, bgr8) or "
+                   "mono8, not " +
+                       camera_.source.pixel_format);
     }
   }
   geometry_ = {w, h, format, scene_->fps()};
 
   // Background: a grey gradient and the floor grid (z = 0, 500 mm squares), drawn once.
   cv::Mat bg(h, w, CV_8UC3);
-  for (int y = 0; y < h; ++y) bg.row(y).setTo(cv::Scalar(150 + 60 * y / h, 140 + 60 * y / h, 130 + 60 * y / h));
+  for (int y = 0; y < h; ++y)
+    bg.row(y).setTo(cv::Scalar(150 + 60 * y / h, 140 + 60 * y / h, 130 + 60 * y / h));
   const double fxp = calib_.fx();
   for (int i = -8; i <= 8; ++i) {
     for (int axis = 0; axis < 2; ++axis) {
@@ -167,23 +174,38 @@ Status SyntheticSource::do_open() {
         double a0 = -4000 + 8000.0 * s / segments, a1 = -4000 + 8000.0 * (s + 1) / segments;
         double pts[6];
         if (axis == 0) {
-          pts[0] = i * 500; pts[1] = a0; pts[2] = 0; pts[3] = i * 500; pts[4] = a1; pts[5] = 0;
+          pts[0] = i * 500;
+          pts[1] = a0;
+          pts[2] = 0;
+          pts[3] = i * 500;
+          pts[4] = a1;
+          pts[5] = 0;
         } else {
-          pts[0] = a0; pts[1] = i * 500; pts[2] = 0; pts[3] = a1; pts[4] = i * 500; pts[5] = 0;
+          pts[0] = a0;
+          pts[1] = i * 500;
+          pts[2] = 0;
+          pts[3] = a1;
+          pts[4] = i * 500;
+          pts[5] = 0;
         }
         bool visible = true;
         for (int e = 0; e < 2; ++e) {
           const double* X = pts + 3 * e;
-          const double z = calib_.R[2][0] * X[0] + calib_.R[2][1] * X[1] + calib_.R[2][2] * X[2] + calib_.t[2];
+          const double z =
+              calib_.R[2][0] * X[0] + calib_.R[2][1] * X[1] + calib_.R[2][2] * X[2] + calib_.t[2];
           visible = visible && z > 200;
         }
         if (!visible) continue;
         double uv[4];
         calib::project_points(calib_, pts, 2, uv);
         if (std::fabs(uv[0]) > 4 * w || std::fabs(uv[1]) > 4 * h || std::fabs(uv[2]) > 4 * w ||
-            std::fabs(uv[3]) > 4 * h) continue;
-        cv::line(bg, cv::Point(static_cast<int>(std::lround(uv[0] * 16)), static_cast<int>(std::lround(uv[1] * 16))),
-                 cv::Point(static_cast<int>(std::lround(uv[2] * 16)), static_cast<int>(std::lround(uv[3] * 16))),
+            std::fabs(uv[3]) > 4 * h)
+          continue;
+        cv::line(bg,
+                 cv::Point(static_cast<int>(std::lround(uv[0] * 16)),
+                           static_cast<int>(std::lround(uv[1] * 16))),
+                 cv::Point(static_cast<int>(std::lround(uv[2] * 16)),
+                           static_cast<int>(std::lround(uv[3] * 16))),
                  cv::Scalar(95, 95, 95), std::max(1, static_cast<int>(fxp / 1000)), cv::LINE_8, 4);
       }
     }
@@ -238,8 +260,10 @@ void SyntheticSource::render(std::int64_t index, std::uint8_t* out) const {
       }
       Item it;
       it.depth = depth;
-      it.a = cv::Point(static_cast<int>(std::lround(uv[0] * 16)), static_cast<int>(std::lround(uv[1] * 16)));
-      it.b = cv::Point(static_cast<int>(std::lround(uv[2] * 16)), static_cast<int>(std::lround(uv[3] * 16)));
+      it.a = cv::Point(static_cast<int>(std::lround(uv[0] * 16)),
+                       static_cast<int>(std::lround(uv[1] * 16)));
+      it.b = cv::Point(static_cast<int>(std::lround(uv[2] * 16)),
+                       static_cast<int>(std::lround(uv[3] * 16)));
       it.sphere = c.a == c.b;
       it.radius = std::max(1, static_cast<int>(std::lround(r_px * 16)));
       it.thickness = std::max(1, static_cast<int>(std::lround(2 * r_px)));
@@ -332,6 +356,8 @@ Result<Frame> SyntheticSource::do_next(int timeout_ms) {
 
 void SyntheticSource::do_stop() {}
 
-void SyntheticSource::do_close() { pool_.reset(); }
+void SyntheticSource::do_close() {
+  pool_.reset();
+}
 
 }  // namespace mvpd::capture

@@ -59,26 +59,41 @@ V4l2Syscalls& real_v4l2_syscalls() {
 
 PixelFormat pixel_format_from_fourcc(std::uint32_t fourcc) {
   switch (fourcc) {
-    case V4L2_PIX_FMT_YUYV: return PixelFormat::kYuyv;
-    case V4L2_PIX_FMT_MJPEG: return PixelFormat::kMjpeg;
-    case V4L2_PIX_FMT_JPEG: return PixelFormat::kMjpeg;
-    case V4L2_PIX_FMT_GREY: return PixelFormat::kGray8;
-    case V4L2_PIX_FMT_RGB24: return PixelFormat::kRgb8;
-    case V4L2_PIX_FMT_BGR24: return PixelFormat::kBgr8;
-    case V4L2_PIX_FMT_NV12: return PixelFormat::kNv12;
-    default: return PixelFormat::kUnknown;
+    case V4L2_PIX_FMT_YUYV:
+      return PixelFormat::kYuyv;
+    case V4L2_PIX_FMT_MJPEG:
+      return PixelFormat::kMjpeg;
+    case V4L2_PIX_FMT_JPEG:
+      return PixelFormat::kMjpeg;
+    case V4L2_PIX_FMT_GREY:
+      return PixelFormat::kGray8;
+    case V4L2_PIX_FMT_RGB24:
+      return PixelFormat::kRgb8;
+    case V4L2_PIX_FMT_BGR24:
+      return PixelFormat::kBgr8;
+    case V4L2_PIX_FMT_NV12:
+      return PixelFormat::kNv12;
+    default:
+      return PixelFormat::kUnknown;
   }
 }
 
 std::uint32_t fourcc_from_pixel_format(PixelFormat format) {
   switch (format) {
-    case PixelFormat::kYuyv: return V4L2_PIX_FMT_YUYV;
-    case PixelFormat::kMjpeg: return V4L2_PIX_FMT_MJPEG;
-    case PixelFormat::kGray8: return V4L2_PIX_FMT_GREY;
-    case PixelFormat::kRgb8: return V4L2_PIX_FMT_RGB24;
-    case PixelFormat::kBgr8: return V4L2_PIX_FMT_BGR24;
-    case PixelFormat::kNv12: return V4L2_PIX_FMT_NV12;
-    default: return 0;
+    case PixelFormat::kYuyv:
+      return V4L2_PIX_FMT_YUYV;
+    case PixelFormat::kMjpeg:
+      return V4L2_PIX_FMT_MJPEG;
+    case PixelFormat::kGray8:
+      return V4L2_PIX_FMT_GREY;
+    case PixelFormat::kRgb8:
+      return V4L2_PIX_FMT_RGB24;
+    case PixelFormat::kBgr8:
+      return V4L2_PIX_FMT_BGR24;
+    case PixelFormat::kNv12:
+      return V4L2_PIX_FMT_NV12;
+    default:
+      return 0;
   }
 }
 
@@ -95,7 +110,9 @@ V4l2Source::V4l2Source(std::string name, int camera_index, const config::SourceC
                        V4l2Syscalls& sys)
     : Source(std::move(name), camera_index), config_(config), sys_(sys) {}
 
-V4l2Source::~V4l2Source() { close(); }
+V4l2Source::~V4l2Source() {
+  close();
+}
 
 Error V4l2Source::errno_error(const char* what, int err) const {
   ErrorCode code = ErrorCode::kIo;
@@ -123,7 +140,8 @@ Status V4l2Source::do_open() {
   fd_ = SeamFd(sys_, fd);
 
   v4l2_capability cap{};
-  if (xioctl(sys_, fd_.get(), VIDIOC_QUERYCAP, &cap) < 0) return errno_error("VIDIOC_QUERYCAP", errno);
+  if (xioctl(sys_, fd_.get(), VIDIOC_QUERYCAP, &cap) < 0)
+    return errno_error("VIDIOC_QUERYCAP", errno);
   const std::uint32_t caps =
       (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
   if (!(caps & V4L2_CAP_VIDEO_CAPTURE)) {
@@ -160,9 +178,9 @@ Status V4l2Source::do_open() {
   if (xioctl(sys_, fd_.get(), VIDIOC_S_FMT, &fmt) < 0) return errno_error("VIDIOC_S_FMT", errno);
   // S_FMT adjusts what it cannot do instead of failing: check what we got.
   if (fmt.fmt.pix.pixelformat != want_fourcc) {
-    return error(ErrorCode::kInvalidInput,
-                 config_.device + " refused pixel format " + fourcc_to_string(want_fourcc) +
-                     " (driver chose " + fourcc_to_string(fmt.fmt.pix.pixelformat) + ")");
+    return error(ErrorCode::kInvalidInput, config_.device + " refused pixel format " +
+                                               fourcc_to_string(want_fourcc) + " (driver chose " +
+                                               fourcc_to_string(fmt.fmt.pix.pixelformat) + ")");
   }
   if ((config_.width > 0 && static_cast<int>(fmt.fmt.pix.width) != config_.width) ||
       (config_.height > 0 && static_cast<int>(fmt.fmt.pix.height) != config_.height)) {
@@ -206,7 +224,8 @@ Status V4l2Source::do_open() {
   req.count = static_cast<std::uint32_t>(std::max(4, config_.buffers));
   req.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
   req.memory = V4L2_MEMORY_MMAP;
-  if (xioctl(sys_, fd_.get(), VIDIOC_REQBUFS, &req) < 0) return errno_error("VIDIOC_REQBUFS", errno);
+  if (xioctl(sys_, fd_.get(), VIDIOC_REQBUFS, &req) < 0)
+    return errno_error("VIDIOC_REQBUFS", errno);
   if (req.count < 2) {
     return error(ErrorCode::kUnavailable,
                  config_.device + " granted only " + std::to_string(req.count) + " buffers");
@@ -216,7 +235,8 @@ Status V4l2Source::do_open() {
     buf.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     buf.memory = V4L2_MEMORY_MMAP;
     buf.index = i;
-    if (xioctl(sys_, fd_.get(), VIDIOC_QUERYBUF, &buf) < 0) return errno_error("VIDIOC_QUERYBUF", errno);
+    if (xioctl(sys_, fd_.get(), VIDIOC_QUERYBUF, &buf) < 0)
+      return errno_error("VIDIOC_QUERYBUF", errno);
     void* p = sys_.mmap(nullptr, buf.length, PROT_READ | PROT_WRITE, MAP_SHARED, fd_.get(),
                         static_cast<off_t>(buf.m.offset));
     if (p == MAP_FAILED) return errno_error("mmap", errno);
@@ -264,8 +284,8 @@ Status V4l2Source::set_controls() {
                          static_cast<std::int32_t>(std::lround(*config_.exposure_us / 100.0)),
                          "exposure_absolute", true));
   } else {
-    MVPD_TRY(set_control(V4L2_CID_EXPOSURE_AUTO, V4L2_EXPOSURE_APERTURE_PRIORITY,
-                         "exposure_auto", false));
+    MVPD_TRY(set_control(V4L2_CID_EXPOSURE_AUTO, V4L2_EXPOSURE_APERTURE_PRIORITY, "exposure_auto",
+                         false));
   }
   if (config_.gain_db) {
     MVPD_TRY(set_control(V4L2_CID_AUTOGAIN, 0, "autogain", false));
@@ -290,7 +310,8 @@ Status V4l2Source::queue_buffer(std::uint32_t index) {
 Status V4l2Source::do_start() {
   for (std::uint32_t i = 0; i < mappings_.size(); ++i) MVPD_TRY(queue_buffer(i));
   int type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-  if (xioctl(sys_, fd_.get(), VIDIOC_STREAMON, &type) < 0) return errno_error("VIDIOC_STREAMON", errno);
+  if (xioctl(sys_, fd_.get(), VIDIOC_STREAMON, &type) < 0)
+    return errno_error("VIDIOC_STREAMON", errno);
   streaming_ = true;
   have_seq_ = false;
   return {};
@@ -313,8 +334,7 @@ Status V4l2Source::convert(const std::uint8_t* data, std::size_t bytes, Frame& f
       cv::cvtColor(cv::Mat(h, w, CV_8UC2, src, bytesperline_), out, cv::COLOR_YUV2BGR_YUYV);
       break;
     case V4L2_PIX_FMT_NV12:
-      cv::cvtColor(cv::Mat(h * 3 / 2, w, CV_8UC1, src, bytesperline_), out,
-                   cv::COLOR_YUV2BGR_NV12);
+      cv::cvtColor(cv::Mat(h * 3 / 2, w, CV_8UC1, src, bytesperline_), out, cv::COLOR_YUV2BGR_NV12);
       break;
     case V4L2_PIX_FMT_RGB24:
       cv::cvtColor(cv::Mat(h, w, CV_8UC3, src, bytesperline_), out, cv::COLOR_RGB2BGR);
@@ -330,7 +350,8 @@ Status V4l2Source::convert(const std::uint8_t* data, std::size_t bytes, Frame& f
       if (!st.ok()) return error(ErrorCode::kIo, "MJPEG frame " + st.error().message);
       break;
     }
-    default: return error(ErrorCode::kInternal, "unhandled fourcc " + fourcc_to_string(fourcc_));
+    default:
+      return error(ErrorCode::kInternal, "unhandled fourcc " + fourcc_to_string(fourcc_));
   }
   frame.width = w;
   frame.height = h;
@@ -368,8 +389,8 @@ Result<Frame> V4l2Source::do_next(int timeout_ms) {
       return errno_error("VIDIOC_DQBUF", err);
     }
     if (err == ENODEV || err == ENXIO || (pfd.revents & (POLLERR | POLLHUP))) {
-      return error(ErrorCode::kUnavailable, config_.device + ": device lost (" +
-                                                std::strerror(err) + ")");
+      return error(ErrorCode::kUnavailable,
+                   config_.device + ": device lost (" + std::strerror(err) + ")");
     }
     return errno_error("VIDIOC_DQBUF", err);
   }
@@ -395,8 +416,7 @@ Result<Frame> V4l2Source::do_next(int timeout_ms) {
       counters_.drops.fetch_add(1, std::memory_order_relaxed);
       converted = error(ErrorCode::kIo, "no free frame buffer (consumer too slow)");
     } else {
-      converted = convert(mappings_[buf.index].data(),
-                          buf.bytesused, frame);
+      converted = convert(mappings_[buf.index].data(), buf.bytesused, frame);
       if (!converted.ok()) counters_.decode_errors.fetch_add(1, std::memory_order_relaxed);
     }
   }
@@ -417,7 +437,8 @@ Result<Frame> V4l2Source::do_next(int timeout_ms) {
 void V4l2Source::do_stop() {
   if (!streaming_) return;
   int type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-  xioctl(sys_, fd_.get(), VIDIOC_STREAMOFF, &type);  // fails with ENODEV after an unplug: nothing to do
+  xioctl(sys_, fd_.get(), VIDIOC_STREAMOFF,
+         &type);  // fails with ENODEV after an unplug: nothing to do
   streaming_ = false;
 }
 

@@ -24,19 +24,26 @@ int fail(int err) {
 
 std::uint32_t bytes_per_line(std::uint32_t fourcc, std::uint32_t width) {
   switch (fourcc) {
-    case V4L2_PIX_FMT_YUYV: return width * 2;
+    case V4L2_PIX_FMT_YUYV:
+      return width * 2;
     case V4L2_PIX_FMT_RGB24:
-    case V4L2_PIX_FMT_BGR24: return width * 3;
-    case V4L2_PIX_FMT_MJPEG: return 0;
-    default: return width;  // GREY, NV12 (luma plane)
+    case V4L2_PIX_FMT_BGR24:
+      return width * 3;
+    case V4L2_PIX_FMT_MJPEG:
+      return 0;
+    default:
+      return width;  // GREY, NV12 (luma plane)
   }
 }
 
 std::uint32_t size_image(std::uint32_t fourcc, std::uint32_t width, std::uint32_t height) {
   switch (fourcc) {
-    case V4L2_PIX_FMT_NV12: return width * height * 3 / 2;
-    case V4L2_PIX_FMT_MJPEG: return width * height * 2 + 4096;  // worst-case JPEG
-    default: return bytes_per_line(fourcc, width) * height;
+    case V4L2_PIX_FMT_NV12:
+      return width * height * 3 / 2;
+    case V4L2_PIX_FMT_MJPEG:
+      return width * height * 2 + 4096;  // worst-case JPEG
+    default:
+      return bytes_per_line(fourcc, width) * height;
   }
 }
 
@@ -160,7 +167,8 @@ void V4l2Emulator::fill(Buffer& b, std::uint32_t seq) {
     case V4L2_PIX_FMT_MJPEG: {
       scratch_.resize(static_cast<std::size_t>(w * h));
       for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) scratch_[static_cast<std::size_t>(y * w + x)] = pattern(seq, x, y);
+        for (int x = 0; x < w; ++x)
+          scratch_[static_cast<std::size_t>(y * w + x)] = pattern(seq, x, y);
       std::vector<std::uint8_t> jpeg;
       (void)encode_jpeg(scratch_.data(), w, h, w, PixelFormat::kGray8, 95, jpeg);
       if (corrupt_jpeg_ > 0) {
@@ -208,8 +216,8 @@ void V4l2Emulator::advance(std::int64_t now_ns) {
     target->info.sequence = seq;
     target->info.timestamp.tv_sec = t / 1000000000;
     target->info.timestamp.tv_usec = (t % 1000000000) / 1000;
-    target->info.flags = V4L2_BUF_FLAG_MAPPED | V4L2_BUF_FLAG_DONE |
-                         V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC;
+    target->info.flags =
+        V4L2_BUF_FLAG_MAPPED | V4L2_BUF_FLAG_DONE | V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC;
     if (buffer_error_ > 0) {
       --buffer_error_;
       target->info.flags |= V4L2_BUF_FLAG_ERROR;
@@ -218,7 +226,9 @@ void V4l2Emulator::advance(std::int64_t now_ns) {
   }
 }
 
-bool V4l2Emulator::frame_ready() const { return !done_order_.empty(); }
+bool V4l2Emulator::frame_ready() const {
+  return !done_order_.empty();
+}
 
 int V4l2Emulator::ioctl(int fd, unsigned long request, void* arg) {
   std::unique_lock<std::mutex> lock(mutex_);
@@ -248,7 +258,8 @@ int V4l2Emulator::do_ioctl(unsigned long request, void* arg, bool nonblocking,
       if (d->type != V4L2_BUF_TYPE_VIDEO_CAPTURE) return fail(EINVAL);
       std::vector<std::uint32_t> unique;
       for (const auto& f : options_.formats) {
-        if (std::find(unique.begin(), unique.end(), f.fourcc) == unique.end()) unique.push_back(f.fourcc);
+        if (std::find(unique.begin(), unique.end(), f.fourcc) == unique.end())
+          unique.push_back(f.fourcc);
       }
       if (d->index >= unique.size()) return fail(EINVAL);
       d->pixelformat = unique[d->index];
@@ -313,7 +324,8 @@ int V4l2Emulator::do_ioctl(unsigned long request, void* arg, bool nonblocking,
     }
     case VIDIOC_REQBUFS: {
       auto* r = static_cast<v4l2_requestbuffers*>(arg);
-      if (r->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || r->memory != V4L2_MEMORY_MMAP) return fail(EINVAL);
+      if (r->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || r->memory != V4L2_MEMORY_MMAP)
+        return fail(EINVAL);
       if (streaming_) return fail(EBUSY);
       if (r->count == 0) {
         if (mapped_ > 0) return fail(EBUSY);  // vb2: buffers still mapped
@@ -371,8 +383,8 @@ int V4l2Emulator::do_ioctl(unsigned long request, void* arg, bool nonblocking,
           break;
         }
         if (nonblocking) return fail(EAGAIN);
-        cv_.wait_until(lock, std::chrono::steady_clock::time_point(
-                                 std::chrono::nanoseconds(next_frame_ns_)));
+        cv_.wait_until(
+            lock, std::chrono::steady_clock::time_point(std::chrono::nanoseconds(next_frame_ns_)));
         if (!streaming_) return fail(EINVAL);
       }
       const std::uint32_t index = done_order_.front();
@@ -398,7 +410,8 @@ int V4l2Emulator::do_ioctl(unsigned long request, void* arg, bool nonblocking,
       cv_.notify_all();
       return 0;
     }
-    default: return fail(ENOTTY);
+    default:
+      return fail(ENOTTY);
   }
 }
 
@@ -457,8 +470,8 @@ int V4l2Emulator::poll(struct pollfd* fds, nfds_t nfds, int timeout_ms) {
     if (timeout_ms == 0 || std::chrono::steady_clock::now() >= deadline) return 0;
     auto wake = deadline;
     if (streaming_ && !stalled_) {
-      wake = std::min(wake, std::chrono::steady_clock::time_point(
-                                std::chrono::nanoseconds(next_frame_ns_)));
+      wake = std::min(
+          wake, std::chrono::steady_clock::time_point(std::chrono::nanoseconds(next_frame_ns_)));
     }
     cv_.wait_until(lock, wake);
   }

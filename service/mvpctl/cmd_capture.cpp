@@ -81,10 +81,12 @@ struct RecordFlags {
 };
 
 void run_record(const RecordFlags& f) {
-  if (f.duration <= 0 && f.frames <= 0) fail(kExitBadInput, "record: give --duration S or --frames N");
+  if (f.duration <= 0 && f.frames <= 0)
+    fail(kExitBadInput, "record: give --duration S or --frames N");
   auto codec = cap::parse_codec(f.codec);
   if (!codec.ok()) fail(kExitBadInput, "--codec: " + codec.error().message);
-  if (f.jpeg_quality < 1 || f.jpeg_quality > 100) fail(kExitBadInput, "--jpeg-quality must be 1..100");
+  if (f.jpeg_quality < 1 || f.jpeg_quality > 100)
+    fail(kExitBadInput, "--jpeg-quality must be 1..100");
   Diagnostics diagnostics;
   auto rig = config::load_rig_config(f.config, diagnostics);
   if (!rig.ok()) {
@@ -108,7 +110,8 @@ void run_record(const RecordFlags& f) {
   cap::RecorderOptions ro;
   ro.codec = *codec;
   ro.jpeg_quality = f.jpeg_quality;
-  auto recorder = cap::Recorder::create(f.out, rig->name, config::to_yaml(*rig), names, geometry, ro);
+  auto recorder =
+      cap::Recorder::create(f.out, rig->name, config::to_yaml(*rig), names, geometry, ro);
   if (!recorder.ok()) {
     p.stop();
     fail(exit_code_for(recorder.error()), recorder.error().message);
@@ -150,11 +153,12 @@ void run_record(const RecordFlags& f) {
               static_cast<unsigned long long>((*recorder)->sets_written()), p.num_cameras(),
               f.out.c_str(), static_cast<double>((*recorder)->bytes_written()) / 1e6, seconds,
               interrupted ? ", interrupted" : "");
-  std::printf("incomplete sets dropped: %llu, camera frame drops: %llu, decode errors: %llu, "
-              "reconnects: %llu, max skew %.3f ms\n",
-              static_cast<unsigned long long>(sync.incomplete_sets),
-              static_cast<unsigned long long>(drops), static_cast<unsigned long long>(errors),
-              static_cast<unsigned long long>(reconnects), static_cast<double>(sync.skew_max_ns) / 1e6);
+  std::printf(
+      "incomplete sets dropped: %llu, camera frame drops: %llu, decode errors: %llu, "
+      "reconnects: %llu, max skew %.3f ms\n",
+      static_cast<unsigned long long>(sync.incomplete_sets), static_cast<unsigned long long>(drops),
+      static_cast<unsigned long long>(errors), static_cast<unsigned long long>(reconnects),
+      static_cast<double>(sync.skew_max_ns) / 1e6);
 }
 
 void run_replay_info(const std::string& dir, bool verify) {
@@ -171,22 +175,27 @@ void run_replay_info(const std::string& dir, bool verify) {
   }
   std::printf("frame sets: %zu\n", sets.size());
   if (!sets.empty()) {
-    const double duration = static_cast<double>(sets.back().timestamp_ns - sets.front().timestamp_ns) / 1e9;
+    const double duration =
+        static_cast<double>(sets.back().timestamp_ns - sets.front().timestamp_ns) / 1e9;
     std::printf("duration: %.3f s\n", duration);
-    std::printf("rate: %.2f sets/s\n", duration > 0 ? static_cast<double>(sets.size() - 1) / duration : 0.0);
+    std::printf("rate: %.2f sets/s\n",
+                duration > 0 ? static_cast<double>(sets.size() - 1) / duration : 0.0);
     std::vector<double> skew;
     for (const auto& s : sets) skew.push_back(static_cast<double>(s.skew_ns) / 1e6);
     double mean = 0;
     for (double v : skew) mean += v;
     mean /= static_cast<double>(skew.size());
     std::printf("skew: mean %.3f ms, p50 %.3f ms, p99 %.3f ms, max %.3f ms\n", mean,
-                percentile(skew, 0.5), percentile(skew, 0.99), *std::max_element(skew.begin(), skew.end()));
+                percentile(skew, 0.5), percentile(skew, 0.99),
+                *std::max_element(skew.begin(), skew.end()));
     std::uint64_t gaps = 0;
-    for (std::size_t i = 1; i < sets.size(); ++i) gaps += sets[i].source_index - sets[i - 1].source_index - 1;
+    for (std::size_t i = 1; i < sets.size(); ++i)
+      gaps += sets[i].source_index - sets[i - 1].source_index - 1;
     std::printf("sets skipped while recording: %llu\n", static_cast<unsigned long long>(gaps));
-    std::printf("ground truth: %s\n", sets.front().ground_truth.empty()
-                                          ? "no"
-                                          : (std::to_string(sets.front().ground_truth.size()) + " persons").c_str());
+    std::printf("ground truth: %s\n",
+                sets.front().ground_truth.empty()
+                    ? "no"
+                    : (std::to_string(sets.front().ground_truth.size()) + " persons").c_str());
   }
   if (!r.truncation_note().empty()) std::printf("truncated: %s\n", r.truncation_note().c_str());
   if (verify) {
@@ -194,7 +203,8 @@ void run_replay_info(const std::string& dir, bool verify) {
     for (std::size_t s = 0; s < sets.size(); ++s) {
       for (int c = 0; c < static_cast<int>(r.cameras().size()); ++c) {
         const auto& cam = r.cameras()[static_cast<std::size_t>(c)];
-        buf.resize(static_cast<std::size_t>(cam.width) * cam.height * cap::bytes_per_pixel(cam.format));
+        buf.resize(static_cast<std::size_t>(cam.width) * cam.height *
+                   cap::bytes_per_pixel(cam.format));
         Status st = r.read_frame(c, s, buf.data(), buf.size());
         if (!st.ok()) fail(kExitBadInput, st.error().message);
       }
@@ -219,7 +229,8 @@ void add_capture_commands(CLI::App& app) {
 
   static std::string info_dir;
   static bool info_verify = false;
-  CLI::App* info = app.add_subcommand("replay-info", "Describe a recording (cameras, sets, rate, skew)");
+  CLI::App* info =
+      app.add_subcommand("replay-info", "Describe a recording (cameras, sets, rate, skew)");
   info->add_option("DIR", info_dir, "recording directory")->required();
   info->add_flag("--verify", info_verify, "decode every frame");
   info->callback([] { run_replay_info(info_dir, info_verify); });
@@ -232,16 +243,19 @@ void add_capture_commands(CLI::App& app) {
       "fake-gige", "Serve Aravis's GigE Vision fake camera on a loopback address until stopped");
   fake->add_option("--address", fake_address, "loopback address to bind (127.0.0.1)");
   fake->add_option("--serial", fake_serial, "serial number the camera reports");
-  fake->add_option("--seconds", fake_seconds, "stop after this many seconds (0 = on SIGINT/SIGTERM)");
+  fake->add_option("--seconds", fake_seconds,
+                   "stop after this many seconds (0 = on SIGINT/SIGTERM)");
   fake->callback([] {
     // Test tool: it must never answer on a real network.
-    if (fake_address.rfind("127.", 0) != 0) fail(kExitBadInput, "--address must be a loopback address (127.x.x.x)");
+    if (fake_address.rfind("127.", 0) != 0)
+      fail(kExitBadInput, "--address must be a loopback address (127.x.x.x)");
     StopSignals signals;
     auto cam = cap::FakeGigeCamera::start(fake_address, fake_serial);
     if (!cam.ok()) fail(kExitFailure, cam.error().message);
     std::printf("fake GigE camera %s serving on %s\n", fake_serial.c_str(), fake_address.c_str());
     std::fflush(stdout);
-    const std::int64_t end = fake_seconds > 0 ? cap::monotonic_ns() + static_cast<std::int64_t>(fake_seconds * 1e9) : 0;
+    const std::int64_t end =
+        fake_seconds > 0 ? cap::monotonic_ns() + static_cast<std::int64_t>(fake_seconds * 1e9) : 0;
     while (!signals.wait(200)) {
       if (end > 0 && cap::monotonic_ns() >= end) break;
     }

@@ -30,7 +30,8 @@ inline mvpd::calib::Camera ring_camera(int i, int n, int w, int h) {
   const double fx = 0.875 * w;
   cam.K = {{{fx, 0, w / 2.0}, {0, fx, h / 2.0}, {0, 0, 1}}};
   cam.R = {{{r[0], r[1], r[2]}, {d[0], d[1], d[2]}, {f[0], f[1], f[2]}}};
-  for (int k = 0; k < 3; ++k) cam.t[k] = -(cam.R[k][0] * C[0] + cam.R[k][1] * C[1] + cam.R[k][2] * C[2]);
+  for (int k = 0; k < 3; ++k)
+    cam.t[k] = -(cam.R[k][0] * C[0] + cam.R[k][1] * C[1] + cam.R[k][2] * C[2]);
   return cam;
 }
 
@@ -75,10 +76,12 @@ inline std::string synthetic_rig_yaml(int n, int w, int h, double fps = 30, int 
     y << "  - name: cam" << i << "\n    source: {type: synthetic, persons: " << persons
       << ", seed: 7, fps: " << fps << ", width: " << w << ", height: " << h << "}\n"
       << "    calibration:\n      width: " << w << "\n      height: " << h
-      << "\n      K: " << yaml_matrix(c.K) << "\n      dist: [0, 0, 0, 0, 0]\n      R: "
-      << yaml_matrix(c.R) << "\n      t: [" << c.t[0] << ", " << c.t[1] << ", " << c.t[2] << "]\n";
+      << "\n      K: " << yaml_matrix(c.K)
+      << "\n      dist: [0, 0, 0, 0, 0]\n      R: " << yaml_matrix(c.R) << "\n      t: [" << c.t[0]
+      << ", " << c.t[1] << ", " << c.t[2] << "]\n";
   }
-  y << "sync: {tolerance_ms: 5, max_wait_ms: 100, ring_size: 4, ring_policy: " << ring_policy << "}\n";
+  y << "sync: {tolerance_ms: 5, max_wait_ms: 100, ring_size: 4, ring_policy: " << ring_policy
+    << "}\n";
   return y.str();
 }
 

@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <fstream>
+#include <opencv2/core.hpp>
 #include <thread>
 
 #include "capture_util.hpp"
@@ -135,7 +136,8 @@ TEST(Gige, PipelineFiresSoftwareTriggersForAllCameras) {
 
 // Catches: a vanished camera (control channel lost) not being reported and reconnected.
 TEST(Gige, ControlChannelLossIsRecovered) {
-  auto fake = std::make_unique<FakeGigeCamera>(std::move(FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-3").value()));
+  auto fake = std::make_unique<FakeGigeCamera>(
+      std::move(FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-3").value()));
   std::vector<std::unique_ptr<Source>> sources;
   sources.push_back(std::make_unique<GigeSource>("gige0", 0, gige_config()));
   SyncOptions so;
@@ -152,7 +154,8 @@ TEST(Gige, ControlChannelLossIsRecovered) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   ASSERT_NE(p.camera_status()[0].state, CameraState::kStreaming) << "loss never noticed";
-  fake = std::make_unique<FakeGigeCamera>(std::move(FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-3").value()));
+  fake = std::make_unique<FakeGigeCamera>(
+      std::move(FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-3").value()));
   const auto t1 = std::chrono::steady_clock::now();
   while (p.camera_status()[0].counters.reconnects == 0 &&
          std::chrono::steady_clock::now() - t1 < std::chrono::seconds(15)) {
@@ -212,7 +215,8 @@ TEST_P(GigeFakeInterface, PixelFormats) {
   ASSERT_TRUE(src.start().ok());
   auto f = next_frame(src);
   ASSERT_TRUE(f.ok()) << f.error().message;
-  EXPECT_EQ(f->format, std::string(GetParam().format) == "mono8" ? PixelFormat::kGray8 : PixelFormat::kBgr8);
+  EXPECT_EQ(f->format,
+            std::string(GetParam().format) == "mono8" ? PixelFormat::kGray8 : PixelFormat::kBgr8);
   EXPECT_EQ(f->width, 64);
   src.close();
 }
@@ -221,5 +225,52 @@ INSTANTIATE_TEST_SUITE_P(All, GigeFakeInterface,
                                            BayerCase{"bayer_gr8"}, BayerCase{"bayer_bg8"},
                                            BayerCase{"rgb8"}),
                          [](const auto& info) { return std::string(info.param.format); });
+
+}  // namespace
+
+namespace {
+
+using namespace mvpd::capture;
+
+// Catches: Bayer patterns mapped to the wrong OpenCV code (a classic: OpenCV names them by the
+// second row), which swaps red and blue or shifts green. A scene of pure red, green and blue
+// stripes is mosaiced by hand for each GenICam pattern and must come back with the same colours.
+TEST(GigeConvert, BayerPatternsDebayerToTheRightColours) {
+  const int w = 48, h = 12;
+  auto colour = [](int x) {  // BGR
+    return x < 16 ? cv::Vec3b(0, 0, 255) : x < 32 ? cv::Vec3b(0, 255, 0) : cv::Vec3b(255, 0, 0);
+  };
+  struct Case {
+    PixelFormat format;
+    const char* rows[2];  // channel letter per (y%2, x%2)
+  };
+  const Case cases[] = {{PixelFormat::kBayerRg8, {"RG", "GB"}},
+                        {PixelFormat::kBayerGr8, {"GR", "BG"}},
+                        {PixelFormat::kBayerBg8, {"BG", "GR"}}};
+  for (const Case& c : cases) {
+    std::vector<std::uint8_t> raw(w * h), out(w * h * 3);
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        const char ch = c.rows[y % 2][x % 2];
+        const int idx = ch == 'B' ? 0 : ch == 'G' ? 1 : 2;
+        raw[y * w + x] = colour(x)[idx];
+      }
+    }
+    ASSERT_TRUE(convert_genicam(c.format, raw.data(), w, h, out.data()).ok());
+    for (int x : {6, 24, 40}) {  // stripe centres, away from edges
+      const std::uint8_t* p = &out[(6 * w + x) * 3];
+      const cv::Vec3b want = colour(x);
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_NEAR(p[k], want[k], 10) << to_string(c.format) << " x=" << x << " channel " << k;
+      }
+    }
+  }
+  // RGB8 becomes BGR; Mono8 is copied.
+  const std::uint8_t rgb[3] = {10, 20, 30};
+  std::uint8_t bgr[3];
+  ASSERT_TRUE(convert_genicam(PixelFormat::kRgb8, rgb, 1, 1, bgr).ok());
+  EXPECT_EQ(bgr[0], 30);
+  EXPECT_EQ(bgr[2], 10);
+}
 
 }  // namespace

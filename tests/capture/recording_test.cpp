@@ -1,5 +1,5 @@
-#include <gtest/gtest.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -181,7 +181,8 @@ TEST(Recording, CorruptionGivesClearErrors) {
     EXPECT_TRUE(r->read_frame(1, 2, buf.data(), buf.size()).ok());
     auto s = r->read_frame(1, 3, buf.data(), buf.size());
     ASSERT_FALSE(s.ok());
-    EXPECT_NE(s.error().message.find("cam1.png.bin: frame 3"), std::string::npos) << s.error().message;
+    EXPECT_NE(s.error().message.find("cam1.png.bin: frame 3"), std::string::npos)
+        << s.error().message;
   }
   {  // a malformed line in the middle of the index: error with file:line
     std::string bad = index;
@@ -213,7 +214,8 @@ TEST(Recording, CorruptionGivesClearErrors) {
     auto r = Recording::open(tmp.file("nothing-here"));
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.error().code, mvpd::ErrorCode::kNotFound);
-    spit(dir + "/recording.json", "{\"format\": \"mvpd-recording\", \"version\": 1, \"cameras\": 3}");
+    spit(dir + "/recording.json",
+         "{\"format\": \"mvpd-recording\", \"version\": 1, \"cameras\": 3}");
     auto m = Recording::open(dir);
     ASSERT_FALSE(m.ok());
     EXPECT_NE(m.error().message.find("recording.json"), std::string::npos);
@@ -224,7 +226,8 @@ TEST(Recording, CorruptionGivesClearErrors) {
 TEST(Recording, RefusesNonEmptyDirectory) {
   mvpd_test::TempDir tmp;
   spit(tmp.file("x"), "x");
-  auto rec = Recorder::create(tmp.path().string(), "r", "", {"a"}, {FrameGeometry{8, 8, PixelFormat::kGray8, 30}}, {});
+  auto rec = Recorder::create(tmp.path().string(), "r", "", {"a"},
+                              {FrameGeometry{8, 8, PixelFormat::kGray8, 30}}, {});
   ASSERT_FALSE(rec.ok());
   EXPECT_NE(rec.error().message.find("not empty"), std::string::npos);
 }
@@ -273,7 +276,8 @@ TEST(Recording, SigkilledRecorderLeavesReadableRecording) {
   // And the CLI agrees.
   auto info = mvpd_test::run({MVPCTL_PATH, "replay-info", dir, "--verify"});
   EXPECT_EQ(info.exit_code, 0) << info.err;
-  EXPECT_NE(info.out.find("frame sets: " + std::to_string(r->sets().size())), std::string::npos) << info.out;
+  EXPECT_NE(info.out.find("frame sets: " + std::to_string(r->sets().size())), std::string::npos)
+      << info.out;
 }
 
 // Catches: the CLI flow of the issue (record N sets, replay-info reports them) and its errors.
@@ -281,7 +285,8 @@ TEST(Recording, MvpctlRecordAndReplayInfo) {
   mvpd_test::TempDir tmp;
   const std::string rig = tmp.write("rig.yaml", capture_test::synthetic_rig_yaml(3, 64, 48));
   const std::string dir = tmp.file("take");
-  auto rec = mvpd_test::run({MVPCTL_PATH, "record", "--config", rig, "--out", dir, "--frames", "12"});
+  auto rec =
+      mvpd_test::run({MVPCTL_PATH, "record", "--config", rig, "--out", dir, "--frames", "12"});
   ASSERT_EQ(rec.exit_code, 0) << rec.err;
   EXPECT_NE(rec.out.find("recorded 12 frame sets from 3 cameras"), std::string::npos) << rec.out;
   auto info = mvpd_test::run({MVPCTL_PATH, "replay-info", dir});
@@ -297,7 +302,8 @@ TEST(Recording, MvpctlRecordAndReplayInfo) {
   // through the whole CLI path.
   std::string replay_yaml = "rig: {name: replay}\ncameras:\n";
   for (int i = 0; i < 3; ++i) {
-    replay_yaml += "  - name: cam" + std::to_string(i) + "\n    source: {type: replay, path: " + dir +
+    replay_yaml += "  - name: cam" + std::to_string(i) +
+                   "\n    source: {type: replay, path: " + dir +
                    ", realtime: false}\n    calibration: {file: " + dir + "/rig.yaml, camera: cam" +
                    std::to_string(i) + "}\n";
   }
@@ -306,7 +312,8 @@ TEST(Recording, MvpctlRecordAndReplayInfo) {
   auto rcheck = mvpd_test::run({MVPCTL_PATH, "config", "check", replay_rig});
   ASSERT_EQ(rcheck.exit_code, 0) << rcheck.err;
   const std::string dir2 = tmp.file("again");
-  auto rerec = mvpd_test::run({MVPCTL_PATH, "record", "--config", replay_rig, "--out", dir2, "--frames", "12"});
+  auto rerec = mvpd_test::run(
+      {MVPCTL_PATH, "record", "--config", replay_rig, "--out", dir2, "--frames", "12"});
   ASSERT_EQ(rerec.exit_code, 0) << rerec.err;
   for (int i = 0; i < 3; ++i) {
     const std::string f = "/cam" + std::to_string(i) + ".png.bin";
@@ -323,7 +330,8 @@ TEST(Recording, MvpctlRecordAndReplayInfo) {
     }
   }
   // Bad input: exit 2 with the place named.
-  auto again = mvpd_test::run({MVPCTL_PATH, "record", "--config", rig, "--out", dir, "--frames", "1"});
+  auto again =
+      mvpd_test::run({MVPCTL_PATH, "record", "--config", rig, "--out", dir, "--frames", "1"});
   EXPECT_EQ(again.exit_code, 2);
   EXPECT_NE(again.err.find("not empty"), std::string::npos) << again.err;
   auto missing = mvpd_test::run({MVPCTL_PATH, "replay-info", tmp.file("none")});

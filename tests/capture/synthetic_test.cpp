@@ -15,7 +15,8 @@ std::vector<std::uint8_t> render(const mvpd::config::RigConfig& rig, int cam, st
                                                 rig.cameras[cam].source.seed, 30);
   SyntheticSource src("s", cam, rig.cameras[cam], scene);
   EXPECT_TRUE(src.open().ok());
-  std::vector<std::uint8_t> out(static_cast<std::size_t>(src.geometry().width) * src.geometry().height * 3);
+  std::vector<std::uint8_t> out(static_cast<std::size_t>(src.geometry().width) *
+                                src.geometry().height * 3);
   src.render(index, out.data());
   return out;
 }
@@ -42,13 +43,14 @@ TEST(Synthetic, GroundTruthMatchesTheRenderedPeople) {
   ASSERT_EQ(poses.size(), 3u);
   for (std::size_t p = 0; p < poses.size(); ++p) {
     const auto& j = poses[p].joints;
-    EXPECT_GT(j[1][2], j[0][2]);   // nose above neck
-    EXPECT_GT(j[0][2], j[2][2]);   // neck above mid-hip
-    EXPECT_LT(j[8][2], 200.0);     // ankles near the floor
+    EXPECT_GT(j[1][2], j[0][2]);  // nose above neck
+    EXPECT_GT(j[0][2], j[2][2]);  // neck above mid-hip
+    EXPECT_LT(j[8][2], 200.0);    // ankles near the floor
     EXPECT_LT(j[14][2], 200.0);
     const double thigh = std::hypot(j[7][0] - j[6][0], j[7][1] - j[6][1], j[7][2] - j[6][2]);
     EXPECT_NEAR(thigh, 440, 60);
-    const double moved = std::hypot(later[p].joints[2][0] - j[2][0], later[p].joints[2][1] - j[2][1]);
+    const double moved =
+        std::hypot(later[p].joints[2][0] - j[2][0], later[p].joints[2][1] - j[2][1]);
     EXPECT_GT(moved, 300) << "person " << p << " does not walk";
   }
   int hits = 0, total = 0;

@@ -73,7 +73,8 @@ TEST_P(V4l2Formats, NegotiatesAndConvertsThePattern) {
     if (fc.fourcc == V4L2_PIX_FMT_YUYV) {
       cv::Mat raw(48, 64, CV_8UC2);
       for (int y = 0; y < 48; ++y)
-        for (int x = 0; x < 64; ++x) raw.at<cv::Vec2b>(y, x) = {V4l2Emulator::pattern(seq, x, y), 128};
+        for (int x = 0; x < 64; ++x)
+          raw.at<cv::Vec2b>(y, x) = {V4l2Emulator::pattern(seq, x, y), 128};
       cv::cvtColor(raw, yuv_expected, cv::COLOR_YUV2BGR_YUYV);
     } else {
       cv::Mat raw(72, 64, CV_8UC1, cv::Scalar(128));

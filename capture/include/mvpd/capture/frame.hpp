@@ -95,13 +95,13 @@ class BufferPool : public std::enable_shared_from_this<BufferPool> {
 };
 
 struct Frame {
-  PooledBuffer buffer;          // pixels, row-major, `stride` bytes per row
+  PooledBuffer buffer;  // pixels, row-major, `stride` bytes per row
   int width = 0;
   int height = 0;
   int stride = 0;
   PixelFormat format = PixelFormat::kUnknown;  // kGray8 or kBgr8 once delivered
-  int camera = -1;              // index of the camera in the rig
-  std::uint64_t seq = 0;        // per-camera sequence number from the device (gaps = drops)
+  int camera = -1;                             // index of the camera in the rig
+  std::uint64_t seq = 0;          // per-camera sequence number from the device (gaps = drops)
   std::int64_t device_ts_ns = 0;  // driver/camera timestamp (ns, the device's clock)
   std::int64_t host_ts_ns = 0;    // CLOCK_MONOTONIC when the frame reached user space
   std::int64_t scene_index = -1;  // synthetic and replay sources: ground-truth index, else -1
@@ -119,11 +119,11 @@ struct PersonPose {
 
 // One frame per camera of the rig, matched in time.
 struct FrameSet {
-  std::uint64_t index = 0;          // emission counter of the synchronizer
-  std::vector<Frame> frames;        // frames[i].camera == i
-  std::int64_t timestamp_ns = 0;    // the matched timestamp (the earliest frame's)
-  std::int64_t skew_ns = 0;         // max minus min matched timestamp
-  std::int64_t emitted_ns = 0;      // CLOCK_MONOTONIC when the synchronizer completed the set
+  std::uint64_t index = 0;               // emission counter of the synchronizer
+  std::vector<Frame> frames;             // frames[i].camera == i
+  std::int64_t timestamp_ns = 0;         // the matched timestamp (the earliest frame's)
+  std::int64_t skew_ns = 0;              // max minus min matched timestamp
+  std::int64_t emitted_ns = 0;           // CLOCK_MONOTONIC when the synchronizer completed the set
   std::vector<PersonPose> ground_truth;  // synthetic and replayed-synthetic rigs only
   bool has_ground_truth = false;
 

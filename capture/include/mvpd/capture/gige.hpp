@@ -20,6 +20,12 @@
 
 namespace mvpd::capture {
 
+// Converts one GenICam image (Mono8, BayerRG8/GR8/BG8, RGB8; `width` x `height`, packed rows)
+// into `out` (gray8 for Mono8, else bgr8, packed rows). Pure; thread-safe.
+// Errors: kInternal for another format.
+Status convert_genicam(PixelFormat raw, const std::uint8_t* in, int width, int height,
+                       std::uint8_t* out);
+
 class GigeSource final : public Source {
  public:
   GigeSource(std::string name, int camera_index, const config::SourceConfig& config);
@@ -48,7 +54,8 @@ class GigeSource final : public Source {
   static void on_control_lost(void* device, void* self);
   config::SourceConfig config_;
   std::unique_ptr<Impl> impl_;
-  std::mutex camera_mutex_;  // the ArvCamera's lifetime vs. software_trigger() from the trigger thread
+  std::mutex
+      camera_mutex_;  // the ArvCamera's lifetime vs. software_trigger() from the trigger thread
   std::shared_ptr<BufferPool> pool_;
   std::atomic<bool> control_lost_{false};
   std::atomic<std::uint64_t> incomplete_{0};

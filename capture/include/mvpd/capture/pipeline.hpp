@@ -29,9 +29,10 @@ namespace mvpd::capture {
 class V4l2Syscalls;
 
 struct PipelineOptions {
-  std::optional<config::RingPolicy> ring_policy;  // overrides sync.ring_policy (recording: lossless)
-  V4l2Syscalls* v4l2 = nullptr;                   // nullptr: the kernel
-  int wait_timeout_ms = 200;                      // camera thread wait per next() call
+  std::optional<config::RingPolicy>
+      ring_policy;               // overrides sync.ring_policy (recording: lossless)
+  V4l2Syscalls* v4l2 = nullptr;  // nullptr: the kernel
+  int wait_timeout_ms = 200;     // camera thread wait per next() call
   std::size_t sync_queue_depth = 16;
 };
 
@@ -74,7 +75,9 @@ class CapturePipeline {
   FrameSetRing& ring() { return *ring_; }
   const Synchronizer& synchronizer() const { return *sync_; }
   int num_cameras() const { return static_cast<int>(runners_.size()); }
-  const Source& source(int index) const { return *runners_[static_cast<std::size_t>(index)]->source; }
+  const Source& source(int index) const {
+    return *runners_[static_cast<std::size_t>(index)]->source;
+  }
   std::vector<CameraStatus> camera_status() const;
   // True once every camera has reached the end of its stream (non-looping replays): nothing
   // more will come once the ring is drained. Any thread.

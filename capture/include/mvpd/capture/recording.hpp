@@ -16,8 +16,8 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
-#include <thread>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "mvpd/base/result.hpp"
@@ -70,8 +70,8 @@ struct RecordedSet {
   std::uint64_t source_index = 0;  // FrameSet::index when it was recorded
   std::int64_t timestamp_ns = 0;
   std::int64_t skew_ns = 0;
-  std::vector<RecordedFrame> frames;      // one per camera
-  std::vector<PersonPose> ground_truth;   // synthetic rigs
+  std::vector<RecordedFrame> frames;     // one per camera
+  std::vector<PersonPose> ground_truth;  // synthetic rigs
 };
 
 // A recording opened for reading: manifest and index are parsed and checked when opened.

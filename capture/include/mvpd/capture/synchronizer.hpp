@@ -40,7 +40,7 @@ struct SyncCameraStats {
 struct SyncStats {
   std::uint64_t sets_emitted = 0;
   std::uint64_t incomplete_sets = 0;
-  std::uint64_t sets_rejected = 0;   // ring closed
+  std::uint64_t sets_rejected = 0;  // ring closed
   std::int64_t skew_last_ns = 0;
   std::int64_t skew_max_ns = 0;
   double skew_mean_ns = 0;
@@ -53,7 +53,7 @@ struct SyncOptions {
   bool use_device_timestamps = false;
   std::int64_t tolerance_ns = 5'000'000;
   std::int64_t max_wait_ns = 100'000'000;
-  std::size_t queue_depth = 16;   // per camera
+  std::size_t queue_depth = 16;  // per camera
   int max_persons = 8;
   static SyncOptions from_config(const config::SyncConfig& sync, int num_cameras);
 };

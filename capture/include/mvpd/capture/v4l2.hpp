@@ -26,8 +26,7 @@ class V4l2Syscalls {
   virtual int open(const char* path, int flags) = 0;
   virtual int close(int fd) = 0;
   virtual int ioctl(int fd, unsigned long request, void* arg) = 0;
-  virtual void* mmap(void* addr, std::size_t length, int prot, int flags, int fd,
-                     off_t offset) = 0;
+  virtual void* mmap(void* addr, std::size_t length, int prot, int flags, int fd, off_t offset) = 0;
   virtual int munmap(void* addr, std::size_t length) = 0;
   virtual int poll(struct pollfd* fds, nfds_t nfds, int timeout_ms) = 0;
   virtual ssize_t read(int fd, void* buffer, std::size_t count) = 0;

@@ -35,9 +35,11 @@ struct EmulatedFormat {
 struct V4l2EmulatorOptions {
   std::string path = "/dev/video0";
   std::string card = "mvpd emulated camera";
-  std::vector<EmulatedFormat> formats = {
-      {V4L2_PIX_FMT_YUYV, 64, 48}, {V4L2_PIX_FMT_MJPEG, 64, 48}, {V4L2_PIX_FMT_GREY, 64, 48},
-      {V4L2_PIX_FMT_RGB24, 64, 48}, {V4L2_PIX_FMT_NV12, 64, 48}};
+  std::vector<EmulatedFormat> formats = {{V4L2_PIX_FMT_YUYV, 64, 48},
+                                         {V4L2_PIX_FMT_MJPEG, 64, 48},
+                                         {V4L2_PIX_FMT_GREY, 64, 48},
+                                         {V4L2_PIX_FMT_RGB24, 64, 48},
+                                         {V4L2_PIX_FMT_NV12, 64, 48}};
   double max_fps = 120;
   double default_fps = 30;
   std::uint32_t max_buffers = 32;
@@ -60,18 +62,18 @@ class V4l2Emulator final : public V4l2Syscalls {
   ssize_t read(int fd, void* buffer, std::size_t count) override;
 
   // Failure injection.
-  void inject_eagain(int count);        // next DQBUFs fail with EAGAIN although a frame is ready
-  void inject_dqbuf_eio(int count);     // next DQBUFs fail with EIO (the buffer stays queued)
-  void inject_buffer_error(int count);  // next frames come back with V4L2_BUF_FLAG_ERROR
-  void inject_corrupt_jpeg(int count);  // next MJPEG payloads are damaged after the SOI marker
-  void inject_sequence_gap(int frames); // the sensor skips this many frames
-  void set_stalled(bool stalled);       // the sensor stops / resumes producing frames
-  void unplug();                        // the device disappears (ENODEV) until replug()
+  void inject_eagain(int count);         // next DQBUFs fail with EAGAIN although a frame is ready
+  void inject_dqbuf_eio(int count);      // next DQBUFs fail with EIO (the buffer stays queued)
+  void inject_buffer_error(int count);   // next frames come back with V4L2_BUF_FLAG_ERROR
+  void inject_corrupt_jpeg(int count);   // next MJPEG payloads are damaged after the SOI marker
+  void inject_sequence_gap(int frames);  // the sensor skips this many frames
+  void set_stalled(bool stalled);        // the sensor stops / resumes producing frames
+  void unplug();                         // the device disappears (ENODEV) until replug()
   void replug();
 
   // Inspection.
-  int open_count() const;      // file descriptors open now
-  int mapping_count() const;   // buffers mapped now
+  int open_count() const;     // file descriptors open now
+  int mapping_count() const;  // buffers mapped now
   bool streaming() const;
   std::uint32_t current_fourcc() const;
   double current_fps() const;
@@ -94,7 +96,8 @@ class V4l2Emulator final : public V4l2Syscalls {
     std::int32_t value = 0;
   };
 
-  int do_ioctl(unsigned long request, void* arg, bool nonblocking, std::unique_lock<std::mutex>& lock);
+  int do_ioctl(unsigned long request, void* arg, bool nonblocking,
+               std::unique_lock<std::mutex>& lock);
   void adjust_format(v4l2_pix_format& pix) const;
   void advance(std::int64_t now_ns);
   void fill(Buffer& buffer, std::uint32_t sequence);
@@ -106,7 +109,7 @@ class V4l2Emulator final : public V4l2Syscalls {
   std::condition_variable cv_;
   std::map<int, int> fds_;  // fd -> open flags
   int next_fd_ = 1000;
-  int owner_fd_ = -1;       // the fd that allocated buffers
+  int owner_fd_ = -1;  // the fd that allocated buffers
   bool present_ = true;
   v4l2_pix_format format_{};
   v4l2_fract timeperframe_{1, 30};
