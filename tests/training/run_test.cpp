@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "mvpd/inference/checkpoint.hpp"
+#include "mvpd/inference/checkpoint_writer.hpp"
 #include "mvpd/inference/official_config.hpp"
 
 namespace fs = std::filesystem;
@@ -202,4 +203,31 @@ TEST(TrainCli, BadInputExits2) {
                 d + ".3.log"),
             2)
       << slurp(d + ".3.log");
+}
+
+// Without --freeze-backbone the backbone learns too; with it, it stays at its initial weights
+// while the transformer moves. Catches a backbone cut off from the graph (NoGradGuard, the
+// non-differentiable fast path) and a freeze that does not freeze.
+TEST(TrainRun, BackboneTrainsUnlessFrozen) {
+  auto cfg = inf::load_official_config(kData + "/tiny-model.yaml");
+  ASSERT_TRUE(cfg.ok()) << cfg.error().message;
+  auto init = inf::initialized_state_dict(cfg.value(), 3, false);
+  ASSERT_TRUE(init.ok()) << init.error().message;
+  const std::string full = tmp_dir("full"), frozen = tmp_dir("frozen");
+  std::string args = base_args(full) + " --iterations 3 --epoch-size 3";
+  args.erase(args.find(" --freeze-backbone"), std::string(" --freeze-backbone").size());
+  ASSERT_EQ(run(args, full + ".log"), 0) << slurp(full + ".log");
+  ASSERT_EQ(run(base_args(frozen) + " --iterations 3 --epoch-size 3", frozen + ".log"), 0)
+      << slurp(frozen + ".log");
+  auto a = inf::read_tensor_file(full + "/model.pth");
+  auto b = inf::read_tensor_file(frozen + "/model.pth");
+  ASSERT_TRUE(a.ok() && b.ok());
+  for (const char* name : {"backbone.conv1.weight", "backbone.layer4.1.conv2.weight",
+                           "backbone.deconv_layers.0.weight"}) {
+    SCOPED_TRACE(name);
+    const at::Tensor& w0 = *init->find(name);
+    EXPECT_FALSE(at::equal(*a->find(name), w0));
+    EXPECT_TRUE(at::equal(*b->find(name), w0));
+  }
+  EXPECT_FALSE(at::equal(*b->find("reference_points.weight"), *init->find("reference_points.weight")));
 }

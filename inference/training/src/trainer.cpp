@@ -128,6 +128,10 @@ class Run {
 
   Result<TrainSummary> go() {
     if (opt_.threads > 0) at::set_num_threads(opt_.threads);
+    // The authors' PoseResNet init (normal(0, 0.001) convs, eval-mode BatchNorm) shrinks the
+    // activations into float32 denormals within a few layers; on x86 CPUs every denormal
+    // operation is ~100x slower, which made the backbone's backward pass dominate a step.
+    at::globalContext().setFlushDenormal(true);
     MVPD_ASSIGN_OR_RETURN(model_, inf::load_official_config(opt_.model_config));
     MVPD_ASSIGN_OR_RETURN(train_, load_train_config(opt_.model_config));
     if (static_cast<int>(cameras_.size()) != model_.num_views)
