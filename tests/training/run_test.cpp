@@ -4,6 +4,9 @@
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
 
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -140,6 +143,23 @@ void check_checkpoint_loads() {
   EXPECT_EQ(code, 0) << slurp(dir_ + ".py.log");
 }
 
+// `mvpctl infer` runs the trained checkpoint (catches a model file infer cannot load).
+void check_infer() {
+  ASSERT_EQ(rc_, 0) << slurp(dir_ + ".log");
+  std::string images;
+  for (int v = 0; v < 2; ++v) {
+    const std::string png = dir_ + "/view" + std::to_string(v) + ".png";
+    ASSERT_TRUE(cv::imwrite(png, cv::Mat(120, 160, CV_8UC3, cv::Scalar(90, 100, 128))));
+    images += " " + png;
+  }
+  const std::string cmd = std::string(MVPCTL_PATH) + " infer --model-config " + kData +
+                          "/tiny-model.yaml --calibration " + kData + "/tiny-rig.yaml --checkpoint " +
+                          dir_ + "/model.pth --threads 2 --threshold 0 --images" + images + " > " +
+                          dir_ + ".infer.json 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(dir_ + ".infer.json");
+  EXPECT_NE(slurp(dir_ + ".infer.json").find("\"joints_mm\""), std::string::npos);
+}
+
 // `mvpctl train plot` turns the metrics log into a PNG.
 void check_plot() {
   ASSERT_EQ(rc_, 0) << slurp(dir_ + ".log");
@@ -159,6 +179,10 @@ TEST(TrainRun, LossFallsCheckpointLoadsPlot) {
   {
     SCOPED_TRACE("checkpoint loads");
     check_checkpoint_loads();
+  }
+  {
+    SCOPED_TRACE("mvpctl infer");
+    check_infer();
   }
   {
     SCOPED_TRACE("plot");
