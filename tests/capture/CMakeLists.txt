@@ -22,5 +22,7 @@ if(have_gige)
   add_executable(test_capture_gige gige_test.cpp)
   target_link_libraries(test_capture_gige PRIVATE mvpd::capture mvpd_test_support ${OpenCV_LIBS})
   gtest_discover_tests(test_capture_gige TEST_PREFIX "capture." DISCOVERY_TIMEOUT 60
-    PROPERTIES TIMEOUT 120 ENVIRONMENT "${capture_test_env}" RESOURCE_LOCK gige_fake_camera)
+    PROPERTIES TIMEOUT 120 ENVIRONMENT "${capture_test_env}" RESOURCE_LOCK gige_fake_camera
+    # GVCP timeouts are tight: on 2 loaded cores a parallel training test made open() time out.
+    RUN_SERIAL TRUE)
 endif()

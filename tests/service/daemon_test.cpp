@@ -93,6 +93,11 @@ TEST_F(DaemonTest, StreamsPosesAndStopsCleanly) {
   }
   EXPECT_EQ(frames, 4);
   ASSERT_TRUE(daemon.running()) << daemon.err();
+  // The health line comes every metrics_interval_s (1 s); a fast machine may deliver the frames
+  // sooner than that.
+  for (int i = 0; i < 200 && daemon.err().find("health:") == std::string::npos; ++i)
+    std::this_thread::sleep_for(50ms);
+  EXPECT_NE(daemon.err().find("health:"), std::string::npos) << "no periodic health line";
   const auto t0 = std::chrono::steady_clock::now();
   daemon.signal(SIGTERM);
   auto code = daemon.wait_for(5s);
@@ -100,7 +105,6 @@ TEST_F(DaemonTest, StreamsPosesAndStopsCleanly) {
   ASSERT_TRUE(code.has_value()) << "mvpd did not stop after SIGTERM";
   EXPECT_EQ(*code, 0) << daemon.err();
   EXPECT_LT(elapsed, 2s) << "took " << std::chrono::duration<double>(elapsed).count() << " s";
-  EXPECT_NE(daemon.err().find("health:"), std::string::npos) << "no periodic health line";
 }
 
 // A bad rig file makes mvpd exit 2 with the problems listed and nothing started.
