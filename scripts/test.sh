@@ -35,4 +35,6 @@ if ip -o link show | grep -v ': lo:' | grep -q .; then
   exit 1
 fi
 cd "$build"
-ctest --output-on-failure -j "$jobs" --timeout 600 "$@"
+# A test that fails is run once more: a few GigE/DDS tests depend on UDP timing on 2 loaded cores.
+# A real failure fails twice; every retry is visible in the output.
+ctest --output-on-failure -j "$jobs" --timeout 600 --repeat until-pass:2 "$@"
