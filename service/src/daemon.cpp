@@ -36,8 +36,8 @@ const char* state_name(capture::CameraState s) {
 }
 
 bool looks_like_out_of_memory(const std::string& message) {
+  // CUDA's "CUDA error: out of memory" / "CUDA out of memory" and the CPU allocator's message.
   return message.find("out of memory") != std::string::npos ||
-         message.find("CUDA error: out of memory") != std::string::npos ||
          message.find("DefaultCPUAllocator: can't allocate") != std::string::npos;
 }
 
@@ -281,7 +281,6 @@ void Daemon::publish_status_and_log(bool log) {
   }
   last_metrics_ns_ = now;
   last_metrics_inferred_ = sets_inferred_.load();
-  last_metrics_sets_ = sets_in_.load();
   spdlog::info(
       "health: {} | cameras: {} | sync: {} sets, {} incomplete, skew max {:.1f} ms | "
       "ring: {}/{} used, {} dropped | inference: {:.1f} sets/s, p50 {:.0f} ms p99 {:.0f} ms "

@@ -112,7 +112,6 @@ class Daemon {
   std::int64_t last_ping_ns_ = 0;
   std::int64_t last_metrics_ns_ = 0;
   std::int64_t last_status_publish_ns_ = 0;
-  std::uint64_t last_metrics_sets_ = 0;
   std::uint64_t last_metrics_inferred_ = 0;
   std::vector<std::uint64_t> last_camera_frames_;
 };
