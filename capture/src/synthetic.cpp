@@ -216,6 +216,13 @@ Status SyntheticSource::do_open() {
 }
 
 void SyntheticSource::render(std::int64_t index, std::uint8_t* out) const {
+  std::vector<PersonPose> poses;
+  scene_->poses(index, poses);
+  render_poses(poses, out);
+}
+
+void SyntheticSource::render_poses(const std::vector<PersonPose>& poses,
+                                   std::uint8_t* out) const {
   const int w = geometry_.width, h = geometry_.height;
   const bool gray = geometry_.format == PixelFormat::kGray8;
   cv::Mat img;
@@ -226,8 +233,6 @@ void SyntheticSource::render(std::int64_t index, std::uint8_t* out) const {
   }
   std::memcpy(img.data, background_.data(), background_.size());
 
-  std::vector<PersonPose> poses;
-  scene_->poses(index, poses);
   struct Item {
     double depth;
     cv::Point a, b;

@@ -1,5 +1,8 @@
 #include "mvpd/inference/model_init.hpp"
 
+#include <ATen/ATen.h>
+
+#include "mvpd/inference/checkpoint.hpp"
 #include "mvpd/inference/checkpoint_writer.hpp"
 #include "mvpd/inference/official_config.hpp"
 
@@ -10,6 +13,21 @@ Status write_initialized_checkpoint(const std::string& model_config_path, std::u
   MVPD_ASSIGN_OR_RETURN(ModelConfig config, load_official_config(model_config_path));
   MVPD_ASSIGN_OR_RETURN(TensorDict dict, initialized_state_dict(config, seed, half));
   MVPD_TRY(validate_state_dict(dict, config, out_path));
+  return write_tensor_file(out_path, dict);
+}
+
+Status convert_checkpoint(const std::string& model_config_path, const std::string& in_path,
+                          bool half, const std::string& out_path) {
+  MVPD_ASSIGN_OR_RETURN(ModelConfig config, load_official_config(model_config_path));
+  MVPD_ASSIGN_OR_RETURN(TensorDict dict, read_tensor_file(in_path));
+  MVPD_TRY(validate_state_dict(dict, config, in_path));
+  try {
+    for (auto& [name, t] : dict.entries)
+      if (t.is_floating_point()) t = t.to(half ? at::kHalf : at::kFloat);
+  } catch (const c10::Error& e) {
+    return make_error(ErrorCode::kInternal,
+                      in_path + ": cannot convert: " + e.what_without_backtrace());
+  }
   return write_tensor_file(out_path, dict);
 }
 

@@ -7,7 +7,7 @@
 namespace mvpd::cli {
 
 void add_model_commands(CLI::App& app) {
-  CLI::App* model = app.add_subcommand("model", "Create MvP checkpoints");
+  CLI::App* model = app.add_subcommand("model", "Create and convert MvP checkpoints");
   model->require_subcommand(1);
   struct Args {
     std::string model_config, output;
@@ -30,6 +30,33 @@ void add_model_commands(CLI::App& app) {
       fail(s.error().code == ErrorCode::kIo ? kExitFailure : kExitBadInput, s.error().message);
     }
     std::cerr << "wrote " << args.output << "\n";
+  });
+
+  struct ConvertArgs {
+    std::string model_config, input, output;
+    bool half = false, full = false;
+  };
+  static ConvertArgs conv;
+  CLI::App* convert = model->add_subcommand(
+      "convert", "Rewrite a checkpoint with float16 (--fp16) or float32 (--fp32) weights");
+  convert->add_option("CHECKPOINT", conv.input, "official-format checkpoint to read")
+      ->required()
+      ->check(CLI::ExistingFile);
+  convert->add_option("--model-config", conv.model_config, "official MvP config YAML")
+      ->required()
+      ->check(CLI::ExistingFile);
+  auto* fp16 = convert->add_flag("--fp16", conv.half, "store float16 weights (half the size)");
+  auto* fp32 = convert->add_flag("--fp32", conv.full, "store float32 weights");
+  fp16->excludes(fp32);
+  convert->add_option("-o,--output", conv.output, "checkpoint to write")->required();
+  convert->callback([] {
+    if (!conv.half && !conv.full) fail(kExitBadInput, "model convert needs --fp16 or --fp32");
+    if (auto s = inference::convert_checkpoint(conv.model_config, conv.input, conv.half,
+                                               conv.output);
+        !s.ok()) {
+      fail(s.error().code == ErrorCode::kIo ? kExitFailure : kExitBadInput, s.error().message);
+    }
+    std::cerr << "wrote " << conv.output << "\n";
   });
 }
 

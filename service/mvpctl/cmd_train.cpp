@@ -23,15 +23,22 @@ int exit_code(const Error& e) {
   return e.code == ErrorCode::kIo || e.code == ErrorCode::kInternal ? kExitFailure : kExitBadInput;
 }
 
-// Sample i = frame i * stride of the rig's synthetic scene, rendered into every camera: a pure
-// function of (rig, scene seed, persons, stride, i), so runs are reproducible and resumable.
+// Sample i, rendered into every camera of the rig:
+//  - one scene (default): frame i * stride of the rig's synthetic scene;
+//  - random scenes (--random-scenes P): a scene of its own per sample, 1..P people with a seed
+//    and a frame drawn from (scene seed, i), so that a model sees many walkers, paths and
+//    crossings instead of the few circles of one scene.
+// Either way a pure function of (rig, options, i), so runs are reproducible and resumable.
 class SyntheticSamples final : public training::SampleSource {
  public:
   static Result<std::unique_ptr<SyntheticSamples>> create(const config::RigConfig& rig,
                                                           int persons, std::uint64_t scene_seed,
-                                                          std::int64_t stride) {
+                                                          std::int64_t stride,
+                                                          int random_max_persons) {
     auto s = std::unique_ptr<SyntheticSamples>(new SyntheticSamples());
     s->stride_ = stride;
+    s->scene_seed_ = scene_seed;
+    s->random_max_persons_ = random_max_persons;
     const auto& first = rig.cameras.front().source;
     s->scene_ = std::make_shared<capture::SyntheticScene>(persons, scene_seed, first.fps);
     int index = 0;
@@ -53,14 +60,28 @@ class SyntheticSamples final : public training::SampleSource {
 
   Result<training::TrainSample> sample(std::int64_t index) override {
     training::TrainSample out;
-    const std::int64_t frame = index * stride_;
+    std::vector<capture::PersonPose> poses;
+    if (random_max_persons_ > 0) {
+      // splitmix64 of (seed, index): independent draws per sample without a sequential state.
+      std::uint64_t z = scene_seed_ * 0x9E3779B97F4A7C15ULL + static_cast<std::uint64_t>(index);
+      auto next = [&z] {
+        std::uint64_t x = (z += 0x9E3779B97F4A7C15ULL);
+        x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
+        x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
+        return x ^ (x >> 31);
+      };
+      const int persons = 1 + static_cast<int>(next() % static_cast<std::uint64_t>(random_max_persons_));
+      const std::uint64_t seed = next() >> 16;
+      const std::int64_t frame = static_cast<std::int64_t>(next() % 1000000ULL);
+      capture::SyntheticScene(persons, seed, scene_->fps()).poses(frame, poses);
+    } else {
+      scene_->poses(index * stride_, poses);
+    }
     for (std::size_t v = 0; v < sources_.size(); ++v) {
       cv::Mat img(sizes_[v].height, sizes_[v].width, CV_8UC3);
-      sources_[v]->render(frame, img.data);
+      sources_[v]->render_poses(poses, img.data);
       out.images.push_back(img);
     }
-    std::vector<capture::PersonPose> poses;
-    scene_->poses(frame, poses);
     for (const auto& p : poses) {
       std::vector<std::array<float, 3>> joints;
       for (const auto& j : p.joints)
@@ -77,6 +98,8 @@ class SyntheticSamples final : public training::SampleSource {
   std::vector<std::unique_ptr<capture::SyntheticSource>> sources_;
   std::vector<cv::Size> sizes_;
   std::int64_t stride_ = 1;
+  std::uint64_t scene_seed_ = 0;
+  int random_max_persons_ = 0;
 };
 
 struct TrainArgs {
@@ -88,6 +111,10 @@ struct TrainArgs {
   int epoch_size = 100, save_every = 0, print_every = 10, threads = 0, persons = 0;
   std::int64_t stride = 7, stop_after = -1;
   std::int64_t scene_seed = -1;
+  int random_scenes = 0;
+  std::vector<int> lr_milestones;
+  std::string stage = "mvp";
+  double heatmap_sigma = 2.0;
   std::string device = "cpu";
   std::string plot_metrics, plot_out;
 };
@@ -110,7 +137,12 @@ void run_train(const TrainArgs& a) {
   const auto& s0 = rig->cameras.front().source;
   const int persons = a.persons > 0 ? a.persons : s0.persons;
   const std::uint64_t scene_seed = a.scene_seed >= 0 ? static_cast<std::uint64_t>(a.scene_seed) : s0.seed;
-  auto source = SyntheticSamples::create(rig.value(), persons, scene_seed, a.stride);
+  if (a.random_scenes < 0 || a.random_scenes > 64)
+    fail(kExitBadInput, "--random-scenes: the most people per scene must be 1..64");
+  if (!(a.heatmap_sigma > 0 && a.heatmap_sigma < 100))
+    fail(kExitBadInput, "--heatmap-sigma must be a positive number of heatmap pixels");
+  auto source =
+      SyntheticSamples::create(rig.value(), persons, scene_seed, a.stride, a.random_scenes);
   if (!source.ok()) fail(exit_code(source.error()), source.error().message);
   std::vector<inference::ViewCamera> cams;
   for (const auto& c : rig->cameras) cams.push_back(inference::to_view_camera(c.calibration));
@@ -123,7 +155,14 @@ void run_train(const TrainArgs& a) {
   o.iterations = a.iterations;
   o.seed = a.seed;
   o.freeze_backbone = a.freeze_backbone;
+  o.stage = a.stage == "backbone" ? training::TrainStage::kBackbone : training::TrainStage::kMvP;
+  o.heatmap_sigma = a.heatmap_sigma;
+  if (o.stage == training::TrainStage::kBackbone && a.freeze_backbone)
+    fail(kExitBadInput, "--stage backbone trains the backbone; it cannot be frozen");
   o.lr = a.lr;
+  for (int m : a.lr_milestones)
+    if (m <= 0) fail(kExitBadInput, "--lr-milestones: epochs must be positive");
+  o.lr_milestones = a.lr_milestones;
   o.projection_weight = a.projection_weight;
   o.epoch_size = a.epoch_size;
   o.save_every = a.save_every;
@@ -157,6 +196,9 @@ void add_train_commands(CLI::App& app) {
   train->add_option("--seed", a.seed, "weight initialisation seed")->capture_default_str();
   train->add_flag("--freeze-backbone", a.freeze_backbone, "train the transformer only");
   train->add_option("--lr", a.lr, "learning rate (default TRAIN.LR of the model config)");
+  train->add_option("--lr-milestones", a.lr_milestones,
+                    "epochs where the LR drops 10x (overrides DECODER.lr_decay_epoch)")
+      ->delimiter(',');
   train->add_option("--projection-weight", a.projection_weight,
                     "weight of the 2-D projection L1 (authors' total: 0)");
   train->add_option("--epoch-size", a.epoch_size, "iterations per epoch (LR steps, metrics)")
@@ -168,6 +210,15 @@ void add_train_commands(CLI::App& app) {
   train->add_option("--persons", a.persons, "people in the scene (default: the rig's)");
   train->add_option("--scene-seed", a.scene_seed, "synthetic scene seed (default: the rig's)");
   train->add_option("--frame-stride", a.stride, "scene frames between samples")
+      ->capture_default_str();
+  train->add_option("--random-scenes", a.random_scenes,
+                    "draw a new scene per sample with 1..P people (P given; 0: the rig's scene)");
+  train->add_option("--stage", a.stage,
+                    "mvp: the MvP losses; backbone: 2-D heatmap pretraining of the backbone")
+      ->check(CLI::IsMember({"mvp", "backbone"}))
+      ->capture_default_str();
+  train->add_option("--heatmap-sigma", a.heatmap_sigma,
+                    "backbone stage: Gaussian sigma of the target heatmaps (heatmap pixels)")
       ->capture_default_str();
   train->add_option("--stop-after", a.stop_after,
                     "stop (and save) after this many iterations of this invocation");

@@ -23,7 +23,7 @@ POSE_RESNET:
   FINAL_CONV_KERNEL: 1
   DECONV_WITH_BIAS: false
   NUM_DECONV_LAYERS: 3
-  NUM_DECONV_FILTERS: [256, 256, 256]
+  NUM_DECONV_FILTERS: [128, 128, 128]
   NUM_DECONV_KERNELS: [4, 4, 4]
   NUM_LAYERS: 18
 MULTI_PERSON:
@@ -31,9 +31,9 @@ MULTI_PERSON:
   SPACE_CENTER: [0.0, 0.0, 1000.0]
   MAX_PEOPLE_NUM: 10
 DECODER:
-  d_model: 256
+  d_model: 128
   nhead: 8
-  dim_feedforward: 1024
+  dim_feedforward: 512
   dropout: 0.1
   activation: relu
   num_feature_levels: 1

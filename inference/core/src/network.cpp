@@ -84,7 +84,7 @@ at::Tensor MvPNetwork::batch_norm(const at::Tensor& x, const std::string& name) 
   const auto& m = backbone_half_ ? weights_half_ : weights_;
   return at::batch_norm(x, m.at(name + ".weight"), m.at(name + ".bias"),
                         m.at(name + ".running_mean"), m.at(name + ".running_var"),
-                        /*training=*/false, 0.1, 1e-5, /*cudnn_enabled=*/true);
+                        /*training=*/bn_training_, 0.1, 1e-5, /*cudnn_enabled=*/true);
 }
 
 at::Tensor MvPNetwork::activation(const at::Tensor& x) const {
@@ -103,6 +103,17 @@ at::Tensor MvPNetwork::mlp(const at::Tensor& x, const std::string& name) const {
 // lib/models/pose_resnet.py PoseResNet.forward; the decoder consumes the raw ConvTranspose2d
 // outputs (before their BatchNorm + ReLU), reversed.
 std::vector<at::Tensor> MvPNetwork::backbone(const at::Tensor& images) const {
+  std::vector<at::Tensor> raw = backbone_deconvs(images);
+  const int n = static_cast<int>(raw.size());
+  std::vector<at::Tensor> levels;
+  for (int i = 0; i < n; ++i)
+    for (int l : config_.use_feat_level)
+      if (l == i) levels.push_back(raw[i].to(at::kFloat));
+  std::reverse(levels.begin(), levels.end());
+  return levels;
+}
+
+std::vector<at::Tensor> MvPNetwork::backbone_deconvs(const at::Tensor& images) const {
   const auto& m = backbone_half_ ? weights_half_ : weights_;
   auto conv = [&](const at::Tensor& x, const std::string& name, int64_t stride, int64_t pad) {
     return at::conv2d(x, m.at(name), {}, stride, pad);
@@ -164,12 +175,7 @@ std::vector<at::Tensor> MvPNetwork::backbone(const at::Tensor& images) const {
     if (i + 1 < n)
       x = at::relu(batch_norm(y, "backbone.deconv_layers." + std::to_string(3 * i + 1)));
   }
-  std::vector<at::Tensor> levels;
-  for (int i = 0; i < n; ++i)
-    for (int l : config_.use_feat_level)
-      if (l == i) levels.push_back(raw[i].to(at::kFloat));
-  std::reverse(levels.begin(), levels.end());
-  return levels;
+  return raw;
 }
 
 // position_encoding.py get_rays_new / get_2d_coords. Rays are computed exactly in float64

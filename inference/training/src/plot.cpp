@@ -49,13 +49,16 @@ void panel(cv::Mat& img, cv::Rect r, const std::string& title, const std::vector
 Status plot_metrics(const std::string& metrics_jsonl, const std::string& png_path) {
   std::ifstream f(metrics_jsonl);
   if (!f) return make_error(ErrorCode::kNotFound, metrics_jsonl + ": cannot open");
-  const char* keys[] = {"loss", "loss_ce", "loss_pose_perjoint", "mpjpe_mm",
-                        "loss_pose_perprojection", "class_error"};
-  const char* titles[] = {"total loss (all layers, weighted)", "focal loss (final layer)",
-                          "3-D joint L1 (final layer, mm)", "MPJPE matched (final layer, mm)",
-                          "2-D projection L1 (final layer, px)", "class error (%)"};
+  // The MvP stage logs the authors' loss terms; the backbone stage (2-D heatmap pretraining)
+  // logs its heatmap loss. The first line's "stage" picks the panels.
+  std::vector<std::string> keys = {"loss", "loss_ce", "loss_pose_perjoint", "mpjpe_mm",
+                                   "loss_pose_perprojection", "class_error"};
+  std::vector<std::string> titles = {
+      "total loss (all layers, weighted)", "focal loss (final layer)",
+      "3-D joint L1 (final layer, mm)",    "MPJPE matched (final layer, mm)",
+      "2-D projection L1 (final layer, px)", "class error (%)"};
   std::vector<double> x;
-  std::vector<std::vector<double>> ys(6);
+  std::vector<std::vector<double>> ys;
   std::string line;
   int n = 0;
   while (std::getline(f, line)) {
@@ -63,8 +66,13 @@ Status plot_metrics(const std::string& metrics_jsonl, const std::string& png_pat
     if (line.empty()) continue;
     try {
       auto j = nlohmann::json::parse(line);
+      if (x.empty() && j.value("stage", std::string("mvp")) == "backbone") {
+        keys = {"loss_heatmap", "lr", "iterations_per_s"};
+        titles = {"heatmap loss (JointsMSELoss)", "learning rate", "iterations / s"};
+      }
+      if (ys.empty()) ys.resize(keys.size());
       x.push_back(j.at("epoch").get<double>());
-      for (int k = 0; k < 6; ++k) ys[k].push_back(j.at(keys[k]).get<double>());
+      for (std::size_t k = 0; k < keys.size(); ++k) ys[k].push_back(j.at(keys[k]).get<double>());
     } catch (const nlohmann::json::exception& e) {
       return make_error(ErrorCode::kInvalidInput,
                         metrics_jsonl + ":" + std::to_string(n) + ": " + e.what());
@@ -72,9 +80,11 @@ Status plot_metrics(const std::string& metrics_jsonl, const std::string& png_pat
   }
   if (x.empty())
     return make_error(ErrorCode::kInvalidInput, metrics_jsonl + ": no epochs logged yet");
-  cv::Mat img(720, 960, CV_8UC3, cv::Scalar(255, 255, 255));
-  for (int k = 0; k < 6; ++k)
-    panel(img, cv::Rect((k % 2) * 480 + 5, (k / 2) * 240 + 5, 470, 230), titles[k], x, ys[k]);
+  const int rows = static_cast<int>((keys.size() + 1) / 2);
+  cv::Mat img(rows * 240, 960, CV_8UC3, cv::Scalar(255, 255, 255));
+  for (std::size_t k = 0; k < keys.size(); ++k)
+    panel(img, cv::Rect(static_cast<int>(k % 2) * 480 + 5, static_cast<int>(k / 2) * 240 + 5, 470, 230),
+          titles[k], x, ys[k]);
   try {
     if (!cv::imwrite(png_path, img)) return make_error(ErrorCode::kIo, "cannot write " + png_path);
   } catch (const cv::Exception& e) {

@@ -148,6 +148,10 @@ class Run {
     loss_.abs_match = train_.match_coord == "abs";
     if (opt_.projection_weight >= 0) loss_.weight_perprojection = opt_.projection_weight;
     base_lr_ = opt_.lr > 0 ? opt_.lr : train_.lr;
+    if (!opt_.lr_milestones.empty()) {
+      train_.lr_decay_epoch = opt_.lr_milestones;
+      train_.cosine_t_max = 0;
+    }
     device_ = at::Device(opt_.device);
     if (device_.is_cuda() && !at::hasCUDA())
       return make_error(ErrorCode::kInvalidInput,
@@ -207,11 +211,17 @@ class Run {
     net_ = std::make_unique<inf::MvPNetwork>(std::move(net).value());
     net_->set_literal_order(true);
     net_->set_detach_references(true);
+    net_->set_batchnorm_training(backbone_stage());
+    for (auto& [n, t] : state_.entries) by_name_[n] = t;
 
     for (const auto& spec : layout) {
-      if (!spec.used || spec.integer || starts_with(spec.name, kAliasPrefix)) continue;
+      if (spec.integer || starts_with(spec.name, kAliasPrefix)) continue;
       if (spec.name.find("running_") != std::string::npos) continue;
-      if (opt_.freeze_backbone && starts_with(spec.name, "backbone.")) continue;
+      const bool backbone = starts_with(spec.name, "backbone.");
+      // The backbone stage also trains the head the MvP graph leaves out (final_layer and the
+      // last deconv's BatchNorm): the heatmaps come out of it.
+      if (backbone_stage() ? !backbone : (!spec.used || (opt_.freeze_backbone && backbone)))
+        continue;
       Param p;
       p.name = spec.name;
       p.value = own.at(spec.name);
@@ -247,6 +257,11 @@ class Run {
         iteration_ = j.at("iteration").get<std::int64_t>();
         adam_step_ = j.at("adam_step").get<std::int64_t>();
         sums_ = EpochSums::from_json(j.at("epoch_sums"));
+        const std::string stage = j.value("stage", std::string("mvp"));
+        if (stage != (backbone_stage() ? "backbone" : "mvp"))
+          return make_error(ErrorCode::kInvalidInput,
+                            spath + ": the run trained --stage " + stage +
+                                "; resume it with the same stage");
         if (j.at("epoch_size").get<int>() != opt_.epoch_size)
           return make_error(ErrorCode::kInvalidInput,
                             spath + ": the run used --epoch-size " +
@@ -267,8 +282,10 @@ class Run {
     } else {
       const fs::path od(opt_.out_dir);
       MVPD_TRY(write_text(od / "iterations.csv",
-                          "iteration,loss,loss_ce,loss_pose_perjoint,loss_pose_perprojection,"
-                          "grad_norm,lr\n"));
+                          backbone_stage()
+                              ? "iteration,loss,loss_heatmap,grad_norm,lr\n"
+                              : "iteration,loss,loss_ce,loss_pose_perjoint,"
+                                "loss_pose_perprojection,grad_norm,lr\n"));
       MVPD_TRY(write_text(od / "metrics.jsonl", ""));
     }
     return {};
@@ -310,6 +327,52 @@ class Run {
     t.joints_mm = G == 0 ? at::zeros({0, J, 3}) : at::tensor(v).view({G, J, 3});
     t.vis = at::ones({G, J});
     return t;
+  }
+
+  bool backbone_stage() const { return opt_.stage == TrainStage::kBackbone; }
+
+  // Ground-truth heatmaps [V, J, h, w] at the network's heatmap resolution: per view, a Gaussian
+  // (sigma in heatmap pixels) at every person's projected joint, persons max-combined as in
+  // VoxelPose's generate_target, but centred at the exact sub-pixel position instead of the
+  // rounded one (the rounding costs up to half a heatmap pixel of localisation).
+  at::Tensor heatmap_target(const Target& tgt, int64_t h, int64_t w) const {
+    const int64_t V = static_cast<int64_t>(views_.size());
+    const int64_t G = tgt.joints_mm.size(0), J = tgt.joints_mm.size(1);
+    if (G == 0) return at::zeros({V, J, h, w}, at::TensorOptions().device(device_));
+    const double sx = static_cast<double>(w) / model_.image_width;
+    const double sy = static_cast<double>(h) / model_.image_height;
+    auto xs = at::arange(w, at::kFloat).view({1, 1, w});
+    auto ys = at::arange(h, at::kFloat).view({1, h, 1});
+    const double denom = 2 * opt_.heatmap_sigma * opt_.heatmap_sigma;
+    std::vector<at::Tensor> maps;
+    for (int64_t v = 0; v < V; ++v) {
+      auto uv = project_pose(tgt.joints_mm.reshape({G * J, 3}).to(at::kDouble),
+                             views_[v].camera);  // [P, 2] raw pixels
+      const auto& A = views_[v].affine;
+      auto u = uv.select(1, 0), q = uv.select(1, 1);
+      auto hx = ((A[0] * u + A[1] * q + A[2]) * sx).to(at::kFloat).view({G * J, 1, 1});
+      auto hy = ((A[3] * u + A[4] * q + A[5]) * sy).to(at::kFloat).view({G * J, 1, 1});
+      auto g = at::exp(-((xs - hx).pow(2) + (ys - hy).pow(2)) / denom);  // [P, h, w]
+      g = at::nan_to_num(g, 0.0, 0.0, 0.0);
+      maps.push_back(std::get<0>(g.view({G, J, h, w}).max(0)));
+    }
+    return at::stack(maps).to(device_);
+  }
+
+  // PoseResNet's 2-D head on the last deconv (BatchNorm + ReLU + final_layer) and
+  // JointsMSELoss: 0.5 * mean squared error over views, joints and pixels.
+  at::Tensor heatmap_loss(const at::Tensor& images, const Target& tgt) {
+    auto raw = net_->backbone_deconvs(images);
+    const int n = static_cast<int>(raw.size());
+    const std::string bn = "backbone.deconv_layers." + std::to_string(3 * (n - 1) + 1);
+    auto x = at::relu(at::batch_norm(raw.back(), by_name_.at(bn + ".weight"),
+                                     by_name_.at(bn + ".bias"), by_name_.at(bn + ".running_mean"),
+                                     by_name_.at(bn + ".running_var"), /*training=*/true, 0.1,
+                                     1e-5, /*cudnn_enabled=*/true));
+    const at::Tensor& fw = by_name_.at("backbone.final_layer.weight");
+    auto heat = at::conv2d(x, fw, by_name_.at("backbone.final_layer.bias"), 1, fw.size(2) / 2);
+    auto target = heatmap_target(tgt, heat.size(2), heat.size(3));
+    return 0.5 * (heat - target).pow(2).mean();
   }
 
   double clip_and_norm() {
@@ -364,6 +427,7 @@ class Run {
                         {"model_config", opt_.model_config},
                         {"base_lr", base_lr_},
                         {"freeze_backbone", opt_.freeze_backbone},
+                        {"stage", backbone_stage() ? "backbone" : "mvp"},
                         {"projection_weight", loss_.weight_perprojection},
                         {"epoch_sums", sums_.to_json()}};
     return write_text(od / "state.json", j.dump(2) + "\n");
@@ -371,6 +435,18 @@ class Run {
 
   Status end_epoch(int epoch, double lr) {
     const double n = std::max<std::int64_t>(1, sums_.count);
+    if (backbone_stage()) {
+      nlohmann::json j = {
+          {"epoch", epoch},
+          {"iteration", iteration_},
+          {"stage", "backbone"},
+          {"loss", sums_.loss / n},
+          {"loss_heatmap", sums_.loss / n},
+          {"lr", lr},
+          {"iterations_per_s", sums_.seconds > 0 ? sums_.count / sums_.seconds : 0}};
+      sums_ = EpochSums{};
+      return append_line(fs::path(opt_.out_dir) / "metrics.jsonl", j.dump());
+    }
     nlohmann::json j = {{"epoch", epoch},
                         {"iteration", iteration_},
                         {"loss", sums_.loss / n},
@@ -384,6 +460,57 @@ class Run {
                         {"iterations_per_s", sums_.seconds > 0 ? sums_.count / sums_.seconds : 0}};
     sums_ = EpochSums{};
     return append_line(fs::path(opt_.out_dir) / "metrics.jsonl", j.dump());
+  }
+
+  // Progress line, epoch metrics and checkpoint after iteration_ was counted.
+  Status after_step(int epoch, double lr, int save_every, Clock::time_point& t_window,
+                    std::int64_t& window_start) {
+    if (opt_.print_every > 0 &&
+        (iteration_ % opt_.print_every == 0 || iteration_ == opt_.iterations)) {
+      const auto now = Clock::now();
+      const double w = std::chrono::duration<double>(now - t_window).count();
+      const double ips = w > 0 ? (iteration_ - window_start) / w : 0;
+      const double eta = ips > 0 ? (opt_.iterations - iteration_) / ips : 0;
+      const std::string msg = fmt::format(
+          "train {:>7}/{} [{:3.0f}%] {} | lr {:.2g} | {:.2f} it/s, {:.1f} views/s | eta {:.0f} s",
+          iteration_, opt_.iterations, 100.0 * iteration_ / opt_.iterations, detail_, lr, ips,
+          ips * model_.num_views, eta);
+      if (opt_.on_progress) {
+        opt_.on_progress(msg);
+      } else {
+        spdlog::info("{}", msg);
+      }
+      t_window = now;
+      window_start = iteration_;
+    }
+    if (iteration_ % opt_.epoch_size == 0) MVPD_TRY(end_epoch(epoch, lr));
+    if (iteration_ % save_every == 0 || iteration_ == opt_.iterations) MVPD_TRY(save());
+    return {};
+  }
+
+  Status backbone_step(const at::Tensor& images, const Target& tgt, double lr, bool first,
+                       TrainSummary& summary) {
+    const auto t0 = Clock::now();
+    at::Tensor loss = heatmap_loss(images, tgt);
+    const double total = loss.item<double>();
+    if (!std::isfinite(total))
+      return make_error(ErrorCode::kInternal, "heatmap loss became " + std::to_string(total) +
+                                                  " at iteration " + std::to_string(iteration_) +
+                                                  " (try a lower --lr)");
+    loss.backward();
+    const double grad_norm = clip_and_norm();
+    adam_step(lr);
+    sums_.loss += total;
+    sums_.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+    ++sums_.count;
+    if (first) summary.first_loss = total;
+    summary.last_loss = total;
+    char row[160];
+    std::snprintf(row, sizeof row, "%lld,%.9g,%.9g,%.9g,%.9g", static_cast<long long>(iteration_),
+                  total, total, grad_norm, lr);
+    MVPD_TRY(append_line(fs::path(opt_.out_dir) / "iterations.csv", row));
+    detail_ = fmt::format("heatmap loss {:.4e} | grad {:.3g}", total, grad_norm);
+    return {};
   }
 
   Result<TrainSummary> loop() {
@@ -406,6 +533,13 @@ class Run {
         MVPD_ASSIGN_OR_RETURN(Target tgt, target(s));
 
         for (auto& p : params_) p.value.mutable_grad() = at::Tensor();
+        if (backbone_stage()) {
+          MVPD_TRY(backbone_step(images, tgt, lr, done == 0, summary));
+          ++iteration_;
+          ++done;
+          MVPD_TRY(after_step(epoch, lr, save_every, t_window, window_start));
+          continue;
+        }
         at::Tensor features_in = images;
         std::vector<at::Tensor> features;
         if (opt_.freeze_backbone) {
@@ -461,27 +595,10 @@ class Run {
         ++iteration_;
         ++done;
 
-        if (opt_.print_every > 0 &&
-            (iteration_ % opt_.print_every == 0 || iteration_ == opt_.iterations)) {
-          const auto now = Clock::now();
-          const double w = std::chrono::duration<double>(now - t_window).count();
-          const double ips = w > 0 ? (iteration_ - window_start) / w : 0;
-          const double eta = ips > 0 ? (opt_.iterations - iteration_) / ips : 0;
-          const std::string msg = fmt::format(
-              "train {:>7}/{} [{:3.0f}%] loss {:.4f} | ce {:.4f} joint {:.2f} mm proj {:.2f} px "
-              "(final layer) | grad {:.3g} | lr {:.2g} | {:.2f} it/s, {:.1f} views/s | eta {:.0f} s",
-              iteration_, opt_.iterations, 100.0 * iteration_ / opt_.iterations, total, ce, pj, pp,
-              grad_norm, lr, ips, ips * model_.num_views, eta);
-          if (opt_.on_progress) {
-            opt_.on_progress(msg);
-          } else {
-            spdlog::info("{}", msg);
-          }
-          t_window = now;
-          window_start = iteration_;
-        }
-        if (iteration_ % opt_.epoch_size == 0) MVPD_TRY(end_epoch(epoch, lr));
-        if (iteration_ % save_every == 0 || iteration_ == opt_.iterations) MVPD_TRY(save());
+        detail_ = fmt::format(
+            "loss {:.4f} | ce {:.4f} joint {:.2f} mm proj {:.2f} px (final layer) | grad {:.3g}",
+            total, ce, pj, pp, grad_norm);
+        MVPD_TRY(after_step(epoch, lr, save_every, t_window, window_start));
       }
       if (done > 0 && iteration_ % save_every != 0 && iteration_ != opt_.iterations)
         MVPD_TRY(save());
@@ -510,6 +627,8 @@ class Run {
   std::vector<Param> params_;
   std::int64_t iteration_ = 0, adam_step_ = 0;
   EpochSums sums_;
+  std::map<std::string, at::Tensor> by_name_;  // state dict tensors by official name
+  std::string detail_;                          // loss part of the next progress line
 };
 
 }  // namespace

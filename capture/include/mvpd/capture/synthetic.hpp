@@ -58,6 +58,9 @@ class SyntheticSource final : public Source {
   // Renders frame `index` into `out` (geometry().width x height, bgr8 or gray8, packed rows).
   // Pure apart from `out`; valid after open(). Thread-safe.
   void render(std::int64_t index, std::uint8_t* out) const;
+  // Renders the given people instead of the scene's (training draws scenes of its own per
+  // sample). Same output and guarantees as render().
+  void render_poses(const std::vector<PersonPose>& poses, std::uint8_t* out) const;
   void interrupt() override;
 
  protected:

@@ -16,4 +16,11 @@ namespace mvpd::inference {
 Status write_initialized_checkpoint(const std::string& model_config_path, std::uint64_t seed,
                                     bool half, const std::string& out_path);
 
+// Rewrites the checkpoint `in_path` (validated against the model config) to `out_path` with its
+// floating-point tensors in float16 (`half`) or float32, names and order unchanged: shipping a
+// trained model at half the size. The network computes in float32 either way (the loader
+// upcasts), so fp16 storage only rounds the weights. Blocking; thread-safe. Errors name the file.
+Status convert_checkpoint(const std::string& model_config_path, const std::string& in_path,
+                          bool half, const std::string& out_path);
+
 }  // namespace mvpd::inference

@@ -57,6 +57,16 @@ class MvPNetwork {
   // decoder order (the official all_feats[::-1] filtered by use_feat_level).
   std::vector<at::Tensor> backbone(const at::Tensor& images) const;
 
+  // Every ConvTranspose2d output of the PoseResNet head in network order (before its BatchNorm
+  // + ReLU): what backbone() selects from, and what the 2-D heatmap pretraining builds its
+  // final_layer on.
+  std::vector<at::Tensor> backbone_deconvs(const at::Tensor& images) const;
+
+  // Backbone pretraining (mvpctl train --stage backbone): BatchNorm normalises with the batch's
+  // statistics and updates the running statistics in place, as nn.BatchNorm2d.train() does.
+  // Off (the default) for inference and for the authors' MvP stage (backbone.eval()).
+  void set_batchnorm_training(bool training) { bn_training_ = training; }
+
   // Rays (or 2-D coordinates) per level for these views; depends only on geometry, so a caller
   // with a fixed rig can compute it once and pass it to decode().
   std::vector<at::Tensor> camera_embeddings(const std::vector<at::Tensor>& features,
@@ -107,6 +117,7 @@ class MvPNetwork {
   bool backbone_half_ = false;
   bool literal_ = false;
   bool detach_refs_ = false;
+  bool bn_training_ = false;
   // Polyphase 2x2 kernels of the k4/s2/p1 deconvs ([4 * Cout, Cin, 2, 2]), by weight name.
   std::unordered_map<std::string, at::Tensor> polyphase_;
   std::unordered_map<std::string, at::Tensor> weights_;

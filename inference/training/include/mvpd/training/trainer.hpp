@@ -43,7 +43,19 @@ class SampleSource {
   virtual Result<TrainSample> sample(std::int64_t index) = 0;
 };
 
+// What a run trains.
+//  kMvP:      the authors' MvP stage: Hungarian-matched focal + L1 losses on every decoder layer,
+//             BatchNorm in eval mode (their train_3d keeps backbone.eval()).
+//  kBackbone: 2-D pretraining of the PoseResNet backbone, which the authors load ready-made
+//             (NETWORK.PRETRAINED_BACKBONE, a VoxelPose/SimpleBaselines heatmap model): its
+//             final_layer regresses one Gaussian heatmap per joint (all persons of a view in one
+//             map, max-combined), JointsMSELoss (0.5 * MSE), BatchNorm in training mode. Only
+//             backbone.* parameters train; the transformer's weights are saved unchanged.
+enum class TrainStage { kMvP, kBackbone };
+
 struct TrainOptions {
+  TrainStage stage = TrainStage::kMvP;
+  double heatmap_sigma = 2.0;   // kBackbone: Gaussian sigma in heatmap pixels
   std::string model_config;     // official MvP YAML (network + DECODER/TRAIN training keys)
   std::string init_checkpoint;  // start from these weights ("" = initialise from seed)
   std::string resume_dir;       // continue the run saved there ("" = new run)
@@ -52,6 +64,7 @@ struct TrainOptions {
   std::uint64_t seed = 1;          // weight initialisation (and the data order, via the source)
   bool freeze_backbone = false;    // backbone parameters get no gradient
   double lr = 0;                   // > 0 overrides TRAIN.LR
+  std::vector<int> lr_milestones;  // non-empty: MultiStepLR epochs, overriding lr_decay_epoch
   double projection_weight = -1;   // >= 0 overrides the 2-D projection loss weight (official: 0)
   int epoch_size = 100;            // iterations per epoch (LR schedule, metrics log)
   int save_every = 0;              // checkpoint every N iterations (0 = every epoch)
