@@ -48,7 +48,7 @@ target_sources(mvpctl PRIVATE mvpctl/cmd_eval.cpp)
 target_link_libraries(mvpctl PRIVATE mvpd::evaluation)
 # training: mvpctl train | train plot
 if(TARGET mvpd::training)
-  target_sources(mvpctl PRIVATE mvpctl/cmd_train.cpp)
+  target_sources(mvpctl PRIVATE mvpctl/cmd_train.cpp mvpctl/samples.cpp)
   target_link_libraries(mvpctl PRIVATE mvpd::training)
 endif()
 install(TARGETS mvpctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -10,11 +10,11 @@
 
 #include "commands.hpp"
 #include "mvpd/base/diagnostics.hpp"
-#include "mvpd/capture/synthetic.hpp"
 #include "mvpd/config/load.hpp"
 #include "mvpd/config/rig.hpp"
 #include "mvpd/inference/cameras.hpp"
 #include "mvpd/training/trainer.hpp"
+#include "samples.hpp"
 
 namespace mvpd::cli {
 namespace {
@@ -22,85 +22,6 @@ namespace {
 int exit_code(const Error& e) {
   return e.code == ErrorCode::kIo || e.code == ErrorCode::kInternal ? kExitFailure : kExitBadInput;
 }
-
-// Sample i, rendered into every camera of the rig:
-//  - one scene (default): frame i * stride of the rig's synthetic scene;
-//  - random scenes (--random-scenes P): a scene of its own per sample, 1..P people with a seed
-//    and a frame drawn from (scene seed, i), so that a model sees many walkers, paths and
-//    crossings instead of the few circles of one scene.
-// Either way a pure function of (rig, options, i), so runs are reproducible and resumable.
-class SyntheticSamples final : public training::SampleSource {
- public:
-  static Result<std::unique_ptr<SyntheticSamples>> create(const config::RigConfig& rig,
-                                                          int persons, std::uint64_t scene_seed,
-                                                          std::int64_t stride,
-                                                          int random_max_persons) {
-    auto s = std::unique_ptr<SyntheticSamples>(new SyntheticSamples());
-    s->stride_ = stride;
-    s->scene_seed_ = scene_seed;
-    s->random_max_persons_ = random_max_persons;
-    const auto& first = rig.cameras.front().source;
-    s->scene_ = std::make_shared<capture::SyntheticScene>(persons, scene_seed, first.fps);
-    int index = 0;
-    for (const auto& cam : rig.cameras) {
-      const int w = cam.source.width > 0 ? cam.source.width : cam.calibration.width;
-      const int h = cam.source.height > 0 ? cam.source.height : cam.calibration.height;
-      if (w != cam.calibration.width || h != cam.calibration.height)
-        return make_error(ErrorCode::kInvalidInput,
-                          rig.source_file + ": camera '" + cam.name +
-                              "' renders at another size than it is calibrated for; training "
-                              "needs them equal");
-      auto src = std::make_unique<capture::SyntheticSource>(cam.name, index++, cam, s->scene_);
-      MVPD_TRY(src->open());
-      s->sizes_.push_back({w, h});
-      s->sources_.push_back(std::move(src));
-    }
-    return s;
-  }
-
-  Result<training::TrainSample> sample(std::int64_t index) override {
-    training::TrainSample out;
-    std::vector<capture::PersonPose> poses;
-    if (random_max_persons_ > 0) {
-      // splitmix64 of (seed, index): independent draws per sample without a sequential state.
-      std::uint64_t z = scene_seed_ * 0x9E3779B97F4A7C15ULL + static_cast<std::uint64_t>(index);
-      auto next = [&z] {
-        std::uint64_t x = (z += 0x9E3779B97F4A7C15ULL);
-        x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
-        x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
-        return x ^ (x >> 31);
-      };
-      const int persons = 1 + static_cast<int>(next() % static_cast<std::uint64_t>(random_max_persons_));
-      const std::uint64_t seed = next() >> 16;
-      const std::int64_t frame = static_cast<std::int64_t>(next() % 1000000ULL);
-      capture::SyntheticScene(persons, seed, scene_->fps()).poses(frame, poses);
-    } else {
-      scene_->poses(index * stride_, poses);
-    }
-    for (std::size_t v = 0; v < sources_.size(); ++v) {
-      cv::Mat img(sizes_[v].height, sizes_[v].width, CV_8UC3);
-      sources_[v]->render_poses(poses, img.data);
-      out.images.push_back(img);
-    }
-    for (const auto& p : poses) {
-      std::vector<std::array<float, 3>> joints;
-      for (const auto& j : p.joints)
-        joints.push_back({static_cast<float>(j[0]), static_cast<float>(j[1]),
-                          static_cast<float>(j[2])});
-      out.persons_mm.push_back(std::move(joints));
-    }
-    return out;
-  }
-
- private:
-  SyntheticSamples() = default;
-  std::shared_ptr<capture::SyntheticScene> scene_;
-  std::vector<std::unique_ptr<capture::SyntheticSource>> sources_;
-  std::vector<cv::Size> sizes_;
-  std::int64_t stride_ = 1;
-  std::uint64_t scene_seed_ = 0;
-  int random_max_persons_ = 0;
-};
 
 struct TrainArgs {
   std::string rig, model_config, init, resume, out;
