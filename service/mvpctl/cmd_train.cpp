@@ -1,8 +1,11 @@
-// mvpctl train: fine-tune or train MvP on a rig's synthetic cameras (mvpd::training), and
-// `mvpctl train plot` to draw the per-epoch curves. This file is where capture (the synthetic
-// scene with exact ground truth) meets training, which stays ignorant of capture.
+// mvpctl train: fine-tune or train MvP on a rig's synthetic cameras or on a CMU Panoptic tree
+// (mvpd::training), and `mvpctl train plot` to draw the per-epoch curves. This file is where
+// capture (the synthetic scene with exact ground truth) meets training, which stays ignorant of
+// capture.
 #include <opencv2/core.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -13,6 +16,8 @@
 #include "mvpd/config/load.hpp"
 #include "mvpd/config/rig.hpp"
 #include "mvpd/inference/cameras.hpp"
+#include "mvpd/inference/official_config.hpp"
+#include "mvpd/training/panoptic_source.hpp"
 #include "mvpd/training/trainer.hpp"
 #include "samples.hpp"
 
@@ -38,13 +43,84 @@ struct TrainArgs {
   double heatmap_sigma = 2.0;
   std::string device = "cpu";
   std::string plot_metrics, plot_out;
+  // CMU Panoptic data instead of the rig's synthetic scene.
+  std::string panoptic;
+  std::vector<std::string> sequences, panoptic_cameras;
+  int frame_interval = training::PanopticSamples::kAuthorsTrainInterval;
+  // Set where the flag was given (to reject synthetic-only flags with --panoptic and back).
+  bool stride_given = false, panoptic_only_given = false;
 };
 
-void run_train(const TrainArgs& a) {
-  if (a.rig.empty() || a.model_config.empty() || a.out.empty())
-    fail(kExitBadInput, "train needs --config, --model-config and --out");
-  if (!a.init.empty() && !a.resume.empty())
-    fail(kExitBadInput, "--init and --resume exclude each other (a resume continues its own weights)");
+bool same_camera(const calib::Camera& a, const calib::Camera& b) {
+  auto near = [](double x, double y) {
+    return std::abs(x - y) <= 1e-9 * std::max(1.0, std::abs(x));
+  };
+  if (a.width != b.width || a.height != b.height) return false;
+  for (int i = 0; i < 3; ++i) {
+    if (!near(a.t[i], b.t[i])) return false;
+    for (int j = 0; j < 3; ++j)
+      if (!near(a.K[i][j], b.K[i][j]) || !near(a.R[i][j], b.R[i][j])) return false;
+  }
+  for (int i = 0; i < 5; ++i)
+    if (!near(a.dist[i], b.dist[i])) return false;
+  return true;
+}
+
+// --panoptic: the cameras come from the first sequence's calibration, in view order.
+std::unique_ptr<training::SampleSource> panoptic_source(const TrainArgs& a,
+                                                        std::vector<inference::ViewCamera>& cams) {
+  if (!a.rig.empty())
+    fail(kExitBadInput,
+         "--panoptic takes the cameras from the Panoptic calibration; leave out --config");
+  if (a.persons > 0 || a.scene_seed >= 0 || a.random_scenes != 0 || a.stride_given)
+    fail(kExitBadInput,
+         "--persons, --scene-seed, --random-scenes and --frame-stride shape the synthetic scene; "
+         "with --panoptic use --frame-interval");
+  if (a.sequences.empty())
+    fail(kExitBadInput, "--panoptic needs --sequences (comma-separated sequence names)");
+  if (a.frame_interval < 1) fail(kExitBadInput, "--frame-interval must be >= 1");
+  auto model = inference::load_official_config(a.model_config);
+  if (!model.ok()) fail(kExitBadInput, model.error().message);
+  std::vector<std::string> names = a.panoptic_cameras;
+  if (names.empty()) {
+    const auto calib = (std::filesystem::path(a.panoptic) / a.sequences.front() /
+                        ("calibration_" + a.sequences.front() + ".json"))
+                           .string();
+    auto chosen = training::PanopticSamples::authors_cameras(calib, model->num_views);
+    if (!chosen.ok()) fail(exit_code(chosen.error()), chosen.error().message);
+    names = chosen.value();
+  }
+  if (static_cast<int>(names.size()) != model->num_views)
+    fail(kExitBadInput, a.model_config + ": DATASET.CAMERA_NUM is " +
+                            std::to_string(model->num_views) + " but --panoptic-cameras names " +
+                            std::to_string(names.size()) + " cameras");
+  auto source = training::PanopticSamples::create(a.panoptic, a.sequences, names, a.frame_interval,
+                                                  training::PanopticSamples::kAuthorsNumJoints,
+                                                  training::PanopticSamples::kAuthorsRootJoint);
+  if (!source.ok()) fail(exit_code(source.error()), source.error().message);
+  const auto& src = *source.value();
+  // The trainer takes one camera set per run; the authors' loader gives every sequence its own.
+  for (std::size_t s = 1; s < src.sequences().size(); ++s)
+    for (std::size_t v = 0; v < names.size(); ++v)
+      if (!same_camera(src.cameras(0)[v], src.cameras(s)[v]))
+        fail(kExitBadInput, "sequences " + src.sequences()[0] + " and " + src.sequences()[s] +
+                                " calibrate camera " + names[v] +
+                                " differently; mvpctl train takes one camera set per run: train "
+                                "sequences with different calibrations in separate runs (--init)");
+  for (const auto& c : src.cameras(0)) cams.push_back(inference::to_view_camera(c));
+  std::string list;
+  for (const auto& n : names) list += (list.empty() ? "" : ",") + n;
+  std::cerr << "panoptic: " << src.size() << " frames (one pose file in " << a.frame_interval
+            << "), cameras " << list << "; skipped " << src.frames_without_people()
+            << " without people, " << src.frames_missing_images() << " missing an image\n";
+  return std::move(source).value();
+}
+
+// The rig's synthetic scene, rendered into every camera.
+std::unique_ptr<training::SampleSource> synthetic_source(const TrainArgs& a,
+                                                         std::vector<inference::ViewCamera>& cams) {
+  if (a.panoptic_only_given)
+    fail(kExitBadInput, "--sequences, --panoptic-cameras and --frame-interval need --panoptic");
   if (a.stride <= 0) fail(kExitBadInput, "--frame-stride must be positive");
   Diagnostics diag;
   auto rig = config::load_rig_config(a.rig, diag);
@@ -57,7 +133,8 @@ void run_train(const TrainArgs& a) {
                               "scene (source: synthetic on every camera)");
   const auto& s0 = rig->cameras.front().source;
   const int persons = a.persons > 0 ? a.persons : s0.persons;
-  const std::uint64_t scene_seed = a.scene_seed >= 0 ? static_cast<std::uint64_t>(a.scene_seed) : s0.seed;
+  const std::uint64_t scene_seed =
+      a.scene_seed >= 0 ? static_cast<std::uint64_t>(a.scene_seed) : s0.seed;
   if (a.random_scenes < 0 || a.random_scenes > 64)
     fail(kExitBadInput, "--random-scenes: the most people per scene must be 1..64");
   if (!(a.heatmap_sigma > 0 && a.heatmap_sigma < 100))
@@ -65,8 +142,19 @@ void run_train(const TrainArgs& a) {
   auto source =
       SyntheticSamples::create(rig.value(), persons, scene_seed, a.stride, a.random_scenes);
   if (!source.ok()) fail(exit_code(source.error()), source.error().message);
-  std::vector<inference::ViewCamera> cams;
   for (const auto& c : rig->cameras) cams.push_back(inference::to_view_camera(c.calibration));
+  return std::move(source).value();
+}
+
+void run_train(const TrainArgs& a) {
+  if ((a.rig.empty() && a.panoptic.empty()) || a.model_config.empty() || a.out.empty())
+    fail(kExitBadInput, "train needs --config (or --panoptic), --model-config and --out");
+  if (!a.init.empty() && !a.resume.empty())
+    fail(kExitBadInput,
+         "--init and --resume exclude each other (a resume continues its own weights)");
+  std::vector<inference::ViewCamera> cams;
+  std::unique_ptr<training::SampleSource> source =
+      a.panoptic.empty() ? synthetic_source(a, cams) : panoptic_source(a, cams);
 
   training::TrainOptions o;
   o.model_config = a.model_config;
@@ -93,11 +181,11 @@ void run_train(const TrainArgs& a) {
                             : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   o.stop_after = a.stop_after;
   o.on_progress = [](const std::string& line) { std::cerr << line << "\n"; };
-  auto r = training::train(o, cams, *source.value());
+  auto r = training::train(o, cams, *source);
   if (!r.ok()) fail(exit_code(r.error()), r.error().message);
-  std::cerr << "trained iterations " << r->start_iteration << ".." << r->end_iteration
-            << ": loss " << r->first_loss << " -> " << r->last_loss << ", "
-            << r->iterations_per_s << " it/s; wrote " << r->checkpoint << "\n";
+  std::cerr << "trained iterations " << r->start_iteration << ".." << r->end_iteration << ": loss "
+            << r->first_loss << " -> " << r->last_loss << ", " << r->iterations_per_s
+            << " it/s; wrote " << r->checkpoint << "\n";
 }
 
 }  // namespace
@@ -105,7 +193,9 @@ void run_train(const TrainArgs& a) {
 void add_train_commands(CLI::App& app) {
   static TrainArgs a;
   CLI::App* train = app.add_subcommand(
-      "train", "Train or fine-tune MvP on the rig's synthetic cameras (official loss and schedule)");
+      "train",
+      "Train or fine-tune MvP on the rig's synthetic cameras or CMU Panoptic data (official loss "
+      "and schedule)");
   train->add_option("--config", a.rig, "rig YAML (synthetic cameras, calibrated)");
   train->add_option("--model-config", a.model_config,
                     "official MvP config YAML (network, DECODER loss weights, TRAIN.LR)");
@@ -117,8 +207,9 @@ void add_train_commands(CLI::App& app) {
   train->add_option("--seed", a.seed, "weight initialisation seed")->capture_default_str();
   train->add_flag("--freeze-backbone", a.freeze_backbone, "train the transformer only");
   train->add_option("--lr", a.lr, "learning rate (default TRAIN.LR of the model config)");
-  train->add_option("--lr-milestones", a.lr_milestones,
-                    "epochs where the LR drops 10x (overrides DECODER.lr_decay_epoch)")
+  train
+      ->add_option("--lr-milestones", a.lr_milestones,
+                   "epochs where the LR drops 10x (overrides DECODER.lr_decay_epoch)")
       ->delimiter(',');
   train->add_option("--projection-weight", a.projection_weight,
                     "weight of the 2-D projection L1 (authors' total: 0)");
@@ -130,33 +221,59 @@ void add_train_commands(CLI::App& app) {
   train->add_option("--threads", a.threads, "CPU threads (0: all cores)");
   train->add_option("--persons", a.persons, "people in the scene (default: the rig's)");
   train->add_option("--scene-seed", a.scene_seed, "synthetic scene seed (default: the rig's)");
-  train->add_option("--frame-stride", a.stride, "scene frames between samples")
-      ->capture_default_str();
+  CLI::Option* stride =
+      train->add_option("--frame-stride", a.stride, "scene frames between samples")
+          ->capture_default_str();
   train->add_option("--random-scenes", a.random_scenes,
                     "draw a new scene per sample with 1..P people (P given; 0: the rig's scene)");
-  train->add_option("--stage", a.stage,
-                    "mvp: the MvP losses; backbone: 2-D heatmap pretraining of the backbone")
+  train
+      ->add_option("--stage", a.stage,
+                   "mvp: the MvP losses; backbone: 2-D heatmap pretraining of the backbone")
       ->check(CLI::IsMember({"mvp", "backbone"}))
       ->capture_default_str();
-  train->add_option("--heatmap-sigma", a.heatmap_sigma,
-                    "backbone stage: Gaussian sigma of the target heatmaps (heatmap pixels)")
+  train
+      ->add_option("--heatmap-sigma", a.heatmap_sigma,
+                   "backbone stage: Gaussian sigma of the target heatmaps (heatmap pixels)")
       ->capture_default_str();
   train->add_option("--stop-after", a.stop_after,
                     "stop (and save) after this many iterations of this invocation");
+  train->add_option("--panoptic", a.panoptic,
+                    "train on a CMU Panoptic tree (ROOT/<seq>/hdImgs, hdPose3d_stage1_coco19, "
+                    "calibration_<seq>.json) instead of the rig's synthetic scene");
+  CLI::Option* seqs = train
+                          ->add_option("--sequences", a.sequences,
+                                       "Panoptic sequences, comma-separated (with --panoptic)")
+                          ->delimiter(',');
+  CLI::Option* pcams =
+      train
+          ->add_option("--panoptic-cameras", a.panoptic_cameras,
+                       "Panoptic cameras in view order, e.g. 00_03,00_06 (default: the "
+                       "authors' first DATASET.CAMERA_NUM of 00_12,00_06,00_23,00_13,00_03, "
+                       "in calibration-file order)")
+          ->delimiter(',');
+  CLI::Option* interval =
+      train
+          ->add_option("--frame-interval", a.frame_interval,
+                       "use every N-th Panoptic pose file (authors: 3 to train, 12 to validate)")
+          ->capture_default_str();
   CLI::App* plot = train->add_subcommand("plot", "Draw a run's metrics.jsonl as a PNG");
   plot->add_option("metrics", a.plot_metrics, "metrics.jsonl (or the run directory)")->required();
   plot->add_option("-o,--output", a.plot_out, "PNG to write (default: next to the metrics)");
   plot->callback([] {
     std::string m = a.plot_metrics;
     if (std::filesystem::is_directory(m)) m = (std::filesystem::path(m) / "metrics.jsonl").string();
-    std::string png = a.plot_out.empty()
-                          ? (std::filesystem::path(m).parent_path() / "training_curves.png").string()
-                          : a.plot_out;
-    if (auto s = training::plot_metrics(m, png); !s.ok()) fail(exit_code(s.error()), s.error().message);
+    std::string png =
+        a.plot_out.empty()
+            ? (std::filesystem::path(m).parent_path() / "training_curves.png").string()
+            : a.plot_out;
+    if (auto s = training::plot_metrics(m, png); !s.ok())
+      fail(exit_code(s.error()), s.error().message);
     std::cerr << "wrote " << png << "\n";
   });
-  train->callback([train, plot] {
+  train->callback([train, plot, stride, seqs, pcams, interval] {
     if (plot->parsed()) return;
+    a.stride_given = stride->count() > 0;
+    a.panoptic_only_given = seqs->count() + pcams->count() + interval->count() > 0;
     run_train(a);
   });
 }

@@ -33,6 +33,9 @@ namespace mvpd::training {
 struct TrainSample {
   std::vector<cv::Mat> images;
   std::vector<std::vector<std::array<float, 3>>> persons_mm;
+  // Per person, per joint: 1 where the ground truth holds the joint, 0 where it does not (the
+  // authors' joints_3d_vis, e.g. Panoptic confidence <= 0.1). Empty = every joint visible.
+  std::vector<std::vector<float>> vis;
 };
 
 // Where samples come from (synthetic rig, recordings with ground truth, Panoptic). sample(i)
