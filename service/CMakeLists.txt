@@ -49,6 +49,8 @@ target_link_libraries(mvpctl PRIVATE mvpd::evaluation)
 # training: mvpctl train | train plot
 if(TARGET mvpd::training)
   target_sources(mvpctl PRIVATE mvpctl/cmd_train.cpp mvpctl/samples.cpp)
+  # mvpctl predict: a model over a sequence with ground truth -> the file mvpctl eval reads
+  target_sources(mvpctl PRIVATE mvpctl/cmd_predict.cpp)
   target_link_libraries(mvpctl PRIVATE mvpd::training)
 endif()
 install(TARGETS mvpctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -23,4 +23,5 @@ void add_transport_commands(CLI::App& app);  // echo, pub, stats (cmd_transport.
 
 void add_eval_commands(CLI::App& app);  // eval (cmd_eval.cpp)
 void add_train_commands(CLI::App& app);  // train, train plot (cmd_train.cpp)
+void add_predict_commands(CLI::App& app);  // predict (cmd_predict.cpp)
 }  // namespace mvpd::cli

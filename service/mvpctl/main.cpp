@@ -38,6 +38,7 @@ int main(int argc, char** argv) {
   mvpd::cli::add_transport_commands(app);
   mvpd::cli::add_eval_commands(app);
   mvpd::cli::add_train_commands(app);
+  mvpd::cli::add_predict_commands(app);
 
   try {
     app.parse(argc, argv);

@@ -1,5 +1,7 @@
 #include "samples.hpp"
 
+#include <opencv2/imgproc.hpp>
+
 namespace mvpd::cli {
 
 Result<std::unique_ptr<SyntheticSamples>> SyntheticSamples::create(const config::RigConfig& rig,
@@ -61,6 +63,86 @@ Result<training::TrainSample> SyntheticSamples::sample(std::int64_t index) {
     out.images.push_back(img);
   }
   for (const auto& p : people) {
+    std::vector<std::array<float, 3>> joints;
+    for (const auto& j : p.joints)
+      joints.push_back(
+          {static_cast<float>(j[0]), static_cast<float>(j[1]), static_cast<float>(j[2])});
+    out.persons_mm.push_back(std::move(joints));
+  }
+  return out;
+}
+
+Result<std::unique_ptr<RecordingSamples>> RecordingSamples::create(const std::string& dir,
+                                                                   const config::RigConfig& rig) {
+  auto s = std::unique_ptr<RecordingSamples>(new RecordingSamples());
+  MVPD_ASSIGN_OR_RETURN(s->recording_, capture::Recording::open(dir));
+  const capture::Recording& rec = s->recording_;
+  if (rec.sets().empty())
+    return make_error(ErrorCode::kInvalidInput, dir + ": the recording has no frame sets");
+  bool any_gt = false;
+  for (const auto& set : rec.sets()) any_gt = any_gt || !set.ground_truth.empty();
+  if (!any_gt)
+    return make_error(ErrorCode::kInvalidInput,
+                      dir + ": the recording carries no ground truth (only recordings of "
+                            "synthetic rigs do)");
+  for (const auto& cam : rig.cameras) {
+    const int index = rec.camera_index(cam.name);
+    if (index < 0)
+      return make_error(ErrorCode::kInvalidInput, dir + ": the recording has no camera '" +
+                                                      cam.name + "' of " + rig.source_file);
+    const capture::RecordedCamera& rc = rec.cameras()[static_cast<std::size_t>(index)];
+    if (rc.width != cam.calibration.width || rc.height != cam.calibration.height)
+      return make_error(ErrorCode::kInvalidInput,
+                        dir + ": camera '" + cam.name + "' was recorded at " +
+                            std::to_string(rc.width) + "x" + std::to_string(rc.height) +
+                            " but " + rig.source_file + " calibrates it at " +
+                            std::to_string(cam.calibration.width) + "x" +
+                            std::to_string(cam.calibration.height));
+    if (rc.format != capture::PixelFormat::kBgr8 && rc.format != capture::PixelFormat::kGray8)
+      return make_error(ErrorCode::kInvalidInput, dir + ": camera '" + cam.name +
+                                                      "' has pixel format " +
+                                                      capture::to_string(rc.format) +
+                                                      " (expected bgr8 or gray8)");
+    s->cameras_.push_back(index);
+  }
+  return s;
+}
+
+Result<std::vector<cv::Mat>> RecordingSamples::images(std::int64_t index) {
+  if (index < 0 || index >= sets())
+    return make_error(ErrorCode::kInvalidInput, recording_.dir() + ": no frame set " +
+                                                    std::to_string(index) + " (the recording has " +
+                                                    std::to_string(sets()) + ")");
+  std::vector<cv::Mat> out;
+  for (const int camera : cameras_) {
+    const capture::RecordedCamera& rc = recording_.cameras()[static_cast<std::size_t>(camera)];
+    // A fresh Mat per view: the caller may keep the images (training holds them per sample).
+    if (rc.format == capture::PixelFormat::kGray8) {
+      cv::Mat gray(rc.height, rc.width, CV_8UC1);
+      MVPD_TRY(recording_.read_frame(camera, static_cast<std::size_t>(index), gray.data,
+                                     gray.total()));
+      cv::Mat bgr;
+      cv::cvtColor(gray, bgr, cv::COLOR_GRAY2BGR);
+      out.push_back(bgr);
+    } else {
+      cv::Mat bgr(rc.height, rc.width, CV_8UC3);
+      MVPD_TRY(recording_.read_frame(camera, static_cast<std::size_t>(index), bgr.data,
+                                     bgr.total() * 3));
+      out.push_back(bgr);
+    }
+  }
+  return out;
+}
+
+const std::vector<capture::PersonPose>& RecordingSamples::poses(std::int64_t index) const {
+  return recording_.sets()[static_cast<std::size_t>(index)].ground_truth;
+}
+
+Result<training::TrainSample> RecordingSamples::sample(std::int64_t index) {
+  const std::int64_t set = ((index % sets()) + sets()) % sets();
+  training::TrainSample out;
+  MVPD_ASSIGN_OR_RETURN(out.images, images(set));
+  for (const auto& p : poses(set)) {
     std::vector<std::array<float, 3>> joints;
     for (const auto& j : p.joints)
       joints.push_back(

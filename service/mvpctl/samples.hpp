@@ -10,9 +10,11 @@
 
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "mvpd/base/result.hpp"
+#include "mvpd/capture/recording.hpp"
 #include "mvpd/capture/synthetic.hpp"
 #include "mvpd/config/rig.hpp"
 #include "mvpd/training/trainer.hpp"
@@ -47,6 +49,35 @@ class SyntheticSamples final : public training::SampleSource {
   std::int64_t stride_ = 1;
   std::uint64_t scene_seed_ = 0;
   int random_max_persons_ = 0;
+};
+
+// Sample i = frame set i (modulo the set count, so that training may run longer than the
+// recording) of a recording made by `mvpctl record`, with the ground truth recorded with it
+// (synthetic rigs record theirs per set). The views are the cameras of `rig` (the calibration),
+// in the rig's order, each found by name in the recording; gray frames become BGR as in the
+// daemon. Each sample is decoded from the files: a pure function of i.
+class RecordingSamples final : public training::SampleSource {
+ public:
+  // Errors (kInvalidInput / kNotFound, naming the directory or file): the recording's own
+  // errors, a rig camera the recording lacks, a recorded size other than the calibrated one, a
+  // recording without frame sets or without ground truth.
+  static Result<std::unique_ptr<RecordingSamples>> create(const std::string& dir,
+                                                          const config::RigConfig& rig);
+
+  // Errors: a frame that does not decode (kInvalidInput naming the camera file and frame).
+  Result<training::TrainSample> sample(std::int64_t index) override;
+  // Decodes set `index` (0 <= index < sets()) into BGR views, without the ground truth.
+  Result<std::vector<cv::Mat>> images(std::int64_t index);
+  // The ground truth recorded with set `index` (0 <= index < sets()).
+  const std::vector<capture::PersonPose>& poses(std::int64_t index) const;
+  std::int64_t sets() const { return static_cast<std::int64_t>(recording_.sets().size()); }
+  int views() const { return static_cast<int>(cameras_.size()); }
+  const capture::Recording& recording() const { return recording_; }
+
+ private:
+  RecordingSamples() = default;
+  capture::Recording recording_;
+  std::vector<int> cameras_;  // recording camera index of each view
 };
 
 }  // namespace mvpd::cli

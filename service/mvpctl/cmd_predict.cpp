@@ -1,0 +1,278 @@
+// mvpctl predict: run a model over a sequence with ground truth (the rig's synthetic scene, or a
+// recording of a synthetic rig) and write the frames file `mvpctl eval` reads
+// (docs/evaluation.md). The forward pass is the daemon's: the pipeline is built by
+// service::make_inference_pipeline and called with the same BGR views.
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "../src/inference_setup.hpp"
+#include "commands.hpp"
+#include "mvpd/config/load.hpp"
+#include "mvpd/inference/official_config.hpp"
+#include "samples.hpp"
+
+namespace mvpd::cli {
+namespace {
+
+namespace fs = std::filesystem;
+namespace inf = mvpd::inference;
+
+struct PredictArgs {
+  std::string model_config, checkpoint, rig, recording, output, device = "cpu";
+  std::int64_t frames = -1;  // synthetic: 100; recording: every set (after the stride)
+  std::int64_t stride = -1;  // synthetic: 7 (as mvpctl train); recording: 1
+  std::int64_t scene_seed = -1;
+  int persons = 0, random_scenes = 0, threads = 0;
+  double threshold = 0;
+  bool threshold_given = false;
+};
+
+int exit_code_for(const Error& e) {
+  return (e.code == ErrorCode::kInvalidInput || e.code == ErrorCode::kNotFound) ? kExitBadInput
+                                                                                : kExitFailure;
+}
+
+config::RigConfig load_rig(const std::string& path, const std::string& flag) {
+  Diagnostics diag;
+  auto rig = config::load_rig_config(path, diag);
+  // The message lists every problem (file:line:column), so it is printed once, as it is.
+  if (!rig.ok()) fail(kExitBadInput, flag + " " + path + ": " + rig.error().message);
+  if (rig->cameras.empty()) fail(kExitBadInput, flag + " " + path + ": the rig has no cameras");
+  return std::move(rig).value();
+}
+
+nlohmann::json gt_entry(const capture::PersonPose& p) {
+  nlohmann::json joints = nlohmann::json::array();
+  for (const auto& j : p.joints) joints.push_back({j[0], j[1], j[2]});
+  // Synthetic ground truth knows every joint, occluded or not (as Panoptic's vis = 1 for joints
+  // the dome's cameras triangulated).
+  return {{"id", p.id},
+          {"joints_mm", std::move(joints)},
+          {"vis", std::vector<int>(p.joints.size(), 1)}};
+}
+
+nlohmann::json pred_entry(const inf::PersonPose& p) {
+  nlohmann::json joints = nlohmann::json::array();
+  for (const auto& j : p.joints_mm) joints.push_back({j[0], j[1], j[2]});
+  // valid 0: above the threshold the pipeline kept it with (`mvpctl eval` keeps it as is);
+  // score: so that `mvpctl eval --sweep` / `--threshold T --threshold-all-rows` can re-threshold.
+  return {{"query", p.query}, {"joints_mm", std::move(joints)}, {"score", p.score}, {"valid", 0}};
+}
+
+void write_atomically(const std::string& path, const std::string& text) {
+  // Beside the target, then renamed: a failed or killed run never leaves a half file at `path`.
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out || !(out << text) || !out.flush()) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      fail(kExitFailure, "-o " + path + ": cannot write " + tmp);
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    fail(kExitFailure, "-o " + path + ": cannot rename " + tmp + " to it: " + ec.message());
+  }
+}
+
+void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
+  if (a.rig.empty() && a.recording.empty())
+    fail(kExitBadInput,
+         "predict needs --config RIG.yaml (its synthetic scene) or --recording DIR");
+  if (!a.recording.empty() && synthetic_flags_given)
+    fail(kExitBadInput,
+         "--persons, --scene-seed and --random-scenes choose a synthetic scene; a --recording "
+         "has its own");
+  if (a.frames == 0 || a.frames < -1) fail(kExitBadInput, "--frames must be positive");
+  if (a.stride == 0 || a.stride < -1) fail(kExitBadInput, "--frame-stride must be positive");
+  if (a.random_scenes < 0 || a.random_scenes > 64)
+    fail(kExitBadInput, "--random-scenes: the most people per scene must be 1..64");
+  if (a.threads < 0) fail(kExitBadInput, "--threads must be 0 (all cores) or positive");
+  {
+    std::error_code ec;
+    if (!fs::is_regular_file(a.checkpoint, ec))
+      fail(kExitBadInput, "--checkpoint " + a.checkpoint + ": no such file");
+    const fs::path parent = fs::absolute(a.output, ec).parent_path();
+    if (!fs::is_directory(parent, ec))
+      fail(kExitBadInput, "-o " + a.output + ": directory " + parent.string() + " does not exist");
+  }
+
+  auto model = inf::load_official_config(a.model_config);
+  if (!model.ok()) fail(exit_code_for(model.error()), model.error().message);
+  if (model->output_joints() != capture::kNumJoints)
+    fail(kExitBadInput, "--model-config " + a.model_config + ": the model outputs " +
+                            std::to_string(model->output_joints()) +
+                            " joints, but the ground truth of synthetic scenes and their "
+                            "recordings has the 15 Panoptic joints");
+  const double threshold = a.threshold_given ? a.threshold : model->default_threshold();
+
+  // The sample source and the rig whose cameras (calibration, view order) the model sees.
+  config::RigConfig rig;
+  std::unique_ptr<SyntheticSamples> synthetic;
+  std::unique_ptr<RecordingSamples> recorded;
+  std::vector<std::int64_t> indices;  // synthetic sample or recorded set of each output frame
+  std::int64_t stride = a.stride;
+  if (a.recording.empty()) {
+    rig = load_rig(a.rig, "--config");
+    for (const auto& c : rig.cameras)
+      if (c.source.type != config::SourceType::kSynthetic)
+        fail(kExitBadInput, "--config " + a.rig + ": camera '" + c.name +
+                                "' is not synthetic; predict renders the rig's synthetic scene "
+                                "(give --recording DIR for a recording of this rig)");
+    const auto& s0 = rig.cameras.front().source;
+    const int persons = a.persons > 0 ? a.persons : s0.persons;
+    const std::uint64_t seed =
+        a.scene_seed >= 0 ? static_cast<std::uint64_t>(a.scene_seed) : s0.seed;
+    if (stride < 0) stride = 7;
+    auto source = SyntheticSamples::create(rig, persons, seed, stride, a.random_scenes);
+    if (!source.ok()) fail(exit_code_for(source.error()), source.error().message);
+    synthetic = std::move(source).value();
+    const std::int64_t n = a.frames > 0 ? a.frames : 100;
+    for (std::int64_t i = 0; i < n; ++i) indices.push_back(i);
+  } else {
+    std::string calibration = a.rig;
+    if (calibration.empty()) {
+      calibration = (fs::path(a.recording) / "rig.yaml").string();
+      std::error_code ec;
+      if (!fs::is_directory(a.recording, ec))
+        fail(kExitBadInput, "--recording " + a.recording + ": no such recording directory");
+      if (!fs::is_regular_file(calibration, ec))
+        fail(kExitBadInput, "--recording " + a.recording +
+                                ": the recording has no rig.yaml with its calibration; give "
+                                "--config RIG.yaml");
+    }
+    rig = load_rig(calibration, a.rig.empty() ? "--recording" : "--config");
+    auto source = RecordingSamples::create(a.recording, rig);
+    if (!source.ok()) fail(exit_code_for(source.error()), source.error().message);
+    recorded = std::move(source).value();
+    if (stride < 0) stride = 1;
+    for (std::int64_t s = 0; s < recorded->sets(); s += stride) indices.push_back(s);
+    if (a.frames > 0) {
+      if (a.frames > static_cast<std::int64_t>(indices.size()))
+        fail(kExitBadInput, "--frames " + std::to_string(a.frames) + ": the recording " +
+                                a.recording + " has only " + std::to_string(indices.size()) +
+                                " frame sets at stride " + std::to_string(stride));
+      indices.resize(static_cast<std::size_t>(a.frames));
+    }
+  }
+  if (static_cast<int>(rig.cameras.size()) != model->num_views)
+    fail(kExitBadInput, rig.source_file + " has " + std::to_string(rig.cameras.size()) +
+                            " cameras but the model " + a.model_config + " takes " +
+                            std::to_string(model->num_views) + " views");
+
+  // The daemon's pipeline set-up, with this command's model, device and threads.
+  rig.inference.model_config = a.model_config;
+  rig.inference.checkpoint = a.checkpoint;
+  rig.inference.device = a.device;
+  rig.inference.threads = a.threads;
+  rig.inference.precision = "fp32";
+  auto pipeline = service::make_inference_pipeline(rig, nullptr);
+  if (!pipeline.ok()) fail(exit_code_for(pipeline.error()), pipeline.error().message);
+
+  const std::string source_name = synthetic ? "--config " + a.rig : "--recording " + a.recording;
+  std::string text = "{\"format\": \"panoptic\", \"frames\": [\n";
+  std::size_t gt_total = 0, pred_total = 0;
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
+  auto last_report = start;
+  auto seconds_since = [](Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+  };
+  for (std::size_t k = 0; k < indices.size(); ++k) {
+    const std::int64_t i = indices[k];
+    std::vector<cv::Mat> images;
+    std::vector<capture::PersonPose> gt;
+    if (synthetic) {
+      auto s = synthetic->sample(i);
+      if (!s.ok()) fail(exit_code_for(s.error()), s.error().message);
+      images = std::move(s->images);
+      gt = synthetic->poses(i);
+    } else {
+      auto imgs = recorded->images(i);
+      if (!imgs.ok()) fail(exit_code_for(imgs.error()), imgs.error().message);
+      images = std::move(imgs).value();
+      gt = recorded->poses(i);
+    }
+    auto result = pipeline.value()->run(images, threshold);
+    if (!result.ok())
+      fail(exit_code_for(result.error()), source_name + ": sample " + std::to_string(i) + ": " +
+                                              result.error().message);
+    nlohmann::json frame = {{"frame", i},
+                            {"gt", nlohmann::json::array()},
+                            {"pred", nlohmann::json::array()}};
+    for (const auto& p : gt) frame["gt"].push_back(gt_entry(p));
+    for (const auto& p : result->persons) frame["pred"].push_back(pred_entry(p));
+    gt_total += gt.size();
+    pred_total += result->persons.size();
+    text += frame.dump();
+    text += k + 1 < indices.size() ? ",\n" : "\n";
+    if (seconds_since(last_report) >= 2.0 || k + 1 == indices.size()) {
+      const double elapsed = seconds_since(start);
+      std::fprintf(stderr, "predict: %zu/%zu samples, %.2f samples/s\n", k + 1, indices.size(),
+                   static_cast<double>(k + 1) / std::max(elapsed, 1e-9));
+      last_report = Clock::now();
+    }
+  }
+  text += "]}\n";
+  write_atomically(a.output, text);
+  std::printf("wrote %zu frames (%zu ground-truth persons, %zu predictions with score > %g) to "
+              "%s in %.1f s\n",
+              indices.size(), gt_total, pred_total, threshold, a.output.c_str(),
+              seconds_since(start));
+}
+
+}  // namespace
+
+void add_predict_commands(CLI::App& app) {
+  auto args = std::make_shared<PredictArgs>();
+  auto* cmd = app.add_subcommand(
+      "predict",
+      "Run a model over a synthetic sequence or a recording with ground truth; write the frames "
+      "file mvpctl eval reads");
+  cmd->add_option("--model-config", args->model_config, "official MvP config YAML")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--checkpoint", args->checkpoint, "official checkpoint (torch.save state dict)")
+      ->required();
+  cmd->add_option("--config", args->rig,
+                  "rig YAML: its synthetic scene, or the calibration of a --recording");
+  cmd->add_option("--recording", args->recording,
+                  "a directory written by mvpctl record (of a synthetic rig: with ground truth)");
+  cmd->add_option("--frames", args->frames,
+                  "samples to predict (synthetic: default 100; recording: default every set)");
+  cmd->add_option("--frame-stride", args->stride,
+                  "scene frames (synthetic, default 7) or recorded sets (default 1) between samples");
+  auto* seed = cmd->add_option("--scene-seed", args->scene_seed,
+                               "synthetic scene seed (default: the rig's); another seed = a "
+                               "held-out sequence");
+  auto* persons = cmd->add_option("--persons", args->persons, "people in the scene (default: the rig's)");
+  auto* random = cmd->add_option("--random-scenes", args->random_scenes,
+                                 "a new random scene of 1..P people per sample (0: the rig's scene)");
+  auto* thr = cmd->add_option("--threshold", args->threshold,
+                              "write the persons with score > T (default: "
+                              "DECODER.inference_conf_thr[0])");
+  cmd->add_option("--threads", args->threads, "CPU threads (default: all cores)");
+  cmd->add_option("--device", args->device, "cpu, cuda or cuda:N")->capture_default_str();
+  cmd->add_option("-o,--output", args->output, "frames JSON to write (mvpctl eval FILE)")
+      ->required();
+  cmd->callback([args, thr, seed, persons, random] {
+    args->threshold_given = thr->count() > 0;
+    run_predict(*args, seed->count() + persons->count() + random->count() > 0);
+  });
+}
+
+}  // namespace mvpd::cli

@@ -1,0 +1,396 @@
+// `mvpctl predict` end to end on the tiny training model (tests/training/data): the frames file
+// it writes carries the exact ground truth of the synthetic scene or of the recording, the
+// predictions of the daemon's pipeline with their scores, and `mvpctl eval` reads it as it is.
+// Bad input exits 2 naming the file or flag.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include <opencv2/core.hpp>
+
+#include "mvpd/capture/recording.hpp"
+#include "mvpd/capture/synthetic.hpp"
+#include "mvpd/config/load.hpp"
+#include "mvpd_test/process.hpp"
+#include "samples.hpp"  // service/mvpctl: compiled into this test
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+const std::string kData = std::string(MVPD_SOURCE_DIR) + "/tests/training/data";
+const std::string kRig = kData + "/tiny-rig.yaml";  // 2 synthetic cameras, 1 person, seed 3, 30 fps
+// 2 views, 3 person queries; no DECODER.inference_conf_thr: the official default 0.1 applies.
+const std::string kModel = kData + "/tiny-model.yaml";
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+mvpd_test::RunResult mvpctl(std::vector<std::string> args) {
+  args.insert(args.begin(), MVPCTL_PATH);
+  return mvpd_test::run(args);
+}
+
+class Predict : public ::testing::Test {
+ protected:
+  // A seeded tiny checkpoint, made on first use (RecordingSamples' test needs none).
+  const std::string& checkpoint() {
+    if (checkpoint_.empty()) {
+      checkpoint_ = tmp_.file("tiny.pth");
+      const auto r = mvpctl({"model", "init", "--model-config", kModel, "--seed", "5", "-o",
+                             checkpoint_});
+      EXPECT_EQ(r.exit_code, 0) << r.err;
+    }
+    return checkpoint_;
+  }
+
+  std::vector<std::string> base(const std::string& out) {
+    return {"predict", "--model-config", kModel, "--checkpoint", checkpoint(), "--threads", "1",
+            "-o", out};
+  }
+
+  static std::vector<std::string> plus(std::vector<std::string> a,
+                                       const std::vector<std::string>& b) {
+    a.insert(a.end(), b.begin(), b.end());
+    return a;
+  }
+
+  // Records `frames` sets of the tiny synthetic rig (lossless PNG) into DIR.
+  std::string record(const std::string& name, int frames) const {
+    const std::string dir = tmp_.file(name);
+    const auto r = mvpctl({"record", "--config", kRig, "--out", dir, "--frames",
+                           std::to_string(frames)});
+    EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+    return dir;
+  }
+
+  mvpd_test::TempDir tmp_;
+  std::string checkpoint_;
+};
+
+void expect_same_joints(const json& joints, const mvpd::capture::PersonPose& pose,
+                        const std::string& where) {
+  ASSERT_EQ(joints.size(), 15u) << where;
+  for (int j = 0; j < 15; ++j)
+    for (int a = 0; a < 3; ++a)
+      ASSERT_EQ(joints[j][a].get<double>(), pose.joints[j][a])
+          << where << " joint " << j << " axis " << a;
+}
+
+// Every prediction row is what `mvpctl eval --sweep` needs: 15 joints, a score above the
+// threshold it was written with, valid 0.
+void expect_prediction_rows(const json& frames, double threshold) {
+  for (const auto& f : frames) {
+    for (const auto& p : f.at("pred")) {
+      ASSERT_EQ(p.at("joints_mm").size(), 15u);
+      EXPECT_GT(p.at("score").get<double>(), threshold);
+      EXPECT_EQ(p.at("valid").get<int>(), 0);
+    }
+  }
+}
+
+// Catches: GT taken from the wrong scene frame (stride or seed ignored, off by one), GT rounded
+// or in the wrong unit, frames missing, predictions dropped below a threshold that should keep
+// them all (--threshold 0: every query has score > 0), a file that `mvpctl eval` rejects without
+// extra flags, --threshold not filtering, and the model config's default threshold not applied.
+TEST_F(Predict, SyntheticWritesSceneGroundTruthAndEvalAcceptsIt) {
+  const std::string out = tmp_.file("frames.json");
+  const auto r = mvpctl(plus(base(out), {"--config", kRig, "--frames", "3", "--frame-stride", "5",
+                                         "--threshold", "0"}));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("3/3 samples"), std::string::npos) << r.err;  // progress on stderr
+  for (const auto& e : fs::directory_iterator(tmp_.path()))  // the temporary was renamed
+    EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
+  const json doc = json::parse(slurp(out));
+  EXPECT_EQ(doc.at("format"), "panoptic");
+  const json& frames = doc.at("frames");
+  ASSERT_EQ(frames.size(), 3u);
+  // The same scene the rig's synthetic cameras render (tiny-rig.yaml: 1 person, seed 3, 30 fps).
+  const mvpd::capture::SyntheticScene scene(1, 3, 30.0);
+  for (int i = 0; i < 3; ++i) {
+    const json& f = frames[i];
+    EXPECT_EQ(f.at("frame").get<int>(), i);
+    std::vector<mvpd::capture::PersonPose> poses;
+    scene.poses(i * 5, poses);
+    ASSERT_EQ(f.at("gt").size(), poses.size());
+    for (std::size_t k = 0; k < poses.size(); ++k) {
+      expect_same_joints(f.at("gt")[k].at("joints_mm"), poses[k], "frame " + std::to_string(i));
+      EXPECT_EQ(f.at("gt")[k].at("vis"), json(std::vector<int>(15, 1)));
+    }
+    EXPECT_EQ(f.at("pred").size(), 3u);  // num_instance 3, all scores > 0
+  }
+  expect_prediction_rows(frames, 0.0);
+
+  const auto e = mvpctl({"eval", out});
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  EXPECT_NE(e.out.find("Panoptic-style evaluation: 3 frames, 3 GT persons, 9 kept predictions"),
+            std::string::npos)
+      << e.out;
+  EXPECT_NE(e.out.find("MPJPE(mm)"), std::string::npos) << e.out;
+  const auto sweep = mvpctl({"eval", out, "--sweep", "0.1,0.5"});
+  EXPECT_EQ(sweep.exit_code, 0) << sweep.err;
+
+  // --threshold keeps exactly the rows above it, with the same scores and joints per query.
+  const json first = frames[0].at("pred");
+  const double median = [&] {
+    std::vector<double> s;
+    for (const auto& p : first) s.push_back(p.at("score").get<double>());
+    std::sort(s.begin(), s.end());
+    return s[1];
+  }();
+  char median_text[64];
+  std::snprintf(median_text, sizeof(median_text), "%.17g", median);  // exactly the score
+  const std::string out2 = tmp_.file("frames-thr.json");
+  const auto r2 = mvpctl(plus(base(out2), {"--config", kRig, "--frames", "1", "--frame-stride",
+                                           "5", "--threshold", median_text}));
+  ASSERT_EQ(r2.exit_code, 0) << r2.err;
+  const json kept = json::parse(slurp(out2)).at("frames")[0].at("pred");
+  std::size_t above = 0;
+  for (const auto& p : first) above += p.at("score").get<double>() > median;
+  EXPECT_EQ(kept.size(), above);
+  EXPECT_LT(kept.size(), first.size());  // the median row itself is not above the median
+  for (const auto& p : kept) {
+    bool found = false;
+    for (const auto& q : first)
+      if (q.at("query") == p.at("query")) {
+        found = true;
+        EXPECT_EQ(q.at("score"), p.at("score"));
+        EXPECT_EQ(q.at("joints_mm"), p.at("joints_mm"));
+      }
+    EXPECT_TRUE(found);
+  }
+
+  // Without --threshold: DECODER.inference_conf_thr[0] (0.1, the official default), as
+  // `mvpctl infer` uses it.
+  const std::string out3 = tmp_.file("frames-default.json");
+  const auto r3 = mvpctl(plus(base(out3), {"--config", kRig, "--frames", "3", "--frame-stride", "5"}));
+  ASSERT_EQ(r3.exit_code, 0) << r3.err;
+  const json frames3 = json::parse(slurp(out3)).at("frames");
+  ASSERT_EQ(frames3.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    json expected = json::array();
+    for (const auto& p : frames[i].at("pred"))
+      if (p.at("score").get<double>() > 0.1) expected.push_back(p);
+    EXPECT_EQ(frames3[i].at("pred"), expected) << "frame " << i;
+    EXPECT_EQ(frames3[i].at("gt"), frames[i].at("gt"));
+  }
+}
+
+// Catches: --scene-seed or --random-scenes ignored (the held-out set would be the training set),
+// or random scenes without their 1..P people.
+TEST_F(Predict, RandomScenesFollowTheSceneSeed) {
+  auto gt_of = [&](const std::string& seed) {
+    const std::string out = tmp_.file("random-" + seed + ".json");
+    const auto r = mvpctl(plus(base(out), {"--config", kRig, "--frames", "2", "--random-scenes",
+                                           "3", "--scene-seed", seed, "--threshold", "0.99"}));
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    json gt = json::array();
+    const json doc = json::parse(slurp(out));
+    for (const auto& f : doc.at("frames")) {
+      EXPECT_GE(f.at("gt").size(), 1u);
+      EXPECT_LE(f.at("gt").size(), 3u);
+      gt.push_back(f.at("gt"));
+    }
+    return gt;
+  };
+  const json a = gt_of("1000");
+  EXPECT_EQ(a, gt_of("1000"));
+  EXPECT_NE(a, gt_of("1001"));
+}
+
+// Catches: GT of each recorded set not carried through (or shifted by a set), the recording's
+// rig.yaml not used as its calibration, predictions on the recording differing from those on the
+// same scene frames rendered directly (same pixels, same pipeline), and --config not usable as
+// the calibration of a recording.
+TEST_F(Predict, RecordingCarriesItsGroundTruthAndFrames) {
+  const std::string dir = record("take", 4);
+  auto rec = mvpd::capture::Recording::open(dir);
+  ASSERT_TRUE(rec.ok()) << rec.error().message;
+  const auto& sets = rec->sets();
+  ASSERT_EQ(sets.size(), 4u);
+
+  const std::string out = tmp_.file("rec.json");
+  const auto r = mvpctl(plus(base(out), {"--recording", dir, "--threshold", "0"}));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json frames = json::parse(slurp(out)).at("frames");
+  ASSERT_EQ(frames.size(), 4u);
+  const mvpd::capture::SyntheticScene scene(1, 3, 30.0);
+  std::int64_t last_seq = 0;
+  for (std::size_t s = 0; s < 4; ++s) {
+    const json& f = frames[s];
+    EXPECT_EQ(f.at("frame").get<std::size_t>(), s);
+    ASSERT_EQ(f.at("gt").size(), sets[s].ground_truth.size());
+    ASSERT_EQ(f.at("gt").size(), 1u);
+    expect_same_joints(f.at("gt")[0].at("joints_mm"), sets[s].ground_truth[0],
+                       "set " + std::to_string(s));
+    // Independently of the recorder: a synthetic frame's seq is its scene frame.
+    std::vector<mvpd::capture::PersonPose> poses;
+    const auto seq = static_cast<std::int64_t>(sets[s].frames[0].seq);
+    scene.poses(seq, poses);
+    expect_same_joints(f.at("gt")[0].at("joints_mm"), poses[0], "scene frame of set " +
+                                                                    std::to_string(s));
+    last_seq = std::max(last_seq, seq);
+  }
+  expect_prediction_rows(frames, 0.0);
+
+  // The same scene frames rendered directly (stride 1: sample i = scene frame i).
+  const std::string direct = tmp_.file("direct.json");
+  const auto d = mvpctl(plus(base(direct), {"--config", kRig, "--frame-stride", "1", "--frames",
+                                            std::to_string(last_seq + 1), "--threshold", "0"}));
+  ASSERT_EQ(d.exit_code, 0) << d.err;
+  const json direct_frames = json::parse(slurp(direct)).at("frames");
+  for (std::size_t s = 0; s < 4; ++s) {
+    const auto seq = static_cast<std::size_t>(sets[s].frames[0].seq);
+    EXPECT_EQ(frames[s].at("pred"), direct_frames[seq].at("pred")) << "set " << s;
+  }
+
+  const auto e = mvpctl({"eval", out});
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  EXPECT_NE(e.out.find("Panoptic-style evaluation: 4 frames, 4 GT persons"), std::string::npos)
+      << e.out;
+
+  // The calibration from --config instead of the recording's rig.yaml; --frames takes the first.
+  const std::string out2 = tmp_.file("rec2.json");
+  const auto r2 = mvpctl(plus(base(out2), {"--recording", dir, "--config", kRig, "--frames", "2",
+                                           "--threshold", "0"}));
+  ASSERT_EQ(r2.exit_code, 0) << r2.err;
+  const json frames2 = json::parse(slurp(out2)).at("frames");
+  ASSERT_EQ(frames2.size(), 2u);
+  EXPECT_EQ(frames2[1], frames[1]);
+}
+
+bool same_pixels(const cv::Mat& a, const cv::Mat& b) {
+  return a.size() == b.size() && a.type() == b.type() && cv::norm(a, b, cv::NORM_INF) == 0;
+}
+
+// RecordingSamples on its own (the predictions of an untrained `model init` checkpoint hardly
+// depend on the pixels, so the CLI test above cannot see a decoding fault). Catches: frames
+// decoded wrongly (RGB/BGR swap, lossy decode, wrong size), views not in the calibration rig's
+// order (cameras must be found by name), GT not that of its set, the modulo wrap training relies
+// on, and a rig camera missing from the recording not reported.
+TEST_F(Predict, RecordingSamplesDecodeTheRecordedPixels) {
+  const std::string dir = record("take", 3);
+  mvpd::Diagnostics diag;
+  auto rig = mvpd::config::load_rig_config(kRig, diag);
+  ASSERT_TRUE(rig.ok()) << diag.format();
+  auto rec = mvpd::capture::Recording::open(dir);
+  ASSERT_TRUE(rec.ok()) << rec.error().message;
+  auto samples = mvpd::cli::RecordingSamples::create(dir, *rig);
+  ASSERT_TRUE(samples.ok()) << samples.error().message;
+  ASSERT_EQ((*samples)->sets(), 3);
+  ASSERT_EQ((*samples)->views(), 2);
+  // The same scene rendered directly: sample k = scene frame k (stride 1, one scene).
+  auto direct = mvpd::cli::SyntheticSamples::create(*rig, 1, 3, 1, 0);
+  ASSERT_TRUE(direct.ok()) << direct.error().message;
+
+  auto reversed_rig = *rig;
+  std::reverse(reversed_rig.cameras.begin(), reversed_rig.cameras.end());
+  auto reversed = mvpd::cli::RecordingSamples::create(dir, reversed_rig);
+  ASSERT_TRUE(reversed.ok()) << reversed.error().message;
+
+  for (std::int64_t s = 0; s < 3; ++s) {
+    const auto seq = static_cast<std::int64_t>(rec->sets()[static_cast<std::size_t>(s)].frames[0].seq);
+    auto got = (*samples)->sample(s);
+    ASSERT_TRUE(got.ok()) << got.error().message;
+    auto want = (*direct)->sample(seq);
+    ASSERT_TRUE(want.ok()) << want.error().message;
+    ASSERT_EQ(got->images.size(), 2u);
+    for (std::size_t v = 0; v < 2; ++v)
+      EXPECT_TRUE(same_pixels(got->images[v], want->images[v])) << "set " << s << " view " << v;
+    EXPECT_EQ(got->persons_mm, want->persons_mm) << "set " << s;
+
+    auto rev = (*reversed)->sample(s);
+    ASSERT_TRUE(rev.ok()) << rev.error().message;
+    EXPECT_TRUE(same_pixels(rev->images[0], want->images[1])) << "set " << s;
+    EXPECT_TRUE(same_pixels(rev->images[1], want->images[0])) << "set " << s;
+
+    auto wrapped = (*samples)->sample(s + 3);
+    ASSERT_TRUE(wrapped.ok()) << wrapped.error().message;
+    EXPECT_TRUE(same_pixels(wrapped->images[0], got->images[0])) << "set " << s;
+    EXPECT_EQ(wrapped->persons_mm, got->persons_mm);
+  }
+
+  auto renamed = *rig;
+  renamed.cameras[1].name = "cam9";
+  auto missing = mvpd::cli::RecordingSamples::create(dir, renamed);
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().message.find(dir + ": the recording has no camera 'cam9'"),
+            std::string::npos)
+      << missing.error().message;
+}
+
+// Catches: bad input crashing, exiting 0 or 1, or failing without naming what is wrong.
+TEST_F(Predict, BadInputExitsTwoNamingTheFile) {
+  const std::string out = tmp_.file("bad.json");
+
+  // A recording without ground truth (the index lines of a real recording, "gt" removed).
+  const std::string dir = record("nogt", 2);
+  {
+    std::ifstream in(dir + "/index.jsonl");
+    std::string line, text;
+    while (std::getline(in, line)) {
+      json j = json::parse(line);
+      j.erase("gt");
+      text += j.dump() + "\n";
+    }
+    in.close();
+    std::ofstream(dir + "/index.jsonl", std::ios::trunc) << text;
+  }
+  auto r = mvpctl(plus(base(out), {"--recording", dir}));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find(dir + ": the recording carries no ground truth"), std::string::npos)
+      << r.err;
+
+  // A rig with a camera that is not synthetic, without --recording.
+  std::string rig_text = slurp(kRig);
+  const std::string synthetic = "{type: synthetic, persons: 1, seed: 3,";
+  ASSERT_NE(rig_text.find(synthetic), std::string::npos);
+  rig_text.replace(rig_text.find(synthetic), synthetic.size(), "{type: v4l2, device: /dev/video0,");
+  const std::string v4l2 = tmp_.write("v4l2.yaml", rig_text);
+  r = mvpctl(plus(base(out), {"--config", v4l2}));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find(v4l2), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("camera 'cam0' is not synthetic"), std::string::npos) << r.err;
+
+  // A checkpoint that does not exist.
+  const std::string missing = tmp_.file("missing.pth");
+  r = mvpctl({"predict", "--model-config", kModel, "--checkpoint", missing, "--config", kRig,
+              "-o", out});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find(missing), std::string::npos) << r.err;
+
+  // A recording directory that does not exist.
+  r = mvpctl(plus(base(out), {"--recording", tmp_.file("nowhere")}));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find(tmp_.file("nowhere")), std::string::npos) << r.err;
+
+  // A model for another camera count (3 views) on the 2-camera rig.
+  const std::string three = std::string(MVPD_SOURCE_DIR) + "/tests/service/data/tiny-3view.yaml";
+  r = mvpctl({"predict", "--model-config", three, "--checkpoint", checkpoint(), "--config", kRig,
+              "-o", out});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("takes 3 views"), std::string::npos) << r.err;
+
+  // Neither a rig nor a recording.
+  r = mvpctl({"predict", "--model-config", kModel, "--checkpoint", checkpoint(), "-o", out});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--recording"), std::string::npos) << r.err;
+
+  EXPECT_FALSE(fs::exists(out));  // no failed run left a file behind
+}
+
+}  // namespace
