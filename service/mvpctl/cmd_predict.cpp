@@ -91,8 +91,7 @@ void write_atomically(const std::string& path, const std::string& text) {
 
 void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
   if (a.rig.empty() && a.recording.empty())
-    fail(kExitBadInput,
-         "predict needs --config RIG.yaml (its synthetic scene) or --recording DIR");
+    fail(kExitBadInput, "predict needs --config RIG.yaml (its synthetic scene) or --recording DIR");
   if (!a.recording.empty() && synthetic_flags_given)
     fail(kExitBadInput,
          "--persons, --scene-seed and --random-scenes choose a synthetic scene; a --recording "
@@ -209,11 +208,10 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
     }
     auto result = pipeline.value()->run(images, threshold);
     if (!result.ok())
-      fail(exit_code_for(result.error()), source_name + ": sample " + std::to_string(i) + ": " +
-                                              result.error().message);
-    nlohmann::json frame = {{"frame", i},
-                            {"gt", nlohmann::json::array()},
-                            {"pred", nlohmann::json::array()}};
+      fail(exit_code_for(result.error()),
+           source_name + ": sample " + std::to_string(i) + ": " + result.error().message);
+    nlohmann::json frame = {
+        {"frame", i}, {"gt", nlohmann::json::array()}, {"pred", nlohmann::json::array()}};
     for (const auto& p : gt) frame["gt"].push_back(gt_entry(p));
     for (const auto& p : result->persons) frame["pred"].push_back(pred_entry(p));
     gt_total += gt.size();
@@ -229,10 +227,10 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
   }
   text += "]}\n";
   write_atomically(a.output, text);
-  std::printf("wrote %zu frames (%zu ground-truth persons, %zu predictions with score > %g) to "
-              "%s in %.1f s\n",
-              indices.size(), gt_total, pred_total, threshold, a.output.c_str(),
-              seconds_since(start));
+  std::printf(
+      "wrote %zu frames (%zu ground-truth persons, %zu predictions with score > %g) to "
+      "%s in %.1f s\n",
+      indices.size(), gt_total, pred_total, threshold, a.output.c_str(), seconds_since(start));
 }
 
 }  // namespace
@@ -254,14 +252,17 @@ void add_predict_commands(CLI::App& app) {
                   "a directory written by mvpctl record (of a synthetic rig: with ground truth)");
   cmd->add_option("--frames", args->frames,
                   "samples to predict (synthetic: default 100; recording: default every set)");
-  cmd->add_option("--frame-stride", args->stride,
-                  "scene frames (synthetic, default 7) or recorded sets (default 1) between samples");
+  cmd->add_option(
+      "--frame-stride", args->stride,
+      "scene frames (synthetic, default 7) or recorded sets (default 1) between samples");
   auto* seed = cmd->add_option("--scene-seed", args->scene_seed,
                                "synthetic scene seed (default: the rig's); another seed = a "
                                "held-out sequence");
-  auto* persons = cmd->add_option("--persons", args->persons, "people in the scene (default: the rig's)");
-  auto* random = cmd->add_option("--random-scenes", args->random_scenes,
-                                 "a new random scene of 1..P people per sample (0: the rig's scene)");
+  auto* persons =
+      cmd->add_option("--persons", args->persons, "people in the scene (default: the rig's)");
+  auto* random =
+      cmd->add_option("--random-scenes", args->random_scenes,
+                      "a new random scene of 1..P people per sample (0: the rig's scene)");
   auto* thr = cmd->add_option("--threshold", args->threshold,
                               "write the persons with score > T (default: "
                               "DECODER.inference_conf_thr[0])");

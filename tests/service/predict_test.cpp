@@ -51,16 +51,17 @@ class Predict : public ::testing::Test {
   const std::string& checkpoint() {
     if (checkpoint_.empty()) {
       checkpoint_ = tmp_.file("tiny.pth");
-      const auto r = mvpctl({"model", "init", "--model-config", kModel, "--seed", "5", "-o",
-                             checkpoint_});
+      const auto r =
+          mvpctl({"model", "init", "--model-config", kModel, "--seed", "5", "-o", checkpoint_});
       EXPECT_EQ(r.exit_code, 0) << r.err;
     }
     return checkpoint_;
   }
 
   std::vector<std::string> base(const std::string& out) {
-    return {"predict", "--model-config", kModel, "--checkpoint", checkpoint(), "--threads", "1",
-            "-o", out};
+    return {"predict",    "--model-config", kModel, "--checkpoint",
+            checkpoint(), "--threads",      "1",    "-o",
+            out};
   }
 
   static std::vector<std::string> plus(std::vector<std::string> a,
@@ -72,8 +73,8 @@ class Predict : public ::testing::Test {
   // Records `frames` sets of the tiny synthetic rig (lossless PNG) into DIR.
   std::string record(const std::string& name, int frames) const {
     const std::string dir = tmp_.file(name);
-    const auto r = mvpctl({"record", "--config", kRig, "--out", dir, "--frames",
-                           std::to_string(frames)});
+    const auto r =
+        mvpctl({"record", "--config", kRig, "--out", dir, "--frames", std::to_string(frames)});
     EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
     return dir;
   }
@@ -109,11 +110,11 @@ void expect_prediction_rows(const json& frames, double threshold) {
 // extra flags, --threshold not filtering, and the model config's default threshold not applied.
 TEST_F(Predict, SyntheticWritesSceneGroundTruthAndEvalAcceptsIt) {
   const std::string out = tmp_.file("frames.json");
-  const auto r = mvpctl(plus(base(out), {"--config", kRig, "--frames", "3", "--frame-stride", "5",
-                                         "--threshold", "0"}));
+  const auto r = mvpctl(plus(
+      base(out), {"--config", kRig, "--frames", "3", "--frame-stride", "5", "--threshold", "0"}));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("3/3 samples"), std::string::npos) << r.err;  // progress on stderr
-  for (const auto& e : fs::directory_iterator(tmp_.path()))  // the temporary was renamed
+  for (const auto& e : fs::directory_iterator(tmp_.path()))          // the temporary was renamed
     EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
   const json doc = json::parse(slurp(out));
   EXPECT_EQ(doc.at("format"), "panoptic");
@@ -155,8 +156,8 @@ TEST_F(Predict, SyntheticWritesSceneGroundTruthAndEvalAcceptsIt) {
   char median_text[64];
   std::snprintf(median_text, sizeof(median_text), "%.17g", median);  // exactly the score
   const std::string out2 = tmp_.file("frames-thr.json");
-  const auto r2 = mvpctl(plus(base(out2), {"--config", kRig, "--frames", "1", "--frame-stride",
-                                           "5", "--threshold", median_text}));
+  const auto r2 = mvpctl(plus(base(out2), {"--config", kRig, "--frames", "1", "--frame-stride", "5",
+                                           "--threshold", median_text}));
   ASSERT_EQ(r2.exit_code, 0) << r2.err;
   const json kept = json::parse(slurp(out2)).at("frames")[0].at("pred");
   std::size_t above = 0;
@@ -177,7 +178,8 @@ TEST_F(Predict, SyntheticWritesSceneGroundTruthAndEvalAcceptsIt) {
   // Without --threshold: DECODER.inference_conf_thr[0] (0.1, the official default), as
   // `mvpctl infer` uses it.
   const std::string out3 = tmp_.file("frames-default.json");
-  const auto r3 = mvpctl(plus(base(out3), {"--config", kRig, "--frames", "3", "--frame-stride", "5"}));
+  const auto r3 =
+      mvpctl(plus(base(out3), {"--config", kRig, "--frames", "3", "--frame-stride", "5"}));
   ASSERT_EQ(r3.exit_code, 0) << r3.err;
   const json frames3 = json::parse(slurp(out3)).at("frames");
   ASSERT_EQ(frames3.size(), 3u);
@@ -241,8 +243,8 @@ TEST_F(Predict, RecordingCarriesItsGroundTruthAndFrames) {
     std::vector<mvpd::capture::PersonPose> poses;
     const auto seq = static_cast<std::int64_t>(sets[s].frames[0].seq);
     scene.poses(seq, poses);
-    expect_same_joints(f.at("gt")[0].at("joints_mm"), poses[0], "scene frame of set " +
-                                                                    std::to_string(s));
+    expect_same_joints(f.at("gt")[0].at("joints_mm"), poses[0],
+                       "scene frame of set " + std::to_string(s));
     last_seq = std::max(last_seq, seq);
   }
   expect_prediction_rows(frames, 0.0);
@@ -265,8 +267,8 @@ TEST_F(Predict, RecordingCarriesItsGroundTruthAndFrames) {
 
   // The calibration from --config instead of the recording's rig.yaml; --frames takes the first.
   const std::string out2 = tmp_.file("rec2.json");
-  const auto r2 = mvpctl(plus(base(out2), {"--recording", dir, "--config", kRig, "--frames", "2",
-                                           "--threshold", "0"}));
+  const auto r2 = mvpctl(plus(
+      base(out2), {"--recording", dir, "--config", kRig, "--frames", "2", "--threshold", "0"}));
   ASSERT_EQ(r2.exit_code, 0) << r2.err;
   const json frames2 = json::parse(slurp(out2)).at("frames");
   ASSERT_EQ(frames2.size(), 2u);
@@ -303,7 +305,8 @@ TEST_F(Predict, RecordingSamplesDecodeTheRecordedPixels) {
   ASSERT_TRUE(reversed.ok()) << reversed.error().message;
 
   for (std::int64_t s = 0; s < 3; ++s) {
-    const auto seq = static_cast<std::int64_t>(rec->sets()[static_cast<std::size_t>(s)].frames[0].seq);
+    const auto seq =
+        static_cast<std::int64_t>(rec->sets()[static_cast<std::size_t>(s)].frames[0].seq);
     auto got = (*samples)->sample(s);
     ASSERT_TRUE(got.ok()) << got.error().message;
     auto want = (*direct)->sample(seq);
@@ -368,8 +371,8 @@ TEST_F(Predict, BadInputExitsTwoNamingTheFile) {
 
   // A checkpoint that does not exist.
   const std::string missing = tmp_.file("missing.pth");
-  r = mvpctl({"predict", "--model-config", kModel, "--checkpoint", missing, "--config", kRig,
-              "-o", out});
+  r = mvpctl(
+      {"predict", "--model-config", kModel, "--checkpoint", missing, "--config", kRig, "-o", out});
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find(missing), std::string::npos) << r.err;
 
