@@ -45,6 +45,7 @@ struct TrainArgs {
   std::string plot_metrics, plot_out;
   // CMU Panoptic data instead of the rig's synthetic scene.
   std::string panoptic;
+  std::string recording;  // a recording with ground truth instead
   std::vector<std::string> sequences, panoptic_cameras;
   int frame_interval = training::PanopticSamples::kAuthorsTrainInterval;
   // Set where the flag was given (to reject synthetic-only flags with --panoptic and back).
@@ -146,15 +147,43 @@ std::unique_ptr<training::SampleSource> synthetic_source(const TrainArgs& a,
   return std::move(source).value();
 }
 
+// --recording: a recording with ground truth (synthetic rigs record theirs); the cameras come
+// from the recording's rig.yaml, or from --config when given.
+std::unique_ptr<training::SampleSource> recording_source(const TrainArgs& a,
+                                                         std::vector<inference::ViewCamera>& cams) {
+  if (!a.panoptic.empty()) fail(kExitBadInput, "give either --recording or --panoptic, not both");
+  if (a.panoptic_only_given)
+    fail(kExitBadInput, "--sequences, --panoptic-cameras and --frame-interval need --panoptic");
+  if (a.persons > 0 || a.scene_seed >= 0 || a.random_scenes > 0 || a.stride_given)
+    fail(kExitBadInput,
+         "--persons, --scene-seed, --random-scenes and --frame-stride choose a synthetic scene; "
+         "a --recording has its own frames");
+  const std::string rig_path =
+      a.rig.empty() ? (std::filesystem::path(a.recording) / "rig.yaml").string() : a.rig;
+  Diagnostics diag;
+  auto rig = config::load_rig_config(rig_path, diag);
+  if (!rig.ok()) fail(kExitBadInput, rig.error().message);
+  if (rig->cameras.empty()) fail(kExitBadInput, rig_path + ": the rig has no cameras");
+  auto source = RecordingSamples::create(a.recording, rig.value());
+  if (!source.ok()) fail(exit_code(source.error()), source.error().message);
+  for (const auto& c : rig->cameras) cams.push_back(inference::to_view_camera(c.calibration));
+  std::cerr << "recording: " << source.value()->sets() << " frame sets with ground truth\n";
+  return std::move(source).value();
+}
+
 void run_train(const TrainArgs& a) {
-  if ((a.rig.empty() && a.panoptic.empty()) || a.model_config.empty() || a.out.empty())
-    fail(kExitBadInput, "train needs --config (or --panoptic), --model-config and --out");
+  if ((a.rig.empty() && a.panoptic.empty() && a.recording.empty()) || a.model_config.empty() ||
+      a.out.empty())
+    fail(kExitBadInput,
+         "train needs --config (or --panoptic / --recording), --model-config and --out");
   if (!a.init.empty() && !a.resume.empty())
     fail(kExitBadInput,
          "--init and --resume exclude each other (a resume continues its own weights)");
   std::vector<inference::ViewCamera> cams;
   std::unique_ptr<training::SampleSource> source =
-      a.panoptic.empty() ? synthetic_source(a, cams) : panoptic_source(a, cams);
+      !a.recording.empty()  ? recording_source(a, cams)
+      : a.panoptic.empty() ? synthetic_source(a, cams)
+                           : panoptic_source(a, cams);
 
   training::TrainOptions o;
   o.model_config = a.model_config;
@@ -237,6 +266,9 @@ void add_train_commands(CLI::App& app) {
       ->capture_default_str();
   train->add_option("--stop-after", a.stop_after,
                     "stop (and save) after this many iterations of this invocation");
+  train->add_option("--recording", a.recording,
+                    "train on a recording with ground truth (mvpctl record of a synthetic rig; "
+                    "cameras from its rig.yaml or --config)");
   train->add_option("--panoptic", a.panoptic,
                     "train on a CMU Panoptic tree (ROOT/<seq>/hdImgs, hdPose3d_stage1_coco19, "
                     "calibration_<seq>.json) instead of the rig's synthetic scene");

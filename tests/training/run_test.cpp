@@ -255,3 +255,48 @@ TEST(TrainRun, BackboneTrainsUnlessFrozen) {
   }
   EXPECT_FALSE(at::equal(*b->find("reference_points.weight"), *init->find("reference_points.weight")));
 }
+
+// --stage backbone (2-D heatmap pretraining): catches a heatmap target or head that does not
+// learn (loss must fall well below its start), a stage that leaks into the transformer's weights
+// (they must be saved unchanged) or leaves the head the MvP graph skips untrained (final_layer
+// and the last deconv's BatchNorm must move), BatchNorm that does not update its running
+// statistics in training mode, and a resume that silently switches stage.
+TEST(TrainRun, BackboneStageLearnsHeatmapsOnly) {
+  auto cfg = inf::load_official_config(kData + "/tiny-model.yaml");
+  ASSERT_TRUE(cfg.ok()) << cfg.error().message;
+  auto init = inf::initialized_state_dict(cfg.value(), 3, false);
+  ASSERT_TRUE(init.ok()) << init.error().message;
+  const std::string dir = tmp_dir("backbone");
+  std::string args = base_args(dir) +
+                     " --stage backbone --random-scenes 2 --iterations 80 --epoch-size 20 --lr 0.002";
+  args.erase(args.find(" --freeze-backbone"), std::string(" --freeze-backbone").size());
+  ASSERT_EQ(run(args, dir + ".log"), 0) << slurp(dir + ".log");
+  const std::vector<double> l = losses(dir);
+  ASSERT_EQ(l.size(), 80u);
+  EXPECT_LT(mean(l, 70, 80), 0.6 * mean(l, 0, 10)) << slurp(dir + ".log");
+
+  auto trained = inf::read_tensor_file(dir + "/model.pth");
+  ASSERT_TRUE(trained.ok()) << trained.error().message;
+  for (const char* name : {"backbone.conv1.weight", "backbone.final_layer.weight",
+                           "backbone.deconv_layers.7.weight", "backbone.bn1.running_mean"}) {
+    SCOPED_TRACE(name);
+    EXPECT_FALSE(at::equal(*trained->find(name), *init->find(name)));
+  }
+  for (const char* name : {"reference_points.weight", "class_embed.0.bias",
+                           "decoder.layers.0.linear1.weight"}) {
+    SCOPED_TRACE(name);
+    EXPECT_TRUE(at::equal(*trained->find(name), *init->find(name)));
+  }
+  const std::string metrics = slurp(dir + "/metrics.jsonl");
+  EXPECT_NE(metrics.find("\"stage\":\"backbone\""), std::string::npos) << metrics;
+  EXPECT_EQ(std::system((std::string(MVPCTL_PATH) + " train plot " + dir + " > /dev/null 2>&1").c_str()), 0);
+  EXPECT_TRUE(fs::exists(dir + "/training_curves.png"));
+
+  // Resuming the backbone run as an MvP run is refused with a message naming state.json.
+  const std::string resumed = tmp_dir("backbone-resume");
+  ASSERT_EQ(run(base_args(resumed) + " --resume " + dir + " --iterations 90 --epoch-size 20",
+                resumed + ".log"),
+            2);
+  EXPECT_NE(slurp(resumed + ".log").find("state.json"), std::string::npos)
+      << slurp(resumed + ".log");
+}

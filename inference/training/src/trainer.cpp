@@ -236,19 +236,6 @@ class Run {
 
     if (!opt_.resume_dir.empty()) {
       const fs::path rd(opt_.resume_dir);
-      const std::string opath = (rd / "optimizer.pth").string();
-      MVPD_ASSIGN_OR_RETURN(auto ostate, inf::read_tensor_file(opath));
-      for (auto& p : params_) {
-        const at::Tensor* m = ostate.find("exp_avg/" + p.name);
-        const at::Tensor* v = ostate.find("exp_avg_sq/" + p.name);
-        if (!m || !v || m->sizes() != p.value.sizes() || v->sizes() != p.value.sizes())
-          return make_error(ErrorCode::kInvalidInput,
-                            opath + ": no Adam state of the right shape for " + p.name +
-                                " (was the run made with the same model config and "
-                                "--freeze-backbone setting?)");
-        p.exp_avg = m->to(device_, at::kFloat).clone();
-        p.exp_avg_sq = v->to(device_, at::kFloat).clone();
-      }
       const std::string spath = (rd / "state.json").string();
       std::ifstream f(spath);
       if (!f) return make_error(ErrorCode::kNotFound, spath + ": not found");
@@ -269,6 +256,19 @@ class Run {
                                 std::to_string(opt_.epoch_size));
       } catch (const nlohmann::json::exception& e) {
         return make_error(ErrorCode::kInvalidInput, spath + ": " + e.what());
+      }
+      const std::string opath = (rd / "optimizer.pth").string();
+      MVPD_ASSIGN_OR_RETURN(auto ostate, inf::read_tensor_file(opath));
+      for (auto& p : params_) {
+        const at::Tensor* m = ostate.find("exp_avg/" + p.name);
+        const at::Tensor* v = ostate.find("exp_avg_sq/" + p.name);
+        if (!m || !v || m->sizes() != p.value.sizes() || v->sizes() != p.value.sizes())
+          return make_error(ErrorCode::kInvalidInput,
+                            opath + ": no Adam state of the right shape for " + p.name +
+                                " (was the run made with the same model config and "
+                                "--freeze-backbone setting?)");
+        p.exp_avg = m->to(device_, at::kFloat).clone();
+        p.exp_avg_sq = v->to(device_, at::kFloat).clone();
       }
       const fs::path od(opt_.out_dir);
       std::error_code ec;
@@ -326,6 +326,20 @@ class Run {
     Target t;
     t.joints_mm = G == 0 ? at::zeros({0, J, 3}) : at::tensor(v).view({G, J, 3});
     t.vis = at::ones({G, J});
+    if (!s.vis.empty()) {
+      if (static_cast<int64_t>(s.vis.size()) != G)
+        return make_error(ErrorCode::kInvalidInput, "sample has visibility for " +
+                                                        std::to_string(s.vis.size()) + " of " +
+                                                        std::to_string(G) + " persons");
+      for (int64_t g = 0; g < G; ++g) {
+        if (static_cast<int>(s.vis[g].size()) != J)
+          return make_error(ErrorCode::kInvalidInput,
+                            "sample person has visibility for " +
+                                std::to_string(s.vis[g].size()) + " joints, not " +
+                                std::to_string(J));
+        t.vis[g].copy_(at::tensor(s.vis[g]));
+      }
+    }
     return t;
   }
 
