@@ -15,7 +15,6 @@ if [[ ! -f "$build/CMakeCache.txt" ]]; then
   cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
 fi
 cmake --build "$build" -j "$jobs"
-scripts/make-demo-model.sh "$build"
 
 if [[ "${MVPD_IN_NETNS:-0}" != "1" ]]; then
   if ! unshare -n true 2>/dev/null; then

@@ -1,7 +1,7 @@
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 
 # mvpd::service — daemon building blocks: systemd notification, signals, health statistics.
-add_library(mvpd_service src/notify.cpp src/signals.cpp src/latency.cpp)
+add_library(mvpd_service src/notify.cpp src/signals.cpp src/latency.cpp src/allocator.cpp)
 add_library(mvpd::service ALIAS mvpd_service)
 target_include_directories(mvpd_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(mvpd_service PUBLIC mvpd::base PRIVATE PkgConfig::SYSTEMD Threads::Threads)

@@ -4,9 +4,10 @@
 #   mvpd --config config/examples/demo.yaml        # terminal 1
 #   mvpctl echo --json                             # terminal 2
 #
-# The model (models/demo-r18-5view.pth, written by scripts/setup.sh) is untrained until the
-# project ships a trained one: the stream is real MvP output on real frames, but its skeletons do
-# not follow the synthetic people.
+# The model (models/demo-r18-5view.pth) was trained by the project on this rig's synthetic people
+# (scripts/train-demo-model.sh); its accuracy is in docs/performance.md. Compare the stream with
+# the ground truth: mvpctl record --config config/examples/demo.yaml --out /tmp/take --frames 30,
+# then mvpctl predict --recording /tmp/take ... and mvpctl eval (docs/evaluation.md).
 rig:
   name: demo
   units: mm

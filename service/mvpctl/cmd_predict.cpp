@@ -36,6 +36,7 @@ struct PredictArgs {
   int persons = 0, random_scenes = 0, threads = 0;
   double threshold = 0;
   bool threshold_given = false;
+  std::vector<std::string> blank_views;  // synthetic: these cameras render the empty scene
 };
 
 int exit_code_for(const Error& e) {
@@ -173,6 +174,21 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
                             " cameras but the model " + a.model_config + " takes " +
                             std::to_string(model->num_views) + " views");
 
+  // --blank-views: those cameras keep their place in the model's input but see nobody, which is
+  // how accuracy falls when fewer views see the people (the model's view count is fixed).
+  std::vector<cv::Mat> blank(rig.cameras.size());
+  for (const auto& name : a.blank_views) {
+    if (!synthetic)
+      fail(kExitBadInput, "--blank-views applies to the synthetic scene (--config), not to a "
+                          "--recording");
+    auto it = std::find_if(rig.cameras.begin(), rig.cameras.end(),
+                           [&](const config::CameraConfig& c) { return c.name == name; });
+    if (it == rig.cameras.end())
+      fail(kExitBadInput, "--blank-views: " + a.rig + " has no camera '" + name + "'");
+    const int v = static_cast<int>(it - rig.cameras.begin());
+    blank[v] = synthetic->empty_view(v);
+  }
+
   // The daemon's pipeline set-up, with this command's model, device and threads.
   rig.inference.model_config = a.model_config;
   rig.inference.checkpoint = a.checkpoint;
@@ -200,6 +216,8 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
       if (!s.ok()) fail(exit_code_for(s.error()), s.error().message);
       images = std::move(s->images);
       gt = synthetic->poses(i);
+      for (std::size_t v = 0; v < blank.size(); ++v)
+        if (!blank[v].empty()) images[v] = blank[v];
     } else {
       auto imgs = recorded->images(i);
       if (!imgs.ok()) fail(exit_code_for(imgs.error()), imgs.error().message);
@@ -266,6 +284,10 @@ void add_predict_commands(CLI::App& app) {
   auto* thr = cmd->add_option("--threshold", args->threshold,
                               "write the persons with score > T (default: "
                               "DECODER.inference_conf_thr[0])");
+  cmd->add_option("--blank-views", args->blank_views,
+                  "synthetic: these cameras (NAME,...) see the empty scene, as if nobody were "
+                  "in their view")
+      ->delimiter(',');
   cmd->add_option("--threads", args->threads, "CPU threads (default: all cores)");
   cmd->add_option("--device", args->device, "cpu, cuda or cuda:N")->capture_default_str();
   cmd->add_option("-o,--output", args->output, "frames JSON to write (mvpctl eval FILE)")

@@ -5,6 +5,7 @@
 
 #include "commands.hpp"
 #include "mvpd/base/log.hpp"
+#include "mvpd/service/allocator.hpp"
 
 namespace mvpd::cli {
 
@@ -16,6 +17,7 @@ void fail(int code, const std::string& message) {
 }  // namespace mvpd::cli
 
 int main(int argc, char** argv) {
+  mvpd::service::tune_allocator_for_tensors();  // before any thread (LibTorch's pools) exists
   CLI::App app{"mvpctl — tools for the mvpd multi-camera 3D pose service"};
   app.require_subcommand(0, 1);
   app.set_version_flag("--version", std::string("mvpctl ") + MVPD_VERSION);

@@ -3,6 +3,20 @@
 #include <opencv2/imgproc.hpp>
 
 namespace mvpd::cli {
+namespace {
+
+// Ground-truth people as the trainer takes them (J joints, world mm, float).
+void append_persons(const std::vector<capture::PersonPose>& people, training::TrainSample& out) {
+  for (const auto& p : people) {
+    std::vector<std::array<float, 3>> joints;
+    for (const auto& j : p.joints)
+      joints.push_back(
+          {static_cast<float>(j[0]), static_cast<float>(j[1]), static_cast<float>(j[2])});
+    out.persons_mm.push_back(std::move(joints));
+  }
+}
+
+}  // namespace
 
 Result<std::unique_ptr<SyntheticSamples>> SyntheticSamples::create(const config::RigConfig& rig,
                                                                    int persons,
@@ -54,6 +68,12 @@ std::vector<capture::PersonPose> SyntheticSamples::poses(std::int64_t index) con
   return out;
 }
 
+cv::Mat SyntheticSamples::empty_view(int v) const {
+  cv::Mat img(sizes_[v].height, sizes_[v].width, CV_8UC3);
+  sources_[v]->render_poses({}, img.data);
+  return img;
+}
+
 Result<training::TrainSample> SyntheticSamples::sample(std::int64_t index) {
   training::TrainSample out;
   const std::vector<capture::PersonPose> people = poses(index);
@@ -62,13 +82,7 @@ Result<training::TrainSample> SyntheticSamples::sample(std::int64_t index) {
     sources_[v]->render_poses(people, img.data);
     out.images.push_back(img);
   }
-  for (const auto& p : people) {
-    std::vector<std::array<float, 3>> joints;
-    for (const auto& j : p.joints)
-      joints.push_back(
-          {static_cast<float>(j[0]), static_cast<float>(j[1]), static_cast<float>(j[2])});
-    out.persons_mm.push_back(std::move(joints));
-  }
+  append_persons(people, out);
   return out;
 }
 
@@ -142,13 +156,7 @@ Result<training::TrainSample> RecordingSamples::sample(std::int64_t index) {
   const std::int64_t set = ((index % sets()) + sets()) % sets();
   training::TrainSample out;
   MVPD_ASSIGN_OR_RETURN(out.images, images(set));
-  for (const auto& p : poses(set)) {
-    std::vector<std::array<float, 3>> joints;
-    for (const auto& j : p.joints)
-      joints.push_back(
-          {static_cast<float>(j[0]), static_cast<float>(j[1]), static_cast<float>(j[2])});
-    out.persons_mm.push_back(std::move(joints));
-  }
+  append_persons(poses(set), out);
   return out;
 }
 

@@ -40,6 +40,9 @@ class SyntheticSamples final : public training::SampleSource {
   // The people of sample `index` (what sample() renders), without rendering.
   std::vector<capture::PersonPose> poses(std::int64_t index) const;
   int views() const { return static_cast<int>(sources_.size()); }
+  // View `v` (0 <= v < views()) of the empty scene: what a camera that sees nobody delivers
+  // (mvpctl predict --blank-views measures accuracy with fewer useful views).
+  cv::Mat empty_view(int v) const;
 
  private:
   SyntheticSamples() = default;

@@ -14,6 +14,7 @@
 
 #include "mvpd/base/log.hpp"
 #include "mvpd/config/load.hpp"
+#include "mvpd/service/allocator.hpp"
 #include "mvpd/service/check.hpp"
 #include "mvpd/service/daemon.hpp"
 #include "mvpd/service/notify.hpp"
@@ -28,6 +29,7 @@ constexpr int kExitBadConfig = 2;
 }  // namespace
 
 int main(int argc, char** argv) {
+  mvpd::service::tune_allocator_for_tensors();  // before any thread exists
   CLI::App app{"mvpd — real-time multi-camera 3D human pose service"};
   std::string config_path;
   std::string log_level;

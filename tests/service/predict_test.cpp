@@ -397,3 +397,71 @@ TEST_F(Predict, BadInputExitsTwoNamingTheFile) {
 }
 
 }  // namespace
+
+// The committed demo model (config/examples/models/demo-r18-5view.pth, trained by
+// scripts/train-demo-model.sh) on the demo's own scene: catches a demo checkpoint that no longer
+// loads with its config, a retrained or converted model that lost its accuracy, and a demo whose
+// skeletons do not follow the synthetic people (the README promises that they do). Bounds are
+// loose against the figures in docs/performance.md so that only a real regression fails.
+// Measured: MPJPE 214 mm, Recall@500 100 % on these 4 frames (docs/performance.md: 213 mm on
+// 100 held-out frames). The model is far from the paper's accuracy (AP at <= 150 mm is ~0), so
+// only MPJPE and recall are bounded.
+constexpr double kDemoMaxMpjpeMm = 300;
+
+TEST_F(Predict, DemoModelFollowsTheSyntheticPeople) {
+  const std::string examples = std::string(MVPD_SOURCE_DIR) + "/config/examples";
+  const std::string frames = tmp_.file("demo.frames.json");
+  const std::string metrics = tmp_.file("demo.metrics.json");
+  auto r = mvpctl({"predict", "--config", examples + "/synthetic-5cam.yaml", "--model-config",
+                   examples + "/models/demo-r18-5view.yaml", "--checkpoint",
+                   examples + "/models/demo-r18-5view.pth", "--persons", "3", "--scene-seed", "7",
+                   "--frames", "4", "--frame-stride", "40", "-o", frames});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = mvpctl({"eval", frames, "--json", metrics});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json m = json::parse(slurp(metrics)).at("metrics");
+  ASSERT_EQ(m.at("thresholds_mm").at(1).get<double>(), 50.0);
+  ASSERT_FALSE(m.at("mpjpe_mm").is_null()) << r.out;
+  EXPECT_LT(m.at("mpjpe_mm").get<double>(), kDemoMaxMpjpeMm) << r.out;
+  EXPECT_GT(m.at("recall_500mm").get<double>(), 0.9) << r.out;
+
+  // With every camera blanked (--blank-views) the people vanish from the input, and so must
+  // most of the model's detections: catches a predict that ignores the option and a model whose
+  // output does not come from its images.
+  r = mvpctl({"predict", "--config", examples + "/synthetic-5cam.yaml", "--model-config",
+              examples + "/models/demo-r18-5view.yaml", "--checkpoint",
+              examples + "/models/demo-r18-5view.pth", "--persons", "3", "--scene-seed", "7",
+              "--frames", "4", "--frame-stride", "40", "--blank-views",
+              "cam0,cam1,cam2,cam3,cam4", "-o", frames});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = mvpctl({"eval", frames, "--json", metrics});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json blind = json::parse(slurp(metrics)).at("metrics");
+  EXPECT_LT(blind.at("recall_500mm").get<double>(), 0.5) << r.out;
+}
+
+// --blank-views: catches a blanked camera that still shows the people (the option would measure
+// nothing) and an unknown camera name accepted silently.
+TEST_F(Predict, BlankViewsRenderTheEmptyScene) {
+  mvpd::Diagnostics diag;
+  auto rig = mvpd::config::load_rig_config(kRig, diag);
+  ASSERT_TRUE(rig.ok()) << rig.error().message;
+  auto samples = mvpd::cli::SyntheticSamples::create(rig.value(), 1, 3, 5, 0);
+  ASSERT_TRUE(samples.ok()) << samples.error().message;
+  auto s = samples.value()->sample(2);
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  const cv::Mat empty = samples.value()->empty_view(1);
+  EXPECT_GT(cv::norm(s->images[1], empty, cv::NORM_L1), 0.0);  // the person is in view 1
+  EXPECT_EQ(cv::norm(samples.value()->empty_view(0), samples.value()->empty_view(1),
+                     cv::NORM_L1) > 0, true);  // the two cameras' backgrounds differ
+  // That predict feeds the blank views to the model is checked with the trained demo model
+  // (DemoModelFollowsTheSyntheticPeople): the tiny untrained model here ignores its images.
+  const std::string out = tmp_.file("blank.json");
+  auto r = mvpctl({"predict", "--config", kRig, "--model-config", kModel, "--checkpoint",
+                   checkpoint(), "--frames", "2", "--blank-views", "cam1", "-o", out});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = mvpctl({"predict", "--config", kRig, "--model-config", kModel, "--checkpoint",
+              checkpoint(), "--frames", "2", "--blank-views", "cam9", "-o", out});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("cam9"), std::string::npos) << r.err;
+}

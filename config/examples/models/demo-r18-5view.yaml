@@ -1,12 +1,14 @@
 # MvP model configuration of the mvpd demo, in the official sail-sg/mvp config format (the
 # sections and keys of configs/panoptic/best_model_config.yaml that shape the network).
-# A light model for interactive speed on a 2-core CPU: PoseResNet-18 backbone, 256x192 input,
-# 3 decoder layers, 10 person queries of the 15 Panoptic joints, 5 views.
+# A light model for interactive speed on a 2-core CPU: PoseResNet-18 backbone with 128-channel
+# deconvolutions, 256x192 input, a 128-wide transformer with 3 decoder layers, 10 person queries
+# of the 15 Panoptic joints, 5 views. The capture space is 6 x 6 x 2 m around the synthetic
+# rig's volume (its walkers stay within 2.3 m of the centre).
 #
-# Its checkpoint, demo-r18-5view.pth, is written by scripts/setup.sh with
-#   mvpctl model init --model-config demo-r18-5view.yaml --seed 1 -o demo-r18-5view.pth
-# It is UNTRAINED (seeded initial weights): the demo's poses show that the pipeline runs end to
-# end, not where the synthetic people are.
+# Its checkpoint, demo-r18-5view.pth (float16), was trained by the project with mvpctl train on
+# config/examples/synthetic-5cam.yaml: scripts/train-demo-model.sh has the exact commands and
+# seeds, demo-r18-5view.training/ the logs and curves, docs/performance.md its accuracy
+# (scripts/eval-demo-model.sh). It knows this rig and its synthetic capsule people only.
 BACKBONE_MODEL: pose_resnet
 MODEL: multi_person_posenet
 DATASET:
@@ -27,7 +29,7 @@ POSE_RESNET:
   NUM_DECONV_KERNELS: [4, 4, 4]
   NUM_LAYERS: 18
 MULTI_PERSON:
-  SPACE_SIZE: [8000.0, 8000.0, 2000.0]
+  SPACE_SIZE: [6000.0, 6000.0, 2000.0]
   SPACE_CENTER: [0.0, 0.0, 1000.0]
   MAX_PEOPLE_NUM: 10
 DECODER:

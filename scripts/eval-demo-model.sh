@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Measures the demo model on held-out synthetic data (scene seeds the training never drew: it
+# drew its scenes from seeds 1 and 2 by splitmix64, these are single scenes and other random
+# draws), with mvpctl predict + mvpctl eval. Prints the paper's table for each set and writes
+# the JSON metrics into OUT_DIR.
+#   scripts/eval-demo-model.sh [OUT_DIR] [BUILD_DIR] [CHECKPOINT]
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+out="${1:-/tmp/mvpd-demo-eval}"
+build="${2:-$here/build}"
+ckpt="${3:-$here/config/examples/models/demo-r18-5view.pth}"
+mvpctl="$build/service/mvpctl"
+rig="$here/config/examples/synthetic-5cam.yaml"
+model="$here/config/examples/models/demo-r18-5view.yaml"
+frames="${MVPD_EVAL_FRAMES:-100}"
+mkdir -p "$out"
+
+run() {  # name, predict flags...
+  local name="$1"
+  shift
+  "$mvpctl" predict --config "$rig" --model-config "$model" --checkpoint "$ckpt" \
+    --frames "$frames" "$@" -o "$out/$name.frames.json"
+  echo "== $name ($*)"
+  "$mvpctl" eval "$out/$name.frames.json" --json "$out/$name.metrics.json"
+}
+
+run mixed-1to3 --random-scenes 3 --scene-seed 1000
+for p in 1 2 3 4; do
+  run "persons-$p" --persons "$p" --scene-seed $((2000 + p)) --frame-stride 7
+done
+# Fewer useful views: the model's input stays 5 views (cat_proj fusion fixes the count), the
+# blanked cameras see the empty scene. Same scenes as mixed-1to3.
+run views-4 --random-scenes 3 --scene-seed 1000 --blank-views cam4
+run views-3 --random-scenes 3 --scene-seed 1000 --blank-views cam2,cam4
