@@ -28,7 +28,7 @@ inference:
   model_config: models/demo-r18-5view.yaml
   checkpoint: models/demo-r18-5view.pth
   device: cpu
-  score_threshold: 0.1
+  score_threshold: 0.3       # the demo model scores its duplicates up to ~0.3 (docs/performance.md)
   threads: 0
 
 transport:
