@@ -138,8 +138,6 @@ std::unique_ptr<training::SampleSource> synthetic_source(const TrainArgs& a,
       a.scene_seed >= 0 ? static_cast<std::uint64_t>(a.scene_seed) : s0.seed;
   if (a.random_scenes < 0 || a.random_scenes > 64)
     fail(kExitBadInput, "--random-scenes: the most people per scene must be 1..64");
-  if (!(a.heatmap_sigma > 0 && a.heatmap_sigma < 100))
-    fail(kExitBadInput, "--heatmap-sigma must be a positive number of heatmap pixels");
   auto source =
       SyntheticSamples::create(rig.value(), persons, scene_seed, a.stride, a.random_scenes);
   if (!source.ok()) fail(exit_code(source.error()), source.error().message);
@@ -194,6 +192,9 @@ void run_train(const TrainArgs& a) {
   o.seed = a.seed;
   o.freeze_backbone = a.freeze_backbone;
   o.stage = a.stage == "backbone" ? training::TrainStage::kBackbone : training::TrainStage::kMvP;
+  // Checked for every data source, not only the synthetic one.
+  if (!(a.heatmap_sigma > 0 && a.heatmap_sigma < 100))
+    fail(kExitBadInput, "--heatmap-sigma must be a positive number of heatmap pixels");
   o.heatmap_sigma = a.heatmap_sigma;
   if (o.stage == training::TrainStage::kBackbone && a.freeze_backbone)
     fail(kExitBadInput, "--stage backbone trains the backbone; it cannot be frozen");
