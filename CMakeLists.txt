@@ -51,23 +51,16 @@ if(MVPD_BUILD_TESTS)
   enable_testing()
 endif()
 
-# Bottom layer.
+# Bottom layer. config/ comes before calibration/ only for config/yaml (YamlReader), which the
+# calibration reader uses; mvpd::config itself links calibration (CMake resolves the order).
+add_subdirectory(base)
 add_subdirectory(config)
 add_subdirectory(calibration)
-# Middle layer: side by side, ignorant of each other.
-foreach(module capture inference transport)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
-    add_subdirectory(${module})
-  endif()
+# Middle layer: side by side, ignorant of each other. evaluation/ is torch-free; training/ builds
+# on inference's core.
+foreach(module capture inference evaluation training transport)
+  add_subdirectory(${module})
 endforeach()
-# Pose-accuracy metrics (LibTorch-free), beside inference.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/inference/evaluation/CMakeLists.txt)
-  add_subdirectory(inference/evaluation)
-endif()
-# Training (LibTorch autograd), beside inference.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/inference/training/CMakeLists.txt)
-  add_subdirectory(inference/training)
-endif()
 # Top layer.
 add_subdirectory(service)
 

@@ -1,6 +1,7 @@
-# mvpd::inference — MvP in LibTorch. core/ (mvpd::inference_core) needs LibTorch only; this
-# target adds the official config YAML reader, OpenCV image loading / exact warpAffine, the
-# calibration adapter and the torch-free Pipeline facade used by service/.
+# mvpd::inference — MvP in LibTorch. model/ (mvpd::inference_model) is the torch-free model
+# description and config reader; core/ (mvpd::inference_core) needs LibTorch only; this target
+# adds OpenCV image loading / exact warpAffine, the calibration adapter and the torch-free
+# Pipeline facade used by service/. Its headers (mvpd/inference/*.hpp) never include ATen.
 find_package(Torch REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 # Torch's imported targets are directory-scoped; tests/ and service/ link through them.
@@ -9,10 +10,10 @@ foreach(t IN LISTS mvpd_torch_targets)
   set_target_properties(${t} PROPERTIES IMPORTED_GLOBAL TRUE)
 endforeach()
 
+add_subdirectory(model)
 add_subdirectory(core)
 
 add_library(mvpd_inference
-  src/official_config.cpp
   src/image.cpp
   src/cameras.cpp
   src/pipeline.cpp
@@ -21,12 +22,9 @@ add_library(mvpd_inference
 add_library(mvpd::inference ALIAS mvpd_inference)
 target_include_directories(mvpd_inference PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  # The core's torch-free headers (model_config.hpp, view_geometry.hpp) are part of this API;
-  # the core itself (and LibTorch's flags) stays a private dependency.
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/core/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(mvpd_inference
-  PUBLIC mvpd::base mvpd::calibration opencv_core
+  PUBLIC mvpd::base mvpd::calibration mvpd::inference_model opencv_core
   PRIVATE mvpd::inference_core yaml-cpp opencv_imgproc opencv_imgcodecs)
 target_compile_options(mvpd_inference PRIVATE -Wall -Wextra -Wno-unused-parameter)
 

@@ -60,7 +60,7 @@ install(TARGETS mvpd_transport mvpd_client mvpd_base EXPORT mvpdTargets COMPONEN
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY include/mvpd/transport DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mvpd
   COMPONENT client)
-install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/base/include/mvpd/base
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/base/include/mvpd/base
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mvpd COMPONENT client)
 install(FILES idl/mvpd_msgs.idl DESTINATION ${CMAKE_INSTALL_DATADIR}/mvpd/idl COMPONENT client)
 install(DIRECTORY ros2/ DESTINATION ${CMAKE_INSTALL_DATADIR}/mvpd/ros2/mvpd_msgs

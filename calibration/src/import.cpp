@@ -7,7 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "mvpd/base/yaml.hpp"
+#include "mvpd/config/yaml/reader.hpp"
 #include "mvpd/calibration/yaml_io.hpp"
 
 namespace mvpd::calib {

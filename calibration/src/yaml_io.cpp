@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "mvpd/base/yaml.hpp"
+#include "mvpd/config/yaml/reader.hpp"
 
 namespace mvpd::calib {
 

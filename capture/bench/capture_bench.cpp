@@ -131,7 +131,7 @@ class CopySource final : public Source {
     // A virtual common clock (frame k of every camera exposed at k * 33.3 ms) so that the
     // synchronizer matches frame k of all cameras; host time is when the copy finished.
     f.device_ts_ns = static_cast<std::int64_t>(seq_) * 33'333'333;
-    f.host_ts_ns = mvpd::capture::monotonic_ns();
+    f.host_ts_ns = mvpd::monotonic_ns();
     ++seq_;
     return f;
   }
@@ -164,7 +164,7 @@ void BM_CapturePath(benchmark::State& state) {
   std::uint64_t sets = 0;
   timespec c0{}, c1{};
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c0);
-  const auto t0 = monotonic_ns();
+  const auto t0 = mvpd::monotonic_ns();
   for (auto _ : state) {
     if (!p.pop(set, 2000)) continue;
     std::int64_t newest = 0;
@@ -172,7 +172,7 @@ void BM_CapturePath(benchmark::State& state) {
     latency_ms.push_back(static_cast<double>(set.emitted_ns - newest) / 1e6);
     ++sets;
   }
-  const double seconds = static_cast<double>(monotonic_ns() - t0) / 1e9;
+  const double seconds = static_cast<double>(mvpd::monotonic_ns() - t0) / 1e9;
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c1);
   p.stop();
   const double cpu_s = static_cast<double>(c1.tv_sec - c0.tv_sec) + (c1.tv_nsec - c0.tv_nsec) / 1e9;
@@ -217,12 +217,12 @@ void BM_Synthetic1080p30(benchmark::State& state) {
   FrameSet set;
   std::vector<double> latency_ms, to_ring_ms;
   std::uint64_t sets = 0;
-  const auto t0 = monotonic_ns();
+  const auto t0 = mvpd::monotonic_ns();
   for (auto _ : state) {
     if (!(*p)->pop(set, 2000)) continue;
     // Age of the newest set when the consumer gets it (frames are stamped when due, so this
     // includes rendering), and due -> in the ring.
-    latency_ms.push_back(static_cast<double>(monotonic_ns() - set.timestamp_ns) / 1e6);
+    latency_ms.push_back(static_cast<double>(mvpd::monotonic_ns() - set.timestamp_ns) / 1e6);
     to_ring_ms.push_back(static_cast<double>(set.emitted_ns - set.timestamp_ns) / 1e6);
     ++sets;
   }
@@ -230,7 +230,7 @@ void BM_Synthetic1080p30(benchmark::State& state) {
   state.counters["to_ring_p50_ms"] = to_ring_ms.empty() ? 0 : to_ring_ms[to_ring_ms.size() / 2];
   state.counters["to_ring_p99_ms"] =
       to_ring_ms.empty() ? 0 : to_ring_ms[static_cast<std::size_t>(0.99 * (to_ring_ms.size() - 1))];
-  const double seconds = static_cast<double>(monotonic_ns() - t0) / 1e9;
+  const double seconds = static_cast<double>(mvpd::monotonic_ns() - t0) / 1e9;
   (*p)->stop();
   std::sort(latency_ms.begin(), latency_ms.end());
   state.counters["sets_per_s"] = static_cast<double>(sets) / seconds;

@@ -1,6 +1,6 @@
 #include <yaml-cpp/yaml.h>
 
-#include "mvpd/base/yaml.hpp"
+#include "mvpd/config/yaml/reader.hpp"
 #include "mvpd/calibration/yaml_io.hpp"
 #include "mvpd/config/load.hpp"
 

@@ -5,7 +5,7 @@
 #include <regex>
 #include <set>
 
-#include "mvpd/base/yaml.hpp"
+#include "mvpd/config/yaml/reader.hpp"
 #include "mvpd/calibration/import.hpp"
 #include "mvpd/calibration/yaml_io.hpp"
 

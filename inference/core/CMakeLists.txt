@@ -1,6 +1,7 @@
-# mvpd::inference_core — the MvP network, checkpoint reader and tensor-op preprocessing. Depends on
-# LibTorch and the header-only mvpd/base/result.hpp only, so it also builds stand-alone on a GPU
-# machine that has nothing but a (CUDA) LibTorch and a compiler:
+# mvpd::inference_core — the MvP network, checkpoint reader/writer and tensor-op preprocessing:
+# every header of mvpd/inference/core/ may include ATen. Depends on LibTorch, the header-only part
+# of mvpd::base and the torch-free mvpd::inference_model only, so it also builds stand-alone on a
+# GPU machine that has nothing but a (CUDA) LibTorch and a compiler:
 #   cmake -S inference/core -B build-core -DCMAKE_PREFIX_PATH=/path/to/libtorch && cmake --build build-core
 if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   cmake_minimum_required(VERSION 3.18)
@@ -13,19 +14,20 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   endif()
   find_package(Torch REQUIRED)
   set(MVPD_CORE_STANDALONE ON)
+  add_library(mvpd_base_headers INTERFACE)
+  add_library(mvpd::base_headers ALIAS mvpd_base_headers)
+  target_include_directories(mvpd_base_headers INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/../../base/include)
+  add_subdirectory(../model ${CMAKE_CURRENT_BINARY_DIR}/model)
 endif()
 
 add_library(mvpd_inference_core STATIC
-  src/model_config.cpp
-  src/view_geometry.cpp
   src/checkpoint.cpp
   src/checkpoint_writer.cpp
   src/network.cpp
   src/preprocess.cpp)
 add_library(mvpd::inference_core ALIAS mvpd_inference_core)
 target_include_directories(mvpd_inference_core PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  # Only the header-only Result/Error of mvpd::base, so no spdlog/yaml dependency here.
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/../../config/base/include>)
-target_link_libraries(mvpd_inference_core PUBLIC ${TORCH_LIBRARIES})
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(mvpd_inference_core PUBLIC ${TORCH_LIBRARIES} mvpd::base_headers
+  mvpd_inference_model)
 target_compile_options(mvpd_inference_core PRIVATE -Wall -Wextra -Wno-unused-parameter)

@@ -11,7 +11,7 @@
 #include <opencv2/core.hpp>
 #include <unistd.h>
 
-#include "mvpd/inference/checkpoint.hpp"
+#include "mvpd/inference/core/checkpoint.hpp"
 
 namespace mvpd::inference {
 namespace {

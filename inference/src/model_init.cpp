@@ -2,9 +2,9 @@
 
 #include <ATen/ATen.h>
 
-#include "mvpd/inference/checkpoint.hpp"
-#include "mvpd/inference/checkpoint_writer.hpp"
-#include "mvpd/inference/official_config.hpp"
+#include "mvpd/inference/core/checkpoint.hpp"
+#include "mvpd/inference/core/checkpoint_writer.hpp"
+#include "mvpd/inference/model/official_config.hpp"
 
 namespace mvpd::inference {
 

@@ -6,10 +6,10 @@
 
 #include <chrono>
 
-#include "mvpd/inference/checkpoint.hpp"
+#include "mvpd/inference/core/checkpoint.hpp"
 #include "mvpd/inference/image.hpp"
-#include "mvpd/inference/network.hpp"
-#include "mvpd/inference/preprocess.hpp"
+#include "mvpd/inference/core/network.hpp"
+#include "mvpd/inference/core/preprocess.hpp"
 
 namespace mvpd::inference {
 namespace {

@@ -14,7 +14,7 @@
 
 #include "commands.hpp"
 #include "mvpd/inference/bench.hpp"
-#include "mvpd/inference/official_config.hpp"
+#include "mvpd/inference/model/official_config.hpp"
 
 namespace mvpd::cli {
 namespace {

@@ -116,14 +116,14 @@ void run_record(const RecordFlags& f) {
     p.stop();
     fail(exit_code_for(recorder.error()), recorder.error().message);
   }
-  const std::int64_t start = cap::monotonic_ns();
+  const std::int64_t start = mvpd::monotonic_ns();
   const std::int64_t end = f.duration > 0 ? start + static_cast<std::int64_t>(f.duration * 1e9) : 0;
   cap::FrameSet set;
   bool interrupted = false;
   std::optional<Error> failure;
   while (true) {
     if (f.frames > 0 && static_cast<long>((*recorder)->sets_written()) >= f.frames) break;
-    if (end > 0 && cap::monotonic_ns() >= end) break;
+    if (end > 0 && mvpd::monotonic_ns() >= end) break;
     if (signals.raised()) {
       interrupted = true;
       break;
@@ -137,7 +137,7 @@ void run_record(const RecordFlags& f) {
       break;
     }
   }
-  const double seconds = static_cast<double>(cap::monotonic_ns() - start) / 1e9;
+  const double seconds = static_cast<double>(mvpd::monotonic_ns() - start) / 1e9;
   p.stop();
   Status finished = (*recorder)->finish();
   if (failure) fail(kExitFailure, failure->message);
@@ -255,9 +255,9 @@ void add_capture_commands(CLI::App& app) {
     std::printf("fake GigE camera %s serving on %s\n", fake_serial.c_str(), fake_address.c_str());
     std::fflush(stdout);
     const std::int64_t end =
-        fake_seconds > 0 ? cap::monotonic_ns() + static_cast<std::int64_t>(fake_seconds * 1e9) : 0;
+        fake_seconds > 0 ? mvpd::monotonic_ns() + static_cast<std::int64_t>(fake_seconds * 1e9) : 0;
     while (!signals.wait(200)) {
-      if (end > 0 && cap::monotonic_ns() >= end) break;
+      if (end > 0 && mvpd::monotonic_ns() >= end) break;
     }
   });
 #endif

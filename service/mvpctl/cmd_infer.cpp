@@ -13,7 +13,7 @@
 #include "mvpd/config/load.hpp"
 #include "mvpd/inference/cameras.hpp"
 #include "mvpd/inference/image.hpp"
-#include "mvpd/inference/official_config.hpp"
+#include "mvpd/inference/model/official_config.hpp"
 #include "mvpd/inference/pipeline.hpp"
 
 namespace mvpd::cli {

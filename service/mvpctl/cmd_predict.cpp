@@ -19,7 +19,7 @@
 #include "../src/inference_setup.hpp"
 #include "commands.hpp"
 #include "mvpd/config/load.hpp"
-#include "mvpd/inference/official_config.hpp"
+#include "mvpd/inference/model/official_config.hpp"
 #include "samples.hpp"
 
 namespace mvpd::cli {

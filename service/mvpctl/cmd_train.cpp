@@ -16,7 +16,7 @@
 #include "mvpd/config/load.hpp"
 #include "mvpd/config/rig.hpp"
 #include "mvpd/inference/cameras.hpp"
-#include "mvpd/inference/official_config.hpp"
+#include "mvpd/inference/model/official_config.hpp"
 #include "mvpd/training/panoptic_source.hpp"
 #include "mvpd/training/trainer.hpp"
 #include "samples.hpp"

@@ -419,7 +419,7 @@ void run_pub(const PubArgs& args) {
     } else if (stop.stopped()) {
       break;
     }
-    auto frame = tp::make_synthetic_frame(a.rig, a.first_seq + sent, a.persons, tp::monotonic_ns());
+    auto frame = tp::make_synthetic_frame(a.rig, a.first_seq + sent, a.persons, mvpd::monotonic_ns());
     Status st = pub.publish(frame);
     if (!st.ok() && st.error().code != ErrorCode::kTimeout) fail(kExitFailure, st.error().message);
     ++sent;
@@ -427,7 +427,7 @@ void run_pub(const PubArgs& args) {
       next_status += std::chrono::seconds(1);
       tp::PipelineStatus status;
       status.rig = a.rig;
-      status.stamp_ns = tp::monotonic_ns();
+      status.stamp_ns = mvpd::monotonic_ns();
       status.state = "running";
       status.inference_fps = static_cast<float>(a.rate);
       status.frames_published = pub.counters().frames_published;

@@ -18,7 +18,7 @@ namespace mvpd::service {
 namespace {
 
 std::int64_t now_ns() {
-  return capture::monotonic_ns();
+  return mvpd::monotonic_ns();
 }
 
 const char* state_name(capture::CameraState s) {
@@ -190,7 +190,7 @@ void Daemon::run_worker() {
       continue;
     }
     frames_published_.fetch_add(1);
-    end_to_end_latency_.record_ns(transport::monotonic_ns() - stamp);
+    end_to_end_latency_.record_ns(mvpd::monotonic_ns() - stamp);
   }
 }
 
@@ -247,7 +247,7 @@ void Daemon::publish_status_and_log(bool log) {
 
   transport::PipelineStatus status;
   status.rig = rig_.name;
-  status.stamp_ns = transport::monotonic_ns();
+  status.stamp_ns = mvpd::monotonic_ns();
   status.state = h.state;
   std::string cam_line;
   for (std::size_t i = 0; i < cams.size(); ++i) {

@@ -9,7 +9,7 @@
 
 #include "mvpd/config/rig.hpp"
 #include "mvpd/inference/cameras.hpp"
-#include "mvpd/inference/official_config.hpp"
+#include "mvpd/inference/model/official_config.hpp"
 #include "mvpd/inference/pipeline.hpp"
 
 namespace mvpd::service {

@@ -180,11 +180,11 @@ TEST(Synchronizer, QueueDepthBoundsMemory) {
 // wait for the others instead of overflowing its queue.
 TEST(Synchronizer, LosslessAppliesBackPressureInsteadOfOverflow) {
   Fixture fx(2, SyncMatch::kTimestamp, false, 4, RingPolicy::kLossless);
-  const std::int64_t base = monotonic_ns();
+  const std::int64_t base = mvpd::monotonic_ns();
   std::thread ahead([&] {
-    for (int k = 0; k < 20; ++k) fx.push(0, k, base + k * kPeriod, monotonic_ns());
+    for (int k = 0; k < 20; ++k) fx.push(0, k, base + k * kPeriod, mvpd::monotonic_ns());
   });
-  for (int k = 0; k < 20; ++k) fx.push(1, k, base + k * kPeriod, monotonic_ns());
+  for (int k = 0; k < 20; ++k) fx.push(1, k, base + k * kPeriod, mvpd::monotonic_ns());
   ahead.join();
   auto s = fx.sync->stats();
   EXPECT_EQ(s.sets_emitted, 20u);

@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
-#include "mvpd/inference/checkpoint.hpp"
-#include "mvpd/inference/model_config.hpp"
-#include "mvpd/inference/view_geometry.hpp"
+#include "mvpd/inference/core/checkpoint.hpp"
+#include "mvpd/inference/model/model_config.hpp"
+#include "mvpd/inference/model/view_geometry.hpp"
 
 namespace mvpd::inference::test {
 

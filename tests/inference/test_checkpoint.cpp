@@ -9,8 +9,8 @@
 #include <sstream>
 
 #include "fixture.hpp"
-#include "mvpd/inference/checkpoint.hpp"
-#include "mvpd/inference/official_config.hpp"
+#include "mvpd/inference/core/checkpoint.hpp"
+#include "mvpd/inference/model/official_config.hpp"
 
 namespace mvpd::inference {
 namespace {

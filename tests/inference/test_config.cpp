@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "fixture.hpp"
-#include "mvpd/inference/official_config.hpp"
+#include "mvpd/inference/model/official_config.hpp"
 
 namespace mvpd::inference {
 namespace {

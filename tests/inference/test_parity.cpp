@@ -8,8 +8,8 @@
 #include <memory>
 
 #include "fixture.hpp"
-#include "mvpd/inference/network.hpp"
-#include "mvpd/inference/official_config.hpp"
+#include "mvpd/inference/core/network.hpp"
+#include "mvpd/inference/model/official_config.hpp"
 
 namespace mvpd::inference {
 namespace {

@@ -9,8 +9,8 @@
 
 #include "fixture.hpp"
 #include "mvpd/inference/image.hpp"
-#include "mvpd/inference/official_config.hpp"
-#include "mvpd/inference/preprocess.hpp"
+#include "mvpd/inference/model/official_config.hpp"
+#include "mvpd/inference/core/preprocess.hpp"
 
 namespace mvpd::inference {
 namespace {

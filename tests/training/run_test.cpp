@@ -15,9 +15,9 @@
 #include <string>
 #include <vector>
 
-#include "mvpd/inference/checkpoint.hpp"
-#include "mvpd/inference/checkpoint_writer.hpp"
-#include "mvpd/inference/official_config.hpp"
+#include "mvpd/inference/core/checkpoint.hpp"
+#include "mvpd/inference/core/checkpoint_writer.hpp"
+#include "mvpd/inference/model/official_config.hpp"
 
 namespace fs = std::filesystem;
 namespace inf = mvpd::inference;

@@ -127,7 +127,7 @@ TEST(TransportProcess, SubscriberKilledAndRestarted) {
   std::thread publisher([&] {
     for (std::uint64_t seq = 0; !stop; ++seq) {
       if (!(*pub)
-               ->publish(tp::make_synthetic_frame("subrestart", seq, 10, tp::monotonic_ns()))
+               ->publish(tp::make_synthetic_frame("subrestart", seq, 10, mvpd::monotonic_ns()))
                .ok()) {
         ++publish_errors;
       }

@@ -71,7 +71,7 @@ void BM_Publish(benchmark::State& state) {
       state.SkipWithError("subscriber did not match");
     }
   }
-  auto frame = tp::make_synthetic_frame("bench", 0, persons, tp::monotonic_ns());
+  auto frame = tp::make_synthetic_frame("bench", 0, persons, mvpd::monotonic_ns());
   for (auto _ : state) {
     ++frame.seq;
     frame.publish_ns = 0;

@@ -34,12 +34,6 @@ Skeleton shelf14_skeleton(const std::string& rig) {
   return s;
 }
 
-std::int64_t monotonic_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
-}
-
 namespace {
 // A standing person in Panoptic order, metres, z up, facing +y.
 constexpr float kTemplate[15][3] = {

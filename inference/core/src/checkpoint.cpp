@@ -1,7 +1,7 @@
 // torch.save zip reader: PyTorchStreamReader for the archive, a small pickle interpreter for
 // data.pkl. Only the opcodes and globals torch.save emits for dicts of tensors are understood;
 // anything else becomes an opaque object (harmless inside e.g. an optimizer entry) or an error.
-#include "mvpd/inference/checkpoint.hpp"
+#include "mvpd/inference/core/checkpoint.hpp"
 
 #include <ATen/Functions.h>
 #include <c10/util/Exception.h>

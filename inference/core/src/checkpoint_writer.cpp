@@ -1,7 +1,7 @@
 // torch.save-compatible writer. data.pkl is pickle protocol 2 exactly as torch.save lays out a
 // state dict: OrderedDict(key -> torch._utils._rebuild_tensor_v2(persistent storage id, offset,
 // size, stride, requires_grad=False, OrderedDict())), storages in data/<n>.
-#include "mvpd/inference/checkpoint_writer.hpp"
+#include "mvpd/inference/core/checkpoint_writer.hpp"
 
 #include <ATen/CPUGeneratorImpl.h>
 #include <ATen/Functions.h>

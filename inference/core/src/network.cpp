@@ -1,6 +1,6 @@
 // MvP forward pass in functional ATen. Each step names the official code it mirrors; the
 // operation order follows the authors' float32 code where rounding could differ.
-#include "mvpd/inference/network.hpp"
+#include "mvpd/inference/core/network.hpp"
 
 #include <ATen/ATen.h>
 

@@ -1,4 +1,4 @@
-#include "mvpd/inference/preprocess.hpp"
+#include "mvpd/inference/core/preprocess.hpp"
 
 #include <ATen/ATen.h>
 

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "mvpd/base/clock.hpp"  // monotonic_ns(): the clock of every stamp
 #include "mvpd/base/result.hpp"
 #include "mvpd/calibration/camera.hpp"
 
@@ -144,8 +145,5 @@ struct CameraCountersSnapshot {
   std::uint64_t frames = 0, drops = 0, decode_errors = 0, reconnects = 0, timeouts = 0;
 };
 CameraCountersSnapshot snapshot(const CameraCounters& counters);
-
-// CLOCK_MONOTONIC in ns.
-std::int64_t monotonic_ns();
 
 }  // namespace mvpd::capture

@@ -7,7 +7,7 @@
 #include <string>
 
 #include "mvpd/base/result.hpp"
-#include "mvpd/inference/model_config.hpp"
+#include "mvpd/inference/model/model_config.hpp"
 #include "mvpd/inference/pipeline.hpp"
 
 namespace mvpd::inference {

@@ -3,7 +3,7 @@
 #pragma once
 
 #include "mvpd/calibration/camera.hpp"
-#include "mvpd/inference/view_geometry.hpp"
+#include "mvpd/inference/model/view_geometry.hpp"
 
 namespace mvpd::inference {
 

@@ -10,7 +10,7 @@
 #include <string>
 
 #include "mvpd/base/result.hpp"
-#include "mvpd/inference/view_geometry.hpp"
+#include "mvpd/inference/model/view_geometry.hpp"
 
 namespace mvpd::inference {
 

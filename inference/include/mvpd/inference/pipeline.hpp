@@ -17,8 +17,8 @@
 #include <vector>
 
 #include "mvpd/base/result.hpp"
-#include "mvpd/inference/model_config.hpp"
-#include "mvpd/inference/view_geometry.hpp"
+#include "mvpd/inference/model/model_config.hpp"
+#include "mvpd/inference/model/view_geometry.hpp"
 
 namespace mvpd::inference {
 

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "mvpd/base/clock.hpp"  // monotonic_ns(): the clock of stamp_ns and publish_ns
+
 namespace mvpd::transport {
 
 // Same layout as the wire type (four floats), so a person's joints go to DDS without a copy.
@@ -95,8 +97,5 @@ inline constexpr std::uint32_t kSkeletonShelf14 = 2;
 Skeleton panoptic15_skeleton(const std::string& rig);
 // The 14 Shelf/Campus joints (ankles to head top) the model converts to for those data sets.
 Skeleton shelf14_skeleton(const std::string& rig);
-
-// CLOCK_MONOTONIC in nanoseconds: the clock of stamp_ns and publish_ns.
-std::int64_t monotonic_ns();
 
 }  // namespace mvpd::transport
