@@ -1,7 +1,7 @@
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 
 # mvpd::service — daemon building blocks: systemd notification, signals, health statistics.
-add_library(mvpd_service src/notify.cpp src/signals.cpp src/latency.cpp src/allocator.cpp)
+add_library(mvpd_service src/notify.cpp src/signals.cpp src/latency.cpp src/allocator.cpp src/health.cpp)
 add_library(mvpd::service ALIAS mvpd_service)
 target_include_directories(mvpd_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(mvpd_service PUBLIC mvpd::base PRIVATE PkgConfig::SYSTEMD Threads::Threads)
@@ -10,7 +10,7 @@ target_compile_options(mvpd_service PRIVATE -Wall -Wextra)
 # The daemon: wires capture, inference and transport (the only place that knows all three).
 if(TARGET mvpd::capture AND TARGET mvpd::inference AND TARGET mvpd::transport)
   find_package(OpenCV REQUIRED COMPONENTS core imgproc)
-  add_library(mvpd_daemon src/daemon.cpp src/check.cpp)
+  add_library(mvpd_daemon src/daemon.cpp src/inference_worker.cpp src/check.cpp)
   add_library(mvpd::daemon ALIAS mvpd_daemon)
   target_link_libraries(mvpd_daemon PUBLIC mvpd::service mvpd::config
     PRIVATE mvpd::capture mvpd::inference mvpd::transport mvpd::calibration spdlog::spdlog

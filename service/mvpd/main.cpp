@@ -12,6 +12,7 @@
 #include <iostream>
 #include <thread>
 
+#include "mvpd/base/exit_code.hpp"
 #include "mvpd/base/log.hpp"
 #include "mvpd/config/load.hpp"
 #include "mvpd/service/allocator.hpp"
@@ -138,10 +139,9 @@ int main(int argc, char** argv) {
     }
     if (!stopping) {
       (*daemon)->tick(notifier);
-      const std::string fatal = (*daemon)->fatal_error();
-      if (!fatal.empty()) {
-        spdlog::critical("{}", fatal);
-        exit_code = kExitFailure;
+      if (const auto fatal = (*daemon)->fatal_error()) {
+        spdlog::critical("{}", fatal->message);
+        exit_code = mvpd::exit_status(*fatal);
         stopping = true;
         notifier.stopping();
         stopper = std::thread([&] {

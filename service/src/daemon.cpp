@@ -2,24 +2,20 @@
 
 #include <spdlog/spdlog.h>
 
-#include <opencv2/core/mat.hpp>
-#include <opencv2/imgproc.hpp>
-
-#include <cmath>
+#include <algorithm>
 #include <cstdio>
 
 #include "inference_setup.hpp"
+#include "inference_worker.hpp"
+#include "mvpd/base/clock.hpp"
 #include "mvpd/base/log.hpp"
 #include "mvpd/capture/pipeline.hpp"
+#include "mvpd/inference/pipeline.hpp"
 #include "mvpd/service/transport_options.hpp"
 #include "mvpd/transport/publisher.hpp"
 
 namespace mvpd::service {
 namespace {
-
-std::int64_t now_ns() {
-  return mvpd::monotonic_ns();
-}
 
 const char* state_name(capture::CameraState s) {
   switch (s) {
@@ -35,17 +31,10 @@ const char* state_name(capture::CameraState s) {
   return "?";
 }
 
-bool looks_like_out_of_memory(const std::string& message) {
-  // CUDA's "CUDA error: out of memory" / "CUDA out of memory" and the CPU allocator's message.
-  return message.find("out of memory") != std::string::npos ||
-         message.find("DefaultCPUAllocator: can't allocate") != std::string::npos;
-}
-
 }  // namespace
 
 Daemon::Daemon(const config::RigConfig& rig, const DaemonOptions& options)
     : rig_(rig), options_(options) {
-  threshold_.store(rig.inference.score_threshold);
   last_camera_frames_.assign(rig.cameras.size(), 0);
 }
 
@@ -59,11 +48,17 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
   MVPD_ASSIGN_OR_RETURN(d->capture_, capture::CapturePipeline::create(rig));
   if (rig.inference.enabled) {
     spdlog::info("loading model {} on {}", rig.inference.checkpoint, rig.inference.device);
-    // A shutdown drops the set in flight between stages instead of finishing it.
-    MVPD_ASSIGN_OR_RETURN(d->inference_, make_inference_pipeline(rig, &d->stopping_));
+    MVPD_ASSIGN_OR_RETURN(d->inference_, make_inference_pipeline(rig, &d->cancel_inference_));
   }
   MVPD_ASSIGN_OR_RETURN(d->publisher_,
                         transport::PosePublisher::create(to_transport_options(rig.transport)));
+  WorkerOptions wo;
+  wo.rig_name = rig.name;
+  wo.views = rig.cameras.size();
+  wo.score_threshold = rig.inference.score_threshold;
+  wo.stall_after_sets = options.stall_after_sets;
+  d->worker_ = std::make_unique<InferenceWorker>(*d->capture_, d->inference_.get(), *d->publisher_,
+                                                 std::move(wo));
   return d;
 }
 
@@ -74,171 +69,49 @@ Status Daemon::start() {
   MVPD_TRY(publisher_->publish_skeleton(shelf ? transport::shelf14_skeleton(rig_.name)
                                               : transport::panoptic15_skeleton(rig_.name)));
   MVPD_TRY(capture_->start());
-  heartbeat_ns_.store(now_ns());
-  last_metrics_ns_ = now_ns();
-  worker_ = std::thread([this] { run_worker(); });
+  last_metrics_ns_ = monotonic_ns();
+  worker_->start();
   return {};
 }
 
 void Daemon::stop() {
-  {
-    std::lock_guard<std::mutex> lock(stop_mutex_);
-    if (stopping_.exchange(true)) {
-      // Second caller (destructor after an explicit stop): the threads are already joined.
-      if (!worker_.joinable()) return;
-    }
-  }
-  stop_cv_.notify_all();
+  if (stopping_.exchange(true)) return;
+  cancel_inference_.store(true);
   // Closing the ring wakes the worker's pop(); the cameras stop within one frame wait.
   if (capture_) capture_->stop();
-  if (worker_.joinable()) worker_.join();
-}
-
-void Daemon::run_worker() {
-  capture::FrameSet set;
-  std::vector<cv::Mat> views(rig_.cameras.size());
-  std::vector<cv::Mat> converted(rig_.cameras.size());  // gray -> BGR, reused across sets
-  transport::PoseFrame frame;
-  frame.rig = rig_.name;
-  frame.skeleton_id = inference_ && inference_->config().output_joints() == 14
-                          ? transport::kSkeletonShelf14
-                          : transport::kSkeletonPanoptic15;
-  std::int64_t last_error_log_ns = 0;
-  while (!stopping_.load()) {
-    heartbeat_ns_.store(now_ns());
-    if (!capture_->pop(set, 200)) {
-      if (capture_->ring().closed()) break;
-      continue;
-    }
-    const std::uint64_t n = sets_in_.fetch_add(1) + 1;
-    if (options_.stall_after_sets >= 0 &&
-        n > static_cast<std::uint64_t>(options_.stall_after_sets)) {
-      spdlog::warn("debug: inference worker stalls now (--debug-stall-after {})",
-                   options_.stall_after_sets);
-      std::unique_lock<std::mutex> lock(stop_mutex_);
-      stop_cv_.wait(lock, [this] { return stopping_.load(); });
-      break;
-    }
-    if (!inference_) {
-      set.clear();
-      continue;
-    }
-    std::int64_t stamp_sum = 0;
-    for (std::size_t i = 0; i < set.frames.size() && i < views.size(); ++i) {
-      const capture::Frame& f = set.frames[i];
-      stamp_sum += f.host_ts_ns;
-      cv::Mat wrapped(f.height, f.width,
-                      f.format == capture::PixelFormat::kGray8 ? CV_8UC1 : CV_8UC3,
-                      const_cast<std::uint8_t*>(f.data()), static_cast<std::size_t>(f.stride));
-      if (f.format == capture::PixelFormat::kGray8) {
-        cv::cvtColor(wrapped, converted[i], cv::COLOR_GRAY2BGR);
-        views[i] = converted[i];
-      } else {
-        views[i] = wrapped;  // no copy: the pooled buffer stays alive until set.clear()
-      }
-    }
-    const std::int64_t stamp = set.frames.empty()
-                                   ? set.timestamp_ns
-                                   : stamp_sum / static_cast<std::int64_t>(set.frames.size());
-    auto result = inference_->run(views, threshold_.load());
-    for (auto& v : views) v.release();
-    set.clear();
-    if (!result.ok() && result.error().code == ErrorCode::kCancelled) break;
-    if (!result.ok()) {
-      inference_errors_.fetch_add(1);
-      const std::string& message = result.error().message;
-      if (looks_like_out_of_memory(message)) {
-        std::lock_guard<std::mutex> lock(fatal_mutex_);
-        fatal_error_ = "inference ran out of memory on " + rig_.inference.device + ": " + message +
-                       " (use a smaller model or another device)";
-        break;
-      }
-      // One line per second at most: a persistent fault must not flood the journal.
-      if (now_ns() - last_error_log_ns > 1'000'000'000) {
-        spdlog::error("inference failed on frame set {}: {}", set.index, message);
-        last_error_log_ns = now_ns();
-      }
-      continue;
-    }
-    sets_inferred_.fetch_add(1);
-    const auto& r = result.value();
-    inference_latency_.record_ns(static_cast<std::int64_t>(r.timing.total_ms * 1e6));
-    preprocess_latency_.record_ns(static_cast<std::int64_t>(r.timing.preprocess_ms * 1e6));
-    backbone_latency_.record_ns(static_cast<std::int64_t>(r.timing.backbone_ms * 1e6));
-    decoder_latency_.record_ns(static_cast<std::int64_t>(r.timing.decoder_ms * 1e6));
-
-    frame.seq = n;
-    frame.stamp_ns = stamp;
-    frame.publish_ns = 0;
-    frame.persons.resize(r.persons.size());
-    for (std::size_t p = 0; p < r.persons.size(); ++p) {
-      const auto& src = r.persons[p];
-      auto& dst = frame.persons[p];
-      dst.score = src.score;
-      dst.id = 0;
-      dst.joints.resize(src.joints_mm.size());
-      for (std::size_t j = 0; j < src.joints_mm.size(); ++j) {
-        dst.joints[j].x = src.joints_mm[j][0] / 1000.0f;
-        dst.joints[j].y = src.joints_mm[j][1] / 1000.0f;
-        dst.joints[j].z = src.joints_mm[j][2] / 1000.0f;
-        dst.joints[j].confidence = j < src.joint_scores.size() ? src.joint_scores[j] : src.score;
-      }
-    }
-    if (auto s = publisher_->publish(frame); !s.ok()) {
-      publish_errors_.fetch_add(1);
-      spdlog::debug("publish failed: {}", s.error().message);
-      continue;
-    }
-    frames_published_.fetch_add(1);
-    end_to_end_latency_.record_ns(mvpd::monotonic_ns() - stamp);
-  }
+  if (worker_) worker_->stop();
 }
 
 Health Daemon::health() const {
-  Health h;
-  const std::int64_t now = now_ns();
-  h.worker_alive = stopping_.load() || (now - heartbeat_ns_.load()) <
-                                           static_cast<std::int64_t>(rig_.service.watchdog_s * 1e9);
-  h.frames_flowing = inference_ ? frames_published_.load() > 0 : sets_in_.load() > 0;
-  std::string lost;
-  int streaming = 0;
-  for (const auto& c : capture_->camera_status()) {
-    if (c.state == capture::CameraState::kStreaming) {
-      ++streaming;
-    } else {
-      lost += (lost.empty() ? "" : ", ") + c.name + " " + state_name(c.state) +
-              (c.last_error.empty() ? "" : " (" + c.last_error + ")");
+  HealthInputs in;
+  in.stopping = stopping_.load();
+  in.now_ns = monotonic_ns();
+  in.worker_heartbeat_ns = worker_->heartbeat_ns();
+  in.watchdog_ns = static_cast<std::int64_t>(rig_.service.watchdog_s * 1e9);
+  const WorkerCounters c = worker_->counters();
+  in.frames_flowing = inference_ ? c.frames_published > 0 : c.sets_in > 0;
+  in.sets_in = c.sets_in;
+  in.frames_published = c.frames_published;
+  in.inference_p50_ms = worker_->latency().inference.summary().p50_ms;
+  for (const auto& cam : capture_->camera_status()) {
+    CameraHealth ch;
+    ch.name = cam.name;
+    ch.streaming = cam.state == capture::CameraState::kStreaming;
+    if (!ch.streaming) {
+      ch.detail = std::string(state_name(cam.state)) +
+                  (cam.last_error.empty() ? "" : " (" + cam.last_error + ")");
     }
+    in.cameras.push_back(std::move(ch));
   }
-  if (stopping_.load()) {
-    h.state = "stopping";
-  } else if (!lost.empty()) {
-    h.state = "degraded";
-  } else if (!h.frames_flowing) {
-    h.state = "starting";
-  } else {
-    h.state = "running";
-  }
-  char line[512];
-  const auto lat = inference_latency_.summary();
-  std::snprintf(line, sizeof line,
-                "%s: %d/%zu cameras streaming, %llu sets, %llu published, inference p50 %.0f ms",
-                h.state.c_str(), streaming, rig_.cameras.size(),
-                static_cast<unsigned long long>(sets_in_.load()),
-                static_cast<unsigned long long>(frames_published_.load()), lat.p50_ms);
-  h.summary = line;
-  if (!lost.empty()) h.summary += "; missing: " + lost;
-  if (!h.worker_alive) h.summary += "; inference worker stalled";
-  return h;
+  return assess_health(in);
 }
 
-std::string Daemon::fatal_error() const {
-  std::lock_guard<std::mutex> lock(fatal_mutex_);
-  return fatal_error_;
+std::optional<Error> Daemon::fatal_error() const {
+  return worker_->fatal_error();
 }
 
 void Daemon::publish_status_and_log(bool log) {
-  const std::int64_t now = now_ns();
+  const std::int64_t now = monotonic_ns();
   const Health h = health();
   const auto cams = capture_->camera_status();
   const auto sync = capture_->synchronizer().stats();
@@ -248,7 +121,7 @@ void Daemon::publish_status_and_log(bool log) {
   transport::PipelineStatus status;
   status.rig = rig_.name;
   status.stamp_ns = mvpd::monotonic_ns();
-  status.state = h.state;
+  status.state = to_string(h.state);
   std::string cam_line;
   for (std::size_t i = 0; i < cams.size(); ++i) {
     transport::CameraStatus cs;
@@ -264,14 +137,16 @@ void Daemon::publish_status_and_log(bool log) {
     cam_line += buf;
   }
   status.sync_drops = sync.incomplete_sets;
-  const auto inf = inference_latency_.summary();
-  const auto e2e = end_to_end_latency_.summary();
+  const WorkerCounters counters = worker_->counters();
+  const WorkerLatency& latency = worker_->latency();
+  const auto inf = latency.inference.summary();
+  const auto e2e = latency.end_to_end.summary();
   status.inference_fps =
-      static_cast<float>((sets_inferred_.load() - last_metrics_inferred_) / interval_s);
+      static_cast<float>((counters.sets_inferred - last_metrics_inferred_) / interval_s);
   status.inference_p50_ms = static_cast<float>(inf.p50_ms);
   status.inference_p99_ms = static_cast<float>(inf.p99_ms);
-  status.frames_published = frames_published_.load();
-  status.publish_drops = publisher_->counters().frames_dropped + publish_errors_.load();
+  status.frames_published = counters.frames_published;
+  status.publish_drops = publisher_->counters().frames_dropped + counters.publish_errors;
   if (auto s = publisher_->publish_status(status); !s.ok()) {
     spdlog::debug("status publish failed: {}", s.error().message);
   }
@@ -280,39 +155,22 @@ void Daemon::publish_status_and_log(bool log) {
     last_camera_frames_[i] = cams[i].counters.frames;
   }
   last_metrics_ns_ = now;
-  last_metrics_inferred_ = sets_inferred_.load();
+  last_metrics_inferred_ = counters.sets_inferred;
   spdlog::info(
       "health: {} | cameras: {} | sync: {} sets, {} incomplete, skew max {:.1f} ms | "
       "ring: {}/{} used, {} dropped | inference: {:.1f} sets/s, p50 {:.0f} ms p99 {:.0f} ms "
       "(pre {:.0f} / backbone {:.0f} / decoder {:.0f} ms p50), {} errors | end-to-end p50 "
       "{:.0f} ms p99 {:.0f} ms | published {}",
-      h.state, cam_line, sync.sets_emitted, sync.incomplete_sets, sync.skew_max_ns / 1e6, ring.size,
-      ring.capacity, ring.dropped, status.inference_fps, inf.p50_ms, inf.p99_ms,
-      preprocess_latency_.summary().p50_ms, backbone_latency_.summary().p50_ms,
-      decoder_latency_.summary().p50_ms, inference_errors_.load(), e2e.p50_ms, e2e.p99_ms,
-      frames_published_.load());
+      to_string(h.state), cam_line, sync.sets_emitted, sync.incomplete_sets, sync.skew_max_ns / 1e6,
+      ring.size, ring.capacity, ring.dropped, status.inference_fps, inf.p50_ms, inf.p99_ms,
+      latency.preprocess.summary().p50_ms, latency.backbone.summary().p50_ms,
+      latency.decoder.summary().p50_ms, counters.inference_errors, e2e.p50_ms, e2e.p99_ms,
+      counters.frames_published);
 }
 
 void Daemon::tick(SystemdNotifier& notifier) {
-  const std::int64_t now = now_ns();
-  const Health h = health();
-  if (!ready_sent_ && h.frames_flowing) {
-    notifier.ready();
-    ready_sent_ = true;
-    spdlog::info("frames flow: ready");
-  }
-  if (h.summary != last_status_) {
-    notifier.status(h.summary);
-    if (h.state != "running" || last_status_.rfind("running", 0) != 0) {
-      spdlog::info("status: {}", h.summary);
-    }
-    last_status_ = h.summary;
-  }
-  // Ping only while the worker makes progress: a hung forward pass must let systemd restart us.
-  if (h.worker_alive && now - last_ping_ns_ >= 1'000'000'000) {
-    notifier.watchdog();
-    last_ping_ns_ = now;
-  }
+  const std::int64_t now = monotonic_ns();
+  monitor_.update(health(), now, notifier);
   const bool log_due =
       now - last_metrics_ns_ >= static_cast<std::int64_t>(rig_.service.metrics_interval_s * 1e9);
   if (log_due || now - last_status_publish_ns_ >= 1'000'000'000) {
@@ -329,7 +187,7 @@ std::string Daemon::reload(const config::RigConfig& rig) {
     }
   }
   if (rig.inference.score_threshold != rig_.inference.score_threshold) {
-    threshold_.store(rig.inference.score_threshold);
+    worker_->set_score_threshold(rig.inference.score_threshold);
     spdlog::info("reload: score threshold {} -> {}", rig_.inference.score_threshold,
                  rig.inference.score_threshold);
   }

@@ -1,5 +1,5 @@
 if(TARGET mvpd)
-  add_executable(test_service daemon_test.cpp latency_test.cpp)
+  add_executable(test_service daemon_test.cpp latency_test.cpp health_test.cpp)
   target_link_libraries(test_service PRIVATE mvpd::service mvpd_test_support nlohmann_json::nlohmann_json)
   mvpd_test_paths(test_service)
   target_compile_definitions(test_service PRIVATE MVPD_PATH="$<TARGET_FILE:mvpd>")

@@ -1,7 +1,8 @@
 # Installs BUILD_DIR's client component to a fresh prefix, builds EXAMPLE_DIR against it with find_package(mvpd),
 # then runs the example against `mvpctl pub` (loopback) and checks it printed frames.
 # Catches: headers or libraries missing from the install, a broken package config, the client
-# library not linking or not receiving.
+# library not linking or not receiving, and a dependency of the package on yaml-cpp (mvpd::base
+# must need spdlog only, so a client machine needs no YAML library).
 file(REMOVE_RECURSE ${WORK_DIR})
 set(prefix ${WORK_DIR}/prefix)
 function(run)
@@ -15,6 +16,20 @@ run(${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${prefix} --component clien
 run(${CMAKE_COMMAND} -S ${EXAMPLE_DIR} -B ${WORK_DIR}/example -G ${GENERATOR}
   -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH=${prefix})
 run(${CMAKE_COMMAND} --build ${WORK_DIR}/example)
+
+file(GLOB_RECURSE package_files ${prefix}/*.cmake)
+foreach(f IN LISTS package_files)
+  file(READ ${f} text)
+  string(FIND "${text}" "yaml" at)
+  if(NOT at EQUAL -1)
+    message(FATAL_ERROR "the installed client package mentions yaml-cpp: ${f}")
+  endif()
+endforeach()
+execute_process(COMMAND ldd ${WORK_DIR}/example/pose_client OUTPUT_VARIABLE libs)
+string(FIND "${libs}" "libyaml-cpp" at)
+if(NOT at EQUAL -1)
+  message(FATAL_ERROR "the client example links yaml-cpp:\n${libs}")
+endif()
 
 # Receive 3 frames from a synthetic publisher on topics of its own (tests run in parallel).
 string(RANDOM LENGTH 8 ALPHABET abcdefghijklmnopqrstuvwxyz suffix)

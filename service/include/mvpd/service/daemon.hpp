@@ -1,23 +1,25 @@
 // The mvpd pipeline: capture -> ring -> inference worker -> DDS publisher, plus health, systemd
 // notification and live reload. Owned and driven by service/mvpd/main.cpp:
 //
-//   main thread: SignalSet::wait() loop, calls tick() a few times a second, reload() on SIGHUP,
-//                stop() on SIGTERM/SIGINT.
+//   main thread: signal loop, calls tick() a few times a second, reload() on SIGHUP, stop() on
+//                SIGTERM/SIGINT.
 //   camera threads: owned by capture::CapturePipeline.
-//   inference worker: one thread owned by Daemon (one per configured device; the rig YAML
-//                names one device).
+//   inference worker: one thread owned by InferenceWorker (service/src/inference_worker.hpp),
+//                owned by Daemon.
+// The parts: InferenceWorker (pop, run, publish, its counters), HealthMonitor (health.hpp: the
+// enum state and systemd notifications), config::restart_needed() (beside the schema: which
+// changed fields apply live and which need a restart).
 #pragma once
 
 #include <atomic>
-#include <condition_variable>
 #include <memory>
-#include <mutex>
+#include <optional>
 #include <string>
-#include <thread>
+#include <vector>
 
 #include "mvpd/base/result.hpp"
 #include "mvpd/config/rig.hpp"
-#include "mvpd/service/latency.hpp"
+#include "mvpd/service/health.hpp"
 #include "mvpd/service/notify.hpp"
 
 namespace mvpd::capture {
@@ -32,17 +34,12 @@ class PosePublisher;
 
 namespace mvpd::service {
 
+class InferenceWorker;
+
 struct DaemonOptions {
   // Test hook (mvpd --debug-stall-after N): after N frame sets the inference worker blocks until
   // stop(), as a hung GPU would, so tests can see the watchdog pings stop. -1: off.
   long stall_after_sets = -1;
-};
-
-struct Health {
-  std::string state;            // starting, running, degraded, stopping
-  std::string summary;          // one line, for STATUS= and the log
-  bool frames_flowing = false;  // at least one frame set went through the whole pipeline
-  bool worker_alive = false;    // the worker made progress within service.watchdog_s
 };
 
 class Daemon {
@@ -68,48 +65,35 @@ class Daemon {
   // service.metrics_interval_s.
   void tick(SystemdNotifier& notifier);
 
-  // Applies what can change live (score threshold, log level) from a re-read rig and returns a
-  // sentence naming what needs a restart ("" when nothing). Main thread.
+  // Applies what can change live (score threshold, log level, service periods) from a re-read
+  // rig and returns a sentence naming what needs a restart ("" when nothing). Main thread.
   std::string reload(const config::RigConfig& rig);
 
   Health health() const;
-  // A fatal condition the worker hit (e.g. GPU out of memory): main should stop and exit 1.
-  std::string fatal_error() const;
+  // A fatal condition the worker hit (inference out of memory: kResourceExhausted): main stops
+  // and exits with exit_status(code). nullopt while running normally. Thread-safe.
+  std::optional<Error> fatal_error() const;
 
  private:
   Daemon(const config::RigConfig& rig, const DaemonOptions& options);
-  void run_worker();
   void publish_status_and_log(bool log);
 
   config::RigConfig rig_;
   DaemonOptions options_;
+  // Polled by the inference pipeline between stages: a shutdown drops the set in flight.
+  std::atomic<bool> cancel_inference_{false};
+  bool started_ = false;
+  // Set by stop() (possibly on another thread than tick()'s), read by health().
+  std::atomic<bool> stopping_{false};
+  // Declaration order is destruction order in reverse: the worker (which borrows the others)
+  // goes first.
   std::unique_ptr<capture::CapturePipeline> capture_;
   std::unique_ptr<inference::Pipeline> inference_;
   std::unique_ptr<transport::PosePublisher> publisher_;
-  std::thread worker_;
-
-  std::mutex stop_mutex_;
-  std::condition_variable stop_cv_;
-  std::atomic<bool> stopping_{false};
-  bool started_ = false;
-
-  std::atomic<double> threshold_{0.1};
-  std::atomic<std::int64_t> heartbeat_ns_{0};
-  std::atomic<std::uint64_t> sets_in_{0};
-  std::atomic<std::uint64_t> sets_inferred_{0};
-  std::atomic<std::uint64_t> inference_errors_{0};
-  std::atomic<std::uint64_t> frames_published_{0};
-  std::atomic<std::uint64_t> publish_errors_{0};
-  LatencyHistogram inference_latency_;
-  LatencyHistogram end_to_end_latency_;
-  LatencyHistogram preprocess_latency_, backbone_latency_, decoder_latency_;
-  mutable std::mutex fatal_mutex_;
-  std::string fatal_error_;
+  std::unique_ptr<InferenceWorker> worker_;
 
   // tick() state (main thread only)
-  bool ready_sent_ = false;
-  std::string last_status_;
-  std::int64_t last_ping_ns_ = 0;
+  HealthMonitor monitor_;
   std::int64_t last_metrics_ns_ = 0;
   std::int64_t last_status_publish_ns_ = 0;
   std::uint64_t last_metrics_inferred_ = 0;

@@ -1,0 +1,104 @@
+// The inference worker: one owned thread that pops frame sets from the capture ring, runs the
+// model, converts the persons to a pose frame and publishes it, counting each step. Internal to
+// the daemon (service/src); it is the only code that sees capture, inference and transport at
+// once, per frame.
+//
+// Thread context: start()/stop()/counters()/fatal_error() from the daemon's main thread; the
+// worker thread runs run(). The borrowed parts (capture, inference, publisher) must outlive it.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "mvpd/base/result.hpp"
+#include "mvpd/service/latency.hpp"
+
+namespace mvpd::capture {
+class CapturePipeline;
+}
+namespace mvpd::inference {
+class Pipeline;
+}
+namespace mvpd::transport {
+class PosePublisher;
+}
+
+namespace mvpd::service {
+
+struct WorkerOptions {
+  std::string rig_name;
+  std::size_t views = 0;
+  double score_threshold = 0.1;
+  // Test hook (mvpd --debug-stall-after N): after N frame sets the worker blocks until stop(),
+  // as a hung GPU would, so tests can see the watchdog pings stop. -1: off.
+  long stall_after_sets = -1;
+};
+
+// Monotonic counters, read at any time (relaxed atomics: each is exact, a snapshot of several is
+// not atomic as a whole, which the health line tolerates).
+struct WorkerCounters {
+  std::uint64_t sets_in = 0;           // frame sets popped from the ring
+  std::uint64_t sets_inferred = 0;     // frame sets the model ran on
+  std::uint64_t inference_errors = 0;  // runs that failed (the set is dropped)
+  std::uint64_t frames_published = 0;  // pose frames written
+  std::uint64_t publish_errors = 0;    // pose frames the publisher refused
+};
+
+struct WorkerLatency {
+  LatencyHistogram inference, preprocess, backbone, decoder;
+  LatencyHistogram end_to_end;  // capture time -> published
+};
+
+class InferenceWorker {
+ public:
+  // `inference` may be null (a rig without an inference section): sets are popped and dropped.
+  InferenceWorker(capture::CapturePipeline& capture, inference::Pipeline* inference,
+                  transport::PosePublisher& publisher, WorkerOptions options);
+  ~InferenceWorker();  // stop()
+  InferenceWorker(const InferenceWorker&) = delete;
+  InferenceWorker& operator=(const InferenceWorker&) = delete;
+
+  void start();
+  // Asks the thread to finish and joins it. It returns within one pop timeout (200 ms) plus the
+  // set in flight; the daemon also sets the inference pipeline's cancel flag first, so a forward
+  // pass is abandoned between stages. Idempotent.
+  void stop();
+
+  // Live, thread-safe.
+  void set_score_threshold(double threshold) { threshold_.store(threshold); }
+  WorkerCounters counters() const;
+  const WorkerLatency& latency() const { return latency_; }
+  std::int64_t heartbeat_ns() const { return heartbeat_ns_.load(); }
+  // An error after which the worker gave up (inference out of memory: kResourceExhausted); the
+  // daemon stops and exits with its code's status. nullopt while running normally.
+  std::optional<Error> fatal_error() const;
+
+ private:
+  void run();
+
+  capture::CapturePipeline& capture_;
+  inference::Pipeline* inference_;
+  transport::PosePublisher& publisher_;
+  WorkerOptions options_;
+  std::thread thread_;
+
+  std::mutex stop_mutex_;
+  std::condition_variable stop_cv_;
+  std::atomic<bool> stopping_{false};
+
+  std::atomic<double> threshold_;
+  std::atomic<std::int64_t> heartbeat_ns_{0};
+  std::atomic<std::uint64_t> sets_in_{0}, sets_inferred_{0}, inference_errors_{0},
+      frames_published_{0}, publish_errors_{0};
+  WorkerLatency latency_;
+
+  mutable std::mutex fatal_mutex_;
+  std::optional<Error> fatal_error_;
+};
+
+}  // namespace mvpd::service
