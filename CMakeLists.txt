@@ -58,7 +58,7 @@ add_subdirectory(config)
 add_subdirectory(calibration)
 # Middle layer: side by side, ignorant of each other. evaluation/ is torch-free; training/ builds
 # on inference's core.
-foreach(module capture inference evaluation training transport)
+foreach(module capture inference tracking evaluation training transport)
   add_subdirectory(${module})
 endforeach()
 # Top layer.

@@ -1,0 +1,492 @@
+#include "mvpd/tracking/tracker.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace mvpd::tracking {
+namespace {
+
+constexpr double kNsPerS = 1e9;
+// The time step a stamp that does not advance is given (counted in non_monotonic_stamps): the
+// filters need dt > 0, and 1 ms is below any camera's frame period.
+constexpr std::int64_t kMinStepNs = 1'000'000;
+// Cost of a pair the gate forbids: far above any real distance (mm), small enough that sums of
+// a few hundred of them keep sub-mm resolution in a double.
+constexpr double kForbidden = 1e9;
+// A bone's running length is the mean of its first measurements, then an average over about
+// this many: long enough to ignore noise, short enough to converge after a bad start.
+constexpr double kBoneWindow = 30;
+
+double seconds(std::int64_t ns) { return static_cast<double>(ns) / kNsPerS; }
+
+double norm(const Vec3d& a, const Vec3d& b) {
+  const double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
+  return std::sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+// Weight of the new sample in an average with time constant tau after dt.
+double ema_alpha(double dt_s, double tau_s) { return 1.0 - std::exp(-dt_s / tau_s); }
+
+}  // namespace
+
+const char* to_string(TrackState state) {
+  switch (state) {
+    case TrackState::kTentative:
+      return "tentative";
+    case TrackState::kConfirmed:
+      return "confirmed";
+    case TrackState::kCoasting:
+      return "coasting";
+  }
+  return "unknown";
+}
+
+Result<Tracker> Tracker::create(const TrackerOptions& options) {
+  MVPD_TRY(validate(options));
+  return Tracker(options);
+}
+
+Tracker::Tracker(const TrackerOptions& options) : options_(options) {
+  joint_bones_.resize(static_cast<std::size_t>(options_.num_joints));
+  for (std::size_t b = 0; b < options_.bones.size(); ++b) {
+    joint_bones_[options_.bones[b].first].push_back(static_cast<int>(b));
+    joint_bones_[options_.bones[b].second].push_back(static_cast<int>(b));
+  }
+}
+
+void Tracker::reset() {
+  for (int s : order_) free_slots_.push_back(s);
+  order_.clear();
+  next_id_ = 1;
+  have_stamp_ = false;
+  last_stamp_ns_ = 0;
+  stats_ = {};
+  while (!out_.empty()) {
+    spare_.push_back(std::move(out_.back()));
+    out_.pop_back();
+  }
+}
+
+const std::vector<double>* Tracker::bone_lengths(std::uint32_t id) const {
+  for (int s : order_)
+    if (slots_[s].id == id) return &slots_[s].bone_len;
+  return nullptr;
+}
+
+bool Tracker::usable(float conf) const {
+  return conf > 0 && conf >= options_.joint_confidence_threshold;
+}
+
+// ---- input ----------------------------------------------------------------------------------
+
+void Tracker::begin_frame(std::size_t persons) {
+  const std::size_t j = static_cast<std::size_t>(options_.num_joints);
+  // reserve, not resize: the arrays grow as detections are added and keep their capacity.
+  det_score_.clear();
+  det_source_.clear();
+  det_pos_.clear();
+  det_conf_.clear();
+  det_score_.reserve(persons);
+  det_source_.reserve(persons);
+  det_pos_.reserve(persons * j);
+  det_conf_.reserve(persons * j);
+  stats_.frames++;
+  stats_.detections += persons;
+}
+
+void Tracker::add_detection(int source, float score, const Joint3* joints, const float* conf) {
+  if (!std::isfinite(score)) {
+    stats_.ignored_detections++;
+    return;
+  }
+  const int nj = options_.num_joints;
+  const std::size_t base = det_pos_.size();
+  int good = 0;
+  for (int j = 0; j < nj; ++j) {
+    const Joint3& p = joints[j];
+    float c = conf ? conf[j] : 1.0f;
+    // A joint with a non-finite coordinate or confidence is unusable, not an error: the network
+    // may emit NaN for a joint no view saw.
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z) || !std::isfinite(c))
+      c = 0;
+    c = std::min(c, 1.0f);
+    if (!usable(c)) c = 0;
+    good += c > 0;
+    det_pos_.push_back({c > 0 ? p.x : 0.0, c > 0 ? p.y : 0.0, c > 0 ? p.z : 0.0});
+    det_conf_.push_back(c);
+  }
+  if (good == 0) {  // nothing to place this person by
+    det_pos_.resize(base);
+    det_conf_.resize(base);
+    stats_.ignored_detections++;
+    return;
+  }
+  det_score_.push_back(score);
+  det_source_.push_back(source);
+}
+
+const std::vector<TrackedPerson>& Tracker::update(const std::vector<Detection>& detections,
+                                                  std::int64_t stamp_ns) {
+  begin_frame(detections.size());
+  const std::size_t nj = static_cast<std::size_t>(options_.num_joints);
+  for (std::size_t i = 0; i < detections.size(); ++i) {
+    const Detection& d = detections[i];
+    if (d.joints_mm.size() != nj || (!d.joint_confidence.empty() && d.joint_confidence.size() != nj)) {
+      stats_.ignored_detections++;
+      continue;
+    }
+    add_detection(static_cast<int>(i), d.score, d.joints_mm.data(),
+                  d.joint_confidence.empty() ? nullptr : d.joint_confidence.data());
+  }
+  return run(stamp_ns);
+}
+
+const std::vector<TrackedPerson>& Tracker::update(const DetectionBatch& batch,
+                                                  std::int64_t stamp_ns) {
+  const bool readable = batch.persons == 0 || (batch.scores && batch.joints_mm);
+  begin_frame(readable ? batch.persons : 0);
+  if (!readable) stats_.ignored_detections += batch.persons;
+  const std::size_t nj = static_cast<std::size_t>(options_.num_joints);
+  for (std::size_t i = 0; readable && i < batch.persons; ++i)
+    add_detection(static_cast<int>(i), batch.scores[i], batch.joints_mm + i * nj,
+                  batch.joint_confidence ? batch.joint_confidence + i * nj : nullptr);
+  return run(stamp_ns);
+}
+
+// ---- one frame set --------------------------------------------------------------------------
+
+const std::vector<TrackedPerson>& Tracker::run(std::int64_t stamp_ns) {
+  if (have_stamp_ && stamp_ns < last_stamp_ns_ + kMinStepNs) {
+    if (stamp_ns <= last_stamp_ns_) stats_.non_monotonic_stamps++;
+    stamp_ns = last_stamp_ns_ + kMinStepNs;
+  }
+  have_stamp_ = true;
+  last_stamp_ns_ = stamp_ns;
+
+  for (int s : order_) predict(slots_[s], stamp_ns);
+  suppress_duplicates();
+  associate();
+
+  // Matched tracks take their detection; the others miss.
+  for (int s : order_) {
+    Track& t = slots_[s];
+    t.age_frames++;
+    if (t.detection >= 0) update_track(t, t.detection, stamp_ns);
+  }
+  // Unmatched detections start tracks, unless they sit on an existing track (a duplicate the NMS
+  // did not catch, or a person the gate refused: a second track would be a duplicate person).
+  const std::size_t live_before = order_.size();
+  for (std::size_t k = 0; k < kept_.size(); ++k) {
+    if (kept_track_[k] >= 0) continue;
+    const int d = kept_[k];
+    if (det_score_[d] < options_.new_track_min_score) continue;
+    bool near_track = false;
+    for (std::size_t i = 0; i < live_before && options_.nms_distance_mm > 0; ++i)
+      near_track = near_track || track_distance(slots_[order_[i]], d) < options_.nms_distance_mm;
+    if (near_track) {
+      stats_.duplicate_spawns_suppressed++;
+      continue;
+    }
+    start_track(d, stamp_ns);
+  }
+
+  // Track life: confirmation, and deletion of tracks unseen too long or never confirmed.
+  order_scratch_.clear();
+  for (int s : order_) {
+    Track& t = slots_[s];
+    if (!t.confirmed && t.hits >= static_cast<std::uint32_t>(options_.confirm_hits)) {
+      t.confirmed = true;
+      stats_.tracks_confirmed++;
+    }
+    const double since_hit = seconds(stamp_ns - t.last_hit_ns);
+    const bool expired = since_hit > options_.delete_s;
+    const bool unconfirmed =
+        !t.confirmed && t.age_frames >= static_cast<std::uint32_t>(options_.confirm_window);
+    if (expired || unconfirmed) {
+      free_slots_.push_back(s);
+      stats_.tracks_deleted++;
+    } else {
+      order_scratch_.push_back(s);
+    }
+  }
+  order_.swap(order_scratch_);
+
+  publish(stamp_ns);
+  return out_;
+}
+
+void Tracker::predict(Track& t, std::int64_t stamp_ns) {
+  t.detection = -1;
+  // Extrapolation stops at coast_s: a track hidden longer waits where it was last heading
+  // rather than walking through walls at its last velocity.
+  for (JointTrack& j : t.joints) {
+    j.weight = 1;
+    if (!j.initialised) continue;
+    const double h = std::min(seconds(stamp_ns - j.last_ns), options_.coast_s);
+    const bool kalman = options_.filter == FilterType::kKalman;
+    const Vec3d& p = kalman ? j.kalman.position() : j.euro.position();
+    const Vec3d& v = kalman ? j.kalman.velocity() : j.euro.velocity();
+    for (int k = 0; k < 3; ++k) j.pred[k] = p[k] + v[k] * h;
+  }
+}
+
+void Tracker::suppress_duplicates() {
+  const int n = static_cast<int>(det_score_.size());
+  det_order_.resize(n);
+  det_owner_.assign(n, -1);
+  for (int i = 0; i < n; ++i) det_order_[i] = i;
+  // Higher score first; equal scores by input order, so the result never depends on the sort.
+  std::sort(det_order_.begin(), det_order_.end(), [&](int a, int b) {
+    return det_score_[a] != det_score_[b] ? det_score_[a] > det_score_[b] : a < b;
+  });
+  kept_.clear();
+  for (int oi = 0; oi < n; ++oi) {
+    const int i = det_order_[oi];
+    if (det_owner_[i] != -1) continue;
+    kept_.push_back(i);
+    if (options_.nms_distance_mm <= 0) continue;
+    for (int oj = oi + 1; oj < n; ++oj) {
+      const int j = det_order_[oj];
+      if (det_owner_[j] == -1 && det_distance(i, j) < options_.nms_distance_mm) {
+        det_owner_[j] = i;
+        stats_.duplicates_suppressed++;
+      }
+    }
+  }
+  if (!options_.nms_fuse) return;
+  // Fusion: the kept pose becomes the confidence-weighted mean of itself and its duplicates
+  // (decided on the original poses above, so the order of fusion does not matter).
+  const int nj = options_.num_joints;
+  for (int i : kept_) {
+    for (int jt = 0; jt < nj; ++jt) {
+      const std::size_t a = static_cast<std::size_t>(i) * nj + jt;
+      double w = det_conf_[a];
+      Vec3d sum{det_pos_[a][0] * w, det_pos_[a][1] * w, det_pos_[a][2] * w};
+      float best = det_conf_[a];
+      for (int d = 0; d < n; ++d) {
+        if (det_owner_[d] != i) continue;
+        const std::size_t b = static_cast<std::size_t>(d) * nj + jt;
+        const double c = det_conf_[b];
+        if (c <= 0) continue;
+        for (int k = 0; k < 3; ++k) sum[k] += det_pos_[b][k] * c;
+        w += c;
+        best = std::max(best, det_conf_[b]);
+      }
+      if (w > 0) {
+        for (int k = 0; k < 3; ++k) det_pos_[a][k] = sum[k] / w;
+        det_conf_[a] = best;
+      }
+    }
+  }
+}
+
+double Tracker::det_distance(int a, int b) const {
+  const int nj = options_.num_joints;
+  const std::size_t oa = static_cast<std::size_t>(a) * nj, ob = static_cast<std::size_t>(b) * nj;
+  double sum = 0;
+  int n = 0;
+  for (int j = 0; j < nj; ++j) {
+    if (det_conf_[oa + j] <= 0 || det_conf_[ob + j] <= 0) continue;
+    sum += norm(det_pos_[oa + j], det_pos_[ob + j]);
+    ++n;
+  }
+  return n ? sum / n : std::numeric_limits<double>::infinity();
+}
+
+double Tracker::track_distance(const Track& t, int det) const {
+  const int nj = options_.num_joints;
+  const std::size_t o = static_cast<std::size_t>(det) * nj;
+  double sum = 0;
+  int n = 0;
+  for (int j = 0; j < nj; ++j) {
+    const JointTrack& jt = t.joints[j];
+    if (det_conf_[o + j] <= 0 || !jt.initialised || !usable(jt.net_conf)) continue;
+    sum += norm(det_pos_[o + j], jt.pred);
+    ++n;
+  }
+  return n ? sum / n : std::numeric_limits<double>::infinity();
+}
+
+void Tracker::associate() {
+  const int rows = static_cast<int>(order_.size()), cols = static_cast<int>(kept_.size());
+  kept_track_.assign(cols, -1);
+  if (rows == 0 || cols == 0) return;
+  cost_.resize(static_cast<std::size_t>(rows) * cols);
+  for (int r = 0; r < rows; ++r) {
+    const Track& t = slots_[order_[r]];
+    const double gate =
+        options_.gate_mm + options_.gate_growth_mm_per_s * seconds(last_stamp_ns_ - t.last_hit_ns);
+    for (int c = 0; c < cols; ++c) {
+      const double d = track_distance(t, kept_[c]);
+      cost_[static_cast<std::size_t>(r) * cols + c] = d <= gate ? d : kForbidden;
+    }
+  }
+  // Optimal (not greedy) assignment: with people crossing, the greedy nearest pair can steal the
+  // other's detection and swap their ids.
+  for (auto [r, c] : solver_.solve(cost_.data(), rows, cols)) {
+    if (cost_[static_cast<std::size_t>(r) * cols + c] >= kForbidden) continue;
+    slots_[order_[r]].detection = kept_[c];
+    kept_track_[c] = order_[r];
+  }
+}
+
+// ---- track update ---------------------------------------------------------------------------
+
+void Tracker::update_track(Track& t, int det, std::int64_t stamp_ns) {
+  const int nj = options_.num_joints;
+  const std::size_t o = static_cast<std::size_t>(det) * nj;
+  // Bone-length consistency: a measured bone far from the track's running length blames the
+  // endpoint that moved more against its prediction, which is then down-weighted.
+  for (std::size_t b = 0; b < options_.bones.size(); ++b) {
+    const auto [ja, jb] = options_.bones[b];
+    if (det_conf_[o + ja] <= 0 || det_conf_[o + jb] <= 0) continue;
+    const double len = norm(det_pos_[o + ja], det_pos_[o + jb]);
+    double& mean = t.bone_len[b];
+    std::uint32_t& n = t.bone_n[b];
+    double sample = len;
+    if (n >= static_cast<std::uint32_t>(options_.bone_warmup_hits)) {
+      const double lo = mean * (1 - options_.bone_tolerance);
+      const double hi = mean * (1 + options_.bone_tolerance);
+      if (len < lo || len > hi) {
+        JointTrack& a = t.joints[ja];
+        JointTrack& c = t.joints[jb];
+        const double ra = a.initialised ? norm(det_pos_[o + ja], a.pred) : 0;
+        const double rc = c.initialised ? norm(det_pos_[o + jb], c.pred) : 0;
+        JointTrack& blamed = ra >= rc ? a : c;
+        blamed.weight = std::min(blamed.weight, options_.bone_outlier_weight);
+        sample = std::clamp(len, lo, hi);  // an outlier moves the estimate only a little
+      }
+    }
+    n++;
+    mean += (sample - mean) / std::min<double>(n, kBoneWindow);
+  }
+
+  const bool kalman = options_.filter == FilterType::kKalman;
+  for (int j = 0; j < nj; ++j) {
+    JointTrack& jt = t.joints[j];
+    const float conf = det_conf_[o + j];
+    if (conf <= 0) continue;  // not measured: keeps its state, its prediction is published
+    const Vec3d& z = det_pos_[o + j];
+    if (!jt.initialised) {
+      jt.euro.reset(z);
+      jt.kalman.reset(z, options_.kalman);
+      jt.initialised = true;
+      jt.net_conf = conf;
+      jt.agreement = 1;
+      jt.last_ns = stamp_ns;
+      jt.pred = z;
+      continue;
+    }
+    const double dt = std::max(seconds(stamp_ns - jt.last_ns), seconds(kMinStepNs));
+    const double r = norm(z, jt.pred);
+    if (kalman) {
+      jt.kalman.predict(dt, options_.kalman);
+      jt.kalman.correct(z, conf * jt.weight, options_.kalman);
+    } else {
+      // The One Euro filter has no measurement variance: a down-weighted joint's measurement is
+      // pulled towards the prediction instead.
+      Vec3d zw;
+      for (int k = 0; k < 3; ++k) zw[k] = jt.pred[k] + jt.weight * (z[k] - jt.pred[k]);
+      jt.euro.update(zw, dt, options_.one_euro);
+    }
+    const double a = ema_alpha(dt, options_.confidence_time_constant_s);
+    const double agree = std::exp(-0.5 * (r / options_.agreement_mm) * (r / options_.agreement_mm));
+    jt.agreement = static_cast<float>(jt.agreement + a * (agree * jt.weight - jt.agreement));
+    jt.net_conf = static_cast<float>(jt.net_conf + a * (conf - jt.net_conf));
+    jt.last_ns = stamp_ns;
+    jt.pred = kalman ? jt.kalman.position() : jt.euro.position();
+  }
+  t.hits++;
+  t.last_hit_ns = stamp_ns;
+  t.score = det_score_[det];
+}
+
+void Tracker::start_track(int det, std::int64_t stamp_ns) {
+  int s;
+  if (!free_slots_.empty()) {
+    s = free_slots_.back();
+    free_slots_.pop_back();
+  } else {
+    s = static_cast<int>(slots_.size());
+    slots_.emplace_back();
+  }
+  Track& t = slots_[s];
+  t.id = next_id_++;
+  if (next_id_ == 0) next_id_ = 1;  // 0 is "untracked" on the wire; 2^32 tracks is not a run
+  t.confirmed = false;
+  t.hits = 0;
+  t.age_frames = 1;
+  t.first_ns = stamp_ns;
+  t.last_hit_ns = stamp_ns;
+  t.detection = det;
+  t.joints.resize(static_cast<std::size_t>(options_.num_joints));
+  for (JointTrack& j : t.joints) j = JointTrack{};
+  t.bone_len.assign(options_.bones.size(), 0.0);
+  t.bone_n.assign(options_.bones.size(), 0);
+  update_track(t, det, stamp_ns);
+  order_.push_back(s);
+  stats_.tracks_created++;
+}
+
+// ---- output ---------------------------------------------------------------------------------
+
+void Tracker::publish(std::int64_t stamp_ns) {
+  std::size_t count = 0;
+  const int nj = options_.num_joints;
+  for (int s : order_) {
+    const Track& t = slots_[s];
+    const double since_hit = seconds(stamp_ns - t.last_hit_ns);
+    const bool matched = t.detection >= 0;
+    if (t.confirmed ? since_hit > options_.coast_s : !options_.include_tentative) continue;
+    if (count == out_.size()) {
+      if (spare_.empty()) {
+        out_.emplace_back();
+      } else {
+        out_.push_back(std::move(spare_.back()));
+        spare_.pop_back();
+      }
+    }
+    TrackedPerson& p = out_[count++];
+    p.id = t.id;
+    p.state = !t.confirmed ? TrackState::kTentative
+                           : (matched ? TrackState::kConfirmed : TrackState::kCoasting);
+    p.age_frames = t.age_frames;
+    p.age_s = seconds(stamp_ns - t.first_ns);
+    p.since_hit_s = since_hit;
+    p.score = t.score;
+    p.detection = matched ? det_source_[t.detection] : -1;
+    p.joints_mm.resize(nj);
+    p.joint_confidence.resize(nj);
+    // A joint never measured sits at the centroid of the measured ones, with confidence 0.
+    Vec3d centroid{0, 0, 0};
+    int measured = 0;
+    for (const JointTrack& j : t.joints) {
+      if (!j.initialised) continue;
+      for (int k = 0; k < 3; ++k) centroid[k] += j.pred[k];
+      ++measured;
+    }
+    for (int k = 0; k < 3 && measured; ++k) centroid[k] /= measured;
+    for (int jn = 0; jn < nj; ++jn) {
+      const JointTrack& j = t.joints[jn];
+      const Vec3d& q = j.initialised ? j.pred : centroid;
+      p.joints_mm[jn] = {static_cast<float>(q[0]), static_cast<float>(q[1]),
+                         static_cast<float>(q[2])};
+      if (!j.initialised) {
+        p.joint_confidence[jn] = 0;
+        continue;
+      }
+      // Falls linearly to 0 over coast_s of not being measured.
+      const double stale = seconds(stamp_ns - j.last_ns);
+      const double fresh =
+          options_.coast_s > 0 ? std::max(0.0, 1.0 - stale / options_.coast_s) : (stale > 0 ? 0 : 1);
+      p.joint_confidence[jn] = static_cast<float>(j.net_conf * j.agreement * fresh);
+    }
+  }
+  while (out_.size() > count) {
+    spare_.push_back(std::move(out_.back()));
+    out_.pop_back();
+  }
+}
+
+}  // namespace mvpd::tracking
