@@ -16,12 +16,12 @@ constexpr int kJoints = 15;
 constexpr double kPi = 3.14159265358979323846;
 
 struct Walker {
-  double x0 = 0, y0 = 0;      // mm at t = 0
-  double vx = 1400, vy = 0;   // mm/s (1.4 m/s: walking)
-  double phase = 0;           // gait phase, rad
-  double scale = 1;           // body size
-  double swing = 0.45;        // leg swing amplitude, rad
-  double step_hz = 0.9;       // gait cycles per second
+  double x0 = 0, y0 = 0;     // mm at t = 0
+  double vx = 1400, vy = 0;  // mm/s (1.4 m/s: walking)
+  double phase = 0;          // gait phase, rad
+  double scale = 1;          // body size
+  double swing = 0.45;       // leg swing amplitude, rad
+  double step_hz = 0.9;      // gait cycles per second
 };
 
 // Bone lengths of the skeleton below (mm at scale 1), in panoptic15_bones() order.
@@ -29,8 +29,8 @@ inline std::vector<double> walker_bone_lengths(double scale = 1) {
   std::vector<double> out;
   // neck-nose, neck-hip, neck-lsho, lsho-lelb, lelb-lwri, neck-rsho, rsho-relb, relb-rwri,
   // hip-lhip, hip-rhip, lhip-lknee, lknee-lank, rhip-rknee, rknee-rank
-  const double l[] = {std::hypot(80.0, 100.0), 600, 180, 280, 260, 180, 280, 260, 100, 100,
-                      430, 420, 430, 420};
+  const double l[] = {
+      std::hypot(80.0, 100.0), 600, 180, 280, 260, 180, 280, 260, 100, 100, 430, 420, 430, 420};
   for (double v : l) out.push_back(v * scale);
   return out;
 }
@@ -47,13 +47,13 @@ inline std::vector<Joint3> walker_pose(const Walker& w, double t) {
                   static_cast<float>(cy + fwd * fy + left * ly), static_cast<float>(up)};
   };
   // Torso.
-  j[0] = at(0, 0, 1500 * s);                  // neck
-  j[1] = at(80 * s, 0, 1600 * s);             // nose
-  j[2] = at(0, 0, 900 * s);                   // mid hip
-  j[3] = at(0, 180 * s, 1500 * s);            // l shoulder
-  j[9] = at(0, -180 * s, 1500 * s);           // r shoulder
-  j[6] = at(0, 100 * s, 900 * s);             // l hip
-  j[12] = at(0, -100 * s, 900 * s);           // r hip
+  j[0] = at(0, 0, 1500 * s);         // neck
+  j[1] = at(80 * s, 0, 1600 * s);    // nose
+  j[2] = at(0, 0, 900 * s);          // mid hip
+  j[3] = at(0, 180 * s, 1500 * s);   // l shoulder
+  j[9] = at(0, -180 * s, 1500 * s);  // r shoulder
+  j[6] = at(0, 100 * s, 900 * s);    // l hip
+  j[12] = at(0, -100 * s, 900 * s);  // r hip
   // A limb hanging from a joint at height z0, swung by angle a, two segments.
   auto limb = [&](int mid, int end, double left, double z0, double l1, double l2, double a,
                   double bend) {
@@ -98,7 +98,9 @@ inline double mean_joint_distance(const std::vector<Joint3>& a, const std::vecto
   return s / static_cast<double>(a.size());
 }
 
-inline std::int64_t ns(double seconds) { return static_cast<std::int64_t>(std::llround(seconds * 1e9)); }
+inline std::int64_t ns(double seconds) {
+  return static_cast<std::int64_t>(std::llround(seconds * 1e9));
+}
 
 // Frame-set stamps start at an arbitrary CLOCK_MONOTONIC value, like a real host's.
 constexpr std::int64_t kT0 = 123'456'789'000LL;

@@ -17,8 +17,13 @@ constexpr double kForbidden = 1e9;
 // A bone's running length is the mean of its first measurements, then an average over about
 // this many: long enough to ignore noise, short enough to converge after a bad start.
 constexpr double kBoneWindow = 30;
+// How long a joint's velocity relative to its body persists in a prediction (s): a limb's swing
+// reverses within half a gait cycle (~0.5 s), so a tenth of that.
+constexpr double kLimbMemory_s = 0.1;
 
-double seconds(std::int64_t ns) { return static_cast<double>(ns) / kNsPerS; }
+double seconds(std::int64_t ns) {
+  return static_cast<double>(ns) / kNsPerS;
+}
 
 double norm(const Vec3d& a, const Vec3d& b) {
   const double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
@@ -26,7 +31,9 @@ double norm(const Vec3d& a, const Vec3d& b) {
 }
 
 // Weight of the new sample in an average with time constant tau after dt.
-double ema_alpha(double dt_s, double tau_s) { return 1.0 - std::exp(-dt_s / tau_s); }
+double ema_alpha(double dt_s, double tau_s) {
+  return 1.0 - std::exp(-dt_s / tau_s);
+}
 
 }  // namespace
 
@@ -132,7 +139,8 @@ const std::vector<TrackedPerson>& Tracker::update(const std::vector<Detection>& 
   const std::size_t nj = static_cast<std::size_t>(options_.num_joints);
   for (std::size_t i = 0; i < detections.size(); ++i) {
     const Detection& d = detections[i];
-    if (d.joints_mm.size() != nj || (!d.joint_confidence.empty() && d.joint_confidence.size() != nj)) {
+    if (d.joints_mm.size() != nj ||
+        (!d.joint_confidence.empty() && d.joint_confidence.size() != nj)) {
       stats_.ignored_detections++;
       continue;
     }
@@ -218,16 +226,30 @@ const std::vector<TrackedPerson>& Tracker::run(std::int64_t stamp_ns) {
 
 void Tracker::predict(Track& t, std::int64_t stamp_ns) {
   t.detection = -1;
-  // Extrapolation stops at coast_s: a track hidden longer waits where it was last heading
-  // rather than walking through walls at its last velocity.
+  const bool kalman = options_.filter == FilterType::kKalman;
+  // The body's velocity: the mean of the joints' velocities.
+  Vec3d body{0, 0, 0};
+  int n = 0;
+  for (const JointTrack& j : t.joints) {
+    if (!j.initialised) continue;
+    const Vec3d& v = kalman ? j.kalman.velocity() : j.euro.velocity();
+    for (int k = 0; k < 3; ++k) body[k] += v[k];
+    ++n;
+  }
+  for (int k = 0; k < 3 && n; ++k) body[k] /= n;
   for (JointTrack& j : t.joints) {
     j.weight = 1;
     if (!j.initialised) continue;
+    // Extrapolation stops at coast_s: a track hidden longer waits where it was last heading
+    // rather than walking on through walls.
     const double h = std::min(seconds(stamp_ns - j.last_ns), options_.coast_s);
-    const bool kalman = options_.filter == FilterType::kKalman;
+    // A limb swings: its velocity relative to the body decays (time constant kLimbMemory_s), so
+    // over one frame a joint follows its own velocity, over a second the body's. Constant
+    // velocity per joint would throw a coasting person's feet a metre ahead.
+    const double own = kLimbMemory_s * (1 - std::exp(-h / kLimbMemory_s));
     const Vec3d& p = kalman ? j.kalman.position() : j.euro.position();
     const Vec3d& v = kalman ? j.kalman.velocity() : j.euro.velocity();
-    for (int k = 0; k < 3; ++k) j.pred[k] = p[k] + v[k] * h;
+    for (int k = 0; k < 3; ++k) j.pred[k] = p[k] + body[k] * h + (v[k] - body[k]) * own;
   }
 }
 
@@ -478,8 +500,8 @@ void Tracker::publish(std::int64_t stamp_ns) {
       }
       // Falls linearly to 0 over coast_s of not being measured.
       const double stale = seconds(stamp_ns - j.last_ns);
-      const double fresh =
-          options_.coast_s > 0 ? std::max(0.0, 1.0 - stale / options_.coast_s) : (stale > 0 ? 0 : 1);
+      const double fresh = options_.coast_s > 0 ? std::max(0.0, 1.0 - stale / options_.coast_s)
+                                                : (stale > 0 ? 0 : 1);
       p.joint_confidence[jn] = static_cast<float>(j.net_conf * j.agreement * fresh);
     }
   }

@@ -99,8 +99,8 @@ struct TrackerOptions {
   // agreement, exp(-r^2 / (2 agreement_mm^2)) of the distance r between the measured and the
   // predicted joint (smoothed), x a linear fall to 0 over coast_s while the track coasts. Both
   // averages have the time constant confidence_time_constant_s.
-  double agreement_mm = 100.0;               // > 0
-  double confidence_time_constant_s = 0.2;   // > 0
+  double agreement_mm = 100.0;              // > 0
+  double confidence_time_constant_s = 0.2;  // > 0
 };
 
 // The fields, in YAML key form, of the one sentence each that validate() reports.

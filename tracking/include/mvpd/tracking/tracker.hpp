@@ -55,12 +55,12 @@ const char* to_string(TrackState state);
 struct TrackedPerson {
   std::uint32_t id = 0;  // >= 1, never reused within a Tracker's life (0 means untracked)
   TrackState state = TrackState::kTentative;
-  std::uint32_t age_frames = 0;  // frame sets since the track began, this one included (>= 1)
-  double age_s = 0;              // stamp of this frame set minus the track's first stamp
-  double since_hit_s = 0;        // time since the last matched detection (0 when matched)
-  float score = 0;               // score of the last matched detection
-  int detection = -1;            // index of this frame set's detection it matched; -1 if none
-  std::vector<Joint3> joints_mm;        // smoothed (coasting: predicted); num_joints entries
+  std::uint32_t age_frames = 0;   // frame sets since the track began, this one included (>= 1)
+  double age_s = 0;               // stamp of this frame set minus the track's first stamp
+  double since_hit_s = 0;         // time since the last matched detection (0 when matched)
+  float score = 0;                // score of the last matched detection
+  int detection = -1;             // index of this frame set's detection it matched; -1 if none
+  std::vector<Joint3> joints_mm;  // smoothed (coasting: predicted); num_joints entries
   std::vector<float> joint_confidence;  // network score x track agreement (see options.hpp)
 };
 

@@ -1,0 +1,642 @@
+// The tracker on synthetic walking skeletons with noise: identities (crossing, leaving and
+// re-entering, a camera dropping out), duplicates, gaps in time, empty scenes, id rules,
+// determinism, smoothing (jitter, lag, bone lengths) and per-joint confidence.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "mvpd/tracking/tracker.hpp"
+#include "scene.hpp"
+
+using namespace mvpd::tracking;
+using namespace mvpd::tracking::testing;
+
+namespace {
+
+Tracker make(const TrackerOptions& o = TrackerOptions{}) {
+  auto t = Tracker::create(o);
+  EXPECT_TRUE(t.ok());
+  return std::move(t).value();
+}
+
+// The published track nearest (mean joint distance) to `truth`, or nullptr.
+const TrackedPerson* nearest(const std::vector<TrackedPerson>& out,
+                             const std::vector<Joint3>& truth, double max_mm = 400) {
+  const TrackedPerson* best = nullptr;
+  double best_d = max_mm;
+  for (const auto& p : out) {
+    const double d = mean_joint_distance(p.joints_mm, truth);
+    if (d < best_d) best_d = d, best = &p;
+  }
+  return best;
+}
+
+// Mean joint acceleration error (mm/s^2) of a sequence of poses against the truth, by second
+// differences over consecutive frames dt apart.
+double accel_error(const std::vector<std::vector<Joint3>>& est,
+                   const std::vector<std::vector<Joint3>>& truth, double dt) {
+  double sum = 0;
+  int n = 0;
+  for (std::size_t f = 2; f < est.size(); ++f) {
+    for (int j = 0; j < kJoints; ++j) {
+      double e2 = 0;
+      const float Joint3::*axes[] = {&Joint3::x, &Joint3::y, &Joint3::z};
+      for (auto ax : axes) {
+        const double ae = est[f][j].*ax - 2 * (est[f - 1][j].*ax) + est[f - 2][j].*ax;
+        const double at = truth[f][j].*ax - 2 * (truth[f - 1][j].*ax) + truth[f - 2][j].*ax;
+        e2 += (ae - at) * (ae - at);
+      }
+      sum += std::sqrt(e2) / (dt * dt);
+      ++n;
+    }
+  }
+  return sum / n;
+}
+
+}  // namespace
+
+// ---- basics ---------------------------------------------------------------------------------
+
+// Catches a crash or phantom tracks on empty input, and tracks that never die once the scene
+// empties (they must coast, then be deleted).
+TEST(Tracker, EmptyScene) {
+  Tracker t = make();
+  for (int f = 0; f < 30; ++f)
+    EXPECT_TRUE(t.update(std::vector<Detection>{}, kT0 + ns(f * 0.04)).empty());
+  EXPECT_EQ(t.live_tracks(), 0u);
+
+  std::mt19937 rng(1);
+  Walker w;
+  double time = 1.2;
+  for (int f = 0; f < 10; ++f, time += 0.04)
+    t.update({noisy(walker_pose(w, time), 10, rng)}, kT0 + ns(time));
+  ASSERT_EQ(t.update({noisy(walker_pose(w, time), 10, rng)}, kT0 + ns(time)).size(), 1u);
+  int coasting = 0;
+  for (int f = 0; f < 100; ++f) {
+    time += 0.04;
+    const auto& out = t.update(std::vector<Detection>{}, kT0 + ns(time));
+    for (const auto& p : out) {
+      EXPECT_EQ(p.state, TrackState::kCoasting);
+      coasting++;
+    }
+  }
+  EXPECT_EQ(coasting, 25);  // coast_s = 1 s at 25 Hz
+  EXPECT_EQ(t.live_tracks(), 0u);
+  EXPECT_EQ(t.stats().tracks_deleted, 1u);
+}
+
+// Catches tentative tracks being published by default, ids starting at 0, and the confirmation
+// rule being off by one (confirm_hits = 3: published on the third frame set).
+TEST(Tracker, ConfirmationAndFirstId) {
+  std::mt19937 rng(2);
+  Walker w;
+  TrackerOptions with_tentative;
+  with_tentative.include_tentative = true;
+  Tracker t = make(), tt = make(with_tentative);
+  for (int f = 0; f < 5; ++f) {
+    const Detection d = noisy(walker_pose(w, f * 0.04), 10, rng);
+    const auto& out = t.update({d}, kT0 + ns(f * 0.04));
+    const auto& out_t = tt.update({d}, kT0 + ns(f * 0.04));
+    ASSERT_EQ(out_t.size(), 1u);
+    EXPECT_EQ(out_t[0].id, 1u);
+    EXPECT_EQ(out_t[0].age_frames, static_cast<std::uint32_t>(f + 1));
+    EXPECT_NEAR(out_t[0].age_s, f * 0.04, 1e-6);
+    if (f < 2) {
+      EXPECT_TRUE(out.empty()) << f;
+      EXPECT_EQ(out_t[0].state, TrackState::kTentative);
+    } else {
+      ASSERT_EQ(out.size(), 1u) << f;
+      EXPECT_EQ(out[0].id, 1u);
+      EXPECT_EQ(out[0].state, TrackState::kConfirmed);
+      EXPECT_EQ(out[0].detection, 0);
+      EXPECT_FLOAT_EQ(out[0].score, 0.9f);
+    }
+  }
+}
+
+// A single false detection must never become a published track: catches tentative tracks that
+// are confirmed without enough hits or never deleted.
+TEST(Tracker, IsolatedFalseDetectionsAreNotPublished) {
+  std::mt19937 rng(3);
+  Tracker t = make();
+  Walker real;
+  for (int f = 0; f < 100; ++f) {
+    std::vector<Detection> d{noisy(walker_pose(real, f * 0.04), 10, rng)};
+    if (f % 7 == 3) {  // a ghost somewhere else, every few frames, never twice in a row
+      Walker ghost{3000.0 + 500 * (f % 3), -2000, 0, 0};
+      d.push_back(noisy(walker_pose(ghost, 0), 10, rng, 0.5f));
+    }
+    const auto& out = t.update(d, kT0 + ns(f * 0.04));
+    for (const auto& p : out) EXPECT_EQ(p.id, 1u) << f;
+  }
+  EXPECT_LE(t.live_tracks(), 2u);
+}
+
+// Both input forms are one code path: catches the flat batch reading joints with a wrong stride.
+TEST(Tracker, BatchInputEqualsPerPersonInput) {
+  std::mt19937 rng(4);
+  Tracker a = make(), b = make();
+  Walker w1, w2{0, 1500, -1200, 0};
+  for (int f = 0; f < 30; ++f) {
+    std::vector<Detection> d{noisy(walker_pose(w1, f * 0.04), 15, rng),
+                             noisy(walker_pose(w2, f * 0.04), 15, rng, 0.7f, 0.6f)};
+    std::vector<float> scores, conf;
+    std::vector<Joint3> joints;
+    for (const auto& x : d) {
+      scores.push_back(x.score);
+      joints.insert(joints.end(), x.joints_mm.begin(), x.joints_mm.end());
+      conf.insert(conf.end(), x.joint_confidence.begin(), x.joint_confidence.end());
+    }
+    const auto out_a = a.update(d, kT0 + ns(f * 0.04));
+    const auto& out_b = b.update(
+        DetectionBatch{d.size(), scores.data(), joints.data(), conf.data()}, kT0 + ns(f * 0.04));
+    ASSERT_EQ(out_a.size(), out_b.size());
+    for (std::size_t i = 0; i < out_a.size(); ++i) {
+      EXPECT_EQ(out_a[i].id, out_b[i].id);
+      for (int j = 0; j < kJoints; ++j) {
+        EXPECT_EQ(out_a[i].joints_mm[j].x, out_b[i].joints_mm[j].x);
+        EXPECT_EQ(out_a[i].joint_confidence[j], out_b[i].joint_confidence[j]);
+      }
+    }
+  }
+}
+
+// Catches a detection of the wrong size being read past its end, or NaN joints poisoning the
+// filters: such input is ignored (counted) or the joint dropped, never a crash or a NaN output.
+TEST(Tracker, MalformedDetectionsAreIgnored) {
+  std::mt19937 rng(5);
+  Tracker t = make();
+  Walker w;
+  for (int f = 0; f < 10; ++f) {
+    Detection good = noisy(walker_pose(w, f * 0.04), 10, rng);
+    good.joints_mm[5].x = std::nanf("");  // one joint unusable
+    Detection short_one = good;
+    short_one.joints_mm.resize(7);
+    Detection nan_score = good;
+    nan_score.score = std::nanf("");
+    Detection bad_conf = good;
+    bad_conf.joint_confidence.resize(3);
+    const auto& out = t.update({short_one, good, nan_score, bad_conf}, kT0 + ns(f * 0.04));
+    for (const auto& p : out) {
+      EXPECT_EQ(p.detection, 1);
+      for (const auto& j : p.joints_mm) EXPECT_TRUE(std::isfinite(j.x) && std::isfinite(j.y));
+    }
+  }
+  EXPECT_EQ(t.stats().ignored_detections, 30u);
+  EXPECT_EQ(t.live_tracks(), 1u);
+}
+
+// ---- identities -----------------------------------------------------------------------------
+
+// Two people walk straight at each other and pass shoulder to shoulder (400 mm apart), and two
+// more cross at right angles: catches a greedy or prediction-free association swapping ids.
+TEST(Tracker, CrossingPathsKeepIds) {
+  for (FilterType filter : {FilterType::kKalman, FilterType::kOneEuro}) {
+    TrackerOptions o;
+    o.filter = filter;
+    Tracker t = make(o);
+    std::mt19937 rng(6);
+    const std::vector<Walker> people = {
+        {-4000, 200, 1400, 0, 0.0},
+        {4000, -200, -1400, 0, 1.0},  // head-on, passing
+        {-300, -4000, 0, 1300, 2.0},
+        {-4300, 600, 1400, 0, 0.5},  // right-angle crossing
+    };
+    std::map<int, std::uint32_t> id_of;  // person -> id once confirmed
+    for (int f = 0; f < 150; ++f) {
+      const double time = f * 0.04;
+      std::vector<Detection> d;
+      for (const auto& w : people) d.push_back(noisy(walker_pose(w, time), 20, rng));
+      const auto& out = t.update(d, kT0 + ns(time));
+      if (f < 2) continue;
+      ASSERT_EQ(out.size(), people.size()) << "frame " << f;
+      for (std::size_t p = 0; p < people.size(); ++p) {
+        const TrackedPerson* tp = nearest(out, walker_pose(people[p], time));
+        ASSERT_NE(tp, nullptr) << "frame " << f << " person " << p;
+        auto [it, fresh] = id_of.emplace(static_cast<int>(p), tp->id);
+        EXPECT_EQ(it->second, tp->id) << "id switch: frame " << f << " person " << p;
+      }
+    }
+    EXPECT_EQ(t.stats().tracks_created, people.size());
+  }
+}
+
+// A person leaves the volume. Back within coast_s: the same id (coasting meanwhile). Back after
+// delete_s: a new id, never the old one. Catches coasting that forgets ids, and deletion that
+// does not happen (a stale id would be handed to someone else).
+TEST(Tracker, LeavingAndReentering) {
+  std::mt19937 rng(7);
+  Tracker t = make();
+  Walker w{0, 0, 800, 0};
+  double time = 0;
+  auto frame = [&](bool seen) -> const std::vector<TrackedPerson>& {
+    time += 0.04;
+    std::vector<Detection> d;
+    if (seen) d.push_back(noisy(walker_pose(w, time), 15, rng));
+    return t.update(d, kT0 + ns(time));
+  };
+  for (int f = 0; f < 20; ++f) frame(true);
+  ASSERT_EQ(frame(true).at(0).id, 1u);
+  // Gone 0.6 s (< coast_s = 1 s): coasting, published with a predicted pose.
+  for (int f = 0; f < 15; ++f) {
+    const auto& out = frame(false);
+    ASSERT_EQ(out.size(), 1u);
+    EXPECT_EQ(out[0].state, TrackState::kCoasting);
+    EXPECT_EQ(out[0].detection, -1);
+    // The torso follows the body's velocity; the limbs cannot know the gait (they keep their
+    // last pose), so only the torso is held to a tight bound.
+    const auto truth = walker_pose(w, time);
+    double torso = 0;
+    for (int j : {0, 1, 2, 3, 6, 9, 12}) torso += dist(out[0].joints_mm[j], truth[j]) / 7;
+    EXPECT_LT(torso, 60) << f;
+  }
+  const auto& back = frame(true);
+  ASSERT_EQ(back.size(), 1u);
+  EXPECT_EQ(back[0].id, 1u);
+  EXPECT_EQ(back[0].state, TrackState::kConfirmed);
+  // Gone 3 s (> delete_s = 2 s): hidden after 1 s, deleted after 2 s; comes back as id 2.
+  for (int f = 0; f < 75; ++f) {
+    const auto& out = frame(false);
+    EXPECT_EQ(out.size(), f < 25 ? 1u : 0u) << f;
+  }
+  EXPECT_EQ(t.live_tracks(), 0u);
+  for (int f = 0; f < 3; ++f) frame(true);
+  const auto& again = frame(true);
+  ASSERT_EQ(again.size(), 1u);
+  EXPECT_EQ(again[0].id, 2u);
+}
+
+// A hidden (coasted out, not yet deleted) track takes its id back: between coast_s and delete_s
+// the person is not published but not forgotten. Catches deletion at coast_s.
+TEST(Tracker, HiddenTrackRecoversItsId) {
+  std::mt19937 rng(8);
+  Tracker t = make();
+  Walker w{0, 0, 600, 0};
+  for (int f = 0; f < 20; ++f)
+    t.update({noisy(walker_pose(w, f * 0.04), 15, rng)}, kT0 + ns(f * 0.04));
+  // 1.5 s without detections, then back.
+  const double back = 19 * 0.04 + 1.5;
+  EXPECT_TRUE(t.update(std::vector<Detection>{}, kT0 + ns(back - 0.1)).empty());
+  const auto& out = t.update({noisy(walker_pose(w, back), 15, rng)}, kT0 + ns(back));
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].id, 1u);
+}
+
+// "A camera drops out for a second": three people; for 1 s one person is not detected at all and
+// the others are measured with three times the noise and some joints missing. Catches tracks
+// lost, duplicated or swapped through the dropout: the same three ids before and after.
+TEST(Tracker, CameraDropoutForASecond) {
+  for (FilterType filter : {FilterType::kKalman, FilterType::kOneEuro}) {
+    TrackerOptions o;
+    o.filter = filter;
+    o.bones = panoptic15_bones();
+    Tracker t = make(o);
+    std::mt19937 rng(9);
+    const std::vector<Walker> people = {
+        {-2000, 0, 1200, 0, 0.0}, {0, -1500, 0, 1000, 1.0}, {1500, 1500, -900, -400, 2.0}};
+    std::set<std::uint32_t> ids;
+    std::vector<std::uint32_t> before(3), after(3);
+    for (int f = 0; f < 125; ++f) {  // 5 s at 25 Hz; the dropout is 2.0 s .. 3.0 s
+      const double time = f * 0.04;
+      const bool dropout = time >= 2.0 && time < 3.0;
+      std::vector<Detection> d;
+      for (std::size_t p = 0; p < people.size(); ++p) {
+        if (dropout && p == 1) continue;
+        Detection det = noisy(walker_pose(people[p], time), dropout ? 45 : 15, rng);
+        if (dropout) {
+          for (int j = 0; j < kJoints; j += 4) det.joint_confidence[j] = 0.05f;  // unusable
+        }
+        d.push_back(det);
+      }
+      const auto& out = t.update(d, kT0 + ns(time));
+      for (const auto& p : out) ids.insert(p.id);
+      if (f >= 3) EXPECT_EQ(out.size(), 3u) << "frame " << f;  // person 1 coasts through
+      for (std::size_t p = 0; p < people.size(); ++p) {
+        const TrackedPerson* tp = nearest(out, walker_pose(people[p], time));
+        if (f == 40) before[p] = tp ? tp->id : 0;
+        if (f == 124) after[p] = tp ? tp->id : 0;
+      }
+    }
+    EXPECT_EQ(before, after);
+    EXPECT_EQ(ids.size(), 3u);
+  }
+}
+
+// ---- duplicates -----------------------------------------------------------------------------
+
+// The network reports each person twice with exactly equal scores (the demo model does so with
+// near-equal ones): exactly one track, the lower-index detection kept, and the same result on a
+// rerun. Catches NMS that keeps both, depends on sort stability, or alternates between the two.
+TEST(Tracker, DuplicatesWithEqualScoresGiveOneTrack) {
+  std::mt19937 rng(10);
+  Tracker t = make(), rerun = make();
+  Walker w;
+  for (int f = 0; f < 40; ++f) {
+    const Detection a = noisy(walker_pose(w, f * 0.04), 10, rng, 0.6f);
+    Detection b = noisy(walker_pose(w, f * 0.04), 10, rng, 0.6f);
+    for (auto& j : b.joints_mm) j.x += 80;  // 80 mm apart: the same person
+    const auto& out = t.update({a, b}, kT0 + ns(f * 0.04));
+    const auto& out2 = rerun.update({a, b}, kT0 + ns(f * 0.04));
+    if (f >= 2) {
+      ASSERT_EQ(out.size(), 1u) << f;
+      EXPECT_EQ(out[0].id, 1u);
+      EXPECT_EQ(out[0].detection, 0);
+      ASSERT_EQ(out2.size(), 1u);
+      EXPECT_EQ(out2[0].joints_mm[3].x, out[0].joints_mm[3].x);
+    }
+  }
+  EXPECT_EQ(t.stats().duplicates_suppressed, 40u);
+  EXPECT_EQ(t.stats().tracks_created, 1u);
+}
+
+// Fusion averages a person's duplicates by joint confidence: catches fusion weighting by score
+// or ignoring a duplicate's confident joints.
+TEST(Tracker, FusionAveragesDuplicatesByConfidence) {
+  TrackerOptions o;
+  o.nms_fuse = true;
+  o.include_tentative = true;
+  Tracker t = make(o);
+  const auto truth = walker_pose(Walker{}, 0);
+  Detection a{0.8f, truth, std::vector<float>(kJoints, 0.9f)};
+  Detection b{0.7f, truth, std::vector<float>(kJoints, 0.3f)};
+  for (auto& j : a.joints_mm) j.y += 40;
+  for (auto& j : b.joints_mm) j.y -= 40;
+  const auto& out = t.update({b, a}, kT0);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].detection, 1);  // the higher score
+  // (0.9 * 40 - 0.3 * 40) / 1.2 = 20 mm towards a.
+  EXPECT_NEAR(out[0].joints_mm[0].y - truth[0].y, 20.0, 1e-3);
+}
+
+// Two real people standing close (450 mm apart on average) are not duplicates: catches an NMS
+// threshold applied to the wrong distance (e.g. the nearest joint pair).
+TEST(Tracker, ClosePeopleAreNotSuppressed) {
+  std::mt19937 rng(11);
+  Tracker t = make();
+  Walker a{0, 0, 0, 0}, b{0, 450, 0, 0};
+  for (int f = 0; f < 10; ++f)
+    t.update({noisy(walker_pose(a, f * 0.04), 10, rng), noisy(walker_pose(b, f * 0.04), 10, rng)},
+             kT0 + ns(f * 0.04));
+  EXPECT_EQ(t.update({noisy(walker_pose(a, 0.4), 10, rng), noisy(walker_pose(b, 0.4), 10, rng)},
+                     kT0 + ns(0.4))
+                .size(),
+            2u);
+  EXPECT_EQ(t.stats().duplicates_suppressed, 0u);
+}
+
+// ---- time -----------------------------------------------------------------------------------
+
+// Frame sets at 25 Hz, then a 0.7 s gap, 10 Hz, 50 Hz, jittered stamps and a repeated stamp:
+// catches filters that assume a fixed rate (they would lag or overshoot after a rate change) and
+// a zero or negative dt producing NaN or an explosion.
+TEST(Tracker, GapsAndRateChanges) {
+  for (FilterType filter : {FilterType::kKalman, FilterType::kOneEuro}) {
+    TrackerOptions o;
+    o.filter = filter;
+    Tracker t = make(o);
+    std::mt19937 rng(12);
+    std::uniform_real_distribution<double> jitter(-0.004, 0.004);
+    Walker w{0, 0, 1300, 300};
+    std::vector<double> stamps;
+    double time = 0;
+    for (int f = 0; f < 50; ++f) stamps.push_back(time += 0.04);
+    time += 0.7;
+    for (int f = 0; f < 30; ++f) stamps.push_back(time += 0.1);
+    for (int f = 0; f < 60; ++f) stamps.push_back(time += 0.02 + jitter(rng));
+    stamps.insert(stamps.begin() + 100, stamps[99]);  // a repeated stamp
+    double worst_late = 0;
+    for (std::size_t i = 0; i < stamps.size(); ++i) {
+      const auto truth = walker_pose(w, stamps[i]);
+      const auto& out = t.update({noisy(truth, 15, rng)}, kT0 + ns(stamps[i]));
+      if (i < 3) continue;
+      ASSERT_EQ(out.size(), 1u) << i;
+      EXPECT_EQ(out[0].id, 1u) << i;
+      const double err = mean_joint_distance(out[0].joints_mm, truth);
+      ASSERT_TRUE(std::isfinite(err));
+      EXPECT_LT(err, 250) << "frame " << i;  // bounded even right after the gap
+      if (i > 55) worst_late = std::max(worst_late, err);
+    }
+    EXPECT_LT(worst_late, 80) << "filter " << static_cast<int>(filter);
+    EXPECT_EQ(t.stats().non_monotonic_stamps, 1u);
+  }
+}
+
+// ---- ids and determinism --------------------------------------------------------------------
+
+// People come and go one after another: every track gets a fresh id, in order of appearance,
+// and reset() starts again at 1. Catches id reuse after deletion (a consumer would merge two
+// people) and a counter not reset.
+TEST(Tracker, IdsAreNeverReused) {
+  std::mt19937 rng(13);
+  TrackerOptions o;
+  o.coast_s = 0.2;
+  o.delete_s = 0.3;
+  Tracker t = make(o);
+  std::vector<std::uint32_t> seen;
+  double time = 0;
+  for (int person = 0; person < 12; ++person) {
+    Walker w{-1000.0 + 300 * (person % 4), 0, 1000, 0};
+    for (int f = 0; f < 8; ++f) {
+      time += 0.04;
+      for (const auto& p : t.update({noisy(walker_pose(w, f * 0.04), 10, rng)}, kT0 + ns(time)))
+        if (seen.empty() || seen.back() != p.id) seen.push_back(p.id);
+    }
+    for (int f = 0; f < 10; ++f) t.update(std::vector<Detection>{}, kT0 + ns(time += 0.04));
+  }
+  ASSERT_EQ(seen.size(), 12u);
+  for (std::size_t i = 0; i < seen.size(); ++i) EXPECT_EQ(seen[i], i + 1);
+  t.reset();
+  EXPECT_EQ(t.live_tracks(), 0u);
+  std::uint32_t first = 0;
+  for (int f = 0; f < 4; ++f)
+    for (const auto& p :
+         t.update({noisy(walker_pose(Walker{}, f * 0.04), 10, rng)}, kT0 + ns(f * 0.04)))
+      first = p.id;
+  EXPECT_EQ(first, 1u);
+}
+
+// Same input, same output, bit for bit, for a new tracker and after reset(): catches iteration
+// over unordered containers, uninitialised state in recycled track slots, or state surviving
+// reset().
+TEST(Tracker, Deterministic) {
+  std::vector<std::vector<Detection>> frames;
+  std::mt19937 rng(14);
+  const std::vector<Walker> people = {
+      {-2000, 0, 1200, 0}, {2000, 300, -1200, 0}, {0, -2500, 0, 900}};
+  for (int f = 0; f < 120; ++f) {
+    std::vector<Detection> d;
+    for (std::size_t p = 0; p < people.size(); ++p)
+      if ((f / 20 + p) % 4 != 0) d.push_back(noisy(walker_pose(people[p], f * 0.04), 20, rng));
+    frames.push_back(d);
+  }
+  TrackerOptions o;
+  o.bones = panoptic15_bones();
+  auto run = [&](Tracker& t) {
+    std::vector<TrackedPerson> all;
+    for (std::size_t f = 0; f < frames.size(); ++f)
+      for (const auto& p : t.update(frames[f], kT0 + ns(f * 0.04))) all.push_back(p);
+    return all;
+  };
+  Tracker a = make(o), b = make(o);
+  const auto ra = run(a), rb = run(b);
+  a.reset();
+  const auto rc = run(a);
+  ASSERT_EQ(ra.size(), rb.size());
+  ASSERT_EQ(ra.size(), rc.size());
+  ASSERT_GT(ra.size(), 200u);
+  for (std::size_t i = 0; i < ra.size(); ++i)
+    for (const auto* other : {&rb[i], &rc[i]}) {
+      EXPECT_EQ(ra[i].id, other->id);
+      EXPECT_EQ(ra[i].state, other->state);
+      for (int j = 0; j < kJoints; ++j) {
+        EXPECT_EQ(ra[i].joints_mm[j].x, other->joints_mm[j].x);
+        EXPECT_EQ(ra[i].joints_mm[j].z, other->joints_mm[j].z);
+        EXPECT_EQ(ra[i].joint_confidence[j], other->joint_confidence[j]);
+      }
+    }
+}
+
+// ---- smoothing ------------------------------------------------------------------------------
+
+// Walking with 15 mm of measurement noise at 25 Hz: the tracked joints' mean acceleration error
+// (jitter) against the noiseless truth is well below the raw detections'. The Kalman filter also
+// lowers the mean position error; the One Euro filter trades some of it for less jitter (its lag
+// on swinging limbs; docs/tracking.md), less reduction but still a clear one. Catches a filter
+// that passes measurements through, or one whose lag outweighs its smoothing.
+TEST(Tracker, SmoothingReducesJitter) {
+  for (FilterType filter : {FilterType::kKalman, FilterType::kOneEuro}) {
+    TrackerOptions o;
+    o.filter = filter;
+    o.bones = panoptic15_bones();
+    Tracker t = make(o);
+    std::mt19937 rng(15);
+    Walker w{-3000, 0, 1400, 0};
+    std::vector<std::vector<Joint3>> truth, raw, tracked;
+    double raw_err = 0, tracked_err = 0;
+    for (int f = 0; f < 150; ++f) {
+      const auto pose = walker_pose(w, f * 0.04);
+      const Detection d = noisy(pose, 15, rng);
+      const auto& out = t.update({d}, kT0 + ns(f * 0.04));
+      if (f < 10) continue;  // filters settle
+      ASSERT_EQ(out.size(), 1u);
+      truth.push_back(pose);
+      raw.push_back(d.joints_mm);
+      tracked.push_back(out[0].joints_mm);
+      raw_err += mean_joint_distance(d.joints_mm, pose);
+      tracked_err += mean_joint_distance(out[0].joints_mm, pose);
+    }
+    const double raw_jitter = accel_error(raw, truth, 0.04);
+    const double tracked_jitter = accel_error(tracked, truth, 0.04);
+    if (filter == FilterType::kKalman) {
+      EXPECT_LT(tracked_jitter, 0.5 * raw_jitter) << tracked_jitter << " vs " << raw_jitter;
+      EXPECT_LT(tracked_err, raw_err);
+    } else {
+      EXPECT_LT(tracked_jitter, 0.75 * raw_jitter) << tracked_jitter << " vs " << raw_jitter;
+      EXPECT_LT(tracked_err, 1.25 * raw_err);
+    }
+  }
+}
+
+// Noiseless walking at 1.4 m/s, limbs swinging: the tracked pose's mean joint error (all lag) is
+// at most one frame of walking (1400 mm/s x 40 ms = 56 mm) with the default Kalman and One Euro
+// parameters. Catches over-smoothing defaults.
+TEST(Tracker, LagBoundedAtWalkingSpeed) {
+  for (FilterType filter : {FilterType::kKalman, FilterType::kOneEuro}) {
+    TrackerOptions o;
+    o.filter = filter;
+    Tracker t = make(o);
+    Walker w{-3000, 0, 1400, 0};
+    double err = 0, along = 0;
+    int n = 0;
+    for (int f = 0; f < 150; ++f) {
+      const auto pose = walker_pose(w, f * 0.04);
+      Detection d{0.9f, pose, std::vector<float>(kJoints, 0.9f)};
+      const auto& out = t.update({d}, kT0 + ns(f * 0.04));
+      if (f < 25) continue;
+      ASSERT_EQ(out.size(), 1u);
+      err += mean_joint_distance(out[0].joints_mm, pose);
+      for (int j = 0; j < kJoints; ++j) along += pose[j].x - out[0].joints_mm[j].x;
+      n++;
+    }
+    EXPECT_LE(err / n, 56.0) << "filter " << static_cast<int>(filter);
+    EXPECT_LE(along / (n * kJoints), 56.0) << "filter " << static_cast<int>(filter);
+  }
+}
+
+// Bone lengths converge to the skeleton's, and a joint that suddenly breaks its bone (a wrist
+// mislocated 250 mm for one frame set) is followed much less than without the bone check.
+// Catches bone estimates never updated, the wrong endpoint blamed, or no down-weighting.
+TEST(Tracker, BoneLengthConsistency) {
+  for (FilterType filter : {FilterType::kKalman, FilterType::kOneEuro}) {
+    TrackerOptions with_bones;
+    with_bones.filter = filter;
+    with_bones.bones = panoptic15_bones();
+    TrackerOptions without = with_bones;
+    without.bones.clear();
+    Tracker a = make(with_bones), b = make(without);
+    std::mt19937 rng(16);
+    Walker w{0, 0, 300, 0};
+    Joint3 wrist_a{}, wrist_b{};
+    std::vector<Joint3> truth;
+    for (int f = 0; f < 60; ++f) {
+      truth = walker_pose(w, f * 0.04);
+      Detection d = noisy(truth, 8, rng);
+      if (f == 59) d.joints_mm[5].z -= 250;  // left wrist far below the elbow: bone 4-5 broken
+      const auto& oa = a.update({d}, kT0 + ns(f * 0.04));
+      const auto& ob = b.update({d}, kT0 + ns(f * 0.04));
+      if (f < 2) continue;  // tentative
+      ASSERT_EQ(oa.size(), 1u);
+      ASSERT_EQ(ob.size(), 1u);
+      wrist_a = oa[0].joints_mm[5];
+      wrist_b = ob[0].joints_mm[5];
+      if (f == 58) {
+        const auto* lengths = a.bone_lengths(oa[0].id);
+        ASSERT_NE(lengths, nullptr);
+        const auto expected = walker_bone_lengths();
+        for (std::size_t i = 0; i < expected.size(); ++i)
+          EXPECT_NEAR((*lengths)[i], expected[i], 8.0) << "bone " << i;
+        EXPECT_EQ(b.bone_lengths(ob[0].id)->size(), 0u);
+      }
+    }
+    const double pulled_a = dist(wrist_a, truth[5]), pulled_b = dist(wrist_b, truth[5]);
+    EXPECT_LT(pulled_a, 0.5 * pulled_b)
+        << "filter " << static_cast<int>(filter) << ": " << pulled_a << " vs " << pulled_b;
+    // The elbow, measured correctly, is not the one blamed.
+    EXPECT_LT(dist(a.update(std::vector<Detection>{}, kT0 + ns(60 * 0.04))[0].joints_mm[4],
+                   walker_pose(w, 60 * 0.04)[4]),
+              40.0);
+  }
+}
+
+// ---- confidence -----------------------------------------------------------------------------
+
+// The published joint confidence follows the network's score (0.3 vs 0.9), drops where the
+// measurements disagree with the track (one joint jumping around), and falls while coasting.
+// Catches a confidence copied from the detection, or constant.
+TEST(Tracker, JointConfidenceCombinesNetworkAndAgreement) {
+  std::mt19937 rng(17);
+  std::normal_distribution<double> jump(0, 150);
+  Tracker t = make();
+  Walker w{0, 0, 500, 0};
+  std::vector<TrackedPerson> last;
+  for (int f = 0; f < 50; ++f) {
+    Detection d = noisy(walker_pose(w, f * 0.04), 8, rng);
+    d.joint_confidence[1] = 0.3f;                        // nose: the network is unsure
+    d.joints_mm[14].x += static_cast<float>(jump(rng));  // right ankle: inconsistent
+    last = t.update({d}, kT0 + ns(f * 0.04));
+  }
+  ASSERT_EQ(last.size(), 1u);
+  const auto& c = last[0].joint_confidence;
+  EXPECT_NEAR(c[0], 0.9f, 0.05f);  // steady, confident
+  EXPECT_NEAR(c[1], 0.3f, 0.05f);  // the network's doubt
+  EXPECT_LT(c[14], 0.75f * c[0]);  // the track's doubt
+  for (float v : c) EXPECT_TRUE(v >= 0 && v <= 1);
+  // Coasting half of coast_s: about half the confidence.
+  std::vector<TrackedPerson> coasting;
+  for (int f = 50; f < 62; ++f) coasting = t.update(std::vector<Detection>{}, kT0 + ns(f * 0.04));
+  ASSERT_EQ(coasting.size(), 1u);
+  EXPECT_NEAR(coasting[0].joint_confidence[0], c[0] * (1 - 12 * 0.04), 0.03);
+}
