@@ -313,7 +313,10 @@ TEST(Tracker, CameraDropoutForASecond) {
       }
       const auto& out = t.update(d, kT0 + ns(time));
       for (const auto& p : out) ids.insert(p.id);
-      if (f >= 3) EXPECT_EQ(out.size(), 3u) << "frame " << f;  // person 1 coasts through
+      // Person 1 coasts through: last seen at 1.96 s, unseen for exactly coast_s at 2.96 s.
+      if (f >= 3) {
+        EXPECT_EQ(out.size(), 3u) << "frame " << f;
+      }
       for (std::size_t p = 0; p < people.size(); ++p) {
         const TrackedPerson* tp = nearest(out, walker_pose(people[p], time));
         if (f == 40) before[p] = tp ? tp->id : 0;

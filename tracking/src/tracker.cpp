@@ -94,6 +94,10 @@ void Tracker::begin_frame(std::size_t persons) {
   det_source_.clear();
   det_pos_.clear();
   det_conf_.clear();
+  det_centroid_.clear();
+  det_all_usable_.clear();
+  det_centroid_.reserve(persons);
+  det_all_usable_.reserve(persons);
   det_score_.reserve(persons);
   det_source_.reserve(persons);
   det_pos_.reserve(persons * j);
@@ -129,6 +133,11 @@ void Tracker::add_detection(int source, float score, const Joint3* joints, const
     stats_.ignored_detections++;
     return;
   }
+  Vec3d c{0, 0, 0};
+  for (int j = 0; j < nj; ++j)
+    for (int k = 0; k < 3; ++k) c[k] += det_pos_[base + j][k] / nj;
+  det_centroid_.push_back(c);
+  det_all_usable_.push_back(good == nj);
   det_score_.push_back(score);
   det_source_.push_back(source);
 }
@@ -191,7 +200,8 @@ const std::vector<TrackedPerson>& Tracker::run(std::int64_t stamp_ns) {
     if (det_score_[d] < options_.new_track_min_score) continue;
     bool near_track = false;
     for (std::size_t i = 0; i < live_before && options_.nms_distance_mm > 0; ++i)
-      near_track = near_track || track_distance(slots_[order_[i]], d) < options_.nms_distance_mm;
+      near_track = near_track || track_distance(slots_[order_[i]], d, options_.nms_distance_mm) <
+                                     options_.nms_distance_mm;
     if (near_track) {
       stats_.duplicate_spawns_suppressed++;
       continue;
@@ -237,6 +247,7 @@ void Tracker::predict(Track& t, std::int64_t stamp_ns) {
     ++n;
   }
   for (int k = 0; k < 3 && n; ++k) body[k] /= n;
+  double cached_h = -1, own = 0;
   for (JointTrack& j : t.joints) {
     j.weight = 1;
     if (!j.initialised) continue;
@@ -246,10 +257,24 @@ void Tracker::predict(Track& t, std::int64_t stamp_ns) {
     // A limb swings: its velocity relative to the body decays (time constant kLimbMemory_s), so
     // over one frame a joint follows its own velocity, over a second the body's. Constant
     // velocity per joint would throw a coasting person's feet a metre ahead.
-    const double own = kLimbMemory_s * (1 - std::exp(-h / kLimbMemory_s));
+    if (h != cached_h) {  // the joints of a track usually share their last measurement time
+      cached_h = h;
+      own = kLimbMemory_s * (1 - std::exp(-h / kLimbMemory_s));
+    }
     const Vec3d& p = kalman ? j.kalman.position() : j.euro.position();
     const Vec3d& v = kalman ? j.kalman.velocity() : j.euro.velocity();
     for (int k = 0; k < 3; ++k) j.pred[k] = p[k] + body[k] * h + (v[k] - body[k]) * own;
+  }
+  refresh_centroid(t);
+}
+
+void Tracker::refresh_centroid(Track& t) const {
+  t.all_usable = true;
+  t.centroid = {0, 0, 0};
+  const double nj = static_cast<double>(t.joints.size());
+  for (const JointTrack& j : t.joints) {
+    t.all_usable = t.all_usable && j.initialised && usable(j.net_conf);
+    for (int k = 0; k < 3; ++k) t.centroid[k] += j.pred[k] / nj;
   }
 }
 
@@ -270,7 +295,8 @@ void Tracker::suppress_duplicates() {
     if (options_.nms_distance_mm <= 0) continue;
     for (int oj = oi + 1; oj < n; ++oj) {
       const int j = det_order_[oj];
-      if (det_owner_[j] == -1 && det_distance(i, j) < options_.nms_distance_mm) {
+      if (det_owner_[j] == -1 &&
+          det_distance(i, j, options_.nms_distance_mm) < options_.nms_distance_mm) {
         det_owner_[j] = i;
         stats_.duplicates_suppressed++;
       }
@@ -303,7 +329,11 @@ void Tracker::suppress_duplicates() {
   }
 }
 
-double Tracker::det_distance(int a, int b) const {
+double Tracker::det_distance(int a, int b, double limit) const {
+  if (det_all_usable_[a] && det_all_usable_[b]) {
+    const double bound = norm(det_centroid_[a], det_centroid_[b]);
+    if (bound > limit) return bound;
+  }
   const int nj = options_.num_joints;
   const std::size_t oa = static_cast<std::size_t>(a) * nj, ob = static_cast<std::size_t>(b) * nj;
   double sum = 0;
@@ -316,7 +346,11 @@ double Tracker::det_distance(int a, int b) const {
   return n ? sum / n : std::numeric_limits<double>::infinity();
 }
 
-double Tracker::track_distance(const Track& t, int det) const {
+double Tracker::track_distance(const Track& t, int det, double limit) const {
+  if (t.all_usable && det_all_usable_[det]) {
+    const double bound = norm(t.centroid, det_centroid_[det]);
+    if (bound > limit) return bound;
+  }
   const int nj = options_.num_joints;
   const std::size_t o = static_cast<std::size_t>(det) * nj;
   double sum = 0;
@@ -340,7 +374,7 @@ void Tracker::associate() {
     const double gate =
         options_.gate_mm + options_.gate_growth_mm_per_s * seconds(last_stamp_ns_ - t.last_hit_ns);
     for (int c = 0; c < cols; ++c) {
-      const double d = track_distance(t, kept_[c]);
+      const double d = track_distance(t, kept_[c], gate);
       cost_[static_cast<std::size_t>(r) * cols + c] = d <= gate ? d : kForbidden;
     }
   }
@@ -385,6 +419,7 @@ void Tracker::update_track(Track& t, int det, std::int64_t stamp_ns) {
   }
 
   const bool kalman = options_.filter == FilterType::kKalman;
+  double cached_dt = -1, a = 0;
   for (int j = 0; j < nj; ++j) {
     JointTrack& jt = t.joints[j];
     const float conf = det_conf_[o + j];
@@ -412,7 +447,10 @@ void Tracker::update_track(Track& t, int det, std::int64_t stamp_ns) {
       for (int k = 0; k < 3; ++k) zw[k] = jt.pred[k] + jt.weight * (z[k] - jt.pred[k]);
       jt.euro.update(zw, dt, options_.one_euro);
     }
-    const double a = ema_alpha(dt, options_.confidence_time_constant_s);
+    if (dt != cached_dt) {
+      cached_dt = dt;
+      a = ema_alpha(dt, options_.confidence_time_constant_s);
+    }
     const double agree = std::exp(-0.5 * (r / options_.agreement_mm) * (r / options_.agreement_mm));
     jt.agreement = static_cast<float>(jt.agreement + a * (agree * jt.weight - jt.agreement));
     jt.net_conf = static_cast<float>(jt.net_conf + a * (conf - jt.net_conf));
@@ -422,6 +460,7 @@ void Tracker::update_track(Track& t, int det, std::int64_t stamp_ns) {
   t.hits++;
   t.last_hit_ns = stamp_ns;
   t.score = det_score_[det];
+  refresh_centroid(t);  // the spawn check compares this frame set's other detections with it
 }
 
 void Tracker::start_track(int det, std::int64_t stamp_ns) {

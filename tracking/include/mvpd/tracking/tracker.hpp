@@ -125,6 +125,8 @@ class Tracker {
     std::vector<JointTrack> joints;
     std::vector<double> bone_len;  // running bone lengths, mm
     std::vector<std::uint32_t> bone_n;
+    Vec3d centroid{};         // of the predicted joints
+    bool all_usable = false;  // every joint initialised and confident enough to compare
   };
 
   explicit Tracker(const TrackerOptions& options);
@@ -133,13 +135,17 @@ class Tracker {
   void add_detection(int source, float score, const Joint3* joints, const float* conf);
   const std::vector<TrackedPerson>& run(std::int64_t stamp_ns);
   void predict(Track& t, std::int64_t stamp_ns);
+  void refresh_centroid(Track& t) const;
   void suppress_duplicates();
   void associate();
   void update_track(Track& t, int det, std::int64_t stamp_ns);
   void start_track(int det, std::int64_t stamp_ns);
   void publish(std::int64_t stamp_ns);
-  double det_distance(int a, int b) const;
-  double track_distance(const Track& t, int det) const;
+  // Mean per-joint distance over the joints usable in both (+inf if none). When every joint of
+  // both is usable the centroid distance is a lower bound; a result above `limit` may be that
+  // bound instead of the distance (callers only compare it with `limit`).
+  double det_distance(int a, int b, double limit) const;
+  double track_distance(const Track& t, int det, double limit) const;
   bool usable(float conf) const;
 
   TrackerOptions options_;
@@ -154,6 +160,8 @@ class Tracker {
   std::vector<int> det_source_;  // index in the caller's input
   std::vector<Vec3d> det_pos_;
   std::vector<float> det_conf_;  // 0 where the joint is unusable
+  std::vector<Vec3d> det_centroid_;
+  std::vector<char> det_all_usable_;
   std::vector<int> det_order_;   // by score, descending
   std::vector<int> det_owner_;   // NMS: -1 kept, else the detection that suppressed it
   std::vector<int> kept_;        // detections surviving the NMS
