@@ -192,36 +192,64 @@ TEST(Tracker, MalformedDetectionsAreIgnored) {
 // ---- identities -----------------------------------------------------------------------------
 
 // Two people walk straight at each other and pass shoulder to shoulder (400 mm apart), and two
-// more cross at right angles: catches a greedy or prediction-free association swapping ids.
+// more cross at right angles, at 25 Hz and at 5 Hz (the demo model's rate on two cores, where a
+// person moves 280 mm between frame sets). Catches an association without prediction (the last
+// seen pose instead of the predicted one) swapping ids.
 TEST(Tracker, CrossingPathsKeepIds) {
   for (FilterType filter : {FilterType::kKalman, FilterType::kOneEuro}) {
-    TrackerOptions o;
-    o.filter = filter;
-    Tracker t = make(o);
-    std::mt19937 rng(6);
-    const std::vector<Walker> people = {
-        {-4000, 200, 1400, 0, 0.0},
-        {4000, -200, -1400, 0, 1.0},  // head-on, passing
-        {-300, -4000, 0, 1300, 2.0},
-        {-4300, 600, 1400, 0, 0.5},  // right-angle crossing
-    };
-    std::map<int, std::uint32_t> id_of;  // person -> id once confirmed
-    for (int f = 0; f < 150; ++f) {
-      const double time = f * 0.04;
-      std::vector<Detection> d;
-      for (const auto& w : people) d.push_back(noisy(walker_pose(w, time), 20, rng));
-      const auto& out = t.update(d, kT0 + ns(time));
-      if (f < 2) continue;
-      ASSERT_EQ(out.size(), people.size()) << "frame " << f;
-      for (std::size_t p = 0; p < people.size(); ++p) {
-        const TrackedPerson* tp = nearest(out, walker_pose(people[p], time));
-        ASSERT_NE(tp, nullptr) << "frame " << f << " person " << p;
-        auto [it, fresh] = id_of.emplace(static_cast<int>(p), tp->id);
-        EXPECT_EQ(it->second, tp->id) << "id switch: frame " << f << " person " << p;
+    for (double rate : {25.0, 5.0}) {
+      TrackerOptions o;
+      o.filter = filter;
+      Tracker t = make(o);
+      std::mt19937 rng(6);
+      const std::vector<Walker> people = {
+          {-4000, 200, 1400, 0, 0.0},
+          {4000, -200, -1400, 0, 1.0},  // head-on, passing
+          {-300, -4000, 0, 1300, 2.0},
+          {-4300, 600, 1400, 0, 0.5},  // right-angle crossing
+      };
+      std::map<int, std::uint32_t> id_of;  // person -> id once confirmed
+      const int frames = static_cast<int>(6 * rate);
+      for (int f = 0; f < frames; ++f) {
+        const double time = f / rate;
+        std::vector<Detection> d;
+        for (const auto& w : people) d.push_back(noisy(walker_pose(w, time), 20, rng));
+        const auto& out = t.update(d, kT0 + ns(time));
+        if (f < 2) continue;
+        ASSERT_EQ(out.size(), people.size()) << "frame " << f << " at " << rate << " Hz";
+        for (std::size_t p = 0; p < people.size(); ++p) {
+          const TrackedPerson* tp = nearest(out, walker_pose(people[p], time));
+          ASSERT_NE(tp, nullptr) << "frame " << f << " person " << p << " at " << rate << " Hz";
+          auto [it, fresh] = id_of.emplace(static_cast<int>(p), tp->id);
+          EXPECT_EQ(it->second, tp->id)
+              << "id switch: frame " << f << " person " << p << " at " << rate << " Hz";
+        }
       }
+      EXPECT_EQ(t.stats().tracks_created, people.size());
     }
-    EXPECT_EQ(t.stats().tracks_created, people.size());
   }
+}
+
+// Two people 510 mm apart stand still, then both step left (350 mm and 260 mm). Mean joint
+// distances: A-d1 250, A-d2 350, B-d1 260, B-d2 860 (beyond the gate). The cheapest pair first
+// (A-d1) would leave B nothing; the optimal assignment matches A-d2 and B-d1. Catches a greedy
+// association (B would coast and d2 start a new track).
+TEST(Tracker, AssignmentIsOptimalNotGreedy) {
+  Tracker t = make();
+  const auto shifted = [](double dx) {
+    std::vector<Joint3> pose = walker_pose(Walker{0, 0, 0, 0}, 0);
+    for (auto& j : pose) j.x += static_cast<float>(dx);
+    return Detection{0.9f, pose, std::vector<float>(kJoints, 0.9f)};
+  };
+  for (int f = 0; f < 10; ++f) t.update({shifted(0), shifted(510)}, kT0 + ns(f * 0.2));
+  const auto& out = t.update({shifted(250), shifted(-350)}, kT0 + ns(10 * 0.2));
+  ASSERT_EQ(out.size(), 2u);
+  EXPECT_EQ(out[0].id, 1u);
+  EXPECT_EQ(out[0].state, TrackState::kConfirmed);
+  EXPECT_EQ(out[0].detection, 1);  // A took d2
+  EXPECT_EQ(out[1].id, 2u);
+  EXPECT_EQ(out[1].detection, 0);  // B took d1
+  EXPECT_EQ(t.stats().tracks_created, 2u);
 }
 
 // A person leaves the volume. Back within coast_s: the same id (coasting meanwhile). Back after
