@@ -174,8 +174,8 @@ const std::vector<TrackedPerson>& Tracker::update(const DetectionBatch& batch,
 // ---- one frame set --------------------------------------------------------------------------
 
 const std::vector<TrackedPerson>& Tracker::run(std::int64_t stamp_ns) {
-  if (have_stamp_ && stamp_ns < last_stamp_ns_ + kMinStepNs) {
-    if (stamp_ns <= last_stamp_ns_) stats_.non_monotonic_stamps++;
+  if (have_stamp_ && stamp_ns <= last_stamp_ns_) {
+    stats_.non_monotonic_stamps++;
     stamp_ns = last_stamp_ns_ + kMinStepNs;
   }
   have_stamp_ = true;
