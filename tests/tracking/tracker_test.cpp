@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <set>
 
@@ -561,6 +562,11 @@ TEST(Tracker, SmoothingReducesJitter) {
     }
     const double raw_jitter = accel_error(raw, truth, 0.04);
     const double tracked_jitter = accel_error(tracked, truth, 0.04);
+    // The figures docs/tracking.md quotes.
+    std::printf(
+        "%s: jitter %.0f vs raw %.0f mm/s^2 (%.2f x), mean joint error %.1f vs raw %.1f mm\n",
+        filter == FilterType::kKalman ? "kalman" : "one_euro", tracked_jitter, raw_jitter,
+        tracked_jitter / raw_jitter, tracked_err / truth.size(), raw_err / truth.size());
     if (filter == FilterType::kKalman) {
       EXPECT_LT(tracked_jitter, 0.5 * raw_jitter) << tracked_jitter << " vs " << raw_jitter;
       EXPECT_LT(tracked_err, raw_err);
@@ -592,6 +598,9 @@ TEST(Tracker, LagBoundedAtWalkingSpeed) {
       for (int j = 0; j < kJoints; ++j) along += pose[j].x - out[0].joints_mm[j].x;
       n++;
     }
+    std::printf("%s: noiseless mean joint error %.1f mm, mean lag along the walk %.1f mm\n",
+                filter == FilterType::kKalman ? "kalman" : "one_euro", err / n,
+                along / (n * kJoints));
     EXPECT_LE(err / n, 56.0) << "filter " << static_cast<int>(filter);
     EXPECT_LE(along / (n * kJoints), 56.0) << "filter " << static_cast<int>(filter);
   }
