@@ -1,5 +1,5 @@
 # mvpd::evaluation — the pose-accuracy metrics of the MvP/VoxelPose papers (Panoptic AP/recall/
-# MPJPE, Shelf/Campus PCP), the JSON input format of `mvpctl eval`, and the paper-style report.
+# MPJPE, Shelf/Campus PCP), the tracking metrics (CLEAR MOT, IDF1, jitter), the JSON input format of `mvpctl eval`, and the paper-style report.
 # LibTorch-free on purpose: it depends only on mvpd::base and nlohmann_json, so evaluation builds
 # and tests on machines without the network.
 add_library(mvpd_evaluation
@@ -7,7 +7,13 @@ add_library(mvpd_evaluation
   src/panoptic.cpp
   src/pcp.cpp
   src/input.cpp
-  src/report.cpp)
+  src/report.cpp
+  src/tracking.cpp)
+# TEMPORARY (issue 12): mvpd::linear_sum_assignment comes to base/ from another helper's branch;
+# until that header is there, evaluation carries a copy of the solver. Delete at merge.
+if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/../base/include/mvpd/base/assignment.hpp)
+  target_sources(mvpd_evaluation PRIVATE src/assignment_tmp.cpp)
+endif()
 add_library(mvpd::evaluation ALIAS mvpd_evaluation)
 target_include_directories(mvpd_evaluation PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

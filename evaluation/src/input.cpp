@@ -65,6 +65,17 @@ class Parser {
     return v;
   }
 
+  // "id": an integer 0..2^32-1 (the wire type's uint32). nullopt when the key is absent.
+  Result<std::optional<std::int64_t>> id(const json& person, const std::string& where) const {
+    if (!person.contains("id")) return std::optional<std::int64_t>{};
+    const json& v = person.at("id");
+    if (!v.is_number_integer() || v.get<std::int64_t>() < 0 ||
+        v.get<std::int64_t>() > std::int64_t{4294967295}) {
+      return error(where + ".id", "expected an integer id 0..4294967295, got " + describe(v));
+    }
+    return std::optional<std::int64_t>{v.get<std::int64_t>()};
+  }
+
   // joints_mm ([[x, y, z], ...], millimetres) or joints_m (metres). *absent: the value is null.
   Result<std::vector<Point3>> joints(const json& person, const std::string& where, bool allow_null,
                                      bool* absent) const {
@@ -136,6 +147,8 @@ class Parser {
       }
       g.actor = a.get<int>();
     }
+    MVPD_ASSIGN_OR_RETURN(const std::optional<std::int64_t> gid, id(value, where));
+    if (gid) g.id = *gid;
     if (value.contains("joints_m") && !value.contains("joints_mm")) saw_shelf_marker_ = true;
     bool absent = false;
     MVPD_ASSIGN_OR_RETURN(g.joints_mm, joints(value, where, /*allow_null=*/true, &absent));
@@ -174,6 +187,8 @@ class Parser {
   Result<PredRow> pred_row(const json& value, const std::string& where) {
     if (!value.is_object()) return error(where, "expected an object, got " + describe(value));
     PredRow p;
+    MVPD_ASSIGN_OR_RETURN(const std::optional<std::int64_t> pid, id(value, where));
+    if (pid) p.id = *pid;
     MVPD_ASSIGN_OR_RETURN(p.joints_mm, joints(value, where, /*allow_null=*/false, nullptr));
     const std::string jkey = value.contains("joints_mm") ? ".joints_mm" : ".joints_m";
     MVPD_TRY(check_joint_count(p.joints_mm.size(), where + jkey));

@@ -19,10 +19,13 @@ std::string place(std::size_t frame_index, const Frame& frame) {
          ")";
 }
 
+}  // namespace
+
 // mean_{j visible} ||pose[j] - gt[j]||: np.mean(np.sqrt(np.sum((pose[vis, 0:3] - gt[vis]) ** 2,
 // axis=-1))). The 3-term sum is sequential in numpy (fewer than 8 elements); the mean over the
 // visible joints is pairwise.
-double visible_mpjpe(const PredRow& pose, const GtPerson& gt, std::vector<double>& scratch) {
+double mean_visible_distance(const PredRow& pose, const GtPerson& gt,
+                             std::vector<double>& scratch) {
   scratch.clear();
   for (std::size_t j = 0; j < gt.joints_mm.size(); ++j) {
     if (!gt.visible.empty() && gt.visible[j] == 0) continue;
@@ -33,8 +36,6 @@ double visible_mpjpe(const PredRow& pose, const GtPerson& gt, std::vector<double
   }
   return numpy_mean(scratch);
 }
-
-}  // namespace
 
 Result<std::vector<EvalEntry>> build_eval_list(const std::vector<Frame>& frames,
                                                std::size_t* total_gt) {
@@ -80,7 +81,7 @@ Result<std::vector<EvalEntry>> build_eval_list(const std::vector<Frame>& frames,
       std::size_t best = 0;
       double best_value = 0.0;
       for (std::size_t g = 0; g < persons.size(); ++g) {
-        const double d = visible_mpjpe(pose, *persons[g], scratch);
+        const double d = mean_visible_distance(pose, *persons[g], scratch);
         if (g == 0 || (std::isnan(d) && !std::isnan(best_value)) ||
             (!std::isnan(best_value) && d < best_value)) {
           best = g;

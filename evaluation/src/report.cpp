@@ -182,6 +182,69 @@ std::string format_table(const PcpMetrics& m, Style style) {
   return out.str();
 }
 
+nlohmann::json to_json(const TrackingMetrics& m) {
+  // Counts that mean nothing without ids are null rather than a misleading 0.
+  auto id_count = [&](std::size_t n) {
+    return m.identities ? nlohmann::json(n) : nlohmann::json(nullptr);
+  };
+  nlohmann::json metrics{{"mota", finite_or_null(m.mota)},
+                         {"motp_mm", finite_or_null(m.motp_mm)},
+                         {"idf1", finite_or_null(m.idf1)},
+                         {"idp", finite_or_null(m.idp)},
+                         {"idr", finite_or_null(m.idr)},
+                         {"id_switches", id_count(m.id_switches)},
+                         {"fragmentations", m.fragmentations},
+                         {"false_positives", m.false_positives},
+                         {"misses", m.misses},
+                         {"gt_tracks", m.gt_tracks},
+                         {"pred_tracks", id_count(m.pred_tracks)},
+                         {"matches", m.matches},
+                         {"frames", m.frames},
+                         {"gt_persons", m.gt_persons},
+                         {"pred_persons", m.pred_persons},
+                         {"idtp", id_count(m.idtp)},
+                         {"idfp", id_count(m.idfp)},
+                         {"idfn", id_count(m.idfn)},
+                         {"threshold_mm", m.threshold_mm},
+                         {"predictions", m.identities ? "tracked" : "untracked"},
+                         {"jitter_mm_per_frame2", finite_or_null(m.jitter_mm_per_frame2)},
+                         {"jitter_triples", m.jitter_triples},
+                         {"pred_accel_mm_per_frame2", finite_or_null(m.pred_accel_mm_per_frame2)},
+                         {"gt_accel_mm_per_frame2", finite_or_null(m.gt_accel_mm_per_frame2)}};
+  return {{"format", "tracking"}, {"metrics", metrics}};
+}
+
+std::string format_table(const TrackingMetrics& m) {
+  std::ostringstream out;
+  out << "Tracking evaluation (CLEAR MOT, IDF1; a match is a mean joint distance < "
+      << threshold_key(m.threshold_mm) << " mm): " << count(m.frames, "frame", "frames") << ", "
+      << count(m.gt_persons, "GT person", "GT persons") << " in "
+      << count(m.gt_tracks, "track", "tracks") << ", "
+      << count(m.pred_persons, "prediction", "predictions");
+  if (m.identities) {
+    out << " in " << count(m.pred_tracks, "track", "tracks");
+  } else {
+    out << " without ids (raw: no MOTA, id switches or IDF1)";
+  }
+  out << "\n\n";
+  char cell[160];
+  std::snprintf(cell, sizeof cell, "%9s %9s %9s %9s %9s | %6s %6s %6s %6s %7s\n", "MOTA(%)",
+                "MOTP(mm)", "IDF1(%)", "IDP(%)", "IDR(%)", "IDSW", "Frag", "FP", "Miss", "Matches");
+  out << cell;
+  const std::string idsw = m.identities ? std::to_string(m.id_switches) : "-";
+  std::snprintf(cell, sizeof cell, " | %6s %6zu %6zu %6zu %7zu\n", idsw.c_str(), m.fragmentations,
+                m.false_positives, m.misses, m.matches);
+  out << fixed(100.0 * m.mota, 9, 2) << " " << fixed(m.motp_mm, 9, 2) << " "
+      << fixed(100.0 * m.idf1, 9, 2) << " " << fixed(100.0 * m.idp, 9, 2) << " "
+      << fixed(100.0 * m.idr, 9, 2) << cell;
+  out << "\nJitter (mean joint acceleration error, mm/frame^2): "
+      << fixed(m.jitter_mm_per_frame2, 0, 2) << " over "
+      << count(m.jitter_triples, "triple", "triples") << " (|acceleration|: predictions "
+      << fixed(m.pred_accel_mm_per_frame2, 0, 2) << ", ground truth "
+      << fixed(m.gt_accel_mm_per_frame2, 0, 2) << ")\n";
+  return out.str();
+}
+
 std::string format_sweep(const std::vector<PanopticSweepPoint>& points) {
   std::ostringstream out;
   out << "Confidence sweep (a row is kept iff score > T):\n\n";

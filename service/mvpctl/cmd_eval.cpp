@@ -17,6 +17,7 @@
 #include "mvpd/evaluation/panoptic.hpp"
 #include "mvpd/evaluation/pcp.hpp"
 #include "mvpd/evaluation/report.hpp"
+#include "mvpd/evaluation/tracking.hpp"
 
 namespace mvpd::cli {
 namespace {
@@ -35,6 +36,8 @@ struct EvalArgs {
   std::size_t actors = 0;
   bool entries = false;
   std::vector<double> sweep;
+  bool tracking = false;         // --tracking: CLEAR MOT, IDF1 and jitter instead
+  bool raw_predictions = false;  // --raw-predictions: predictions without ids
 };
 
 void write_json(const std::string& path, const nlohmann::json& doc) {
@@ -125,6 +128,22 @@ void run_sweep(const EvalArgs& a, ev::EvalInput& input, nlohmann::json& doc, std
   doc["sweep"] = points;
 }
 
+// --tracking: the tracking metrics (match distance --recall-mm) on the same parsed input.
+void run_tracking(const EvalArgs& a, const ev::EvalInput& input) {
+  if (!a.sweep.empty() || a.entries || !a.thresholds_mm.empty() || a.actors) {
+    fail(kExitBadInput, "--tracking takes none of --sweep, --entries, --thresholds-mm, --actors");
+  }
+  ev::TrackingOptions options;
+  options.threshold_mm = a.recall_mm;
+  options.untracked_predictions = a.raw_predictions;
+  auto metrics = ev::evaluate_tracking(input.frames, options);
+  if (!metrics.ok()) fail(kExitBadInput, a.input + ": " + metrics.error().message);
+  nlohmann::json doc = ev::to_json(*metrics);
+  doc["input"] = a.input;
+  if (a.json_out != "-") std::cout << ev::format_table(*metrics);
+  if (!a.json_out.empty()) write_json(a.json_out, doc);
+}
+
 void run_eval(const EvalArgs& a) {
   ev::InputOptions options;
   if (a.format != "auto") {
@@ -163,6 +182,8 @@ void run_eval(const EvalArgs& a) {
   if (!input.ok()) fail(kExitBadInput, input.error().message);
   spdlog::info("{}: {} frames, {} joints, {}-style ({})", a.input, input->frames.size(),
                input->num_joints, ev::style_name(input->style), input->style_reason);
+  if (a.raw_predictions && !a.tracking) fail(kExitBadInput, "--raw-predictions needs --tracking");
+  if (a.tracking) return run_tracking(a, *input);
 
   nlohmann::json doc;
   std::string table;
@@ -217,6 +238,11 @@ void add_eval_commands(CLI::App& app) {
       ->delimiter(',');
   cmd->add_flag("--entries", args.entries,
                 "Panoptic: include the per-prediction eval_list in --json");
+  cmd->add_flag("--tracking", args.tracking,
+                "tracking metrics (MOTA, MOTP, IDF1, id switches, jitter) on GT and prediction "
+                "ids; --recall-mm is the match distance");
+  cmd->add_flag("--raw-predictions", args.raw_predictions,
+                "with --tracking: the predictions carry no ids (raw network output)");
   cmd->callback([] { run_eval(args); });
 }
 

@@ -5,7 +5,9 @@ add_executable(test_evaluation
   input_test.cpp
   fixture_test.cpp
   cli_test.cpp
-  worked_example_test.cpp)
+  worked_example_test.cpp
+  tracking_test.cpp
+  tracking_cli_test.cpp)
 target_link_libraries(test_evaluation PRIVATE mvpd::evaluation mvpd_test_support
   nlohmann_json::nlohmann_json)
 mvpd_test_paths(test_evaluation)

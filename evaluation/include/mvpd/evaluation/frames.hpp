@@ -25,8 +25,13 @@ struct GtPerson {
   std::vector<std::uint8_t> visible;
   // Shelf/Campus actor index (column of actorsGT.mat); -1 when the input did not name one.
   int actor = -1;
+  // The person's identity across frames ("id" in the file), for the tracking metrics; -1 when the
+  // file gave none. Every value >= 0 is an identity: the synthetic source and recordings number
+  // their people from 0, unlike predictions, where 0 is the wire type's "untracked".
+  std::int64_t id = -1;
 
   bool present() const { return !joints_mm.empty(); }
+  bool has_id() const { return id >= 0; }
 };
 
 // One predicted person row (one query of the network after the confidence threshold).
@@ -38,8 +43,12 @@ struct PredRow {
   // dropped. The official evaluate keeps a row iff this value is >= 0 and never looks at the
   // score for that decision.
   double valid = 0.0;
+  // The track id the tracker published ("id" in the file); 0 (or no "id") = untracked, as in the
+  // wire type (PersonPose_.id). Only the tracking metrics read it.
+  std::int64_t id = 0;
 
   bool kept() const { return valid >= 0.0; }
+  bool tracked() const { return id > 0; }
 };
 
 struct Frame {

@@ -54,6 +54,11 @@ struct PanopticMetrics {
   std::vector<std::size_t> sorted_order;  // indices into entries after the stable score sort
 };
 
+// The distance every Panoptic-style rule (and the tracking metrics) uses: the mean over the joints
+// visible in `gt` of ||pred_j - gt_j||, summed as numpy does. NaN when no joint is visible.
+// `scratch` is reused storage (any contents). The joint counts must agree (not checked).
+double mean_visible_distance(const PredRow& pose, const GtPerson& gt, std::vector<double>& scratch);
+
 // Builds the official eval_list: one entry per kept row of every frame that has GT; each entry
 // holds the row's distance to, and the global id of, its nearest GT person (first on ties; a GT
 // person without visible joints has distance NaN, and a NaN wins argmin as in numpy).

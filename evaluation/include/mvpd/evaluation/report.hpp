@@ -9,6 +9,7 @@
 #include "mvpd/evaluation/frames.hpp"
 #include "mvpd/evaluation/panoptic.hpp"
 #include "mvpd/evaluation/pcp.hpp"
+#include "mvpd/evaluation/tracking.hpp"
 
 namespace mvpd::evaluation {
 
@@ -21,10 +22,19 @@ nlohmann::json to_json(const PanopticMetrics& metrics, bool include_entries = fa
 // "counts": {...}}.
 nlohmann::json to_json(const PcpMetrics& metrics);
 
+// {"format": "tracking", "metrics": {mota, motp_mm, idf1, idp, idr, id_switches, fragmentations,
+// false_positives, misses, gt_tracks, pred_tracks, matches, frames, gt_persons, pred_persons,
+// idtp, idfp, idfn, threshold_mm, predictions ("tracked" | "untracked"), jitter_mm_per_frame2,
+// jitter_triples, pred_accel_mm_per_frame2, gt_accel_mm_per_frame2}}. Undefined values (NaN) are
+// written as null.
+nlohmann::json to_json(const TrackingMetrics& metrics);
+
 // The layout of the MvP paper's tables: AP25..AP150, Recall@500 and MPJPE (percent, mm), then
 // recall per threshold; or PCP per bone group and actor with the average.
 std::string format_table(const PanopticMetrics& metrics);
 std::string format_table(const PcpMetrics& metrics, Style style);
+// MOTA, MOTP, IDF1, IDP, IDR and the counts on one line each, then the jitter.
+std::string format_table(const TrackingMetrics& metrics);
 
 // One line per confidence threshold T of a sweep (rows kept iff score > T).
 struct PanopticSweepPoint {
