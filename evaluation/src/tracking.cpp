@@ -88,8 +88,7 @@ Result<std::vector<FrameView>> build_views(const std::vector<Frame>& frames,
     for (std::size_t r = 0; r < frame.pred.size(); ++r) {
       const PredRow& p = frame.pred[r];
       if (!p.kept()) continue;
-      if (p.joints_mm.size() !=
-          (v.gts.empty() ? p.joints_mm.size() : frame.gt[v.gts.front()].joints_mm.size())) {
+      if (!v.gts.empty() && p.joints_mm.size() != frame.gt[v.gts.front()].joints_mm.size()) {
         return bad(pred_place(fi, r) + ": " + std::to_string(p.joints_mm.size()) +
                    " joints, but the GT persons have " +
                    std::to_string(frame.gt[v.gts.front()].joints_mm.size()));

@@ -52,7 +52,9 @@ struct PredRow {
 };
 
 struct Frame {
-  std::int64_t frame = 0;  // the input's label, for messages and per-entry reports only
+  // The input's label, for messages and per-entry reports; the tracking metrics also require it
+  // to increase along the file and use its spacing for accelerations.
+  std::int64_t frame = 0;
   std::vector<GtPerson> gt;
   std::vector<PredRow> pred;
 };

@@ -9,7 +9,8 @@
 //      "pred": [ {"joints_mm": [[x, y, z], ...], "score": 0.93, "valid": 0}, ... ]}, ... ]
 //
 // or an object {"format": "panoptic" | "shelf" | "campus", "num_actors": 4, "frames": [...]}.
-// "joints_m" (metres) may stand in for "joints_mm"; "visibility" for "vis".
+// "joints_m" (metres) may stand in for "joints_mm"; "visibility" for "vis". GT persons and
+// predicted rows may carry "id" (integer 0..2^32-1), which only the tracking metrics read.
 //
 // Parsing is a pure function (any thread); load_eval_input() reads one file. Every error is one
 // sentence naming the file and the place ("preds.json: frames[3].pred[2].joints_mm: expected 15
