@@ -9,11 +9,6 @@ add_library(mvpd_evaluation
   src/input.cpp
   src/report.cpp
   src/tracking.cpp)
-# TEMPORARY (issue 12): mvpd::linear_sum_assignment comes to base/ from another helper's branch;
-# until that header is there, evaluation carries a copy of the solver. Delete at merge.
-if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/../base/include/mvpd/base/assignment.hpp)
-  target_sources(mvpd_evaluation PRIVATE src/assignment_tmp.cpp)
-endif()
 add_library(mvpd::evaluation ALIAS mvpd_evaluation)
 target_include_directories(mvpd_evaluation PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

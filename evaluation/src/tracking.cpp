@@ -13,16 +13,7 @@
 
 #include "mvpd/evaluation/panoptic.hpp"
 
-// TEMPORARY until base/include/mvpd/base/assignment.hpp (another helper's) is on this branch:
-// the same declaration, defined in evaluation/src/assignment_tmp.cpp.
-#if __has_include("mvpd/base/assignment.hpp")
 #include "mvpd/base/assignment.hpp"
-#else
-namespace mvpd {
-std::vector<std::pair<int, int>> linear_sum_assignment(const std::vector<double>& cost, int rows,
-                                                       int cols);
-}  // namespace mvpd
-#endif
 
 namespace mvpd::evaluation {
 namespace {
