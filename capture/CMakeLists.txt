@@ -1,3 +1,5 @@
+add_subdirectory(options)
+
 # mvpd::capture — camera sources (V4L2, GigE Vision via Aravis, synthetic, replay), frame-set
 # synchronization, the ring buffer to the consumer, recording. Knows nothing of inference or DDS.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)

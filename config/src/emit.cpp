@@ -18,30 +18,25 @@ void kv(YAML::Emitter& out, const char* key, const T& value) {
 
 void emit_source(YAML::Emitter& out, const SourceConfig& s) {
   out << YAML::BeginMap;
-  kv(out, "type", to_string(s.type));
-  switch (s.type) {
-    case SourceType::kV4l2:
-      kv(out, "device", s.device);
-      break;
-    case SourceType::kGige:
-      if (!s.address.empty()) kv(out, "address", s.address);
-      if (!s.serial.empty()) kv(out, "serial", s.serial);
-      if (!s.camera_name.empty()) kv(out, "camera_name", s.camera_name);
-      kv(out, "packet_size", s.packet_size);
-      kv(out, "packet_resend", s.packet_resend != 0);
-      kv(out, "offset_x", s.offset_x);
-      kv(out, "offset_y", s.offset_y);
-      break;
-    case SourceType::kReplay:
-      kv(out, "path", s.path);
-      kv(out, "camera", s.replay_camera);
-      kv(out, "loop", s.loop);
-      kv(out, "realtime", s.realtime);
-      break;
-    case SourceType::kSynthetic:
-      kv(out, "persons", s.persons);
-      kv(out, "seed", s.seed);
-      break;
+  kv(out, "type", to_string(s.type()));
+  if (const auto* v = s.v4l2()) {
+    kv(out, "device", v->device);
+  } else if (const auto* g = s.gige()) {
+    if (!g->address.empty()) kv(out, "address", g->address);
+    if (!g->serial.empty()) kv(out, "serial", g->serial);
+    if (!g->camera_name.empty()) kv(out, "camera_name", g->camera_name);
+    kv(out, "packet_size", g->packet_size);
+    kv(out, "packet_resend", g->packet_resend);
+    kv(out, "offset_x", g->offset_x);
+    kv(out, "offset_y", g->offset_y);
+  } else if (const auto* r = s.replay()) {
+    kv(out, "path", r->path);
+    kv(out, "camera", r->camera);
+    kv(out, "loop", r->loop);
+    kv(out, "realtime", r->realtime);
+  } else if (const auto* y = s.synthetic()) {
+    kv(out, "persons", y->persons);
+    kv(out, "seed", y->seed);
   }
   kv(out, "width", s.width);
   kv(out, "height", s.height);

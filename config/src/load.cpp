@@ -37,7 +37,7 @@ const char* to_string(TriggerMode mode) {
   return "?";
 }
 const char* to_string(RingPolicy policy) {
-  return policy == RingPolicy::kLatest ? "latest" : "lossless";
+  return policy == RingPolicy::kKeepNewest ? "latest" : "lossless";
 }
 const char* to_string(Reliability reliability) {
   return reliability == Reliability::kBestEffort ? "best-effort" : "reliable";
@@ -80,8 +80,8 @@ const std::vector<std::string> kServiceKeys = {"log_level", "watchdog_s", "metri
 
 class Loader {
  public:
-  Loader(const std::string& path, Diagnostics& diagnostics)
-      : reader_(path, diagnostics), diagnostics_(diagnostics) {
+  Loader(const std::string& path, Diagnostics& diagnostics, const LoadOptions& options)
+      : reader_(path, diagnostics), diagnostics_(diagnostics), options_(options) {
     std::error_code ec;
     const fs::path abs = fs::absolute(path, ec);
     rig_.source_file = ec ? path : abs.lexically_normal().string();
@@ -285,10 +285,15 @@ class Loader {
     auto type =
         reader_.choice(node["type"], where + ".type", {"v4l2", "gige", "replay", "synthetic"});
     if (!type) return;
-    s.type = *type == "v4l2"     ? SourceType::kV4l2
-             : *type == "gige"   ? SourceType::kGige
-             : *type == "replay" ? SourceType::kReplay
-                                 : SourceType::kSynthetic;
+    if (*type == "v4l2") {
+      s.device = capture::V4l2Options{};
+    } else if (*type == "gige") {
+      s.device = capture::GigeOptions{};
+    } else if (*type == "replay") {
+      s.device = capture::ReplayOptions{};
+    } else {
+      s.device = capture::SyntheticOptions{};
+    }
     std::vector<std::string> allowed = kCommonSourceKeys;
     const auto& specific = kSourceKeys.at(*type);
     allowed.insert(allowed.end(), specific.begin(), specific.end());
@@ -338,59 +343,50 @@ class Loader {
     text_field("trigger_line", s.trigger_line);
     int_field("buffers", s.buffers, 2, 64);
 
-    switch (s.type) {
-      case SourceType::kV4l2:
-        if (!node["device"])
-          reader_.error(node, where + " (v4l2) needs 'device', e.g. /dev/video0");
-        text_field("device", s.device);
-        if (s.trigger == TriggerMode::kSoftware)
-          reader_.error(node["trigger"], where + ": V4L2 cameras cannot be software-triggered");
-        break;
-      case SourceType::kGige: {
-        text_field("address", s.address);
-        text_field("serial", s.serial);
-        text_field("camera_name", s.camera_name);
-        const int given = !s.address.empty() + !s.serial.empty() + !s.camera_name.empty();
-        if (given != 1)
-          reader_.error(node, where +
-                                  " (gige) needs exactly one of 'address', 'serial' or "
-                                  "'camera_name'");
-        if (!s.address.empty()) {
-          static const std::regex kIpv4(
-              "((25[0-5]|2[0-4][0-9]|1?[0-9]?[0-9])\\.){3}(25[0-5]|2[0-4][0-9]|1?[0-9]?[0-9])");
-          if (!std::regex_match(s.address, kIpv4))
-            reader_.error(node["address"],
-                          where + ".address '" + s.address + "' is not an IPv4 address");
-        }
-        int_field("packet_size", s.packet_size, 0, 16384);
-        bool resend = s.packet_resend != 0;
-        bool_field("packet_resend", resend);
-        s.packet_resend = resend;
-        int_field("offset_x", s.offset_x, 0, 16384);
-        int_field("offset_y", s.offset_y, 0, 16384);
-        break;
+    if (auto* v = std::get_if<capture::V4l2Options>(&s.device)) {
+      if (!node["device"]) reader_.error(node, where + " (v4l2) needs 'device', e.g. /dev/video0");
+      text_field("device", v->device);
+      if (s.trigger == TriggerMode::kSoftware)
+        reader_.error(node["trigger"], where + ": V4L2 cameras cannot be software-triggered");
+    } else if (auto* g = std::get_if<capture::GigeOptions>(&s.device)) {
+      text_field("address", g->address);
+      text_field("serial", g->serial);
+      text_field("camera_name", g->camera_name);
+      const int given = !g->address.empty() + !g->serial.empty() + !g->camera_name.empty();
+      if (given != 1)
+        reader_.error(node, where +
+                                " (gige) needs exactly one of 'address', 'serial' or "
+                                "'camera_name'");
+      if (!g->address.empty()) {
+        static const std::regex kIpv4(
+            "((25[0-5]|2[0-4][0-9]|1?[0-9]?[0-9])\\.){3}(25[0-5]|2[0-4][0-9]|1?[0-9]?[0-9])");
+        if (!std::regex_match(g->address, kIpv4))
+          reader_.error(node["address"],
+                        where + ".address '" + g->address + "' is not an IPv4 address");
       }
-      case SourceType::kReplay:
-        if (!node["path"]) {
-          reader_.error(node, where + " (replay) needs 'path', the recording directory");
-        } else if (auto p = reader_.string(node["path"], where + ".path")) {
-          s.path = resolve_path(*p);
-          std::error_code ec;
-          if (!fs::is_directory(s.path, ec))
-            reader_.error(node["path"],
-                          where + ".path: recording directory '" + s.path + "' does not exist");
-        }
-        text_field("camera", s.replay_camera);
-        if (s.replay_camera.empty()) s.replay_camera = cam.name;
-        bool_field("loop", s.loop);
-        bool_field("realtime", s.realtime);
-        break;
-      case SourceType::kSynthetic:
-        int_field("persons", s.persons, 0, 100);
-        if (node["seed"])
-          if (auto v = reader_.integer(node["seed"], where + ".seed", 0, (1LL << 62)))
-            s.seed = static_cast<std::uint64_t>(*v);
-        break;
+      int_field("packet_size", g->packet_size, 0, 16384);
+      bool_field("packet_resend", g->packet_resend);
+      int_field("offset_x", g->offset_x, 0, 16384);
+      int_field("offset_y", g->offset_y, 0, 16384);
+    } else if (auto* r = std::get_if<capture::ReplayOptions>(&s.device)) {
+      if (!node["path"]) {
+        reader_.error(node, where + " (replay) needs 'path', the recording directory");
+      } else if (auto p = reader_.string(node["path"], where + ".path")) {
+        r->path = resolve_path(*p);
+        std::error_code ec;
+        if (!fs::is_directory(r->path, ec))
+          reader_.error(node["path"],
+                        where + ".path: recording directory '" + r->path + "' does not exist");
+      }
+      text_field("camera", r->camera);
+      if (r->camera.empty()) r->camera = cam.name;
+      bool_field("loop", r->loop);
+      bool_field("realtime", r->realtime);
+    } else if (auto* y = std::get_if<capture::SyntheticOptions>(&s.device)) {
+      int_field("persons", y->persons, 0, 100);
+      if (node["seed"])
+        if (auto v = reader_.integer(node["seed"], where + ".seed", 0, (1LL << 62)))
+          y->seed = static_cast<std::uint64_t>(*v);
     }
     // A source running at another size than the calibration would silently break projection.
     const calib::Camera& c = cam.calibration;
@@ -431,34 +427,7 @@ class Loader {
       if (auto v = reader_.integer(node["ring_size"], "sync.ring_size", 1, 1024)) s.ring_size = *v;
     if (node["ring_policy"])
       if (auto v = reader_.choice(node["ring_policy"], "sync.ring_policy", {"latest", "lossless"}))
-        s.ring_policy = *v == "latest" ? RingPolicy::kLatest : RingPolicy::kLossless;
-  }
-
-  // The number of views an official MvP model config was built for.
-  std::optional<int> model_views(const std::string& path, const YAML::Node& at) {
-    Diagnostics inner;
-    YamlReader model_reader(path, inner);
-    auto root = model_reader.load_file();
-    if (!root || !root->IsMap()) {
-      reader_.error(at, "inference.model_config: '" + path + "' is not a YAML mapping" +
-                            (inner.empty() ? "" : " (" + inner.items().front().format() + ")"));
-      return std::nullopt;
-    }
-    YAML::Node views = (*root)["DECODER"] ? (*root)["DECODER"]["num_views"] : YAML::Node();
-    if (!views || views.IsNull())
-      views = (*root)["DATASET"] ? (*root)["DATASET"]["CAMERA_NUM"] : YAML::Node();
-    if (!views) {
-      reader_.error(at, "inference.model_config: '" + path +
-                            "' has neither DECODER.num_views nor DATASET.CAMERA_NUM; is it an MvP "
-                            "model config?");
-      return std::nullopt;
-    }
-    auto v = model_reader.integer(views, "number of views", 1, 64);
-    if (!v) {
-      reader_.error(at, "inference.model_config: " + inner.items().back().format());
-      return std::nullopt;
-    }
-    return static_cast<int>(*v);
+        s.ring_policy = *v == "latest" ? RingPolicy::kKeepNewest : RingPolicy::kBlockProducer;
   }
 
   void parse_inference(const YAML::Node& node, const YAML::Node& cameras_node) {
@@ -471,13 +440,21 @@ class Loader {
     if (node["model_config"]) {
       if (auto p = existing_file(node["model_config"], "inference.model_config")) {
         s.model_config = *p;
-        if (auto views = model_views(*p, node["model_config"])) {
-          s.model_views = *views;
-          const int cameras = static_cast<int>(rig_.cameras.size());
-          if (cameras > 0 && cameras != *views) {
-            reader_.error(cameras_node, "the rig has " + std::to_string(cameras) +
-                                            " cameras but the model in '" + *p + "' takes " +
-                                            std::to_string(*views) + " views");
+        if (options_.model_views) {
+          // The caller reads the model file (inference owns its format); config only checks that
+          // the rig fits it, at the place a user would fix.
+          Result<int> views = options_.model_views(*p);
+          if (!views.ok()) {
+            reader_.error(node["model_config"],
+                          "inference.model_config: " + views.error().message);
+          } else {
+            s.model_views = *views;
+            const int cameras = static_cast<int>(rig_.cameras.size());
+            if (cameras > 0 && cameras != *views) {
+              reader_.error(cameras_node, "the rig has " + std::to_string(cameras) +
+                                              " cameras but the model in '" + *p + "' takes " +
+                                              std::to_string(*views) + " views");
+            }
           }
         }
       }
@@ -595,6 +572,7 @@ class Loader {
 
   YamlReader reader_;
   Diagnostics& diagnostics_;
+  const LoadOptions& options_;
   RigConfig rig_;
   fs::path base_dir_;
   bool calibration_ok_ = false;  // of the camera being parsed; avoids cascaded messages
@@ -602,9 +580,10 @@ class Loader {
 
 }  // namespace
 
-Result<RigConfig> load_rig_config(const std::string& path, Diagnostics& diagnostics) {
+Result<RigConfig> load_rig_config(const std::string& path, Diagnostics& diagnostics,
+                                  const LoadOptions& options) {
   try {
-    return Loader(path, diagnostics).load();
+    return Loader(path, diagnostics, options).load();
   } catch (const std::exception& e) {
     // yaml-cpp throws on some pathological inputs even after a successful parse (e.g. deep
     // recursion in conversions); never let that escape as a crash.
@@ -615,15 +594,17 @@ Result<RigConfig> load_rig_config(const std::string& path, Diagnostics& diagnost
 
 std::string summary(const RigConfig& rig) {
   std::map<std::string, int> kinds;
-  for (const auto& c : rig.cameras) kinds[to_string(c.source.type)]++;
+  for (const auto& c : rig.cameras) kinds[to_string(c.source.type())]++;
   std::string k;
   for (const auto& [name, n] : kinds) k += (k.empty() ? "" : ", ") + std::to_string(n) + " " + name;
   std::string s = rig.source_file + ": OK: rig '" + rig.name + "', " +
                   std::to_string(rig.cameras.size()) + " camera" +
                   (rig.cameras.size() == 1 ? "" : "s") + " (" + k + ")";
-  if (rig.inference.enabled) {
+  if (rig.inference.enabled && rig.inference.model_views > 0) {
     s += ", model " + std::to_string(rig.inference.model_views) + " views on " +
          rig.inference.device;
+  } else if (rig.inference.enabled) {
+    s += ", model on " + rig.inference.device;
   } else {
     s += ", no inference";
   }

@@ -1,4 +1,4 @@
-add_executable(test_config config_test.cpp diagnostics_test.cpp)
+add_executable(test_config config_test.cpp diagnostics_test.cpp compare_test.cpp)
 target_link_libraries(test_config PRIVATE mvpd::config mvpd_test_support yaml-cpp)
 mvpd_test_paths(test_config)
 add_dependencies(test_config mvpctl)

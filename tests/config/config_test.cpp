@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <regex>
 
 #include "mvpd/config/load.hpp"
@@ -173,6 +175,20 @@ INSTANTIATE_TEST_SUITE_P(
                 "", "does not exist"}),
     [](const auto& info) { return std::string(info.param.name); });
 
+// A stand-in for the caller's model reader (the service passes inference's official-config
+// reader): the number after "CAMERA_NUM:" in the file, or an error.
+LoadOptions views_from_file() {
+  LoadOptions o;
+  o.model_views = [](const std::string& path) -> Result<int> {
+    std::ifstream in(path);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const auto at = text.find("CAMERA_NUM:");
+    if (at == std::string::npos) return make_error(ErrorCode::kInvalidInput, "no CAMERA_NUM");
+    return std::stoi(text.substr(at + 11));
+  };
+  return o;
+}
+
 // The model's view count must equal the rig's camera count: catches a rig that would start and
 // then fail inside the network on every frame set.
 TEST(CrossChecks, CameraCountMatchesModelViews) {
@@ -183,16 +199,38 @@ TEST(CrossChecks, CameraCountMatchesModelViews) {
       dir.write("rig.yaml", std::string(kGoodRig) +
                                 "inference: {model_config: model.yaml, checkpoint: ckpt.pth}\n");
   Diagnostics d;
-  auto rig = load_rig_config(path, d);
+  auto rig = load_rig_config(path, d, views_from_file());
   ASSERT_FALSE(rig.ok());
   EXPECT_NE(d.format().find("the rig has 1 cameras but the model"), std::string::npos)
       << d.format();
+  // At the cameras list (line 2), where the user adds or removes cameras.
+  EXPECT_EQ(d.items().front().line, 2) << d.format();
   dir.write("model.yaml", "DATASET:\n  CAMERA_NUM: 1\n");
   Diagnostics d2;
-  auto ok = load_rig_config(path, d2);
+  auto ok = load_rig_config(path, d2, views_from_file());
   ASSERT_TRUE(ok.ok()) << d2.format();
   EXPECT_EQ(ok->inference.model_views, 1);
   EXPECT_EQ(ok->inference.checkpoint, dir.file("ckpt.pth"));
+}
+
+// Catches a model reader's error getting lost or placed away from inference.model_config, and
+// config reading the model file itself when no reader is given (the old double parse).
+TEST(CrossChecks, ModelReaderErrorsArePlacedAndConfigDoesNotReadModels) {
+  mvpd_test::TempDir dir;
+  dir.write("model.yaml", "not: [an MvP config\n");
+  dir.write("ckpt.pth", "x");
+  const std::string path =
+      dir.write("rig.yaml", std::string(kGoodRig) +
+                                "inference: {model_config: model.yaml, checkpoint: ckpt.pth}\n");
+  Diagnostics d;
+  ASSERT_FALSE(load_rig_config(path, d, views_from_file()).ok());
+  EXPECT_NE(d.format().find("rig.yaml:13:27: inference.model_config: no CAMERA_NUM"),
+            std::string::npos)
+      << d.format();
+  Diagnostics d2;
+  auto plain = load_rig_config(path, d2);
+  ASSERT_TRUE(plain.ok()) << d2.format();
+  EXPECT_EQ(plain->inference.model_views, 0);
 }
 
 // All problems of a file are reported at once, not just the first.

@@ -10,45 +10,15 @@
 #include <vector>
 
 #include "mvpd/calibration/camera.hpp"
+#include "mvpd/capture/options/options.hpp"
 
 namespace mvpd::config {
 
-enum class SourceType { kV4l2, kGige, kReplay, kSynthetic };
-enum class TriggerMode { kFreeRun, kSoftware, kHardware };
-
-struct SourceConfig {
-  SourceType type = SourceType::kSynthetic;
-  // v4l2
-  std::string device;  // e.g. /dev/video0
-  // gige: exactly one of address / serial / camera_name is set
-  std::string address;  // IPv4 address, opened without discovery
-  std::string serial;
-  std::string camera_name;  // Aravis device id ("Vendor-Model-Serial")
-  int packet_size = 0;      // bytes; 0 = negotiate
-  int packet_resend = 1;    // bool: ask for resends of lost packets
-  // replay
-  std::string path;           // recording directory
-  std::string replay_camera;  // camera name inside the recording (default: this camera's name)
-  bool loop = false;
-  bool realtime = true;  // pace by the recorded timestamps; false = as fast as consumed
-  // synthetic
-  int persons = 3;
-  std::uint64_t seed = 1;
-  // common
-  int width = 0;  // 0 = the calibration's image size
-  int height = 0;
-  double fps = 30.0;
-  std::string
-      pixel_format;  // yuyv, mjpeg, grey, rgb24, nv12, mono8, bayer_rg8, bayer_gr8, bayer_bg8, rgb8
-  std::optional<double> exposure_us;  // nullopt = auto
-  std::optional<double> gain_db;      // nullopt = auto
-  TriggerMode trigger = TriggerMode::kFreeRun;
-  std::string trigger_line = "Line0";  // hardware trigger input
-  int buffers = 4;                     // driver / stream buffer pool depth
-  // ROI offset (gige)
-  int offset_x = 0;
-  int offset_y = 0;
-};
+// The source, sync and ring options are capture's types (mvpd/capture/options/options.hpp):
+// config parses into them. The names below spell them in the schema's terms for its callers.
+using SourceType = capture::SourceType;
+using TriggerMode = capture::TriggerMode;
+using SourceConfig = capture::SourceOptions;
 
 struct CameraConfig {
   std::string name;
@@ -56,19 +26,10 @@ struct CameraConfig {
   calib::Camera calibration;  // name, size and parameters, in mm
 };
 
-enum class IncompletePolicy { kDrop };  // MvP needs every view: incomplete sets are dropped
-enum class SyncMatch { kTimestamp, kTrigger };
-enum class RingPolicy { kLatest, kLossless };
-
-struct SyncConfig {
-  double tolerance_ms = 5.0;
-  SyncMatch match = SyncMatch::kTimestamp;
-  bool use_device_timestamps = false;  // false: host receive time (CLOCK_MONOTONIC)
-  IncompletePolicy incomplete = IncompletePolicy::kDrop;
-  int ring_size = 4;  // frame sets between capture and inference
-  RingPolicy ring_policy = RingPolicy::kLatest;
-  double max_wait_ms = 100.0;  // how long a partial set may wait for its last view
-};
+using IncompletePolicy = capture::IncompletePolicy;
+using SyncMatch = capture::SyncMatch;
+using RingPolicy = capture::RingPolicy;
+using SyncConfig = capture::SyncOptions;
 
 struct InferenceConfig {
   bool enabled = false;            // false when the section is absent
@@ -77,8 +38,10 @@ struct InferenceConfig {
   std::string device = "cpu";      // cpu | cuda | cuda:N
   std::string precision = "fp32";  // fp32 | fp16 (fp16 on CUDA only)
   double score_threshold = 0.1;
-  int threads = 0;      // CPU intra-op threads; 0 = number of cores
-  int model_views = 0;  // views the model was built for (read from model_config)
+  int threads = 0;  // CPU intra-op threads; 0 = number of cores
+  // Views the model was built for: filled in by LoadOptions::model_views when the caller gives
+  // one (config itself does not read the model file); 0 = not read.
+  int model_views = 0;
 };
 
 enum class Reliability { kBestEffort, kReliable };

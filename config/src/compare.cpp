@@ -1,0 +1,241 @@
+#include "mvpd/config/compare.hpp"
+
+#include <set>
+#include <utility>
+
+namespace mvpd::config {
+namespace {
+
+constexpr const char* kCameras = "cameras/calibration";
+constexpr const char* kSync = "sync";
+constexpr const char* kInference = "inference model/device";
+constexpr const char* kTransport = "transport (DDS QoS is fixed when a writer is created)";
+constexpr const char* kRigName = "rig name";
+
+// Walks the fields of two configurations side by side. Each field() call classifies one field
+// of one struct; `seen` records (struct, field) so that the completeness test can count them.
+class Walker {
+ public:
+  explicit Walker(RigDiff* diff, std::set<std::pair<std::string, std::string>>* seen)
+      : diff_(diff), seen_(seen) {}
+
+  template <typename T>
+  void field(const char* type, const std::string& prefix, const char* name, const T& a,
+             const T& b, Reload reload, const char* group) {
+    if (seen_ != nullptr) seen_->emplace(type, name);
+    if (diff_ != nullptr && !(a == b)) {
+      diff_->changes.push_back(
+          {prefix + name, reload, reload == Reload::kRestart ? group : std::string()});
+    }
+  }
+
+  void rig(const RigConfig& a, const RigConfig& b) {
+    const char* T = "RigConfig";
+    field(T, "", "source_file", a.source_file, b.source_file, Reload::kIgnored, "");
+    field(T, "rig.", "name", a.name, b.name, Reload::kRestart, kRigName);
+    // Units only say how the file spells lengths: RigConfig holds mm, so the lengths themselves
+    // are compared where they are used.
+    field(T, "rig.", "units", a.units, b.units, Reload::kIgnored, "");
+    field(T, "rig.", "axes", a.axes, b.axes, Reload::kIgnored, "");
+    if (seen_ != nullptr) seen_->emplace(T, "cameras");
+    if (a.cameras.size() != b.cameras.size()) {
+      if (diff_ != nullptr) diff_->changes.push_back({"cameras", Reload::kRestart, kCameras});
+    }
+    for (std::size_t i = 0; i < a.cameras.size() && i < b.cameras.size(); ++i) {
+      camera("cameras[" + std::to_string(i) + "].", a.cameras[i], b.cameras[i]);
+    }
+    sync(a.sync, b.sync);
+    inference(a.inference, b.inference);
+    transport(a.transport, b.transport);
+    service(a.service, b.service);
+    if (seen_ != nullptr) {
+      for (const char* f : {"sync", "inference", "transport", "service"}) seen_->emplace(T, f);
+    }
+  }
+
+ private:
+  void camera(const std::string& p, const CameraConfig& a, const CameraConfig& b) {
+    const char* T = "CameraConfig";
+    field(T, p, "name", a.name, b.name, Reload::kRestart, kCameras);
+    if (seen_ != nullptr) seen_->emplace(T, "source");
+    source(p + "source.", a.source, b.source);
+    if (seen_ != nullptr) seen_->emplace(T, "calibration");
+    calibration(p + "calibration.", a.calibration, b.calibration);
+  }
+
+  void source(const std::string& p, const SourceConfig& a, const SourceConfig& b) {
+    const char* T = "SourceOptions";
+    // Every source setting is applied when the device is opened.
+    const Reload R = Reload::kRestart;
+    if (seen_ != nullptr) seen_->emplace(T, "device");
+    if (a.type() != b.type()) {
+      if (diff_ != nullptr) diff_->changes.push_back({p + "type", R, kCameras});
+    } else if (const auto* x = a.v4l2()) {
+      const auto* y = b.v4l2();
+      field("V4l2Options", p, "device", x->device, y->device, R, kCameras);
+    } else if (const auto* x = a.gige()) {
+      const auto* y = b.gige();
+      const char* G = "GigeOptions";
+      field(G, p, "address", x->address, y->address, R, kCameras);
+      field(G, p, "serial", x->serial, y->serial, R, kCameras);
+      field(G, p, "camera_name", x->camera_name, y->camera_name, R, kCameras);
+      field(G, p, "packet_size", x->packet_size, y->packet_size, R, kCameras);
+      field(G, p, "packet_resend", x->packet_resend, y->packet_resend, R, kCameras);
+      field(G, p, "offset_x", x->offset_x, y->offset_x, R, kCameras);
+      field(G, p, "offset_y", x->offset_y, y->offset_y, R, kCameras);
+    } else if (const auto* x = a.replay()) {
+      const auto* y = b.replay();
+      const char* P = "ReplayOptions";
+      field(P, p, "path", x->path, y->path, R, kCameras);
+      field(P, p, "camera", x->camera, y->camera, R, kCameras);
+      field(P, p, "loop", x->loop, y->loop, R, kCameras);
+      field(P, p, "realtime", x->realtime, y->realtime, R, kCameras);
+    } else if (const auto* x = a.synthetic()) {
+      const auto* y = b.synthetic();
+      field("SyntheticOptions", p, "persons", x->persons, y->persons, R, kCameras);
+      field("SyntheticOptions", p, "seed", x->seed, y->seed, R, kCameras);
+    }
+    field(T, p, "width", a.width, b.width, R, kCameras);
+    field(T, p, "height", a.height, b.height, R, kCameras);
+    field(T, p, "fps", a.fps, b.fps, R, kCameras);
+    field(T, p, "pixel_format", a.pixel_format, b.pixel_format, R, kCameras);
+    field(T, p, "exposure_us", a.exposure_us, b.exposure_us, R, kCameras);
+    field(T, p, "gain_db", a.gain_db, b.gain_db, R, kCameras);
+    field(T, p, "trigger", a.trigger, b.trigger, R, kCameras);
+    field(T, p, "trigger_line", a.trigger_line, b.trigger_line, R, kCameras);
+    field(T, p, "buffers", a.buffers, b.buffers, R, kCameras);
+  }
+
+  void calibration(const std::string& p, const calib::Camera& a, const calib::Camera& b) {
+    const char* T = "calib::Camera";
+    const Reload R = Reload::kRestart;  // the model's view geometry is built from it
+    field(T, p, "name", a.name, b.name, R, kCameras);
+    field(T, p, "width", a.width, b.width, R, kCameras);
+    field(T, p, "height", a.height, b.height, R, kCameras);
+    field(T, p, "K", a.K, b.K, R, kCameras);
+    field(T, p, "dist", a.dist, b.dist, R, kCameras);
+    field(T, p, "R", a.R, b.R, R, kCameras);
+    field(T, p, "t", a.t, b.t, R, kCameras);
+  }
+
+  void sync(const SyncConfig& a, const SyncConfig& b) {
+    const char* T = "SyncOptions";
+    const Reload R = Reload::kRestart;  // the synchronizer and ring are built at start
+    const std::string p = "sync.";
+    field(T, p, "tolerance_ms", a.tolerance_ms, b.tolerance_ms, R, kSync);
+    field(T, p, "match", a.match, b.match, R, kSync);
+    field(T, p, "use_device_timestamps", a.use_device_timestamps, b.use_device_timestamps, R,
+          kSync);
+    field(T, p, "incomplete", a.incomplete, b.incomplete, R, kSync);
+    field(T, p, "ring_size", a.ring_size, b.ring_size, R, kSync);
+    field(T, p, "ring_policy", a.ring_policy, b.ring_policy, R, kSync);
+    field(T, p, "max_wait_ms", a.max_wait_ms, b.max_wait_ms, R, kSync);
+  }
+
+  void inference(const InferenceConfig& a, const InferenceConfig& b) {
+    const char* T = "InferenceConfig";
+    const Reload R = Reload::kRestart;  // weights are loaded once, onto one device
+    const std::string p = "inference.";
+    field(T, p, "enabled", a.enabled, b.enabled, R, kInference);
+    field(T, p, "model_config", a.model_config, b.model_config, R, kInference);
+    field(T, p, "checkpoint", a.checkpoint, b.checkpoint, R, kInference);
+    field(T, p, "device", a.device, b.device, R, kInference);
+    field(T, p, "precision", a.precision, b.precision, R, kInference);
+    // The worker reads the threshold per frame set.
+    field(T, p, "score_threshold", a.score_threshold, b.score_threshold, Reload::kHot, "");
+    field(T, p, "threads", a.threads, b.threads, R, kInference);
+    // Derived from model_config, which is compared above.
+    field(T, p, "model_views", a.model_views, b.model_views, Reload::kIgnored, "");
+  }
+
+  void transport(const TransportConfig& a, const TransportConfig& b) {
+    const char* T = "TransportConfig";
+    const Reload R = Reload::kRestart;
+    const std::string p = "transport.";
+    field(T, p, "domain", a.domain, b.domain, R, kTransport);
+    field(T, p, "pose_topic", a.pose_topic, b.pose_topic, R, kTransport);
+    field(T, p, "skeleton_topic", a.skeleton_topic, b.skeleton_topic, R, kTransport);
+    field(T, p, "status_topic", a.status_topic, b.status_topic, R, kTransport);
+    field(T, p, "ros2_compatible", a.ros2_compatible, b.ros2_compatible, R, kTransport);
+    if (seen_ != nullptr) seen_->emplace(T, "qos");
+    const char* Q = "QosConfig";
+    const std::string q = "transport.qos.";
+    field(Q, q, "reliability", a.qos.reliability, b.qos.reliability, R, kTransport);
+    field(Q, q, "history_depth", a.qos.history_depth, b.qos.history_depth, R, kTransport);
+    field(Q, q, "deadline_ms", a.qos.deadline_ms, b.qos.deadline_ms, R, kTransport);
+    field(Q, q, "liveliness_ms", a.qos.liveliness_ms, b.qos.liveliness_ms, R, kTransport);
+    field(T, p, "cyclonedds_xml", a.cyclonedds_xml, b.cyclonedds_xml, R, kTransport);
+    // The publisher is created with its timeout.
+    field(T, p, "publish_timeout_ms", a.publish_timeout_ms, b.publish_timeout_ms, R, kTransport);
+  }
+
+  void service(const ServiceConfig& a, const ServiceConfig& b) {
+    const char* T = "ServiceConfig";
+    const std::string p = "service.";
+    field(T, p, "log_level", a.log_level, b.log_level, Reload::kHot, "");
+    field(T, p, "watchdog_s", a.watchdog_s, b.watchdog_s, Reload::kHot, "");
+    field(T, p, "metrics_interval_s", a.metrics_interval_s, b.metrics_interval_s, Reload::kHot,
+          "");
+  }
+
+  RigDiff* diff_;
+  std::set<std::pair<std::string, std::string>>* seen_;
+};
+
+}  // namespace
+
+bool RigDiff::restart_needed() const {
+  for (const auto& c : changes)
+    if (c.reload == Reload::kRestart) return true;
+  return false;
+}
+
+bool RigDiff::changed(const std::string& field) const {
+  for (const auto& c : changes)
+    if (c.field == field) return true;
+  return false;
+}
+
+std::string RigDiff::restart_sentence() const {
+  std::vector<std::string> groups;
+  for (const auto& c : changes) {
+    if (c.reload != Reload::kRestart) continue;
+    bool have = false;
+    for (const auto& g : groups) have = have || g == c.group;
+    if (!have) groups.push_back(c.group);
+  }
+  // The daemon has always named the rig after the others.
+  std::string s;
+  bool rig_name = false;
+  for (const auto& g : groups) {
+    if (g == kRigName) {
+      rig_name = true;
+      continue;
+    }
+    s += (s.empty() ? "" : ", ") + g;
+  }
+  if (rig_name) s += (s.empty() ? "" : ", ") + std::string(kRigName);
+  return s.empty() ? "" : "changes to " + s + " need a restart";
+}
+
+RigDiff compare(const RigConfig& old, const RigConfig& now) {
+  RigDiff diff;
+  Walker(&diff, nullptr).rig(old, now);
+  return diff;
+}
+
+std::map<std::string, int> classified_field_counts() {
+  RigConfig rig;
+  rig.cameras.resize(4);
+  rig.cameras[0].source.device = capture::V4l2Options{};
+  rig.cameras[1].source.device = capture::GigeOptions{};
+  rig.cameras[2].source.device = capture::ReplayOptions{};
+  rig.cameras[3].source.device = capture::SyntheticOptions{};
+  std::set<std::pair<std::string, std::string>> seen;
+  Walker(nullptr, &seen).rig(rig, rig);
+  std::map<std::string, int> counts;
+  for (const auto& [type, name] : seen) ++counts[type];
+  return counts;
+}
+
+}  // namespace mvpd::config
