@@ -36,7 +36,7 @@ target_compile_options(mvpctl PRIVATE -Wall -Wextra)
 # (module sections below: each owner adds its sources and links here)
 # capture: mvpctl record | replay-info | fake-gige
 target_sources(mvpctl PRIVATE mvpctl/cmd_capture.cpp)
-target_link_libraries(mvpctl PRIVATE mvpd::capture)
+target_link_libraries(mvpctl PRIVATE mvpd::capture mvpd::capture_testing)
 # transport: mvpctl echo | pub | stats
 target_sources(mvpctl PRIVATE mvpctl/cmd_transport.cpp)
 target_link_libraries(mvpctl PRIVATE mvpd::transport)

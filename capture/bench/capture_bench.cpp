@@ -74,7 +74,7 @@ BENCHMARK(BM_BayerToBgr)->Unit(benchmark::kMillisecond);
 cfg::CameraConfig bench_camera() {
   cfg::CameraConfig c;
   c.name = "cam0";
-  c.source.type = cfg::SourceType::kSynthetic;
+  c.source.device = mvpd::capture::SyntheticOptions{};
   c.source.width = kW;
   c.source.height = kH;
   auto& k = c.calibration;
@@ -149,12 +149,12 @@ void BM_CapturePath(benchmark::State& state) {
   static const cv::Mat image = test_image();
   std::vector<std::unique_ptr<Source>> sources;
   for (int i = 0; i < cams; ++i) sources.push_back(std::make_unique<CopySource>(i, image));
-  SyncOptions so;
+  SynchronizerOptions so;
   so.use_device_timestamps = true;
   so.tolerance_ns = 1'000'000;
   so.max_wait_ns = 1'000'000'000;
   // Lossless: cameras that run ahead wait, so the figure is the throughput of the hot path.
-  CapturePipeline p(std::move(sources), so, 4, cfg::RingPolicy::kLossless);
+  CapturePipeline p(std::move(sources), so, 4, cfg::RingPolicy::kBlockProducer);
   if (!p.start().ok()) {
     state.SkipWithError("start failed");
     return;
@@ -208,7 +208,7 @@ void BM_Synthetic1080p30(benchmark::State& state) {
     c.source.fps = 30;
     rig.cameras.push_back(c);
   }
-  rig.sync.ring_policy = cfg::RingPolicy::kLatest;
+  rig.sync.ring_policy = cfg::RingPolicy::kKeepNewest;
   auto p = CapturePipeline::create(rig);
   if (!p.ok() || !(*p)->start().ok()) {
     state.SkipWithError("start failed");

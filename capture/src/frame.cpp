@@ -130,11 +130,10 @@ std::size_t BufferPool::available() const {
 
 void FrameSet::clear() {
   for (auto& f : frames) f = Frame{};
-  ground_truth.clear();
-  has_ground_truth = false;
   skew_ns = 0;
   timestamp_ns = 0;
   emitted_ns = 0;
+  scene_index = -1;
 }
 
 CameraCountersSnapshot snapshot(const CameraCounters& c) {

@@ -1,5 +1,7 @@
 #include "mvpd/capture/gige.hpp"
 
+#include "glib_error.hpp"
+
 #include <arv.h>
 
 #include <cmath>
@@ -41,8 +43,8 @@ class GPtr {
   T* p_ = nullptr;
 };
 
-// Takes a GError, returns its message and frees it.
-std::string take(GError*& err) {
+// Takes a GError (freed), returns its message only: for the warnings that are not errors.
+std::string take_message(GError*& err) {
   std::string m = err != nullptr ? err->message : "unknown error";
   g_clear_error(&err);
   return m;
@@ -102,8 +104,11 @@ struct GigeSource::Impl {
   bool acquiring = false;
 };
 
-GigeSource::GigeSource(std::string name, int camera_index, const config::SourceConfig& config)
-    : Source(std::move(name), camera_index), config_(config), impl_(std::make_unique<Impl>()) {}
+GigeSource::GigeSource(std::string name, int camera_index, const SourceOptions& config)
+    : Source(std::move(name), camera_index),
+      config_(config),
+      gige_(config.gige() != nullptr ? *config.gige() : GigeOptions{}),
+      impl_(std::make_unique<Impl>()) {}
 
 GigeSource::~GigeSource() {
   close();
@@ -129,25 +134,29 @@ Status GigeSource::do_open() {
   }
   raw_format_ = want;
   std::string id;
-  if (!config_.address.empty()) {
-    id = config_.address;  // on a local subnet Aravis opens it without discovery
-  } else if (!config_.serial.empty()) {
-    id = config_.serial;
+  if (!gige_.address.empty()) {
+    id = gige_.address;  // on a local subnet Aravis opens it without discovery
+  } else if (!gige_.serial.empty()) {
+    id = gige_.serial;
   } else {
-    id = config_.camera_name;
+    id = gige_.camera_name;
   }
   if (id.empty()) {
     return error(ErrorCode::kInvalidInput, "gige source needs address, serial or camera_name");
   }
   control_lost_.store(false);
-  GError* err = nullptr;
+  g_autoptr(GError) err = nullptr;  // freed on every path
   {
     GPtr<ArvCamera> opened(arv_camera_new(id.c_str(), &err));
     std::lock_guard<std::mutex> lock(camera_mutex_);
     impl_->camera = std::move(opened);
   }
   if (!impl_->camera) {
-    return error(ErrorCode::kUnavailable, "cannot open GigE camera '" + id + "': " + take(err));
+    Error e = take_gerror(err, "cannot open GigE camera '" + id + "'");
+    // No answer at the address (or no such serial yet) is a camera that may come back: the
+    // pipeline retries it. Only a refused setting is the user's to fix.
+    return error(e.code == ErrorCode::kInvalidInput ? e.code : ErrorCode::kUnavailable,
+                 e.message);
   }
   ArvCamera* cam = impl_->camera.get();
   ArvDevice* device = arv_camera_get_device(cam);
@@ -158,7 +167,8 @@ Status GigeSource::do_open() {
 
   auto check = [&](const std::string& what) -> Status {
     if (err == nullptr) return {};
-    return error(ErrorCode::kInvalidInput, "camera " + id + ": " + what + ": " + take(err));
+    Error e = take_gerror(err, "camera " + id + ": " + what);
+    return error(e.code, e.message);
   };
 
   arv_camera_set_acquisition_mode(cam, ARV_ACQUISITION_MODE_CONTINUOUS, &err);
@@ -175,9 +185,9 @@ Status GigeSource::do_open() {
   MVPD_TRY(check("reading the region"));
   const int rw = config_.width > 0 ? config_.width : w;
   const int rh = config_.height > 0 ? config_.height : h;
-  arv_camera_set_region(cam, config_.offset_x, config_.offset_y, rw, rh, &err);
+  arv_camera_set_region(cam, gige_.offset_x, gige_.offset_y, rw, rh, &err);
   MVPD_TRY(check("setting the region " + std::to_string(rw) + "x" + std::to_string(rh) + "+" +
-                 std::to_string(config_.offset_x) + "+" + std::to_string(config_.offset_y)));
+                 std::to_string(gige_.offset_x) + "+" + std::to_string(gige_.offset_y)));
   arv_camera_get_region(cam, &x, &y, &w, &h, &err);
   MVPD_TRY(check("reading the region"));
   if (w != rw || h != rh) {
@@ -189,7 +199,7 @@ Status GigeSource::do_open() {
 
   // Trigger before frame rate: some cameras lock AcquisitionFrameRate while triggered.
   switch (config_.trigger) {
-    case config::TriggerMode::kFreeRun:
+    case TriggerMode::kFreeRun:
       arv_camera_clear_triggers(cam, &err);
       if (err != nullptr) g_clear_error(&err);  // cameras without trigger support free-run anyway
       if (config_.fps > 0 && arv_camera_is_frame_rate_available(cam, nullptr)) {
@@ -197,11 +207,11 @@ Status GigeSource::do_open() {
         MVPD_TRY(check("setting the frame rate"));
       }
       break;
-    case config::TriggerMode::kSoftware:
+    case TriggerMode::kSoftware:
       arv_camera_set_trigger(cam, "Software", &err);
       MVPD_TRY(check("enabling the software trigger"));
       break;
-    case config::TriggerMode::kHardware:
+    case TriggerMode::kHardware:
       arv_camera_set_trigger(cam, config_.trigger_line.c_str(), &err);
       MVPD_TRY(check("enabling the hardware trigger on " + config_.trigger_line));
       break;
@@ -230,14 +240,14 @@ Status GigeSource::do_open() {
   }
 
   if (arv_camera_is_gv_device(cam)) {
-    if (config_.packet_size > 0) {
-      arv_camera_gv_set_packet_size(cam, config_.packet_size, &err);
+    if (gige_.packet_size > 0) {
+      arv_camera_gv_set_packet_size(cam, gige_.packet_size, &err);
       MVPD_TRY(check("setting the packet size"));
     } else {
       arv_camera_gv_auto_packet_size(cam, &err);
       if (err != nullptr) {
         spdlog::warn("camera '{}': packet size negotiation failed ({}); keeping the default",
-                     name(), take(err));
+                     name(), take_message(err));
       }
     }
     // PTP: device timestamps on a shared clock, when the camera has it.
@@ -257,11 +267,12 @@ Status GigeSource::do_open() {
   MVPD_TRY(check("reading the payload size"));
   impl_->stream = GPtr<ArvStream>(arv_camera_create_stream(cam, nullptr, nullptr, &err));
   if (!impl_->stream) {
-    return error(ErrorCode::kUnavailable, "camera " + id + ": cannot create stream: " + take(err));
+    Error e = take_gerror(err, "camera " + id + ": cannot create stream");
+    return error(e.code, e.message);
   }
   if (ARV_IS_GV_STREAM(impl_->stream.get())) {
     g_object_set(impl_->stream.get(), "packet-resend",
-                 config_.packet_resend ? ARV_GV_STREAM_PACKET_RESEND_ALWAYS
+                 gige_.packet_resend ? ARV_GV_STREAM_PACKET_RESEND_ALWAYS
                                        : ARV_GV_STREAM_PACKET_RESEND_NEVER,
                  nullptr);
   }
@@ -287,10 +298,11 @@ Status GigeSource::do_open() {
 }
 
 Status GigeSource::do_start() {
-  GError* err = nullptr;
+  g_autoptr(GError) err = nullptr;  // freed on every path
   arv_camera_start_acquisition(impl_->camera.get(), &err);
   if (err != nullptr) {
-    return error(ErrorCode::kUnavailable, "starting acquisition: " + take(err));
+    Error e = take_gerror(err, "starting acquisition");
+    return error(e.code, e.message);
   }
   impl_->acquiring = true;
   have_id_ = false;
@@ -298,7 +310,7 @@ Status GigeSource::do_start() {
 }
 
 Status GigeSource::software_trigger() {
-  if (config_.trigger != config::TriggerMode::kSoftware) {
+  if (config_.trigger != TriggerMode::kSoftware) {
     return error(ErrorCode::kInvalidInput, "not configured for software triggering");
   }
   std::lock_guard<std::mutex> lock(camera_mutex_);
@@ -306,9 +318,12 @@ Status GigeSource::software_trigger() {
     return error(ErrorCode::kUnavailable,
                  std::string("software_trigger() in state ") + to_string(state()));
   }
-  GError* err = nullptr;
+  g_autoptr(GError) err = nullptr;  // freed on every path
   arv_camera_software_trigger(impl_->camera.get(), &err);
-  if (err != nullptr) return error(ErrorCode::kUnavailable, "software trigger: " + take(err));
+  if (err != nullptr) {
+    Error e = take_gerror(err, "software trigger");
+    return error(e.code, e.message);
+  }
   return {};
 }
 
@@ -376,7 +391,7 @@ Result<Frame> GigeSource::do_next(int timeout_ms) {
 
 void GigeSource::do_stop() {
   if (impl_->acquiring && impl_->camera) {
-    GError* err = nullptr;
+    g_autoptr(GError) err = nullptr;  // freed on every path
     arv_camera_stop_acquisition(impl_->camera.get(), &err);
     if (err != nullptr) g_clear_error(&err);  // a lost camera cannot be stopped: fine
   }
@@ -393,31 +408,6 @@ void GigeSource::do_close() {
   std::lock_guard<std::mutex> lock(camera_mutex_);
   impl_->camera.reset();
   pool_.reset();
-}
-
-Result<FakeGigeCamera> FakeGigeCamera::start(const std::string& interface_address,
-                                             const std::string& serial) {
-  ArvGvFakeCamera* cam = arv_gv_fake_camera_new(interface_address.c_str(), serial.c_str());
-  if (cam == nullptr) {
-    return make_error(ErrorCode::kUnavailable,
-                      "cannot start the GigE Vision fake camera on " + interface_address);
-  }
-  if (!arv_gv_fake_camera_is_running(cam)) {
-    g_object_unref(cam);
-    return make_error(ErrorCode::kUnavailable, "the GigE Vision fake camera could not bind " +
-                                                   interface_address +
-                                                   " (is the interface up? port 3956 in use?)");
-  }
-  return FakeGigeCamera(cam);
-}
-
-FakeGigeCamera::~FakeGigeCamera() {
-  if (camera_ != nullptr) g_object_unref(static_cast<ArvGvFakeCamera*>(camera_));
-}
-
-bool FakeGigeCamera::running() const {
-  return camera_ != nullptr &&
-         arv_gv_fake_camera_is_running(static_cast<ArvGvFakeCamera*>(camera_));
 }
 
 }  // namespace mvpd::capture

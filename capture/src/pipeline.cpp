@@ -17,26 +17,27 @@ Result<std::unique_ptr<Source>> make_source(const config::RigConfig& rig, int ca
                                             const PipelineOptions& options,
                                             std::vector<std::shared_ptr<SyntheticScene>>& scenes) {
   const config::CameraConfig& cam = rig.cameras[static_cast<std::size_t>(camera_index)];
-  const config::SourceConfig& src = cam.source;
-  switch (src.type) {
-    case config::SourceType::kV4l2:
+  const SourceOptions& src = cam.source;
+  switch (src.type()) {
+    case SourceType::kV4l2:
       return std::unique_ptr<Source>(new V4l2Source(
           cam.name, camera_index, src, options.v4l2 ? *options.v4l2 : real_v4l2_syscalls()));
-    case config::SourceType::kSynthetic: {
+    case SourceType::kSynthetic: {
       // One scene per (persons, seed, fps): cameras sharing it see the same people.
+      const SyntheticOptions& y = *src.synthetic();
       std::shared_ptr<SyntheticScene> scene;
       for (const auto& s : scenes) {
-        if (s->persons() == src.persons && s->fps() == src.fps && s->seed() == src.seed) scene = s;
+        if (s->persons() == y.persons && s->fps() == src.fps && s->seed() == y.seed) scene = s;
       }
       if (!scene) {
-        scene = std::make_shared<SyntheticScene>(src.persons, src.seed, src.fps);
+        scene = std::make_shared<SyntheticScene>(y.persons, y.seed, src.fps);
         scenes.push_back(scene);
       }
       return std::unique_ptr<Source>(new SyntheticSource(cam.name, camera_index, cam, scene));
     }
-    case config::SourceType::kReplay:
-      return std::unique_ptr<Source>(new ReplaySource(cam.name, camera_index, src));
-    case config::SourceType::kGige:
+    case SourceType::kReplay:
+      return std::unique_ptr<Source>(new ReplaySource(cam.name, camera_index, *src.replay()));
+    case SourceType::kGige:
 #ifdef MVPD_CAPTURE_HAVE_GIGE
       return std::unique_ptr<Source>(new GigeSource(cam.name, camera_index, src));
 #else
@@ -57,74 +58,38 @@ Result<std::unique_ptr<CapturePipeline>> CapturePipeline::create(const config::R
     MVPD_ASSIGN_OR_RETURN(auto s, make_source(rig, i, options, scenes));
     sources.push_back(std::move(s));
   }
-  SyncOptions sync = SyncOptions::from_config(rig.sync, static_cast<int>(rig.cameras.size()));
+  SynchronizerOptions sync =
+      SynchronizerOptions::from(rig.sync, static_cast<int>(rig.cameras.size()));
   sync.queue_depth = options.sync_queue_depth;
   bool all_fast_replay = true;
   for (const auto& c : rig.cameras) {
-    all_fast_replay =
-        all_fast_replay && c.source.type == config::SourceType::kReplay && !c.source.realtime;
+    all_fast_replay = all_fast_replay && c.source.replay() != nullptr && !c.source.replay()->realtime;
   }
   if (all_fast_replay) {
     // Files do not stall and every recorded set is complete: a camera thread that starts late
     // (a loaded machine) must not make the others' first frames expire.
     sync.max_wait_ns = std::max<std::int64_t>(sync.max_wait_ns, 10'000'000'000LL);
   }
-  int max_persons = 8;
-  for (const auto& s : scenes) max_persons = std::max(max_persons, s->persons());
-  sync.max_persons = max_persons;
   const auto policy = options.ring_policy.value_or(rig.sync.ring_policy);
   auto p = std::make_unique<CapturePipeline>(
       std::move(sources), sync, static_cast<std::size_t>(std::max(1, rig.sync.ring_size)), policy,
       options);
   p->scenes_ = scenes;
-  bool all_synthetic = true;
-  for (const auto& c : rig.cameras)
-    all_synthetic = all_synthetic && c.source.type == config::SourceType::kSynthetic;
-  if (all_synthetic && scenes.size() == 1) {
-    p->ground_truth_scene_ = scenes.front().get();
-    p->sync_->set_ground_truth(&CapturePipeline::fill_ground_truth, p->ground_truth_scene_);
-  }
-  bool all_replay_one_dir = true;
-  for (const auto& c : rig.cameras) {
-    all_replay_one_dir = all_replay_one_dir && c.source.type == config::SourceType::kReplay &&
-                         c.source.path == rig.cameras.front().source.path;
-  }
-  if (all_replay_one_dir) {
-    // Replayed synthetic recordings carry their ground truth: a copy owned by the pipeline, so
-    // that no camera thread reads another camera's source.
-    auto rec = Recording::open(rig.cameras.front().source.path);
-    if (rec.ok() && !rec->sets().empty() && !rec->sets().front().ground_truth.empty()) {
-      for (const auto& s : rec->sets()) p->recorded_ground_truth_.push_back(s.ground_truth);
-      p->sync_->set_ground_truth(&CapturePipeline::fill_recorded_ground_truth, p.get());
-    }
-  }
   return p;
 }
 
-void CapturePipeline::fill_recorded_ground_truth(void* context, std::int64_t index,
-                                                 std::vector<PersonPose>& out) {
-  const auto& gt = static_cast<CapturePipeline*>(context)->recorded_ground_truth_;
-  out.clear();
-  if (index >= 0 && static_cast<std::size_t>(index) < gt.size()) {
-    out = gt[static_cast<std::size_t>(index)];  // capacity reserved: no allocation
-  }
-}
-
-void CapturePipeline::fill_ground_truth(void* context, std::int64_t index,
-                                        std::vector<PersonPose>& out) {
-  static_cast<SyntheticScene*>(context)->poses(index, out);
-}
-
 CapturePipeline::CapturePipeline(std::vector<std::unique_ptr<Source>> sources,
-                                 const SyncOptions& sync, std::size_t ring_size,
-                                 config::RingPolicy policy, const PipelineOptions& options)
+                                 const SynchronizerOptions& sync, std::size_t ring_size,
+                                 RingPolicy policy, const PipelineOptions& options)
     : options_(options) {
-  SyncOptions so = sync;
+  SynchronizerOptions so = sync;
   so.num_cameras = static_cast<int>(sources.size());
-  ring_ = std::make_unique<FrameSetRing>(ring_size, so.num_cameras, policy, so.max_persons);
+  ring_ = std::make_unique<FrameSetRing>(ring_size, so.num_cameras, policy);
   sync_ = std::make_unique<Synchronizer>(so, *ring_);
-  // Frames may sit in the synchronizer queue, the ring, the consumer's set and in flight.
-  const std::size_t pool = so.queue_depth + ring_size + 4;
+  // Frames may sit in the synchronizer queue, its outbox (one set per camera thread), the ring,
+  // the consumer's set and in flight.
+  const std::size_t pool = so.queue_depth + ring_->stats().capacity +
+                           static_cast<std::size_t>(so.num_cameras) + 4;
   for (auto& s : sources) {
     s->set_pool_size(pool);
     auto r = std::make_unique<Runner>();

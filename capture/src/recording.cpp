@@ -15,6 +15,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "mvpd/base/atomic_file.hpp"
 #include "mvpd/capture/jpeg.hpp"
 
 namespace mvpd::capture {
@@ -44,37 +45,11 @@ Status write_all(int fd, const void* data, std::size_t size, const std::string& 
   return {};
 }
 
-// Writes a whole file atomically: a reader sees the old content or the new, never a part.
-Status write_file_atomic(const std::string& path, const std::string& content) {
-  const std::string tmp = path + ".tmp";
-  UniqueFd fd(::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
-  if (!fd) return io_error(tmp, "cannot create", errno);
-  MVPD_TRY(write_all(fd.get(), content.data(), content.size(), tmp));
-  if (::fdatasync(fd.get()) != 0) return io_error(tmp, "fdatasync failed", errno);
-  fd.reset();
-  if (::rename(tmp.c_str(), path.c_str()) != 0) return io_error(path, "rename failed", errno);
-  return {};
-}
-
 const char* extension(Codec codec) {
   return codec == Codec::kPng ? ".png.bin" : ".mjpeg";
 }
 
 }  // namespace
-
-UniqueFd& UniqueFd::operator=(UniqueFd&& o) noexcept {
-  if (this != &o) {
-    reset();
-    fd_ = o.fd_;
-    o.fd_ = -1;
-  }
-  return *this;
-}
-
-void UniqueFd::reset() {
-  if (fd_ >= 0) ::close(fd_);
-  fd_ = -1;
-}
 
 const char* to_string(Codec codec) {
   return codec == Codec::kPng ? "png" : "mjpeg";
@@ -142,13 +117,13 @@ Result<std::unique_ptr<Recorder>> Recorder::create(const std::string& dir,
     r->cameras_.push_back(c);
   }
   manifest["cameras"] = cams;
-  MVPD_TRY(write_file_atomic(dir + "/rig.yaml", rig_yaml));
+  MVPD_TRY(write_file_atomically(dir + "/rig.yaml", rig_yaml));
   const std::string index_path = dir + "/index.jsonl";
   r->index_fd_ = UniqueFd(
       ::open(index_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_APPEND | O_CLOEXEC, 0644));
   if (!r->index_fd_) return io_error(index_path, "cannot create", errno);
   // The manifest last: a directory with a manifest is a recording.
-  MVPD_TRY(write_file_atomic(dir + "/recording.json", manifest.dump(2) + "\n"));
+  MVPD_TRY(write_file_atomically(dir + "/recording.json", manifest.dump(2) + "\n"));
   r->encoded_.resize(names.size());
   r->errors_.resize(names.size());
   r->last_sync_ns_ = monotonic_ns();
@@ -216,7 +191,7 @@ Status Recorder::encode(const FrameSet& set, std::size_t c) {
   return encode_jpeg(f.data(), f.width, f.height, f.stride, f.format, options_.jpeg_quality, out);
 }
 
-Status Recorder::write(const FrameSet& set) {
+Status Recorder::write(const FrameSet& set, const std::vector<PersonPose>* ground_truth) {
   const std::size_t n = cameras_.size();
   if (set.frames.size() != n) {
     return make_error(ErrorCode::kInternal, "frame set has " + std::to_string(set.frames.size()) +
@@ -258,9 +233,9 @@ Status Recorder::write(const FrameSet& set) {
                {"ts", set.timestamp_ns},
                {"skew", set.skew_ns},
                {"frames", frames}};
-  if (set.has_ground_truth) {
+  if (ground_truth != nullptr) {
     json gt = json::array();
-    for (const auto& p : set.ground_truth) {
+    for (const auto& p : *ground_truth) {
       json joints = json::array();
       for (const auto& j : p.joints) joints.push_back({j[0], j[1], j[2]});
       gt.push_back({{"id", p.id}, {"joints", joints}});

@@ -4,7 +4,7 @@
 
 namespace mvpd::capture {
 
-ReplaySource::ReplaySource(std::string name, int camera_index, const config::SourceConfig& config)
+ReplaySource::ReplaySource(std::string name, int camera_index, const ReplayOptions& config)
     : Source(std::move(name), camera_index), config_(config) {}
 
 ReplaySource::~ReplaySource() {
@@ -15,7 +15,7 @@ Status ReplaySource::do_open() {
   auto rec = Recording::open(config_.path);
   if (!rec.ok()) return error(rec.error().code, rec.error().message);
   recording_ = std::make_unique<Recording>(std::move(rec).value());
-  const std::string& want = config_.replay_camera.empty() ? name() : config_.replay_camera;
+  const std::string& want = config_.camera.empty() ? name() : config_.camera;
   camera_ = recording_->camera_index(want);
   if (camera_ < 0) {
     std::string have;
@@ -41,14 +41,6 @@ Status ReplaySource::do_open() {
   position_ = 0;
   loop_offset_ns_ = 0;
   return {};
-}
-
-const std::vector<PersonPose>* ReplaySource::ground_truth(std::int64_t scene_index) const {
-  if (!recording_ || scene_index < 0 ||
-      static_cast<std::size_t>(scene_index) >= recording_->sets().size()) {
-    return nullptr;
-  }
-  return &recording_->sets()[static_cast<std::size_t>(scene_index)].ground_truth;
 }
 
 Status ReplaySource::do_start() {

@@ -6,13 +6,11 @@
 
 namespace mvpd::capture {
 
-FrameSetRing::FrameSetRing(std::size_t capacity, int num_cameras, config::RingPolicy policy,
-                           int max_persons)
-    : policy_(policy), slots_(capacity < 1 ? 1 : capacity) {
-  for (auto& s : slots_) {
-    s.frames.resize(static_cast<std::size_t>(num_cameras));
-    s.ground_truth.reserve(static_cast<std::size_t>(max_persons));
-  }
+FrameSetRing::FrameSetRing(std::size_t capacity, int num_cameras, RingPolicy policy)
+    // A mailbox needs one slot: more would only pin frame buffers the consumer never sees.
+    : policy_(policy),
+      slots_(policy == RingPolicy::kKeepNewest ? 1 : (capacity < 1 ? 1 : capacity)) {
+  for (auto& s : slots_) s.frames.resize(static_cast<std::size_t>(num_cameras));
   stats_.capacity = slots_.size();
 }
 
@@ -21,31 +19,31 @@ void FrameSetRing::move_into_slot(FrameSet& from, FrameSet& slot) {
   // released) travel back to the producer's scratch set.
   slot.clear();
   std::swap(slot.frames, from.frames);
-  std::swap(slot.ground_truth, from.ground_truth);
   slot.index = from.index;
   slot.timestamp_ns = from.timestamp_ns;
   slot.skew_ns = from.skew_ns;
   slot.emitted_ns = from.emitted_ns;
-  slot.has_ground_truth = from.has_ground_truth;
+  slot.scene_index = from.scene_index;
   from.clear();
 }
 
 bool FrameSetRing::push(FrameSet& set) {
   std::unique_lock<std::mutex> lock(mutex_);
   assert(set.frames.size() == slots_.front().frames.size());
-  if (policy_ == config::RingPolicy::kLossless) {
+  if (policy_ == RingPolicy::kBlockProducer) {
     not_full_.wait(lock, [&] { return closed_ || size_ < slots_.size(); });
   }
   if (closed_) {
+    ++stats_.rejected;
     lock.unlock();
     set.clear();
     return false;
   }
-  if (size_ == slots_.size()) {  // latest: overwrite the oldest
+  if (size_ == slots_.size()) {  // kKeepNewest: the waiting set is replaced
     slots_[head_].clear();
     head_ = (head_ + 1) % slots_.size();
     --size_;
-    ++stats_.dropped;
+    ++stats_.overwritten;
   }
   move_into_slot(set, slots_[(head_ + size_) % slots_.size()]);
   ++size_;
@@ -64,21 +62,10 @@ bool FrameSetRing::pop(FrameSet& out, int timeout_ms) {
     return false;
   }
   if (size_ == 0) return false;  // closed and drained
-  if (policy_ == config::RingPolicy::kLatest) {
-    while (size_ > 1) {  // the consumer wants the newest set only
-      slots_[head_].clear();
-      head_ = (head_ + 1) % slots_.size();
-      --size_;
-      ++stats_.dropped;
-    }
-  }
   // A consumer's set may start empty: give it the slot's shape once, so that the swap hands the
   // slot back a vector of the right size (first pop only; no allocation afterwards).
   if (out.frames.size() != slots_[head_].frames.size())
     out.frames.resize(slots_[head_].frames.size());
-  if (out.ground_truth.capacity() < slots_[head_].ground_truth.capacity()) {
-    out.ground_truth.reserve(slots_[head_].ground_truth.capacity());
-  }
   move_into_slot(slots_[head_], out);
   head_ = (head_ + 1) % slots_.size();
   --size_;

@@ -10,8 +10,8 @@ namespace {
 constexpr std::int64_t kJumpThresholdNs = 1'000'000'000;
 }
 
-SyncOptions SyncOptions::from_config(const config::SyncConfig& sync, int num_cameras) {
-  SyncOptions o;
+SynchronizerOptions SynchronizerOptions::from(const SyncOptions& sync, int num_cameras) {
+  SynchronizerOptions o;
   o.num_cameras = num_cameras;
   o.match = sync.match;
   o.use_device_timestamps = sync.use_device_timestamps;
@@ -20,26 +20,57 @@ SyncOptions SyncOptions::from_config(const config::SyncConfig& sync, int num_cam
   return o;
 }
 
-Synchronizer::Synchronizer(const SyncOptions& options, FrameSetRing& ring)
+Synchronizer::Synchronizer(const SynchronizerOptions& options, FrameSetRing& ring)
     : options_(options), ring_(ring) {
   const auto n = static_cast<std::size_t>(std::max(1, options_.num_cameras));
   queues_.resize(n);
   for (auto& q : queues_) q.entries.resize(std::max<std::size_t>(1, options_.queue_depth));
   timelines_.resize(n);
-  scratch_.frames.resize(n);
-  scratch_.ground_truth.reserve(static_cast<std::size_t>(options_.max_persons));
   stats_.cameras.resize(n);
+  // One completed set per concurrent push() at most waits in the outbox: reserving for one per
+  // camera (plus slack for tick()) keeps the steady state allocation-free.
+  outbox_.reserve(n + 2);
+  spare_.reserve(n + 2);
+  for (std::size_t i = 0; i < 2; ++i) {
+    spare_.emplace_back();
+    spare_.back().frames.resize(n);
+  }
+  emitting_.frames.resize(n);
 }
 
-void Synchronizer::set_ground_truth(GroundTruthFn fn, void* context) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  ground_truth_fn_ = fn;
-  ground_truth_context_ = context;
+FrameSet& Synchronizer::outbox_slot() {
+  if (spare_.empty()) spare_.emplace_back();
+  outbox_.push_back(std::move(spare_.back()));
+  spare_.pop_back();
+  FrameSet& set = outbox_.back();
+  set.frames.resize(queues_.size());  // a no-op once the set has travelled once
+  return set;
+}
+
+void Synchronizer::emit() {
+  // One emitter at a time keeps the sets in order; a camera thread waiting here holds no lock
+  // that stats() or the other cameras' matching need.
+  std::lock_guard<std::mutex> order(emit_mutex_);
+  for (;;) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (outbox_.empty()) return;
+      std::swap(emitting_, outbox_.front());
+      spare_.push_back(std::move(outbox_.front()));
+      outbox_.erase(outbox_.begin());
+    }
+    const bool stored = ring_.push(emitting_);  // may block (kBlockProducer): no lock held
+    if (!stored) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++stats_.sets_rejected;
+    }
+    space_.notify_all();
+  }
 }
 
 std::int64_t Synchronizer::key_of(const Frame& frame, int camera) {
   Timeline& tl = timelines_[static_cast<std::size_t>(camera)];
-  if (options_.match == config::SyncMatch::kTrigger) {
+  if (options_.match == SyncMatch::kTrigger) {
     if (!tl.started) {
       tl.started = true;
       tl.first_seq = frame.seq;
@@ -65,13 +96,21 @@ std::int64_t Synchronizer::key_of(const Frame& frame, int camera) {
 }
 
 void Synchronizer::push(Frame frame, std::int64_t now_ns) {
-  std::unique_lock<std::mutex> lock(mutex_);
+  {
+    std::unique_lock<std::mutex> lock(mutex_);
+    push_locked(lock, std::move(frame), now_ns);
+  }
+  emit();
+}
+
+void Synchronizer::push_locked(std::unique_lock<std::mutex>& lock, Frame frame,
+                               std::int64_t now_ns) {
   const int cam = frame.camera;
   if (cam < 0 || cam >= static_cast<int>(queues_.size())) return;  // not ours: released
   auto& q = queues_[static_cast<std::size_t>(cam)];
   auto& cs = stats_.cameras[static_cast<std::size_t>(cam)];
   ++cs.pushed;
-  if (ring_.policy() == config::RingPolicy::kLossless) {
+  if (ring_.policy() == RingPolicy::kBlockProducer) {
     // Lossless: a camera that runs ahead of the others (replay as fast as possible) waits for
     // them instead of losing frames. The wait is bounded so that expiry still runs when the
     // others have stalled; a closed ring ends it.
@@ -94,8 +133,11 @@ void Synchronizer::push(Frame frame, std::int64_t now_ns) {
 }
 
 void Synchronizer::tick(std::int64_t now_ns) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  assemble(now_ns);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    assemble(now_ns);
+  }
+  emit();
 }
 
 bool Synchronizer::expire(std::int64_t now_ns) {
@@ -111,7 +153,7 @@ bool Synchronizer::expire(std::int64_t now_ns) {
   const Entry& o = queues_[oldest].front();
   if (now_ns - o.arrival <= options_.max_wait_ns) return false;
   const std::int64_t tol =
-      options_.match == config::SyncMatch::kTrigger ? 0 : options_.tolerance_ns;
+      options_.match == SyncMatch::kTrigger ? 0 : options_.tolerance_ns;
   const std::int64_t limit = o.key + tol;
   for (std::size_t c = 0; c < queues_.size(); ++c) {
     auto& q = queues_[c];
@@ -127,7 +169,7 @@ bool Synchronizer::expire(std::int64_t now_ns) {
 
 void Synchronizer::assemble(std::int64_t now_ns) {
   const std::int64_t tol =
-      options_.match == config::SyncMatch::kTrigger ? 0 : options_.tolerance_ns;
+      options_.match == SyncMatch::kTrigger ? 0 : options_.tolerance_ns;
   for (;;) {
     bool all = true;
     for (auto& q : queues_) all = all && q.size > 0;
@@ -147,7 +189,9 @@ void Synchronizer::assemble(std::int64_t now_ns) {
       }
     }
     if (dropped) continue;  // some queue may be empty now, or hold a later head: re-evaluate
-    // All heads lie in [kmax - tol, kmax]: a complete set.
+    // All heads lie in [kmax - tol, kmax]: a complete set, handed to the ring by emit() once the
+    // lock is released.
+    FrameSet& set = outbox_slot();
     std::int64_t tmin = std::numeric_limits<std::int64_t>::max();
     std::int64_t tmax = std::numeric_limits<std::int64_t>::min();
     for (std::size_t c = 0; c < queues_.size(); ++c) {
@@ -157,26 +201,19 @@ void Synchronizer::assemble(std::int64_t now_ns) {
           options_.use_device_timestamps ? f.device_ts_ns + timelines_[c].correction : f.host_ts_ns;
       tmin = std::min(tmin, ts);
       tmax = std::max(tmax, ts);
-      scratch_.frames[c] = std::move(f);
+      set.frames[c] = std::move(f);
       q.pop_front();
       ++stats_.cameras[c].matched;
     }
-    scratch_.index = stats_.sets_emitted;
-    scratch_.timestamp_ns = tmin;
-    scratch_.skew_ns = tmax - tmin;
-    scratch_.ground_truth.clear();
-    scratch_.has_ground_truth = false;
-    if (ground_truth_fn_ != nullptr && scratch_.frames[0].scene_index >= 0) {
-      ground_truth_fn_(ground_truth_context_, scratch_.frames[0].scene_index,
-                       scratch_.ground_truth);
-      scratch_.has_ground_truth = true;
-    }
-    stats_.skew_last_ns = scratch_.skew_ns;
-    stats_.skew_max_ns = std::max(stats_.skew_max_ns, scratch_.skew_ns);
-    skew_sum_ += static_cast<double>(scratch_.skew_ns);
+    set.index = stats_.sets_emitted;
+    set.timestamp_ns = tmin;
+    set.skew_ns = tmax - tmin;
+    set.scene_index = set.frames[0].scene_index;
+    stats_.skew_last_ns = set.skew_ns;
+    stats_.skew_max_ns = std::max(stats_.skew_max_ns, set.skew_ns);
+    skew_sum_ += static_cast<double>(set.skew_ns);
     ++stats_.sets_emitted;
-    scratch_.emitted_ns = monotonic_ns();
-    if (!ring_.push(scratch_)) ++stats_.sets_rejected;
+    set.emitted_ns = monotonic_ns();
     space_.notify_all();
   }
 }

@@ -106,9 +106,12 @@ std::string fourcc_to_string(std::uint32_t f) {
   return s;
 }
 
-V4l2Source::V4l2Source(std::string name, int camera_index, const config::SourceConfig& config,
+V4l2Source::V4l2Source(std::string name, int camera_index, const SourceOptions& config,
                        V4l2Syscalls& sys)
-    : Source(std::move(name), camera_index), config_(config), sys_(sys) {}
+    : Source(std::move(name), camera_index),
+      config_(config),
+      device_(config.v4l2() != nullptr ? config.v4l2()->device : std::string()),
+      sys_(sys) {}
 
 V4l2Source::~V4l2Source() {
   close();
@@ -118,7 +121,7 @@ Error V4l2Source::errno_error(const char* what, int err) const {
   ErrorCode code = ErrorCode::kIo;
   if (err == ENODEV || err == ENXIO || err == EBUSY) code = ErrorCode::kUnavailable;
   if (err == ENOENT) code = ErrorCode::kNotFound;
-  return error(code, config_.device + ": " + what + ": " + std::strerror(err));
+  return error(code, device_ + ": " + what + ": " + std::strerror(err));
 }
 
 Status V4l2Source::do_open() {
@@ -135,7 +138,7 @@ Status V4l2Source::do_open() {
                                                "rgb24 or nv12)");
   }
 
-  const int fd = sys_.open(config_.device.c_str(), O_RDWR | O_NONBLOCK);
+  const int fd = sys_.open(device_.c_str(), O_RDWR | O_NONBLOCK);
   if (fd < 0) return errno_error("cannot open", errno);
   fd_ = SeamFd(sys_, fd);
 
@@ -145,10 +148,10 @@ Status V4l2Source::do_open() {
   const std::uint32_t caps =
       (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
   if (!(caps & V4L2_CAP_VIDEO_CAPTURE)) {
-    return error(ErrorCode::kInvalidInput, config_.device + " is not a video capture device");
+    return error(ErrorCode::kInvalidInput, device_ + " is not a video capture device");
   }
   if (!(caps & V4L2_CAP_STREAMING)) {
-    return error(ErrorCode::kInvalidInput, config_.device + " does not support mmap streaming");
+    return error(ErrorCode::kInvalidInput, device_ + " does not support mmap streaming");
   }
 
   // The formats the device lists, for a useful message if ours is not among them.
@@ -164,7 +167,7 @@ Status V4l2Source::do_open() {
     supported = supported || desc.pixelformat == want_fourcc;
   }
   if (!supported) {
-    return error(ErrorCode::kInvalidInput, config_.device + " does not offer pixel format " +
+    return error(ErrorCode::kInvalidInput, device_ + " does not offer pixel format " +
                                                fourcc_to_string(want_fourcc) +
                                                " (it offers: " + listed + ")");
   }
@@ -178,14 +181,14 @@ Status V4l2Source::do_open() {
   if (xioctl(sys_, fd_.get(), VIDIOC_S_FMT, &fmt) < 0) return errno_error("VIDIOC_S_FMT", errno);
   // S_FMT adjusts what it cannot do instead of failing: check what we got.
   if (fmt.fmt.pix.pixelformat != want_fourcc) {
-    return error(ErrorCode::kInvalidInput, config_.device + " refused pixel format " +
+    return error(ErrorCode::kInvalidInput, device_ + " refused pixel format " +
                                                fourcc_to_string(want_fourcc) + " (driver chose " +
                                                fourcc_to_string(fmt.fmt.pix.pixelformat) + ")");
   }
   if ((config_.width > 0 && static_cast<int>(fmt.fmt.pix.width) != config_.width) ||
       (config_.height > 0 && static_cast<int>(fmt.fmt.pix.height) != config_.height)) {
     return error(ErrorCode::kInvalidInput,
-                 config_.device + " cannot capture " + std::to_string(config_.width) + "x" +
+                 device_ + " cannot capture " + std::to_string(config_.width) + "x" +
                      std::to_string(config_.height) + " in " + fourcc_to_string(want_fourcc) +
                      " (nearest: " + std::to_string(fmt.fmt.pix.width) + "x" +
                      std::to_string(fmt.fmt.pix.height) + ")");
@@ -207,13 +210,13 @@ Status V4l2Source::do_open() {
         static_cast<std::uint32_t>(std::lround(config_.fps * 1000.0));
     if (xioctl(sys_, fd_.get(), VIDIOC_S_PARM, &parm) < 0) {
       spdlog::warn("camera '{}': {}: VIDIOC_S_PARM failed ({}); using the driver's rate", name(),
-                   config_.device, std::strerror(errno));
+                   device_, std::strerror(errno));
     } else if (parm.parm.capture.timeperframe.numerator > 0) {
       geometry_.fps = static_cast<double>(parm.parm.capture.timeperframe.denominator) /
                       parm.parm.capture.timeperframe.numerator;
       if (std::fabs(geometry_.fps - config_.fps) > 0.01) {
         spdlog::warn("camera '{}': {} runs at {:.2f} fps, not the requested {:.2f}", name(),
-                     config_.device, geometry_.fps, config_.fps);
+                     device_, geometry_.fps, config_.fps);
       }
     }
   }
@@ -228,7 +231,7 @@ Status V4l2Source::do_open() {
     return errno_error("VIDIOC_REQBUFS", errno);
   if (req.count < 2) {
     return error(ErrorCode::kUnavailable,
-                 config_.device + " granted only " + std::to_string(req.count) + " buffers");
+                 device_ + " granted only " + std::to_string(req.count) + " buffers");
   }
   for (std::uint32_t i = 0; i < req.count; ++i) {
     v4l2_buffer buf{};
@@ -246,7 +249,7 @@ Status V4l2Source::do_open() {
   const std::size_t frame_bytes = static_cast<std::size_t>(geometry_.width) * geometry_.height *
                                   static_cast<std::size_t>(bytes_per_pixel(geometry_.format));
   pool_ = BufferPool::create(pool_size_, frame_bytes);
-  spdlog::info("camera '{}': {} {}x{} {} at {:.2f} fps, {} buffers", name(), config_.device,
+  spdlog::info("camera '{}': {} {}x{} {} at {:.2f} fps, {} buffers", name(), device_,
                geometry_.width, geometry_.height, fourcc_to_string(fourcc_), geometry_.fps,
                mappings_.size());
   return {};
@@ -259,7 +262,7 @@ Status V4l2Source::set_control(std::uint32_t id, std::int32_t value, const char*
   if (xioctl(sys_, fd_.get(), VIDIOC_QUERYCTRL, &q) < 0 || (q.flags & V4L2_CTRL_FLAG_DISABLED)) {
     if (required) {
       return error(ErrorCode::kInvalidInput,
-                   config_.device + " has no " + what + " control, but the rig sets one");
+                   device_ + " has no " + what + " control, but the rig sets one");
     }
     return {};
   }
@@ -390,7 +393,7 @@ Result<Frame> V4l2Source::do_next(int timeout_ms) {
     }
     if (err == ENODEV || err == ENXIO || (pfd.revents & (POLLERR | POLLHUP))) {
       return error(ErrorCode::kUnavailable,
-                   config_.device + ": device lost (" + std::strerror(err) + ")");
+                   device_ + ": device lost (" + std::strerror(err) + ")");
     }
     return errno_error("VIDIOC_DQBUF", err);
   }

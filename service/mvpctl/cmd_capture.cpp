@@ -13,10 +13,11 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "mvpd/capture/ground_truth.hpp"
 #include "mvpd/capture/pipeline.hpp"
 #include "mvpd/capture/recording.hpp"
 #ifdef MVPD_CAPTURE_HAVE_GIGE
-#include "mvpd/capture/gige.hpp"
+#include "mvpd/capture/testing/fake_gige_camera.hpp"
 #endif
 #include "mvpd/config/load.hpp"
 
@@ -95,10 +96,14 @@ void run_record(const RecordFlags& f) {
   }
   StopSignals signals;  // before any capture thread starts, so they inherit the mask
   cap::PipelineOptions options;
-  options.ring_policy = config::RingPolicy::kLossless;  // a recording loses nothing it can keep
+  options.ring_policy = config::RingPolicy::kBlockProducer;  // a recording loses nothing it can keep
   auto pipeline = cap::CapturePipeline::create(*rig, options);
   if (!pipeline.ok()) fail(exit_code_for(pipeline.error()), pipeline.error().message);
   cap::CapturePipeline& p = **pipeline;
+  // Synthetic rigs (and replays of recordings holding it) record their ground truth too.
+  auto ground_truth = cap::make_ground_truth(*rig);
+  if (!ground_truth.ok()) fail(exit_code_for(ground_truth.error()), ground_truth.error().message);
+  std::vector<cap::PersonPose> persons;
   if (Status s = p.start(); !s.ok()) fail(exit_code_for(s.error()), s.error().message);
 
   std::vector<std::string> names;
@@ -132,7 +137,8 @@ void run_record(const RecordFlags& f) {
       if (p.finished()) break;  // a replayed recording ended: nothing more will come
       continue;
     }
-    if (Status s = (*recorder)->write(set); !s.ok()) {
+    const bool have_gt = *ground_truth && (*ground_truth)->poses(set.scene_index, persons);
+    if (Status s = (*recorder)->write(set, have_gt ? &persons : nullptr); !s.ok()) {
       failure = s.error();
       break;
     }
@@ -250,7 +256,7 @@ void add_capture_commands(CLI::App& app) {
     if (fake_address.rfind("127.", 0) != 0)
       fail(kExitBadInput, "--address must be a loopback address (127.x.x.x)");
     StopSignals signals;
-    auto cam = cap::FakeGigeCamera::start(fake_address, fake_serial);
+    auto cam = cap::testing::FakeGigeCamera::start(fake_address, fake_serial);
     if (!cam.ok()) fail(kExitFailure, cam.error().message);
     std::printf("fake GigE camera %s serving on %s\n", fake_serial.c_str(), fake_address.c_str());
     std::fflush(stdout);

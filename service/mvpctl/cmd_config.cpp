@@ -3,8 +3,23 @@
 
 #include "commands.hpp"
 #include "mvpd/config/load.hpp"
+#include "mvpd/inference/model/official_config.hpp"
 
 namespace mvpd::cli {
+namespace {
+
+// `config check` checks the rig against its model's view count: the model file is read by
+// inference's (torch-free) reader, the one the daemon uses, not by config.
+config::LoadOptions with_model_check() {
+  config::LoadOptions o;
+  o.model_views = [](const std::string& path) -> Result<int> {
+    MVPD_ASSIGN_OR_RETURN(inference::ModelConfig model, inference::load_official_config(path));
+    return model.num_views;
+  };
+  return o;
+}
+
+}  // namespace
 
 void add_config_commands(CLI::App& app) {
   CLI::App* config = app.add_subcommand("config", "Validate and resolve rig YAML files");
@@ -18,7 +33,7 @@ void add_config_commands(CLI::App& app) {
     bool all_ok = true;
     for (const std::string& file : check_files) {
       Diagnostics diagnostics;
-      auto rig = config::load_rig_config(file, diagnostics);
+      auto rig = config::load_rig_config(file, diagnostics, with_model_check());
       if (rig.ok()) {
         std::cout << config::summary(rig.value()) << "\n";
       } else {

@@ -129,14 +129,14 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
   if (a.recording.empty()) {
     rig = load_rig(a.rig, "--config");
     for (const auto& c : rig.cameras)
-      if (c.source.type != config::SourceType::kSynthetic)
+      if (c.source.type() != config::SourceType::kSynthetic)
         fail(kExitBadInput, "--config " + a.rig + ": camera '" + c.name +
                                 "' is not synthetic; predict renders the rig's synthetic scene "
                                 "(give --recording DIR for a recording of this rig)");
     const auto& s0 = rig.cameras.front().source;
-    const int persons = a.persons > 0 ? a.persons : s0.persons;
+    const int persons = a.persons > 0 ? a.persons : s0.synthetic()->persons;
     const std::uint64_t seed =
-        a.scene_seed >= 0 ? static_cast<std::uint64_t>(a.scene_seed) : s0.seed;
+        a.scene_seed >= 0 ? static_cast<std::uint64_t>(a.scene_seed) : s0.synthetic()->seed;
     if (stride < 0) stride = 7;
     auto source = SyntheticSamples::create(rig, persons, seed, stride, a.random_scenes);
     if (!source.ok()) fail(exit_code_for(source.error()), source.error().message);

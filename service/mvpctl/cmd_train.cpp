@@ -128,14 +128,14 @@ std::unique_ptr<training::SampleSource> synthetic_source(const TrainArgs& a,
   if (!rig.ok()) fail(kExitBadInput, rig.error().message);
   if (rig->cameras.empty()) fail(kExitBadInput, a.rig + ": the rig has no cameras");
   for (const auto& c : rig->cameras)
-    if (c.source.type != config::SourceType::kSynthetic)
+    if (c.source.type() != config::SourceType::kSynthetic)
       fail(kExitBadInput, a.rig + ": camera '" + c.name +
                               "' is not synthetic; mvpctl train renders the rig's synthetic "
                               "scene (source: synthetic on every camera)");
   const auto& s0 = rig->cameras.front().source;
-  const int persons = a.persons > 0 ? a.persons : s0.persons;
+  const int persons = a.persons > 0 ? a.persons : s0.synthetic()->persons;
   const std::uint64_t scene_seed =
-      a.scene_seed >= 0 ? static_cast<std::uint64_t>(a.scene_seed) : s0.seed;
+      a.scene_seed >= 0 ? static_cast<std::uint64_t>(a.scene_seed) : s0.synthetic()->seed;
   if (a.random_scenes < 0 || a.random_scenes > 64)
     fail(kExitBadInput, "--random-scenes: the most people per scene must be 1..64");
   auto source =

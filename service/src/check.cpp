@@ -47,7 +47,7 @@ CheckReport check_rig(const config::RigConfig& rig) {
     }
     (*source)->close();
     pass("camera " + name + " (" +
-         config::to_string(rig.cameras[static_cast<std::size_t>(i)].source.type) + ") opens");
+         config::to_string(rig.cameras[static_cast<std::size_t>(i)].source.type()) + ") opens");
   }
   if (auto s = transport::validate(to_transport_options(rig.transport)); !s.ok()) {
     fail(s.error().message);

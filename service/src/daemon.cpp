@@ -11,6 +11,7 @@
 #include "inference_setup.hpp"
 #include "mvpd/base/log.hpp"
 #include "mvpd/capture/pipeline.hpp"
+#include "mvpd/config/compare.hpp"
 #include "mvpd/service/transport_options.hpp"
 #include "mvpd/transport/publisher.hpp"
 
@@ -287,7 +288,7 @@ void Daemon::publish_status_and_log(bool log) {
       "(pre {:.0f} / backbone {:.0f} / decoder {:.0f} ms p50), {} errors | end-to-end p50 "
       "{:.0f} ms p99 {:.0f} ms | published {}",
       h.state, cam_line, sync.sets_emitted, sync.incomplete_sets, sync.skew_max_ns / 1e6, ring.size,
-      ring.capacity, ring.dropped, status.inference_fps, inf.p50_ms, inf.p99_ms,
+      ring.capacity, ring.overwritten, status.inference_fps, inf.p50_ms, inf.p99_ms,
       preprocess_latency_.summary().p50_ms, backbone_latency_.summary().p50_ms,
       decoder_latency_.summary().p50_ms, inference_errors_.load(), e2e.p50_ms, e2e.p99_ms,
       frames_published_.load());
@@ -322,7 +323,6 @@ void Daemon::tick(SystemdNotifier& notifier) {
 }
 
 std::string Daemon::reload(const config::RigConfig& rig) {
-  std::vector<std::string> restart;
   if (rig.service.log_level != rig_.service.log_level) {
     if (set_log_level(rig.service.log_level).ok()) {
       spdlog::info("reload: log level {} -> {}", rig_.service.log_level, rig.service.log_level);
@@ -333,47 +333,15 @@ std::string Daemon::reload(const config::RigConfig& rig) {
     spdlog::info("reload: score threshold {} -> {}", rig_.inference.score_threshold,
                  rig.inference.score_threshold);
   }
-  // Everything below is baked into open devices, loaded weights or DDS entities.
-  bool cameras_changed = rig.cameras.size() != rig_.cameras.size();
-  for (std::size_t i = 0; !cameras_changed && i < rig.cameras.size(); ++i) {
-    const auto& a = rig.cameras[i];
-    const auto& b = rig_.cameras[i];
-    cameras_changed = a.name != b.name || a.source.type != b.source.type ||
-                      a.source.device != b.source.device || a.source.address != b.source.address ||
-                      a.source.fps != b.source.fps || a.source.width != b.source.width ||
-                      a.calibration.K != b.calibration.K || a.calibration.R != b.calibration.R ||
-                      a.calibration.t != b.calibration.t ||
-                      a.calibration.dist != b.calibration.dist;
-  }
-  if (cameras_changed) restart.push_back("cameras/calibration");
-  if (rig.sync.tolerance_ms != rig_.sync.tolerance_ms ||
-      rig.sync.ring_size != rig_.sync.ring_size || rig.sync.ring_policy != rig_.sync.ring_policy ||
-      rig.sync.match != rig_.sync.match)
-    restart.push_back("sync");
-  if (rig.inference.model_config != rig_.inference.model_config ||
-      rig.inference.checkpoint != rig_.inference.checkpoint ||
-      rig.inference.device != rig_.inference.device ||
-      rig.inference.precision != rig_.inference.precision ||
-      rig.inference.threads != rig_.inference.threads ||
-      rig.inference.enabled != rig_.inference.enabled)
-    restart.push_back("inference model/device");
-  const auto& t = rig.transport;
-  const auto& o = rig_.transport;
-  if (t.domain != o.domain || t.pose_topic != o.pose_topic ||
-      t.skeleton_topic != o.skeleton_topic || t.status_topic != o.status_topic ||
-      t.ros2_compatible != o.ros2_compatible || t.qos.reliability != o.qos.reliability ||
-      t.qos.history_depth != o.qos.history_depth || t.qos.deadline_ms != o.qos.deadline_ms ||
-      t.qos.liveliness_ms != o.qos.liveliness_ms || t.cyclonedds_xml != o.cyclonedds_xml)
-    restart.push_back("transport (DDS QoS is fixed when a writer is created)");
-  if (rig.name != rig_.name) restart.push_back("rig name");
+  // Everything else is baked into open devices, loaded weights or DDS entities: the
+  // classification beside the schema says which (config/compare.hpp).
+  const std::string restart = config::compare(rig_, rig).restart_sentence();
   // Keep what is live; remember the rest as it runs now so the next SIGHUP compares correctly.
   rig_.service.log_level = rig.service.log_level;
   rig_.inference.score_threshold = rig.inference.score_threshold;
   rig_.service.metrics_interval_s = rig.service.metrics_interval_s;
   rig_.service.watchdog_s = rig.service.watchdog_s;
-  std::string sentence;
-  for (const auto& r : restart) sentence += (sentence.empty() ? "" : ", ") + r;
-  return sentence.empty() ? "" : "changes to " + sentence + " need a restart";
+  return restart;
 }
 
 }  // namespace mvpd::service

@@ -11,7 +11,8 @@ endif()
 
 add_executable(test_capture ring_test.cpp synchronizer_test.cpp v4l2_test.cpp synthetic_test.cpp
   recording_test.cpp stress_test.cpp)
-target_link_libraries(test_capture PRIVATE mvpd::capture mvpd_test_support ${OpenCV_LIBS})
+target_link_libraries(test_capture PRIVATE mvpd::capture mvpd::capture_testing mvpd_test_support
+  ${OpenCV_LIBS})
 mvpd_test_paths(test_capture)
 add_dependencies(test_capture mvpctl)
 gtest_discover_tests(test_capture TEST_PREFIX "capture." DISCOVERY_TIMEOUT 60
@@ -20,7 +21,8 @@ gtest_discover_tests(test_capture TEST_PREFIX "capture." DISCOVERY_TIMEOUT 60
 get_property(have_gige GLOBAL PROPERTY MVPD_CAPTURE_HAVE_GIGE)
 if(have_gige)
   add_executable(test_capture_gige gige_test.cpp)
-  target_link_libraries(test_capture_gige PRIVATE mvpd::capture mvpd_test_support ${OpenCV_LIBS})
+  target_link_libraries(test_capture_gige PRIVATE mvpd::capture mvpd::capture_testing
+    mvpd_test_support ${OpenCV_LIBS})
   gtest_discover_tests(test_capture_gige TEST_PREFIX "capture." DISCOVERY_TIMEOUT 60
     PROPERTIES TIMEOUT 120 ENVIRONMENT "${capture_test_env}" RESOURCE_LOCK gige_fake_camera
     # GVCP timeouts are tight: on 2 loaded cores a parallel training test made open() time out.

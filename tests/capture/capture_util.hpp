@@ -42,12 +42,10 @@ inline cfg::RigConfig synthetic_rig(int n, int w, int h, double fps = 30, int pe
   for (int i = 0; i < n; ++i) {
     cfg::CameraConfig c;
     c.name = "cam" + std::to_string(i);
-    c.source.type = cfg::SourceType::kSynthetic;
+    c.source.device = mvpd::capture::SyntheticOptions{persons, seed};
     c.source.width = w;
     c.source.height = h;
     c.source.fps = fps;
-    c.source.persons = persons;
-    c.source.seed = seed;
     c.calibration = ring_camera(i, n, w, h);
     rig.cameras.push_back(c);
   }

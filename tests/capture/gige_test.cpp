@@ -12,24 +12,31 @@
 #include "capture_util.hpp"
 #include "mvpd/capture/gige.hpp"
 #include "mvpd/capture/pipeline.hpp"
+#include "mvpd/capture/testing/fake_gige_camera.hpp"
 
 namespace {
 
 using namespace mvpd::capture;
+using namespace mvpd::capture::testing;
 using mvpd::ErrorCode;
 using mvpd::Result;
 namespace cfg = mvpd::config;
 
+// The GigE part of a source's options, for the tests to edit.
+GigeOptions& gige(cfg::SourceConfig& c) {
+  return std::get<GigeOptions>(c.device);
+}
+
 cfg::SourceConfig gige_config() {
   cfg::SourceConfig c;
-  c.type = cfg::SourceType::kGige;
-  c.address = "127.0.0.1";
+  c.device = GigeOptions{};
+  gige(c).address = "127.0.0.1";
   c.pixel_format = "mono8";
   c.width = 128;
   c.height = 96;
   c.fps = 50;
   c.buffers = 6;
-  c.packet_size = 1400;
+  gige(c).packet_size = 1400;
   return c;
 }
 
@@ -115,18 +122,18 @@ TEST(Gige, PipelineFiresSoftwareTriggersForAllCameras) {
   gv.trigger = cfg::TriggerMode::kSoftware;
   gv.fps = 20;
   auto inproc = gige_config();
-  inproc.address.clear();
-  inproc.camera_name = "Fake_1";
-  inproc.packet_size = 0;
+  gige(inproc).address.clear();
+  gige(inproc).camera_name = "Fake_1";
+  gige(inproc).packet_size = 0;
   inproc.trigger = cfg::TriggerMode::kSoftware;
   inproc.fps = 20;
   std::vector<std::unique_ptr<Source>> sources;
   sources.push_back(std::make_unique<GigeSource>("gv", 0, gv));
   sources.push_back(std::make_unique<GigeSource>("inproc", 1, inproc));
-  SyncOptions so;
+  SynchronizerOptions so;
   so.match = cfg::SyncMatch::kTrigger;
   so.max_wait_ns = 500'000'000;
-  CapturePipeline p(std::move(sources), so, 8, cfg::RingPolicy::kLossless);
+  CapturePipeline p(std::move(sources), so, 8, cfg::RingPolicy::kBlockProducer);
   ASSERT_TRUE(p.start().ok());
   FrameSet set;
   for (int i = 0; i < 5; ++i) ASSERT_TRUE(p.pop(set, 3000)) << "no triggered set " << i;
@@ -140,10 +147,10 @@ TEST(Gige, ControlChannelLossIsRecovered) {
       std::move(FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-3").value()));
   std::vector<std::unique_ptr<Source>> sources;
   sources.push_back(std::make_unique<GigeSource>("gige0", 0, gige_config()));
-  SyncOptions so;
+  SynchronizerOptions so;
   PipelineOptions po;
   po.wait_timeout_ms = 200;
-  CapturePipeline p(std::move(sources), so, 4, cfg::RingPolicy::kLatest, po);
+  CapturePipeline p(std::move(sources), so, 4, cfg::RingPolicy::kKeepNewest, po);
   ASSERT_TRUE(p.start().ok());
   FrameSet set;
   ASSERT_TRUE(p.pop(set, 3000));
@@ -169,7 +176,7 @@ TEST(Gige, ControlChannelLossIsRecovered) {
 // Catches: a wrong address not failing cleanly (kUnavailable, address named, nothing leaked).
 TEST(Gige, NoCameraAtAddress) {
   auto c = gige_config();
-  c.address = "127.0.0.2";
+  gige(c).address = "127.0.0.2";
   GigeSource src("gige0", 0, c);
   auto s = src.open();
   ASSERT_FALSE(s.ok());
@@ -183,8 +190,8 @@ TEST(Gige, OpenBySerialInsidePrivateNamespace) {
   auto fake = FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-4");
   ASSERT_TRUE(fake.ok());
   auto c = gige_config();
-  c.address.clear();
-  c.serial = "MVPD-TEST-4";
+  gige(c).address.clear();
+  gige(c).serial = "MVPD-TEST-4";
   GigeSource src("gige0", 0, c);
   auto s = src.open();
   if (!s.ok() && s.error().message.find("not found") != std::string::npos) {
@@ -203,12 +210,12 @@ class GigeFakeInterface : public ::testing::TestWithParam<BayerCase> {};
 TEST_P(GigeFakeInterface, PixelFormats) {
   arv_enable_interface("Fake");
   auto c = gige_config();
-  c.address.clear();
-  c.camera_name = "Fake_1";
+  gige(c).address.clear();
+  gige(c).camera_name = "Fake_1";
   c.pixel_format = GetParam().format;
   c.width = 64;
   c.height = 64;
-  c.packet_size = 0;
+  gige(c).packet_size = 0;
   GigeSource src("fake", 0, c);
   auto s = src.open();
   ASSERT_TRUE(s.ok()) << s.error().message;

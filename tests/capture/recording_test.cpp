@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "capture_util.hpp"
+#include "mvpd/capture/ground_truth.hpp"
 #include "mvpd/capture/pipeline.hpp"
 #include "mvpd/capture/recording.hpp"
 #include "mvpd/capture/replay.hpp"
@@ -30,7 +31,7 @@ struct Kept {
 std::vector<Kept> record(const std::string& dir, int cams, int sets, Codec codec) {
   auto rig = capture_test::synthetic_rig(cams, 96, 72);
   PipelineOptions po;
-  po.ring_policy = cfg::RingPolicy::kLossless;
+  po.ring_policy = cfg::RingPolicy::kBlockProducer;
   auto p = CapturePipeline::create(rig, po);
   EXPECT_TRUE(p.ok());
   EXPECT_TRUE((*p)->start().ok());
@@ -44,11 +45,16 @@ std::vector<Kept> record(const std::string& dir, int cams, int sets, Codec codec
   ro.codec = codec;
   auto rec = Recorder::create(dir, rig.name, "rig: {name: test}\n", names, geom, ro);
   EXPECT_TRUE(rec.ok()) << rec.error().message;
+  // The recorder's consumer owns the ground truth, as `mvpctl record` does.
+  auto gt = make_ground_truth(rig);
+  EXPECT_TRUE(gt.ok() && *gt != nullptr);
+  std::vector<PersonPose> persons;
   std::vector<Kept> kept;
   FrameSet set;
   while (static_cast<int>(kept.size()) < sets) {
     EXPECT_TRUE((*p)->pop(set, 2000));
-    EXPECT_TRUE((*rec)->write(set).ok());
+    EXPECT_TRUE((*gt)->poses(set.scene_index, persons));
+    EXPECT_TRUE((*rec)->write(set, &persons).ok());
     Kept k;
     for (const auto& f : set.frames) {
       k.pixels.emplace_back(f.data(), f.data() + f.bytes());
@@ -71,14 +77,16 @@ cfg::RigConfig replay_rig(const std::string& dir, int cams, bool loop = false) {
   for (int i = 0; i < cams; ++i) {
     cfg::CameraConfig c;
     c.name = "cam" + std::to_string(i);
-    c.source.type = cfg::SourceType::kReplay;
-    c.source.path = dir;
-    c.source.realtime = false;
-    c.source.loop = loop;
+    ReplayOptions replay;
+    replay.path = dir;
+    replay.realtime = false;
+    replay.loop = loop;
+    replay.camera = c.name;
+    c.source.device = replay;
     c.calibration = capture_test::ring_camera(i, cams, 96, 72);
     rig.cameras.push_back(c);
   }
-  rig.sync.ring_policy = cfg::RingPolicy::kLossless;
+  rig.sync.ring_policy = cfg::RingPolicy::kBlockProducer;
   return rig;
 }
 

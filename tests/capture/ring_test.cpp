@@ -21,7 +21,7 @@ FrameSet make_set(BufferPool& pool, int cams, std::uint64_t index) {
 // Catches: latest policy blocking or losing the newest set; drop counter off by one.
 TEST(Ring, LatestOverwritesOldestAndPopReturnsNewest) {
   auto pool = BufferPool::create(64, 1);
-  FrameSetRing ring(3, 2, RingPolicy::kLatest);
+  FrameSetRing ring(3, 2, RingPolicy::kKeepNewest);
   for (std::uint64_t i = 0; i < 5; ++i) {
     FrameSet s = make_set(*pool, 2, i);
     ASSERT_TRUE(ring.push(s));
@@ -45,7 +45,7 @@ TEST(Ring, LatestOverwritesOldestAndPopReturnsNewest) {
 // Catches: lossless push not blocking (or losing sets) when full; close() not waking producers.
 TEST(Ring, LosslessBlocksProducerUntilConsumed) {
   auto pool = BufferPool::create(64, 1);
-  FrameSetRing ring(2, 1, RingPolicy::kLossless);
+  FrameSetRing ring(2, 1, RingPolicy::kBlockProducer);
   std::atomic<int> pushed{0};
   std::thread producer([&] {
     for (std::uint64_t i = 0; i < 6; ++i) {
@@ -82,7 +82,7 @@ TEST(Ring, LosslessBlocksProducerUntilConsumed) {
 
 // Catches: pop ignoring its timeout.
 TEST(Ring, PopTimesOut) {
-  FrameSetRing ring(2, 1, RingPolicy::kLatest);
+  FrameSetRing ring(2, 1, RingPolicy::kKeepNewest);
   FrameSet out;
   const auto t0 = std::chrono::steady_clock::now();
   EXPECT_FALSE(ring.pop(out, 30));
@@ -92,7 +92,7 @@ TEST(Ring, PopTimesOut) {
 // Catches data races (run under TSan) and lost/duplicated sets with concurrent producers and a
 // consumer: every set pushed is popped or counted as dropped, exactly.
 TEST(Ring, ConcurrentProducersAndConsumerAccountExactly) {
-  for (RingPolicy policy : {RingPolicy::kLatest, RingPolicy::kLossless}) {
+  for (RingPolicy policy : {RingPolicy::kKeepNewest, RingPolicy::kBlockProducer}) {
     auto pool = BufferPool::create(256, 16);
     FrameSetRing ring(4, 2, policy);
     std::atomic<std::uint64_t> produced{0};
@@ -121,7 +121,7 @@ TEST(Ring, ConcurrentProducersAndConsumerAccountExactly) {
     EXPECT_EQ(st.pushed, 6000u);
     EXPECT_EQ(st.popped, consumed);
     EXPECT_EQ(st.pushed, st.popped + st.dropped + st.size);
-    if (policy == RingPolicy::kLossless) EXPECT_EQ(st.dropped, 0u);
+    if (policy == RingPolicy::kBlockProducer) EXPECT_EQ(st.dropped, 0u);
     EXPECT_EQ(pool->available(), 256u) << "a frame buffer leaked";
   }
 }

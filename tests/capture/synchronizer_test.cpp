@@ -17,9 +17,9 @@ constexpr std::int64_t kPeriod = 33 * kMs;
 
 struct Fixture {
   explicit Fixture(int cams, SyncMatch match = SyncMatch::kTimestamp, bool device = false,
-                   std::size_t depth = 16, RingPolicy policy = RingPolicy::kLatest)
+                   std::size_t depth = 16, RingPolicy policy = RingPolicy::kKeepNewest)
       : pool(BufferPool::create(4096, 1)), ring(1024, cams, policy) {
-    SyncOptions o;
+    SynchronizerOptions o;
     o.num_cameras = cams;
     o.match = match;
     o.use_device_timestamps = device;
@@ -51,7 +51,7 @@ struct Fixture {
 
 // Catches: sets not emitted when all cameras agree, wrong skew, wrong frame order in the set.
 TEST(Synchronizer, MatchesWithinToleranceAndRecordsSkew) {
-  Fixture fx(3, SyncMatch::kTimestamp, false, 16, RingPolicy::kLossless);
+  Fixture fx(3, SyncMatch::kTimestamp, false, 16, RingPolicy::kBlockProducer);
   for (int k = 0; k < 10; ++k) {
     const std::int64_t t = 1000 * kMs + k * kPeriod;
     fx.push(2, k, t + 2 * kMs, t);
@@ -179,7 +179,7 @@ TEST(Synchronizer, QueueDepthBoundsMemory) {
 // Catches: a lossless (replay/recording) rig losing frames of a camera that runs ahead: it must
 // wait for the others instead of overflowing its queue.
 TEST(Synchronizer, LosslessAppliesBackPressureInsteadOfOverflow) {
-  Fixture fx(2, SyncMatch::kTimestamp, false, 4, RingPolicy::kLossless);
+  Fixture fx(2, SyncMatch::kTimestamp, false, 4, RingPolicy::kBlockProducer);
   const std::int64_t base = mvpd::monotonic_ns();
   std::thread ahead([&] {
     for (int k = 0; k < 20; ++k) fx.push(0, k, base + k * kPeriod, mvpd::monotonic_ns());

@@ -3,6 +3,7 @@
 #include <cstring>
 
 #include "capture_util.hpp"
+#include "mvpd/capture/ground_truth.hpp"
 #include "mvpd/capture/pipeline.hpp"
 #include "mvpd/capture/synthetic.hpp"
 
@@ -11,8 +12,8 @@ namespace {
 using namespace mvpd::capture;
 
 std::vector<std::uint8_t> render(const mvpd::config::RigConfig& rig, int cam, std::int64_t index) {
-  auto scene = std::make_shared<SyntheticScene>(rig.cameras[cam].source.persons,
-                                                rig.cameras[cam].source.seed, 30);
+  auto scene = std::make_shared<SyntheticScene>(rig.cameras[cam].source.synthetic()->persons,
+                                                rig.cameras[cam].source.synthetic()->seed, 30);
   SyntheticSource src("s", cam, rig.cameras[cam], scene);
   EXPECT_TRUE(src.open().ok());
   std::vector<std::uint8_t> out(static_cast<std::size_t>(src.geometry().width) *
@@ -80,27 +81,37 @@ TEST(Synthetic, GroundTruthMatchesTheRenderedPeople) {
   EXPECT_GE(hits, total * 9 / 10) << "joints project onto the background";
 }
 
-// Catches: frame sets without ground truth, or ground truth of another instant than the pixels.
-TEST(Synthetic, PipelineEmitsGroundTruthWithEverySet) {
+// Catches: frame sets without a scene index, or a ground truth (looked up by the consumer from
+// the rig) of another instant than the pixels.
+TEST(Synthetic, EverySetCarriesTheSceneIndexOfItsGroundTruth) {
   auto rig = capture_test::synthetic_rig(3, 64, 48);
-  rig.sync.ring_policy = mvpd::config::RingPolicy::kLossless;
+  rig.sync.ring_policy = mvpd::config::RingPolicy::kBlockProducer;
+  auto gt = make_ground_truth(rig);
+  ASSERT_TRUE(gt.ok()) << gt.error().message;
+  ASSERT_NE(*gt, nullptr);
   auto p = CapturePipeline::create(rig);
   ASSERT_TRUE(p.ok()) << p.error().message;
-  ASSERT_TRUE((*p)->has_ground_truth());
   ASSERT_TRUE((*p)->start().ok());
   SyntheticScene scene(3, 7, 30);
   FrameSet set;
+  std::vector<PersonPose> persons;
   for (int i = 0; i < 5; ++i) {
     ASSERT_TRUE((*p)->pop(set, 2000));
-    ASSERT_TRUE(set.has_ground_truth);
-    ASSERT_EQ(set.ground_truth.size(), 3u);
-    for (const auto& f : set.frames) EXPECT_EQ(f.scene_index, set.frames[0].scene_index);
+    ASSERT_GE(set.scene_index, 0);
+    for (const auto& f : set.frames) EXPECT_EQ(f.scene_index, set.scene_index);
+    ASSERT_TRUE((*gt)->poses(set.scene_index, persons));
+    ASSERT_EQ(persons.size(), 3u);
     std::vector<PersonPose> expect;
-    scene.poses(set.frames[0].scene_index, expect);
-    EXPECT_EQ(expect[1].joints[5], set.ground_truth[1].joints[5]);
+    scene.poses(set.scene_index, expect);
+    EXPECT_EQ(expect[1].joints[5], persons[1].joints[5]);
     EXPECT_EQ(set.skew_ns, 0);
   }
   (*p)->stop();
+  // Cameras of different scenes have no one ground truth.
+  rig.cameras[1].source.device = SyntheticOptions{2, 99};
+  auto none = make_ground_truth(rig);
+  ASSERT_TRUE(none.ok());
+  EXPECT_EQ(*none, nullptr);
 }
 
 // Catches: an image size that is not the calibrated one being accepted silently.

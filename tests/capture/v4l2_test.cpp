@@ -8,19 +8,19 @@
 #include "capture_util.hpp"
 #include "mvpd/capture/pipeline.hpp"
 #include "mvpd/capture/v4l2.hpp"
-#include "mvpd/capture/v4l2_emulation.hpp"
+#include "mvpd/capture/testing/v4l2_emulator.hpp"
 
 namespace {
 
 using namespace mvpd::capture;
+using namespace mvpd::capture::testing;
 using mvpd::ErrorCode;
 using mvpd::Result;
 namespace cfg = mvpd::config;
 
 cfg::SourceConfig v4l2_config(const std::string& format, int w = 64, int h = 48, double fps = 100) {
   cfg::SourceConfig c;
-  c.type = cfg::SourceType::kV4l2;
-  c.device = "/dev/video0";
+  c.device = V4l2Options{"/dev/video0"};
   c.pixel_format = format;
   c.width = w;
   c.height = h;
@@ -146,7 +146,7 @@ TEST(V4l2, RefusedSizeIsAClearError) {
 TEST(V4l2, MissingDevice) {
   V4l2Emulator emu;
   auto c = v4l2_config("yuyv");
-  c.device = "/dev/video7";
+  c.device = V4l2Options{"/dev/video7"};
   V4l2Source src("cam0", 0, c, emu);
   auto s = src.open();
   ASSERT_FALSE(s.ok());
@@ -301,14 +301,14 @@ TEST(V4l2, PipelineReconnectsAfterReplugWhileOtherCamerasRun) {
   std::vector<std::unique_ptr<Source>> sources;
   sources.push_back(std::make_unique<V4l2Source>("cam0", 0, v4l2_config("yuyv", 64, 48, 50), emu0));
   auto c1 = v4l2_config("yuyv", 64, 48, 50);
-  c1.device = "/dev/video1";
+  c1.device = V4l2Options{"/dev/video1"};
   sources.push_back(std::make_unique<V4l2Source>("cam1", 1, c1, emu1));
-  SyncOptions so;
+  SynchronizerOptions so;
   so.tolerance_ns = 30'000'000;  // two free-running sensors: up to one period apart
   so.max_wait_ns = 100'000'000;
   PipelineOptions po;
   po.wait_timeout_ms = 100;
-  CapturePipeline p(std::move(sources), so, 4, cfg::RingPolicy::kLatest, po);
+  CapturePipeline p(std::move(sources), so, 4, cfg::RingPolicy::kKeepNewest, po);
   ASSERT_TRUE(p.start().ok());
   FrameSet set;
   ASSERT_TRUE(p.pop(set, 2000));

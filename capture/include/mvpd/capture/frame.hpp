@@ -105,7 +105,10 @@ struct Frame {
   std::uint64_t seq = 0;          // per-camera sequence number from the device (gaps = drops)
   std::int64_t device_ts_ns = 0;  // driver/camera timestamp (ns, the device's clock)
   std::int64_t host_ts_ns = 0;    // CLOCK_MONOTONIC when the frame reached user space
-  std::int64_t scene_index = -1;  // synthetic and replay sources: ground-truth index, else -1
+  // Synthetic and replay sources: the index of the scene frame (synthetic) or recorded set
+  // (replay) this frame shows, else -1. A plain key: consumers that need ground truth look it up
+  // in a GroundTruthSource of their own (ground_truth.hpp); capture never carries poses.
+  std::int64_t scene_index = -1;
 
   bool empty() const { return !buffer; }
   std::size_t bytes() const { return static_cast<std::size_t>(stride) * height; }
@@ -120,13 +123,12 @@ struct PersonPose {
 
 // One frame per camera of the rig, matched in time.
 struct FrameSet {
-  std::uint64_t index = 0;               // emission counter of the synchronizer
-  std::vector<Frame> frames;             // frames[i].camera == i
-  std::int64_t timestamp_ns = 0;         // the matched timestamp (the earliest frame's)
-  std::int64_t skew_ns = 0;              // max minus min matched timestamp
-  std::int64_t emitted_ns = 0;           // CLOCK_MONOTONIC when the synchronizer completed the set
-  std::vector<PersonPose> ground_truth;  // synthetic and replayed-synthetic rigs only
-  bool has_ground_truth = false;
+  std::uint64_t index = 0;        // emission counter of the synchronizer
+  std::vector<Frame> frames;      // frames[i].camera == i
+  std::int64_t timestamp_ns = 0;  // the matched timestamp (the earliest frame's)
+  std::int64_t skew_ns = 0;       // max minus min matched timestamp
+  std::int64_t emitted_ns = 0;    // CLOCK_MONOTONIC when the synchronizer completed the set
+  std::int64_t scene_index = -1;  // frames[0].scene_index: the key into a GroundTruthSource
 
   // Releases the frames (back to their pools), keeping the vectors' capacity.
   void clear();

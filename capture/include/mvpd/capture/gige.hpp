@@ -16,7 +16,7 @@
 #include <string>
 
 #include "mvpd/capture/source.hpp"
-#include "mvpd/config/rig.hpp"
+#include "mvpd/capture/options/options.hpp"
 
 namespace mvpd::capture {
 
@@ -28,14 +28,15 @@ Status convert_genicam(PixelFormat raw, const std::uint8_t* in, int width, int h
 
 class GigeSource final : public Source {
  public:
-  GigeSource(std::string name, int camera_index, const config::SourceConfig& config);
+  // `options` must hold GigeOptions (options.gige() != nullptr).
+  GigeSource(std::string name, int camera_index, const SourceOptions& options);
   ~GigeSource() override;
 
   // Fires the camera's software trigger (trigger: software). Any thread; thread-safe with
   // next(). Errors: kInvalidInput when the camera is not software-triggered, kUnavailable.
   Status software_trigger() override;
   bool software_triggered() const override {
-    return config_.trigger == config::TriggerMode::kSoftware;
+    return config_.trigger == TriggerMode::kSoftware;
   }
   // Statistics from the Aravis stream since open().
   std::uint64_t incomplete_buffers() const { return incomplete_.load(); }
@@ -52,7 +53,8 @@ class GigeSource final : public Source {
  private:
   struct Impl;
   static void on_control_lost(void* device, void* self);
-  config::SourceConfig config_;
+  SourceOptions config_;
+  GigeOptions gige_;  // config_'s GigE part
   std::unique_ptr<Impl> impl_;
   std::mutex
       camera_mutex_;  // the ArvCamera's lifetime vs. software_trigger() from the trigger thread
@@ -64,25 +66,6 @@ class GigeSource final : public Source {
   bool ptp_ = false;
   std::string device_id_;
   PixelFormat raw_format_ = PixelFormat::kGray8;
-};
-
-// Aravis's GigE Vision fake camera (real GVCP/GVSP over UDP) serving on `address` (an interface
-// address such as 127.0.0.1) in this process: for tests, demos (`mvpctl fake-gige`) and
-// benchmarks. Move-only; the camera thread stops when destroyed.
-class FakeGigeCamera {
- public:
-  static Result<FakeGigeCamera> start(const std::string& interface_address,
-                                      const std::string& serial);
-  FakeGigeCamera(FakeGigeCamera&& other) noexcept : camera_(other.camera_) {
-    other.camera_ = nullptr;
-  }
-  FakeGigeCamera& operator=(FakeGigeCamera&&) = delete;
-  ~FakeGigeCamera();
-  bool running() const;
-
- private:
-  explicit FakeGigeCamera(void* camera) : camera_(camera) {}
-  void* camera_;  // ArvGvFakeCamera*
 };
 
 }  // namespace mvpd::capture

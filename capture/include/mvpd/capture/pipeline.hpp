@@ -29,8 +29,7 @@ namespace mvpd::capture {
 class V4l2Syscalls;
 
 struct PipelineOptions {
-  std::optional<config::RingPolicy>
-      ring_policy;               // overrides sync.ring_policy (recording: lossless)
+  std::optional<RingPolicy> ring_policy;  // overrides sync.ring_policy (recording: lossless)
   V4l2Syscalls* v4l2 = nullptr;  // nullptr: the kernel
   int wait_timeout_ms = 200;     // camera thread wait per next() call
   std::size_t sync_queue_depth = 16;
@@ -56,9 +55,8 @@ class CapturePipeline {
   static Result<std::unique_ptr<CapturePipeline>> create(const config::RigConfig& rig,
                                                          const PipelineOptions& options = {});
   // From ready-made sources (tests, benchmarks). sources[i] must have camera_index i.
-  CapturePipeline(std::vector<std::unique_ptr<Source>> sources, const SyncOptions& sync,
-                  std::size_t ring_size, config::RingPolicy policy,
-                  const PipelineOptions& options = {});
+  CapturePipeline(std::vector<std::unique_ptr<Source>> sources, const SynchronizerOptions& sync,
+                  std::size_t ring_size, RingPolicy policy, const PipelineOptions& options = {});
   ~CapturePipeline();
   CapturePipeline(const CapturePipeline&) = delete;
   CapturePipeline& operator=(const CapturePipeline&) = delete;
@@ -82,11 +80,6 @@ class CapturePipeline {
   // True once every camera has reached the end of its stream (non-looping replays): nothing
   // more will come once the ring is drained. Any thread.
   bool finished() const;
-  // Ground truth available (all cameras synthetic sharing one scene, or all replaying one
-  // recording that has ground truth).
-  bool has_ground_truth() const {
-    return ground_truth_scene_ != nullptr || !recorded_ground_truth_.empty();
-  }
 
  private:
   struct Runner {
@@ -99,17 +92,12 @@ class CapturePipeline {
   void run_camera(Runner& runner);
   void run_trigger(double fps);
   bool wait_backoff(int ms);
-  static void fill_ground_truth(void* context, std::int64_t index, std::vector<PersonPose>& out);
-  static void fill_recorded_ground_truth(void* context, std::int64_t index,
-                                         std::vector<PersonPose>& out);
 
   PipelineOptions options_;
   std::vector<std::unique_ptr<Runner>> runners_;
   std::unique_ptr<FrameSetRing> ring_;
   std::unique_ptr<Synchronizer> sync_;
   std::vector<std::shared_ptr<SyntheticScene>> scenes_;
-  SyntheticScene* ground_truth_scene_ = nullptr;
-  std::vector<std::vector<PersonPose>> recorded_ground_truth_;  // per recorded set
   std::mutex stop_mutex_;
   std::condition_variable stop_cv_;
   std::atomic<bool> stopping_{false};

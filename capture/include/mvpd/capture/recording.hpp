@@ -21,29 +21,12 @@
 #include <vector>
 
 #include "mvpd/base/result.hpp"
+#include "mvpd/base/unique_fd.hpp"
 #include "mvpd/capture/frame.hpp"
 #include "mvpd/capture/source.hpp"
 #include "mvpd/config/rig.hpp"
 
 namespace mvpd::capture {
-
-// A file descriptor, closed once. Move-only.
-class UniqueFd {
- public:
-  UniqueFd() = default;
-  explicit UniqueFd(int fd) : fd_(fd) {}
-  UniqueFd(UniqueFd&& o) noexcept : fd_(o.fd_) { o.fd_ = -1; }
-  UniqueFd& operator=(UniqueFd&& o) noexcept;
-  UniqueFd(const UniqueFd&) = delete;
-  UniqueFd& operator=(const UniqueFd&) = delete;
-  ~UniqueFd() { reset(); }
-  int get() const { return fd_; }
-  explicit operator bool() const { return fd_ >= 0; }
-  void reset();
-
- private:
-  int fd_ = -1;
-};
 
 enum class Codec { kPng, kMjpeg };  // PNG is lossless (bit-exact replay); MJPEG is lossy
 const char* to_string(Codec codec);
@@ -127,8 +110,10 @@ class Recorder {
                                                   const RecorderOptions& options);
   ~Recorder();
 
-  // Encodes and appends one set (cameras encoded in parallel). Blocking (disk I/O).
-  Status write(const FrameSet& set);
+  // Encodes and appends one set (cameras encoded in parallel), with the persons shown in it when
+  // the caller has them (a GroundTruthSource of synthetic rigs; nullptr: none recorded).
+  // Blocking (disk I/O).
+  Status write(const FrameSet& set, const std::vector<PersonPose>* ground_truth = nullptr);
   // Flushes and syncs everything. Called by the destructor too.
   Status finish();
   std::uint64_t sets_written() const { return sets_; }

@@ -1,5 +1,5 @@
 // Replay cameras (`source: replay`): one camera of a recording, with its recorded timestamps
-// (device and host), paced in real time by the recorded host times or as fast as the consumer
+// (device and host), each frame stamped with its sets index as scene_index, paced in real time by the recorded host times or as fast as the consumer
 // takes frames (realtime: false), optionally looping (timestamps keep increasing across loops).
 #pragma once
 
@@ -9,19 +9,16 @@
 
 #include "mvpd/capture/recording.hpp"
 #include "mvpd/capture/source.hpp"
-#include "mvpd/config/rig.hpp"
+#include "mvpd/capture/options/options.hpp"
 
 namespace mvpd::capture {
 
 class ReplaySource final : public Source {
  public:
-  // Plays camera config.replay_camera (default: `name`) of the recording at config.path.
-  ReplaySource(std::string name, int camera_index, const config::SourceConfig& config);
+  // Plays camera options.camera (default: `name`) of the recording at options.path.
+  ReplaySource(std::string name, int camera_index, const ReplayOptions& options);
   ~ReplaySource() override;
   void interrupt() override;
-
-  // Ground truth recorded with set `scene_index` (empty if none). Valid after open().
-  const std::vector<PersonPose>* ground_truth(std::int64_t scene_index) const;
 
  protected:
   Status do_open() override;
@@ -31,7 +28,7 @@ class ReplaySource final : public Source {
   void do_close() override;
 
  private:
-  config::SourceConfig config_;
+  ReplayOptions config_;
   std::unique_ptr<Recording> recording_;
   int camera_ = -1;
   std::size_t position_ = 0;

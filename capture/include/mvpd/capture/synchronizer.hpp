@@ -1,5 +1,7 @@
 // Groups the frames of all cameras into frame sets (one frame per camera) and pushes them into a
-// FrameSetRing.
+// FrameSetRing. Sets are pushed OUTSIDE the synchronizer's lock (completed sets wait in a small
+// outbox, and one camera thread at a time hands them to the ring in order), so a kBlockProducer
+// ring that is full blocks the camera threads but never stats() or tick().
 //
 // Matching: in kTimestamp mode frames match when their timestamps (host receive time, or the
 // device clock with use_device_timestamps) lie within tolerance_ms of each other; in kTrigger
@@ -13,8 +15,8 @@
 //   expired    waited max_wait_ms for the missing views; the group it belonged to is counted
 //              once in incomplete_sets (MvP needs every view, so partial sets are not emitted)
 //   overflow   the camera's queue was full (all others stalled for longer than the queue);
-//              with a lossless ring the camera thread waits for room instead (bounded waits,
-//              expiry keeps running), so overflow happens only in latest mode
+//              with a kBlockProducer ring the camera thread waits for room instead (bounded
+//              waits, expiry keeps running), so overflow happens only with kKeepNewest
 //   pending    still queued
 // Clock jumps (device timestamps): a frame whose device time goes backwards, or forwards by more
 // than 1 s beyond the host time elapsed, re-bases that camera's timeline so that it continues
@@ -28,7 +30,7 @@
 
 #include "mvpd/capture/frame.hpp"
 #include "mvpd/capture/ring.hpp"
-#include "mvpd/config/rig.hpp"
+#include "mvpd/capture/options/options.hpp"
 
 namespace mvpd::capture {
 
@@ -47,34 +49,32 @@ struct SyncStats {
   std::vector<SyncCameraStats> cameras;
 };
 
-struct SyncOptions {
+// The synchronizer's working settings: the rig's SyncOptions in nanoseconds plus what the
+// pipeline decides (camera count, queue depth).
+struct SynchronizerOptions {
   int num_cameras = 1;
-  config::SyncMatch match = config::SyncMatch::kTimestamp;
+  SyncMatch match = SyncMatch::kTimestamp;
   bool use_device_timestamps = false;
   std::int64_t tolerance_ns = 5'000'000;
   std::int64_t max_wait_ns = 100'000'000;
   std::size_t queue_depth = 16;  // per camera
-  int max_persons = 8;
-  static SyncOptions from_config(const config::SyncConfig& sync, int num_cameras);
+  static SynchronizerOptions from(const SyncOptions& sync, int num_cameras);
 };
 
 class Synchronizer {
  public:
-  Synchronizer(const SyncOptions& options, FrameSetRing& ring);
+  Synchronizer(const SynchronizerOptions& options, FrameSetRing& ring);
 
   // Called by camera threads (thread-safe). Takes the frame, emits every set that became
-  // complete, expires stale groups. Blocks while a lossless ring is full (back-pressure on the
-  // camera threads). `now_ns` is the arrival time used for expiry (CLOCK_MONOTONIC).
+  // complete (pushing into the ring after releasing the lock), expires stale groups. Blocks
+  // while a kBlockProducer ring is full (back-pressure on the camera threads). `now_ns` is the
+  // arrival time used for expiry (CLOCK_MONOTONIC).
   void push(Frame frame, std::int64_t now_ns);
   // Expires stale partial groups without a new frame (a camera thread whose wait timed out).
+  // May block like push() when it completes a set.
   void tick(std::int64_t now_ns);
 
-  // Optional: fills a set's ground truth from its frames' scene index (synthetic/replay rigs).
-  // Called under the synchronizer's lock, in a camera thread; must not block.
-  using GroundTruthFn = void (*)(void* context, std::int64_t scene_index,
-                                 std::vector<PersonPose>& out);
-  void set_ground_truth(GroundTruthFn fn, void* context);
-
+  // Any thread; never waits for the ring or its consumer.
   SyncStats stats() const;
 
  private:
@@ -104,19 +104,27 @@ class Synchronizer {
     std::int64_t last_device = 0, last_host = 0, correction = 0;
   };
 
+  void push_locked(std::unique_lock<std::mutex>& lock, Frame frame, std::int64_t now_ns);
   std::int64_t key_of(const Frame& frame, int camera);
-  void assemble(std::int64_t now_ns);
-  bool expire(std::int64_t now_ns);
+  void assemble(std::int64_t now_ns);  // under mutex_
+  bool expire(std::int64_t now_ns);    // under mutex_
+  FrameSet& outbox_slot();             // under mutex_: an empty set appended to the outbox
+  // Without mutex_: hands the outbox to the ring, in order, until it is empty. Serialised by
+  // emit_mutex_, which is never taken while mutex_ is held.
+  void emit();
 
-  const SyncOptions options_;
+  const SynchronizerOptions options_;
   FrameSetRing& ring_;
   mutable std::mutex mutex_;
-  std::condition_variable space_;  // lossless: a queue has room again
+  std::condition_variable space_;  // kBlockProducer: a queue has room again
   std::vector<Queue> queues_;
   std::vector<Timeline> timelines_;
-  FrameSet scratch_;
-  GroundTruthFn ground_truth_fn_ = nullptr;
-  void* ground_truth_context_ = nullptr;
+  // Completed sets waiting for the ring (FIFO). Sets are recycled through spare_, so the steady
+  // state allocates nothing; the outbox holds at most one set per camera thread in push().
+  std::vector<FrameSet> outbox_;
+  std::vector<FrameSet> spare_;
+  std::mutex emit_mutex_;
+  FrameSet emitting_;  // the set being pushed (emit_mutex_)
   SyncStats stats_;
   double skew_sum_ = 0;
 };

@@ -3,7 +3,8 @@
 //
 // Every system call of this source goes through V4l2Syscalls, a seam with the kernel's calling
 // convention (-1 and errno on failure). RealV4l2Syscalls forwards to the kernel;
-// V4l2Emulator (v4l2_emulation.hpp) implements the V4L2 ioctl protocol in process so that the
+// testing::V4l2Emulator (mvpd/capture/testing/v4l2_emulator.hpp, target mvpd::capture_testing)
+// implements the V4L2 ioctl protocol in process so that the
 // same source code is tested where no /dev/video exists.
 #pragma once
 
@@ -16,7 +17,7 @@
 #include <vector>
 
 #include "mvpd/capture/source.hpp"
-#include "mvpd/config/rig.hpp"
+#include "mvpd/capture/options/options.hpp"
 
 namespace mvpd::capture {
 
@@ -90,8 +91,8 @@ class SeamMapping {
 class V4l2Source final : public Source {
  public:
   // `sys` is borrowed and must outlive the source. config.pixel_format empty = YUYV.
-  V4l2Source(std::string name, int camera_index, const config::SourceConfig& config,
-             V4l2Syscalls& sys);
+  // `config` must hold V4l2Options (config.v4l2() != nullptr).
+  V4l2Source(std::string name, int camera_index, const SourceOptions& config, V4l2Syscalls& sys);
   ~V4l2Source() override;
 
   // After open(): the fourcc, size and frame interval the driver agreed to.
@@ -113,7 +114,8 @@ class V4l2Source final : public Source {
   Error errno_error(const char* what, int err) const;
   Status convert(const std::uint8_t* data, std::size_t bytes, Frame& frame);
 
-  config::SourceConfig config_;
+  SourceOptions config_;
+  std::string device_;  // config_'s device path
   V4l2Syscalls& sys_;
   SeamFd fd_;
   std::uint32_t fourcc_ = 0;

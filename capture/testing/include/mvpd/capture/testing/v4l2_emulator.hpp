@@ -24,7 +24,7 @@
 
 #include "mvpd/capture/v4l2.hpp"
 
-namespace mvpd::capture {
+namespace mvpd::capture::testing {
 
 struct EmulatedFormat {
   std::uint32_t fourcc;
@@ -127,4 +127,4 @@ class V4l2Emulator final : public V4l2Syscalls {
   std::vector<std::uint8_t> scratch_;
 };
 
-}  // namespace mvpd::capture
+}  // namespace mvpd::capture::testing

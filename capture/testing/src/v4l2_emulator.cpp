@@ -1,4 +1,4 @@
-#include "mvpd/capture/v4l2_emulation.hpp"
+#include "mvpd/capture/testing/v4l2_emulator.hpp"
 
 #include <fcntl.h>
 #include <sys/mman.h>
@@ -11,7 +11,7 @@
 
 #include "mvpd/capture/jpeg.hpp"
 
-namespace mvpd::capture {
+namespace mvpd::capture::testing {
 
 namespace {
 
@@ -548,4 +548,4 @@ std::uint64_t V4l2Emulator::frames_produced() const {
   return produced_;
 }
 
-}  // namespace mvpd::capture
+}  // namespace mvpd::capture::testing

@@ -1,0 +1,29 @@
+// Test doubles for GigE Vision (target mvpd::capture_testing, never part of mvpd::capture).
+#pragma once
+
+#include <string>
+
+#include "mvpd/base/result.hpp"
+
+namespace mvpd::capture::testing {
+
+// Aravis's GigE Vision fake camera (real GVCP/GVSP over UDP) serving on `address` (an interface
+// address such as 127.0.0.1) in this process: for tests, demos (`mvpctl fake-gige`) and
+// benchmarks. Move-only; the camera thread stops when destroyed.
+class FakeGigeCamera {
+ public:
+  static Result<FakeGigeCamera> start(const std::string& interface_address,
+                                      const std::string& serial);
+  FakeGigeCamera(FakeGigeCamera&& other) noexcept : camera_(other.camera_) {
+    other.camera_ = nullptr;
+  }
+  FakeGigeCamera& operator=(FakeGigeCamera&&) = delete;
+  ~FakeGigeCamera();
+  bool running() const;
+
+ private:
+  explicit FakeGigeCamera(void* camera) : camera_(camera) {}
+  void* camera_;  // ArvGvFakeCamera*
+};
+
+}  // namespace mvpd::capture::testing
