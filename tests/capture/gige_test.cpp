@@ -2,6 +2,7 @@
 // GVSP over UDP on 127.0.0.1, opened by address: no discovery packet) and the in-process Fake
 // interface. Run inside scripts/test.sh's private network namespace.
 #include <arv.h>
+#include <gio/gio.h>
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -9,7 +10,9 @@
 #include <opencv2/core.hpp>
 #include <thread>
 
+#include "../../capture/src/glib_error.hpp"  // capture-private: the classifier under test
 #include "capture_util.hpp"
+#include "mvpd/base/exit_code.hpp"
 #include "mvpd/capture/gige.hpp"
 #include "mvpd/capture/pipeline.hpp"
 #include "mvpd/capture/testing/fake_gige_camera.hpp"
@@ -182,6 +185,64 @@ TEST(Gige, NoCameraAtAddress) {
   ASSERT_FALSE(s.ok());
   EXPECT_EQ(s.error().code, ErrorCode::kUnavailable);
   EXPECT_NE(s.error().message.find("127.0.0.2"), std::string::npos);
+}
+
+// Catches a GVCP timeout (a camera that stops answering mid-run: a network hiccup) being
+// reported as bad input, which made mvpd exit 2 ("fix your config") instead of 1 (runtime).
+TEST(Gige, CameraThatStopsAnsweringIsARuntimeFailureNotBadInput) {
+  auto fake = std::make_unique<FakeGigeCamera>(
+      std::move(FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-6").value()));
+  auto c = gige_config();
+  c.trigger = cfg::TriggerMode::kSoftware;
+  GigeSource src("gige0", 0, c);
+  ASSERT_TRUE(src.open().ok());
+  ASSERT_TRUE(src.start().ok());
+  ASSERT_TRUE(src.software_trigger().ok());
+  fake.reset();  // no more answers to GVCP requests
+  auto s = src.software_trigger();
+  ASSERT_FALSE(s.ok()) << "a trigger command to a camera that is gone succeeded";
+  EXPECT_TRUE(s.error().code == ErrorCode::kTimeout || s.error().code == ErrorCode::kUnavailable)
+      << static_cast<int>(s.error().code) << ": " << s.error().message;
+  EXPECT_EQ(mvpd::exit_status(s.error()), mvpd::kExitFailure) << s.error().message;
+  src.close();
+}
+
+// Catches the classifier mapping by message or lumping domains together: every Aravis/GLib error
+// class gets the code that says what the caller can do.
+TEST(GigeErrors, GErrorsAreClassifiedByDomainAndCode) {
+  struct Case {
+    GQuark domain;
+    int code;
+    ErrorCode want;
+  };
+  const Case cases[] = {
+      {ARV_DEVICE_ERROR, ARV_DEVICE_ERROR_TIMEOUT, ErrorCode::kTimeout},
+      {G_IO_ERROR, G_IO_ERROR_TIMED_OUT, ErrorCode::kTimeout},
+      {G_IO_ERROR, G_IO_ERROR_CONNECTION_REFUSED, ErrorCode::kIo},
+      {ARV_DEVICE_ERROR, ARV_DEVICE_ERROR_NOT_FOUND, ErrorCode::kNotFound},
+      {ARV_DEVICE_ERROR, ARV_DEVICE_ERROR_PROTOCOL_ERROR, ErrorCode::kUnavailable},
+      {ARV_DEVICE_ERROR, ARV_DEVICE_ERROR_TRANSFER_ERROR, ErrorCode::kUnavailable},
+      {ARV_DEVICE_ERROR, ARV_DEVICE_ERROR_NOT_CONTROLLER, ErrorCode::kUnavailable},
+      {ARV_DEVICE_ERROR, ARV_DEVICE_ERROR_NOT_CONNECTED, ErrorCode::kUnavailable},
+      {ARV_DEVICE_ERROR, ARV_DEVICE_ERROR_FEATURE_NOT_FOUND, ErrorCode::kInvalidInput},
+      {ARV_DEVICE_ERROR, ARV_DEVICE_ERROR_PROTOCOL_ERROR_INVALID_PARAMETER,
+       ErrorCode::kInvalidInput},
+      {ARV_GC_ERROR, ARV_GC_ERROR_OUT_OF_RANGE, ErrorCode::kInvalidInput},
+      {ARV_GC_ERROR, ARV_GC_ERROR_ENUM_ENTRY_NOT_FOUND, ErrorCode::kInvalidInput},
+      {g_quark_from_static_string("some-other-domain"), 3, ErrorCode::kUnavailable},
+  };
+  for (const Case& c : cases) {
+    GError* e = g_error_new(c.domain, c.code, "message %d", c.code);
+    EXPECT_EQ(classify_gerror(e), c.want) << g_quark_to_string(c.domain) << " " << c.code;
+    const mvpd::Error err = take_gerror(e, "setting x");
+    EXPECT_EQ(e, nullptr) << "not freed";
+    EXPECT_EQ(err.code, c.want);
+    EXPECT_EQ(err.message, "setting x: message " + std::to_string(c.code));
+  }
+  // Timeouts and I/O are runtime failures (exit 1), only refused settings are bad input (2).
+  EXPECT_EQ(mvpd::exit_status(ErrorCode::kTimeout), mvpd::kExitFailure);
+  EXPECT_EQ(mvpd::exit_status(ErrorCode::kIo), mvpd::kExitFailure);
+  EXPECT_EQ(mvpd::exit_status(ErrorCode::kUnavailable), mvpd::kExitFailure);
 }
 
 // Catches: opening by serial number not working (discovery); only inside a private namespace.

@@ -18,27 +18,32 @@ FrameSet make_set(BufferPool& pool, int cams, std::uint64_t index) {
   return s;
 }
 
-// Catches: latest policy blocking or losing the newest set; drop counter off by one.
+// Catches: the latest policy blocking or losing the newest set, the overwrite counter off by
+// one, and ring_size pinning frame buffers under it (it is a one-slot mailbox whatever the
+// size asked for).
 TEST(Ring, LatestOverwritesOldestAndPopReturnsNewest) {
   auto pool = BufferPool::create(64, 1);
   FrameSetRing ring(3, 2, RingPolicy::kKeepNewest);
+  EXPECT_EQ(ring.stats().capacity, 1u);
   for (std::uint64_t i = 0; i < 5; ++i) {
     FrameSet s = make_set(*pool, 2, i);
     ASSERT_TRUE(ring.push(s));
   }
   auto st = ring.stats();
   EXPECT_EQ(st.pushed, 5u);
-  EXPECT_EQ(st.dropped, 2u);  // sets 0 and 1 overwritten
-  EXPECT_EQ(st.size, 3u);
+  EXPECT_EQ(st.overwritten, 4u);  // sets 0 to 3 replaced by their successors
+  EXPECT_EQ(st.size, 1u);
+  // Only the waiting set holds buffers: overwritten sets gave theirs back.
+  EXPECT_EQ(pool->available(), 62u);
   FrameSet out;
   ASSERT_TRUE(ring.pop(out, 0));
-  EXPECT_EQ(out.index, 4u);  // newest; 2 and 3 discarded
+  EXPECT_EQ(out.index, 4u);  // the newest
   ASSERT_EQ(out.frames.size(), 2u);
   EXPECT_FALSE(out.frames[0].empty());
   st = ring.stats();
-  EXPECT_EQ(st.dropped, 4u);
-  EXPECT_EQ(st.pushed, st.popped + st.dropped + st.size);
-  // Dropped sets gave their buffers back: only the 2 frames in `out` are out of the pool.
+  EXPECT_EQ(st.overwritten, 4u);
+  EXPECT_EQ(st.pushed, st.popped + st.overwritten + st.size);
+  // Only the 2 frames in `out` are out of the pool.
   EXPECT_EQ(pool->available(), 62u);
 }
 
@@ -62,7 +67,7 @@ TEST(Ring, LosslessBlocksProducerUntilConsumed) {
   }
   producer.join();
   EXPECT_EQ(pushed.load(), 6);
-  EXPECT_EQ(ring.stats().dropped, 0u);
+  EXPECT_EQ(ring.stats().overwritten, 0u);
   // close() releases a blocked producer with false.
   for (std::uint64_t i = 0; i < 2; ++i) {
     FrameSet s = make_set(*pool, 1, i);
@@ -74,6 +79,7 @@ TEST(Ring, LosslessBlocksProducerUntilConsumed) {
   });
   ring.close();
   blocked.join();
+  EXPECT_EQ(ring.stats().rejected, 1u);
   // Closed rings drain what they hold, then report false.
   EXPECT_TRUE(ring.pop(out, 0));
   EXPECT_TRUE(ring.pop(out, 0));
@@ -120,8 +126,8 @@ TEST(Ring, ConcurrentProducersAndConsumerAccountExactly) {
     EXPECT_EQ(produced.load(), 6000u);
     EXPECT_EQ(st.pushed, 6000u);
     EXPECT_EQ(st.popped, consumed);
-    EXPECT_EQ(st.pushed, st.popped + st.dropped + st.size);
-    if (policy == RingPolicy::kBlockProducer) EXPECT_EQ(st.dropped, 0u);
+    EXPECT_EQ(st.pushed, st.popped + st.overwritten + st.size);
+    if (policy == RingPolicy::kBlockProducer) EXPECT_EQ(st.overwritten, 0u);
     EXPECT_EQ(pool->available(), 256u) << "a frame buffer leaked";
   }
 }

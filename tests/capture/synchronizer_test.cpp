@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <future>
 #include <thread>
 
 #include "capture_util.hpp"
@@ -204,6 +206,36 @@ TEST(Synchronizer, ConcurrentPushFromCameraThreads) {
   for (auto& t : threads) t.join();
   fx.expect_accounted();
   EXPECT_GT(fx.sync->stats().sets_emitted, 0u);
+}
+
+// Catches the synchronizer pushing into the ring while holding its own lock: with a lossless
+// ring that is full, a camera thread blocks in the push, and stats() (the daemon's health
+// line) must still answer instead of waiting behind the consumer.
+TEST(Synchronizer, StatsAnswerWhileAProducerIsBlockedOnAFullLosslessRing) {
+  auto pool = BufferPool::create(64, 1);
+  FrameSetRing ring(1, 1, RingPolicy::kBlockProducer);
+  SynchronizerOptions o;
+  o.num_cameras = 1;
+  Synchronizer sync(o, ring);
+  std::thread camera([&] {
+    for (int k = 0; k < 2; ++k) sync.push(make_frame(*pool, 0, k, k * kPeriod), k * kPeriod);
+  });
+  // The first set fills the ring; the second is emitted and its push blocks.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (ring.stats().size < 1 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));  // into the second, blocked push
+  auto stats = std::async(std::launch::async, [&] { return sync.stats(); });
+  const bool answered = stats.wait_for(std::chrono::seconds(2)) == std::future_status::ready;
+  EXPECT_TRUE(answered) << "stats() waited for the ring's consumer";
+  FrameSet out;
+  ASSERT_TRUE(ring.pop(out, 5000));  // unblocks the producer (and a blocked stats())
+  ASSERT_TRUE(ring.pop(out, 5000));
+  camera.join();
+  const SyncStats s = stats.get();
+  EXPECT_EQ(s.sets_emitted, 2u) << "stats() answered before the second set was emitted";
+  EXPECT_EQ(ring.stats().pushed, 2u);
 }
 
 }  // namespace

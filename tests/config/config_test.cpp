@@ -67,7 +67,8 @@ TEST(Resolve, MetresBecomeMillimetres) {
   ASSERT_TRUE(rig.ok()) << d.format();
   EXPECT_DOUBLE_EQ(rig->cameras[0].calibration.t[2], 4000.0);
   EXPECT_EQ(rig->cameras[0].source.trigger, TriggerMode::kHardware);
-  EXPECT_EQ(rig->cameras[1].source.serial, "GV-000123");
+  ASSERT_NE(rig->cameras[1].source.gige(), nullptr);
+  EXPECT_EQ(rig->cameras[1].source.gige()->serial, "GV-000123");
 }
 
 // `config show` output is itself a valid rig that resolves to the same configuration:
@@ -203,8 +204,9 @@ TEST(CrossChecks, CameraCountMatchesModelViews) {
   ASSERT_FALSE(rig.ok());
   EXPECT_NE(d.format().find("the rig has 1 cameras but the model"), std::string::npos)
       << d.format();
-  // At the cameras list (line 2), where the user adds or removes cameras.
-  EXPECT_EQ(d.items().front().line, 2) << d.format();
+  // At the cameras list (its first entry, 4:3), where the user adds or removes cameras.
+  EXPECT_NE(d.format().find("rig.yaml:4:3: the rig has 1 cameras"), std::string::npos)
+      << d.format();
   dir.write("model.yaml", "DATASET:\n  CAMERA_NUM: 1\n");
   Diagnostics d2;
   auto ok = load_rig_config(path, d2, views_from_file());

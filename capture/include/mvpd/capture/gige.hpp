@@ -58,7 +58,6 @@ class GigeSource final : public Source {
   std::unique_ptr<Impl> impl_;
   std::mutex
       camera_mutex_;  // the ArvCamera's lifetime vs. software_trigger() from the trigger thread
-  std::shared_ptr<BufferPool> pool_;
   std::atomic<bool> control_lost_{false};
   std::atomic<std::uint64_t> incomplete_{0};
   bool have_id_ = false;

@@ -35,7 +35,6 @@ class ReplaySource final : public Source {
   std::int64_t loop_offset_ns_ = 0;
   std::int64_t start_host_ns_ = 0;
   std::int64_t first_ts_ns_ = 0;
-  std::shared_ptr<BufferPool> pool_;
   std::mutex mutex_;
   std::condition_variable cv_;
   bool interrupted_ = false;

@@ -74,6 +74,11 @@ class Source {
   // Frames in the pool open() allocates: enough for the synchronizer queue, the ring and the
   // consumer's set (the pipeline sizes it). Call before open().
   void set_pool_size(std::size_t frames) { pool_size_ = frames; }
+  // The pool the frames of this source come from (valid from open() to close(); null
+  // otherwise), shared so that it can be inspected after the source closed: every buffer that
+  // is not in a live Frame is available(). Call from the owning thread, or while streaming (the
+  // camera thread replaces it only when it re-opens).
+  std::shared_ptr<const BufferPool> buffer_pool() const { return pool_; }
 
  protected:
   virtual Status do_open() = 0;
@@ -89,6 +94,7 @@ class Source {
   FrameGeometry geometry_;
   CameraCounters counters_;
   std::size_t pool_size_ = 32;
+  std::shared_ptr<BufferPool> pool_;  // allocated by do_open(), released by do_close()
 
  private:
   Error wrong_state(const char* call) const;

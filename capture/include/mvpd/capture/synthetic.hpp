@@ -74,7 +74,6 @@ class SyntheticSource final : public Source {
   config::CameraConfig camera_;
   calib::Camera calib_;  // scaled to the output size
   std::shared_ptr<SyntheticScene> scene_;
-  std::shared_ptr<BufferPool> pool_;
   std::vector<std::uint8_t> background_;  // BGR
   std::int64_t next_index_ = 0;
   std::mutex mutex_;

@@ -122,7 +122,6 @@ class V4l2Source final : public Source {
   std::uint32_t bytesperline_ = 0;
   std::uint32_t sizeimage_ = 0;
   std::vector<SeamMapping> mappings_;  // destroyed before fd_ (declared after it)
-  std::shared_ptr<BufferPool> pool_;
   bool streaming_ = false;
   bool have_seq_ = false;
   std::uint32_t last_seq_ = 0;
