@@ -50,6 +50,25 @@ std::string take_message(GError*& err) {
   return m;
 }
 
+// Aravis opens a device by its id ("Vendor-Model-Serial"), user id, "Vendor-Serial", MAC or
+// address, but not by the bare serial number a rig gives: find the device reporting that serial
+// (a discovery broadcast) and return its id. Serialised: the device list is Aravis-global and
+// indexed, so two camera threads resolving at once could read each other's list.
+Result<std::string> device_id_for_serial(const std::string& serial) {
+  static std::mutex mutex;
+  std::lock_guard<std::mutex> lock(mutex);
+  arv_update_device_list();
+  const unsigned int n = arv_get_n_devices();
+  for (unsigned int i = 0; i < n; ++i) {
+    const char* s = arv_get_device_serial_nbr(i);
+    const char* id = arv_get_device_id(i);
+    if (s != nullptr && id != nullptr && serial == s) return std::string(id);
+  }
+  return make_error(ErrorCode::kUnavailable,
+                    "no camera with serial number '" + serial + "' answered discovery (" +
+                        std::to_string(n) + " device" + (n == 1 ? "" : "s") + " found)");
+}
+
 const char* genicam_name(PixelFormat f) {
   switch (f) {
     case PixelFormat::kGray8:
@@ -137,7 +156,12 @@ Status GigeSource::do_open() {
   if (!gige_.address.empty()) {
     id = gige_.address;  // on a local subnet Aravis opens it without discovery
   } else if (!gige_.serial.empty()) {
-    id = gige_.serial;
+    auto resolved = device_id_for_serial(gige_.serial);
+    if (!resolved.ok()) {
+      return error(resolved.error().code, "cannot open GigE camera with serial number '" +
+                                              gige_.serial + "': " + resolved.error().message);
+    }
+    id = *resolved;
   } else {
     id = gige_.camera_name;
   }

@@ -187,24 +187,22 @@ TEST(Gige, NoCameraAtAddress) {
   EXPECT_NE(s.error().message.find("127.0.0.2"), std::string::npos);
 }
 
-// Catches a GVCP timeout (a camera that stops answering mid-run: a network hiccup) being
-// reported as bad input, which made mvpd exit 2 ("fix your config") instead of 1 (runtime).
-TEST(Gige, CameraThatStopsAnsweringIsARuntimeFailureNotBadInput) {
-  auto fake = std::make_unique<FakeGigeCamera>(
-      std::move(FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-6").value()));
-  auto c = gige_config();
-  c.trigger = cfg::TriggerMode::kSoftware;
-  GigeSource src("gige0", 0, c);
-  ASSERT_TRUE(src.open().ok());
-  ASSERT_TRUE(src.start().ok());
-  ASSERT_TRUE(src.software_trigger().ok());
-  fake.reset();  // no more answers to GVCP requests
-  auto s = src.software_trigger();
-  ASSERT_FALSE(s.ok()) << "a trigger command to a camera that is gone succeeded";
-  EXPECT_TRUE(s.error().code == ErrorCode::kTimeout || s.error().code == ErrorCode::kUnavailable)
-      << static_cast<int>(s.error().code) << ": " << s.error().message;
+// Catches a GVCP timeout (a camera that stops answering: a network hiccup) being reported as
+// bad input, which made mvpd exit 2 ("fix your config") instead of 1 (runtime failure). The
+// camera here answers the first controller only, so the second one's register writes while it
+// applies the rig's settings go unanswered and time out, exactly as on a lossy link.
+TEST(Gige, GvcpTimeoutWhileApplyingSettingsIsARuntimeFailure) {
+  auto fake = FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-6");
+  ASSERT_TRUE(fake.ok()) << fake.error().message;
+  GigeSource controller("a", 0, gige_config());
+  ASSERT_TRUE(controller.open().ok());
+  GigeSource unanswered("b", 1, gige_config());
+  auto s = unanswered.open();
+  ASSERT_FALSE(s.ok()) << "the camera answered a second controller";
+  EXPECT_EQ(s.error().code, ErrorCode::kTimeout) << s.error().message;
+  EXPECT_NE(s.error().message.find("timeout"), std::string::npos) << s.error().message;
   EXPECT_EQ(mvpd::exit_status(s.error()), mvpd::kExitFailure) << s.error().message;
-  src.close();
+  controller.close();
 }
 
 // Catches the classifier mapping by message or lumping domains together: every Aravis/GLib error
@@ -245,7 +243,9 @@ TEST(GigeErrors, GErrorsAreClassifiedByDomainAndCode) {
   EXPECT_EQ(mvpd::exit_status(ErrorCode::kUnavailable), mvpd::kExitFailure);
 }
 
-// Catches: opening by serial number not working (discovery); only inside a private namespace.
+// Catches: opening by serial number not working (discovery; Aravis itself matches only ids,
+// "vendor-serial" and addresses, not the bare serial a rig gives). Only inside a private
+// namespace, where the discovery broadcast stays on loopback.
 TEST(Gige, OpenBySerialInsidePrivateNamespace) {
   if (!only_loopback()) GTEST_SKIP() << "not in a private network namespace: no broadcasts";
   auto fake = FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-4");
@@ -255,10 +255,16 @@ TEST(Gige, OpenBySerialInsidePrivateNamespace) {
   gige(c).serial = "MVPD-TEST-4";
   GigeSource src("gige0", 0, c);
   auto s = src.open();
-  if (!s.ok() && s.error().message.find("not found") != std::string::npos) {
-    GTEST_SKIP() << "discovery on loopback found nothing here: " << s.error().message;
-  }
   ASSERT_TRUE(s.ok()) << s.error().message;
+  EXPECT_NE(src.device_id().find("MVPD-TEST-4"), std::string::npos) << src.device_id();
+  src.close();
+  // A serial nobody has is a camera that is not there (yet): retried, not bad input.
+  gige(c).serial = "MVPD-NOBODY";
+  GigeSource missing("gige1", 0, c);
+  auto m = missing.open();
+  ASSERT_FALSE(m.ok());
+  EXPECT_EQ(m.error().code, ErrorCode::kUnavailable) << m.error().message;
+  EXPECT_NE(m.error().message.find("MVPD-NOBODY"), std::string::npos) << m.error().message;
 }
 
 struct BayerCase {
