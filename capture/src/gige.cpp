@@ -64,9 +64,9 @@ Result<std::string> device_id_for_serial(const std::string& serial) {
     const char* id = arv_get_device_id(i);
     if (s != nullptr && id != nullptr && serial == s) return std::string(id);
   }
-  return make_error(ErrorCode::kUnavailable,
-                    "no camera with serial number '" + serial + "' answered discovery (" +
-                        std::to_string(n) + " device" + (n == 1 ? "" : "s") + " found)");
+  return make_error(ErrorCode::kUnavailable, "no camera with serial number '" + serial +
+                                                 "' answered discovery (" + std::to_string(n) +
+                                                 " device" + (n == 1 ? "" : "s") + " found)");
 }
 
 const char* genicam_name(PixelFormat f) {
@@ -179,8 +179,7 @@ Status GigeSource::do_open() {
     Error e = take_gerror(err, "cannot open GigE camera '" + id + "'");
     // No answer at the address (or no such serial yet) is a camera that may come back: the
     // pipeline retries it. Only a refused setting is the user's to fix.
-    return error(e.code == ErrorCode::kInvalidInput ? e.code : ErrorCode::kUnavailable,
-                 e.message);
+    return error(e.code == ErrorCode::kInvalidInput ? e.code : ErrorCode::kUnavailable, e.message);
   }
   ArvCamera* cam = impl_->camera.get();
   ArvDevice* device = arv_camera_get_device(cam);
@@ -297,7 +296,7 @@ Status GigeSource::do_open() {
   if (ARV_IS_GV_STREAM(impl_->stream.get())) {
     g_object_set(impl_->stream.get(), "packet-resend",
                  gige_.packet_resend ? ARV_GV_STREAM_PACKET_RESEND_ALWAYS
-                                       : ARV_GV_STREAM_PACKET_RESEND_NEVER,
+                                     : ARV_GV_STREAM_PACKET_RESEND_NEVER,
                  nullptr);
   }
   const int nbuf = std::max(2, config_.buffers);

@@ -63,7 +63,8 @@ Result<std::unique_ptr<CapturePipeline>> CapturePipeline::create(const config::R
   sync.queue_depth = options.sync_queue_depth;
   bool all_fast_replay = true;
   for (const auto& c : rig.cameras) {
-    all_fast_replay = all_fast_replay && c.source.replay() != nullptr && !c.source.replay()->realtime;
+    all_fast_replay =
+        all_fast_replay && c.source.replay() != nullptr && !c.source.replay()->realtime;
   }
   if (all_fast_replay) {
     // Files do not stall and every recorded set is complete: a camera thread that starts late
@@ -88,8 +89,8 @@ CapturePipeline::CapturePipeline(std::vector<std::unique_ptr<Source>> sources,
   sync_ = std::make_unique<Synchronizer>(so, *ring_);
   // Frames may sit in the synchronizer queue, its outbox (one set per camera thread), the ring,
   // the consumer's set and in flight.
-  const std::size_t pool = so.queue_depth + ring_->stats().capacity +
-                           static_cast<std::size_t>(so.num_cameras) + 4;
+  const std::size_t pool =
+      so.queue_depth + ring_->stats().capacity + static_cast<std::size_t>(so.num_cameras) + 4;
   for (auto& s : sources) {
     s->set_pool_size(pool);
     auto r = std::make_unique<Runner>();

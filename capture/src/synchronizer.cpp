@@ -152,8 +152,7 @@ bool Synchronizer::expire(std::int64_t now_ns) {
   if (oldest == queues_.size()) return false;
   const Entry& o = queues_[oldest].front();
   if (now_ns - o.arrival <= options_.max_wait_ns) return false;
-  const std::int64_t tol =
-      options_.match == SyncMatch::kTrigger ? 0 : options_.tolerance_ns;
+  const std::int64_t tol = options_.match == SyncMatch::kTrigger ? 0 : options_.tolerance_ns;
   const std::int64_t limit = o.key + tol;
   for (std::size_t c = 0; c < queues_.size(); ++c) {
     auto& q = queues_[c];
@@ -168,8 +167,7 @@ bool Synchronizer::expire(std::int64_t now_ns) {
 }
 
 void Synchronizer::assemble(std::int64_t now_ns) {
-  const std::int64_t tol =
-      options_.match == SyncMatch::kTrigger ? 0 : options_.tolerance_ns;
+  const std::int64_t tol = options_.match == SyncMatch::kTrigger ? 0 : options_.tolerance_ns;
   for (;;) {
     bool all = true;
     for (auto& q : queues_) all = all && q.size > 0;

@@ -392,8 +392,7 @@ Result<Frame> V4l2Source::do_next(int timeout_ms) {
       return errno_error("VIDIOC_DQBUF", err);
     }
     if (err == ENODEV || err == ENXIO || (pfd.revents & (POLLERR | POLLHUP))) {
-      return error(ErrorCode::kUnavailable,
-                   device_ + ": device lost (" + std::strerror(err) + ")");
+      return error(ErrorCode::kUnavailable, device_ + ": device lost (" + std::strerror(err) + ")");
     }
     return errno_error("VIDIOC_DQBUF", err);
   }

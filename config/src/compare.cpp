@@ -20,8 +20,8 @@ class Walker {
       : diff_(diff), seen_(seen) {}
 
   template <typename T>
-  void field(const char* type, const std::string& prefix, const char* name, const T& a,
-             const T& b, Reload reload, const char* group) {
+  void field(const char* type, const std::string& prefix, const char* name, const T& a, const T& b,
+             Reload reload, const char* group) {
     if (seen_ != nullptr) seen_->emplace(type, name);
     if (diff_ != nullptr && !(a == b)) {
       diff_->changes.push_back(
@@ -174,8 +174,7 @@ class Walker {
     const std::string p = "service.";
     field(T, p, "log_level", a.log_level, b.log_level, Reload::kHot, "");
     field(T, p, "watchdog_s", a.watchdog_s, b.watchdog_s, Reload::kHot, "");
-    field(T, p, "metrics_interval_s", a.metrics_interval_s, b.metrics_interval_s, Reload::kHot,
-          "");
+    field(T, p, "metrics_interval_s", a.metrics_interval_s, b.metrics_interval_s, Reload::kHot, "");
   }
 
   RigDiff* diff_;

@@ -1,8 +1,8 @@
 #include <yaml-cpp/yaml.h>
 
-#include "mvpd/config/yaml/reader.hpp"
 #include "mvpd/calibration/yaml_io.hpp"
 #include "mvpd/config/load.hpp"
+#include "mvpd/config/yaml/reader.hpp"
 
 namespace mvpd::config {
 namespace {

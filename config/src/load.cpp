@@ -5,9 +5,9 @@
 #include <regex>
 #include <set>
 
-#include "mvpd/config/yaml/reader.hpp"
 #include "mvpd/calibration/import.hpp"
 #include "mvpd/calibration/yaml_io.hpp"
+#include "mvpd/config/yaml/reader.hpp"
 
 namespace mvpd::config {
 namespace fs = std::filesystem;
@@ -445,8 +445,7 @@ class Loader {
           // the rig fits it, at the place a user would fix.
           Result<int> views = options_.model_views(*p);
           if (!views.ok()) {
-            reader_.error(node["model_config"],
-                          "inference.model_config: " + views.error().message);
+            reader_.error(node["model_config"], "inference.model_config: " + views.error().message);
           } else {
             s.model_views = *views;
             const int cameras = static_cast<int>(rig_.cameras.size());

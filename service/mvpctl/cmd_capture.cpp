@@ -96,7 +96,8 @@ void run_record(const RecordFlags& f) {
   }
   StopSignals signals;  // before any capture thread starts, so they inherit the mask
   cap::PipelineOptions options;
-  options.ring_policy = config::RingPolicy::kBlockProducer;  // a recording loses nothing it can keep
+  // A recording loses nothing it can keep.
+  options.ring_policy = config::RingPolicy::kBlockProducer;
   auto pipeline = cap::CapturePipeline::create(*rig, options);
   if (!pipeline.ok()) fail(exit_code_for(pipeline.error()), pipeline.error().message);
   cap::CapturePipeline& p = **pipeline;

@@ -36,7 +36,8 @@ TEST(Stress, EightCamerasIntoSlowConsumer) {
     if (!pipe.pop(set, 1000)) continue;
     ++consumed;
     // Age of the newest set when the consumer gets it.
-    if (consumed > 3) worst_age_ns = std::max(worst_age_ns, mvpd::monotonic_ns() - set.timestamp_ns);
+    if (consumed > 3)
+      worst_age_ns = std::max(worst_age_ns, mvpd::monotonic_ns() - set.timestamp_ns);
     std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the slow consumer
   }
   pipe.stop();

@@ -7,8 +7,8 @@
 
 #include "capture_util.hpp"
 #include "mvpd/capture/pipeline.hpp"
-#include "mvpd/capture/v4l2.hpp"
 #include "mvpd/capture/testing/v4l2_emulator.hpp"
+#include "mvpd/capture/v4l2.hpp"
 
 namespace {
 

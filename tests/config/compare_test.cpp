@@ -125,7 +125,8 @@ TEST(Compare, BakedInFieldsNeedRestart) {
   EXPECT_EQ(compare(old, now).restart_sentence(), "changes to cameras/calibration need a restart");
   now = old;
   now.inference.checkpoint = "/other.pth";
-  EXPECT_EQ(compare(old, now).restart_sentence(), "changes to inference model/device need a restart");
+  EXPECT_EQ(compare(old, now).restart_sentence(),
+            "changes to inference model/device need a restart");
 }
 
 }  // namespace

@@ -15,8 +15,8 @@
 #include <mutex>
 #include <string>
 
-#include "mvpd/capture/source.hpp"
 #include "mvpd/capture/options/options.hpp"
+#include "mvpd/capture/source.hpp"
 
 namespace mvpd::capture {
 
@@ -35,9 +35,7 @@ class GigeSource final : public Source {
   // Fires the camera's software trigger (trigger: software). Any thread; thread-safe with
   // next(). Errors: kInvalidInput when the camera is not software-triggered, kUnavailable.
   Status software_trigger() override;
-  bool software_triggered() const override {
-    return config_.trigger == TriggerMode::kSoftware;
-  }
+  bool software_triggered() const override { return config_.trigger == TriggerMode::kSoftware; }
   // Statistics from the Aravis stream since open().
   std::uint64_t incomplete_buffers() const { return incomplete_.load(); }
   bool ptp_enabled() const { return ptp_; }

@@ -30,8 +30,8 @@ class V4l2Syscalls;
 
 struct PipelineOptions {
   std::optional<RingPolicy> ring_policy;  // overrides sync.ring_policy (recording: lossless)
-  V4l2Syscalls* v4l2 = nullptr;  // nullptr: the kernel
-  int wait_timeout_ms = 200;     // camera thread wait per next() call
+  V4l2Syscalls* v4l2 = nullptr;           // nullptr: the kernel
+  int wait_timeout_ms = 200;              // camera thread wait per next() call
   std::size_t sync_queue_depth = 16;
 };
 

@@ -1,15 +1,16 @@
 // Replay cameras (`source: replay`): one camera of a recording, with its recorded timestamps
-// (device and host), each frame stamped with its sets index as scene_index, paced in real time by the recorded host times or as fast as the consumer
-// takes frames (realtime: false), optionally looping (timestamps keep increasing across loops).
+// (device and host), each frame stamped with its sets index as scene_index, paced in real time by
+// the recorded host times or as fast as the consumer takes frames (realtime: false), optionally
+// looping (timestamps keep increasing across loops).
 #pragma once
 
 #include <condition_variable>
 #include <memory>
 #include <mutex>
 
+#include "mvpd/capture/options/options.hpp"
 #include "mvpd/capture/recording.hpp"
 #include "mvpd/capture/source.hpp"
-#include "mvpd/capture/options/options.hpp"
 
 namespace mvpd::capture {
 

@@ -29,8 +29,8 @@
 #include <vector>
 
 #include "mvpd/capture/frame.hpp"
-#include "mvpd/capture/ring.hpp"
 #include "mvpd/capture/options/options.hpp"
+#include "mvpd/capture/ring.hpp"
 
 namespace mvpd::capture {
 

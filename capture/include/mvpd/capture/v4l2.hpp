@@ -16,8 +16,8 @@
 #include <string>
 #include <vector>
 
-#include "mvpd/capture/source.hpp"
 #include "mvpd/capture/options/options.hpp"
+#include "mvpd/capture/source.hpp"
 
 namespace mvpd::capture {
 

@@ -25,8 +25,8 @@ struct V4l2Options {
 struct GigeOptions {
   std::string address;  // IPv4 address, opened without discovery
   std::string serial;
-  std::string camera_name;  // Aravis device id ("Vendor-Model-Serial")
-  int packet_size = 0;      // bytes; 0 = negotiate
+  std::string camera_name;    // Aravis device id ("Vendor-Model-Serial")
+  int packet_size = 0;        // bytes; 0 = negotiate
   bool packet_resend = true;  // ask for resends of lost packets
   int offset_x = 0;           // ROI offset
   int offset_y = 0;
