@@ -4,9 +4,13 @@
 # network namespace). The GigE tests hold the RESOURCE_LOCK "gige_fake_camera": every fake GigE
 # camera binds 127.0.0.1:3956 (GVCP), so two of them must never run at once (ctest -j).
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
-set(capture_test_env "")
+# An ENVIRONMENT property only when there is one: an empty value made gtest_discover_tests read
+# the next word (RESOURCE_LOCK) as the environment, silently dropping the GigE tests' lock and
+# RUN_SERIAL, so two fake cameras ran at once on 127.0.0.1:3956 and timed each other out.
+set(capture_test_env_property "")
 if(MVPD_SANITIZE STREQUAL "thread")
-  set(capture_test_env "TSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/tsan.supp")
+  set(capture_test_env_property ENVIRONMENT
+      "TSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/tsan.supp")
 endif()
 
 add_executable(test_capture ring_test.cpp synchronizer_test.cpp v4l2_test.cpp synthetic_test.cpp
@@ -16,7 +20,7 @@ target_link_libraries(test_capture PRIVATE mvpd::capture mvpd::capture_testing m
 mvpd_test_paths(test_capture)
 add_dependencies(test_capture mvpctl)
 gtest_discover_tests(test_capture TEST_PREFIX "capture." DISCOVERY_TIMEOUT 60
-  PROPERTIES TIMEOUT 120 ENVIRONMENT "${capture_test_env}")
+  PROPERTIES TIMEOUT 120 ${capture_test_env_property})
 
 get_property(have_gige GLOBAL PROPERTY MVPD_CAPTURE_HAVE_GIGE)
 if(have_gige)
@@ -24,7 +28,7 @@ if(have_gige)
   target_link_libraries(test_capture_gige PRIVATE mvpd::capture mvpd::capture_testing
     mvpd_test_support ${OpenCV_LIBS})
   gtest_discover_tests(test_capture_gige TEST_PREFIX "capture." DISCOVERY_TIMEOUT 60
-    PROPERTIES TIMEOUT 120 ENVIRONMENT "${capture_test_env}" RESOURCE_LOCK gige_fake_camera
+    PROPERTIES TIMEOUT 120 ${capture_test_env_property} RESOURCE_LOCK gige_fake_camera
     # GVCP timeouts are tight: on 2 loaded cores a parallel training test made open() time out.
     RUN_SERIAL TRUE)
 endif()
