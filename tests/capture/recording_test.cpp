@@ -103,12 +103,21 @@ TEST(Recording, LosslessReplayIsBitExactWithTimestamps) {
   EXPECT_TRUE(r->truncation_note().empty());
   EXPECT_EQ(r->sets()[0].ground_truth.size(), 3u);
 
+  // A replay's consumer gets the recorded ground truth by the replayed set's scene index.
+  auto gt = make_ground_truth(replay_rig(dir, 3));
+  ASSERT_TRUE(gt.ok()) << gt.error().message;
+  ASSERT_NE(*gt, nullptr) << "the recording's ground truth was not found";
+  std::vector<PersonPose> persons;
   auto p = CapturePipeline::create(replay_rig(dir, 3));
   ASSERT_TRUE(p.ok()) << p.error().message;
   ASSERT_TRUE((*p)->start().ok());
   FrameSet set;
   for (std::size_t s = 0; s < kept.size(); ++s) {
     ASSERT_TRUE((*p)->pop(set, 2000)) << "set " << s;
+    EXPECT_EQ(set.scene_index, static_cast<std::int64_t>(s));
+    ASSERT_TRUE((*gt)->poses(set.scene_index, persons)) << "set " << s;
+    ASSERT_EQ(persons.size(), r->sets()[s].ground_truth.size());
+    EXPECT_EQ(persons[0].joints[3], r->sets()[s].ground_truth[0].joints[3]);
     for (int c = 0; c < 3; ++c) {
       const Frame& f = set.frames[c];
       ASSERT_EQ(f.bytes(), kept[s].pixels[c].size());
