@@ -2,6 +2,7 @@
 // GVSP over UDP on 127.0.0.1, opened by address: no discovery packet) and the in-process Fake
 // interface. Run inside scripts/test.sh's private network namespace.
 #include <arv.h>
+#include <gio/gio.h>
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -9,27 +10,36 @@
 #include <opencv2/core.hpp>
 #include <thread>
 
+#include "../../capture/src/glib_error.hpp"  // capture-private: the classifier under test
 #include "capture_util.hpp"
+#include "mvpd/base/exit_code.hpp"
 #include "mvpd/capture/gige.hpp"
 #include "mvpd/capture/pipeline.hpp"
+#include "mvpd/capture/testing/fake_gige_camera.hpp"
 
 namespace {
 
 using namespace mvpd::capture;
+using namespace mvpd::capture::testing;
 using mvpd::ErrorCode;
 using mvpd::Result;
 namespace cfg = mvpd::config;
 
+// The GigE part of a source's options, for the tests to edit.
+GigeOptions& gige(cfg::SourceConfig& c) {
+  return std::get<GigeOptions>(c.device);
+}
+
 cfg::SourceConfig gige_config() {
   cfg::SourceConfig c;
-  c.type = cfg::SourceType::kGige;
-  c.address = "127.0.0.1";
+  c.device = GigeOptions{};
+  gige(c).address = "127.0.0.1";
   c.pixel_format = "mono8";
   c.width = 128;
   c.height = 96;
   c.fps = 50;
   c.buffers = 6;
-  c.packet_size = 1400;
+  gige(c).packet_size = 1400;
   return c;
 }
 
@@ -115,18 +125,18 @@ TEST(Gige, PipelineFiresSoftwareTriggersForAllCameras) {
   gv.trigger = cfg::TriggerMode::kSoftware;
   gv.fps = 20;
   auto inproc = gige_config();
-  inproc.address.clear();
-  inproc.camera_name = "Fake_1";
-  inproc.packet_size = 0;
+  gige(inproc).address.clear();
+  gige(inproc).camera_name = "Fake_1";
+  gige(inproc).packet_size = 0;
   inproc.trigger = cfg::TriggerMode::kSoftware;
   inproc.fps = 20;
   std::vector<std::unique_ptr<Source>> sources;
   sources.push_back(std::make_unique<GigeSource>("gv", 0, gv));
   sources.push_back(std::make_unique<GigeSource>("inproc", 1, inproc));
-  SyncOptions so;
+  SynchronizerOptions so;
   so.match = cfg::SyncMatch::kTrigger;
   so.max_wait_ns = 500'000'000;
-  CapturePipeline p(std::move(sources), so, 8, cfg::RingPolicy::kLossless);
+  CapturePipeline p(std::move(sources), so, 8, cfg::RingPolicy::kBlockProducer);
   ASSERT_TRUE(p.start().ok());
   FrameSet set;
   for (int i = 0; i < 5; ++i) ASSERT_TRUE(p.pop(set, 3000)) << "no triggered set " << i;
@@ -140,10 +150,10 @@ TEST(Gige, ControlChannelLossIsRecovered) {
       std::move(FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-3").value()));
   std::vector<std::unique_ptr<Source>> sources;
   sources.push_back(std::make_unique<GigeSource>("gige0", 0, gige_config()));
-  SyncOptions so;
+  SynchronizerOptions so;
   PipelineOptions po;
   po.wait_timeout_ms = 200;
-  CapturePipeline p(std::move(sources), so, 4, cfg::RingPolicy::kLatest, po);
+  CapturePipeline p(std::move(sources), so, 4, cfg::RingPolicy::kKeepNewest, po);
   ASSERT_TRUE(p.start().ok());
   FrameSet set;
   ASSERT_TRUE(p.pop(set, 3000));
@@ -169,7 +179,7 @@ TEST(Gige, ControlChannelLossIsRecovered) {
 // Catches: a wrong address not failing cleanly (kUnavailable, address named, nothing leaked).
 TEST(Gige, NoCameraAtAddress) {
   auto c = gige_config();
-  c.address = "127.0.0.2";
+  gige(c).address = "127.0.0.2";
   GigeSource src("gige0", 0, c);
   auto s = src.open();
   ASSERT_FALSE(s.ok());
@@ -177,20 +187,84 @@ TEST(Gige, NoCameraAtAddress) {
   EXPECT_NE(s.error().message.find("127.0.0.2"), std::string::npos);
 }
 
-// Catches: opening by serial number not working (discovery); only inside a private namespace.
+// Catches a GVCP timeout (a camera that stops answering: a network hiccup) being reported as
+// bad input, which made mvpd exit 2 ("fix your config") instead of 1 (runtime failure). The
+// camera here answers the first controller only, so the second one's register writes while it
+// applies the rig's settings go unanswered and time out, exactly as on a lossy link.
+TEST(Gige, GvcpTimeoutWhileApplyingSettingsIsARuntimeFailure) {
+  auto fake = FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-6");
+  ASSERT_TRUE(fake.ok()) << fake.error().message;
+  GigeSource controller("a", 0, gige_config());
+  ASSERT_TRUE(controller.open().ok());
+  GigeSource unanswered("b", 1, gige_config());
+  auto s = unanswered.open();
+  ASSERT_FALSE(s.ok()) << "the camera answered a second controller";
+  EXPECT_EQ(s.error().code, ErrorCode::kTimeout) << s.error().message;
+  EXPECT_NE(s.error().message.find("timeout"), std::string::npos) << s.error().message;
+  EXPECT_EQ(mvpd::exit_status(s.error()), mvpd::kExitFailure) << s.error().message;
+  controller.close();
+}
+
+// Catches the classifier mapping by message or lumping domains together: every Aravis/GLib error
+// class gets the code that says what the caller can do.
+TEST(GigeErrors, GErrorsAreClassifiedByDomainAndCode) {
+  struct Case {
+    GQuark domain;
+    int code;
+    ErrorCode want;
+  };
+  const Case cases[] = {
+      {ARV_DEVICE_ERROR, ARV_DEVICE_ERROR_TIMEOUT, ErrorCode::kTimeout},
+      {G_IO_ERROR, G_IO_ERROR_TIMED_OUT, ErrorCode::kTimeout},
+      {G_IO_ERROR, G_IO_ERROR_CONNECTION_REFUSED, ErrorCode::kIo},
+      {ARV_DEVICE_ERROR, ARV_DEVICE_ERROR_NOT_FOUND, ErrorCode::kNotFound},
+      {ARV_DEVICE_ERROR, ARV_DEVICE_ERROR_PROTOCOL_ERROR, ErrorCode::kUnavailable},
+      {ARV_DEVICE_ERROR, ARV_DEVICE_ERROR_TRANSFER_ERROR, ErrorCode::kUnavailable},
+      {ARV_DEVICE_ERROR, ARV_DEVICE_ERROR_NOT_CONTROLLER, ErrorCode::kUnavailable},
+      {ARV_DEVICE_ERROR, ARV_DEVICE_ERROR_NOT_CONNECTED, ErrorCode::kUnavailable},
+      {ARV_DEVICE_ERROR, ARV_DEVICE_ERROR_FEATURE_NOT_FOUND, ErrorCode::kInvalidInput},
+      {ARV_DEVICE_ERROR, ARV_DEVICE_ERROR_PROTOCOL_ERROR_INVALID_PARAMETER,
+       ErrorCode::kInvalidInput},
+      {ARV_GC_ERROR, ARV_GC_ERROR_OUT_OF_RANGE, ErrorCode::kInvalidInput},
+      {ARV_GC_ERROR, ARV_GC_ERROR_ENUM_ENTRY_NOT_FOUND, ErrorCode::kInvalidInput},
+      {g_quark_from_static_string("some-other-domain"), 3, ErrorCode::kUnavailable},
+  };
+  for (const Case& c : cases) {
+    GError* e = g_error_new(c.domain, c.code, "message %d", c.code);
+    EXPECT_EQ(classify_gerror(e), c.want) << g_quark_to_string(c.domain) << " " << c.code;
+    const mvpd::Error err = take_gerror(e, "setting x");
+    EXPECT_EQ(e, nullptr) << "not freed";
+    EXPECT_EQ(err.code, c.want);
+    EXPECT_EQ(err.message, "setting x: message " + std::to_string(c.code));
+  }
+  // Timeouts and I/O are runtime failures (exit 1), only refused settings are bad input (2).
+  EXPECT_EQ(mvpd::exit_status(ErrorCode::kTimeout), mvpd::kExitFailure);
+  EXPECT_EQ(mvpd::exit_status(ErrorCode::kIo), mvpd::kExitFailure);
+  EXPECT_EQ(mvpd::exit_status(ErrorCode::kUnavailable), mvpd::kExitFailure);
+}
+
+// Catches: opening by serial number not working (discovery; Aravis itself matches only ids,
+// "vendor-serial" and addresses, not the bare serial a rig gives). Only inside a private
+// namespace, where the discovery broadcast stays on loopback.
 TEST(Gige, OpenBySerialInsidePrivateNamespace) {
   if (!only_loopback()) GTEST_SKIP() << "not in a private network namespace: no broadcasts";
   auto fake = FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-4");
   ASSERT_TRUE(fake.ok());
   auto c = gige_config();
-  c.address.clear();
-  c.serial = "MVPD-TEST-4";
+  gige(c).address.clear();
+  gige(c).serial = "MVPD-TEST-4";
   GigeSource src("gige0", 0, c);
   auto s = src.open();
-  if (!s.ok() && s.error().message.find("not found") != std::string::npos) {
-    GTEST_SKIP() << "discovery on loopback found nothing here: " << s.error().message;
-  }
   ASSERT_TRUE(s.ok()) << s.error().message;
+  EXPECT_NE(src.device_id().find("MVPD-TEST-4"), std::string::npos) << src.device_id();
+  src.close();
+  // A serial nobody has is a camera that is not there (yet): retried, not bad input.
+  gige(c).serial = "MVPD-NOBODY";
+  GigeSource missing("gige1", 0, c);
+  auto m = missing.open();
+  ASSERT_FALSE(m.ok());
+  EXPECT_EQ(m.error().code, ErrorCode::kUnavailable) << m.error().message;
+  EXPECT_NE(m.error().message.find("MVPD-NOBODY"), std::string::npos) << m.error().message;
 }
 
 struct BayerCase {
@@ -203,12 +277,12 @@ class GigeFakeInterface : public ::testing::TestWithParam<BayerCase> {};
 TEST_P(GigeFakeInterface, PixelFormats) {
   arv_enable_interface("Fake");
   auto c = gige_config();
-  c.address.clear();
-  c.camera_name = "Fake_1";
+  gige(c).address.clear();
+  gige(c).camera_name = "Fake_1";
   c.pixel_format = GetParam().format;
   c.width = 64;
   c.height = 64;
-  c.packet_size = 0;
+  gige(c).packet_size = 0;
   GigeSource src("fake", 0, c);
   auto s = src.open();
   ASSERT_TRUE(s.ok()) << s.error().message;

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "capture_util.hpp"
+#include "mvpd/capture/ground_truth.hpp"
 #include "mvpd/capture/pipeline.hpp"
 #include "mvpd/capture/recording.hpp"
 #include "mvpd/capture/replay.hpp"
@@ -30,7 +31,7 @@ struct Kept {
 std::vector<Kept> record(const std::string& dir, int cams, int sets, Codec codec) {
   auto rig = capture_test::synthetic_rig(cams, 96, 72);
   PipelineOptions po;
-  po.ring_policy = cfg::RingPolicy::kLossless;
+  po.ring_policy = cfg::RingPolicy::kBlockProducer;
   auto p = CapturePipeline::create(rig, po);
   EXPECT_TRUE(p.ok());
   EXPECT_TRUE((*p)->start().ok());
@@ -44,11 +45,16 @@ std::vector<Kept> record(const std::string& dir, int cams, int sets, Codec codec
   ro.codec = codec;
   auto rec = Recorder::create(dir, rig.name, "rig: {name: test}\n", names, geom, ro);
   EXPECT_TRUE(rec.ok()) << rec.error().message;
+  // The recorder's consumer owns the ground truth, as `mvpctl record` does.
+  auto gt = make_ground_truth(rig);
+  EXPECT_TRUE(gt.ok() && *gt != nullptr);
+  std::vector<PersonPose> persons;
   std::vector<Kept> kept;
   FrameSet set;
   while (static_cast<int>(kept.size()) < sets) {
     EXPECT_TRUE((*p)->pop(set, 2000));
-    EXPECT_TRUE((*rec)->write(set).ok());
+    EXPECT_TRUE((*gt)->poses(set.scene_index, persons));
+    EXPECT_TRUE((*rec)->write(set, &persons).ok());
     Kept k;
     for (const auto& f : set.frames) {
       k.pixels.emplace_back(f.data(), f.data() + f.bytes());
@@ -71,14 +77,16 @@ cfg::RigConfig replay_rig(const std::string& dir, int cams, bool loop = false) {
   for (int i = 0; i < cams; ++i) {
     cfg::CameraConfig c;
     c.name = "cam" + std::to_string(i);
-    c.source.type = cfg::SourceType::kReplay;
-    c.source.path = dir;
-    c.source.realtime = false;
-    c.source.loop = loop;
+    ReplayOptions replay;
+    replay.path = dir;
+    replay.realtime = false;
+    replay.loop = loop;
+    replay.camera = c.name;
+    c.source.device = replay;
     c.calibration = capture_test::ring_camera(i, cams, 96, 72);
     rig.cameras.push_back(c);
   }
-  rig.sync.ring_policy = cfg::RingPolicy::kLossless;
+  rig.sync.ring_policy = cfg::RingPolicy::kBlockProducer;
   return rig;
 }
 
@@ -95,12 +103,21 @@ TEST(Recording, LosslessReplayIsBitExactWithTimestamps) {
   EXPECT_TRUE(r->truncation_note().empty());
   EXPECT_EQ(r->sets()[0].ground_truth.size(), 3u);
 
+  // A replay's consumer gets the recorded ground truth by the replayed set's scene index.
+  auto gt = make_ground_truth(replay_rig(dir, 3));
+  ASSERT_TRUE(gt.ok()) << gt.error().message;
+  ASSERT_NE(*gt, nullptr) << "the recording's ground truth was not found";
+  std::vector<PersonPose> persons;
   auto p = CapturePipeline::create(replay_rig(dir, 3));
   ASSERT_TRUE(p.ok()) << p.error().message;
   ASSERT_TRUE((*p)->start().ok());
   FrameSet set;
   for (std::size_t s = 0; s < kept.size(); ++s) {
     ASSERT_TRUE((*p)->pop(set, 2000)) << "set " << s;
+    EXPECT_EQ(set.scene_index, static_cast<std::int64_t>(s));
+    ASSERT_TRUE((*gt)->poses(set.scene_index, persons)) << "set " << s;
+    ASSERT_EQ(persons.size(), r->sets()[s].ground_truth.size());
+    EXPECT_EQ(persons[0].joints[3], r->sets()[s].ground_truth[0].joints[3]);
     for (int c = 0; c < 3; ++c) {
       const Frame& f = set.frames[c];
       ASSERT_EQ(f.bytes(), kept[s].pixels[c].size());
