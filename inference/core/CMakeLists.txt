@@ -24,10 +24,18 @@ add_library(mvpd_inference_core STATIC
   src/checkpoint.cpp
   src/checkpoint_writer.cpp
   src/network.cpp
-  src/preprocess.cpp)
+  src/preprocess.cpp
+  src/torch_error.cpp)
 add_library(mvpd::inference_core ALIAS mvpd_inference_core)
 target_include_directories(mvpd_inference_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(mvpd_inference_core PUBLIC ${TORCH_LIBRARIES} mvpd::base_headers
   mvpd_inference_model)
+# The checkpoint writer replaces its file with base's replace_file_atomically(). Standalone (GPU
+# machine: no spdlog) that one source file of base is compiled in; it needs nothing but libc.
+if(MVPD_CORE_STANDALONE)
+  target_sources(mvpd_inference_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../../base/src/atomic_file.cpp)
+else()
+  target_link_libraries(mvpd_inference_core PRIVATE mvpd::base)
+endif()
 target_compile_options(mvpd_inference_core PRIVATE -Wall -Wextra -Wno-unused-parameter)

@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "mvpd/inference/core/checkpoint.hpp"
+#include "mvpd/inference/core/torch_error.hpp"
 
 namespace mvpd::inference {
 namespace {
@@ -70,17 +71,15 @@ Result<std::string> random_checkpoint(const ModelConfig& c) {
   }
   const auto path = std::filesystem::temp_directory_path() /
                     ("mvpd_bench_" + std::to_string(::getpid()) + ".pth");
-  try {
+  return torch_guard("writing random weights", [&]() -> Result<std::string> {
     // torch::pickle_save writes a plain dict (no OrderedDict), which our reader accepts.
     std::vector<char> bytes = torch::jit::pickle_save(c10::IValue(dict));
     std::FILE* f = std::fopen(path.c_str(), "wb");
     if (!f) return make_error(ErrorCode::kIo, "cannot write " + path.string());
     std::fwrite(bytes.data(), 1, bytes.size(), f);
     std::fclose(f);
-  } catch (const std::exception& e) {
-    return make_error(ErrorCode::kInternal, std::string("writing random weights: ") + e.what());
-  }
-  return path.string();
+    return path.string();
+  });
 }
 
 StageTimes pick(std::vector<StageTimes> runs, bool median) {

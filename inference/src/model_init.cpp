@@ -4,6 +4,7 @@
 
 #include "mvpd/inference/core/checkpoint.hpp"
 #include "mvpd/inference/core/checkpoint_writer.hpp"
+#include "mvpd/inference/core/torch_error.hpp"
 #include "mvpd/inference/model/official_config.hpp"
 
 namespace mvpd::inference {
@@ -21,13 +22,11 @@ Status convert_checkpoint(const std::string& model_config_path, const std::strin
   MVPD_ASSIGN_OR_RETURN(ModelConfig config, load_official_config(model_config_path));
   MVPD_ASSIGN_OR_RETURN(TensorDict dict, read_tensor_file(in_path));
   MVPD_TRY(validate_state_dict(dict, config, in_path));
-  try {
+  MVPD_TRY(torch_guard(in_path + ": cannot convert", [&]() -> Status {
     for (auto& [name, t] : dict.entries)
       if (t.is_floating_point()) t = t.to(half ? at::kHalf : at::kFloat);
-  } catch (const c10::Error& e) {
-    return make_error(ErrorCode::kInternal,
-                      in_path + ": cannot convert: " + e.what_without_backtrace());
-  }
+    return {};
+  }));
   return write_tensor_file(out_path, dict);
 }
 

@@ -1,4 +1,4 @@
-// Pipeline: the one choke point where LibTorch exceptions become mvpd::Error.
+// Pipeline: LibTorch exceptions become mvpd::Error through classify_torch_exception (torch_error.hpp).
 #include "mvpd/inference/pipeline.hpp"
 
 #include <ATen/ATen.h>
@@ -10,6 +10,7 @@
 #include "mvpd/inference/image.hpp"
 #include "mvpd/inference/core/network.hpp"
 #include "mvpd/inference/core/preprocess.hpp"
+#include "mvpd/inference/core/torch_error.hpp"
 
 namespace mvpd::inference {
 namespace {
@@ -23,12 +24,6 @@ double ms_since(Clock::time_point t0) {
 // Waits for queued device work (CUDA is asynchronous) so stage times are real.
 void sync(const at::Tensor& t) {
   if (t.defined() && t.is_cuda()) (void)t.flatten()[0].item<float>();
-}
-
-Error internal(const std::string& what, const std::exception& e) {
-  std::string msg = e.what();
-  if (auto* c10e = dynamic_cast<const c10::Error*>(&e)) msg = c10e->what_without_backtrace();
-  return make_error(ErrorCode::kInternal, what + ": " + msg);
 }
 
 }  // namespace
@@ -66,9 +61,12 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(const ModelConfig& config,
     v.affine = official_affine(cam.width, cam.height, config.image_width, config.image_height);
     impl->views.push_back(v);
   }
-  try {
+  // at::Device throws for a malformed device string: that is the user's flag.
+  MVPD_ASSIGN_OR_RETURN(at::Device device,
+                        torch_guard("device '" + options.device + "'", TorchOrigin::kInputData,
+                                    [&]() -> Result<at::Device> { return at::Device(options.device); }));
+  MVPD_TRY(torch_guard("loading the model", [&]() -> Status {
     if (options.threads > 0) at::set_num_threads(options.threads);
-    at::Device device(options.device);
     if (device.is_cuda() && !at::hasCUDA())
       return make_error(ErrorCode::kInvalidInput,
                         "device " + options.device + ": this LibTorch build has no CUDA support");
@@ -78,13 +76,8 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(const ModelConfig& config,
     MVPD_ASSIGN_OR_RETURN(MvPNetwork net,
                           MvPNetwork::create(config, weights, checkpoint_path, device, options.half));
     impl->net = std::make_unique<MvPNetwork>(std::move(net));
-  } catch (const c10::Error& e) {
-    // at::Device throws for malformed device strings.
-    return make_error(ErrorCode::kInvalidInput,
-                      "device '" + options.device + "': " + e.what_without_backtrace());
-  } catch (const std::exception& e) {
-    return internal("loading the model", e);
-  }
+    return {};
+  }));
   return std::unique_ptr<Pipeline>(new Pipeline(std::move(impl)));
 }
 
@@ -183,7 +176,8 @@ Result<FrameResult> Pipeline::run(const std::vector<cv::Mat>& frames, double thr
     result.timing.postprocess_ms = std::chrono::duration<double, std::milli>(t4 - t3).count();
     result.timing.total_ms = ms_since(t0);
   } catch (const std::exception& e) {
-    return internal("inference failed", e);
+    // Out of memory (host or device) becomes kResourceExhausted here; the daemon decides by code.
+    return classify_torch_exception(e, "inference failed");
   }
   return result;
 }

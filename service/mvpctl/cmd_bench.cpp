@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "mvpd/base/exit_code.hpp"
 #include "mvpd/inference/bench.hpp"
 #include "mvpd/inference/model/official_config.hpp"
 
@@ -34,6 +35,7 @@ struct BenchArgs {
 struct CaseOutcome {
   bool ok = false;
   std::string error;
+  int exit = kExitFailure;  // exit_status() of the child's error
   inf::BenchResult result;
   long peak_rss_kb = 0;
 };
@@ -64,7 +66,7 @@ CaseOutcome run_case(const inf::ModelConfig& cfg, const inf::BenchCase& bc) {
       };
       j = {{"median", stage(r->median)}, {"min", stage(r->min)}, {"persons", r->persons}};
     } else {
-      j = {{"error", r.error().message}};
+      j = {{"error", r.error().message}, {"exit", exit_status(r.error())}};
     }
     const std::string s = j.dump();
     ssize_t off = 0;
@@ -94,6 +96,7 @@ CaseOutcome run_case(const inf::ModelConfig& cfg, const inf::BenchCase& bc) {
     out.error = "benchmark child returned malformed output";
   } else if (j.contains("error")) {
     out.error = j["error"].get<std::string>();
+    out.exit = j.value("exit", kExitFailure);
   } else {
     auto stage = [](const nlohmann::json& s) {
       inf::StageTimes t;
@@ -133,7 +136,7 @@ void run_bench(const BenchArgs& a) {
       bc.options.half = a.half;
       bc.options.device_preprocess = a.device_preprocess;
       const CaseOutcome o = run_case(cfg.value(), bc);
-      if (!o.ok) fail(kExitFailure, "bench views=" + std::to_string(v) + " instances=" + std::to_string(n) + ": " + o.error);
+      if (!o.ok) fail(o.exit, "bench views=" + std::to_string(v) + " instances=" + std::to_string(n) + ": " + o.error);
       const auto& t = o.result.median;
       std::printf("| %d | %d | %.1f | %.1f | %.1f | %.2f | %.1f | %.0f |\n", v, n, t.preprocess_ms,
                   t.backbone_ms, t.decoder_ms, t.postprocess_ms, t.total_ms, o.peak_rss_kb / 1024.0);

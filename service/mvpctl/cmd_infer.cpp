@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "mvpd/base/exit_code.hpp"
 #include "mvpd/calibration/import.hpp"
 #include "mvpd/config/load.hpp"
 #include "mvpd/inference/cameras.hpp"
@@ -30,10 +31,8 @@ struct InferArgs {
   int threads = 0;
 };
 
-int exit_code_for(const Error& e) {
-  return (e.code == ErrorCode::kInvalidInput || e.code == ErrorCode::kNotFound) ? kExitBadInput
-                                                                                : kExitFailure;
-}
+// base's one table: bad input 2; out of memory (kResourceExhausted), I/O and internal errors 1.
+int exit_code_for(const Error& e) { return exit_status(e); }
 
 
 // Panoptic JSON (as MvP's panoptic.py converts it) or an mvpd rig YAML, in view order.

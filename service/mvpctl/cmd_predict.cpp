@@ -18,6 +18,7 @@
 
 #include "../src/inference_setup.hpp"
 #include "commands.hpp"
+#include "mvpd/base/exit_code.hpp"
 #include "mvpd/config/load.hpp"
 #include "mvpd/inference/model/official_config.hpp"
 #include "samples.hpp"
@@ -39,10 +40,8 @@ struct PredictArgs {
   std::vector<std::string> blank_views;  // synthetic: these cameras render the empty scene
 };
 
-int exit_code_for(const Error& e) {
-  return (e.code == ErrorCode::kInvalidInput || e.code == ErrorCode::kNotFound) ? kExitBadInput
-                                                                                : kExitFailure;
-}
+// base's one table: bad input 2; out of memory (kResourceExhausted), I/O and internal errors 1.
+int exit_code_for(const Error& e) { return exit_status(e); }
 
 config::RigConfig load_rig(const std::string& path, const std::string& flag) {
   Diagnostics diag;

@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "commands.hpp"
+#include "mvpd/base/exit_code.hpp"
 #include "mvpd/base/diagnostics.hpp"
 #include "mvpd/config/load.hpp"
 #include "mvpd/config/rig.hpp"
@@ -24,9 +25,8 @@
 namespace mvpd::cli {
 namespace {
 
-int exit_code(const Error& e) {
-  return e.code == ErrorCode::kIo || e.code == ErrorCode::kInternal ? kExitFailure : kExitBadInput;
-}
+// base's one table (this used to send kUnavailable/kTimeout to 2, "bad input").
+int exit_code(const Error& e) { return exit_status(e); }
 
 struct TrainArgs {
   std::string rig, model_config, init, resume, out;

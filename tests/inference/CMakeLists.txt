@@ -1,20 +1,22 @@
 # Inference tests: one GoogleTest binary (checkpoint reader, config reader, network parity
-# against the r18-3view reference fixture, preprocessing) plus an end-to-end run of
+# against the r18-3view reference fixture, preprocessing, the LibTorch error classifier) plus an end-to-end run of
 # `mvpctl infer --raw` on the fixture checked by a small script.
 add_executable(inference_tests
   fixture.cpp
-  test_checkpoint.cpp
-  test_config.cpp
-  test_parity.cpp
-  test_preprocess.cpp)
+  checkpoint_test.cpp
+  config_test.cpp
+  parity_test.cpp
+  preprocess_test.cpp
+  torch_error_test.cpp)
 target_link_libraries(inference_tests PRIVATE mvpd::inference mvpd::inference_core
   mvpd_test_support opencv_imgproc opencv_imgcodecs)
 mvpd_test_paths(inference_tests)
 target_compile_options(inference_tests PRIVATE -Wall -Wextra -Wno-unused-parameter)
 # One ctest per suite (not per test): the parity suite shares one forward pass inside its process,
 # and every process start loads LibTorch, so per-test processes would triple the suite's time.
+# ResourceExhausted lowers the process's address-space limit: it must run alone in its process.
 foreach(suite Checkpoint Cases/MalformedArchive OfficialConfig Cases/OfficialConfigErrors Parity
-              Preprocess Cases/WarpMatchesOpenCv)
+              Preprocess Cases/WarpMatchesOpenCv TorchError ResourceExhausted)
   string(REPLACE "Cases/" "" name ${suite})
   add_test(NAME inference.${name} COMMAND inference_tests --gtest_filter=${suite}.*)
   set_tests_properties(inference.${name} PROPERTIES LABELS inference)

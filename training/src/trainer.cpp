@@ -22,6 +22,8 @@
 #include "mvpd/inference/core/network.hpp"
 #include "mvpd/inference/model/official_config.hpp"
 #include "mvpd/inference/core/preprocess.hpp"
+#include "mvpd/inference/core/torch_error.hpp"
+#include "mvpd/base/atomic_file.hpp"
 #include "mvpd/training/criterion.hpp"
 #include "mvpd/training/train_config.hpp"
 
@@ -70,18 +72,10 @@ struct EpochSums {
   }
 };
 
+// Whole-file outputs (state.json, the CSV header) are replaced atomically, so a run killed mid-write
+// leaves the previous file for --resume.
 Status write_text(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::trunc);
-    if (!f) return make_error(ErrorCode::kIo, "cannot write " + tmp.string());
-    f << text;
-    if (!f.flush()) return make_error(ErrorCode::kIo, "cannot write " + tmp.string());
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) return make_error(ErrorCode::kIo, "cannot rename " + tmp.string() + ": " + ec.message());
-  return {};
+  return write_file_atomically(path.string(), text);
 }
 
 Status append_line(const fs::path& path, const std::string& line) {
@@ -616,9 +610,8 @@ class Run {
       }
       if (done > 0 && iteration_ % save_every != 0 && iteration_ != opt_.iterations)
         MVPD_TRY(save());
-    } catch (const c10::Error& e) {
-      return make_error(ErrorCode::kInternal,
-                        std::string("LibTorch failed during training: ") + e.what_without_backtrace());
+    } catch (const std::exception& e) {
+      return inf::classify_torch_exception(e, "LibTorch failed during training");
     }
     const double secs = std::chrono::duration<double>(Clock::now() - t_start).count();
     summary.end_iteration = iteration_;
@@ -653,9 +646,9 @@ Result<TrainSummary> train(const TrainOptions& options,
   try {
     Run run(options, cameras, source);
     return run.go();
-  } catch (const c10::Error& e) {
-    return make_error(ErrorCode::kInternal,
-                      std::string("LibTorch failed: ") + e.what_without_backtrace());
+  } catch (const std::exception& e) {
+    // Setting up the run (weights, optimizer state, device): out of memory is kResourceExhausted.
+    return inference::classify_torch_exception(e, "LibTorch failed");
   }
 }
 

@@ -2,6 +2,7 @@
 // data.pkl. Only the opcodes and globals torch.save emits for dicts of tensors are understood;
 // anything else becomes an opaque object (harmless inside e.g. an optimizer entry) or an error.
 #include "mvpd/inference/core/checkpoint.hpp"
+#include "mvpd/inference/core/torch_error.hpp"
 
 #include <ATen/Functions.h>
 #include <c10/util/Exception.h>
@@ -445,11 +446,11 @@ Result<TensorDict> read_tensor_file(const std::string& path) {
     return to_tensor_dict(unpickler.run(), path);
   } catch (const PickleError& e) {
     return file_error(path, e.message);
-  } catch (const c10::Error& e) {
-    return file_error(path, std::string("corrupt or unreadable archive (") +
-                                e.what_without_backtrace() + ")");
   } catch (const std::exception& e) {
-    return file_error(path, std::string("unreadable archive (") + e.what() + ")");
+    // The archive is the input: a LibTorch failure reading it is a bad file (kInvalidInput),
+    // except running out of memory.
+    return classify_torch_exception(e, "checkpoint " + path + ": corrupt or unreadable archive",
+                                    TorchOrigin::kInputData);
   }
 }
 

@@ -2,6 +2,8 @@
 // state dict: OrderedDict(key -> torch._utils._rebuild_tensor_v2(persistent storage id, offset,
 // size, stride, requires_grad=False, OrderedDict())), storages in data/<n>.
 #include "mvpd/inference/core/checkpoint_writer.hpp"
+#include "mvpd/inference/core/torch_error.hpp"
+#include "mvpd/base/atomic_file.hpp"
 
 #include <ATen/CPUGeneratorImpl.h>
 #include <ATen/Functions.h>
@@ -107,7 +109,10 @@ const char* storage_name(c10::ScalarType t) {
 }  // namespace
 
 Status write_tensor_file(const std::string& path, const TensorDict& dict) {
-  try {
+  // Every LibTorch failure while writing is reported as kIo ("cannot write the checkpoint"), as
+  // before the classifier existed, except running out of memory (kResourceExhausted).
+  const std::string context = path + ": cannot write the checkpoint";
+  return torch_guard(context, TorchOrigin::kFileIo, [&]() -> Status {
     PickleWriter p;
     p.proto();
     p.ordered_dict();
@@ -158,33 +163,28 @@ Status write_tensor_file(const std::string& path, const TensorDict& dict) {
     p.setitems();
     p.stop();
 
-    const std::string tmp = path + ".tmp";
-    {
-      caffe2::serialize::PyTorchStreamWriter writer(tmp);
-      writer.writeRecord("data.pkl", p.bytes().data(), p.bytes().size());
-      for (const auto& [record, tensor] : records) {
-        writer.writeRecord("data/" + record, tensor.data_ptr(),
-                           static_cast<std::size_t>(tensor.numel()) * tensor.element_size());
-      }
-      writer.writeEndOfFile();
-    }
-    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-      std::remove(tmp.c_str());
-      return make_error(ErrorCode::kIo, path + ": cannot write the checkpoint");
-    }
-    return {};
-  } catch (const c10::Error& e) {
-    return make_error(ErrorCode::kIo,
-                      path + ": cannot write the checkpoint: " + e.what_without_backtrace());
-  } catch (const std::exception& e) {
-    return make_error(ErrorCode::kIo, path + ": cannot write the checkpoint: " + e.what());
-  }
+    // Readers (a daemon reloading, a resumed training run) never see half a checkpoint.
+    return replace_file_atomically(path, [&](const std::string& tmp) -> Status {
+      // The guard is repeated inside: an exception must not cross replace_file_atomically,
+      // which removes the temporary only when the writer returns an error.
+      return torch_guard(context, TorchOrigin::kFileIo, [&]() -> Status {
+        caffe2::serialize::PyTorchStreamWriter writer(tmp);
+        writer.writeRecord("data.pkl", p.bytes().data(), p.bytes().size());
+        for (const auto& [record, tensor] : records) {
+          writer.writeRecord("data/" + record, tensor.data_ptr(),
+                             static_cast<std::size_t>(tensor.numel()) * tensor.element_size());
+        }
+        writer.writeEndOfFile();
+        return {};
+      });
+    });
+  });
 }
 
 Result<TensorDict> initialized_state_dict(const ModelConfig& config, std::uint64_t seed,
                                           bool half) {
   MVPD_TRY(config.validate());
-  try {
+  return torch_guard("cannot initialise the model", [&]() -> Result<TensorDict> {
     at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(seed);
     TensorDict dict;
     std::map<std::string, at::Tensor> by_name;
@@ -239,10 +239,7 @@ Result<TensorDict> initialized_state_dict(const ModelConfig& config, std::uint64
       dict.entries.emplace_back(spec.name, t);
     }
     return dict;
-  } catch (const c10::Error& e) {
-    return make_error(ErrorCode::kInternal,
-                      std::string("cannot initialise the model: ") + e.what_without_backtrace());
-  }
+  });
 }
 
 }  // namespace mvpd::inference
