@@ -19,6 +19,7 @@ add_library(mvpd_transport
   src/types.cpp
   src/options.cpp
   src/participant.cpp
+  src/dds_error.cpp
   src/convert.cpp
   src/publisher.cpp
   src/subscriber.cpp

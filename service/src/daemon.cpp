@@ -35,12 +35,6 @@ const char* state_name(capture::CameraState s) {
   return "?";
 }
 
-bool looks_like_out_of_memory(const std::string& message) {
-  // CUDA's "CUDA error: out of memory" / "CUDA out of memory" and the CPU allocator's message.
-  return message.find("out of memory") != std::string::npos ||
-         message.find("DefaultCPUAllocator: can't allocate") != std::string::npos;
-}
-
 }  // namespace
 
 Daemon::Daemon(const config::RigConfig& rig, const DaemonOptions& options)
@@ -147,7 +141,8 @@ void Daemon::run_worker() {
     if (!result.ok()) {
       inference_errors_.fetch_add(1);
       const std::string& message = result.error().message;
-      if (looks_like_out_of_memory(message)) {
+      // Out of memory (host or device) is classified by inference's LibTorch classifier.
+      if (result.error().code == ErrorCode::kResourceExhausted) {
         std::lock_guard<std::mutex> lock(fatal_mutex_);
         fatal_error_ = "inference ran out of memory on " + rig_.inference.device + ": " + message +
                        " (use a smaller model or another device)";

@@ -101,8 +101,8 @@ void check_loss_falls() {
 }
 
 // The model file is an official state dict: our reader and validator accept it for the model
-// config, and python's torch.load sees the official names in order (catches extra optimizer
-// entries in the model file, lost aliases, wrong dtypes).
+// config (catches extra optimizer entries in the model file, lost aliases, wrong dtypes; what
+// python's torch.load sees is TrainRun.ModelFileLoadsWithTorchLoad).
 void check_checkpoint_loads() {
   ASSERT_EQ(rc_, 0) << slurp(dir_ + ".log");
   const std::string model = dir_ + "/model.pth";
@@ -117,31 +117,8 @@ void check_checkpoint_loads() {
   ASSERT_TRUE(opt.ok()) << opt.error().message;
   ASSERT_NE(opt->find("step"), nullptr);
   EXPECT_EQ(opt->find("step")->item<int64_t>(), 120);
-
-  const std::string expected = dir_ + "/expected_names.txt";
-  {
-    std::ofstream f(expected);
-    for (const auto& spec : inf::official_state_dict_layout(cfg.value())) {
-      f << spec.name << " ";
-      for (std::size_t i = 0; i < spec.shape.size(); ++i) f << (i ? "x" : "") << spec.shape[i];
-      f << "\n";
-    }
-  }
-  const std::string cmd = "/usr/bin/python3 " + std::string(MVPD_SOURCE_DIR) +
-                          "/tests/training/check_torch_load.py " + model + " " + expected +
-                          " > " + dir_ + ".py.log 2>&1";
-  if (!fs::exists("/usr/bin/python3")) {
-    std::cerr << "torch.load check skipped: no /usr/bin/python3\n";
-    return;
-  }
-  const int rc = std::system(cmd.c_str());
-  const int code = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  if (code == 77) {
-    std::cerr << "torch.load check skipped: /usr/bin/python3 has no torch\n";
-    return;
-  }
-  EXPECT_EQ(code, 0) << slurp(dir_ + ".py.log");
 }
+
 
 // `mvpctl infer` runs the trained checkpoint (catches a model file infer cannot load).
 void check_infer() {
@@ -188,6 +165,39 @@ TEST(TrainRun, LossFallsCheckpointLoadsPlot) {
     SCOPED_TRACE("plot");
     check_plot();
   }
+}
+
+// True when Debian's /usr/bin/python3 has torch (python3-torch), which torch.load checks need.
+bool have_python_torch() {
+  return fs::exists("/usr/bin/python3") &&
+         std::system("/usr/bin/python3 -c 'import torch' > /dev/null 2>&1") == 0;
+}
+
+// python's torch.load reads the model file mvpctl train writes and sees the official names in
+// order, the official shapes and the shared decoder.pose_embed aliases (catches a file only our
+// own reader accepts). A few iterations suffice: names and shapes do not depend on training.
+// Skips, saying why, where python3-torch is missing (it used to return silently, passing).
+TEST(TrainRun, ModelFileLoadsWithTorchLoad) {
+  if (!have_python_torch()) GTEST_SKIP() << "/usr/bin/python3 with torch (python3-torch) not available";
+  const std::string dir = tmp_dir("torch_load");
+  ASSERT_EQ(run(base_args(dir) + " --iterations 4 --epoch-size 2 --lr 0.002", dir + ".log"), 0)
+      << slurp(dir + ".log");
+  auto cfg = inf::load_official_config(kData + "/tiny-model.yaml");
+  ASSERT_TRUE(cfg.ok()) << cfg.error().message;
+  const std::string expected = dir + "/expected_names.txt";
+  {
+    std::ofstream f(expected);
+    for (const auto& spec : inf::official_state_dict_layout(cfg.value())) {
+      f << spec.name << " ";
+      for (std::size_t i = 0; i < spec.shape.size(); ++i) f << (i ? "x" : "") << spec.shape[i];
+      f << "\n";
+    }
+  }
+  const std::string cmd = "/usr/bin/python3 " + std::string(MVPD_SOURCE_DIR) +
+                          "/tests/training/check_torch_load.py " + dir + "/model.pth " + expected +
+                          " > " + dir + ".py.log 2>&1";
+  const int rc = std::system(cmd.c_str());
+  EXPECT_EQ(WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, 0) << slurp(dir + ".py.log");
 }
 
 // Stopping after 8 iterations and resuming to 16 gives the same per-iteration losses as one

@@ -1,18 +1,22 @@
 # Transport tests: real Cyclone DDS, publisher and subscriber in separate processes (this test
 # binary and mvpctl children), loopback only. Run inside scripts/test.sh's network namespace.
-add_executable(transport_test
+find_package(CycloneDDS REQUIRED)  # dds.h for dds_error_test
+add_executable(transport_tests
   transport_unit_test.cpp
   transport_process_test.cpp
-  transport_cli_test.cpp)
-target_link_libraries(transport_test PRIVATE mvpd::transport mvpd_test_support
-  nlohmann_json::nlohmann_json)
-mvpd_test_paths(transport_test)
-add_dependencies(transport_test mvpctl)
+  transport_cli_test.cpp
+  dds_error_test.cpp)
+# dds_error_test reaches the module's private classify_dds (transport/src), hence dds.h.
+target_include_directories(transport_tests PRIVATE ${PROJECT_SOURCE_DIR}/transport/src)
+target_link_libraries(transport_tests PRIVATE mvpd::transport mvpd_test_support
+  nlohmann_json::nlohmann_json CycloneDDS::ddsc)
+mvpd_test_paths(transport_tests)
+add_dependencies(transport_tests mvpctl)
 set(transport_test_env "")
 if(MVPD_SANITIZE STREQUAL "thread")
   set(transport_test_env "TSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/tsan.supp")
 endif()
-gtest_discover_tests(transport_test TEST_PREFIX "transport."
+gtest_discover_tests(transport_tests TEST_PREFIX "transport."
   PROPERTIES TIMEOUT 90 LABELS transport ENVIRONMENT "${transport_test_env}")
 
 # The installed client package: install this build to a temporary prefix and build the example

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "child.hpp"
+#include "mvpd/base/exit_code.hpp"
 #include "mvpd/transport/publisher.hpp"
 #include "mvpd/transport/subscriber.hpp"
 #include "mvpd/transport/synthetic.hpp"
@@ -304,6 +305,31 @@ TEST(TransportProcess, PublishNeverBlocksOnAStalledReliableSubscriber) {
   }
   more.join();
   EXPECT_TRUE(caught_up) << echo.stderr_text();
+}
+
+}  // namespace
+
+namespace {
+
+// A real DDS timeout: a reliable reader that stopped (SIGSTOP) never acknowledges, so flush()'s
+// dds_wait_for_acks runs out. Catches the timeout being reported with a code the caller must
+// re-pick (it used to be chosen at each call site) or one that maps to exit 2 ("bad input").
+TEST(TransportTimeout, UnacknowledgedFlushIsTimeoutAndExitsOne) {
+  auto o = loopback_options(unique_topic("acks"));
+  o.qos.reliability = tp::Reliability::kReliable;
+  auto pub = tp::PosePublisher::create(o);
+  ASSERT_TRUE(pub.ok()) << pub.error().message;
+  PipedChild echo(mvpctl("echo", o, {"--json", "--reliability", "reliable"}));
+  auto matched = (*pub)->wait_for_subscribers(1, 20s);
+  ASSERT_TRUE(matched.ok()) << matched.error().message;
+  ASSERT_TRUE(*matched) << echo.stderr_text();
+  echo.signal(SIGSTOP);
+  ASSERT_TRUE((*pub)->publish(tp::make_synthetic_frame("acks", 1, 1, 1)).ok());
+  const auto st = (*pub)->flush(300ms);
+  echo.signal(SIGCONT);
+  ASSERT_FALSE(st.ok()) << "a stopped reader acknowledged the frame";
+  EXPECT_EQ(st.error().code, mvpd::ErrorCode::kTimeout) << st.error().message;
+  EXPECT_EQ(mvpd::exit_status(st.error()), mvpd::kExitFailure);
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <string>
 #include <utility>
 
+#include "dds_error.hpp"
 #include "mvpd/base/result.hpp"
 
 namespace mvpd::transport::detail {
@@ -40,14 +41,10 @@ class DdsEntity {
   dds_entity_t handle_ = 0;
 };
 
-// "what: DDS error text" as an Error; `rc` is a negative dds_return_t.
-inline Error dds_error(ErrorCode code, const std::string& what, dds_return_t rc) {
-  return make_error(code, what + ": " + dds_strretcode(rc));
-}
-
-// Wraps a handle returned by a dds_create_*() call, or the error it encodes.
-inline Result<DdsEntity> checked(dds_entity_t handle, const std::string& what) {
-  if (handle < 0) return dds_error(ErrorCode::kInternal, what, handle);
+// Wraps a handle returned by a dds_create_*() call, or the error it encodes (classify_dds).
+inline Result<DdsEntity> checked(dds_entity_t handle, const std::string& what,
+                                 DdsInput input = DdsInput::kProgram) {
+  if (handle < 0) return classify_dds(handle, what, input);
   return DdsEntity(handle);
 }
 

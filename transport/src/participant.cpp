@@ -97,11 +97,11 @@ Result<Participant> Participant::create(const Options& options) {
         spdlog::warn("{} already exists in this process without the given Cyclone XML",
                      domain_text);
       } else if (d < 0) {
-        std::string why = capture.joined();
-        return make_error(
-            ErrorCode::kInvalidInput,
-            "transport.cyclonedds_xml: Cyclone DDS rejected the configuration" +
-                (why.empty() ? std::string(" (") + dds_strretcode(d) + ")" : ": " + why));
+        // The XML is the call's only input: what Cyclone rejects is the user's to fix (exit 2),
+        // unless it ran out of resources.
+        const std::string why = capture.joined();
+        return classify_dds(d, "transport.cyclonedds_xml: Cyclone DDS rejected the configuration",
+                            DdsInput::kUserConfig, why);
       } else {
         p.domain_ = std::make_shared<DomainRef>();
         p.domain_->domain = DdsEntity(d);
@@ -113,10 +113,8 @@ Result<Participant> Participant::create(const Options& options) {
   dds_entity_t pp =
       dds_create_participant(static_cast<dds_domainid_t>(options.domain), nullptr, nullptr);
   if (pp < 0) {
-    std::string why = capture.joined();
-    return make_error(ErrorCode::kUnavailable,
-                      "cannot join " + domain_text + ": " +
-                          (why.empty() ? std::string(dds_strretcode(pp)) : why));
+    // Joining depends on the network (interfaces, ports): a generic failure is kUnavailable.
+    return classify_dds(pp, "cannot join " + domain_text, DdsInput::kNetwork, capture.joined());
   }
   p.participant_ = DdsEntity(pp);
   for (const auto& line : capture.lines) spdlog::debug("cyclonedds: {}", line);

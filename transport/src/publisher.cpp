@@ -31,28 +31,30 @@ namespace {
 
 Result<DdsEntity> make_topic(dds_entity_t participant, const dds_topic_descriptor_t* desc,
                              const std::string& name) {
+  // The topic name comes from the user's transport configuration.
   return detail::checked(dds_create_topic(participant, desc, name.c_str(), nullptr, nullptr),
-                         "cannot create DDS topic '" + name + "'");
+                         "cannot create DDS topic '" + name + "'", detail::DdsInput::kUserConfig);
 }
 
 Result<DdsEntity> make_writer(dds_entity_t participant, dds_entity_t topic, const Options& options,
                               detail::TopicKind kind) {
   detail::DdsQos qos;
   detail::fill_qos(qos.get(), options, kind, /*for_writer=*/true);
+  // The QoS holds the user's reliability, history, deadline and liveliness settings.
   return detail::checked(dds_create_writer(participant, topic, qos.get(), nullptr),
-                         "cannot create DDS writer");
+                         "cannot create DDS writer", detail::DdsInput::kUserConfig);
 }
 
 Status write_result(dds_return_t rc, const char* what, std::atomic<std::uint64_t>* dropped) {
   if (rc == DDS_RETCODE_OK) return {};
-  if (rc == DDS_RETCODE_TIMEOUT) {
+  Error e = detail::classify_dds(rc, std::string("cannot publish ") + what);
+  if (e.code == ErrorCode::kTimeout) {
+    // The writer blocked for publish_timeout_ms on a full reliable history: the frame is lost.
     if (dropped) ++*dropped;
-    return make_error(ErrorCode::kTimeout,
-                      std::string(what) +
-                          " dropped: reliable delivery did not catch up within "
-                          "the publish timeout");
+    e.message = std::string(what) +
+                " dropped: reliable delivery did not catch up within the publish timeout";
   }
-  return detail::dds_error(ErrorCode::kInternal, std::string("cannot publish ") + what, rc);
+  return e;
 }
 
 }  // namespace
@@ -121,9 +123,9 @@ Result<bool> PosePublisher::wait_for_subscribers(int count, std::chrono::millise
   // The attached writer triggers the waitset on a PUBLICATION_MATCHED change; reading the status
   // in matched_subscribers() resets it, so every wake-up is a new change, never a busy loop.
   dds_return_t rc = dds_set_status_mask(writer, DDS_PUBLICATION_MATCHED_STATUS);
-  if (rc < 0) return detail::dds_error(ErrorCode::kInternal, "cannot watch subscribers", rc);
+  if (rc < 0) return detail::classify_dds(rc, "cannot watch subscribers");
   rc = dds_waitset_attach(waitset.get(), writer, 0);
-  if (rc < 0) return detail::dds_error(ErrorCode::kInternal, "cannot watch subscribers", rc);
+  if (rc < 0) return detail::classify_dds(rc, "cannot watch subscribers");
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   while (true) {
     if (matched_subscribers() >= count) {
@@ -134,7 +136,7 @@ Result<bool> PosePublisher::wait_for_subscribers(int count, std::chrono::millise
     if (left <= std::chrono::steady_clock::duration::zero()) break;
     rc = dds_waitset_wait(waitset.get(), nullptr, 0,
                           std::chrono::duration_cast<std::chrono::nanoseconds>(left).count());
-    if (rc < 0) return detail::dds_error(ErrorCode::kInternal, "waiting for subscribers", rc);
+    if (rc < 0) return detail::classify_dds(rc, "waiting for subscribers");
   }
   dds_waitset_detach(waitset.get(), writer);
   return false;
@@ -145,10 +147,10 @@ Status PosePublisher::flush(std::chrono::milliseconds timeout) {
       dds_wait_for_acks(impl_->pose_writer.get(),
                         std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count());
   if (rc == DDS_RETCODE_OK) return {};
-  if (rc == DDS_RETCODE_TIMEOUT) {
-    return make_error(ErrorCode::kTimeout, "pose frames not acknowledged by every reader in time");
-  }
-  return detail::dds_error(ErrorCode::kInternal, "waiting for acknowledgements", rc);
+  Error e = detail::classify_dds(rc, "waiting for acknowledgements");
+  if (e.code == ErrorCode::kTimeout)
+    e.message = "pose frames not acknowledged by every reader in time";
+  return e;
 }
 
 PublisherCounters PosePublisher::counters() const {

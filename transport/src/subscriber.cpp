@@ -40,12 +40,14 @@ Status open_topic(PoseReader::Impl& impl, TopicReader& out, const dds_topic_desc
   const std::string name = dds_topic_name(options, topic);
   MVPD_ASSIGN_OR_RETURN(out.topic,
                         detail::checked(dds_create_topic(pp, desc, name.c_str(), nullptr, nullptr),
-                                        "cannot create DDS topic '" + name + "'"));
+                                        "cannot create DDS topic '" + name + "'",
+                                        detail::DdsInput::kUserConfig));
   detail::DdsQos qos;
   detail::fill_qos(qos.get(), options, kind, /*for_writer=*/false);
   MVPD_ASSIGN_OR_RETURN(out.reader,
                         detail::checked(dds_create_reader(pp, out.topic.get(), qos.get(), nullptr),
-                                        "cannot create DDS reader for '" + name + "'"));
+                                        "cannot create DDS reader for '" + name + "'",
+                                        detail::DdsInput::kUserConfig));
   MVPD_ASSIGN_OR_RETURN(out.condition,
                         detail::checked(dds_create_readcondition(out.reader.get(), DDS_ANY_STATE),
                                         "cannot create DDS read condition"));
@@ -53,10 +55,10 @@ Status open_topic(PoseReader::Impl& impl, TopicReader& out, const dds_topic_desc
                         detail::checked(dds_create_waitset(pp), "cannot create DDS waitset"));
   for (dds_entity_t ws : {out.waitset.get(), impl.any_set.get()}) {
     dds_return_t rc = dds_waitset_attach(ws, out.condition.get(), 0);
-    if (rc < 0) return detail::dds_error(ErrorCode::kInternal, "cannot attach DDS condition", rc);
+    if (rc < 0) return detail::classify_dds(rc, "cannot attach DDS condition");
   }
   dds_return_t rc = dds_waitset_attach(out.waitset.get(), impl.guard.get(), 0);
-  if (rc < 0) return detail::dds_error(ErrorCode::kInternal, "cannot attach DDS guard", rc);
+  if (rc < 0) return detail::classify_dds(rc, "cannot attach DDS guard");
   return {};
 }
 
@@ -65,7 +67,7 @@ Result<bool> wait_on(dds_entity_t waitset, std::chrono::nanoseconds timeout) {
   const dds_duration_t t =
       timeout == std::chrono::nanoseconds::max() ? DDS_INFINITY : timeout.count();
   dds_return_t rc = dds_waitset_wait(waitset, nullptr, 0, t);
-  if (rc < 0) return detail::dds_error(ErrorCode::kInternal, "DDS wait failed", rc);
+  if (rc < 0) return detail::classify_dds(rc, "DDS wait failed");
   return rc > 0;
 }
 
@@ -77,7 +79,7 @@ Result<std::optional<Out>> take_one(const TopicReader& tr) {
     void* samples[1] = {nullptr};
     dds_sample_info_t info[1];
     dds_return_t n = dds_take(tr.reader.get(), samples, info, 1, 1);
-    if (n < 0) return detail::dds_error(ErrorCode::kInternal, "DDS take failed", n);
+    if (n < 0) return detail::classify_dds(n, "DDS take failed");
     if (n == 0) return std::optional<Out>();
     std::optional<Out> out;
     if (info[0].valid_data) out = detail::from_wire(*static_cast<const Wire*>(samples[0]));
@@ -118,7 +120,7 @@ Result<std::unique_ptr<PoseReader>> PoseReader::create(const Options& options,
   MVPD_ASSIGN_OR_RETURN(impl->any_set,
                         detail::checked(dds_create_waitset(pp), "cannot create DDS waitset"));
   dds_return_t rc = dds_waitset_attach(impl->any_set.get(), impl->guard.get(), 0);
-  if (rc < 0) return detail::dds_error(ErrorCode::kInternal, "cannot attach DDS guard", rc);
+  if (rc < 0) return detail::classify_dds(rc, "cannot attach DDS guard");
   MVPD_TRY(open_topic(*impl, impl->poses, &mvpd_msgs_msg_dds__PoseFrame__desc, options,
                       options.pose_topic, detail::TopicKind::kPoses));
   if (topics.skeleton) {

@@ -12,13 +12,15 @@ namespace {
 // LibTorch's CPU allocator (c10/core/impl/alloc_cpu.cpp) throws a plain c10::Error when
 // posix_memalign fails, in 1.13 and in the 2.x releases we build against: "DefaultCPUAllocator:
 // can't allocate memory: you tried to allocate N bytes" (and "not enough memory" on builds
-// without posix_memalign). CUDA builds before c10::OutOfMemoryError said "CUDA out of memory".
+// without posix_memalign). CUDA builds before c10::OutOfMemoryError said "CUDA out of memory",
+// and a CUDA call outside the caching allocator fails with "CUDA error: out of memory".
 // There is no type to catch, so this is the one place in mvpd that reads a dependency's text;
 // it is kept here so that nothing downstream ever needs to.
 bool is_allocator_failure(std::string_view text) {
   return text.find("DefaultCPUAllocator: can't allocate memory") != std::string_view::npos ||
          text.find("DefaultCPUAllocator: not enough memory") != std::string_view::npos ||
-         text.find("CUDA out of memory") != std::string_view::npos;
+         text.find("CUDA out of memory") != std::string_view::npos ||
+         text.find("CUDA error: out of memory") != std::string_view::npos;  // kernel launch
 }
 
 ErrorCode by_origin(TorchOrigin origin) {

@@ -5,7 +5,8 @@
 // Threading: a Pipeline may be created on any thread; run() must not be called concurrently on
 // the same Pipeline (it reuses cached per-rig tensors); separate Pipelines are independent.
 // run() blocks for the whole forward pass. Errors are returned, never thrown: kInvalidInput for
-// bad frames (count, size, type) and kInternal for LibTorch failures.
+// bad frames (count, size, type), kResourceExhausted when host or device memory runs out (the
+// Pipeline stays usable), kCancelled when `cancel` was set, kInternal for other LibTorch failures.
 #pragma once
 
 #include <opencv2/core/mat.hpp>
