@@ -38,4 +38,11 @@ cv::Mat crop_exact(const cv::Mat& bgr, const Affine2x3& affine, int net_width, i
   return out;
 }
 
+void warp_crop(const cv::Mat& frame, const Affine2x3& affine, int net_width, int net_height,
+               cv::Mat& out) {
+  cv::Matx23d m(affine[0], affine[1], affine[2], affine[3], affine[4], affine[5]);
+  out.create(net_height, net_width, frame.type());  // no-op when the buffer already fits
+  cv::warpAffine(frame, out, m, out.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar());
+}
+
 }  // namespace mvpd::inference

@@ -34,6 +34,11 @@ struct Pipeline::Impl {
   std::vector<ViewInput> views;
   std::unique_ptr<MvPNetwork> net;
   std::vector<at::Tensor> rays;  // per-rig cache, computed on the first run
+  // The host pixel path's buffers, allocated on the first run and reused (like the rays): one
+  // network-size crop per view and the [V, 3, h, w] float input the normalizer writes into.
+  std::vector<cv::Mat> crops;
+  at::Tensor input;
+  std::unique_ptr<InputNormalizer> normalizer;
 };
 
 Pipeline::Pipeline(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -83,8 +88,18 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(const ModelConfig& config,
 
 Result<FrameResult> Pipeline::run(const std::vector<cv::Mat>& frames, double threshold,
                                   bool with_layers) {
+  FrameResult result;
+  MVPD_TRY(run(frames, threshold, result, with_layers));
+  return result;
+}
+
+Status Pipeline::run(const std::vector<cv::Mat>& frames, double threshold, FrameResult& result,
+                     bool with_layers) {
   Impl& s = *impl_;
   const ModelConfig& c = s.config;
+  result.persons.clear(c.output_joints());
+  result.layers.clear();
+  result.timing = StageTimes{};
   if (static_cast<int>(frames.size()) != c.num_views)
     return make_error(ErrorCode::kInvalidInput,
                       "the model takes " + std::to_string(c.num_views) + " images, got " +
@@ -101,26 +116,51 @@ Result<FrameResult> Pipeline::run(const std::vector<cv::Mat>& frames, double thr
                             std::to_string(f.rows) + " but its camera is calibrated for " +
                             std::to_string(cam.width) + "x" + std::to_string(cam.height));
   }
-  FrameResult result;
   try {
     at::NoGradGuard no_grad;
     const auto device = s.net->device();
     const auto t0 = Clock::now();
-    std::vector<at::Tensor> inputs;
-    for (std::size_t v = 0; v < frames.size(); ++v) {
-      const auto& view = s.views[v];
-      if (s.options.device_preprocess) {
+    const int V = c.num_views, W = c.image_width, H = c.image_height;
+    at::Tensor batch;
+    if (!s.options.device_preprocess && s.crops.empty()) s.crops.resize(frames.size());
+    if (s.options.device_preprocess) {
+      // Upload the raw uint8 frame once; crop, swap and normalise with tensor ops on the device.
+      std::vector<at::Tensor> inputs;
+      for (std::size_t v = 0; v < frames.size(); ++v) {
         cv::Mat f = frames[v].isContinuous() ? frames[v] : frames[v].clone();
         auto raw = at::from_blob(f.data, {f.rows, f.cols, 3}, at::kByte).to(device);
-        auto crop = warp_affine_linear_u8(raw, view.affine, c.image_width, c.image_height);
+        auto crop = warp_affine_linear_u8(raw, s.views[v].affine, W, H);
         inputs.push_back(normalize_image(crop, c.color_rgb));
-      } else {
-        cv::Mat crop = crop_exact(frames[v], view.affine, c.image_width, c.image_height, c.color_rgb);
-        auto t = at::from_blob(crop.data, {crop.rows, crop.cols, 3}, at::kByte).to(device);
-        inputs.push_back(normalize_image(t, false));
       }
+      batch = at::stack(inputs);
+    } else if (device.is_cpu()) {
+      // One conversion per view: the camera's BGR frame is warped straight into the reused crop
+      // (no full-frame colour conversion), and one pass swaps the channels and normalises it
+      // into the reused network input (bit-exact with crop_exact + normalize_image).
+      if (!s.normalizer) s.normalizer = std::make_unique<InputNormalizer>();
+      if (!s.input.defined()) s.input = at::empty({V, 3, H, W}, at::kFloat);
+      float* planes = s.input.data_ptr<float>();
+      for (std::size_t v = 0; v < frames.size(); ++v) {
+        cv::Mat& crop = s.crops[v];
+        warp_crop(frames[v], s.views[v].affine, W, H, crop);
+        (*s.normalizer)(crop.data, W, H, crop.step[0], c.color_rgb,
+                        planes + v * std::size_t(3) * H * W);
+      }
+      batch = s.input;
+    } else {
+      // CUDA with host cropping: warp into the reused crop, upload its bytes, and swap and
+      // normalise at network size on the device.
+      std::vector<at::Tensor> inputs;
+      for (std::size_t v = 0; v < frames.size(); ++v) {
+        cv::Mat& crop = s.crops[v];
+        warp_crop(frames[v], s.views[v].affine, W, H, crop);
+        auto t = at::from_blob(crop.data, {H, W, 3}, {static_cast<int64_t>(crop.step[0]), 3, 1},
+                               at::kByte)
+                     .to(device);
+        inputs.push_back(normalize_image(t, c.color_rgb));
+      }
+      batch = at::stack(inputs);
     }
-    auto batch = at::stack(inputs);
     sync(batch);
     const auto t1 = Clock::now();
     auto cancelled = [&] { return s.options.cancel != nullptr && s.options.cancel->load(); };
@@ -139,19 +179,13 @@ Result<FrameResult> Pipeline::run(const std::vector<cv::Mat>& frames, double thr
     auto scores = to_host(out.logits.back().select(2, 1).sigmoid().view({N}));
     auto poses = to_host(s.net->to_mm(out.poses.back()).view({N, J, 3}));
     auto joint_scores = to_host(out.joint_logits.back().select(3, 1).sigmoid().view({N, J}));
-    auto sa = scores.accessor<float, 1>();
-    auto pa = poses.accessor<float, 3>();
-    auto ja = joint_scores.accessor<float, 2>();
+    // Contiguous host tensors: query n's joints are J x 3 floats at n * J * 3.
+    const float* sa = scores.data_ptr<float>();
+    const float* pa = poses.data_ptr<float>();
+    const float* ja = joint_scores.data_ptr<float>();
     for (int n = 0; n < N; ++n) {
       if (!(sa[n] > threshold)) continue;
-      PersonPose p;
-      p.query = n;
-      p.score = sa[n];
-      for (int j = 0; j < J; ++j) {
-        p.joints_mm.push_back({pa[n][j][0], pa[n][j][1], pa[n][j][2]});
-        p.joint_scores.push_back(ja[n][j]);
-      }
-      result.persons.push_back(std::move(p));
+      result.persons.add(n, sa[n], pa + std::size_t(n) * J * 3, ja + std::size_t(n) * J);
     }
     if (with_layers) {
       for (std::size_t l = 0; l < out.logits.size(); ++l) {
@@ -177,9 +211,11 @@ Result<FrameResult> Pipeline::run(const std::vector<cv::Mat>& frames, double thr
     result.timing.total_ms = ms_since(t0);
   } catch (const std::exception& e) {
     // Out of memory (host or device) becomes kResourceExhausted here; the daemon decides by code.
+    result.persons.clear(c.output_joints());
+    result.layers.clear();
     return classify_torch_exception(e, "inference failed");
   }
-  return result;
+  return {};
 }
 
 }  // namespace mvpd::inference

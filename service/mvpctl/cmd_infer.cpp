@@ -105,10 +105,16 @@ void run_infer(const InferArgs& a) {
 
   nlohmann::json out;
   out["persons"] = nlohmann::json::array();
-  for (const auto& p : result->persons) {
+  const inf::PoseBatch& persons = result->persons;
+  const int J = persons.joints_per_person();
+  for (int p = 0; p < persons.size(); ++p) {
     nlohmann::json joints = nlohmann::json::array();
-    for (const auto& j : p.joints_mm) joints.push_back(point(j));
-    out["persons"].push_back({{"score", p.score}, {"joints_mm", joints}, {"joint_scores", p.joint_scores}});
+    const float* xyz = persons.joints_mm(p);
+    for (int j = 0; j < J; ++j) joints.push_back(point({xyz[3 * j], xyz[3 * j + 1], xyz[3 * j + 2]}));
+    const float* js = persons.joint_scores(p);
+    out["persons"].push_back({{"score", persons.score(p)},
+                              {"joints_mm", joints},
+                              {"joint_scores", std::vector<float>(js, js + J)}});
   }
   const auto& t = result->timing;
   out["timing_ms"] = {{"preprocess", t.preprocess_ms}, {"backbone", t.backbone_ms},

@@ -62,12 +62,17 @@ nlohmann::json gt_entry(const capture::PersonPose& p) {
           {"vis", std::vector<int>(p.joints.size(), 1)}};
 }
 
-nlohmann::json pred_entry(const inf::PersonPose& p) {
+nlohmann::json pred_entry(const inf::PoseBatch& batch, int p) {
   nlohmann::json joints = nlohmann::json::array();
-  for (const auto& j : p.joints_mm) joints.push_back({j[0], j[1], j[2]});
+  const float* xyz = batch.joints_mm(p);
+  for (int j = 0; j < batch.joints_per_person(); ++j)
+    joints.push_back({xyz[3 * j], xyz[3 * j + 1], xyz[3 * j + 2]});
   // valid 0: above the threshold the pipeline kept it with (`mvpctl eval` keeps it as is);
   // score: so that `mvpctl eval --sweep` / `--threshold T --threshold-all-rows` can re-threshold.
-  return {{"query", p.query}, {"joints_mm", std::move(joints)}, {"score", p.score}, {"valid", 0}};
+  return {{"query", batch.query(p)},
+          {"joints_mm", std::move(joints)},
+          {"score", batch.score(p)},
+          {"valid", 0}};
 }
 
 void write_atomically(const std::string& path, const std::string& text) {
@@ -230,7 +235,8 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
     nlohmann::json frame = {
         {"frame", i}, {"gt", nlohmann::json::array()}, {"pred", nlohmann::json::array()}};
     for (const auto& p : gt) frame["gt"].push_back(gt_entry(p));
-    for (const auto& p : result->persons) frame["pred"].push_back(pred_entry(p));
+    for (int p = 0; p < result->persons.size(); ++p)
+      frame["pred"].push_back(pred_entry(result->persons, p));
     gt_total += gt.size();
     pred_total += result->persons.size();
     text += frame.dump();

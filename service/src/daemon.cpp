@@ -93,6 +93,7 @@ void Daemon::run_worker() {
   std::vector<cv::Mat> views(rig_.cameras.size());
   std::vector<cv::Mat> converted(rig_.cameras.size());  // gray -> BGR, reused across sets
   transport::PoseFrame frame;
+  inference::FrameResult inferred;  // poses and stage times, buffers reused across sets
   frame.rig = rig_.name;
   frame.skeleton_id = inference_ && inference_->config().output_joints() == 14
                           ? transport::kSkeletonShelf14
@@ -134,7 +135,7 @@ void Daemon::run_worker() {
     const std::int64_t stamp = set.frames.empty()
                                    ? set.timestamp_ns
                                    : stamp_sum / static_cast<std::int64_t>(set.frames.size());
-    auto result = inference_->run(views, threshold_.load());
+    Status result = inference_->run(views, threshold_.load(), inferred);
     for (auto& v : views) v.release();
     set.clear();
     if (!result.ok() && result.error().code == ErrorCode::kCancelled) break;
@@ -156,7 +157,7 @@ void Daemon::run_worker() {
       continue;
     }
     sets_inferred_.fetch_add(1);
-    const auto& r = result.value();
+    const inference::FrameResult& r = inferred;
     inference_latency_.record_ns(static_cast<std::int64_t>(r.timing.total_ms * 1e6));
     preprocess_latency_.record_ns(static_cast<std::int64_t>(r.timing.preprocess_ms * 1e6));
     backbone_latency_.record_ns(static_cast<std::int64_t>(r.timing.backbone_ms * 1e6));
@@ -165,18 +166,20 @@ void Daemon::run_worker() {
     frame.seq = n;
     frame.stamp_ns = stamp;
     frame.publish_ns = 0;
-    frame.persons.resize(r.persons.size());
-    for (std::size_t p = 0; p < r.persons.size(); ++p) {
-      const auto& src = r.persons[p];
-      auto& dst = frame.persons[p];
-      dst.score = src.score;
+    const int joints = r.persons.joints_per_person();
+    frame.persons.resize(static_cast<std::size_t>(r.persons.size()));
+    for (int p = 0; p < r.persons.size(); ++p) {
+      const float* xyz = r.persons.joints_mm(p);
+      const float* confidence = r.persons.joint_scores(p);
+      auto& dst = frame.persons[static_cast<std::size_t>(p)];
+      dst.score = r.persons.score(p);
       dst.id = 0;
-      dst.joints.resize(src.joints_mm.size());
-      for (std::size_t j = 0; j < src.joints_mm.size(); ++j) {
-        dst.joints[j].x = src.joints_mm[j][0] / 1000.0f;
-        dst.joints[j].y = src.joints_mm[j][1] / 1000.0f;
-        dst.joints[j].z = src.joints_mm[j][2] / 1000.0f;
-        dst.joints[j].confidence = j < src.joint_scores.size() ? src.joint_scores[j] : src.score;
+      dst.joints.resize(static_cast<std::size_t>(joints));
+      for (int j = 0; j < joints; ++j) {
+        dst.joints[j].x = xyz[3 * j] / 1000.0f;
+        dst.joints[j].y = xyz[3 * j + 1] / 1000.0f;
+        dst.joints[j].z = xyz[3 * j + 2] / 1000.0f;
+        dst.joints[j].confidence = confidence[j];
       }
     }
     if (auto s = publisher_->publish(frame); !s.ok()) {

@@ -94,6 +94,45 @@ TEST(Preprocess, BothPathsReproduceFixtureViewsExactly) {
   }
 }
 
+// Catches the Pipeline's fused host path (BGR warp into a reused crop, then one pass for the
+// channel swap, HWC->CHW, /255 and mean/std) deviating from the official network input by even
+// one bit, and a reused crop buffer carrying anything over from the previous view.
+TEST(Preprocess, FusedHostPathReproducesFixtureViewsExactly) {
+  MVPD_REQUIRE_FIXTURE();
+  auto cfg = load_official_config(test::fixture("model_config.yaml"));
+  ASSERT_TRUE(cfg.ok());
+  auto views = test::get(test::read_fixture("inputs.pt"), "views");
+  const InputNormalizer normalize;
+  cv::Mat crop;  // reused across views, as the Pipeline does
+  auto input = at::empty({views.size(0), 3, cfg->image_height, cfg->image_width}, at::kFloat);
+  for (int v = 0; v < views.size(0); ++v) {
+    auto img = load_image(test::fixture("images/view_" + std::to_string(v) + ".png"));
+    ASSERT_TRUE(img.ok()) << img.error().message;
+    const cv::Mat original = img->clone();
+    const auto affine = official_affine(img->cols, img->rows, cfg->image_width, cfg->image_height);
+    warp_crop(img.value(), affine, cfg->image_width, cfg->image_height, crop);
+    normalize(crop.data, crop.cols, crop.rows, crop.step[0], cfg->color_rgb,
+              input[v].data_ptr<float>());
+    EXPECT_EQ(test::max_abs_diff(input[v], views[v]), 0.0) << "fused path, view " << v;
+    EXPECT_EQ(cv::norm(original, img.value(), cv::NORM_INF), 0.0) << "warp_crop changed its input";
+  }
+}
+
+// Catches the swap or the table disagreeing with normalize_image for some byte value or for the
+// no-swap (COLOR_RGB false) case, over random crops with a row stride wider than the row.
+TEST(Preprocess, InputNormalizerEqualsNormalizeImage) {
+  const InputNormalizer normalize;
+  cv::Mat wide(37, 64, CV_8UC3);
+  cv::randu(wide, 0, 256);
+  const cv::Mat crop = wide(cv::Rect(3, 0, 41, 37));  // not continuous
+  for (bool swap : {false, true}) {
+    auto out = at::empty({3, crop.rows, crop.cols}, at::kFloat);
+    normalize(crop.data, crop.cols, crop.rows, crop.step[0], swap, out.data_ptr<float>());
+    auto reference = normalize_image(mat_to_tensor(crop.clone()), swap);
+    EXPECT_EQ(test::max_abs_diff(out, reference), 0.0) << "swap " << swap;
+  }
+}
+
 struct WarpCase {
   const char* name;
   int src_w, src_h, dst_w, dst_h;

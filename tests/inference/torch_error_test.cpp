@@ -3,7 +3,9 @@
 #include <ATen/ATen.h>
 #include <c10/util/Exception.h>
 #include <gtest/gtest.h>
+#include <malloc.h>
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <fstream>
 #include <new>
@@ -122,7 +124,11 @@ TEST(ResourceExhausted, PipelineRunUnderMemoryLimitReportsCode) {
 
   Result<FrameResult> starved = make_error(ErrorCode::kInternal, "not run");
   {
-    // The first backbone activation of the fixture model is 3 x 64 x 96 x 160 floats (11.8 MB).
+    // The first backbone activation is 3 x 64 x 96 x 160 floats (11.8 MB), more than the 8 MiB
+    // headroom. malloc_trim hands back what loading the 79 MB checkpoint freed, so the run
+    // cannot live on memory the allocator kept (checked also with the GLIBC_TUNABLES of
+    // docs/performance.md, which keep freed memory).
+    ::malloc_trim(0);
     AddressSpaceLimit limit(8u << 20);
     ASSERT_TRUE(limit.ok());
     starved = pipeline.value()->run(frames, 0.0);

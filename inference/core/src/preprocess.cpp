@@ -90,4 +90,36 @@ at::Tensor normalize_image(const at::Tensor& crop, bool swap_rb) {
   return x.sub(mean).div(std).contiguous();
 }
 
+InputNormalizer::InputNormalizer() {
+  // A 1 x 256 "crop" holding every byte value in every channel, normalised by the very function
+  // the official path uses: the table cannot drift from normalize_image.
+  auto ramp = at::arange(256, at::TensorOptions().dtype(at::kLong)).to(at::kByte);
+  auto crop = ramp.view({1, 256, 1}).expand({1, 256, 3}).contiguous();
+  auto table = normalize_image(crop, false);  // [3, 1, 256]
+  auto a = table.accessor<float, 3>();
+  for (int c = 0; c < 3; ++c)
+    for (int u = 0; u < 256; ++u) lut_[c * 256 + u] = a[c][0][u];
+}
+
+void InputNormalizer::operator()(const std::uint8_t* crop, int w, int h, std::size_t stride,
+                                 bool swap_rb, float* out) const {
+  const std::size_t plane = static_cast<std::size_t>(w) * h;
+  float* planes[3] = {out, out + plane, out + 2 * plane};
+  // Network channel c reads crop channel src[c] (reversed for the official COLOR_RGB flag).
+  const int src[3] = {swap_rb ? 2 : 0, 1, swap_rb ? 0 : 2};
+  const float* lut0 = lut_.data();
+  const float* lut1 = lut_.data() + 256;
+  const float* lut2 = lut_.data() + 512;
+  for (int y = 0; y < h; ++y) {
+    const std::uint8_t* row = crop + static_cast<std::size_t>(y) * stride;
+    const std::size_t o = static_cast<std::size_t>(y) * w;
+    for (int x = 0; x < w; ++x) {
+      const std::uint8_t* px = row + 3 * x;
+      planes[0][o + x] = lut0[px[src[0]]];
+      planes[1][o + x] = lut1[px[src[1]]];
+      planes[2][o + x] = lut2[px[src[2]]];
+    }
+  }
+}
+
 }  // namespace mvpd::inference

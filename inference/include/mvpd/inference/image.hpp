@@ -17,8 +17,16 @@ namespace mvpd::inference {
 // 8-bit 3-channel BGR image; kNotFound / kInvalidInput naming the file when unreadable.
 Result<cv::Mat> load_image(const std::string& path);
 
-// The network-size uint8 crop, channels RGB when `to_rgb` (else BGR as given).
+// The network-size uint8 crop, channels RGB when `to_rgb` (else BGR as given). The reference
+// form of the official order (full-frame cvtColor, then warpAffine); the Pipeline uses warp_crop.
 cv::Mat crop_exact(const cv::Mat& bgr, const Affine2x3& affine, int net_width, int net_height,
                    bool to_rgb);
+
+// The same warp with the channels left as given, into `out`, whose buffer is reused when it
+// already has the network size and type. Bilinear interpolation treats channels independently,
+// so swapping them afterwards at network size (InputNormalizer) equals crop_exact(.., true) bit
+// for bit while touching only the crop's pixels instead of converting the whole raw frame.
+void warp_crop(const cv::Mat& frame, const Affine2x3& affine, int net_width, int net_height,
+               cv::Mat& out);
 
 }  // namespace mvpd::inference

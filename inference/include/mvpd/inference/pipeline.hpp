@@ -35,11 +35,43 @@ struct PipelineOptions {
   const std::atomic<bool>* cancel = nullptr;
 };
 
-struct PersonPose {
-  int query = 0;                                // instance index among the N queries
-  float score = 0;                              // sigmoid of the grouped class logit
-  std::vector<std::array<float, 3>> joints_mm;  // J joints, world millimetres
-  std::vector<float> joint_scores;              // per-joint sigmoid of the class logit
+// The persons of one frame set in flat buffers that keep their capacity across runs (no heap
+// allocation per person once the buffer has grown to the largest crowd seen). Person p is
+// 0..size()-1 in query order. Not thread-safe; filled by Pipeline::run, read by the caller.
+class PoseBatch {
+ public:
+  int size() const { return static_cast<int>(scores_.size()); }
+  bool empty() const { return scores_.empty(); }
+  int joints_per_person() const { return joints_; }  // J
+  int query(int p) const { return queries_[p]; }     // instance index among the N queries
+  float score(int p) const { return scores_[p]; }    // sigmoid of the grouped class logit
+  // J joints as x, y, z (3 J floats), world millimetres.
+  const float* joints_mm(int p) const { return joints_mm_.data() + std::size_t(p) * joints_ * 3; }
+  // J per-joint sigmoids of the class logit.
+  const float* joint_scores(int p) const { return joint_scores_.data() + std::size_t(p) * joints_; }
+
+  // Empties the batch for persons of `joints_per_person` joints, keeping the capacity.
+  void clear(int joints_per_person) {
+    joints_ = joints_per_person;
+    queries_.clear();
+    scores_.clear();
+    joints_mm_.clear();
+    joint_scores_.clear();
+  }
+  // Appends one person: `xyz` holds 3 J floats, `joint_scores` J floats.
+  void add(int query, float score, const float* xyz, const float* joint_scores) {
+    queries_.push_back(query);
+    scores_.push_back(score);
+    joints_mm_.insert(joints_mm_.end(), xyz, xyz + std::size_t(joints_) * 3);
+    joint_scores_.insert(joint_scores_.end(), joint_scores, joint_scores + joints_);
+  }
+
+ private:
+  int joints_ = 0;
+  std::vector<int> queries_;
+  std::vector<float> scores_;
+  std::vector<float> joints_mm_;     // size() x J x 3
+  std::vector<float> joint_scores_;  // size() x J
 };
 
 struct LayerCandidates {
@@ -52,7 +84,7 @@ struct StageTimes {
 };
 
 struct FrameResult {
-  std::vector<PersonPose> persons;      // score > threshold, query order
+  PoseBatch persons;                    // score > threshold, query order
   std::vector<LayerCandidates> layers;  // every decoder layer, when requested
   StageTimes timing;
 };
@@ -70,7 +102,12 @@ class Pipeline {
   Pipeline& operator=(const Pipeline&) = delete;
 
   // frames: 8-bit BGR images as cv::imread returns them, in view order, each of its camera's
-  // raw size. threshold: keep persons with score > threshold.
+  // raw size. threshold: keep persons with score > threshold. Fills `out` (its buffers are
+  // reused: a caller that keeps one FrameResult across frame sets allocates nothing per person).
+  // On error `out` holds no persons.
+  Status run(const std::vector<cv::Mat>& frames, double threshold, FrameResult& out,
+             bool with_layers = false);
+  // The same into a fresh FrameResult (tools that run once).
   Result<FrameResult> run(const std::vector<cv::Mat>& frames, double threshold,
                           bool with_layers = false);
 

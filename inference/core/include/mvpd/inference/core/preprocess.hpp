@@ -9,6 +9,10 @@
 
 #include <ATen/core/Tensor.h>
 
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
 #include "mvpd/inference/model/view_geometry.hpp"
 
 namespace mvpd::inference {
@@ -20,5 +24,21 @@ at::Tensor warp_affine_linear_u8(const at::Tensor& frame, const Affine2x3& affin
 // crop: [h, w, 3] uint8. Returns [3, h, w] float32: channels reversed when `swap_rb` (the
 // official COLOR_RGB flag applied to an OpenCV BGR frame), /255, ImageNet mean/std.
 at::Tensor normalize_image(const at::Tensor& crop, bool swap_rb);
+
+// The host path's single pass from a network-size uint8 crop (interleaved, channels as the camera
+// gave them) to the network input: the optional channel swap, HWC->CHW, /255 and mean/std fused
+// into one table look-up per byte, written straight into the caller's (reused) input buffer.
+// The table is normalize_image() applied to every byte value, so the result equals
+// normalize_image(crop, swap_rb) bit for bit. Thread-safe after construction (read-only).
+class InputNormalizer {
+ public:
+  InputNormalizer();  // computes the table with normalize_image (LibTorch, CPU)
+  // crop: h rows of w*3 bytes, `stride` bytes apart. out: 3 contiguous float planes of h*w.
+  void operator()(const std::uint8_t* crop, int w, int h, std::size_t stride, bool swap_rb,
+                  float* out) const;
+
+ private:
+  std::array<float, 3 * 256> lut_{};  // lut_[c * 256 + u]: network channel c, byte value u
+};
 
 }  // namespace mvpd::inference
