@@ -4,12 +4,12 @@
 #include <caffe2/serialize/inline_container.h>
 #include <torch/csrc/jit/serialization/pickle.h>
 
+#include <unistd.h>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <opencv2/core.hpp>
-#include <unistd.h>
 
 #include "mvpd/inference/core/checkpoint.hpp"
 #include "mvpd/inference/core/torch_error.hpp"
@@ -110,9 +110,9 @@ Result<BenchResult> run_benchmark(ModelConfig config, const BenchCase& bench) {
     MVPD_ASSIGN_OR_RETURN(checkpoint, random_checkpoint(config));
     temporary = true;
   }
-  auto pipeline = Pipeline::create(config, checkpoint,
-                                   synthetic_rig(config, bench.views, bench.raw_width, bench.raw_height),
-                                   bench.options);
+  auto pipeline = Pipeline::create(
+      config, checkpoint, synthetic_rig(config, bench.views, bench.raw_width, bench.raw_height),
+      bench.options);
   if (temporary) std::filesystem::remove(checkpoint);
   if (!pipeline.ok()) return pipeline.error();
   std::vector<cv::Mat> frames;

@@ -15,7 +15,8 @@ Result<cv::Mat> load_image(const std::string& path) {
   try {
     img = cv::imread(path, cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
   } catch (const cv::Exception& e) {
-    return make_error(ErrorCode::kInvalidInput, "image " + path + ": cannot decode (" + e.msg + ")");
+    return make_error(ErrorCode::kInvalidInput,
+                      "image " + path + ": cannot decode (" + e.msg + ")");
   }
   if (img.empty())
     return make_error(ErrorCode::kInvalidInput,

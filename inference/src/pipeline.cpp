@@ -1,4 +1,5 @@
-// Pipeline: LibTorch exceptions become mvpd::Error through classify_torch_exception (torch_error.hpp).
+// Pipeline: LibTorch exceptions become mvpd::Error through classify_torch_exception
+// (torch_error.hpp).
 #include "mvpd/inference/pipeline.hpp"
 
 #include <ATen/ATen.h>
@@ -7,10 +8,10 @@
 #include <chrono>
 
 #include "mvpd/inference/core/checkpoint.hpp"
-#include "mvpd/inference/image.hpp"
 #include "mvpd/inference/core/network.hpp"
 #include "mvpd/inference/core/preprocess.hpp"
 #include "mvpd/inference/core/torch_error.hpp"
+#include "mvpd/inference/image.hpp"
 
 namespace mvpd::inference {
 namespace {
@@ -43,7 +44,9 @@ struct Pipeline::Impl {
 
 Pipeline::Pipeline(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 Pipeline::~Pipeline() = default;
-const ModelConfig& Pipeline::config() const { return impl_->config; }
+const ModelConfig& Pipeline::config() const {
+  return impl_->config;
+}
 
 Result<std::unique_ptr<Pipeline>> Pipeline::create(const ModelConfig& config,
                                                    const std::string& checkpoint_path,
@@ -67,19 +70,21 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(const ModelConfig& config,
     impl->views.push_back(v);
   }
   // at::Device throws for a malformed device string: that is the user's flag.
-  MVPD_ASSIGN_OR_RETURN(at::Device device,
-                        torch_guard("device '" + options.device + "'", TorchOrigin::kInputData,
-                                    [&]() -> Result<at::Device> { return at::Device(options.device); }));
+  MVPD_ASSIGN_OR_RETURN(
+      at::Device device,
+      torch_guard("device '" + options.device + "'", TorchOrigin::kInputData,
+                  [&]() -> Result<at::Device> { return at::Device(options.device); }));
   MVPD_TRY(torch_guard("loading the model", [&]() -> Status {
     if (options.threads > 0) at::set_num_threads(options.threads);
     if (device.is_cuda() && !at::hasCUDA())
       return make_error(ErrorCode::kInvalidInput,
                         "device " + options.device + ": this LibTorch build has no CUDA support");
     if (!device.is_cpu() && !device.is_cuda())
-      return make_error(ErrorCode::kInvalidInput, "device " + options.device + " is not cpu or cuda");
+      return make_error(ErrorCode::kInvalidInput,
+                        "device " + options.device + " is not cpu or cuda");
     MVPD_ASSIGN_OR_RETURN(TensorDict weights, read_tensor_file(checkpoint_path));
-    MVPD_ASSIGN_OR_RETURN(MvPNetwork net,
-                          MvPNetwork::create(config, weights, checkpoint_path, device, options.half));
+    MVPD_ASSIGN_OR_RETURN(
+        MvPNetwork net, MvPNetwork::create(config, weights, checkpoint_path, device, options.half));
     impl->net = std::make_unique<MvPNetwork>(std::move(net));
     return {};
   }));
@@ -101,9 +106,9 @@ Status Pipeline::run(const std::vector<cv::Mat>& frames, double threshold, Frame
   result.layers.clear();
   result.timing = StageTimes{};
   if (static_cast<int>(frames.size()) != c.num_views)
-    return make_error(ErrorCode::kInvalidInput,
-                      "the model takes " + std::to_string(c.num_views) + " images, got " +
-                          std::to_string(frames.size()));
+    return make_error(ErrorCode::kInvalidInput, "the model takes " + std::to_string(c.num_views) +
+                                                    " images, got " +
+                                                    std::to_string(frames.size()));
   for (std::size_t v = 0; v < frames.size(); ++v) {
     const auto& f = frames[v];
     const auto& cam = s.views[v].camera;
@@ -175,7 +180,9 @@ Status Pipeline::run(const std::vector<cv::Mat>& frames, double threshold, Frame
     const auto t3 = Clock::now();
 
     const int N = c.num_instance, J = c.output_joints();
-    auto to_host = [](const at::Tensor& t) { return t.detach().to(at::kCPU, at::kFloat).contiguous(); };
+    auto to_host = [](const at::Tensor& t) {
+      return t.detach().to(at::kCPU, at::kFloat).contiguous();
+    };
     auto scores = to_host(out.logits.back().select(2, 1).sigmoid().view({N}));
     auto poses = to_host(s.net->to_mm(out.poses.back()).view({N, J, 3}));
     auto joint_scores = to_host(out.joint_logits.back().select(3, 1).sigmoid().view({N, J}));

@@ -108,14 +108,19 @@ TEST(Checkpoint, AcceptsHalfPrecisionAndWrappedDicts) {
   if (!have_python_torch()) GTEST_SKIP() << "/usr/bin/python3 with torch not available";
   const auto dir = temp_dir();
   const std::string src = test::fixture("model.pth.tar");
-  ASSERT_EQ(run_python("import torch\n"
-                       "sd = torch.load('" + src + "')\n"
-                       "half = {k: (v.half() if v.is_floating_point() else v) for k, v in sd.items()}\n"
-                       "torch.save(half, '" + (dir / "half.pth").string() + "')\n"
-                       "torch.save({'epoch': 3, 'state_dict': {'module.' + k: v for k, v in sd.items()},"
-                       " 'precision': 0.5, 'names': ['a', ('b', None)]}, '" +
-                       (dir / "wrapped.pth").string() + "')\n"),
-            0);
+  ASSERT_EQ(
+      run_python("import torch\n"
+                 "sd = torch.load('" +
+                 src +
+                 "')\n"
+                 "half = {k: (v.half() if v.is_floating_point() else v) for k, v in sd.items()}\n"
+                 "torch.save(half, '" +
+                 (dir / "half.pth").string() +
+                 "')\n"
+                 "torch.save({'epoch': 3, 'state_dict': {'module.' + k: v for k, v in sd.items()},"
+                 " 'precision': 0.5, 'names': ['a', ('b', None)]}, '" +
+                 (dir / "wrapped.pth").string() + "')\n"),
+      0);
   auto full = read_tensor_file(src);
   auto half = read_tensor_file((dir / "half.pth").string());
   auto wrapped = read_tensor_file((dir / "wrapped.pth").string());
@@ -123,7 +128,8 @@ TEST(Checkpoint, AcceptsHalfPrecisionAndWrappedDicts) {
       << (half.ok() ? "" : half.error().message) << (wrapped.ok() ? "" : wrapped.error().message);
   const auto& w = *full->find("decoder.layers.0.linear1.weight");
   EXPECT_EQ(half->find("decoder.layers.0.linear1.weight")->scalar_type(), at::kHalf);
-  EXPECT_TRUE(at::allclose(half->find("decoder.layers.0.linear1.weight")->to(at::kFloat), w, 1e-3, 1e-3));
+  EXPECT_TRUE(
+      at::allclose(half->find("decoder.layers.0.linear1.weight")->to(at::kFloat), w, 1e-3, 1e-3));
   EXPECT_TRUE(at::equal(*wrapped->find("decoder.layers.0.linear1.weight"), w));
   EXPECT_TRUE(validate_state_dict(half.value(), fixture_config(), "half.pth").ok());
   EXPECT_TRUE(validate_state_dict(wrapped.value(), fixture_config(), "wrapped.pth").ok());
@@ -148,7 +154,9 @@ TEST(Checkpoint, MismatchNamesTheEntries) {
   EXPECT_NE(m.find("x.pth"), std::string::npos) << m;
   EXPECT_NE(m.find("missing: reference_points.bias"), std::string::npos) << m;
   EXPECT_NE(m.find("unexpected: extra.weight"), std::string::npos) << m;
-  EXPECT_NE(m.find("decoder.layers.1.linear1.weight [7,256] (model: [1024,256])"), std::string::npos) << m;
+  EXPECT_NE(m.find("decoder.layers.1.linear1.weight [7,256] (model: [1024,256])"),
+            std::string::npos)
+      << m;
 
   // The same checkpoint against a config with another view count: reference_feats and
   // fuse_view_projction change shape.
@@ -220,9 +228,12 @@ TEST_P(MalformedArchive, RejectedWithAMessage) {
   if (!have_python_torch()) GTEST_SKIP() << "/usr/bin/python3 with torch not available";
   const auto path = temp_dir() / (std::string(GetParam().name) + ".pth");
   ASSERT_EQ(run_python(std::string("import zipfile\n"
-                                   "with zipfile.ZipFile('") + path.string() + "', 'w') as z:\n"
+                                   "with zipfile.ZipFile('") +
+                       path.string() +
+                       "', 'w') as z:\n"
                        "    z.writestr('archive/version', '3\\n')\n"
-                       "    z.writestr('archive/data.pkl', " + GetParam().python_bytes + ")\n"),
+                       "    z.writestr('archive/data.pkl', " +
+                       GetParam().python_bytes + ")\n"),
             0);
   auto r = read_tensor_file(path.string());
   ASSERT_FALSE(r.ok());
@@ -240,9 +251,12 @@ INSTANTIATE_TEST_SUITE_P(
         BadPickle{"memo", "b'\\x80\\x02h\\x07.'", "memo entry 7 missing"},
         BadPickle{"not_dict", "b'\\x80\\x02K\\x05.'", "not a dict of tensors"},
         BadPickle{"missing_storage",
-                  "b'\\x80\\x02}X\\x01\\x00\\x00\\x00actorch._utils\\n_rebuild_tensor_v2\\n(X\\x07\\x00\\x00\\x00storagectorch\\nFloatStorage\\nX\\x01\\x00\\x00\\x000X\\x03\\x00\\x00\\x00cpuK\\x04tQK\\x00K\\x04\\x85K\\x01\\x85\\x89NtRs.'",
+                  "b'\\x80\\x02}X\\x01\\x00\\x00\\x00actorch._utils\\n_rebuild_tensor_v2\\n("
+                  "X\\x07\\x00\\x00\\x00storagectorch\\nFloatStorage\\nX\\x01\\x00\\x00\\x000X\\x03"
+                  "\\x00\\x00\\x00cpuK\\x04tQK\\x00K\\x04\\x85K\\x01\\x85\\x89NtRs.'",
                   "storage record data/0 is missing"},
-        BadPickle{"non_tensor", "b'\\x80\\x02}X\\x01\\x00\\x00\\x00aK\\x01s.'", "entry 'a' is not a tensor"}),
+        BadPickle{"non_tensor", "b'\\x80\\x02}X\\x01\\x00\\x00\\x00aK\\x01s.'",
+                  "entry 'a' is not a tensor"}),
     [](const auto& info) { return std::string(info.param.name); });
 
 }  // namespace

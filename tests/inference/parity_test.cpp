@@ -89,14 +89,16 @@ TEST_F(Parity, BackboneLevelsWithinRelative1e4) {
 // Catches ray errors: K scaling per level (non-accumulating), transpose of R, pixel grid offset.
 TEST_F(Parity, CameraRaysMatchWithinFloat32Noise) {
   for (int l = 0; l < 3; ++l)
-    EXPECT_LE(MEASURED(max_abs_diff(out().rays[l], expected("camera_rays_level_" + std::to_string(l)))),
-              1e-3)
+    EXPECT_LE(
+        MEASURED(max_abs_diff(out().rays[l], expected("camera_rays_level_" + std::to_string(l)))),
+        1e-3)
         << "level " << l;
 }
 
 // Catches query embedding order (instance-major) and the query-adaptation pooling layout.
 TEST_F(Parity, InitialReferencePoints) {
-  EXPECT_LE(MEASURED(max_abs_diff(out().reference_points_init, expected("reference_points_init"))), 1e-5);
+  EXPECT_LE(MEASURED(max_abs_diff(out().reference_points_init, expected("reference_points_init"))),
+            1e-5);
 }
 
 // Catches projection (distortion model, R (X - T)), clamping, the affine crop and per-level
@@ -107,11 +109,12 @@ TEST_F(Parity, ProjectionAndReferencePointsPerLayer) {
   ASSERT_EQ(out().trace.size(), 3u);
   for (int l = 0; l < 3; ++l) {
     const std::string p = "layer_" + std::to_string(l) + "_";
-    EXPECT_LE(MEASURED(max_rel_diff(out().trace[l].ref_points_2d_px, expected(p + "ref_points_2d_projected_px"))),
+    EXPECT_LE(MEASURED(max_rel_diff(out().trace[l].ref_points_2d_px,
+                                    expected(p + "ref_points_2d_projected_px"))),
               5e-3)
         << "layer " << l;
     EXPECT_LE(MEASURED(max_abs_diff(out().trace[l].projattn_reference_points,
-                           expected(p + "projattn_reference_points"))),
+                                    expected(p + "projattn_reference_points"))),
               1e-4)
         << "layer " << l;
   }
@@ -132,7 +135,8 @@ TEST_F(Parity, ProjectiveAttentionOutputPerLayer) {
   for (int l = 0; l < 3; ++l) {
     auto want = expected("layer_" + std::to_string(l) + "_projattn_output");
     const double scale = want.abs().max().item<double>();
-    EXPECT_LE(MEASURED(max_abs_diff(out().trace[l].projattn_output, want) / scale), 5e-4) << "layer " << l;
+    EXPECT_LE(MEASURED(max_abs_diff(out().trace[l].projattn_output, want) / scale), 5e-4)
+        << "layer " << l;
   }
 }
 
@@ -150,9 +154,13 @@ TEST_F(Parity, DecoderHiddenStatesAndReferences) {
 TEST_F(Parity, LogitsAndPosesEveryLayer) {
   for (int l = 0; l < 3; ++l) {
     const std::string s = std::to_string(l);
-    EXPECT_LE(MEASURED(max_abs_diff(out().logits[l], expected("pred_logits_" + s))), 1e-4) << "layer " << l;
-    EXPECT_LE(MEASURED(max_abs_diff(out().poses[l], expected("pred_poses_" + s))), 1e-5) << "layer " << l;
-    EXPECT_LE(MEASURED(max_abs_diff(run().net->to_mm(out().poses[l]), expected("pred_poses_mm_" + s))), 0.05)
+    EXPECT_LE(MEASURED(max_abs_diff(out().logits[l], expected("pred_logits_" + s))), 1e-4)
+        << "layer " << l;
+    EXPECT_LE(MEASURED(max_abs_diff(out().poses[l], expected("pred_poses_" + s))), 1e-5)
+        << "layer " << l;
+    EXPECT_LE(
+        MEASURED(max_abs_diff(run().net->to_mm(out().poses[l]), expected("pred_poses_mm_" + s))),
+        0.05)
         << "layer " << l;
   }
 }
@@ -188,7 +196,8 @@ TEST_F(Parity, LiteralOperationOrderAlsoMatches) {
   for (int l = 0; l < 3; ++l) {
     const std::string s = std::to_string(l);
     EXPECT_LE(MEASURED(max_abs_diff(out.logits[l], expected("pred_logits_" + s))), 1e-4);
-    EXPECT_LE(MEASURED(max_abs_diff(net->to_mm(out.poses[l]), expected("pred_poses_mm_" + s))), 0.05);
+    EXPECT_LE(MEASURED(max_abs_diff(net->to_mm(out.poses[l]), expected("pred_poses_mm_" + s))),
+              0.05);
   }
 }
 

@@ -8,9 +8,9 @@
 #include <random>
 
 #include "fixture.hpp"
+#include "mvpd/inference/core/preprocess.hpp"
 #include "mvpd/inference/image.hpp"
 #include "mvpd/inference/model/official_config.hpp"
-#include "mvpd/inference/core/preprocess.hpp"
 
 namespace mvpd::inference {
 namespace {
@@ -82,7 +82,8 @@ TEST(Preprocess, BothPathsReproduceFixtureViewsExactly) {
     ASSERT_TRUE(img.ok()) << img.error().message;
     const auto affine = official_affine(img->cols, img->rows, cfg->image_width, cfg->image_height);
     const cv::Mat original = img->clone();
-    cv::Mat crop = crop_exact(img.value(), affine, cfg->image_width, cfg->image_height, cfg->color_rgb);
+    cv::Mat crop =
+        crop_exact(img.value(), affine, cfg->image_width, cfg->image_height, cfg->color_rgb);
     auto exact = normalize_image(mat_to_tensor(crop), false);
     EXPECT_EQ(test::max_abs_diff(exact, views[v]), 0.0) << "OpenCV path, view " << v;
     EXPECT_EQ(cv::norm(original, img.value(), cv::NORM_INF), 0.0) << "crop_exact changed its input";

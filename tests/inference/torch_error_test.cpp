@@ -36,7 +36,8 @@ Error classified(Throw&& thrower, TorchOrigin origin = TorchOrigin::kComputation
 // Catches a device out-of-memory (c10::OutOfMemoryError, as the CUDA allocator throws it) or a
 // std::bad_alloc being reported as kInternal, which made the daemon match message text.
 TEST(TorchError, OutOfMemoryTypesAreResourceExhausted) {
-  auto oom = classified([] { TORCH_CHECK_WITH(OutOfMemoryError, false, "Tried to allocate 2 GiB"); });
+  auto oom =
+      classified([] { TORCH_CHECK_WITH(OutOfMemoryError, false, "Tried to allocate 2 GiB"); });
   EXPECT_EQ(oom.code, ErrorCode::kResourceExhausted) << oom.message;
   EXPECT_EQ(oom.message, "ctx: Tried to allocate 2 GiB");
   auto bad = classified([] { throw std::bad_alloc(); }, TorchOrigin::kInputData);
@@ -90,7 +91,7 @@ TEST(ResourceExhausted, CpuAllocatorFailureIsRecognised) {
   {
     AddressSpaceLimit limit(16u << 20);
     ASSERT_TRUE(limit.ok());
-    st = torch_guard("allocating", [] () -> Status {
+    st = torch_guard("allocating", []() -> Status {
       auto t = at::empty({int64_t{1} << 30}, at::kFloat);  // 4 GiB
       return {};
     });

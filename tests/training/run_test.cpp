@@ -119,7 +119,6 @@ void check_checkpoint_loads() {
   EXPECT_EQ(opt->find("step")->item<int64_t>(), 120);
 }
 
-
 // `mvpctl infer` runs the trained checkpoint (catches a model file infer cannot load).
 void check_infer() {
   ASSERT_EQ(rc_, 0) << slurp(dir_ + ".log");
@@ -129,10 +128,10 @@ void check_infer() {
     ASSERT_TRUE(cv::imwrite(png, cv::Mat(120, 160, CV_8UC3, cv::Scalar(90, 100, 128))));
     images += " " + png;
   }
-  const std::string cmd = std::string(MVPCTL_PATH) + " infer --model-config " + kData +
-                          "/tiny-model.yaml --calibration " + kData + "/tiny-rig.yaml --checkpoint " +
-                          dir_ + "/model.pth --threads 2 --threshold 0 --images" + images + " > " +
-                          dir_ + ".infer.json 2>&1";
+  const std::string cmd =
+      std::string(MVPCTL_PATH) + " infer --model-config " + kData +
+      "/tiny-model.yaml --calibration " + kData + "/tiny-rig.yaml --checkpoint " + dir_ +
+      "/model.pth --threads 2 --threshold 0 --images" + images + " > " + dir_ + ".infer.json 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(dir_ + ".infer.json");
   EXPECT_NE(slurp(dir_ + ".infer.json").find("\"joints_mm\""), std::string::npos);
 }
@@ -178,7 +177,8 @@ bool have_python_torch() {
 // own reader accepts). A few iterations suffice: names and shapes do not depend on training.
 // Skips, saying why, where python3-torch is missing (it used to return silently, passing).
 TEST(TrainRun, ModelFileLoadsWithTorchLoad) {
-  if (!have_python_torch()) GTEST_SKIP() << "/usr/bin/python3 with torch (python3-torch) not available";
+  if (!have_python_torch())
+    GTEST_SKIP() << "/usr/bin/python3 with torch (python3-torch) not available";
   const std::string dir = tmp_dir("torch_load");
   ASSERT_EQ(run(base_args(dir) + " --iterations 4 --epoch-size 2 --lr 0.002", dir + ".log"), 0)
       << slurp(dir + ".log");
@@ -263,7 +263,8 @@ TEST(TrainRun, BackboneTrainsUnlessFrozen) {
     EXPECT_FALSE(at::equal(*a->find(name), w0));
     EXPECT_TRUE(at::equal(*b->find(name), w0));
   }
-  EXPECT_FALSE(at::equal(*b->find("reference_points.weight"), *init->find("reference_points.weight")));
+  EXPECT_FALSE(
+      at::equal(*b->find("reference_points.weight"), *init->find("reference_points.weight")));
 }
 
 // --stage backbone (2-D heatmap pretraining): catches a heatmap target or head that does not
@@ -277,8 +278,8 @@ TEST(TrainRun, BackboneStageLearnsHeatmapsOnly) {
   auto init = inf::initialized_state_dict(cfg.value(), 3, false);
   ASSERT_TRUE(init.ok()) << init.error().message;
   const std::string dir = tmp_dir("backbone");
-  std::string args = base_args(dir) +
-                     " --stage backbone --iterations 200 --epoch-size 20 --lr 0.002";
+  std::string args =
+      base_args(dir) + " --stage backbone --iterations 200 --epoch-size 20 --lr 0.002";
   args.erase(args.find(" --freeze-backbone"), std::string(" --freeze-backbone").size());
   ASSERT_EQ(run(args, dir + ".log"), 0) << slurp(dir + ".log");
   const std::vector<double> l = losses(dir);
@@ -293,14 +294,16 @@ TEST(TrainRun, BackboneStageLearnsHeatmapsOnly) {
     SCOPED_TRACE(name);
     EXPECT_FALSE(at::equal(*trained->find(name), *init->find(name)));
   }
-  for (const char* name : {"reference_points.weight", "class_embed.0.bias",
-                           "decoder.layers.0.linear1.weight"}) {
+  for (const char* name :
+       {"reference_points.weight", "class_embed.0.bias", "decoder.layers.0.linear1.weight"}) {
     SCOPED_TRACE(name);
     EXPECT_TRUE(at::equal(*trained->find(name), *init->find(name)));
   }
   const std::string metrics = slurp(dir + "/metrics.jsonl");
   EXPECT_NE(metrics.find("\"stage\":\"backbone\""), std::string::npos) << metrics;
-  EXPECT_EQ(std::system((std::string(MVPCTL_PATH) + " train plot " + dir + " > /dev/null 2>&1").c_str()), 0);
+  EXPECT_EQ(
+      std::system((std::string(MVPCTL_PATH) + " train plot " + dir + " > /dev/null 2>&1").c_str()),
+      0);
   EXPECT_TRUE(fs::exists(dir + "/training_curves.png"));
 
   // Resuming the backbone run as an MvP run is refused with a message naming state.json.

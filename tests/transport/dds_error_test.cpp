@@ -26,8 +26,8 @@ TEST(DdsError, TimeoutAndResourcesAreRuntimeFailures) {
 // Catches every parameter/policy error being blamed on the user (or never): only when the call's
 // input came from the user's configuration is it kInvalidInput.
 TEST(DdsError, ParameterErrorsBlameTheUserOnlyForTheirConfig) {
-  for (auto rc : {DDS_RETCODE_BAD_PARAMETER, DDS_RETCODE_INCONSISTENT_POLICY,
-                  DDS_RETCODE_UNSUPPORTED}) {
+  for (auto rc :
+       {DDS_RETCODE_BAD_PARAMETER, DDS_RETCODE_INCONSISTENT_POLICY, DDS_RETCODE_UNSUPPORTED}) {
     EXPECT_EQ(classify_dds(rc, "create writer", DdsInput::kUserConfig).code,
               ErrorCode::kInvalidInput)
         << rc;

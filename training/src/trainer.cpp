@@ -16,14 +16,14 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "mvpd/base/atomic_file.hpp"
 #include "mvpd/inference/core/checkpoint.hpp"
 #include "mvpd/inference/core/checkpoint_writer.hpp"
-#include "mvpd/inference/image.hpp"
 #include "mvpd/inference/core/network.hpp"
-#include "mvpd/inference/model/official_config.hpp"
 #include "mvpd/inference/core/preprocess.hpp"
 #include "mvpd/inference/core/torch_error.hpp"
-#include "mvpd/base/atomic_file.hpp"
+#include "mvpd/inference/image.hpp"
+#include "mvpd/inference/model/official_config.hpp"
 #include "mvpd/training/criterion.hpp"
 #include "mvpd/training/train_config.hpp"
 
@@ -38,7 +38,9 @@ namespace inf = mvpd::inference;
 constexpr double kBeta1 = 0.9, kBeta2 = 0.999, kEps = 1e-8;
 const char* const kAliasPrefix = "decoder.pose_embed.";
 
-bool starts_with(const std::string& s, const std::string& p) { return s.rfind(p, 0) == 0; }
+bool starts_with(const std::string& s, const std::string& p) {
+  return s.rfind(p, 0) == 0;
+}
 
 struct Param {
   std::string name;
@@ -52,9 +54,16 @@ struct EpochSums {
          mpjpe = 0, seconds = 0;
   std::int64_t count = 0, mpjpe_count = 0;
   nlohmann::json to_json() const {
-    return {{"loss", loss}, {"ce", ce}, {"perjoint", perjoint}, {"perprojection", perprojection},
-            {"class_error", class_error}, {"cardinality", cardinality}, {"mpjpe", mpjpe},
-            {"seconds", seconds}, {"count", count}, {"mpjpe_count", mpjpe_count}};
+    return {{"loss", loss},
+            {"ce", ce},
+            {"perjoint", perjoint},
+            {"perprojection", perprojection},
+            {"class_error", class_error},
+            {"cardinality", cardinality},
+            {"mpjpe", mpjpe},
+            {"seconds", seconds},
+            {"count", count},
+            {"mpjpe_count", mpjpe_count}};
   }
   static EpochSums from_json(const nlohmann::json& j) {
     EpochSums s;
@@ -72,8 +81,8 @@ struct EpochSums {
   }
 };
 
-// Whole-file outputs (state.json, the CSV header) are replaced atomically, so a run killed mid-write
-// leaves the previous file for --resume.
+// Whole-file outputs (state.json, the CSV header) are replaced atomically, so a run killed
+// mid-write leaves the previous file for --resume.
 Status write_text(const fs::path& path, const std::string& text) {
   return write_file_atomically(path.string(), text);
 }
@@ -129,10 +138,10 @@ class Run {
     MVPD_ASSIGN_OR_RETURN(model_, inf::load_official_config(opt_.model_config));
     MVPD_ASSIGN_OR_RETURN(train_, load_train_config(opt_.model_config));
     if (static_cast<int>(cameras_.size()) != model_.num_views)
-      return make_error(ErrorCode::kInvalidInput,
-                        std::to_string(cameras_.size()) + " cameras given but " +
-                            opt_.model_config + " takes " + std::to_string(model_.num_views) +
-                            " views (DATASET.CAMERA_NUM)");
+      return make_error(ErrorCode::kInvalidInput, std::to_string(cameras_.size()) +
+                                                      " cameras given but " + opt_.model_config +
+                                                      " takes " + std::to_string(model_.num_views) +
+                                                      " views (DATASET.CAMERA_NUM)");
     if (opt_.iterations <= 0 || opt_.epoch_size <= 0)
       return make_error(ErrorCode::kInvalidInput, "--iterations and --epoch-size must be positive");
     loss_.weight_ce = train_.loss_weight_loss_ce;
@@ -158,7 +167,8 @@ class Run {
     }
     std::error_code ec;
     fs::create_directories(opt_.out_dir, ec);
-    if (ec) return make_error(ErrorCode::kIo, "cannot create " + opt_.out_dir + ": " + ec.message());
+    if (ec)
+      return make_error(ErrorCode::kIo, "cannot create " + opt_.out_dir + ": " + ec.message());
     MVPD_TRY(load_weights());
     return loop();
   }
@@ -199,8 +209,8 @@ class Run {
     }
     state_ = std::move(ordered);
 
-    auto net = inf::MvPNetwork::create(model_, state_, from.empty() ? "(initialised)" : from,
-                                       device_);
+    auto net =
+        inf::MvPNetwork::create(model_, state_, from.empty() ? "(initialised)" : from, device_);
     if (!net.ok()) return net.error();
     net_ = std::make_unique<inf::MvPNetwork>(std::move(net).value());
     net_->set_literal_order(true);
@@ -240,9 +250,8 @@ class Run {
         sums_ = EpochSums::from_json(j.at("epoch_sums"));
         const std::string stage = j.value("stage", std::string("mvp"));
         if (stage != (backbone_stage() ? "backbone" : "mvp"))
-          return make_error(ErrorCode::kInvalidInput,
-                            spath + ": the run trained --stage " + stage +
-                                "; resume it with the same stage");
+          return make_error(ErrorCode::kInvalidInput, spath + ": the run trained --stage " + stage +
+                                                          "; resume it with the same stage");
         if (j.at("epoch_size").get<int>() != opt_.epoch_size)
           return make_error(ErrorCode::kInvalidInput,
                             spath + ": the run used --epoch-size " +
@@ -275,11 +284,10 @@ class Run {
       MVPD_TRY(truncate_jsonl(od / "metrics.jsonl", iteration_ / opt_.epoch_size));
     } else {
       const fs::path od(opt_.out_dir);
-      MVPD_TRY(write_text(od / "iterations.csv",
-                          backbone_stage()
-                              ? "iteration,loss,loss_heatmap,grad_norm,lr\n"
-                              : "iteration,loss,loss_ce,loss_pose_perjoint,"
-                                "loss_pose_perprojection,grad_norm,lr\n"));
+      MVPD_TRY(write_text(od / "iterations.csv", backbone_stage()
+                                                     ? "iteration,loss,loss_heatmap,grad_norm,lr\n"
+                                                     : "iteration,loss,loss_ce,loss_pose_perjoint,"
+                                                       "loss_pose_perprojection,grad_norm,lr\n"));
       MVPD_TRY(write_text(od / "metrics.jsonl", ""));
     }
     return {};
@@ -298,8 +306,8 @@ class Run {
         return make_error(ErrorCode::kInvalidInput,
                           "sample view " + std::to_string(v) + " is not an 8-bit BGR image of " +
                               std::to_string(cam.width) + "x" + std::to_string(cam.height));
-      cv::Mat crop = inf::crop_exact(img, views_[v].affine, model_.image_width,
-                                     model_.image_height, model_.color_rgb);
+      cv::Mat crop = inf::crop_exact(img, views_[v].affine, model_.image_width, model_.image_height,
+                                     model_.color_rgb);
       auto t = at::from_blob(crop.data, {crop.rows, crop.cols, 3}, at::kByte).clone().to(device_);
       inputs.push_back(inf::normalize_image(t, false));
     }
@@ -327,10 +335,9 @@ class Run {
                                                         std::to_string(G) + " persons");
       for (int64_t g = 0; g < G; ++g) {
         if (static_cast<int>(s.vis[g].size()) != J)
-          return make_error(ErrorCode::kInvalidInput,
-                            "sample person has visibility for " +
-                                std::to_string(s.vis[g].size()) + " joints, not " +
-                                std::to_string(J));
+          return make_error(ErrorCode::kInvalidInput, "sample person has visibility for " +
+                                                          std::to_string(s.vis[g].size()) +
+                                                          " joints, not " + std::to_string(J));
         t.vis[g].copy_(at::tensor(s.vis[g]));
       }
     }
@@ -373,10 +380,10 @@ class Run {
     auto raw = net_->backbone_deconvs(images);
     const int n = static_cast<int>(raw.size());
     const std::string bn = "backbone.deconv_layers." + std::to_string(3 * (n - 1) + 1);
-    auto x = at::relu(at::batch_norm(raw.back(), by_name_.at(bn + ".weight"),
-                                     by_name_.at(bn + ".bias"), by_name_.at(bn + ".running_mean"),
-                                     by_name_.at(bn + ".running_var"), /*training=*/true, 0.1,
-                                     1e-5, /*cudnn_enabled=*/true));
+    auto x =
+        at::relu(at::batch_norm(raw.back(), by_name_.at(bn + ".weight"), by_name_.at(bn + ".bias"),
+                                by_name_.at(bn + ".running_mean"), by_name_.at(bn + ".running_var"),
+                                /*training=*/true, 0.1, 1e-5, /*cudnn_enabled=*/true));
     const at::Tensor& fw = by_name_.at("backbone.final_layer.weight");
     auto heat = at::conv2d(x, fw, by_name_.at("backbone.final_layer.bias"), 1, fw.size(2) / 2);
     auto target = heatmap_target(tgt, heat.size(2), heat.size(3));
@@ -635,7 +642,7 @@ class Run {
   std::int64_t iteration_ = 0, adam_step_ = 0;
   EpochSums sums_;
   std::map<std::string, at::Tensor> by_name_;  // state dict tensors by official name
-  std::string detail_;                          // loss part of the next progress line
+  std::string detail_;                         // loss part of the next progress line
 };
 
 }  // namespace

@@ -26,8 +26,9 @@ Error classify_dds(dds_return_t rc, std::string_view context, DdsInput input,
     case DDS_RETCODE_ERROR:
       // Cyclone's generic failure: a rejected configuration when the user's XML was the input,
       // a network problem (no usable interface, ports taken) when joining a domain.
-      code = user ? ErrorCode::kInvalidInput
-                  : input == DdsInput::kNetwork ? ErrorCode::kUnavailable : ErrorCode::kInternal;
+      code = user                          ? ErrorCode::kInvalidInput
+             : input == DdsInput::kNetwork ? ErrorCode::kUnavailable
+                                           : ErrorCode::kInternal;
       break;
     case DDS_RETCODE_NOT_ENABLED:
     case DDS_RETCODE_NO_DATA:

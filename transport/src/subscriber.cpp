@@ -38,10 +38,10 @@ Status open_topic(PoseReader::Impl& impl, TopicReader& out, const dds_topic_desc
                   const Options& options, const std::string& topic, detail::TopicKind kind) {
   const dds_entity_t pp = impl.participant.get();
   const std::string name = dds_topic_name(options, topic);
-  MVPD_ASSIGN_OR_RETURN(out.topic,
-                        detail::checked(dds_create_topic(pp, desc, name.c_str(), nullptr, nullptr),
-                                        "cannot create DDS topic '" + name + "'",
-                                        detail::DdsInput::kUserConfig));
+  MVPD_ASSIGN_OR_RETURN(
+      out.topic,
+      detail::checked(dds_create_topic(pp, desc, name.c_str(), nullptr, nullptr),
+                      "cannot create DDS topic '" + name + "'", detail::DdsInput::kUserConfig));
   detail::DdsQos qos;
   detail::fill_qos(qos.get(), options, kind, /*for_writer=*/false);
   MVPD_ASSIGN_OR_RETURN(out.reader,

@@ -24,8 +24,21 @@ struct Value;
 using ValuePtr = std::shared_ptr<Value>;
 
 struct Value {
-  enum class Kind { kNone, kBool, kInt, kFloat, kString, kTuple, kList, kDict, kTensor, kGlobal,
-                    kStorage, kObject, kMark };
+  enum class Kind {
+    kNone,
+    kBool,
+    kInt,
+    kFloat,
+    kString,
+    kTuple,
+    kList,
+    kDict,
+    kTensor,
+    kGlobal,
+    kStorage,
+    kObject,
+    kMark
+  };
   Kind kind = Kind::kNone;
   int64_t i = 0;
   double f = 0;
@@ -62,7 +75,8 @@ std::vector<int64_t> int_list(const ValuePtr& v, const char* what) {
     throw PickleError{std::string("tensor ") + what + " is not a tuple"};
   std::vector<int64_t> out;
   for (const auto& e : v->items) {
-    if (e->kind != Value::Kind::kInt) throw PickleError{std::string("tensor ") + what + " entry is not an integer"};
+    if (e->kind != Value::Kind::kInt)
+      throw PickleError{std::string("tensor ") + what + " entry is not an integer"};
     out.push_back(e->i);
   }
   return out;
@@ -79,17 +93,39 @@ class Unpickler {
       const std::size_t at = pos_;
       const auto op = static_cast<uint8_t>(data_[pos_++]);
       switch (op) {
-        case 0x80: read(1); break;  // PROTO
-        case 0x95: read(8); break;  // FRAME
-        case '}': push(make(Value::Kind::kDict)); break;
-        case ']': push(make(Value::Kind::kList)); break;
-        case ')': push(make(Value::Kind::kTuple)); break;
-        case '(': push(make(Value::Kind::kMark)); break;
-        case 'q': memo_[u8()] = top(); break;
-        case 'r': memo_[u32()] = top(); break;
-        case 0x94: memo_[memo_.size()] = top(); break;  // MEMOIZE
-        case 'h': push(memo(u8())); break;
-        case 'j': push(memo(u32())); break;
+        case 0x80:
+          read(1);
+          break;  // PROTO
+        case 0x95:
+          read(8);
+          break;  // FRAME
+        case '}':
+          push(make(Value::Kind::kDict));
+          break;
+        case ']':
+          push(make(Value::Kind::kList));
+          break;
+        case ')':
+          push(make(Value::Kind::kTuple));
+          break;
+        case '(':
+          push(make(Value::Kind::kMark));
+          break;
+        case 'q':
+          memo_[u8()] = top();
+          break;
+        case 'r':
+          memo_[u32()] = top();
+          break;
+        case 0x94:
+          memo_[memo_.size()] = top();
+          break;  // MEMOIZE
+        case 'h':
+          push(memo(u8()));
+          break;
+        case 'j':
+          push(memo(u32()));
+          break;
         case 'c': {
           std::string module = line();
           std::string name = line();
@@ -106,16 +142,36 @@ class Unpickler {
           push(g);
           break;
         }
-        case 'X': push_string(u32()); break;
-        case 0x8c: push_string(u8()); break;
-        case 0x8d: push_string(static_cast<std::size_t>(u64())); break;
-        case 'T': push_string(u32()); break;
-        case 'U': push_string(u8()); break;
-        case 'B': push_string(u32()); break;
-        case 'C': push_string(u8()); break;
-        case 'K': push_int(u8()); break;
-        case 'M': push_int(u16()); break;
-        case 'J': push_int(static_cast<int32_t>(u32())); break;
+        case 'X':
+          push_string(u32());
+          break;
+        case 0x8c:
+          push_string(u8());
+          break;
+        case 0x8d:
+          push_string(static_cast<std::size_t>(u64()));
+          break;
+        case 'T':
+          push_string(u32());
+          break;
+        case 'U':
+          push_string(u8());
+          break;
+        case 'B':
+          push_string(u32());
+          break;
+        case 'C':
+          push_string(u8());
+          break;
+        case 'K':
+          push_int(u8());
+          break;
+        case 'M':
+          push_int(u16());
+          break;
+        case 'J':
+          push_int(static_cast<int32_t>(u32()));
+          break;
         case 0x8a: {  // LONG1
           const std::size_t n = u8();
           const std::string bytes = read(n);
@@ -139,7 +195,9 @@ class Unpickler {
           push(v);
           break;
         }
-        case 'N': push(make(Value::Kind::kNone)); break;
+        case 'N':
+          push(make(Value::Kind::kNone));
+          break;
         case 0x88:
         case 0x89: {
           auto v = make(Value::Kind::kBool);
@@ -176,7 +234,9 @@ class Unpickler {
           push(make(Value::Kind::kObject));
           break;
         }
-        case 'b': pop(); break;  // BUILD: state ignored (OrderedDict _metadata, object state)
+        case 'b':
+          pop();
+          break;  // BUILD: state ignored (OrderedDict _metadata, object state)
         case 's': {
           auto value = pop();
           auto key = pop();
@@ -201,11 +261,20 @@ class Unpickler {
           for (auto& item : items) append(l, item);
           break;
         }
-        case 'Q': push(persistent_load(pop())); break;
-        case '0': pop(); break;
-        case '1': pop_to_mark(); break;
-        case '2': push(top()); break;
-        case '.': return pop();
+        case 'Q':
+          push(persistent_load(pop()));
+          break;
+        case '0':
+          pop();
+          break;
+        case '1':
+          pop_to_mark();
+          break;
+        case '2':
+          push(top());
+          break;
+        case '.':
+          return pop();
         default: {
           std::ostringstream msg;
           msg << "unsupported pickle opcode 0x" << std::hex << static_cast<int>(op) << std::dec
@@ -226,7 +295,8 @@ class Unpickler {
   uint64_t le(std::size_t n) {
     const std::string b = read(n);
     uint64_t v = 0;
-    for (std::size_t k = 0; k < n; ++k) v |= static_cast<uint64_t>(static_cast<uint8_t>(b[k])) << (8 * k);
+    for (std::size_t k = 0; k < n; ++k)
+      v |= static_cast<uint64_t>(static_cast<uint8_t>(b[k])) << (8 * k);
     return v;
   }
   std::size_t u8() { return static_cast<std::size_t>(le(1)); }
@@ -296,7 +366,8 @@ class Unpickler {
       if (args->items.size() < 4) throw PickleError{"_rebuild_tensor_v2 with too few arguments"};
       const auto& storage = args->items[0];
       if (storage->kind != Value::Kind::kStorage) throw PickleError{"tensor without a storage"};
-      if (args->items[1]->kind != Value::Kind::kInt) throw PickleError{"tensor storage offset is not an integer"};
+      if (args->items[1]->kind != Value::Kind::kInt)
+        throw PickleError{"tensor storage offset is not an integer"};
       const int64_t offset = args->items[1]->i;
       const auto size = int_list(args->items[2], "size");
       const auto stride = int_list(args->items[3], "stride");
@@ -423,8 +494,9 @@ Result<TensorDict> read_tensor_file(const std::string& path) {
     in.read(magic, 4);
     if (in.gcount() < 4) return file_error(path, "the file is too short to be a checkpoint");
     if (static_cast<uint8_t>(magic[0]) == 0x80)
-      return file_error(path, "legacy (pre-PyTorch-1.6, non-zip) torch.save format is not "
-                              "supported; re-save it with a current PyTorch");
+      return file_error(path,
+                        "legacy (pre-PyTorch-1.6, non-zip) torch.save format is not "
+                        "supported; re-save it with a current PyTorch");
     if (std::memcmp(magic, "PK\x03\x04", 4) != 0)
       return file_error(path, "not a torch.save zip archive");
   }
@@ -468,8 +540,8 @@ Status validate_state_dict(const TensorDict& dict, const ModelConfig& config,
     }
     const std::vector<int64_t> want(spec.shape.begin(), spec.shape.end());
     if (t->sizes().vec() != want)
-      misshaped.push_back(spec.name + " " + shape_string(t->sizes()) + " (model: " +
-                          shape_string(want) + ")");
+      misshaped.push_back(spec.name + " " + shape_string(t->sizes()) +
+                          " (model: " + shape_string(want) + ")");
     else if (!spec.integer && !at::isFloatingType(t->scalar_type()))
       wrong_type.push_back(spec.name);
   }

@@ -2,8 +2,8 @@
 // state dict: OrderedDict(key -> torch._utils._rebuild_tensor_v2(persistent storage id, offset,
 // size, stride, requires_grad=False, OrderedDict())), storages in data/<n>.
 #include "mvpd/inference/core/checkpoint_writer.hpp"
-#include "mvpd/inference/core/torch_error.hpp"
 #include "mvpd/base/atomic_file.hpp"
+#include "mvpd/inference/core/torch_error.hpp"
 
 #include <ATen/CPUGeneratorImpl.h>
 #include <ATen/Functions.h>

@@ -8,18 +8,21 @@
 namespace mvpd::inference {
 namespace {
 
-constexpr int kAbBits = 10;          // OpenCV AB_BITS
-constexpr int kInterBits = 5;        // INTER_BITS
+constexpr int kAbBits = 10;    // OpenCV AB_BITS
+constexpr int kInterBits = 5;  // INTER_BITS
 constexpr int kTab = 1 << kInterBits;
-constexpr int kCoefBits = 15;        // INTER_REMAP_COEF_BITS
+constexpr int kCoefBits = 15;  // INTER_REMAP_COEF_BITS
 
-int round_even(double v) { return static_cast<int>(std::nearbyint(v)); }
+int round_even(double v) {
+  return static_cast<int>(std::nearbyint(v));
+}
 
 }  // namespace
 
 at::Tensor warp_affine_linear_u8(const at::Tensor& frame, const Affine2x3& affine, int out_w,
                                  int out_h) {
-  TORCH_CHECK(frame.dim() == 3 && frame.scalar_type() == at::kByte, "frame must be [H, W, C] uint8");
+  TORCH_CHECK(frame.dim() == 3 && frame.scalar_type() == at::kByte,
+              "frame must be [H, W, C] uint8");
   const int64_t H = frame.size(0), W = frame.size(1), C = frame.size(2);
   // cv::warpAffine inverts the forward map exactly this way (imgwarp.cpp).
   double M[6] = {affine[0], affine[1], affine[2], affine[3], affine[4], affine[5]};

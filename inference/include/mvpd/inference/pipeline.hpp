@@ -75,7 +75,7 @@ class PoseBatch {
 };
 
 struct LayerCandidates {
-  std::vector<float> logits;                                 // N values, before sigmoid
+  std::vector<float> logits;                                // N values, before sigmoid
   std::vector<std::vector<std::array<float, 3>>> poses_mm;  // N x J x 3
 };
 
