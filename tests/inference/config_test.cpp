@@ -86,6 +86,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadConfig{"not_a_mapping", "- just\n- a list\n", "not an MvP config"}),
     [](const auto& info) { return std::string(info.param.name); });
 
+// Catches a missing config file reported as bad input or an internal error instead of kNotFound.
 TEST(OfficialConfig, MissingFileIsNotFound) {
   auto cfg = load_official_config("/nonexistent/cfg.yaml");
   ASSERT_FALSE(cfg.ok());

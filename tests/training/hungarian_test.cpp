@@ -64,6 +64,8 @@ TEST(Hungarian, MorePredictionsThanTargets) {
   EXPECT_EQ(linear_sum_assignment(c, 4, 2), (Pairs{{1, 0}, {3, 1}}));
 }
 
+// The other rectangular shape: fewer predictions (rows) than targets (cols). Catches rows left
+// unassigned or the columns of the transposed solve not mapped back.
 TEST(Hungarian, MoreTargetsThanPredictions) {
   const std::vector<double> c = {3, 1, 2, 9,
                                  1, 5, 7, 0};

@@ -145,6 +145,8 @@ void check_plot() {
   EXPECT_GT(fs::file_size(png), 1000u);
 }
 
+// One 120-iteration run checked four ways (each helper above names what it catches): the loss
+// falls, the checkpoint loads with our reader, `mvpctl infer` runs it, `train plot` draws it.
 TEST(TrainRun, LossFallsCheckpointLoadsPlot) {
   dir_ = tmp_dir("main");
   rc_ = run(base_args(dir_) + " --iterations 120 --epoch-size 20 --lr 0.002", dir_ + ".log");

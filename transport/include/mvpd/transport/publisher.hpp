@@ -24,8 +24,10 @@ class PosePublisher {
   //   skeleton: reliable, TRANSIENT_LOCAL, KEEP_LAST 1, so late subscribers learn joint names
   //   status:   best effort, KEEP_LAST 1
   // Blocking: participant creation (tens of ms). Errors: kInvalidInput for bad options or a
-  // Cyclone XML that Cyclone rejects (its complaint is in the message), kUnavailable when DDS
-  // cannot start (e.g. no usable network interface).
+  // Cyclone XML, QoS or topic name that Cyclone rejects (its complaint is in the message),
+  // kUnavailable when DDS cannot start (e.g. no usable network interface), kResourceExhausted
+  // when Cyclone runs out of resources. Every DDS return code is classified in one place
+  // (transport/src/dds_error.hpp).
   static Result<std::unique_ptr<PosePublisher>> create(const Options& options);
   ~PosePublisher();
   PosePublisher(const PosePublisher&) = delete;
@@ -38,7 +40,8 @@ class PosePublisher {
   // The pose writer is KEEP_LAST, which Cyclone DDS never throttles for slow or stalled reliable
   // readers (they lose their oldest unacknowledged frames instead); the timeout is DDS's
   // max_blocking_time and bounds any wait that remains. Errors: kTimeout when DDS reports the
-  // bound was hit (the frame is dropped and counted), kInternal for other DDS failures.
+  // bound was hit (the frame is dropped and counted), kResourceExhausted when DDS is
+  // out of resources, kInternal for other DDS failures.
   Status publish(const PoseFrame& frame);
 
   // Publishes the skeleton (kept for late joiners). Same blocking bound and errors as publish().

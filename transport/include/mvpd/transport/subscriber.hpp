@@ -40,7 +40,7 @@ class PoseReader {
 
   // Takes the oldest unread frame, waiting up to `timeout` for one. Returns nullopt when the
   // timeout passed or interrupt() was called. Call from one thread at a time.
-  // Errors: kInternal for DDS failures.
+  // Errors: kResourceExhausted when DDS is out of resources, kInternal for other DDS failures.
   Result<std::optional<ReceivedFrame>> take_frame(std::chrono::nanoseconds timeout);
   // The latest skeleton (TRANSIENT_LOCAL, so one published before this reader existed arrives
   // too), waiting up to `timeout`. nullopt on timeout/interrupt. One thread at a time.
