@@ -5,6 +5,7 @@
 #include <signal.h>
 
 #include <chrono>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -311,6 +312,30 @@ TEST(TransportProcess, PublishNeverBlocksOnAStalledReliableSubscriber) {
 
 namespace {
 
+// True once every thread of `pid` is stopped (state T in /proc/<pid>/task/*/stat).
+bool all_threads_stopped(pid_t pid, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  const std::string tasks = "/proc/" + std::to_string(pid) + "/task";
+  while (std::chrono::steady_clock::now() < deadline) {
+    bool all = true, any = false;
+    std::error_code ec;
+    for (const auto& task : std::filesystem::directory_iterator(tasks, ec)) {
+      std::ifstream stat(task.path() / "stat");
+      std::string line;
+      std::getline(stat, line);
+      const auto close = line.rfind(')');  // the command name may contain spaces
+      any = true;
+      if (close == std::string::npos || close + 2 >= line.size() || line[close + 2] != 'T') {
+        all = false;
+        break;
+      }
+    }
+    if (any && all) return true;
+    std::this_thread::sleep_for(5ms);
+  }
+  return false;
+}
+
 // A real DDS timeout: a reliable reader that stopped (SIGSTOP) never acknowledges, so flush()'s
 // dds_wait_for_acks runs out. Catches the timeout being reported with a code the caller must
 // re-pick (it used to be chosen at each call site) or one that maps to exit 2 ("bad input").
@@ -323,8 +348,17 @@ TEST(TransportTimeout, UnacknowledgedFlushIsTimeoutAndExitsOne) {
   auto matched = (*pub)->wait_for_subscribers(1, 20s);
   ASSERT_TRUE(matched.ok()) << matched.error().message;
   ASSERT_TRUE(*matched) << echo.stderr_text();
-  echo.signal(SIGSTOP);
+  // One frame delivered and acknowledged first: Cyclone does not hold a writer up for a reader
+  // that has never answered a heartbeat, so the reader must be known to be responsive.
   ASSERT_TRUE((*pub)->publish(tp::make_synthetic_frame("acks", 1, 1, 1)).ok());
+  ASSERT_TRUE(echo.read_line(20s)) << echo.stderr_text();
+  const auto first = (*pub)->flush(20s);
+  ASSERT_TRUE(first.ok()) << first.error().message;
+  echo.signal(SIGSTOP);
+  // kill() returns before every thread of the child has stopped; a DDS receive thread still
+  // running could acknowledge. Publish only once all of them are in state T.
+  ASSERT_TRUE(all_threads_stopped(echo.pid(), 10s)) << "the echo child did not stop";
+  ASSERT_TRUE((*pub)->publish(tp::make_synthetic_frame("acks", 2, 1, 1)).ok());
   const auto st = (*pub)->flush(300ms);
   echo.signal(SIGCONT);
   ASSERT_FALSE(st.ok()) << "a stopped reader acknowledged the frame";
