@@ -4,14 +4,15 @@
 #include <caffe2/serialize/inline_container.h>
 #include <torch/csrc/jit/serialization/pickle.h>
 
+#include <unistd.h>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <opencv2/core.hpp>
-#include <unistd.h>
 
 #include "mvpd/inference/core/checkpoint.hpp"
+#include "mvpd/inference/core/torch_error.hpp"
 
 namespace mvpd::inference {
 namespace {
@@ -70,17 +71,15 @@ Result<std::string> random_checkpoint(const ModelConfig& c) {
   }
   const auto path = std::filesystem::temp_directory_path() /
                     ("mvpd_bench_" + std::to_string(::getpid()) + ".pth");
-  try {
+  return torch_guard("writing random weights", [&]() -> Result<std::string> {
     // torch::pickle_save writes a plain dict (no OrderedDict), which our reader accepts.
     std::vector<char> bytes = torch::jit::pickle_save(c10::IValue(dict));
     std::FILE* f = std::fopen(path.c_str(), "wb");
     if (!f) return make_error(ErrorCode::kIo, "cannot write " + path.string());
     std::fwrite(bytes.data(), 1, bytes.size(), f);
     std::fclose(f);
-  } catch (const std::exception& e) {
-    return make_error(ErrorCode::kInternal, std::string("writing random weights: ") + e.what());
-  }
-  return path.string();
+    return path.string();
+  });
 }
 
 StageTimes pick(std::vector<StageTimes> runs, bool median) {
@@ -111,9 +110,9 @@ Result<BenchResult> run_benchmark(ModelConfig config, const BenchCase& bench) {
     MVPD_ASSIGN_OR_RETURN(checkpoint, random_checkpoint(config));
     temporary = true;
   }
-  auto pipeline = Pipeline::create(config, checkpoint,
-                                   synthetic_rig(config, bench.views, bench.raw_width, bench.raw_height),
-                                   bench.options);
+  auto pipeline = Pipeline::create(
+      config, checkpoint, synthetic_rig(config, bench.views, bench.raw_width, bench.raw_height),
+      bench.options);
   if (temporary) std::filesystem::remove(checkpoint);
   if (!pipeline.ok()) return pipeline.error();
   std::vector<cv::Mat> frames;

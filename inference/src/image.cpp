@@ -15,7 +15,8 @@ Result<cv::Mat> load_image(const std::string& path) {
   try {
     img = cv::imread(path, cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
   } catch (const cv::Exception& e) {
-    return make_error(ErrorCode::kInvalidInput, "image " + path + ": cannot decode (" + e.msg + ")");
+    return make_error(ErrorCode::kInvalidInput,
+                      "image " + path + ": cannot decode (" + e.msg + ")");
   }
   if (img.empty())
     return make_error(ErrorCode::kInvalidInput,
@@ -36,6 +37,13 @@ cv::Mat crop_exact(const cv::Mat& bgr, const Affine2x3& affine, int net_width, i
   cv::warpAffine(src, out, m, cv::Size(net_width, net_height), cv::INTER_LINEAR,
                  cv::BORDER_CONSTANT, cv::Scalar());
   return out;
+}
+
+void warp_crop(const cv::Mat& frame, const Affine2x3& affine, int net_width, int net_height,
+               cv::Mat& out) {
+  cv::Matx23d m(affine[0], affine[1], affine[2], affine[3], affine[4], affine[5]);
+  out.create(net_height, net_width, frame.type());  // no-op when the buffer already fits
+  cv::warpAffine(frame, out, m, out.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar());
 }
 
 }  // namespace mvpd::inference

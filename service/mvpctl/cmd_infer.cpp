@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "mvpd/base/exit_code.hpp"
 #include "mvpd/calibration/import.hpp"
 #include "mvpd/config/load.hpp"
 #include "mvpd/inference/cameras.hpp"
@@ -30,10 +31,8 @@ struct InferArgs {
   int threads = 0;
 };
 
-int exit_code_for(const Error& e) {
-  return (e.code == ErrorCode::kInvalidInput || e.code == ErrorCode::kNotFound) ? kExitBadInput
-                                                                                : kExitFailure;
-}
+// base's one table: bad input 2; out of memory (kResourceExhausted), I/O and internal errors 1.
+int exit_code_for(const Error& e) { return exit_status(e); }
 
 
 // Panoptic JSON (as MvP's panoptic.py converts it) or an mvpd rig YAML, in view order.
@@ -106,10 +105,16 @@ void run_infer(const InferArgs& a) {
 
   nlohmann::json out;
   out["persons"] = nlohmann::json::array();
-  for (const auto& p : result->persons) {
+  const inf::PoseBatch& persons = result->persons;
+  const int J = persons.joints_per_person();
+  for (int p = 0; p < persons.size(); ++p) {
     nlohmann::json joints = nlohmann::json::array();
-    for (const auto& j : p.joints_mm) joints.push_back(point(j));
-    out["persons"].push_back({{"score", p.score}, {"joints_mm", joints}, {"joint_scores", p.joint_scores}});
+    const float* xyz = persons.joints_mm(p);
+    for (int j = 0; j < J; ++j) joints.push_back(point({xyz[3 * j], xyz[3 * j + 1], xyz[3 * j + 2]}));
+    const float* js = persons.joint_scores(p);
+    out["persons"].push_back({{"score", persons.score(p)},
+                              {"joints_mm", joints},
+                              {"joint_scores", std::vector<float>(js, js + J)}});
   }
   const auto& t = result->timing;
   out["timing_ms"] = {{"preprocess", t.preprocess_ms}, {"backbone", t.backbone_ms},

@@ -55,6 +55,7 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
                         transport::PosePublisher::create(to_transport_options(rig.transport)));
   WorkerOptions wo;
   wo.rig_name = rig.name;
+  wo.device = rig.inference.device;
   wo.views = rig.cameras.size();
   wo.score_threshold = rig.inference.score_threshold;
   wo.stall_after_sets = options.stall_after_sets;

@@ -32,6 +32,7 @@ namespace mvpd::service {
 
 struct WorkerOptions {
   std::string rig_name;
+  std::string device;  // the inference device, for messages
   std::size_t views = 0;
   double score_threshold = 0.1;
   // Test hook (mvpd --debug-stall-after N): after N frame sets the worker blocks until stop(),

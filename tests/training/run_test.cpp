@@ -101,8 +101,8 @@ void check_loss_falls() {
 }
 
 // The model file is an official state dict: our reader and validator accept it for the model
-// config, and python's torch.load sees the official names in order (catches extra optimizer
-// entries in the model file, lost aliases, wrong dtypes).
+// config (catches extra optimizer entries in the model file, lost aliases, wrong dtypes; what
+// python's torch.load sees is TrainRun.ModelFileLoadsWithTorchLoad).
 void check_checkpoint_loads() {
   ASSERT_EQ(rc_, 0) << slurp(dir_ + ".log");
   const std::string model = dir_ + "/model.pth";
@@ -117,30 +117,6 @@ void check_checkpoint_loads() {
   ASSERT_TRUE(opt.ok()) << opt.error().message;
   ASSERT_NE(opt->find("step"), nullptr);
   EXPECT_EQ(opt->find("step")->item<int64_t>(), 120);
-
-  const std::string expected = dir_ + "/expected_names.txt";
-  {
-    std::ofstream f(expected);
-    for (const auto& spec : inf::official_state_dict_layout(cfg.value())) {
-      f << spec.name << " ";
-      for (std::size_t i = 0; i < spec.shape.size(); ++i) f << (i ? "x" : "") << spec.shape[i];
-      f << "\n";
-    }
-  }
-  const std::string cmd = "/usr/bin/python3 " + std::string(MVPD_SOURCE_DIR) +
-                          "/tests/training/check_torch_load.py " + model + " " + expected +
-                          " > " + dir_ + ".py.log 2>&1";
-  if (!fs::exists("/usr/bin/python3")) {
-    std::cerr << "torch.load check skipped: no /usr/bin/python3\n";
-    return;
-  }
-  const int rc = std::system(cmd.c_str());
-  const int code = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  if (code == 77) {
-    std::cerr << "torch.load check skipped: /usr/bin/python3 has no torch\n";
-    return;
-  }
-  EXPECT_EQ(code, 0) << slurp(dir_ + ".py.log");
 }
 
 // `mvpctl infer` runs the trained checkpoint (catches a model file infer cannot load).
@@ -152,10 +128,10 @@ void check_infer() {
     ASSERT_TRUE(cv::imwrite(png, cv::Mat(120, 160, CV_8UC3, cv::Scalar(90, 100, 128))));
     images += " " + png;
   }
-  const std::string cmd = std::string(MVPCTL_PATH) + " infer --model-config " + kData +
-                          "/tiny-model.yaml --calibration " + kData + "/tiny-rig.yaml --checkpoint " +
-                          dir_ + "/model.pth --threads 2 --threshold 0 --images" + images + " > " +
-                          dir_ + ".infer.json 2>&1";
+  const std::string cmd =
+      std::string(MVPCTL_PATH) + " infer --model-config " + kData +
+      "/tiny-model.yaml --calibration " + kData + "/tiny-rig.yaml --checkpoint " + dir_ +
+      "/model.pth --threads 2 --threshold 0 --images" + images + " > " + dir_ + ".infer.json 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(dir_ + ".infer.json");
   EXPECT_NE(slurp(dir_ + ".infer.json").find("\"joints_mm\""), std::string::npos);
 }
@@ -169,6 +145,8 @@ void check_plot() {
   EXPECT_GT(fs::file_size(png), 1000u);
 }
 
+// One 120-iteration run checked four ways (each helper above names what it catches): the loss
+// falls, the checkpoint loads with our reader, `mvpctl infer` runs it, `train plot` draws it.
 TEST(TrainRun, LossFallsCheckpointLoadsPlot) {
   dir_ = tmp_dir("main");
   rc_ = run(base_args(dir_) + " --iterations 120 --epoch-size 20 --lr 0.002", dir_ + ".log");
@@ -188,6 +166,40 @@ TEST(TrainRun, LossFallsCheckpointLoadsPlot) {
     SCOPED_TRACE("plot");
     check_plot();
   }
+}
+
+// True when Debian's /usr/bin/python3 has torch (python3-torch), which torch.load checks need.
+bool have_python_torch() {
+  return fs::exists("/usr/bin/python3") &&
+         std::system("/usr/bin/python3 -c 'import torch' > /dev/null 2>&1") == 0;
+}
+
+// python's torch.load reads the model file mvpctl train writes and sees the official names in
+// order, the official shapes and the shared decoder.pose_embed aliases (catches a file only our
+// own reader accepts). A few iterations suffice: names and shapes do not depend on training.
+// Skips, saying why, where python3-torch is missing (it used to return silently, passing).
+TEST(TrainRun, ModelFileLoadsWithTorchLoad) {
+  if (!have_python_torch())
+    GTEST_SKIP() << "/usr/bin/python3 with torch (python3-torch) not available";
+  const std::string dir = tmp_dir("torch_load");
+  ASSERT_EQ(run(base_args(dir) + " --iterations 4 --epoch-size 2 --lr 0.002", dir + ".log"), 0)
+      << slurp(dir + ".log");
+  auto cfg = inf::load_official_config(kData + "/tiny-model.yaml");
+  ASSERT_TRUE(cfg.ok()) << cfg.error().message;
+  const std::string expected = dir + "/expected_names.txt";
+  {
+    std::ofstream f(expected);
+    for (const auto& spec : inf::official_state_dict_layout(cfg.value())) {
+      f << spec.name << " ";
+      for (std::size_t i = 0; i < spec.shape.size(); ++i) f << (i ? "x" : "") << spec.shape[i];
+      f << "\n";
+    }
+  }
+  const std::string cmd = "/usr/bin/python3 " + std::string(MVPD_SOURCE_DIR) +
+                          "/tests/training/check_torch_load.py " + dir + "/model.pth " + expected +
+                          " > " + dir + ".py.log 2>&1";
+  const int rc = std::system(cmd.c_str());
+  EXPECT_EQ(WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, 0) << slurp(dir + ".py.log");
 }
 
 // Stopping after 8 iterations and resuming to 16 gives the same per-iteration losses as one
@@ -253,7 +265,8 @@ TEST(TrainRun, BackboneTrainsUnlessFrozen) {
     EXPECT_FALSE(at::equal(*a->find(name), w0));
     EXPECT_TRUE(at::equal(*b->find(name), w0));
   }
-  EXPECT_FALSE(at::equal(*b->find("reference_points.weight"), *init->find("reference_points.weight")));
+  EXPECT_FALSE(
+      at::equal(*b->find("reference_points.weight"), *init->find("reference_points.weight")));
 }
 
 // --stage backbone (2-D heatmap pretraining): catches a heatmap target or head that does not
@@ -267,8 +280,8 @@ TEST(TrainRun, BackboneStageLearnsHeatmapsOnly) {
   auto init = inf::initialized_state_dict(cfg.value(), 3, false);
   ASSERT_TRUE(init.ok()) << init.error().message;
   const std::string dir = tmp_dir("backbone");
-  std::string args = base_args(dir) +
-                     " --stage backbone --iterations 200 --epoch-size 20 --lr 0.002";
+  std::string args =
+      base_args(dir) + " --stage backbone --iterations 200 --epoch-size 20 --lr 0.002";
   args.erase(args.find(" --freeze-backbone"), std::string(" --freeze-backbone").size());
   ASSERT_EQ(run(args, dir + ".log"), 0) << slurp(dir + ".log");
   const std::vector<double> l = losses(dir);
@@ -283,14 +296,16 @@ TEST(TrainRun, BackboneStageLearnsHeatmapsOnly) {
     SCOPED_TRACE(name);
     EXPECT_FALSE(at::equal(*trained->find(name), *init->find(name)));
   }
-  for (const char* name : {"reference_points.weight", "class_embed.0.bias",
-                           "decoder.layers.0.linear1.weight"}) {
+  for (const char* name :
+       {"reference_points.weight", "class_embed.0.bias", "decoder.layers.0.linear1.weight"}) {
     SCOPED_TRACE(name);
     EXPECT_TRUE(at::equal(*trained->find(name), *init->find(name)));
   }
   const std::string metrics = slurp(dir + "/metrics.jsonl");
   EXPECT_NE(metrics.find("\"stage\":\"backbone\""), std::string::npos) << metrics;
-  EXPECT_EQ(std::system((std::string(MVPCTL_PATH) + " train plot " + dir + " > /dev/null 2>&1").c_str()), 0);
+  EXPECT_EQ(
+      std::system((std::string(MVPCTL_PATH) + " train plot " + dir + " > /dev/null 2>&1").c_str()),
+      0);
   EXPECT_TRUE(fs::exists(dir + "/training_curves.png"));
 
   // Resuming the backbone run as an MvP run is refused with a message naming state.json.

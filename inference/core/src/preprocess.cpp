@@ -8,18 +8,21 @@
 namespace mvpd::inference {
 namespace {
 
-constexpr int kAbBits = 10;          // OpenCV AB_BITS
-constexpr int kInterBits = 5;        // INTER_BITS
+constexpr int kAbBits = 10;    // OpenCV AB_BITS
+constexpr int kInterBits = 5;  // INTER_BITS
 constexpr int kTab = 1 << kInterBits;
-constexpr int kCoefBits = 15;        // INTER_REMAP_COEF_BITS
+constexpr int kCoefBits = 15;  // INTER_REMAP_COEF_BITS
 
-int round_even(double v) { return static_cast<int>(std::nearbyint(v)); }
+int round_even(double v) {
+  return static_cast<int>(std::nearbyint(v));
+}
 
 }  // namespace
 
 at::Tensor warp_affine_linear_u8(const at::Tensor& frame, const Affine2x3& affine, int out_w,
                                  int out_h) {
-  TORCH_CHECK(frame.dim() == 3 && frame.scalar_type() == at::kByte, "frame must be [H, W, C] uint8");
+  TORCH_CHECK(frame.dim() == 3 && frame.scalar_type() == at::kByte,
+              "frame must be [H, W, C] uint8");
   const int64_t H = frame.size(0), W = frame.size(1), C = frame.size(2);
   // cv::warpAffine inverts the forward map exactly this way (imgwarp.cpp).
   double M[6] = {affine[0], affine[1], affine[2], affine[3], affine[4], affine[5]};
@@ -88,6 +91,38 @@ at::Tensor normalize_image(const at::Tensor& crop, bool swap_rb) {
   auto mean = at::tensor(std::vector<float>{0.485f, 0.456f, 0.406f}, opts).view({3, 1, 1});
   auto std = at::tensor(std::vector<float>{0.229f, 0.224f, 0.225f}, opts).view({3, 1, 1});
   return x.sub(mean).div(std).contiguous();
+}
+
+InputNormalizer::InputNormalizer() {
+  // A 1 x 256 "crop" holding every byte value in every channel, normalised by the very function
+  // the official path uses: the table cannot drift from normalize_image.
+  auto ramp = at::arange(256, at::TensorOptions().dtype(at::kLong)).to(at::kByte);
+  auto crop = ramp.view({1, 256, 1}).expand({1, 256, 3}).contiguous();
+  auto table = normalize_image(crop, false);  // [3, 1, 256]
+  auto a = table.accessor<float, 3>();
+  for (int c = 0; c < 3; ++c)
+    for (int u = 0; u < 256; ++u) lut_[c * 256 + u] = a[c][0][u];
+}
+
+void InputNormalizer::operator()(const std::uint8_t* crop, int w, int h, std::size_t stride,
+                                 bool swap_rb, float* out) const {
+  const std::size_t plane = static_cast<std::size_t>(w) * h;
+  float* planes[3] = {out, out + plane, out + 2 * plane};
+  // Network channel c reads crop channel src[c] (reversed for the official COLOR_RGB flag).
+  const int src[3] = {swap_rb ? 2 : 0, 1, swap_rb ? 0 : 2};
+  const float* lut0 = lut_.data();
+  const float* lut1 = lut_.data() + 256;
+  const float* lut2 = lut_.data() + 512;
+  for (int y = 0; y < h; ++y) {
+    const std::uint8_t* row = crop + static_cast<std::size_t>(y) * stride;
+    const std::size_t o = static_cast<std::size_t>(y) * w;
+    for (int x = 0; x < w; ++x) {
+      const std::uint8_t* px = row + 3 * x;
+      planes[0][o + x] = lut0[px[src[0]]];
+      planes[1][o + x] = lut1[px[src[1]]];
+      planes[2][o + x] = lut2[px[src[2]]];
+    }
+  }
 }
 
 }  // namespace mvpd::inference
