@@ -1,7 +1,11 @@
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 
-# mvpd::service — daemon building blocks: systemd notification, signals, health statistics.
-add_library(mvpd_service src/notify.cpp src/signals.cpp src/latency.cpp src/allocator.cpp)
+# mvpd::cli — what mvpd and the mvpctl programs share (exit statuses, load_rig_or_report, the
+# signal-fed stop token, percentile, atomic output). See cli/CMakeLists.txt.
+add_subdirectory(cli)
+
+# mvpd::service — daemon building blocks: systemd notification, health statistics, allocator.
+add_library(mvpd_service src/notify.cpp src/latency.cpp src/allocator.cpp)
 add_library(mvpd::service ALIAS mvpd_service)
 target_include_directories(mvpd_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(mvpd_service PUBLIC mvpd::base PRIVATE PkgConfig::SYSTEMD Threads::Threads)
@@ -18,42 +22,78 @@ if(TARGET mvpd::capture AND TARGET mvpd::inference AND TARGET mvpd::transport)
   target_compile_options(mvpd_daemon PRIVATE -Wall -Wextra)
 
   add_executable(mvpd mvpd/main.cpp)
-  target_link_libraries(mvpd PRIVATE mvpd::daemon mvpd::config mvpd::base CLI11::CLI11 spdlog::spdlog)
+  target_link_libraries(mvpd PRIVATE mvpd::daemon mvpd::cli mvpd::config mvpd::base CLI11::CLI11
+    spdlog::spdlog)
   target_compile_definitions(mvpd PRIVATE MVPD_VERSION="${PROJECT_VERSION}")
+  target_compile_options(mvpd PRIVATE -Wall -Wextra)
   install(TARGETS mvpd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
 
-# mvpctl: the command-line tool. Each module's subcommands live in their own cmd_<module>.cpp and
-# are registered in mvpctl/main.cpp.
+# The command-line tool is three executables (service/mvpctl/commands.hpp lists which subcommand
+# lives where). Users only type `mvpctl`: it runs the other two, git-style, from its own
+# directory (dispatch.hpp), so all three are built into service/ and installed side by side in
+# bindir. Each module's subcommands live in their own cmd_<module>.cpp.
+#
+# mvpctl: config, calib, eval, echo, pub, stats. It must start in a few milliseconds
+# (docs/performance.md): never link LibTorch, OpenCV, Aravis or libsystemd here (a test checks
+# its ldd). transport_options.hpp is header-only, hence the include directory, not mvpd::service.
 add_executable(mvpctl
   mvpctl/main.cpp
+  mvpctl/dispatch.cpp
   mvpctl/cmd_config.cpp
-  mvpctl/cmd_calib.cpp)
-target_link_libraries(mvpctl PRIVATE mvpd::service mvpd::config mvpd::calibration mvpd::base CLI11::CLI11
-  nlohmann_json::nlohmann_json spdlog::spdlog)
-target_compile_definitions(mvpctl PRIVATE MVPD_VERSION="${PROJECT_VERSION}")
-target_compile_options(mvpctl PRIVATE -Wall -Wextra)
-# (module sections below: each owner adds its sources and links here)
-# capture: mvpctl record | replay-info | fake-gige
-target_sources(mvpctl PRIVATE mvpctl/cmd_capture.cpp)
-target_link_libraries(mvpctl PRIVATE mvpd::capture)
-# transport: mvpctl echo | pub | stats
-target_sources(mvpctl PRIVATE mvpctl/cmd_transport.cpp)
-target_link_libraries(mvpctl PRIVATE mvpd::transport)
-# inference: mvpctl infer | bench
-target_sources(mvpctl PRIVATE mvpctl/cmd_infer.cpp mvpctl/cmd_bench.cpp mvpctl/cmd_model.cpp)
-target_link_libraries(mvpctl PRIVATE mvpd::inference)
-# evaluation: mvpctl eval
-target_sources(mvpctl PRIVATE mvpctl/cmd_eval.cpp)
-target_link_libraries(mvpctl PRIVATE mvpd::evaluation)
-# training: mvpctl train | train plot
-if(TARGET mvpd::training)
-  target_sources(mvpctl PRIVATE mvpctl/cmd_train.cpp mvpctl/samples.cpp)
-  # mvpctl predict: a model over a sequence with ground truth -> the file mvpctl eval reads
-  target_sources(mvpctl PRIVATE mvpctl/cmd_predict.cpp)
-  target_link_libraries(mvpctl PRIVATE mvpd::training)
+  mvpctl/cmd_calib.cpp
+  mvpctl/cmd_eval.cpp
+  mvpctl/cmd_transport.cpp)
+target_include_directories(mvpctl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(mvpctl PRIVATE mvpd::cli mvpd::config mvpd::calibration mvpd::evaluation
+  mvpd::transport mvpd::base CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog)
+get_property(mvpd_have_fake_gige GLOBAL PROPERTY MVPD_CAPTURE_HAVE_GIGE)
+if(mvpd_have_fake_gige)
+  target_compile_definitions(mvpctl PRIVATE MVPD_HAVE_FAKE_GIGE=1)  # lists mvpctl-capture's
 endif()
-install(TARGETS mvpctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+set(mvpd_cli_programs mvpctl)
+
+# mvpctl-capture: record, replay-info, fake-gige (capture: OpenCV, Aravis).
+if(TARGET mvpd::capture)
+  add_executable(mvpctl-capture mvpctl/main_capture.cpp mvpctl/cmd_capture.cpp)
+  target_link_libraries(mvpctl-capture PRIVATE mvpd::cli mvpd::capture mvpd::config mvpd::base
+    CLI11::CLI11)
+  list(APPEND mvpd_cli_programs mvpctl-capture)
+endif()
+
+# mvpctl-model: model, infer, bench, train, predict (LibTorch; the only one that tunes the
+# allocator for tensors).
+if(TARGET mvpd::inference)
+  add_executable(mvpctl-model
+    mvpctl/main_model.cpp
+    mvpctl/cmd_infer.cpp
+    mvpctl/cmd_bench.cpp
+    mvpctl/cmd_model.cpp)
+  target_link_libraries(mvpctl-model PRIVATE mvpd::cli mvpd::service mvpd::inference mvpd::config
+    mvpd::calibration mvpd::base CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog)
+  # training: mvpctl train | train plot; mvpctl predict (a model over a sequence with ground
+  # truth -> the file mvpctl eval reads). samples.cpp wires capture's synthetic scene and
+  # recordings to training's SampleSource.
+  if(TARGET mvpd::training AND TARGET mvpd::capture)
+    target_sources(mvpctl-model PRIVATE mvpctl/cmd_train.cpp mvpctl/samples.cpp
+      mvpctl/cmd_predict.cpp)
+    target_link_libraries(mvpctl-model PRIVATE mvpd::training mvpd::capture)
+  endif()
+  list(APPEND mvpd_cli_programs mvpctl-model)
+endif()
+
+foreach(program IN LISTS mvpd_cli_programs)
+  target_compile_definitions(${program} PRIVATE MVPD_VERSION="${PROJECT_VERSION}")
+  target_compile_options(${program} PRIVATE -Wall -Wextra)
+endforeach()
+# Whatever builds or runs `mvpctl` (every module's CLI tests use $<TARGET_FILE:mvpctl>) needs the
+# helpers it execs beside it.
+foreach(program IN LISTS mvpd_cli_programs)
+  if(NOT program STREQUAL "mvpctl")
+    add_dependencies(mvpctl ${program})
+  endif()
+endforeach()
+install(TARGETS ${mvpd_cli_programs} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # Installation: binaries above; the systemd unit (ExecStart with the installed path), a sample
 # rig under /etc/mvpd/ (sysconfdir), the examples and the docs.

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "mvpd/cli/output.hpp"
 #include "mvpd/inference/bench.hpp"
 #include "mvpd/inference/model/official_config.hpp"
 
@@ -58,8 +59,10 @@ CaseOutcome run_case(const inf::ModelConfig& cfg, const inf::BenchCase& bc) {
     auto r = inf::run_benchmark(cfg, bc);
     if (r.ok()) {
       auto stage = [](const inf::StageTimes& t) {
-        return nlohmann::json{{"preprocess", t.preprocess_ms}, {"backbone", t.backbone_ms},
-                              {"decoder", t.decoder_ms}, {"postprocess", t.postprocess_ms},
+        return nlohmann::json{{"preprocess", t.preprocess_ms},
+                              {"backbone", t.backbone_ms},
+                              {"decoder", t.decoder_ms},
+                              {"postprocess", t.postprocess_ms},
                               {"total", t.total_ms}};
       };
       j = {{"median", stage(r->median)}, {"min", stage(r->min)}, {"persons", r->persons}};
@@ -114,10 +117,12 @@ CaseOutcome run_case(const inf::ModelConfig& cfg, const inf::BenchCase& bc) {
 
 void run_bench(const BenchArgs& a) {
   auto cfg = inf::load_official_config(a.model_config);
-  if (!cfg.ok()) fail(kExitBadInput, cfg.error().message);
+  if (!cfg.ok()) fail(cfg.error());
   if (a.iterations < 1) fail(kExitBadInput, "--iterations must be at least 1");
   nlohmann::json all = nlohmann::json::array();
-  std::printf("| views | instances | preprocess ms | backbone ms | decoder ms | postprocess ms | total ms | peak RSS MiB |\n");
+  std::printf(
+      "| views | instances | preprocess ms | backbone ms | decoder ms | postprocess ms | total ms "
+      "| peak RSS MiB |\n");
   std::printf("|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (int v : a.views) {
     for (int n : a.instances) {
@@ -129,42 +134,51 @@ void run_bench(const BenchArgs& a) {
       bc.raw_height = a.height;
       bc.checkpoint = a.checkpoint;
       bc.options.device = a.device;
-      bc.options.threads = a.threads > 0 ? a.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+      bc.options.threads =
+          a.threads > 0 ? a.threads
+                        : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
       bc.options.half = a.half;
       bc.options.device_preprocess = a.device_preprocess;
       const CaseOutcome o = run_case(cfg.value(), bc);
-      if (!o.ok) fail(kExitFailure, "bench views=" + std::to_string(v) + " instances=" + std::to_string(n) + ": " + o.error);
+      if (!o.ok)
+        fail(kExitFailure, "bench views=" + std::to_string(v) + " instances=" + std::to_string(n) +
+                               ": " + o.error);
       const auto& t = o.result.median;
       std::printf("| %d | %d | %.1f | %.1f | %.1f | %.2f | %.1f | %.0f |\n", v, n, t.preprocess_ms,
-                  t.backbone_ms, t.decoder_ms, t.postprocess_ms, t.total_ms, o.peak_rss_kb / 1024.0);
+                  t.backbone_ms, t.decoder_ms, t.postprocess_ms, t.total_ms,
+                  o.peak_rss_kb / 1024.0);
       std::fflush(stdout);
-      all.push_back({{"views", v}, {"instances", n}, {"median_ms", {{"preprocess", t.preprocess_ms},
-                     {"backbone", t.backbone_ms}, {"decoder", t.decoder_ms},
-                     {"postprocess", t.postprocess_ms}, {"total", t.total_ms}}},
-                     {"min_total_ms", o.result.min.total_ms}, {"peak_rss_kb", o.peak_rss_kb}});
+      all.push_back({{"views", v},
+                     {"instances", n},
+                     {"median_ms",
+                      {{"preprocess", t.preprocess_ms},
+                       {"backbone", t.backbone_ms},
+                       {"decoder", t.decoder_ms},
+                       {"postprocess", t.postprocess_ms},
+                       {"total", t.total_ms}}},
+                     {"min_total_ms", o.result.min.total_ms},
+                     {"peak_rss_kb", o.peak_rss_kb}});
     }
   }
-  if (!a.json.empty()) {
-    FILE* f = std::fopen(a.json.c_str(), "w");
-    if (!f) fail(kExitBadInput, "--json " + a.json + ": cannot write the file");
-    const std::string s = all.dump(2) + "\n";
-    std::fwrite(s.data(), 1, s.size(), f);
-    std::fclose(f);
-  }
+  if (!a.json.empty()) write_output(a.json, all.dump(2) + "\n", "--json");
 }
 
 }  // namespace
 
 void add_bench_commands(CLI::App& app) {
   auto a = std::make_shared<BenchArgs>();
-  auto* cmd = app.add_subcommand("bench", "Time MvP inference per stage over view and instance counts");
+  auto* cmd = app.add_subcommand("bench", describe("bench"));
   cmd->add_option("--model-config", a->model_config, "official MvP config YAML (the architecture)")
-      ->required()->check(CLI::ExistingFile);
-  cmd->add_option("--checkpoint", a->checkpoint, "weights to use (default: random weights; "
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--checkpoint", a->checkpoint,
+                  "weights to use (default: random weights; "
                   "then any --views/--instances work)");
   cmd->add_option("--views", a->views, "view counts to time (e.g. 1,2,5)")->delimiter(',');
-  cmd->add_option("--instances", a->instances, "query instance counts (e.g. 10,50,100)")->delimiter(',');
-  cmd->add_option("--iterations", a->iterations, "timed runs per case after one warm-up")->capture_default_str();
+  cmd->add_option("--instances", a->instances, "query instance counts (e.g. 10,50,100)")
+      ->delimiter(',');
+  cmd->add_option("--iterations", a->iterations, "timed runs per case after one warm-up")
+      ->capture_default_str();
   cmd->add_option("--device", a->device, "cpu, cuda or cuda:N")->capture_default_str();
   cmd->add_option("--threads", a->threads, "CPU threads (default: all cores)");
   cmd->add_option("--width", a->width, "raw frame width")->capture_default_str();

@@ -2,7 +2,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 
 #include <nlohmann/json.hpp>
@@ -10,7 +9,8 @@
 #include "commands.hpp"
 #include "mvpd/calibration/import.hpp"
 #include "mvpd/calibration/yaml_io.hpp"
-#include "mvpd/config/load.hpp"
+#include "mvpd/cli/output.hpp"
+#include "mvpd/cli/rig.hpp"
 
 namespace mvpd::cli {
 namespace {
@@ -24,7 +24,6 @@ struct ImportArgs {
   std::string unit = "mm";
 };
 
-
 void run_import(const ImportArgs& a) {
   const int sources =
       !a.panoptic.empty() + !a.shelf.empty() + !a.campus.empty() + !a.opencv.empty();
@@ -36,7 +35,7 @@ void run_import(const ImportArgs& a) {
   std::string provenance;
   if (!a.panoptic.empty()) {
     auto r = calib::import_panoptic(a.panoptic, names);
-    if (!r.ok()) fail(kExitBadInput, r.error().message);
+    if (!r.ok()) fail(r.error());
     cameras = std::move(r).value();
     provenance = "imported from CMU Panoptic " + a.panoptic + " (R = R*M, t in mm)";
   } else if (!a.shelf.empty() || !a.campus.empty()) {
@@ -44,7 +43,7 @@ void run_import(const ImportArgs& a) {
     const std::string& file = shelf ? a.shelf : a.campus;
     const int* size = shelf ? calib::kShelfImageSize : calib::kCampusImageSize;
     auto r = calib::import_voxelpose(file, size[0], size[1], shelf ? "shelf_" : "campus_");
-    if (!r.ok()) fail(kExitBadInput, r.error().message);
+    if (!r.ok()) fail(r.error());
     cameras = std::move(r).value();
     if (!names.empty()) {
       std::vector<calib::Camera> chosen;
@@ -65,7 +64,7 @@ void run_import(const ImportArgs& a) {
       const std::string name =
           names.empty() ? std::filesystem::path(a.opencv[i]).stem().string() : names[i];
       auto r = calib::import_opencv(a.opencv[i], name, scale);
-      if (!r.ok()) fail(kExitBadInput, r.error().message);
+      if (!r.ok()) fail(r.error());
       cameras.push_back(std::move(r).value());
     }
     provenance = "imported from OpenCV FileStorage files";
@@ -78,29 +77,20 @@ void run_import(const ImportArgs& a) {
     std::cout << text;
     return;
   }
-  // Write-then-rename so a failed write never leaves a half rig file behind.
-  const std::string tmp = a.output + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << text;
-    out.flush();
-    if (!out) fail(kExitFailure, "cannot write '" + tmp + "'");
-  }
-  if (std::rename(tmp.c_str(), a.output.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    fail(kExitFailure, "cannot write '" + a.output + "'");
-  }
+  write_output(a.output, text, "-o");
   std::cerr << "wrote " << cameras.size() << " cameras to " << a.output << "\n";
 }
 
-Result<std::vector<calib::Camera>> load_any(const std::string& path) {
+// A Panoptic calibration JSON or a rig YAML; a file that does not load ends the command.
+std::vector<calib::Camera> load_any(const std::string& path) {
   const std::string ext = std::filesystem::path(path).extension().string();
-  if (ext == ".json") return calib::import_panoptic(path);
-  Diagnostics diagnostics;
-  auto rig = config::load_rig_config(path, diagnostics);
-  if (!rig.ok()) return rig.error();
+  if (ext == ".json") {
+    auto cams = calib::import_panoptic(path);
+    if (!cams.ok()) fail(cams.error());
+    return std::move(cams).value();
+  }
   std::vector<calib::Camera> cams;
-  for (const auto& c : rig->cameras) cams.push_back(c.calibration);
+  for (const auto& c : load_rig_or_fail(path).cameras) cams.push_back(c.calibration);
   return cams;
 }
 
@@ -109,12 +99,11 @@ nlohmann::json mat(const calib::Mat3& m) {
 }
 
 void run_show(const std::string& path, bool as_json) {
-  auto cams = load_any(path);
-  if (!cams.ok()) fail(kExitBadInput, cams.error().message);
+  const std::vector<calib::Camera> cams = load_any(path);
   if (as_json) {
     nlohmann::json doc;
     doc["cameras"] = nlohmann::json::array();
-    for (const auto& c : cams.value()) {
+    for (const auto& c : cams) {
       const calib::Vec3 center = c.center();
       doc["cameras"].push_back({{"name", c.name},
                                 {"width", c.width},
@@ -128,8 +117,8 @@ void run_show(const std::string& path, bool as_json) {
     std::cout << doc.dump(2) << "\n";
     return;
   }
-  std::printf("%s: %zu cameras (world frame, mm)\n", path.c_str(), cams->size());
-  for (const auto& c : cams.value()) {
+  std::printf("%s: %zu cameras (world frame, mm)\n", path.c_str(), cams.size());
+  for (const auto& c : cams) {
     const calib::Vec3 C = c.center(), d = c.viewing_direction();
     const calib::Vec3 zero{0, 0, 0};
     const calib::Vec2 o = calib::project_point(c, zero);
@@ -152,7 +141,7 @@ void run_show(const std::string& path, bool as_json) {
 }  // namespace
 
 void add_calib_commands(CLI::App& app) {
-  CLI::App* calib = app.add_subcommand("calib", "Import and inspect camera calibrations");
+  CLI::App* calib = app.add_subcommand("calib", describe("calib"));
   calib->require_subcommand(1);
 
   static ImportArgs import_args;

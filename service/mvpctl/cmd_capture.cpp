@@ -1,11 +1,6 @@
-// mvpctl record | replay-info | fake-gige
-#include <poll.h>
-#include <signal.h>
-#include <sys/signalfd.h>
-#include <unistd.h>
-
+// mvpctl record | replay-info | fake-gige (in mvpctl-capture, which links capture).
 #include <algorithm>
-#include <cmath>
+#include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -13,8 +8,12 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "mvpd/base/clock.hpp"
 #include "mvpd/capture/pipeline.hpp"
 #include "mvpd/capture/recording.hpp"
+#include "mvpd/cli/percentile.hpp"
+#include "mvpd/cli/rig.hpp"
+#include "mvpd/cli/stop.hpp"
 #ifdef MVPD_CAPTURE_HAVE_GIGE
 #include "mvpd/capture/gige.hpp"
 #endif
@@ -26,49 +25,12 @@ namespace {
 
 namespace cap = mvpd::capture;
 
-int exit_code_for(const Error& e) {
-  return (e.code == ErrorCode::kInvalidInput || e.code == ErrorCode::kNotFound) ? kExitBadInput
-                                                                                : kExitFailure;
-}
-
-// SIGINT/SIGTERM as a file descriptor: blocked for every thread started after this, read by the
-// command's own loop, so that a stopped recording is finished cleanly.
-class StopSignals {
- public:
-  StopSignals() {
-    sigemptyset(&mask_);
-    sigaddset(&mask_, SIGINT);
-    sigaddset(&mask_, SIGTERM);
-    pthread_sigmask(SIG_BLOCK, &mask_, &old_);
-    fd_ = signalfd(-1, &mask_, SFD_NONBLOCK | SFD_CLOEXEC);
-  }
-  ~StopSignals() {
-    if (fd_ >= 0) ::close(fd_);
-    pthread_sigmask(SIG_SETMASK, &old_, nullptr);
-  }
-  bool raised() {
-    if (fd_ < 0) return false;
-    signalfd_siginfo info{};
-    return ::read(fd_, &info, sizeof(info)) == static_cast<ssize_t>(sizeof(info));
-  }
-  // Waits up to timeout_ms for a signal.
-  bool wait(int timeout_ms) {
-    pollfd p{fd_, POLLIN, 0};
-    return ::poll(&p, 1, timeout_ms) > 0 && raised();
-  }
-
- private:
-  sigset_t mask_{}, old_{};
-  int fd_ = -1;
-};
-
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const double idx = p * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(idx));
-  const auto hi = std::min(v.size() - 1, lo + 1);
-  return v[lo] + (v[hi] - v[lo]) * (idx - static_cast<double>(lo));
+// SIGINT/SIGTERM as a stop request, so that a stopped recording is finished cleanly. Call before
+// any capture thread starts, so that every thread inherits the blocked mask.
+std::unique_ptr<SignalStop> start_signal_stop() {
+  auto stop = SignalStop::start();
+  if (!stop.ok()) fail(stop.error());
+  return std::move(stop).value();
 }
 
 struct RecordFlags {
@@ -87,19 +49,14 @@ void run_record(const RecordFlags& f) {
   if (!codec.ok()) fail(kExitBadInput, "--codec: " + codec.error().message);
   if (f.jpeg_quality < 1 || f.jpeg_quality > 100)
     fail(kExitBadInput, "--jpeg-quality must be 1..100");
-  Diagnostics diagnostics;
-  auto rig = config::load_rig_config(f.config, diagnostics);
-  if (!rig.ok()) {
-    std::cerr << diagnostics.format();
-    fail(kExitBadInput, f.config + ": invalid rig configuration");
-  }
-  StopSignals signals;  // before any capture thread starts, so they inherit the mask
+  const config::RigConfig rig = load_rig_or_fail(f.config, "--config");
+  const auto signals = start_signal_stop();  // before any capture thread starts
   cap::PipelineOptions options;
   options.ring_policy = config::RingPolicy::kLossless;  // a recording loses nothing it can keep
-  auto pipeline = cap::CapturePipeline::create(*rig, options);
-  if (!pipeline.ok()) fail(exit_code_for(pipeline.error()), pipeline.error().message);
+  auto pipeline = cap::CapturePipeline::create(rig, options);
+  if (!pipeline.ok()) fail(pipeline.error());
   cap::CapturePipeline& p = **pipeline;
-  if (Status s = p.start(); !s.ok()) fail(exit_code_for(s.error()), s.error().message);
+  if (Status s = p.start(); !s.ok()) fail(s.error());
 
   std::vector<std::string> names;
   std::vector<cap::FrameGeometry> geometry;
@@ -110,11 +67,10 @@ void run_record(const RecordFlags& f) {
   cap::RecorderOptions ro;
   ro.codec = *codec;
   ro.jpeg_quality = f.jpeg_quality;
-  auto recorder =
-      cap::Recorder::create(f.out, rig->name, config::to_yaml(*rig), names, geometry, ro);
+  auto recorder = cap::Recorder::create(f.out, rig.name, config::to_yaml(rig), names, geometry, ro);
   if (!recorder.ok()) {
     p.stop();
-    fail(exit_code_for(recorder.error()), recorder.error().message);
+    fail(recorder.error());
   }
   const std::int64_t start = mvpd::monotonic_ns();
   const std::int64_t end = f.duration > 0 ? start + static_cast<std::int64_t>(f.duration * 1e9) : 0;
@@ -124,7 +80,7 @@ void run_record(const RecordFlags& f) {
   while (true) {
     if (f.frames > 0 && static_cast<long>((*recorder)->sets_written()) >= f.frames) break;
     if (end > 0 && mvpd::monotonic_ns() >= end) break;
-    if (signals.raised()) {
+    if (signals->token().stop_requested()) {
       interrupted = true;
       break;
     }
@@ -163,7 +119,7 @@ void run_record(const RecordFlags& f) {
 
 void run_replay_info(const std::string& dir, bool verify) {
   auto rec = cap::Recording::open(dir);
-  if (!rec.ok()) fail(exit_code_for(rec.error()), rec.error().message);
+  if (!rec.ok()) fail(rec.error());
   cap::Recording& r = *rec;
   const auto& sets = r.sets();
   std::printf("recording: %s\n", r.dir().c_str());
@@ -217,7 +173,7 @@ void run_replay_info(const std::string& dir, bool verify) {
 
 void add_capture_commands(CLI::App& app) {
   static RecordFlags record_flags;
-  CLI::App* record = app.add_subcommand("record", "Record synchronized frame sets from a rig");
+  CLI::App* record = app.add_subcommand("record", describe("record"));
   record->add_option("--config", record_flags.config, "rig YAML file")->required();
   record->add_option("--out", record_flags.out, "new (or empty) output directory")->required();
   auto* duration = record->add_option("--duration", record_flags.duration, "seconds to record");
@@ -229,8 +185,7 @@ void add_capture_commands(CLI::App& app) {
 
   static std::string info_dir;
   static bool info_verify = false;
-  CLI::App* info =
-      app.add_subcommand("replay-info", "Describe a recording (cameras, sets, rate, skew)");
+  CLI::App* info = app.add_subcommand("replay-info", describe("replay-info"));
   info->add_option("DIR", info_dir, "recording directory")->required();
   info->add_flag("--verify", info_verify, "decode every frame");
   info->callback([] { run_replay_info(info_dir, info_verify); });
@@ -239,8 +194,7 @@ void add_capture_commands(CLI::App& app) {
   static std::string fake_address = "127.0.0.1";
   static std::string fake_serial = "MVPD-FAKE-0";
   static double fake_seconds = 0;
-  CLI::App* fake = app.add_subcommand(
-      "fake-gige", "Serve Aravis's GigE Vision fake camera on a loopback address until stopped");
+  CLI::App* fake = app.add_subcommand("fake-gige", describe("fake-gige"));
   fake->add_option("--address", fake_address, "loopback address to bind (127.0.0.1)");
   fake->add_option("--serial", fake_serial, "serial number the camera reports");
   fake->add_option("--seconds", fake_seconds,
@@ -249,15 +203,17 @@ void add_capture_commands(CLI::App& app) {
     // Test tool: it must never answer on a real network.
     if (fake_address.rfind("127.", 0) != 0)
       fail(kExitBadInput, "--address must be a loopback address (127.x.x.x)");
-    StopSignals signals;
+    const auto signals = start_signal_stop();
     auto cam = cap::FakeGigeCamera::start(fake_address, fake_serial);
     if (!cam.ok()) fail(kExitFailure, cam.error().message);
     std::printf("fake GigE camera %s serving on %s\n", fake_serial.c_str(), fake_address.c_str());
     std::fflush(stdout);
-    const std::int64_t end =
-        fake_seconds > 0 ? mvpd::monotonic_ns() + static_cast<std::int64_t>(fake_seconds * 1e9) : 0;
-    while (!signals.wait(200)) {
-      if (end > 0 && mvpd::monotonic_ns() >= end) break;
+    if (fake_seconds > 0) {
+      signals->token().wait_until(
+          std::chrono::steady_clock::now() +
+          std::chrono::nanoseconds(static_cast<std::int64_t>(fake_seconds * 1e9)));
+    } else {
+      signals->token().wait();
     }
   });
 #endif

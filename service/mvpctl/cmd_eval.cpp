@@ -5,7 +5,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <vector>
@@ -13,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "mvpd/cli/output.hpp"
 #include "mvpd/evaluation/input.hpp"
 #include "mvpd/evaluation/panoptic.hpp"
 #include "mvpd/evaluation/pcp.hpp"
@@ -37,27 +37,6 @@ struct EvalArgs {
   std::vector<double> sweep;
 };
 
-void write_json(const std::string& path, const nlohmann::json& doc) {
-  const std::string text = doc.dump(1) + "\n";
-  if (path == "-") {
-    std::cout << text;
-    return;
-  }
-  // Write beside the target and rename, so a failed run never leaves half a file behind.
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) fail(kExitFailure, "cannot write '" + tmp + "'");
-    out << text;
-    out.flush();
-    if (!out) fail(kExitFailure, "cannot write '" + tmp + "'");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    fail(kExitFailure, "cannot write '" + path + "'");
-  }
-}
-
 ev::PanopticOptions panoptic_options(const EvalArgs& a) {
   ev::PanopticOptions po;
   if (!a.thresholds_mm.empty()) po.thresholds_mm = a.thresholds_mm;
@@ -75,7 +54,7 @@ ev::PcpOptions pcp_options(const EvalArgs& a, const ev::EvalInput& input) {
 
 ev::PanopticMetrics run_panoptic(const EvalArgs& a, const ev::EvalInput& input) {
   auto metrics = ev::evaluate_panoptic(input.frames, panoptic_options(a));
-  if (!metrics.ok()) fail(kExitBadInput, a.input + ": " + metrics.error().message);
+  if (!metrics.ok()) fail(metrics.error(), a.input);
   if (metrics->frames_without_gt > 0) {
     spdlog::warn("{}: {} frames have no GT person and were skipped, as the official code does",
                  a.input, metrics->frames_without_gt);
@@ -85,7 +64,7 @@ ev::PanopticMetrics run_panoptic(const EvalArgs& a, const ev::EvalInput& input) 
 
 ev::PcpMetrics run_pcp(const EvalArgs& a, const ev::EvalInput& input) {
   auto metrics = ev::evaluate_pcp(input.frames, pcp_options(a, input));
-  if (!metrics.ok()) fail(kExitBadInput, a.input + ": " + metrics.error().message);
+  if (!metrics.ok()) fail(metrics.error(), a.input);
   if (metrics->frames_without_predictions > 0) {
     spdlog::warn(
         "{}: {} frames have an actor but no kept prediction; the official code crashes there, "
@@ -160,7 +139,7 @@ void run_eval(const EvalArgs& a) {
   }
 
   auto input = ev::load_eval_input(a.input, options);
-  if (!input.ok()) fail(kExitBadInput, input.error().message);
+  if (!input.ok()) fail(input.error());
   spdlog::info("{}: {} frames, {} joints, {}-style ({})", a.input, input->frames.size(),
                input->num_joints, ev::style_name(input->style), input->style_reason);
 
@@ -183,15 +162,14 @@ void run_eval(const EvalArgs& a) {
   if (options.score_threshold && a.sweep.empty()) doc["score_threshold"] = *options.score_threshold;
 
   if (a.json_out != "-") std::cout << table;
-  if (!a.json_out.empty()) write_json(a.json_out, doc);
+  if (!a.json_out.empty()) write_output(a.json_out, doc.dump(1) + "\n", "--json");
 }
 
 }  // namespace
 
 void add_eval_commands(CLI::App& app) {
   static EvalArgs args;
-  CLI::App* cmd = app.add_subcommand(
-      "eval", "Accuracy metrics of the MvP paper (AP/Recall/MPJPE or PCP) on predictions with GT");
+  CLI::App* cmd = app.add_subcommand("eval", describe("eval"));
   cmd->add_option("FILE", args.input, "frames JSON: per frame, GT persons and predicted rows")
       ->required();
   cmd->add_option("--format", args.format, "panoptic, shelf, campus, or auto (from the file)")

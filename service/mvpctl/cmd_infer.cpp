@@ -2,7 +2,6 @@
 // docs/inference.md).
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <thread>
 
@@ -10,7 +9,8 @@
 
 #include "commands.hpp"
 #include "mvpd/calibration/import.hpp"
-#include "mvpd/config/load.hpp"
+#include "mvpd/cli/output.hpp"
+#include "mvpd/cli/rig.hpp"
 #include "mvpd/inference/cameras.hpp"
 #include "mvpd/inference/image.hpp"
 #include "mvpd/inference/model/official_config.hpp"
@@ -30,14 +30,9 @@ struct InferArgs {
   int threads = 0;
 };
 
-int exit_code_for(const Error& e) {
-  return (e.code == ErrorCode::kInvalidInput || e.code == ErrorCode::kNotFound) ? kExitBadInput
-                                                                                : kExitFailure;
-}
-
-
 // Panoptic JSON (as MvP's panoptic.py converts it) or an mvpd rig YAML, in view order.
-std::vector<calib::Camera> load_cameras(const std::string& path, const std::vector<std::string>& names) {
+std::vector<calib::Camera> load_cameras(const std::string& path,
+                                        const std::vector<std::string>& names) {
   const std::string ext = std::filesystem::path(path).extension().string();
   if (ext == ".json") {
     auto cams = calib::import_panoptic(path, names);
@@ -45,13 +40,11 @@ std::vector<calib::Camera> load_cameras(const std::string& path, const std::vect
     return std::move(cams).value();
   }
   if (ext != ".yaml" && ext != ".yml")
-    fail(kExitBadInput, "--calibration " + path +
-                            ": expected a Panoptic calibration .json or an mvpd rig .yaml");
-  Diagnostics diag;
-  auto rig = config::load_rig_config(path, diag);
-  if (!rig.ok()) fail(kExitBadInput, rig.error().message);
+    fail(kExitBadInput,
+         "--calibration " + path + ": expected a Panoptic calibration .json or an mvpd rig .yaml");
+  const config::RigConfig rig = load_rig_or_fail(path, "--calibration");
   std::vector<calib::Camera> all;
-  for (const auto& cam : rig->cameras) {
+  for (const auto& cam : rig.cameras) {
     calib::Camera c = cam.calibration;
     if (c.name.empty()) c.name = cam.name;
     all.push_back(std::move(c));
@@ -59,18 +52,22 @@ std::vector<calib::Camera> load_cameras(const std::string& path, const std::vect
   if (names.empty()) return all;
   std::vector<calib::Camera> chosen;
   for (const auto& name : names) {
-    auto it = std::find_if(all.begin(), all.end(), [&](const calib::Camera& c) { return c.name == name; });
-    if (it == all.end()) fail(kExitBadInput, "--cameras: " + path + " has no camera named '" + name + "'");
+    auto it = std::find_if(all.begin(), all.end(),
+                           [&](const calib::Camera& c) { return c.name == name; });
+    if (it == all.end())
+      fail(kExitBadInput, "--cameras: " + path + " has no camera named '" + name + "'");
     chosen.push_back(*it);
   }
   return chosen;
 }
 
-nlohmann::json point(const std::array<float, 3>& p) { return {p[0], p[1], p[2]}; }
+nlohmann::json point(const std::array<float, 3>& p) {
+  return {p[0], p[1], p[2]};
+}
 
 void run_infer(const InferArgs& a) {
   auto cfg = inf::load_official_config(a.model_config);
-  if (!cfg.ok()) fail(exit_code_for(cfg.error()), cfg.error().message);
+  if (!cfg.ok()) fail(cfg.error());
   const auto cams = load_cameras(a.calibration, a.cameras);
   if (static_cast<int>(cams.size()) != cfg->num_views)
     fail(kExitBadInput, a.calibration + " gives " + std::to_string(cams.size()) +
@@ -94,26 +91,30 @@ void run_infer(const InferArgs& a) {
   for (const auto& c : cams) views.push_back(inf::to_view_camera(c));
   inf::PipelineOptions options;
   options.device = a.device;
-  options.threads = a.threads > 0 ? a.threads
-                                  : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  options.threads = a.threads > 0
+                        ? a.threads
+                        : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   options.half = a.half;
   options.device_preprocess = a.device_preprocess;
   auto pipeline = inf::Pipeline::create(cfg.value(), a.checkpoint, std::move(views), options);
-  if (!pipeline.ok()) fail(exit_code_for(pipeline.error()), pipeline.error().message);
+  if (!pipeline.ok()) fail(pipeline.error());
   const double threshold = a.threshold_given ? a.threshold : cfg->default_threshold();
   auto result = pipeline.value()->run(frames, threshold, a.raw);
-  if (!result.ok()) fail(exit_code_for(result.error()), result.error().message);
+  if (!result.ok()) fail(result.error());
 
   nlohmann::json out;
   out["persons"] = nlohmann::json::array();
   for (const auto& p : result->persons) {
     nlohmann::json joints = nlohmann::json::array();
     for (const auto& j : p.joints_mm) joints.push_back(point(j));
-    out["persons"].push_back({{"score", p.score}, {"joints_mm", joints}, {"joint_scores", p.joint_scores}});
+    out["persons"].push_back(
+        {{"score", p.score}, {"joints_mm", joints}, {"joint_scores", p.joint_scores}});
   }
   const auto& t = result->timing;
-  out["timing_ms"] = {{"preprocess", t.preprocess_ms}, {"backbone", t.backbone_ms},
-                      {"decoder", t.decoder_ms}, {"total", t.total_ms}};
+  out["timing_ms"] = {{"preprocess", t.preprocess_ms},
+                      {"backbone", t.backbone_ms},
+                      {"decoder", t.decoder_ms},
+                      {"total", t.total_ms}};
   if (a.raw) {
     out["layers"] = nlohmann::json::array();
     for (const auto& layer : result->layers) {
@@ -126,32 +127,32 @@ void run_infer(const InferArgs& a) {
       out["layers"].push_back({{"logits", layer.logits}, {"poses_mm", poses}});
     }
   }
-  const std::string text = out.dump(2) + "\n";
-  if (a.output.empty()) {
-    std::cout << text;
-    return;
-  }
-  std::ofstream file(a.output);
-  if (!file || !(file << text) || !file.flush()) fail(kExitBadInput, "-o " + a.output + ": cannot write the file");
+  write_output(a.output.empty() ? "-" : a.output, out.dump(2) + "\n", "-o");
 }
 
 }  // namespace
 
 void add_inference_commands(CLI::App& app) {
   auto args = std::make_shared<InferArgs>();
-  auto* cmd = app.add_subcommand("infer", "Run MvP on one set of synchronized images; print poses as JSON");
-  cmd->add_option("--model-config", args->model_config, "official MvP config YAML")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--checkpoint", args->checkpoint, "official checkpoint (torch.save state dict)")->required();
+  auto* cmd = app.add_subcommand("infer", describe("infer"));
+  cmd->add_option("--model-config", args->model_config, "official MvP config YAML")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--checkpoint", args->checkpoint, "official checkpoint (torch.save state dict)")
+      ->required();
   cmd->add_option("--calibration", args->calibration, "Panoptic calibration JSON or mvpd rig YAML")
-      ->required()->check(CLI::ExistingFile);
-  cmd->add_option("--cameras", args->cameras, "camera names choosing and ordering the views (NAME,...)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--cameras", args->cameras,
+                  "camera names choosing and ordering the views (NAME,...)")
       ->delimiter(',');
   cmd->add_option("--images", args->images, "one image per view, in view order")->required();
   cmd->add_option("--device", args->device, "cpu, cuda or cuda:N")->capture_default_str();
   cmd->add_option("--threads", args->threads, "CPU threads (default: all cores)");
   auto* thr = cmd->add_option("--threshold", args->threshold,
                               "person score threshold (default: DECODER.inference_conf_thr[0])");
-  cmd->add_flag("--raw", args->raw, "also print every decoder layer's logits and poses of all queries");
+  cmd->add_flag("--raw", args->raw,
+                "also print every decoder layer's logits and poses of all queries");
   cmd->add_flag("--half", args->half, "CUDA: run the backbone in float16");
   cmd->add_flag("--device-preprocess", args->device_preprocess,
                 "crop with tensor ops on the device instead of cv::warpAffine (bit-identical)");

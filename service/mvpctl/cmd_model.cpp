@@ -7,7 +7,7 @@
 namespace mvpd::cli {
 
 void add_model_commands(CLI::App& app) {
-  CLI::App* model = app.add_subcommand("model", "Create and convert MvP checkpoints");
+  CLI::App* model = app.add_subcommand("model", describe("model"));
   model->require_subcommand(1);
   struct Args {
     std::string model_config, output;
@@ -27,7 +27,7 @@ void add_model_commands(CLI::App& app) {
     if (auto s = inference::write_initialized_checkpoint(args.model_config, args.seed, args.half,
                                                          args.output);
         !s.ok()) {
-      fail(s.error().code == ErrorCode::kIo ? kExitFailure : kExitBadInput, s.error().message);
+      fail(s.error());
     }
     std::cerr << "wrote " << args.output << "\n";
   });
@@ -51,10 +51,10 @@ void add_model_commands(CLI::App& app) {
   convert->add_option("-o,--output", conv.output, "checkpoint to write")->required();
   convert->callback([] {
     if (!conv.half && !conv.full) fail(kExitBadInput, "model convert needs --fp16 or --fp32");
-    if (auto s = inference::convert_checkpoint(conv.model_config, conv.input, conv.half,
-                                               conv.output);
+    if (auto s =
+            inference::convert_checkpoint(conv.model_config, conv.input, conv.half, conv.output);
         !s.ok()) {
-      fail(s.error().code == ErrorCode::kIo ? kExitFailure : kExitBadInput, s.error().message);
+      fail(s.error());
     }
     std::cerr << "wrote " << conv.output << "\n";
   });

@@ -2,13 +2,11 @@
 // recording of a synthetic rig) and write the frames file `mvpctl eval` reads
 // (docs/evaluation.md). The forward pass is the daemon's: the pipeline is built by
 // service::make_inference_pipeline and called with the same BGR views.
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -18,7 +16,8 @@
 
 #include "../src/inference_setup.hpp"
 #include "commands.hpp"
-#include "mvpd/config/load.hpp"
+#include "mvpd/cli/output.hpp"
+#include "mvpd/cli/rig.hpp"
 #include "mvpd/inference/model/official_config.hpp"
 #include "samples.hpp"
 
@@ -39,18 +38,10 @@ struct PredictArgs {
   std::vector<std::string> blank_views;  // synthetic: these cameras render the empty scene
 };
 
-int exit_code_for(const Error& e) {
-  return (e.code == ErrorCode::kInvalidInput || e.code == ErrorCode::kNotFound) ? kExitBadInput
-                                                                                : kExitFailure;
-}
-
 config::RigConfig load_rig(const std::string& path, const std::string& flag) {
-  Diagnostics diag;
-  auto rig = config::load_rig_config(path, diag);
-  // The message lists every problem (file:line:column), so it is printed once, as it is.
-  if (!rig.ok()) fail(kExitBadInput, flag + " " + path + ": " + rig.error().message);
-  if (rig->cameras.empty()) fail(kExitBadInput, flag + " " + path + ": the rig has no cameras");
-  return std::move(rig).value();
+  config::RigConfig rig = load_rig_or_fail(path, flag);
+  if (rig.cameras.empty()) fail(kExitBadInput, flag + " " + path + ": the rig has no cameras");
+  return rig;
 }
 
 nlohmann::json gt_entry(const capture::PersonPose& p) {
@@ -69,25 +60,6 @@ nlohmann::json pred_entry(const inf::PersonPose& p) {
   // valid 0: above the threshold the pipeline kept it with (`mvpctl eval` keeps it as is);
   // score: so that `mvpctl eval --sweep` / `--threshold T --threshold-all-rows` can re-threshold.
   return {{"query", p.query}, {"joints_mm", std::move(joints)}, {"score", p.score}, {"valid", 0}};
-}
-
-void write_atomically(const std::string& path, const std::string& text) {
-  // Beside the target, then renamed: a failed or killed run never leaves a half file at `path`.
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out || !(out << text) || !out.flush()) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      fail(kExitFailure, "-o " + path + ": cannot write " + tmp);
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    fail(kExitFailure, "-o " + path + ": cannot rename " + tmp + " to it: " + ec.message());
-  }
 }
 
 void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
@@ -112,7 +84,7 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
   }
 
   auto model = inf::load_official_config(a.model_config);
-  if (!model.ok()) fail(exit_code_for(model.error()), model.error().message);
+  if (!model.ok()) fail(model.error());
   if (model->output_joints() != capture::kNumJoints)
     fail(kExitBadInput, "--model-config " + a.model_config + ": the model outputs " +
                             std::to_string(model->output_joints()) +
@@ -139,7 +111,7 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
         a.scene_seed >= 0 ? static_cast<std::uint64_t>(a.scene_seed) : s0.seed;
     if (stride < 0) stride = 7;
     auto source = SyntheticSamples::create(rig, persons, seed, stride, a.random_scenes);
-    if (!source.ok()) fail(exit_code_for(source.error()), source.error().message);
+    if (!source.ok()) fail(source.error());
     synthetic = std::move(source).value();
     const std::int64_t n = a.frames > 0 ? a.frames : 100;
     for (std::int64_t i = 0; i < n; ++i) indices.push_back(i);
@@ -157,7 +129,7 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
     }
     rig = load_rig(calibration, a.rig.empty() ? "--recording" : "--config");
     auto source = RecordingSamples::create(a.recording, rig);
-    if (!source.ok()) fail(exit_code_for(source.error()), source.error().message);
+    if (!source.ok()) fail(source.error());
     recorded = std::move(source).value();
     if (stride < 0) stride = 1;
     for (std::int64_t s = 0; s < recorded->sets(); s += stride) indices.push_back(s);
@@ -196,7 +168,7 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
   rig.inference.threads = a.threads;
   rig.inference.precision = "fp32";
   auto pipeline = service::make_inference_pipeline(rig, nullptr);
-  if (!pipeline.ok()) fail(exit_code_for(pipeline.error()), pipeline.error().message);
+  if (!pipeline.ok()) fail(pipeline.error());
 
   const std::string source_name = synthetic ? "--config " + a.rig : "--recording " + a.recording;
   std::string text = "{\"format\": \"panoptic\", \"frames\": [\n";
@@ -213,21 +185,19 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
     std::vector<capture::PersonPose> gt;
     if (synthetic) {
       auto s = synthetic->sample(i);
-      if (!s.ok()) fail(exit_code_for(s.error()), s.error().message);
+      if (!s.ok()) fail(s.error());
       images = std::move(s->images);
       gt = synthetic->poses(i);
       for (std::size_t v = 0; v < blank.size(); ++v)
         if (!blank[v].empty()) images[v] = blank[v];
     } else {
       auto imgs = recorded->images(i);
-      if (!imgs.ok()) fail(exit_code_for(imgs.error()), imgs.error().message);
+      if (!imgs.ok()) fail(imgs.error());
       images = std::move(imgs).value();
       gt = recorded->poses(i);
     }
     auto result = pipeline.value()->run(images, threshold);
-    if (!result.ok())
-      fail(exit_code_for(result.error()),
-           source_name + ": sample " + std::to_string(i) + ": " + result.error().message);
+    if (!result.ok()) fail(result.error(), source_name + ": sample " + std::to_string(i));
     nlohmann::json frame = {
         {"frame", i}, {"gt", nlohmann::json::array()}, {"pred", nlohmann::json::array()}};
     for (const auto& p : gt) frame["gt"].push_back(gt_entry(p));
@@ -244,7 +214,7 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
     }
   }
   text += "]}\n";
-  write_atomically(a.output, text);
+  write_output(a.output, text, "-o");
   std::printf(
       "wrote %zu frames (%zu ground-truth persons, %zu predictions with score > %g) to "
       "%s in %.1f s\n",
@@ -255,10 +225,7 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
 
 void add_predict_commands(CLI::App& app) {
   auto args = std::make_shared<PredictArgs>();
-  auto* cmd = app.add_subcommand(
-      "predict",
-      "Run a model over a synthetic sequence or a recording with ground truth; write the frames "
-      "file mvpctl eval reads");
+  auto* cmd = app.add_subcommand("predict", describe("predict"));
   cmd->add_option("--model-config", args->model_config, "official MvP config YAML")
       ->required()
       ->check(CLI::ExistingFile);

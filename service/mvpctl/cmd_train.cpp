@@ -12,8 +12,7 @@
 #include <thread>
 
 #include "commands.hpp"
-#include "mvpd/base/diagnostics.hpp"
-#include "mvpd/config/load.hpp"
+#include "mvpd/cli/rig.hpp"
 #include "mvpd/config/rig.hpp"
 #include "mvpd/inference/cameras.hpp"
 #include "mvpd/inference/model/official_config.hpp"
@@ -23,10 +22,6 @@
 
 namespace mvpd::cli {
 namespace {
-
-int exit_code(const Error& e) {
-  return e.code == ErrorCode::kIo || e.code == ErrorCode::kInternal ? kExitFailure : kExitBadInput;
-}
 
 struct TrainArgs {
   std::string rig, model_config, init, resume, out;
@@ -81,14 +76,14 @@ std::unique_ptr<training::SampleSource> panoptic_source(const TrainArgs& a,
     fail(kExitBadInput, "--panoptic needs --sequences (comma-separated sequence names)");
   if (a.frame_interval < 1) fail(kExitBadInput, "--frame-interval must be >= 1");
   auto model = inference::load_official_config(a.model_config);
-  if (!model.ok()) fail(kExitBadInput, model.error().message);
+  if (!model.ok()) fail(model.error());
   std::vector<std::string> names = a.panoptic_cameras;
   if (names.empty()) {
     const auto calib = (std::filesystem::path(a.panoptic) / a.sequences.front() /
                         ("calibration_" + a.sequences.front() + ".json"))
                            .string();
     auto chosen = training::PanopticSamples::authors_cameras(calib, model->num_views);
-    if (!chosen.ok()) fail(exit_code(chosen.error()), chosen.error().message);
+    if (!chosen.ok()) fail(chosen.error());
     names = chosen.value();
   }
   if (static_cast<int>(names.size()) != model->num_views)
@@ -98,7 +93,7 @@ std::unique_ptr<training::SampleSource> panoptic_source(const TrainArgs& a,
   auto source = training::PanopticSamples::create(a.panoptic, a.sequences, names, a.frame_interval,
                                                   training::PanopticSamples::kAuthorsNumJoints,
                                                   training::PanopticSamples::kAuthorsRootJoint);
-  if (!source.ok()) fail(exit_code(source.error()), source.error().message);
+  if (!source.ok()) fail(source.error());
   const auto& src = *source.value();
   // The trainer takes one camera set per run; the authors' loader gives every sequence its own.
   for (std::size_t s = 1; s < src.sequences().size(); ++s)
@@ -123,25 +118,22 @@ std::unique_ptr<training::SampleSource> synthetic_source(const TrainArgs& a,
   if (a.panoptic_only_given)
     fail(kExitBadInput, "--sequences, --panoptic-cameras and --frame-interval need --panoptic");
   if (a.stride <= 0) fail(kExitBadInput, "--frame-stride must be positive");
-  Diagnostics diag;
-  auto rig = config::load_rig_config(a.rig, diag);
-  if (!rig.ok()) fail(kExitBadInput, rig.error().message);
-  if (rig->cameras.empty()) fail(kExitBadInput, a.rig + ": the rig has no cameras");
-  for (const auto& c : rig->cameras)
+  const config::RigConfig rig = load_rig_or_fail(a.rig, "--config");
+  if (rig.cameras.empty()) fail(kExitBadInput, a.rig + ": the rig has no cameras");
+  for (const auto& c : rig.cameras)
     if (c.source.type != config::SourceType::kSynthetic)
       fail(kExitBadInput, a.rig + ": camera '" + c.name +
                               "' is not synthetic; mvpctl train renders the rig's synthetic "
                               "scene (source: synthetic on every camera)");
-  const auto& s0 = rig->cameras.front().source;
+  const auto& s0 = rig.cameras.front().source;
   const int persons = a.persons > 0 ? a.persons : s0.persons;
   const std::uint64_t scene_seed =
       a.scene_seed >= 0 ? static_cast<std::uint64_t>(a.scene_seed) : s0.seed;
   if (a.random_scenes < 0 || a.random_scenes > 64)
     fail(kExitBadInput, "--random-scenes: the most people per scene must be 1..64");
-  auto source =
-      SyntheticSamples::create(rig.value(), persons, scene_seed, a.stride, a.random_scenes);
-  if (!source.ok()) fail(exit_code(source.error()), source.error().message);
-  for (const auto& c : rig->cameras) cams.push_back(inference::to_view_camera(c.calibration));
+  auto source = SyntheticSamples::create(rig, persons, scene_seed, a.stride, a.random_scenes);
+  if (!source.ok()) fail(source.error());
+  for (const auto& c : rig.cameras) cams.push_back(inference::to_view_camera(c.calibration));
   return std::move(source).value();
 }
 
@@ -158,13 +150,12 @@ std::unique_ptr<training::SampleSource> recording_source(const TrainArgs& a,
          "a --recording has its own frames");
   const std::string rig_path =
       a.rig.empty() ? (std::filesystem::path(a.recording) / "rig.yaml").string() : a.rig;
-  Diagnostics diag;
-  auto rig = config::load_rig_config(rig_path, diag);
-  if (!rig.ok()) fail(kExitBadInput, rig.error().message);
-  if (rig->cameras.empty()) fail(kExitBadInput, rig_path + ": the rig has no cameras");
-  auto source = RecordingSamples::create(a.recording, rig.value());
-  if (!source.ok()) fail(exit_code(source.error()), source.error().message);
-  for (const auto& c : rig->cameras) cams.push_back(inference::to_view_camera(c.calibration));
+  const config::RigConfig rig =
+      load_rig_or_fail(rig_path, a.rig.empty() ? "--recording" : "--config");
+  if (rig.cameras.empty()) fail(kExitBadInput, rig_path + ": the rig has no cameras");
+  auto source = RecordingSamples::create(a.recording, rig);
+  if (!source.ok()) fail(source.error());
+  for (const auto& c : rig.cameras) cams.push_back(inference::to_view_camera(c.calibration));
   std::cerr << "recording: " << source.value()->sets() << " frame sets with ground truth\n";
   return std::move(source).value();
 }
@@ -178,10 +169,9 @@ void run_train(const TrainArgs& a) {
     fail(kExitBadInput,
          "--init and --resume exclude each other (a resume continues its own weights)");
   std::vector<inference::ViewCamera> cams;
-  std::unique_ptr<training::SampleSource> source =
-      !a.recording.empty()  ? recording_source(a, cams)
-      : a.panoptic.empty() ? synthetic_source(a, cams)
-                           : panoptic_source(a, cams);
+  std::unique_ptr<training::SampleSource> source = !a.recording.empty() ? recording_source(a, cams)
+                                                   : a.panoptic.empty() ? synthetic_source(a, cams)
+                                                                        : panoptic_source(a, cams);
 
   training::TrainOptions o;
   o.model_config = a.model_config;
@@ -212,7 +202,7 @@ void run_train(const TrainArgs& a) {
   o.stop_after = a.stop_after;
   o.on_progress = [](const std::string& line) { std::cerr << line << "\n"; };
   auto r = training::train(o, cams, *source);
-  if (!r.ok()) fail(exit_code(r.error()), r.error().message);
+  if (!r.ok()) fail(r.error());
   std::cerr << "trained iterations " << r->start_iteration << ".." << r->end_iteration << ": loss "
             << r->first_loss << " -> " << r->last_loss << ", " << r->iterations_per_s
             << " it/s; wrote " << r->checkpoint << "\n";
@@ -222,10 +212,7 @@ void run_train(const TrainArgs& a) {
 
 void add_train_commands(CLI::App& app) {
   static TrainArgs a;
-  CLI::App* train = app.add_subcommand(
-      "train",
-      "Train or fine-tune MvP on the rig's synthetic cameras or CMU Panoptic data (official loss "
-      "and schedule)");
+  CLI::App* train = app.add_subcommand("train", describe("train"));
   train->add_option("--config", a.rig, "rig YAML (synthetic cameras, calibrated)");
   train->add_option("--model-config", a.model_config,
                     "official MvP config YAML (network, DECODER loss weights, TRAIN.LR)");
@@ -299,8 +286,7 @@ void add_train_commands(CLI::App& app) {
         a.plot_out.empty()
             ? (std::filesystem::path(m).parent_path() / "training_curves.png").string()
             : a.plot_out;
-    if (auto s = training::plot_metrics(m, png); !s.ok())
-      fail(exit_code(s.error()), s.error().message);
+    if (auto s = training::plot_metrics(m, png); !s.ok()) fail(s.error());
     std::cerr << "wrote " << png << "\n";
   });
   train->callback([train, plot, stride, seqs, pcams, interval] {

@@ -2,32 +2,29 @@
 //
 // Transport options come from defaults, then `--config rig.yaml` (its transport section), then
 // flags. SIGINT/SIGTERM end a command cleanly (DDS entities deleted, so peers see the writer or
-// reader leave at once): the signals are blocked before any DDS thread exists and a sigwait
-// thread turns them into a wake-up.
+// reader leave at once): a cli::SignalStop, started before any DDS thread exists, turns them into
+// a stop request that interrupts the reader's wait.
 #include <fmt/format.h>
 #include <fmt/ranges.h>
-#include <pthread.h>
-#include <signal.h>
 
 #include <algorithm>
 #include <chrono>
-#include <cmath>
-#include <condition_variable>
-#include <functional>
 #include <iostream>
-#include <mutex>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "commands.hpp"
-#include "mvpd/config/load.hpp"
+#include "mvpd/base/clock.hpp"
+#include "mvpd/cli/percentile.hpp"
+#include "mvpd/cli/rig.hpp"
+#include "mvpd/cli/stop.hpp"
+#include "mvpd/service/transport_options.hpp"
 #include "mvpd/transport/publisher.hpp"
 #include "mvpd/transport/subscriber.hpp"
 #include "mvpd/transport/synthetic.hpp"
-#include "transport_options.hpp"
 
 namespace mvpd::cli {
 namespace {
@@ -84,14 +81,9 @@ void add_transport_flags(CLI::App* cmd, TransportFlags& f, bool publisher) {
 tp::Options resolve_options(const TransportFlags& f, std::string* rig_name = nullptr) {
   tp::Options o;
   if (!f.config_file.empty()) {
-    Diagnostics diagnostics;
-    auto rig = config::load_rig_config(f.config_file, diagnostics);
-    if (!rig.ok()) {
-      std::cerr << diagnostics.format();
-      fail(kExitBadInput, f.config_file + ": invalid rig file");
-    }
-    o = service::to_transport_options(rig->transport);
-    if (rig_name) *rig_name = rig->name;
+    const config::RigConfig rig = load_rig_or_fail(f.config_file, "--config");
+    o = service::to_transport_options(rig.transport);
+    if (rig_name) *rig_name = rig.name;
   }
   if (f.domain_opt->count()) o.domain = f.domain;
   if (f.topic_opt->count()) o.pose_topic = f.topic;
@@ -116,79 +108,13 @@ tp::Options resolve_options(const TransportFlags& f, std::string* rig_name = nul
   return o;
 }
 
-[[noreturn]] void fail_create(const Error& error) {
-  fail(error.code == ErrorCode::kInvalidInput || error.code == ErrorCode::kNotFound ? kExitBadInput
-                                                                                    : kExitFailure,
-       error.message);
+// Blocks SIGINT/SIGTERM and starts the thread that turns them into a stop. Call before creating
+// any DDS entity, so every DDS thread inherits the blocked mask.
+std::unique_ptr<SignalStop> start_signal_stop() {
+  auto stop = SignalStop::start();
+  if (!stop.ok()) fail(stop.error());
+  return std::move(stop).value();
 }
-
-// Turns SIGINT/SIGTERM into a stop request. Construct before any DDS entity so every DDS thread
-// inherits the blocked mask and the signal can only reach the sigwait thread.
-class StopSignal {
- public:
-  StopSignal() {
-    sigset_t set;
-    sigemptyset(&set);
-    sigaddset(&set, SIGINT);
-    sigaddset(&set, SIGTERM);
-    sigaddset(&set, SIGUSR1);  // our own wake-up at destruction
-    pthread_sigmask(SIG_BLOCK, &set, &old_);
-    thread_ = std::thread([this, set] {
-      int sig = 0;
-      sigwait(&set, &sig);
-      std::lock_guard<std::mutex> lock(mutex_);
-      stopped_ = true;
-      cv_.notify_all();
-      if (hook_) hook_();  // under the lock: on_stop({}) waits for a running hook
-    });
-  }
-  ~StopSignal() {
-    pthread_kill(thread_.native_handle(), SIGUSR1);
-    thread_.join();
-    pthread_sigmask(SIG_SETMASK, &old_, nullptr);
-  }
-  StopSignal(const StopSignal&) = delete;
-  StopSignal& operator=(const StopSignal&) = delete;
-
-  // Interrupts `reader` on a stop for as long as this object lives (declare it after the reader).
-  class Interrupts {
-   public:
-    Interrupts(StopSignal& stop, transport::PoseReader& reader) : stop_(stop) {
-      stop_.on_stop([&reader] { reader.interrupt(); });
-    }
-    ~Interrupts() { stop_.on_stop({}); }
-    Interrupts(const Interrupts&) = delete;
-    Interrupts& operator=(const Interrupts&) = delete;
-
-   private:
-    StopSignal& stop_;
-  };
-
-  // Called (on the signal thread, under a lock: keep it short) when a stop arrives; at once if
-  // one already has. on_stop({}) removes the hook and waits for a running one to finish.
-  void on_stop(std::function<void()> hook) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    hook_ = std::move(hook);
-    if (stopped_ && hook_) hook_();
-  }
-  bool stopped() const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return stopped_;
-  }
-  // Sleeps until `t` or a stop; true when stopped.
-  bool wait_until(Clock::time_point t) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    return cv_.wait_until(lock, t, [this] { return stopped_; });
-  }
-
- private:
-  mutable std::mutex mutex_;
-  std::condition_variable cv_;
-  bool stopped_ = false;
-  std::function<void()> hook_;
-  sigset_t old_{};
-  std::thread thread_;
-};
 
 std::string json_frame(const tp::PoseFrame& f) {
   std::string s;
@@ -280,15 +206,16 @@ void run_echo(const EchoArgs& a) {
   const tp::Options options = resolve_options(a.flags);
   if (a.count < 0) fail(kExitBadInput, "--count must be >= 0");
   if (!(a.timeout_s >= 0)) fail(kExitBadInput, "--timeout must be >= 0");
-  StopSignal stop;
+  const auto signals = start_signal_stop();
+  StopToken& stop = signals->token();
   if (a.skeleton && a.status) fail(kExitBadInput, "--skeleton and --status exclude each other");
   tp::ReaderTopics topics;
   topics.skeleton = a.skeleton;
   topics.status = a.status;
   auto reader = tp::PoseReader::create(options, topics);
-  if (!reader.ok()) fail_create(reader.error());
+  if (!reader.ok()) fail(reader.error());
   tp::PoseReader& r = **reader;
-  StopSignal::Interrupts interrupts(stop, r);
+  StopCallback interrupt(stop, [&r] { r.interrupt(); });  // wakes take_*() at once
   const auto limit = seconds_or_forever(a.timeout_s);
   const auto start = Clock::now();
   auto left = [&]() -> std::chrono::nanoseconds {
@@ -300,7 +227,7 @@ void run_echo(const EchoArgs& a) {
     auto s = r.take_skeleton(left());
     if (!s.ok()) fail(kExitFailure, s.error().message);
     if (!*s) {
-      if (stop.stopped()) return;
+      if (stop.stop_requested()) return;
       fail(kExitFailure, fmt::format("no skeleton on '{}' (domain {}) within {} s",
                                      tp::dds_topic_name(options, options.skeleton_topic),
                                      options.domain, a.timeout_s));
@@ -327,7 +254,7 @@ void run_echo(const EchoArgs& a) {
       auto st = r.take_status(left());
       if (!st.ok()) fail(kExitFailure, st.error().message);
       if (!*st) {
-        if (stop.stopped()) return;
+        if (stop.stop_requested()) return;
         fail(kExitFailure, fmt::format("no status on '{}' (domain {}) within {} s",
                                        tp::dds_topic_name(options, options.status_topic),
                                        options.domain, a.timeout_s));
@@ -343,7 +270,7 @@ void run_echo(const EchoArgs& a) {
     auto f = r.take_frame(left());
     if (!f.ok()) fail(kExitFailure, f.error().message);
     if (!*f) {
-      if (stop.stopped()) return;
+      if (stop.stop_requested()) return;
       fail(kExitFailure,
            received == 0
                ? fmt::format("no pose frame on {} within {} s", where(options), a.timeout_s)
@@ -381,9 +308,10 @@ void run_pub(const PubArgs& args) {
   if (!a.synthetic) fail(kExitBadInput, "pub needs --synthetic (the only frame source so far)");
   if (a.persons < 0 || a.persons > 1000) fail(kExitBadInput, "--persons must be in 0..1000");
   if (!(a.rate >= 0) || a.rate > 100000) fail(kExitBadInput, "--rate must be in 0..100000 Hz");
-  StopSignal stop;
+  const auto signals = start_signal_stop();
+  StopToken& stop = signals->token();
   auto publisher = tp::PosePublisher::create(options);
-  if (!publisher.ok()) fail_create(publisher.error());
+  if (!publisher.ok()) fail(publisher.error());
   tp::PosePublisher& pub = **publisher;
   if (auto st = pub.publish_skeleton(tp::panoptic15_skeleton(a.rig)); !st.ok()) {
     fail(kExitFailure, st.error().message);
@@ -416,10 +344,11 @@ void run_pub(const PubArgs& args) {
       next += period;
       // After a stall, resume the rate rather than bursting to catch up.
       if (Clock::now() > next + period) next = Clock::now();
-    } else if (stop.stopped()) {
+    } else if (stop.stop_requested()) {
       break;
     }
-    auto frame = tp::make_synthetic_frame(a.rig, a.first_seq + sent, a.persons, mvpd::monotonic_ns());
+    auto frame =
+        tp::make_synthetic_frame(a.rig, a.first_seq + sent, a.persons, mvpd::monotonic_ns());
     Status st = pub.publish(frame);
     if (!st.ok() && st.error().code != ErrorCode::kTimeout) fail(kExitFailure, st.error().message);
     ++sent;
@@ -436,7 +365,7 @@ void run_pub(const PubArgs& args) {
     }
   }
   // Reliable subscribers get the last frames too (best effort: returns at once).
-  if (options.qos.reliability == tp::Reliability::kReliable && !stop.stopped()) {
+  if (options.qos.reliability == tp::Reliability::kReliable && !stop.stop_requested()) {
     if (auto st = pub.flush(std::chrono::seconds(5)); !st.ok()) {
       std::cerr << "mvpctl: " << st.error().message << "\n";
     }
@@ -460,23 +389,15 @@ struct StatsArgs {
   double interval_s = 0;
 };
 
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const double rank = p / 100.0 * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(rank));
-  const auto hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (v[hi] - v[lo]) * (rank - static_cast<double>(lo));
-}
-
 void run_stats(const StatsArgs& a) {
   const tp::Options options = resolve_options(a.flags);
   if (a.count < 0) fail(kExitBadInput, "--count must be >= 0");
-  StopSignal stop;
+  const auto signals = start_signal_stop();
+  StopToken& stop = signals->token();
   auto reader = tp::PoseReader::create(options, tp::ReaderTopics{false, false});
-  if (!reader.ok()) fail_create(reader.error());
+  if (!reader.ok()) fail(reader.error());
   tp::PoseReader& r = **reader;
-  StopSignal::Interrupts interrupts(stop, r);
+  StopCallback interrupt(stop, [&r] { r.interrupt(); });  // wakes take_*() at once
 
   std::vector<double> latency_ms, transit_ms;
   std::uint64_t frames = 0, gaps = 0, missing = 0, restarts = 0, persons = 0;
@@ -528,7 +449,7 @@ void run_stats(const StatsArgs& a) {
         std::cout << fmt::format("{:7.1f} s  {:6.1f} Hz  p50 {:.3f} ms  p99 {:.3f} ms  gaps {}\n",
                                  static_cast<double>(rf.receive_ns - first_ns) / 1e9,
                                  static_cast<double>(frames - window_frames) / since_s,
-                                 percentile(window_ms, 50), percentile(window_ms, 99), gaps)
+                                 percentile(window_ms, 0.50), percentile(window_ms, 0.99), gaps)
                   << std::flush;
         window_ms.clear();
         window_start_ns = rf.receive_ns;
@@ -537,7 +458,7 @@ void run_stats(const StatsArgs& a) {
     }
   }
   if (frames == 0) {
-    if (stop.stopped()) return;
+    if (stop.stop_requested()) return;
     fail(kExitFailure, fmt::format("no pose frame on {} within {} s", where(options), a.timeout_s));
   }
   const double span_s = static_cast<double>(last_ns - first_ns) / 1e9;
@@ -546,11 +467,11 @@ void run_stats(const StatsArgs& a) {
     nlohmann::json j = {{"frames", frames},
                         {"rate_hz", rate},
                         {"persons_mean", static_cast<double>(persons) / frames},
-                        {"latency_p50_ms", percentile(latency_ms, 50)},
-                        {"latency_p99_ms", percentile(latency_ms, 99)},
-                        {"latency_max_ms", percentile(latency_ms, 100)},
-                        {"transit_p50_ms", percentile(transit_ms, 50)},
-                        {"transit_p99_ms", percentile(transit_ms, 99)},
+                        {"latency_p50_ms", percentile(latency_ms, 0.50)},
+                        {"latency_p99_ms", percentile(latency_ms, 0.99)},
+                        {"latency_max_ms", percentile(latency_ms, 1.0)},
+                        {"transit_p50_ms", percentile(transit_ms, 0.50)},
+                        {"transit_p99_ms", percentile(transit_ms, 0.99)},
                         {"gaps", gaps},
                         {"missing", missing},
                         {"restarts", restarts}};
@@ -561,9 +482,9 @@ void run_stats(const StatsArgs& a) {
         "latency capture->receipt p50 {:.3f} ms  p99 {:.3f} ms  max {:.3f} ms\n"
         "latency publish->receipt p50 {:.3f} ms  p99 {:.3f} ms\n"
         "sequence gaps {} ({} frames missing), restarts {}\n",
-        frames, rate, static_cast<double>(persons) / frames, percentile(latency_ms, 50),
-        percentile(latency_ms, 99), percentile(latency_ms, 100), percentile(transit_ms, 50),
-        percentile(transit_ms, 99), gaps, missing, restarts);
+        frames, rate, static_cast<double>(persons) / frames, percentile(latency_ms, 0.50),
+        percentile(latency_ms, 0.99), percentile(latency_ms, 1.0), percentile(transit_ms, 0.50),
+        percentile(transit_ms, 0.99), gaps, missing, restarts);
   }
 }
 
@@ -571,7 +492,7 @@ void run_stats(const StatsArgs& a) {
 
 void add_transport_commands(CLI::App& app) {
   static EchoArgs echo;
-  CLI::App* e = app.add_subcommand("echo", "Print pose frames received on the pose topic");
+  CLI::App* e = app.add_subcommand("echo", describe("echo"));
   add_transport_flags(e, echo.flags, false);
   e->add_flag("--json", echo.json, "one JSON object per line");
   e->add_option("--count", echo.count, "exit 0 after this many frames (0 = run until stopped)");
@@ -582,7 +503,7 @@ void add_transport_commands(CLI::App& app) {
   e->callback([] { run_echo(echo); });
 
   static PubArgs pub;
-  CLI::App* p = app.add_subcommand("pub", "Publish pose frames (synthetic) on the pose topic");
+  CLI::App* p = app.add_subcommand("pub", describe("pub"));
   add_transport_flags(p, pub.flags, true);
   p->add_flag("--synthetic", pub.synthetic, "publish synthetic persons (required)");
   p->add_option("--persons", pub.persons, "persons per frame")->capture_default_str();
@@ -601,8 +522,7 @@ void add_transport_commands(CLI::App& app) {
   p->callback([] { run_pub(pub); });
 
   static StatsArgs stats;
-  CLI::App* s = app.add_subcommand(
-      "stats", "Receive rate, latency p50/p99 and sequence gaps of the pose stream");
+  CLI::App* s = app.add_subcommand("stats", describe("stats"));
   add_transport_flags(s, stats.flags, false);
   s->add_option("--count", stats.count, "stop after this many frames (0 = use --duration)");
   s->add_option("--duration", stats.duration_s, "seconds to measure after the first frame")

@@ -1,27 +1,77 @@
-// mvpctl subcommands. Each add_*_commands() registers one module's subcommands on the app; a
-// subcommand reports failure by throwing CLI::RuntimeError(exit_code) after printing its one-line
-// message to stderr (exit 2 = bad input, 1 = runtime failure).
+// mvpctl's subcommands and the three programs that implement them. Users only ever type
+// `mvpctl <subcommand>`: the light `mvpctl` (no LibTorch, OpenCV or Aravis, so it starts in a few
+// milliseconds) implements most of them and runs the two helpers for the rest, git-style
+// (dispatch.hpp): `mvpctl-capture` links capture (OpenCV, Aravis), `mvpctl-model` links LibTorch.
+//
+// Each add_*_commands() registers one module's subcommands on an app; a subcommand reports
+// failure through fail() (mvpd/cli/exit.hpp: one line on stderr, exit status from base's table).
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <string_view>
+
+#include "mvpd/cli/exit.hpp"
 
 namespace mvpd::cli {
 
-inline constexpr int kExitBadInput = 2;
-inline constexpr int kExitFailure = 1;
+struct CommandInfo {
+  const char* name;
+  const char* description;  // the one line `mvpctl --help` prints
+  const char* program;      // the executable implementing it: mvpctl, mvpctl-capture or -model
+};
 
-// Prints "mvpctl: <message>" to stderr and aborts the subcommand with `code`.
-[[noreturn]] void fail(int code, const std::string& message);
+// Every subcommand, in the order `mvpctl --help` lists them. The programs register their own
+// subcommands with these descriptions, so the light mvpctl's listing cannot drift from them.
+inline constexpr CommandInfo kCommands[] = {
+    {"config", "Validate and resolve rig YAML files", "mvpctl"},
+    {"calib", "Import and inspect camera calibrations", "mvpctl"},
+    {"model", "Create and convert MvP checkpoints", "mvpctl-model"},
+    {"infer", "Run MvP on one set of synchronized images; print poses as JSON", "mvpctl-model"},
+    {"bench", "Time MvP inference per stage over view and instance counts", "mvpctl-model"},
+    {"record", "Record synchronized frame sets from a rig", "mvpctl-capture"},
+    {"replay-info", "Describe a recording (cameras, sets, rate, skew)", "mvpctl-capture"},
+    {"fake-gige", "Serve Aravis's GigE Vision fake camera on a loopback address until stopped",
+     "mvpctl-capture"},
+    {"echo", "Print pose frames received on the pose topic", "mvpctl"},
+    {"pub", "Publish pose frames (synthetic) on the pose topic", "mvpctl"},
+    {"stats", "Receive rate, latency p50/p99 and sequence gaps of the pose stream", "mvpctl"},
+    {"eval", "Accuracy metrics of the MvP paper (AP/Recall/MPJPE or PCP) on predictions with GT",
+     "mvpctl"},
+    {"train",
+     "Train or fine-tune MvP on the rig's synthetic cameras or CMU Panoptic data (official loss "
+     "and schedule)",
+     "mvpctl-model"},
+    {"predict",
+     "Run a model over a synthetic sequence or a recording with ground truth; write the frames "
+     "file mvpctl eval reads",
+     "mvpctl-model"},
+};
 
+// The entry for `name`, or nullptr.
+inline const CommandInfo* find_command(std::string_view name) {
+  for (const CommandInfo& c : kCommands)
+    if (name == c.name) return &c;
+  return nullptr;
+}
+
+// The description of a subcommand listed in kCommands (empty for any other name).
+inline std::string describe(std::string_view name) {
+  const CommandInfo* c = find_command(name);
+  return c ? c->description : "";
+}
+
+// mvpctl
 void add_config_commands(CLI::App& app);
 void add_calib_commands(CLI::App& app);
-void add_model_commands(CLI::App& app);      // model init (cmd_model.cpp)
+void add_transport_commands(CLI::App& app);  // echo, pub, stats (cmd_transport.cpp)
+void add_eval_commands(CLI::App& app);       // eval (cmd_eval.cpp)
+// mvpctl-capture
+void add_capture_commands(CLI::App& app);  // record, replay-info, fake-gige (cmd_capture.cpp)
+// mvpctl-model
+void add_model_commands(CLI::App& app);      // model init | convert (cmd_model.cpp)
 void add_inference_commands(CLI::App& app);  // infer (cmd_infer.cpp)
 void add_bench_commands(CLI::App& app);      // bench (cmd_bench.cpp)
-void add_capture_commands(CLI::App& app);    // record, replay-info, fake-gige (cmd_capture.cpp)
-void add_transport_commands(CLI::App& app);  // echo, pub, stats (cmd_transport.cpp)
+void add_train_commands(CLI::App& app);      // train, train plot (cmd_train.cpp)
+void add_predict_commands(CLI::App& app);    // predict (cmd_predict.cpp)
 
-void add_eval_commands(CLI::App& app);  // eval (cmd_eval.cpp)
-void add_train_commands(CLI::App& app);  // train, train plot (cmd_train.cpp)
-void add_predict_commands(CLI::App& app);  // predict (cmd_predict.cpp)
 }  // namespace mvpd::cli

@@ -1,57 +1,43 @@
-// mvpctl: configuration, calibration, inference, recording and pose-stream tools for mvpd.
-#include <spdlog/spdlog.h>
-
-#include <iostream>
-
+// mvpctl: configuration, calibration, evaluation and pose-stream tools for mvpd, and the front
+// door to the capture and model commands, which it runs from mvpctl-capture and mvpctl-model
+// (dispatch.hpp). Links no LibTorch, OpenCV or Aravis: `mvpctl --version` and `mvpctl config
+// check` start in milliseconds (docs/performance.md), and no allocator tuning for tensors here.
 #include "commands.hpp"
-#include "mvpd/base/log.hpp"
-#include "mvpd/service/allocator.hpp"
+#include "dispatch.hpp"
 
-namespace mvpd::cli {
+namespace {
 
-void fail(int code, const std::string& message) {
-  std::cerr << "mvpctl: " << message << "\n";
-  throw CLI::RuntimeError(code);
+// A helper's subcommand as mvpctl lists it. It is reached only if dispatch_to_helper() let an
+// argument order through that CLI11 still maps to it; it then execs the helper all the same.
+// Its own --help is off and every argument after it is left unparsed, so the helper answers both.
+void add_helper_stub(CLI::App& app, const char* name, char** argv) {
+  CLI::App* stub = app.add_subcommand(name, mvpd::cli::describe(name));
+  stub->set_help_flag();
+  stub->allow_extras();
+  stub->prefix_command();
+  stub->callback([name, argv] { mvpd::cli::exec_helper(name, argv); });
 }
 
-}  // namespace mvpd::cli
+}  // namespace
 
 int main(int argc, char** argv) {
-  mvpd::service::tune_allocator_for_tensors();  // before any thread (LibTorch's pools) exists
-  CLI::App app{"mvpctl — tools for the mvpd multi-camera 3D pose service"};
-  app.require_subcommand(0, 1);
-  app.set_version_flag("--version", std::string("mvpctl ") + MVPD_VERSION);
-  std::string log_level = "warn";
-  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical, off")
-      ->capture_default_str();
-  app.parse_complete_callback([&] {
-    if (auto status = mvpd::setup_logging(log_level); !status.ok()) {
-      std::cerr << "mvpctl: --log-level: " << status.error().message << "\n";
-      throw CLI::RuntimeError(mvpd::cli::kExitBadInput);
-    }
-  });
+  mvpd::cli::set_program_name("mvpctl");
+  mvpd::cli::dispatch_to_helper(argc, argv);
 
+  CLI::App app{"mvpctl — tools for the mvpd multi-camera 3D pose service"};
+  app.footer(
+      "model, infer, bench, train and predict run mvpctl-model; record, replay-info and "
+      "fake-gige run mvpctl-capture (installed beside mvpctl). `mvpctl SUBCOMMAND --help` shows "
+      "each one's options.");
   mvpd::cli::add_config_commands(app);
   mvpd::cli::add_calib_commands(app);
-  mvpd::cli::add_model_commands(app);
-  mvpd::cli::add_inference_commands(app);
-  mvpd::cli::add_bench_commands(app);
-  mvpd::cli::add_capture_commands(app);
+  for (const char* name : {"model", "infer", "bench", "record", "replay-info"})
+    add_helper_stub(app, name, argv);
+#ifdef MVPD_HAVE_FAKE_GIGE
+  add_helper_stub(app, "fake-gige", argv);
+#endif
   mvpd::cli::add_transport_commands(app);
   mvpd::cli::add_eval_commands(app);
-  mvpd::cli::add_train_commands(app);
-  mvpd::cli::add_predict_commands(app);
-
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    // CLI11 reports usage errors with 106-ish codes; mvpd tools use 2 for any bad input.
-    int code = app.exit(e);
-    return (e.get_exit_code() == 0 || dynamic_cast<const CLI::RuntimeError*>(&e)) ? code : 2;
-  }
-  if (app.get_subcommands().empty()) {
-    std::cout << app.help();
-    return 2;
-  }
-  return 0;
+  for (const char* name : {"train", "predict"}) add_helper_stub(app, name, argv);
+  return mvpd::cli::run_main(app, argc, argv, MVPD_VERSION);
 }

@@ -2,7 +2,8 @@
 //
 //   mvpd --config rig.yaml [--log-level L] [--check]
 //
-// Exit codes: 0 clean stop, 2 bad configuration (nothing started), 1 runtime failure.
+// Exit codes (base's one table, mvpd/base/exit_code.hpp): 0 clean stop, 2 bad configuration
+// (nothing started), 1 runtime failure.
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
@@ -12,24 +13,28 @@
 #include <iostream>
 #include <thread>
 
+#include "mvpd/base/exit_code.hpp"
 #include "mvpd/base/log.hpp"
+#include "mvpd/cli/exit.hpp"
+#include "mvpd/cli/rig.hpp"
+#include "mvpd/cli/stop.hpp"
 #include "mvpd/config/load.hpp"
 #include "mvpd/service/allocator.hpp"
 #include "mvpd/service/check.hpp"
 #include "mvpd/service/daemon.hpp"
 #include "mvpd/service/notify.hpp"
-#include "mvpd/service/signals.hpp"
 
 namespace {
 
-constexpr int kExitOk = 0;
-constexpr int kExitFailure = 1;
-constexpr int kExitBadConfig = 2;
+using mvpd::kExitBadInput;
+using mvpd::kExitFailure;
+using mvpd::kExitOk;
 
 }  // namespace
 
 int main(int argc, char** argv) {
   mvpd::service::tune_allocator_for_tensors();  // before any thread exists
+  mvpd::cli::set_program_name("mvpd");
   CLI::App app{"mvpd — real-time multi-camera 3D human pose service"};
   std::string config_path;
   std::string log_level;
@@ -48,28 +53,24 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
-    return e.get_exit_code() == 0 ? code : kExitBadConfig;
+    return e.get_exit_code() == 0 ? code : kExitBadInput;
   }
 
-  // Before any thread exists, so every thread inherits the blocked signal mask.
-  auto signals = mvpd::service::SignalSet::open();
+  // Before any thread exists, so every thread inherits the blocked signal mask. A write to a
+  // closed socket or pipe must come back as EPIPE, not end the daemon.
+  auto signals = mvpd::cli::SignalSet::open({SIGTERM, SIGINT, SIGHUP});
   if (!signals.ok()) {
     std::cerr << "mvpd: " << signals.error().message << "\n";
-    return kExitFailure;
+    return mvpd::exit_status(signals.error());
   }
+  std::signal(SIGPIPE, SIG_IGN);
   if (auto s = mvpd::setup_logging(log_level.empty() ? "info" : log_level); !s.ok()) {
     std::cerr << "mvpd: --log-level: " << s.error().message << "\n";
-    return kExitBadConfig;
+    return kExitBadInput;
   }
 
-  mvpd::Diagnostics diagnostics;
-  auto rig = mvpd::config::load_rig_config(config_path, diagnostics);
-  if (!rig.ok()) {
-    std::cerr << diagnostics.format();
-    std::cerr << "mvpd: " << config_path << ": " << diagnostics.size()
-              << " problem(s); nothing was started\n";
-    return kExitBadConfig;
-  }
+  auto rig = mvpd::cli::load_rig_or_report(config_path, "", "nothing was started");
+  if (!rig) return kExitBadInput;
   if (log_level.empty()) (void)mvpd::set_log_level(rig->service.log_level);
 
   if (check_only) {
@@ -77,7 +78,7 @@ int main(int argc, char** argv) {
     for (const auto& line : report.lines) std::cout << line << "\n";
     if (!report.ok) {
       std::cerr << "mvpd: " << config_path << ": check failed\n";
-      return kExitBadConfig;
+      return kExitBadInput;
     }
     std::cout << config_path << ": check passed\n";
     return kExitOk;
@@ -90,10 +91,7 @@ int main(int argc, char** argv) {
   auto daemon = mvpd::service::Daemon::create(rig.value(), options);
   if (!daemon.ok()) {
     spdlog::critical("{}", daemon.error().message);
-    return daemon.error().code == mvpd::ErrorCode::kInvalidInput ||
-                   daemon.error().code == mvpd::ErrorCode::kNotFound
-               ? kExitBadConfig
-               : kExitFailure;
+    return mvpd::exit_status(daemon.error());
   }
   if (auto s = (*daemon)->start(); !s.ok()) {
     spdlog::critical("cannot start: {}", s.error().message);

@@ -1,0 +1,12 @@
+# mvpd::cli — what the three command-line programs (mvpctl, mvpctl-capture, mvpctl-model) and the
+# mvpd daemon share: fail() and the exit status of an Error (base's one table), the common main
+# (--version, --log-level, usage errors -> 2), load_rig_or_report, the signal-fed stop token,
+# percentile, and whole-file output (atomic, "-" = stdout).
+#
+# Kept light on purpose: base, config and CLI11 only. mvpctl starts in a few milliseconds, so
+# nothing here may pull in LibTorch, OpenCV, Aravis or libsystemd.
+add_library(mvpd_cli src/exit.cpp src/rig.cpp src/stop.cpp src/percentile.cpp src/output.cpp)
+add_library(mvpd::cli ALIAS mvpd_cli)
+target_include_directories(mvpd_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(mvpd_cli PUBLIC mvpd::base mvpd::config CLI11::CLI11 Threads::Threads)
+target_compile_options(mvpd_cli PRIVATE -Wall -Wextra)
