@@ -37,6 +37,7 @@ LatencyHistogram::Summary LatencyHistogram::summary() const {
   }
   s.max_ms = static_cast<double>(max_ns_.load(std::memory_order_relaxed)) / 1e6;
   if (s.count == 0) return s;
+  // q: a fraction (mvpd's one convention, see latency.hpp).
   auto percentile = [&](double q) {
     const std::uint64_t rank =
         static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(s.count)));

@@ -1,4 +1,5 @@
-// Process-wide heap tuning for tensor workloads, called first thing by mvpd and mvpctl.
+// Process-wide heap tuning for tensor workloads, called first thing by mvpd and mvpctl-model (the
+// light mvpctl and mvpctl-capture run no tensors and keep glibc's defaults).
 //
 // LibTorch's CPU allocator takes every tensor buffer from malloc and returns it at once. With
 // glibc's defaults each multi-megabyte buffer is its own mmap, unmapped again on free, so every

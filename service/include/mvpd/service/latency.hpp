@@ -15,6 +15,9 @@ class LatencyHistogram {
 
   void record_ns(std::int64_t ns);
 
+  // Percentiles use mvpd's one convention, the quantile as a fraction (p50 = 0.5, p99 = 0.99), as
+  // mvpd::cli::percentile does for sample vectors. Here they are the nearest rank (ceil(q * n))
+  // read off the buckets' upper edges (at most the true maximum): conservative, never low.
   struct Summary {
     std::uint64_t count = 0;
     double p50_ms = 0;
