@@ -8,7 +8,6 @@
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 
 add_library(mvpd_training
-  src/hungarian.cpp
   src/criterion.cpp
   src/train_config.cpp
   src/trainer.cpp

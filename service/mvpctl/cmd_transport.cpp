@@ -225,7 +225,7 @@ void run_echo(const EchoArgs& a) {
 
   if (a.skeleton) {
     auto s = r.take_skeleton(left());
-    if (!s.ok()) fail(kExitFailure, s.error().message);
+    if (!s.ok()) fail(s.error());
     if (!*s) {
       if (stop.stop_requested()) return;
       fail(kExitFailure, fmt::format("no skeleton on '{}' (domain {}) within {} s",
@@ -252,7 +252,7 @@ void run_echo(const EchoArgs& a) {
   if (a.status) {
     for (int received = 0; a.count == 0 || received < a.count; ++received) {
       auto st = r.take_status(left());
-      if (!st.ok()) fail(kExitFailure, st.error().message);
+      if (!st.ok()) fail(st.error());
       if (!*st) {
         if (stop.stop_requested()) return;
         fail(kExitFailure, fmt::format("no status on '{}' (domain {}) within {} s",
@@ -268,7 +268,7 @@ void run_echo(const EchoArgs& a) {
   int received = 0;
   while (a.count == 0 || received < a.count) {
     auto f = r.take_frame(left());
-    if (!f.ok()) fail(kExitFailure, f.error().message);
+    if (!f.ok()) fail(f.error());
     if (!*f) {
       if (stop.stop_requested()) return;
       fail(kExitFailure,
@@ -314,13 +314,13 @@ void run_pub(const PubArgs& args) {
   if (!publisher.ok()) fail(publisher.error());
   tp::PosePublisher& pub = **publisher;
   if (auto st = pub.publish_skeleton(tp::panoptic15_skeleton(a.rig)); !st.ok()) {
-    fail(kExitFailure, st.error().message);
+    fail(st.error());
   }
   if (a.wait_subscribers > 0) {
     auto ok = pub.wait_for_subscribers(
         a.wait_subscribers,
         std::chrono::milliseconds(static_cast<std::int64_t>(a.wait_timeout_s * 1000)));
-    if (!ok.ok()) fail(kExitFailure, ok.error().message);
+    if (!ok.ok()) fail(ok.error());
     if (!*ok) {
       fail(kExitFailure, fmt::format("fewer than {} subscribers on {} after {} s",
                                      a.wait_subscribers, where(options), a.wait_timeout_s));
@@ -350,7 +350,7 @@ void run_pub(const PubArgs& args) {
     auto frame =
         tp::make_synthetic_frame(a.rig, a.first_seq + sent, a.persons, mvpd::monotonic_ns());
     Status st = pub.publish(frame);
-    if (!st.ok() && st.error().code != ErrorCode::kTimeout) fail(kExitFailure, st.error().message);
+    if (!st.ok() && st.error().code != ErrorCode::kTimeout) fail(st.error());
     ++sent;
     if (Clock::now() >= next_status) {
       next_status += std::chrono::seconds(1);
@@ -416,7 +416,7 @@ void run_stats(const StatsArgs& a) {
                           ? std::chrono::nanoseconds::max()
                           : std::chrono::duration_cast<std::chrono::nanoseconds>(deadline - now);
     auto f = r.take_frame(wait);
-    if (!f.ok()) fail(kExitFailure, f.error().message);
+    if (!f.ok()) fail(f.error());
     if (!*f) break;
     const auto& rf = **f;
     if (frames == 0) {

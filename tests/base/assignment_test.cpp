@@ -1,5 +1,5 @@
-// mvpd::linear_sum_assignment and AssignmentSolver on hand-solved cases and against brute force
-// (ported from tests/training/hungarian_test.cpp, which tests training's copy of the algorithm).
+// mvpd::linear_sum_assignment and AssignmentSolver (scipy semantics; shared by training's matcher,
+// the tracker and the tracking metrics) on hand-solved cases and against brute force.
 #include <gtest/gtest.h>
 
 #include <algorithm>

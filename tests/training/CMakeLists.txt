@@ -1,6 +1,6 @@
 # Training tests: Hungarian assignment, the authors' losses on hand-computed values, and short
 # `mvpctl train` runs on a tiny model (loss falls, resume reproduces, checkpoint loads, plot).
-add_executable(training_tests hungarian_test.cpp criterion_test.cpp run_test.cpp)
+add_executable(training_tests criterion_test.cpp run_test.cpp)
 target_link_libraries(training_tests PRIVATE mvpd::training mvpd::inference mvpd::inference_core
   mvpd_test_support opencv_imgcodecs)
 mvpd_test_paths(training_tests)

@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "mvpd/training/hungarian.hpp"
+#include "mvpd/base/assignment.hpp"
 
 namespace mvpd::training {
 namespace {
