@@ -140,7 +140,7 @@ Status V4l2Source::do_open() {
 
   const int fd = sys_.open(device_.c_str(), O_RDWR | O_NONBLOCK);
   if (fd < 0) return errno_error("cannot open", errno);
-  fd_ = SeamFd(sys_, fd);
+  fd_ = SeamFd(fd, SeamFdCloser{&sys_});
 
   v4l2_capability cap{};
   if (xioctl(sys_, fd_.get(), VIDIOC_QUERYCAP, &cap) < 0)

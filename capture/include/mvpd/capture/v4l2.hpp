@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "mvpd/base/unique_fd.hpp"
 #include "mvpd/capture/options/options.hpp"
 #include "mvpd/capture/source.hpp"
 
@@ -41,32 +42,13 @@ PixelFormat pixel_format_from_fourcc(std::uint32_t fourcc);
 std::uint32_t fourcc_from_pixel_format(PixelFormat format);
 std::string fourcc_to_string(std::uint32_t fourcc);
 
-// RAII over the seam: a file descriptor and a buffer mapping, each released exactly once.
-class SeamFd {
- public:
-  SeamFd() = default;
-  SeamFd(V4l2Syscalls& sys, int fd) : sys_(&sys), fd_(fd) {}
-  SeamFd(SeamFd&& o) noexcept : sys_(o.sys_), fd_(o.fd_) { o.fd_ = -1; }
-  SeamFd& operator=(SeamFd&& o) noexcept {
-    if (this != &o) {
-      reset();
-      sys_ = o.sys_;
-      fd_ = o.fd_;
-      o.fd_ = -1;
-    }
-    return *this;
-  }
-  ~SeamFd() { reset(); }
-  int get() const { return fd_; }
-  void reset() {
-    if (fd_ >= 0) sys_->close(fd_);
-    fd_ = -1;
-  }
-
- private:
-  V4l2Syscalls* sys_ = nullptr;
-  int fd_ = -1;
+// RAII over the seam: a file descriptor (base's owner, closed through the seam) and a buffer
+// mapping, each released exactly once.
+struct SeamFdCloser {
+  V4l2Syscalls* sys = nullptr;
+  void operator()(int fd) const noexcept { sys->close(fd); }
 };
+using SeamFd = BasicUniqueFd<SeamFdCloser>;
 
 class SeamMapping {
  public:
