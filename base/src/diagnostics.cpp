@@ -54,4 +54,17 @@ std::string closest_match(const std::string& word, const std::vector<std::string
   return best;
 }
 
+TextPosition text_position(std::string_view text, std::size_t offset) {
+  TextPosition p;
+  for (std::size_t i = 0; i < offset && i < text.size(); ++i) {
+    if (text[i] == '\n') {
+      ++p.line;
+      p.column = 1;
+    } else {
+      ++p.column;
+    }
+  }
+  return p;
+}
+
 }  // namespace mvpd

@@ -7,8 +7,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "mvpd/config/yaml/reader.hpp"
+#include "mvpd/base/diagnostics.hpp"
 #include "mvpd/calibration/yaml_io.hpp"
+#include "mvpd/config/yaml/reader.hpp"
 
 namespace mvpd::calib {
 namespace {
@@ -35,16 +36,8 @@ Result<json> read_json(const std::string& path) {
     return make_error(ErrorCode::kInvalidInput,
                       path + ": not valid JSON (a number is out of range)");
   } catch (const json::parse_error& e) {
-    // Turn the byte offset into line:column, the way editors show places.
-    int line = 1, column = 1;
-    for (std::size_t i = 0; i + 1 < e.byte && i < text.size(); ++i) {
-      if (text[i] == '\n') {
-        ++line;
-        column = 1;
-      } else {
-        ++column;
-      }
-    }
+    const TextPosition at = text_position(text, e.byte > 0 ? e.byte - 1 : 0);
+    const int line = static_cast<int>(at.line), column = static_cast<int>(at.column);
     return make_error(ErrorCode::kInvalidInput, path + ":" + std::to_string(line) + ":" +
                                                     std::to_string(column) + ": not valid JSON");
   }

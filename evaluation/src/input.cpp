@@ -1,5 +1,7 @@
 #include "mvpd/evaluation/input.hpp"
 
+#include "mvpd/base/diagnostics.hpp"
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -367,20 +369,6 @@ std::string strip_prefix(const std::string& what) {
   return bracket != std::string::npos ? what.substr(bracket + 2) : what;
 }
 
-// 1-based line and column of a byte offset, for JSON syntax errors.
-std::pair<std::size_t, std::size_t> line_column(std::string_view text, std::size_t offset) {
-  std::size_t line = 1, column = 1;
-  for (std::size_t i = 0; i < offset && i < text.size(); ++i) {
-    if (text[i] == '\n') {
-      ++line;
-      column = 1;
-    } else {
-      ++column;
-    }
-  }
-  return {line, column};
-}
-
 }  // namespace
 
 Result<EvalInput> parse_eval_input(std::string_view text, const std::string& file,
@@ -390,9 +378,9 @@ Result<EvalInput> parse_eval_input(std::string_view text, const std::string& fil
     doc = json::parse(text.begin(), text.end());
   } catch (const json::parse_error& e) {
     // e.byte is 1-based and points just past the offending character.
-    const auto [line, column] = line_column(text, e.byte > 0 ? e.byte - 1 : 0);
-    return make_error(ErrorCode::kInvalidInput, file + ":" + std::to_string(line) + ":" +
-                                                    std::to_string(column) +
+    const TextPosition at = text_position(text, e.byte > 0 ? e.byte - 1 : 0);
+    return make_error(ErrorCode::kInvalidInput, file + ":" + std::to_string(at.line) + ":" +
+                                                    std::to_string(at.column) +
                                                     ": invalid JSON: " + strip_prefix(e.what()));
   } catch (const json::exception& e) {
     // e.g. out_of_range 406, "number overflow parsing '1e400'": no position is known.

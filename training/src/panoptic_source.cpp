@@ -13,6 +13,7 @@
 #include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 
+#include "mvpd/base/diagnostics.hpp"
 #include "mvpd/calibration/import.hpp"
 
 namespace mvpd::training {
@@ -48,15 +49,8 @@ Result<json> read_json(const std::string& path) {
   try {
     return json::parse(text);
   } catch (const json::parse_error& e) {
-    int line = 1, column = 1;
-    for (std::size_t i = 0; i + 1 < e.byte && i < text.size(); ++i) {
-      if (text[i] == '\n') {
-        ++line;
-        column = 1;
-      } else {
-        ++column;
-      }
-    }
+    const TextPosition at = text_position(text, e.byte > 0 ? e.byte - 1 : 0);
+    const int line = static_cast<int>(at.line), column = static_cast<int>(at.column);
     return bad(path + ":" + std::to_string(line) + ":" + std::to_string(column), "not valid JSON");
   } catch (const json::exception&) {
     return bad(path, "not valid JSON");

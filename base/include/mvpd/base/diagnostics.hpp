@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "mvpd/base/result.hpp"
@@ -32,6 +33,14 @@ class Diagnostics {
  private:
   std::vector<Diagnostic> items_;
 };
+
+// 1-based line and column of the byte at 0-based `offset` in `text` (the way editors show places),
+// for parsers that report byte offsets (nlohmann_json's parse_error::byte is offset + 1).
+struct TextPosition {
+  std::size_t line = 1;
+  std::size_t column = 1;
+};
+TextPosition text_position(std::string_view text, std::size_t offset);
 
 // Levenshtein-closest candidate within a small edit distance, or "" when nothing is close.
 std::string closest_match(const std::string& word, const std::vector<std::string>& candidates);
