@@ -8,5 +8,6 @@ add_library(mvpd::config ALIAS mvpd_config)
 target_include_directories(mvpd_config PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(mvpd_config PUBLIC mvpd::base mvpd::calibration mvpd::capture_options PRIVATE mvpd::config_yaml yaml-cpp)
+target_link_libraries(mvpd_config PUBLIC mvpd::base mvpd::calibration mvpd::capture_options
+  mvpd::tracking_options PRIVATE mvpd::config_yaml yaml-cpp)
 target_compile_options(mvpd_config PRIVATE -Wall -Wextra)

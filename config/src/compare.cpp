@@ -9,6 +9,7 @@ namespace {
 constexpr const char* kCameras = "cameras/calibration";
 constexpr const char* kSync = "sync";
 constexpr const char* kInference = "inference model/device";
+constexpr const char* kTracking = "tracking (the tracker is built at start)";
 constexpr const char* kTransport = "transport (DDS QoS is fixed when a writer is created)";
 constexpr const char* kRigName = "rig name";
 
@@ -46,10 +47,12 @@ class Walker {
     }
     sync(a.sync, b.sync);
     inference(a.inference, b.inference);
+    tracking(a.tracking, b.tracking);
     transport(a.transport, b.transport);
     service(a.service, b.service);
     if (seen_ != nullptr) {
-      for (const char* f : {"sync", "inference", "transport", "service"}) seen_->emplace(T, f);
+      for (const char* f : {"sync", "inference", "tracking", "transport", "service"})
+        seen_->emplace(T, f);
     }
   }
 
@@ -146,6 +149,56 @@ class Walker {
     field(T, p, "threads", a.threads, b.threads, R, kInference);
     // Derived from model_config, which is compared above.
     field(T, p, "model_views", a.model_views, b.model_views, Reload::kIgnored, "");
+  }
+
+  // Every tracking setting needs a restart: the inference worker builds its Tracker once, and
+  // changing the options under live tracks (gates, filters, bones) would give them state the
+  // new options never made. Restarting also restarts ids at 1, as docs/tracking.md promises.
+  void tracking(const TrackingConfig& a, const TrackingConfig& b) {
+    const Reload R = Reload::kRestart;
+    const std::string p = "tracking.";
+    field("TrackingConfig", p, "enabled", a.enabled, b.enabled, R, kTracking);
+    if (seen_ != nullptr) seen_->emplace("TrackingConfig", "options");
+    const char* T = "TrackerOptions";
+    const tracking::TrackerOptions& x = a.options;
+    const tracking::TrackerOptions& y = b.options;
+    field(T, p, "num_joints", x.num_joints, y.num_joints, R, kTracking);
+    field(T, p, "joint_confidence_threshold", x.joint_confidence_threshold,
+          y.joint_confidence_threshold, R, kTracking);
+    field(T, p, "nms_distance_mm", x.nms_distance_mm, y.nms_distance_mm, R, kTracking);
+    field(T, p, "nms_fuse", x.nms_fuse, y.nms_fuse, R, kTracking);
+    field(T, p, "gate_mm", x.gate_mm, y.gate_mm, R, kTracking);
+    field(T, p, "gate_growth_mm_per_s", x.gate_growth_mm_per_s, y.gate_growth_mm_per_s, R,
+          kTracking);
+    field(T, p, "new_track_min_score", x.new_track_min_score, y.new_track_min_score, R, kTracking);
+    field(T, p, "confirm_hits", x.confirm_hits, y.confirm_hits, R, kTracking);
+    field(T, p, "confirm_window", x.confirm_window, y.confirm_window, R, kTracking);
+    field(T, p, "coast_s", x.coast_s, y.coast_s, R, kTracking);
+    field(T, p, "delete_s", x.delete_s, y.delete_s, R, kTracking);
+    field(T, p, "include_tentative", x.include_tentative, y.include_tentative, R, kTracking);
+    field(T, p, "filter", x.filter, y.filter, R, kTracking);
+    if (seen_ != nullptr) seen_->emplace(T, "one_euro");
+    const char* E = "OneEuroOptions";
+    const std::string e = "tracking.one_euro.";
+    field(E, e, "min_cutoff_hz", x.one_euro.min_cutoff_hz, y.one_euro.min_cutoff_hz, R, kTracking);
+    field(E, e, "beta_per_mm", x.one_euro.beta_per_mm, y.one_euro.beta_per_mm, R, kTracking);
+    field(E, e, "d_cutoff_hz", x.one_euro.d_cutoff_hz, y.one_euro.d_cutoff_hz, R, kTracking);
+    if (seen_ != nullptr) seen_->emplace(T, "kalman");
+    const char* K = "KalmanOptions";
+    const std::string k = "tracking.kalman.";
+    field(K, k, "process_noise_mm_s2", x.kalman.process_noise_mm_s2, y.kalman.process_noise_mm_s2,
+          R, kTracking);
+    field(K, k, "measurement_noise_mm", x.kalman.measurement_noise_mm,
+          y.kalman.measurement_noise_mm, R, kTracking);
+    field(K, k, "initial_velocity_std_mm_s", x.kalman.initial_velocity_std_mm_s,
+          y.kalman.initial_velocity_std_mm_s, R, kTracking);
+    field(T, p, "bones", x.bones, y.bones, R, kTracking);
+    field(T, p, "bone_tolerance", x.bone_tolerance, y.bone_tolerance, R, kTracking);
+    field(T, p, "bone_outlier_weight", x.bone_outlier_weight, y.bone_outlier_weight, R, kTracking);
+    field(T, p, "bone_warmup_hits", x.bone_warmup_hits, y.bone_warmup_hits, R, kTracking);
+    field(T, p, "agreement_mm", x.agreement_mm, y.agreement_mm, R, kTracking);
+    field(T, p, "confidence_time_constant_s", x.confidence_time_constant_s,
+          y.confidence_time_constant_s, R, kTracking);
   }
 
   void transport(const TransportConfig& a, const TransportConfig& b) {

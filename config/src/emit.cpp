@@ -1,5 +1,8 @@
 #include <yaml-cpp/yaml.h>
 
+#include <cstdio>
+#include <cstdlib>
+
 #include "mvpd/calibration/yaml_io.hpp"
 #include "mvpd/config/load.hpp"
 #include "mvpd/config/yaml/reader.hpp"
@@ -9,6 +12,16 @@ namespace {
 
 YAML::Node num(double v) {
   return YAML::Node(format_double(v));
+}
+
+// The shortest text that reads back as the same float (0.1, not 0.10000000149011612).
+YAML::Node num32(float v) {
+  char buf[32];
+  for (int precision = 1; precision <= 9; ++precision) {
+    std::snprintf(buf, sizeof buf, "%.*g", precision, static_cast<double>(v));
+    if (std::strtof(buf, nullptr) == v) break;
+  }
+  return YAML::Node(std::string(buf));
 }
 
 template <typename T>
@@ -53,6 +66,50 @@ void emit_source(YAML::Emitter& out, const SourceConfig& s) {
   kv(out, "trigger", to_string(s.trigger));
   kv(out, "trigger_line", s.trigger_line);
   kv(out, "buffers", s.buffers);
+  out << YAML::EndMap;
+}
+
+void emit_tracking(YAML::Emitter& out, const TrackingConfig& t) {
+  const tracking::TrackerOptions& o = t.options;
+  out << YAML::BeginMap;
+  kv(out, "enabled", t.enabled);
+  kv(out, "num_joints", o.num_joints);
+  kv(out, "joint_confidence_threshold", num32(o.joint_confidence_threshold));
+  kv(out, "nms_distance_mm", num(o.nms_distance_mm));
+  kv(out, "nms_fuse", o.nms_fuse);
+  kv(out, "gate_mm", num(o.gate_mm));
+  kv(out, "gate_growth_mm_per_s", num(o.gate_growth_mm_per_s));
+  kv(out, "new_track_min_score", num32(o.new_track_min_score));
+  kv(out, "confirm_hits", o.confirm_hits);
+  kv(out, "confirm_window", o.confirm_window);
+  kv(out, "coast_s", num(o.coast_s));
+  kv(out, "delete_s", num(o.delete_s));
+  kv(out, "include_tentative", o.include_tentative);
+  kv(out, "filter", o.filter == tracking::FilterType::kOneEuro ? "one_euro" : "kalman");
+  out << YAML::Key << "one_euro" << YAML::Value << YAML::Flow << YAML::BeginMap;
+  kv(out, "min_cutoff_hz", num(o.one_euro.min_cutoff_hz));
+  kv(out, "beta_per_mm", num(o.one_euro.beta_per_mm));
+  kv(out, "d_cutoff_hz", num(o.one_euro.d_cutoff_hz));
+  out << YAML::EndMap;
+  out << YAML::Key << "kalman" << YAML::Value << YAML::Flow << YAML::BeginMap;
+  kv(out, "process_noise_mm_s2", num(o.kalman.process_noise_mm_s2));
+  kv(out, "measurement_noise_mm", num(o.kalman.measurement_noise_mm));
+  kv(out, "initial_velocity_std_mm_s", num(o.kalman.initial_velocity_std_mm_s));
+  out << YAML::EndMap;
+  // The skeleton's bones by name, as a user writes them; any other list as pairs.
+  if (o.bones == tracking::panoptic15_bones()) {
+    kv(out, "bones", "skeleton");
+  } else {
+    out << YAML::Key << "bones" << YAML::Value << YAML::Flow << YAML::BeginSeq;
+    for (const auto& [a, b] : o.bones)
+      out << YAML::Flow << YAML::BeginSeq << a << b << YAML::EndSeq;
+    out << YAML::EndSeq;
+  }
+  kv(out, "bone_tolerance", num(o.bone_tolerance));
+  kv(out, "bone_outlier_weight", num(o.bone_outlier_weight));
+  kv(out, "bone_warmup_hits", o.bone_warmup_hits);
+  kv(out, "agreement_mm", num(o.agreement_mm));
+  kv(out, "confidence_time_constant_s", num(o.confidence_time_constant_s));
   out << YAML::EndMap;
 }
 
@@ -102,6 +159,9 @@ std::string to_yaml(const RigConfig& rig) {
     kv(out, "threads", i.threads);
     out << YAML::EndMap;
   }
+
+  out << YAML::Key << "tracking" << YAML::Value;
+  emit_tracking(out, rig.tracking);
 
   const TransportConfig& t = rig.transport;
   out << YAML::Key << "transport" << YAML::Value << YAML::BeginMap;

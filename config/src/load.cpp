@@ -1,5 +1,6 @@
 #include "mvpd/config/load.hpp"
 
+#include <climits>
 #include <filesystem>
 #include <map>
 #include <regex>
@@ -45,8 +46,8 @@ const char* to_string(Reliability reliability) {
 
 namespace {
 
-const std::vector<std::string> kTopKeys = {"rig",       "cameras",   "sync",
-                                           "inference", "transport", "service"};
+const std::vector<std::string> kTopKeys = {"rig",      "cameras",   "sync",   "inference",
+                                           "tracking", "transport", "service"};
 const std::vector<std::string> kRigKeys = {"name", "units", "axes"};
 const std::vector<std::string> kCameraKeys = {"name", "source", "calibration"};
 const std::vector<std::string> kCommonSourceKeys = {
@@ -76,6 +77,32 @@ const std::vector<std::string> kTransportKeys = {"domain", "topics",         "ro
 const std::vector<std::string> kTopicKeys = {"poses", "skeleton", "status"};
 const std::vector<std::string> kQosKeys = {"reliability", "history_depth", "deadline_ms",
                                            "liveliness_ms"};
+// The keys of TrackerOptions' fields (docs/tracking.md), plus the config's own `enabled`.
+const std::vector<std::string> kTrackingKeys = {"enabled",
+                                                "num_joints",
+                                                "joint_confidence_threshold",
+                                                "nms_distance_mm",
+                                                "nms_fuse",
+                                                "gate_mm",
+                                                "gate_growth_mm_per_s",
+                                                "new_track_min_score",
+                                                "confirm_hits",
+                                                "confirm_window",
+                                                "coast_s",
+                                                "delete_s",
+                                                "include_tentative",
+                                                "filter",
+                                                "one_euro",
+                                                "kalman",
+                                                "bones",
+                                                "bone_tolerance",
+                                                "bone_outlier_weight",
+                                                "bone_warmup_hits",
+                                                "agreement_mm",
+                                                "confidence_time_constant_s"};
+const std::vector<std::string> kOneEuroKeys = {"min_cutoff_hz", "beta_per_mm", "d_cutoff_hz"};
+const std::vector<std::string> kKalmanKeys = {"process_noise_mm_s2", "measurement_noise_mm",
+                                              "initial_velocity_std_mm_s"};
 const std::vector<std::string> kServiceKeys = {"log_level", "watchdog_s", "metrics_interval_s"};
 
 class Loader {
@@ -105,6 +132,7 @@ class Loader {
     }
     if ((*root)["sync"]) parse_sync((*root)["sync"]);
     if ((*root)["inference"]) parse_inference((*root)["inference"], (*root)["cameras"]);
+    if ((*root)["tracking"]) parse_tracking((*root)["tracking"]);
     if ((*root)["transport"]) parse_transport((*root)["transport"]);
     if ((*root)["service"]) parse_service((*root)["service"]);
     if (!diagnostics_.empty()) return diagnostics_.to_error();
@@ -480,6 +508,139 @@ class Loader {
         s.score_threshold = *v;
     if (node["threads"])
       if (auto v = reader_.integer(node["threads"], "inference.threads", 0, 256)) s.threads = *v;
+  }
+
+  // Types are checked here (YamlReader); ranges only by the tracker's option_problems(), the one
+  // statement of what the tracker accepts, each problem placed at the key it names.
+  void parse_tracking(const YAML::Node& node) {
+    if (!reader_.expect_map(node, "tracking")) return;
+    reader_.check_keys(node, kTrackingKeys, "tracking");
+    TrackingConfig& t = rig_.tracking;
+    tracking::TrackerOptions& o = t.options;
+    // Field key (as option_problems() names it) -> the node it was read from. Nodes are stored
+    // by copy construction only: assigning a YAML::Node would overwrite the document.
+    std::map<std::string, YAML::Node> at;
+    // Wide bounds: only what the type can hold; the tracker's checks give the real ranges.
+    constexpr double kHuge = 1e300;
+    constexpr double kFloatMax = 3.0e38;
+    auto flag = [&](const YAML::Node& map, const std::string& prefix, const char* key, bool& out) {
+      if (!map[key]) return;
+      at.emplace(prefix + key, map[key]);
+      if (auto v = reader_.boolean(map[key], "tracking." + prefix + key)) out = *v;
+    };
+    auto real = [&](const YAML::Node& map, const std::string& prefix, const char* key,
+                    double& out) {
+      if (!map[key]) return;
+      at.emplace(prefix + key, map[key]);
+      if (auto v = reader_.number(map[key], "tracking." + prefix + key, -kHuge, kHuge)) out = *v;
+    };
+    auto real32 = [&](const YAML::Node& map, const char* key, float& out) {
+      if (!map[key]) return;
+      at.emplace(key, map[key]);
+      if (auto v = reader_.number(map[key], std::string("tracking.") + key, -kFloatMax, kFloatMax))
+        out = static_cast<float>(*v);
+    };
+    auto whole = [&](const YAML::Node& map, const char* key, int& out) {
+      if (!map[key]) return;
+      at.emplace(key, map[key]);
+      if (auto v = reader_.integer(map[key], std::string("tracking.") + key, INT_MIN, INT_MAX))
+        out = static_cast<int>(*v);
+    };
+    flag(node, "", "enabled", t.enabled);
+    whole(node, "num_joints", o.num_joints);
+    real32(node, "joint_confidence_threshold", o.joint_confidence_threshold);
+    real(node, "", "nms_distance_mm", o.nms_distance_mm);
+    flag(node, "", "nms_fuse", o.nms_fuse);
+    real(node, "", "gate_mm", o.gate_mm);
+    real(node, "", "gate_growth_mm_per_s", o.gate_growth_mm_per_s);
+    real32(node, "new_track_min_score", o.new_track_min_score);
+    whole(node, "confirm_hits", o.confirm_hits);
+    whole(node, "confirm_window", o.confirm_window);
+    real(node, "", "coast_s", o.coast_s);
+    real(node, "", "delete_s", o.delete_s);
+    flag(node, "", "include_tentative", o.include_tentative);
+    if (node["filter"]) {
+      at.emplace("filter", node["filter"]);
+      if (auto v = reader_.choice(node["filter"], "tracking.filter", {"kalman", "one_euro"}))
+        o.filter = *v == "kalman" ? tracking::FilterType::kKalman : tracking::FilterType::kOneEuro;
+    }
+    if (node["one_euro"] && reader_.expect_map(node["one_euro"], "tracking.one_euro")) {
+      const YAML::Node e = node["one_euro"];
+      reader_.check_keys(e, kOneEuroKeys, "tracking.one_euro");
+      real(e, "one_euro.", "min_cutoff_hz", o.one_euro.min_cutoff_hz);
+      real(e, "one_euro.", "beta_per_mm", o.one_euro.beta_per_mm);
+      real(e, "one_euro.", "d_cutoff_hz", o.one_euro.d_cutoff_hz);
+    }
+    if (node["kalman"] && reader_.expect_map(node["kalman"], "tracking.kalman")) {
+      const YAML::Node k = node["kalman"];
+      reader_.check_keys(k, kKalmanKeys, "tracking.kalman");
+      real(k, "kalman.", "process_noise_mm_s2", o.kalman.process_noise_mm_s2);
+      real(k, "kalman.", "measurement_noise_mm", o.kalman.measurement_noise_mm);
+      real(k, "kalman.", "initial_velocity_std_mm_s", o.kalman.initial_velocity_std_mm_s);
+    }
+    if (node["bones"]) {
+      parse_bones(node["bones"], o, at);
+    } else if (o.num_joints != tracking::TrackerOptions{}.num_joints) {
+      // The default bones are the 15-joint skeleton's; another skeleton has no default.
+      o.bones.clear();
+    }
+    real(node, "", "bone_tolerance", o.bone_tolerance);
+    real(node, "", "bone_outlier_weight", o.bone_outlier_weight);
+    whole(node, "bone_warmup_hits", o.bone_warmup_hits);
+    real(node, "", "agreement_mm", o.agreement_mm);
+    real(node, "", "confidence_time_constant_s", o.confidence_time_constant_s);
+
+    for (const auto& p : tracking::option_problems(o)) {
+      const YAML::Node* where = &node;
+      auto placed = [&](const std::string& field) {
+        auto it = at.find(field);
+        if (it == at.end()) return false;
+        where = &it->second;
+        return true;
+      };
+      // A problem of a field left at its default lies in the field it is compared with.
+      if (!placed(p.field)) {
+        if (p.field == "confirm_window") {
+          placed("confirm_hits");
+        } else if (p.field == "delete_s") {
+          placed("coast_s");
+        } else if (p.field.rfind("bones[", 0) == 0 && !placed("bones")) {
+          placed("num_joints");
+        }
+      }
+      // "gate_mm must be > 0 (got -5)" -> "tracking.gate_mm: must be > 0 (got -5)".
+      std::string message = p.message;
+      if (message.rfind(p.field + " ", 0) == 0) message.erase(0, p.field.size() + 1);
+      reader_.error(*where, "tracking." + p.field + ": " + message);
+    }
+  }
+
+  // `bones: skeleton` (the published 15-joint skeleton) or a list of [a, b] joint pairs.
+  void parse_bones(const YAML::Node& b, tracking::TrackerOptions& o,
+                   std::map<std::string, YAML::Node>& at) {
+    at.emplace("bones", b);
+    if (b.IsScalar()) {
+      if (reader_.choice(b, "tracking.bones (or a list of [a, b] joint pairs)", {"skeleton"}))
+        o.bones = tracking::panoptic15_bones();
+      return;
+    }
+    if (!reader_.expect_sequence(b, "tracking.bones (skeleton or a list of [a, b] joint pairs)"))
+      return;
+    o.bones.clear();
+    for (std::size_t i = 0; i < b.size(); ++i) {
+      const YAML::Node pair = b[i];
+      const std::string what = "tracking.bones[" + std::to_string(i) + "]";
+      if (!pair.IsSequence() || pair.size() != 2) {
+        reader_.error(pair, what + " must be a pair [a, b] of joint indices");
+        continue;
+      }
+      auto first = reader_.integer(pair[0], what + "[0]", INT_MIN, INT_MAX);
+      auto second = reader_.integer(pair[1], what + "[1]", INT_MIN, INT_MAX);
+      if (!first || !second) continue;
+      // Keyed by its index in o.bones, which option_problems() names.
+      at.emplace("bones[" + std::to_string(o.bones.size()) + "]", pair);
+      o.bones.emplace_back(static_cast<int>(*first), static_cast<int>(*second));
+    }
   }
 
   void parse_transport(const YAML::Node& node) {

@@ -1,5 +1,10 @@
-add_executable(test_config config_test.cpp diagnostics_test.cpp compare_test.cpp)
+add_executable(test_config config_test.cpp diagnostics_test.cpp compare_test.cpp tracking_test.cpp)
 target_link_libraries(test_config PRIVATE mvpd::config mvpd_test_support yaml-cpp)
 mvpd_test_paths(test_config)
 add_dependencies(test_config mvpctl)
+# `mvpd --check` on a bad tracking section (tracking_test.cpp), where the daemon is built.
+if(TARGET mvpd)
+  target_compile_definitions(test_config PRIVATE MVPD_PATH="$<TARGET_FILE:mvpd>")
+  add_dependencies(test_config mvpd)
+endif()
 gtest_discover_tests(test_config TEST_PREFIX "config." DISCOVERY_TIMEOUT 60)

@@ -63,10 +63,16 @@ TEST(Compare, EverySchemaFieldIsClassified) {
   EXPECT_EQ(classified("calib::Camera"), static_cast<int>(field_count<calib::Camera>()));
   EXPECT_EQ(classified("SyncOptions"), static_cast<int>(field_count<capture::SyncOptions>()));
   EXPECT_EQ(classified("InferenceConfig"), static_cast<int>(field_count<InferenceConfig>()));
+  EXPECT_EQ(classified("TrackingConfig"), static_cast<int>(field_count<TrackingConfig>()));
+  EXPECT_EQ(classified("TrackerOptions"),
+            static_cast<int>(field_count<tracking::TrackerOptions>()));
+  EXPECT_EQ(classified("OneEuroOptions"),
+            static_cast<int>(field_count<tracking::OneEuroOptions>()));
+  EXPECT_EQ(classified("KalmanOptions"), static_cast<int>(field_count<tracking::KalmanOptions>()));
   EXPECT_EQ(classified("TransportConfig"), static_cast<int>(field_count<TransportConfig>()));
   EXPECT_EQ(classified("QosConfig"), static_cast<int>(field_count<QosConfig>()));
   EXPECT_EQ(classified("ServiceConfig"), static_cast<int>(field_count<ServiceConfig>()));
-  EXPECT_EQ(counts.size(), 13u) << "a struct is classified that this test does not count";
+  EXPECT_EQ(counts.size(), 17u) << "a struct is classified that this test does not count";
 }
 
 RigConfig two_camera_rig() {
@@ -127,6 +133,31 @@ TEST(Compare, BakedInFieldsNeedRestart) {
   now.inference.checkpoint = "/other.pth";
   EXPECT_EQ(compare(old, now).restart_sentence(),
             "changes to inference model/device need a restart");
+}
+
+// Catches a tracking setting applied (or ignored) on SIGHUP although the worker builds its tracker
+// once: each kind of field (the switch, a top-level option, a sub-map's, the bone list) must ask
+// for a restart naming the tracker.
+TEST(Compare, TrackingChangesNeedRestart) {
+  const RigConfig old = two_camera_rig();
+  const char* sentence = "changes to tracking (the tracker is built at start) need a restart";
+  RigConfig now = old;
+  now.tracking.enabled = false;
+  EXPECT_TRUE(compare(old, now).changed("tracking.enabled"));
+  EXPECT_EQ(compare(old, now).restart_sentence(), sentence);
+  now = old;
+  now.tracking.options.gate_mm = 700;
+  EXPECT_TRUE(compare(old, now).changed("tracking.gate_mm"));
+  EXPECT_EQ(compare(old, now).restart_sentence(), sentence);
+  now = old;
+  now.tracking.options.kalman.measurement_noise_mm = 10;
+  EXPECT_TRUE(compare(old, now).changed("tracking.kalman.measurement_noise_mm"));
+  now.tracking.options.one_euro.beta_per_mm = 0.01;
+  EXPECT_TRUE(compare(old, now).changed("tracking.one_euro.beta_per_mm"));
+  now.tracking.options.bones.pop_back();
+  EXPECT_TRUE(compare(old, now).changed("tracking.bones"));
+  EXPECT_EQ(compare(old, now).changes.size(), 3u);
+  EXPECT_TRUE(compare(old, now).restart_needed());
 }
 
 }  // namespace

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "mvpd/tracking/options.hpp"
+#include "mvpd/tracking/options/options.hpp"
 #include "mvpd/tracking/tracker.hpp"
 
 using namespace mvpd::tracking;

@@ -24,7 +24,8 @@ struct FieldChange {
   std::string field;  // e.g. "cameras[1].source.fps", "inference.score_threshold"
   Reload reload = Reload::kRestart;
   // What a restart would re-create, as the daemon says it: "cameras/calibration", "sync",
-  // "inference model/device", "transport (DDS QoS is fixed when a writer is created)",
+  // "inference model/device", "tracking (the tracker is built at start)",
+  // "transport (DDS QoS is fixed when a writer is created)",
   // "rig name"; empty for hot and ignored fields.
   std::string group;
 };

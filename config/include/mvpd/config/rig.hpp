@@ -11,6 +11,7 @@
 
 #include "mvpd/calibration/camera.hpp"
 #include "mvpd/capture/options/options.hpp"
+#include "mvpd/tracking/options/options.hpp"
 
 namespace mvpd::config {
 
@@ -42,6 +43,22 @@ struct InferenceConfig {
   // Views the model was built for: filled in by LoadOptions::model_views when the caller gives
   // one (config itself does not read the model file); 0 = not read.
   int model_views = 0;
+};
+
+// The `tracking:` section (docs/configuration.md, docs/tracking.md). The options are the
+// tracker's own type (mvpd/tracking/options/options.hpp), validated by its option_problems().
+struct TrackingConfig {
+  // false: the daemon publishes the network's persons as they come (id 0, no smoothing).
+  bool enabled = true;
+  // The tracker's defaults, except `bones`: the published skeleton's (panoptic15_bones()) when
+  // the file does not name any, so the bone-length check is on by default.
+  tracking::TrackerOptions options = default_tracker_options();
+
+  static tracking::TrackerOptions default_tracker_options() {
+    tracking::TrackerOptions o;
+    o.bones = tracking::panoptic15_bones();
+    return o;
+  }
 };
 
 enum class Reliability { kBestEffort, kReliable };
@@ -78,6 +95,7 @@ struct RigConfig {
   std::vector<CameraConfig> cameras;
   SyncConfig sync;
   InferenceConfig inference;
+  TrackingConfig tracking;  // absent section: enabled, defaults
   TransportConfig transport;
   ServiceConfig service;
 };

@@ -8,7 +8,7 @@
 
 #include <array>
 
-#include "mvpd/tracking/options.hpp"
+#include "mvpd/tracking/options/options.hpp"
 
 namespace mvpd::tracking {
 

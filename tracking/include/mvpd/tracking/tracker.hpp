@@ -20,7 +20,7 @@
 #include "mvpd/base/assignment.hpp"
 #include "mvpd/base/result.hpp"
 #include "mvpd/tracking/filters.hpp"
-#include "mvpd/tracking/options.hpp"
+#include "mvpd/tracking/options/options.hpp"
 
 namespace mvpd::tracking {
 
@@ -61,7 +61,7 @@ struct TrackedPerson {
   float score = 0;                // score of the last matched detection
   int detection = -1;             // index of this frame set's detection it matched; -1 if none
   std::vector<Joint3> joints_mm;  // smoothed (coasting: predicted); num_joints entries
-  std::vector<float> joint_confidence;  // network score x track agreement (see options.hpp)
+  std::vector<float> joint_confidence;  // network score x track agreement (see options/options.hpp)
 };
 
 // Counters since create() or reset(); for logs and metrics.

@@ -1,6 +1,8 @@
 // Options of the tracker (mvpd::tracking): plain values with defaults, units in the names. The
 // config module parses the rig YAML's `tracking:` section into this struct; validate() (or
-// option_problems(), which names the field of each problem) tells it what is wrong.
+// option_problems(), which names the field of each problem) tells it what is wrong. A target of
+// its own (mvpd::tracking_options, base only) so that config/, the bottom layer, can parse into
+// it without linking the tracker (the pattern of mvpd::capture_options).
 //
 // Pure functions: thread-safe, never block, never throw.
 #pragma once

@@ -1,7 +1,7 @@
 #include <cmath>
 #include <sstream>
 
-#include "mvpd/tracking/options.hpp"
+#include "mvpd/tracking/options/options.hpp"
 
 namespace mvpd::tracking {
 namespace {
