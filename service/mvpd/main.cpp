@@ -95,7 +95,7 @@ int main(int argc, char** argv) {
   }
   if (auto s = (*daemon)->start(); !s.ok()) {
     spdlog::critical("cannot start: {}", s.error().message);
-    return kExitFailure;
+    return mvpd::exit_status(s.error());
   }
   spdlog::info("mvpd started: rig '{}', {} cameras", rig->name, rig->cameras.size());
 
