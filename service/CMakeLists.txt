@@ -78,7 +78,7 @@ if(TARGET mvpd::inference)
   if(TARGET mvpd::training AND TARGET mvpd::capture)
     target_sources(mvpctl-model PRIVATE mvpctl/cmd_train.cpp mvpctl/samples.cpp
       mvpctl/cmd_predict.cpp)
-    target_link_libraries(mvpctl-model PRIVATE mvpd::training mvpd::capture)
+    target_link_libraries(mvpctl-model PRIVATE mvpd::training mvpd::capture mvpd::tracking)
   endif()
   list(APPEND mvpd_cli_programs mvpctl-model)
 endif()

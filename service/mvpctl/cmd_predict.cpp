@@ -1,15 +1,21 @@
 // mvpctl predict: run a model over a sequence with ground truth (the rig's synthetic scene, or a
 // recording of a synthetic rig) and write the frames file `mvpctl eval` reads
 // (docs/evaluation.md). The forward pass is the daemon's: the pipeline is built by
-// service::make_inference_pipeline and called with the same BGR views.
+// service::make_inference_pipeline and called with the same BGR views. The predictions are
+// tracked by default, by the tracker the daemon publishes through (mvpd::tracking, fed with each
+// frame set's capture time), so that `mvpctl eval --tracking` scores what a subscriber receives;
+// --no-tracking writes the network's raw output.
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -19,6 +25,7 @@
 #include "mvpd/cli/output.hpp"
 #include "mvpd/cli/rig.hpp"
 #include "mvpd/inference/model/official_config.hpp"
+#include "mvpd/tracking/tracker.hpp"
 #include "samples.hpp"
 
 namespace mvpd::cli {
@@ -35,6 +42,8 @@ struct PredictArgs {
   int persons = 0, random_scenes = 0, threads = 0;
   double threshold = 0;
   bool threshold_given = false;
+  bool no_tracking = false;
+  std::string raw_output;  // also write the untracked predictions of the same forward passes
   std::vector<std::string> blank_views;  // synthetic: these cameras render the empty scene
 };
 
@@ -52,6 +61,32 @@ nlohmann::json gt_entry(const capture::PersonPose& p) {
   return {{"id", p.id},
           {"joints_mm", std::move(joints)},
           {"vis", std::vector<int>(p.joints.size(), 1)}};
+}
+
+// The tracker's options for this rig and model. The rig YAML has no tracking section yet: the
+// tracker's defaults, with the skeleton's bones checked (the default the rig's `bones: skeleton`
+// will give the daemon).
+tracking::TrackerOptions tracker_options(const config::RigConfig& /*rig*/,
+                                         const inf::ModelConfig& model) {
+  tracking::TrackerOptions o;
+  o.num_joints = model.output_joints();
+  if (o.num_joints == capture::kNumJoints) o.bones = tracking::panoptic15_bones();
+  return o;
+}
+
+// A published track: the smoothed (coasting: predicted) pose under its id. "query" is the network
+// query of the detection it matched in this frame set, -1 while coasting; "score" that of its
+// last matched detection (above the threshold it was kept with).
+nlohmann::json track_entry(const tracking::TrackedPerson& t, const inf::PoseBatch& batch) {
+  nlohmann::json joints = nlohmann::json::array();
+  for (const auto& j : t.joints_mm) joints.push_back({j.x, j.y, j.z});
+  return {{"id", t.id},
+          {"state", tracking::to_string(t.state)},
+          {"age_s", t.age_s},
+          {"query", t.detection >= 0 ? batch.query(t.detection) : -1},
+          {"joints_mm", std::move(joints)},
+          {"score", t.score},
+          {"valid", 0}};
 }
 
 nlohmann::json pred_entry(const inf::PoseBatch& batch, int p) {
@@ -79,13 +114,24 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
   if (a.random_scenes < 0 || a.random_scenes > 64)
     fail(kExitBadInput, "--random-scenes: the most people per scene must be 1..64");
   if (a.threads < 0) fail(kExitBadInput, "--threads must be 0 (all cores) or positive");
+  // Random scenes are a new scene per sample: there is no sequence to track.
+  const bool tracked = !a.no_tracking && a.random_scenes == 0;
+  if (!a.raw_output.empty() && !tracked)
+    fail(kExitBadInput, a.no_tracking ? "--raw-output: with --no-tracking -o is the raw output"
+                                      : "--raw-output: --random-scenes samples are not a "
+                                        "sequence, so -o holds the raw output already");
   {
     std::error_code ec;
     if (!fs::is_regular_file(a.checkpoint, ec))
       fail(kExitBadInput, "--checkpoint " + a.checkpoint + ": no such file");
-    const fs::path parent = fs::absolute(a.output, ec).parent_path();
-    if (!fs::is_directory(parent, ec))
-      fail(kExitBadInput, "-o " + a.output + ": directory " + parent.string() + " does not exist");
+    for (const auto& [flag, path] :
+         {std::pair<std::string, std::string>{"-o", a.output}, {"--raw-output", a.raw_output}}) {
+      if (path.empty()) continue;
+      const fs::path parent = fs::absolute(path, ec).parent_path();
+      if (!fs::is_directory(parent, ec))
+        fail(kExitBadInput,
+             flag + " " + path + ": directory " + parent.string() + " does not exist");
+    }
   }
 
   auto model = inf::load_official_config(a.model_config);
@@ -102,6 +148,7 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
   std::unique_ptr<SyntheticSamples> synthetic;
   std::unique_ptr<RecordingSamples> recorded;
   std::vector<std::int64_t> indices;  // synthetic sample or recorded set of each output frame
+  std::vector<std::int64_t> stamps;   // capture time (ns) of each output frame, for the tracker
   std::int64_t stride = a.stride;
   if (a.recording.empty()) {
     rig = load_rig(a.rig, "--config");
@@ -119,7 +166,12 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
     if (!source.ok()) fail(source.error());
     synthetic = std::move(source).value();
     const std::int64_t n = a.frames > 0 ? a.frames : 100;
-    for (std::int64_t i = 0; i < n; ++i) indices.push_back(i);
+    // Sample i is scene frame i * stride, shown at the rig's frame rate (the scene's clock).
+    const double fps = s0.fps > 0 ? s0.fps : 30.0;
+    for (std::int64_t i = 0; i < n; ++i) {
+      indices.push_back(i);
+      stamps.push_back(std::llround(static_cast<double>(i * stride) * 1e9 / fps));
+    }
   } else {
     std::string calibration = a.rig;
     if (calibration.empty()) {
@@ -137,13 +189,17 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
     if (!source.ok()) fail(source.error());
     recorded = std::move(source).value();
     if (stride < 0) stride = 1;
-    for (std::int64_t s = 0; s < recorded->sets(); s += stride) indices.push_back(s);
+    for (std::int64_t s = 0; s < recorded->sets(); s += stride) {
+      indices.push_back(s);
+      stamps.push_back(recorded->recording().sets()[static_cast<std::size_t>(s)].timestamp_ns);
+    }
     if (a.frames > 0) {
       if (a.frames > static_cast<std::int64_t>(indices.size()))
         fail(kExitBadInput, "--frames " + std::to_string(a.frames) + ": the recording " +
                                 a.recording + " has only " + std::to_string(indices.size()) +
                                 " frame sets at stride " + std::to_string(stride));
       indices.resize(static_cast<std::size_t>(a.frames));
+      stamps.resize(indices.size());
     }
   }
   if (static_cast<int>(rig.cameras.size()) != model->num_views)
@@ -156,8 +212,9 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
   std::vector<cv::Mat> blank(rig.cameras.size());
   for (const auto& name : a.blank_views) {
     if (!synthetic)
-      fail(kExitBadInput, "--blank-views applies to the synthetic scene (--config), not to a "
-                          "--recording");
+      fail(kExitBadInput,
+           "--blank-views applies to the synthetic scene (--config), not to a "
+           "--recording");
     auto it = std::find_if(rig.cameras.begin(), rig.cameras.end(),
                            [&](const config::CameraConfig& c) { return c.name == name; });
     if (it == rig.cameras.end())
@@ -174,10 +231,20 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
   rig.inference.precision = "fp32";
   auto pipeline = service::make_inference_pipeline(rig, nullptr);
   if (!pipeline.ok()) fail(pipeline.error());
+  std::optional<tracking::Tracker> tracker;
+  if (tracked) {
+    auto t = tracking::Tracker::create(tracker_options(rig, *model));
+    if (!t.ok()) fail(t.error(), "tracking");
+    tracker.emplace(std::move(t).value());
+  }
+  // The tracker's input, reused: the batch's rows as DetectionBatch arrays.
+  std::vector<float> det_scores;
+  std::vector<tracking::Joint3> det_joints;
 
   const std::string source_name = synthetic ? "--config " + a.rig : "--recording " + a.recording;
   std::string text = "{\"format\": \"panoptic\", \"frames\": [\n";
-  std::size_t gt_total = 0, pred_total = 0;
+  std::string raw_text = text;  // --raw-output
+  std::size_t gt_total = 0, pred_total = 0, raw_total = 0;
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
   auto last_report = start;
@@ -203,13 +270,41 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
     }
     auto result = pipeline.value()->run(images, threshold);
     if (!result.ok()) fail(result.error(), source_name + ": sample " + std::to_string(i));
+    const inf::PoseBatch& batch = result->persons;
     nlohmann::json frame = {
         {"frame", i}, {"gt", nlohmann::json::array()}, {"pred", nlohmann::json::array()}};
     for (const auto& p : gt) frame["gt"].push_back(gt_entry(p));
-    for (int p = 0; p < result->persons.size(); ++p)
-      frame["pred"].push_back(pred_entry(result->persons, p));
+    nlohmann::json raw = nlohmann::json::array();
+    if (!tracker || !a.raw_output.empty()) {
+      for (int p = 0; p < batch.size(); ++p) raw.push_back(pred_entry(batch, p));
+      raw_total += static_cast<std::size_t>(batch.size());
+    }
+    if (tracker) {
+      det_scores.clear();
+      det_joints.clear();
+      for (int p = 0; p < batch.size(); ++p) {
+        det_scores.push_back(batch.score(p));
+        const float* xyz = batch.joints_mm(p);
+        for (int j = 0; j < batch.joints_per_person(); ++j)
+          det_joints.push_back({xyz[3 * j], xyz[3 * j + 1], xyz[3 * j + 2]});
+      }
+      tracking::DetectionBatch detections;
+      detections.persons = det_scores.size();
+      detections.scores = det_scores.data();
+      detections.joints_mm = det_joints.data();
+      detections.joint_confidence = batch.empty() ? nullptr : batch.joint_scores(0);
+      for (const auto& t : tracker->update(detections, stamps[k]))
+        frame["pred"].push_back(track_entry(t, batch));
+      if (!a.raw_output.empty()) {
+        nlohmann::json raw_frame = {{"frame", i}, {"gt", frame["gt"]}, {"pred", std::move(raw)}};
+        raw_text += raw_frame.dump();
+        raw_text += k + 1 < indices.size() ? ",\n" : "\n";
+      }
+    } else {
+      frame["pred"] = std::move(raw);
+    }
     gt_total += gt.size();
-    pred_total += result->persons.size();
+    pred_total += frame["pred"].size();
     text += frame.dump();
     text += k + 1 < indices.size() ? ",\n" : "\n";
     if (seconds_since(last_report) >= 2.0 || k + 1 == indices.size()) {
@@ -221,10 +316,29 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
   }
   text += "]}\n";
   write_output(a.output, text, "-o");
-  std::printf(
-      "wrote %zu frames (%zu ground-truth persons, %zu predictions with score > %g) to "
-      "%s in %.1f s\n",
-      indices.size(), gt_total, pred_total, threshold, a.output.c_str(), seconds_since(start));
+  if (tracker) {
+    const tracking::TrackerStats& st = tracker->stats();
+    std::printf(
+        "wrote %zu frames (%zu ground-truth persons, %zu tracked persons from %llu detections "
+        "with score > %g; %llu tracks confirmed, %llu duplicates suppressed) to %s in %.1f s\n",
+        indices.size(), gt_total, pred_total, static_cast<unsigned long long>(st.detections),
+        threshold, static_cast<unsigned long long>(st.tracks_confirmed),
+        static_cast<unsigned long long>(st.duplicates_suppressed), a.output.c_str(),
+        seconds_since(start));
+    if (!a.raw_output.empty()) {
+      raw_text += "]}\n";
+      write_output(a.raw_output, raw_text, "--raw-output");
+      std::printf("wrote the same %zu frames untracked (%zu predictions) to %s\n", indices.size(),
+                  raw_total, a.raw_output.c_str());
+    }
+  } else {
+    std::printf(
+        "wrote %zu frames (%zu ground-truth persons, %zu predictions with score > %g%s) to "
+        "%s in %.1f s\n",
+        indices.size(), gt_total, pred_total, threshold,
+        a.random_scenes > 0 && !a.no_tracking ? "; untracked: random scenes are no sequence" : "",
+        a.output.c_str(), seconds_since(start));
+  }
 }
 
 }  // namespace
@@ -265,6 +379,12 @@ void add_predict_commands(CLI::App& app) {
   cmd->add_option("--device", args->device, "cpu, cuda or cuda:N")->capture_default_str();
   cmd->add_option("-o,--output", args->output, "frames JSON to write (mvpctl eval FILE)")
       ->required();
+  cmd->add_flag("--no-tracking", args->no_tracking,
+                "write the network's raw output (no ids) instead of the tracked persons "
+                "(--random-scenes are never tracked: each sample is a scene of its own)");
+  cmd->add_option("--raw-output", args->raw_output,
+                  "also write the raw output of the same forward passes to this file (for "
+                  "mvpctl eval --tracking --raw-predictions)");
   cmd->callback([args, thr, seed, persons, random] {
     args->threshold_given = thr->count() > 0;
     run_predict(*args, seed->count() + persons->count() + random->count() > 0);

@@ -124,7 +124,9 @@ std::string json_frame(const tp::PoseFrame& f) {
   s += fmt::format("\"skeleton_id\": {}, \"persons\": [", f.skeleton_id);
   for (std::size_t i = 0; i < f.persons.size(); ++i) {
     const auto& p = f.persons[i];
-    s += fmt::format("{}{{\"id\": {}, \"score\": {}, \"joints\": [", i ? ", " : "", p.id, p.score);
+    s += fmt::format(
+        "{}{{\"id\": {}, \"state\": \"{}\", \"age_s\": {}, \"score\": {}, \"joints\": [",
+        i ? ", " : "", p.id, tp::to_string(p.state), p.age_s, p.score);
     for (std::size_t j = 0; j < p.joints.size(); ++j) {
       const auto& q = p.joints[j];
       s += fmt::format("{}{{\"x\": {}, \"y\": {}, \"z\": {}, \"confidence\": {}}}", j ? ", " : "",
@@ -141,7 +143,9 @@ std::string text_frame(const tp::PoseFrame& f) {
                               f.rig, f.seq, f.stamp_ns, f.publish_ns, f.skeleton_id);
   s += f.persons.empty() ? "persons: []\n" : "persons:\n";
   for (const auto& p : f.persons) {
-    s += fmt::format("- id: {}\n  score: {}\n  joints:  # x y z confidence (m)\n", p.id, p.score);
+    s += fmt::format(
+        "- id: {}\n  state: {}\n  age_s: {}\n  score: {}\n  joints:  # x y z confidence (m)\n",
+        p.id, tp::to_string(p.state), p.age_s, p.score);
     for (const auto& q : p.joints) {
       s += fmt::format("  - [{:.4f}, {:.4f}, {:.4f}, {:.3f}]\n", q.x, q.y, q.z, q.confidence);
     }
@@ -474,17 +478,18 @@ void run_stats(const StatsArgs& a) {
                         {"transit_p99_ms", percentile(transit_ms, 0.99)},
                         {"gaps", gaps},
                         {"missing", missing},
-                        {"restarts", restarts}};
+                        {"restarts", restarts},
+                        {"rejected", r.rejected_frames()}};
     std::cout << j.dump() << std::endl;
   } else {
     std::cout << fmt::format(
         "frames {}  rate {:.1f} Hz  persons {:.1f}\n"
         "latency capture->receipt p50 {:.3f} ms  p99 {:.3f} ms  max {:.3f} ms\n"
         "latency publish->receipt p50 {:.3f} ms  p99 {:.3f} ms\n"
-        "sequence gaps {} ({} frames missing), restarts {}\n",
+        "sequence gaps {} ({} frames missing), restarts {}, refused frames {}\n",
         frames, rate, static_cast<double>(persons) / frames, percentile(latency_ms, 0.50),
         percentile(latency_ms, 0.99), percentile(latency_ms, 1.0), percentile(transit_ms, 0.50),
-        percentile(transit_ms, 0.99), gaps, missing, restarts);
+        percentile(transit_ms, 0.99), gaps, missing, restarts, r.rejected_frames());
   }
 }
 

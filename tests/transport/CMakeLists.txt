@@ -6,8 +6,10 @@ add_executable(transport_tests
   transport_process_test.cpp
   transport_cli_test.cpp
   dds_error_test.cpp)
-# dds_error_test reaches the module's private classify_dds (transport/src), hence dds.h.
-target_include_directories(transport_tests PRIVATE ${PROJECT_SOURCE_DIR}/transport/src)
+# dds_error_test reaches the module's private classify_dds (transport/src), hence dds.h; the unit
+# test converts and writes hand-made wire samples (from_wire, the idlc-generated mvpd_msgs.h).
+target_include_directories(transport_tests PRIVATE ${PROJECT_SOURCE_DIR}/transport/src
+  ${PROJECT_BINARY_DIR}/transport/idl)
 target_link_libraries(transport_tests PRIVATE mvpd::transport mvpd_test_support
   nlohmann_json::nlohmann_json CycloneDDS::ddsc)
 mvpd_test_paths(transport_tests)

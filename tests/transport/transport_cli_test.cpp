@@ -39,7 +39,8 @@ int count_lines(const std::string& s) {
 
 // The "done when": pub --synthetic --persons 10 --rate 30 in one process, echo --json
 // --count 5 --timeout 20 in another. Catches wrong JSON shape, person/joint counts, sequence
-// order, or echo not exiting 0 after --count frames.
+// order, or echo not exiting 0 after --count frames; and the track fields (ids 1..10, state
+// "confirmed" as a word, age_s) lost between pub and echo.
 TEST(TransportCli, EchoPrintsFiveJsonFramesFromPub) {
   const std::string topic = unique_topic("cli");
   PipedChild pub(mvpctl("pub", topic, {"--synthetic", "--persons", "10", "--rate", "30"}));
@@ -58,8 +59,13 @@ TEST(TransportCli, EchoPrintsFiveJsonFramesFromPub) {
     EXPECT_GT(seq, prev_seq);
     prev_seq = seq;
     ASSERT_EQ(j["persons"].size(), 10u);
+    std::uint32_t expected_id = 1;
     for (const auto& p : j["persons"]) {
       EXPECT_TRUE(p.contains("id") && p.contains("score"));
+      EXPECT_EQ(p["id"].get<std::uint32_t>(), expected_id++);
+      EXPECT_EQ(p["state"], "confirmed");
+      // make_synthetic_frame's age: (seq mod 3000) / 30 s, rounded to float.
+      EXPECT_FLOAT_EQ(p["age_s"].get<float>(), static_cast<float>((seq % 3000) / 30.0));
       ASSERT_EQ(p["joints"].size(), 15u);
       for (const auto& q : p["joints"]) {
         for (const char* key : {"x", "y", "z", "confidence"}) ASSERT_TRUE(q[key].is_number());

@@ -8,7 +8,13 @@
 #include <mutex>
 #include <thread>
 
+#include <dds/dds.h>
+
+#include <cmath>
+#include <limits>
+
 #include "child.hpp"
+#include "convert.hpp"  // transport/src: from_wire() on hand-made wire samples
 #include "mvpd/transport/publisher.hpp"
 #include "mvpd/transport/subscriber.hpp"
 #include "mvpd/transport/synthetic.hpp"
@@ -158,6 +164,16 @@ TEST(TransportRoundTrip, AllTypesSurviveDds) {
   tp::PoseFrame frame = tp::make_synthetic_frame("rig-ü", 42, 7, 123456789);
   frame.persons[3].joints.resize(3);  // persons need not have equal joint counts
   frame.persons[5].joints.clear();
+  // Every track state, distinct ages (the field after the one-byte state: alignment mix-ups).
+  frame.persons[0].id = 0;
+  frame.persons[0].state = tp::TrackState::kUntracked;
+  frame.persons[0].age_s = 0;
+  frame.persons[1].state = tp::TrackState::kTentative;
+  frame.persons[1].age_s = 0.125f;
+  frame.persons[2].state = tp::TrackState::kCoasting;
+  frame.persons[2].age_s = 3.75f;
+  frame.persons[4].id = 4000000000u;
+  frame.persons[4].age_s = 86400.5f;
   frame.publish_ns = 987654321;
   tp::Skeleton skeleton = tp::shelf14_skeleton("rig-ü");
   tp::PipelineStatus status;
@@ -181,6 +197,17 @@ TEST(TransportRoundTrip, AllTypesSurviveDds) {
   auto got = (*reader)->take_frame(10s);
   ASSERT_TRUE(got.ok() && *got);
   EXPECT_TRUE((*got)->frame.same_content(frame));
+  const auto& persons = (*got)->frame.persons;
+  ASSERT_EQ(persons.size(), 7u);
+  EXPECT_EQ(persons[0].state, tp::TrackState::kUntracked);
+  EXPECT_EQ(persons[1].state, tp::TrackState::kTentative);
+  EXPECT_EQ(persons[1].age_s, 0.125f);
+  EXPECT_EQ(persons[2].state, tp::TrackState::kCoasting);
+  EXPECT_EQ(persons[2].age_s, 3.75f);
+  EXPECT_EQ(persons[3].state, tp::TrackState::kConfirmed);
+  EXPECT_EQ(persons[4].id, 4000000000u);
+  EXPECT_EQ(persons[4].age_s, 86400.5f);
+  EXPECT_EQ((*reader)->rejected_frames(), 0u);
   EXPECT_EQ((*got)->frame.publish_ns, 987654321);
   EXPECT_GT((*got)->receive_ns, 0);
 
@@ -205,6 +232,110 @@ TEST(TransportRoundTrip, AllTypesSurviveDds) {
   EXPECT_EQ(got_status->inference_p99_ms, 250.5f);
   EXPECT_EQ(got_status->publish_drops, 2u);
   EXPECT_EQ((*pub)->counters().frames_published, 1u);
+}
+
+// A hand-made wire frame of `persons` persons of one joint, person 0 with `state` and `age_s`.
+struct WireFrame {
+  mvpd_msgs_msg_dds__Joint_ joint{1, 2, 3, 0.5f};
+  std::vector<mvpd_msgs_msg_dds__Person_> persons;
+  mvpd_msgs_msg_dds__PoseFrame_ frame{};
+  char rig[4] = "raw";
+
+  WireFrame(std::uint64_t seq, std::uint8_t state, float age_s) {
+    persons.resize(2);
+    for (auto& p : persons) {
+      p.score = 0.5f;
+      p.id = 1;
+      p.state = 2;
+      p.age_s = 1;
+      p.joints._length = p.joints._maximum = 1;
+      p.joints._buffer = &joint;
+      p.joints._release = false;
+    }
+    persons[1].id = 2;
+    persons[0].state = state;
+    persons[0].age_s = age_s;
+    frame.rig = rig;
+    frame.seq = seq;
+    frame.skeleton_id = tp::kSkeletonPanoptic15;
+    frame.persons._length = frame.persons._maximum = static_cast<std::uint32_t>(persons.size());
+    frame.persons._buffer = persons.data();
+    frame.persons._release = false;
+  }
+};
+
+// Catches an unknown track state (a newer publisher, a broken writer) or an impossible age
+// passing into the C++ enum unchecked (an enum value no switch handles, `echo` printing garbage),
+// and the refusal not naming the frame, the person and the value.
+TEST(TransportConvert, RefusesUnknownTrackStateAndBadAge) {
+  for (std::uint8_t state = 0; state <= tp::kMaxTrackState; ++state) {
+    WireFrame w(5, state, 2.5f);
+    auto f = tp::detail::from_wire(w.frame);
+    ASSERT_TRUE(f.ok()) << f.error().message;
+    EXPECT_EQ(static_cast<int>(f->persons[0].state), state);
+    EXPECT_EQ(f->persons[0].age_s, 2.5f);
+  }
+  WireFrame bad_state(5, 4, 1.0f);
+  auto f = tp::detail::from_wire(bad_state.frame);
+  ASSERT_FALSE(f.ok());
+  EXPECT_EQ(f.error().code, mvpd::ErrorCode::kInvalidInput);
+  EXPECT_EQ(f.error().message, "pose frame 5: person 0 has unknown track state 4 (expected 0..3)");
+  for (float age :
+       {-1.0f, std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
+    WireFrame bad_age(6, 2, age);
+    auto g = tp::detail::from_wire(bad_age.frame);
+    ASSERT_FALSE(g.ok()) << age;
+    EXPECT_NE(g.error().message.find("pose frame 6: person 0 has track age"), std::string::npos)
+        << g.error().message;
+  }
+  WireFrame second(7, 2, 1.0f);
+  second.persons[1].state = 255;
+  auto h = tp::detail::from_wire(second.frame);
+  ASSERT_FALSE(h.ok());
+  EXPECT_NE(h.error().message.find("person 1 has unknown track state 255"), std::string::npos)
+      << h.error().message;
+}
+
+// Catches a refused sample over real DDS stopping the stream (take_frame() failing or returning
+// nothing although a good frame follows), being returned anyway, or not being counted.
+TEST(TransportReader, BadTrackStateIsDroppedAndCounted) {
+  auto o = loopback_options(unique_topic("badstate"));
+  o.qos.reliability = tp::Reliability::kReliable;
+  o.qos.history_depth = 16;
+  auto reader = tp::PoseReader::create(o, tp::ReaderTopics{false, false});
+  ASSERT_TRUE(reader.ok()) << reader.error().message;
+  // A raw writer with the generated C type: PosePublisher cannot send a bad state. The reader
+  // made the domain with the loopback XML; this participant joins it.
+  const dds_entity_t pp = dds_create_participant(o.domain, nullptr, nullptr);
+  ASSERT_GT(pp, 0);
+  const std::string name = tp::dds_topic_name(o, o.pose_topic);
+  const dds_entity_t topic =
+      dds_create_topic(pp, &mvpd_msgs_msg_dds__PoseFrame__desc, name.c_str(), nullptr, nullptr);
+  ASSERT_GT(topic, 0);
+  dds_qos_t* qos = dds_create_qos();
+  dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 16);
+  const dds_entity_t writer = dds_create_writer(pp, topic, qos, nullptr);
+  dds_delete_qos(qos);
+  ASSERT_GT(writer, 0);
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while ((*reader)->matched_publishers() < 1 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(10ms);
+  ASSERT_EQ((*reader)->matched_publishers(), 1);
+
+  WireFrame bad(1, 7, 1.0f), nan_age(2, 2, std::numeric_limits<float>::quiet_NaN()),
+      good(3, 3, 0.5f);
+  ASSERT_EQ(dds_write(writer, &bad.frame), DDS_RETCODE_OK);
+  ASSERT_EQ(dds_write(writer, &nan_age.frame), DDS_RETCODE_OK);
+  ASSERT_EQ(dds_write(writer, &good.frame), DDS_RETCODE_OK);
+  auto got = (*reader)->take_frame(10s);
+  ASSERT_TRUE(got.ok()) << got.error().message;
+  ASSERT_TRUE(*got);
+  EXPECT_EQ((*got)->frame.seq, 3u);
+  EXPECT_EQ((*got)->frame.persons[0].state, tp::TrackState::kCoasting);
+  EXPECT_EQ((*got)->frame.persons[0].age_s, 0.5f);
+  EXPECT_EQ((*reader)->rejected_frames(), 2u);
+  dds_delete(pp);
 }
 
 // Catches interrupt() not waking a reader blocked without timeout (a tool that cannot be
@@ -287,6 +418,15 @@ TEST(TransportSynthetic, DeterministicPerSeq) {
   ASSERT_EQ(a.persons.size(), 100u);
   EXPECT_EQ(a.persons[99].joints.size(), 15u);
   EXPECT_EQ(a.persons[99].id, 100u);
+  // What a tracker publishes: ids >= 1 and confirmed tracks.
+  for (const auto& p : a.persons) {
+    EXPECT_GE(p.id, 1u);
+    EXPECT_EQ(p.state, tp::TrackState::kConfirmed);
+    EXPECT_EQ(p.age_s, a.persons[0].age_s);
+  }
+  EXPECT_GT(a.persons[0].age_s, 0.0f);
+  EXPECT_EQ(std::string(tp::to_string(tp::TrackState::kCoasting)), "coasting");
+  EXPECT_EQ(std::string(tp::to_string(static_cast<tp::TrackState>(9))), "invalid");
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 #include "convert.hpp"
 
+#include <cmath>
 #include <cstring>
+#include <string>
 #include <type_traits>
 
 namespace mvpd::transport::detail {
@@ -26,6 +28,8 @@ void to_wire(const PoseFrame& f, PoseScratch& scratch, mvpd_msgs_msg_dds__PoseFr
     auto& w = scratch.persons[i];
     w.score = p.score;
     w.id = p.id;
+    w.state = static_cast<uint8_t>(p.state);
+    w.age_s = p.age_s;
     w.joints._length = w.joints._maximum = static_cast<uint32_t>(p.joints.size());
     w.joints._buffer = scratch.joints.data() + next;
     w.joints._release = false;
@@ -44,7 +48,21 @@ void to_wire(const PoseFrame& f, PoseScratch& scratch, mvpd_msgs_msg_dds__PoseFr
   out.persons._release = false;
 }
 
-PoseFrame from_wire(const mvpd_msgs_msg_dds__PoseFrame_& in) {
+Result<PoseFrame> from_wire(const mvpd_msgs_msg_dds__PoseFrame_& in) {
+  // Checked before anything is copied: a refused sample costs nothing.
+  for (uint32_t i = 0; i < in.persons._length; ++i) {
+    const auto& w = in.persons._buffer[i];
+    if (w.state > kMaxTrackState)
+      return make_error(ErrorCode::kInvalidInput, "pose frame " + std::to_string(in.seq) +
+                                                      ": person " + std::to_string(i) +
+                                                      " has unknown track state " +
+                                                      std::to_string(w.state) + " (expected 0..3)");
+    if (!std::isfinite(w.age_s) || w.age_s < 0)
+      return make_error(ErrorCode::kInvalidInput, "pose frame " + std::to_string(in.seq) +
+                                                      ": person " + std::to_string(i) +
+                                                      " has track age " + std::to_string(w.age_s) +
+                                                      " s (expected a finite number >= 0)");
+  }
   PoseFrame f;
   f.rig = in.rig ? in.rig : "";
   f.seq = in.seq;
@@ -57,6 +75,8 @@ PoseFrame from_wire(const mvpd_msgs_msg_dds__PoseFrame_& in) {
     Person& p = f.persons[i];
     p.score = w.score;
     p.id = w.id;
+    p.state = static_cast<TrackState>(w.state);
+    p.age_s = w.age_s;
     p.joints.resize(w.joints._length);
     if (w.joints._length > 0) {
       std::memcpy(static_cast<void*>(p.joints.data()), w.joints._buffer,

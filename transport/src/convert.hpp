@@ -1,10 +1,13 @@
 // Conversions between the plain C++ types and the idlc-generated C types. to_wire() points the C
 // struct into the C++ object and a scratch buffer (no allocation once the scratch has grown);
-// from_wire() copies out of a (loaned) C sample.
+// from_wire() copies out of a (loaned) C sample. A received pose frame is validated first: a value
+// the C++ types cannot hold (an unknown track state, a non-finite or negative track age) makes
+// it kInvalidInput, naming the frame and person, and PoseReader drops and counts it.
 #pragma once
 
 #include <vector>
 
+#include "mvpd/base/result.hpp"
 #include "mvpd/transport/types.hpp"
 #include "mvpd_msgs.h"
 
@@ -16,7 +19,7 @@ struct PoseScratch {
 };
 // `out` borrows from `frame` and `scratch`: use it before either changes.
 void to_wire(const PoseFrame& frame, PoseScratch& scratch, mvpd_msgs_msg_dds__PoseFrame_& out);
-PoseFrame from_wire(const mvpd_msgs_msg_dds__PoseFrame_& in);
+Result<PoseFrame> from_wire(const mvpd_msgs_msg_dds__PoseFrame_& in);
 
 struct SkeletonScratch {
   std::vector<char*> names;

@@ -28,6 +28,7 @@ struct PoseReader::Impl {
   DdsEntity any_set;  // all read conditions + guard, for wait()
   TopicReader poses, skeleton, status;
   std::atomic<bool> interrupted{false};
+  std::atomic<std::uint64_t> rejected_frames{0};  // pose samples from_wire() refused
 
   explicit Impl(detail::Participant p) : participant(std::move(p)) {}
 };
@@ -71,10 +72,23 @@ Result<bool> wait_on(dds_entity_t waitset, std::chrono::nanoseconds timeout) {
   return rc > 0;
 }
 
+// Pose frames are validated by from_wire() (a Result); the other types cannot be invalid.
+template <typename T>
+Result<T> as_result(T value) {
+  return value;
+}
+template <typename T>
+Result<T> as_result(Result<T> value) {
+  return value;
+}
+
 // Takes one valid sample from `tr` and converts it, skipping the data-less samples DDS
-// delivers when a writer disappears. nullopt when the reader is empty.
+// delivers when a writer disappears and the samples from_wire() refuses (counted in `rejected`;
+// a peer with another version of the IDL or a broken writer must not stop the stream, nor
+// flood the log: the first refusal and every 1000th are logged). nullopt when the reader is
+// empty.
 template <typename Wire, typename Out>
-Result<std::optional<Out>> take_one(const TopicReader& tr) {
+Result<std::optional<Out>> take_one(const TopicReader& tr, std::atomic<std::uint64_t>& rejected) {
   while (true) {
     void* samples[1] = {nullptr};
     dds_sample_info_t info[1];
@@ -82,14 +96,24 @@ Result<std::optional<Out>> take_one(const TopicReader& tr) {
     if (n < 0) return detail::classify_dds(n, "DDS take failed");
     if (n == 0) return std::optional<Out>();
     std::optional<Out> out;
-    if (info[0].valid_data) out = detail::from_wire(*static_cast<const Wire*>(samples[0]));
+    if (info[0].valid_data) {
+      Result<Out> converted = as_result(detail::from_wire(*static_cast<const Wire*>(samples[0])));
+      if (converted.ok()) {
+        out = std::move(converted).value();
+      } else {
+        const std::uint64_t count = ++rejected;
+        if (count % 1000 == 1)
+          spdlog::warn("pose reader: refused a sample ({} so far): {}", count,
+                       converted.error().message);
+      }
+    }
     dds_return_loan(tr.reader.get(), samples, n);
     if (out) return out;
   }
 }
 
 template <typename Wire, typename Out>
-Result<std::optional<Out>> take_waiting(const PoseReader::Impl& impl, const TopicReader& tr,
+Result<std::optional<Out>> take_waiting(PoseReader::Impl& impl, const TopicReader& tr,
                                         std::chrono::nanoseconds timeout) {
   if (!tr.reader) {
     return make_error(ErrorCode::kInternal, "this PoseReader does not subscribe to that topic");
@@ -97,7 +121,7 @@ Result<std::optional<Out>> take_waiting(const PoseReader::Impl& impl, const Topi
   const auto start = std::chrono::steady_clock::now();
   while (true) {
     if (impl.interrupted.load()) return std::optional<Out>();
-    MVPD_ASSIGN_OR_RETURN(auto sample, (take_one<Wire, Out>(tr)));
+    MVPD_ASSIGN_OR_RETURN(auto sample, (take_one<Wire, Out>(tr, impl.rejected_frames)));
     if (sample) return sample;
     std::chrono::nanoseconds left = std::chrono::nanoseconds::max();
     if (timeout != std::chrono::nanoseconds::max()) {
@@ -166,6 +190,10 @@ void PoseReader::interrupt() {
 
 bool PoseReader::interrupted() const {
   return impl_->interrupted.load();
+}
+
+std::uint64_t PoseReader::rejected_frames() const {
+  return impl_->rejected_frames.load();
 }
 
 int PoseReader::matched_publishers() const {

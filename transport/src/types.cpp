@@ -7,6 +7,20 @@
 
 namespace mvpd::transport {
 
+const char* to_string(TrackState state) {
+  switch (state) {
+    case TrackState::kUntracked:
+      return "untracked";
+    case TrackState::kTentative:
+      return "tentative";
+    case TrackState::kConfirmed:
+      return "confirmed";
+    case TrackState::kCoasting:
+      return "coasting";
+  }
+  return "invalid";
+}
+
 Skeleton panoptic15_skeleton(const std::string& rig) {
   Skeleton s;
   s.rig = rig;
@@ -67,7 +81,10 @@ PoseFrame make_synthetic_frame(const std::string& rig, std::uint64_t seq, int pe
   const double phase = static_cast<double>(seq % 3000) * (2.0 * M_PI / 300.0);
   for (std::size_t i = 0; i < f.persons.size(); ++i) {
     Person& p = f.persons[i];
+    // What a tracker publishes for people seen since the stream began: confirmed tracks.
     p.id = static_cast<std::uint32_t>(i + 1);
+    p.state = TrackState::kConfirmed;
+    p.age_s = static_cast<float>(static_cast<double>(seq % 3000) / 30.0);
     p.score = 0.5f + 0.5f * static_cast<float>((i * 37) % 100) / 100.0f;
     const double cx = static_cast<double>(i % 10) * 1.0 - 4.5;
     const double cy = static_cast<double>(i / 10) * 1.0 - 4.5;

@@ -39,7 +39,10 @@ class PoseReader {
   PoseReader& operator=(const PoseReader&) = delete;
 
   // Takes the oldest unread frame, waiting up to `timeout` for one. Returns nullopt when the
-  // timeout passed or interrupt() was called. Call from one thread at a time.
+  // timeout passed or interrupt() was called. Call from one thread at a time. A frame the C++
+  // types cannot hold (a person with an unknown track state, a non-finite or negative age_s) is
+  // dropped, counted in rejected_frames() and logged (the first and every 1000th), never
+  // returned.
   // Errors: kResourceExhausted when DDS is out of resources, kInternal for other DDS failures.
   Result<std::optional<ReceivedFrame>> take_frame(std::chrono::nanoseconds timeout);
   // The latest skeleton (TRANSIENT_LOCAL, so one published before this reader existed arrives
@@ -57,6 +60,9 @@ class PoseReader {
   void interrupt();
 
   bool interrupted() const;
+
+  // Pose frames refused since create() (see take_frame()). Thread-safe.
+  std::uint64_t rejected_frames() const;
 
   // Pose writers currently matched.
   int matched_publishers() const;

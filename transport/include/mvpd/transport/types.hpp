@@ -24,13 +24,29 @@ struct Joint {
   }
 };
 
+// A person's track state (Person_.state on the wire, Person_Constants::STATE_* in the IDL and
+// Person.msg). A received frame with any other value is refused (PoseReader::rejected_frames()).
+enum class TrackState : std::uint8_t {
+  kUntracked = 0,  // no tracker ran (tracking disabled): id is 0, age_s 0
+  kTentative = 1,  // a new track not yet confirmed (published only when the rig asks for it)
+  kConfirmed = 2,  // matched to a detection of this frame set
+  kCoasting = 3,   // not seen in this frame set: the pose is the track's prediction
+};
+inline constexpr std::uint8_t kMaxTrackState = 3;
+
+// "untracked", "tentative", "confirmed", "coasting" (`mvpctl echo`); "invalid" for other values.
+const char* to_string(TrackState state);
+
 struct Person {
   float score = 0;       // 0..1
-  std::uint32_t id = 0;  // track id; 0 until tracking exists
+  std::uint32_t id = 0;  // track id >= 1, never reused within a run; 0 = untracked
+  TrackState state = TrackState::kUntracked;
+  float age_s = 0;  // seconds since the track began (finite, >= 0; 0 when untracked)
   std::vector<Joint> joints;
 
   bool operator==(const Person& o) const {
-    return score == o.score && id == o.id && joints == o.joints;
+    return score == o.score && id == o.id && state == o.state && age_s == o.age_s &&
+           joints == o.joints;
   }
 };
 
