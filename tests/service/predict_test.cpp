@@ -1,6 +1,7 @@
 // `mvpctl predict` end to end on the tiny training model (tests/training/data): the frames file
 // it writes carries the exact ground truth of the synthetic scene or of the recording, the
-// predictions of the daemon's pipeline with their scores, and `mvpctl eval` reads it as it is.
+// predictions of the daemon's pipeline with their scores (--no-tracking: the raw network
+// output; by default the tracker's persons with ids), and `mvpctl eval` reads it as it is.
 // Bad input exits 2 naming the file or flag.
 #include <gtest/gtest.h>
 
@@ -110,8 +111,8 @@ void expect_prediction_rows(const json& frames, double threshold) {
 // extra flags, --threshold not filtering, and the model config's default threshold not applied.
 TEST_F(Predict, SyntheticWritesSceneGroundTruthAndEvalAcceptsIt) {
   const std::string out = tmp_.file("frames.json");
-  const auto r = mvpctl(plus(
-      base(out), {"--config", kRig, "--frames", "3", "--frame-stride", "5", "--threshold", "0"}));
+  const auto r = mvpctl(plus(base(out), {"--config", kRig, "--frames", "3", "--frame-stride", "5",
+                                         "--threshold", "0", "--no-tracking"}));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("3/3 samples"), std::string::npos) << r.err;  // progress on stderr
   for (const auto& e : fs::directory_iterator(tmp_.path()))          // the temporary was renamed
@@ -157,7 +158,7 @@ TEST_F(Predict, SyntheticWritesSceneGroundTruthAndEvalAcceptsIt) {
   std::snprintf(median_text, sizeof(median_text), "%.17g", median);  // exactly the score
   const std::string out2 = tmp_.file("frames-thr.json");
   const auto r2 = mvpctl(plus(base(out2), {"--config", kRig, "--frames", "1", "--frame-stride", "5",
-                                           "--threshold", median_text}));
+                                           "--threshold", median_text, "--no-tracking"}));
   ASSERT_EQ(r2.exit_code, 0) << r2.err;
   const json kept = json::parse(slurp(out2)).at("frames")[0].at("pred");
   std::size_t above = 0;
@@ -178,8 +179,8 @@ TEST_F(Predict, SyntheticWritesSceneGroundTruthAndEvalAcceptsIt) {
   // Without --threshold: DECODER.inference_conf_thr[0] (0.1, the official default), as
   // `mvpctl infer` uses it.
   const std::string out3 = tmp_.file("frames-default.json");
-  const auto r3 =
-      mvpctl(plus(base(out3), {"--config", kRig, "--frames", "3", "--frame-stride", "5"}));
+  const auto r3 = mvpctl(plus(
+      base(out3), {"--config", kRig, "--frames", "3", "--frame-stride", "5", "--no-tracking"}));
   ASSERT_EQ(r3.exit_code, 0) << r3.err;
   const json frames3 = json::parse(slurp(out3)).at("frames");
   ASSERT_EQ(frames3.size(), 3u);
@@ -226,7 +227,7 @@ TEST_F(Predict, RecordingCarriesItsGroundTruthAndFrames) {
   ASSERT_EQ(sets.size(), 4u);
 
   const std::string out = tmp_.file("rec.json");
-  const auto r = mvpctl(plus(base(out), {"--recording", dir, "--threshold", "0"}));
+  const auto r = mvpctl(plus(base(out), {"--recording", dir, "--threshold", "0", "--no-tracking"}));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json frames = json::parse(slurp(out)).at("frames");
   ASSERT_EQ(frames.size(), 4u);
@@ -251,8 +252,9 @@ TEST_F(Predict, RecordingCarriesItsGroundTruthAndFrames) {
 
   // The same scene frames rendered directly (stride 1: sample i = scene frame i).
   const std::string direct = tmp_.file("direct.json");
-  const auto d = mvpctl(plus(base(direct), {"--config", kRig, "--frame-stride", "1", "--frames",
-                                            std::to_string(last_seq + 1), "--threshold", "0"}));
+  const auto d = mvpctl(
+      plus(base(direct), {"--config", kRig, "--frame-stride", "1", "--frames",
+                          std::to_string(last_seq + 1), "--threshold", "0", "--no-tracking"}));
   ASSERT_EQ(d.exit_code, 0) << d.err;
   const json direct_frames = json::parse(slurp(direct)).at("frames");
   for (std::size_t s = 0; s < 4; ++s) {
@@ -267,12 +269,142 @@ TEST_F(Predict, RecordingCarriesItsGroundTruthAndFrames) {
 
   // The calibration from --config instead of the recording's rig.yaml; --frames takes the first.
   const std::string out2 = tmp_.file("rec2.json");
-  const auto r2 = mvpctl(plus(
-      base(out2), {"--recording", dir, "--config", kRig, "--frames", "2", "--threshold", "0"}));
+  const auto r2 = mvpctl(plus(base(out2), {"--recording", dir, "--config", kRig, "--frames", "2",
+                                           "--threshold", "0", "--no-tracking"}));
   ASSERT_EQ(r2.exit_code, 0) << r2.err;
   const json frames2 = json::parse(slurp(out2)).at("frames");
   ASSERT_EQ(frames2.size(), 2u);
   EXPECT_EQ(frames2[1], frames[1]);
+}
+
+// Every prediction of a tracked file: an id >= 1 once per frame, a published state, the pose and
+// the score of a kept row. Returns, per id, the (frame position, age_s) pairs it appeared with.
+std::map<std::uint32_t, std::vector<std::pair<std::size_t, double>>> expect_tracked_rows(
+    const json& frames) {
+  std::map<std::uint32_t, std::vector<std::pair<std::size_t, double>>> ages;
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    std::vector<std::uint32_t> ids;
+    for (const auto& p : frames[k].at("pred")) {
+      const auto id = p.at("id").get<std::uint32_t>();
+      EXPECT_GE(id, 1u) << "frame " << k;
+      EXPECT_EQ(std::count(ids.begin(), ids.end(), id), 0) << "id " << id << " twice";
+      ids.push_back(id);
+      const std::string state = p.at("state");
+      EXPECT_TRUE(state == "confirmed" || state == "coasting") << state;
+      EXPECT_EQ(p.at("joints_mm").size(), 15u);
+      EXPECT_EQ(p.at("valid").get<int>(), 0);
+      EXPECT_GE(p.at("score").get<double>(), 0.0);
+      ages[id].push_back({k, p.at("age_s").get<double>()});
+    }
+  }
+  return ages;
+}
+
+void expect_no_ids(const json& frames, const std::string& what) {
+  for (const auto& f : frames)
+    for (const auto& p : f.at("pred")) EXPECT_FALSE(p.contains("id")) << what;
+}
+
+// Catches: predict not tracking by default (no ids, the eval --tracking input refused), ids
+// below 1 or twice in a frame, the tracker fed with the sample index instead of the scene's clock
+// (frame * stride / fps: a track's age must grow by 2/30 s per sample at stride 2 and 30 fps),
+// --no-tracking writing ids, --raw-output differing from --no-tracking on the same forward
+// passes, GT without "id", runs that are not reproducible (ids restart at 1), and the files not
+// accepted by `mvpctl eval --tracking` resp. `--tracking --raw-predictions`.
+TEST_F(Predict, TracksByDefaultOnTheScenesClock) {
+  const std::string tracked = tmp_.file("tracked.json"), raw = tmp_.file("raw.json"),
+                    untracked = tmp_.file("untracked.json"), again = tmp_.file("again.json");
+  const std::vector<std::string> seq = {"--config",       kRig, "--frames",    "10",
+                                        "--frame-stride", "2",  "--threshold", "0"};
+  auto r = mvpctl(plus(plus(base(tracked), seq), {"--raw-output", raw}));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("tracked persons"), std::string::npos) << r.out;
+  r = mvpctl(plus(plus(base(untracked), seq), {"--no-tracking"}));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = mvpctl(plus(base(again), seq));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+
+  const json t = json::parse(slurp(tracked)).at("frames");
+  const json w = json::parse(slurp(raw)).at("frames");
+  const json u = json::parse(slurp(untracked)).at("frames");
+  ASSERT_EQ(t.size(), 10u);
+  EXPECT_EQ(w, u);  // the raw output of the same forward passes
+  EXPECT_EQ(json::parse(slurp(again)).at("frames"), t);
+  expect_no_ids(u, "--no-tracking");
+  expect_prediction_rows(u, 0.0);
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    EXPECT_EQ(t[k].at("gt"), u[k].at("gt"));
+    ASSERT_EQ(t[k].at("gt").size(), 1u);
+    EXPECT_EQ(t[k].at("gt")[0].at("id").get<int>(), 0);  // the synthetic person's index
+  }
+  const auto ages = expect_tracked_rows(t);
+  ASSERT_FALSE(ages.empty()) << "no track was confirmed in 10 frame sets";
+  EXPECT_EQ(ages.begin()->first, 1u);  // ids start at 1
+  EXPECT_FALSE(t.back().at("pred").empty());
+  for (const auto& [id, seen] : ages) {
+    for (const auto& [k, age] : seen) {
+      const double expected =
+          seen.front().second + static_cast<double>(k - seen.front().first) * 2.0 / 30.0;
+      EXPECT_NEAR(age, expected, 1e-9) << "id " << id << " frame " << k;
+    }
+  }
+
+  const std::string metrics = tmp_.file("tracking.json");
+  auto e = mvpctl({"eval", "--tracking", tracked, "--json", metrics});
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  const json m = json::parse(slurp(metrics)).at("metrics");
+  EXPECT_EQ(m.at("predictions"), "tracked");
+  EXPECT_EQ(m.at("frames").get<int>(), 10);
+  EXPECT_EQ(m.at("gt_tracks").get<int>(), 1);
+  EXPECT_EQ(m.at("pred_tracks").get<std::size_t>(), ages.size());
+  e = mvpctl({"eval", "--tracking", "--raw-predictions", untracked, "--json", metrics});
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  EXPECT_EQ(json::parse(slurp(metrics)).at("metrics").at("predictions"), "untracked");
+  e = mvpctl({"eval", "--tracking", untracked});
+  EXPECT_EQ(e.exit_code, 2) << e.err;  // no ids: not a tracked stream
+}
+
+// Catches the tracker fed with anything but the recording's own capture times (a track's age
+// must grow as the recorded timestamps do), and a recording's GT without its ids.
+TEST_F(Predict, TracksARecordingOnItsTimestamps) {
+  const std::string dir = record("tracked-take", 8);
+  auto rec = mvpd::capture::Recording::open(dir);
+  ASSERT_TRUE(rec.ok()) << rec.error().message;
+  const std::string out = tmp_.file("rec-tracked.json");
+  const auto r = mvpctl(plus(base(out), {"--recording", dir, "--threshold", "0"}));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json frames = json::parse(slurp(out)).at("frames");
+  ASSERT_EQ(frames.size(), 8u);
+  for (std::size_t k = 0; k < frames.size(); ++k)
+    EXPECT_EQ(frames[k].at("gt")[0].at("id").get<int>(), rec->sets()[k].ground_truth[0].id);
+  const auto ages = expect_tracked_rows(frames);
+  ASSERT_FALSE(ages.empty()) << "no track was confirmed in 8 frame sets";
+  for (const auto& [id, seen] : ages) {
+    const std::int64_t t0 = rec->sets()[seen.front().first].timestamp_ns;
+    for (const auto& [k, age] : seen)
+      EXPECT_NEAR(age - seen.front().second,
+                  static_cast<double>(rec->sets()[k].timestamp_ns - t0) / 1e9, 1e-6)
+          << "id " << id << " set " << k;
+  }
+  EXPECT_EQ(mvpctl({"eval", "--tracking", out}).exit_code, 0);
+}
+
+// Catches random scenes (a new scene per sample: no sequence) being tracked into meaningless
+// ids, and --raw-output accepted where it would duplicate -o.
+TEST_F(Predict, RandomScenesAndNoTrackingWriteNoIds) {
+  const std::string out = tmp_.file("random.json"), raw = tmp_.file("random-raw.json");
+  auto r = mvpctl(plus(
+      base(out), {"--config", kRig, "--frames", "3", "--random-scenes", "2", "--threshold", "0"}));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  expect_no_ids(json::parse(slurp(out)).at("frames"), "--random-scenes");
+  r = mvpctl(plus(
+      base(out), {"--config", kRig, "--frames", "3", "--random-scenes", "2", "--raw-output", raw}));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--raw-output"), std::string::npos) << r.err;
+  r = mvpctl(
+      plus(base(out), {"--config", kRig, "--frames", "3", "--no-tracking", "--raw-output", raw}));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_FALSE(fs::exists(raw));
 }
 
 bool same_pixels(const cv::Mat& a, const cv::Mat& b) {
@@ -415,7 +547,7 @@ TEST_F(Predict, DemoModelFollowsTheSyntheticPeople) {
   auto r = mvpctl({"predict", "--config", examples + "/synthetic-5cam.yaml", "--model-config",
                    examples + "/models/demo-r18-5view.yaml", "--checkpoint",
                    examples + "/models/demo-r18-5view.pth", "--persons", "3", "--scene-seed", "7",
-                   "--frames", "4", "--frame-stride", "40", "-o", frames});
+                   "--frames", "4", "--frame-stride", "40", "--no-tracking", "-o", frames});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   r = mvpctl({"eval", frames, "--json", metrics});
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -428,11 +560,26 @@ TEST_F(Predict, DemoModelFollowsTheSyntheticPeople) {
   // With every camera blanked (--blank-views) the people vanish from the input, and so must
   // most of the model's detections: catches a predict that ignores the option and a model whose
   // output does not come from its images.
-  r = mvpctl({"predict", "--config", examples + "/synthetic-5cam.yaml", "--model-config",
-              examples + "/models/demo-r18-5view.yaml", "--checkpoint",
-              examples + "/models/demo-r18-5view.pth", "--persons", "3", "--scene-seed", "7",
-              "--frames", "4", "--frame-stride", "40", "--blank-views",
-              "cam0,cam1,cam2,cam3,cam4", "-o", frames});
+  r = mvpctl({"predict",
+              "--config",
+              examples + "/synthetic-5cam.yaml",
+              "--model-config",
+              examples + "/models/demo-r18-5view.yaml",
+              "--checkpoint",
+              examples + "/models/demo-r18-5view.pth",
+              "--persons",
+              "3",
+              "--scene-seed",
+              "7",
+              "--frames",
+              "4",
+              "--frame-stride",
+              "40",
+              "--blank-views",
+              "cam0,cam1,cam2,cam3,cam4",
+              "--no-tracking",
+              "-o",
+              frames});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   r = mvpctl({"eval", frames, "--json", metrics});
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -452,16 +599,17 @@ TEST_F(Predict, BlankViewsRenderTheEmptyScene) {
   ASSERT_TRUE(s.ok()) << s.error().message;
   const cv::Mat empty = samples.value()->empty_view(1);
   EXPECT_GT(cv::norm(s->images[1], empty, cv::NORM_L1), 0.0);  // the person is in view 1
-  EXPECT_EQ(cv::norm(samples.value()->empty_view(0), samples.value()->empty_view(1),
-                     cv::NORM_L1) > 0, true);  // the two cameras' backgrounds differ
+  EXPECT_EQ(
+      cv::norm(samples.value()->empty_view(0), samples.value()->empty_view(1), cv::NORM_L1) > 0,
+      true);  // the two cameras' backgrounds differ
   // That predict feeds the blank views to the model is checked with the trained demo model
   // (DemoModelFollowsTheSyntheticPeople): the tiny untrained model here ignores its images.
   const std::string out = tmp_.file("blank.json");
   auto r = mvpctl({"predict", "--config", kRig, "--model-config", kModel, "--checkpoint",
                    checkpoint(), "--frames", "2", "--blank-views", "cam1", "-o", out});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  r = mvpctl({"predict", "--config", kRig, "--model-config", kModel, "--checkpoint",
-              checkpoint(), "--frames", "2", "--blank-views", "cam9", "-o", out});
+  r = mvpctl({"predict", "--config", kRig, "--model-config", kModel, "--checkpoint", checkpoint(),
+              "--frames", "2", "--blank-views", "cam9", "-o", out});
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("cam9"), std::string::npos) << r.err;
 }
