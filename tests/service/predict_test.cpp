@@ -613,3 +613,62 @@ TEST_F(Predict, BlankViewsRenderTheEmptyScene) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("cam9"), std::string::npos) << r.err;
 }
+
+// The demo model on 10 consecutive frame sets of the demo rig (10 fps, the demo's score threshold
+// 0.3): catches a tracker that is not in predict's path or does not de-duplicate and smooth the
+// real model's output (fewer persons per frame than the raw rows, lower jitter), and tracked
+// and raw files that `mvpctl eval --tracking` cannot score. docs/performance.md has the 200-frame
+// figures (mean 3.7 tracked vs 5.2 raw persons per frame, jitter 94 vs 136 mm/frame^2).
+TEST_F(Predict, DemoModelTrackedStreamIsDeduplicatedAndSmoother) {
+  const std::string examples = std::string(MVPD_SOURCE_DIR) + "/config/examples";
+  const std::string tracked = tmp_.file("demo-tracked.json"), raw = tmp_.file("demo-raw.json");
+  auto r = mvpctl({"predict",
+                   "--config",
+                   examples + "/demo.yaml",
+                   "--model-config",
+                   examples + "/models/demo-r18-5view.yaml",
+                   "--checkpoint",
+                   examples + "/models/demo-r18-5view.pth",
+                   "--persons",
+                   "3",
+                   "--scene-seed",
+                   "7",
+                   "--frames",
+                   "10",
+                   "--frame-stride",
+                   "1",
+                   "--threshold",
+                   "0.3",
+                   "-o",
+                   tracked,
+                   "--raw-output",
+                   raw});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json t = json::parse(slurp(tracked)).at("frames");
+  const json w = json::parse(slurp(raw)).at("frames");
+  ASSERT_EQ(t.size(), 10u);
+  expect_tracked_rows(t);
+  std::size_t tracked_rows = 0, raw_rows = 0;
+  // From frame set 4 on, after the tracks are confirmed (3 hits by default).
+  for (std::size_t k = 4; k < t.size(); ++k) {
+    tracked_rows += t[k].at("pred").size();
+    raw_rows += w[k].at("pred").size();
+  }
+  EXPECT_GT(tracked_rows, 0u);
+  EXPECT_LT(tracked_rows, raw_rows);
+  auto jitter = [&](const std::vector<std::string>& args) {
+    const std::string metrics = tmp_.file("demo-tracking.json");
+    std::vector<std::string> a = {"eval", "--tracking"};
+    a.insert(a.end(), args.begin(), args.end());
+    a.insert(a.end(), {"--json", metrics});
+    const auto e = mvpctl(a);
+    EXPECT_EQ(e.exit_code, 0) << e.err;
+    const json m = json::parse(slurp(metrics)).at("metrics");
+    EXPECT_FALSE(m.at("jitter_mm_per_frame2").is_null()) << e.out;
+    return m.at("jitter_mm_per_frame2").is_null() ? 0.0
+                                                  : m.at("jitter_mm_per_frame2").get<double>();
+  };
+  const double tracked_jitter = jitter({tracked});
+  const double raw_jitter = jitter({"--raw-predictions", raw});
+  EXPECT_LT(tracked_jitter, raw_jitter);
+}
