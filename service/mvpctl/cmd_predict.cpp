@@ -63,17 +63,6 @@ nlohmann::json gt_entry(const capture::PersonPose& p) {
           {"vis", std::vector<int>(p.joints.size(), 1)}};
 }
 
-// The tracker's options for this rig and model. The rig YAML has no tracking section yet: the
-// tracker's defaults, with the skeleton's bones checked (the default the rig's `bones: skeleton`
-// will give the daemon).
-tracking::TrackerOptions tracker_options(const config::RigConfig& /*rig*/,
-                                         const inf::ModelConfig& model) {
-  tracking::TrackerOptions o;
-  o.num_joints = model.output_joints();
-  if (o.num_joints == capture::kNumJoints) o.bones = tracking::panoptic15_bones();
-  return o;
-}
-
 // A published track: the smoothed (coasting: predicted) pose under its id. "query" is the network
 // query of the detection it matched in this frame set, -1 while coasting; "score" that of its
 // last matched detection (above the threshold it was kept with).
@@ -115,8 +104,7 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
     fail(kExitBadInput, "--random-scenes: the most people per scene must be 1..64");
   if (a.threads < 0) fail(kExitBadInput, "--threads must be 0 (all cores) or positive");
   // Random scenes are a new scene per sample: there is no sequence to track.
-  const bool tracked = !a.no_tracking && a.random_scenes == 0;
-  if (!a.raw_output.empty() && !tracked)
+  if (!a.raw_output.empty() && (a.no_tracking || a.random_scenes > 0))
     fail(kExitBadInput, a.no_tracking ? "--raw-output: with --no-tracking -o is the raw output"
                                       : "--raw-output: --random-scenes samples are not a "
                                         "sequence, so -o holds the raw output already");
@@ -202,6 +190,18 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
       stamps.resize(indices.size());
     }
   }
+  // The daemon's tracker, with the rig's `tracking:` section (the recording's rig.yaml or
+  // --config): what is evaluated is what mvpd would publish.
+  const bool tracked = !a.no_tracking && a.random_scenes == 0 && rig.tracking.enabled;
+  if (!a.raw_output.empty() && !tracked)
+    fail(kExitBadInput, "--raw-output: " + rig.source_file +
+                            " disables tracking (tracking.enabled: false), so -o holds the raw "
+                            "output already");
+  if (tracked && rig.tracking.options.num_joints != model->output_joints())
+    fail(kExitBadInput, rig.source_file + ": tracking.num_joints is " +
+                            std::to_string(rig.tracking.options.num_joints) + " but the model " +
+                            a.model_config + " outputs " + std::to_string(model->output_joints()) +
+                            " joints");
   if (static_cast<int>(rig.cameras.size()) != model->num_views)
     fail(kExitBadInput, rig.source_file + " has " + std::to_string(rig.cameras.size()) +
                             " cameras but the model " + a.model_config + " takes " +
@@ -233,7 +233,7 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
   if (!pipeline.ok()) fail(pipeline.error());
   std::optional<tracking::Tracker> tracker;
   if (tracked) {
-    auto t = tracking::Tracker::create(tracker_options(rig, *model));
+    auto t = tracking::Tracker::create(rig.tracking.options);
     if (!t.ok()) fail(t.error(), "tracking");
     tracker.emplace(std::move(t).value());
   }
@@ -336,7 +336,9 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
         "wrote %zu frames (%zu ground-truth persons, %zu predictions with score > %g%s) to "
         "%s in %.1f s\n",
         indices.size(), gt_total, pred_total, threshold,
-        a.random_scenes > 0 && !a.no_tracking ? "; untracked: random scenes are no sequence" : "",
+        a.no_tracking         ? ""
+        : a.random_scenes > 0 ? "; untracked: random scenes are no sequence"
+                              : "; untracked: the rig disables tracking",
         a.output.c_str(), seconds_since(start));
   }
 }
@@ -380,8 +382,9 @@ void add_predict_commands(CLI::App& app) {
   cmd->add_option("-o,--output", args->output, "frames JSON to write (mvpctl eval FILE)")
       ->required();
   cmd->add_flag("--no-tracking", args->no_tracking,
-                "write the network's raw output (no ids) instead of the tracked persons "
-                "(--random-scenes are never tracked: each sample is a scene of its own)");
+                "write the network's raw output (no ids) instead of the persons tracked with the "
+                "rig's tracking section (untracked too: --random-scenes, each sample a scene of "
+                "its own, and a rig with tracking.enabled: false)");
   cmd->add_option("--raw-output", args->raw_output,
                   "also write the raw output of the same forward passes to this file (for "
                   "mvpctl eval --tracking --raw-predictions)");

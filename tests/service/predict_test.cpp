@@ -389,6 +389,42 @@ TEST_F(Predict, TracksARecordingOnItsTimestamps) {
   EXPECT_EQ(mvpctl({"eval", "--tracking", out}).exit_code, 0);
 }
 
+// Catches predict tracking with built-in options instead of the rig's `tracking:` section (what
+// the daemon would publish with): confirm_hits 1 publishes a track from the first frame set,
+// which the defaults (3 hits) never do, and `enabled: false` writes the raw rows, as mvpd would
+// publish them, with --raw-output refused as a duplicate of -o.
+TEST_F(Predict, FollowsTheRigsTrackingSection) {
+  const std::string rig_text = slurp(kRig);
+  const std::string eager = tmp_.write("eager.yaml", rig_text + R"(
+tracking:
+  confirm_hits: 1
+  confirm_window: 1
+)");
+  const std::string off = tmp_.write("off.yaml", rig_text + "\ntracking: {enabled: false}\n");
+  const std::vector<std::string> seq = {"--frames", "3", "--frame-stride", "2", "--threshold", "0"};
+  const std::string out = tmp_.file("eager.json"), defaults = tmp_.file("defaults.json"),
+                    raw = tmp_.file("off.json"), none = tmp_.file("none.json");
+  auto r = mvpctl(plus(plus(base(out), {"--config", eager}), seq));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = mvpctl(plus(plus(base(defaults), {"--config", kRig}), seq));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json e = json::parse(slurp(out)).at("frames");
+  const json d = json::parse(slurp(defaults)).at("frames");
+  expect_tracked_rows(e);
+  EXPECT_FALSE(e[0].at("pred").empty());
+  EXPECT_TRUE(d[0].at("pred").empty());
+
+  r = mvpctl(plus(plus(base(raw), {"--config", off}), seq));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = mvpctl(plus(plus(base(none), {"--config", kRig, "--no-tracking"}), seq));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(json::parse(slurp(raw)).at("frames"), json::parse(slurp(none)).at("frames"));
+  expect_no_ids(json::parse(slurp(raw)).at("frames"), "tracking.enabled: false");
+  r = mvpctl(plus(plus(base(raw), {"--config", off, "--raw-output", tmp_.file("x.json")}), seq));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("tracking.enabled: false"), std::string::npos) << r.err;
+}
+
 // Catches random scenes (a new scene per sample: no sequence) being tracked into meaningless
 // ids, and --raw-output accepted where it would duplicate -o.
 TEST_F(Predict, RandomScenesAndNoTrackingWriteNoIds) {
