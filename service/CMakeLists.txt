@@ -12,13 +12,15 @@ target_include_directories(mvpd_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
 target_link_libraries(mvpd_service PUBLIC mvpd::base PRIVATE PkgConfig::SYSTEMD Threads::Threads)
 target_compile_options(mvpd_service PRIVATE -Wall -Wextra)
 
-# The daemon: wires capture, inference and transport (the only place that knows all three).
+# The daemon: wires capture, inference, tracking and transport (the only place that knows them
+# all).
 if(TARGET mvpd::capture AND TARGET mvpd::inference AND TARGET mvpd::transport)
   find_package(OpenCV REQUIRED COMPONENTS core imgproc)
   add_library(mvpd_daemon src/daemon.cpp src/inference_worker.cpp src/check.cpp)
   add_library(mvpd::daemon ALIAS mvpd_daemon)
   target_link_libraries(mvpd_daemon PUBLIC mvpd::service mvpd::config
-    PRIVATE mvpd::capture mvpd::inference mvpd::transport mvpd::calibration spdlog::spdlog
+    PRIVATE mvpd::capture mvpd::inference mvpd::tracking mvpd::transport mvpd::calibration
+            spdlog::spdlog
             ${OpenCV_LIBS})
   target_compile_options(mvpd_daemon PRIVATE -Wall -Wextra)
 

@@ -13,6 +13,7 @@
 #include "mvpd/config/compare.hpp"
 #include "mvpd/inference/pipeline.hpp"
 #include "mvpd/service/transport_options.hpp"
+#include "mvpd/tracking/tracker.hpp"
 #include "mvpd/transport/publisher.hpp"
 
 namespace mvpd::service {
@@ -59,8 +60,32 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
   wo.views = rig.cameras.size();
   wo.score_threshold = rig.inference.score_threshold;
   wo.stall_after_sets = options.stall_after_sets;
+  std::optional<tracking::Tracker> tracker;
+  if (rig.tracking.enabled && d->inference_) {
+    // The tracker takes the model's poses as they are: a different joint count would make it
+    // ignore every detection and publish nothing, so refuse the rig instead (exit 2).
+    const int joints = d->inference_->config().output_joints();
+    if (rig.tracking.options.num_joints != joints) {
+      return make_error(ErrorCode::kInvalidInput,
+                        rig.source_file + ": tracking.num_joints is " +
+                            std::to_string(rig.tracking.options.num_joints) + " but the model " +
+                            rig.inference.model_config + " predicts " + std::to_string(joints) +
+                            " joints (set tracking.num_joints and tracking.bones for that "
+                            "skeleton, or tracking.enabled: false)");
+    }
+    MVPD_ASSIGN_OR_RETURN(tracking::Tracker t, tracking::Tracker::create(rig.tracking.options));
+    tracker.emplace(std::move(t));
+    const auto& o = rig.tracking.options;
+    spdlog::info(
+        "tracking on: {} filter, NMS {} mm, gate {} mm, {} hits in {} to confirm, coast {} s, "
+        "delete {} s, {} bones checked",
+        o.filter == tracking::FilterType::kKalman ? "kalman" : "one_euro", o.nms_distance_mm,
+        o.gate_mm, o.confirm_hits, o.confirm_window, o.coast_s, o.delete_s, o.bones.size());
+  } else if (d->inference_) {
+    spdlog::info("tracking off: publishing the network's persons with id 0");
+  }
   d->worker_ = std::make_unique<InferenceWorker>(*d->capture_, d->inference_.get(), *d->publisher_,
-                                                 std::move(wo));
+                                                 std::move(wo), std::move(tracker));
   return d;
 }
 
@@ -153,6 +178,11 @@ void Daemon::publish_status_and_log(bool log) {
     spdlog::debug("status publish failed: {}", s.error().message);
   }
   if (!log) return;
+  std::string tracking_part;
+  if (rig_.tracking.enabled && inference_) {
+    tracking_part = " | tracking: " + std::to_string(counters.live_tracks) + " live tracks, " +
+                    std::to_string(counters.tracks_created) + " ids so far";
+  }
   for (std::size_t i = 0; i < cams.size() && i < last_camera_frames_.size(); ++i) {
     last_camera_frames_[i] = cams[i].counters.frames;
   }
@@ -162,12 +192,12 @@ void Daemon::publish_status_and_log(bool log) {
       "health: {} | cameras: {} | sync: {} sets, {} incomplete, skew max {:.1f} ms | "
       "ring: {}/{} used, {} overwritten | inference: {:.1f} sets/s, p50 {:.0f} ms p99 {:.0f} ms "
       "(pre {:.0f} / backbone {:.0f} / decoder {:.0f} ms p50), {} errors | end-to-end p50 "
-      "{:.0f} ms p99 {:.0f} ms | published {}",
+      "{:.0f} ms p99 {:.0f} ms | published {}{}",
       to_string(h.state), cam_line, sync.sets_emitted, sync.incomplete_sets, sync.skew_max_ns / 1e6,
       ring.size, ring.capacity, ring.overwritten, status.inference_fps, inf.p50_ms, inf.p99_ms,
       latency.preprocess.summary().p50_ms, latency.backbone.summary().p50_ms,
       latency.decoder.summary().p50_ms, counters.inference_errors, e2e.p50_ms, e2e.p99_ms,
-      counters.frames_published);
+      counters.frames_published, tracking_part);
 }
 
 void Daemon::tick(SystemdNotifier& notifier) {

@@ -13,13 +13,42 @@
 #include "mvpd/transport/publisher.hpp"
 
 namespace mvpd::service {
+namespace {
+
+// The tracker reads the pose batch's flat x, y, z floats as its Joint3 records in place.
+static_assert(sizeof(tracking::Joint3) == 3 * sizeof(float) &&
+                  alignof(tracking::Joint3) == alignof(float),
+              "tracking::Joint3 must be three packed floats");
+
+// Sets the number of persons without freeing: persons cut off the end keep their joint buffers
+// in `spare` for the next frame set that needs them (a vector's resize would free them and
+// allocate again when the count comes back).
+void resize_persons(std::vector<transport::Person>& persons, std::size_t n,
+                    std::vector<transport::Person>& spare) {
+  while (persons.size() > n) {
+    spare.push_back(std::move(persons.back()));
+    persons.pop_back();
+  }
+  while (persons.size() < n) {
+    if (spare.empty()) {
+      persons.emplace_back();
+    } else {
+      persons.push_back(std::move(spare.back()));
+      spare.pop_back();
+    }
+  }
+}
+
+}  // namespace
 
 InferenceWorker::InferenceWorker(capture::CapturePipeline& capture, inference::Pipeline* inference,
-                                 transport::PosePublisher& publisher, WorkerOptions options)
+                                 transport::PosePublisher& publisher, WorkerOptions options,
+                                 std::optional<tracking::Tracker> tracker)
     : capture_(capture),
       inference_(inference),
       publisher_(publisher),
       options_(std::move(options)),
+      tracker_(std::move(tracker)),
       threshold_(options_.score_threshold) {}
 
 InferenceWorker::~InferenceWorker() {
@@ -47,6 +76,8 @@ WorkerCounters InferenceWorker::counters() const {
   c.inference_errors = inference_errors_.load(std::memory_order_relaxed);
   c.frames_published = frames_published_.load(std::memory_order_relaxed);
   c.publish_errors = publish_errors_.load(std::memory_order_relaxed);
+  c.live_tracks = live_tracks_.load(std::memory_order_relaxed);
+  c.tracks_created = tracks_created_.load(std::memory_order_relaxed);
   return c;
 }
 
@@ -136,19 +167,54 @@ void InferenceWorker::run() {
     frame.stamp_ns = stamp;
     frame.publish_ns = 0;
     const int joints = r.persons.joints_per_person();
-    frame.persons.resize(static_cast<std::size_t>(r.persons.size()));
-    for (int p = 0; p < r.persons.size(); ++p) {
-      const float* xyz = r.persons.joints_mm(p);
-      const float* confidence = r.persons.joint_scores(p);
-      auto& dst = frame.persons[static_cast<std::size_t>(p)];
-      dst.score = r.persons.score(p);
-      dst.id = 0;
-      dst.joints.resize(static_cast<std::size_t>(joints));
-      for (int j = 0; j < joints; ++j) {
-        dst.joints[j].x = xyz[3 * j] / 1000.0f;
-        dst.joints[j].y = xyz[3 * j + 1] / 1000.0f;
-        dst.joints[j].z = xyz[3 * j + 2] / 1000.0f;
-        dst.joints[j].confidence = confidence[j];
+    const std::size_t count = static_cast<std::size_t>(r.persons.size());
+    if (tracker_ && joints == tracker_->options().num_joints) {
+      // The tracker reads the batch's flat arrays in place; only the scores are gathered.
+      track_scores_.resize(count);
+      for (std::size_t p = 0; p < count; ++p)
+        track_scores_[p] = r.persons.score(static_cast<int>(p));
+      tracking::DetectionBatch batch;
+      batch.persons = count;
+      if (count > 0) {
+        batch.scores = track_scores_.data();
+        batch.joints_mm = reinterpret_cast<const tracking::Joint3*>(r.persons.joints_mm(0));
+        batch.joint_confidence = r.persons.joint_scores(0);
+      }
+      // The frame set's capture time, as published: the filters' time steps come from it.
+      const std::vector<tracking::TrackedPerson>& tracks = tracker_->update(batch, stamp);
+      live_tracks_.store(tracker_->live_tracks(), std::memory_order_relaxed);
+      tracks_created_.store(tracker_->stats().tracks_created, std::memory_order_relaxed);
+      resize_persons(frame.persons, tracks.size(), spare_persons_);
+      for (std::size_t t = 0; t < tracks.size(); ++t) {
+        const tracking::TrackedPerson& src = tracks[t];
+        auto& dst = frame.persons[t];
+        dst.score = src.score;
+        dst.id = src.id;
+        dst.joints.resize(src.joints_mm.size());
+        for (std::size_t j = 0; j < src.joints_mm.size(); ++j) {
+          dst.joints[j].x = src.joints_mm[j].x / 1000.0f;
+          dst.joints[j].y = src.joints_mm[j].y / 1000.0f;
+          dst.joints[j].z = src.joints_mm[j].z / 1000.0f;
+          dst.joints[j].confidence = src.joint_confidence[j];
+        }
+      }
+    } else {
+      // Untracked (tracking off, or a joint count the daemon did not let through): the
+      // network's persons as they come, id 0.
+      resize_persons(frame.persons, count, spare_persons_);
+      for (std::size_t p = 0; p < count; ++p) {
+        const float* xyz = r.persons.joints_mm(static_cast<int>(p));
+        const float* confidence = r.persons.joint_scores(static_cast<int>(p));
+        auto& dst = frame.persons[p];
+        dst.score = r.persons.score(static_cast<int>(p));
+        dst.id = 0;
+        dst.joints.resize(static_cast<std::size_t>(joints));
+        for (int j = 0; j < joints; ++j) {
+          dst.joints[j].x = xyz[3 * j] / 1000.0f;
+          dst.joints[j].y = xyz[3 * j + 1] / 1000.0f;
+          dst.joints[j].z = xyz[3 * j + 2] / 1000.0f;
+          dst.joints[j].confidence = confidence[j];
+        }
       }
     }
     if (auto s = publisher_.publish(frame); !s.ok()) {

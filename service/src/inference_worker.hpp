@@ -1,10 +1,13 @@
 // The inference worker: one owned thread that pops frame sets from the capture ring, runs the
-// model, converts the persons to a pose frame and publishes it, counting each step. Internal to
-// the daemon (service/src); it is the only code that sees capture, inference and transport at
-// once, per frame.
+// model, tracks the persons (rig.tracking), converts them to a pose frame and publishes it,
+// counting each step. Internal to the daemon (service/src); it is the only code that sees
+// capture, inference, tracking and transport at once, per frame.
 //
 // Thread context: start()/stop()/counters()/fatal_error() from the daemon's main thread; the
-// worker thread runs run(). The borrowed parts (capture, inference, publisher) must outlive it.
+// worker thread runs run() and is the only user of the tracker it owns. The borrowed parts
+// (capture, inference, publisher) must outlive it.
+// Allocation: once its buffers have grown to the largest scene seen, a frame set costs no heap
+// allocation in the worker's own code (pose frame, tracker input and output are reused).
 #pragma once
 
 #include <atomic>
@@ -14,9 +17,12 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "mvpd/base/result.hpp"
 #include "mvpd/service/latency.hpp"
+#include "mvpd/tracking/tracker.hpp"
+#include "mvpd/transport/types.hpp"
 
 namespace mvpd::capture {
 class CapturePipeline;
@@ -48,6 +54,10 @@ struct WorkerCounters {
   std::uint64_t inference_errors = 0;  // runs that failed (the set is dropped)
   std::uint64_t frames_published = 0;  // pose frames written
   std::uint64_t publish_errors = 0;    // pose frames the publisher refused
+  // Tracking (zero when it is off). live_tracks is a gauge: the tracker's live tracks
+  // (tentative, confirmed, coasting, hidden) after the last frame set.
+  std::uint64_t live_tracks = 0;
+  std::uint64_t tracks_created = 0;  // ids handed out so far (the last id)
 };
 
 struct WorkerLatency {
@@ -58,8 +68,13 @@ struct WorkerLatency {
 class InferenceWorker {
  public:
   // `inference` may be null (a rig without an inference section): sets are popped and dropped.
+  // `tracker` (rig.tracking.enabled): fed with every successful run's persons and the frame
+  // set's capture time; its tracks (ids >= 1, smoothed joints, combined joint confidence) are
+  // published instead of the raw persons. Its num_joints must be the model's output joints (the
+  // daemon checks). nullopt: the raw persons are published with id 0.
   InferenceWorker(capture::CapturePipeline& capture, inference::Pipeline* inference,
-                  transport::PosePublisher& publisher, WorkerOptions options);
+                  transport::PosePublisher& publisher, WorkerOptions options,
+                  std::optional<tracking::Tracker> tracker = std::nullopt);
   ~InferenceWorker();  // stop()
   InferenceWorker(const InferenceWorker&) = delete;
   InferenceWorker& operator=(const InferenceWorker&) = delete;
@@ -86,6 +101,9 @@ class InferenceWorker {
   inference::Pipeline* inference_;
   transport::PosePublisher& publisher_;
   WorkerOptions options_;
+  std::optional<tracking::Tracker> tracker_;      // worker thread only, once started
+  std::vector<float> track_scores_;               // the tracker's score input, reused
+  std::vector<transport::Person> spare_persons_;  // shrunk off the frame, buffers kept
   std::thread thread_;
 
   std::mutex stop_mutex_;
@@ -95,7 +113,7 @@ class InferenceWorker {
   std::atomic<double> threshold_;
   std::atomic<std::int64_t> heartbeat_ns_{0};
   std::atomic<std::uint64_t> sets_in_{0}, sets_inferred_{0}, inference_errors_{0},
-      frames_published_{0}, publish_errors_{0};
+      frames_published_{0}, publish_errors_{0}, live_tracks_{0}, tracks_created_{0};
   WorkerLatency latency_;
 
   mutable std::mutex fatal_mutex_;

@@ -55,6 +55,9 @@ class DaemonTest : public ::testing::Test {
       << (fs::path(MVPD_SOURCE_DIR) / "tests/service/data/tiny-3view.yaml").string()
       << "\n  checkpoint: " << checkpoint_dir_->file("tiny.pth")
       << "\n  score_threshold: 0.0\n  threads: 1\n"
+      // These tests check the raw pipeline (every query at threshold 0); tracking has its own
+      // test (demo_tracking_test.cpp).
+      << "tracking: {enabled: false}\n"
       << "transport: {domain: " << domain << ", qos: {reliability: reliable, history_depth: 16}}\n"
       << "service: {log_level: info, watchdog_s: " << watchdog_s << ", metrics_interval_s: 1"
       << extra_service << "}\n";

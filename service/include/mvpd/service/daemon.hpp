@@ -1,5 +1,6 @@
-// The mvpd pipeline: capture -> ring -> inference worker -> DDS publisher, plus health, systemd
-// notification and live reload. Owned and driven by service/mvpd/main.cpp:
+// The mvpd pipeline: capture -> ring -> inference worker (model, then tracker when
+// rig.tracking.enabled) -> DDS publisher, plus health, systemd notification and live reload. Owned
+// and driven by service/mvpd/main.cpp:
 //
 //   main thread: signal loop, calls tick() a few times a second, reload() on SIGHUP, stop() on
 //                SIGTERM/SIGINT.
@@ -45,8 +46,10 @@ struct DaemonOptions {
 class Daemon {
  public:
   // Builds every part from a validated rig: capture sources, the inference pipeline (loads and
-  // validates the checkpoint), the DDS publisher. Starts nothing. Blocking (model load).
-  // Errors: kInvalidInput for a checkpoint/model mismatch, kUnavailable when DDS cannot start.
+  // validates the checkpoint), the tracker (rig.tracking), the DDS publisher. Starts nothing.
+  // Blocking (model load). Errors: kInvalidInput for a checkpoint/model mismatch or a
+  // tracking.num_joints other than the model's output joints, kUnavailable when DDS cannot
+  // start.
   static Result<std::unique_ptr<Daemon>> create(const config::RigConfig& rig,
                                                 const DaemonOptions& options);
   ~Daemon();
