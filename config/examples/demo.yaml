@@ -31,6 +31,26 @@ inference:
   score_threshold: 0.3       # the demo model scores its duplicates up to ~0.3 (docs/performance.md)
   threads: 0
 
+# Tuned for the demo model (scripts/measured in docs/configuration.md's tracking section): it
+# runs ~3 frame sets/s on the CPU (0.3-1.3 s apart under load), reports each person ~1.6 times
+# (duplicates up to ~600 mm apart, mean over joints) and misses each person in ~20 % of the sets,
+# sometimes for 1-2 s. Hence: a wide NMS that fuses duplicates, a gate that grows with walking
+# speed (a person moves ~1.2 m/s, up to 1.5 m between sets), 2 hits to confirm (the defaults' 3
+# is 1 s here), coasting through the model's misses, and a measurement noise matching the
+# model's joint error (~100 mm rather than 30).
+tracking:
+  enabled: true
+  nms_distance_mm: 700
+  nms_fuse: true
+  gate_mm: 700
+  gate_growth_mm_per_s: 2500
+  confirm_hits: 2
+  confirm_window: 2
+  coast_s: 3.0
+  delete_s: 7.0
+  kalman: {process_noise_mm_s2: 4000, measurement_noise_mm: 100, initial_velocity_std_mm_s: 800}
+  bones: skeleton
+
 transport:
   domain: 0
   qos: {reliability: reliable, history_depth: 8}

@@ -30,6 +30,18 @@ if(TARGET mvpd)
                        PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
 endif()
 
+# The demo rig, tracked: one person per synthetic person (issue 12's "Done when"). Runs the demo
+# model on the CPU for about 30 s.
+if(TARGET mvpd)
+  add_executable(test_demo_tracking demo_tracking_test.cpp)
+  target_link_libraries(test_demo_tracking PRIVATE mvpd_test_support nlohmann_json::nlohmann_json)
+  mvpd_test_paths(test_demo_tracking)
+  target_compile_definitions(test_demo_tracking PRIVATE MVPD_PATH="$<TARGET_FILE:mvpd>")
+  add_dependencies(test_demo_tracking mvpd mvpctl)
+  gtest_discover_tests(test_demo_tracking TEST_PREFIX "service." DISCOVERY_TIMEOUT 60
+                       PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
+endif()
+
 # mvpctl predict (synthetic scenes and recordings -> the frames file mvpctl eval reads), on the
 # tiny training model: a few seconds each.
 if(TARGET mvpd::training AND TARGET mvpd::capture)
