@@ -31,7 +31,7 @@ inference:
   score_threshold: 0.3       # the demo model scores its duplicates up to ~0.3 (docs/performance.md)
   threads: 0
 
-# Tuned for the demo model (scripts/measured in docs/configuration.md's tracking section): it
+# Tuned for the demo model (checked by service.DemoTracking.OnePersonPerSyntheticPerson): it
 # runs ~3 frame sets/s on the CPU (0.3-1.3 s apart under load), reports each person ~1.6 times
 # (duplicates up to ~600 mm apart, mean over joints) and misses each person in ~20 % of the sets,
 # sometimes for 1-2 s. Hence: a wide NMS that fuses duplicates, a gate that grows with walking
