@@ -15,6 +15,19 @@
 namespace mvpd::service {
 namespace {
 
+// The tracker's life states as the wire names them (0 stays "untracked").
+transport::TrackState to_wire(tracking::TrackState state) {
+  switch (state) {
+    case tracking::TrackState::kTentative:
+      return transport::TrackState::kTentative;
+    case tracking::TrackState::kConfirmed:
+      return transport::TrackState::kConfirmed;
+    case tracking::TrackState::kCoasting:
+      return transport::TrackState::kCoasting;
+  }
+  return transport::TrackState::kUntracked;
+}
+
 // The tracker reads the pose batch's flat x, y, z floats as its Joint3 records in place.
 static_assert(sizeof(tracking::Joint3) == 3 * sizeof(float) &&
                   alignof(tracking::Joint3) == alignof(float),
@@ -190,6 +203,8 @@ void InferenceWorker::run() {
         auto& dst = frame.persons[t];
         dst.score = src.score;
         dst.id = src.id;
+        dst.state = to_wire(src.state);
+        dst.age_s = static_cast<float>(src.age_s);
         dst.joints.resize(src.joints_mm.size());
         for (std::size_t j = 0; j < src.joints_mm.size(); ++j) {
           dst.joints[j].x = src.joints_mm[j].x / 1000.0f;
@@ -208,6 +223,8 @@ void InferenceWorker::run() {
         auto& dst = frame.persons[p];
         dst.score = r.persons.score(static_cast<int>(p));
         dst.id = 0;
+        dst.state = transport::TrackState::kUntracked;
+        dst.age_s = 0.0f;
         dst.joints.resize(static_cast<std::size_t>(joints));
         for (int j = 0; j < joints; ++j) {
           dst.joints[j].x = xyz[3 * j] / 1000.0f;

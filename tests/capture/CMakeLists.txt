@@ -13,21 +13,21 @@ if(MVPD_SANITIZE STREQUAL "thread")
       "TSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/tsan.supp")
 endif()
 
-add_executable(test_capture ring_test.cpp synchronizer_test.cpp v4l2_test.cpp synthetic_test.cpp
+add_executable(capture_tests ring_test.cpp synchronizer_test.cpp v4l2_test.cpp synthetic_test.cpp
   recording_test.cpp stress_test.cpp)
-target_link_libraries(test_capture PRIVATE mvpd::capture mvpd::capture_testing mvpd_test_support
+target_link_libraries(capture_tests PRIVATE mvpd::capture mvpd::capture_testing mvpd_test_support
   ${OpenCV_LIBS})
-mvpd_test_paths(test_capture)
-add_dependencies(test_capture mvpctl)
-gtest_discover_tests(test_capture TEST_PREFIX "capture." DISCOVERY_TIMEOUT 60
+mvpd_test_paths(capture_tests)
+add_dependencies(capture_tests mvpctl)
+gtest_discover_tests(capture_tests TEST_PREFIX "capture." DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 120 ${capture_test_env_property})
 
 get_property(have_gige GLOBAL PROPERTY MVPD_CAPTURE_HAVE_GIGE)
 if(have_gige)
-  add_executable(test_capture_gige gige_test.cpp)
-  target_link_libraries(test_capture_gige PRIVATE mvpd::capture mvpd::capture_testing
+  add_executable(capture_gige_tests gige_test.cpp)
+  target_link_libraries(capture_gige_tests PRIVATE mvpd::capture mvpd::capture_testing
     mvpd_test_support ${OpenCV_LIBS})
-  gtest_discover_tests(test_capture_gige TEST_PREFIX "capture." DISCOVERY_TIMEOUT 60
+  gtest_discover_tests(capture_gige_tests TEST_PREFIX "capture." DISCOVERY_TIMEOUT 60
     PROPERTIES TIMEOUT 120 ${capture_test_env_property} RESOURCE_LOCK gige_fake_camera
     # GVCP timeouts are tight: on 2 loaded cores a parallel training test made open() time out.
     RUN_SERIAL TRUE)

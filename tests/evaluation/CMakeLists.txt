@@ -1,4 +1,4 @@
-add_executable(test_evaluation
+add_executable(evaluation_tests
   numpy_sum_test.cpp
   panoptic_test.cpp
   pcp_test.cpp
@@ -8,8 +8,8 @@ add_executable(test_evaluation
   worked_example_test.cpp
   tracking_test.cpp
   tracking_cli_test.cpp)
-target_link_libraries(test_evaluation PRIVATE mvpd::evaluation mvpd_test_support
+target_link_libraries(evaluation_tests PRIVATE mvpd::evaluation mvpd_test_support
   nlohmann_json::nlohmann_json)
-mvpd_test_paths(test_evaluation)
-add_dependencies(test_evaluation mvpctl)
-gtest_discover_tests(test_evaluation TEST_PREFIX "evaluation." DISCOVERY_TIMEOUT 60)
+mvpd_test_paths(evaluation_tests)
+add_dependencies(evaluation_tests mvpctl)
+gtest_discover_tests(evaluation_tests TEST_PREFIX "evaluation." DISCOVERY_TIMEOUT 60)

@@ -11,11 +11,11 @@ gtest_discover_tests(training_tests TEST_PREFIX "training." DISCOVERY_TIMEOUT 60
 
 # The CMU Panoptic sample source and `mvpctl train --panoptic` on a tiny Panoptic tree the tests
 # write themselves (no LibTorch headers: compiles in seconds).
-add_executable(panoptic_tests panoptic_test.cpp)
-target_link_libraries(panoptic_tests PRIVATE mvpd::training mvpd::calibration mvpd_test_support
+add_executable(training_panoptic_tests panoptic_test.cpp)
+target_link_libraries(training_panoptic_tests PRIVATE mvpd::training mvpd::calibration mvpd_test_support
   opencv_imgcodecs nlohmann_json::nlohmann_json)
-mvpd_test_paths(panoptic_tests)
-target_compile_options(panoptic_tests PRIVATE -Wall -Wextra -Wno-unused-parameter)
-add_dependencies(panoptic_tests mvpctl)
-gtest_discover_tests(panoptic_tests TEST_PREFIX "training." DISCOVERY_TIMEOUT 60
+mvpd_test_paths(training_panoptic_tests)
+target_compile_options(training_panoptic_tests PRIVATE -Wall -Wextra -Wno-unused-parameter)
+add_dependencies(training_panoptic_tests mvpctl)
+gtest_discover_tests(training_panoptic_tests TEST_PREFIX "training." DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS training)
