@@ -32,29 +32,35 @@ if(TARGET mvpd::capture AND TARGET mvpd::inference AND TARGET mvpd::transport)
   install(TARGETS mvpd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
 
-# The command-line tool is three executables (service/mvpctl/commands.hpp lists which subcommand
+# The command-line tool is four executables (service/mvpctl/commands.hpp lists which subcommand
 # lives where). Users only type `mvpctl`: it runs the other two, git-style, from its own
 # directory (dispatch.hpp), so all three are built into service/ and installed side by side in
 # bindir. Each module's subcommands live in their own cmd_<module>.cpp.
 #
-# mvpctl: config, calib, eval, echo, pub, stats. It must start in a few milliseconds
-# (docs/performance.md): never link LibTorch, OpenCV, Aravis or libsystemd here (a test checks
-# its ldd). transport_options.hpp is header-only, hence the include directory, not mvpd::service.
+# mvpctl: config, calib, eval. It must start in a few milliseconds (docs/performance.md): never
+# link LibTorch, OpenCV, Aravis, Cyclone DDS or libsystemd here (a test checks its ldd).
 add_executable(mvpctl
   mvpctl/main.cpp
   mvpctl/dispatch.cpp
   mvpctl/cmd_config.cpp
   mvpctl/cmd_calib.cpp
-  mvpctl/cmd_eval.cpp
-  mvpctl/cmd_transport.cpp)
-target_include_directories(mvpctl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  mvpctl/cmd_eval.cpp)
 target_link_libraries(mvpctl PRIVATE mvpd::cli mvpd::config mvpd::calibration mvpd::evaluation
-  mvpd::transport mvpd::base CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog)
+  mvpd::base CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog)
 get_property(mvpd_have_fake_gige GLOBAL PROPERTY MVPD_CAPTURE_HAVE_GIGE)
 if(mvpd_have_fake_gige)
   target_compile_definitions(mvpctl PRIVATE MVPD_HAVE_FAKE_GIGE=1)  # lists mvpctl-capture's
 endif()
 set(mvpd_cli_programs mvpctl)
+
+# mvpctl-transport: echo, pub, stats (Cyclone DDS, which loads OpenSSL and iceoryx at start: about
+# 10 ms, half of the light mvpctl's start-up budget). transport_options.hpp is header-only, hence
+# the include directory, not mvpd::service.
+add_executable(mvpctl-transport mvpctl/main_transport.cpp mvpctl/cmd_transport.cpp)
+target_include_directories(mvpctl-transport PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(mvpctl-transport PRIVATE mvpd::cli mvpd::transport mvpd::config mvpd::base
+  CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog)
+list(APPEND mvpd_cli_programs mvpctl-transport)
 
 # mvpctl-capture: record, replay-info, fake-gige (capture: OpenCV, Aravis).
 if(TARGET mvpd::capture)

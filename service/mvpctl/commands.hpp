@@ -1,7 +1,9 @@
-// mvpctl's subcommands and the three programs that implement them. Users only ever type
-// `mvpctl <subcommand>`: the light `mvpctl` (no LibTorch, OpenCV or Aravis, so it starts in a few
-// milliseconds) implements most of them and runs the two helpers for the rest, git-style
-// (dispatch.hpp): `mvpctl-capture` links capture (OpenCV, Aravis), `mvpctl-model` links LibTorch.
+// mvpctl's subcommands and the four programs that implement them. Users only ever type
+// `mvpctl <subcommand>`: the light `mvpctl` (no LibTorch, OpenCV, Aravis or Cyclone DDS, so it
+// starts in a few milliseconds) implements config, calib and eval and runs the helpers for the
+// rest, git-style (dispatch.hpp): `mvpctl-transport` links Cyclone DDS (which loads OpenSSL and
+// iceoryx: about 10 ms per start, half the light binary's budget), `mvpctl-capture` links capture
+// (OpenCV, Aravis), `mvpctl-model` links LibTorch.
 //
 // Each add_*_commands() registers one module's subcommands on an app; a subcommand reports
 // failure through fail() (mvpd/cli/exit.hpp: one line on stderr, exit status from base's table).
@@ -17,7 +19,7 @@ namespace mvpd::cli {
 struct CommandInfo {
   const char* name;
   const char* description;  // the one line `mvpctl --help` prints
-  const char* program;      // the executable implementing it: mvpctl, mvpctl-capture or -model
+  const char* program;      // the executable: mvpctl, mvpctl-transport, -capture or -model
 };
 
 // Every subcommand, in the order `mvpctl --help` lists them. The programs register their own
@@ -32,9 +34,10 @@ inline constexpr CommandInfo kCommands[] = {
     {"replay-info", "Describe a recording (cameras, sets, rate, skew)", "mvpctl-capture"},
     {"fake-gige", "Serve Aravis's GigE Vision fake camera on a loopback address until stopped",
      "mvpctl-capture"},
-    {"echo", "Print pose frames received on the pose topic", "mvpctl"},
-    {"pub", "Publish pose frames (synthetic) on the pose topic", "mvpctl"},
-    {"stats", "Receive rate, latency p50/p99 and sequence gaps of the pose stream", "mvpctl"},
+    {"echo", "Print pose frames received on the pose topic", "mvpctl-transport"},
+    {"pub", "Publish pose frames (synthetic) on the pose topic", "mvpctl-transport"},
+    {"stats", "Receive rate, latency p50/p99 and sequence gaps of the pose stream",
+     "mvpctl-transport"},
     {"eval", "Accuracy metrics of the MvP paper (AP/Recall/MPJPE or PCP) on predictions with GT",
      "mvpctl"},
     {"train",
@@ -63,8 +66,9 @@ inline std::string describe(std::string_view name) {
 // mvpctl
 void add_config_commands(CLI::App& app);
 void add_calib_commands(CLI::App& app);
+void add_eval_commands(CLI::App& app);  // eval (cmd_eval.cpp)
+// mvpctl-transport
 void add_transport_commands(CLI::App& app);  // echo, pub, stats (cmd_transport.cpp)
-void add_eval_commands(CLI::App& app);       // eval (cmd_eval.cpp)
 // mvpctl-capture
 void add_capture_commands(CLI::App& app);  // record, replay-info, fake-gige (cmd_capture.cpp)
 // mvpctl-model

@@ -95,13 +95,14 @@ TEST(Mvpctl, MissingHelperIsOneClearSentence) {
 }
 
 // The light mvpctl loads none of the heavy libraries: catches a link line that pulls capture
-// (OpenCV, Aravis), inference (LibTorch) or libsystemd back in, which costs 0.6 s per start.
+// (OpenCV, Aravis), inference (LibTorch), libsystemd or Cyclone DDS (OpenSSL, iceoryx: ~10 ms)
+// back in; the first three cost 0.6 s per start.
 TEST(Mvpctl, LightBinaryLinksNoHeavyLibrary) {
   auto r = mvpd_test::run({"/usr/bin/ldd", kMvpctl});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  for (const char* lib : {"libtorch", "libc10", "libopencv", "libaravis", "libsystemd", "libgdal"})
+  for (const char* lib : {"libtorch", "libc10", "libopencv", "libaravis", "libsystemd", "libgdal",
+                          "libddsc", "libiceoryx", "libssl"})
     EXPECT_EQ(r.out.find(lib), std::string::npos) << lib << " in:\n" << r.out;
-  EXPECT_NE(r.out.find("libddsc"), std::string::npos) << "echo/pub/stats need Cyclone DDS";
 }
 
 // SIGINT reaches the helper through mvpctl (execv keeps the pid) and ends a recording cleanly:
