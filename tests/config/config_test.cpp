@@ -8,25 +8,14 @@
 
 #include "mvpd/config/load.hpp"
 #include "mvpd_test/process.hpp"
+#include "mvpd_test/rigs.hpp"
 
 namespace mvpd::config {
 namespace {
 
 namespace fs = std::filesystem;
 
-const char* kGoodRig = R"(rig:
-  name: unit
-cameras:
-  - name: a
-    source: {type: synthetic, fps: 30}
-    calibration:
-      width: 640
-      height: 360
-      K: [[500, 0, 320], [0, 500, 180], [0, 0, 1]]
-      dist: [0, 0, 0, 0, 0]
-      R: [[1, 0, 0], [0, 0, -1], [0, 1, 0]]
-      t: [0, 0, 3000]
-)";
+const char* const kGoodRig = mvpd_test::kMinimalRig;
 
 // Every example shipped in config/examples/ must validate: catches examples rotting as the
 // schema evolves.

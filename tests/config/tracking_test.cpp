@@ -10,6 +10,7 @@
 #include "mvpd/config/compare.hpp"
 #include "mvpd/config/load.hpp"
 #include "mvpd_test/process.hpp"
+#include "mvpd_test/rigs.hpp"
 
 namespace mvpd::config {
 namespace {
@@ -17,19 +18,7 @@ namespace {
 namespace fs = std::filesystem;
 
 // 12 lines; a section appended starts on line 13.
-const char* kRig = R"(rig:
-  name: unit
-cameras:
-  - name: a
-    source: {type: synthetic, fps: 30}
-    calibration:
-      width: 640
-      height: 360
-      K: [[500, 0, 320], [0, 500, 180], [0, 0, 1]]
-      dist: [0, 0, 0, 0, 0]
-      R: [[1, 0, 0], [0, 0, -1], [0, 1, 0]]
-      t: [0, 0, 3000]
-)";
+const char* const kRig = mvpd_test::kMinimalRig;
 
 // Every key, none at its default.
 const char* kEveryKey = R"(tracking:

@@ -16,6 +16,7 @@
 #include "mvpd/cli/rig.hpp"
 #include "mvpd/cli/stop.hpp"
 #include "mvpd_test/process.hpp"
+#include "mvpd_test/rigs.hpp"
 
 namespace mvpd::cli {
 namespace {
@@ -93,19 +94,7 @@ TEST(CliRig, ReportsEveryProblemOnce) {
   EXPECT_THROW(load_rig_or_fail(dir.file("missing.yaml")), CLI::RuntimeError);
   EXPECT_NE(testing::internal::GetCapturedStderr().find("missing.yaml"), std::string::npos);
 
-  const std::string good = dir.write("good.yaml", R"(rig:
-  name: unit
-cameras:
-  - name: a
-    source: {type: synthetic, fps: 30}
-    calibration:
-      width: 640
-      height: 360
-      K: [[500, 0, 320], [0, 500, 180], [0, 0, 1]]
-      dist: [0, 0, 0, 0, 0]
-      R: [[1, 0, 0], [0, 0, -1], [0, 1, 0]]
-      t: [0, 0, 3000]
-)");
+  const std::string good = dir.write("good.yaml", mvpd_test::kMinimalRig);
   auto ok = load_rig_or_report(good);
   ASSERT_TRUE(ok.has_value());
   EXPECT_EQ(ok->name, "unit");
