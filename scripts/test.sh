@@ -34,6 +34,6 @@ if ip -o link show | grep -v ': lo:' | grep -q .; then
   exit 1
 fi
 cd "$build"
-# A test that fails is run once more: a few GigE/DDS tests depend on UDP timing on 2 loaded cores.
-# A real failure fails twice; every retry is visible in the output.
-ctest --output-on-failure -j "$jobs" --timeout 600 --repeat until-pass:2 "$@"
+# No retries: a test that fails once is a bug to find (tests sharing a resource, such as the fake
+# GigE camera's port, declare a RESOURCE_LOCK instead).
+ctest --output-on-failure -j "$jobs" --timeout 600 "$@"

@@ -17,5 +17,7 @@ if(MVPD_BUILD_BENCHMARKS)
   if(benchmark_FOUND AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/tracker_bench.cpp)
     add_executable(tracking_bench bench/tracker_bench.cpp)
     target_link_libraries(tracking_bench PRIVATE mvpd::tracking benchmark::benchmark)
+    # The allocation counter the tracker's allocation test uses too.
+    target_include_directories(tracking_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   endif()
 endif()

@@ -6,32 +6,8 @@
 #include <new>
 
 #include "mvpd/tracking/tracker.hpp"
+#include "mvpd_test/count_allocations.hpp"
 #include "scene.hpp"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  return operator new(n);
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::size_t) noexcept {
-  std::free(p);
-}
 
 using namespace mvpd::tracking;
 using namespace mvpd::tracking::testing;
@@ -65,10 +41,10 @@ TEST(TrackerAllocation, SteadyStateAllocatesNothing) {
   }
   std::size_t f = 0;
   for (; f < 200; ++f) t.update(frames[f], kT0 + ns(f * 0.04));  // every pattern met once
-  const long before = g_allocations.load();
+  const long before = mvpd_test::allocation_count();
   std::size_t published = 0;
   for (; f < frames.size(); ++f) published += t.update(frames[f], kT0 + ns(f * 0.04)).size();
-  const long during = g_allocations.load() - before;
+  const long during = mvpd_test::allocation_count() - before;
   EXPECT_EQ(during, 0);
   EXPECT_GT(published, 1000u);  // the loop did track people
   EXPECT_GT(t.stats().tracks_deleted, 5u);

@@ -16,31 +16,7 @@
 #include <random>
 
 #include "mvpd/tracking/tracker.hpp"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  return operator new(n);
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::size_t) noexcept {
-  std::free(p);
-}
+#include "mvpd_test/count_allocations.hpp"
 
 namespace {
 
@@ -101,7 +77,7 @@ void BM_TrackerUpdate(benchmark::State& state) {
   std::size_t f = 0;
   for (int i = 0; i < kFrames; ++i, stamp += step) t.update(frames[f++ % kFrames], stamp);  // warm
   std::size_t published = 0;
-  const long before = g_allocations.load();
+  const long before = mvpd_test::allocation_count();
   for (auto _ : state) {
     const auto& out = t.update(frames[f++ % kFrames], stamp);
     stamp += step;
@@ -109,7 +85,8 @@ void BM_TrackerUpdate(benchmark::State& state) {
     benchmark::DoNotOptimize(out.data());
   }
   const double iterations = static_cast<double>(state.iterations());
-  state.counters["allocs"] = static_cast<double>(g_allocations.load() - before) / iterations;
+  state.counters["allocs"] =
+      static_cast<double>(mvpd_test::allocation_count() - before) / iterations;
   state.counters["tracks"] = static_cast<double>(published) / iterations;
   state.SetLabel(std::string(one_euro ? "one_euro" : "kalman") +
                  (duplicates ? ", duplicates" : ""));
