@@ -21,27 +21,62 @@ double uniform(std::mt19937_64& rng, double lo, double hi) {
   return lo + (hi - lo) * static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0);
 }
 
+// Where a capsule's colour comes from. Limbs have fixed colours per side and segment (the same
+// on every person), so that a network can tell a left wrist from a right one and an elbow from a
+// knee; the shirt and trousers are the person's own.
+enum class Paint { kShirt, kTrousers, kSkin, kFixed };
+
 struct Capsule {
-  int a, b;       // joint indices; a == b: a sphere
-  double radius;  // mm
-  double shade;   // 0..1 darkening
-  double lift;    // mm added to z of both ends (the head sphere sits above the neck)
+  int a, b;          // joint indices; a == b: a sphere
+  double radius;     // mm at body scale 1 (scaled by the person's size and girth)
+  Paint paint;       // colour source
+  cv::Scalar fixed;  // BGR, for Paint::kFixed
+  double lift;       // mm added to z of both ends (the head sphere sits above the neck)
+  double forward;    // mm moved along the person's facing direction (the face marker)
 };
 
-// The body: limbs between Panoptic joints.
+// The body: limbs between Panoptic joints, and joint markers. Upper limbs are saturated, lower
+// limbs light, left warm, right cool; elbows and knees carry white caps, wrists skin-coloured
+// hands, ankles dark shoes; the head has a dark face marker in front, so facing is visible.
 const Capsule kCapsules[] = {
-    {0, 2, 150, 0.0, 0},                            // torso
-    {3, 9, 60, 0.05, 0},                            // shoulders
-    {6, 12, 80, 0.05, 0},                           // pelvis
-    {0, 0, 105, -0.1, 150},                         // head
-    {3, 4, 50, 0.15, 0},    {4, 5, 42, 0.15, 0},    // left arm
-    {9, 10, 50, 0.3, 0},    {10, 11, 42, 0.3, 0},   // right arm
-    {6, 7, 75, 0.2, 0},     {7, 8, 58, 0.2, 0},     // left leg
-    {12, 13, 75, 0.35, 0},  {13, 14, 58, 0.35, 0},  // right leg
+    {0, 2, 150, Paint::kShirt, {}, 0, 0},                // torso
+    {3, 9, 60, Paint::kShirt, {}, 0, 0},                 // shoulders
+    {6, 12, 80, Paint::kTrousers, {}, 0, 0},             // pelvis
+    {0, 0, 105, Paint::kSkin, {}, 150, 0},               // head
+    {1, 1, 38, Paint::kFixed, {40, 30, 110}, 0, 45},     // face marker, in front of the nose
+    {3, 4, 50, Paint::kFixed, {40, 40, 215}, 0, 0},      // left upper arm: red
+    {4, 5, 42, Paint::kFixed, {70, 170, 250}, 0, 0},     // left forearm: orange
+    {9, 10, 50, Paint::kFixed, {210, 90, 30}, 0, 0},     // right upper arm: blue
+    {10, 11, 42, Paint::kFixed, {235, 210, 80}, 0, 0},   // right forearm: light cyan
+    {6, 7, 75, Paint::kFixed, {30, 70, 150}, 0, 0},      // left thigh: brown
+    {7, 8, 58, Paint::kFixed, {90, 215, 240}, 0, 0},     // left shin: yellow
+    {12, 13, 75, Paint::kFixed, {120, 50, 40}, 0, 0},    // right thigh: navy
+    {13, 14, 58, Paint::kFixed, {150, 220, 120}, 0, 0},  // right shin: mint
+    {4, 4, 52, Paint::kFixed, {235, 235, 235}, 0, 0},    // left elbow cap
+    {10, 10, 52, Paint::kFixed, {235, 235, 235}, 0, 0},  // right elbow cap
+    {7, 7, 76, Paint::kFixed, {235, 235, 235}, 0, 0},    // left knee cap
+    {13, 13, 76, Paint::kFixed, {235, 235, 235}, 0, 0},  // right knee cap
+    {5, 5, 55, Paint::kSkin, {}, 0, 0},                  // left hand
+    {11, 11, 55, Paint::kSkin, {}, 0, 0},                // right hand
+    {8, 8, 65, Paint::kFixed, {35, 35, 35}, 0, 0},       // left shoe
+    {14, 14, 65, Paint::kFixed, {35, 35, 35}, 0, 0},     // right shoe
 };
 
-const cv::Scalar kPalette[] = {{40, 40, 200},  {200, 80, 30},  {40, 170, 40}, {20, 180, 220},
-                               {180, 40, 180}, {200, 200, 40}, {90, 90, 90},  {30, 100, 160}};
+// Shirts (BGR), one per person id; trousers and skin from short lists of their own.
+const cv::Scalar kShirts[] = {{60, 160, 60}, {170, 60, 170}, {60, 200, 200}, {200, 200, 200},
+                              {90, 90, 90},  {40, 110, 40},  {160, 120, 60}, {120, 60, 140}};
+const cv::Scalar kTrousers[] = {{70, 50, 40}, {50, 50, 50}, {110, 100, 90}, {40, 60, 90}};
+const cv::Scalar kSkins[] = {{130, 170, 225}, {90, 130, 185}, {60, 90, 140}, {150, 190, 235}};
+
+// What a person does on top of walking, one action per cycle of a few seconds (the weight rises
+// from 0 and falls back to 0 within the cycle, so actions blend into plain walking).
+enum Action : int { kWalk, kArmsUp, kWave, kReach, kArmsOut, kCrouch, kBend, kActionCount };
+
+std::uint64_t mix64(std::uint64_t x) {
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
+  return x ^ (x >> 31);
+}
 
 }  // namespace
 
@@ -57,7 +92,18 @@ SyntheticScene::SyntheticScene(int persons, std::uint64_t seed, double fps)
     s.speed = uniform(rng, 700, 1300);  // mm/s
     s.phase = uniform(rng, 0, 2 * kPi);
     s.direction = (rng() & 1) ? 1.0 : -1.0;
-    s.scale = uniform(rng, 0.9, 1.1);
+    s.scale = uniform(rng, 0.85, 1.15);
+    s.arm_scale = uniform(rng, 0.92, 1.08);
+    s.leg_scale = uniform(rng, 0.92, 1.08);
+    s.width = uniform(rng, 0.9, 1.15);
+    s.girth = uniform(rng, 0.85, 1.2);
+    s.action_period = uniform(rng, 2.5, 5.0);  // s
+    s.action_phase = uniform(rng, 0, 1);
+    s.action_key = rng();
+    // Shirts differ between the people of one scene (up to the palette's size).
+    s.shirt = static_cast<int>((mix64(seed) + static_cast<std::uint64_t>(p)) % std::size(kShirts));
+    s.trousers = static_cast<int>(rng() % std::size(kTrousers));
+    s.skin = static_cast<int>(rng() % std::size(kSkins));
     people_.push_back(s);
   }
 }
@@ -73,6 +119,20 @@ void SyntheticScene::poses(std::int64_t index, std::vector<PersonPose>& out) con
   const double t = static_cast<double>(index) / fps_;
   for (std::size_t p = 0; p < people_.size(); ++p) {
     const Person& s = people_[p];
+    // The action of this cycle and its weight w (0 at the cycle's ends, 1 in its middle).
+    const double cycle_pos = t / s.action_period + s.action_phase;
+    const double cycle = std::floor(cycle_pos);
+    const double frac = cycle_pos - cycle;
+    const std::uint64_t draw =
+        mix64(s.action_key + static_cast<std::uint64_t>(static_cast<std::int64_t>(cycle)));
+    const int action = static_cast<int>(draw % kActionCount);
+    const double w = std::pow(std::sin(kPi * frac), 2);
+    const double side_pick = (draw >> 8) & 1 ? 1.0 : -1.0;  // the waving arm
+    const double amount = 0.6 + 0.4 * static_cast<double>((draw >> 16) & 0xFF) / 255.0;
+    const double aw = action == kWalk ? 0 : w * amount;
+
+    // Crouching people slow down; the walk never stops (the path keeps people apart in time).
+    const double slow = action == kCrouch ? 1 - 0.5 * aw : 1.0;
     const double theta = s.phase + s.direction * s.speed / s.radius * t;
     const double bx = s.cx + s.radius * std::cos(theta);
     const double by = s.cy + s.radius * std::sin(theta);
@@ -81,35 +141,102 @@ void SyntheticScene::poses(std::int64_t index, std::vector<PersonPose>& out) con
     const double lx = -fy, ly = fx;                               // left
     const double gait = 2 * kPi * s.speed * t / 1300.0;           // one stride per 1.3 m
     const double k = s.scale;
-    auto at = [&](double f, double l, double z) -> calib::Vec3 {
+    const double ka = k * s.arm_scale, kl = k * s.leg_scale;
+    // A point given in the person's frame (forward, left, up) relative to the ground under the
+    // mid-hip, to the world.
+    auto world = [&](double f, double l, double z) -> calib::Vec3 {
       return {bx + f * fx + l * lx, by + f * fy + l * ly, z};
     };
-    const double bob = 15 * std::fabs(std::cos(gait));
+
+    const double thigh = 440 * kl, shin = 430 * kl;
+    const double crouch = action == kCrouch ? aw : 0;
+    const double bend = action == kBend ? aw : 0;
+    // Squat: the hips drop by up to 40 % of the leg; thigh and shin fold symmetrically so that
+    // the ankles stay under the hips, on the floor.
+    const double drop = crouch * 0.4 * (thigh + shin);
+    const double fold = std::acos(std::clamp((thigh + shin - drop) / (thigh + shin), -1.0, 1.0));
+    const double bob = 15 * std::fabs(std::cos(gait)) * slow;
+    const double hip_z = 950 * kl + bob - drop;
+    // Upper-body lean (rad, forward): a little when crouching, up to 55 degrees when bending.
+    const double lean = 0.25 * crouch + 0.95 * bend;
+    const double cl = std::cos(lean), sl = std::sin(lean);
+    // A point of the upper body (person frame, height above the mid-hip), leaned forward about
+    // the hip.
+    auto upper = [&](double f, double l, double up) -> std::array<double, 3> {
+      return {f * cl + up * sl, l, -f * sl + up * cl};
+    };
+    auto to_world = [&](const std::array<double, 3>& q) { return world(q[0], q[1], hip_z + q[2]); };
+
     PersonPose pose;
     pose.id = static_cast<int>(p);
+    pose.look = static_cast<std::uint32_t>(s.shirt | (s.trousers << 4) | (s.skin << 8));
+    pose.girth = s.girth * k;
     auto& j = pose.joints;
-    j[0] = at(0, 0, 1500 * k + bob);
-    j[1] = at(90 * k, 0, 1620 * k + bob);
-    j[2] = at(0, 0, 950 * k + bob);
-    auto arm = [&](double side, double swing, int sh, int el, int wr) {
-      j[sh] = at(0, side * 190 * k, 1450 * k + bob);
-      j[el] = {j[sh][0] + fx * std::sin(swing) * 290 * k, j[sh][1] + fy * std::sin(swing) * 290 * k,
-               j[sh][2] - std::cos(swing) * 290 * k};
-      const double fore = swing + 0.35;
-      j[wr] = {j[el][0] + fx * std::sin(fore) * 260 * k, j[el][1] + fy * std::sin(fore) * 260 * k,
-               j[el][2] - std::cos(fore) * 260 * k};
+    const double torso = 550 * k;  // mid-hip to neck
+    j[2] = world(0, 0, hip_z);
+    j[0] = to_world(upper(0, 0, torso));
+    j[1] = to_world(upper(90 * k, 0, torso + 120 * k));
+
+    // Arms: a segment's direction in the person frame from an elevation angle (0 hangs down,
+    // pi points up) in a vertical plane turned by an azimuth (0 forward, pi/2 sideways out).
+    auto dir = [&](double elevation, double azimuth, double side) -> std::array<double, 3> {
+      return {std::sin(elevation) * std::cos(azimuth),
+              side * std::sin(elevation) * std::sin(azimuth), -std::cos(elevation)};
     };
-    auto leg = [&](double side, double swing, int hip, int knee, int ankle) {
-      j[hip] = at(0, side * 100 * k, 950 * k + bob);
-      j[knee] = {j[hip][0] + fx * std::sin(swing) * 440 * k,
-                 j[hip][1] + fy * std::sin(swing) * 440 * k, j[hip][2] - std::cos(swing) * 440 * k};
-      const double bend =
-          swing - 0.5 * std::max(0.0, std::sin(gait + (side > 0 ? 0 : kPi) + kPi / 2));
-      j[ankle] = {j[knee][0] + fx * std::sin(bend) * 430 * k,
-                  j[knee][1] + fy * std::sin(bend) * 430 * k,
-                  j[knee][2] - std::cos(bend) * 430 * k};
+    const double swing = 0.45 * std::sin(gait) * slow;
+    auto arm = [&](double side, double walk_swing, int sh, int el, int wr) {
+      // The walking swing, blended towards the action's pose.
+      double e_up = walk_swing, az_up = 0, e_fore = walk_swing + 0.35, az_fore = 0;
+      auto towards = [&](double e1, double a1, double e2, double a2, double weight) {
+        e_up += (e1 - e_up) * weight;
+        az_up += (a1 - az_up) * weight;
+        e_fore += (e2 - e_fore) * weight;
+        az_fore += (a2 - az_fore) * weight;
+      };
+      switch (action) {
+        case kArmsUp:
+          towards(2.8, 0.15, 2.95, 0.1, aw);
+          break;
+        case kWave:
+          if (side == side_pick) {
+            towards(2.1, 1.3, 2.6 + 0.45 * std::sin(2 * kPi * 2.5 * t), 0.9, aw);
+          }
+          break;
+        case kReach:
+          towards(1.55, 0.15, 1.6, 0.05, aw);
+          break;
+        case kArmsOut:
+          towards(1.5, 1.5, 1.6, 1.5, aw);
+          break;
+        case kBend:
+          towards(0.2, 0.1, 0.3, 0.1, aw);
+          break;  // arms hang towards the floor
+        default:
+          break;
+      }
+      const std::array<double, 3> shoulder = {0, side * 190 * k * s.width, torso - 50 * k};
+      const auto u = dir(e_up, az_up, side), v = dir(e_fore, az_fore, side);
+      // Arm directions are relative to the torso: they lean with it.
+      const std::array<double, 3> elbow = {shoulder[0] + u[0] * 290 * ka,
+                                           shoulder[1] + u[1] * 290 * ka,
+                                           shoulder[2] + u[2] * 290 * ka};
+      const std::array<double, 3> wrist = {elbow[0] + v[0] * 260 * ka, elbow[1] + v[1] * 260 * ka,
+                                           elbow[2] + v[2] * 260 * ka};
+      j[sh] = to_world(upper(shoulder[0], shoulder[1], shoulder[2]));
+      j[el] = to_world(upper(elbow[0], elbow[1], elbow[2]));
+      j[wr] = to_world(upper(wrist[0], wrist[1], wrist[2]));
     };
-    const double swing = 0.45 * std::sin(gait);
+    auto leg = [&](double side, double leg_swing, int hip, int knee, int ankle) {
+      const double l = side * 100 * k * s.width;
+      j[hip] = world(0, l, hip_z);
+      const double a = leg_swing + fold;  // thigh: forward of vertical
+      const double knee_flex =
+          0.5 * std::max(0.0, std::sin(gait + (side > 0 ? 0 : kPi) + kPi / 2)) * slow;
+      const double b = leg_swing - knee_flex - fold;  // shin
+      const double kf = thigh * std::sin(a), kz = hip_z - thigh * std::cos(a);
+      j[knee] = world(kf, l, kz);
+      j[ankle] = world(kf + shin * std::sin(b), l, kz - shin * std::cos(b));
+    };
     arm(+1, -0.8 * swing, 3, 4, 5);
     leg(+1, swing, 6, 7, 8);
     arm(-1, 0.8 * swing, 9, 10, 11);
@@ -221,8 +348,7 @@ void SyntheticSource::render(std::int64_t index, std::uint8_t* out) const {
   render_poses(poses, out);
 }
 
-void SyntheticSource::render_poses(const std::vector<PersonPose>& poses,
-                                   std::uint8_t* out) const {
+void SyntheticSource::render_poses(const std::vector<PersonPose>& poses, std::uint8_t* out) const {
   const int w = geometry_.width, h = geometry_.height;
   const bool gray = geometry_.format == PixelFormat::kGray8;
   cv::Mat img;
@@ -244,10 +370,21 @@ void SyntheticSource::render_poses(const std::vector<PersonPose>& poses,
   std::vector<Item> items;
   items.reserve(poses.size() * std::size(kCapsules));
   for (const auto& pose : poses) {
-    const cv::Scalar base = kPalette[pose.id % static_cast<int>(std::size(kPalette))];
+    const cv::Scalar shirt = kShirts[(pose.look & 0xF) % std::size(kShirts)];
+    const cv::Scalar trousers = kTrousers[((pose.look >> 4) & 0xF) % std::size(kTrousers)];
+    const cv::Scalar skin = kSkins[((pose.look >> 8) & 0xF) % std::size(kSkins)];
+    // Facing direction (horizontal) from the nose relative to the neck, for the face marker.
+    double face[2] = {pose.joints[1][0] - pose.joints[0][0], pose.joints[1][1] - pose.joints[0][1]};
+    const double face_norm = std::hypot(face[0], face[1]);
+    if (face_norm > 1e-6) {
+      face[0] /= face_norm;
+      face[1] /= face_norm;
+    }
     for (const Capsule& c : kCapsules) {
-      double X[6] = {pose.joints[c.a][0], pose.joints[c.a][1], pose.joints[c.a][2] + c.lift,
-                     pose.joints[c.b][0], pose.joints[c.b][1], pose.joints[c.b][2] + c.lift};
+      const double ox = c.forward * face[0], oy = c.forward * face[1];
+      double X[6] = {pose.joints[c.a][0] + ox,     pose.joints[c.a][1] + oy,
+                     pose.joints[c.a][2] + c.lift, pose.joints[c.b][0] + ox,
+                     pose.joints[c.b][1] + oy,     pose.joints[c.b][2] + c.lift};
       double z[2];
       for (int e = 0; e < 2; ++e) {
         z[e] = calib_.R[2][0] * X[3 * e] + calib_.R[2][1] * X[3 * e + 1] +
@@ -257,14 +394,16 @@ void SyntheticSource::render_poses(const std::vector<PersonPose>& poses,
       double uv[4];
       calib::project_points(calib_, X, 2, uv);
       const double depth = 0.5 * (z[0] + z[1]);
-      const double r_px = c.radius * calib_.fx() / depth;
+      const double r_px = c.radius * pose.girth * calib_.fx() / depth;
       if (!(std::isfinite(uv[0]) && std::isfinite(uv[1]) && std::isfinite(uv[2]) &&
             std::isfinite(uv[3])) ||
           std::fabs(uv[0]) > 8 * w || std::fabs(uv[1]) > 8 * h) {
         continue;
       }
       Item it;
-      it.depth = depth;
+      // Joint markers are drawn over the limbs they join (their centre is the limbs' end): the
+      // bias brings them in front by their radius, not in front of nearer body parts.
+      it.depth = c.a == c.b && c.lift == 0 ? depth - c.radius * pose.girth : depth;
       it.a = cv::Point(static_cast<int>(std::lround(uv[0] * 16)),
                        static_cast<int>(std::lround(uv[1] * 16)));
       it.b = cv::Point(static_cast<int>(std::lround(uv[2] * 16)),
@@ -272,9 +411,20 @@ void SyntheticSource::render_poses(const std::vector<PersonPose>& poses,
       it.sphere = c.a == c.b;
       it.radius = std::max(1, static_cast<int>(std::lround(r_px * 16)));
       it.thickness = std::max(1, static_cast<int>(std::lround(2 * r_px)));
-      const double k = 1.0 - c.shade;
-      it.color = cv::Scalar(std::min(255.0, base[0] * k + 20), std::min(255.0, base[1] * k + 20),
-                            std::min(255.0, base[2] * k + 20));
+      switch (c.paint) {
+        case Paint::kShirt:
+          it.color = shirt;
+          break;
+        case Paint::kTrousers:
+          it.color = trousers;
+          break;
+        case Paint::kSkin:
+          it.color = skin;
+          break;
+        case Paint::kFixed:
+          it.color = c.fixed;
+          break;
+      }
       items.push_back(it);
     }
   }

@@ -46,10 +46,12 @@ TEST(Synthetic, GroundTruthMatchesTheRenderedPeople) {
     const auto& j = poses[p].joints;
     EXPECT_GT(j[1][2], j[0][2]);  // nose above neck
     EXPECT_GT(j[0][2], j[2][2]);  // neck above mid-hip
-    EXPECT_LT(j[8][2], 200.0);    // ankles near the floor
-    EXPECT_LT(j[14][2], 200.0);
+    EXPECT_LT(j[8][2], 260.0);    // ankles near the floor (a swinging foot lifts)
+    EXPECT_LT(j[14][2], 260.0);
+    // Body sizes vary (0.85-1.15 with leg proportions 0.92-1.08 around a 440 mm thigh).
     const double thigh = std::hypot(j[7][0] - j[6][0], j[7][1] - j[6][1], j[7][2] - j[6][2]);
-    EXPECT_NEAR(thigh, 440, 60);
+    EXPECT_GT(thigh, 330);
+    EXPECT_LT(thigh, 560);
     const double moved =
         std::hypot(later[p].joints[2][0] - j[2][0], later[p].joints[2][1] - j[2][1]);
     EXPECT_GT(moved, 300) << "person " << p << " does not walk";
@@ -79,6 +81,69 @@ TEST(Synthetic, GroundTruthMatchesTheRenderedPeople) {
   }
   EXPECT_GT(total, 40);
   EXPECT_GE(hits, total * 9 / 10) << "joints project onto the background";
+}
+
+// Catches: people who only walk (the demo model then never sees raised arms, crouches or bends)
+// and actions that break the body (bone lengths must stay those of the person).
+TEST(Synthetic, PeopleActBeyondWalking) {
+  SyntheticScene scene(3, 11, 30);
+  std::vector<PersonPose> poses, first;
+  scene.poses(0, first);
+  bool wrist_above_head = false, crouched = false, bent = false;
+  for (std::int64_t f = 0; f < 30 * 40; f += 3) {
+    scene.poses(f, poses);
+    for (std::size_t p = 0; p < poses.size(); ++p) {
+      const auto& j = poses[p].joints;
+      wrist_above_head |= j[5][2] > j[1][2] + 100 || j[11][2] > j[1][2] + 100;
+      crouched |= j[2][2] < first[p].joints[2][2] - 200;
+      // Bending: the neck ahead of the hips by more than 30 cm.
+      bent |= std::hypot(j[0][0] - j[2][0], j[0][1] - j[2][1]) > 300;
+      auto bone = [&](const auto& q, int a, int b) {
+        return std::hypot(q[a][0] - q[b][0], q[a][1] - q[b][1], q[a][2] - q[b][2]);
+      };
+      for (auto [a, b] : {std::pair{3, 4}, {4, 5}, {6, 7}, {7, 8}, {0, 2}}) {
+        EXPECT_NEAR(bone(j, a, b), bone(first[p].joints, a, b), 1.0)
+            << "person " << p << " bone " << a << "-" << b << " at frame " << f;
+      }
+    }
+  }
+  EXPECT_TRUE(wrist_above_head);
+  EXPECT_TRUE(crouched);
+  EXPECT_TRUE(bent);
+}
+
+// Catches: body parts that look alike (one colour per person): the left and right forearms and
+// shins must render in different colours, so a network can tell the sides apart.
+TEST(Synthetic, LeftAndRightLimbsLookDifferent) {
+  auto rig = capture_test::synthetic_rig(1, 640, 480);
+  auto scene = std::make_shared<SyntheticScene>(1, 5, 30);
+  SyntheticSource src("s", 0, rig.cameras[0], scene);
+  ASSERT_TRUE(src.open().ok());
+  std::vector<std::uint8_t> img(640 * 480 * 3);
+  int seen = 0, differ = 0;
+  for (std::int64_t f = 0; f < 300; f += 10) {
+    std::vector<PersonPose> poses;
+    scene->poses(f, poses);
+    src.render(f, img.data());
+    auto colour_at_mid = [&](int a, int b) -> std::array<int, 4> {
+      const auto& j = poses[0].joints;
+      const mvpd::calib::Vec3 mid = {(j[a][0] + j[b][0]) / 2, (j[a][1] + j[b][1]) / 2,
+                                     (j[a][2] + j[b][2]) / 2};
+      const auto uv = mvpd::calib::project_point(rig.cameras[0].calibration, mid);
+      const int u = static_cast<int>(uv[0]), v = static_cast<int>(uv[1]);
+      if (u < 0 || v < 0 || u >= 640 || v >= 480) return {0, 0, 0, 0};
+      const std::size_t off = (static_cast<std::size_t>(v) * 640 + u) * 3;
+      return {1, img[off], img[off + 1], img[off + 2]};
+    };
+    const auto left = colour_at_mid(4, 5), right = colour_at_mid(10, 11);
+    const auto lshin = colour_at_mid(7, 8), rshin = colour_at_mid(13, 14);
+    if (!left[0] || !right[0] || !lshin[0] || !rshin[0]) continue;
+    ++seen;
+    // A limb may be hidden behind the body (its pixel is another part's), so most, not all.
+    if (left != right && lshin != rshin) ++differ;
+  }
+  EXPECT_GE(seen, 5);
+  EXPECT_GE(differ, seen * 8 / 10) << "left and right limbs render alike";
 }
 
 // Catches: frame sets without a scene index, or a ground truth (looked up by the consumer from

@@ -119,6 +119,10 @@ inline constexpr int kNumJoints = 15;  // Panoptic order, see synthetic.hpp
 struct PersonPose {
   int id = 0;
   std::array<calib::Vec3, kNumJoints> joints{};  // mm, rig world frame
+  // Appearance for the synthetic renderer (palette indices: shirt | trousers << 4 | skin << 8)
+  // and body girth (limb radius scale); defaults elsewhere.
+  std::uint32_t look = 0;
+  double girth = 1.0;
 };
 
 // One frame per camera of the rig, matched in time.

@@ -6,6 +6,11 @@
 //   9 r-shoulder, 10 r-elbow, 11 r-wrist, 12 r-hip, 13 r-knee, 14 r-ankle.
 // Each walks a circle of its own around the capture volume (so it keeps turning), swinging arms
 // and legs; the circles overlap, so people pass in front of each other (painter's order occludes).
+// On top of walking, every few seconds a person raises its arms, waves, reaches forward, holds its
+// arms out, crouches or bends forward, blending in and out of the walk. Bodies differ in size
+// (0.85-1.15), proportions and girth. Limbs are coloured by side and segment (the same on every
+// person) with light caps on elbows and knees, hands, shoes and a face marker, so joints can be
+// told apart in the images; shirts, trousers and skin differ between people.
 // Everything is a pure function of (seed, person count, frame index): the same rig renders the
 // same pixels on every run and machine (integer OpenCV rasterisation, no random state).
 #pragma once
@@ -38,7 +43,11 @@ class SyntheticScene {
 
  private:
   struct Person {
-    double cx, cy, radius, speed, phase, direction, scale;
+    double cx, cy, radius, speed, phase, direction;
+    double scale, arm_scale, leg_scale, width, girth;  // body size and proportions
+    double action_period, action_phase;                // s, cycles
+    std::uint64_t action_key;                          // draws the action of each cycle
+    int shirt, trousers, skin;                         // appearance (palette indices)
   };
   std::vector<Person> people_;
   std::uint64_t seed_;
