@@ -6,7 +6,8 @@
 # Kept light on purpose: base, config, CLI11 and the torch-free inference_model (the model-config
 # reader that checks a rig against its model) only. mvpctl starts in a few milliseconds, so
 # nothing here may pull in LibTorch, OpenCV, Aravis or libsystemd.
-add_library(mvpd_cli src/exit.cpp src/rig.cpp src/stop.cpp src/percentile.cpp src/output.cpp)
+add_library(mvpd_cli src/exit.cpp src/rig.cpp src/stop.cpp src/percentile.cpp src/output.cpp
+  src/openmp.cpp)
 add_library(mvpd::cli ALIAS mvpd_cli)
 target_include_directories(mvpd_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(mvpd_cli PUBLIC mvpd::base mvpd::config CLI11::CLI11 Threads::Threads

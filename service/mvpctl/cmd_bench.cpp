@@ -1,10 +1,12 @@
 // mvpctl bench: per-stage inference timing and peak memory over views x query instances.
 // Each configuration runs in a forked child (the parent never touches LibTorch before forking),
 // so its peak resident memory is that child's own ru_maxrss.
+#include <spawn.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <sstream>
@@ -31,6 +33,34 @@ struct BenchArgs {
   int threads = 0;
   int width = 1920, height = 1080;
   bool half = false, device_preprocess = false;
+  int contend = 0;  // busy processes running beside the timed runs
+};
+
+// --contend N: N processes that each keep one core busy (a shell loop, so the load is another
+// process as on a real host) from before a case's child starts until its result is in.
+// Owned: the destructor kills and reaps them.
+class BusyProcesses {
+ public:
+  explicit BusyProcesses(int count) {
+    for (int i = 0; i < count; ++i) {
+      pid_t pid = -1;
+      char sh[] = "/bin/sh", c[] = "-c", loop[] = "while :; do :; done";
+      char* argv[] = {sh, c, loop, nullptr};
+      if (::posix_spawn(&pid, "/bin/sh", nullptr, nullptr, argv, environ) != 0) {
+        fail(kExitFailure, "--contend: cannot start a busy process (/bin/sh)");
+      }
+      pids_.push_back(pid);
+    }
+  }
+  BusyProcesses(const BusyProcesses&) = delete;
+  BusyProcesses& operator=(const BusyProcesses&) = delete;
+  ~BusyProcesses() {
+    for (pid_t pid : pids_) ::kill(pid, SIGKILL);
+    for (pid_t pid : pids_) ::waitpid(pid, nullptr, 0);
+  }
+
+ private:
+  std::vector<pid_t> pids_;
 };
 
 struct CaseOutcome {
@@ -122,6 +152,10 @@ void run_bench(const BenchArgs& a) {
   auto cfg = inf::load_official_config(a.model_config);
   if (!cfg.ok()) fail(cfg.error());
   if (a.iterations < 1) fail(kExitBadInput, "--iterations must be at least 1");
+  if (a.contend < 0 || a.contend > 256) fail(kExitBadInput, "--contend must be 0..256");
+  if (a.contend > 0) std::printf("contention: %d busy process(es) beside every case\n", a.contend);
+  if (const char* policy = std::getenv("OMP_WAIT_POLICY"))
+    std::printf("OMP_WAIT_POLICY=%s\n", policy);
   nlohmann::json all = nlohmann::json::array();
   std::printf(
       "| views | instances | preprocess ms | backbone ms | decoder ms | postprocess ms | total ms "
@@ -142,8 +176,14 @@ void run_bench(const BenchArgs& a) {
                         : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
       bc.options.half = a.half;
       bc.options.device_preprocess = a.device_preprocess;
-      const CaseOutcome o = run_case(cfg.value(), bc);
-      if (!o.ok) fail(o.exit, "bench views=" + std::to_string(v) + " instances=" + std::to_string(n) + ": " + o.error);
+      CaseOutcome o;
+      {
+        BusyProcesses load(a.contend);
+        o = run_case(cfg.value(), bc);
+      }
+      if (!o.ok)
+        fail(o.exit, "bench views=" + std::to_string(v) + " instances=" + std::to_string(n) + ": " +
+                         o.error);
       const auto& t = o.result.median;
       std::printf("| %d | %d | %.1f | %.1f | %.1f | %.2f | %.1f | %.0f |\n", v, n, t.preprocess_ms,
                   t.backbone_ms, t.decoder_ms, t.postprocess_ms, t.total_ms,
@@ -186,6 +226,8 @@ void add_bench_commands(CLI::App& app) {
   cmd->add_option("--height", a->height, "raw frame height")->capture_default_str();
   cmd->add_flag("--half", a->half, "CUDA: backbone in float16");
   cmd->add_flag("--device-preprocess", a->device_preprocess, "crop with tensor ops on the device");
+  cmd->add_option("--contend", a->contend,
+                  "run N busy processes (one core each) beside the timed runs: contention");
   cmd->add_option("--json", a->json, "also write the results as JSON here");
   cmd->callback([a] { run_bench(*a); });
 }

@@ -10,6 +10,7 @@
 #include <string_view>
 
 #include "commands.hpp"
+#include "mvpd/cli/openmp.hpp"
 
 namespace mvpd::cli {
 namespace {
@@ -43,6 +44,8 @@ void exec_helper(const char* subcommand, char** argv) {
   const std::string dir = own_directory();
   const std::string path = (dir.empty() ? std::string(".") : dir) + "/" + c->program;
   if (::access(path.c_str(), X_OK) != 0) cannot_run(subcommand, *c, path, errno);
+  // The LibTorch sibling would otherwise re-execute itself to set it (mvpd/cli/openmp.hpp).
+  default_omp_wait_policy();
   std::fflush(nullptr);
   ::execv(path.c_str(), argv);
   cannot_run(subcommand, *c, path, errno);  // execv returns only on failure

@@ -77,6 +77,34 @@ TEST(Mvpctl, HelperExitStatusPassesThrough) {
   EXPECT_EQ(version.out.rfind("mvpctl ", 0), 0u) << version.out;
 }
 
+// The LibTorch programs run libgomp with passive waiting unless the user chose a policy
+// (mvpd/cli/openmp.hpp): catches a re-execution that loses the policy (spinning OpenMP threads
+// collapse inference beside any other busy process), loops, or overrides the user's setting.
+TEST(Mvpctl, LibTorchProgramsWaitPassivelyUnlessTheUserChose) {
+  const std::string model =
+      std::string(MVPD_SOURCE_DIR) + "/config/examples/models/demo-r18-5view.yaml";
+  const std::vector<std::string> bench = {kMvpctl + "-model", "bench", "--model-config", model,
+                                          "--views",          "1",     "--iterations",   "1",
+                                          "--width",          "64",    "--height",       "48"};
+  auto with_env = [&](std::vector<std::string> env) {
+    env.insert(env.begin(), {"/usr/bin/env", "-u", "OMP_WAIT_POLICY"});
+    env.insert(env.end(), bench.begin(), bench.end());
+    return mvpd_test::run(env);
+  };
+  auto unset = with_env({});
+  EXPECT_EQ(unset.exit_code, 0) << unset.err;
+  EXPECT_NE(unset.out.find("OMP_WAIT_POLICY=PASSIVE"), std::string::npos) << unset.out;
+  auto chosen = with_env({"OMP_WAIT_POLICY=ACTIVE"});
+  EXPECT_EQ(chosen.exit_code, 0) << chosen.err;
+  EXPECT_NE(chosen.out.find("OMP_WAIT_POLICY=ACTIVE"), std::string::npos) << chosen.out;
+  // Through the light mvpctl, which sets it before executing its sibling.
+  std::vector<std::string> via = {"/usr/bin/env", "-u", "OMP_WAIT_POLICY", kMvpctl};
+  via.insert(via.end(), bench.begin() + 1, bench.end());
+  auto dispatched = mvpd_test::run(via);
+  EXPECT_EQ(dispatched.exit_code, 0) << dispatched.err;
+  EXPECT_NE(dispatched.out.find("OMP_WAIT_POLICY=PASSIVE"), std::string::npos) << dispatched.out;
+}
+
 // Without its helpers beside it, mvpctl still runs its own subcommands and says in one sentence
 // which program is missing (exit 1, a runtime failure): catches a crash or a silent exit.
 TEST(Mvpctl, MissingHelperIsOneClearSentence) {
