@@ -56,6 +56,8 @@ endif()
 add_subdirectory(base)
 add_subdirectory(config)
 add_subdirectory(calibration)
+# http/ (mvpd::http): the read-only HTTP server and the Prometheus exposition; base only.
+add_subdirectory(http)
 # Middle layer: side by side, ignorant of each other. evaluation/ is torch-free; training/ builds
 # on inference's core.
 foreach(module capture inference tracking evaluation training transport)

@@ -1,0 +1,175 @@
+// mvpd::http — a small read-only HTTP server on civetweb (Debian's libcivetweb1): GET routes,
+// static files from one asset folder, and Server-Sent Events streams to browsers. civetweb parses
+// every request; this module only decides what to answer.
+//
+// Usage (e.g. the viewer):
+//
+//   mvpd::http::HttpOptions o;
+//   o.listen = "127.0.0.1:8080";            // port 0: any free port, read it with port()
+//   o.static_dir = "/usr/share/mvpd/viewer"; // "" = no static files
+//   mvpd::http::HttpServer server(o);
+//   server.get("/rig.json", [&](const mvpd::http::Request&) {
+//     return mvpd::http::Response{200, "application/json", rig_json};
+//   });
+//   mvpd::http::EventStream& events = server.stream("/events");
+//   events.retain("skeleton", skeleton_json);  // every client gets it first, on connect
+//   if (auto s = server.start(); !s.ok()) { ... s.error() ... }
+//   // any thread, e.g. a DDS reader's: enqueues for every client, never blocks on one
+//   events.broadcast("pose", frame_json);
+//   server.stop();                               // or the destructor
+//
+//   // browser: new EventSource("/events").addEventListener("pose", e => JSON.parse(e.data))
+//
+// Read-only: every method but GET gets 405. Limits (HttpOptions): the request head must arrive
+// whole within request_timeout_ms (slow clients are cut off) and fit in max_request_bytes (400
+// otherwise); max_connections requests are served at once, each on one civetweb worker thread;
+// malformed requests get 400 from civetweb.
+//
+// Threads: civetweb's master and worker threads, started by start() and joined by stop(). Route
+// handlers run on the worker threads, several at once: they must be thread-safe and quick (a
+// handler that blocks holds one of max_connections workers). A stream client holds one worker
+// for as long as it stays connected (at most max_stream_clients of them, so routes stay
+// reachable).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "mvpd/base/result.hpp"
+
+namespace mvpd::http {
+
+struct HttpOptions {
+  // "HOST:PORT" with an IPv4 address. Port 0 binds any free port (tests).
+  std::string listen = "127.0.0.1:0";
+  // The one folder static files are served from ("" = none): GET /a/b.js serves
+  // static_dir/a/b.js, GET / serves index.html. Dot segments, encoded or double-encoded
+  // separators and dots, absolute paths, symlinks that lead out of the folder and anything but
+  // regular files are refused.
+  std::string static_dir;
+  int max_connections = 16;       // requests served at once (civetweb worker threads)
+  int max_stream_clients = 8;     // over all streams; must be below max_connections
+  int accept_queue = 32;          // accepted connections waiting for a worker (civetweb's queue)
+  int request_timeout_ms = 5000;  // whole request head; also bounds one blocked write to a client
+  int max_request_bytes = 8192;   // request line + headers
+  std::size_t max_file_bytes = 64u << 20;  // larger static files are refused (500)
+};
+
+struct Request {
+  std::string path;   // percent-decoded, e.g. "/healthz"
+  std::string query;  // raw, after '?' ("" when none)
+};
+
+struct Response {
+  int status = 200;
+  std::string content_type = "text/plain; charset=utf-8";
+  std::string body;
+  std::vector<std::pair<std::string, std::string>> headers;  // extra response headers
+};
+
+// Called on a civetweb worker thread, possibly on several at once. Must not throw (an exception
+// is answered with 500 and logged).
+using Handler = std::function<Response(const Request&)>;
+
+struct StreamOptions {
+  // Per-client queue of events not yet written. When full the oldest event is dropped
+  // (counted): a slow client sees gaps, never stale backlog, and never slows the producer.
+  std::size_t queue_events = 64;
+  // A comment line sent when nothing else was, so a vanished client is noticed and proxies keep
+  // the connection open.
+  int keepalive_ms = 15000;
+};
+
+struct StreamCounters {
+  std::uint64_t clients = 0;           // connected now (gauge)
+  std::uint64_t clients_accepted = 0;  // connections served so far
+  std::uint64_t clients_refused = 0;   // refused with 503: max_stream_clients reached
+  std::uint64_t clients_dropped = 0;   // a write failed or ran past request_timeout_ms
+  std::uint64_t events_broadcast = 0;  // broadcast() calls
+  std::uint64_t events_dropped = 0;    // queued events dropped (drop-oldest), over all clients
+};
+
+// One Server-Sent Events channel (text/event-stream) at one path. Created by
+// HttpServer::stream(); lives as long as its server.
+// Thread safety: broadcast(), retain(), counters() from any thread. broadcast() never waits for
+// a client: it formats the event once and appends it to each client's bounded queue; the
+// client's own worker thread writes it. A client whose writes stall for request_timeout_ms (it
+// stopped reading) is disconnected and counted in clients_dropped.
+class EventStream {
+ public:
+  ~EventStream();
+  EventStream(const EventStream&) = delete;
+  EventStream& operator=(const EventStream&) = delete;
+
+  // Sends `data` as event `event` ("" = the default "message" event) to every connected client.
+  // Newlines in data become several data: lines (the browser joins them back).
+  void broadcast(std::string_view event, std::string_view data);
+  // Like broadcast(), and also remembered: each client connecting later receives the latest
+  // retained data of every retained event name first (e.g. the rig description, the skeleton).
+  void retain(std::string_view event, std::string_view data);
+  StreamCounters counters() const;
+
+  struct State;  // internal (server.cpp)
+
+ private:
+  friend class HttpServer;
+  explicit EventStream(std::unique_ptr<State> state);
+  std::unique_ptr<State> state_;
+};
+
+struct ServerCounters {
+  std::uint64_t requests = 0;      // requests answered by a route, a file or a stream
+  std::uint64_t not_found = 0;     // 404
+  std::uint64_t bad_requests = 0;  // 4xx but 404, answered by this module or civetweb
+};
+
+class HttpServer {
+ public:
+  // Nothing is bound until start().
+  explicit HttpServer(HttpOptions options);
+  ~HttpServer();  // stop()
+  HttpServer(HttpServer&&) noexcept;
+  HttpServer& operator=(HttpServer&&) noexcept;
+  HttpServer(const HttpServer&) = delete;
+  HttpServer& operator=(const HttpServer&) = delete;
+
+  // Routes and streams are fixed before start() (no locking when requests are dispatched).
+  // `path` is matched exactly against the decoded request path, before static files.
+  void get(std::string path, Handler handler);
+  // The returned stream lives as long as this server (moving the server keeps it valid).
+  EventStream& stream(std::string path, StreamOptions options = {});
+
+  // Checks the options, binds and starts serving. Blocking: the bind only. Errors:
+  // kInvalidInput for a bad listen address, static_dir that is not a folder, or inconsistent
+  // limits; kUnavailable when civetweb cannot start (address in use, not permitted); kInternal
+  // when called twice.
+  Status start();
+  // Disconnects stream clients, stops civetweb and joins its threads (a write blocked on a
+  // client is abandoned). Idempotent. Main/owning thread; never from a handler.
+  void stop();
+
+  // The bound port after a successful start() (the real one when listen asked for port 0).
+  int port() const;
+  ServerCounters counters() const;
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+// Splits "HOST:PORT" (IPv4 literal host, port 0-65535). Errors: kInvalidInput with a sentence
+// naming `what` (e.g. "service.http.listen").
+Result<std::pair<std::string, int>> parse_listen_address(const std::string& listen,
+                                                         const std::string& what);
+
+// The content type the static file server sends for a file name (by extension).
+std::string_view content_type_for(std::string_view filename);
+
+}  // namespace mvpd::http
