@@ -16,11 +16,12 @@ target_compile_options(mvpd_service PRIVATE -Wall -Wextra)
 # all).
 if(TARGET mvpd::capture AND TARGET mvpd::inference AND TARGET mvpd::transport)
   find_package(OpenCV REQUIRED COMPONENTS core imgproc)
-  add_library(mvpd_daemon src/daemon.cpp src/inference_worker.cpp src/check.cpp)
+  add_library(mvpd_daemon src/daemon.cpp src/inference_worker.cpp src/check.cpp
+    src/http_endpoints.cpp)
   add_library(mvpd::daemon ALIAS mvpd_daemon)
   target_link_libraries(mvpd_daemon PUBLIC mvpd::service mvpd::config
     PRIVATE mvpd::capture mvpd::inference mvpd::tracking mvpd::transport mvpd::calibration
-            spdlog::spdlog
+            mvpd::http nlohmann_json::nlohmann_json spdlog::spdlog
             ${OpenCV_LIBS})
   target_compile_options(mvpd_daemon PRIVATE -Wall -Wextra)
 

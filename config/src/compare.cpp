@@ -12,6 +12,7 @@ constexpr const char* kInference = "inference model/device";
 constexpr const char* kTracking = "tracking (the tracker is built at start)";
 constexpr const char* kTransport = "transport (DDS QoS is fixed when a writer is created)";
 constexpr const char* kRigName = "rig name";
+constexpr const char* kHttp = "service.http (the endpoints are bound at start)";
 
 // Walks the fields of two configurations side by side. Each field() call classifies one field
 // of one struct; `seen` records (struct, field) so that the completeness test can count them.
@@ -228,6 +229,8 @@ class Walker {
     field(T, p, "log_level", a.log_level, b.log_level, Reload::kHot, "");
     field(T, p, "watchdog_s", a.watchdog_s, b.watchdog_s, Reload::kHot, "");
     field(T, p, "metrics_interval_s", a.metrics_interval_s, b.metrics_interval_s, Reload::kHot, "");
+    // The HTTP server is bound once, at start.
+    field(T, p, "http_listen", a.http_listen, b.http_listen, Reload::kRestart, kHttp);
   }
 
   RigDiff* diff_;

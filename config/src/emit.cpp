@@ -187,6 +187,9 @@ std::string to_yaml(const RigConfig& rig) {
   kv(out, "log_level", v.log_level);
   kv(out, "watchdog_s", num(v.watchdog_s));
   kv(out, "metrics_interval_s", num(v.metrics_interval_s));
+  out << YAML::Key << "http" << YAML::Value << YAML::BeginMap;
+  kv(out, "listen", v.http_listen);
+  out << YAML::EndMap;
   out << YAML::EndMap;
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";

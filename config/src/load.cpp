@@ -1,5 +1,7 @@
 #include "mvpd/config/load.hpp"
 
+#include <arpa/inet.h>
+
 #include <climits>
 #include <filesystem>
 #include <map>
@@ -103,7 +105,23 @@ const std::vector<std::string> kTrackingKeys = {"enabled",
 const std::vector<std::string> kOneEuroKeys = {"min_cutoff_hz", "beta_per_mm", "d_cutoff_hz"};
 const std::vector<std::string> kKalmanKeys = {"process_noise_mm_s2", "measurement_noise_mm",
                                               "initial_velocity_std_mm_s"};
-const std::vector<std::string> kServiceKeys = {"log_level", "watchdog_s", "metrics_interval_s"};
+const std::vector<std::string> kServiceKeys = {"log_level", "watchdog_s", "metrics_interval_s",
+                                               "http"};
+const std::vector<std::string> kServiceHttpKeys = {"listen"};
+
+// "HOST:PORT" with an IPv4 literal and a port 0-65535 (what civetweb binds; the http module
+// checks the same when it starts), or "".
+bool valid_listen_address(const std::string& s) {
+  if (s.empty()) return true;
+  const std::size_t colon = s.rfind(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 >= s.size() || s.size() - colon > 6)
+    return false;
+  for (std::size_t i = colon + 1; i < s.size(); ++i)
+    if (s[i] < '0' || s[i] > '9') return false;
+  if (std::stoi(s.substr(colon + 1)) > 65535) return false;
+  in_addr addr{};
+  return ::inet_pton(AF_INET, s.substr(0, colon).c_str(), &addr) == 1;
+}
 
 class Loader {
  public:
@@ -728,6 +746,23 @@ class Loader {
       if (auto v =
               reader_.number(node["metrics_interval_s"], "service.metrics_interval_s", 0.1, 3600))
         s.metrics_interval_s = *v;
+    if (const YAML::Node http = node["http"]) {
+      if (reader_.expect_map(http, "service.http")) {
+        reader_.check_keys(http, kServiceHttpKeys, "service.http");
+        if (http["listen"]) {
+          if (auto v = reader_.string(http["listen"], "service.http.listen")) {
+            if (valid_listen_address(*v)) {
+              s.http_listen = *v;
+            } else {
+              reader_.error(http["listen"],
+                            "service.http.listen: '" + *v +
+                                "' is not HOST:PORT with an IPv4 address and a port 0-65535 "
+                                "(e.g. 127.0.0.1:9464), or '' to turn the endpoints off");
+            }
+          }
+        }
+      }
+    }
   }
 
   YamlReader reader_;

@@ -2,6 +2,9 @@
 
 #include <arpa/inet.h>
 #include <civetweb.h>
+#include <dlfcn.h>
+#include <link.h>
+#include <pthread.h>
 #include <spdlog/spdlog.h>
 #include <sys/stat.h>
 
@@ -9,6 +12,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cctype>
+#include <cerrno>
 #include <chrono>
 #include <climits>
 #include <condition_variable>
@@ -19,6 +23,47 @@
 #include <mutex>
 
 #include "static_files.hpp"
+
+// Thread stacks for civetweb in processes with a large static TLS.
+//
+// Debian's libcivetweb1 is built with USE_STACK_SIZE=102400: every worker thread asks
+// pthread_attr_setstacksize() for 100 KiB. glibc carves the static TLS of every library loaded at
+// start out of that same stack (glibc bug 11787) and fails pthread_create() with EINVAL when it
+// does not fit. The daemon loads OpenBLAS (60 KiB of TLS), glog (30 KiB), LibTorch and more:
+// about 108 KiB, so civetweb could not start a single worker there ("Cannot create first worker
+// thread"). This definition interposes glibc's for the process (the executable's symbol comes
+// first in the dynamic lookup) and adds the static TLS size to the requested size, so a thread
+// gets the usable stack its creator asked for -- what musl does. Calls are otherwise unchanged.
+namespace {
+
+std::size_t static_tls_bytes() {
+  static const std::size_t bytes = [] {
+    std::size_t sum = 0;
+    dl_iterate_phdr(
+        [](dl_phdr_info* info, std::size_t, void* data) {
+          for (int i = 0; i < info->dlpi_phnum; ++i) {
+            if (info->dlpi_phdr[i].p_type == PT_TLS) {
+              const auto& h = info->dlpi_phdr[i];
+              const std::size_t align = h.p_align > 0 ? h.p_align : 1;
+              *static_cast<std::size_t*>(data) += (h.p_memsz + align - 1) / align * align;
+            }
+          }
+          return 0;
+        },
+        &sum);
+    return sum + 16384;  // glibc's surplus for later dlopen()s and the thread descriptor
+  }();
+  return bytes;
+}
+
+}  // namespace
+
+extern "C" int pthread_attr_setstacksize(pthread_attr_t* attr, std::size_t size) {
+  using Fn = int (*)(pthread_attr_t*, std::size_t);
+  static const Fn real = reinterpret_cast<Fn>(::dlsym(RTLD_NEXT, "pthread_attr_setstacksize"));
+  if (real == nullptr) return ENOSYS;
+  return real(attr, size + static_tls_bytes());
+}
 
 namespace mvpd::http {
 namespace {

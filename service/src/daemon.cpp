@@ -11,6 +11,7 @@
 #include "mvpd/base/log.hpp"
 #include "mvpd/capture/pipeline.hpp"
 #include "mvpd/config/compare.hpp"
+#include "mvpd/http/server.hpp"
 #include "mvpd/inference/pipeline.hpp"
 #include "mvpd/service/transport_options.hpp"
 #include "mvpd/tracking/tracker.hpp"
@@ -42,6 +43,7 @@ Daemon::Daemon(const config::RigConfig& rig, const DaemonOptions& options)
 
 Daemon::~Daemon() {
   stop();
+  http_.reset();  // joins the HTTP threads while everything they read still exists
 }
 
 Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
@@ -95,6 +97,10 @@ Status Daemon::start() {
   const bool shelf = inference_ && inference_->config().output_joints() == 14;
   MVPD_TRY(publisher_->publish_skeleton(shelf ? transport::shelf14_skeleton(rig_.name)
                                               : transport::panoptic15_skeleton(rig_.name)));
+  start_ns_ = monotonic_ns();
+  // Before the cameras: a port in use stops the start early, and /healthz says "starting" while
+  // the devices open.
+  MVPD_TRY(start_http());
   MVPD_TRY(capture_->start());
   last_metrics_ns_ = monotonic_ns();
   worker_->start();
@@ -110,6 +116,10 @@ void Daemon::stop() {
 }
 
 Health Daemon::health() const {
+  return assess_health(health_inputs());
+}
+
+HealthInputs Daemon::health_inputs() const {
   HealthInputs in;
   in.stopping = stopping_.load();
   in.now_ns = monotonic_ns();
@@ -130,7 +140,7 @@ Health Daemon::health() const {
     }
     in.cameras.push_back(std::move(ch));
   }
-  return assess_health(in);
+  return in;
 }
 
 std::optional<Error> Daemon::fatal_error() const {
@@ -174,6 +184,12 @@ void Daemon::publish_status_and_log(bool log) {
   status.inference_p99_ms = static_cast<float>(inf.p99_ms);
   status.frames_published = counters.frames_published;
   status.publish_drops = publisher_->counters().frames_dropped + counters.publish_errors;
+  {
+    std::lock_guard<std::mutex> lock(rates_mutex_);
+    camera_fps_.clear();
+    for (const auto& c : status.cameras) camera_fps_.push_back(c.fps);
+    inference_fps_ = status.inference_fps;
+  }
   if (auto s = publisher_->publish_status(status); !s.ok()) {
     spdlog::debug("status publish failed: {}", s.error().message);
   }

@@ -23,6 +23,7 @@ double bucket_upper_ms(int b) {
 void LatencyHistogram::record_ns(std::int64_t ns) {
   if (ns < 0) ns = 0;
   buckets_[bucket_of(ns)].fetch_add(1, std::memory_order_relaxed);
+  sum_ns_.fetch_add(ns, std::memory_order_relaxed);
   std::int64_t prev = max_ns_.load(std::memory_order_relaxed);
   while (ns > prev && !max_ns_.compare_exchange_weak(prev, ns, std::memory_order_relaxed)) {
   }
@@ -56,6 +57,17 @@ LatencyHistogram::Summary LatencyHistogram::summary() const {
 void LatencyHistogram::reset() {
   for (auto& b : buckets_) b.store(0, std::memory_order_relaxed);
   max_ns_.store(0, std::memory_order_relaxed);
+  sum_ns_.store(0, std::memory_order_relaxed);
+}
+
+LatencyHistogram::Buckets LatencyHistogram::buckets() const {
+  Buckets b;
+  for (int i = 0; i < kBuckets; ++i) {
+    b.counts[i] = buckets_[i].load(std::memory_order_relaxed);
+    b.count += b.counts[i];
+  }
+  b.sum_ns = sum_ns_.load(std::memory_order_relaxed);
+  return b;
 }
 
 }  // namespace mvpd::service

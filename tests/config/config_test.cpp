@@ -79,6 +79,27 @@ TEST(Resolve, ShowRoundTrips) {
   EXPECT_EQ(again->cameras[2].calibration.R, rig->cameras[2].calibration.R);
 }
 
+// service.http.listen: loopback 9464 by default, any IPv4 HOST:PORT when written, "" for off.
+// Catches a default that binds beyond loopback and an "off" that is not parsed as off.
+TEST(Resolve, ServiceHttpListen) {
+  mvpd_test::TempDir dir;
+  for (const auto& [section, want] : std::vector<std::pair<std::string, std::string>>{
+           {"", "127.0.0.1:9464"},
+           {"service: {http: {listen: 0.0.0.0:8000}}\n", "0.0.0.0:8000"},
+           {"service: {http: {listen: \"127.0.0.1:0\"}}\n", "127.0.0.1:0"},
+           {"service: {http: {listen: \"\"}}\n", ""}}) {
+    Diagnostics d;
+    auto rig = load_rig_config(dir.write("rig.yaml", std::string(kGoodRig) + section), d);
+    ASSERT_TRUE(rig.ok()) << d.format();
+    EXPECT_EQ(rig->service.http_listen, want) << section;
+    // config show prints it back so that it reads the same.
+    Diagnostics d2;
+    auto again = load_rig_config(dir.write("again.yaml", to_yaml(rig.value())), d2);
+    ASSERT_TRUE(again.ok()) << d2.format();
+    EXPECT_EQ(again->service.http_listen, want);
+  }
+}
+
 struct BadCase {
   const char* name;
   std::string yaml;
@@ -157,6 +178,14 @@ INSTANTIATE_TEST_SUITE_P(
                 "transport.domain must be between 0 and 232"},
         BadCase{"bad_qos", std::string(kGoodRig) + "transport: {qos: {reliability: sometimes}}\n",
                 "", "reliability must be one of best-effort, reliable"},
+        BadCase{"bad_http_listen",
+                std::string(kGoodRig) + "service: {http: {listen: \"localhost:9464\"}}\n", "13:26",
+                "service.http.listen: 'localhost:9464' is not HOST:PORT with an IPv4"},
+        BadCase{"http_listen_port_range",
+                std::string(kGoodRig) + "service: {http: {listen: 127.0.0.1:70000}}\n", "13:26",
+                "service.http.listen"},
+        BadCase{"http_unknown_key", std::string(kGoodRig) + "service: {http: {port: 9464}}\n", "",
+                "unknown key 'port'"},
         BadCase{"gige_needs_address",
                 good_with("{type: synthetic, fps: 30}", "{type: gige, address: 300.1.1.1}"), "",
                 "not an IPv4 address"},

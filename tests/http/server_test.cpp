@@ -351,7 +351,7 @@ TEST_F(HttpServerTest, StreamFramingRetainAndClientLimit) {
 // Catches a producer blocked by a browser tab in the background, and a stuck client kept forever.
 TEST_F(HttpServerTest, StalledStreamClientIsDroppedProducerNeverBlocks) {
   HttpOptions o;
-  o.request_timeout_ms = 500;
+  o.request_timeout_ms = 1000;
   HttpServer server(o);
   mvpd::http::StreamOptions so;
   so.queue_events = 4;
@@ -370,14 +370,17 @@ TEST_F(HttpServerTest, StalledStreamClientIsDroppedProducerNeverBlocks) {
     while (!done.load()) reader.read(50ms);
   });
   const std::string payload(64 * 1024, 'x');
-  std::chrono::nanoseconds slowest{0};
+  std::chrono::nanoseconds slowest{0}, total{0};
   const auto start = std::chrono::steady_clock::now();
-  // ~4 s of events at 100/s, 6.4 MB/s: far more than the stalled client's socket buffers hold.
+  // Up to 8 s of events at 100/s, 6.4 MB/s: far more than the stalled client's socket buffers
+  // hold; its worker's write then blocks for request_timeout_ms (1 s) and gives up.
   int sent = 0;
-  while (std::chrono::steady_clock::now() - start < 4s) {
+  while (std::chrono::steady_clock::now() - start < 8s) {
     const auto t = std::chrono::steady_clock::now();
     events.broadcast("frame", payload);
-    slowest = std::max(slowest, std::chrono::steady_clock::now() - t);
+    const auto took = std::chrono::steady_clock::now() - t;
+    slowest = std::max(slowest, took);
+    total += took;
     ++sent;
     std::this_thread::sleep_for(10ms);
     if (events.counters().clients_dropped >= 1 && sent > 100) break;
@@ -392,7 +395,10 @@ TEST_F(HttpServerTest, StalledStreamClientIsDroppedProducerNeverBlocks) {
   EXPECT_GT(counters.events_dropped, 0u) << "the stalled client's queue never overflowed";
   EXPECT_NE(reader.received.find("event: last\ndata: done\n\n"), std::string::npos)
       << "the reading client stopped receiving";
-  EXPECT_LT(slowest, 100ms) << "broadcast() waited for a client";
+  // A producer that waited for the stalled client would spend about request_timeout_ms (1 s) in
+  // one call; the bounds leave room for a busy machine's scheduling.
+  EXPECT_LT(slowest, 500ms) << "broadcast() waited for a client";
+  EXPECT_LT(total, 2s) << "broadcast() waited for a client (" << sent << " calls)";
 }
 
 // stop() with connected stream clients (one of them not reading) returns promptly and closes

@@ -55,3 +55,17 @@ if(TARGET mvpd::training AND TARGET mvpd::capture)
   gtest_discover_tests(service_predict_tests TEST_PREFIX "service." DISCOVERY_TIMEOUT 60
                        PROPERTIES TIMEOUT 120)
 endif()
+
+# The daemon's HTTP endpoints (/healthz, /metrics): the demo rig scraped by promtool and a real
+# Prometheus server, a fake GigE camera lost and back, start errors. Runs the demo model on the
+# CPU and holds the default port 9464 and the fake camera's ports: serial, with the GigE lock.
+if(TARGET mvpd AND TARGET mvpd::http)
+  add_executable(service_http_tests http_test.cpp)
+  target_link_libraries(service_http_tests PRIVATE civetweb::civetweb mvpd_test_support
+    nlohmann_json::nlohmann_json)
+  mvpd_test_paths(service_http_tests)
+  target_compile_definitions(service_http_tests PRIVATE MVPD_PATH="$<TARGET_FILE:mvpd>")
+  add_dependencies(service_http_tests mvpd mvpctl mvpctl-capture)
+  gtest_discover_tests(service_http_tests TEST_PREFIX "service." DISCOVERY_TIMEOUT 60
+                       PROPERTIES RUN_SERIAL TRUE TIMEOUT 400 RESOURCE_LOCK gige_fake_camera)
+endif()

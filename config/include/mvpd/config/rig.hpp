@@ -85,6 +85,10 @@ struct ServiceConfig {
   std::string log_level = "info";
   double watchdog_s = 10;         // stall time after which the watchdog pings stop
   double metrics_interval_s = 5;  // health log / status topic period
+  // service.http.listen: where GET /healthz and /metrics are served, "HOST:PORT" with an IPv4
+  // address (port 0: any free port, logged); "" turns the endpoints off. Loopback by default:
+  // any other address is the operator's explicit choice (docs/service.md).
+  std::string http_listen = "127.0.0.1:9464";
 };
 
 struct RigConfig {

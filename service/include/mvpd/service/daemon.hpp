@@ -14,6 +14,7 @@
 
 #include <atomic>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -32,6 +33,11 @@ class Pipeline;
 namespace mvpd::transport {
 class PosePublisher;
 }
+namespace mvpd::http {
+class HttpServer;
+class MetricsWriter;
+struct Response;
+}  // namespace mvpd::http
 
 namespace mvpd::service {
 
@@ -56,8 +62,9 @@ class Daemon {
   Daemon(const Daemon&) = delete;
   Daemon& operator=(const Daemon&) = delete;
 
-  // Publishes the skeleton, opens and starts the cameras, starts the worker. Blocking (device
-  // I/O). Errors: a camera that cannot be opened.
+  // Publishes the skeleton, binds the HTTP endpoints (service.http.listen), opens and starts
+  // the cameras, starts the worker. Blocking (device I/O). Errors: a camera that cannot be
+  // opened; kUnavailable when the HTTP address cannot be bound (in use, not local).
   Status start();
   // Stops the cameras, lets the worker finish or drop the set in flight, joins it. Idempotent.
   // Returns within about one inference time plus 0.5 s.
@@ -73,6 +80,9 @@ class Daemon {
   std::string reload(const config::RigConfig& rig);
 
   Health health() const;
+  // The port GET /healthz and /metrics are served on after start() (0: service.http.listen is
+  // ""). Any thread.
+  int http_port() const;
   // A fatal condition the worker hit (inference out of memory: kResourceExhausted): main stops
   // and exits with exit_status(code). nullopt while running normally. Thread-safe.
   std::optional<Error> fatal_error() const;
@@ -80,6 +90,13 @@ class Daemon {
  private:
   Daemon(const config::RigConfig& rig, const DaemonOptions& options);
   void publish_status_and_log(bool log);
+  HealthInputs health_inputs() const;
+
+  // The HTTP endpoints (service/src/http_endpoints.cpp). The handlers run on the server's
+  // worker threads and only read: atomics and the parts' own locked stats().
+  Status start_http();
+  http::Response healthz() const;
+  void write_metrics(http::MetricsWriter& w) const;
 
   config::RigConfig rig_;
   DaemonOptions options_;
@@ -94,6 +111,15 @@ class Daemon {
   std::unique_ptr<inference::Pipeline> inference_;
   std::unique_ptr<transport::PosePublisher> publisher_;
   std::unique_ptr<InferenceWorker> worker_;
+  // Last: stopped (joined) first, before the parts its handlers read go away.
+  std::unique_ptr<http::HttpServer> http_;
+  std::int64_t start_ns_ = 0;
+
+  // What the status topic last reported per camera and for inference (rates over the health
+  // interval), kept for /metrics. Written by tick() (main thread), read by HTTP handlers.
+  mutable std::mutex rates_mutex_;
+  std::vector<float> camera_fps_;
+  float inference_fps_ = 0;
 
   // tick() state (main thread only)
   HealthMonitor monitor_;

@@ -28,9 +28,20 @@ class LatencyHistogram {
   Summary summary() const;
   void reset();
 
+  // The raw buckets, for exposition (Prometheus histograms). Bucket 0 holds samples under 1 us;
+  // bucket b >= 1 holds [2^((b-1)/8), 2^(b/8)) us, so the samples below 2^k us are exactly
+  // buckets 0..8k. Each count is exact; the set is not one atomic snapshot (see summary()).
+  struct Buckets {
+    std::array<std::uint64_t, kBuckets> counts{};
+    std::uint64_t count = 0;
+    std::int64_t sum_ns = 0;  // of every sample recorded since the last reset()
+  };
+  Buckets buckets() const;
+
  private:
   std::array<std::atomic<std::uint64_t>, kBuckets> buckets_{};
   std::atomic<std::int64_t> max_ns_{0};
+  std::atomic<std::int64_t> sum_ns_{0};
 };
 
 }  // namespace mvpd::service
