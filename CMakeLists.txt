@@ -38,6 +38,15 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 set(MVPD_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH "Location of the shared fixtures")
 get_filename_component(MVPD_SHARED_DIR "${MVPD_SHARED_DIR}" ABSOLUTE)
 
+# Inference-only configuration, for GPU machines that have a (CUDA) LibTorch, a compiler and
+# CMake but none of the Debian packages below: the inference core and mvpd-infer-check only
+# (inference/standalone/CMakeLists.txt; scripts/device-check.sh uses it).
+option(MVPD_INFERENCE_ONLY "Build only the inference core and mvpd-infer-check (LibTorch alone)" OFF)
+if(MVPD_INFERENCE_ONLY)
+  add_subdirectory(inference/standalone)
+  return()
+endif()
+
 find_package(PkgConfig REQUIRED)
 find_package(Threads REQUIRED)
 find_package(spdlog REQUIRED)

@@ -12,6 +12,7 @@ endforeach()
 
 add_subdirectory(model)
 add_subdirectory(core)
+add_subdirectory(standalone)
 
 add_library(mvpd_inference
   src/image.cpp

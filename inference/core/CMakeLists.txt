@@ -14,6 +14,10 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   endif()
   find_package(Torch REQUIRED)
   set(MVPD_CORE_STANDALONE ON)
+endif()
+# Stand-alone: this project alone, or the top-level MVPD_INFERENCE_ONLY configuration
+# (inference/standalone), which sets MVPD_CORE_STANDALONE before adding this directory.
+if(MVPD_CORE_STANDALONE)
   add_library(mvpd_base_headers INTERFACE)
   add_library(mvpd::base_headers ALIAS mvpd_base_headers)
   target_include_directories(mvpd_base_headers INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/../../base/include)

@@ -4,7 +4,7 @@
 # (mvpctl config check) validate model configs with the very reader inference uses.
 # Headers under mvpd/inference/model/ never include LibTorch; headers under
 # mvpd/inference/core/ do.
-add_library(mvpd_inference_model STATIC src/model_config.cpp src/view_geometry.cpp)
+add_library(mvpd_inference_model STATIC src/model_config.cpp src/model_text.cpp src/view_geometry.cpp)
 add_library(mvpd::inference_model ALIAS mvpd_inference_model)
 target_include_directories(mvpd_inference_model PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
