@@ -12,12 +12,13 @@ if(MVPD_INFERENCE_ONLY)
   if(mvpd_torch_std AND mvpd_torch_std GREATER CMAKE_CXX_STANDARD)
     set(CMAKE_CXX_STANDARD ${mvpd_torch_std})
   endif()
-  # Every target here shares LibTorch's libstdc++ ABI (older PyTorch wheels use the pre-C++11
-  # one), including the torch-free model library whose std::string crosses into the core.
-  separate_arguments(mvpd_torch_flags UNIX_COMMAND "${TORCH_CXX_FLAGS}")
-  add_compile_options(${mvpd_torch_flags})
   set(MVPD_CORE_STANDALONE ON)
   add_subdirectory(../core ${CMAKE_CURRENT_BINARY_DIR}/core)
+  # The torch-free model library passes std::string into the core: it must use LibTorch's
+  # libstdc++ ABI too (older PyTorch wheels use the pre-C++11 one). Targets that link torch get
+  # the flag from it.
+  separate_arguments(mvpd_torch_flags UNIX_COMMAND "${TORCH_CXX_FLAGS}")
+  target_compile_options(mvpd_inference_model PRIVATE ${mvpd_torch_flags})
 endif()
 
 add_executable(mvpd-infer-check

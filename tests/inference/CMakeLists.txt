@@ -5,6 +5,7 @@ add_executable(inference_tests
   fixture.cpp
   checkpoint_test.cpp
   config_test.cpp
+  model_text_test.cpp
   parity_test.cpp
   preprocess_test.cpp
   torch_error_test.cpp)
@@ -15,7 +16,8 @@ target_compile_options(inference_tests PRIVATE -Wall -Wextra -Wno-unused-paramet
 # One ctest per suite (not per test): the parity suite shares one forward pass inside its process,
 # and every process start loads LibTorch, so per-test processes would triple the suite's time.
 # ResourceExhausted lowers the process's address-space limit: it must run alone in its process.
-foreach(suite Checkpoint Cases/MalformedArchive OfficialConfig Cases/OfficialConfigErrors Parity
+foreach(suite Checkpoint Cases/MalformedArchive OfficialConfig Cases/OfficialConfigErrors ModelText
+              Cases/ModelTextErrors Parity
               Preprocess Cases/WarpMatchesOpenCv TorchError ResourceExhausted)
   string(REPLACE "Cases/" "" name ${suite})
   add_test(NAME inference.${name} COMMAND inference_tests --gtest_filter=${suite}.*)
@@ -28,3 +30,13 @@ add_test(NAME inference.mvpctl_infer_end_to_end
           $<TARGET_FILE:mvpctl> ${MVPD_SHARED_DIR}/fixtures/mvp/r18-3view ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(inference.mvpctl_infer_end_to_end PROPERTIES LABELS inference SKIP_RETURN_CODE 77)
 endif()
+
+# The GPU check's CPU part (scripts/device-check.sh): prepares the device inputs with this build's
+# mvpd-infer-check, configures and builds the inference-only configuration (LibTorch alone) in
+# a folder of its own, and runs the CPU parity against the fixture. Slow (a second build of the
+# core on a cold cache): label device_check to exclude it with -LE device_check.
+add_test(NAME inference.device_check_cpu
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/device_check_test.sh ${CMAKE_BINARY_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/device-check ${MVPD_SHARED_DIR}/fixtures/mvp/r18-3view)
+set_tests_properties(inference.device_check_cpu PROPERTIES LABELS "inference;device_check"
+  SKIP_RETURN_CODE 77 TIMEOUT 900)
