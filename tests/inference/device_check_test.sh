@@ -6,7 +6,8 @@
 #  - mvpd-infer-check's CPU parity against the r18-3view fixture failing (the tolerances of
 #    tests/inference/parity_test.cpp), or against the reference that `prepare` computed;
 #  - the script not saying that CUDA is absent, or leaving no device-check.json;
-#  - the prepared device inputs outgrowing the 64 MiB the device tool carries.
+#  - the prepared device inputs outgrowing the 64 MiB the device tool carries;
+#  - the benchmark failing on its CPU path (it would otherwise first fail on the GPU machine).
 # Usage: device_check_test.sh FULL_BUILD_DIR WORK_DIR FIXTURE_DIR
 set -u
 full_build=$1 work=$2 fixture=$3
@@ -31,11 +32,20 @@ rc=$?
 leaked=$(grep -E '^(spdlog|yaml-cpp|OpenCV|CycloneDDS|CLI11|nlohmann_json|GTest|PkgConfig)_DIR:' \
   "$work/build-infer/CMakeCache.txt")
 [ -z "$leaked" ] || fail "the inference-only configuration looked for: $leaked"
-libs=$(ldd "$work/build-infer/inference/standalone/mvpd-infer-check" |
-  grep -E 'spdlog|yaml-cpp|opencv|ddsc|aravis')
-[ -z "$libs" ] || fail "the inference-only mvpd-infer-check links: $libs"
+# Direct dependencies only (Debian's libtorch itself pulls in OpenCV): LibTorch and the C/C++
+# runtime, nothing of ours from the Debian -dev packages.
+libs=$(readelf -d "$work/build-infer/inference/standalone/mvpd-infer-check" | grep NEEDED |
+  grep -vE '\[(libtorch[a-z_]*|libc10[a-z_]*|libstdc\+\+|libm|libgcc_s|libc|libpthread|libdl)\.so')
+[ -z "$libs" ] || fail "the inference-only mvpd-infer-check links more than LibTorch: $libs"
 
-/usr/bin/python3 - "$work/out/device-check.json" <<'PY' || exit 1
+# The benchmark's code path (pinned upload, device preprocessing, graph capture refused without
+# CUDA) on the CPU with the small fixture architecture: catches a bench that would only fail on
+# the GPU machine.
+"$work/build-infer/inference/standalone/mvpd-infer-check" bench --model "$work/inputs/r18-3view.model" \
+  --device cpu --views 3 --iterations 1 --warmup 0 --raw-width 640 --raw-height 360 --threads 2 \
+  --graphs --json "$work/out/bench-cpu-small.json" || fail "bench on the CPU failed"
+
+/usr/bin/python3 - "$work/out/device-check.json" "$work/out/bench-cpu-small.json" <<'PY' || exit 1
 import json, sys
 r = json.load(open(sys.argv[1]))
 def need(cond, what):
@@ -49,5 +59,8 @@ need(fx and fx["pass"] and carried and carried["pass"], "a parity run is missing
 need(len(fx["checks"]) == 11, f"expected 11 fixture checks, got {len(fx['checks'])}")
 need(any("cuda" in s for s in fx["skipped"]), "the CUDA runs were not reported as skipped")
 need(r["bench"] == [], "a benchmark ran without CUDA or --cpu-bench")
+b = json.load(open(sys.argv[2]))
+need(b["median_ms"]["total"] > 0 and b["views"] == 3 and b["net_size"] == [320, 192], "bench figures")
+need("CUDA" in b["graphs"]["backbone"], "graph capture without CUDA not explained")
 print("ok:", len(fx["checks"]) + len(carried["checks"]), "checks passed; CUDA:", r["cuda"]["absent_because"])
 PY

@@ -22,7 +22,7 @@ ModelConfig unusual_config() {
   c.backbone_num_joints = 15;
   c.resnet_layers = 18;
   c.deconv_with_bias = true;
-  c.deconv_filters = {128, 64, 32};
+  c.deconv_filters = {128, 128, 128};
   c.deconv_kernels = {4, 3, 2};
   c.final_conv_kernel = 3;
   c.space_size = {8000.0, 7999.9999999999991, 2000.1};
@@ -143,7 +143,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadText{"unknown key", valid_text() + "num_vews 5\n", "unknown key 'num_vews'"},
         BadText{"twice", valid_text() + "nhead 4\n", "nhead is given twice"},
         BadText{"not an int", replace_line("num_views", "num_views five"),
-                ":5: num_views must be one integer, not 'five'"},
+                ":3: num_views must be one integer, not 'five'"},
         BadText{"bool", replace_line("color_rgb", "color_rgb true"), "color_rgb must be 0 or 1"},
         BadText{"triple", replace_line("space_size", "space_size 1 2"),
                 "space_size must be three numbers"},
