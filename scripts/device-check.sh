@@ -261,7 +261,7 @@ if bench:
            "|---|---|---|---:|---:|---:|---:|---:|---:|---:|"]
     for b in bench:
         m, g = b["median_ms"], b["graphs"]
-        gs = "no" if not g["requested"] else f"backbone: {g['backbone'][:80]}; decoder: {g['decoder'][:80]}"
+        gs = "no" if not g["requested"] else f"backbone: {g['backbone'][:80]}; decoder: {g['decoder'][:80]}".replace("|", "/")
         md.append(f"| {b['device_name']} | {b['precision']} | {gs} | {m['upload']:.2f} | {m['preprocess']:.2f} | "
                   f"{m['backbone']:.2f} | {m['decoder']:.2f} | {m['postprocess']:.2f} | {m['total']:.2f} | "
                   f"{b['sets_per_s']:.1f} |")
