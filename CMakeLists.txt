@@ -61,7 +61,9 @@ add_subdirectory(calibration)
 foreach(module capture inference tracking evaluation training transport)
   add_subdirectory(${module})
 endforeach()
-# Top layer.
+# Top layer. viewer/ (the web viewer's scene, stream messages and DDS hub) sits beside service/,
+# which builds `mvpctl view` on it.
+add_subdirectory(viewer)
 add_subdirectory(service)
 
 if(MVPD_BUILD_TESTS)

@@ -16,11 +16,12 @@ target_compile_options(mvpd_service PRIVATE -Wall -Wextra)
 # all).
 if(TARGET mvpd::capture AND TARGET mvpd::inference AND TARGET mvpd::transport)
   find_package(OpenCV REQUIRED COMPONENTS core imgproc)
-  add_library(mvpd_daemon src/daemon.cpp src/inference_worker.cpp src/check.cpp)
+  pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)  # camera previews
+  add_library(mvpd_daemon src/daemon.cpp src/inference_worker.cpp src/check.cpp src/preview.cpp)
   add_library(mvpd::daemon ALIAS mvpd_daemon)
   target_link_libraries(mvpd_daemon PUBLIC mvpd::service mvpd::config
     PRIVATE mvpd::capture mvpd::inference mvpd::tracking mvpd::transport mvpd::calibration
-            spdlog::spdlog
+            spdlog::spdlog PkgConfig::TURBOJPEG
             ${OpenCV_LIBS})
   target_compile_options(mvpd_daemon PRIVATE -Wall -Wextra)
 
@@ -61,6 +62,17 @@ target_include_directories(mvpctl-transport PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/
 target_link_libraries(mvpctl-transport PRIVATE mvpd::cli mvpd::transport mvpd::config mvpd::base
   CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog)
 list(APPEND mvpd_cli_programs mvpctl-transport)
+
+# mvpctl-view: view (Cyclone DDS and the civetweb HTTP server; the page from viewer/web).
+if(TARGET mvpd::http AND TARGET mvpd::viewer)
+  add_executable(mvpctl-view mvpctl/main_view.cpp mvpctl/cmd_view.cpp)
+  target_include_directories(mvpctl-view PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(mvpctl-view PRIVATE mvpd::cli mvpd::viewer mvpd::http mvpd::transport
+    mvpd::config mvpd::base CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog)
+  target_compile_definitions(mvpctl-view PRIVATE MVPD_VIEWER_BUILD_DIR="${MVPD_VIEWER_WEB_DIR}")
+  add_dependencies(mvpctl-view mvpd_viewer_web)
+  list(APPEND mvpd_cli_programs mvpctl-view)
+endif()
 
 # mvpctl-capture: record, replay-info, fake-gige (capture: OpenCV, Aravis).
 if(TARGET mvpd::capture)

@@ -12,6 +12,7 @@ constexpr const char* kInference = "inference model/device";
 constexpr const char* kTracking = "tracking (the tracker is built at start)";
 constexpr const char* kTransport = "transport (DDS QoS is fixed when a writer is created)";
 constexpr const char* kRigName = "rig name";
+constexpr const char* kPreview = "service.preview (the preview encoder is built at start)";
 
 // Walks the fields of two configurations side by side. Each field() call classifies one field
 // of one struct; `seen` records (struct, field) so that the completeness test can count them.
@@ -209,6 +210,7 @@ class Walker {
     field(T, p, "pose_topic", a.pose_topic, b.pose_topic, R, kTransport);
     field(T, p, "skeleton_topic", a.skeleton_topic, b.skeleton_topic, R, kTransport);
     field(T, p, "status_topic", a.status_topic, b.status_topic, R, kTransport);
+    field(T, p, "preview_topic", a.preview_topic, b.preview_topic, R, kTransport);
     field(T, p, "ros2_compatible", a.ros2_compatible, b.ros2_compatible, R, kTransport);
     if (seen_ != nullptr) seen_->emplace(T, "qos");
     const char* Q = "QosConfig";
@@ -228,6 +230,19 @@ class Walker {
     field(T, p, "log_level", a.log_level, b.log_level, Reload::kHot, "");
     field(T, p, "watchdog_s", a.watchdog_s, b.watchdog_s, Reload::kHot, "");
     field(T, p, "metrics_interval_s", a.metrics_interval_s, b.metrics_interval_s, Reload::kHot, "");
+    if (seen_ != nullptr) seen_->emplace(T, "preview");
+    preview(a.preview, b.preview);
+  }
+
+  // The encoder thread and the preview writer are created with the daemon.
+  void preview(const PreviewConfig& a, const PreviewConfig& b) {
+    const char* T = "PreviewConfig";
+    const Reload R = Reload::kRestart;
+    const std::string p = "service.preview.";
+    field(T, p, "enabled", a.enabled, b.enabled, R, kPreview);
+    field(T, p, "rate_hz", a.rate_hz, b.rate_hz, R, kPreview);
+    field(T, p, "width", a.width, b.width, R, kPreview);
+    field(T, p, "quality", a.quality, b.quality, R, kPreview);
   }
 
   RigDiff* diff_;

@@ -170,6 +170,7 @@ std::string to_yaml(const RigConfig& rig) {
   kv(out, "poses", t.pose_topic);
   kv(out, "skeleton", t.skeleton_topic);
   kv(out, "status", t.status_topic);
+  kv(out, "preview", t.preview_topic);
   out << YAML::EndMap;
   kv(out, "ros2_compatible", t.ros2_compatible);
   out << YAML::Key << "qos" << YAML::Value << YAML::BeginMap;
@@ -187,6 +188,12 @@ std::string to_yaml(const RigConfig& rig) {
   kv(out, "log_level", v.log_level);
   kv(out, "watchdog_s", num(v.watchdog_s));
   kv(out, "metrics_interval_s", num(v.metrics_interval_s));
+  out << YAML::Key << "preview" << YAML::Value << YAML::BeginMap;
+  kv(out, "enabled", v.preview.enabled);
+  kv(out, "rate_hz", num(v.preview.rate_hz));
+  kv(out, "width", v.preview.width);
+  kv(out, "quality", v.preview.quality);
+  out << YAML::EndMap;
   out << YAML::EndMap;
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";

@@ -74,7 +74,7 @@ const std::vector<std::string> kInferenceKeys = {"model_config", "checkpoint",  
                                                  "precision",    "score_threshold", "threads"};
 const std::vector<std::string> kTransportKeys = {"domain", "topics",         "ros2_compatible",
                                                  "qos",    "cyclonedds_xml", "publish_timeout_ms"};
-const std::vector<std::string> kTopicKeys = {"poses", "skeleton", "status"};
+const std::vector<std::string> kTopicKeys = {"poses", "skeleton", "status", "preview"};
 const std::vector<std::string> kQosKeys = {"reliability", "history_depth", "deadline_ms",
                                            "liveliness_ms"};
 // The keys of TrackerOptions' fields (docs/tracking.md), plus the config's own `enabled`.
@@ -103,7 +103,9 @@ const std::vector<std::string> kTrackingKeys = {"enabled",
 const std::vector<std::string> kOneEuroKeys = {"min_cutoff_hz", "beta_per_mm", "d_cutoff_hz"};
 const std::vector<std::string> kKalmanKeys = {"process_noise_mm_s2", "measurement_noise_mm",
                                               "initial_velocity_std_mm_s"};
-const std::vector<std::string> kServiceKeys = {"log_level", "watchdog_s", "metrics_interval_s"};
+const std::vector<std::string> kServiceKeys = {"log_level", "watchdog_s", "metrics_interval_s",
+                                               "preview"};
+const std::vector<std::string> kPreviewKeys = {"enabled", "rate_hz", "width", "quality"};
 
 class Loader {
  public:
@@ -669,6 +671,7 @@ class Loader {
       topic("poses", s.pose_topic);
       topic("skeleton", s.skeleton_topic);
       topic("status", s.status_topic);
+      topic("preview", s.preview_topic);
     }
     if (node["ros2_compatible"])
       if (auto v = reader_.boolean(node["ros2_compatible"], "transport.ros2_compatible"))
@@ -728,6 +731,24 @@ class Loader {
       if (auto v =
               reader_.number(node["metrics_interval_s"], "service.metrics_interval_s", 0.1, 3600))
         s.metrics_interval_s = *v;
+    if (node["preview"]) parse_preview(node["preview"]);
+  }
+
+  void parse_preview(const YAML::Node& node) {
+    if (!reader_.expect_map(node, "service.preview")) return;
+    reader_.check_keys(node, kPreviewKeys, "service.preview");
+    PreviewConfig& p = rig_.service.preview;
+    if (node["enabled"])
+      if (auto v = reader_.boolean(node["enabled"], "service.preview.enabled")) p.enabled = *v;
+    if (node["rate_hz"])
+      if (auto v = reader_.number(node["rate_hz"], "service.preview.rate_hz", 0.1, 30))
+        p.rate_hz = *v;
+    if (node["width"])
+      if (auto v = reader_.integer(node["width"], "service.preview.width", 16, 4096))
+        p.width = static_cast<int>(*v);
+    if (node["quality"])
+      if (auto v = reader_.integer(node["quality"], "service.preview.quality", 1, 100))
+        p.quality = static_cast<int>(*v);
   }
 
   YamlReader reader_;

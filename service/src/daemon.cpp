@@ -15,6 +15,7 @@
 #include "mvpd/service/transport_options.hpp"
 #include "mvpd/tracking/tracker.hpp"
 #include "mvpd/transport/publisher.hpp"
+#include "preview.hpp"
 
 namespace mvpd::service {
 namespace {
@@ -86,6 +87,14 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
   }
   d->worker_ = std::make_unique<InferenceWorker>(*d->capture_, d->inference_.get(), *d->publisher_,
                                                  std::move(wo), std::move(tracker));
+  if (rig.service.preview.enabled) {
+    MVPD_ASSIGN_OR_RETURN(d->preview_,
+                          PreviewEncoder::create(rig, to_transport_options(rig.transport)));
+    d->worker_->set_preview(d->preview_.get());
+    spdlog::info("camera previews on: {} Hz, {} px wide, quality {}, topic {}",
+                 rig.service.preview.rate_hz, rig.service.preview.width,
+                 rig.service.preview.quality, rig.transport.preview_topic);
+  }
   return d;
 }
 
@@ -97,6 +106,7 @@ Status Daemon::start() {
                                               : transport::panoptic15_skeleton(rig_.name)));
   MVPD_TRY(capture_->start());
   last_metrics_ns_ = monotonic_ns();
+  if (preview_) preview_->start();
   worker_->start();
   return {};
 }
@@ -107,6 +117,7 @@ void Daemon::stop() {
   // Closing the ring wakes the worker's pop(); the cameras stop within one frame wait.
   if (capture_) capture_->stop();
   if (worker_) worker_->stop();
+  if (preview_) preview_->stop();
 }
 
 Health Daemon::health() const {
@@ -182,6 +193,12 @@ void Daemon::publish_status_and_log(bool log) {
   if (rig_.tracking.enabled && inference_) {
     tracking_part = " | tracking: " + std::to_string(counters.live_tracks) + " live tracks, " +
                     std::to_string(counters.tracks_created) + " ids so far";
+  }
+  if (preview_) {
+    const PreviewCounters pc = preview_->counters();
+    tracking_part += " | previews: " + std::to_string(pc.published) + " sent, " +
+                     std::to_string(pc.overwritten) + " overwritten, " +
+                     std::to_string(pc.encode_errors + pc.publish_errors) + " errors";
   }
   for (std::size_t i = 0; i < cams.size() && i < last_camera_frames_.size(); ++i) {
     last_camera_frames_[i] = cams[i].counters.frames;

@@ -11,6 +11,7 @@
 #include "mvpd/capture/pipeline.hpp"
 #include "mvpd/inference/pipeline.hpp"
 #include "mvpd/transport/publisher.hpp"
+#include "preview.hpp"
 
 namespace mvpd::service {
 namespace {
@@ -146,6 +147,8 @@ void InferenceWorker::run() {
     const std::int64_t stamp = set.frames.empty()
                                    ? set.timestamp_ns
                                    : stamp_sum / static_cast<std::int64_t>(set.frames.size());
+    // Bounded: only the cameras whose preview is due are downscaled (preview.hpp).
+    if (preview_) preview_->offer(n, stamp, views);
     Status result = inference_->run(views, threshold_.load(), inferred);
     for (auto& v : views) v.release();
     set.clear();

@@ -36,6 +36,8 @@ class PosePublisher;
 
 namespace mvpd::service {
 
+class PreviewEncoder;
+
 struct WorkerOptions {
   std::string rig_name;
   std::string device;  // the inference device, for messages
@@ -79,6 +81,10 @@ class InferenceWorker {
   InferenceWorker(const InferenceWorker&) = delete;
   InferenceWorker& operator=(const InferenceWorker&) = delete;
 
+  // Camera previews (rig service.preview): each frame set's views are offered to `preview`
+  // (borrowed; it must outlive the worker) before the model runs. Call before start().
+  void set_preview(PreviewEncoder* preview) { preview_ = preview; }
+
   void start();
   // Asks the thread to finish and joins it. It returns within one pop timeout (200 ms) plus the
   // set in flight; the daemon also sets the inference pipeline's cancel flag first, so a forward
@@ -100,6 +106,7 @@ class InferenceWorker {
   capture::CapturePipeline& capture_;
   inference::Pipeline* inference_;
   transport::PosePublisher& publisher_;
+  PreviewEncoder* preview_ = nullptr;
   WorkerOptions options_;
   std::optional<tracking::Tracker> tracker_;      // worker thread only, once started
   std::vector<float> track_scores_;               // the tracker's score input, reused

@@ -162,4 +162,43 @@ PipelineStatus from_wire(const mvpd_msgs_msg_dds__PipelineStatus_& in) {
   return s;
 }
 
+void to_wire(const CameraPreview& p, mvpd_msgs_msg_dds__CameraPreview_& out) {
+  out.rig = borrow(p.rig);
+  out.camera = borrow(p.camera);
+  out.seq = p.seq;
+  out.stamp_ns = p.stamp_ns;
+  out.width = p.width;
+  out.height = p.height;
+  out.source_width = p.source_width;
+  out.source_height = p.source_height;
+  out.jpeg._length = out.jpeg._maximum = static_cast<uint32_t>(p.jpeg.size());
+  out.jpeg._buffer = const_cast<uint8_t*>(p.jpeg.data());
+  out.jpeg._release = false;
+}
+
+Result<CameraPreview> from_wire(const mvpd_msgs_msg_dds__CameraPreview_& in) {
+  const std::string camera = in.camera ? in.camera : "";
+  auto bad = [&](const std::string& why) {
+    return make_error(ErrorCode::kInvalidInput, "camera preview '" + camera + "' (frame set " +
+                                                    std::to_string(in.seq) + "): " + why);
+  };
+  if (camera.empty()) return bad("has no camera name");
+  if (in.jpeg._length > kMaxPreviewBytes)
+    return bad("image of " + std::to_string(in.jpeg._length) + " bytes exceeds the " +
+               std::to_string(kMaxPreviewBytes) + " byte bound");
+  if (in.width == 0 || in.height == 0 || in.source_width == 0 || in.source_height == 0)
+    return bad("has a zero image or source size");
+  CameraPreview p;
+  p.rig = in.rig ? in.rig : "";
+  p.camera = camera;
+  p.seq = in.seq;
+  p.stamp_ns = in.stamp_ns;
+  p.width = in.width;
+  p.height = in.height;
+  p.source_width = in.source_width;
+  p.source_height = in.source_height;
+  p.jpeg.assign(in.jpeg._buffer, in.jpeg._buffer + in.jpeg._length);
+  return p;
+}
+
 }  // namespace mvpd::transport::detail

@@ -35,4 +35,9 @@ void to_wire(const PipelineStatus& status, StatusScratch& scratch,
              mvpd_msgs_msg_dds__PipelineStatus_& out);
 PipelineStatus from_wire(const mvpd_msgs_msg_dds__PipelineStatus_& in);
 
+// `out` borrows from `preview` (no copy of the JPEG bytes).
+void to_wire(const CameraPreview& preview, mvpd_msgs_msg_dds__CameraPreview_& out);
+// kInvalidInput for an image over kMaxPreviewBytes, an empty camera name or a zero size.
+Result<CameraPreview> from_wire(const mvpd_msgs_msg_dds__CameraPreview_& in);
+
 }  // namespace mvpd::transport::detail

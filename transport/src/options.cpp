@@ -67,10 +67,17 @@ Status validate(const Options& o) {
   MVPD_TRY(check_topic("pose_topic", o.pose_topic));
   MVPD_TRY(check_topic("skeleton_topic", o.skeleton_topic));
   MVPD_TRY(check_topic("status_topic", o.status_topic));
+  MVPD_TRY(check_topic("preview_topic", o.preview_topic));
   if (o.pose_topic == o.skeleton_topic || o.pose_topic == o.status_topic ||
       o.skeleton_topic == o.status_topic) {
     return make_error(ErrorCode::kInvalidInput,
                       "transport: pose_topic, skeleton_topic and status_topic must differ");
+  }
+  if (o.preview_topic == o.pose_topic || o.preview_topic == o.skeleton_topic ||
+      o.preview_topic == o.status_topic) {
+    return make_error(ErrorCode::kInvalidInput,
+                      "transport.preview_topic: '" + o.preview_topic +
+                          "' is also the pose, skeleton or status topic (it must differ)");
   }
   if (o.qos.history_depth < 1 || o.qos.history_depth > kMaxHistoryDepth) {
     return make_error(ErrorCode::kInvalidInput,

@@ -151,6 +151,13 @@ void fill_qos(dds_qos_t* qos, const Options& options, TopicKind kind, bool for_w
       dds_qset_reliability(qos, DDS_RELIABILITY_BEST_EFFORT, 0);
       dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, for_writer ? 1 : 8);
       break;
+    case TopicKind::kPreview:
+      // Keyed by camera: KEEP_LAST 1 is the newest image of each camera. Best effort, so a
+      // preview never waits for a reader and never holds back the pose writer.
+      dds_qset_reliability(qos, DDS_RELIABILITY_BEST_EFFORT, 0);
+      dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
+      dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 1);
+      break;
   }
 }
 

@@ -26,9 +26,10 @@ struct PoseReader::Impl {
   detail::Participant participant;
   DdsEntity guard;    // set by interrupt(); attached to every waitset
   DdsEntity any_set;  // all read conditions + guard, for wait()
-  TopicReader poses, skeleton, status;
+  TopicReader poses, skeleton, status, preview;
   std::atomic<bool> interrupted{false};
-  std::atomic<std::uint64_t> rejected_frames{0};  // pose samples from_wire() refused
+  std::atomic<std::uint64_t> rejected_frames{0};    // pose samples from_wire() refused
+  std::atomic<std::uint64_t> rejected_previews{0};  // preview samples from_wire() refused
 
   explicit Impl(detail::Participant p) : participant(std::move(p)) {}
 };
@@ -114,14 +115,16 @@ Result<std::optional<Out>> take_one(const TopicReader& tr, std::atomic<std::uint
 
 template <typename Wire, typename Out>
 Result<std::optional<Out>> take_waiting(PoseReader::Impl& impl, const TopicReader& tr,
-                                        std::chrono::nanoseconds timeout) {
+                                        std::chrono::nanoseconds timeout,
+                                        std::atomic<std::uint64_t>* rejected = nullptr) {
   if (!tr.reader) {
     return make_error(ErrorCode::kInternal, "this PoseReader does not subscribe to that topic");
   }
   const auto start = std::chrono::steady_clock::now();
   while (true) {
     if (impl.interrupted.load()) return std::optional<Out>();
-    MVPD_ASSIGN_OR_RETURN(auto sample, (take_one<Wire, Out>(tr, impl.rejected_frames)));
+    MVPD_ASSIGN_OR_RETURN(auto sample,
+                          (take_one<Wire, Out>(tr, rejected ? *rejected : impl.rejected_frames)));
     if (sample) return sample;
     std::chrono::nanoseconds left = std::chrono::nanoseconds::max();
     if (timeout != std::chrono::nanoseconds::max()) {
@@ -155,6 +158,10 @@ Result<std::unique_ptr<PoseReader>> PoseReader::create(const Options& options,
     MVPD_TRY(open_topic(*impl, impl->status, &mvpd_msgs_msg_dds__PipelineStatus__desc, options,
                         options.status_topic, detail::TopicKind::kStatus));
   }
+  if (topics.preview) {
+    MVPD_TRY(open_topic(*impl, impl->preview, &mvpd_msgs_msg_dds__CameraPreview__desc, options,
+                        options.preview_topic, detail::TopicKind::kPreview));
+  }
   return std::unique_ptr<PoseReader>(new PoseReader(std::move(impl)));
 }
 
@@ -177,6 +184,11 @@ Result<std::optional<PipelineStatus>> PoseReader::take_status(std::chrono::nanos
                                                                           timeout);
 }
 
+Result<std::optional<CameraPreview>> PoseReader::take_preview(std::chrono::nanoseconds timeout) {
+  return take_waiting<mvpd_msgs_msg_dds__CameraPreview_, CameraPreview>(
+      *impl_, impl_->preview, timeout, &impl_->rejected_previews);
+}
+
 Result<bool> PoseReader::wait(std::chrono::nanoseconds timeout) {
   if (impl_->interrupted.load()) return false;
   MVPD_ASSIGN_OR_RETURN(bool triggered, wait_on(impl_->any_set.get(), timeout));
@@ -194,6 +206,10 @@ bool PoseReader::interrupted() const {
 
 std::uint64_t PoseReader::rejected_frames() const {
   return impl_->rejected_frames.load();
+}
+
+std::uint64_t PoseReader::rejected_previews() const {
+  return impl_->rejected_previews.load();
 }
 
 int PoseReader::matched_publishers() const {

@@ -75,16 +75,27 @@ struct TransportConfig {
   std::string pose_topic = "mvpd/poses";
   std::string skeleton_topic = "mvpd/skeleton";
   std::string status_topic = "mvpd/status";
+  std::string preview_topic = "mvpd/preview";  // camera previews (service.preview)
   bool ros2_compatible = false;  // "rt/" prefix and ROS 2 type names
   QosConfig qos;
   std::string cyclonedds_xml;     // inline XML or a file path ("file://..." or an existing path)
   double publish_timeout_ms = 5;  // bound on how long a publish may block the inference worker
 };
 
+// `service.preview`: low-rate downscaled JPEG images of every camera on the preview topic, for
+// the viewer's camera tiles (docs/viewer.md). Off by default: encoding costs CPU.
+struct PreviewConfig {
+  bool enabled = false;
+  double rate_hz = 2;  // images per second per camera (0.1..30)
+  int width = 320;     // JPEG width in pixels (16..4096; the height keeps the aspect ratio)
+  int quality = 70;    // JPEG quality (1..100)
+};
+
 struct ServiceConfig {
   std::string log_level = "info";
   double watchdog_s = 10;         // stall time after which the watchdog pings stop
   double metrics_interval_s = 5;  // health log / status topic period
+  PreviewConfig preview;
 };
 
 struct RigConfig {

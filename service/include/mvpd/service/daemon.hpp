@@ -36,6 +36,7 @@ class PosePublisher;
 namespace mvpd::service {
 
 class InferenceWorker;
+class PreviewEncoder;
 
 struct DaemonOptions {
   // Test hook (mvpd --debug-stall-after N): after N frame sets the inference worker blocks until
@@ -93,6 +94,7 @@ class Daemon {
   std::unique_ptr<capture::CapturePipeline> capture_;
   std::unique_ptr<inference::Pipeline> inference_;
   std::unique_ptr<transport::PosePublisher> publisher_;
+  std::unique_ptr<PreviewEncoder> preview_;  // rig service.preview; null when off
   std::unique_ptr<InferenceWorker> worker_;
 
   // tick() state (main thread only)

@@ -25,6 +25,7 @@ struct ReceivedFrame {
 struct ReaderTopics {
   bool skeleton = true;
   bool status = false;
+  bool preview = false;  // camera previews (Options::preview_topic, keyed by camera)
 };
 
 class PoseReader {
@@ -51,6 +52,12 @@ class PoseReader {
   // The next status sample, waiting up to `timeout`. Needs ReaderTopics::status.
   Result<std::optional<PipelineStatus>> take_status(std::chrono::nanoseconds timeout);
 
+  // The next camera preview (of any camera), waiting up to `timeout`. Needs
+  // ReaderTopics::preview. A preview over kMaxPreviewBytes or without a camera name is dropped
+  // and counted in rejected_previews(). KEEP_LAST 1 per camera: a reader that falls behind gets
+  // each camera's newest image only.
+  Result<std::optional<CameraPreview>> take_preview(std::chrono::nanoseconds timeout);
+
   // Waits up to `timeout` until any subscribed topic has data. Returns false on timeout or after
   // interrupt(). Use it with take_*(0) to serve several topics from one thread.
   Result<bool> wait(std::chrono::nanoseconds timeout);
@@ -63,6 +70,9 @@ class PoseReader {
 
   // Pose frames refused since create() (see take_frame()). Thread-safe.
   std::uint64_t rejected_frames() const;
+
+  // Previews refused since create() (see take_preview()). Thread-safe.
+  std::uint64_t rejected_previews() const;
 
   // Pose writers currently matched.
   int matched_publishers() const;

@@ -4,6 +4,7 @@
 // CLOCK_MONOTONIC on the publishing host.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -102,6 +103,28 @@ struct PipelineStatus {
   float inference_p99_ms = 0;
   std::uint64_t frames_published = 0;
   std::uint64_t publish_drops = 0;
+};
+
+// One camera's preview image (CameraPreview_ on the wire): a downscaled JPEG the daemon publishes
+// a few times a second when the rig's service.preview is enabled.
+inline constexpr std::size_t kMaxPreviewBytes = 4u << 20;  // readers refuse larger images
+
+struct CameraPreview {
+  std::string rig;
+  std::string camera;           // the rig's camera name (the DDS key)
+  std::uint64_t seq = 0;        // frame set the image came from
+  std::int64_t stamp_ns = 0;    // capture time of the image
+  std::uint32_t width = 0;      // of the JPEG
+  std::uint32_t height = 0;
+  std::uint32_t source_width = 0;  // of the camera image (the calibration's size)
+  std::uint32_t source_height = 0;
+  std::vector<std::uint8_t> jpeg;
+
+  bool operator==(const CameraPreview& o) const {
+    return rig == o.rig && camera == o.camera && seq == o.seq && stamp_ns == o.stamp_ns &&
+           width == o.width && height == o.height && source_width == o.source_width &&
+           source_height == o.source_height && jpeg == o.jpeg;
+  }
 };
 
 // Skeleton ids used by mvpd. A PoseFrame's skeleton_id names one of these.
