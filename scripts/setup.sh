@@ -3,7 +3,7 @@
 # scripts/packages.txt) and builds the project in Release into build/.
 #
 #   scripts/setup.sh            install packages (as root or through sudo) and build
-#   MVPD_SKIP_APT=1 scripts/setup.sh   build only
+#   MVPD_SKIP_APT=1 scripts/setup.sh   build only (MVPD_SKIP_NPM=1: no npm ci either)
 #   CMAKE_PREFIX_PATH=/opt/libtorch scripts/setup.sh   build against a CUDA LibTorch
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -25,6 +25,14 @@ if [[ "${MVPD_SKIP_APT:-0}" != "1" ]]; then
   else
     echo "setup: all ${#packages[@]} packages already installed"
   fi
+fi
+
+# The viewer's three.js and the browser test's playwright-core, exactly as viewer/package-lock.json
+# pins them, from the npm registry: at set-up time only (the build copies three.js into the build
+# tree; nothing is downloaded when building, testing or running). playwright-core never downloads
+# a browser: the test drives Debian's chromium.
+if [[ "${MVPD_SKIP_NPM:-0}" != "1" ]]; then
+  npm ci --prefix viewer --no-audit --no-fund
 fi
 
 jobs="${MVPD_JOBS:-$(nproc)}"

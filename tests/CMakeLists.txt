@@ -15,7 +15,8 @@ add_library(mvpd_test_support INTERFACE)
 target_include_directories(mvpd_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(mvpd_test_support INTERFACE GTest::gtest_main GTest::gmock)
 
-foreach(module base config calibration capture inference tracking evaluation training transport service)
+foreach(module base config calibration capture inference tracking evaluation training transport service
+               viewer)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()
