@@ -73,7 +73,7 @@ TEST(Compare, EverySchemaFieldIsClassified) {
   EXPECT_EQ(classified("QosConfig"), static_cast<int>(field_count<QosConfig>()));
   EXPECT_EQ(classified("ServiceConfig"), static_cast<int>(field_count<ServiceConfig>()));
   EXPECT_EQ(classified("PreviewConfig"), static_cast<int>(field_count<PreviewConfig>()));
-  EXPECT_EQ(counts.size(), 17u) << "a struct is classified that this test does not count";
+  EXPECT_EQ(counts.size(), 18u) << "a struct is classified that this test does not count";
 }
 
 RigConfig two_camera_rig() {
