@@ -10,6 +10,7 @@
 #include <condition_variable>
 #include <filesystem>
 #include <limits>
+#include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -19,6 +20,7 @@
 #include "mvpd/config/load.hpp"
 #include "mvpd/transport/preview.hpp"
 #include "mvpd/transport/publisher.hpp"
+#include "mvpd/transport/subscriber.hpp"
 #include "mvpd/transport/synthetic.hpp"
 #include "mvpd/viewer/hub.hpp"
 #include "mvpd/viewer/messages.hpp"
@@ -152,6 +154,9 @@ tp::Options options_for(const std::string& name) {
   o.status_topic = base + "/status";
   o.preview_topic = base + "/preview";
   o.cyclonedds_xml = tp::kLoopbackXml;
+  // Reliable with room for the test's burst: the frame count below is exact.
+  o.qos.reliability = tp::Reliability::kReliable;
+  o.qos.history_depth = 16;
   return o;
 }
 
@@ -166,6 +171,37 @@ tp::CameraPreview preview_of(const std::string& camera, std::uint64_t seq, std::
   p.source_height = 540;
   p.jpeg.assign(bytes, static_cast<std::uint8_t>(seq));
   return p;
+}
+
+// Catches the preview topic losing the key (KEEP_LAST 1 would then keep one image for the whole
+// rig, and a reader that is a moment late would see only the last camera): three images of two
+// cameras written before the reader takes any leave exactly the newest of each camera.
+TEST(PreviewTopic, KeepsTheNewestImageOfEachCamera) {
+  const tp::Options o = options_for("keyed");
+  tp::ReaderTopics topics;
+  topics.skeleton = false;
+  topics.preview = true;
+  auto reader = tp::PoseReader::create(o, topics);
+  ASSERT_TRUE(reader.ok()) << reader.error().message;
+  auto previews = tp::PreviewPublisher::create(o);
+  ASSERT_TRUE(previews.ok()) << previews.error().message;
+  for (int i = 0; i < 100 && (*previews)->matched_subscribers() < 1; ++i)
+    std::this_thread::sleep_for(50ms);
+  ASSERT_EQ((*previews)->matched_subscribers(), 1);
+  ASSERT_TRUE((*previews)->publish(preview_of("camA", 1, 100)).ok());
+  ASSERT_TRUE((*previews)->publish(preview_of("camB", 2, 200)).ok());
+  ASSERT_TRUE((*previews)->publish(preview_of("camA", 3, 300)).ok());
+  std::this_thread::sleep_for(500ms);  // all three delivered on loopback before the first take
+  std::map<std::string, std::uint64_t> newest;
+  while (true) {
+    auto p = (*reader)->take_preview(200ms);
+    ASSERT_TRUE(p.ok());
+    if (!*p) break;
+    EXPECT_EQ((*p)->jpeg.size(), 100 * (*p)->seq);
+    EXPECT_EQ((*p)->source_width, 960u);
+    newest[(*p)->camera] = (*p)->seq;
+  }
+  EXPECT_EQ(newest, (std::map<std::string, std::uint64_t>{{"camA", 3}, {"camB", 2}}));
 }
 
 // Catches the hub missing a topic (skeleton, status, preview or frames), the preview topic
@@ -191,7 +227,15 @@ TEST(Hub, ForwardsEveryTopicAndKeepsTheLatestImagePerCamera) {
   status.rig = "r";
   status.state = "running";
   status.cameras.push_back({"camA", 10, 100, 1});
-  ASSERT_TRUE((*pub)->publish_status(status).ok());
+  // Status is best effort, and its reader may match a moment after the pose reader: published
+  // until one arrives (as the daemon does, once a second).
+  bool status_seen = false;
+  for (int i = 0; i < 50 && !status_seen; ++i) {
+    ASSERT_TRUE((*pub)->publish_status(status).ok());
+    status_seen = got.wait([](const auto& ms) { return count_type(ms, "status") >= 1; }, 0s) ||
+                  got.wait([](const auto& ms) { return count_type(ms, "status") >= 1; }, 1s);
+  }
+  ASSERT_TRUE(status_seen) << "no status message from the hub";
   ASSERT_TRUE((*previews)->publish(preview_of("camA", 1, 1000)).ok());
   ASSERT_TRUE((*previews)->publish(preview_of("camB", 2, 2000)).ok());
   ASSERT_TRUE((*previews)->publish(preview_of("camA", 3, 3000)).ok());
@@ -206,7 +250,10 @@ TEST(Hub, ForwardsEveryTopicAndKeepsTheLatestImagePerCamera) {
         return count_type(ms, "frame") == 5 && count_type(ms, "skeleton") == 1 &&
                count_type(ms, "status") >= 1 && count_type(ms, "preview") >= 2;
       },
-      20s));
+      20s))
+      << "frames " << count_type(got.messages, "frame") << ", skeletons "
+      << count_type(got.messages, "skeleton") << ", previews "
+      << count_type(got.messages, "preview");
   auto a = (*hub)->latest_preview("camA");
   auto b = (*hub)->latest_preview("camB");
   ASSERT_TRUE(a && b) << "one preview per camera must be kept";
