@@ -3,7 +3,7 @@
 // headless chromium for DURATION seconds. Prints the page's frame rate, the browser's JS heap
 // (CDP Performance.getMetrics after a forced garbage collection) and the server's RSS at the start
 // (after a warm-up) and at the end, and the stream's drop counters. Exits 1 when the page stops
-// receiving frames.
+// receiving frames. SCREENSHOT=FILE saves the page at the end.
 import fs from 'node:fs';
 import path from 'node:path';
 import * as lib from './browser_lib.mjs';
@@ -55,6 +55,7 @@ async function main() {
     const rss1 = lib.rssKiB(view.pid);
     const seconds = (Date.now() - t0) / 1000;
     const stats = await (await fetch(origin + '/stats.json')).json();
+    if (process.env.SCREENSHOT) await page.screenshot({ path: process.env.SCREENSHOT });
     const mib = (b) => (b / 1048576).toFixed(1);
     console.log(`viewer load: ${RATE} frames/s of ${PERSONS} persons for ${seconds.toFixed(0)} s` +
                 ` (after ${WARMUP_S} s warm-up)`);

@@ -29,7 +29,10 @@ const state = {
   frameTimes: [],        // performance.now() of the last frames, for the receive rate
   previewImages: new Set(),
   tilesDirty: true,
+  history: new Map(),    // seq -> frame, the last HISTORY frames (a tile draws its image's frame)
 };
+const HISTORY = 64;
+const IMAGE_WAIT_MS = 3000;  // a new image waits this long at most for the frame of its set
 window.mvpdViewer = state;  // for tests and the browser console
 
 // ---- colours ---------------------------------------------------------------------------------
@@ -39,7 +42,7 @@ function trackColor(id) {
   if (!id) return new THREE.Color(0.85, 0.85, 0.85);
   return new THREE.Color().setHSL((id * 0.618033988749895) % 1, 0.75, 0.55);
 }
-const DIM = new THREE.Color(0.12, 0.12, 0.12);
+const DIM = new THREE.Color(0.22, 0.22, 0.22);
 
 // ---- the 3D scene ----------------------------------------------------------------------------
 
@@ -123,61 +126,82 @@ function buildStatic(doc) {
 
   // Look at the volume from outside the cameras.
   controls.target.set(center[0], center[1], Math.min(center[2], 1));
-  const r = Math.max(extent, size[2]) * 1.1;
+  const r = Math.max(extent, size[2]) * 0.8;
   camera3.position.set(center[0] + 0.6 * r, center[1] - 0.9 * r, 0.7 * r);
   controls.update();
 }
 
-// One drawn person, reused from frame to frame (no allocation per frame).
+// Shared by every drawn person: a bone is a unit cylinder along y, a joint a sphere.
+const BONE_GEOMETRY = new THREE.CylinderGeometry(1, 1, 1, 8, 1);
+const JOINT_GEOMETRY = new THREE.SphereGeometry(1, 12, 8);
+const BONE_RADIUS = 0.018, JOINT_RADIUS = 0.04;  // metres
+const Y_AXIS = new THREE.Vector3(0, 1, 0);
+
+// One drawn person, reused from frame to frame: two instanced meshes (bones, joints) and a label,
+// updated in place, so drawing allocates nothing per frame.
 class PersonView {
   constructor() {
-    this.linePos = new Float32Array(MAX_BONES * 6);
-    const g = new THREE.BufferGeometry();
-    g.setAttribute('position', new THREE.BufferAttribute(this.linePos, 3));
-    this.lineMaterial = new THREE.LineBasicMaterial({ color: 0xffffff });
-    this.lines = new THREE.LineSegments(g, this.lineMaterial);
-    this.lines.frustumCulled = false;
-    this.joints = new THREE.InstancedMesh(new THREE.SphereGeometry(0.03, 10, 8),
-                                          new THREE.MeshBasicMaterial(), MAX_JOINTS);
-    this.joints.frustumCulled = false;
+    this.boneMaterial = new THREE.MeshBasicMaterial({ color: 0xffffff });
+    this.bones = new THREE.InstancedMesh(BONE_GEOMETRY, this.boneMaterial, MAX_BONES);
+    this.joints = new THREE.InstancedMesh(JOINT_GEOMETRY, new THREE.MeshBasicMaterial(),
+                                          MAX_JOINTS);
+    this.bones.frustumCulled = this.joints.frustumCulled = false;
     this.label = label('');
     this.matrix = new THREE.Matrix4();
     this.color = new THREE.Color();
-    scene3.add(this.lines, this.joints, this.label);
+    this.a = new THREE.Vector3();
+    this.b = new THREE.Vector3();
+    this.mid = new THREE.Vector3();
+    this.scale = new THREE.Vector3();
+    this.quat = new THREE.Quaternion();
+    scene3.add(this.bones, this.joints, this.label);
     this.hide();
   }
   hide() {
-    this.lines.visible = this.joints.visible = this.label.visible = false;
+    this.bones.visible = this.joints.visible = this.label.visible = false;
   }
   show(person, bones) {
     const j = person.joints, n = Math.min(MAX_JOINTS, Math.floor(j.length / 4));
     const base = trackColor(person.id);
-    let top = 0;
+    const finite = (i) => Number.isFinite(j[4 * i]) && Number.isFinite(j[4 * i + 1]) &&
+                          Number.isFinite(j[4 * i + 2]);
+    let top = -1, shown = 0;
     for (let i = 0; i < n; ++i) {
-      this.matrix.makeTranslation(j[4 * i], j[4 * i + 1], j[4 * i + 2]);
-      this.joints.setMatrixAt(i, this.matrix);
+      if (!finite(i)) continue;
+      this.scale.setScalar(JOINT_RADIUS);
+      this.matrix.compose(this.a.set(j[4 * i], j[4 * i + 1], j[4 * i + 2]),
+                          this.quat.identity(), this.scale);
+      this.joints.setMatrixAt(shown, this.matrix);
       // Shaded by confidence: dark at 0, the track's colour at 1.
       const conf = Math.max(0, Math.min(1, j[4 * i + 3] ?? 0));
-      this.joints.setColorAt(i, this.color.copy(DIM).lerp(base, conf));
-      if (j[4 * i + 2] > j[4 * top + 2]) top = i;
+      this.joints.setColorAt(shown, this.color.copy(DIM).lerp(base, conf));
+      ++shown;
+      if (top < 0 || j[4 * i + 2] > j[4 * top + 2]) top = i;
     }
-    this.joints.count = n;
+    this.joints.count = shown;
     this.joints.instanceMatrix.needsUpdate = true;
     if (this.joints.instanceColor) this.joints.instanceColor.needsUpdate = true;
-    let b = 0;
-    for (const [a, c] of bones) {
-      if (a >= n || c >= n || b >= MAX_BONES) continue;
-      this.linePos.set([j[4 * a], j[4 * a + 1], j[4 * a + 2], j[4 * c], j[4 * c + 1], j[4 * c + 2]],
-                       6 * b);
-      ++b;
+    let count = 0;
+    for (const [ia, ib] of bones) {
+      if (ia >= n || ib >= n || count >= MAX_BONES || !finite(ia) || !finite(ib)) continue;
+      this.a.set(j[4 * ia], j[4 * ia + 1], j[4 * ia + 2]);
+      this.b.set(j[4 * ib], j[4 * ib + 1], j[4 * ib + 2]);
+      this.mid.addVectors(this.a, this.b).multiplyScalar(0.5);
+      this.b.sub(this.a);
+      const length = this.b.length();
+      if (!(length > 1e-6)) continue;
+      this.quat.setFromUnitVectors(Y_AXIS, this.b.divideScalar(length));
+      this.matrix.compose(this.mid, this.quat, this.scale.set(BONE_RADIUS, length, BONE_RADIUS));
+      this.bones.setMatrixAt(count++, this.matrix);
     }
-    this.lines.geometry.setDrawRange(0, 2 * b);
-    this.lines.geometry.attributes.position.needsUpdate = true;
-    this.lineMaterial.color.copy(base);
+    this.bones.count = count;
+    this.bones.instanceMatrix.needsUpdate = true;
+    this.boneMaterial.color.copy(base);
     this.label.element.textContent = person.id ? String(person.id) : 'id 0';
     this.label.element.style.color = '#' + base.getHexString();
-    this.label.position.set(j[4 * top], j[4 * top + 1], j[4 * top + 2] + 0.15);
-    this.lines.visible = this.joints.visible = this.label.visible = true;
+    if (top >= 0) this.label.position.set(j[4 * top], j[4 * top + 1], j[4 * top + 2] + 0.2);
+    this.bones.visible = this.joints.visible = true;
+    this.label.visible = top >= 0;
   }
 }
 const people = [];
@@ -214,12 +238,22 @@ function buildTiles(doc) {
   }
 }
 
+// A tile shows its camera's image with the skeletons of the same frame set (the preview's seq is
+// the pose frame's seq), so what it shows is the calibration, not the latency: a new image is
+// held back until its frame has arrived (at most IMAGE_WAIT_MS). Without an image, or without
+// that frame, the latest frame is drawn.
 function drawTile(tile) {
   const { cam, canvas, ctx } = tile;
+  const p = tile.pending;
+  if (p && (state.history.has(p.seq) || performance.now() - p.at > IMAGE_WAIT_MS)) {
+    tile.image = p.image;
+    tile.imageSeq = p.seq;
+    tile.pending = null;
+  }
   ctx.fillStyle = '#000';
   ctx.fillRect(0, 0, canvas.width, canvas.height);
   if (tile.image) ctx.drawImage(tile.image, 0, 0, canvas.width, canvas.height);
-  const frame = state.lastFrame;
+  const frame = (tile.image && state.history.get(tile.imageSeq)) || state.lastFrame;
   if (!frame) return;
   // Calibration pixels -> tile pixels (the preview is the camera image, downscaled).
   const sx = canvas.width / cam.width, sy = canvas.height / cam.height;
@@ -228,6 +262,11 @@ function drawTile(tile) {
     const j = p.joints, n = Math.floor(j.length / 4);
     const uv = new Array(n);
     for (let i = 0; i < n; ++i) {
+      if (!Number.isFinite(j[4 * i]) || !Number.isFinite(j[4 * i + 1]) ||
+          !Number.isFinite(j[4 * i + 2])) {
+        uv[i] = null;
+        continue;
+      }
       const q = projectPoint(cam, [j[4 * i] * 1000, j[4 * i + 1] * 1000, j[4 * i + 2] * 1000]);
       uv[i] = q[2] > 0 ? [q[0] * sx, q[1] * sy] : null;  // behind the camera: not drawn
     }
@@ -255,7 +294,7 @@ function onPreview(m) {
   if (!tile) return;
   const img = new Image();
   img.onload = () => {
-    tile.image = img;
+    tile.pending = { image: img, seq: m.seq, at: performance.now() };
     state.previewImages.add(m.camera);
     body.dataset.previewImages = String(state.previewImages.size);
     state.tilesDirty = true;
@@ -321,6 +360,8 @@ function handle(m) {
     case 'frame':
       state.frames += 1;
       state.lastFrame = m;
+      state.history.set(m.seq, m);
+      if (state.history.size > HISTORY) state.history.delete(state.history.keys().next().value);
       body.dataset.frames = String(state.frames);
       pushBounded(state.latencies, (m.publish_ns - m.stamp_ns) / 1e6);
       pushBounded(state.viewerLatencies, (m.receive_ns - m.stamp_ns) / 1e6);
