@@ -1,6 +1,7 @@
 // mvpctl: configuration, calibration and evaluation tools for mvpd, and the front door to the
-// pose-stream, capture and model commands, which it runs from mvpctl-transport, mvpctl-capture
-// and mvpctl-model (dispatch.hpp). Links no LibTorch, OpenCV, Aravis or Cyclone DDS: `mvpctl
+// pose-stream, viewer, capture and model commands, which it runs from mvpctl-transport,
+// mvpctl-view, mvpctl-capture and mvpctl-model (dispatch.hpp). Links no LibTorch, OpenCV, Aravis or
+// Cyclone DDS: `mvpctl
 // --version` and `mvpctl config check` start in milliseconds (docs/performance.md), and no
 // allocator tuning for tensors here.
 #include "commands.hpp"
@@ -28,8 +29,8 @@ int main(int argc, char** argv) {
   CLI::App app{"mvpctl — tools for the mvpd multi-camera 3D pose service"};
   app.footer(
       "model, infer, bench, train and predict run mvpctl-model; record, replay-info and "
-      "fake-gige run mvpctl-capture; echo, pub and stats run mvpctl-transport (installed beside "
-      "mvpctl). `mvpctl SUBCOMMAND --help` shows "
+      "fake-gige run mvpctl-capture; echo, pub and stats run mvpctl-transport; view runs "
+      "mvpctl-view (installed beside mvpctl). `mvpctl SUBCOMMAND --help` shows "
       "each one's options.");
   mvpd::cli::add_config_commands(app);
   mvpd::cli::add_calib_commands(app);
@@ -38,7 +39,7 @@ int main(int argc, char** argv) {
 #ifdef MVPD_HAVE_FAKE_GIGE
   add_helper_stub(app, "fake-gige", argv);
 #endif
-  for (const char* name : {"echo", "pub", "stats"}) add_helper_stub(app, name, argv);
+  for (const char* name : {"echo", "pub", "stats", "view"}) add_helper_stub(app, name, argv);
   mvpd::cli::add_eval_commands(app);
   for (const char* name : {"train", "predict"}) add_helper_stub(app, name, argv);
   return mvpd::cli::run_main(app, argc, argv, MVPD_VERSION);

@@ -5,6 +5,7 @@ add_executable(viewer_tests viewer_test.cpp)
 target_link_libraries(viewer_tests PRIVATE mvpd::viewer mvpd::transport mvpd::config
   mvpd::calibration mvpd_test_support nlohmann_json::nlohmann_json)
 mvpd_test_paths(viewer_tests)
+add_dependencies(viewer_tests mvpctl)  # the CLI test runs mvpctl view
 gtest_discover_tests(viewer_tests TEST_PREFIX "viewer." DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 90)
 

@@ -25,6 +25,7 @@
 #include "mvpd/viewer/hub.hpp"
 #include "mvpd/viewer/messages.hpp"
 #include "mvpd/viewer/scene.hpp"
+#include "mvpd_test/process.hpp"
 
 namespace {
 
@@ -279,6 +280,29 @@ TEST(Hub, ForwardsEveryTopicAndKeepsTheLatestImagePerCamera) {
   for (const auto& m : got.messages) {
     if (m["type"] == "frame") EXPECT_EQ(m["persons"].size(), 2u);
   }
+}
+
+}  // namespace
+
+namespace {
+
+// Catches `mvpctl view` crashing, hanging or exiting 0/1 on input the user must fix: a missing
+// or broken rig and a bad --listen address are one sentence naming the place and exit 2.
+TEST(Cli, BadInputIsExitTwoWithOneSentence) {
+  auto none = mvpd_test::run({MVPCTL_PATH, "view"});
+  EXPECT_EQ(none.exit_code, 2) << none.err;
+  auto missing = mvpd_test::run({MVPCTL_PATH, "view", "--config", "/nonexistent/rig.yaml"});
+  EXPECT_EQ(missing.exit_code, 2) << missing.err;
+  EXPECT_NE(missing.err.find("/nonexistent/rig.yaml"), std::string::npos) << missing.err;
+  const std::string demo = (fs::path(MVPD_SOURCE_DIR) / "config/examples/demo.yaml").string();
+  auto listen = mvpd_test::run(
+      {MVPCTL_PATH, "view", "--config", demo, "--listen", "localhost:http", "--loopback"});
+  EXPECT_EQ(listen.exit_code, 2) << listen.err;
+  EXPECT_NE(listen.err.find("--listen"), std::string::npos) << listen.err;
+  auto assets = mvpd_test::run(
+      {MVPCTL_PATH, "view", "--config", demo, "--assets", "/nonexistent", "--loopback"});
+  EXPECT_EQ(assets.exit_code, 2) << assets.err;
+  EXPECT_NE(assets.err.find("--assets"), std::string::npos) << assets.err;
 }
 
 }  // namespace
