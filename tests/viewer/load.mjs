@@ -21,6 +21,8 @@ async function heapBytes(cdp) {
   return { used: get('JSHeapUsedSize'), total: get('JSHeapTotalSize'), nodes: get('Nodes') };
 }
 
+const mib = (b) => (b / 1048576).toFixed(2);
+
 async function main() {
   const dir = lib.tempDir('mvpd-viewer-load-');
   const rig = lib.demoRigWithPreviews(dir, 14);
@@ -47,7 +49,8 @@ async function main() {
     while (Date.now() - t0 < DURATION_S * 1000) {
       await page.waitForTimeout(10000);
       samples.push({ t: Math.round((Date.now() - t0) / 1000), rss: lib.rssKiB(view.pid),
-                     frames: Number(await page.evaluate(() => document.body.dataset.frames)) });
+                     frames: Number(await page.evaluate(() => document.body.dataset.frames)),
+                     heap: (await heapBytes(cdp)).used });
     }
     const frames1 = Number(await page.evaluate(() => document.body.dataset.frames));
     const persons = Number(await page.evaluate(() => document.body.dataset.persons));
@@ -56,7 +59,6 @@ async function main() {
     const seconds = (Date.now() - t0) / 1000;
     const stats = await (await fetch(origin + '/stats.json')).json();
     if (process.env.SCREENSHOT) await page.screenshot({ path: process.env.SCREENSHOT });
-    const mib = (b) => (b / 1048576).toFixed(1);
     console.log(`viewer load: ${RATE} frames/s of ${PERSONS} persons for ${seconds.toFixed(0)} s` +
                 ` (after ${WARMUP_S} s warm-up)`);
     console.log(`  page: ${frames1 - frames0} frames, ${((frames1 - frames0) / seconds).toFixed(1)}` +
@@ -65,8 +67,9 @@ async function main() {
                 ` (total ${mib(heap0.total)} -> ${mib(heap1.total)} MiB, DOM nodes ${heap0.nodes}` +
                 ` -> ${heap1.nodes})`);
     console.log(`  mvpctl view RSS: ${(rss0 / 1024).toFixed(1)} MiB -> ${(rss1 / 1024).toFixed(1)} MiB`);
-    console.log(`  every 10 s (t, RSS MiB, frames): ` +
-                samples.map((s) => `${s.t}:${(s.rss / 1024).toFixed(1)}:${s.frames}`).join(' '));
+    console.log(`  every 10 s (t s: server RSS MiB / JS heap used MiB / frames): ` +
+                samples.map((s) => `${s.t}: ${(s.rss / 1024).toFixed(1)} / ${mib(s.heap)} / ` +
+                                   `${s.frames}`).join(', '));
     console.log(`  server: ${JSON.stringify(stats)}`);
     if (frames1 - frames0 < seconds * RATE * 0.5) {
       throw new Error('the page received fewer than half the published frames');
