@@ -17,11 +17,12 @@ target_compile_options(mvpd_service PRIVATE -Wall -Wextra)
 if(TARGET mvpd::capture AND TARGET mvpd::inference AND TARGET mvpd::transport)
   find_package(OpenCV REQUIRED COMPONENTS core imgproc)
   pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)  # camera previews
-  add_library(mvpd_daemon src/daemon.cpp src/inference_worker.cpp src/check.cpp src/preview.cpp)
+  add_library(mvpd_daemon src/daemon.cpp src/inference_worker.cpp src/check.cpp src/preview.cpp
+    src/http_endpoints.cpp)
   add_library(mvpd::daemon ALIAS mvpd_daemon)
   target_link_libraries(mvpd_daemon PUBLIC mvpd::service mvpd::config
     PRIVATE mvpd::capture mvpd::inference mvpd::tracking mvpd::transport mvpd::calibration
-            spdlog::spdlog PkgConfig::TURBOJPEG
+            mvpd::http nlohmann_json::nlohmann_json spdlog::spdlog PkgConfig::TURBOJPEG
             ${OpenCV_LIBS})
   target_compile_options(mvpd_daemon PRIVATE -Wall -Wextra)
 

@@ -194,6 +194,9 @@ std::string to_yaml(const RigConfig& rig) {
   kv(out, "width", v.preview.width);
   kv(out, "quality", v.preview.quality);
   out << YAML::EndMap;
+  out << YAML::Key << "http" << YAML::Value << YAML::BeginMap;
+  kv(out, "listen", v.http_listen);
+  out << YAML::EndMap;
   out << YAML::EndMap;
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
