@@ -81,8 +81,8 @@ export function tempDir(prefix) {
   return fs.mkdtempSync(path.join(os.tmpdir(), prefix));
 }
 
-// A copy of config/examples/demo.yaml in `dir` with absolute paths, DDS domain `domain` and camera
-// previews on (the shipped demo leaves them off).
+// A copy of config/examples/demo.yaml in `dir` with absolute paths, DDS domain `domain`, camera
+// previews on (the shipped demo leaves them off) and the daemon's HTTP endpoints on a free port.
 export function demoRigWithPreviews(dir, domain) {
   const examples = path.join(sourceDir, 'config', 'examples');
   let text = fs.readFileSync(path.join(examples, 'demo.yaml'), 'utf8');
@@ -95,8 +95,10 @@ export function demoRigWithPreviews(dir, domain) {
   replace('checkpoint: models/', `checkpoint: ${examples}/models/`);
   replace('  domain: 0\n', `  domain: ${domain}\n`);
   if (!/\nservice:\n/.test(text)) throw new Error('demo.yaml has no service section');
-  // The service section is the file's last one: the preview map goes at its end.
-  text = text.trimEnd() + '\n  preview: {enabled: true, rate_hz: 2, width: 320, quality: 70}\n';
+  // The service section is the file's last one: the preview map goes at its end, and the
+  // daemon's HTTP endpoints on any free port (the default 9464 may be taken by another test).
+  text = text.trimEnd() + '\n  preview: {enabled: true, rate_hz: 2, width: 320, quality: 70}\n' +
+         '  http: {listen: "127.0.0.1:0"}\n';
   const file = path.join(dir, 'demo-preview.yaml');
   fs.writeFileSync(file, text);
   return file;
