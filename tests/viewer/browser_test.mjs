@@ -71,10 +71,12 @@ async function main() {
     // same seq. A few tries, as the page may be between frames while being read.
     let compared = 0;
     for (let attempt = 0; attempt < 20 && compared < 3; ++attempt) {
+      // One evaluation: the page handles messages between two of them.
       const shown = await page.evaluate(() => ({
         seq: window.mvpdViewer.lastFrame?.seq,
         persons: Number(document.body.dataset.persons),
         listed: window.mvpdViewer.lastFrame?.persons.length,
+        ids: (window.mvpdViewer.lastFrame?.persons || []).map((p) => p.id).sort().join(','),
       }));
       const line = echo.out().split('\n').filter(Boolean).map((l) => JSON.parse(l))
           .find((f) => f.seq === shown.seq);
@@ -83,9 +85,7 @@ async function main() {
               `frame ${shown.seq}: ${line.persons.length} persons published, ` +
               `${shown.persons} drawn`);
         const ids = line.persons.map((p) => p.id).sort().join(',');
-        const drawn = await page.evaluate(
-            () => window.mvpdViewer.lastFrame.persons.map((p) => p.id).sort().join(','));
-        check(ids === drawn, `frame ${shown.seq}: ids ${ids} published, ${drawn} drawn`);
+        check(ids === shown.ids, `frame ${shown.seq}: ids ${ids} published, ${shown.ids} drawn`);
         ++compared;
       }
       await page.waitForTimeout(700);
