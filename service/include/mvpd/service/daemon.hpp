@@ -42,6 +42,7 @@ struct Response;
 namespace mvpd::service {
 
 class InferenceWorker;
+class PreviewEncoder;
 
 struct DaemonOptions {
   // Test hook (mvpd --debug-stall-after N): after N frame sets the inference worker blocks until
@@ -110,6 +111,7 @@ class Daemon {
   std::unique_ptr<capture::CapturePipeline> capture_;
   std::unique_ptr<inference::Pipeline> inference_;
   std::unique_ptr<transport::PosePublisher> publisher_;
+  std::unique_ptr<PreviewEncoder> preview_;  // rig service.preview; null when off
   std::unique_ptr<InferenceWorker> worker_;
   // Last: stopped (joined) first, before the parts its handlers read go away.
   std::unique_ptr<http::HttpServer> http_;
