@@ -3,7 +3,8 @@
 add_library(mvpd_calibration
   src/camera.cpp
   src/import.cpp
-  src/yaml_io.cpp)
+  src/yaml_io.cpp
+  src/board.cpp)
 add_library(mvpd::calibration ALIAS mvpd_calibration)
 target_include_directories(mvpd_calibration PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -2,7 +2,8 @@ add_subdirectory(options)
 
 # mvpd::capture — camera sources (V4L2, GigE Vision via Aravis, synthetic, replay), frame-set
 # synchronization, the ring buffer to the consumer, recording. Knows nothing of inference or DDS.
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+# aruco (Debian's libopencv-contrib-dev) draws the ChArUco board of the synthetic charuco scene.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco)
 find_package(JPEG REQUIRED)
 pkg_check_modules(ARAVIS IMPORTED_TARGET aravis-0.8)
 
@@ -14,6 +15,7 @@ add_library(mvpd_capture
   src/jpeg.cpp
   src/v4l2.cpp
   src/synthetic.cpp
+  src/synthetic_charuco.cpp
   src/recording.cpp
   src/replay.cpp
   src/pipeline.cpp

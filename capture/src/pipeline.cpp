@@ -10,12 +10,47 @@
 #include "mvpd/capture/gige.hpp"
 #endif
 #include "mvpd/capture/replay.hpp"
+#include "mvpd/capture/synthetic_charuco.hpp"
 
 namespace mvpd::capture {
 
-Result<std::unique_ptr<Source>> make_source(const config::RigConfig& rig, int camera_index,
-                                            const PipelineOptions& options,
-                                            std::vector<std::shared_ptr<SyntheticScene>>& scenes) {
+namespace {
+
+// The charuco scene of camera `camera_index`: shared with every camera of the rig that names the
+// same board, seed and fps (they see the same board at the same instant), placed in front of
+// all of them.
+Result<std::shared_ptr<CharucoScene>> charuco_scene(
+    const config::RigConfig& rig, int camera_index,
+    std::vector<std::shared_ptr<CharucoScene>>* scenes) {
+  const config::CameraConfig& cam = rig.cameras[static_cast<std::size_t>(camera_index)];
+  const SyntheticOptions& y = *cam.source.synthetic();
+  if (scenes != nullptr) {
+    for (const auto& s : *scenes)
+      if (s->board_path() == y.board && s->seed() == y.seed && s->fps() == cam.source.fps) return s;
+  }
+  auto board = calib::load_board(y.board);
+  if (!board.ok())
+    return make_error(ErrorCode::kInvalidInput,
+                      "camera '" + cam.name + "': " + board.error().message);
+  std::vector<calib::Camera> viewers;
+  for (const auto& c : rig.cameras) {
+    const SyntheticOptions* o = c.source.synthetic();
+    if (o != nullptr && o->scene == SyntheticSceneKind::kCharuco && o->board == y.board &&
+        o->seed == y.seed && c.source.fps == cam.source.fps)
+      viewers.push_back(c.calibration);
+  }
+  MVPD_ASSIGN_OR_RETURN(auto scene, CharucoScene::create(board.value(), y.board, std::move(viewers),
+                                                         y.seed, cam.source.fps));
+  if (scenes != nullptr) scenes->push_back(scene);
+  return scene;
+}
+
+}  // namespace
+
+Result<std::unique_ptr<Source>> make_source(
+    const config::RigConfig& rig, int camera_index, const PipelineOptions& options,
+    std::vector<std::shared_ptr<SyntheticScene>>& scenes,
+    std::vector<std::shared_ptr<CharucoScene>>* charuco_scenes) {
   const config::CameraConfig& cam = rig.cameras[static_cast<std::size_t>(camera_index)];
   const SourceOptions& src = cam.source;
   switch (src.type()) {
@@ -23,6 +58,10 @@ Result<std::unique_ptr<Source>> make_source(const config::RigConfig& rig, int ca
       return std::unique_ptr<Source>(new V4l2Source(
           cam.name, camera_index, src, options.v4l2 ? *options.v4l2 : real_v4l2_syscalls()));
     case SourceType::kSynthetic: {
+      if (src.synthetic()->scene == SyntheticSceneKind::kCharuco) {
+        MVPD_ASSIGN_OR_RETURN(auto scene, charuco_scene(rig, camera_index, charuco_scenes));
+        return std::unique_ptr<Source>(new CharucoSource(cam.name, camera_index, cam, scene));
+      }
       // One scene per (persons, seed, fps): cameras sharing it see the same people.
       const SyntheticOptions& y = *src.synthetic();
       std::shared_ptr<SyntheticScene> scene;
@@ -54,8 +93,9 @@ Result<std::unique_ptr<CapturePipeline>> CapturePipeline::create(const config::R
   if (rig.cameras.empty()) return make_error(ErrorCode::kInvalidInput, "the rig has no cameras");
   std::vector<std::unique_ptr<Source>> sources;
   std::vector<std::shared_ptr<SyntheticScene>> scenes;
+  std::vector<std::shared_ptr<CharucoScene>> charuco_scenes;
   for (int i = 0; i < static_cast<int>(rig.cameras.size()); ++i) {
-    MVPD_ASSIGN_OR_RETURN(auto s, make_source(rig, i, options, scenes));
+    MVPD_ASSIGN_OR_RETURN(auto s, make_source(rig, i, options, scenes, &charuco_scenes));
     sources.push_back(std::move(s));
   }
   SynchronizerOptions sync =
@@ -76,6 +116,7 @@ Result<std::unique_ptr<CapturePipeline>> CapturePipeline::create(const config::R
       std::move(sources), sync, static_cast<std::size_t>(std::max(1, rig.sync.ring_size)), policy,
       options);
   p->scenes_ = scenes;
+  p->charuco_scenes_ = charuco_scenes;
   return p;
 }
 

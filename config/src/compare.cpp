@@ -97,6 +97,8 @@ class Walker {
       const auto* y = b.synthetic();
       field("SyntheticOptions", p, "persons", x->persons, y->persons, R, kCameras);
       field("SyntheticOptions", p, "seed", x->seed, y->seed, R, kCameras);
+      field("SyntheticOptions", p, "scene", x->scene, y->scene, R, kCameras);
+      field("SyntheticOptions", p, "board", x->board, y->board, R, kCameras);
     }
     field(T, p, "width", a.width, b.width, R, kCameras);
     field(T, p, "height", a.height, b.height, R, kCameras);

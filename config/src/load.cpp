@@ -6,6 +6,7 @@
 #include <regex>
 #include <set>
 
+#include "mvpd/calibration/board.hpp"
 #include "mvpd/calibration/import.hpp"
 #include "mvpd/calibration/yaml_io.hpp"
 #include "mvpd/config/yaml/reader.hpp"
@@ -58,7 +59,7 @@ const std::map<std::string, std::vector<std::string>> kSourceKeys = {
     {"gige",
      {"address", "serial", "camera_name", "packet_size", "packet_resend", "offset_x", "offset_y"}},
     {"replay", {"path", "camera", "loop", "realtime"}},
-    {"synthetic", {"persons", "seed"}},
+    {"synthetic", {"persons", "seed", "scene", "board"}},
 };
 const std::map<std::string, std::vector<std::string>> kPixelFormats = {
     {"v4l2", {"yuyv", "mjpeg", "grey", "rgb24", "nv12"}},
@@ -302,6 +303,31 @@ class Loader {
                   label + " calibration: '" + *file + "' has no camera named '" + wanted + "'");
   }
 
+  // `scene: people | charuco` and, for charuco, `board: FILE` (read and checked here, so that a
+  // bad board is reported at its place in the rig, not when the camera opens).
+  void parse_synthetic_scene(const YAML::Node& node, const std::string& where,
+                             capture::SyntheticOptions& y) {
+    if (node["scene"])
+      if (auto v = reader_.choice(node["scene"], where + ".scene", {"people", "charuco"}))
+        y.scene = *v == "charuco" ? capture::SyntheticSceneKind::kCharuco
+                                  : capture::SyntheticSceneKind::kPeople;
+    if (y.scene != capture::SyntheticSceneKind::kCharuco) {
+      if (node["board"]) reader_.error(node["board"], where + ".board needs scene: charuco");
+      return;
+    }
+    if (!node["board"]) {
+      reader_.error(node, where +
+                              " (scene charuco) needs 'board', a board file from "
+                              "`mvpctl calib board`");
+      return;
+    }
+    auto p = reader_.string(node["board"], where + ".board");
+    if (!p) return;
+    y.board = resolve_path(*p);
+    auto board = calib::load_board(y.board);
+    if (!board.ok()) reader_.error(node["board"], where + ".board: " + board.error().message);
+  }
+
   void parse_source(const YAML::Node& node, const std::string& label, CameraConfig& cam) {
     const std::string where = label + " source";
     if (!reader_.expect_map(node, where)) return;
@@ -415,6 +441,7 @@ class Loader {
       if (node["seed"])
         if (auto v = reader_.integer(node["seed"], where + ".seed", 0, (1LL << 62)))
           y->seed = static_cast<std::uint64_t>(*v);
+      parse_synthetic_scene(node, where, *y);
     }
     // A source running at another size than the calibration would silently break projection.
     const calib::Camera& c = cam.calibration;

@@ -27,6 +27,7 @@
 namespace mvpd::capture {
 
 class V4l2Syscalls;
+class CharucoScene;
 
 struct PipelineOptions {
   std::optional<RingPolicy> ring_policy;  // overrides sync.ring_policy (recording: lossless)
@@ -36,11 +37,13 @@ struct PipelineOptions {
 };
 
 // Creates the source of one camera of the rig (not opened). Synthetic cameras with equal
-// persons/seed/fps share `scenes` entries. Errors: kInvalidInput for a source type this build
-// lacks.
-Result<std::unique_ptr<Source>> make_source(const config::RigConfig& rig, int camera_index,
-                                            const PipelineOptions& options,
-                                            std::vector<std::shared_ptr<SyntheticScene>>& scenes);
+// persons/seed/fps share `scenes` entries; charuco cameras with equal board/seed/fps share
+// `charuco_scenes` entries (nullptr: a scene of its own). Errors: kInvalidInput for a source
+// type this build lacks or a board file that does not load.
+Result<std::unique_ptr<Source>> make_source(
+    const config::RigConfig& rig, int camera_index, const PipelineOptions& options,
+    std::vector<std::shared_ptr<SyntheticScene>>& scenes,
+    std::vector<std::shared_ptr<CharucoScene>>* charuco_scenes = nullptr);
 
 struct CameraStatus {
   std::string name;
@@ -98,6 +101,7 @@ class CapturePipeline {
   std::unique_ptr<FrameSetRing> ring_;
   std::unique_ptr<Synchronizer> sync_;
   std::vector<std::shared_ptr<SyntheticScene>> scenes_;
+  std::vector<std::shared_ptr<CharucoScene>> charuco_scenes_;
   std::mutex stop_mutex_;
   std::condition_variable stop_cv_;
   std::atomic<bool> stopping_{false};

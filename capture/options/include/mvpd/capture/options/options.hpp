@@ -40,10 +40,18 @@ struct ReplayOptions {
   bool realtime = true;  // pace by the recorded timestamps; false = as fast as consumed
 };
 
+// What a synthetic camera renders (`scene:`).
+enum class SyntheticSceneKind {
+  kPeople,   // `people` (default): walking people with ground truth (capture/synthetic.hpp)
+  kCharuco,  // `charuco`: a ChArUco board waved through the volume (capture/synthetic_charuco.hpp)
+};
+
 // `source: synthetic`
 struct SyntheticOptions {
   int persons = 3;
   std::uint64_t seed = 1;
+  SyntheticSceneKind scene = SyntheticSceneKind::kPeople;
+  std::string board;  // scene charuco: the board file (absolute once resolved by config)
 };
 
 // One camera's source: the type-specific part plus the fields every source type accepts.
