@@ -11,3 +11,4 @@ target_include_directories(mvpd_calibration PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(mvpd_calibration PUBLIC mvpd::base mvpd::config_yaml yaml-cpp PRIVATE nlohmann_json::nlohmann_json)
 target_compile_options(mvpd_calibration PRIVATE -Wall -Wextra)
+add_subdirectory(solve)

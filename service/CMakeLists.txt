@@ -70,6 +70,15 @@ if(TARGET mvpd::capture)
   list(APPEND mvpd_cli_programs mvpctl-capture)
 endif()
 
+# mvpctl-calib: calib board, calib solve (calibration_solve: OpenCV aruco, Ceres; capture's
+# recording reader).
+if(TARGET mvpd::calibration_solve AND TARGET mvpd::capture)
+  add_executable(mvpctl-calib mvpctl/main_calib.cpp mvpctl/cmd_calib_solve.cpp)
+  target_link_libraries(mvpctl-calib PRIVATE mvpd::cli mvpd::calibration_solve mvpd::calibration
+    mvpd::capture mvpd::config mvpd::base CLI11::CLI11)
+  list(APPEND mvpd_cli_programs mvpctl-calib)
+endif()
+
 # mvpctl-model: model, infer, bench, train, predict (LibTorch; the only one that tunes the
 # allocator for tensors).
 if(TARGET mvpd::inference)

@@ -63,12 +63,36 @@ inline std::string describe(std::string_view name) {
   return c ? c->description : "";
 }
 
+// A subcommand of an mvpctl command that another program implements: `mvpctl calib board` and
+// `calib solve` run mvpctl-calib (OpenCV's aruco and Ceres), while `calib import | show` stay in
+// the light mvpctl.
+struct NestedCommandInfo {
+  const char* command;     // "calib"
+  const char* subcommand;  // "solve"
+  const char* description;
+  const char* program;
+};
+inline constexpr NestedCommandInfo kNestedCommands[] = {
+    {"calib", "board", "Write a ChArUco board file and a printable image of it (PNG, PDF)",
+     "mvpctl-calib"},
+    {"calib", "solve", "Calibrate the rig from a recording of a ChArUco board (bundle adjustment)",
+     "mvpctl-calib"},
+};
+inline const NestedCommandInfo* find_nested_command(std::string_view command,
+                                                    std::string_view subcommand) {
+  for (const NestedCommandInfo& c : kNestedCommands)
+    if (command == c.command && subcommand == c.subcommand) return &c;
+  return nullptr;
+}
+
 // mvpctl
 void add_config_commands(CLI::App& app);
 void add_calib_commands(CLI::App& app);
 void add_eval_commands(CLI::App& app);  // eval (cmd_eval.cpp)
 // mvpctl-transport
 void add_transport_commands(CLI::App& app);  // echo, pub, stats (cmd_transport.cpp)
+// mvpctl-calib
+void add_calib_solve_commands(CLI::App& app);  // calib board, calib solve (cmd_calib_solve.cpp)
 // mvpctl-capture
 void add_capture_commands(CLI::App& app);  // record, replay-info, fake-gige (cmd_capture.cpp)
 // mvpctl-model

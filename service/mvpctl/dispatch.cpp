@@ -24,10 +24,10 @@ std::string own_directory() {
   return slash == std::string::npos ? std::string(".") : path.substr(0, slash);
 }
 
-[[noreturn]] void cannot_run(const char* subcommand, const CommandInfo& c, const std::string& path,
+[[noreturn]] void cannot_run(const char* subcommand, const char* program, const std::string& path,
                              int error) {
   std::fprintf(stderr, "%s: '%s' is implemented by %s, which cannot be run from %s (%s)\n",
-               program_name().c_str(), subcommand, c.program, path.c_str(), std::strerror(error));
+               program_name().c_str(), subcommand, program, path.c_str(), std::strerror(error));
   std::exit(kExitFailure);
 }
 
@@ -40,12 +40,16 @@ void exec_helper(const char* subcommand, char** argv) {
                  subcommand);
     std::exit(kExitFailure);
   }
+  exec_program(c->program, subcommand, argv);
+}
+
+void exec_program(const char* program, const char* what, char** argv) {
   const std::string dir = own_directory();
-  const std::string path = (dir.empty() ? std::string(".") : dir) + "/" + c->program;
-  if (::access(path.c_str(), X_OK) != 0) cannot_run(subcommand, *c, path, errno);
+  const std::string path = (dir.empty() ? std::string(".") : dir) + "/" + program;
+  if (::access(path.c_str(), X_OK) != 0) cannot_run(what, program, path, errno);
   std::fflush(nullptr);
   ::execv(path.c_str(), argv);
-  cannot_run(subcommand, *c, path, errno);  // execv returns only on failure
+  cannot_run(what, program, path, errno);  // execv returns only on failure
 }
 
 void dispatch_to_helper(int argc, char** argv) {
@@ -60,6 +64,17 @@ void dispatch_to_helper(int argc, char** argv) {
     if (!arg.empty() && arg.front() == '-') return;
     const CommandInfo* c = find_command(arg);
     if (c != nullptr && std::string_view(c->program) != "mvpctl") exec_helper(argv[i], argv);
+    // A nested subcommand another program implements: the next argument that is not an option
+    // (`mvpctl calib solve ...`; `mvpctl calib --help` stays here).
+    for (int k = i + 1; c != nullptr && k < argc; ++k) {
+      const std::string_view sub = argv[k];
+      if (!sub.empty() && sub.front() == '-') break;
+      if (const NestedCommandInfo* n = find_nested_command(arg, sub)) {
+        const std::string what = std::string(arg) + " " + std::string(sub);
+        exec_program(n->program, what.c_str(), argv);
+      }
+      break;
+    }
     return;  // mvpctl's own subcommand, or an unknown word CLI11 will report
   }
 }

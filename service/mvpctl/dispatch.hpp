@@ -11,11 +11,16 @@
 namespace mvpd::cli {
 
 // When the first non-option argument (after mvpctl's own --log-level) names a subcommand of a
-// helper, execs the helper and does not return; otherwise returns and mvpctl parses argv itself.
+// helper, or it and the next non-option argument name a nested one (`calib solve`), execs the
+// helper and does not return; otherwise returns and mvpctl parses argv itself.
 // A missing or unrunnable helper: one sentence on stderr and exit status 1.
 void dispatch_to_helper(int argc, char** argv);
 
 // Execs the helper implementing `subcommand` with argv; never returns (exit 1 when it cannot).
 [[noreturn]] void exec_helper(const char* subcommand, char** argv);
+
+// The same for a nested subcommand of kNestedCommands (`calib solve`): `what` names it in
+// messages.
+[[noreturn]] void exec_program(const char* program, const char* what, char** argv);
 
 }  // namespace mvpd::cli

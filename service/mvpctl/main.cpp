@@ -33,6 +33,19 @@ int main(int argc, char** argv) {
       "each one's options.");
   mvpd::cli::add_config_commands(app);
   mvpd::cli::add_calib_commands(app);
+  // calib board | solve: listed under `mvpctl calib --help`, run by mvpctl-calib.
+  if (CLI::App* calib = app.get_subcommand("calib")) {
+    for (const auto& n : mvpd::cli::kNestedCommands) {
+      CLI::App* stub = calib->add_subcommand(n.subcommand, n.description);
+      stub->set_help_flag();
+      stub->allow_extras();
+      stub->prefix_command();
+      stub->callback([n, argv] {
+        const std::string what = std::string(n.command) + " " + n.subcommand;
+        mvpd::cli::exec_program(n.program, what.c_str(), argv);
+      });
+    }
+  }
   for (const char* name : {"model", "infer", "bench", "record", "replay-info"})
     add_helper_stub(app, name, argv);
 #ifdef MVPD_HAVE_FAKE_GIGE

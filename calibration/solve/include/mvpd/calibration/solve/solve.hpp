@@ -1,0 +1,112 @@
+// Calibrating a rig from ChArUco board views (the engine of `mvpctl calib solve`):
+//
+//   1. per camera, intrinsics K and k1 k2 p1 p2 k3 from its board views (cv::calibrateCamera),
+//      unless they are fixed (taken from the input rig);
+//   2. the board pose of each view (solvePnP), and for each pair of cameras that saw the board
+//      in the same frames, their relative pose (the medoid over those frames);
+//   3. initial extrinsics chained over a maximum spanning tree of the cameras (edge weight:
+//      frames seen by both), rooted at the best-connected camera;
+//   4. a Ceres bundle adjustment over every camera's extrinsics (and intrinsics unless fixed) and
+//      every frame's board pose, with a Huber loss; observations that stay far off are reported as
+//      outliers, dropped, and the adjustment is run again;
+//   5. the world frame: the board of a chosen frame, or the floor from a frame where the board
+//      lies on it; millimetres (the board's square size sets the scale).
+//
+// solve_rig() blocks for the whole computation (seconds to minutes), on the calling thread
+// (Ceres uses `threads`). It calls options.progress from that thread. Thread-safe otherwise.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "mvpd/base/result.hpp"
+#include "mvpd/calibration/board.hpp"
+#include "mvpd/calibration/camera.hpp"
+#include "mvpd/calibration/solve/detect.hpp"
+
+namespace mvpd::calib {
+
+enum class IntrinsicsMode { kSolve, kFixed };
+
+struct WorldOrigin {
+  enum class Kind {
+    kFrame,         // world = the board of `frame`: origin at its outer top-left corner, x along
+                    // its columns, y against its rows, z out of its printed face
+    kBoardOnFloor,  // the board of `frame` lies on the floor: z up (out of the face), z = 0 on
+                    // the floor, origin at the board's centre, x along its columns
+  };
+  Kind kind = Kind::kFrame;
+  std::int64_t frame = -1;  // -1: kFrame the frame seen by most cameras, kBoardOnFloor the first
+                            // frame with the board
+};
+
+struct SolveOptions {
+  IntrinsicsMode intrinsics = IntrinsicsMode::kSolve;
+  WorldOrigin origin;
+  int min_corners = 6;           // views with fewer corners are skipped (and counted)
+  int min_intrinsics_views = 6;  // views a camera needs for its intrinsics to be solved
+  double outlier_px = 1.5;       // residual above which an observation is an outlier
+  int threads = 2;
+  std::function<void(const std::string&)> progress;  // one line per step; may be empty
+};
+
+// One camera: its name and image size, its initial calibration (the intrinsics used when
+// fixed), and its detections.
+struct CameraViews {
+  Camera camera;
+  std::vector<BoardView> views;  // every frame in which the board was detected at all
+  std::int64_t frames = 0;       // frames read
+};
+
+struct Outlier {
+  int camera = 0;
+  std::int64_t frame = 0;
+  int corner = 0;
+  double error_px = 0;
+};
+
+struct CameraReport {
+  std::string name;
+  int width = 0, height = 0;
+  std::int64_t frames = 0;    // frames read
+  int frames_with_board = 0;  // frames with any corner
+  int frames_skipped = 0;     // too few corners (< min_corners)
+  int frames_used = 0;        // views in the bundle adjustment
+  int corners_used = 0;       // inlier observations
+  int outliers = 0;
+  int rejected_at_detection = 0;  // corners dropped by the detector's consistency check
+  double rms_px = 0;              // reprojection RMS over the inliers
+  double max_px = 0;
+  std::vector<std::array<double, 3>> corners;  // inlier (u, v, error px), for coverage images
+};
+
+struct SolveReport {
+  std::vector<CameraReport> cameras;
+  std::vector<std::vector<int>> shared_frames;  // [i][j]: frames used by both cameras
+  std::vector<std::pair<int, int>> tree;        // spanning-tree edges (parent, child)
+  int root = 0;
+  int board_poses = 0;
+  double initial_rms_px = 0;
+  double rms_px = 0;
+  int iterations = 0;
+  std::vector<Outlier> outliers;
+  std::string intrinsics;  // "solved" or "fixed"
+  std::string world;       // how the world frame was chosen, in words
+  std::int64_t world_frame = -1;
+};
+
+struct SolveResult {
+  std::vector<Camera> cameras;  // same order and names as the input
+  SolveReport report;
+};
+
+// Errors (kInvalidInput, one sentence naming the camera): no board in any frame; a camera with no
+// usable view; a camera with too few views for its intrinsics (suggests --intrinsics fixed); a
+// camera that never sees the board in a frame another camera sees too; an origin frame without
+// the board. kInternal when the optimiser fails.
+Result<SolveResult> solve_rig(const std::vector<CameraViews>& cameras,
+                              const CharucoBoardSpec& board, const SolveOptions& options);
+
+}  // namespace mvpd::calib

@@ -1,0 +1,91 @@
+#include "mvpd/calibration/solve/detect.hpp"
+
+#include <opencv2/aruco.hpp>
+#include <opencv2/aruco/charuco.hpp>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace mvpd::calib {
+
+struct CharucoDetector::Impl {
+  cv::Ptr<cv::aruco::Dictionary> dictionary;
+  cv::Ptr<cv::aruco::CharucoBoard> board;
+  cv::Ptr<cv::aruco::DetectorParameters> parameters;
+};
+
+CharucoDetector::CharucoDetector(const CharucoBoardSpec& board) : board_(board) {
+  auto impl = std::make_shared<Impl>();
+  const ArucoDictionaryInfo* d = find_aruco_dictionary(board.dictionary);
+  impl->dictionary = cv::aruco::getPredefinedDictionary(d ? d->opencv_id : 0);
+  impl->board = cv::aruco::CharucoBoard::create(
+      board.squares_x, board.squares_y, static_cast<float>(board.square_mm),
+      static_cast<float>(board.marker_mm), impl->dictionary);
+  impl->parameters = cv::aruco::DetectorParameters::create();
+  // Markers only locate the board; the chessboard corners are what calibration uses, and
+  // interpolateCornersCharuco refines those (cornerSubPix) itself.
+  impl->parameters->cornerRefinementMethod = cv::aruco::CORNER_REFINE_NONE;
+  impl_ = impl;
+}
+
+BoardView CharucoDetector::detect(const std::uint8_t* pixels, int width, int height,
+                                  std::size_t stride, int channels) const {
+  BoardView view;
+  cv::Mat image(height, width, channels == 3 ? CV_8UC3 : CV_8UC1, const_cast<std::uint8_t*>(pixels),
+                stride);
+  if (channels == 3) {
+    cv::Mat gray;
+    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+    image = gray;
+  }
+  std::vector<std::vector<cv::Point2f>> marker_corners, rejected;
+  std::vector<int> marker_ids;
+  cv::aruco::detectMarkers(image, impl_->dictionary, marker_corners, marker_ids, impl_->parameters,
+                           rejected);
+  // Markers the board does not have (another board, a false detection) are of no use.
+  const int markers = board_.markers();
+  std::vector<std::vector<cv::Point2f>> kept;
+  std::vector<int> kept_ids;
+  for (std::size_t i = 0; i < marker_ids.size(); ++i) {
+    if (marker_ids[i] >= 0 && marker_ids[i] < markers) {
+      kept.push_back(marker_corners[i]);
+      kept_ids.push_back(marker_ids[i]);
+    }
+  }
+  view.markers = static_cast<int>(kept_ids.size());
+  if (kept_ids.size() < 2) return view;
+  std::vector<cv::Point2f> corners;
+  std::vector<int> ids;
+  cv::aruco::interpolateCornersCharuco(kept, kept_ids, image, impl_->board, corners, ids);
+  if (ids.size() < 4) {
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      view.ids.push_back(ids[i]);
+      view.pixels.push_back({corners[i].x, corners[i].y});
+    }
+    return view;
+  }
+  // Consistency: the board is a plane, so its corners follow one homography up to the lens
+  // distortion. A threshold of 4 % of the view's extent tolerates strong distortion and still
+  // catches a corner placed from a wrong marker (at least a square away).
+  std::vector<cv::Point2f> board_points;
+  for (int id : ids) {
+    double x, y;
+    board_.corner_position(id, x, y);
+    board_points.emplace_back(static_cast<float>(x), static_cast<float>(y));
+  }
+  const cv::Rect box = cv::boundingRect(corners);
+  const double threshold = std::max(3.0, 0.04 * std::max(box.width, box.height));
+  std::vector<unsigned char> inliers;
+  cv::Mat H =
+      cv::findHomography(board_points, corners, cv::RANSAC, threshold, inliers, 2000, 0.999);
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    if (!H.empty() && !inliers[i]) {
+      ++view.rejected_corners;
+      continue;
+    }
+    view.ids.push_back(ids[i]);
+    view.pixels.push_back({corners[i].x, corners[i].y});
+  }
+  return view;
+}
+
+}  // namespace mvpd::calib

@@ -1,0 +1,192 @@
+// Synthetic calibration rigs for the solver's tests: cameras on a ring (1280x720, with lens
+// distortion) whose synthetic charuco sources render the board, detected in memory frame by
+// frame (no recording on disk: the CLI tests cover that path), and the comparison of a solved
+// rig with the truth after the best rigid alignment (Kabsch on the camera centres; the scale is
+// known: the board's square size).
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "mvpd/calibration/board.hpp"
+#include "mvpd/calibration/camera.hpp"
+#include "mvpd/calibration/solve/detect.hpp"
+#include "mvpd/calibration/solve/solve.hpp"
+#include "mvpd/capture/pipeline.hpp"
+#include "mvpd/capture/synthetic_charuco.hpp"
+#include "mvpd/config/rig.hpp"
+
+namespace mvpd_test {
+
+using mvpd::calib::Camera;
+using mvpd::calib::Mat3;
+using mvpd::calib::Vec3;
+
+// A camera at `centre` looking at `target`, z up in the world.
+inline Camera look_at(const std::string& name, const Vec3& centre, const Vec3& target, double f,
+                      const std::array<double, 5>& dist, double cx_off = 0, double cy_off = 0) {
+  Camera c;
+  c.name = name;
+  c.width = 1280;
+  c.height = 720;
+  c.K = {{{f, 0, 640 + cx_off}, {0, f * 1.001, 360 + cy_off}, {0, 0, 1}}};
+  c.dist = dist;
+  cv::Vec3d z(target[0] - centre[0], target[1] - centre[1], target[2] - centre[2]);
+  z /= cv::norm(z);
+  cv::Vec3d x = z.cross(cv::Vec3d(0, 0, 1));
+  x /= cv::norm(x);
+  const cv::Vec3d y = z.cross(x);
+  for (int j = 0; j < 3; ++j) {
+    c.R[0][j] = x[j];
+    c.R[1][j] = y[j];
+    c.R[2][j] = z[j];
+  }
+  const Vec3 rc = mvpd::calib::multiply(c.R, centre);
+  c.t = {-rc[0], -rc[1], -rc[2]};
+  return c;
+}
+
+// `n` cameras on a ring of `radius` mm at 2.2 m height looking at (0, 0, 1000), focal lengths and
+// distortion varying per camera (barrel, k1 -0.12 to -0.28).
+inline std::vector<Camera> ring_cameras(int n, double radius, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  auto u = [&](double lo, double hi) {
+    return lo + (hi - lo) * static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0);
+  };
+  std::vector<Camera> cams;
+  for (int i = 0; i < n; ++i) {
+    const double a = 2 * M_PI * i / n + u(-0.1, 0.1);
+    const Vec3 c{radius * std::cos(a), radius * std::sin(a), 2200 + u(-200, 200)};
+    cams.push_back(
+        look_at("cam" + std::to_string(i), c, {u(-200, 200), u(-200, 200), 1000}, u(850, 1100),
+                {u(-0.28, -0.12), u(0.03, 0.09), u(-8e-4, 8e-4), u(-8e-4, 8e-4), u(-0.02, 0.0)},
+                u(-15, 15), u(-10, 10)));
+  }
+  return cams;
+}
+
+// The rig: every camera a synthetic charuco source of `board_path`.
+inline mvpd::config::RigConfig charuco_rig(const std::vector<Camera>& cams,
+                                           const std::string& board_path, std::uint64_t seed) {
+  mvpd::config::RigConfig rig;
+  rig.name = "test-ring";
+  for (const Camera& c : cams) {
+    mvpd::config::CameraConfig cc;
+    cc.name = c.name;
+    cc.calibration = c;
+    mvpd::capture::SyntheticOptions y;
+    y.scene = mvpd::capture::SyntheticSceneKind::kCharuco;
+    y.board = board_path;
+    y.seed = seed;
+    cc.source.device = y;
+    cc.source.width = c.width;
+    cc.source.height = c.height;
+    cc.source.fps = 10;
+    cc.source.pixel_format = "mono8";
+    rig.cameras.push_back(cc);
+  }
+  return rig;
+}
+
+// A frame about to be detected: (camera, frame index, grey pixels) -> may paint into it.
+using FrameHook = std::function<void(int camera, std::int64_t frame, cv::Mat& gray)>;
+
+// Renders frames 0..frames-1 of every camera and detects the board in each (two threads).
+inline std::vector<mvpd::calib::CameraViews> render_and_detect(
+    const mvpd::config::RigConfig& rig, const mvpd::calib::CharucoBoardSpec& board, int frames,
+    const FrameHook& hook = {}) {
+  std::vector<std::shared_ptr<mvpd::capture::SyntheticScene>> scenes;
+  std::vector<std::shared_ptr<mvpd::capture::CharucoScene>> charuco;
+  std::vector<std::unique_ptr<mvpd::capture::Source>> sources;
+  for (int i = 0; i < static_cast<int>(rig.cameras.size()); ++i) {
+    auto s = mvpd::capture::make_source(rig, i, {}, scenes, &charuco);
+    EXPECT_TRUE(s.ok()) << (s.ok() ? "" : s.error().message);
+    if (!s.ok()) return {};
+    EXPECT_TRUE(s.value()->open().ok());
+    sources.push_back(std::move(s).value());
+  }
+  const mvpd::calib::CharucoDetector detector(board);
+  std::vector<mvpd::calib::CameraViews> out(rig.cameras.size());
+  auto work = [&](std::size_t first, std::size_t step) {
+    for (std::size_t c = first; c < rig.cameras.size(); c += step) {
+      auto* src = dynamic_cast<mvpd::capture::CharucoSource*>(sources[c].get());
+      const int w = src->geometry().width, h = src->geometry().height;
+      cv::Mat gray(h, w, CV_8UC1);
+      out[c].camera = rig.cameras[c].calibration;
+      for (int f = 0; f < frames; ++f) {
+        src->render(f, gray.data);
+        if (hook) hook(static_cast<int>(c), f, gray);
+        mvpd::calib::BoardView v = detector.detect(gray.data, w, h, gray.step, 1);
+        ++out[c].frames;
+        if (v.ids.empty()) continue;
+        v.frame = f;
+        out[c].views.push_back(std::move(v));
+      }
+    }
+  };
+  std::thread t(work, 1, 2);
+  work(0, 2);
+  t.join();
+  return out;
+}
+
+struct Agreement {
+  double centre_mm = 0;     // worst camera centre distance after alignment
+  double rotation_deg = 0;  // worst camera rotation difference after alignment
+  double focal_rel = 0;     // worst |f - f_true| / f_true (fx and fy)
+};
+
+// Best rigid transform taking the solved centres onto the true ones (Kabsch, no scale), then the
+// worst differences.
+inline Agreement compare_rigs(const std::vector<Camera>& truth, const std::vector<Camera>& solved) {
+  const std::size_t n = truth.size();
+  cv::Vec3d mt(0, 0, 0), ms(0, 0, 0);
+  std::vector<cv::Vec3d> T, S;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3 a = truth[i].center(), b = solved[i].center();
+    T.emplace_back(a[0], a[1], a[2]);
+    S.emplace_back(b[0], b[1], b[2]);
+    mt += T.back();
+    ms += S.back();
+  }
+  mt /= static_cast<double>(n);
+  ms /= static_cast<double>(n);
+  cv::Matx33d H = cv::Matx33d::zeros();
+  for (std::size_t i = 0; i < n; ++i) H += (S[i] - ms) * (T[i] - mt).t();
+  cv::Mat w, U, Vt;
+  cv::SVD::compute(cv::Mat(H), w, U, Vt);
+  cv::Matx33d Um(U), Vtm(Vt);
+  cv::Matx33d D = cv::Matx33d::eye();
+  if (cv::determinant(Vtm.t() * Um.t()) < 0) D(2, 2) = -1;
+  const cv::Matx33d Ralign = Vtm.t() * D * Um.t();  // truth ~ Ralign * solved + talign
+  const cv::Vec3d talign = mt - Ralign * ms;
+  Agreement a;
+  for (std::size_t i = 0; i < n; ++i) {
+    a.centre_mm = std::max(a.centre_mm, cv::norm(Ralign * S[i] + talign - T[i]));
+    cv::Matx33d Rt, Rs;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) {
+        Rt(r, c) = truth[i].R[r][c];
+        Rs(r, c) = solved[i].R[r][c];
+      }
+    // Solved camera orientation in the true world: R_s * Ralign^T.
+    const cv::Matx33d d = (Rs * Ralign.t()) * Rt.t();
+    const double cosang = std::clamp((cv::trace(d) - 1) / 2, -1.0, 1.0);
+    a.rotation_deg = std::max(a.rotation_deg, std::acos(cosang) * 180 / M_PI);
+    a.focal_rel = std::max({a.focal_rel, std::abs(solved[i].fx() - truth[i].fx()) / truth[i].fx(),
+                            std::abs(solved[i].fy() - truth[i].fy()) / truth[i].fy()});
+  }
+  return a;
+}
+
+}  // namespace mvpd_test
