@@ -175,11 +175,13 @@ CharucoScene::Key CharucoScene::key(std::int64_t k) const {
   const std::size_t n = cameras_.size();
   calib::Vec3 p, normal;
   double max_tilt_deg = 30;
-  if (uniform(rng, 0, 1) < 0.35 || n == 1) {
-    // A close-up in front of one camera (people fill each camera's image for its intrinsics):
-    // the board spans 35 % to 80 % of the image width, mostly seen by this camera alone.
+  if (uniform(rng, 0, 1) < 0.5 || n == 1) {
+    // A close-up in front of one camera (people fill each camera's image, corners included, at
+    // strong tilts for its intrinsics): the board spans 35 % to 80 % of the image width, mostly
+    // seen by this camera alone.
     const calib::Camera& cam = cameras_[static_cast<std::size_t>(rng() % n)];
-    const double u = uniform(rng, 0.2, 0.8) * cam.width, v = uniform(rng, 0.2, 0.8) * cam.height;
+    const double u = uniform(rng, 0.15, 0.85) * cam.width,
+                 v = uniform(rng, 0.15, 0.85) * cam.height;
     const double board_w = board_.width_mm();
     const double depth = uniform(rng, cam.fx() * board_w / (0.8 * cam.width),
                                  cam.fx() * board_w / (0.35 * cam.width));
@@ -190,7 +192,7 @@ CharucoScene::Key CharucoScene::key(std::int64_t k) const {
     const calib::Vec3 c = cam.center();
     p = {c[0] + depth * ray[0], c[1] + depth * ray[1], c[2] + depth * ray[2]};
     normal = normalized(sub(c, p));
-    max_tilt_deg = 40;
+    max_tilt_deg = 50;
   } else {
     // Somewhere in the capture volume, turned toward two cameras that see the spot (or one).
     for (int attempt = 0;; ++attempt) {

@@ -59,8 +59,29 @@ TEST(Solve, ThreeCameraRigMeetsTheAccuracyGoals) {
   BoardFile board;
   const auto truth = mvpd_test::ring_cameras(3, 3000, 11);
   const auto rig = mvpd_test::charuco_rig(truth, board.path, 5);
-  auto views = mvpd_test::render_and_detect(rig, board.spec, 60);
+  auto views = mvpd_test::render_and_detect(rig, board.spec, 160);
   ASSERT_EQ(views.size(), 3u);
+  auto r = solve_rig(views, board.spec, {});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  const auto a = mvpd_test::compare_rigs(truth, r.value().cameras);
+  print(r.value(), a);
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    const auto& t = truth[i];
+    const auto& c = r.value().cameras[i];
+    std::printf("%s: fx %.2f/%.2f cx %.2f/%.2f cy %.2f/%.2f k1 %.4f/%.4f k2 %.4f/%.4f\n",
+                t.name.c_str(), c.fx(), t.fx(), c.cx(), t.cx(), c.cy(), t.cy(), c.dist[0],
+                t.dist[0], c.dist[1], t.dist[1]);
+  }
+  expect_accurate(r.value(), a);
+}
+
+// The same on an 8-camera ring (neighbours 45 degrees apart, every camera its own lens).
+TEST(Solve, EightCameraRingMeetsTheAccuracyGoals) {
+  BoardFile board;
+  const auto truth = mvpd_test::ring_cameras(8, 3200, 23);
+  const auto rig = mvpd_test::charuco_rig(truth, board.path, 9);
+  auto views = mvpd_test::render_and_detect(rig, board.spec, 160);
+  ASSERT_EQ(views.size(), 8u);
   auto r = solve_rig(views, board.spec, {});
   ASSERT_TRUE(r.ok()) << r.error().message;
   const auto a = mvpd_test::compare_rigs(truth, r.value().cameras);

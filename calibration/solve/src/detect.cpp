@@ -5,13 +5,53 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <cmath>
+
 namespace mvpd::calib {
 
 struct CharucoDetector::Impl {
   cv::Ptr<cv::aruco::Dictionary> dictionary;
   cv::Ptr<cv::aruco::CharucoBoard> board;
   cv::Ptr<cv::aruco::DetectorParameters> parameters;
+  float offset = 0;  // subtracted from interpolateCornersCharuco's coordinates
 };
+
+namespace {
+
+// interpolateCornersCharuco (OpenCV 4.6) reports corners with the origin at the top-left corner
+// of the first pixel (it shifts by half a pixel around its cornerSubPix call), while
+// cv::cornerSubPix, calibrateCamera and mvpd's camera model put it at that pixel's centre. The
+// shift is measured once, on a drawn board whose corners are known, so that a version that
+// changes it does not bias every calibration by half a pixel.
+float pixel_convention_offset(const CharucoDetector::Impl& impl, const CharucoBoardSpec& spec) {
+  const int square_px = 40, margin = 20;
+  cv::Mat board;
+  impl.board->draw(cv::Size(spec.squares_x * square_px, spec.squares_y * square_px), board, 0, 1);
+  cv::Mat image(board.rows + 2 * margin, board.cols + 2 * margin, CV_8UC1, cv::Scalar(255));
+  board.copyTo(image(cv::Rect(margin, margin, board.cols, board.rows)));
+  cv::GaussianBlur(image, image, cv::Size(0, 0), 0.8);
+  std::vector<std::vector<cv::Point2f>> marker_corners;
+  std::vector<int> marker_ids;
+  cv::aruco::detectMarkers(image, impl.dictionary, marker_corners, marker_ids, impl.parameters);
+  if (marker_ids.size() < 2) return 0.5f;
+  std::vector<cv::Point2f> corners;
+  std::vector<int> ids;
+  cv::aruco::interpolateCornersCharuco(marker_corners, marker_ids, image, impl.board, corners, ids);
+  if (ids.empty()) return 0.5f;
+  double sum = 0;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    const int per_row = spec.squares_x - 1;
+    // The corner between pixels margin + k*square_px - 1 and margin + k*square_px: at
+    // margin + k*square_px - 0.5 with the origin at a pixel centre.
+    const double x = margin + (ids[i] % per_row + 1) * square_px - 0.5;
+    const double y = margin + (ids[i] / per_row + 1) * square_px - 0.5;
+    sum += (corners[i].x - x) + (corners[i].y - y);
+  }
+  const double mean = sum / (2.0 * static_cast<double>(ids.size()));
+  return static_cast<float>(std::round(mean * 2) / 2);  // 0 or 0.5: a convention, not noise
+}
+
+}  // namespace
 
 CharucoDetector::CharucoDetector(const CharucoBoardSpec& board) : board_(board) {
   auto impl = std::make_shared<Impl>();
@@ -24,6 +64,7 @@ CharucoDetector::CharucoDetector(const CharucoBoardSpec& board) : board_(board) 
   // Markers only locate the board; the chessboard corners are what calibration uses, and
   // interpolateCornersCharuco refines those (cornerSubPix) itself.
   impl->parameters->cornerRefinementMethod = cv::aruco::CORNER_REFINE_NONE;
+  impl->offset = pixel_convention_offset(*impl, board);
   impl_ = impl;
 }
 
@@ -59,7 +100,7 @@ BoardView CharucoDetector::detect(const std::uint8_t* pixels, int width, int hei
   if (ids.size() < 4) {
     for (std::size_t i = 0; i < ids.size(); ++i) {
       view.ids.push_back(ids[i]);
-      view.pixels.push_back({corners[i].x, corners[i].y});
+      view.pixels.push_back({corners[i].x - impl_->offset, corners[i].y - impl_->offset});
     }
     return view;
   }
@@ -83,7 +124,7 @@ BoardView CharucoDetector::detect(const std::uint8_t* pixels, int width, int hei
       continue;
     }
     view.ids.push_back(ids[i]);
-    view.pixels.push_back({corners[i].x, corners[i].y});
+    view.pixels.push_back({corners[i].x - impl_->offset, corners[i].y - impl_->offset});
   }
   return view;
 }

@@ -468,15 +468,16 @@ Result<SolveResult> solve_rig(const std::vector<CameraViews>& input, const Charu
     return {};
   };
   MVPD_TRY(adjust("all observations"));
-  // Outliers: far beyond the spread of the rest (median absolute deviation), and beyond the
-  // absolute threshold.
+  // Outliers: corners far beyond the spread of the rest (median absolute deviation; at least
+  // options.outlier_px), then whole views whose corners are all a little off (a blurred or
+  // grazing view biases every corner the same way, which no single residual shows).
   {
     std::vector<double> errors;
     for (const Observation& o : obs) errors.push_back(residual_of(o));
     std::vector<double> sorted = errors;
     std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
     const double median = sorted[sorted.size() / 2];
-    const double threshold = std::max(options.outlier_px, 6.0 * 1.4826 * median);
+    const double threshold = std::max(options.outlier_px, 5.0 * 1.4826 * median);
     int dropped = 0;
     for (std::size_t k = 0; k < obs.size(); ++k) {
       if (errors[k] > threshold) {
@@ -486,11 +487,39 @@ Result<SolveResult> solve_rig(const std::vector<CameraViews>& input, const Charu
                                    obs[k].corner, errors[k]});
       }
     }
-    if (dropped > 0) {
-      progress("bundle adjustment: " + std::to_string(dropped) + " outliers above " +
-               fmt(threshold) + " px dropped; adjusting again");
-      MVPD_TRY(adjust("inliers"));
+    std::map<std::pair<int, int>, std::pair<double, int>> per_view;  // (camera, frame) -> sum e2, n
+    for (std::size_t k = 0; k < obs.size(); ++k) {
+      if (!obs[k].inlier) continue;
+      auto& v = per_view[{obs[k].camera, obs[k].frame}];
+      v.first += errors[k] * errors[k];
+      ++v.second;
     }
+    std::vector<double> view_rms;
+    for (const auto& [key, v] : per_view) view_rms.push_back(std::sqrt(v.first / v.second));
+    int dropped_views = 0;
+    if (!view_rms.empty()) {
+      std::vector<double> vs = view_rms;
+      std::nth_element(vs.begin(), vs.begin() + vs.size() / 2, vs.end());
+      const double view_threshold = std::max(0.5 * threshold, 3.0 * vs[vs.size() / 2]);
+      for (const auto& [key, v] : per_view) {
+        const double rms = std::sqrt(v.first / v.second);
+        if (rms <= view_threshold) continue;
+        ++dropped_views;
+        for (std::size_t k = 0; k < obs.size(); ++k) {
+          if (!obs[k].inlier || obs[k].camera != key.first || obs[k].frame != key.second) continue;
+          obs[k].inlier = false;
+          ++dropped;
+          report.outliers.push_back({obs[k].camera, frames[static_cast<std::size_t>(obs[k].frame)],
+                                     obs[k].corner, errors[k]});
+        }
+      }
+      report.outlier_views = dropped_views;
+      if (dropped > 0)
+        progress("bundle adjustment: " + std::to_string(dropped) + " outlier corners (above " +
+                 fmt(threshold) + " px, or in " + std::to_string(dropped_views) +
+                 " views with rms above " + fmt(view_threshold) + " px) dropped; adjusting again");
+    }
+    if (dropped > 0) MVPD_TRY(adjust("inliers"));
   }
   report.rms_px = rms_of();
 

@@ -1,9 +1,10 @@
 // Synthetic cameras showing a ChArUco board (`source: {type: synthetic, scene: charuco, board:
 // FILE, seed: N}`): the calibration tool's test input. A board is waved through the capture
-// volume: every few frames (a key pose) it is placed in front of a randomly chosen camera,
-// inside its image, turned toward that camera and one other camera that sees the same spot, tilted
-// and rolled at random; between key poses it moves smoothly. So it shows partial views, oblique
-// views, frames that only one camera sees, and motion between frames.
+// volume: every few frames (a key pose) it is either held close to a random camera (filling much
+// of its image at a tilt of up to 50 degrees: views for its intrinsics) or placed somewhere in the
+// capture volume turned toward two cameras that both see the spot (views that connect cameras),
+// tilted by up to 30 degrees and rolled at random; between key poses it moves smoothly. So it shows
+// partial views, oblique views, frames that only one camera sees, and motion between frames.
 //
 // Each camera renders the board through its own (true) calibration, lens distortion included, by
 // inverse mapping: every output pixel is undistorted to its viewing ray (once, when the camera
@@ -41,7 +42,7 @@ class CharucoScene {
   // Pure; thread-safe.
   void pose(std::int64_t index, calib::Mat3& R, calib::Vec3& t) const;
   // Frames between key poses.
-  static constexpr int kKeyInterval = 3;
+  static constexpr int kKeyInterval = 2;
 
   const calib::CharucoBoardSpec& board() const { return board_; }
   const std::string& board_path() const { return board_path_; }

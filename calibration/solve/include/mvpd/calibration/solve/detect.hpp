@@ -39,8 +39,9 @@ class CharucoDetector {
 
   const CharucoBoardSpec& board() const { return board_; }
 
+  struct Impl;  // OpenCV's objects (detect.cpp)
+
  private:
-  struct Impl;
   CharucoBoardSpec board_;
   std::shared_ptr<const Impl> impl_;
 };

@@ -7,8 +7,9 @@
 //   3. initial extrinsics chained over a maximum spanning tree of the cameras (edge weight:
 //      frames seen by both), rooted at the best-connected camera;
 //   4. a Ceres bundle adjustment over every camera's extrinsics (and intrinsics unless fixed) and
-//      every frame's board pose, with a Huber loss; observations that stay far off are reported as
-//      outliers, dropped, and the adjustment is run again;
+//      every frame's board pose, with a Huber loss; corners far off (5 robust sigmas, at least
+//      outlier_px) and views whose corners are all off (rms over 3x the median view's) are
+//      reported as outliers, dropped, and the adjustment is run again;
 //   5. the world frame: the board of a chosen frame, or the floor from a frame where the board
 //      lies on it; millimetres (the board's square size sets the scale).
 //
@@ -47,7 +48,7 @@ struct SolveOptions {
   WorldOrigin origin;
   int min_corners = 6;           // views with fewer corners are skipped (and counted)
   int min_intrinsics_views = 6;  // views a camera needs for its intrinsics to be solved
-  double outlier_px = 1.5;       // residual above which an observation is an outlier
+  double outlier_px = 0.5;  // least residual that can make an outlier (the bar adapts above it)
   int threads = 2;
   std::function<void(const std::string&)> progress;  // one line per step; may be empty
 };
@@ -92,6 +93,7 @@ struct SolveReport {
   double rms_px = 0;
   int iterations = 0;
   std::vector<Outlier> outliers;
+  int outlier_views = 0;   // views dropped whole (their corners are in `outliers` too)
   std::string intrinsics;  // "solved" or "fixed"
   std::string world;       // how the world frame was chosen, in words
   std::int64_t world_frame = -1;
