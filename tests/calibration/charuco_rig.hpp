@@ -1,8 +1,8 @@
 // Synthetic calibration rigs for the solver's tests: cameras on a ring (1280x720, with lens
 // distortion) whose synthetic charuco sources render the board, detected in memory frame by
 // frame (no recording on disk: the CLI tests cover that path), and the comparison of a solved
-// rig with the truth after the best rigid alignment (Kabsch on the camera centres; the scale is
-// known: the board's square size).
+// rig with the truth after the best rigid alignment (orientations and centres; the scale is known:
+// the board's square size).
 #pragma once
 
 #include <gtest/gtest.h>
@@ -146,39 +146,42 @@ struct Agreement {
   double focal_rel = 0;     // worst |f - f_true| / f_true (fx and fy)
 };
 
-// Best rigid transform taking the solved centres onto the true ones (Kabsch, no scale), then the
-// worst differences.
+// The best rigid transform from the solved world to the true one (no scale: the board's square
+// size fixes it): the rotation that best agrees with every camera's orientation (the chordal
+// mean of R_true^T R_solved, projected onto SO(3)), the translation that best agrees with the
+// centres given that rotation; then the worst differences.
 inline Agreement compare_rigs(const std::vector<Camera>& truth, const std::vector<Camera>& solved) {
   const std::size_t n = truth.size();
   cv::Vec3d mt(0, 0, 0), ms(0, 0, 0);
   std::vector<cv::Vec3d> T, S;
+  cv::Matx33d sum = cv::Matx33d::zeros();
+  auto mat = [](const Mat3& m) {
+    cv::Matx33d r;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) r(i, j) = m[i][j];
+    return r;
+  };
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3 a = truth[i].center(), b = solved[i].center();
     T.emplace_back(a[0], a[1], a[2]);
     S.emplace_back(b[0], b[1], b[2]);
     mt += T.back();
     ms += S.back();
+    sum += mat(truth[i].R).t() * mat(solved[i].R);  // X_true = this * X_solved, per camera
   }
   mt /= static_cast<double>(n);
   ms /= static_cast<double>(n);
-  cv::Matx33d H = cv::Matx33d::zeros();
-  for (std::size_t i = 0; i < n; ++i) H += (S[i] - ms) * (T[i] - mt).t();
   cv::Mat w, U, Vt;
-  cv::SVD::compute(cv::Mat(H), w, U, Vt);
+  cv::SVD::compute(cv::Mat(sum), w, U, Vt);
   cv::Matx33d Um(U), Vtm(Vt);
   cv::Matx33d D = cv::Matx33d::eye();
-  if (cv::determinant(Vtm.t() * Um.t()) < 0) D(2, 2) = -1;
-  const cv::Matx33d Ralign = Vtm.t() * D * Um.t();  // truth ~ Ralign * solved + talign
+  if (cv::determinant(Um * Vtm) < 0) D(2, 2) = -1;
+  const cv::Matx33d Ralign = Um * D * Vtm;  // truth ~ Ralign * solved + talign
   const cv::Vec3d talign = mt - Ralign * ms;
   Agreement a;
   for (std::size_t i = 0; i < n; ++i) {
     a.centre_mm = std::max(a.centre_mm, cv::norm(Ralign * S[i] + talign - T[i]));
-    cv::Matx33d Rt, Rs;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) {
-        Rt(r, c) = truth[i].R[r][c];
-        Rs(r, c) = solved[i].R[r][c];
-      }
+    const cv::Matx33d Rt = mat(truth[i].R), Rs = mat(solved[i].R);
     // Solved camera orientation in the true world: R_s * Ralign^T.
     const cv::Matx33d d = (Rs * Ralign.t()) * Rt.t();
     const double cosang = std::clamp((cv::trace(d) - 1) / 2, -1.0, 1.0);

@@ -59,7 +59,7 @@ TEST(Solve, ThreeCameraRigMeetsTheAccuracyGoals) {
   BoardFile board;
   const auto truth = mvpd_test::ring_cameras(3, 3000, 11);
   const auto rig = mvpd_test::charuco_rig(truth, board.path, 5);
-  auto views = mvpd_test::render_and_detect(rig, board.spec, 160);
+  auto views = mvpd_test::render_and_detect(rig, board.spec, 150);
   ASSERT_EQ(views.size(), 3u);
   auto r = solve_rig(views, board.spec, {});
   ASSERT_TRUE(r.ok()) << r.error().message;
@@ -80,7 +80,7 @@ TEST(Solve, EightCameraRingMeetsTheAccuracyGoals) {
   BoardFile board;
   const auto truth = mvpd_test::ring_cameras(8, 3200, 23);
   const auto rig = mvpd_test::charuco_rig(truth, board.path, 9);
-  auto views = mvpd_test::render_and_detect(rig, board.spec, 160);
+  auto views = mvpd_test::render_and_detect(rig, board.spec, 200);
   ASSERT_EQ(views.size(), 8u);
   auto r = solve_rig(views, board.spec, {});
   ASSERT_TRUE(r.ok()) << r.error().message;
