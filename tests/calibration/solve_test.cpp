@@ -91,3 +91,111 @@ TEST(Solve, EightCameraRingMeetsTheAccuracyGoals) {
 
 }  // namespace
 }  // namespace mvpd::calib
+
+namespace mvpd::calib {
+namespace {
+
+// Catches a camera with too few views being solved into nonsense intrinsics, or a solver that
+// cannot use it with the rig's intrinsics: only 4 of its views are kept.
+TEST(Solve, CameraWithFewViewsNeedsFixedIntrinsics) {
+  BoardFile board;
+  const auto truth = mvpd_test::ring_cameras(4, 3000, 31);
+  const auto rig = mvpd_test::charuco_rig(truth, board.path, 4);
+  auto views = mvpd_test::render_and_detect(rig, board.spec, 100);
+  ASSERT_EQ(views.size(), 4u);
+  // cam3 keeps 4 views that another camera shares.
+  std::vector<BoardView> few;
+  for (const BoardView& v : views[3].views) {
+    if (few.size() == 4 || v.ids.size() < 12) continue;
+    bool shared = false;
+    for (int c = 0; c < 3; ++c)
+      for (const BoardView& o : views[static_cast<std::size_t>(c)].views)
+        shared = shared || (o.frame == v.frame && o.ids.size() >= 12);
+    if (shared) few.push_back(v);
+  }
+  ASSERT_EQ(few.size(), 4u);
+  views[3].views = few;
+  auto solved = solve_rig(views, board.spec, {});
+  ASSERT_FALSE(solved.ok());
+  EXPECT_EQ(solved.error().code, ErrorCode::kInvalidInput);
+  EXPECT_NE(solved.error().message.find("camera 'cam3'"), std::string::npos)
+      << solved.error().message;
+  EXPECT_NE(solved.error().message.find("--intrinsics fixed"), std::string::npos);
+  SolveOptions fixed;
+  fixed.intrinsics = IntrinsicsMode::kFixed;  // the views carry the true intrinsics
+  auto r = solve_rig(views, board.spec, fixed);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_GE(r.value().report.cameras[3].frames_used, 3);  // one may be dropped as an outlier
+  const auto a = mvpd_test::compare_rigs(truth, r.value().cameras);
+  print(r.value(), a);
+  // The weakly seen camera is placed, if less precisely than the goals for well-seen cameras.
+  EXPECT_LE(a.centre_mm, 5.0);
+  EXPECT_LE(a.rotation_deg, 0.2);
+}
+
+// Catches a camera whose views never overlap another's being placed anyway (it would get an
+// arbitrary pose) or failing with an unclear message: a fourth camera on the ring looks outward,
+// so it sees the board only when the board is held in front of it.
+TEST(Solve, CameraThatNeverSharesAViewIsNamed) {
+  BoardFile board;
+  auto truth = mvpd_test::ring_cameras(3, 3000, 41);
+  truth.push_back(mvpd_test::look_at("outward", {0, -3000, 2000}, {0, -6000, 1200}, 950,
+                                     {-0.2, 0.05, 0, 0, 0}));
+  const auto rig = mvpd_test::charuco_rig(truth, board.path, 6);
+  auto views = mvpd_test::render_and_detect(rig, board.spec, 60);
+  ASSERT_EQ(views.size(), 4u);
+  EXPECT_GT(views[3].views.size(), 0u) << "the outward camera must see the board on its own";
+  SolveOptions fixed;  // so that its few views do not stop the solve before the connectivity
+  fixed.intrinsics = IntrinsicsMode::kFixed;
+  auto r = solve_rig(views, board.spec, fixed);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::kInvalidInput);
+  EXPECT_NE(r.error().message.find("camera 'outward' never saw the board in a frame"),
+            std::string::npos)
+      << r.error().message;
+}
+
+// Catches a recording without the board ending in a crash, an empty rig or a vague error.
+TEST(Solve, RecordingWithoutTheBoardIsAnError) {
+  BoardFile board;
+  const auto truth = mvpd_test::ring_cameras(3, 3000, 11);
+  const auto rig = mvpd_test::charuco_rig(truth, board.path, 5);
+  auto views = mvpd_test::render_and_detect(
+      rig, board.spec, 10, [](int, std::int64_t, cv::Mat& gray) { gray.setTo(cv::Scalar(120)); });
+  auto r = solve_rig(views, board.spec, {});
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::kInvalidInput);
+  EXPECT_NE(r.error().message.find("no ChArUco board was found in any frame"), std::string::npos)
+      << r.error().message;
+}
+
+// Catches mis-detected markers corrupting the calibration: in a fifth of cam0's frames a copy of a
+// board marker is painted where the board is not (its corners are then interpolated in the wrong
+// place). The detector's consistency check and the solver's outlier rejection must keep the
+// accuracy goals, and the report must count what was rejected.
+TEST(Solve, MisdetectedMarkersAreRejected) {
+  BoardFile board;
+  const auto truth = mvpd_test::ring_cameras(3, 3000, 11);
+  const auto rig = mvpd_test::charuco_rig(truth, board.path, 5);
+  cv::Mat marker;
+  cv::aruco::drawMarker(cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50), 2, 60, marker,
+                        1);
+  auto views = mvpd_test::render_and_detect(
+      rig, board.spec, 150, [&](int camera, std::int64_t frame, cv::Mat& gray) {
+        if (camera != 0 || frame % 5 != 0) return;
+        const int x = static_cast<int>(40 + (frame * 37) % 1100), y = 40 + (frame * 53) % 600;
+        cv::Mat quiet(gray, cv::Rect(x - 10, y - 10, 80, 80));
+        quiet.setTo(cv::Scalar(215));
+        marker.copyTo(gray(cv::Rect(x, y, 60, 60)));
+      });
+  auto r = solve_rig(views, board.spec, {});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  const auto a = mvpd_test::compare_rigs(truth, r.value().cameras);
+  print(r.value(), a);
+  const auto& cam0 = r.value().report.cameras[0];
+  EXPECT_GT(cam0.rejected_at_detection + cam0.outliers, 0);
+  expect_accurate(r.value(), a);
+}
+
+}  // namespace
+}  // namespace mvpd::calib

@@ -15,7 +15,7 @@ cameras:
       scene: charuco
       board: board-large.yaml
       seed: 7
-      fps: 30
+      fps: 10
       width: 640
       height: 480
     calibration:
@@ -33,7 +33,7 @@ cameras:
       scene: charuco
       board: board-large.yaml
       seed: 7
-      fps: 30
+      fps: 10
       width: 640
       height: 480
     calibration:
@@ -51,7 +51,7 @@ cameras:
       scene: charuco
       board: board-large.yaml
       seed: 7
-      fps: 30
+      fps: 10
       width: 640
       height: 480
     calibration:
@@ -69,7 +69,7 @@ cameras:
       scene: charuco
       board: board-large.yaml
       seed: 7
-      fps: 30
+      fps: 10
       width: 640
       height: 480
     calibration:
@@ -87,7 +87,7 @@ cameras:
       scene: charuco
       board: board-large.yaml
       seed: 7
-      fps: 30
+      fps: 10
       width: 640
       height: 480
     calibration:
