@@ -132,15 +132,18 @@ void run_solve(const SolveArgs& a) {
   // The rig's cameras in the recording.
   std::vector<int> recorded(rig.cameras.size());
   std::vector<calib::CameraViews> views(rig.cameras.size());
+  std::string missing;
+  for (const auto& cam : rig.cameras)
+    if (rec.camera_index(cam.name) < 0) missing += (missing.empty() ? "'" : ", '") + cam.name + "'";
+  if (!missing.empty()) {
+    std::string have;
+    for (const auto& c : rec.cameras()) have += (have.empty() ? "" : ", ") + c.name;
+    fail(kExitBadInput, "--recording " + a.recording + ": has no camera " + missing +
+                            " of the rig " + rig_path + " (it holds " + have + ")");
+  }
   for (std::size_t i = 0; i < rig.cameras.size(); ++i) {
     const auto& cam = rig.cameras[i];
     const int r = rec.camera_index(cam.name);
-    if (r < 0) {
-      std::string have;
-      for (const auto& c : rec.cameras()) have += (have.empty() ? "" : ", ") + c.name;
-      fail(kExitBadInput, "--recording " + a.recording + ": has no camera '" + cam.name +
-                              "' of the rig " + rig_path + " (it holds " + have + ")");
-    }
     const auto& rc = rec.cameras()[static_cast<std::size_t>(r)];
     if (cam.calibration.width > 0 &&
         (rc.width != cam.calibration.width || rc.height != cam.calibration.height))

@@ -15,4 +15,14 @@ if(TARGET mvpd::calibration_solve AND TARGET mvpd::capture)
   add_dependencies(calibration_solve_tests mvpctl)
   gtest_discover_tests(calibration_solve_tests TEST_PREFIX "calibration." DISCOVERY_TIMEOUT 60
     PROPERTIES TIMEOUT 300)
+
+  # mvpctl calib board | solve through the real programs (record, calib, predict).
+  add_executable(calibration_cli_tests cli_test.cpp)
+  target_link_libraries(calibration_cli_tests PRIVATE mvpd::calibration_solve mvpd::capture
+    mvpd::config mvpd_test_support nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+  target_include_directories(calibration_cli_tests PRIVATE ${OpenCV_INCLUDE_DIRS})
+  mvpd_test_paths(calibration_cli_tests)
+  add_dependencies(calibration_cli_tests mvpctl)
+  gtest_discover_tests(calibration_cli_tests TEST_PREFIX "calibration." DISCOVERY_TIMEOUT 60
+    PROPERTIES TIMEOUT 600)
 endif()
