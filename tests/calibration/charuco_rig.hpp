@@ -141,10 +141,29 @@ inline std::vector<mvpd::calib::CameraViews> render_and_detect(
 }
 
 struct Agreement {
-  double centre_mm = 0;     // worst camera centre distance after alignment
-  double rotation_deg = 0;  // worst camera rotation difference after alignment
-  double focal_rel = 0;     // worst |f - f_true| / f_true (fx and fy)
+  double centre_mm = 0;                // worst camera centre distance after alignment
+  double rotation_deg = 0;             // worst camera rotation difference after alignment
+  double focal_rel = 0;                // worst |f - f_true| / f_true (fx and fy)
+  cv::Matx33d R = cv::Matx33d::eye();  // the alignment: X_true = R X_solved + t
+  cv::Vec3d t{0, 0, 0};
 };
+
+// `solved` moved into the true world by the alignment of compare_rigs.
+inline std::vector<Camera> aligned(const std::vector<Camera>& solved, const Agreement& a) {
+  std::vector<Camera> out = solved;
+  for (Camera& c : out) {
+    cv::Matx33d Rs;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) Rs(i, j) = c.R[i][j];
+    const cv::Matx33d R = Rs * a.R.t();
+    const cv::Vec3d t = cv::Vec3d(c.t[0], c.t[1], c.t[2]) - R * a.t;
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) c.R[i][j] = R(i, j);
+      c.t[i] = t[i];
+    }
+  }
+  return out;
+}
 
 // The best rigid transform from the solved world to the true one (no scale: the board's square
 // size fixes it): the rotation that best agrees with every camera's orientation (the chordal
@@ -179,6 +198,8 @@ inline Agreement compare_rigs(const std::vector<Camera>& truth, const std::vecto
   const cv::Matx33d Ralign = Um * D * Vtm;  // truth ~ Ralign * solved + talign
   const cv::Vec3d talign = mt - Ralign * ms;
   Agreement a;
+  a.R = Ralign;
+  a.t = talign;
   for (std::size_t i = 0; i < n; ++i) {
     a.centre_mm = std::max(a.centre_mm, cv::norm(Ralign * S[i] + talign - T[i]));
     const cv::Matx33d Rt = mat(truth[i].R), Rs = mat(solved[i].R);

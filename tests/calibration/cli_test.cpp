@@ -3,6 +3,7 @@
 // through `mvpctl predict`.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 
@@ -136,6 +137,124 @@ TEST(CalibCli, SolveReportsBadInputWithItsPlace) {
             std::string::npos)
       << r.err;
   EXPECT_FALSE(fs::exists(tmp.file("rig.yaml")));
+}
+
+}  // namespace
+
+namespace {
+
+mvpd::config::RigConfig load(const std::string& path) {
+  mvpd::Diagnostics d;
+  auto rig = mvpd::config::load_rig_config(path, d);
+  EXPECT_TRUE(rig.ok()) << d.format();
+  return rig.ok() ? rig.value() : mvpd::config::RigConfig{};
+}
+
+std::vector<mvpd::calib::Camera> cameras_of(const mvpd::config::RigConfig& rig) {
+  std::vector<mvpd::calib::Camera> out;
+  for (const auto& c : rig.cameras) out.push_back(c.calibration);
+  return out;
+}
+
+// The whole workflow on the example rig, and the solved rig driving the model. Catches: a solve
+// that does not run end to end on a recording of config/examples/ (record -> solve), a solved rig
+// that is not loadable or lost the input rig's sources, a report without its pictures, and
+// calibrations that are accurate in the solver's terms but not good enough for MvP: the demo
+// model on the same recorded people must give the same poses with the solved rig (moved into the
+// true rig's world: the board defines its own) as with the true one, within 5 mm.
+TEST(CalibCli, SolvedExampleRigDrivesTheModelLikeTheTrueOne) {
+  mvpd_test::TempDir tmp;
+  const std::string board_rec = tmp.file("board");
+  auto r = run({kMvpctl, "record", "--config", kExamples + "calibration/synthetic-5cam-board.yaml",
+                "--out", board_rec, "--frames", "120"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string solved_path = tmp.file("solved.yaml"), report = tmp.file("report.json");
+  r = run({kMvpctl, "calib", "solve", "--recording", board_rec, "--board",
+           kExamples + "calibration/board-large.yaml", "--config",
+           kExamples + "synthetic-5cam.yaml", "-o", solved_path, "--report", report});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("detecting: cam0"), std::string::npos) << r.err;  // progress
+  EXPECT_NE(r.err.find("bundle adjustment"), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find("frames seen by both cameras of each pair"), std::string::npos) << r.out;
+  const auto doc = nlohmann::json::parse(slurp(report));
+  ASSERT_EQ(doc.at("cameras").size(), 5u);
+  for (const auto& c : doc.at("cameras")) {
+    EXPECT_LE(c.at("rms_px").get<double>(), 0.3) << c.at("name");
+    EXPECT_GT(c.at("corners_used").get<int>(), 100) << c.at("name");
+    EXPECT_TRUE(fs::exists(tmp.file(c.at("coverage").get<std::string>()))) << c.at("coverage");
+  }
+  const auto truth_rig = load(kExamples + "synthetic-5cam.yaml");
+  auto solved_rig = load(solved_path);
+  ASSERT_EQ(solved_rig.cameras.size(), 5u);
+  // The sources and settings of --config are kept: people, not the board.
+  ASSERT_NE(solved_rig.cameras[0].source.synthetic(), nullptr);
+  EXPECT_EQ(solved_rig.cameras[0].source.synthetic()->scene,
+            mvpd::capture::SyntheticSceneKind::kPeople);
+  EXPECT_EQ(solved_rig.inference.model_config, truth_rig.inference.model_config);
+  const auto a = mvpd_test::compare_rigs(cameras_of(truth_rig), cameras_of(solved_rig));
+  std::printf("example rig: centres %.3f mm, rotations %.4f deg, focal %.4f %%\n", a.centre_mm,
+              a.rotation_deg, 100 * a.focal_rel);
+  // 640x480 cameras 5 m from the volume see the board at a quarter of the 1280x720 test rigs'
+  // resolution: looser bounds than the solver tests' (docs/calibration.md gives the figures).
+  EXPECT_LE(a.centre_mm, 12.0);
+  EXPECT_LE(a.rotation_deg, 0.25);
+  EXPECT_LE(a.focal_rel, 0.003);
+
+  // The solved calibrations in the true world, in a copy of the true rig.
+  const auto moved = mvpd_test::aligned(cameras_of(solved_rig), a);
+  auto driven = truth_rig;
+  for (std::size_t i = 0; i < driven.cameras.size(); ++i) {
+    driven.cameras[i].calibration = moved[i];
+    driven.cameras[i].calibration.name = driven.cameras[i].name;
+  }
+  const std::string driven_path = tmp.write("driven.yaml", mvpd::config::to_yaml(driven));
+  const std::string people = tmp.file("people");
+  r = run({kMvpctl, "record", "--config", kExamples + "synthetic-5cam.yaml", "--out", people,
+           "--frames", "3"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto predict = [&](const std::string& rig, const std::string& out) {
+    return run({kMvpctl, "predict", "--model-config", kExamples + "models/demo-r18-5view.yaml",
+                "--checkpoint", kExamples + "models/demo-r18-5view.pth", "--config", rig,
+                "--recording", people, "--threshold", "0", "--no-tracking", "--threads", "2", "-o",
+                out});
+  };
+  r = predict(kExamples + "synthetic-5cam.yaml", tmp.file("true.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = predict(driven_path, tmp.file("solved.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto t = nlohmann::json::parse(slurp(tmp.file("true.json"))).at("frames");
+  const auto s = nlohmann::json::parse(slurp(tmp.file("solved.json"))).at("frames");
+  ASSERT_EQ(t.size(), s.size());
+  double worst = 0;
+  int compared = 0;
+  for (std::size_t f = 0; f < t.size(); ++f) {
+    ASSERT_EQ(t[f].at("pred").size(), s[f].at("pred").size());
+    // The persons: the true rig's best-scored queries, as many as there are people (queries come
+    // in the same order from both rigs).
+    std::vector<std::size_t> order(t[f].at("pred").size());
+    for (std::size_t p = 0; p < order.size(); ++p) order[p] = p;
+    std::sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
+      return t[f].at("pred")[x].at("score").get<double>() >
+             t[f].at("pred")[y].at("score").get<double>();
+    });
+    order.resize(std::min(order.size(), t[f].at("gt").size()));
+    for (std::size_t p : order) {
+      ++compared;
+      for (int j = 0; j < 15; ++j) {
+        const auto& a3 = t[f].at("pred")[p].at("joints_mm")[j];
+        const auto& b3 = s[f].at("pred")[p].at("joints_mm")[j];
+        double d2 = 0;
+        for (int k = 0; k < 3; ++k) {
+          const double d = a3[k].get<double>() - b3[k].get<double>();
+          d2 += d * d;
+        }
+        worst = std::max(worst, std::sqrt(d2));
+      }
+    }
+  }
+  std::printf("demo model: %d persons compared, worst joint difference %.2f mm\n", compared, worst);
+  EXPECT_GT(compared, 0);
+  EXPECT_LE(worst, 5.0);
 }
 
 }  // namespace
