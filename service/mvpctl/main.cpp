@@ -28,7 +28,8 @@ int main(int argc, char** argv) {
   CLI::App app{"mvpctl — tools for the mvpd multi-camera 3D pose service"};
   app.footer(
       "model, infer, bench, train and predict run mvpctl-model; record, replay-info and "
-      "fake-gige run mvpctl-capture; echo, pub and stats run mvpctl-transport (installed beside "
+      "fake-gige run mvpctl-capture; calib board and calib solve run mvpctl-calib; echo, pub and "
+      "stats run mvpctl-transport (installed beside "
       "mvpctl). `mvpctl SUBCOMMAND --help` shows "
       "each one's options.");
   mvpd::cli::add_config_commands(app);
