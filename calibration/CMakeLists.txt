@@ -3,10 +3,12 @@
 add_library(mvpd_calibration
   src/camera.cpp
   src/import.cpp
-  src/yaml_io.cpp)
+  src/yaml_io.cpp
+  src/board.cpp)
 add_library(mvpd::calibration ALIAS mvpd_calibration)
 target_include_directories(mvpd_calibration PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(mvpd_calibration PUBLIC mvpd::base mvpd::config_yaml yaml-cpp PRIVATE nlohmann_json::nlohmann_json)
 target_compile_options(mvpd_calibration PRIVATE -Wall -Wextra)
+add_subdirectory(solve)

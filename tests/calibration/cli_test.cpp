@@ -1,0 +1,286 @@
+// `mvpctl calib board | solve` end to end, through the light mvpctl (which runs mvpctl-calib):
+// real files, real recordings made by `mvpctl record`, and the solved rig driving the demo model
+// through `mvpctl predict`.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "charuco_rig.hpp"
+#include "mvpd/calibration/import.hpp"
+#include "mvpd/config/load.hpp"
+#include "mvpd_test/process.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using mvpd_test::run;
+
+const std::string kMvpctl = MVPCTL_PATH;
+const std::string kExamples = std::string(MVPD_SOURCE_DIR) + "/config/examples/";
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Catches a board command that writes files for an impossible board or an unknown dictionary,
+// or fails without saying which flag is wrong; and a PNG without its true scale.
+TEST(CalibCli, BoardValidatesAndWritesTrueScaleImages) {
+  mvpd_test::TempDir tmp;
+  auto r = run({kMvpctl, "calib", "board", "--squares", "7x5", "--square-mm", "80", "--marker-mm",
+                "85", "-o", tmp.file("b.yaml")});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--marker-mm: marker_mm (85) must be smaller than square_mm (80)"),
+            std::string::npos)
+      << r.err;
+  r = run({kMvpctl, "calib", "board", "--dictionary", "DICT_5X5_10", "-o", tmp.file("b.yaml")});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("unknown dictionary 'DICT_5X5_10'"), std::string::npos) << r.err;
+  r = run({kMvpctl, "calib", "board", "--squares", "12x12", "--dictionary", "DICT_4X4_50", "-o",
+           tmp.file("b.yaml")});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("needs 72 markers but DICT_4X4_50 has only 50"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(tmp.file("b.yaml")));
+
+  r = run({kMvpctl,
+           "calib",
+           "board",
+           "--squares",
+           "7x5",
+           "--square-mm",
+           "80",
+           "--marker-mm",
+           "60",
+           "--dictionary",
+           "DICT_5X5_100",
+           "-o",
+           tmp.file("board.yaml"),
+           "--png",
+           tmp.file("board.png"),
+           "--dpi",
+           "200",
+           "--pdf",
+           tmp.file("board.pdf"),
+           "--paper",
+           "A2"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto board = mvpd::calib::load_board(tmp.file("board.yaml"));
+  ASSERT_TRUE(board.ok()) << board.error().message;
+  EXPECT_EQ(board.value().squares_x, 7);
+  EXPECT_EQ(board.value().dictionary, "DICT_5X5_100");
+  const std::string png = slurp(tmp.file("board.png"));
+  // 560 mm at 200 dpi = 4409 px wide; pHYs says 7874 px per metre.
+  ASSERT_GT(png.size(), 40u);
+  const auto be32 = [&](std::size_t at) {
+    return (static_cast<unsigned>(static_cast<unsigned char>(png[at])) << 24) |
+           (static_cast<unsigned>(static_cast<unsigned char>(png[at + 1])) << 16) |
+           (static_cast<unsigned>(static_cast<unsigned char>(png[at + 2])) << 8) |
+           static_cast<unsigned>(static_cast<unsigned char>(png[at + 3]));
+  };
+  EXPECT_EQ(be32(16), 4409u);
+  const std::size_t phys = png.find("pHYs");
+  ASSERT_NE(phys, std::string::npos);
+  EXPECT_EQ(be32(phys + 4), 7874u);
+  EXPECT_EQ(slurp(tmp.file("board.pdf")).rfind("%PDF-", 0), 0u);
+  // A board larger than the paper: no file at all.
+  r = run({kMvpctl, "calib", "board", "-o", tmp.file("c.yaml"), "--pdf", tmp.file("c.pdf"),
+           "--paper", "A4"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("does not fit on A4"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(tmp.file("c.yaml")));
+}
+
+// Catches bad solve input crashing or failing late without a place: a board file with
+// impossible sizes (file:line:column), a recording that lacks one of the rig's cameras, a
+// recording with no board in it (a recording of people).
+TEST(CalibCli, SolveReportsBadInputWithItsPlace) {
+  mvpd_test::TempDir tmp;
+  const std::string bad = tmp.write("bad-board.yaml",
+                                    "type: charuco\nsquares_x: 7\nsquares_y: 5\nsquare_mm: 80\n"
+                                    "marker_mm: 90\ndictionary: DICT_5X5_100\n");
+  const std::string people = tmp.file("people");
+  auto r = run({kMvpctl, "record", "--config", kExamples + "synthetic-5cam.yaml", "--out", people,
+                "--frames", "4"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run({kMvpctl, "calib", "solve", "--recording", people, "--board", bad, "-o",
+           tmp.file("rig.yaml")});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("bad-board.yaml:5:12: board: marker_mm (90) must be smaller"),
+            std::string::npos)
+      << r.err;
+  const std::string unknown = tmp.write("unknown.yaml",
+                                        "type: charuco\nsquares_x: 7\nsquares_y: 5\nsquare_mm: "
+                                        "80\nmarker_mm: 60\ndictionary: DICT_9X9_7\n");
+  r = run({kMvpctl, "calib", "solve", "--recording", people, "--board", unknown, "-o",
+           tmp.file("rig.yaml")});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("unknown.yaml:6:13: board: unknown dictionary 'DICT_9X9_7'"),
+            std::string::npos)
+      << r.err;
+  const std::string board = kExamples + "calibration/board-large.yaml";
+  r = run({kMvpctl, "calib", "solve", "--recording", people, "--board", board, "--config",
+           kExamples + "calibration/ring-8cam-board.yaml", "-o", tmp.file("rig.yaml")});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("has no camera 'cam5', 'cam6', 'cam7' of the rig"), std::string::npos)
+      << r.err;
+  r = run({kMvpctl, "calib", "solve", "--recording", people, "--board", board, "-o",
+           tmp.file("rig.yaml")});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("no ChArUco board was found in any frame of the recording (4 frames, 5 "
+                       "cameras)"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(tmp.file("rig.yaml")));
+}
+
+}  // namespace
+
+namespace {
+
+mvpd::config::RigConfig load(const std::string& path) {
+  mvpd::Diagnostics d;
+  auto rig = mvpd::config::load_rig_config(path, d);
+  EXPECT_TRUE(rig.ok()) << d.format();
+  return rig.ok() ? rig.value() : mvpd::config::RigConfig{};
+}
+
+std::vector<mvpd::calib::Camera> cameras_of(const mvpd::config::RigConfig& rig) {
+  std::vector<mvpd::calib::Camera> out;
+  for (const auto& c : rig.cameras) out.push_back(c.calibration);
+  return out;
+}
+
+// The whole workflow on the example rig, and the solved rig driving the model. Catches: a solve
+// that does not run end to end on a recording of config/examples/ (record -> solve), a solved rig
+// that is not loadable or lost the input rig's sources, a report without its pictures, and
+// calibrations that are accurate in the solver's terms but not good enough for MvP: the demo
+// model on the same recorded people must give the same poses with the solved rig (extrinsics
+// solved, intrinsics kept; moved into the true rig's world: the board defines its own) as with
+// the true one, within 5 mm.
+TEST(CalibCli, SolvedExampleRigDrivesTheModelLikeTheTrueOne) {
+  mvpd_test::TempDir tmp;
+  const std::string board_rec = tmp.file("board");
+  auto r = run({kMvpctl, "record", "--config", kExamples + "calibration/synthetic-5cam-board.yaml",
+                "--out", board_rec, "--frames", "120"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string solved_path = tmp.file("solved.yaml"), report = tmp.file("report.json");
+  r = run({kMvpctl, "calib", "solve", "--recording", board_rec, "--board",
+           kExamples + "calibration/board-large.yaml", "--config",
+           kExamples + "synthetic-5cam.yaml", "-o", solved_path, "--report", report});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("detecting: cam0"), std::string::npos) << r.err;  // progress
+  EXPECT_NE(r.err.find("bundle adjustment"), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find("frames seen by both cameras of each pair"), std::string::npos) << r.out;
+  const auto doc = nlohmann::json::parse(slurp(report));
+  ASSERT_EQ(doc.at("cameras").size(), 5u);
+  for (const auto& c : doc.at("cameras")) {
+    EXPECT_LE(c.at("rms_px").get<double>(), 0.3) << c.at("name");
+    EXPECT_GT(c.at("corners_used").get<int>(), 100) << c.at("name");
+    EXPECT_TRUE(fs::exists(tmp.file(c.at("coverage").get<std::string>()))) << c.at("coverage");
+  }
+  const auto truth_rig = load(kExamples + "synthetic-5cam.yaml");
+  auto solved_rig = load(solved_path);
+  ASSERT_EQ(solved_rig.cameras.size(), 5u);
+  // The sources and settings of --config are kept: people, not the board.
+  ASSERT_NE(solved_rig.cameras[0].source.synthetic(), nullptr);
+  EXPECT_EQ(solved_rig.cameras[0].source.synthetic()->scene,
+            mvpd::capture::SyntheticSceneKind::kPeople);
+  EXPECT_EQ(solved_rig.inference.model_config, truth_rig.inference.model_config);
+  const auto a = mvpd_test::compare_rigs(cameras_of(truth_rig), cameras_of(solved_rig));
+  std::printf("example rig: centres %.3f mm, rotations %.4f deg, focal %.4f %%\n", a.centre_mm,
+              a.rotation_deg, 100 * a.focal_rel);
+  // 640x480 cameras 5 m from the volume see the board at a quarter of the 1280x720 test rigs'
+  // resolution: looser bounds than the solver tests' (docs/calibration.md gives the figures).
+  EXPECT_LE(a.centre_mm, 12.0);
+  EXPECT_LE(a.rotation_deg, 0.25);
+  EXPECT_LE(a.focal_rel, 0.003);
+
+  // The model: with the rig's intrinsics kept (--intrinsics fixed; the extrinsics solved), since
+  // the intrinsics these 640x480 views give (principal points within about a pixel: 0.1 degree)
+  // move MvP's joints by tens of mm (docs/calibration.md).
+  const std::string fixed_path = tmp.file("fixed.yaml");
+  r = run({kMvpctl, "calib", "solve", "--recording", board_rec, "--board",
+           kExamples + "calibration/board-large.yaml", "--config",
+           kExamples + "synthetic-5cam.yaml", "--intrinsics", "fixed", "--quiet", "-o", fixed_path,
+           "--coverage", tmp.path().string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto fixed_rig = load(fixed_path);
+  const auto af = mvpd_test::compare_rigs(cameras_of(truth_rig), cameras_of(fixed_rig));
+  std::printf("example rig, intrinsics fixed: centres %.3f mm, rotations %.4f deg\n", af.centre_mm,
+              af.rotation_deg);
+  EXPECT_LE(af.centre_mm, 2.0);
+  EXPECT_LE(af.rotation_deg, 0.05);
+
+  // The solved calibrations in the true world, in a copy of the true rig.
+  const auto moved = mvpd_test::aligned(cameras_of(fixed_rig), af);
+  auto driven = truth_rig;
+  for (std::size_t i = 0; i < driven.cameras.size(); ++i) {
+    driven.cameras[i].calibration = moved[i];
+    driven.cameras[i].calibration.name = driven.cameras[i].name;
+  }
+  const std::string driven_path = tmp.write("driven.yaml", mvpd::config::to_yaml(driven));
+  const std::string people = tmp.file("people");
+  r = run({kMvpctl, "record", "--config", kExamples + "synthetic-5cam.yaml", "--out", people,
+           "--frames", "3"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto predict = [&](const std::string& rig, const std::string& out) {
+    return run({kMvpctl, "predict", "--model-config", kExamples + "models/demo-r18-5view.yaml",
+                "--checkpoint", kExamples + "models/demo-r18-5view.pth", "--config", rig,
+                "--recording", people, "--threshold", "0", "--no-tracking", "--threads", "2", "-o",
+                out});
+  };
+  r = predict(kExamples + "synthetic-5cam.yaml", tmp.file("true.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = predict(driven_path, tmp.file("solved.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto t = nlohmann::json::parse(slurp(tmp.file("true.json"))).at("frames");
+  const auto s = nlohmann::json::parse(slurp(tmp.file("solved.json"))).at("frames");
+  ASSERT_EQ(t.size(), s.size());
+  double worst = 0, worst_mean = 0;  // one joint; one person's mean over its joints
+  int compared = 0;
+  for (std::size_t f = 0; f < t.size(); ++f) {
+    ASSERT_EQ(t[f].at("pred").size(), s[f].at("pred").size());
+    // The persons: the true rig's best-scored queries, as many as there are people (queries come
+    // in the same order from both rigs).
+    std::vector<std::size_t> order(t[f].at("pred").size());
+    for (std::size_t p = 0; p < order.size(); ++p) order[p] = p;
+    std::sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
+      return t[f].at("pred")[x].at("score").get<double>() >
+             t[f].at("pred")[y].at("score").get<double>();
+    });
+    order.resize(std::min(order.size(), t[f].at("gt").size()));
+    for (std::size_t p : order) {
+      ++compared;
+      double sum = 0;
+      for (int j = 0; j < 15; ++j) {
+        const auto& a3 = t[f].at("pred")[p].at("joints_mm")[j];
+        const auto& b3 = s[f].at("pred")[p].at("joints_mm")[j];
+        double d2 = 0;
+        for (int k = 0; k < 3; ++k) {
+          const double d = a3[k].get<double>() - b3[k].get<double>();
+          d2 += d * d;
+        }
+        worst = std::max(worst, std::sqrt(d2));
+        sum += std::sqrt(d2);
+      }
+      worst_mean = std::max(worst_mean, sum / 15);
+    }
+  }
+  std::printf(
+      "demo model: %d persons compared, worst person's mean joint difference %.2f mm, worst "
+      "joint %.2f mm\n",
+      compared, worst_mean, worst);
+  EXPECT_GT(compared, 0);
+  // "The same poses within 5 mm": each person's mean joint difference between the two rigs'
+  // outputs. Single joints of the demo model move more (6.7-14.2 mm measured).
+  EXPECT_LE(worst_mean, 5.0);
+  EXPECT_LE(worst, 25.0);
+}
+
+}  // namespace
