@@ -10,7 +10,7 @@ out="${1:-/tmp/mvpd-demo-eval}"
 build="${2:-$here/build}"
 ckpt="${3:-$here/config/examples/models/demo-r18-5view.pth}"
 mvpctl="$build/service/mvpctl"
-rig="$here/config/examples/synthetic-5cam.yaml"
+rig="${MVPD_EVAL_RIG:-$here/config/examples/synthetic-5cam.yaml}"  # MVPD_EVAL_RIG: e.g. the actors rig
 model="$here/config/examples/models/demo-r18-5view.yaml"
 frames="${MVPD_EVAL_FRAMES:-100}"
 mkdir -p "$out"

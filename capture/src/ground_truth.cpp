@@ -63,7 +63,8 @@ Result<std::unique_ptr<GroundTruthSource>> make_ground_truth(const config::RigCo
         return none;
       }
     }
-    return scene_ground_truth(std::make_shared<SyntheticScene>(y->persons, y->seed, first.fps));
+    return scene_ground_truth(
+        std::make_shared<SyntheticScene>(y->persons, y->seed, first.fps, people_style(y->scene)));
   }
   if (const auto* r = first.replay()) {
     for (const auto& c : rig.cameras) {

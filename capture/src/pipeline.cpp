@@ -66,10 +66,12 @@ Result<std::unique_ptr<Source>> make_source(
       const SyntheticOptions& y = *src.synthetic();
       std::shared_ptr<SyntheticScene> scene;
       for (const auto& s : scenes) {
-        if (s->persons() == y.persons && s->fps() == src.fps && s->seed() == y.seed) scene = s;
+        if (s->persons() == y.persons && s->fps() == src.fps && s->seed() == y.seed &&
+            s->style() == people_style(y.scene))
+          scene = s;
       }
       if (!scene) {
-        scene = std::make_shared<SyntheticScene>(y.persons, y.seed, src.fps);
+        scene = std::make_shared<SyntheticScene>(y.persons, y.seed, src.fps, people_style(y.scene));
         scenes.push_back(scene);
       }
       return std::unique_ptr<Source>(new SyntheticSource(cam.name, camera_index, cam, scene));

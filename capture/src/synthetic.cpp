@@ -24,7 +24,7 @@ double uniform(std::mt19937_64& rng, double lo, double hi) {
 // Where a capsule's colour comes from. Limbs have fixed colours per side and segment (the same
 // on every person), so that a network can tell a left wrist from a right one and an elbow from a
 // knee; the shirt and trousers are the person's own.
-enum class Paint { kShirt, kTrousers, kSkin, kFixed };
+enum class Paint { kShirt, kTrousers, kSkin, kFixed, kPersonShade };
 
 struct Capsule {
   int a, b;          // joint indices; a == b: a sphere
@@ -33,11 +33,34 @@ struct Capsule {
   cv::Scalar fixed;  // BGR, for Paint::kFixed
   double lift;       // mm added to z of both ends (the head sphere sits above the neck)
   double forward;    // mm moved along the person's facing direction (the face marker)
+  double shade = 0;  // Paint::kPersonShade: darkening (0..1) of the person's one colour
 };
 
-// The body: limbs between Panoptic joints, and joint markers. Upper limbs are saturated, lower
-// limbs light, left warm, right cool; elbows and knees carry white caps, wrists skin-coloured
-// hands, ankles dark shoes; the head has a dark face marker in front, so facing is visible.
+// The walkers' body (scene `people`): one colour per person, shaded per limb.
+const Capsule kWalkerCapsules[] = {
+    {0, 2, 150, Paint::kPersonShade, {}, 0, 0, 0.0},     // torso
+    {3, 9, 60, Paint::kPersonShade, {}, 0, 0, 0.05},     // shoulders
+    {6, 12, 80, Paint::kPersonShade, {}, 0, 0, 0.05},    // pelvis
+    {0, 0, 105, Paint::kPersonShade, {}, 150, 0, -0.1},  // head
+    {3, 4, 50, Paint::kPersonShade, {}, 0, 0, 0.15},     // left arm
+    {4, 5, 42, Paint::kPersonShade, {}, 0, 0, 0.15},
+    {9, 10, 50, Paint::kPersonShade, {}, 0, 0, 0.3},  // right arm
+    {10, 11, 42, Paint::kPersonShade, {}, 0, 0, 0.3},
+    {6, 7, 75, Paint::kPersonShade, {}, 0, 0, 0.2},  // left leg
+    {7, 8, 58, Paint::kPersonShade, {}, 0, 0, 0.2},
+    {12, 13, 75, Paint::kPersonShade, {}, 0, 0, 0.35},  // right leg
+    {13, 14, 58, Paint::kPersonShade, {}, 0, 0, 0.35},
+};
+const cv::Scalar kWalkerPalette[] = {{40, 40, 200},  {200, 80, 30},  {40, 170, 40}, {20, 180, 220},
+                                     {180, 40, 180}, {200, 200, 40}, {90, 90, 90},  {30, 100, 160}};
+
+// PersonPose::look bit of the actors' appearance (scene `actors`); walkers have look 0.
+constexpr std::uint32_t kActorLook = 1u << 16;
+
+// The actors' body (scene `actors`): limbs between Panoptic joints, and joint markers. Upper limbs
+// are saturated, lower limbs light, left warm, right cool; elbows and knees carry white caps,
+// wrists skin-coloured hands, ankles dark shoes; the head has a dark face marker in front, so
+// facing is visible.
 const Capsule kCapsules[] = {
     {0, 2, 150, Paint::kShirt, {}, 0, 0},                // torso
     {3, 9, 60, Paint::kShirt, {}, 0, 0},                 // shoulders
@@ -80,8 +103,11 @@ std::uint64_t mix64(std::uint64_t x) {
 
 }  // namespace
 
-SyntheticScene::SyntheticScene(int persons, std::uint64_t seed, double fps)
-    : seed_(seed), fps_(fps > 0 ? fps : 30.0), period_ns_(static_cast<std::int64_t>(1e9 / fps_)) {
+SyntheticScene::SyntheticScene(int persons, std::uint64_t seed, double fps, PeopleStyle style)
+    : style_(style),
+      seed_(seed),
+      fps_(fps > 0 ? fps : 30.0),
+      period_ns_(static_cast<std::int64_t>(1e9 / fps_)) {
   for (int p = 0; p < persons; ++p) {
     std::mt19937_64 rng(seed * 1000003ULL + static_cast<std::uint64_t>(p));
     Person s;
@@ -92,11 +118,15 @@ SyntheticScene::SyntheticScene(int persons, std::uint64_t seed, double fps)
     s.speed = uniform(rng, 700, 1300);  // mm/s
     s.phase = uniform(rng, 0, 2 * kPi);
     s.direction = (rng() & 1) ? 1.0 : -1.0;
-    s.scale = uniform(rng, 0.85, 1.15);
-    s.arm_scale = uniform(rng, 0.92, 1.08);
-    s.leg_scale = uniform(rng, 0.92, 1.08);
-    s.width = uniform(rng, 0.9, 1.15);
-    s.girth = uniform(rng, 0.85, 1.2);
+    const bool actor = style == PeopleStyle::kActors;
+    // The walkers draw the same numbers (same people from the same seed), mapped to one size
+    // range and standard proportions.
+    const double size = uniform(rng, 0, 1);
+    s.scale = actor ? 0.85 + 0.3 * size : 0.9 + 0.2 * size;
+    s.arm_scale = actor ? uniform(rng, 0.92, 1.08) : (rng(), 1.0);
+    s.leg_scale = actor ? uniform(rng, 0.92, 1.08) : (rng(), 1.0);
+    s.width = actor ? uniform(rng, 0.9, 1.15) : (rng(), 1.0);
+    s.girth = actor ? uniform(rng, 0.85, 1.2) : (rng(), 1.0);
     s.action_period = uniform(rng, 2.5, 5.0);  // s
     s.action_phase = uniform(rng, 0, 1);
     s.action_key = rng();
@@ -125,7 +155,8 @@ void SyntheticScene::poses(std::int64_t index, std::vector<PersonPose>& out) con
     const double frac = cycle_pos - cycle;
     const std::uint64_t draw =
         mix64(s.action_key + static_cast<std::uint64_t>(static_cast<std::int64_t>(cycle)));
-    const int action = static_cast<int>(draw % kActionCount);
+    const int action =
+        style_ == PeopleStyle::kActors ? static_cast<int>(draw % kActionCount) : kWalk;
     const double w = std::pow(std::sin(kPi * frac), 2);
     const double side_pick = (draw >> 8) & 1 ? 1.0 : -1.0;  // the waving arm
     const double amount = 0.6 + 0.4 * static_cast<double>((draw >> 16) & 0xFF) / 255.0;
@@ -169,7 +200,10 @@ void SyntheticScene::poses(std::int64_t index, std::vector<PersonPose>& out) con
 
     PersonPose pose;
     pose.id = static_cast<int>(p);
-    pose.look = static_cast<std::uint32_t>(s.shirt | (s.trousers << 4) | (s.skin << 8));
+    pose.look =
+        style_ == PeopleStyle::kActors
+            ? kActorLook | static_cast<std::uint32_t>(s.shirt | (s.trousers << 4) | (s.skin << 8))
+            : 0;
     pose.girth = s.girth * k;
     auto& j = pose.joints;
     const double torso = 550 * k;  // mid-hip to neck
@@ -380,7 +414,12 @@ void SyntheticSource::render_poses(const std::vector<PersonPose>& poses, std::ui
       face[0] /= face_norm;
       face[1] /= face_norm;
     }
-    for (const Capsule& c : kCapsules) {
+    const bool actor = (pose.look & kActorLook) != 0;
+    const cv::Scalar person = kWalkerPalette[pose.id % static_cast<int>(std::size(kWalkerPalette))];
+    const Capsule* capsules = actor ? kCapsules : kWalkerCapsules;
+    const std::size_t count = actor ? std::size(kCapsules) : std::size(kWalkerCapsules);
+    for (const Capsule* cp = capsules; cp != capsules + count; ++cp) {
+      const Capsule& c = *cp;
       const double ox = c.forward * face[0], oy = c.forward * face[1];
       double X[6] = {pose.joints[c.a][0] + ox,     pose.joints[c.a][1] + oy,
                      pose.joints[c.a][2] + c.lift, pose.joints[c.b][0] + ox,
@@ -424,6 +463,13 @@ void SyntheticSource::render_poses(const std::vector<PersonPose>& poses, std::ui
         case Paint::kFixed:
           it.color = c.fixed;
           break;
+        case Paint::kPersonShade: {
+          const double k = 1.0 - c.shade;
+          it.color =
+              cv::Scalar(std::min(255.0, person[0] * k + 20), std::min(255.0, person[1] * k + 20),
+                         std::min(255.0, person[2] * k + 20));
+          break;
+        }
       }
       items.push_back(it);
     }

@@ -50,6 +50,7 @@ void emit_source(YAML::Emitter& out, const SourceConfig& s) {
   } else if (const auto* y = s.synthetic()) {
     kv(out, "persons", y->persons);
     kv(out, "seed", y->seed);
+    if (y->scene == capture::SyntheticSceneKind::kActors) kv(out, "scene", "actors");
     if (y->scene == capture::SyntheticSceneKind::kCharuco) {
       kv(out, "scene", "charuco");
       kv(out, "board", y->board);

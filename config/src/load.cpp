@@ -322,14 +322,15 @@ class Loader {
                   label + " calibration: '" + *file + "' has no camera named '" + wanted + "'");
   }
 
-  // `scene: people | charuco` and, for charuco, `board: FILE` (read and checked here, so that a
-  // bad board is reported at its place in the rig, not when the camera opens).
+  // `scene: people | actors | charuco` and, for charuco, `board: FILE` (read and checked here, so
+  // that a bad board is reported at its place in the rig, not when the camera opens).
   void parse_synthetic_scene(const YAML::Node& node, const std::string& where,
                              capture::SyntheticOptions& y) {
     if (node["scene"])
-      if (auto v = reader_.choice(node["scene"], where + ".scene", {"people", "charuco"}))
-        y.scene = *v == "charuco" ? capture::SyntheticSceneKind::kCharuco
-                                  : capture::SyntheticSceneKind::kPeople;
+      if (auto v = reader_.choice(node["scene"], where + ".scene", {"people", "actors", "charuco"}))
+        y.scene = *v == "charuco"  ? capture::SyntheticSceneKind::kCharuco
+                  : *v == "actors" ? capture::SyntheticSceneKind::kActors
+                                   : capture::SyntheticSceneKind::kPeople;
     if (y.scene != capture::SyntheticSceneKind::kCharuco) {
       if (node["board"]) reader_.error(node["board"], where + ".board needs scene: charuco");
       return;

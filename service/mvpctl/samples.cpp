@@ -28,7 +28,11 @@ Result<std::unique_ptr<SyntheticSamples>> SyntheticSamples::create(const config:
   s->scene_seed_ = scene_seed;
   s->random_max_persons_ = random_max_persons;
   const auto& first = rig.cameras.front().source;
-  s->scene_ = std::make_shared<capture::SyntheticScene>(persons, scene_seed, first.fps);
+  // The rig's people style (scene: people | actors) for the rig's scene and the random ones.
+  const capture::PeopleStyle style = first.synthetic() != nullptr
+                                         ? capture::people_style(first.synthetic()->scene)
+                                         : capture::PeopleStyle::kWalkers;
+  s->scene_ = std::make_shared<capture::SyntheticScene>(persons, scene_seed, first.fps, style);
   int index = 0;
   for (const auto& cam : rig.cameras) {
     const int w = cam.source.width > 0 ? cam.source.width : cam.calibration.width;
@@ -61,7 +65,7 @@ std::vector<capture::PersonPose> SyntheticSamples::poses(std::int64_t index) con
         1 + static_cast<int>(next() % static_cast<std::uint64_t>(random_max_persons_));
     const std::uint64_t seed = next() >> 16;
     const auto frame = static_cast<std::int64_t>(next() % 1000000ULL);
-    capture::SyntheticScene(persons, seed, scene_->fps()).poses(frame, out);
+    capture::SyntheticScene(persons, seed, scene_->fps(), scene_->style()).poses(frame, out);
   } else {
     scene_->poses(index * stride_, out);
   }
@@ -97,8 +101,9 @@ Result<std::unique_ptr<RecordingSamples>> RecordingSamples::create(const std::st
   for (const auto& set : rec.sets()) any_gt = any_gt || !set.ground_truth.empty();
   if (!any_gt)
     return make_error(ErrorCode::kInvalidInput,
-                      dir + ": the recording carries no ground truth (only recordings of "
-                            "synthetic rigs do)");
+                      dir +
+                          ": the recording carries no ground truth (only recordings of "
+                          "synthetic rigs do)");
   for (const auto& cam : rig.cameras) {
     const int index = rec.camera_index(cam.name);
     if (index < 0)
@@ -106,17 +111,15 @@ Result<std::unique_ptr<RecordingSamples>> RecordingSamples::create(const std::st
                                                       cam.name + "' of " + rig.source_file);
     const capture::RecordedCamera& rc = rec.cameras()[static_cast<std::size_t>(index)];
     if (rc.width != cam.calibration.width || rc.height != cam.calibration.height)
-      return make_error(ErrorCode::kInvalidInput,
-                        dir + ": camera '" + cam.name + "' was recorded at " +
-                            std::to_string(rc.width) + "x" + std::to_string(rc.height) +
-                            " but " + rig.source_file + " calibrates it at " +
-                            std::to_string(cam.calibration.width) + "x" +
-                            std::to_string(cam.calibration.height));
+      return make_error(
+          ErrorCode::kInvalidInput,
+          dir + ": camera '" + cam.name + "' was recorded at " + std::to_string(rc.width) + "x" +
+              std::to_string(rc.height) + " but " + rig.source_file + " calibrates it at " +
+              std::to_string(cam.calibration.width) + "x" + std::to_string(cam.calibration.height));
     if (rc.format != capture::PixelFormat::kBgr8 && rc.format != capture::PixelFormat::kGray8)
-      return make_error(ErrorCode::kInvalidInput, dir + ": camera '" + cam.name +
-                                                      "' has pixel format " +
-                                                      capture::to_string(rc.format) +
-                                                      " (expected bgr8 or gray8)");
+      return make_error(ErrorCode::kInvalidInput,
+                        dir + ": camera '" + cam.name + "' has pixel format " +
+                            capture::to_string(rc.format) + " (expected bgr8 or gray8)");
     s->cameras_.push_back(index);
   }
   return s;
@@ -133,8 +136,8 @@ Result<std::vector<cv::Mat>> RecordingSamples::images(std::int64_t index) {
     // A fresh Mat per view: the caller may keep the images (training holds them per sample).
     if (rc.format == capture::PixelFormat::kGray8) {
       cv::Mat gray(rc.height, rc.width, CV_8UC1);
-      MVPD_TRY(recording_.read_frame(camera, static_cast<std::size_t>(index), gray.data,
-                                     gray.total()));
+      MVPD_TRY(
+          recording_.read_frame(camera, static_cast<std::size_t>(index), gray.data, gray.total()));
       cv::Mat bgr;
       cv::cvtColor(gray, bgr, cv::COLOR_GRAY2BGR);
       out.push_back(bgr);

@@ -86,7 +86,7 @@ TEST(Synthetic, GroundTruthMatchesTheRenderedPeople) {
 // Catches: people who only walk (the demo model then never sees raised arms, crouches or bends)
 // and actions that break the body (bone lengths must stay those of the person).
 TEST(Synthetic, PeopleActBeyondWalking) {
-  SyntheticScene scene(3, 11, 30);
+  SyntheticScene scene(3, 11, 30, PeopleStyle::kActors);
   std::vector<PersonPose> poses, first;
   scene.poses(0, first);
   bool wrist_above_head = false, crouched = false, bent = false;
@@ -112,11 +112,32 @@ TEST(Synthetic, PeopleActBeyondWalking) {
   EXPECT_TRUE(bent);
 }
 
+// Catches: the actors' changes leaking into the walkers (scene `people`, what the shipped demo
+// model knows): walkers keep their hip height (up to the gait's bob) and standard proportions.
+TEST(Synthetic, WalkersOnlyWalk) {
+  SyntheticScene scene(3, 11, 30);
+  std::vector<PersonPose> poses, first;
+  scene.poses(0, first);
+  for (std::int64_t f = 0; f < 30 * 40; f += 7) {
+    scene.poses(f, poses);
+    for (std::size_t p = 0; p < poses.size(); ++p) {
+      const auto& j = poses[p].joints;
+      EXPECT_NEAR(j[2][2], first[p].joints[2][2], 16) << "person " << p << " frame " << f;
+      const double scale = (j[0][2] - j[2][2]) / 550;  // torso 550 mm at scale 1
+      EXPECT_GE(scale, 0.9 - 1e-9);
+      EXPECT_LE(scale, 1.1 + 1e-9);
+      const double thigh = std::hypot(j[7][0] - j[6][0], j[7][1] - j[6][1], j[7][2] - j[6][2]);
+      EXPECT_NEAR(thigh, 440 * scale, 1e-6);
+      EXPECT_EQ(poses[p].look, 0u);
+    }
+  }
+}
+
 // Catches: body parts that look alike (one colour per person): the left and right forearms and
 // shins must render in different colours, so a network can tell the sides apart.
 TEST(Synthetic, LeftAndRightLimbsLookDifferent) {
   auto rig = capture_test::synthetic_rig(1, 640, 480);
-  auto scene = std::make_shared<SyntheticScene>(1, 5, 30);
+  auto scene = std::make_shared<SyntheticScene>(1, 5, 30, PeopleStyle::kActors);
   SyntheticSource src("s", 0, rig.cameras[0], scene);
   ASSERT_TRUE(src.open().ok());
   std::vector<std::uint8_t> img(640 * 480 * 3);

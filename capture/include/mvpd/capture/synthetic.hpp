@@ -6,7 +6,8 @@
 //   9 r-shoulder, 10 r-elbow, 11 r-wrist, 12 r-hip, 13 r-knee, 14 r-ankle.
 // Each walks a circle of its own around the capture volume (so it keeps turning), swinging arms
 // and legs; the circles overlap, so people pass in front of each other (painter's order occludes).
-// On top of walking, every few seconds a person raises its arms, waves, reaches forward, holds its
+// In the actors' style (PeopleStyle::kActors, rig `scene: actors`), on top of walking, every few
+// seconds a person raises its arms, waves, reaches forward, holds its
 // arms out, crouches or bends forward, blending in and out of the walk. Bodies differ in size
 // (0.85-1.15), proportions and girth. Limbs are coloured by side and segment (the same on every
 // person) with light caps on elbows and knees, hands, shoes and a face marker, so joints can be
@@ -27,15 +28,29 @@
 
 namespace mvpd::capture {
 
+// How the people of a scene look and move (rig `scene:`).
+//   kWalkers (`people`): walkers of one colour each, shaded per limb (what the shipped demo
+//     model, config/examples/models/demo-r18-5view.pth, was trained on).
+//   kActors (`actors`): limbs coloured by side and segment, joint caps, hands, shoes and a face
+//     marker, varied sizes and proportions, and actions beyond walking (see above).
+enum class PeopleStyle { kWalkers, kActors };
+
+// The people style of a rig's `scene:` (kWalkers for everything but `actors`).
+inline PeopleStyle people_style(SyntheticSceneKind scene) {
+  return scene == SyntheticSceneKind::kActors ? PeopleStyle::kActors : PeopleStyle::kWalkers;
+}
+
 class SyntheticScene {
  public:
-  SyntheticScene(int persons, std::uint64_t seed, double fps);
+  SyntheticScene(int persons, std::uint64_t seed, double fps,
+                 PeopleStyle style = PeopleStyle::kWalkers);
 
   // Joints of every person at frame `index` (time index / fps). Pure; thread-safe.
   void poses(std::int64_t index, std::vector<PersonPose>& out) const;
   int persons() const { return static_cast<int>(people_.size()); }
   double fps() const { return fps_; }
   std::uint64_t seed() const { return seed_; }
+  PeopleStyle style() const { return style_; }
   std::int64_t period_ns() const { return period_ns_; }
   // The CLOCK_MONOTONIC time of frame 0, fixed by the first camera that starts, so that all
   // cameras of the rig sharing the scene show frame k at the same instant. Thread-safe.
@@ -50,6 +65,7 @@ class SyntheticScene {
     int shirt, trousers, skin;                         // appearance (palette indices)
   };
   std::vector<Person> people_;
+  PeopleStyle style_;
   std::uint64_t seed_;
   double fps_;
   std::int64_t period_ns_;

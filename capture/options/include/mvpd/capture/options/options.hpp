@@ -43,6 +43,7 @@ struct ReplayOptions {
 // What a synthetic camera renders (`scene:`).
 enum class SyntheticSceneKind {
   kPeople,   // `people` (default): walking people with ground truth (capture/synthetic.hpp)
+  kActors,   // `actors`: people with coloured body parts who also act (capture/synthetic.hpp)
   kCharuco,  // `charuco`: a ChArUco board waved through the volume (capture/synthetic_charuco.hpp)
 };
 
