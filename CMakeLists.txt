@@ -31,6 +31,12 @@ elseif(NOT MVPD_SANITIZE STREQUAL "")
   message(FATAL_ERROR "MVPD_SANITIZE must be '', 'address' or 'thread', not '${MVPD_SANITIZE}'")
 endif()
 
+# libFuzzer targets (fuzz/): clang only, with MVPD_SANITIZE=address; the `fuzz` preset sets it all.
+option(MVPD_FUZZ "Build the libFuzzer targets in fuzz/ (clang; see docs/reliability.md)" OFF)
+if(MVPD_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+
 include(GNUInstallDirs)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 
@@ -66,4 +72,7 @@ add_subdirectory(service)
 
 if(MVPD_BUILD_TESTS)
   add_subdirectory(tests)
+endif()
+if(MVPD_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -4,6 +4,7 @@ add_subdirectory(options)
 # synchronization, the ring buffer to the consumer, recording. Knows nothing of inference or DDS.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(JPEG REQUIRED)
+find_package(ZLIB REQUIRED)  # crc32 of recorded frames
 pkg_check_modules(ARAVIS IMPORTED_TARGET aravis-0.8)
 
 add_library(mvpd_capture
@@ -24,7 +25,7 @@ target_include_directories(mvpd_capture PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(mvpd_capture
   PUBLIC mvpd::base mvpd::capture_options mvpd::config mvpd::calibration Threads::Threads
-  PRIVATE ${OpenCV_LIBS} JPEG::JPEG nlohmann_json::nlohmann_json spdlog::spdlog)
+  PRIVATE ${OpenCV_LIBS} JPEG::JPEG ZLIB::ZLIB nlohmann_json::nlohmann_json spdlog::spdlog)
 target_include_directories(mvpd_capture PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_options(mvpd_capture PRIVATE -Wall -Wextra)
 

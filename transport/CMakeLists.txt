@@ -23,6 +23,8 @@ add_library(mvpd_transport
   src/convert.cpp
   src/publisher.cpp
   src/subscriber.cpp
+  src/writer_identity.cpp
+  src/discovery.cpp
   ${MVPD_IDL_OUT}/mvpd_msgs.c)
 add_library(mvpd::transport ALIAS mvpd_transport)
 set_target_properties(mvpd_transport PROPERTIES EXPORT_NAME transport OUTPUT_NAME mvpd_transport)

@@ -2,12 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "mvpd/base/diagnostics.hpp"
+#include "mvpd/base/input_file.hpp"
 #include "mvpd/calibration/yaml_io.hpp"
 #include "mvpd/config/yaml/reader.hpp"
 
@@ -20,12 +20,10 @@ Error bad(const std::string& path, const std::string& message) {
   return make_error(ErrorCode::kInvalidInput, path + ": " + message);
 }
 
+// Through base's input hygiene: a regular file within the calibration size limit, never a
+// FIFO or device (kNotFound when missing, kInvalidInput otherwise; the message names the file).
 Result<std::string> read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return make_error(ErrorCode::kNotFound, path + ": cannot open the file");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
+  return read_input_file(path, InputKind::kCalibration);
 }
 
 Result<json> read_json(const std::string& path) {
@@ -325,7 +323,7 @@ Result<Camera> import_opencv(const std::string& path, const std::string& name, d
 Result<std::vector<Camera>> load_rig_cameras(const std::string& path) {
   Diagnostics diagnostics;
   YamlReader reader(path, diagnostics);
-  auto root = reader.load_file();
+  auto root = reader.load_file(InputKind::kCalibration);
   if (!root) return diagnostics.to_error();
   if (!root->IsMap() || !(*root)["cameras"] || !(*root)["cameras"].IsSequence()) {
     return bad(path, "not an mvpd rig file (no 'cameras' list)");

@@ -14,8 +14,10 @@
 #include <sstream>
 
 #include <spdlog/spdlog.h>
+#include <zlib.h>
 
 #include "mvpd/base/atomic_file.hpp"
+#include "mvpd/base/input_file.hpp"
 #include "mvpd/capture/jpeg.hpp"
 
 namespace mvpd::capture {
@@ -43,6 +45,17 @@ Status write_all(int fd, const void* data, std::size_t size, const std::string& 
     size -= static_cast<std::size_t>(n);
   }
   return {};
+}
+
+std::uint32_t crc32_of(const std::uint8_t* data, std::size_t size) {
+  uLong crc = ::crc32(0L, Z_NULL, 0);
+  while (size > 0) {  // zlib's length is a uInt
+    const uInt chunk = static_cast<uInt>(std::min<std::size_t>(size, 1u << 30));
+    crc = ::crc32(crc, data, chunk);
+    data += chunk;
+    size -= chunk;
+  }
+  return static_cast<std::uint32_t>(crc);
 }
 
 const char* extension(Codec codec) {
@@ -224,7 +237,8 @@ Status Recorder::write(const FrameSet& set, const std::vector<PersonPose>* groun
     const Frame& f = set.frames[c];
     const auto& bytes = encoded_[c];
     MVPD_TRY(write_all(fds_[c].get(), bytes.data(), bytes.size(), dir_ + "/" + cameras_[c].file));
-    frames.push_back({f.seq, f.device_ts_ns, f.host_ts_ns, offsets_[c], bytes.size()});
+    frames.push_back({f.seq, f.device_ts_ns, f.host_ts_ns, offsets_[c], bytes.size(),
+                      crc32_of(bytes.data(), bytes.size())});
     offsets_[c] += bytes.size();
     bytes_ += bytes.size();
   }
@@ -292,14 +306,17 @@ Result<Recording> Recording::open(const std::string& dir_in) {
   if (!fs::is_directory(dir, ec)) {
     return make_error(ErrorCode::kNotFound, dir + ": no such recording directory");
   }
-  std::ifstream mf(manifest_path);
-  if (!mf) {
-    return make_error(ErrorCode::kNotFound,
-                      manifest_path + ": missing (not a recording made by mvpctl record)");
+  Result<std::string> manifest_text = read_input_file(manifest_path, InputKind::kRecordingManifest);
+  if (!manifest_text.ok()) {
+    if (manifest_text.error().code == ErrorCode::kNotFound) {
+      return make_error(ErrorCode::kNotFound,
+                        manifest_path + ": missing (not a recording made by mvpctl record)");
+    }
+    return manifest_text.error();
   }
   json manifest;
   try {
-    manifest = json::parse(mf);
+    manifest = json::parse(*manifest_text);
   } catch (const json::exception& e) {
     return make_error(ErrorCode::kInvalidInput, manifest_path + ": not valid JSON: " + e.what());
   }
@@ -349,20 +366,23 @@ Result<Recording> Recording::open(const std::string& dir_in) {
   std::vector<std::uint64_t> data_size(n);
   for (std::size_t c = 0; c < n; ++c) {
     const std::string path = dir + "/" + rec.cameras_[c].file;
-    UniqueFd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
-    if (!fd) return io_error(path, "cannot open camera data file", errno);
-    struct stat st {};
-    if (::fstat(fd.get(), &st) != 0) return io_error(path, "fstat", errno);
-    data_size[c] = static_cast<std::uint64_t>(st.st_size);
-    rec.fds_.push_back(std::move(fd));
+    Result<InputFile> data = open_input_file(path, InputKind::kRecordingData);
+    if (!data.ok()) {
+      // The manifest names the file: a missing or unusable one is a corrupt recording (exit 2).
+      return make_error(ErrorCode::kInvalidInput, data.error().message + " (camera '" +
+                                                      rec.cameras_[c].name +
+                                                      "' data file named in " + manifest_path +
+                                                      "; the recording is damaged)");
+    }
+    data_size[c] = data->size;
+    rec.fds_.push_back(std::move(data->fd));
   }
 
   const std::string index_path = dir + "/index.jsonl";
-  std::ifstream in(index_path, std::ios::binary);
-  if (!in) return make_error(ErrorCode::kNotFound, index_path + ": missing");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  const std::string text = buffer.str();
+  Result<std::string> index_text = read_input_file(index_path, InputKind::kRecordingIndex);
+  if (!index_text.ok()) return index_text.error();
+  const std::string& text = *index_text;
+  bool all_crc = true;
   std::vector<std::uint64_t> expect_offset(n, 0);
   std::size_t pos = 0;
   int line_no = 0;
@@ -411,6 +431,11 @@ Result<Recording> Recording::open(const std::string& dir_in) {
         rf.host_ts_ns = f.at(2).get<std::int64_t>();
         rf.offset = f.at(3).get<std::uint64_t>();
         rf.size = f.at(4).get<std::uint32_t>();
+        if (f.size() > 5) {
+          rf.has_crc = true;
+          rf.crc32 = f.at(5).get<std::uint32_t>();
+        }
+        all_crc = all_crc && rf.has_crc;
         if (rf.offset != expect_offset[c]) {
           return make_error(ErrorCode::kInvalidInput,
                             where + "camera '" + rec.cameras_[c].name + "' frame of set " +
@@ -447,6 +472,7 @@ Result<Recording> Recording::open(const std::string& dir_in) {
     }
     rec.sets_.push_back(std::move(s));
   }
+  rec.has_checksums_ = all_crc && !rec.sets_.empty();
   return rec;
 }
 
@@ -472,6 +498,15 @@ Status Recording::read_frame(int camera, std::size_t set, std::uint8_t* out,
     if (r == 0)
       return make_error(ErrorCode::kInvalidInput, where + "data file ends inside the frame");
     got += static_cast<std::size_t>(r);
+  }
+  if (rf.has_crc) {
+    const std::uint32_t crc = crc32_of(scratch_.data(), scratch_.size());
+    if (crc != rf.crc32) {
+      char text[64];
+      std::snprintf(text, sizeof text, "CRC-32 %08x, the index says %08x", crc, rf.crc32);
+      return make_error(ErrorCode::kInvalidInput,
+                        where + "checksum mismatch (" + text + "): the frame's bytes are corrupt");
+    }
   }
   if (cam.codec == Codec::kMjpeg) {
     Status s = decode_jpeg(scratch_.data(), scratch_.size(), cam.width, cam.height, cam.format, out,

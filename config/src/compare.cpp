@@ -220,6 +220,9 @@ class Walker {
     field(T, p, "cyclonedds_xml", a.cyclonedds_xml, b.cyclonedds_xml, R, kTransport);
     // The publisher is created with its timeout.
     field(T, p, "publish_timeout_ms", a.publish_timeout_ms, b.publish_timeout_ms, R, kTransport);
+    // Checked against discovery by the running daemon from its start.
+    field(T, p, "allow_redundant_publishers", a.allow_redundant_publishers,
+          b.allow_redundant_publishers, R, kTransport);
   }
 
   void service(const ServiceConfig& a, const ServiceConfig& b) {

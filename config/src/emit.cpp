@@ -180,6 +180,7 @@ std::string to_yaml(const RigConfig& rig) {
   out << YAML::EndMap;
   if (!t.cyclonedds_xml.empty()) kv(out, "cyclonedds_xml", t.cyclonedds_xml);
   kv(out, "publish_timeout_ms", num(t.publish_timeout_ms));
+  kv(out, "allow_redundant_publishers", t.allow_redundant_publishers);
   out << YAML::EndMap;
 
   const ServiceConfig& v = rig.service;

@@ -1,11 +1,14 @@
 #include "mvpd/config/load.hpp"
 
+#include <unistd.h>
+
 #include <climits>
 #include <filesystem>
 #include <map>
 #include <regex>
 #include <set>
 
+#include "mvpd/base/input_file.hpp"
 #include "mvpd/calibration/import.hpp"
 #include "mvpd/calibration/yaml_io.hpp"
 #include "mvpd/config/yaml/reader.hpp"
@@ -72,8 +75,13 @@ const std::vector<std::string> kSyncKeys = {"tolerance_ms", "match",     "use_de
                                             "max_wait_ms"};
 const std::vector<std::string> kInferenceKeys = {"model_config", "checkpoint",      "device",
                                                  "precision",    "score_threshold", "threads"};
-const std::vector<std::string> kTransportKeys = {"domain", "topics",         "ros2_compatible",
-                                                 "qos",    "cyclonedds_xml", "publish_timeout_ms"};
+const std::vector<std::string> kTransportKeys = {"domain",
+                                                 "topics",
+                                                 "ros2_compatible",
+                                                 "qos",
+                                                 "cyclonedds_xml",
+                                                 "publish_timeout_ms",
+                                                 "allow_redundant_publishers"};
 const std::vector<std::string> kTopicKeys = {"poses", "skeleton", "status"};
 const std::vector<std::string> kQosKeys = {"reliability", "history_depth", "deadline_ms",
                                            "liveliness_ms"};
@@ -148,13 +156,22 @@ class Loader {
   }
 
   // A path that must exist; recorded as a problem at `node` otherwise.
-  std::optional<std::string> existing_file(const YAML::Node& node, const std::string& what) {
+  // The path must name a regular file within the size limit of its kind (base/input_file.hpp):
+  // a directory, FIFO or device (/dev/zero) is refused here, before any reader opens it.
+  std::optional<std::string> existing_file(const YAML::Node& node, const std::string& what,
+                                           InputKind kind) {
     auto s = reader_.string(node, what);
     if (!s) return std::nullopt;
     const std::string path = resolve_path(*s);
-    std::error_code ec;
-    if (!fs::exists(path, ec)) {
-      reader_.error(node, what + ": file '" + path + "' does not exist");
+    Status usable = check_input_file(path, kind);
+    if (!usable.ok()) {
+      if (usable.error().code == ErrorCode::kNotFound) {
+        reader_.error(node, what + ": file '" + path + "' does not exist");
+      } else {
+        std::string problem = usable.error().message;
+        if (problem.rfind(path + ": ", 0) == 0) problem.erase(0, path.size() + 2);
+        reader_.error(node, what + ": file '" + path + "' " + problem);
+      }
       return std::nullopt;
     }
     return path;
@@ -243,7 +260,7 @@ class Loader {
       return;
     }
     reader_.check_keys(node, kCalibrationRefKeys, label + " calibration");
-    auto file = existing_file(node["file"], label + " calibration.file");
+    auto file = existing_file(node["file"], label + " calibration.file", InputKind::kCalibration);
     std::string wanted = cam.name;
     if (node["camera"]) {
       if (auto s = reader_.string(node["camera"], label + " calibration.camera")) wanted = *s;
@@ -261,12 +278,10 @@ class Loader {
       format = ext == ".json" ? "panoptic" : "rig";
       if (format == "rig") {
         // OpenCV FileStorage files announce themselves on their first line.
-        std::FILE* f = std::fopen(file->c_str(), "rb");
         char head[6] = {0};
-        if (f != nullptr) {
-          const std::size_t n = std::fread(head, 1, 5, f);
-          head[n] = '\0';
-          std::fclose(f);
+        if (auto f = open_input_file(*file, InputKind::kCalibration); f.ok()) {
+          const ssize_t n = ::read(f->fd.get(), head, 5);
+          head[n > 0 ? n : 0] = '\0';
         }
         if (std::string(head) == "%YAML") format = "opencv";
       }
@@ -466,7 +481,8 @@ class Loader {
     if (!node["model_config"]) reader_.error(node, "inference needs 'model_config'");
     if (!node["checkpoint"]) reader_.error(node, "inference needs 'checkpoint'");
     if (node["model_config"]) {
-      if (auto p = existing_file(node["model_config"], "inference.model_config")) {
+      if (auto p = existing_file(node["model_config"], "inference.model_config",
+                                 InputKind::kModelConfig)) {
         s.model_config = *p;
         if (options_.model_views) {
           // The caller reads the model file (inference owns its format); config only checks that
@@ -487,7 +503,9 @@ class Loader {
       }
     }
     if (node["checkpoint"])
-      if (auto p = existing_file(node["checkpoint"], "inference.checkpoint")) s.checkpoint = *p;
+      if (auto p =
+              existing_file(node["checkpoint"], "inference.checkpoint", InputKind::kCheckpoint))
+        s.checkpoint = *p;
     if (node["device"]) {
       if (auto v = reader_.string(node["device"], "inference.device")) {
         static const std::regex kDevice("cpu|cuda(:[0-9]{1,2})?");
@@ -698,11 +716,17 @@ class Loader {
         } else {
           std::string p = v->rfind("file://", 0) == 0 ? v->substr(7) : *v;
           p = resolve_path(p);
-          std::error_code ec;
-          if (!fs::exists(p, ec))
+          // Cyclone DDS reads the file itself: check here that it is a regular file of sane
+          // size, so a FIFO or device never reaches it.
+          Status usable = check_input_file(p, InputKind::kDdsConfig);
+          if (!usable.ok() && usable.error().code == ErrorCode::kNotFound) {
             reader_.error(node["cyclonedds_xml"], "transport.cyclonedds_xml: file '" + p +
                                                       "' does not exist (inline XML must start "
                                                       "with '<')");
+          } else if (!usable.ok()) {
+            reader_.error(node["cyclonedds_xml"],
+                          "transport.cyclonedds_xml: " + usable.error().message);
+          }
           s.cyclonedds_xml = "file://" + p;
         }
       }
@@ -711,6 +735,10 @@ class Loader {
       if (auto v =
               reader_.number(node["publish_timeout_ms"], "transport.publish_timeout_ms", 0, 1000))
         s.publish_timeout_ms = *v;
+    if (node["allow_redundant_publishers"])
+      if (auto v = reader_.boolean(node["allow_redundant_publishers"],
+                                   "transport.allow_redundant_publishers"))
+        s.allow_redundant_publishers = *v;
   }
 
   void parse_service(const YAML::Node& node) {

@@ -1,10 +1,10 @@
 #include "mvpd/evaluation/input.hpp"
 
 #include "mvpd/base/diagnostics.hpp"
+#include "mvpd/base/input_file.hpp"
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -397,18 +397,10 @@ Result<EvalInput> parse_eval_input(std::string_view text, const std::string& fil
 }
 
 Result<EvalInput> load_eval_input(const std::string& path, const InputOptions& options) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    return make_error(ErrorCode::kInvalidInput, path + ": is a directory, not a JSON file");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    return make_error(ErrorCode::kNotFound, path + ": cannot open the file for reading");
-  }
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) return make_error(ErrorCode::kIo, path + ": read error");
-  return parse_eval_input(buffer.str(), path, options);
+  // base's input hygiene: a regular file within the evaluation-input limit; a directory, FIFO or
+  // device (/dev/zero) is refused at once, naming the file.
+  MVPD_ASSIGN_OR_RETURN(std::string text, read_input_file(path, InputKind::kEvaluationInput));
+  return parse_eval_input(text, path, options);
 }
 
 void apply_score_threshold(std::vector<Frame>& frames, double threshold) {

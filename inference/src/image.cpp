@@ -5,15 +5,18 @@
 
 #include <filesystem>
 
+#include "mvpd/base/input_file.hpp"
+
 namespace mvpd::inference {
 
 Result<cv::Mat> load_image(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec))
-    return make_error(ErrorCode::kNotFound, "image " + path + ": no such file");
+  // base's input hygiene (regular file, size limit, never a FIFO), then decoding from memory.
+  Result<std::string> bytes = read_input_file(path, InputKind::kImage);
+  if (!bytes.ok()) return make_error(bytes.error().code, "image " + bytes.error().message);
   cv::Mat img;
   try {
-    img = cv::imread(path, cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
+    const cv::Mat raw(1, static_cast<int>(bytes->size()), CV_8UC1, bytes->data());
+    img = cv::imdecode(raw, cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
   } catch (const cv::Exception& e) {
     return make_error(ErrorCode::kInvalidInput,
                       "image " + path + ": cannot decode (" + e.msg + ")");

@@ -30,4 +30,12 @@ Status convert_checkpoint(const std::string& model_config_path, const std::strin
   return write_tensor_file(out_path, dict);
 }
 
+Result<std::size_t> verify_checkpoint(const std::string& model_config_path,
+                                      const std::string& checkpoint_path) {
+  MVPD_ASSIGN_OR_RETURN(ModelConfig config, load_official_config(model_config_path));
+  MVPD_ASSIGN_OR_RETURN(TensorDict dict, read_tensor_file(checkpoint_path));
+  MVPD_TRY(validate_state_dict(dict, config, checkpoint_path));
+  return dict.entries.size();
+}
+
 }  // namespace mvpd::inference

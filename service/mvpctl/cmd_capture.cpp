@@ -172,7 +172,13 @@ void run_replay_info(const std::string& dir, bool verify) {
         if (!st.ok()) fail(kExitBadInput, st.error().message);
       }
     }
-    std::printf("verified: every frame decodes\n");
+    if (r.has_checksums()) {
+      std::printf("verified: every frame matches its CRC-32 and decodes\n");
+    } else {
+      std::printf(
+          "verified: every frame decodes (this recording has no per-frame checksums: made "
+          "before they were added, so the frames' bytes cannot be checked)\n");
+    }
   }
 }
 
@@ -194,7 +200,7 @@ void add_capture_commands(CLI::App& app) {
   static bool info_verify = false;
   CLI::App* info = app.add_subcommand("replay-info", describe("replay-info"));
   info->add_option("DIR", info_dir, "recording directory")->required();
-  info->add_flag("--verify", info_verify, "decode every frame");
+  info->add_flag("--verify", info_verify, "check every frame's CRC-32 and decode it");
   info->callback([] { run_replay_info(info_dir, info_verify); });
 
 #ifdef MVPD_CAPTURE_HAVE_GIGE

@@ -2,24 +2,67 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "dispatch.hpp"
 #include "mvpd/cli/rig.hpp"
 #include "mvpd/config/load.hpp"
 
 namespace mvpd::cli {
+namespace {
+
+// The checkpoint a rig names is checked as far as possible without running the model: the rig
+// loader already refused a missing, non-regular or oversized file; this loads the archive
+// (CRC-32 of every member) and matches its names and shapes against the model config. That needs
+// LibTorch, which the light mvpctl must not link, so the helper `mvpctl-model model verify` runs
+// as a child process: about a second (its start-up and the read). A hung child is killed.
+bool checkpoint_ok(const config::RigConfig& rig) {
+  if (!rig.inference.enabled || rig.inference.checkpoint.empty()) return true;
+  auto run = run_helper("mvpctl-model",
+                        {"model", "verify", "--checkpoint", rig.inference.checkpoint,
+                         "--model-config", rig.inference.model_config},
+                        std::chrono::seconds(120));
+  if (!run.ok()) {
+    // No LibTorch helper installed (a build without LibTorch): say what was not checked.
+    std::cerr << program_name() << ": " << rig.source_file
+              << ": checkpoint not verified: " << run.error().message << "\n";
+    return true;
+  }
+  if (run->timed_out) {
+    std::cerr << program_name() << ": " << rig.source_file << ": checking the checkpoint "
+              << rig.inference.checkpoint << " took more than 120 s; stopped\n";
+    return false;
+  }
+  if (run->exit_status != 0) {
+    std::cerr << run->output;
+    if (!run->output.empty() && run->output.back() != '\n') std::cerr << "\n";
+    std::cerr << program_name() << ": " << rig.source_file
+              << ": inference.checkpoint is not usable\n";
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
 void add_config_commands(CLI::App& app) {
   CLI::App* config = app.add_subcommand("config", describe("config"));
   config->require_subcommand(1);
 
   static std::vector<std::string> check_files;
   CLI::App* check = config->add_subcommand(
-      "check", "Validate rig files: exit 0 and a summary line each, or exit 2 with every problem");
+      "check",
+      "Validate rig files and the checkpoints they name (about a second each): exit 0 and a "
+      "summary line each, or exit 2 with every problem");
   check->add_option("FILE", check_files, "rig YAML files")->required();
   check->callback([] {
     // Every file is checked (and each bad one reported) before the exit status is decided.
     bool all_ok = true;
     for (const std::string& file : check_files) {
       if (auto rig = load_rig_or_report(file)) {
-        std::cout << config::summary(*rig) << "\n";
+        if (checkpoint_ok(*rig)) {
+          std::cout << config::summary(*rig) << "\n";
+        } else {
+          all_ok = false;
+        }
       } else {
         all_ok = false;
       }

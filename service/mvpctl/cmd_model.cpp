@@ -1,4 +1,4 @@
-// mvpctl model init: make an official-format checkpoint without Python.
+// mvpctl model init | convert | verify: make, convert and check official-format checkpoints.
 #include <iostream>
 
 #include "commands.hpp"
@@ -57,6 +57,26 @@ void add_model_commands(CLI::App& app) {
       fail(s.error());
     }
     std::cerr << "wrote " << conv.output << "\n";
+  });
+
+  // Run by the light `mvpctl config check` as a child process (it must not link LibTorch), and
+  // usable by hand. Hidden from --help listings of `model` (group ""): an internal check.
+  struct VerifyArgs {
+    std::string model_config, checkpoint;
+  };
+  static VerifyArgs ver;
+  CLI::App* verify = model->add_subcommand(
+      "verify",
+      "Check a checkpoint: regular file, zip members' CRC-32, names and shapes match the model "
+      "config");
+  verify->group("");
+  verify->add_option("--checkpoint", ver.checkpoint, "checkpoint to check")->required();
+  verify->add_option("--model-config", ver.model_config, "official MvP config YAML")->required();
+  verify->callback([] {
+    auto n = inference::verify_checkpoint(ver.model_config, ver.checkpoint);
+    if (!n.ok()) fail(n.error());
+    std::cout << "checkpoint " << ver.checkpoint << ": " << *n << " tensors, CRC-32 verified, "
+              << "matches " << ver.model_config << "\n";
   });
 }
 

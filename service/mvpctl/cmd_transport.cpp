@@ -165,6 +165,35 @@ std::chrono::nanoseconds seconds_or_forever(double s) {
 
 // ---- echo -------------------------------------------------------------------------------------
 
+// Warns once on stderr per rig when two (or more) matched pose writers announce the same rig:
+// two mvpd instances publishing one rig interleave their frames (sequence numbers jump back and
+// forth). Looks only when the number of matched writers changed (a cheap status read per frame).
+class DuplicateWriterWarning {
+ public:
+  void check(const tp::PoseReader& reader) {
+    const int matched = reader.matched_publishers();
+    if (matched == last_matched_) return;
+    last_matched_ = matched;
+    if (matched < 2) return;
+    const std::vector<tp::WriterIdentity> writers = reader.matched_writers();
+    for (std::size_t i = 0; i < writers.size(); ++i) {
+      for (std::size_t j = i + 1; j < writers.size(); ++j) {
+        if (writers[i].rig != writers[j].rig) continue;
+        if (std::find(warned_.begin(), warned_.end(), writers[i].rig) != warned_.end()) continue;
+        warned_.push_back(writers[i].rig);
+        std::cerr << program_name() << ": warning: two publishers of rig '" << writers[i].rig
+                  << "' on this topic: " << tp::describe(writers[i]) << " and "
+                  << tp::describe(writers[j])
+                  << "; their frames are interleaved (stop one of them)\n";
+      }
+    }
+  }
+
+ private:
+  int last_matched_ = 0;
+  std::vector<std::string> warned_;
+};
+
 struct EchoArgs {
   TransportFlags flags;
   bool json = false;
@@ -270,9 +299,11 @@ void run_echo(const EchoArgs& a) {
   }
 
   int received = 0;
+  DuplicateWriterWarning duplicates;
   while (a.count == 0 || received < a.count) {
     auto f = r.take_frame(left());
     if (!f.ok()) fail(f.error());
+    duplicates.check(r);
     if (!*f) {
       if (stop.stop_requested()) return;
       fail(kExitFailure,
@@ -314,7 +345,9 @@ void run_pub(const PubArgs& args) {
   if (!(a.rate >= 0) || a.rate > 100000) fail(kExitBadInput, "--rate must be in 0..100000 Hz");
   const auto signals = start_signal_stop();
   StopToken& stop = signals->token();
-  auto publisher = tp::PosePublisher::create(options);
+  // Announces itself like the daemon does (host, pid, rig in the writer's user data), so that
+  // subscribers can tell two publishers of one rig apart.
+  auto publisher = tp::PosePublisher::create(options, tp::this_process_identity(a.rig));
   if (!publisher.ok()) fail(publisher.error());
   tp::PosePublisher& pub = **publisher;
   if (auto st = pub.publish_skeleton(tp::panoptic15_skeleton(a.rig)); !st.ok()) {
@@ -413,7 +446,9 @@ void run_stats(const StatsArgs& a) {
   // The wait for the first frame is bounded by --timeout; measuring then runs --duration.
   auto deadline = Clock::now() + seconds_or_forever(a.timeout_s);
   if (a.timeout_s <= 0) deadline = Clock::time_point::max();
+  DuplicateWriterWarning duplicates;
   while (a.count == 0 || frames < static_cast<std::uint64_t>(a.count)) {
+    duplicates.check(r);
     const auto now = Clock::now();
     if (now >= deadline) break;
     const auto wait = deadline == Clock::time_point::max()

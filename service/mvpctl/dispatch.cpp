@@ -1,5 +1,9 @@
 #include "dispatch.hpp"
 
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -10,6 +14,7 @@
 #include <string_view>
 
 #include "commands.hpp"
+#include "mvpd/base/unique_fd.hpp"
 
 namespace mvpd::cli {
 namespace {
@@ -62,6 +67,67 @@ void dispatch_to_helper(int argc, char** argv) {
     if (c != nullptr && std::string_view(c->program) != "mvpctl") exec_helper(argv[i], argv);
     return;  // mvpctl's own subcommand, or an unknown word CLI11 will report
   }
+}
+
+Result<HelperRun> run_helper(const std::string& program, const std::vector<std::string>& args,
+                             std::chrono::milliseconds timeout) {
+  const std::string dir = own_directory();
+  const std::string path = (dir.empty() ? std::string(".") : dir) + "/" + program;
+  if (::access(path.c_str(), X_OK) != 0) {
+    return make_error(ErrorCode::kNotFound, path + " cannot be run (" + std::strerror(errno) + ")");
+  }
+  std::vector<std::string> argv_text = {"mvpctl"};
+  argv_text.insert(argv_text.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : argv_text) argv.push_back(a.data());
+  argv.push_back(nullptr);
+
+  int fds[2];
+  if (::pipe2(fds, O_CLOEXEC) != 0) {
+    return make_error(ErrorCode::kInternal, std::string("pipe: ") + std::strerror(errno));
+  }
+  UniqueFd read_end(fds[0]), write_end(fds[1]);
+  std::fflush(nullptr);
+  const pid_t pid = ::fork();
+  if (pid < 0)
+    return make_error(ErrorCode::kInternal, std::string("fork: ") + std::strerror(errno));
+  if (pid == 0) {
+    // Child: only async-signal-safe calls until execv.
+    ::dup2(write_end.get(), STDOUT_FILENO);
+    ::dup2(write_end.get(), STDERR_FILENO);
+    const int null_fd = ::open("/dev/null", O_RDONLY);
+    if (null_fd >= 0) ::dup2(null_fd, STDIN_FILENO);
+    ::execv(path.c_str(), argv.data());
+    ::_exit(127);
+  }
+  write_end.reset();
+  HelperRun run;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  constexpr std::size_t kMaxOutput = 64 * 1024;
+  for (;;) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+        deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0) {
+      run.timed_out = true;
+      ::kill(pid, SIGKILL);
+      break;
+    }
+    pollfd p{read_end.get(), POLLIN, 0};
+    const int ready = ::poll(&p, 1, static_cast<int>(left.count()));
+    if (ready < 0 && errno == EINTR) continue;
+    if (ready <= 0) continue;  // timeout: handled at the top
+    char buf[4096];
+    const ssize_t n = ::read(read_end.get(), buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;  // EOF: the child closed its output (exited)
+    if (run.output.size() < kMaxOutput)
+      run.output.append(buf, std::min(static_cast<std::size_t>(n), kMaxOutput - run.output.size()));
+  }
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  run.exit_status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return run;
 }
 
 }  // namespace mvpd::cli

@@ -48,12 +48,15 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
                                                const DaemonOptions& options) {
   std::unique_ptr<Daemon> d(new Daemon(rig, options));
   MVPD_ASSIGN_OR_RETURN(d->capture_, capture::CapturePipeline::create(rig));
+  // The publisher before the model: DDS discovery of another publisher of this rig (checked by
+  // start()) runs while the model loads. Its identity goes into the pose writer's user data.
+  MVPD_ASSIGN_OR_RETURN(
+      d->publisher_, transport::PosePublisher::create(to_transport_options(rig.transport),
+                                                      transport::this_process_identity(rig.name)));
   if (rig.inference.enabled) {
     spdlog::info("loading model {} on {}", rig.inference.checkpoint, rig.inference.device);
     MVPD_ASSIGN_OR_RETURN(d->inference_, make_inference_pipeline(rig, &d->cancel_inference_));
   }
-  MVPD_ASSIGN_OR_RETURN(d->publisher_,
-                        transport::PosePublisher::create(to_transport_options(rig.transport)));
   WorkerOptions wo;
   wo.rig_name = rig.name;
   wo.device = rig.inference.device;
@@ -92,6 +95,7 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
 Status Daemon::start() {
   if (started_) return make_error(ErrorCode::kInternal, "the daemon was already started");
   started_ = true;
+  MVPD_TRY(check_duplicate_publishers());
   const bool shelf = inference_ && inference_->config().output_joints() == 14;
   MVPD_TRY(publisher_->publish_skeleton(shelf ? transport::shelf14_skeleton(rig_.name)
                                               : transport::panoptic15_skeleton(rig_.name)));
@@ -134,7 +138,43 @@ Health Daemon::health() const {
 }
 
 std::optional<Error> Daemon::fatal_error() const {
+  if (duplicate_) return duplicate_;
   return worker_->fatal_error();
+}
+
+Status Daemon::check_duplicate_publishers() {
+  auto others = publisher_->other_writers_of_rig();
+  if (!others.ok()) {
+    spdlog::debug("cannot read DDS discovery: {}", others.error().message);
+    return {};
+  }
+  const transport::WriterIdentity& self = publisher_->identity();
+  const std::string topic = to_transport_options(rig_.transport).pose_topic;
+  for (const auto& other : *others) {
+    const bool reported = std::find(peers_reported_.begin(), peers_reported_.end(), other.guid) !=
+                          peers_reported_.end();
+    if (rig_.transport.allow_redundant_publishers) {
+      if (!reported)
+        spdlog::info(
+            "redundant publisher of rig '{}' on {} (domain {}): {} "
+            "(allowed by transport.allow_redundant_publishers)",
+            rig_.name, topic, rig_.transport.domain, transport::describe(other));
+    } else if (transport::started_after(self, other)) {
+      return make_error(ErrorCode::kUnavailable,
+                        "another mvpd already publishes rig '" + rig_.name + "' on " + topic +
+                            " (domain " + std::to_string(rig_.transport.domain) +
+                            "): " + transport::describe(other) +
+                            "; stop it, give this rig another name, topic or domain, or set "
+                            "transport.allow_redundant_publishers: true");
+    } else if (!reported) {
+      spdlog::warn(
+          "another mvpd started publishing rig '{}' on {} (domain {}): {}; it started "
+          "later and will stop",
+          rig_.name, topic, rig_.transport.domain, transport::describe(other));
+    }
+    if (!reported) peers_reported_.push_back(other.guid);
+  }
+  return {};
 }
 
 void Daemon::publish_status_and_log(bool log) {
@@ -201,6 +241,10 @@ void Daemon::publish_status_and_log(bool log) {
 }
 
 void Daemon::tick(SystemdNotifier& notifier) {
+  if (!duplicate_) {
+    // Two instances started together both pass start(); the later one finds out here.
+    if (Status s = check_duplicate_publishers(); !s.ok()) duplicate_ = s.error();
+  }
   const std::int64_t now = monotonic_ns();
   monitor_.update(health(), now, notifier);
   const bool log_due =

@@ -1,8 +1,10 @@
 #include <fcntl.h>
 #include <gtest/gtest.h>
+
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <filesystem>
 
 #include <chrono>
 #include <cmath>
@@ -237,6 +239,49 @@ TEST(Recording, CorruptionGivesClearErrors) {
     ASSERT_FALSE(m.ok());
     EXPECT_NE(m.error().message.find("recording.json"), std::string::npos);
   }
+}
+
+// Issue 15: one flipped byte in a frame that still decodes (or a damaged data file) must not
+// pass. The recorder writes a CRC-32 per frame; a mismatch is kInvalidInput naming file and
+// frame; a missing or non-regular data file is kInvalidInput (exit 2, corruption), not kIo.
+TEST(Recording, ChecksumsCatchEveryFlippedByte) {
+  mvpd_test::TempDir tmp;
+  const std::string dir = tmp.file("take");
+  record(dir, 2, 3, Codec::kPng);
+  auto r0 = Recording::open(dir);
+  ASSERT_TRUE(r0.ok()) << r0.error().message;
+  EXPECT_TRUE(r0->has_checksums());
+  for (const auto& set : r0->sets())
+    for (const auto& f : set.frames) EXPECT_TRUE(f.has_crc);
+  const auto f = r0->sets()[1].frames[0];
+  const std::string original = slurp(dir + "/cam0.png.bin");
+  // The last byte of the frame: the PNG's IEND chunk CRC, which decoders ignore.
+  std::string data = original;
+  data[f.offset + f.size - 1] ^= 0x01;
+  spit(dir + "/cam0.png.bin", data);
+  auto r = Recording::open(dir);
+  ASSERT_TRUE(r.ok());
+  std::vector<std::uint8_t> buf(96 * 72 * 3);
+  EXPECT_TRUE(r->read_frame(0, 0, buf.data(), buf.size()).ok());
+  auto s = r->read_frame(0, 1, buf.data(), buf.size());
+  ASSERT_FALSE(s.ok()) << "a flipped byte passed";
+  EXPECT_EQ(s.error().code, mvpd::ErrorCode::kInvalidInput);
+  EXPECT_NE(s.error().message.find("cam0.png.bin: frame 1"), std::string::npos)
+      << s.error().message;
+  EXPECT_NE(s.error().message.find("checksum mismatch"), std::string::npos) << s.error().message;
+  spit(dir + "/cam0.png.bin", original);
+
+  std::filesystem::remove(dir + "/cam1.png.bin");
+  auto missing = Recording::open(dir);
+  ASSERT_FALSE(missing.ok());
+  EXPECT_EQ(missing.error().code, mvpd::ErrorCode::kInvalidInput);
+  EXPECT_NE(missing.error().message.find("cam1.png.bin"), std::string::npos)
+      << missing.error().message;
+  std::filesystem::create_directory(dir + "/cam1.png.bin");
+  auto directory = Recording::open(dir);
+  ASSERT_FALSE(directory.ok());
+  EXPECT_NE(directory.error().message.find("a directory"), std::string::npos)
+      << directory.error().message;
 }
 
 // Catches: a recorder overwriting an existing recording.

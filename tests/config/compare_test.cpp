@@ -133,6 +133,11 @@ TEST(Compare, BakedInFieldsNeedRestart) {
   now.inference.checkpoint = "/other.pth";
   EXPECT_EQ(compare(old, now).restart_sentence(),
             "changes to inference model/device need a restart");
+  // The duplicate-publisher policy is decided when the daemon starts watching discovery.
+  now = old;
+  now.transport.allow_redundant_publishers = true;
+  EXPECT_TRUE(compare(old, now).changed("transport.allow_redundant_publishers"));
+  EXPECT_TRUE(restart_needed(old, now));
 }
 
 // Catches a tracking setting applied (or ignored) on SIGHUP although the worker builds its tracker

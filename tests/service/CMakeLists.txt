@@ -55,3 +55,17 @@ if(TARGET mvpd::training AND TARGET mvpd::capture)
   gtest_discover_tests(service_predict_tests TEST_PREFIX "service." DISCOVERY_TIMEOUT 60
                        PROPERTIES TIMEOUT 120)
 endif()
+
+# Issue 15's cases through the real tools: devices, FIFOs, directories and corrupt files as input
+# (exit 2 within a bound), checkpoint CRC-32, recording checksums, a second daemon for one rig
+# (exit 1 naming the first). Daemons and DDS: serial.
+if(TARGET mvpd)
+  add_executable(service_reliability_tests reliability_test.cpp)
+  target_link_libraries(service_reliability_tests PRIVATE mvpd_test_support)
+  mvpd_test_paths(service_reliability_tests)
+  target_compile_definitions(service_reliability_tests PRIVATE MVPD_PATH="$<TARGET_FILE:mvpd>")
+  add_dependencies(service_reliability_tests mvpd mvpctl mvpctl-model mvpctl-capture
+                   mvpctl-transport)
+  gtest_discover_tests(service_reliability_tests TEST_PREFIX "service." DISCOVERY_TIMEOUT 60
+                       PROPERTIES RUN_SERIAL TRUE TIMEOUT 180)
+endif()

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "mvpd/base/diagnostics.hpp"
+#include "mvpd/base/input_file.hpp"
 #include "mvpd/calibration/import.hpp"
 
 namespace mvpd::training {
@@ -41,11 +42,8 @@ bool is_file(const fs::path& p) {
 }
 
 Result<json> read_json(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return make_error(ErrorCode::kNotFound, path + ": cannot open the file");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  const std::string text = buffer.str();
+  MVPD_ASSIGN_OR_RETURN(const std::string text,
+                        read_input_file(path, InputKind::kDatasetAnnotation));
   try {
     return json::parse(text);
   } catch (const json::parse_error& e) {
@@ -259,8 +257,11 @@ Result<TrainSample> PanopticSamples::sample(std::int64_t index) {
   for (std::size_t c = 0; c < f.images.size(); ++c) {
     const std::string& path = f.images[c];
     cv::Mat img;
+    auto bytes = read_input_file(path, InputKind::kImage);  // never a FIFO or device
+    if (!bytes.ok()) return bytes.error();
     try {
-      img = cv::imread(path, cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
+      const cv::Mat raw(1, static_cast<int>(bytes->size()), CV_8UC1, bytes->data());
+      img = cv::imdecode(raw, cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
     } catch (const cv::Exception&) {
       img.release();
     }

@@ -5,8 +5,10 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
+#include "mvpd/base/input_file.hpp"
 #include "mvpd/training/trainer.hpp"
 
 namespace mvpd::training {
@@ -47,8 +49,9 @@ void panel(cv::Mat& img, cv::Rect r, const std::string& title, const std::vector
 }  // namespace
 
 Status plot_metrics(const std::string& metrics_jsonl, const std::string& png_path) {
-  std::ifstream f(metrics_jsonl);
-  if (!f) return make_error(ErrorCode::kNotFound, metrics_jsonl + ": cannot open");
+  MVPD_ASSIGN_OR_RETURN(const std::string metrics,
+                        read_input_file(metrics_jsonl, InputKind::kTextState));
+  std::istringstream f(metrics);
   // The MvP stage logs the authors' loss terms; the backbone stage (2-D heatmap pretraining)
   // logs its heatmap loss. The first line's "stage" picks the panels.
   std::vector<std::string> keys = {"loss", "loss_ce", "loss_pose_perjoint", "mpjpe_mm",

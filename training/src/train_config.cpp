@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include "mvpd/base/input_file.hpp"
 
 namespace mvpd::training {
 
@@ -20,8 +21,9 @@ double TrainConfig::lr_at(int epoch, double base) const {
 Result<TrainConfig> load_train_config(const std::string& path) {
   TrainConfig c;
   YAML::Node root;
+  MVPD_ASSIGN_OR_RETURN(const std::string text, read_input_file(path, InputKind::kTrainingConfig));
   try {
-    root = YAML::LoadFile(path);
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     return make_error(ErrorCode::kInvalidInput, path + ": " + e.what());
   }
@@ -83,7 +85,8 @@ Result<TrainConfig> load_train_config(const std::string& path) {
   } catch (const YAML::Exception& e) {
     return make_error(ErrorCode::kInvalidInput, path + ": " + key + " has the wrong type");
   }
-  if (!(c.lr > 0)) return make_error(ErrorCode::kInvalidInput, path + ": TRAIN.LR must be positive");
+  if (!(c.lr > 0))
+    return make_error(ErrorCode::kInvalidInput, path + ": TRAIN.LR must be positive");
   return c;
 }
 

@@ -15,8 +15,10 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <sstream>
 
 #include "mvpd/base/atomic_file.hpp"
+#include "mvpd/base/input_file.hpp"
 #include "mvpd/inference/core/checkpoint.hpp"
 #include "mvpd/inference/core/checkpoint_writer.hpp"
 #include "mvpd/inference/core/network.hpp"
@@ -98,8 +100,10 @@ Status append_line(const fs::path& path, const std::string& line) {
 // Keeps the first `keep` data rows of a per-iteration CSV (the header stays), so that a resume
 // from an older checkpoint does not leave rows of iterations it will redo.
 Status truncate_csv(const fs::path& path, std::int64_t keep) {
-  std::ifstream in(path);
-  if (!in) return {};
+  auto text = read_input_file(path.string(), InputKind::kTextState);
+  if (!text.ok() && text.error().code == ErrorCode::kNotFound) return {};
+  if (!text.ok()) return text.error();
+  std::istringstream in(*text);
   std::string line, out;
   std::int64_t rows = -1;
   while (std::getline(in, line)) {
@@ -107,20 +111,20 @@ Status truncate_csv(const fs::path& path, std::int64_t keep) {
     out += line + "\n";
     ++rows;
   }
-  in.close();
   return write_text(path, out);
 }
 
 Status truncate_jsonl(const fs::path& path, std::int64_t keep) {
-  std::ifstream in(path);
-  if (!in) return {};
+  auto text = read_input_file(path.string(), InputKind::kTextState);
+  if (!text.ok() && text.error().code == ErrorCode::kNotFound) return {};
+  if (!text.ok()) return text.error();
+  std::istringstream in(*text);
   std::string line, out;
   std::int64_t rows = 0;
   while (rows < keep && std::getline(in, line)) {
     out += line + "\n";
     ++rows;
   }
-  in.close();
   return write_text(path, out);
 }
 
@@ -241,10 +245,9 @@ class Run {
     if (!opt_.resume_dir.empty()) {
       const fs::path rd(opt_.resume_dir);
       const std::string spath = (rd / "state.json").string();
-      std::ifstream f(spath);
-      if (!f) return make_error(ErrorCode::kNotFound, spath + ": not found");
+      MVPD_ASSIGN_OR_RETURN(const std::string state, read_input_file(spath, InputKind::kTextState));
       try {
-        auto j = nlohmann::json::parse(f);
+        auto j = nlohmann::json::parse(state);
         iteration_ = j.at("iteration").get<std::int64_t>();
         adam_step_ = j.at("adam_step").get<std::int64_t>();
         sums_ = EpochSums::from_json(j.at("epoch_sums"));

@@ -2,8 +2,10 @@
 
 #include <atomic>
 #include <mutex>
+#include <optional>
 
 #include "convert.hpp"
+#include "discovery.hpp"
 #include "participant.hpp"
 
 namespace mvpd::transport {
@@ -15,6 +17,10 @@ struct PosePublisher::Impl {
   detail::Participant participant;
   DdsEntity pose_topic, skeleton_topic, status_topic;
   DdsEntity pose_writer, skeleton_writer, status_writer;
+  WriterIdentity identity;  // in the pose writer's user data; guid = the pose writer's
+  dds_guid_t pose_guid{};
+  std::optional<detail::PublicationWatch> publications;  // DCPSPublication, when identity given
+  mutable std::mutex discovery_mutex;                    // one dds_read of it at a time
 
   std::mutex pose_mutex;  // one publish() at a time: guards pose_scratch
   detail::PoseScratch pose_scratch;
@@ -37,9 +43,10 @@ Result<DdsEntity> make_topic(dds_entity_t participant, const dds_topic_descripto
 }
 
 Result<DdsEntity> make_writer(dds_entity_t participant, dds_entity_t topic, const Options& options,
-                              detail::TopicKind kind) {
+                              detail::TopicKind kind, const WriterIdentity& identity = {}) {
   detail::DdsQos qos;
   detail::fill_qos(qos.get(), options, kind, /*for_writer=*/true);
+  detail::set_identity(qos.get(), identity);
   // The QoS holds the user's reliability, history, deadline and liveliness settings.
   return detail::checked(dds_create_writer(participant, topic, qos.get(), nullptr),
                          "cannot create DDS writer", detail::DdsInput::kUserConfig);
@@ -59,7 +66,8 @@ Status write_result(dds_return_t rc, const char* what, std::atomic<std::uint64_t
 
 }  // namespace
 
-Result<std::unique_ptr<PosePublisher>> PosePublisher::create(const Options& options) {
+Result<std::unique_ptr<PosePublisher>> PosePublisher::create(const Options& options,
+                                                             const WriterIdentity& identity) {
   MVPD_ASSIGN_OR_RETURN(auto participant, detail::Participant::create(options));
   auto impl = std::make_unique<Impl>(std::move(participant));
   impl->options = options;
@@ -72,8 +80,18 @@ Result<std::unique_ptr<PosePublisher>> PosePublisher::create(const Options& opti
   MVPD_ASSIGN_OR_RETURN(impl->status_topic,
                         make_topic(pp, &mvpd_msgs_msg_dds__PipelineStatus__desc,
                                    dds_topic_name(options, options.status_topic)));
+  impl->identity = identity;
+  if (!identity.empty()) {
+    // Before the writer: discovery of the others starts as early as possible.
+    MVPD_ASSIGN_OR_RETURN(auto watch, detail::PublicationWatch::create(pp));
+    impl->publications.emplace(std::move(watch));
+  }
   MVPD_ASSIGN_OR_RETURN(impl->pose_writer, make_writer(pp, impl->pose_topic.get(), options,
-                                                       detail::TopicKind::kPoses));
+                                                       detail::TopicKind::kPoses, identity));
+  if (dds_return_t rc = dds_get_guid(impl->pose_writer.get(), &impl->pose_guid); rc < 0) {
+    return detail::classify_dds(rc, "cannot get the DDS writer's GUID");
+  }
+  impl->identity.guid = detail::guid_hex(impl->pose_guid);
   MVPD_ASSIGN_OR_RETURN(impl->skeleton_writer, make_writer(pp, impl->skeleton_topic.get(), options,
                                                            detail::TopicKind::kSkeleton));
   MVPD_ASSIGN_OR_RETURN(impl->status_writer, make_writer(pp, impl->status_topic.get(), options,
@@ -151,6 +169,23 @@ Status PosePublisher::flush(std::chrono::milliseconds timeout) {
   if (e.code == ErrorCode::kTimeout)
     e.message = "pose frames not acknowledged by every reader in time";
   return e;
+}
+
+Result<std::vector<WriterIdentity>> PosePublisher::other_writers_of_rig() const {
+  if (!impl_->publications) return std::vector<WriterIdentity>{};
+  std::lock_guard<std::mutex> lock(impl_->discovery_mutex);
+  MVPD_ASSIGN_OR_RETURN(
+      std::vector<WriterIdentity> all,
+      impl_->publications->writers(dds_topic_name(impl_->options, impl_->options.pose_topic),
+                                   &impl_->pose_guid));
+  std::vector<WriterIdentity> same_rig;
+  for (auto& w : all)
+    if (w.rig == impl_->identity.rig) same_rig.push_back(std::move(w));
+  return same_rig;
+}
+
+const WriterIdentity& PosePublisher::identity() const {
+  return impl_->identity;
 }
 
 PublisherCounters PosePublisher::counters() const {

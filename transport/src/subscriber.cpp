@@ -5,6 +5,7 @@
 #include <atomic>
 
 #include "convert.hpp"
+#include "discovery.hpp"
 #include "participant.hpp"
 
 namespace mvpd::transport {
@@ -200,6 +201,20 @@ int PoseReader::matched_publishers() const {
   dds_subscription_matched_status_t st{};
   if (dds_get_subscription_matched_status(impl_->poses.reader.get(), &st) < 0) return 0;
   return static_cast<int>(st.current_count);
+}
+
+std::vector<WriterIdentity> PoseReader::matched_writers() const {
+  const dds_entity_t reader = impl_->poses.reader.get();
+  std::vector<WriterIdentity> out;
+  dds_instance_handle_t handles[64];
+  const dds_return_t n = dds_get_matched_publications(reader, handles, 64);
+  for (dds_return_t i = 0; i < n && i < 64; ++i) {
+    dds_builtintopic_endpoint_t* ep = dds_get_matched_publication_data(reader, handles[i]);
+    if (ep == nullptr) continue;  // unmatched meanwhile
+    if (auto id = detail::identity_of(*ep)) out.push_back(std::move(*id));
+    dds_builtintopic_free_endpoint(ep);
+  }
+  return out;
 }
 
 // PoseSubscriber -------------------------------------------------------------------------------

@@ -2,7 +2,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
 #include <set>
 #include <sstream>
 
@@ -77,19 +76,16 @@ void YamlReader::error(const YAML::Node& node, const std::string& message) {
   }
 }
 
-std::optional<YAML::Node> YamlReader::load_file() {
-  std::ifstream in(file_, std::ios::binary);
-  if (!in) {
-    diagnostics_.add(file_, 0, 0, "cannot open the file (does it exist and is it readable?)");
+std::optional<YAML::Node> YamlReader::load_file(InputKind kind) {
+  Result<std::string> text = read_input_file(file_, kind);
+  if (!text.ok()) {
+    // The message starts with the path; the diagnostic adds it again.
+    std::string message = text.error().message;
+    if (message.rfind(file_ + ": ", 0) == 0) message.erase(0, file_.size() + 2);
+    diagnostics_.add(file_, 0, 0, message);
     return std::nullopt;
   }
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) {
-    diagnostics_.add(file_, 0, 0, "cannot read the file");
-    return std::nullopt;
-  }
-  return load_string(buffer.str());
+  return load_string(*text);
 }
 
 std::optional<YAML::Node> YamlReader::load_string(const std::string& text) {

@@ -4,18 +4,26 @@
 #include "mvpd/inference/core/checkpoint.hpp"
 #include "mvpd/inference/core/torch_error.hpp"
 
+#include <unistd.h>
+
 #include <ATen/Functions.h>
 #include <c10/util/Exception.h>
 #include <caffe2/serialize/inline_container.h>
 
+#include "mvpd/base/input_file.hpp"
+
+#include <cerrno>
 #include <cstdint>
 #include <cstring>
-#include <fstream>
 #include <map>
 #include <memory>
 #include <set>
 #include <sstream>
 #include <unordered_map>
+
+#ifdef MVPD_HAVE_LIBZIP
+#include <zip.h>
+#endif
 
 namespace mvpd::inference {
 namespace {
@@ -432,6 +440,56 @@ Error file_error(const std::string& path, const std::string& problem,
   return make_error(code, "checkpoint " + path + ": " + problem);
 }
 
+#ifdef MVPD_HAVE_LIBZIP
+std::string zip_message(zip_error_t* error) {
+  return zip_error_strerror(error);
+}
+
+// Reads every member of the archive through libzip, which checks each member's CRC-32 against
+// the central directory when the last byte is read (ZIP_ER_CRC), and checks that local and
+// central headers agree (ZIP_CHECKCONS). PyTorchStreamReader (miniz built with CRC checks
+// disabled) would load a flipped byte inside a tensor silently. Costs one extra sequential read
+// of the file (page-cached right after: ~20 ms for the 27 MiB demo checkpoint).
+Status verify_zip_members(const std::string& path) {
+  int code = 0;
+  std::unique_ptr<zip_t, decltype(&zip_discard)> archive(
+      zip_open(path.c_str(), ZIP_RDONLY | ZIP_CHECKCONS, &code), &zip_discard);
+  if (!archive) {
+    zip_error_t error;
+    zip_error_init_with_code(&error, code);
+    const std::string message = zip_message(&error);
+    zip_error_fini(&error);
+    return file_error(path, "not a valid zip archive (" + message + ")");
+  }
+  const zip_int64_t members = zip_get_num_entries(archive.get(), 0);
+  std::vector<char> buffer(1 << 20);
+  for (zip_int64_t i = 0; i < members; ++i) {
+    const char* raw_name = zip_get_name(archive.get(), static_cast<zip_uint64_t>(i), 0);
+    const std::string name = raw_name ? raw_name : "#" + std::to_string(i);
+    std::unique_ptr<zip_file_t, decltype(&zip_fclose)> member(
+        zip_fopen_index(archive.get(), static_cast<zip_uint64_t>(i), 0), &zip_fclose);
+    if (!member) {
+      return file_error(path, "zip member '" + name + "' cannot be read (" +
+                                  zip_message(zip_get_error(archive.get())) + ")");
+    }
+    for (;;) {
+      const zip_int64_t n = zip_fread(member.get(), buffer.data(), buffer.size());
+      if (n == 0) break;
+      if (n < 0) {
+        zip_error_t* error = zip_file_get_error(member.get());
+        if (zip_error_code_zip(error) == ZIP_ER_CRC) {
+          return file_error(
+              path, "zip member '" + name + "' fails its CRC-32 check: the file is corrupt");
+        }
+        return file_error(path,
+                          "zip member '" + name + "' cannot be read (" + zip_message(error) + ")");
+      }
+    }
+  }
+  return {};
+}
+#endif
+
 Result<TensorDict> to_tensor_dict(const ValuePtr& root, const std::string& path) {
   if (root->kind != Value::Kind::kDict)
     return file_error(path, "the pickled object is not a dict of tensors");
@@ -488,11 +546,19 @@ std::vector<std::string> TensorDict::names() const {
 
 Result<TensorDict> read_tensor_file(const std::string& path) {
   {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) return file_error(path, "cannot open the file", ErrorCode::kNotFound);
+    // base's input hygiene first: a regular file within the checkpoint limit (a directory, FIFO
+    // or /dev/zero is refused here, before PyTorchStreamReader opens the path).
+    Result<InputFile> in = open_input_file(path, InputKind::kCheckpoint);
+    if (!in.ok()) return make_error(in.error().code, "checkpoint " + in.error().message);
     char magic[4] = {0, 0, 0, 0};
-    in.read(magic, 4);
-    if (in.gcount() < 4) return file_error(path, "the file is too short to be a checkpoint");
+    std::size_t got = 0;
+    while (got < 4) {
+      const ssize_t n = ::read(in->fd.get(), magic + got, 4 - got);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) break;
+      got += static_cast<std::size_t>(n);
+    }
+    if (got < 4) return file_error(path, "the file is too short to be a checkpoint");
     if (static_cast<uint8_t>(magic[0]) == 0x80)
       return file_error(path,
                         "legacy (pre-PyTorch-1.6, non-zip) torch.save format is not "
@@ -500,6 +566,9 @@ Result<TensorDict> read_tensor_file(const std::string& path) {
     if (std::memcmp(magic, "PK\x03\x04", 4) != 0)
       return file_error(path, "not a torch.save zip archive");
   }
+#ifdef MVPD_HAVE_LIBZIP
+  MVPD_TRY(verify_zip_members(path));
+#endif
   try {
     caffe2::serialize::PyTorchStreamReader reader(path);
     if (reader.hasRecord("byteorder")) {

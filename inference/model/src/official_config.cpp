@@ -2,12 +2,12 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
 
 #include "mvpd/base/diagnostics.hpp"
+#include "mvpd/base/input_file.hpp"
 
 namespace mvpd::inference {
 namespace {
@@ -234,11 +234,9 @@ Result<ModelConfig> parse_official_config(const std::string& text, const std::st
 }
 
 Result<ModelConfig> load_official_config(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return make_error(ErrorCode::kNotFound, path + ": cannot open the model config");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_official_config(ss.str(), path);
+  // base's input hygiene: a regular file within the model-config limit, never a FIFO or device.
+  MVPD_ASSIGN_OR_RETURN(std::string text, read_input_file(path, InputKind::kModelConfig));
+  return parse_official_config(text, path);
 }
 
 }  // namespace mvpd::inference

@@ -3,7 +3,8 @@
 //   DIR/recording.json   manifest: cameras (name, size, pixel format, codec, data file), rig name
 //   DIR/rig.yaml         the resolved rig (calibration inline), for replay rigs to point at
 //   DIR/<camera>.png.bin / <camera>.mjpeg   per camera, encoded frames appended back to back
-//   DIR/index.jsonl      one line per frame set: per-camera seq, timestamps, offset, size
+//   DIR/index.jsonl      one line per frame set: per-camera seq, timestamps, offset, size and
+//                        CRC-32 of the frame's bytes (recordings made before checksums: none)
 //
 // Written incrementally and in an order that survives SIGKILL: a set's frame bytes are appended
 // before its index line, and each index line goes out in a single write(). A reader stops at the
@@ -47,6 +48,8 @@ struct RecordedFrame {
   std::int64_t host_ts_ns = 0;
   std::uint64_t offset = 0;
   std::uint32_t size = 0;
+  bool has_crc = false;     // false for recordings made before the index carried checksums
+  std::uint32_t crc32 = 0;  // zlib crc32 of the `size` encoded bytes at `offset`
 };
 
 struct RecordedSet {
@@ -71,11 +74,16 @@ class Recording {
   const std::vector<RecordedCamera>& cameras() const { return cameras_; }
   const std::vector<RecordedSet>& sets() const { return sets_; }
   const std::string& truncation_note() const { return truncation_; }
+  // True when every frame of the index carries a CRC-32 (recordings made since checksums were
+  // added); false for older ones, whose frames are read without a checksum check.
+  bool has_checksums() const { return has_checksums_; }
   int camera_index(const std::string& name) const;  // -1 if absent
 
   // Decodes frame `set` of camera `camera` into `out` (width*height*bpp bytes, packed rows).
-  // Reads with pread on its own descriptor: one Recording per thread. Errors: kIo/kInvalidInput
-  // naming the file and frame.
+  // Reads with pread on its own descriptor: one Recording per thread. The frame's bytes are
+  // checked against the index's CRC-32 when it has one (a mismatch is kInvalidInput, corrupt
+  // data). Errors: kIo (the read system call failed) / kInvalidInput (corrupt data: checksum,
+  // truncated file, undecodable PNG/JPEG) naming the file and frame.
   Status read_frame(int camera, std::size_t set, std::uint8_t* out, std::size_t out_bytes);
 
   Recording() = default;
@@ -86,6 +94,7 @@ class Recording {
   std::vector<RecordedCamera> cameras_;
   std::vector<RecordedSet> sets_;
   std::string truncation_;
+  bool has_checksums_ = false;
   std::vector<UniqueFd> fds_;
   std::vector<std::uint8_t> scratch_;
 };

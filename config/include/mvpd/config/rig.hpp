@@ -79,6 +79,9 @@ struct TransportConfig {
   QosConfig qos;
   std::string cyclonedds_xml;     // inline XML or a file path ("file://..." or an existing path)
   double publish_timeout_ms = 5;  // bound on how long a publish may block the inference worker
+  // false (default): a second mvpd publishing this rig on the same topic and domain is refused
+  // (the one started later exits 1); true: redundant publishers are intended (hot standby).
+  bool allow_redundant_publishers = false;
 };
 
 struct ServiceConfig {

@@ -23,4 +23,12 @@ Status write_initialized_checkpoint(const std::string& model_config_path, std::u
 Status convert_checkpoint(const std::string& model_config_path, const std::string& in_path,
                           bool half, const std::string& out_path);
 
+// Checks that `checkpoint_path` is a regular file, a torch.save archive whose every zip member
+// passes its CRC-32 check, and a state dict whose names and shapes match the model config at
+// `model_config_path`; returns the number of tensors. Loads the whole file (about a second for
+// the demo model including the process start of the caller). Blocking; thread-safe. Errors
+// (kNotFound / kInvalidInput) name the file and the problem.
+Result<std::size_t> verify_checkpoint(const std::string& model_config_path,
+                                      const std::string& checkpoint_path);
+
 }  // namespace mvpd::inference

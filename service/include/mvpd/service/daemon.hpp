@@ -73,13 +73,19 @@ class Daemon {
   std::string reload(const config::RigConfig& rig);
 
   Health health() const;
-  // A fatal condition the worker hit (inference out of memory: kResourceExhausted): main stops
-  // and exits with exit_status(code). nullopt while running normally. Thread-safe.
+  // A fatal condition the worker hit (inference out of memory: kResourceExhausted), or another
+  // mvpd found publishing this rig that started first (kUnavailable, found by start() or
+  // tick()): main stops and exits with exit_status(code). nullopt while running normally.
+  // Thread-safe for the worker's part; the duplicate is set and read on the main thread.
   std::optional<Error> fatal_error() const;
 
  private:
   Daemon(const config::RigConfig& rig, const DaemonOptions& options);
   void publish_status_and_log(bool log);
+  // Looks at DDS discovery for other publishers of this rig (transport::WriterIdentity in their
+  // user data). Unless transport.allow_redundant_publishers, returns kUnavailable naming the
+  // other instance when this one started later; logs the others once. Main thread.
+  Status check_duplicate_publishers();
 
   config::RigConfig rig_;
   DaemonOptions options_;
@@ -101,6 +107,8 @@ class Daemon {
   std::int64_t last_status_publish_ns_ = 0;
   std::uint64_t last_metrics_inferred_ = 0;
   std::vector<std::uint64_t> last_camera_frames_;
+  std::optional<Error> duplicate_;           // set by tick(): another instance came first
+  std::vector<std::string> peers_reported_;  // writer GUIDs already logged
 };
 
 }  // namespace mvpd::service

@@ -5,10 +5,12 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "mvpd/base/result.hpp"
 #include "mvpd/transport/options.hpp"
 #include "mvpd/transport/types.hpp"
+#include "mvpd/transport/writer_identity.hpp"
 
 namespace mvpd::transport {
 
@@ -28,7 +30,10 @@ class PosePublisher {
   // kUnavailable when DDS cannot start (e.g. no usable network interface), kResourceExhausted
   // when Cyclone runs out of resources. Every DDS return code is classified in one place
   // (transport/src/dds_error.hpp).
-  static Result<std::unique_ptr<PosePublisher>> create(const Options& options);
+  // `identity` (when not empty) goes into the pose writer's USER_DATA QoS, so every participant
+  // learns from discovery which host and process publishes which rig (writer_identity.hpp).
+  static Result<std::unique_ptr<PosePublisher>> create(const Options& options,
+                                                       const WriterIdentity& identity = {});
   ~PosePublisher();
   PosePublisher(const PosePublisher&) = delete;
   PosePublisher& operator=(const PosePublisher&) = delete;
@@ -59,6 +64,14 @@ class PosePublisher {
 
   // Pose readers currently matched.
   int matched_subscribers() const;
+
+  // Other pose writers of the same rig (their user data names this publisher's rig) on this pose
+  // topic and domain, as DDS discovery knows them now: Cyclone's built-in DCPSPublication topic,
+  // so an mvpd started elsewhere shows up within discovery time (tens of ms on one host).
+  // Non-blocking. Thread-safe. Errors: kInternal for DDS failures.
+  Result<std::vector<WriterIdentity>> other_writers_of_rig() const;
+  // What this publisher announces (its guid filled in).
+  const WriterIdentity& identity() const;
 
   PublisherCounters counters() const;
 

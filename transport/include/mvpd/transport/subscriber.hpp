@@ -9,10 +9,12 @@
 #include <memory>
 #include <optional>
 #include <thread>
+#include <vector>
 
 #include "mvpd/base/result.hpp"
 #include "mvpd/transport/options.hpp"
 #include "mvpd/transport/types.hpp"
+#include "mvpd/transport/writer_identity.hpp"
 
 namespace mvpd::transport {
 
@@ -66,6 +68,9 @@ class PoseReader {
 
   // Pose writers currently matched.
   int matched_publishers() const;
+  // The identities (host, pid, rig: the writer's user data) of the matched pose writers that
+  // announce one; writers of other programs are left out. Non-blocking. Thread-safe.
+  std::vector<WriterIdentity> matched_writers() const;
 
   struct Impl;
 

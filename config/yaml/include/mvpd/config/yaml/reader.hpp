@@ -10,6 +10,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "mvpd/base/diagnostics.hpp"
+#include "mvpd/base/input_file.hpp"
 
 namespace mvpd {
 
@@ -25,8 +26,10 @@ class YamlReader {
   void error(const YAML::Node& node, const std::string& message);
 
   // Parses the whole file. A syntax error, unreadable file or non-UTF-8 text is recorded with
-  // its place and yields nullopt.
-  std::optional<YAML::Node> load_file();
+  // its place and yields nullopt. The file is opened through mvpd/base/input_file.hpp: only a
+  // regular file no larger than the limit of `kind` is read (a FIFO, device or directory is
+  // refused at once, without blocking).
+  std::optional<YAML::Node> load_file(InputKind kind = InputKind::kRigYaml);
   std::optional<YAML::Node> load_string(const std::string& text);
 
   // Unknown keys of a mapping, each reported with the closest allowed key suggested.

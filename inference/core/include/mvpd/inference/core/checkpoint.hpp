@@ -29,8 +29,12 @@ struct TensorDict {
 // Reads the dict of tensors in `path`. Accepts a top-level dict of tensors, or a dict with a
 // 'state_dict' (or 'model') entry that is one; strips a 'module.' prefix shared by every key
 // (checkpoints saved from nn.DataParallel). Tensors keep their stored dtype (fp32, fp16, ...).
-// Errors (kInvalidInput / kNotFound / kIo) name the file and the problem: missing file, legacy
-// pre-zip format, corrupt archive, unsupported pickle content, missing storage record.
+// The path must be a regular file (base/input_file.hpp: a directory, FIFO or device is refused
+// before anything opens it), and every zip member's CRC-32 is verified (libzip) before the
+// archive is interpreted: a flipped byte anywhere is an error naming the member.
+// Errors (kInvalidInput / kNotFound / kIo) name the file and the problem: missing file, not a
+// regular file, legacy pre-zip format, corrupt archive or member (CRC-32), unsupported pickle
+// content, missing storage record.
 Result<TensorDict> read_tensor_file(const std::string& path);
 
 // Checks `dict` against the official layout for `config`: every entry present with the right

@@ -1,0 +1,90 @@
+#!/usr/bin/env bash
+# Runs the libFuzzer targets (fuzz/, built by the `fuzz` CMake preset: clang 14, ASan+UBSan).
+#
+#   scripts/fuzz.sh [--seconds N] [--jobs J] [TARGET...]
+#
+# Each target runs for N seconds (default 60) on its corpus build-fuzz/corpus/TARGET (kept between
+# runs, grows) plus the read-only seed directories below (examples and fixtures, used in place,
+# never copied into the repo), with its dictionary from fuzz/dicts/ when there is one. No TARGET:
+# every target, one after the other. A crash leaves its input in build-fuzz/artifacts/TARGET/ and
+# the script exits 1 (turn it into a regression test). The machine is shared: nice -n 10 and one
+# job unless --jobs says otherwise. MVPD_FUZZ_BUILD_DIR overrides build-fuzz.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$PWD
+build=${MVPD_FUZZ_BUILD_DIR:-build-fuzz}
+shared=${MVPD_SHARED_DIR:-$root/../shared}
+seconds=60
+jobs=1
+targets=()
+while [[ $# -gt 0 ]]; do
+  case $1 in
+    --seconds) seconds=$2; shift 2 ;;
+    --jobs) jobs=$2; shift 2 ;;
+    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
+    -*) echo "fuzz.sh: unknown option $1" >&2; exit 2 ;;
+    *) targets+=("$1"); shift ;;
+  esac
+done
+all=(fuzz_rig_yaml fuzz_calibration fuzz_eval_input fuzz_model_config fuzz_recording
+     fuzz_checkpoint fuzz_dds_sample)
+[[ ${#targets[@]} -eq 0 ]] && targets=("${all[@]}")
+
+if [[ ! -f $build/build.ninja ]]; then
+  cmake --preset fuzz >/dev/null
+fi
+nice -n 10 ninja -C "$build" "${targets[@]}"
+
+# Seed directories per target (missing ones are skipped: the fixtures are optional).
+seeds() {
+  case $1 in
+    fuzz_rig_yaml) echo "$root/config/examples" "$root/systemd" ;;
+    fuzz_calibration) echo "$build/seeds/fuzz_calibration" ;;
+    fuzz_eval_input) echo "$shared/fixtures/eval/panoptic-small" "$shared/fixtures/eval/shelf-small" ;;
+    fuzz_model_config) echo "$root/config/examples/models" "$root/tests/inference/data" "$root/tests/service/data" ;;
+    fuzz_recording) echo "$build/seeds/fuzz_recording" ;;
+    fuzz_checkpoint) echo "$build/seeds/fuzz_checkpoint" ;;
+    fuzz_dds_sample) ;;
+  esac
+}
+
+# Seeds that must be made rather than pointed at: the calibration importer takes a selector byte
+# first; the recording target a length-prefixed index line plus a frame; a small checkpoint.
+mkdir -p "$build/seeds/fuzz_calibration" "$build/seeds/fuzz_recording" "$build/seeds/fuzz_checkpoint"
+if [[ -f $shared/fixtures/mvp/r18-3view/calibration.json && ! -f $build/seeds/fuzz_calibration/panoptic ]]; then
+  { printf '\x00'; cat "$shared/fixtures/mvp/r18-3view/calibration.json"; } > "$build/seeds/fuzz_calibration/panoptic"
+  { printf '\x03'; cat "$root/config/examples/synthetic-5cam.yaml"; } > "$build/seeds/fuzz_calibration/rig"
+fi
+if [[ ! -f $build/seeds/fuzz_recording/one-set ]]; then
+  line='{"set":0,"src":0,"ts":1,"skew":0,"frames":[[0,1,1,0,69]]}'
+  printf '%s\n' "$line" > "$build/seeds/fuzz_recording/one-set"
+fi
+if [[ ! -f $build/seeds/fuzz_checkpoint/tiny.pth && -x build/service/mvpctl ]]; then
+  build/service/mvpctl model init --model-config tests/service/data/tiny-3view.yaml --fp16 \
+    -o "$build/seeds/fuzz_checkpoint/tiny.pth" 2>/dev/null || true
+fi
+
+status=0
+for t in "${targets[@]}"; do
+  corpus=$build/corpus/$t
+  artifacts=$build/artifacts/$t/
+  mkdir -p "$corpus" "$artifacts"
+  dirs=()
+  for d in $(seeds "$t"); do [[ -d $d ]] && dirs+=("$d"); done
+  dict=()
+  [[ -f fuzz/dicts/$t.dict ]] && dict=(-dict="fuzz/dicts/$t.dict")
+  par=()
+  [[ $jobs -gt 1 ]] && par=(-jobs="$jobs" -workers="$jobs")  # output then goes to fuzz-N.log
+  echo "== $t: ${seconds}s, corpus $corpus, seeds ${dirs[*]:-none}"
+  before=$(ls "$artifacts" | wc -l)
+  # rss_limit/malloc_limit: a parser that allocates without bound is a finding, not an OOM kill.
+  nice -n 10 "$build/fuzz/$t" -max_total_time="$seconds" "${par[@]}" \
+    -rss_limit_mb=2048 -malloc_limit_mb=1024 -timeout=10 -print_final_stats=1 \
+    -artifact_prefix="$artifacts" "${dict[@]}" "$corpus" "${dirs[@]}" 2>&1 | \
+    grep -E '^(#[0-9]+.*(DONE|INITED)|stat::|==[0-9]+==ERROR|SUMMARY|.*artifact)' || true
+  if [[ $(ls "$artifacts" | wc -l) -gt $before ]]; then
+    echo "== $t: FOUND a failing input: $(ls -t "$artifacts" | head -1) in $artifacts" >&2
+    status=1
+  fi
+done
+exit $status
