@@ -61,7 +61,7 @@ endif()
 # (exit 1 naming the first). Daemons and DDS: serial.
 if(TARGET mvpd)
   add_executable(service_reliability_tests reliability_test.cpp)
-  target_link_libraries(service_reliability_tests PRIVATE mvpd_test_support)
+  target_link_libraries(service_reliability_tests PRIVATE mvpd_test_support nlohmann_json::nlohmann_json)
   mvpd_test_paths(service_reliability_tests)
   target_compile_definitions(service_reliability_tests PRIVATE MVPD_PATH="$<TARGET_FILE:mvpd>")
   add_dependencies(service_reliability_tests mvpd mvpctl mvpctl-model mvpctl-capture

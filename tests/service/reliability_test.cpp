@@ -19,6 +19,8 @@
 #include <string>
 #include <thread>
 
+#include <nlohmann/json.hpp>
+
 #include "mvpd_test/bounded_run.hpp"
 #include "mvpd_test/child.hpp"
 #include "mvpd_test/process.hpp"
@@ -90,7 +92,8 @@ std::string rig_with_model(const mvpd_test::TempDir& dir, const std::string& mod
 
 // Flips one byte in the middle of the first tensor record (a zip member under data/) of a
 // torch.save archive, leaving every zip header intact, as a bad disk sector or a bit flip in
-// transfer would. Returns the member's name.
+// transfer would. Sizes come from the central directory (the writer uses data descriptors, so
+// local headers carry none). Returns the member's name.
 std::string flip_byte_in_tensor(const std::string& path) {
   std::string bytes = slurp(path);
   auto u16 = [&](std::size_t at) {
@@ -98,12 +101,13 @@ std::string flip_byte_in_tensor(const std::string& path) {
            static_cast<std::size_t>(static_cast<unsigned char>(bytes[at + 1])) << 8;
   };
   auto u32 = [&](std::size_t at) { return u16(at) | u16(at + 2) << 16; };
-  for (std::size_t at = bytes.find("PK\x03\x04"); at != std::string::npos;
-       at = bytes.find("PK\x03\x04", at + 4)) {
-    const std::size_t size = u32(at + 18), name_len = u16(at + 26), extra_len = u16(at + 28);
-    const std::string name = bytes.substr(at + 30, name_len);
+  for (std::size_t at = bytes.find("PK\x01\x02"); at != std::string::npos;
+       at = bytes.find("PK\x01\x02", at + 4)) {
+    const std::size_t size = u32(at + 20), name_len = u16(at + 28), local = u32(at + 42);
+    const std::string name = bytes.substr(at + 46, name_len);
     if (name.find("/data/") == std::string::npos || size < 64) continue;
-    bytes[at + 30 + name_len + extra_len + size / 2] ^= 0x10;
+    const std::size_t data = local + 30 + u16(local + 26) + u16(local + 28);
+    bytes[data + size / 2] ^= 0x10;
     spit(path, bytes);
     return name;
   }
@@ -229,21 +233,12 @@ TEST_F(Reliability, MutatedFrameFailsVerifyAndOldRecordingsStillRead) {
   // A recording as made before checksums: 5-element frame entries.
   const std::string old_rec = dir_.file("old");
   fs::copy(rec, old_rec, fs::copy_options::recursive);
-  std::string index = slurp(old_rec + "/index.jsonl"), stripped;
-  std::istringstream lines(index);
+  std::istringstream lines(slurp(old_rec + "/index.jsonl"));
+  std::string stripped;
   for (std::string line; std::getline(lines, line);) {
-    // [seq,dev,host,offset,size,crc] -> drop ",crc" before each closing bracket of a frame.
-    std::string out;
-    for (std::size_t i = 0; i < line.size(); ++i) {
-      if (line[i] == ']' && i > 0 && std::isdigit(static_cast<unsigned char>(line[i - 1]))) {
-        const std::size_t comma = out.rfind(',');
-        const std::size_t open = out.rfind('[');
-        if (comma != std::string::npos && open != std::string::npos && comma > open)
-          out.erase(comma);
-      }
-      out += line[i];
-    }
-    stripped += out + "\n";
+    auto j = nlohmann::json::parse(line);
+    for (auto& frame : j.at("frames")) frame.erase(5);  // [seq,dev,host,offset,size,crc]
+    stripped += j.dump() + "\n";
   }
   spit(old_rec + "/index.jsonl", stripped);
   auto old = mvpd_test::run({kMvpctl, "replay-info", old_rec, "--verify"});
