@@ -25,6 +25,7 @@ if(TARGET mvpd::inference_core)
   mvpd_fuzz_target(fuzz_checkpoint mvpd::inference_core)
 endif()
 if(TARGET mvpd::transport)
+  find_package(CycloneDDS REQUIRED)  # the idlc-generated types of the wire samples
   mvpd_fuzz_target(fuzz_dds_sample mvpd::transport)
   # from_wire() is module-private (transport/src) and works on the idlc-generated C types.
   target_include_directories(fuzz_dds_sample PRIVATE ${PROJECT_SOURCE_DIR}/transport/src

@@ -41,7 +41,7 @@ seeds() {
     fuzz_rig_yaml) echo "$root/config/examples" "$root/systemd" ;;
     fuzz_calibration) echo "$build/seeds/fuzz_calibration" ;;
     fuzz_eval_input) echo "$shared/fixtures/eval/panoptic-small" "$shared/fixtures/eval/shelf-small" ;;
-    fuzz_model_config) echo "$root/config/examples/models" "$root/tests/inference/data" "$root/tests/service/data" ;;
+    fuzz_model_config) echo "$build/seeds/fuzz_model_config" ;;
     fuzz_recording) echo "$build/seeds/fuzz_recording" ;;
     fuzz_checkpoint) echo "$build/seeds/fuzz_checkpoint" ;;
     fuzz_dds_sample) ;;
@@ -50,7 +50,12 @@ seeds() {
 
 # Seeds that must be made rather than pointed at: the calibration importer takes a selector byte
 # first; the recording target a length-prefixed index line plus a frame; a small checkpoint.
-mkdir -p "$build/seeds/fuzz_calibration" "$build/seeds/fuzz_recording" "$build/seeds/fuzz_checkpoint"
+mkdir -p "$build/seeds/fuzz_calibration" "$build/seeds/fuzz_recording" "$build/seeds/fuzz_checkpoint" \
+  "$build/seeds/fuzz_model_config"
+# Model configs: only the YAML files (the example directory also holds a 27 MiB checkpoint).
+for f in config/examples/models/*.yaml tests/inference/data/*.yaml tests/service/data/*.yaml; do
+  [[ -f $f ]] && cp -n "$f" "$build/seeds/fuzz_model_config/$(echo "$f" | tr / _)"
+done
 if [[ -f $shared/fixtures/mvp/r18-3view/calibration.json && ! -f $build/seeds/fuzz_calibration/panoptic ]]; then
   { printf '\x00'; cat "$shared/fixtures/mvp/r18-3view/calibration.json"; } > "$build/seeds/fuzz_calibration/panoptic"
   { printf '\x03'; cat "$root/config/examples/synthetic-5cam.yaml"; } > "$build/seeds/fuzz_calibration/rig"
