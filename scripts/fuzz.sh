@@ -38,7 +38,7 @@ nice -n 10 ninja -C "$build" "${targets[@]}"
 # Seed directories per target (missing ones are skipped: the fixtures are optional).
 seeds() {
   case $1 in
-    fuzz_rig_yaml) echo "$root/config/examples" "$root/systemd" ;;
+    fuzz_rig_yaml) echo "$build/seeds/fuzz_rig_yaml" ;;
     fuzz_calibration) echo "$build/seeds/fuzz_calibration" ;;
     fuzz_eval_input) echo "$shared/fixtures/eval/panoptic-small" "$shared/fixtures/eval/shelf-small" ;;
     fuzz_model_config) echo "$build/seeds/fuzz_model_config" ;;
@@ -51,7 +51,11 @@ seeds() {
 # Seeds that must be made rather than pointed at: the calibration importer takes a selector byte
 # first; the recording target a length-prefixed index line plus a frame; a small checkpoint.
 mkdir -p "$build/seeds/fuzz_calibration" "$build/seeds/fuzz_recording" "$build/seeds/fuzz_checkpoint" \
-  "$build/seeds/fuzz_model_config"
+  "$build/seeds/fuzz_model_config" "$build/seeds/fuzz_rig_yaml"
+# Rigs: the examples and the unit template (not the models directory's checkpoint).
+for f in config/examples/*.yaml systemd/rig.yaml.in; do
+  [[ -f $f ]] && cp -n "$f" "$build/seeds/fuzz_rig_yaml/$(basename "$f")"
+done
 # Model configs: only the YAML files (the example directory also holds a 27 MiB checkpoint).
 for f in config/examples/models/*.yaml tests/inference/data/*.yaml tests/service/data/*.yaml; do
   [[ -f $f ]] && cp -n "$f" "$build/seeds/fuzz_model_config/$(echo "$f" | tr / _)"
