@@ -100,12 +100,11 @@ TEST(InputFile, OversizedFileIsRefusedBySize) {
 
 // Every kind has a name and a limit (the table in the header); catches a kind added without.
 TEST(InputFile, EveryKindHasANameAndALimit) {
-  for (InputKind k :
-       {InputKind::kRigYaml, InputKind::kCalibration, InputKind::kModelConfig,
-        InputKind::kEvaluationInput, InputKind::kRecordingManifest, InputKind::kRecordingIndex,
-        InputKind::kRecordingData, InputKind::kCheckpoint, InputKind::kTrainingConfig,
-        InputKind::kDatasetAnnotation, InputKind::kTextState, InputKind::kDdsConfig,
-        InputKind::kImage}) {
+  for (InputKind k : {InputKind::kRigYaml, InputKind::kCalibration, InputKind::kModelConfig,
+                      InputKind::kEvaluationInput, InputKind::kRecordingManifest,
+                      InputKind::kRecordingIndex, InputKind::kRecordingData, InputKind::kCheckpoint,
+                      InputKind::kTrainingConfig, InputKind::kDatasetAnnotation,
+                      InputKind::kTextState, InputKind::kDdsConfig, InputKind::kImage}) {
     EXPECT_GT(input_size_limit(k), 1024u);
     EXPECT_STRNE(input_kind_name(k), "input file");
   }

@@ -4,9 +4,9 @@
 #include <unistd.h>
 
 #include <charconv>
-#include <ctime>
 #include <climits>
 #include <cstdio>
+#include <ctime>
 #include <tuple>
 
 namespace mvpd::transport {
