@@ -3,7 +3,9 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
+#include <thread>
 
 #include "inference_setup.hpp"
 #include "inference_worker.hpp"
@@ -113,7 +115,17 @@ Status Daemon::start() {
   start_ns_ = monotonic_ns();
   // Before the cameras: a port in use stops the start early, and /healthz says "starting" while
   // the devices open.
-  MVPD_TRY(start_http());
+  if (Status http = start_http(); !http.ok()) {
+    // The same rig YAML started twice collides on its HTTP port before DDS discovery may have
+    // shown the first instance (it takes tens of milliseconds). The duplicate is the error
+    // that names what to do, so give discovery up to a second to report it; this path runs
+    // once, only when the start has failed already.
+    for (int i = 0; i < 10; ++i) {
+      MVPD_TRY(check_duplicate_publishers());
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    return http;
+  }
   MVPD_TRY(capture_->start());
   last_metrics_ns_ = monotonic_ns();
   if (preview_) preview_->start();

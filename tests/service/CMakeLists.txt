@@ -68,6 +68,7 @@ if(TARGET mvpd AND TARGET mvpd::http)
   add_dependencies(service_http_tests mvpd mvpctl mvpctl-capture)
   gtest_discover_tests(service_http_tests TEST_PREFIX "service." DISCOVERY_TIMEOUT 60
                        PROPERTIES RUN_SERIAL TRUE TIMEOUT 400 RESOURCE_LOCK gige_fake_camera)
+endif()
 
 # Issue 15's cases through the real tools: devices, FIFOs, directories and corrupt files as input
 # (exit 2 within a bound), checkpoint CRC-32, recording checksums, a second daemon for one rig
