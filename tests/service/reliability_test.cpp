@@ -262,7 +262,10 @@ std::string daemon_rig(const mvpd_test::TempDir& dir, const std::string& name, b
   std::string rig = mvpd_test::kMinimalRig;
   rig += "transport: {domain: 187";
   if (redundant) rig += ", allow_redundant_publishers: true";
-  rig += "}\nservice: {metrics_interval_s: 1}\n";
+  // Redundant publishers on one host need an HTTP port each (any free one); the duplicate case
+  // keeps the default port, as the same YAML started twice would.
+  rig += redundant ? "}\nservice: {metrics_interval_s: 1, http: {listen: \"127.0.0.1:0\"}}\n"
+                   : "}\nservice: {metrics_interval_s: 1}\n";
   return dir.write(name, rig);
 }
 
