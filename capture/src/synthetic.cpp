@@ -491,52 +491,22 @@ void SyntheticSource::render_poses(const std::vector<PersonPose>& poses, std::ui
 }
 
 Status SyntheticSource::do_start() {
-  std::lock_guard<std::mutex> lock(mutex_);
-  interrupted_ = false;
-  const std::int64_t epoch = scene_->epoch_ns();
-  const std::int64_t now = monotonic_ns();
-  next_index_ = now <= epoch ? 0 : (now - epoch) / scene_->period_ns() + 1;
+  pacer_.start(scene_->epoch_ns(), scene_->period_ns());
   return {};
 }
 
 void SyntheticSource::interrupt() {
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    interrupted_ = true;
-  }
-  cv_.notify_all();
+  pacer_.interrupt();
 }
 
 Result<Frame> SyntheticSource::do_next(int timeout_ms) {
   const std::int64_t epoch = scene_->epoch_ns();
   const std::int64_t period = scene_->period_ns();
-  std::int64_t now = monotonic_ns();
-  // A camera that fell behind (its consumer blocked it) skips to the current frame, as a real
-  // sensor would: the sequence gap counts the lost frames.
-  const std::int64_t current = now < epoch ? 0 : (now - epoch) / period;
-  if (current > next_index_) {
-    counters_.drops.fetch_add(static_cast<std::uint64_t>(current - next_index_),
-                              std::memory_order_relaxed);
-    next_index_ = current;
-  }
-  const std::int64_t due = epoch + next_index_ * period;
-  if (due > now) {
-    if (due - now > static_cast<std::int64_t>(timeout_ms) * 1000000) {
-      std::unique_lock<std::mutex> lock(mutex_);
-      cv_.wait_for(lock, std::chrono::milliseconds(timeout_ms), [&] { return interrupted_; });
-      interrupted_ = false;
-      return error(ErrorCode::kTimeout, "next frame not due yet");
-    }
-    std::unique_lock<std::mutex> lock(mutex_);
-    if (cv_.wait_until(lock, std::chrono::steady_clock::time_point(std::chrono::nanoseconds(due)),
-                       [&] { return interrupted_; })) {
-      interrupted_ = false;
-      return error(ErrorCode::kTimeout, "interrupted");
-    }
-  }
+  auto due = pacer_.next(epoch, period, timeout_ms, counters_.drops);
+  if (!due.ok()) return error(due.error().code, due.error().message);
+  const std::int64_t index = *due;
   Frame frame;
   frame.buffer = pool_->acquire();
-  const std::int64_t index = next_index_++;
   if (!frame.buffer) {
     counters_.drops.fetch_add(1, std::memory_order_relaxed);
     return error(ErrorCode::kIo, "no free frame buffer (consumer too slow)");

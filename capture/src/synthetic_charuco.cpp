@@ -399,51 +399,24 @@ void CharucoSource::render(std::int64_t index, std::uint8_t* out) {
 }
 
 Status CharucoSource::do_start() {
-  std::lock_guard<std::mutex> lock(mutex_);
-  interrupted_ = false;
-  const std::int64_t epoch = scene_->epoch_ns();
-  const std::int64_t now = monotonic_ns();
-  next_index_ = now <= epoch ? 0 : (now - epoch) / scene_->period_ns() + 1;
+  pacer_.start(scene_->epoch_ns(), scene_->period_ns());
   return {};
 }
 
 void CharucoSource::interrupt() {
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    interrupted_ = true;
-  }
-  cv_.notify_all();
+  pacer_.interrupt();
 }
 
-// The pacing of SyntheticSource::do_next (synthetic.cpp): frame k is due at epoch + k * period;
+// Paced like every synthetic camera (FramePacer): frame k is due at epoch + k * period;
 // a camera that fell behind skips to the current frame and counts the skipped ones as drops.
 Result<Frame> CharucoSource::do_next(int timeout_ms) {
   const std::int64_t epoch = scene_->epoch_ns();
   const std::int64_t period = scene_->period_ns();
-  const std::int64_t now = monotonic_ns();
-  const std::int64_t current = now < epoch ? 0 : (now - epoch) / period;
-  if (current > next_index_) {
-    counters_.drops.fetch_add(static_cast<std::uint64_t>(current - next_index_),
-                              std::memory_order_relaxed);
-    next_index_ = current;
-  }
-  const std::int64_t due = epoch + next_index_ * period;
-  if (due > now) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    if (due - now > static_cast<std::int64_t>(timeout_ms) * 1000000) {
-      cv_.wait_for(lock, std::chrono::milliseconds(timeout_ms), [&] { return interrupted_; });
-      interrupted_ = false;
-      return error(ErrorCode::kTimeout, "next frame not due yet");
-    }
-    if (cv_.wait_until(lock, std::chrono::steady_clock::time_point(std::chrono::nanoseconds(due)),
-                       [&] { return interrupted_; })) {
-      interrupted_ = false;
-      return error(ErrorCode::kTimeout, "interrupted");
-    }
-  }
+  auto due = pacer_.next(epoch, period, timeout_ms, counters_.drops);
+  if (!due.ok()) return error(due.error().code, due.error().message);
+  const std::int64_t index = *due;
   Frame frame;
   frame.buffer = pool_->acquire();
-  const std::int64_t index = next_index_++;
   if (!frame.buffer) {
     counters_.drops.fetch_add(1, std::memory_order_relaxed);
     return error(ErrorCode::kIo, "no free frame buffer (consumer too slow)");

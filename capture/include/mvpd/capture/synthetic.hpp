@@ -23,6 +23,7 @@
 #include <mutex>
 #include <vector>
 
+#include "mvpd/capture/frame_pacer.hpp"
 #include "mvpd/capture/source.hpp"
 #include "mvpd/config/rig.hpp"
 
@@ -100,10 +101,7 @@ class SyntheticSource final : public Source {
   calib::Camera calib_;  // scaled to the output size
   std::shared_ptr<SyntheticScene> scene_;
   std::vector<std::uint8_t> background_;  // BGR
-  std::int64_t next_index_ = 0;
-  std::mutex mutex_;
-  std::condition_variable cv_;
-  bool interrupted_ = false;
+  FramePacer pacer_;
 };
 
 }  // namespace mvpd::capture

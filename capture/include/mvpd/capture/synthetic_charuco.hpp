@@ -23,6 +23,7 @@
 #include "mvpd/base/result.hpp"
 #include "mvpd/calibration/board.hpp"
 #include "mvpd/calibration/camera.hpp"
+#include "mvpd/capture/frame_pacer.hpp"
 #include "mvpd/capture/source.hpp"
 #include "mvpd/config/rig.hpp"
 
@@ -117,10 +118,7 @@ class CharucoSource final : public Source {
   std::vector<std::uint8_t> background_;
   std::vector<float> map_x_, map_y_;
   std::vector<std::uint8_t> gray_;
-  std::int64_t next_index_ = 0;
-  std::mutex mutex_;
-  std::condition_variable cv_;
-  bool interrupted_ = false;
+  FramePacer pacer_;
 };
 
 }  // namespace mvpd::capture
