@@ -562,7 +562,7 @@ class Loader {
       }
     }
     if (node["precision"])
-      if (auto v = reader_.choice(node["precision"], "inference.precision", {"fp32", "fp16"})) {
+      if (auto v = reader_.choice(node["precision"], "inference.precision", {"fp32", "fp16", "bf16"})) {
         s.precision = *v;
         if (*v == "fp16" && s.device == "cpu")
           reader_.error(node["precision"], "inference.precision fp16 needs a cuda device");

@@ -2,6 +2,7 @@
 
 #include <ATen/ATen.h>
 #include <caffe2/serialize/inline_container.h>
+#include <torch/csrc/autograd/profiler_legacy.h>
 #include <torch/csrc/jit/serialization/pickle.h>
 
 #include <unistd.h>
@@ -9,7 +10,9 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <opencv2/core.hpp>
+#include <utility>
 
 #include "mvpd/inference/core/checkpoint.hpp"
 #include "mvpd/inference/core/torch_error.hpp"
@@ -98,6 +101,54 @@ StageTimes pick(std::vector<StageTimes> runs, bool median) {
   return out;
 }
 
+// Self time per (stage, operator) from the legacy profiler's push/pop events: each thread's
+// events nest, so a stack gives every range its children's time to subtract. The stage of an
+// operator is the innermost enclosing "mvpd::<stage>" scope (pipeline.cpp names them).
+std::vector<OpProfile> summarize_profile(
+    const torch::autograd::profiler::thread_event_lists& threads, int runs) {
+  namespace prof = torch::autograd::profiler;
+  std::map<std::pair<std::string, std::string>, OpProfile> table;
+  for (const auto& events : threads) {
+    struct Open {
+      const prof::LegacyEvent* push;
+      double child_us;
+      std::string stage;
+    };
+    std::vector<Open> stack;
+    for (const auto& e : events) {
+      if (e.kind() == prof::EventKind::PushRange) {
+        std::string name = e.name();
+        std::string stage = stack.empty() ? "other" : stack.back().stage;
+        if (name.rfind("mvpd::", 0) == 0) stage = name.substr(6);
+        stack.push_back({&e, 0.0, stage});
+      } else if (e.kind() == prof::EventKind::PopRange && !stack.empty()) {
+        Open open = stack.back();
+        stack.pop_back();
+        const double total = open.push->cpuElapsedUs(e);
+        if (!stack.empty()) stack.back().child_us += total;
+        std::string name = open.push->name();
+        // A scope's own time is the stage's work outside LibTorch operators (mvpd's fused
+        // kernels, host loops).
+        if (name.rfind("mvpd::", 0) == 0) name = "(outside operators)";
+        auto& row = table[{open.stage, name}];
+        row.stage = open.stage;
+        row.op = name;
+        row.calls += 1;
+        row.self_ms += (total - open.child_us) / 1000.0;
+      }
+    }
+  }
+  std::vector<OpProfile> out;
+  for (auto& [key, row] : table) {
+    row.calls /= runs;
+    row.self_ms /= runs;
+    out.push_back(row);
+  }
+  std::sort(out.begin(), out.end(),
+            [](const OpProfile& a, const OpProfile& b) { return a.self_ms > b.self_ms; });
+  return out;
+}
+
 }  // namespace
 
 Result<BenchResult> run_benchmark(ModelConfig config, const BenchCase& bench) {
@@ -124,11 +175,24 @@ Result<BenchResult> run_benchmark(ModelConfig config, const BenchCase& bench) {
   }
   std::vector<StageTimes> runs;
   BenchResult result;
+  namespace prof = torch::autograd::profiler;
+  bool profiling = false;
   for (int i = 0; i <= bench.iterations; ++i) {
-    MVPD_ASSIGN_OR_RETURN(FrameResult r, pipeline.value()->run(frames, config.default_threshold()));
-    if (i > 0) runs.push_back(r.timing);  // run 0 warms caches and the allocator
-    result.persons = static_cast<int>(r.persons.size());
+    if (i == 1 && bench.profile) {
+      prof::enableProfilerLegacy(
+          torch::profiler::impl::ProfilerConfig(torch::profiler::impl::ProfilerState::CPU));
+      profiling = true;
+    }
+    auto r = pipeline.value()->run(frames, config.default_threshold());
+    if (!r.ok()) {
+      if (profiling) (void)prof::disableProfilerLegacy();
+      return r.error();
+    }
+    if (i > 0) runs.push_back(r->timing);  // run 0 warms caches and the allocator
+    result.persons = static_cast<int>(r->persons.size());
   }
+  if (profiling)
+    result.profile = summarize_profile(prof::disableProfilerLegacy(), bench.iterations);
   result.median = pick(runs, true);
   result.min = pick(runs, false);
   return result;

@@ -4,6 +4,7 @@
 
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
+#include <ATen/record_function.h>
 
 #include <chrono>
 
@@ -82,9 +83,14 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(const ModelConfig& config,
     if (!device.is_cpu() && !device.is_cuda())
       return make_error(ErrorCode::kInvalidInput,
                         "device " + options.device + " is not cpu or cuda");
+    if (options.half && options.bf16)
+      return make_error(ErrorCode::kInvalidInput, "choose float16 or bfloat16, not both");
+    const auto precision = options.half   ? BackbonePrecision::kFloat16
+                           : options.bf16 ? BackbonePrecision::kBFloat16
+                                          : BackbonePrecision::kFloat32;
     MVPD_ASSIGN_OR_RETURN(TensorDict weights, read_tensor_file(checkpoint_path));
-    MVPD_ASSIGN_OR_RETURN(
-        MvPNetwork net, MvPNetwork::create(config, weights, checkpoint_path, device, options.half));
+    MVPD_ASSIGN_OR_RETURN(MvPNetwork net,
+                          MvPNetwork::create(config, weights, checkpoint_path, device, precision));
     impl->net = std::make_unique<MvPNetwork>(std::move(net));
     return {};
   }));
@@ -170,13 +176,23 @@ Status Pipeline::run(const std::vector<cv::Mat>& frames, double threshold, Frame
     const auto t1 = Clock::now();
     auto cancelled = [&] { return s.options.cancel != nullptr && s.options.cancel->load(); };
     if (cancelled()) return make_error(ErrorCode::kCancelled, "inference cancelled");
-    auto features = s.net->backbone(batch);
-    sync(features.back());
+    std::vector<at::Tensor> features;
+    {
+      // Named scopes let `mvpctl bench --profile` attribute operators to stages; free when no
+      // profiler is active.
+      RECORD_USER_SCOPE("mvpd::backbone");
+      features = s.net->backbone(batch);
+      sync(features.back());
+    }
     const auto t2 = Clock::now();
     if (cancelled()) return make_error(ErrorCode::kCancelled, "inference cancelled");
-    if (s.rays.empty()) s.rays = s.net->camera_embeddings(features, s.views);
-    auto out = s.net->decode(features, s.views, s.rays, false);
-    sync(out.poses.back());
+    NetworkOutput out;
+    {
+      RECORD_USER_SCOPE("mvpd::decoder");
+      if (s.rays.empty()) s.rays = s.net->camera_embeddings(features, s.views);
+      out = s.net->decode(features, s.views, s.rays, false);
+      sync(out.poses.back());
+    }
     const auto t3 = Clock::now();
 
     const int N = c.num_instance, J = c.output_joints();

@@ -9,6 +9,7 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <map>
 #include <sstream>
 #include <thread>
 
@@ -32,8 +33,9 @@ struct BenchArgs {
   int iterations = 3;
   int threads = 0;
   int width = 1920, height = 1080;
-  bool half = false, device_preprocess = false;
+  bool half = false, bf16 = false, device_preprocess = false;
   int contend = 0;  // busy processes running beside the timed runs
+  int profile = 0;  // top operators per stage to print (0: no profiling)
 };
 
 // --contend N: N processes that each keep one core busy (a shell loop, so the load is another
@@ -98,6 +100,11 @@ CaseOutcome run_case(const inf::ModelConfig& cfg, const inf::BenchCase& bc) {
                               {"total", t.total_ms}};
       };
       j = {{"median", stage(r->median)}, {"min", stage(r->min)}, {"persons", r->persons}};
+      nlohmann::json ops = nlohmann::json::array();
+      for (const auto& op : r->profile)
+        ops.push_back(
+            {{"stage", op.stage}, {"op", op.op}, {"calls", op.calls}, {"self_ms", op.self_ms}});
+      j["profile"] = ops;
     } else {
       j = {{"error", r.error().message}, {"exit", exit_status(r.error())}};
     }
@@ -143,6 +150,8 @@ CaseOutcome run_case(const inf::ModelConfig& cfg, const inf::BenchCase& bc) {
     out.result.median = stage(j["median"]);
     out.result.min = stage(j["min"]);
     out.result.persons = j["persons"];
+    for (const auto& op : j["profile"])
+      out.result.profile.push_back({op["stage"], op["op"], op["calls"], op["self_ms"]});
     out.ok = true;
   }
   return out;
@@ -157,6 +166,7 @@ void run_bench(const BenchArgs& a) {
   if (const char* policy = std::getenv("OMP_WAIT_POLICY"))
     std::printf("OMP_WAIT_POLICY=%s\n", policy);
   nlohmann::json all = nlohmann::json::array();
+  std::vector<std::pair<std::string, inf::BenchResult>> profiles;
   std::printf(
       "| views | instances | preprocess ms | backbone ms | decoder ms | postprocess ms | total ms "
       "| peak RSS MiB |\n");
@@ -175,7 +185,9 @@ void run_bench(const BenchArgs& a) {
           a.threads > 0 ? a.threads
                         : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
       bc.options.half = a.half;
+      bc.options.bf16 = a.bf16;
       bc.options.device_preprocess = a.device_preprocess;
+      bc.profile = a.profile > 0;
       CaseOutcome o;
       {
         BusyProcesses load(a.contend);
@@ -199,6 +211,34 @@ void run_bench(const BenchArgs& a) {
                        {"total", t.total_ms}}},
                      {"min_total_ms", o.result.min.total_ms},
                      {"peak_rss_kb", o.peak_rss_kb}});
+      if (a.profile > 0) {
+        nlohmann::json ops = nlohmann::json::array();
+        for (const auto& op : o.result.profile)
+          ops.push_back(
+              {{"stage", op.stage}, {"op", op.op}, {"calls", op.calls}, {"self_ms", op.self_ms}});
+        all.back()["profile"] = ops;
+        profiles.push_back(
+            {"views=" + std::to_string(v) + " instances=" + std::to_string(n), o.result});
+      }
+    }
+  }
+  // The operator tables follow the stage table, so that one stays a single Markdown table.
+  for (const auto& [label, result] : profiles) {
+    std::printf(
+        "\nprofile %s (self time per timed run, LibTorch's CPU profiler, top %d per stage)\n",
+        label.c_str(), a.profile);
+    std::printf(
+        "| stage | operator | calls | self ms | share of stage |\n|---|---|---:|---:|---:|\n");
+    std::map<std::string, double> stage_total;
+    for (const auto& op : result.profile) stage_total[op.stage] += op.self_ms;
+    for (const auto& [stage, total] : stage_total) {
+      int shown = 0;
+      for (const auto& op : result.profile) {
+        if (op.stage != stage || shown++ >= a.profile) continue;
+        std::printf("| %s | %s | %.0f | %.2f | %.0f %% |\n", stage.c_str(), op.op.c_str(), op.calls,
+                    op.self_ms, total > 0 ? 100.0 * op.self_ms / total : 0.0);
+      }
+      std::printf("| %s | (all operators) | | %.2f | 100 %% |\n", stage.c_str(), total);
     }
   }
   if (!a.json.empty()) write_output(a.json, all.dump(2) + "\n", "--json");
@@ -225,9 +265,13 @@ void add_bench_commands(CLI::App& app) {
   cmd->add_option("--width", a->width, "raw frame width")->capture_default_str();
   cmd->add_option("--height", a->height, "raw frame height")->capture_default_str();
   cmd->add_flag("--half", a->half, "CUDA: backbone in float16");
+  cmd->add_flag("--bf16", a->bf16, "backbone in bfloat16 (CUDA, or a CPU with AVX512_BF16)");
   cmd->add_flag("--device-preprocess", a->device_preprocess, "crop with tensor ops on the device");
   cmd->add_option("--contend", a->contend,
                   "run N busy processes (one core each) beside the timed runs: contention");
+  cmd->add_option("--profile", a->profile,
+                  "also print the N operators with the most self time per stage (LibTorch's CPU "
+                  "profiler on the calling thread; adds a little overhead per operator)");
   cmd->add_option("--json", a->json, "also write the results as JSON here");
   cmd->callback([a] { run_bench(*a); });
 }

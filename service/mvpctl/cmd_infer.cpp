@@ -27,7 +27,7 @@ struct InferArgs {
   std::vector<std::string> images, cameras;
   double threshold = -1;
   bool threshold_given = false;
-  bool raw = false, half = false, device_preprocess = false;
+  bool raw = false, half = false, bf16 = false, device_preprocess = false;
   int threads = 0;
 };
 
@@ -96,6 +96,7 @@ void run_infer(const InferArgs& a) {
                         ? a.threads
                         : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   options.half = a.half;
+  options.bf16 = a.bf16;
   options.device_preprocess = a.device_preprocess;
   auto pipeline = inf::Pipeline::create(cfg.value(), a.checkpoint, std::move(views), options);
   if (!pipeline.ok()) fail(pipeline.error());
@@ -110,7 +111,8 @@ void run_infer(const InferArgs& a) {
   for (int p = 0; p < persons.size(); ++p) {
     nlohmann::json joints = nlohmann::json::array();
     const float* xyz = persons.joints_mm(p);
-    for (int j = 0; j < J; ++j) joints.push_back(point({xyz[3 * j], xyz[3 * j + 1], xyz[3 * j + 2]}));
+    for (int j = 0; j < J; ++j)
+      joints.push_back(point({xyz[3 * j], xyz[3 * j + 1], xyz[3 * j + 2]}));
     const float* js = persons.joint_scores(p);
     out["persons"].push_back({{"score", persons.score(p)},
                               {"joints_mm", joints},
@@ -160,6 +162,8 @@ void add_inference_commands(CLI::App& app) {
   cmd->add_flag("--raw", args->raw,
                 "also print every decoder layer's logits and poses of all queries");
   cmd->add_flag("--half", args->half, "CUDA: run the backbone in float16");
+  cmd->add_flag("--bf16", args->bf16,
+                "run the backbone in bfloat16 (CUDA, or a CPU with AVX512_BF16)");
   cmd->add_flag("--device-preprocess", args->device_preprocess,
                 "crop with tensor ops on the device instead of cv::warpAffine (bit-identical)");
   cmd->add_option("-o,--output", args->output, "write the JSON here instead of stdout");

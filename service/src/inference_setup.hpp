@@ -30,6 +30,7 @@ inline Result<std::unique_ptr<inference::Pipeline>> make_inference_pipeline(
                         ? rig.inference.threads
                         : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   options.half = rig.inference.precision == "fp16";
+  options.bf16 = rig.inference.precision == "bf16";
   options.cancel = cancel;
   return inference::Pipeline::create(model, rig.inference.checkpoint, std::move(cameras), options);
 }

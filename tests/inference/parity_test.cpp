@@ -72,6 +72,7 @@ class Parity : public ::testing::Test {
     ASSERT_TRUE(run().net) << "network could not be built from the fixture";
   }
   const NetworkOutput& out() const { return run().out; }
+  std::vector<at::Tensor> out_features() const { return run().out.features; }
   at::Tensor expected(const std::string& key) const { return get(run().expected, key); }
 };
 
@@ -199,6 +200,72 @@ TEST_F(Parity, LiteralOperationOrderAlsoMatches) {
     EXPECT_LE(MEASURED(max_abs_diff(net->to_mm(out.poses[l]), expected("pred_poses_mm_" + s))),
               0.05);
   }
+}
+
+// Catches a divergence between the fused CPU gathers of the fast order and the ATen ops that
+// CUDA runs for the same step (index arithmetic + embedding_bag): both must meet the
+// acceptance tolerances, so the GPU path's arithmetic is checked on every CPU-only machine.
+TEST_F(Parity, AtenGatherPathAlsoMatches) {
+  auto cfg = load_official_config(test::fixture("model_config.yaml"));
+  ASSERT_TRUE(cfg.ok());
+  const std::string ckpt = test::fixture("model.pth.tar");
+  auto weights = read_tensor_file(ckpt);
+  ASSERT_TRUE(weights.ok());
+  auto net = MvPNetwork::create(cfg.value(), weights.value(), ckpt, at::kCPU);
+  ASSERT_TRUE(net.ok());
+  net->set_fused_cpu_kernels(false);
+  at::NoGradGuard no_grad;
+  auto out = net->decode(out_features(), test::views_from_inputs(run().inputs));
+  for (int l = 0; l < 3; ++l) {
+    const std::string s = std::to_string(l);
+    EXPECT_LE(MEASURED(max_abs_diff(out.logits[l], expected("pred_logits_" + s))), 1e-4);
+    EXPECT_LE(MEASURED(max_abs_diff(net->to_mm(out.poses[l]), expected("pred_poses_mm_" + s))),
+              0.05);
+  }
+}
+
+// bfloat16 backbone (opt-in precision, AVX512_BF16 CPUs): catches a broken low-precision path
+// (wrong dtype conversions, channels-last layout mix-ups, folded BatchNorm in the wrong type)
+// while measuring what bfloat16's 8-bit mantissa costs against the authors' float32 output.
+// Measured on this fixture: features within 0.6-0.7 % of their range, the same valid persons,
+// each within 0.23 mm (mean joint) and 0.41 mm (worst joint) of float32; the bounds leave margin
+// for other CPUs' oneDNN kernels but are far below what a broken path gives.
+TEST_F(Parity, BFloat16BackboneStaysCloseToFloat32) {
+  if (!cpu_has_avx512_bf16()) GTEST_SKIP() << "this CPU has no AVX512_BF16";
+  auto cfg = load_official_config(test::fixture("model_config.yaml"));
+  ASSERT_TRUE(cfg.ok());
+  const std::string ckpt = test::fixture("model.pth.tar");
+  auto weights = read_tensor_file(ckpt);
+  ASSERT_TRUE(weights.ok());
+  auto net = MvPNetwork::create(cfg.value(), weights.value(), ckpt, at::kCPU,
+                                BackbonePrecision::kBFloat16);
+  ASSERT_TRUE(net.ok()) << net.error().message;
+  at::NoGradGuard no_grad;
+  auto features = net->backbone(get(run().inputs, "views"));
+  for (int l = 0; l < 3; ++l) {
+    auto want = expected("backbone_level_" + std::to_string(l));
+    EXPECT_EQ(features[l].scalar_type(), at::kFloat);
+    EXPECT_LE(MEASURED(max_abs_diff(features[l], want) / want.abs().max().item<double>()), 0.05);
+  }
+  auto out = net->decode(features, test::views_from_inputs(run().inputs));
+  auto scores = out.logits.back().select(2, 1).sigmoid().view({-1});
+  auto valid = scores > run().config.default_threshold();
+  auto want_valid = expected("final_valid") == 0;
+  EXPECT_TRUE(at::equal(valid, want_valid)) << "the same persons must pass the threshold";
+  MEASURED(max_abs_diff(scores, expected("final_scores")));
+  auto poses = net->to_mm(out.poses.back()).view({run().config.num_instance, -1, 3});
+  auto want_poses = expected("final_poses_mm");
+  auto person_err = (poses - want_poses).norm(2, -1).mean(-1);  // mean joint error per query
+  auto valid_err = person_err.masked_select(want_valid);
+  ASSERT_GT(valid_err.numel(), 0);
+  EXPECT_LE(MEASURED(valid_err.max().item<double>()), 2.0) << "mm, mean per joint, worst person";
+  EXPECT_LE(MEASURED((poses - want_poses)
+                         .norm(2, -1)
+                         .masked_select(want_valid.unsqueeze(-1))
+                         .max()
+                         .item<double>()),
+            5.0)
+      << "mm, worst joint of a valid person";
 }
 
 }  // namespace

@@ -3,11 +3,70 @@
 #include "mvpd/inference/core/network.hpp"
 
 #include <ATen/ATen.h>
+#include <ATen/Parallel.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 
 namespace mvpd::inference {
 namespace {
+
+// The attention-weighted bilinear gathers of ProjAttn's fast path on the CPU, fused: for every
+// bag b (a (view, query, head), or a (view, query) for the reference features), over levels l
+// and points p with normalised location loc and attention weight a:
+//   out[b] = sum a * w_corner * rows_l[corner],  mass[b] = sum a * w_corner,
+// with grid_sample's bilinear corners (zeros outside, align_corners=False: pixel x = loc * w -
+// 0.5). One pass replaces ~25 elementwise ATen operations per level plus embedding_bag, each of
+// which walked the whole [V, Q, H, P] index tensors (the decoder was dominated by them).
+// rows[l]: level l's pixel-major rows [V * h * w, cin], contiguous float32. loc: [bags, L, P, 2]
+// contiguous; attn: [bags, L, P] or nullptr (all 1). out: [bags, cin]; mass: [bags] or nullptr.
+void gather_bags_cpu(const std::vector<at::Tensor>& rows, const std::vector<int64_t>& level_h,
+                     const std::vector<int64_t>& level_w, const float* loc, const float* attn,
+                     int64_t bags, int64_t bags_per_view, int64_t P, float* out, float* mass) {
+  const int64_t L = static_cast<int64_t>(rows.size());
+  const int64_t cin = rows[0].size(1);
+  std::vector<const float*> base(rows.size());
+  for (int64_t l = 0; l < L; ++l) base[l] = rows[l].data_ptr<float>();
+  at::parallel_for(0, bags, 16, [&](int64_t b0, int64_t b1) {
+    for (int64_t b = b0; b < b1; ++b) {
+      const int64_t v = b / bags_per_view;
+      float* o = out + b * cin;
+      std::fill(o, o + cin, 0.0f);
+      float m = 0;
+      for (int64_t l = 0; l < L; ++l) {
+        const int64_t h = level_h[l], w = level_w[l];
+        const float* view_rows = base[l] + v * h * w * cin;
+        for (int64_t p = 0; p < P; ++p) {
+          const int64_t k = (b * L + l) * P + p;
+          const float a = attn != nullptr ? attn[k] : 1.0f;
+          const float x = loc[2 * k] * static_cast<float>(w) - 0.5f;
+          const float y = loc[2 * k + 1] * static_cast<float>(h) - 0.5f;
+          // Outside (-1, w) x (-1, h) every corner is outside or has weight 0 (NaN too).
+          if (!(x > -1.0f && x < static_cast<float>(w) && y > -1.0f && y < static_cast<float>(h)))
+            continue;
+          const float x0f = std::floor(x), y0f = std::floor(y);
+          const int64_t x0 = static_cast<int64_t>(x0f), y0 = static_cast<int64_t>(y0f);
+          const float fx = x - x0f, fy = y - y0f;
+          for (int dy = 0; dy < 2; ++dy) {
+            const int64_t cy = y0 + dy;
+            if (cy < 0 || cy >= h) continue;
+            for (int dx = 0; dx < 2; ++dx) {
+              const int64_t cx = x0 + dx;
+              if (cx < 0 || cx >= w) continue;
+              const float wgt = (dx ? fx : 1.0f - fx) * (dy ? fy : 1.0f - fy) * a;
+              m += wgt;
+              const float* r = view_rows + (cy * w + cx) * cin;
+              for (int64_t c = 0; c < cin; ++c) o[c] += wgt * r[c];
+            }
+          }
+        }
+      }
+      if (mass != nullptr) mass[b] = m;
+    }
+  });
+}
 
 at::Tensor inverse_sigmoid(const at::Tensor& x, double eps = 1e-5) {
   auto y = x.clamp(0, 1);
@@ -23,34 +82,87 @@ struct ResNetSpec {
 
 ResNetSpec resnet_spec(int layers) {
   switch (layers) {
-    case 18: return {false, {2, 2, 2, 2}};
-    case 34: return {false, {3, 4, 6, 3}};
-    case 50: return {true, {3, 4, 6, 3}};
-    case 101: return {true, {3, 4, 23, 3}};
-    default: return {true, {3, 8, 36, 3}};
+    case 18:
+      return {false, {2, 2, 2, 2}};
+    case 34:
+      return {false, {3, 4, 6, 3}};
+    case 50:
+      return {true, {3, 4, 6, 3}};
+    case 101:
+      return {true, {3, 4, 23, 3}};
+    default:
+      return {true, {3, 8, 36, 3}};
   }
 }
 
 }  // namespace
 
+bool cpu_has_avx512_bf16() {
+  static const bool has = [] {
+    std::FILE* f = std::fopen("/proc/cpuinfo", "re");
+    if (f == nullptr) return false;
+    // The first "flags" line is enough: the kernel lists the same flags for every core.
+    char line[8192];
+    bool found = false;
+    while (std::fgets(line, sizeof line, f) != nullptr) {
+      if (std::strncmp(line, "flags", 5) != 0) continue;
+      found = std::strstr(line, " avx512_bf16") != nullptr;
+      break;
+    }
+    std::fclose(f);
+    return found;
+  }();
+  return has;
+}
+
 Result<MvPNetwork> MvPNetwork::create(const ModelConfig& config, const TensorDict& weights,
                                       const std::string& checkpoint_path, at::Device device,
-                                      bool backbone_half) {
+                                      BackbonePrecision precision) {
   MVPD_TRY(config.validate());
   MVPD_TRY(validate_state_dict(weights, config, checkpoint_path));
-  if (backbone_half && !device.is_cuda())
+  if (precision == BackbonePrecision::kFloat16 && !device.is_cuda())
     return make_error(ErrorCode::kInvalidInput, "half precision is only supported on CUDA");
+  if (precision == BackbonePrecision::kBFloat16 && device.is_cpu() && !cpu_has_avx512_bf16())
+    return make_error(ErrorCode::kInvalidInput,
+                      "bfloat16 on the CPU needs the AVX512_BF16 instructions, which this CPU "
+                      "lacks (float32 is faster here)");
   MvPNetwork net;
   net.config_ = config;
   net.device_ = device;
-  net.backbone_half_ = backbone_half;
+  net.backbone_dtype_ = precision == BackbonePrecision::kFloat16    ? at::kHalf
+                        : precision == BackbonePrecision::kBFloat16 ? at::kBFloat16
+                                                                    : at::kFloat;
+  net.backbone_low_ = net.backbone_dtype_ != at::kFloat;
+  net.channels_last_ = device.is_cpu();
+  const auto fast_format =
+      net.channels_last_ ? at::MemoryFormat::ChannelsLast : at::MemoryFormat::Contiguous;
   for (const auto& spec : official_state_dict_layout(config)) {
     if (!spec.used || spec.name.rfind("decoder.pose_embed.", 0) == 0) continue;
     at::Tensor t = weights.find(spec.name)->to(device, at::kFloat).contiguous();
-    if (backbone_half && spec.name.rfind("backbone.", 0) == 0)
-      net.weights_half_[spec.name] = t.to(at::kHalf);
+    if (net.backbone_low_ && spec.name.rfind("backbone.", 0) == 0)
+      net.low_weights_[spec.name] = t.to(net.backbone_dtype_);
     net.weights_[spec.name] = std::move(t);
   }
+  // Fold each inference-mode BatchNorm into the convolution before it (fast path only).
+  auto fold = [&](const std::string& conv, const std::string& bn) {
+    const auto& wt = net.weights_.at(conv);
+    auto scale =
+        net.weights_.at(bn + ".weight") / at::sqrt(net.weights_.at(bn + ".running_var") + 1e-5);
+    auto bias = net.weights_.at(bn + ".bias") - net.weights_.at(bn + ".running_mean") * scale;
+    auto folded = (wt * scale.view({-1, 1, 1, 1})).to(net.backbone_dtype_).contiguous(fast_format);
+    net.folded_[conv] = {folded, bias.to(net.backbone_dtype_)};
+  };
+  fold("backbone.conv1.weight", "backbone.bn1");
+  const auto spec = resnet_spec(config.resnet_layers);
+  for (int stage = 0; stage < 4; ++stage)
+    for (int b = 0; b < spec.blocks[stage]; ++b) {
+      const std::string p = "backbone.layer" + std::to_string(stage + 1) + "." + std::to_string(b);
+      const int convs = spec.bottleneck ? 3 : 2;
+      for (int k = 1; k <= convs; ++k)
+        fold(p + ".conv" + std::to_string(k) + ".weight", p + ".bn" + std::to_string(k));
+      if (net.weights_.count(p + ".downsample.0.weight"))
+        fold(p + ".downsample.0.weight", p + ".downsample.1");
+    }
   for (std::size_t i = 0; i < config.deconv_kernels.size(); ++i) {
     if (config.deconv_kernels[i] != 4) continue;
     const std::string name = "backbone.deconv_layers." + std::to_string(3 * i) + ".weight";
@@ -65,7 +177,7 @@ Result<MvPNetwork> MvPNetwork::create(const ModelConfig& config, const TensorDic
         phases.push_back(wt.index_select(2, rows).index_select(3, cols).transpose(0, 1));
       }
     at::Tensor poly = at::cat(phases, 0).contiguous();  // [4 * Cout, Cin, 2, 2]
-    net.polyphase_[name] = backbone_half ? poly.to(at::kHalf) : poly;
+    net.polyphase_[name] = poly.to(net.backbone_dtype_).contiguous(fast_format);
   }
   return net;
 }
@@ -81,7 +193,7 @@ at::Tensor MvPNetwork::linear(const at::Tensor& x, const std::string& name) cons
 }
 
 at::Tensor MvPNetwork::batch_norm(const at::Tensor& x, const std::string& name) const {
-  const auto& m = backbone_half_ ? weights_half_ : weights_;
+  const auto& m = backbone_weights();
   return at::batch_norm(x, m.at(name + ".weight"), m.at(name + ".bias"),
                         m.at(name + ".running_mean"), m.at(name + ".running_var"),
                         /*training=*/bn_training_, 0.1, 1e-5, /*cudnn_enabled=*/true);
@@ -113,33 +225,43 @@ std::vector<at::Tensor> MvPNetwork::backbone(const at::Tensor& images) const {
   return levels;
 }
 
+at::Tensor MvPNetwork::conv_bn(const at::Tensor& x, const std::string& conv, const std::string& bn,
+                               int64_t stride, int64_t pad) const {
+  if (!literal_ && !bn_training_) {
+    const auto& f = folded_.at(conv);
+    return at::conv2d(x, f.first, f.second, stride, pad);
+  }
+  return batch_norm(at::conv2d(x, backbone_weights().at(conv), {}, stride, pad), bn);
+}
+
 std::vector<at::Tensor> MvPNetwork::backbone_deconvs(const at::Tensor& images) const {
-  const auto& m = backbone_half_ ? weights_half_ : weights_;
-  auto conv = [&](const at::Tensor& x, const std::string& name, int64_t stride, int64_t pad) {
-    return at::conv2d(x, m.at(name), {}, stride, pad);
-  };
-  at::Tensor x = backbone_half_ ? images.to(at::kHalf) : images;
-  x = at::relu(batch_norm(conv(x, "backbone.conv1.weight", 2, 3), "backbone.bn1"));
+  const auto& m = backbone_weights();
+  const bool fast = !literal_ && !bn_training_;
+  at::Tensor x = backbone_low_ ? images.to(backbone_dtype_) : images;
+  if (fast && channels_last_) x = x.contiguous(at::MemoryFormat::ChannelsLast);
+  // In-place ReLU and residual add on the fast path: the same values without a fresh
+  // activation-sized allocation per operation (autograd needs the out-of-place ones).
+  auto relu = [&](at::Tensor t) { return fast ? t.relu_() : at::relu(t); };
+  x = relu(conv_bn(x, "backbone.conv1.weight", "backbone.bn1", 2, 3));
   x = at::max_pool2d(x, 3, 2, 1);
   const auto spec = resnet_spec(config_.resnet_layers);
   for (int stage = 0; stage < 4; ++stage) {
     for (int b = 0; b < spec.blocks[stage]; ++b) {
-      const std::string p =
-          "backbone.layer" + std::to_string(stage + 1) + "." + std::to_string(b);
+      const std::string p = "backbone.layer" + std::to_string(stage + 1) + "." + std::to_string(b);
       const int64_t stride = (stage > 0 && b == 0) ? 2 : 1;
       at::Tensor out;
       if (spec.bottleneck) {
-        out = at::relu(batch_norm(conv(x, p + ".conv1.weight", 1, 0), p + ".bn1"));
-        out = at::relu(batch_norm(conv(out, p + ".conv2.weight", stride, 1), p + ".bn2"));
-        out = batch_norm(conv(out, p + ".conv3.weight", 1, 0), p + ".bn3");
+        out = relu(conv_bn(x, p + ".conv1.weight", p + ".bn1", 1, 0));
+        out = relu(conv_bn(out, p + ".conv2.weight", p + ".bn2", stride, 1));
+        out = conv_bn(out, p + ".conv3.weight", p + ".bn3", 1, 0);
       } else {
-        out = at::relu(batch_norm(conv(x, p + ".conv1.weight", stride, 1), p + ".bn1"));
-        out = batch_norm(conv(out, p + ".conv2.weight", 1, 1), p + ".bn2");
+        out = relu(conv_bn(x, p + ".conv1.weight", p + ".bn1", stride, 1));
+        out = conv_bn(out, p + ".conv2.weight", p + ".bn2", 1, 1);
       }
       at::Tensor residual = x;
       if (m.count(p + ".downsample.0.weight"))
-        residual = batch_norm(conv(x, p + ".downsample.0.weight", stride, 0), p + ".downsample.1");
-      x = at::relu(out + residual);
+        residual = conv_bn(x, p + ".downsample.0.weight", p + ".downsample.1", stride, 0);
+      x = fast ? out.add_(residual).relu_() : at::relu(out + residual);
     }
   }
   std::vector<at::Tensor> raw;
@@ -157,6 +279,25 @@ std::vector<at::Tensor> MvPNetwork::backbone_deconvs(const at::Tensor& images) c
       const int64_t B = x.size(0), H = x.size(2), W = x.size(3);
       const int64_t C = poly->second.size(0) / 4;
       auto z = at::conv2d(x, poly->second, {}, 1, 1);  // [B, 4C, H + 1, W + 1]
+      if (channels_last_) {
+        // The same interleave on the pixel-major memory: y stays channels-last.
+        auto zn = z.permute({0, 2, 3, 1});  // [B, H + 1, W + 1, 4C]
+        std::vector<at::Tensor> rows;
+        for (int64_t ry = 0; ry < 2; ++ry) {
+          std::vector<at::Tensor> cols;
+          for (int64_t rx = 0; rx < 2; ++rx)
+            cols.push_back(zn.slice(3, (2 * ry + rx) * C, (2 * ry + rx + 1) * C)
+                               .slice(1, ry, ry + H)
+                               .slice(2, rx, rx + W));
+          rows.push_back(at::stack(cols, 3));  // [B, H, W, 2, C]
+        }
+        y = at::stack(rows, 2).reshape({B, 2 * H, 2 * W, C}).permute({0, 3, 1, 2});
+        if (bias.defined()) y = y + bias.view({1, -1, 1, 1});
+        raw.push_back(y);
+        if (i + 1 < n)
+          x = batch_norm(y, "backbone.deconv_layers." + std::to_string(3 * i + 1)).relu_();
+        continue;
+      }
       std::vector<at::Tensor> rows;
       for (int64_t ry = 0; ry < 2; ++ry) {
         std::vector<at::Tensor> cols;
@@ -203,8 +344,10 @@ std::vector<at::Tensor> MvPNetwork::camera_embeddings(const std::vector<at::Tens
       const auto& cam = views[v].camera;
       const auto& A = views[v].affine;
       // K_crop = [A; 0 0 1] @ K, K = [[fx, 0, cx], [0, fy, cy], [0, 0, 1]].
-      const double m00 = A[0] * cam.fx, m01 = A[1] * cam.fy, m02 = A[0] * cam.cx + A[1] * cam.cy + A[2];
-      const double m10 = A[3] * cam.fx, m11 = A[4] * cam.fy, m12 = A[3] * cam.cx + A[4] * cam.cy + A[5];
+      const double m00 = A[0] * cam.fx, m01 = A[1] * cam.fy,
+                   m02 = A[0] * cam.cx + A[1] * cam.cy + A[2];
+      const double m10 = A[3] * cam.fx, m11 = A[4] * cam.fy,
+                   m12 = A[3] * cam.cx + A[4] * cam.cy + A[5];
       const double a = m00 * ratio, b = m01 * ratio, c = m02 * ratio;
       const double d = m10 * ratio, e = m11 * ratio, g = m12 * ratio;
       const double det = a * e - b * d;
@@ -225,8 +368,10 @@ std::vector<at::Tensor> MvPNetwork::camera_embeddings(const std::vector<at::Tens
 
 at::Tensor MvPNetwork::to_mm(const at::Tensor& normalized) const {
   auto opts = normalized.options();
-  auto size = at::tensor(std::vector<float>(config_.space_size.begin(), config_.space_size.end()), opts);
-  auto center = at::tensor(std::vector<float>(config_.space_center.begin(), config_.space_center.end()), opts);
+  auto size =
+      at::tensor(std::vector<float>(config_.space_size.begin(), config_.space_size.end()), opts);
+  auto center = at::tensor(
+      std::vector<float>(config_.space_center.begin(), config_.space_center.end()), opts);
   return normalized * size + center - size / 2.0;
 }
 
@@ -236,19 +381,80 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
                                             const at::Tensor& reference,
                                             const std::vector<at::Tensor>& features,
                                             const std::vector<at::Tensor>& rays,
-                                            const at::Tensor& value_rows) const {
+                                            const std::vector<at::Tensor>& pixel_rows) const {
   const std::string p = "decoder.layers." + std::to_string(layer) + ".proj_attn";
   const int64_t V = query.size(0), Lq = query.size(1), C = query.size(2);
   const int64_t H = config_.nhead, P = config_.dec_n_points, D = C / H;
   const int64_t F = static_cast<int64_t>(features.size());
 
+  // Bilinear sampling (zeros outside, align_corners=False) of level l at normalised locations
+  // loc [V, ..., 2] in [0, 1] as one weighted bag of four pixel-major rows per location, scaled
+  // by `scale` [V, ...] (or 1): the indices into pixel_rows[l] and the weights, both
+  // [V, ..., 4]. The same arithmetic as grid_sample at 2 * loc - 1.
+  const auto long_opts = at::TensorOptions().dtype(at::kLong).device(query.device());
+  auto corners = [&](int64_t l, const at::Tensor& loc, const at::Tensor& scale) {
+    const int64_t h = features[l].size(2), wd = features[l].size(3);
+    auto x = (loc.select(-1, 0) * static_cast<double>(wd) - 0.5).clamp(-2, wd + 1);
+    auto y = (loc.select(-1, 1) * static_cast<double>(h) - 0.5).clamp(-2, h + 1);
+    auto x0 = x.floor(), y0 = y.floor();
+    auto fx = x - x0, fy = y - y0;
+    auto xi = x0.to(at::kLong), yi = y0.to(at::kLong);
+    std::vector<int64_t> base_shape(static_cast<std::size_t>(loc.dim() - 1), 1);
+    base_shape[0] = V;
+    auto view_base = (at::arange(V, long_opts) * (h * wd)).view(base_shape);
+    std::vector<at::Tensor> idx, wgt;
+    for (int dy = 0; dy < 2; ++dy)
+      for (int dx = 0; dx < 2; ++dx) {
+        auto cx = xi + dx, cy = yi + dy;
+        auto valid = (cx >= 0) & (cx < wd) & (cy >= 0) & (cy < h);
+        auto w4 = (dx ? fx : 1 - fx) * (dy ? fy : 1 - fy) * valid.to(fx.scalar_type());
+        if (scale.defined()) w4 = w4 * scale;
+        idx.push_back(view_base + cy.clamp(0, h - 1) * wd + cx.clamp(0, wd - 1));
+        wgt.push_back(w4);
+      }
+    return std::make_pair(at::stack(idx, -1), at::stack(wgt, -1));
+  };
+  auto bag_sum = [](const at::Tensor& rows, const at::Tensor& idx, const at::Tensor& wgt,
+                    int64_t bag) {
+    auto flat_idx = idx.reshape({-1});
+    auto offsets = at::arange(0, flat_idx.numel(), bag, flat_idx.options());
+    return std::get<0>(at::embedding_bag(rows, flat_idx, offsets, false, /*mode sum*/ 0, false,
+                                         wgt.reshape({-1}).contiguous()));
+  };
+
+  // The fused CPU gathers need float32 rows; other devices and types take the ATen ops.
+  const bool cpu_kernels = !literal_ && fused_cpu_ && query.device().is_cpu() &&
+                           query.scalar_type() == at::kFloat && !pixel_rows.empty() &&
+                           pixel_rows[0].scalar_type() == at::kFloat;
+  std::vector<int64_t> level_h, level_w;
+  for (const auto& f : features) {
+    level_h.push_back(f.size(2));
+    level_w.push_back(f.size(3));
+  }
   auto sample_grid = at::clamp(reference * 2.0 - 1.0, -1.1, 1.1);
   std::vector<at::Tensor> ref_feats, flat_feats, flat_rays;
   for (int64_t l = 0; l < F; ++l) {
-    auto g = sample_grid.slice(2, l, l + 1);  // [V, Lq, 1, 2]
-    ref_feats.push_back(at::grid_sampler(features[l], g, 0, 0, false).squeeze(-1).permute({0, 2, 1}));
-    flat_feats.push_back(features[l].flatten(2));
-    if (!rays.empty()) flat_rays.push_back(rays[l].flatten(1, 2));
+    if (literal_) {
+      auto g = sample_grid.slice(2, l, l + 1);  // [V, Lq, 1, 2]
+      ref_feats.push_back(
+          at::grid_sampler(features[l], g, 0, 0, false).squeeze(-1).permute({0, 2, 1}));
+      flat_feats.push_back(features[l].flatten(2));
+      if (!rays.empty()) flat_rays.push_back(rays[l].flatten(1, 2));
+    } else {
+      // grid_sample's CPU kernel walks all C channels per point with strided loads; a bag
+      // of 4 contiguous rows per point is several times faster and the same arithmetic.
+      auto loc = ((sample_grid.select(2, l) + 1) * 0.5).contiguous();  // [V, Lq, 2]
+      at::Tensor sampled;
+      if (cpu_kernels) {
+        sampled = at::empty({V * Lq, pixel_rows[l].size(1)}, query.options());
+        gather_bags_cpu({pixel_rows[l]}, {level_h[l]}, {level_w[l]}, loc.data_ptr<float>(), nullptr,
+                        V * Lq, Lq, 1, sampled.data_ptr<float>(), nullptr);
+      } else {
+        auto [idx, wgt] = corners(l, loc, at::Tensor());
+        sampled = bag_sum(pixel_rows[l], idx, wgt, 4);
+      }
+      ref_feats.push_back(sampled.view({V, Lq, -1}).slice(2, 0, C));
+    }
   }
   auto x = at::stack(ref_feats, 2) + query.unsqueeze(2);  // [V, Lq, F, C]
   // The official views reinterpret the [.., F, H*1*P*2] linear output as (H, F, P, 2): the level
@@ -280,7 +486,7 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
                          .flatten(2)
                          .transpose(1, 2)
                          .reshape({V * H, D, h, wd});
-      auto grid_l = grids.select(3, l).transpose(1, 2).flatten(0, 1);  // [V*H, Lq, P, 2]
+      auto grid_l = grids.select(3, l).transpose(1, 2).flatten(0, 1);     // [V*H, Lq, P, 2]
       sampled.push_back(at::grid_sampler(value_l, grid_l, 0, 0, false));  // [V*H, D, Lq, P]
       start += h * wd;
     }
@@ -290,39 +496,25 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
   } else {
     // Bilinear sampling (zeros outside) is linear, so gather [feature, ray] first and apply
     // rayconv to the attention-weighted sum: sum a * (W x + b) = W (sum a x) + b (sum a).
-    // The bilinear corners of every (level, point) are one weighted bag per (view, query, head):
-    // the same arithmetic as grid_sample(bilinear, zeros, align_corners=False).
-    std::vector<at::Tensor> indices, bag_weights;
-    int64_t start = 0;
-    const int64_t rows_per_view = value_rows.size(0) / V;
-    auto view_base = (at::arange(V, at::TensorOptions().dtype(at::kLong).device(query.device())) *
-                      rows_per_view).view({V, 1, 1, 1});
-    for (int64_t l = 0; l < F; ++l) {
-      const int64_t h = features[l].size(2), wd = features[l].size(3);
-      auto loc = locations.select(3, l);  // [V, Lq, H, P, 2]
-      auto x = (loc.select(-1, 0) * static_cast<double>(wd) - 0.5).clamp(-2, wd + 1);
-      auto y = (loc.select(-1, 1) * static_cast<double>(h) - 0.5).clamp(-2, h + 1);
-      auto x0 = x.floor(), y0 = y.floor();
-      auto fx = x - x0, fy = y - y0;
-      auto xi = x0.to(at::kLong), yi = y0.to(at::kLong);
-      auto a = weights.select(3, l);  // [V, Lq, H, P]
-      for (int dy = 0; dy < 2; ++dy)
-        for (int dx = 0; dx < 2; ++dx) {
-          auto cx = xi + dx, cy = yi + dy;
-          auto valid = (cx >= 0) & (cx < wd) & (cy >= 0) & (cy < h);
-          auto wgt = (dx ? fx : 1 - fx) * (dy ? fy : 1 - fy) * a * valid.to(a.scalar_type());
-          indices.push_back(view_base + start + cy.clamp(0, h - 1) * wd + cx.clamp(0, wd - 1));
-          bag_weights.push_back(wgt);
-        }
-      start += h * wd;
+    // The bilinear corners of every point of a level are one weighted bag per (view, query,
+    // head) over that level's pixel-major rows; the levels' bags add up.
+    at::Tensor xs, ones;
+    if (cpu_kernels) {
+      auto loc = locations.contiguous();  // [V, Lq, H, F, P, 2]
+      auto attn = weights.contiguous();   // [V, Lq, H, F, P]
+      xs = at::empty({V * Lq * H, pixel_rows[0].size(1)}, query.options());
+      ones = at::empty({V, Lq, H, 1}, query.options());
+      gather_bags_cpu(pixel_rows, level_h, level_w, loc.data_ptr<float>(), attn.data_ptr<float>(),
+                      V * Lq * H, Lq * H, P, xs.data_ptr<float>(), ones.data_ptr<float>());
     }
-    auto idx = at::stack(indices, -1).reshape({-1});
-    auto bw = at::stack(bag_weights, -1).reshape({-1}).contiguous();
-    const int64_t bag = F * P * 4;
-    auto offsets = at::arange(0, idx.numel(), bag, idx.options());
-    auto xs = std::get<0>(at::embedding_bag(value_rows, idx, offsets, false, /*mode sum*/ 0, false, bw))
-                  .view({V, Lq, H, -1});                                 // [V, Lq, H, Cin]
-    auto ones = bw.view({V, Lq, H, bag}).sum(-1, true);                  // [V, Lq, H, 1]
+    for (int64_t l = 0; l < F && !cpu_kernels; ++l) {
+      auto [idx, wgt] = corners(l, locations.select(3, l), weights.select(3, l));  // [V,Lq,H,P,4]
+      auto part = bag_sum(pixel_rows[l], idx, wgt, P * 4);                         // [V*Lq*H, Cin]
+      auto mass = wgt.sum({-2, -1}).unsqueeze(-1);                                 // [V, Lq, H, 1]
+      xs = l == 0 ? part : xs.add_(part);
+      ones = l == 0 ? mass : ones.add_(mass);
+    }
+    xs = xs.view({V, Lq, H, -1});               // [V, Lq, H, Cin]
     const auto& rw = w(p + ".rayconv.weight");  // [C, Cin]
     const auto& rb = w(p + ".rayconv.bias");
     const int64_t cin = rw.size(1);
@@ -338,9 +530,8 @@ at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
                                      const at::Tensor& query_pos, const at::Tensor& reference,
                                      const std::vector<at::Tensor>& features,
                                      const std::vector<at::Tensor>& rays,
-                                     const at::Tensor& value_rows,
-                                     const std::vector<ViewInput>& views,
-                                     LayerTrace* trace) const {
+                                     const std::vector<at::Tensor>& pixel_rows,
+                                     const std::vector<ViewInput>& views, LayerTrace* trace) const {
   const std::string p = "decoder.layers." + std::to_string(layer);
   const int64_t Q = tgt_in.size(1), C = tgt_in.size(2), H = config_.nhead, hd = C / H;
   const int64_t V = static_cast<int64_t>(views.size());
@@ -352,9 +543,14 @@ at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
     const auto& in_w = w(p + ".self_attn.in_proj_weight");
     const auto& in_b = w(p + ".self_attn.in_proj_bias");
     auto qk = tgt + query_pos;
-    auto q = at::linear(qk, in_w.slice(0, 0, C), in_b.slice(0, 0, C)).view({Q, H, hd}).transpose(0, 1);
-    auto k = at::linear(qk, in_w.slice(0, C, 2 * C), in_b.slice(0, C, 2 * C)).view({Q, H, hd}).transpose(0, 1);
-    auto v = at::linear(tgt, in_w.slice(0, 2 * C), in_b.slice(0, 2 * C)).view({Q, H, hd}).transpose(0, 1);
+    auto q =
+        at::linear(qk, in_w.slice(0, 0, C), in_b.slice(0, 0, C)).view({Q, H, hd}).transpose(0, 1);
+    auto k = at::linear(qk, in_w.slice(0, C, 2 * C), in_b.slice(0, C, 2 * C))
+                 .view({Q, H, hd})
+                 .transpose(0, 1);
+    auto v = at::linear(tgt, in_w.slice(0, 2 * C), in_b.slice(0, 2 * C))
+                 .view({Q, H, hd})
+                 .transpose(0, 1);
     q = q / std::sqrt(static_cast<double>(hd));
     auto attn = at::softmax(at::bmm(q, k.transpose(-2, -1)), -1);
     auto out = at::bmm(attn, v).transpose(0, 1).contiguous().view({1, Q, C});
@@ -389,16 +585,16 @@ at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
   auto wh = at::tensor(whv, fopts).view({1, V, 1, 2});
 
   auto ref_abs = to_mm(reference).unsqueeze(1).expand({1, V, Q, 3});  // [1, V, Q, 3]
-  auto xcam = at::matmul(R, ref_abs.transpose(2, 3) - T);               // [1, V, 3, Q]
-  auto y = xcam.slice(2, 0, 2) / (xcam.slice(2, 2, 3) + 1e-5);          // [1, V, 2, Q]
-  auto r2 = (y * y).sum(2, true);                                       // [1, V, 1, Q]
-  auto r2exp = at::cat({r2, r2 * r2, r2 * r2 * r2}, 2);                 // [1, V, 3, Q]
-  auto radial = 1 + (kk * r2exp).sum(2);                                // [1, V, Q]
+  auto xcam = at::matmul(R, ref_abs.transpose(2, 3) - T);             // [1, V, 3, Q]
+  auto y = xcam.slice(2, 0, 2) / (xcam.slice(2, 2, 3) + 1e-5);        // [1, V, 2, Q]
+  auto r2 = (y * y).sum(2, true);                                     // [1, V, 1, Q]
+  auto r2exp = at::cat({r2, r2 * r2, r2 * r2 * r2}, 2);               // [1, V, 3, Q]
+  auto radial = 1 + (kk * r2exp).sum(2);                              // [1, V, Q]
   auto tan = pp.select(2, 0) * y.select(2, 1) + pp.select(2, 1) * y.select(2, 0);
   auto corr = (radial + 2 * tan).unsqueeze(2);
-  auto ptan = at::stack({pp.select(2, 1), pp.select(2, 0)}, 2);         // [1, V, 2, 1]
+  auto ptan = at::stack({pp.select(2, 1), pp.select(2, 0)}, 2);  // [1, V, 2, 1]
   y = y * corr + at::matmul(ptan, r2);
-  auto px = (f * y + c).transpose(2, 3);                                // [1, V, Q, 2]
+  auto px = (f * y + c).transpose(2, 3);  // [1, V, Q, 2]
 
   auto bounding = (px.select(3, 0) >= 0) & (px.select(3, 1) >= 0) &
                   (px.select(3, 0) < wh.select(3, 0)) & (px.select(3, 1) < wh.select(3, 1));
@@ -406,32 +602,36 @@ at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
   auto homo = at::cat({clamped, at::ones({1, V, Q, 1}, fopts)}, -1);
   auto net_px = at::matmul(homo, trans.transpose(2, 3));
   auto img_size = at::tensor(std::vector<float>{static_cast<float>(config_.image_width),
-                                                static_cast<float>(config_.image_height)}, fopts);
-  auto ref2d = (net_px / img_size).flatten(0, 1).unsqueeze(2);          // [V, Q, 1, 2]
+                                                static_cast<float>(config_.image_height)},
+                             fopts);
+  auto ref2d = (net_px / img_size).flatten(0, 1).unsqueeze(2);  // [V, Q, 1, 2]
   const int64_t F = static_cast<int64_t>(features.size());
   std::vector<float> shape_wh, shape_wh1;
   for (const auto& feat : features) {
-    shape_wh.insert(shape_wh.end(), {static_cast<float>(feat.size(3)), static_cast<float>(feat.size(2))});
-    shape_wh1.insert(shape_wh1.end(), {static_cast<float>(feat.size(3) - 1), static_cast<float>(feat.size(2) - 1)});
+    shape_wh.insert(shape_wh.end(),
+                    {static_cast<float>(feat.size(3)), static_cast<float>(feat.size(2))});
+    shape_wh1.insert(shape_wh1.end(),
+                     {static_cast<float>(feat.size(3) - 1), static_cast<float>(feat.size(2) - 1)});
   }
   auto ref_levels = ref2d.expand({V, Q, F, 2}) * at::tensor(shape_wh, fopts).view({F, 2}) /
                     at::tensor(shape_wh1, fopts).view({F, 2});
 
   auto query = (tgt + query_pos).expand({V, Q, C});
-  auto attn_out = projective_attention(layer, query, ref_levels, features, rays, value_rows);
+  auto attn_out = projective_attention(layer, query, ref_levels, features, rays, pixel_rows);
   if (trace) {
     trace->ref_points_2d_px = px;
     trace->bounding = bounding;
     trace->projattn_reference_points = ref_levels;
     trace->projattn_output = attn_out;
   }
-  auto tgt2 = bounding.unsqueeze(-1) * attn_out.view({1, V, Q, C});   // [1, V, Q, C]
+  auto tgt2 = bounding.unsqueeze(-1) * attn_out.view({1, V, Q, C});  // [1, V, Q, C]
 
   const auto& fuse = config_.fuse_view_feats;
   if (fuse == "mean") {
     tgt2 = tgt2.mean(1);
   } else if (fuse == "cat_proj") {
-    tgt2 = linear(tgt2.permute({0, 2, 1, 3}).contiguous().view({1, Q, V * C}), p + ".fuse_view_projction");
+    tgt2 = linear(tgt2.permute({0, 2, 1, 3}).contiguous().view({1, Q, V * C}),
+                  p + ".fuse_view_projction");
   } else if (fuse == "sum_proj") {
     tgt2 = linear(tgt2.sum(1), p + ".fuse_view_projction");
   } else if (fuse == "attn_fuse_dot_prod" || fuse == "attn_fuse_dot_prod_proj") {
@@ -453,8 +653,8 @@ at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
 NetworkOutput MvPNetwork::decode(std::vector<at::Tensor> features,
                                  const std::vector<ViewInput>& views, std::vector<at::Tensor> rays,
                                  bool trace) const {
-  TORCH_CHECK(static_cast<int>(views.size()) == config_.num_views, "expected ",
-              config_.num_views, " views, got ", views.size());
+  TORCH_CHECK(static_cast<int>(views.size()) == config_.num_views, "expected ", config_.num_views,
+              " views, got ", views.size());
   NetworkOutput out;
   const int64_t C = config_.d_model, N = config_.num_instance, J = config_.num_keypoints;
   if (rays.empty()) rays = camera_embeddings(features, views);
@@ -463,9 +663,11 @@ NetworkOutput MvPNetwork::decode(std::vector<at::Tensor> features,
   if (config_.query_embed_type == "per_joint") {
     embeds = w("query_embed.weight");
   } else {
-    embeds = (w("joint_embedding.weight").unsqueeze(0) + w("instance_embedding.weight").unsqueeze(1))
-                 .flatten(0, 1);
-    if (config_.query_embed_type == "image_person_joint") embeds = embeds + w("image_embedding.weight");
+    embeds =
+        (w("joint_embedding.weight").unsqueeze(0) + w("instance_embedding.weight").unsqueeze(1))
+            .flatten(0, 1);
+    if (config_.query_embed_type == "image_person_joint")
+      embeds = embeds + w("image_embedding.weight");
   }
   auto query_pos = embeds.slice(1, 0, C).unsqueeze(0);
   auto tgt = embeds.slice(1, C).unsqueeze(0);
@@ -482,24 +684,23 @@ NetworkOutput MvPNetwork::decode(std::vector<at::Tensor> features,
   }
   out.reference_points_init = reference;
 
-  // Pixel-major [feature, ray] rows of every view and level, shared by the layers' ProjAttn.
-  at::Tensor value_rows;
+  // Pixel-major [feature, ray] rows of every view, one tensor per level ([V * h * w, Cin]),
+  // shared by the layers' ProjAttn.
+  std::vector<at::Tensor> pixel_rows;
   if (!literal_) {
-    std::vector<at::Tensor> rows;
     for (std::size_t l = 0; l < features.size(); ++l) {
       std::vector<at::Tensor> parts{features[l].permute({0, 2, 3, 1})};  // [V, h, w, C]
       if (!rays.empty()) parts.push_back(rays[l]);
-      rows.push_back(at::cat(parts, -1).flatten(1, 2));  // [V, h*w, Cin]
+      auto rows = parts.size() == 1 ? parts[0] : at::cat(parts, -1);
+      pixel_rows.push_back(rows.reshape({-1, rows.size(3)}).contiguous());
     }
-    value_rows = at::cat(rows, 1);
-    value_rows = value_rows.reshape({-1, value_rows.size(2)}).contiguous();
   }
 
   at::Tensor output = tgt;
   for (int l = 0; l < config_.num_decoder_layers; ++l) {
     LayerTrace lt;
     output = decoder_layer(l, output, query_pos, detach_refs_ ? reference.detach() : reference,
-                           features, rays, value_rows, views, trace ? &lt : nullptr);
+                           features, rays, pixel_rows, views, trace ? &lt : nullptr);
     const std::string ls = std::to_string(l);
     auto coord = at::sigmoid(mlp(output, "pose_embed." + ls) + inverse_sigmoid(reference));
     if (config_.with_pose_refine) reference = detach_refs_ ? coord.detach() : coord;

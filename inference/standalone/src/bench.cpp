@@ -155,7 +155,9 @@ int cmd_bench(const std::vector<std::string>& argv) {
   if (!weights.ok()) return fail(weights.error());
   if (weights_path.empty()) weights_path = "(seeded random weights)";
   auto net = inference::torch_guard("loading the weights", inference::TorchOrigin::kInputData, [&] {
-    return inference::MvPNetwork::create(c, weights.value(), weights_path, device, half);
+    return inference::MvPNetwork::create(
+        c, weights.value(), weights_path, device,
+        half ? inference::BackbonePrecision::kFloat16 : inference::BackbonePrecision::kFloat32);
   });
   if (!net.ok()) return fail(net.error());
 

@@ -94,7 +94,9 @@ Result<LayerOutputs> run_network(const inference::ModelConfig& config,
             std::to_string(config.image_width) + "x" + std::to_string(config.image_height));
   MVPD_ASSIGN_OR_RETURN(
       inference::MvPNetwork net, torch_guard("loading the weights", TorchOrigin::kInputData, [&] {
-        return inference::MvPNetwork::create(config, weights, weights_path, device, half);
+        return inference::MvPNetwork::create(
+            config, weights, weights_path, device,
+            half ? inference::BackbonePrecision::kFloat16 : inference::BackbonePrecision::kFloat32);
       }));
   return torch_guard("running the network on " + device.str(), [&]() -> Result<LayerOutputs> {
     at::NoGradGuard no_grad;

@@ -37,7 +37,7 @@ struct InferenceConfig {
   std::string model_config;        // official MvP config YAML (absolute path)
   std::string checkpoint;          // official state-dict file (absolute path)
   std::string device = "cpu";      // cpu | cuda | cuda:N
-  std::string precision = "fp32";  // fp32 | fp16 (fp16 on CUDA only)
+  std::string precision = "fp32";  // fp32 | fp16 (CUDA only) | bf16 (backbone; AVX512_BF16 or CUDA)
   double score_threshold = 0.1;
   int threads = 0;  // CPU intra-op threads; 0 = number of cores
   // Views the model was built for: filled in by LoadOptions::model_views when the caller gives

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "mvpd/base/result.hpp"
 #include "mvpd/inference/model/model_config.hpp"
@@ -19,12 +20,26 @@ struct BenchCase {
   int raw_width = 1920, raw_height = 1080;
   PipelineOptions options;
   std::string checkpoint;  // empty: random weights
+  // Records LibTorch's operator events (the legacy CPU profiler, calling thread only) during the
+  // timed runs and returns each operator's self time per stage in BenchResult::profile.
+  bool profile = false;
+};
+
+// One operator's share of a stage: self time (its own time minus the operators it called), per
+// timed run. `stage` is the pipeline's scope ("preprocess", "backbone", "decoder",
+// "postprocess") or "other".
+struct OpProfile {
+  std::string stage;
+  std::string op;
+  double calls = 0;    // per timed run
+  double self_ms = 0;  // per timed run
 };
 
 struct BenchResult {
   StageTimes median;
   StageTimes min;
   int persons = 0;  // persons above the config threshold in the last run (sanity only)
+  std::vector<OpProfile> profile;  // with BenchCase::profile: every (stage, op), largest first
 };
 
 Result<BenchResult> run_benchmark(ModelConfig config, const BenchCase& bench);

@@ -27,6 +27,9 @@ struct PipelineOptions {
   std::string device = "cpu";  // "cpu", "cuda", "cuda:N"
   int threads = 0;             // CPU intra-op threads; 0 leaves LibTorch's setting
   bool half = false;           // CUDA only: run the backbone in float16
+  // Run the backbone in bfloat16 (CUDA, or a CPU with AVX512_BF16; kInvalidInput elsewhere).
+  // The decoder stays float32. Accuracy against float32: docs/performance.md.
+  bool bf16 = false;
   // false: the official path (cv::warpAffine on the host, then upload). true: upload the raw
   // uint8 frame once and crop with tensor ops on the device (bit-identical, see preprocess.hpp).
   bool device_preprocess = false;

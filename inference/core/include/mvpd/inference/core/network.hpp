@@ -13,6 +13,7 @@
 
 #include <string>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "mvpd/base/result.hpp"
@@ -31,24 +32,32 @@ struct LayerTrace {
 };
 
 struct NetworkOutput {
-  std::vector<at::Tensor> features;   // per level [V, d, h, w] (decoder order: stride 4 first)
-  std::vector<at::Tensor> rays;       // per level [V, h, w, C] (C = 3 rays, 2 coords, 0 none)
-  at::Tensor reference_points_init;   // [1, Q, 3] normalised
-  std::vector<at::Tensor> hs;         // per layer [1, Q, d]
-  std::vector<at::Tensor> references; // per layer [1, Q, 3] refined reference points
-  std::vector<at::Tensor> logits;     // per layer [1, N, 2] (before sigmoid)
-  std::vector<at::Tensor> poses;      // per layer [1, N * J', 3] normalised (J' output joints)
+  std::vector<at::Tensor> features;      // per level [V, d, h, w] (decoder order: stride 4 first)
+  std::vector<at::Tensor> rays;          // per level [V, h, w, C] (C = 3 rays, 2 coords, 0 none)
+  at::Tensor reference_points_init;      // [1, Q, 3] normalised
+  std::vector<at::Tensor> hs;            // per layer [1, Q, d]
+  std::vector<at::Tensor> references;    // per layer [1, Q, 3] refined reference points
+  std::vector<at::Tensor> logits;        // per layer [1, N, 2] (before sigmoid)
+  std::vector<at::Tensor> poses;         // per layer [1, N * J', 3] normalised (J' output joints)
   std::vector<at::Tensor> joint_logits;  // per layer [1, N, J', 2] per-joint class logits
-  std::vector<LayerTrace> trace;      // per layer, when requested
+  std::vector<LayerTrace> trace;         // per layer, when requested
 };
+
+// The backbone's arithmetic; the decoder always runs in float32. kFloat16 is CUDA only;
+// kBFloat16 runs on CUDA or on a CPU with AVX512_BF16 (oneDNN's bf16 convolutions), where it is
+// refused on other CPUs (oneDNN would emulate it, slower than float32).
+enum class BackbonePrecision { kFloat32, kFloat16, kBFloat16 };
+
+// Whether this CPU has the AVX512_BF16 instructions (from /proc/cpuinfo; false elsewhere).
+bool cpu_has_avx512_bf16();
 
 class MvPNetwork {
  public:
   // Validates the state dict against `config` and moves the used weights to `device`.
-  // `backbone_half` runs the backbone in float16 (CUDA only); the decoder always runs in float32.
+  // Errors: kInvalidInput for a bad state dict or a precision the device cannot run.
   static Result<MvPNetwork> create(const ModelConfig& config, const TensorDict& weights,
                                    const std::string& checkpoint_path, at::Device device,
-                                   bool backbone_half = false);
+                                   BackbonePrecision precision = BackbonePrecision::kFloat32);
 
   const ModelConfig& config() const { return config_; }
   at::Device device() const { return device_; }
@@ -88,6 +97,10 @@ class MvPNetwork {
   //    attention-weighted bilinear gather itself is one embedding_bag over pixel-major rows;
   //  - literal: the authors' operation order (conv_transpose2d; rayconv on all pixels).
   void set_literal_order(bool literal) { literal_ = literal; }
+  // Fast order on the CPU: ProjAttn's bilinear gathers run in one fused loop (network.cpp's
+  // gather_bags_cpu) instead of ATen's index arithmetic + embedding_bag, which other devices
+  // use. Off: the ATen ops on the CPU too (tests compare the two).
+  void set_fused_cpu_kernels(bool fused) { fused_cpu_ = fused; }
   bool literal_order() const { return literal_; }
 
   // Training graph (values unchanged): the reference points fed to each layer's camera
@@ -100,28 +113,43 @@ class MvPNetwork {
   const at::Tensor& w(const std::string& name) const;
   at::Tensor linear(const at::Tensor& x, const std::string& name) const;
   at::Tensor batch_norm(const at::Tensor& x, const std::string& name) const;
+  // conv2d (no bias) then BatchNorm `bn`, or the folded convolution on the fast path.
+  at::Tensor conv_bn(const at::Tensor& x, const std::string& conv, const std::string& bn,
+                     int64_t stride, int64_t pad) const;
+  const std::unordered_map<std::string, at::Tensor>& backbone_weights() const {
+    return backbone_low_ ? low_weights_ : weights_;
+  }
   at::Tensor activation(const at::Tensor& x) const;
   at::Tensor mlp(const at::Tensor& x, const std::string& name) const;
   at::Tensor decoder_layer(int layer, const at::Tensor& tgt, const at::Tensor& query_pos,
                            const at::Tensor& reference, const std::vector<at::Tensor>& features,
-                           const std::vector<at::Tensor>& rays, const at::Tensor& value_rows,
+                           const std::vector<at::Tensor>& rays,
+                           const std::vector<at::Tensor>& pixel_rows,
                            const std::vector<ViewInput>& views, LayerTrace* trace) const;
-  at::Tensor projective_attention(int layer, const at::Tensor& query,
-                                  const at::Tensor& reference,
+  at::Tensor projective_attention(int layer, const at::Tensor& query, const at::Tensor& reference,
                                   const std::vector<at::Tensor>& features,
                                   const std::vector<at::Tensor>& rays,
-                                  const at::Tensor& value_rows) const;
+                                  const std::vector<at::Tensor>& pixel_rows) const;
 
   ModelConfig config_;
   at::Device device_{at::kCPU};
-  bool backbone_half_ = false;
+  at::ScalarType backbone_dtype_ = at::kFloat;
+  bool backbone_low_ = false;  // backbone_dtype_ is not float32: weights in low_weights_
+  // CPU fast path: the backbone runs in channels-last layout (oneDNN's native one), so the
+  // convolutions skip their layout reorders and the decoder's pixel-major rows are free views.
+  bool channels_last_ = false;
   bool literal_ = false;
+  bool fused_cpu_ = true;
   bool detach_refs_ = false;
   bool bn_training_ = false;
   // Polyphase 2x2 kernels of the k4/s2/p1 deconvs ([4 * Cout, Cin, 2, 2]), by weight name.
   std::unordered_map<std::string, at::Tensor> polyphase_;
   std::unordered_map<std::string, at::Tensor> weights_;
-  std::unordered_map<std::string, at::Tensor> weights_half_;  // backbone in fp16
+  std::unordered_map<std::string, at::Tensor> low_weights_;  // backbone in backbone_dtype_
+  // Fast path: every backbone convolution followed by a BatchNorm, with the (inference-mode)
+  // BatchNorm folded into its weight and a bias: w * g / sqrt(v + eps), b - m * g / sqrt(v + eps).
+  // In backbone_dtype_ and the backbone's memory format. By convolution weight name.
+  std::unordered_map<std::string, std::pair<at::Tensor, at::Tensor>> folded_;
 };
 
 }  // namespace mvpd::inference
