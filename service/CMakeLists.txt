@@ -17,7 +17,7 @@ target_compile_options(mvpd_service PRIVATE -Wall -Wextra)
 if(TARGET mvpd::capture AND TARGET mvpd::inference AND TARGET mvpd::transport)
   find_package(OpenCV REQUIRED COMPONENTS core imgproc)
   pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)  # camera previews
-  add_library(mvpd_daemon src/daemon.cpp src/inference_worker.cpp src/check.cpp src/preview.cpp
+  add_library(mvpd_daemon src/daemon.cpp src/inference_worker.cpp src/check.cpp src/preview.cpp src/frame_link.cpp
     src/http_endpoints.cpp)
   add_library(mvpd::daemon ALIAS mvpd_daemon)
   target_link_libraries(mvpd_daemon PUBLIC mvpd::service mvpd::config

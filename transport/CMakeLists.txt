@@ -25,6 +25,7 @@ add_library(mvpd_transport
   src/subscriber.cpp
   src/preview.cpp
   src/writer_identity.cpp
+  src/frames.cpp
   src/discovery.cpp
   ${MVPD_IDL_OUT}/mvpd_msgs.c)
 add_library(mvpd::transport ALIAS mvpd_transport)

@@ -71,13 +71,21 @@ Result<std::unique_ptr<Source>> make_source(
           scene = s;
       }
       if (!scene) {
-        scene = std::make_shared<SyntheticScene>(y.persons, y.seed, src.fps, people_style(y.scene));
+        scene = std::make_shared<SyntheticScene>(y.persons, y.seed, src.fps, people_style(y.scene),
+                                                 options.synthetic_shared_clock);
         scenes.push_back(scene);
       }
       return std::unique_ptr<Source>(new SyntheticSource(cam.name, camera_index, cam, scene));
     }
     case SourceType::kReplay:
       return std::unique_ptr<Source>(new ReplaySource(cam.name, camera_index, *src.replay()));
+    case SourceType::kDds:
+      if (!options.external_sources)
+        return make_error(ErrorCode::kInvalidInput,
+                          "camera '" + cam.name +
+                              "': source type dds needs a program that receives frames over DDS "
+                              "(the mvpd daemon)");
+      return options.external_sources(rig, camera_index);
     case SourceType::kGige:
 #ifdef MVPD_CAPTURE_HAVE_GIGE
       return std::unique_ptr<Source>(new GigeSource(cam.name, camera_index, src));

@@ -71,6 +71,10 @@ void Synchronizer::emit() {
 std::int64_t Synchronizer::key_of(const Frame& frame, int camera) {
   Timeline& tl = timelines_[static_cast<std::size_t>(camera)];
   if (options_.match == SyncMatch::kTrigger) {
+    // A rig-wide trigger index (synthetic scenes, remote cameras) is the same number for the same
+    // instant on every camera and host: matched as it is. Otherwise the sequence number counted
+    // from the camera's first frame (cameras triggered together from their start).
+    if (frame.trigger_index >= 0) return frame.trigger_index;
     if (!tl.started) {
       tl.started = true;
       tl.first_seq = frame.seq;

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <opencv2/imgproc.hpp>
 #include <random>
+#include <time.h>
 
 #include <spdlog/spdlog.h>
 
@@ -103,11 +104,13 @@ std::uint64_t mix64(std::uint64_t x) {
 
 }  // namespace
 
-SyntheticScene::SyntheticScene(int persons, std::uint64_t seed, double fps, PeopleStyle style)
+SyntheticScene::SyntheticScene(int persons, std::uint64_t seed, double fps, PeopleStyle style,
+                               bool shared_clock)
     : style_(style),
       seed_(seed),
       fps_(fps > 0 ? fps : 30.0),
-      period_ns_(static_cast<std::int64_t>(1e9 / fps_)) {
+      period_ns_(static_cast<std::int64_t>(1e9 / fps_)),
+      shared_clock_(shared_clock) {
   for (int p = 0; p < persons; ++p) {
     std::mt19937_64 rng(seed * 1000003ULL + static_cast<std::uint64_t>(p));
     Person s;
@@ -140,7 +143,24 @@ SyntheticScene::SyntheticScene(int persons, std::uint64_t seed, double fps, Peop
 
 std::int64_t SyntheticScene::epoch_ns() {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (epoch_ < 0) epoch_ = monotonic_ns() + period_ns_;
+  if (epoch_set_) return epoch_;
+  epoch_set_ = true;
+  if (!shared_clock_) {
+    epoch_ = monotonic_ns() + period_ns_;
+    return epoch_;
+  }
+  // The real-time grid: index n = real / period began `frac` ago; the scene counts it modulo
+  // kCycle (so indices stay small), and index 0 lies k periods before it. Two processes agree
+  // unless a cycle boundary (hours apart) falls between their starts.
+  constexpr std::int64_t kCycle = std::int64_t{1} << 20;
+  timespec rt{};
+  ::clock_gettime(CLOCK_REALTIME, &rt);
+  const std::int64_t mono = monotonic_ns();
+  const std::int64_t real = static_cast<std::int64_t>(rt.tv_sec) * 1'000'000'000 + rt.tv_nsec;
+  const std::int64_t n = real / period_ns_;
+  const std::int64_t frac = real - n * period_ns_;
+  const std::int64_t k = n % kCycle;
+  epoch_ = mono - frac - k * period_ns_;
   return epoch_;
 }
 
@@ -522,6 +542,7 @@ Result<Frame> SyntheticSource::do_next(int timeout_ms) {
   // time on a busy machine does not smear the rig's synchronization.
   frame.host_ts_ns = frame.device_ts_ns;
   frame.scene_index = index;
+  frame.trigger_index = index;  // the scene's frame index: the same instant on every camera
   return frame;
 }
 

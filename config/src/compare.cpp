@@ -13,6 +13,7 @@ constexpr const char* kTracking = "tracking (the tracker is built at start)";
 constexpr const char* kTransport = "transport (DDS QoS is fixed when a writer is created)";
 constexpr const char* kRigName = "rig name";
 constexpr const char* kPreview = "service.preview (the preview encoder is built at start)";
+constexpr const char* kRole = "service.role/frames (the node's parts are built at start)";
 constexpr const char* kHttp = "service.http (the endpoints are bound at start)";
 
 // Walks the fields of two configurations side by side. Each field() call classifies one field
@@ -101,6 +102,10 @@ class Walker {
       field("SyntheticOptions", p, "seed", x->seed, y->seed, R, kCameras);
       field("SyntheticOptions", p, "scene", x->scene, y->scene, R, kCameras);
       field("SyntheticOptions", p, "board", x->board, y->board, R, kCameras);
+    } else if (const auto* x = a.dds()) {
+      const auto* y = b.dds();
+      field("DdsOptions", p, "rig", x->rig, y->rig, R, kCameras);
+      field("DdsOptions", p, "camera", x->camera, y->camera, R, kCameras);
     }
     field(T, p, "width", a.width, b.width, R, kCameras);
     field(T, p, "height", a.height, b.height, R, kCameras);
@@ -214,6 +219,7 @@ class Walker {
     field(T, p, "skeleton_topic", a.skeleton_topic, b.skeleton_topic, R, kTransport);
     field(T, p, "status_topic", a.status_topic, b.status_topic, R, kTransport);
     field(T, p, "preview_topic", a.preview_topic, b.preview_topic, R, kTransport);
+    field(T, p, "frames_topic", a.frames_topic, b.frames_topic, R, kTransport);
     field(T, p, "ros2_compatible", a.ros2_compatible, b.ros2_compatible, R, kTransport);
     if (seen_ != nullptr) seen_->emplace(T, "qos");
     const char* Q = "QosConfig";
@@ -233,6 +239,13 @@ class Walker {
   void service(const ServiceConfig& a, const ServiceConfig& b) {
     const char* T = "ServiceConfig";
     const std::string p = "service.";
+    // The role decides which parts the daemon builds; the frame writer is created at start.
+    field(T, p, "role", a.role, b.role, Reload::kRestart, kRole);
+    if (seen_ != nullptr) seen_->emplace(T, "frames");
+    field("FramesConfig", "service.frames.", "encoding", a.frames.encoding, b.frames.encoding,
+          Reload::kRestart, kRole);
+    field("FramesConfig", "service.frames.", "jpeg_quality", a.frames.jpeg_quality,
+          b.frames.jpeg_quality, Reload::kRestart, kRole);
     field(T, p, "log_level", a.log_level, b.log_level, Reload::kHot, "");
     field(T, p, "watchdog_s", a.watchdog_s, b.watchdog_s, Reload::kHot, "");
     field(T, p, "metrics_interval_s", a.metrics_interval_s, b.metrics_interval_s, Reload::kHot, "");
@@ -301,11 +314,12 @@ RigDiff compare(const RigConfig& old, const RigConfig& now) {
 
 std::map<std::string, int> classified_field_counts() {
   RigConfig rig;
-  rig.cameras.resize(4);
+  rig.cameras.resize(5);
   rig.cameras[0].source.device = capture::V4l2Options{};
   rig.cameras[1].source.device = capture::GigeOptions{};
   rig.cameras[2].source.device = capture::ReplayOptions{};
   rig.cameras[3].source.device = capture::SyntheticOptions{};
+  rig.cameras[4].source.device = capture::DdsOptions{};
   std::set<std::pair<std::string, std::string>> seen;
   Walker(nullptr, &seen).rig(rig, rig);
   std::map<std::string, int> counts;

@@ -55,6 +55,9 @@ void emit_source(YAML::Emitter& out, const SourceConfig& s) {
       kv(out, "scene", "charuco");
       kv(out, "board", y->board);
     }
+  } else if (const auto* d = s.dds()) {
+    kv(out, "rig", d->rig);
+    kv(out, "camera", d->camera);
   }
   kv(out, "width", s.width);
   kv(out, "height", s.height);
@@ -176,6 +179,7 @@ std::string to_yaml(const RigConfig& rig) {
   kv(out, "skeleton", t.skeleton_topic);
   kv(out, "status", t.status_topic);
   kv(out, "preview", t.preview_topic);
+  kv(out, "frames", t.frames_topic);
   out << YAML::EndMap;
   kv(out, "ros2_compatible", t.ros2_compatible);
   out << YAML::Key << "qos" << YAML::Value << YAML::BeginMap;
@@ -191,6 +195,11 @@ std::string to_yaml(const RigConfig& rig) {
 
   const ServiceConfig& v = rig.service;
   out << YAML::Key << "service" << YAML::Value << YAML::BeginMap;
+  kv(out, "role", to_string(v.role));
+  out << YAML::Key << "frames" << YAML::Value << YAML::BeginMap;
+  kv(out, "encoding", v.frames.encoding == FrameEncoding::kRaw ? "raw" : "jpeg");
+  kv(out, "jpeg_quality", v.frames.jpeg_quality);
+  out << YAML::EndMap;
   kv(out, "log_level", v.log_level);
   kv(out, "watchdog_s", num(v.watchdog_s));
   kv(out, "metrics_interval_s", num(v.metrics_interval_s));

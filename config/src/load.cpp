@@ -28,6 +28,19 @@ const char* to_string(SourceType type) {
       return "replay";
     case SourceType::kSynthetic:
       return "synthetic";
+    case SourceType::kDds:
+      return "dds";
+  }
+  return "?";
+}
+const char* to_string(ServiceRole role) {
+  switch (role) {
+    case ServiceRole::kAll:
+      return "all";
+    case ServiceRole::kCapture:
+      return "capture";
+    case ServiceRole::kInference:
+      return "inference";
   }
   return "?";
 }
@@ -64,12 +77,14 @@ const std::map<std::string, std::vector<std::string>> kSourceKeys = {
      {"address", "serial", "camera_name", "packet_size", "packet_resend", "offset_x", "offset_y"}},
     {"replay", {"path", "camera", "loop", "realtime"}},
     {"synthetic", {"persons", "seed", "scene", "board"}},
+    {"dds", {"rig", "camera"}},
 };
 const std::map<std::string, std::vector<std::string>> kPixelFormats = {
     {"v4l2", {"yuyv", "mjpeg", "grey", "rgb24", "nv12"}},
     {"gige", {"mono8", "bayer_rg8", "bayer_gr8", "bayer_bg8", "rgb8"}},
     {"replay", {"rgb24"}},
     {"synthetic", {"rgb24"}},
+    {"dds", {"rgb24"}},
 };
 const std::vector<std::string> kCalibrationRefKeys = {"file", "camera", "format"};
 const std::vector<std::string> kSyncKeys = {"tolerance_ms", "match",     "use_device_timestamps",
@@ -84,7 +99,7 @@ const std::vector<std::string> kTransportKeys = {"domain",
                                                  "cyclonedds_xml",
                                                  "publish_timeout_ms",
                                                  "allow_redundant_publishers"};
-const std::vector<std::string> kTopicKeys = {"poses", "skeleton", "status", "preview"};
+const std::vector<std::string> kTopicKeys = {"poses", "skeleton", "status", "preview", "frames"};
 const std::vector<std::string> kQosKeys = {"reliability", "history_depth", "deadline_ms",
                                            "liveliness_ms"};
 // The keys of TrackerOptions' fields (docs/tracking.md), plus the config's own `enabled`.
@@ -113,8 +128,9 @@ const std::vector<std::string> kTrackingKeys = {"enabled",
 const std::vector<std::string> kOneEuroKeys = {"min_cutoff_hz", "beta_per_mm", "d_cutoff_hz"};
 const std::vector<std::string> kKalmanKeys = {"process_noise_mm_s2", "measurement_noise_mm",
                                               "initial_velocity_std_mm_s"};
-const std::vector<std::string> kServiceKeys = {"log_level", "watchdog_s", "metrics_interval_s",
-                                               "preview", "http"};
+const std::vector<std::string> kServiceKeys = {"role",       "frames",  "log_level", "watchdog_s",
+                                               "metrics_interval_s", "preview", "http"};
+const std::vector<std::string> kFramesKeys = {"encoding", "jpeg_quality"};
 const std::vector<std::string> kPreviewKeys = {"enabled", "rate_hz", "width", "quality"};
 const std::vector<std::string> kServiceHttpKeys = {"listen"};
 
@@ -162,6 +178,7 @@ class Loader {
     if ((*root)["tracking"]) parse_tracking((*root)["tracking"]);
     if ((*root)["transport"]) parse_transport((*root)["transport"]);
     if ((*root)["service"]) parse_service((*root)["service"]);
+    check_role(*root);
     if (!diagnostics_.empty()) return diagnostics_.to_error();
     return std::move(rig_);
   }
@@ -367,11 +384,11 @@ class Loader {
     if (!reader_.expect_map(node, where)) return;
     SourceConfig& s = cam.source;
     if (!node["type"]) {
-      reader_.error(node, where + " has no 'type' (v4l2, gige, replay or synthetic)");
+      reader_.error(node, where + " has no 'type' (v4l2, gige, replay, synthetic or dds)");
       return;
     }
-    auto type =
-        reader_.choice(node["type"], where + ".type", {"v4l2", "gige", "replay", "synthetic"});
+    auto type = reader_.choice(node["type"], where + ".type",
+                               {"v4l2", "gige", "replay", "synthetic", "dds"});
     if (!type) return;
     if (*type == "v4l2") {
       s.device = capture::V4l2Options{};
@@ -379,6 +396,8 @@ class Loader {
       s.device = capture::GigeOptions{};
     } else if (*type == "replay") {
       s.device = capture::ReplayOptions{};
+    } else if (*type == "dds") {
+      s.device = capture::DdsOptions{};
     } else {
       s.device = capture::SyntheticOptions{};
     }
@@ -476,6 +495,34 @@ class Loader {
         if (auto v = reader_.integer(node["seed"], where + ".seed", 0, (1LL << 62)))
           y->seed = static_cast<std::uint64_t>(*v);
       parse_synthetic_scene(node, where, *y);
+    } else if (auto* d = std::get_if<capture::DdsOptions>(&s.device)) {
+      for (const char* key : {"rig", "camera"}) {
+        std::string& out = std::string(key) == "rig" ? d->rig : d->camera;
+        if (!node[key]) {
+          reader_.error(node, where + " (dds) needs '" + key +
+                                  "': the capture node's " +
+                                  (std::string(key) == "rig" ? "rig name" : "camera name"));
+        } else if (auto v = reader_.string(node[key], where + "." + key)) {
+          if (v->empty())
+            reader_.error(node[key], where + "." + key + " is empty");
+          else
+            out = *v;
+        }
+      }
+      if (!d->rig.empty() && !d->camera.empty()) {
+        const std::string key = d->rig + "/" + d->camera;
+        for (const auto& [other, other_label] : dds_sources_) {
+          if (other == key)
+            reader_.error(node, where + " receives rig '" + d->rig + "' camera '" + d->camera +
+                                    "', as " + other_label + " does already");
+        }
+        dds_sources_.emplace_back(key, label);
+        dds_nodes_.push_back(node);
+      }
+      if (s.trigger != TriggerMode::kFreeRun)
+        reader_.error(node["trigger"], where +
+                                           ": a dds camera is triggered on its capture node, "
+                                           "not here (leave 'trigger' out)");
     }
     // A source running at another size than the calibration would silently break projection.
     const calib::Camera& c = cam.calibration;
@@ -734,6 +781,7 @@ class Loader {
       topic("skeleton", s.skeleton_topic);
       topic("status", s.status_topic);
       topic("preview", s.preview_topic);
+      topic("frames", s.frames_topic);
     }
     if (node["ros2_compatible"])
       if (auto v = reader_.boolean(node["ros2_compatible"], "transport.ros2_compatible"))
@@ -792,6 +840,22 @@ class Loader {
     if (!reader_.expect_map(node, "service")) return;
     reader_.check_keys(node, kServiceKeys, "service");
     ServiceConfig& s = rig_.service;
+    if (node["role"])
+      if (auto v = reader_.choice(node["role"], "service.role", {"all", "capture", "inference"}))
+        s.role = *v == "capture"     ? ServiceRole::kCapture
+                 : *v == "inference" ? ServiceRole::kInference
+                                     : ServiceRole::kAll;
+    if (const YAML::Node f = node["frames"]) {
+      if (reader_.expect_map(f, "service.frames")) {
+        reader_.check_keys(f, kFramesKeys, "service.frames");
+        if (f["encoding"])
+          if (auto v = reader_.choice(f["encoding"], "service.frames.encoding", {"jpeg", "raw"}))
+            s.frames.encoding = *v == "raw" ? FrameEncoding::kRaw : FrameEncoding::kJpeg;
+        if (f["jpeg_quality"])
+          if (auto v = reader_.integer(f["jpeg_quality"], "service.frames.jpeg_quality", 1, 100))
+            s.frames.jpeg_quality = static_cast<int>(*v);
+      }
+    }
     if (node["log_level"])
       if (auto v = reader_.choice(node["log_level"], "service.log_level",
                                   {"trace", "debug", "info", "warn", "error", "critical", "off"}))
@@ -840,8 +904,26 @@ class Loader {
         p.quality = static_cast<int>(*v);
   }
 
+  // service.role against the rest of the file: a capture node publishes its own cameras only,
+  // an inference node needs a model.
+  void check_role(const YAML::Node& root) {
+    const ServiceRole role = rig_.service.role;
+    const YAML::Node role_node = root["service"] ? root["service"]["role"] : YAML::Node();
+    if (role == ServiceRole::kCapture) {
+      for (std::size_t i = 0; i < dds_nodes_.size(); ++i)
+        reader_.error(dds_nodes_[i], dds_sources_[i].second +
+                                         " source is of type dds, but service.role is capture: "
+                                         "a capture node publishes its own cameras only");
+    }
+    if (role == ServiceRole::kInference && !root["inference"])
+      reader_.error(role_node ? role_node : root,
+                    "service.role is inference but the rig has no 'inference' section");
+  }
+
   YamlReader reader_;
   Diagnostics& diagnostics_;
+  std::vector<std::pair<std::string, std::string>> dds_sources_;  // "rig/camera", camera label
+  std::vector<YAML::Node> dds_nodes_;
   const LoadOptions& options_;
   RigConfig rig_;
   fs::path base_dir_;

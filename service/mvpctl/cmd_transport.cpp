@@ -206,7 +206,14 @@ struct EchoArgs {
 std::string json_status(const tp::PipelineStatus& s) {
   nlohmann::json cams = nlohmann::json::array();
   for (const auto& c : s.cameras) {
-    cams.push_back({{"name", c.name}, {"fps", c.fps}, {"frames", c.frames}, {"drops", c.drops}});
+    nlohmann::json cam = {{"name", c.name},   {"fps", c.fps},   {"frames", c.frames},
+                          {"drops", c.drops}, {"state", c.state}};
+    // A remote camera (source: dds) also names its capture node and that node's clock offset.
+    if (!c.source_host.empty() || c.source_pid != 0) {
+      cam["clock_offset_ms"] = c.clock_offset_ms;
+      cam["source"] = {{"host", c.source_host}, {"pid", c.source_pid}};
+    }
+    cams.push_back(std::move(cam));
   }
   return nlohmann::json{{"rig", s.rig},
                         {"stamp_ns", s.stamp_ns},
@@ -225,7 +232,12 @@ std::string text_status(const tp::PipelineStatus& s) {
   std::string t =
       fmt::format("rig: {}\nstamp_ns: {}\nstate: {}\ncameras:\n", s.rig, s.stamp_ns, s.state);
   for (const auto& c : s.cameras) {
-    t += fmt::format("- {}: {:.1f} fps, {} frames, {} drops\n", c.name, c.fps, c.frames, c.drops);
+    t += fmt::format("- {}: {}, {:.1f} fps, {} frames, {} drops", c.name,
+                     c.state.empty() ? "?" : c.state, c.fps, c.frames, c.drops);
+    if (!c.source_host.empty() || c.source_pid != 0)
+      t += fmt::format(" (from {} pid {}, clock offset {:.2f} ms)", c.source_host, c.source_pid,
+                       c.clock_offset_ms);
+    t += "\n";
   }
   t += fmt::format(
       "sync_drops: {}\ninference: {:.1f} fps, p50 {:.1f} ms, p99 {:.1f} ms\n"

@@ -21,7 +21,9 @@ CheckReport check_rig(const config::RigConfig& rig) {
       fail("camera " + c.name + " calibration: " + s.error().message);
     }
   }
-  if (rig.inference.enabled) {
+  if (rig.service.role == config::ServiceRole::kCapture) {
+    pass("service.role capture: no model is loaded");
+  } else if (rig.inference.enabled) {
     auto pipeline = make_inference_pipeline(rig, nullptr);
     if (pipeline.ok()) {
       pass("checkpoint " + rig.inference.checkpoint + " matches " + rig.inference.model_config +
@@ -36,6 +38,11 @@ CheckReport check_rig(const config::RigConfig& rig) {
   std::vector<std::shared_ptr<capture::SyntheticScene>> scenes;
   for (int i = 0; i < static_cast<int>(rig.cameras.size()); ++i) {
     const std::string& name = rig.cameras[static_cast<std::size_t>(i)].name;
+    if (const auto* d = rig.cameras[static_cast<std::size_t>(i)].source.dds()) {
+      // Its capture node may not run yet: nothing to open here.
+      pass("camera " + name + " (dds) receives rig '" + d->rig + "' camera '" + d->camera + "'");
+      continue;
+    }
     auto source = capture::make_source(rig, i, {}, scenes);
     if (!source.ok()) {
       fail("camera " + name + ": " + source.error().message);

@@ -18,6 +18,8 @@
 #include "mvpd/service/transport_options.hpp"
 #include "mvpd/tracking/tracker.hpp"
 #include "mvpd/transport/publisher.hpp"
+#include "frame_link.hpp"
+#include "mvpd/transport/frames.hpp"
 #include "preview.hpp"
 
 namespace mvpd::service {
@@ -52,13 +54,50 @@ Daemon::~Daemon() {
 Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
                                                const DaemonOptions& options) {
   std::unique_ptr<Daemon> d(new Daemon(rig, options));
-  MVPD_ASSIGN_OR_RETURN(d->capture_, capture::CapturePipeline::create(rig));
+  const bool capture_role = rig.service.role == config::ServiceRole::kCapture;
+  const transport::Options topts = to_transport_options(rig.transport);
+  capture::PipelineOptions po;
+  // Synthetic people on the real-time grid: the synthetic cameras of separate nodes (a rig split
+  // across capture nodes) and of a single-process run show the same frame at the same instant.
+  po.synthetic_shared_clock = true;
+  d->remote_.assign(rig.cameras.size(), nullptr);
+  bool any_remote = false;
+  for (const auto& c : rig.cameras) any_remote = any_remote || c.source.dds() != nullptr;
+  if (any_remote) {
+    MVPD_ASSIGN_OR_RETURN(d->frame_subscriber_, transport::FrameSubscriber::create(topts));
+    Daemon* self = d.get();
+    po.external_sources = [self](const config::RigConfig& r,
+                                 int index) -> Result<std::unique_ptr<capture::Source>> {
+      const config::CameraConfig& cam = r.cameras[static_cast<std::size_t>(index)];
+      const capture::DdsOptions* o = cam.source.dds();
+      if (o == nullptr) return make_error(ErrorCode::kInternal, "not a dds camera");
+      MVPD_ASSIGN_OR_RETURN(transport::FrameChannel * channel,
+                            self->frame_subscriber_->add_camera(o->rig, o->camera));
+      auto source = std::make_unique<DdsSource>(cam.name, index, cam, *channel);
+      self->remote_[static_cast<std::size_t>(index)] = source.get();
+      return std::unique_ptr<capture::Source>(std::move(source));
+    };
+  }
+  MVPD_ASSIGN_OR_RETURN(d->capture_, capture::CapturePipeline::create(rig, po));
+  if (capture_role) {
+    MVPD_ASSIGN_OR_RETURN(d->frame_publisher_,
+                          transport::FramePublisher::create(
+                              topts, transport::this_process_identity(rig.name)));
+    MVPD_ASSIGN_OR_RETURN(d->forwarder_, FrameForwarder::create(rig, *d->frame_publisher_));
+    spdlog::info("capture node: publishing {} camera(s) on {} as {}{}", rig.cameras.size(),
+                 transport::dds_topic_name(topts, topts.frames_topic),
+                 rig.service.frames.encoding == config::FrameEncoding::kRaw ? "raw pixels"
+                                                                            : "JPEG quality ",
+                 rig.service.frames.encoding == config::FrameEncoding::kRaw
+                     ? std::string()
+                     : std::to_string(rig.service.frames.jpeg_quality));
+  }
   // The publisher before the model: DDS discovery of another publisher of this rig (checked by
   // start()) runs while the model loads. Its identity goes into the pose writer's user data.
   MVPD_ASSIGN_OR_RETURN(
       d->publisher_, transport::PosePublisher::create(to_transport_options(rig.transport),
                                                       transport::this_process_identity(rig.name)));
-  if (rig.inference.enabled) {
+  if (rig.inference.enabled && !capture_role) {
     spdlog::info("loading model {} on {}", rig.inference.checkpoint, rig.inference.device);
     MVPD_ASSIGN_OR_RETURN(d->inference_, make_inference_pipeline(rig, &d->cancel_inference_));
   }
@@ -94,6 +133,7 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
   }
   d->worker_ = std::make_unique<InferenceWorker>(*d->capture_, d->inference_.get(), *d->publisher_,
                                                  std::move(wo), std::move(tracker));
+  if (d->forwarder_) d->worker_->set_forwarder(d->forwarder_.get());
   if (rig.service.preview.enabled) {
     MVPD_ASSIGN_OR_RETURN(d->preview_,
                           PreviewEncoder::create(rig, to_transport_options(rig.transport)));
@@ -126,6 +166,7 @@ Status Daemon::start() {
     }
     return http;
   }
+  if (frame_subscriber_) MVPD_TRY(frame_subscriber_->start());
   MVPD_TRY(capture_->start());
   last_metrics_ns_ = monotonic_ns();
   if (preview_) preview_->start();
@@ -140,6 +181,7 @@ void Daemon::stop() {
   if (capture_) capture_->stop();
   if (worker_) worker_->stop();
   if (preview_) preview_->stop();
+  if (frame_subscriber_) frame_subscriber_->stop();
 }
 
 Health Daemon::health() const {
@@ -228,6 +270,13 @@ void Daemon::publish_status_and_log(bool log) {
     cs.name = cams[i].name;
     cs.frames = cams[i].counters.frames;
     cs.drops = cams[i].counters.drops;
+    cs.state = state_name(cams[i].state);
+    if (i < remote_.size() && remote_[i] != nullptr) {
+      const transport::FrameChannelStats link = remote_[i]->link_stats();
+      cs.clock_offset_ms = static_cast<float>(link.clock_offset_ns / 1e6);
+      cs.source_host = link.writer.host.empty() ? "?" : link.writer.host;
+      cs.source_pid = link.writer.pid;
+    }
     const std::uint64_t prev = i < last_camera_frames_.size() ? last_camera_frames_[i] : 0;
     cs.fps = static_cast<float>((cs.frames - std::min(prev, cs.frames)) / interval_s);
     status.cameras.push_back(cs);
@@ -247,6 +296,12 @@ void Daemon::publish_status_and_log(bool log) {
   status.inference_p99_ms = static_cast<float>(inf.p99_ms);
   status.frames_published = counters.frames_published;
   status.publish_drops = publisher_->counters().frames_dropped + counters.publish_errors;
+  if (forwarder_) {
+    // A capture node publishes frames, not poses: its counts are the frames'.
+    const ForwarderCounters fc = forwarder_->counters();
+    status.frames_published = fc.frames;
+    status.publish_drops = fc.publish_errors + fc.encode_errors;
+  }
   {
     std::lock_guard<std::mutex> lock(rates_mutex_);
     camera_fps_.clear();
@@ -261,6 +316,27 @@ void Daemon::publish_status_and_log(bool log) {
   if (rig_.tracking.enabled && inference_) {
     tracking_part = " | tracking: " + std::to_string(counters.live_tracks) + " live tracks, " +
                     std::to_string(counters.tracks_created) + " ids so far";
+  }
+  if (forwarder_) {
+    const transport::FramePublisherCounters pc = frame_publisher_->counters();
+    tracking_part += " | frames out: " + std::to_string(pc.published) + " sent (" +
+                     std::to_string(pc.bytes >> 20) + " MiB), " + std::to_string(pc.timeouts) +
+                     " timeouts, " + std::to_string(pc.failures) + " failures, " +
+                     std::to_string(frame_publisher_->matched_subscribers()) + " readers";
+  }
+  if (frame_subscriber_) {
+    tracking_part += " | frames in: " + std::to_string(frame_subscriber_->ignored()) +
+                     " of unlisted cameras ignored, " +
+                     std::to_string(frame_subscriber_->rejected()) + " refused";
+    for (std::size_t i = 0; i < remote_.size(); ++i) {
+      if (remote_[i] == nullptr) continue;
+      const transport::FrameChannelStats link = remote_[i]->link_stats();
+      char buf[200];
+      std::snprintf(buf, sizeof buf, ", %s: %llu gaps %llu overflow, offset %.2f ms",
+                    rig_.cameras[i].name.c_str(), static_cast<unsigned long long>(link.seq_gaps),
+                    static_cast<unsigned long long>(link.overflow), link.clock_offset_ns / 1e6);
+      tracking_part += buf;
+    }
   }
   if (preview_) {
     const PreviewCounters pc = preview_->counters();

@@ -11,6 +11,7 @@
 #include "mvpd/capture/pipeline.hpp"
 #include "mvpd/inference/pipeline.hpp"
 #include "mvpd/transport/publisher.hpp"
+#include "frame_link.hpp"
 #include "preview.hpp"
 
 namespace mvpd::service {
@@ -127,6 +128,7 @@ void InferenceWorker::run() {
       break;
     }
     if (!inference_) {
+      if (forwarder_) forwarder_->forward(set);
       set.clear();
       continue;
     }

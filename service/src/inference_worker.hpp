@@ -37,6 +37,7 @@ class PosePublisher;
 namespace mvpd::service {
 
 class PreviewEncoder;
+class FrameForwarder;
 
 struct WorkerOptions {
   std::string rig_name;
@@ -84,6 +85,10 @@ class InferenceWorker {
   // Camera previews (rig service.preview): each frame set's views are offered to `preview`
   // (borrowed; it must outlive the worker) before the model runs. Call before start().
   void set_preview(PreviewEncoder* preview) { preview_ = preview; }
+  // Capture node (service.role: capture, no model): every popped frame set is handed to
+  // `forwarder` (borrowed; it must outlive the worker), which publishes its frames. Call before
+  // start().
+  void set_forwarder(FrameForwarder* forwarder) { forwarder_ = forwarder; }
 
   void start();
   // Asks the thread to finish and joins it. It returns within one pop timeout (200 ms) plus the
@@ -107,6 +112,7 @@ class InferenceWorker {
   inference::Pipeline* inference_;
   transport::PosePublisher& publisher_;
   PreviewEncoder* preview_ = nullptr;
+  FrameForwarder* forwarder_ = nullptr;
   WorkerOptions options_;
   std::optional<tracking::Tracker> tracker_;      // worker thread only, once started
   std::vector<float> track_scores_;               // the tracker's score input, reused

@@ -73,7 +73,9 @@ TEST(Compare, EverySchemaFieldIsClassified) {
   EXPECT_EQ(classified("QosConfig"), static_cast<int>(field_count<QosConfig>()));
   EXPECT_EQ(classified("ServiceConfig"), static_cast<int>(field_count<ServiceConfig>()));
   EXPECT_EQ(classified("PreviewConfig"), static_cast<int>(field_count<PreviewConfig>()));
-  EXPECT_EQ(counts.size(), 18u) << "a struct is classified that this test does not count";
+  EXPECT_EQ(classified("DdsOptions"), static_cast<int>(field_count<capture::DdsOptions>()));
+  EXPECT_EQ(classified("FramesConfig"), static_cast<int>(field_count<FramesConfig>()));
+  EXPECT_EQ(counts.size(), 20u) << "a struct is classified that this test does not count";
 }
 
 RigConfig two_camera_rig() {

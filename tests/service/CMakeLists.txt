@@ -83,3 +83,16 @@ if(TARGET mvpd)
   gtest_discover_tests(service_reliability_tests TEST_PREFIX "service." DISCOVERY_TIMEOUT 60
                        PROPERTIES RUN_SERIAL TRUE TIMEOUT 180)
 endif()
+
+# A rig split across processes (issue 18): capture-role and inference-role daemons over DDS,
+# compared with the single-process rig; capture node loss, recovery, clock offset; bad dds
+# sources. Several daemons with the model on the CPU: serial.
+if(TARGET mvpd)
+  add_executable(service_frames_tests frames_test.cpp)
+  target_link_libraries(service_frames_tests PRIVATE mvpd_test_support nlohmann_json::nlohmann_json)
+  mvpd_test_paths(service_frames_tests)
+  target_compile_definitions(service_frames_tests PRIVATE MVPD_PATH="$<TARGET_FILE:mvpd>")
+  add_dependencies(service_frames_tests mvpd mvpctl mvpctl-model mvpctl-transport)
+  gtest_discover_tests(service_frames_tests TEST_PREFIX "service." DISCOVERY_TIMEOUT 60
+                       PROPERTIES RUN_SERIAL TRUE TIMEOUT 400)
+endif()

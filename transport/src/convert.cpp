@@ -129,6 +129,10 @@ void to_wire(const PipelineStatus& s, StatusScratch& scratch,
     w.fps = s.cameras[i].fps;
     w.frames = s.cameras[i].frames;
     w.drops = s.cameras[i].drops;
+    w.state = borrow(s.cameras[i].state);
+    w.clock_offset_ms = s.cameras[i].clock_offset_ms;
+    w.source_host = borrow(s.cameras[i].source_host);
+    w.source_pid = s.cameras[i].source_pid;
   }
   out.rig = borrow(s.rig);
   out.stamp_ns = s.stamp_ns;
@@ -151,7 +155,9 @@ PipelineStatus from_wire(const mvpd_msgs_msg_dds__PipelineStatus_& in) {
   s.state = in.state ? in.state : "";
   for (uint32_t i = 0; i < in.cameras._length; ++i) {
     const auto& w = in.cameras._buffer[i];
-    s.cameras.push_back(CameraStatus{w.name ? w.name : "", w.fps, w.frames, w.drops});
+    s.cameras.push_back(CameraStatus{w.name ? w.name : "", w.fps, w.frames, w.drops,
+                                     w.state ? w.state : "", w.clock_offset_ms,
+                                     w.source_host ? w.source_host : "", w.source_pid});
   }
   s.sync_drops = in.sync_drops;
   s.inference_fps = in.inference_fps;
@@ -199,6 +205,75 @@ Result<CameraPreview> from_wire(const mvpd_msgs_msg_dds__CameraPreview_& in) {
   p.source_height = in.source_height;
   p.jpeg.assign(in.jpeg._buffer, in.jpeg._buffer + in.jpeg._length);
   return p;
+}
+
+void to_wire(const CameraFrame& f, mvpd_msgs_msg_dds__CameraFrame_& out) {
+  out.rig = borrow(f.rig);
+  out.camera = borrow(f.camera);
+  out.seq = f.seq;
+  out.trigger_index = f.trigger_index;
+  out.device_ts_ns = f.device_ts_ns;
+  out.host_ts_ns = f.host_ts_ns;
+  out.width = f.width;
+  out.height = f.height;
+  out.stride = f.stride;
+  out.pixel_format = static_cast<uint8_t>(f.format);
+  out.encoding = static_cast<uint8_t>(f.encoding);
+  out.writer_host = borrow(f.writer_host);
+  out.writer_pid = f.writer_pid;
+  out.writer_start_ns = f.writer_start_ns;
+  const std::uint8_t* bytes = f.borrowed != nullptr ? f.borrowed : f.data.data();
+  const std::size_t size = f.borrowed != nullptr ? f.borrowed_size : f.data.size();
+  out.data._length = out.data._maximum = static_cast<uint32_t>(size);
+  out.data._buffer = const_cast<uint8_t*>(bytes);
+  out.data._release = false;
+}
+
+Status from_wire(const mvpd_msgs_msg_dds__CameraFrame_& in, CameraFrame& out) {
+  const std::string rig = in.rig ? in.rig : "";
+  const std::string camera = in.camera ? in.camera : "";
+  auto bad = [&](const std::string& why) {
+    return make_error(ErrorCode::kInvalidInput, "camera frame of rig '" + rig + "' camera '" +
+                                                    camera + "' (seq " + std::to_string(in.seq) +
+                                                    "): " + why);
+  };
+  if (rig.empty() || camera.empty()) return bad("has no rig or camera name");
+  if (in.data._length > kMaxFrameBytes)
+    return bad(std::to_string(in.data._length) + " bytes exceed the " +
+               std::to_string(kMaxFrameBytes) + " byte bound");
+  if (in.width == 0 || in.height == 0 || in.width > 16384 || in.height > 16384)
+    return bad("has an image size out of range (1..16384)");
+  if (in.pixel_format != static_cast<uint8_t>(FramePixelFormat::kGray8) &&
+      in.pixel_format != static_cast<uint8_t>(FramePixelFormat::kBgr8))
+    return bad("has an unknown pixel format " + std::to_string(in.pixel_format));
+  if (in.encoding != static_cast<uint8_t>(FrameEncoding::kRaw) &&
+      in.encoding != static_cast<uint8_t>(FrameEncoding::kJpeg))
+    return bad("has an unknown encoding " + std::to_string(in.encoding));
+  if (in.encoding == static_cast<uint8_t>(FrameEncoding::kRaw)) {
+    const std::uint64_t bpp = in.pixel_format == static_cast<uint8_t>(FramePixelFormat::kGray8) ? 1 : 3;
+    if (in.stride < in.width * bpp ||
+        static_cast<std::uint64_t>(in.stride) * in.height != in.data._length)
+      return bad("raw pixels of " + std::to_string(in.data._length) + " bytes do not fill " +
+                 std::to_string(in.height) + " rows of stride " + std::to_string(in.stride));
+  }
+  out.rig = rig;
+  out.camera = camera;
+  out.seq = in.seq;
+  out.trigger_index = in.trigger_index;
+  out.device_ts_ns = in.device_ts_ns;
+  out.host_ts_ns = in.host_ts_ns;
+  out.width = in.width;
+  out.height = in.height;
+  out.stride = in.stride;
+  out.format = static_cast<FramePixelFormat>(in.pixel_format);
+  out.encoding = static_cast<FrameEncoding>(in.encoding);
+  out.writer_host = in.writer_host ? in.writer_host : "";
+  out.writer_pid = in.writer_pid;
+  out.writer_start_ns = in.writer_start_ns;
+  out.data.assign(in.data._buffer, in.data._buffer + in.data._length);  // keeps capacity
+  out.borrowed = nullptr;
+  out.borrowed_size = 0;
+  return {};
 }
 
 }  // namespace mvpd::transport::detail

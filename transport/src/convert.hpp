@@ -40,4 +40,11 @@ void to_wire(const CameraPreview& preview, mvpd_msgs_msg_dds__CameraPreview_& ou
 // kInvalidInput for an image over kMaxPreviewBytes, an empty camera name or a zero size.
 Result<CameraPreview> from_wire(const mvpd_msgs_msg_dds__CameraPreview_& in);
 
+// `out` borrows from `frame` (no copy of the pixels).
+void to_wire(const CameraFrame& frame, mvpd_msgs_msg_dds__CameraFrame_& out);
+// Validates and copies into `out` (reusing its buffer). kInvalidInput for a sample the reader
+// refuses: no rig or camera, an unknown format or encoding, a size out of range, raw pixels
+// that do not match width x height x stride, more than kMaxFrameBytes.
+Status from_wire(const mvpd_msgs_msg_dds__CameraFrame_& in, CameraFrame& out);
+
 }  // namespace mvpd::transport::detail

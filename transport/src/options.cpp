@@ -68,6 +68,15 @@ Status validate(const Options& o) {
   MVPD_TRY(check_topic("skeleton_topic", o.skeleton_topic));
   MVPD_TRY(check_topic("status_topic", o.status_topic));
   MVPD_TRY(check_topic("preview_topic", o.preview_topic));
+  MVPD_TRY(check_topic("frames_topic", o.frames_topic));
+  for (const std::string* other :
+       {&o.pose_topic, &o.skeleton_topic, &o.status_topic, &o.preview_topic}) {
+    if (o.frames_topic == *other)
+      return make_error(ErrorCode::kInvalidInput,
+                        "transport.frames_topic: '" + o.frames_topic +
+                            "' is also the pose, skeleton, status or preview topic (it must "
+                            "differ)");
+  }
   if (o.pose_topic == o.skeleton_topic || o.pose_topic == o.status_topic ||
       o.skeleton_topic == o.status_topic) {
     return make_error(ErrorCode::kInvalidInput,

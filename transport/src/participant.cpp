@@ -158,6 +158,16 @@ void fill_qos(dds_qos_t* qos, const Options& options, TopicKind kind, bool for_w
       dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
       dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 1);
       break;
+    case TopicKind::kFrames:
+      // Live camera frames (docs/performance.md#frames-over-dds): reliable, so that a lost
+      // fragment of a large sample is resent instead of losing the whole frame, but KEEP_LAST 2
+      // per camera (the topic is keyed by camera): Cyclone never makes a KEEP_LAST writer wait
+      // for a slow reader, which only loses its oldest frames; publish_timeout_ms bounds any
+      // remaining wait. A slow inference node therefore never stalls a capture node.
+      dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, max_blocking);
+      dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
+      dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 2);
+      break;
   }
 }
 

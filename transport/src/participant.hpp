@@ -30,7 +30,7 @@ class Participant {
   DdsEntity participant_;
 };
 
-enum class TopicKind { kPoses, kSkeleton, kStatus, kPreview };
+enum class TopicKind { kPoses, kSkeleton, kStatus, kPreview, kFrames };
 
 // QoS for a writer (`for_writer`) or reader of one of the three topics.
 void fill_qos(dds_qos_t* qos, const Options& options, TopicKind kind, bool for_writer);

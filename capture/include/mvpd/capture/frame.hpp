@@ -109,6 +109,10 @@ struct Frame {
   // (replay) this frame shows, else -1. A plain key: consumers that need ground truth look it up
   // in a GroundTruthSource of their own (ground_truth.hpp); capture never carries poses.
   std::int64_t scene_index = -1;
+  // A trigger index that means the same instant on every camera of the rig, on every host (the
+  // synthetic scenes' frame index; a remote camera's as its capture node sent it), else -1.
+  // sync.match: trigger matches on it where every camera has one (synchronizer.hpp).
+  std::int64_t trigger_index = -1;
 
   bool empty() const { return !buffer; }
   std::size_t bytes() const { return static_cast<std::size_t>(stride) * height; }

@@ -11,6 +11,7 @@
 
 #include <atomic>
 #include <condition_variable>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -29,11 +30,23 @@ namespace mvpd::capture {
 class V4l2Syscalls;
 class CharucoScene;
 
+// Builds a source of a type capture does not know itself (`source: dds`: the frames of a remote
+// capture node arrive through transport, which capture must not include). Called by
+// make_source() on the creating thread; the source it returns is owned by the pipeline like any
+// other. Errors are returned as they are (the daemon's message names the camera).
+using ExternalSourceFactory = std::function<Result<std::unique_ptr<Source>>(
+    const config::RigConfig& rig, int camera_index)>;
+
 struct PipelineOptions {
   std::optional<RingPolicy> ring_policy;  // overrides sync.ring_policy (recording: lossless)
   V4l2Syscalls* v4l2 = nullptr;           // nullptr: the kernel
   int wait_timeout_ms = 200;              // camera thread wait per next() call
   std::size_t sync_queue_depth = 16;
+  // `source: dds` cameras; empty: such a camera is refused (kInvalidInput) by make_source().
+  ExternalSourceFactory external_sources;
+  // Synthetic people scenes on the real-time grid (SyntheticScene's shared_clock): a capture
+  // node (service.role: capture) sets it so that the synthetic cameras of several nodes agree.
+  bool synthetic_shared_clock = false;
 };
 
 // Creates the source of one camera of the rig (not opened). Synthetic cameras with equal

@@ -5,8 +5,11 @@
 //
 // Matching: in kTimestamp mode frames match when their timestamps (host receive time, or the
 // device clock with use_device_timestamps) lie within tolerance_ms of each other; in kTrigger
-// mode when their trigger index (sequence number counted from each camera's first frame) is
-// equal. Memory is bounded: each camera has a fixed queue of `queue_depth` frames.
+// mode when their trigger index is equal: Frame::trigger_index where the source has a rig-wide
+// one (synthetic scenes, remote cameras whose capture node sent one), else the sequence number
+// counted from each camera's first frame. Remote cameras (`source: dds`) arrive with their
+// timestamps already moved onto this host's clock by the estimated offset of their capture
+// node (service/src/frame_link.hpp), so timestamp matching works across hosts as it does locally. Memory is bounded: each camera has a fixed queue of `queue_depth` frames.
 //
 // Where every frame goes (the tests check the sum exactly):
 //   matched    part of an emitted set

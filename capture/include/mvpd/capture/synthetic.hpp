@@ -43,8 +43,13 @@ inline PeopleStyle people_style(SyntheticSceneKind scene) {
 
 class SyntheticScene {
  public:
+  // `shared_clock`: frame indices follow a grid on CLOCK_REALTIME (frame k is due when the
+  // real time is a multiple of the period, k counted modulo 2^20 frames), so that the scenes of
+  // separate processes, and of hosts whose clocks agree, show the same frame at the same
+  // instant: the capture nodes of a rig split across hosts (service.role: capture). Otherwise
+  // frame 0 is one period after the first camera starts.
   SyntheticScene(int persons, std::uint64_t seed, double fps,
-                 PeopleStyle style = PeopleStyle::kWalkers);
+                 PeopleStyle style = PeopleStyle::kWalkers, bool shared_clock = false);
 
   // Joints of every person at frame `index` (time index / fps). Pure; thread-safe.
   void poses(std::int64_t index, std::vector<PersonPose>& out) const;
@@ -70,8 +75,10 @@ class SyntheticScene {
   std::uint64_t seed_;
   double fps_;
   std::int64_t period_ns_;
+  bool shared_clock_ = false;
   std::mutex mutex_;
-  std::int64_t epoch_ = -1;
+  bool epoch_set_ = false;
+  std::int64_t epoch_ = 0;  // may be negative with shared_clock
 };
 
 class SyntheticSource final : public Source {

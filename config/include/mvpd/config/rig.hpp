@@ -76,6 +76,7 @@ struct TransportConfig {
   std::string skeleton_topic = "mvpd/skeleton";
   std::string status_topic = "mvpd/status";
   std::string preview_topic = "mvpd/preview";  // camera previews (service.preview)
+  std::string frames_topic = "mvpd/frames";    // camera frames of capture nodes (service.role)
   bool ros2_compatible = false;  // "rt/" prefix and ROS 2 type names
   QosConfig qos;
   std::string cyclonedds_xml;     // inline XML or a file path ("file://..." or an existing path)
@@ -94,7 +95,25 @@ struct PreviewConfig {
   int quality = 70;    // JPEG quality (1..100)
 };
 
+// `service.role`: what this mvpd does with its rig (docs/configuration.md#service).
+enum class ServiceRole {
+  kAll,        // `all` (default): capture, inference and publishing in one process
+  kCapture,    // `capture`: grab the local cameras and publish their frames; no model
+  kInference,  // `inference`: run the model on cameras that may be remote (`source: dds`)
+};
+const char* to_string(ServiceRole role);
+
+enum class FrameEncoding { kJpeg, kRaw };
+
+// `service.frames`: how a capture node puts its frames on the frames topic.
+struct FramesConfig {
+  FrameEncoding encoding = FrameEncoding::kJpeg;  // raw: the pixels as delivered, lossless
+  int jpeg_quality = 90;                          // 1..100
+};
+
 struct ServiceConfig {
+  ServiceRole role = ServiceRole::kAll;
+  FramesConfig frames;
   std::string log_level = "info";
   double watchdog_s = 10;         // stall time after which the watchdog pings stop
   double metrics_interval_s = 5;  // health log / status topic period

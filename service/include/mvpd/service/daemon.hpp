@@ -32,6 +32,8 @@ class Pipeline;
 }
 namespace mvpd::transport {
 class PosePublisher;
+class FramePublisher;
+class FrameSubscriber;
 }
 namespace mvpd::http {
 class HttpServer;
@@ -43,6 +45,8 @@ namespace mvpd::service {
 
 class InferenceWorker;
 class PreviewEncoder;
+class FrameForwarder;
+class DdsSource;
 
 struct DaemonOptions {
   // Test hook (mvpd --debug-stall-after N): after N frame sets the inference worker blocks until
@@ -115,7 +119,14 @@ class Daemon {
   std::atomic<bool> stopping_{false};
   // Declaration order is destruction order in reverse: the worker (which borrows the others)
   // goes first.
+  // Remote cameras (source: dds): the reader of the frames topic, whose channels the DdsSources
+  // in capture_ borrow (so it is declared before capture_ and outlives it). Null without any.
+  std::unique_ptr<transport::FrameSubscriber> frame_subscriber_;
+  std::vector<const DdsSource*> remote_;  // per camera index; null for local cameras
   std::unique_ptr<capture::CapturePipeline> capture_;
+  // Capture node (service.role: capture): the frames writer and the worker's forwarder.
+  std::unique_ptr<transport::FramePublisher> frame_publisher_;
+  std::unique_ptr<FrameForwarder> forwarder_;
   std::unique_ptr<inference::Pipeline> inference_;
   std::unique_ptr<transport::PosePublisher> publisher_;
   std::unique_ptr<PreviewEncoder> preview_;  // rig service.preview; null when off

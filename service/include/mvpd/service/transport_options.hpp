@@ -14,6 +14,7 @@ inline transport::Options to_transport_options(const config::TransportConfig& c)
   o.skeleton_topic = c.skeleton_topic;
   o.status_topic = c.status_topic;
   o.preview_topic = c.preview_topic;
+  o.frames_topic = c.frames_topic;
   o.ros2_compatible = c.ros2_compatible;
   o.qos.reliability = c.qos.reliability == config::Reliability::kReliable
                           ? transport::Reliability::kReliable

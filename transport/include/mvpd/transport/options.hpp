@@ -32,6 +32,7 @@ struct Options {
   std::string skeleton_topic = "mvpd/skeleton";
   std::string status_topic = "mvpd/status";
   std::string preview_topic = "mvpd/preview";  // camera previews (PreviewPublisher), keyed
+  std::string frames_topic = "mvpd/frames";    // camera frames (FramePublisher), keyed
   // Adds ROS 2's "rt/" prefix to the DDS topic names so `ros2 topic echo /mvpd/poses` finds the
   // stream. The type names are ROS 2 style (mvpd_msgs::msg::dds_::PoseFrame_) either way.
   bool ros2_compatible = false;

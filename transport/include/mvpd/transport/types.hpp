@@ -90,6 +90,11 @@ struct CameraStatus {
   float fps = 0;
   std::uint64_t frames = 0;
   std::uint64_t drops = 0;
+  std::string state;            // "streaming", "opened", "closed", "lost"
+  float clock_offset_ms = 0;    // remote cameras (source: dds): estimated offset of the capture
+                                // node's clock (this host's minus its, incl. the minimum delay)
+  std::string source_host;      // remote cameras: the capture node's host; "" = a local camera
+  std::int64_t source_pid = 0;  // remote cameras: the capture node's process id
 };
 
 struct PipelineStatus {
@@ -125,6 +130,34 @@ struct CameraPreview {
            width == o.width && height == o.height && source_width == o.source_width &&
            source_height == o.source_height && jpeg == o.jpeg;
   }
+};
+
+// One camera frame on the frames topic (CameraFrame_ on the wire): what a capture node
+// (service.role: capture) sends and an inference node's `source: dds` cameras receive.
+inline constexpr std::size_t kMaxFrameBytes = 64u << 20;  // readers refuse larger samples
+
+enum class FramePixelFormat : std::uint8_t { kGray8 = 1, kBgr8 = 2 };
+enum class FrameEncoding : std::uint8_t { kRaw = 0, kJpeg = 1 };
+
+struct CameraFrame {
+  std::string rig;     // the capture node's rig (key)
+  std::string camera;  // key
+  std::uint64_t seq = 0;
+  std::int64_t trigger_index = -1;
+  std::int64_t device_ts_ns = 0;
+  std::int64_t host_ts_ns = 0;  // CLOCK_MONOTONIC of the capture host
+  std::uint32_t width = 0;
+  std::uint32_t height = 0;
+  std::uint32_t stride = 0;
+  FramePixelFormat format = FramePixelFormat::kBgr8;
+  FrameEncoding encoding = FrameEncoding::kRaw;
+  std::string writer_host;  // writer identity (writer_identity.hpp)
+  std::int64_t writer_pid = 0;
+  std::int64_t writer_start_ns = 0;
+  std::vector<std::uint8_t> data;  // receiving side
+  // Sending side: FramePublisher::publish() sends these bytes when set (no copy), else `data`.
+  const std::uint8_t* borrowed = nullptr;
+  std::size_t borrowed_size = 0;
 };
 
 // Skeleton ids used by mvpd. A PoseFrame's skeleton_id names one of these.

@@ -13,7 +13,7 @@
 namespace mvpd::capture {
 
 // The order matches SourceOptions::device's alternatives: SourceOptions::type() relies on it.
-enum class SourceType { kV4l2, kGige, kReplay, kSynthetic };
+enum class SourceType { kV4l2, kGige, kReplay, kSynthetic, kDds };
 enum class TriggerMode { kFreeRun, kSoftware, kHardware };
 
 // `source: v4l2`
@@ -55,9 +55,18 @@ struct SyntheticOptions {
   std::string board;  // scene charuco: the board file (absolute once resolved by config)
 };
 
+// `source: dds`: a camera of another mvpd (a capture node, `service.role: capture`) whose frames
+// arrive on the DDS frames topic (transport.topics.frames), keyed by (rig, camera). Capture does
+// not build these itself: the program that links transport injects a factory
+// (PipelineOptions::external_sources); docs/configuration.md.
+struct DdsOptions {
+  std::string rig;     // the capture node's rig name (its rig.name)
+  std::string camera;  // the camera's name in the capture node's rig
+};
+
 // One camera's source: the type-specific part plus the fields every source type accepts.
 struct SourceOptions {
-  std::variant<V4l2Options, GigeOptions, ReplayOptions, SyntheticOptions> device =
+  std::variant<V4l2Options, GigeOptions, ReplayOptions, SyntheticOptions, DdsOptions> device =
       SyntheticOptions{};
   int width = 0;  // 0 = the calibration's image size
   int height = 0;
@@ -77,6 +86,7 @@ struct SourceOptions {
   const GigeOptions* gige() const { return std::get_if<GigeOptions>(&device); }
   const ReplayOptions* replay() const { return std::get_if<ReplayOptions>(&device); }
   const SyntheticOptions* synthetic() const { return std::get_if<SyntheticOptions>(&device); }
+  const DdsOptions* dds() const { return std::get_if<DdsOptions>(&device); }
 };
 
 enum class IncompletePolicy { kDrop };  // MvP needs every view: incomplete sets are dropped
