@@ -1,12 +1,12 @@
 #include "mvpd/capture/synthetic.hpp"
 
+#include <time.h>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <opencv2/imgproc.hpp>
 #include <random>
-#include <time.h>
 
 #include <spdlog/spdlog.h>
 

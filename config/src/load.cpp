@@ -9,8 +9,8 @@
 #include <regex>
 #include <set>
 
-#include "mvpd/calibration/board.hpp"
 #include "mvpd/base/input_file.hpp"
+#include "mvpd/calibration/board.hpp"
 #include "mvpd/calibration/import.hpp"
 #include "mvpd/calibration/yaml_io.hpp"
 #include "mvpd/config/yaml/reader.hpp"
@@ -128,8 +128,8 @@ const std::vector<std::string> kTrackingKeys = {"enabled",
 const std::vector<std::string> kOneEuroKeys = {"min_cutoff_hz", "beta_per_mm", "d_cutoff_hz"};
 const std::vector<std::string> kKalmanKeys = {"process_noise_mm_s2", "measurement_noise_mm",
                                               "initial_velocity_std_mm_s"};
-const std::vector<std::string> kServiceKeys = {"role",       "frames",  "log_level", "watchdog_s",
-                                               "metrics_interval_s", "preview", "http"};
+const std::vector<std::string> kServiceKeys = {
+    "role", "frames", "log_level", "watchdog_s", "metrics_interval_s", "preview", "http"};
 const std::vector<std::string> kFramesKeys = {"encoding", "jpeg_quality"};
 const std::vector<std::string> kPreviewKeys = {"enabled", "rate_hz", "width", "quality"};
 const std::vector<std::string> kServiceHttpKeys = {"listen"};
@@ -499,8 +499,7 @@ class Loader {
       for (const char* key : {"rig", "camera"}) {
         std::string& out = std::string(key) == "rig" ? d->rig : d->camera;
         if (!node[key]) {
-          reader_.error(node, where + " (dds) needs '" + key +
-                                  "': the capture node's " +
+          reader_.error(node, where + " (dds) needs '" + key + "': the capture node's " +
                                   (std::string(key) == "rig" ? "rig name" : "camera name"));
         } else if (auto v = reader_.string(node[key], where + "." + key)) {
           if (v->empty())

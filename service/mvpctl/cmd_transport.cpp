@@ -7,6 +7,8 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <sys/resource.h>
+
 #include <algorithm>
 #include <chrono>
 #include <iostream>
@@ -22,6 +24,7 @@
 #include "mvpd/cli/rig.hpp"
 #include "mvpd/cli/stop.hpp"
 #include "mvpd/service/transport_options.hpp"
+#include "mvpd/transport/frames.hpp"
 #include "mvpd/transport/publisher.hpp"
 #include "mvpd/transport/subscriber.hpp"
 #include "mvpd/transport/synthetic.hpp"
@@ -206,8 +209,11 @@ struct EchoArgs {
 std::string json_status(const tp::PipelineStatus& s) {
   nlohmann::json cams = nlohmann::json::array();
   for (const auto& c : s.cameras) {
-    nlohmann::json cam = {{"name", c.name},   {"fps", c.fps},   {"frames", c.frames},
-                          {"drops", c.drops}, {"state", c.state}};
+    nlohmann::json cam = {{"name", c.name},
+                          {"fps", c.fps},
+                          {"frames", c.frames},
+                          {"drops", c.drops},
+                          {"state", c.state}};
     // A remote camera (source: dds) also names its capture node and that node's clock offset.
     if (!c.source_host.empty() || c.source_pid != 0) {
       cam["clock_offset_ms"] = c.clock_offset_ms;
@@ -540,6 +546,96 @@ void run_stats(const StatsArgs& a) {
   }
 }
 
+struct FramesStatsArgs {
+  TransportFlags flags;
+  std::string rig, camera;
+  double duration_s = 10;
+  double timeout_s = 30;
+  bool json = false;
+};
+
+double cpu_seconds() {
+  rusage u{};
+  ::getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         (u.ru_utime.tv_usec + u.ru_stime.tv_usec) / 1e6;
+}
+
+// Receives one camera of a capture node for --duration seconds: frames/s, MB/s, latency from the
+// capture host's timestamp to reception (meaningful when both clocks are one, i.e. on one host,
+// or synchronised), gaps and overflow, and this process's CPU (getrusage) per second. No
+// decoding: the receiving cost of the DDS link alone (docs/performance.md#frames-over-dds).
+void run_frames_stats(const FramesStatsArgs& a) {
+  if (a.rig.empty() || a.camera.empty()) fail(kExitBadInput, "--rig and --camera are required");
+  if (!(a.duration_s > 0)) fail(kExitBadInput, "--duration must be > 0");
+  const tp::Options options = resolve_options(a.flags);
+  const auto signals = start_signal_stop();
+  StopToken& stop = signals->token();
+  auto created = tp::FrameSubscriber::create(options);
+  if (!created.ok()) fail(created.error());
+  auto sub = std::move(created).value();
+  auto added = sub->add_camera(a.rig, a.camera, 4);
+  if (!added.ok()) fail(added.error());
+  tp::FrameChannel* channel = *added;
+  StopCallback interrupt(stop, [channel] { channel->interrupt(); });
+  if (auto st = sub->start(); !st.ok()) fail(st.error());
+  tp::CameraFrame frame;
+  std::int64_t receive_ns = 0;
+  const auto first_deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                 std::chrono::duration<double>(a.timeout_s));
+  while (!channel->pop(frame, std::chrono::milliseconds(100), &receive_ns)) {
+    if (stop.stop_requested()) return;
+    if (Clock::now() > first_deadline)
+      fail(kExitFailure,
+           fmt::format("no frame of rig '{}' camera '{}' on '{}' within {} s", a.rig, a.camera,
+                       tp::dds_topic_name(options, options.frames_topic), a.timeout_s));
+  }
+  const tp::FrameChannelStats start = channel->stats();
+  const double cpu0 = cpu_seconds();
+  const auto t0 = Clock::now();
+  const auto end =
+      t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(a.duration_s));
+  std::vector<double> latency_ms;
+  std::uint64_t frames = 0, bytes = 0;
+  std::string encoding;
+  while (Clock::now() < end && !stop.stop_requested()) {
+    if (!channel->pop(frame, std::chrono::milliseconds(100), &receive_ns)) continue;
+    ++frames;
+    bytes += frame.data.size();
+    latency_ms.push_back((receive_ns - frame.host_ts_ns) / 1e6);
+    encoding = frame.encoding == tp::FrameEncoding::kJpeg ? "jpeg" : "raw";
+  }
+  const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+  const double cpu = cpu_seconds() - cpu0;
+  const tp::FrameChannelStats st = channel->stats();
+  const std::uint64_t gaps = st.seq_gaps - start.seq_gaps;
+  const std::uint64_t overflow = st.overflow - start.overflow;
+  const double fps = frames / wall, mbps = bytes / wall / 1e6;
+  if (a.json) {
+    std::cout << nlohmann::json{{"frames", frames},
+                                {"fps", fps},
+                                {"encoding", encoding},
+                                {"bytes_per_frame", frames ? bytes / frames : 0},
+                                {"mb_per_s", mbps},
+                                {"latency_p50_ms", percentile(latency_ms, 0.5)},
+                                {"latency_p99_ms", percentile(latency_ms, 0.99)},
+                                {"latency_max_ms", percentile(latency_ms, 1.0)},
+                                {"seq_gaps", gaps},
+                                {"overflow", overflow},
+                                {"cpu_percent", 100.0 * cpu / wall}}
+                     .dump()
+              << std::endl;
+  } else {
+    std::cout << fmt::format(
+        "frames {} ({:.1f}/s, {})  {:.1f} MB/s ({} bytes/frame)\n"
+        "latency capture host -> receipt p50 {:.2f} ms  p99 {:.2f} ms  max {:.2f} ms\n"
+        "lost: {} sequence gaps, {} queue overflow  |  CPU {:.1f} % of one core\n",
+        frames, fps, encoding, mbps, frames ? bytes / frames : 0, percentile(latency_ms, 0.5),
+        percentile(latency_ms, 0.99), percentile(latency_ms, 1.0), gaps, overflow,
+        100.0 * cpu / wall);
+  }
+}
+
 }  // namespace
 
 void add_transport_commands(CLI::App& app) {
@@ -585,6 +681,18 @@ void add_transport_commands(CLI::App& app) {
   s->add_option("--interval", stats.interval_s,
                 "also print rate and latency every this many seconds (text output only)");
   s->callback([] { run_stats(stats); });
+
+  static FramesStatsArgs frames;
+  CLI::App* f = app.add_subcommand("frames-stats", describe("frames-stats"));
+  add_transport_flags(f, frames.flags, false);
+  f->add_option("--rig", frames.rig, "the capture node's rig name")->required();
+  f->add_option("--camera", frames.camera, "the camera's name on the capture node")->required();
+  f->add_option("--duration", frames.duration_s, "seconds to measure after the first frame")
+      ->capture_default_str();
+  f->add_option("--timeout", frames.timeout_s, "seconds to wait for the first frame")
+      ->capture_default_str();
+  f->add_flag("--json", frames.json, "print the summary as one JSON object");
+  f->callback([] { run_frames_stats(frames); });
 }
 
 }  // namespace mvpd::cli

@@ -38,6 +38,10 @@ inline constexpr CommandInfo kCommands[] = {
     {"pub", "Publish pose frames (synthetic) on the pose topic", "mvpctl-transport"},
     {"stats", "Receive rate, latency p50/p99 and sequence gaps of the pose stream",
      "mvpctl-transport"},
+    {"frames-stats",
+     "Receive one remote camera's frames (a capture node's frames topic): rate, bandwidth, "
+     "latency, CPU",
+     "mvpctl-transport"},
     {"view", "Serve the live 3D web viewer of a rig's pose stream and camera previews",
      "mvpctl-view"},
     {"eval", "Accuracy metrics of the MvP paper (AP/Recall/MPJPE or PCP) on predictions with GT",
@@ -92,7 +96,7 @@ void add_config_commands(CLI::App& app);
 void add_calib_commands(CLI::App& app);
 void add_eval_commands(CLI::App& app);  // eval (cmd_eval.cpp)
 // mvpctl-transport
-void add_transport_commands(CLI::App& app);  // echo, pub, stats (cmd_transport.cpp)
+void add_transport_commands(CLI::App& app);  // echo, pub, stats, frames-stats (cmd_transport.cpp)
 // mvpctl-view
 void add_view_commands(CLI::App& app);  // view (cmd_view.cpp)
 // mvpctl-calib

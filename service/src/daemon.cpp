@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <thread>
 
+#include "frame_link.hpp"
 #include "inference_setup.hpp"
 #include "inference_worker.hpp"
 #include "mvpd/base/clock.hpp"
@@ -17,9 +18,8 @@
 #include "mvpd/inference/pipeline.hpp"
 #include "mvpd/service/transport_options.hpp"
 #include "mvpd/tracking/tracker.hpp"
-#include "mvpd/transport/publisher.hpp"
-#include "frame_link.hpp"
 #include "mvpd/transport/frames.hpp"
+#include "mvpd/transport/publisher.hpp"
 #include "preview.hpp"
 
 namespace mvpd::service {
@@ -80,17 +80,17 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
   }
   MVPD_ASSIGN_OR_RETURN(d->capture_, capture::CapturePipeline::create(rig, po));
   if (capture_role) {
-    MVPD_ASSIGN_OR_RETURN(d->frame_publisher_,
-                          transport::FramePublisher::create(
-                              topts, transport::this_process_identity(rig.name)));
+    MVPD_ASSIGN_OR_RETURN(
+        d->frame_publisher_,
+        transport::FramePublisher::create(topts, transport::this_process_identity(rig.name)));
     MVPD_ASSIGN_OR_RETURN(d->forwarder_, FrameForwarder::create(rig, *d->frame_publisher_));
-    spdlog::info("capture node: publishing {} camera(s) on {} as {}{}", rig.cameras.size(),
-                 transport::dds_topic_name(topts, topts.frames_topic),
-                 rig.service.frames.encoding == config::FrameEncoding::kRaw ? "raw pixels"
-                                                                            : "JPEG quality ",
-                 rig.service.frames.encoding == config::FrameEncoding::kRaw
-                     ? std::string()
-                     : std::to_string(rig.service.frames.jpeg_quality));
+    spdlog::info(
+        "capture node: publishing {} camera(s) on {} as {}{}", rig.cameras.size(),
+        transport::dds_topic_name(topts, topts.frames_topic),
+        rig.service.frames.encoding == config::FrameEncoding::kRaw ? "raw pixels" : "JPEG quality ",
+        rig.service.frames.encoding == config::FrameEncoding::kRaw
+            ? std::string()
+            : std::to_string(rig.service.frames.jpeg_quality));
   }
   // The publisher before the model: DDS discovery of another publisher of this rig (checked by
   // start()) runs while the model loads. Its identity goes into the pose writer's user data.

@@ -6,7 +6,8 @@ add_executable(transport_tests
   transport_process_test.cpp
   transport_cli_test.cpp
   dds_error_test.cpp
-  writer_identity_test.cpp)
+  writer_identity_test.cpp
+  frames_test.cpp)
 # dds_error_test reaches the module's private classify_dds (transport/src), hence dds.h; the unit
 # test converts and writes hand-made wire samples (from_wire, the idlc-generated mvpd_msgs.h).
 target_include_directories(transport_tests PRIVATE ${PROJECT_SOURCE_DIR}/transport/src

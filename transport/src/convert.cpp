@@ -250,7 +250,8 @@ Status from_wire(const mvpd_msgs_msg_dds__CameraFrame_& in, CameraFrame& out) {
       in.encoding != static_cast<uint8_t>(FrameEncoding::kJpeg))
     return bad("has an unknown encoding " + std::to_string(in.encoding));
   if (in.encoding == static_cast<uint8_t>(FrameEncoding::kRaw)) {
-    const std::uint64_t bpp = in.pixel_format == static_cast<uint8_t>(FramePixelFormat::kGray8) ? 1 : 3;
+    const std::uint64_t bpp =
+        in.pixel_format == static_cast<uint8_t>(FramePixelFormat::kGray8) ? 1 : 3;
     if (in.stride < in.width * bpp ||
         static_cast<std::uint64_t>(in.stride) * in.height != in.data._length)
       return bad("raw pixels of " + std::to_string(in.data._length) + " bytes do not fill " +
