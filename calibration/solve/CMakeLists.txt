@@ -12,7 +12,8 @@ add_library(mvpd_calibration_solve
   src/detect.cpp
   src/solve.cpp
   src/report.cpp
-  src/board_image.cpp)
+  src/board_image.cpp
+  src/compare.cpp)
 add_library(mvpd::calibration_solve ALIAS mvpd_calibration_solve)
 target_include_directories(mvpd_calibration_solve PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -26,7 +26,9 @@ Result<std::shared_ptr<CharucoScene>> charuco_scene(
   const SyntheticOptions& y = *cam.source.synthetic();
   if (scenes != nullptr) {
     for (const auto& s : *scenes)
-      if (s->board_path() == y.board && s->seed() == y.seed && s->fps() == cam.source.fps) return s;
+      if (s->board_path() == y.board && s->seed() == y.seed && s->fps() == cam.source.fps &&
+          s->floor_frames() == y.floor_frames)
+        return s;
   }
   auto board = calib::load_board(y.board);
   if (!board.ok())
@@ -36,11 +38,11 @@ Result<std::shared_ptr<CharucoScene>> charuco_scene(
   for (const auto& c : rig.cameras) {
     const SyntheticOptions* o = c.source.synthetic();
     if (o != nullptr && o->scene == SyntheticSceneKind::kCharuco && o->board == y.board &&
-        o->seed == y.seed && c.source.fps == cam.source.fps)
+        o->seed == y.seed && c.source.fps == cam.source.fps && o->floor_frames == y.floor_frames)
       viewers.push_back(c.calibration);
   }
   MVPD_ASSIGN_OR_RETURN(auto scene, CharucoScene::create(board.value(), y.board, std::move(viewers),
-                                                         y.seed, cam.source.fps));
+                                                         y.seed, cam.source.fps, y.floor_frames));
   if (scenes != nullptr) scenes->push_back(scene);
   return scene;
 }

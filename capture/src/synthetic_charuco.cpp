@@ -75,7 +75,8 @@ bool sees(const calib::Camera& cam, const calib::Vec3& p, double margin) {
 Result<std::shared_ptr<CharucoScene>> CharucoScene::create(const calib::CharucoBoardSpec& board,
                                                            std::string board_path,
                                                            std::vector<calib::Camera> cameras,
-                                                           std::uint64_t seed, double fps) {
+                                                           std::uint64_t seed, double fps,
+                                                           int floor_frames) {
   const auto problems = calib::board_problems(board);
   if (!problems.empty())
     return make_error(ErrorCode::kInvalidInput, board_path + ": " + problems.front());
@@ -90,6 +91,7 @@ Result<std::shared_ptr<CharucoScene>> CharucoScene::create(const calib::CharucoB
   s->board_path_ = std::move(board_path);
   s->cameras_ = std::move(cameras);
   s->seed_ = seed;
+  s->floor_frames_ = std::max(0, floor_frames);
   s->fps_ = fps > 0 ? fps : 30.0;
   s->period_ns_ = static_cast<std::int64_t>(1e9 / s->fps_);
   // The capture volume: around the point closest to every optical axis (least squares), as
@@ -240,12 +242,26 @@ CharucoScene::Key CharucoScene::key(std::int64_t k) const {
   return out;
 }
 
+CharucoScene::Key CharucoScene::floor_key() const {
+  // Board axes in the world: x along x, y against y, z (into the board) down: the printed face
+  // up, as WorldOrigin::kBoardOnFloor reads it. The centre at the origin.
+  const calib::Mat3 R = {{{1, 0, 0}, {0, -1, 0}, {0, 0, -1}}};
+  const double hw = 0.5 * board_.width_mm(), hh = 0.5 * board_.height_mm();
+  Key out;
+  out.rotation = to_rodrigues(R);
+  out.t = {-hw, hh, 0};
+  return out;
+}
+
 void CharucoScene::pose(std::int64_t index, calib::Mat3& R, calib::Vec3& t) const {
   if (index < 0) index = 0;
   const std::int64_t k = index / kKeyInterval;
-  const double a = static_cast<double>(index % kKeyInterval) / kKeyInterval;
+  double a = static_cast<double>(index % kKeyInterval) / kKeyInterval;
+  // The board on the floor, then picked up toward the next key pose.
+  if (index < floor_frames_) a = 0;
+  const bool from_floor = k * kKeyInterval < floor_frames_;
   const double w = a * a * (3 - 2 * a);  // smoothstep: the board slows at its key poses
-  const Key k0 = key(k), k1 = key(k + 1);
+  const Key k0 = from_floor ? floor_key() : key(k), k1 = key(k + 1);
   const calib::Mat3 R0 = from_rodrigues(k0.rotation), R1 = from_rodrigues(k1.rotation);
   const calib::Vec3 rel = to_rodrigues(calib::multiply(R1, calib::transpose(R0)));
   R = calib::multiply(from_rodrigues({rel[0] * w, rel[1] * w, rel[2] * w}), R0);

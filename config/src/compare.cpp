@@ -101,6 +101,7 @@ class Walker {
       field("SyntheticOptions", p, "seed", x->seed, y->seed, R, kCameras);
       field("SyntheticOptions", p, "scene", x->scene, y->scene, R, kCameras);
       field("SyntheticOptions", p, "board", x->board, y->board, R, kCameras);
+      field("SyntheticOptions", p, "floor_frames", x->floor_frames, y->floor_frames, R, kCameras);
     }
     field(T, p, "width", a.width, b.width, R, kCameras);
     field(T, p, "height", a.height, b.height, R, kCameras);

@@ -54,6 +54,7 @@ void emit_source(YAML::Emitter& out, const SourceConfig& s) {
     if (y->scene == capture::SyntheticSceneKind::kCharuco) {
       kv(out, "scene", "charuco");
       kv(out, "board", y->board);
+      if (y->floor_frames > 0) kv(out, "floor_frames", y->floor_frames);
     }
   }
   kv(out, "width", s.width);

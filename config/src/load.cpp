@@ -63,7 +63,7 @@ const std::map<std::string, std::vector<std::string>> kSourceKeys = {
     {"gige",
      {"address", "serial", "camera_name", "packet_size", "packet_resend", "offset_x", "offset_y"}},
     {"replay", {"path", "camera", "loop", "realtime"}},
-    {"synthetic", {"persons", "seed", "scene", "board"}},
+    {"synthetic", {"persons", "seed", "scene", "board", "floor_frames"}},
 };
 const std::map<std::string, std::vector<std::string>> kPixelFormats = {
     {"v4l2", {"yuyv", "mjpeg", "grey", "rgb24", "nv12"}},
@@ -347,8 +347,13 @@ class Loader {
                                    : capture::SyntheticSceneKind::kPeople;
     if (y.scene != capture::SyntheticSceneKind::kCharuco) {
       if (node["board"]) reader_.error(node["board"], where + ".board needs scene: charuco");
+      if (node["floor_frames"])
+        reader_.error(node["floor_frames"], where + ".floor_frames needs scene: charuco");
       return;
     }
+    if (node["floor_frames"])
+      if (auto v = reader_.integer(node["floor_frames"], where + ".floor_frames", 0, 1000000))
+        y.floor_frames = static_cast<int>(*v);
     if (!node["board"]) {
       reader_.error(node, where +
                               " (scene charuco) needs 'board', a board file from "

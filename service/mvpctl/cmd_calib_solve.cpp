@@ -10,6 +10,7 @@
 #include "mvpd/base/atomic_file.hpp"
 #include "mvpd/calibration/board.hpp"
 #include "mvpd/calibration/solve/board_image.hpp"
+#include "mvpd/calibration/solve/compare.hpp"
 #include "mvpd/calibration/solve/detect.hpp"
 #include "mvpd/calibration/solve/report.hpp"
 #include "mvpd/calibration/solve/solve.hpp"
@@ -237,6 +238,29 @@ void run_solve(const SolveArgs& a) {
   if (a.output != "-") std::cout << "wrote " << a.output << "\n";
 }
 
+struct CompareArgs {
+  std::string reference, solved;
+  bool no_align = false;
+  bool json = false;
+};
+
+// Scores a solved rig against a reference (the truth of a synthetic rig, or an earlier
+// calibration): the figures docs/calibration.md quotes.
+void run_compare(const CompareArgs& a) {
+  std::vector<calib::Camera> ref, sol;
+  for (const auto& c : load_rig_or_fail(a.reference, "--reference").cameras) {
+    ref.push_back(c.calibration);
+    ref.back().name = c.name;
+  }
+  for (const auto& c : load_rig_or_fail(a.solved, "--solved").cameras) {
+    sol.push_back(c.calibration);
+    sol.back().name = c.name;
+  }
+  auto r = calib::compare_rigs(ref, sol, !a.no_align);
+  if (!r.ok()) fail(kExitBadInput, "calib compare: " + a.solved + ": " + r.error().message);
+  std::cout << (a.json ? calib::agreement_json(r.value()) : calib::agreement_summary(r.value()));
+}
+
 }  // namespace
 
 void add_calib_solve_commands(CLI::App& app) {
@@ -291,6 +315,18 @@ void add_calib_solve_commands(CLI::App& app) {
       ->capture_default_str();
   s->add_flag("--quiet", solve.quiet, "no progress lines on stderr");
   s->callback([] { run_solve(solve); });
+
+  static CompareArgs compare;
+  CLI::App* c = calib->add_subcommand(
+      "compare", "Score a solved rig against a reference rig (centres, rotations, focal lengths)");
+  c->add_option("--reference", compare.reference, "the reference rig YAML (e.g. the truth)")
+      ->required();
+  c->add_option("--solved", compare.solved, "the rig YAML to score (e.g. calib solve's)")
+      ->required();
+  c->add_flag("--no-align", compare.no_align,
+              "compare in the reference world as solved (no rigid alignment first)");
+  c->add_flag("--json", compare.json, "machine-readable output");
+  c->callback([] { run_compare(compare); });
 }
 
 }  // namespace mvpd::cli

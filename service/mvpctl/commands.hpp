@@ -79,6 +79,9 @@ inline constexpr NestedCommandInfo kNestedCommands[] = {
      "mvpctl-calib"},
     {"calib", "solve", "Calibrate the rig from a recording of a ChArUco board (bundle adjustment)",
      "mvpctl-calib"},
+    {"calib", "compare",
+     "Score a solved rig against a reference rig (centres, rotations, focal lengths)",
+     "mvpctl-calib"},
 };
 inline const NestedCommandInfo* find_nested_command(std::string_view command,
                                                     std::string_view subcommand) {

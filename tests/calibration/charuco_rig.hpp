@@ -20,6 +20,7 @@
 
 #include "mvpd/calibration/board.hpp"
 #include "mvpd/calibration/camera.hpp"
+#include "mvpd/calibration/solve/compare.hpp"
 #include "mvpd/calibration/solve/detect.hpp"
 #include "mvpd/calibration/solve/solve.hpp"
 #include "mvpd/capture/pipeline.hpp"
@@ -75,9 +76,11 @@ inline std::vector<Camera> ring_cameras(int n, double radius, std::uint64_t seed
   return cams;
 }
 
-// The rig: every camera a synthetic charuco source of `board_path`.
+// The rig: every camera a synthetic charuco source of `board_path` (the first `floor_frames`
+// frames with the board lying on the floor at the world origin).
 inline mvpd::config::RigConfig charuco_rig(const std::vector<Camera>& cams,
-                                           const std::string& board_path, std::uint64_t seed) {
+                                           const std::string& board_path, std::uint64_t seed,
+                                           int floor_frames = 0) {
   mvpd::config::RigConfig rig;
   rig.name = "test-ring";
   for (const Camera& c : cams) {
@@ -88,6 +91,7 @@ inline mvpd::config::RigConfig charuco_rig(const std::vector<Camera>& cams,
     y.scene = mvpd::capture::SyntheticSceneKind::kCharuco;
     y.board = board_path;
     y.seed = seed;
+    y.floor_frames = floor_frames;
     cc.source.device = y;
     cc.source.width = c.width;
     cc.source.height = c.height;
@@ -141,76 +145,36 @@ inline std::vector<mvpd::calib::CameraViews> render_and_detect(
 }
 
 struct Agreement {
-  double centre_mm = 0;                // worst camera centre distance after alignment
-  double rotation_deg = 0;             // worst camera rotation difference after alignment
-  double focal_rel = 0;                // worst |f - f_true| / f_true (fx and fy)
-  cv::Matx33d R = cv::Matx33d::eye();  // the alignment: X_true = R X_solved + t
-  cv::Vec3d t{0, 0, 0};
+  double centre_mm = 0;     // worst camera centre distance after alignment
+  double rotation_deg = 0;  // worst camera rotation difference after alignment
+  double focal_rel = 0;     // worst |f - f_true| / f_true (fx and fy)
+  double principal_px = 0;  // worst principal point distance
+  mvpd::calib::RigAgreement full;
 };
+
+// The best rigid transform from the solved world to the true one (calibration/solve/compare.hpp,
+// what `mvpctl calib compare` prints), or none (`align` false), then the worst differences.
+// Cameras are matched by position (the tests' rigs name them alike).
+inline Agreement compare_rigs(const std::vector<Camera>& truth, const std::vector<Camera>& solved,
+                              bool align = true) {
+  std::vector<Camera> t = truth, s = solved;
+  for (std::size_t i = 0; i < t.size() && i < s.size(); ++i)
+    t[i].name = s[i].name = "camera" + std::to_string(i);
+  auto r = mvpd::calib::compare_rigs(t, s, align);
+  EXPECT_TRUE(r.ok()) << (r.ok() ? "" : r.error().message);
+  Agreement a;
+  if (!r.ok()) return a;
+  a.full = r.value();
+  a.centre_mm = a.full.centre_mm;
+  a.rotation_deg = a.full.rotation_deg;
+  a.focal_rel = a.full.focal_rel;
+  a.principal_px = a.full.principal_px;
+  return a;
+}
 
 // `solved` moved into the true world by the alignment of compare_rigs.
 inline std::vector<Camera> aligned(const std::vector<Camera>& solved, const Agreement& a) {
-  std::vector<Camera> out = solved;
-  for (Camera& c : out) {
-    cv::Matx33d Rs;
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) Rs(i, j) = c.R[i][j];
-    const cv::Matx33d R = Rs * a.R.t();
-    const cv::Vec3d t = cv::Vec3d(c.t[0], c.t[1], c.t[2]) - R * a.t;
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) c.R[i][j] = R(i, j);
-      c.t[i] = t[i];
-    }
-  }
-  return out;
-}
-
-// The best rigid transform from the solved world to the true one (no scale: the board's square
-// size fixes it): the rotation that best agrees with every camera's orientation (the chordal
-// mean of R_true^T R_solved, projected onto SO(3)), the translation that best agrees with the
-// centres given that rotation; then the worst differences.
-inline Agreement compare_rigs(const std::vector<Camera>& truth, const std::vector<Camera>& solved) {
-  const std::size_t n = truth.size();
-  cv::Vec3d mt(0, 0, 0), ms(0, 0, 0);
-  std::vector<cv::Vec3d> T, S;
-  cv::Matx33d sum = cv::Matx33d::zeros();
-  auto mat = [](const Mat3& m) {
-    cv::Matx33d r;
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) r(i, j) = m[i][j];
-    return r;
-  };
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec3 a = truth[i].center(), b = solved[i].center();
-    T.emplace_back(a[0], a[1], a[2]);
-    S.emplace_back(b[0], b[1], b[2]);
-    mt += T.back();
-    ms += S.back();
-    sum += mat(truth[i].R).t() * mat(solved[i].R);  // X_true = this * X_solved, per camera
-  }
-  mt /= static_cast<double>(n);
-  ms /= static_cast<double>(n);
-  cv::Mat w, U, Vt;
-  cv::SVD::compute(cv::Mat(sum), w, U, Vt);
-  cv::Matx33d Um(U), Vtm(Vt);
-  cv::Matx33d D = cv::Matx33d::eye();
-  if (cv::determinant(Um * Vtm) < 0) D(2, 2) = -1;
-  const cv::Matx33d Ralign = Um * D * Vtm;  // truth ~ Ralign * solved + talign
-  const cv::Vec3d talign = mt - Ralign * ms;
-  Agreement a;
-  a.R = Ralign;
-  a.t = talign;
-  for (std::size_t i = 0; i < n; ++i) {
-    a.centre_mm = std::max(a.centre_mm, cv::norm(Ralign * S[i] + talign - T[i]));
-    const cv::Matx33d Rt = mat(truth[i].R), Rs = mat(solved[i].R);
-    // Solved camera orientation in the true world: R_s * Ralign^T.
-    const cv::Matx33d d = (Rs * Ralign.t()) * Rt.t();
-    const double cosang = std::clamp((cv::trace(d) - 1) / 2, -1.0, 1.0);
-    a.rotation_deg = std::max(a.rotation_deg, std::acos(cosang) * 180 / M_PI);
-    a.focal_rel = std::max({a.focal_rel, std::abs(solved[i].fx() - truth[i].fx()) / truth[i].fx(),
-                            std::abs(solved[i].fy() - truth[i].fy()) / truth[i].fy()});
-  }
-  return a;
+  return mvpd::calib::apply_alignment(solved, a.full);
 }
 
 }  // namespace mvpd_test

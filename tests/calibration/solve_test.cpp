@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "charuco_rig.hpp"
+#include "mvpd/calibration/solve/compare.hpp"
 #include "mvpd/calibration/solve/report.hpp"
 
 namespace mvpd::calib {
@@ -87,6 +88,32 @@ TEST(Solve, EightCameraRingMeetsTheAccuracyGoals) {
   const auto a = mvpd_test::compare_rigs(truth, r.value().cameras);
   print(r.value(), a);
   expect_accurate(r.value(), a);
+}
+
+// Catches a board-on-floor world that is not the floor's: z down instead of up, the origin at the
+// board's corner instead of its centre, axes swapped, or the floor taken from another frame. The
+// scene lays the board on the floor at the true world's origin (columns along x) for its first
+// frames, so the solved rig must come out in the true world itself, with no alignment.
+TEST(Solve, BoardOnFloorSolvesInTheTrueWorld) {
+  BoardFile board;
+  const auto truth = mvpd_test::ring_cameras(3, 3000, 11);
+  const auto rig = mvpd_test::charuco_rig(truth, board.path, 5, 4);
+  auto views = mvpd_test::render_and_detect(rig, board.spec, 150);
+  ASSERT_EQ(views.size(), 3u);
+  SolveOptions options;
+  options.origin.kind = WorldOrigin::Kind::kBoardOnFloor;  // default frame: the first with it
+  auto r = solve_rig(views, board.spec, options);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r.value().report.world_frame, 0);
+  const auto direct = mvpd_test::compare_rigs(truth, r.value().cameras, false);
+  const auto best = mvpd_test::compare_rigs(truth, r.value().cameras, true);
+  std::printf("%s", agreement_summary(direct.full).c_str());
+  std::printf("%s", agreement_summary(best.full).c_str());
+  EXPECT_LE(direct.centre_mm, 4.0);
+  EXPECT_LE(direct.rotation_deg, 0.08);
+  // The floor's world is the true one up to the floor board's pose error.
+  EXPECT_LE(best.full.alignment_deg, 0.08);
+  EXPECT_LE(best.full.alignment_mm, 4.0);
 }
 
 }  // namespace

@@ -14,6 +14,7 @@ cameras:
       type: synthetic
       scene: charuco
       board: board-large.yaml
+      floor_frames: 10
       seed: 7
       fps: 10
       width: 640
@@ -32,6 +33,7 @@ cameras:
       type: synthetic
       scene: charuco
       board: board-large.yaml
+      floor_frames: 10
       seed: 7
       fps: 10
       width: 640
@@ -50,6 +52,7 @@ cameras:
       type: synthetic
       scene: charuco
       board: board-large.yaml
+      floor_frames: 10
       seed: 7
       fps: 10
       width: 640
@@ -68,6 +71,7 @@ cameras:
       type: synthetic
       scene: charuco
       board: board-large.yaml
+      floor_frames: 10
       seed: 7
       fps: 10
       width: 640
@@ -86,6 +90,7 @@ cameras:
       type: synthetic
       scene: charuco
       board: board-large.yaml
+      floor_frames: 10
       seed: 7
       fps: 10
       width: 640

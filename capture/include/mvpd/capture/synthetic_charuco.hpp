@@ -6,6 +6,10 @@
 // tilted by up to 30 degrees and rolled at random; between key poses it moves smoothly. So it shows
 // partial views, oblique views, frames that only one camera sees, and motion between frames.
 //
+// With `floor_frames` K > 0 the board first lies flat on the floor for frames 0..K-1 (printed face
+// up, centre at the world origin, columns along x: the rig's world as `mvpctl calib solve
+// --origin board-on-floor` defines it), then is picked up and moves on to the first key pose.
+//
 // Each camera renders the board through its own (true) calibration, lens distortion included, by
 // inverse mapping: every output pixel is undistorted to its viewing ray (once, when the camera
 // opens), the ray is intersected with the board plane (a homography per frame) and the board
@@ -33,11 +37,13 @@ namespace mvpd::capture {
 class CharucoScene {
  public:
   // `cameras`: the true calibrations of the cameras that show this scene (the board is placed
-  // in front of them). Errors: kInvalidInput when the board is invalid or there is no camera.
+  // in front of them). `floor_frames`: frames that show the board lying on the floor first.
+  // Errors: kInvalidInput when the board is invalid or there is no camera.
   static Result<std::shared_ptr<CharucoScene>> create(const calib::CharucoBoardSpec& board,
                                                       std::string board_path,
                                                       std::vector<calib::Camera> cameras,
-                                                      std::uint64_t seed, double fps);
+                                                      std::uint64_t seed, double fps,
+                                                      int floor_frames = 0);
 
   // The board pose at frame `index`: X_world = R * X_board + t (board frame: calib/board.hpp).
   // Pure; thread-safe.
@@ -48,6 +54,7 @@ class CharucoScene {
   const calib::CharucoBoardSpec& board() const { return board_; }
   const std::string& board_path() const { return board_path_; }
   std::uint64_t seed() const { return seed_; }
+  int floor_frames() const { return floor_frames_; }
   double fps() const { return fps_; }
   std::int64_t period_ns() const { return period_ns_; }
   // The CLOCK_MONOTONIC time of frame 0, fixed by the first camera that starts (as for the
@@ -77,11 +84,13 @@ class CharucoScene {
     calib::Vec3 t;
   };
   Key key(std::int64_t k) const;
+  Key floor_key() const;  // the board on the floor (floor_frames)
 
   calib::CharucoBoardSpec board_;
   std::string board_path_;
   std::vector<calib::Camera> cameras_;
   std::uint64_t seed_ = 1;
+  int floor_frames_ = 0;
   double fps_ = 30;
   std::int64_t period_ns_ = 0;
   std::vector<Level> levels_;

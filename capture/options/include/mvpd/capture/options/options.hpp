@@ -53,6 +53,10 @@ struct SyntheticOptions {
   std::uint64_t seed = 1;
   SyntheticSceneKind scene = SyntheticSceneKind::kPeople;
   std::string board;  // scene charuco: the board file (absolute once resolved by config)
+  // Scene charuco: frames 0..floor_frames-1 show the board lying flat on the floor, printed face
+  // up, its centre at the world origin and its columns along x (a board laid out to define the
+  // rig's world: `mvpctl calib solve --origin board-on-floor`); 0 = never.
+  int floor_frames = 0;
 };
 
 // One camera's source: the type-specific part plus the fields every source type accepts.
