@@ -93,6 +93,7 @@ void run_board(const BoardArgs& a) {
 struct SolveArgs {
   std::string recording, board, output, report, config, coverage;
   std::string intrinsics = "solve";
+  std::string distortion = "k1k2p1p2k3";
   std::string origin;
   int min_corners = 6;
   int every = 1;
@@ -193,6 +194,9 @@ void run_solve(const SolveArgs& a) {
   calib::SolveOptions options;
   options.intrinsics =
       a.intrinsics == "fixed" ? calib::IntrinsicsMode::kFixed : calib::IntrinsicsMode::kSolve;
+  options.distortion = a.distortion == "k1k2"       ? calib::DistortionModel::kK1K2
+                       : a.distortion == "k1k2p1p2" ? calib::DistortionModel::kK1K2P1P2
+                                                    : calib::DistortionModel::kK1K2P1P2K3;
   options.origin = origin;
   options.min_corners = a.min_corners;
   options.threads = a.threads;
@@ -239,7 +243,7 @@ void run_solve(const SolveArgs& a) {
 }
 
 struct CompareArgs {
-  std::string reference, solved;
+  std::string reference, solved, aligned;
   bool no_align = false;
   bool json = false;
 };
@@ -252,12 +256,21 @@ void run_compare(const CompareArgs& a) {
     ref.push_back(c.calibration);
     ref.back().name = c.name;
   }
-  for (const auto& c : load_rig_or_fail(a.solved, "--solved").cameras) {
+  config::RigConfig solved = load_rig_or_fail(a.solved, "--solved");
+  for (const auto& c : solved.cameras) {
     sol.push_back(c.calibration);
     sol.back().name = c.name;
   }
   auto r = calib::compare_rigs(ref, sol, !a.no_align);
   if (!r.ok()) fail(kExitBadInput, "calib compare: " + a.solved + ": " + r.error().message);
+  if (!a.aligned.empty()) {
+    const auto moved = calib::apply_alignment(sol, r.value());
+    for (std::size_t i = 0; i < solved.cameras.size(); ++i) solved.cameras[i].calibration = moved[i];
+    write_output(a.aligned,
+                 "# " + a.solved + " moved into the world of " + a.reference +
+                     " by mvpctl calib compare\n" + config::to_yaml(solved),
+                 "--aligned");
+  }
   std::cout << (a.json ? calib::agreement_json(r.value()) : calib::agreement_summary(r.value()));
 }
 
@@ -300,6 +313,11 @@ void add_calib_solve_commands(CLI::App& app) {
   s->add_option("--intrinsics", solve.intrinsics, "solve, or keep the rig's (fixed)")
       ->check(CLI::IsMember({"solve", "fixed"}))
       ->capture_default_str();
+  s->add_option("--distortion", solve.distortion,
+                "lens model solved: k1k2p1p2k3 (OpenCV's 5 coefficients), k1k2p1p2 (k3 = 0) or "
+                "k1k2 (no tangential terms either)")
+      ->check(CLI::IsMember({"k1k2p1p2k3", "k1k2p1p2", "k1k2"}))
+      ->capture_default_str();
   s->add_option("--origin", solve.origin,
                 "world frame: frame:N (the board of recording set N; default: the set seen by "
                 "most cameras) or board-on-floor[:N] (z up from the board lying on the floor; "
@@ -326,6 +344,8 @@ void add_calib_solve_commands(CLI::App& app) {
   c->add_flag("--no-align", compare.no_align,
               "compare in the reference world as solved (no rigid alignment first)");
   c->add_flag("--json", compare.json, "machine-readable output");
+  c->add_option("--aligned", compare.aligned,
+                "also write the solved rig moved into the reference world (the alignment)");
   c->callback([] { run_compare(compare); });
 }
 

@@ -71,7 +71,8 @@ struct ReprojectionError {
 
 struct Observation {
   int camera;
-  int frame;  // index into the board poses
+  int frame;              // index into the board poses
+  std::int64_t recorded;  // the recording's frame (set)
   int corner;
   double u, v, X, Y;
   bool inlier = true;
@@ -222,8 +223,10 @@ Result<SolveResult> solve_rig(const std::vector<CameraViews>& input, const Charu
     std::vector<cv::Mat> rv, tv;
     double rms = 0;
     try {
-      rms = cv::calibrateCamera(obj, img, cv::Size(cam.width, cam.height), Km, Dm, rv, tv,
-                                cv::CALIB_FIX_K3);
+      // k3 starts at 0 in every model: from a first solve its extra freedom mostly fits noise.
+      int flags = cv::CALIB_FIX_K3;
+      if (options.distortion == DistortionModel::kK1K2) flags |= cv::CALIB_ZERO_TANGENT_DIST;
+      rms = cv::calibrateCamera(obj, img, cv::Size(cam.width, cam.height), Km, Dm, rv, tv, flags);
     } catch (const cv::Exception& e) {
       return make_error(ErrorCode::kInvalidInput, "camera '" + cam.name +
                                                       "': its board views do not determine "
@@ -379,7 +382,6 @@ Result<SolveResult> solve_rig(const std::vector<CameraViews>& input, const Charu
                                    pose[static_cast<std::size_t>(b.second)].at(frame).first));
     }
   }
-  report.board_poses = static_cast<int>(frames.size());
 
   // 4. Bundle adjustment.
   std::vector<std::array<double, 6>> cam_p(static_cast<std::size_t>(n));
@@ -402,6 +404,7 @@ Result<SolveResult> solve_rig(const std::vector<CameraViews>& input, const Charu
         Observation o;
         o.camera = c;
         o.frame = frame_index.at(frame);
+        o.recorded = frame;
         o.corner = v.ids[k];
         o.u = v.pixels[k][0];
         o.v = v.pixels[k][1];
@@ -433,6 +436,12 @@ Result<SolveResult> solve_rig(const std::vector<CameraViews>& input, const Charu
            std::to_string(frames.size()) + " board poses, " + std::to_string(obs.size()) +
            " corner observations, initial rms " + fmt(report.initial_rms_px) + " px");
 
+  // Distortion coefficients held at 0 (intr: fx fy cx cy k1 k2 p1 p2 k3).
+  std::vector<int> fixed_coefficients;
+  if (options.distortion != DistortionModel::kK1K2P1P2K3) fixed_coefficients.push_back(8);
+  if (options.distortion == DistortionModel::kK1K2) fixed_coefficients = {6, 7, 8};
+  for (int c = 0; c < n && options.intrinsics == IntrinsicsMode::kSolve; ++c)
+    for (int k : fixed_coefficients) intr[static_cast<std::size_t>(c)][static_cast<std::size_t>(k)] = 0;
   auto adjust = [&](const std::string& pass) -> Status {
     ceres::Problem problem;
     for (const Observation& o : obs) {
@@ -447,8 +456,12 @@ Result<SolveResult> solve_rig(const std::vector<CameraViews>& input, const Charu
     for (int c = 0; c < n; ++c) {
       if (!problem.HasParameterBlock(cam_p[static_cast<std::size_t>(c)].data())) continue;
       if (c == root) problem.SetParameterBlockConstant(cam_p[static_cast<std::size_t>(c)].data());
-      if (options.intrinsics == IntrinsicsMode::kFixed)
+      if (options.intrinsics == IntrinsicsMode::kFixed) {
         problem.SetParameterBlockConstant(intr[static_cast<std::size_t>(c)].data());
+      } else if (!fixed_coefficients.empty()) {
+        problem.SetManifold(intr[static_cast<std::size_t>(c)].data(),
+                            new ceres::SubsetManifold(9, fixed_coefficients));
+      }
     }
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::DENSE_SCHUR;
@@ -468,6 +481,41 @@ Result<SolveResult> solve_rig(const std::vector<CameraViews>& input, const Charu
     return {};
   };
   MVPD_TRY(adjust("all observations"));
+  // board-on-floor: the board lying still on the floor around the chosen frame is one pose (its
+  // frames' observations all constrain it; a single grazing view of a floor board is weak). The
+  // still frames are found from the first adjustment's poses (single views are too noisy).
+  std::int64_t floor_frame = options.origin.frame;
+  bool merged = false;
+  if (options.origin.kind == WorldOrigin::Kind::kBoardOnFloor && !frames.empty()) {
+    if (floor_frame < 0) floor_frame = frames.front();
+    auto it = frame_index.find(floor_frame);
+    if (it != frame_index.end()) {
+      const std::size_t at = static_cast<std::size_t>(it->second);
+      const Rigid ref = from_params(board_p[at].data());
+      auto still = [&](std::size_t k) {
+        const Rigid p = from_params(board_p[k].data());
+        return cv::norm(p.t - ref.t) < 50 && angle_between(p.R, ref.R) < M_PI / 180;
+      };
+      std::size_t lo = at, hi = at;
+      while (lo > 0 && still(lo - 1)) --lo;
+      while (hi + 1 < frames.size() && still(hi + 1)) ++hi;
+      for (std::size_t k = lo; k <= hi; ++k) frame_index[frames[k]] = static_cast<int>(at);
+      for (Observation& o : obs)
+        if (o.frame >= static_cast<int>(lo) && o.frame <= static_cast<int>(hi))
+          o.frame = static_cast<int>(at);
+      if (hi > lo) {
+        merged = true;
+        progress("world: the board lies still on the floor in frames " +
+                 std::to_string(frames[lo]) + " to " + std::to_string(frames[hi]) +
+                 ": one board pose");
+      }
+    }
+  }
+  {
+    std::set<int> distinct;
+    for (const Observation& o : obs) distinct.insert(o.frame);
+    report.board_poses = static_cast<int>(distinct.size());
+  }
   // Outliers: corners far beyond the spread of the rest (median absolute deviation; at least
   // options.outlier_px), then whole views whose corners are all a little off (a blurred or
   // grazing view biases every corner the same way, which no single residual shows).
@@ -483,14 +531,14 @@ Result<SolveResult> solve_rig(const std::vector<CameraViews>& input, const Charu
       if (errors[k] > threshold) {
         obs[k].inlier = false;
         ++dropped;
-        report.outliers.push_back({obs[k].camera, frames[static_cast<std::size_t>(obs[k].frame)],
+        report.outliers.push_back({obs[k].camera, obs[k].recorded,
                                    obs[k].corner, errors[k]});
       }
     }
-    std::map<std::pair<int, int>, std::pair<double, int>> per_view;  // (camera, frame) -> sum e2, n
+    std::map<std::pair<int, std::int64_t>, std::pair<double, int>> per_view;  // (camera, frame)
     for (std::size_t k = 0; k < obs.size(); ++k) {
       if (!obs[k].inlier) continue;
-      auto& v = per_view[{obs[k].camera, obs[k].frame}];
+      auto& v = per_view[{obs[k].camera, obs[k].recorded}];
       v.first += errors[k] * errors[k];
       ++v.second;
     }
@@ -506,10 +554,11 @@ Result<SolveResult> solve_rig(const std::vector<CameraViews>& input, const Charu
         if (rms <= view_threshold) continue;
         ++dropped_views;
         for (std::size_t k = 0; k < obs.size(); ++k) {
-          if (!obs[k].inlier || obs[k].camera != key.first || obs[k].frame != key.second) continue;
+          if (!obs[k].inlier || obs[k].camera != key.first || obs[k].recorded != key.second)
+            continue;
           obs[k].inlier = false;
           ++dropped;
-          report.outliers.push_back({obs[k].camera, frames[static_cast<std::size_t>(obs[k].frame)],
+          report.outliers.push_back({obs[k].camera, obs[k].recorded,
                                      obs[k].corner, errors[k]});
         }
       }
@@ -519,14 +568,16 @@ Result<SolveResult> solve_rig(const std::vector<CameraViews>& input, const Charu
                  fmt(threshold) + " px, or in " + std::to_string(dropped_views) +
                  " views with rms above " + fmt(view_threshold) + " px) dropped; adjusting again");
     }
-    if (dropped > 0) MVPD_TRY(adjust("inliers"));
+    if (dropped > 0 || merged) MVPD_TRY(adjust("inliers"));
   }
   report.rms_px = rms_of();
 
   // 5. The world frame.
   Rigid world_from_root;  // X_world = R X_root + t
   {
-    std::int64_t frame = options.origin.frame;
+    std::int64_t frame = options.origin.kind == WorldOrigin::Kind::kBoardOnFloor
+                             ? floor_frame
+                             : options.origin.frame;
     if (frame < 0) {
       if (options.origin.kind == WorldOrigin::Kind::kFrame) {
         int most = -1;
@@ -587,7 +638,7 @@ Result<SolveResult> solve_rig(const std::vector<CameraViews>& input, const Charu
   }
   // Per-camera statistics over the final inliers.
   std::vector<double> sum2(static_cast<std::size_t>(n), 0);
-  std::vector<std::set<int>> used_frames(static_cast<std::size_t>(n));
+  std::vector<std::set<std::int64_t>> used_frames(static_cast<std::size_t>(n));
   for (const Observation& o : obs) {
     CameraReport& r = report.cameras[static_cast<std::size_t>(o.camera)];
     const double e = residual_of(o);
@@ -598,7 +649,7 @@ Result<SolveResult> solve_rig(const std::vector<CameraViews>& input, const Charu
     ++r.corners_used;
     sum2[static_cast<std::size_t>(o.camera)] += e * e;
     r.max_px = std::max(r.max_px, e);
-    used_frames[static_cast<std::size_t>(o.camera)].insert(o.frame);
+    used_frames[static_cast<std::size_t>(o.camera)].insert(o.recorded);
     r.corners.push_back({o.u, o.v, e});
   }
   for (int c = 0; c < n; ++c) {

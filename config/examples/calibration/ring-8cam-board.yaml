@@ -3,7 +3,8 @@
 # board of board-7x5.yaml waved through the volume (synthetic scene charuco), so
 #   mvpctl record --config config/examples/calibration/ring-8cam-board.yaml --out /tmp/ring --frames 200
 #   mvpctl calib solve --recording /tmp/ring --board config/examples/calibration/board-7x5.yaml -o /tmp/ring.yaml
-# recovers the calibrations below.
+# recovers the calibrations below. 2 fps: eight 1280x720 cameras at 10 fps are more than a
+# 2-core machine renders and encodes (PNG) in real time; the board moves per frame, not per second.
 rig:
   name: ring-8cam
   units: mm
@@ -16,7 +17,7 @@ cameras:
       scene: charuco
       board: board-7x5.yaml
       seed: 3
-      fps: 10
+      fps: 2
       width: 1280
       height: 720
       pixel_format: rgb24
@@ -35,7 +36,7 @@ cameras:
       scene: charuco
       board: board-7x5.yaml
       seed: 3
-      fps: 10
+      fps: 2
       width: 1280
       height: 720
       pixel_format: rgb24
@@ -54,7 +55,7 @@ cameras:
       scene: charuco
       board: board-7x5.yaml
       seed: 3
-      fps: 10
+      fps: 2
       width: 1280
       height: 720
       pixel_format: rgb24
@@ -73,7 +74,7 @@ cameras:
       scene: charuco
       board: board-7x5.yaml
       seed: 3
-      fps: 10
+      fps: 2
       width: 1280
       height: 720
       pixel_format: rgb24
@@ -92,7 +93,7 @@ cameras:
       scene: charuco
       board: board-7x5.yaml
       seed: 3
-      fps: 10
+      fps: 2
       width: 1280
       height: 720
       pixel_format: rgb24
@@ -111,7 +112,7 @@ cameras:
       scene: charuco
       board: board-7x5.yaml
       seed: 3
-      fps: 10
+      fps: 2
       width: 1280
       height: 720
       pixel_format: rgb24
@@ -130,7 +131,7 @@ cameras:
       scene: charuco
       board: board-7x5.yaml
       seed: 3
-      fps: 10
+      fps: 2
       width: 1280
       height: 720
       pixel_format: rgb24
@@ -149,7 +150,7 @@ cameras:
       scene: charuco
       board: board-7x5.yaml
       seed: 3
-      fps: 10
+      fps: 2
       width: 1280
       height: 720
       pixel_format: rgb24

@@ -31,12 +31,25 @@ namespace mvpd::calib {
 
 enum class IntrinsicsMode { kSolve, kFixed };
 
+// The lens distortion coefficients solved (with IntrinsicsMode::kSolve); the others stay 0. A
+// user's choice as in Anipose and MC-Calib: k3 (and, for near-ideal lenses, the tangential terms)
+// are poorly determined by views that do not reach the image corners, and a free k3 trades off
+// against k1, k2 and the principal point.
+enum class DistortionModel {
+  kK1K2P1P2K3,  // OpenCV's full 5-coefficient model (default)
+  kK1K2P1P2,    // k3 = 0 (OpenCV's CALIB_FIX_K3)
+  kK1K2,        // k3 = p1 = p2 = 0 (CALIB_FIX_K3 | CALIB_ZERO_TANGENT_DIST)
+};
+
 struct WorldOrigin {
   enum class Kind {
     kFrame,         // world = the board of `frame`: origin at its outer top-left corner, x along
                     // its columns, y against its rows, z out of its printed face
     kBoardOnFloor,  // the board of `frame` lies on the floor: z up (out of the face), z = 0 on
-                    // the floor, origin at the board's centre, x along its columns
+                    // the floor, origin at the board's centre, x along its columns. The frames
+                    // next to it where the board lies still (initial pose within 50 mm and
+                    // 1 degree) are one board pose in the adjustment: a board left on the
+                    // floor for a second is seen by every camera in every one of those frames.
   };
   Kind kind = Kind::kFrame;
   std::int64_t frame = -1;  // -1: kFrame the frame seen by most cameras, kBoardOnFloor the first
@@ -45,6 +58,7 @@ struct WorldOrigin {
 
 struct SolveOptions {
   IntrinsicsMode intrinsics = IntrinsicsMode::kSolve;
+  DistortionModel distortion = DistortionModel::kK1K2P1P2K3;
   WorldOrigin origin;
   int min_corners = 6;           // views with fewer corners are skipped (and counted)
   int min_intrinsics_views = 6;  // views a camera needs for its intrinsics to be solved
