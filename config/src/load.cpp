@@ -9,8 +9,8 @@
 #include <regex>
 #include <set>
 
-#include "mvpd/calibration/board.hpp"
 #include "mvpd/base/input_file.hpp"
+#include "mvpd/calibration/board.hpp"
 #include "mvpd/calibration/import.hpp"
 #include "mvpd/calibration/yaml_io.hpp"
 #include "mvpd/config/yaml/reader.hpp"

@@ -265,7 +265,8 @@ void run_compare(const CompareArgs& a) {
   if (!r.ok()) fail(kExitBadInput, "calib compare: " + a.solved + ": " + r.error().message);
   if (!a.aligned.empty()) {
     const auto moved = calib::apply_alignment(sol, r.value());
-    for (std::size_t i = 0; i < solved.cameras.size(); ++i) solved.cameras[i].calibration = moved[i];
+    for (std::size_t i = 0; i < solved.cameras.size(); ++i)
+      solved.cameras[i].calibration = moved[i];
     write_output(a.aligned,
                  "# " + a.solved + " moved into the world of " + a.reference +
                      " by mvpctl calib compare\n" + config::to_yaml(solved),

@@ -82,8 +82,7 @@ Result<RigAgreement> compare_rigs(const std::vector<Camera>& reference,
     c.centre_mm = cv::norm(Ralign * vec(s.center()) + talign - vec(r.center()));
     // The solved camera's orientation in the reference world: R_s Ralign^T.
     c.rotation_deg = angle_deg(mat(s.R) * Ralign.t() * mat(r.R).t());
-    c.focal_rel =
-        std::max(std::abs(s.fx() - r.fx()) / r.fx(), std::abs(s.fy() - r.fy()) / r.fy());
+    c.focal_rel = std::max(std::abs(s.fx() - r.fx()) / r.fx(), std::abs(s.fy() - r.fy()) / r.fy());
     c.principal_px = std::hypot(s.cx() - r.cx(), s.cy() - r.cy());
     a.centre_mm = std::max(a.centre_mm, c.centre_mm);
     a.rotation_deg = std::max(a.rotation_deg, c.rotation_deg);
@@ -112,8 +111,8 @@ std::vector<Camera> apply_alignment(const std::vector<Camera>& solved, const Rig
 std::string agreement_summary(const RigAgreement& a) {
   std::string out;
   char line[256];
-  std::snprintf(line, sizeof line, "%-12s %10s %10s %10s %12s\n", "camera", "centre mm",
-                "rot deg", "focal %", "principal px");
+  std::snprintf(line, sizeof line, "%-12s %10s %10s %10s %12s\n", "camera", "centre mm", "rot deg",
+                "focal %", "principal px");
   out += line;
   for (const CameraAgreement& c : a.cameras) {
     std::snprintf(line, sizeof line, "%-12s %10.3f %10.4f %10.4f %12.3f\n", c.name.c_str(),

@@ -441,7 +441,8 @@ Result<SolveResult> solve_rig(const std::vector<CameraViews>& input, const Charu
   if (options.distortion != DistortionModel::kK1K2P1P2K3) fixed_coefficients.push_back(8);
   if (options.distortion == DistortionModel::kK1K2) fixed_coefficients = {6, 7, 8};
   for (int c = 0; c < n && options.intrinsics == IntrinsicsMode::kSolve; ++c)
-    for (int k : fixed_coefficients) intr[static_cast<std::size_t>(c)][static_cast<std::size_t>(k)] = 0;
+    for (int k : fixed_coefficients)
+      intr[static_cast<std::size_t>(c)][static_cast<std::size_t>(k)] = 0;
   auto adjust = [&](const std::string& pass) -> Status {
     ceres::Problem problem;
     for (const Observation& o : obs) {
@@ -531,8 +532,7 @@ Result<SolveResult> solve_rig(const std::vector<CameraViews>& input, const Charu
       if (errors[k] > threshold) {
         obs[k].inlier = false;
         ++dropped;
-        report.outliers.push_back({obs[k].camera, obs[k].recorded,
-                                   obs[k].corner, errors[k]});
+        report.outliers.push_back({obs[k].camera, obs[k].recorded, obs[k].corner, errors[k]});
       }
     }
     std::map<std::pair<int, std::int64_t>, std::pair<double, int>> per_view;  // (camera, frame)
@@ -558,8 +558,7 @@ Result<SolveResult> solve_rig(const std::vector<CameraViews>& input, const Charu
             continue;
           obs[k].inlier = false;
           ++dropped;
-          report.outliers.push_back({obs[k].camera, obs[k].recorded,
-                                     obs[k].corner, errors[k]});
+          report.outliers.push_back({obs[k].camera, obs[k].recorded, obs[k].corner, errors[k]});
         }
       }
       report.outlier_views = dropped_views;
