@@ -209,9 +209,12 @@ std::vector<mvpd::calib::Camera> perturbed(std::vector<mvpd::calib::Camera> cams
   for (auto& c : cams) {
     const mvpd::calib::Vec3 centre = c.center();
     cv::Vec3d axis(n01(rng), n01(rng), n01(rng));
-    axis *= deg * M_PI / 180 / cv::norm(axis);
-    cv::Matx33d D, R;
-    cv::Rodrigues(axis, D);
+    axis /= cv::norm(axis);
+    // Rodrigues' formula: D = I + sin(a) K + (1 - cos(a)) K^2, K the cross-product matrix.
+    const double ang = deg * M_PI / 180;
+    const cv::Matx33d K(0, -axis[2], axis[1], axis[2], 0, -axis[0], -axis[1], axis[0], 0);
+    const cv::Matx33d D = cv::Matx33d::eye() + std::sin(ang) * K + (1 - std::cos(ang)) * (K * K);
+    cv::Matx33d R;
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) R(i, j) = c.R[i][j];
     R = D * R;
