@@ -14,7 +14,7 @@ cameras:
       type: synthetic
       scene: charuco
       board: board-large.yaml
-      floor_frames: 10
+      floor_frames: 30
       seed: 7
       fps: 10
       width: 640
@@ -33,7 +33,7 @@ cameras:
       type: synthetic
       scene: charuco
       board: board-large.yaml
-      floor_frames: 10
+      floor_frames: 30
       seed: 7
       fps: 10
       width: 640
@@ -52,7 +52,7 @@ cameras:
       type: synthetic
       scene: charuco
       board: board-large.yaml
-      floor_frames: 10
+      floor_frames: 30
       seed: 7
       fps: 10
       width: 640
@@ -71,7 +71,7 @@ cameras:
       type: synthetic
       scene: charuco
       board: board-large.yaml
-      floor_frames: 10
+      floor_frames: 30
       seed: 7
       fps: 10
       width: 640
@@ -90,7 +90,7 @@ cameras:
       type: synthetic
       scene: charuco
       board: board-large.yaml
-      floor_frames: 10
+      floor_frames: 30
       seed: 7
       fps: 10
       width: 640
