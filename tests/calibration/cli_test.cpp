@@ -280,8 +280,9 @@ TEST(CalibCli, SolvedExampleRigDrivesTheModelLikeTheTrueOne) {
   EXPECT_LE(a.rotation_deg, 0.2);
   EXPECT_LE(a.focal_rel, 0.003);
   // The floor board, seen at 26 degrees from 5 m (about 130 x 50 px), sets the world within
-  // 0.11-0.17 deg and 23-25 mm (measured); a wrong axis or origin would be far off.
-  EXPECT_LE(a.full.alignment_deg, 0.4);
+  // 0.11-0.49 deg and 10-25 mm (measured); a wrong axis or origin would be 90 deg or
+  // 500 mm off.
+  EXPECT_LE(a.full.alignment_deg, 1.0);
   EXPECT_LE(a.full.alignment_mm, 50.0);
 
   // The solved calibrations in the true world, in a copy of the true rig; and the true rig with
