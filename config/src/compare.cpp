@@ -102,6 +102,7 @@ class Walker {
       field("SyntheticOptions", p, "seed", x->seed, y->seed, R, kCameras);
       field("SyntheticOptions", p, "scene", x->scene, y->scene, R, kCameras);
       field("SyntheticOptions", p, "board", x->board, y->board, R, kCameras);
+      field("SyntheticOptions", p, "floor_frames", x->floor_frames, y->floor_frames, R, kCameras);
     } else if (const auto* x = a.dds()) {
       const auto* y = b.dds();
       field("DdsOptions", p, "rig", x->rig, y->rig, R, kCameras);
