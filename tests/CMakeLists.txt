@@ -21,3 +21,5 @@ foreach(module base config calibration http capture inference tracking evaluatio
     add_subdirectory(${module})
   endif()
 endforeach()
+# Multi-host tests: namespaces of their own (not a module folder).
+add_subdirectory(multihost)

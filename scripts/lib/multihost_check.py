@@ -1,0 +1,156 @@
+#!/usr/bin/env python3
+"""Checks for the multi-host demo and tests (docs/multihost.md): JSON lines as `mvpctl echo --json`
+and `mvpctl echo --status --json` print them. Standard library only.
+
+  multihost_check.py status --rig R --cameras cam0,cam1 [--lost cam3,cam4] [--out FILE] < statuses
+      Picks the newest status of rig R from stdin. Exit 0 when it lists exactly those cameras
+      (plus the --lost ones), every listed camera has frames and is streaming (state, when the
+      status has one), and every --lost camera is lost; writes that status to FILE. Exit 1
+      otherwise, with one sentence on stderr.
+  multihost_check.py poses FILE --rig R --frames N [--people P --tolerance T]
+      Exit 0 when FILE holds at least N pose frames, all of rig R, each person with 15 finite
+      joints inside the capture volume and a track id >= 1, and the mean number of persons per
+      frame is P +- T (the synthetic people; defaults 3 +- 0.6).
+  multihost_check.py compare A B --max-mm M
+      Pose frames of A and B matched by stamp_ns; exit 0 when at least one frame matched and
+      every joint of every matched frame differs by at most M mm (0: bit-exact).
+"""
+import argparse
+import json
+import math
+import sys
+
+# The synthetic people walk inside the 4.5 m camera circle of config/examples/synthetic-5cam.yaml
+# (world z up, millimetres in the config, metres on the wire): a generous box around it.
+VOLUME_M = ((-4.5, 4.5), (-4.5, 4.5), (-0.5, 2.5))
+
+
+def fail(msg):
+    print("multihost_check: " + msg, file=sys.stderr)
+    sys.exit(1)
+
+
+def read_lines(stream, what):
+    out = []
+    for n, line in enumerate(stream, 1):
+        line = line.strip()
+        if not line:
+            continue
+        try:
+            out.append(json.loads(line))
+        except json.JSONDecodeError as e:
+            fail(f"{what}: line {n} is not JSON ({e})")
+    return out
+
+
+def cmd_status(a):
+    wanted = [c for c in a.cameras.split(",") if c]
+    lost = [c for c in (a.lost or "").split(",") if c]
+    statuses = [s for s in read_lines(sys.stdin, "status") if s.get("rig") == a.rig]
+    if not statuses:
+        fail(f"no status of rig '{a.rig}' received")
+    s = statuses[-1]
+    names = sorted(c["name"] for c in s.get("cameras", []))
+    if names != sorted(wanted + lost):
+        fail(f"rig '{a.rig}' status lists cameras {names}, expected {sorted(wanted + lost)}")
+    problems = []
+    for c in s["cameras"]:
+        state = c.get("state")
+        if c["name"] in lost:
+            if state is not None and state != "lost":
+                problems.append(f"{c['name']} is {state}, expected lost")
+            continue
+        if c.get("frames", 0) <= 0:
+            problems.append(f"{c['name']} has no frames")
+        if state is not None and state != "streaming":
+            problems.append(f"{c['name']} is {state}")
+    if lost and s.get("state") not in ("degraded",):
+        problems.append(f"rig state is {s.get('state')}, expected degraded")
+    if problems:
+        fail(f"rig '{a.rig}': " + "; ".join(problems))
+    if a.out:
+        with open(a.out, "w") as f:
+            f.write(json.dumps(s) + "\n")
+    print(json.dumps(s))
+
+
+def cmd_poses(a):
+    with open(a.file) as f:
+        frames = read_lines(f, a.file)
+    if len(frames) < a.frames:
+        fail(f"{a.file}: {len(frames)} pose frames, expected {a.frames}")
+    persons = 0
+    for f in frames:
+        where = f"{a.file}: frame seq {f.get('seq')}"
+        if f.get("rig") != a.rig:
+            fail(f"{where} is of rig '{f.get('rig')}', expected '{a.rig}'")
+        for p in f.get("persons", []):
+            persons += 1
+            if p.get("id", 0) < 1:
+                fail(f"{where} has an untracked person (id {p.get('id')})")
+            joints = p.get("joints", [])
+            if len(joints) != 15:
+                fail(f"{where}: person {p.get('id')} has {len(joints)} joints, expected 15")
+            for j in joints:
+                xyz = (j["x"], j["y"], j["z"])
+                if not all(math.isfinite(v) for v in xyz) or not all(
+                        lo <= v <= hi for v, (lo, hi) in zip(xyz, VOLUME_M)):
+                    fail(f"{where}: person {p.get('id')} has a joint at {xyz} m, outside the "
+                         "capture volume")
+    mean = persons / len(frames)
+    if abs(mean - a.people) > a.tolerance:
+        fail(f"{a.file}: {mean:.2f} persons per frame over {len(frames)} frames, expected "
+             f"{a.people} +- {a.tolerance} (the synthetic people)")
+    print(f"{a.file}: {len(frames)} frames of rig '{a.rig}', {mean:.2f} persons per frame")
+
+
+def cmd_compare(a):
+    def load(path):
+        with open(path) as f:
+            return {fr["stamp_ns"]: fr for fr in read_lines(f, path)}
+
+    fa, fb = load(a.a), load(a.b)
+    common = sorted(set(fa) & set(fb))
+    if not common:
+        fail(f"{a.a} and {a.b} share no frame (stamp_ns)")
+    worst = 0.0
+    for stamp in common:
+        pa, pb = fa[stamp]["persons"], fb[stamp]["persons"]
+        if len(pa) != len(pb):
+            fail(f"frame at stamp {stamp}: {len(pa)} persons in {a.a}, {len(pb)} in {a.b}")
+        for x, y in zip(pa, pb):
+            for ja, jb in zip(x["joints"], y["joints"]):
+                d = 1000 * max(abs(ja[k] - jb[k]) for k in ("x", "y", "z"))
+                worst = max(worst, d)
+    if worst > a.max_mm:
+        fail(f"{len(common)} common frames: a joint differs by {worst:.3f} mm (> {a.max_mm} mm)")
+    print(f"{len(common)} common frames, largest joint difference {worst:.3f} mm")
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    sub = p.add_subparsers(dest="cmd", required=True)
+    s = sub.add_parser("status")
+    s.add_argument("--rig", required=True)
+    s.add_argument("--cameras", required=True)
+    s.add_argument("--lost")
+    s.add_argument("--out")
+    s.set_defaults(run=cmd_status)
+    q = sub.add_parser("poses")
+    q.add_argument("file")
+    q.add_argument("--rig", required=True)
+    q.add_argument("--frames", type=int, required=True)
+    q.add_argument("--people", type=float, default=3.0)
+    q.add_argument("--tolerance", type=float, default=0.6)
+    q.set_defaults(run=cmd_poses)
+    c = sub.add_parser("compare")
+    c.add_argument("a")
+    c.add_argument("b")
+    c.add_argument("--max-mm", type=float, required=True)
+    c.set_defaults(run=cmd_compare)
+    a = p.parse_args()
+    a.run(a)
+
+
+if __name__ == "__main__":
+    main()
