@@ -87,7 +87,7 @@ nodes=("$pid_a:capture-a" "$pid_b:capture-b" "$pid_i:inference")
 fail() {
   local log
   mh_err "$1"
-  for log in capture-a capture-b inference; do
+  for log in capture-a capture-b inference echo; do
     echo "  $out/$log.log:" >&2
     mh_log_tail "$out/$log.log"
   done
