@@ -8,8 +8,8 @@ and `mvpctl echo --status --json` print them. Standard library only.
       status has one), and every --lost camera is lost; writes that status to FILE. Exit 1
       otherwise, with one sentence on stderr.
   multihost_check.py poses FILE --rig R --frames N [--people P --tolerance T]
-      Exit 0 when FILE holds at least N pose frames, all of rig R, each person with 15 finite
-      joints inside the capture volume and a track id >= 1, and the mean number of persons per
+      Exit 0 when FILE holds at least N pose frames, all of rig R, each person with 15 joints
+      and a track id >= 1, those detected in the frame (not coasting) inside the capture volume, and the mean number of persons per
       frame is P +- T (the synthetic people; defaults 3 +- 0.6).
   multihost_check.py compare A B --max-mm M
       Pose frames of A and B matched by stamp_ns; exit 0 when at least one frame matched and
@@ -20,9 +20,11 @@ import json
 import math
 import sys
 
-# The synthetic people walk inside the 4.5 m camera circle of config/examples/synthetic-5cam.yaml
-# (world z up, millimetres in the config, metres on the wire): a generous box around it.
-VOLUME_M = ((-4.5, 4.5), (-4.5, 4.5), (-0.5, 2.5))
+# The synthetic people walk inside the 4.5 m camera circle of config/examples/synthetic-5cam.yaml;
+# the demo model errs by ~0.2 m on average and up to ~1 m (world z up, metres on the wire): a box
+# that holds every detected pose of the scene and refuses garbage (NaN, metres off the rig).
+# Coasting tracks are predictions (they drift with their last velocity) and are not checked.
+VOLUME_M = ((-5.5, 5.5), (-5.5, 5.5), (-1.0, 3.0))
 
 
 def fail(msg):
@@ -92,6 +94,8 @@ def cmd_poses(a):
             if len(joints) != 15:
                 fail(f"{where}: person {p.get('id')} has {len(joints)} joints, expected 15")
             for j in joints:
+                if p.get("state") == "coasting":
+                    break
                 xyz = (j["x"], j["y"], j["z"])
                 if not all(math.isfinite(v) for v in xyz) or not all(
                         lo <= v <= hi for v, (lo, hi) in zip(xyz, VOLUME_M)):
