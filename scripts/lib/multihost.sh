@@ -3,12 +3,15 @@
 # scripts/multihost-demo.sh and tests/multihost/. Source netns.sh first.
 #
 #   mh_rig_variants SRC_DIR DST_DIR [--encoding raw|jpeg] [--suffix S] [--http-port P]
-#                   [--persons N] [--seed N] [--no-tracking]
+#                   [--persons N] [--seed N] [--fps N] [--no-tracking]
 #       copies capture-a.yaml, capture-b.yaml, inference.yaml (and cyclonedds.xml) with every
 #       relative path made absolute; --suffix renames the rigs (capture-aS, capture-bS,
 #       multihostS) and the inference node's source.rig references; --http-port moves every
 #       node's HTTP endpoint (two daemons in one namespace); --persons/--seed change the
 #       synthetic scene of both capture nodes; --no-tracking publishes the raw detections.
+#   mh_reference_rig DST_FILE NAME [--fps N] [--no-tracking] [--http-port P]
+#       config/examples/demo.yaml as one process (service.role all) on the namespace links
+#       (the multihost cyclonedds.xml), rig NAME: the single-host reference of the split rig.
 #   mh_node HOST NAME CONFIG LOGDIR     starts `mvpd --config CONFIG` on HOST; pid in MH_LAST_PID
 #   mh_wait_file_lines FILE N PID SECONDS NODE_PIDS...
 #       waits until FILE has N lines (or PID, the writer, ends); fails when a node dies first
@@ -35,7 +38,7 @@ mh_check_binaries() {
 }
 
 mh_rig_variants() {
-  local src="$1" dst="$2" encoding="" suffix="" port="" persons="" seed="" tracking=1 f
+  local src="$1" dst="$2" encoding="" suffix="" port="" persons="" seed="" fps="" tracking=1 f
   shift 2
   while [[ $# -gt 0 ]]; do
     case "$1" in
@@ -44,6 +47,7 @@ mh_rig_variants() {
       --http-port) port="$2"; shift 2 ;;
       --persons) persons="$2"; shift 2 ;;
       --seed) seed="$2"; shift 2 ;;
+      --fps) fps="$2"; shift 2 ;;
       --no-tracking) tracking=0; shift ;;
       *) mh_err "mh_rig_variants: unknown option $1"; return 2 ;;
     esac
@@ -67,6 +71,7 @@ mh_rig_variants() {
     fi
     [[ -z "$persons" ]] || sed -i -e "s#persons: [0-9]*#persons: ${persons}#g" "$dst/$f.yaml"
     [[ -z "$seed" ]] || sed -i -e "s#seed: [0-9]*#seed: ${seed}#g" "$dst/$f.yaml"
+    [[ -z "$fps" ]] || sed -i -e "s#fps: [0-9]*}#fps: ${fps}}#g" "$dst/$f.yaml"
     if [[ -n "$port" ]]; then
       sed -i -e "s#^  role: \([a-z]*\)\$#  role: \\1\\n  http: {listen: \"127.0.0.1:${port}\"}#" \
         "$dst/$f.yaml"
@@ -75,6 +80,32 @@ mh_rig_variants() {
   if [[ $tracking == 0 ]]; then
     sed -i -e '/^tracking:$/,/^$/d' "$dst/inference.yaml"
     printf 'tracking: {enabled: false}\n' >>"$dst/inference.yaml"
+  fi
+}
+
+mh_reference_rig() {
+  local dst="$1" name="$2" fps="" tracking=1 port=""
+  shift 2
+  while [[ $# -gt 0 ]]; do
+    case "$1" in
+      --fps) fps="$2"; shift 2 ;;
+      --http-port) port="$2"; shift 2 ;;
+      --no-tracking) tracking=0; shift ;;
+      *) mh_err "mh_reference_rig: unknown option $1"; return 2 ;;
+    esac
+  done
+  local ex="$MH_SOURCE_DIR/config/examples"
+  sed -e "s#^  name: demo\$#  name: ${name}#" \
+      -e "s#file: synthetic-5cam.yaml#file: ${ex}/synthetic-5cam.yaml#g" \
+      -e "s#^  model_config: models/#  model_config: ${ex}/models/#" \
+      -e "s#^  checkpoint: models/#  checkpoint: ${ex}/models/#" \
+      -e "s#^  domain: 0\$#  domain: 0\\n  cyclonedds_xml: ${ex}/multihost/cyclonedds.xml#" \
+      "$ex/demo.yaml" >"$dst"
+  [[ -z "$fps" ]] || sed -i -e "s#fps: [0-9]*}#fps: ${fps}}#g" "$dst"
+  [[ -z "$port" ]] || sed -i -e "s#^service:\$#service:\\n  http: {listen: \"127.0.0.1:${port}\"}#" "$dst"
+  if [[ $tracking == 0 ]]; then
+    sed -i -e '/^tracking:$/,/^$/d' "$dst"
+    printf 'tracking: {enabled: false}\n' >>"$dst"
   fi
 }
 

@@ -11,9 +11,12 @@ and `mvpctl echo --status --json` print them. Standard library only.
       Exit 0 when FILE holds at least N pose frames, all of rig R, each person with 15 joints
       and a track id >= 1, those detected in the frame (not coasting) inside the capture volume, and the mean number of persons per
       frame is P +- T (the synthetic people; defaults 3 +- 0.6).
-  multihost_check.py compare A B --max-mm M
-      Pose frames of A and B matched by stamp_ns; exit 0 when at least one frame matched and
-      every joint of every matched frame differs by at most M mm (0: bit-exact).
+  multihost_check.py compare A B --rig-a RA --rig-b RB [--min-frames K]
+                     (--exact | --max-mm M [--min-fraction F])
+      Pose frames of rig RA in A and rig RB in B (A and B may be one file) matched by stamp_ns
+      (the same frame set: the synthetic scenes share a real-time grid); at least K common.
+      --exact: every common frame's persons identical (bit for bit as printed). Otherwise at
+      least F (default 0.9) of A's persons lie within M mm (mean over joints) of one of B's.
 """
 import argparse
 import json
@@ -111,24 +114,43 @@ def cmd_poses(a):
 def cmd_compare(a):
     def load(path):
         with open(path) as f:
-            return {fr["stamp_ns"]: fr for fr in read_lines(f, path)}
+            return {fr["stamp_ns"]: fr for fr in read_lines(f, path) if fr.get("rig") == rigs[path]}
 
+    rigs = {a.a: a.rig_a, a.b: a.rig_b}
     fa, fb = load(a.a), load(a.b)
     common = sorted(set(fa) & set(fb))
-    if not common:
-        fail(f"{a.a} and {a.b} share no frame (stamp_ns)")
-    worst = 0.0
+    if len(common) < a.min_frames:
+        fail(f"{a.a} ({a.rig_a}) and {a.b} ({a.rig_b}) share {len(common)} frames (by stamp_ns), "
+             f"expected at least {a.min_frames}")
+
+    def mean_mm(x, y):
+        return 1000 * sum(math.dist((p["x"], p["y"], p["z"]), (q["x"], q["y"], q["z"]))
+                          for p, q in zip(x["joints"], y["joints"])) / len(x["joints"])
+
+    worst, persons, matched = 0.0, 0, 0
     for stamp in common:
         pa, pb = fa[stamp]["persons"], fb[stamp]["persons"]
-        if len(pa) != len(pb):
-            fail(f"frame at stamp {stamp}: {len(pa)} persons in {a.a}, {len(pb)} in {a.b}")
-        for x, y in zip(pa, pb):
-            for ja, jb in zip(x["joints"], y["joints"]):
-                d = 1000 * max(abs(ja[k] - jb[k]) for k in ("x", "y", "z"))
+        if a.exact:
+            # Same detections in the same order, every joint and score bit for bit (as printed).
+            if json.dumps(pa) != json.dumps(pb):
+                fail(f"frame at stamp {stamp} differs: {len(pa)} persons in {a.a}, {len(pb)} in "
+                     f"{a.b}; first person {json.dumps(pa[:1])[:300]} vs {json.dumps(pb[:1])[:300]}")
+            persons += len(pa)
+            matched += len(pa)
+            continue
+        for x in pa:
+            persons += 1
+            d = min((mean_mm(x, y) for y in pb), default=math.inf)
+            if d <= a.max_mm:
+                matched += 1
                 worst = max(worst, d)
-    if worst > a.max_mm:
-        fail(f"{len(common)} common frames: a joint differs by {worst:.3f} mm (> {a.max_mm} mm)")
-    print(f"{len(common)} common frames, largest joint difference {worst:.3f} mm")
+    fraction = matched / persons if persons else 1.0
+    if not a.exact and fraction < a.min_fraction:
+        fail(f"{len(common)} common frames: {matched} of {persons} persons of {a.a} within "
+             f"{a.max_mm} mm (mean over joints) of one in {a.b}, expected {a.min_fraction:.0%}")
+    how = "identical" if a.exact else f"{matched}/{persons} persons within {a.max_mm} mm " \
+        f"(largest {worst:.1f} mm)"
+    print(f"{len(common)} common frames, {persons} persons: {how}")
 
 
 def main():
@@ -150,7 +172,12 @@ def main():
     c = sub.add_parser("compare")
     c.add_argument("a")
     c.add_argument("b")
-    c.add_argument("--max-mm", type=float, required=True)
+    c.add_argument("--rig-a", required=True)
+    c.add_argument("--rig-b", required=True)
+    c.add_argument("--min-frames", type=int, default=1)
+    c.add_argument("--exact", action="store_true")
+    c.add_argument("--max-mm", type=float, default=0)
+    c.add_argument("--min-fraction", type=float, default=0.9)
     c.set_defaults(run=cmd_compare)
     a = p.parse_args()
     a.run(a)

@@ -10,9 +10,20 @@ if(TARGET mvpd)
       demo         # scripts/multihost-demo.sh --frames 20
       restart      # a capture node killed and restarted
       netem        # delay and loss on a link (skipped without sch_netem)
-      tworigs)     # two rigs on one network do not mix
-  foreach(name ${mvpd_multihost_tests})
-    add_test(NAME multihost.${name} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${name}_test.sh)
+      tworigs      # two rigs on one network do not mix
+      equal:raw    # the split rig's poses equal the single-host daemon's (raw frames: bit-exact)
+      equal:jpeg)  # ... within a tolerance with JPEG frames
+  foreach(entry ${mvpd_multihost_tests})
+    string(REPLACE ":" ";" parts "${entry}")
+    list(GET parts 0 script)
+    list(LENGTH parts n)
+    set(name ${script})
+    set(args)
+    if(n GREATER 1)
+      list(GET parts 1 args)
+      set(name ${script}_${args})
+    endif()
+    add_test(NAME multihost.${name} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${script}_test.sh ${args})
     set_tests_properties(multihost.${name} PROPERTIES
       LABELS multihost
       RUN_SERIAL TRUE

@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# The split rig's poses equal the single-host demo's for the same frames (issue 18), across
+# namespaces: capture-a and capture-b (frames as ENCODING, raw or jpeg) feed the inference node
+# on host 3, and on the same host a single-process daemon runs the demo rig (service.role all,
+# rig `reference`) with the same cameras and model at the same time. Both publish raw
+# detections (tracking off, so a frame's poses depend on that frame set alone); the synthetic
+# scenes of all processes count frames on one real-time grid, so a frame set of the same instant
+# has the same stamp_ns in both streams. The cameras run at 1 fps so that both daemons infer every
+# set. raw: every common frame bit-identical. jpeg (quality 90): 90 % of the persons within
+# 60 mm (mean over joints) of the reference's (the demo model's own error is ~210 mm).
+# Catches: frames altered on the way (pixel format, stride, colour order, truncated samples),
+# views assigned to the wrong model input, sets assembled from different instants across hosts.
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+encoding="${1:?usage: equal_test.sh raw|jpeg}"
+mh_rig_variants "$examples/multihost" "$tmp/split" --encoding "$encoding" --fps 1 --no-tracking
+mh_reference_rig "$tmp/reference.yaml" reference --fps 1 --no-tracking --http-port 9466
+mh_setup 3
+mh_node 3 inference "$tmp/split/inference.yaml" "$tmp"
+pid_i=$MH_LAST_PID
+mh_node 3 reference "$tmp/reference.yaml" "$tmp"
+pid_r=$MH_LAST_PID
+mh_node 1 capture-a "$tmp/split/capture-a.yaml" "$tmp"
+pid_a=$MH_LAST_PID
+mh_node 2 capture-b "$tmp/split/capture-b.yaml" "$tmp"
+pid_b=$MH_LAST_PID
+mh_status 3 "$tmp/split/inference.yaml" multihost 150 --cameras cam0,cam1,cam2,cam3,cam4 >/dev/null ||
+  fail "the split rig never streamed"
+# 24 frames of both rigs together: ~12 s at 1 set/s each.
+mh_echo_poses 3 "$tmp/split/inference.yaml" 24 "$tmp/poses.jsonl" 180
+mh_wait_file_lines "$tmp/poses.jsonl" 24 "$MH_LAST_PID" 180 "$pid_i:inference" "$pid_r:reference" \
+  "$pid_a:capture-a" "$pid_b:capture-b" || fail "no poses from the two daemons"
+if [[ "$encoding" == raw ]]; then
+  "${MH_CHECK[@]}" compare "$tmp/poses.jsonl" "$tmp/poses.jsonl" --rig-a multihost \
+    --rig-b reference --min-frames 6 --exact || fail "raw frames: the split rig's poses differ"
+else
+  "${MH_CHECK[@]}" compare "$tmp/poses.jsonl" "$tmp/poses.jsonl" --rig-a multihost \
+    --rig-b reference --min-frames 6 --max-mm 60 --min-fraction 0.9 ||
+    fail "jpeg frames: the split rig's poses are too far from the reference"
+fi
+echo "PASS: $encoding frames across hosts give the single-host poses"
