@@ -14,11 +14,13 @@ and `mvpctl echo --status --json` print them. Standard library only.
   multihost_check.py compare A B --rig-a RA --rig-b RB [--min-frames K]
                      (--exact | --max-mm M [--min-fraction F])
       Pose frames of rig RA in A and rig RB in B (A and B may be one file) matched by stamp_ns
-      (the same frame set: the synthetic scenes share a real-time grid); at least K common.
+      (within 50 ms: the same frame set, as the synthetic scenes share a real-time grid); at
+      least K common.
       --exact: every common frame's persons identical (bit for bit as printed). Otherwise at
       least F (default 0.9) of A's persons lie within M mm (mean over joints) of one of B's.
 """
 import argparse
+import bisect
 import json
 import math
 import sys
@@ -118,7 +120,18 @@ def cmd_compare(a):
 
     rigs = {a.a: a.rig_a, a.b: a.rig_b}
     fa, fb = load(a.a), load(a.b)
-    common = sorted(set(fa) & set(fb))
+    # Stamps of one instant agree to the clock-offset estimate applied to remote cameras (~0 on
+    # one machine); frame sets are a camera period (here 1 s) apart.
+    tol = a.stamp_tolerance_ms * 1e6
+    sb = sorted(fb)
+    pairs = []
+    for stamp in sorted(fa):
+        i = bisect.bisect_left(sb, stamp)
+        near = [sb[j] for j in (i - 1, i) if 0 <= j < len(sb)]
+        best = min(near, key=lambda t: abs(t - stamp), default=None)
+        if best is not None and abs(best - stamp) <= tol:
+            pairs.append((stamp, best))
+    common = pairs
     if len(common) < a.min_frames:
         fail(f"{a.a} ({a.rig_a}) and {a.b} ({a.rig_b}) share {len(common)} frames (by stamp_ns), "
              f"expected at least {a.min_frames}")
@@ -128,8 +141,8 @@ def cmd_compare(a):
                           for p, q in zip(x["joints"], y["joints"])) / len(x["joints"])
 
     worst, persons, matched = 0.0, 0, 0
-    for stamp in common:
-        pa, pb = fa[stamp]["persons"], fb[stamp]["persons"]
+    for stamp, other in common:
+        pa, pb = fa[stamp]["persons"], fb[other]["persons"]
         if a.exact:
             # Same detections in the same order, every joint and score bit for bit (as printed).
             if json.dumps(pa) != json.dumps(pb):
@@ -175,6 +188,7 @@ def main():
     c.add_argument("--rig-a", required=True)
     c.add_argument("--rig-b", required=True)
     c.add_argument("--min-frames", type=int, default=1)
+    c.add_argument("--stamp-tolerance-ms", type=float, default=50)
     c.add_argument("--exact", action="store_true")
     c.add_argument("--max-mm", type=float, default=0)
     c.add_argument("--min-fraction", type=float, default=0.9)
