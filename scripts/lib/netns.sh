@@ -27,6 +27,7 @@
 MH_ID="${MH_ID:-mvpdnet$$}"
 MH_SUBNET="${MH_SUBNET:-10.218.0}"  # /24; host i is ${MH_SUBNET}.$((10 + i))
 MH_IFACE=mh0                        # the host side of each veth, inside the host namespace
+# shellcheck disable=SC2034 # read by callers: the number of hosts made
 MH_HOSTS=0
 MH_PIDS=()
 MH_LAST_PID=

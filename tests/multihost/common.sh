@@ -8,6 +8,7 @@ source_dir="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 source "$source_dir/scripts/lib/netns.sh"
 # shellcheck source=../../scripts/lib/multihost.sh
 source "$source_dir/scripts/lib/multihost.sh"
+# shellcheck disable=SC2034 # used by the tests that source this
 examples="$source_dir/config/examples"
 tmp="$(mktemp -d /tmp/mvpd-mhtest.XXXXXX)"
 mh_test_cleanup() {
