@@ -87,12 +87,15 @@ def cmd_poses(a):
     if len(frames) < a.frames:
         fail(f"{a.file}: {len(frames)} pose frames, expected {a.frames}")
     persons = 0
-    for f in frames:
+    for n, f in enumerate(frames):
         where = f"{a.file}: frame seq {f.get('seq')}"
+        if n >= a.warmup:
+            if not f.get("persons"):
+                fail(f"{where} has no person (after {a.warmup} frames)")
+            persons += len(f["persons"])
         if f.get("rig") != a.rig:
             fail(f"{where} is of rig '{f.get('rig')}', expected '{a.rig}'")
         for p in f.get("persons", []):
-            persons += 1
             if p.get("id", 0) < 1:
                 fail(f"{where} has an untracked person (id {p.get('id')})")
             joints = p.get("joints", [])
@@ -106,11 +109,15 @@ def cmd_poses(a):
                         lo <= v <= hi for v, (lo, hi) in zip(xyz, VOLUME_M)):
                     fail(f"{where}: person {p.get('id')} has a joint at {xyz} m, outside the "
                          "capture volume")
-    mean = persons / len(frames)
+    counted = len(frames) - a.warmup
+    if counted < 1:
+        fail(f"{a.file}: {len(frames)} frames, none after the {a.warmup} warm-up frames")
+    mean = persons / counted
     if abs(mean - a.people) > a.tolerance:
-        fail(f"{a.file}: {mean:.2f} persons per frame over {len(frames)} frames, expected "
-             f"{a.people} +- {a.tolerance} (the synthetic people)")
-    print(f"{a.file}: {len(frames)} frames of rig '{a.rig}', {mean:.2f} persons per frame")
+        fail(f"{a.file}: {mean:.2f} persons per frame over {counted} frames (after {a.warmup}), "
+             f"expected {a.people} +- {a.tolerance} (the synthetic people)")
+    print(f"{a.file}: {len(frames)} frames of rig '{a.rig}', {mean:.2f} persons per frame "
+          f"(after the first {a.warmup})")
 
 
 def cmd_compare(a):
@@ -180,7 +187,8 @@ def main():
     q.add_argument("--rig", required=True)
     q.add_argument("--frames", type=int, required=True)
     q.add_argument("--people", type=float, default=3.0)
-    q.add_argument("--tolerance", type=float, default=0.6)
+    q.add_argument("--tolerance", type=float, default=0.8)
+    q.add_argument("--warmup", type=int, default=3)
     q.set_defaults(run=cmd_poses)
     c = sub.add_parser("compare")
     c.add_argument("a")

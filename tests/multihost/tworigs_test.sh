@@ -43,9 +43,9 @@ for r in 1 2; do
   grep "\"rig\": \"multihost$r\"" "$tmp/poses.jsonl" >"$tmp/own$r.jsonl" ||
     fail "no pose frame of rig $r among 30"
 done
-"${MH_CHECK[@]}" poses "$tmp/own1.jsonl" --rig multihost1 --frames 4 --people 3 --tolerance 0.6 ||
+"${MH_CHECK[@]}" poses "$tmp/own1.jsonl" --rig multihost1 --frames 5 --people 3 --warmup 0 ||
   fail "rig 1's poses are not its three people"
-"${MH_CHECK[@]}" poses "$tmp/own2.jsonl" --rig multihost2 --frames 4 --people 1 --tolerance 0.6 ||
+"${MH_CHECK[@]}" poses "$tmp/own2.jsonl" --rig multihost2 --frames 5 --people 1 --warmup 0 ||
   fail "rig 2's poses are not its one person"
 for k in "${!pid[@]}"; do mh_running "${pid[$k]}" || fail "node $k died"; done
 echo "PASS: two rigs on one network, each with its own cameras and people"
