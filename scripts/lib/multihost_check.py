@@ -5,9 +5,8 @@ and `mvpctl echo --status --json` print them. Standard library only.
   multihost_check.py status --rig R --cameras cam0,cam1 [--lost cam3,cam4] [--out FILE] < statuses
       Picks the newest status of rig R from stdin. Exit 0 when it lists exactly those cameras
       (plus the --lost ones), every listed camera has frames and is streaming (state, when the
-      status has one), and every --lost camera is lost; writes that status to FILE. Exit 1
-      otherwise, with one sentence on stderr.
-  multihost_check.py poses FILE --rig R --frames N [--people P --tolerance T]
+      status has one), and every --lost camera is lost (or closed: being reconnected) and the
+      rig degraded; writes that status to FILE. Exit 1 otherwise, with one sentence on stderr.
       Exit 0 when FILE holds at least N pose frames, all of rig R, each person with 15 joints
       and a track id >= 1, those detected in the frame (not coasting) inside the capture volume, and the mean number of persons per
       frame is P +- T (the synthetic people; defaults 3 +- 0.6).
@@ -64,8 +63,10 @@ def cmd_status(a):
     for c in s["cameras"]:
         state = c.get("state")
         if c["name"] in lost:
-            if state is not None and state != "lost":
-                problems.append(f"{c['name']} is {state}, expected lost")
+            # The capture pipeline reports a camera it is reconnecting to as closed; lost is the
+            # interface's word for a remote camera whose node is gone. Either is not streaming.
+            if state is not None and state not in ("lost", "closed"):
+                problems.append(f"{c['name']} is {state}, expected lost (or closed)")
             continue
         if c.get("frames", 0) <= 0:
             problems.append(f"{c['name']} has no frames")
