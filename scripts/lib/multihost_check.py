@@ -122,12 +122,14 @@ def cmd_poses(a):
 
 
 def cmd_compare(a):
-    def load(path):
+    def load(path, rig):
         with open(path) as f:
-            return {fr["stamp_ns"]: fr for fr in read_lines(f, path) if fr.get("rig") == rigs[path]}
+            frames = {fr["stamp_ns"]: fr for fr in read_lines(f, path) if fr.get("rig") == rig}
+        if not frames:
+            fail(f"{path} has no frame of rig '{rig}'")
+        return frames
 
-    rigs = {a.a: a.rig_a, a.b: a.rig_b}
-    fa, fb = load(a.a), load(a.b)
+    fa, fb = load(a.a, a.rig_a), load(a.b, a.rig_b)
     # Stamps of one instant agree to the clock-offset estimate applied to remote cameras (~0 on
     # one machine); frame sets are a camera period (here 1 s) apart.
     tol = a.stamp_tolerance_ms * 1e6

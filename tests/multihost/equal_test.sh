@@ -7,7 +7,8 @@
 # scenes of all processes count frames on one real-time grid, so a frame set of the same instant
 # has the same stamp_ns in both streams. The cameras run at 1 fps so that both daemons infer every
 # set. raw: every common frame bit-identical. jpeg (quality 90): 90 % of the persons within
-# 60 mm (mean over joints) of the reference's (the demo model's own error is ~210 mm).
+# 30 mm (mean over joints) of one of the reference's (measured: all 52 persons of 11 frames
+# within 10.7 mm; the demo model's own error is ~210 mm).
 # Catches: frames altered on the way (pixel format, stride, colour order, truncated samples),
 # views assigned to the wrong model input, sets assembled from different instants across hosts.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
@@ -34,7 +35,7 @@ if [[ "$encoding" == raw ]]; then
     --rig-b reference --min-frames 6 --exact || fail "raw frames: the split rig's poses differ"
 else
   "${MH_CHECK[@]}" compare "$tmp/poses.jsonl" "$tmp/poses.jsonl" --rig-a multihost \
-    --rig-b reference --min-frames 6 --max-mm 60 --min-fraction 0.9 ||
+    --rig-b reference --min-frames 6 --max-mm 30 --min-fraction 0.9 ||
     fail "jpeg frames: the split rig's poses are too far from the reference"
 fi
 echo "PASS: $encoding frames across hosts give the single-host poses"
