@@ -8,7 +8,7 @@ and `mvpctl echo --status --json` print them. Standard library only.
       status has one), and every --lost camera is lost (or closed: being reconnected) and the
       rig degraded; writes that status to FILE. Exit 1 otherwise, with one sentence on stderr.
       Exit 0 when FILE holds at least N pose frames, all of rig R, each person with 15 joints
-      and a track id >= 1, those detected in the frame (not coasting) inside the capture volume, and the mean number of persons per
+      and a track id >= 1, those detected in the frame (not coasting) centred in the capture volume, and the mean number of persons per
       frame is P +- T (the synthetic people; defaults 3 +- 0.6).
   multihost_check.py compare A B --rig-a RA --rig-b RB [--min-frames K]
                      (--exact | --max-mm M [--min-fraction F])
@@ -26,7 +26,7 @@ import sys
 
 # The synthetic people walk inside the 4.5 m camera circle of config/examples/synthetic-5cam.yaml;
 # the demo model errs by ~0.2 m on average and up to ~1 m (world z up, metres on the wire): a box
-# that holds every detected pose of the scene and refuses garbage (NaN, metres off the rig).
+# for the centres of the detected people of the scene that refuses garbage (metres off the rig).
 # Coasting tracks are predictions (they drift with their last velocity) and are not checked.
 VOLUME_M = ((-5.5, 5.5), (-5.5, 5.5), (-1.0, 3.0))
 
@@ -102,14 +102,16 @@ def cmd_poses(a):
             joints = p.get("joints", [])
             if len(joints) != 15:
                 fail(f"{where}: person {p.get('id')} has {len(joints)} joints, expected 15")
-            for j in joints:
-                if p.get("state") == "coasting":
-                    break
-                xyz = (j["x"], j["y"], j["z"])
-                if not all(math.isfinite(v) for v in xyz) or not all(
-                        lo <= v <= hi for v, (lo, hi) in zip(xyz, VOLUME_M)):
-                    fail(f"{where}: person {p.get('id')} has a joint at {xyz} m, outside the "
-                         "capture volume")
+            xyz = [(j["x"], j["y"], j["z"]) for j in joints]
+            if not all(math.isfinite(v) for q in xyz for v in q):
+                fail(f"{where}: person {p.get('id')} has a joint that is not a number")
+            # The person's centre (mean of its joints): single joints of the demo model stray by
+            # metres at low confidence.
+            centre = tuple(sum(q[k] for q in xyz) / len(xyz) for k in range(3))
+            if p.get("state") != "coasting" and not all(
+                    lo <= v <= hi for v, (lo, hi) in zip(centre, VOLUME_M)):
+                fail(f"{where}: person {p.get('id')} is centred at {centre} m, outside the "
+                     "capture volume")
     counted = len(frames) - a.warmup
     if counted < 1:
         fail(f"{a.file}: {len(frames)} frames, none after the {a.warmup} warm-up frames")
