@@ -14,6 +14,7 @@ mh="$examples/multihost"
   fail "calib show demo.yaml"
 "$MH_MVPCTL" calib show --json "$mh/inference.yaml" >"$tmp/mh-calib.json" ||
   fail "calib show inference.yaml"
+grep -q '"cam4"' "$tmp/demo-calib.json" || fail "calib show printed no cam4"
 cmp -s "$tmp/demo-calib.json" "$tmp/mh-calib.json" ||
   fail "inference.yaml's calibrations differ from demo.yaml's: $(diff "$tmp/demo-calib.json" "$tmp/mh-calib.json" | head -20)"
 
@@ -21,6 +22,7 @@ cmp -s "$tmp/demo-calib.json" "$tmp/mh-calib.json" ||
 # sync match (trigger index across hosts).
 section() { "$MH_MVPCTL" config show "$1" | awk -v s="$2:" '/^[a-z]/{on=($0==s)} on'; }
 for s in inference tracking; do
+  [[ "$(section "$examples/demo.yaml" $s | wc -l)" -gt 3 ]] || fail "config show printed no $s section"
   diff <(section "$examples/demo.yaml" $s) <(section "$mh/inference.yaml" $s) >"$tmp/$s.diff" ||
     fail "inference.yaml's $s section differs from demo.yaml's: $(cat "$tmp/$s.diff")"
 done
