@@ -6,7 +6,9 @@ and `mvpctl echo --status --json` print them. Standard library only.
       Picks the newest status of rig R from stdin. Exit 0 when it lists exactly those cameras
       (plus the --lost ones), every listed camera has frames and is streaming (state, when the
       status has one), and every --lost camera is lost (or closed: being reconnected) and the
-      rig degraded; writes that status to FILE. Exit 1 otherwise, with one sentence on stderr.
+      rig degraded; --min-fps F: every listed camera at F fps or more; --drops-above D: the
+      cameras' drops sum to more than D; --any-state: no check of states and frames. Writes that status to FILE. Exit 1 otherwise, with one
+      sentence on stderr.
       Exit 0 when FILE holds at least N pose frames, all of rig R, each person with 15 joints
       and a track id >= 1, those detected in the frame (not coasting) centred in the capture volume, and the mean number of persons per
       frame is P +- T (the synthetic people; defaults 3 +- 0.6).
@@ -62,6 +64,8 @@ def cmd_status(a):
     problems = []
     for c in s["cameras"]:
         state = c.get("state")
+        if a.any_state:
+            continue
         if c["name"] in lost:
             # The capture pipeline reports a camera it is reconnecting to as closed; lost is the
             # interface's word for a remote camera whose node is gone. Either is not streaming.
@@ -72,6 +76,12 @@ def cmd_status(a):
             problems.append(f"{c['name']} has no frames")
         if state is not None and state != "streaming":
             problems.append(f"{c['name']} is {state}")
+    for c in s["cameras"]:
+        if c["name"] not in lost and a.min_fps is not None and c.get("fps", 0) < a.min_fps:
+            problems.append(f"{c['name']} runs at {c.get('fps', 0):.1f} fps (< {a.min_fps})")
+    drops = sum(c.get("drops", 0) for c in s["cameras"])
+    if a.drops_above is not None and drops <= a.drops_above:
+        problems.append(f"{drops} drops over its cameras (expected more than {a.drops_above})")
     if lost and s.get("state") not in ("degraded",):
         problems.append(f"rig state is {s.get('state')}, expected degraded")
     if problems:
@@ -186,6 +196,9 @@ def main():
     s.add_argument("--cameras", required=True)
     s.add_argument("--lost")
     s.add_argument("--out")
+    s.add_argument("--min-fps", type=float)
+    s.add_argument("--any-state", action="store_true")
+    s.add_argument("--drops-above", type=int)
     s.set_defaults(run=cmd_status)
     q = sub.add_parser("poses")
     q.add_argument("file")

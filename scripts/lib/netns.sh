@@ -20,6 +20,7 @@
 #   mh_setup 3                    # bridge + hosts 1..3
 #   mh_spawn 1 /tmp/a.log mvpd --config capture-a.yaml     # background; pid in MH_LAST_PID
 #   mh_exec 3 mvpctl echo --json --count 5                 # foreground
+#   mh_netem 3 delay 20ms loss 1%  /  mh_shape 3 rate 4mbit burst 64kb latency 50ms  # link faults
 #   mh_teardown                   # also called by the traps; idempotent
 #
 # Functions return non-zero with a message on stderr ("netns: ...") when a step fails.
@@ -175,6 +176,22 @@ mh_netem() {
       return 3
     fi
     mh_err "tc netem on host $i's link failed: $out"
+    return 1
+  fi
+}
+
+# Limits host i's link (the bridge-side port: what the bridge sends to host i) with a token
+# bucket: `mh_shape i rate 4mbit burst 64kb latency 50ms` (tc-tbf arguments); packets beyond the
+# bucket and its queue are dropped. tbf is in kernels that lack netem. `mh_shape i off` removes it.
+mh_shape() {
+  local i="$1" out
+  shift
+  if [[ "${1:-}" == off ]]; then
+    ip netns exec "$(mh_bridge_ns)" tc qdisc del dev "$(mh_bridge_port "$i")" root 2>/dev/null || true
+    return 0
+  fi
+  if ! out="$(ip netns exec "$(mh_bridge_ns)" tc qdisc replace dev "$(mh_bridge_port "$i")" root tbf "$@" 2>&1)"; then
+    mh_err "tc tbf on host $i's link failed: $out"
     return 1
   fi
 }

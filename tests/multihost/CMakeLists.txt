@@ -10,6 +10,7 @@ if(TARGET mvpd)
       demo         # scripts/multihost-demo.sh --frames 20
       restart      # a capture node killed and restarted
       netem        # delay and loss on a link (skipped without sch_netem)
+      slowlink     # a rate-limited link: drops counted, capture nodes never stall
       tworigs      # two rigs on one network do not mix
       equal:raw    # the split rig's poses equal the single-host daemon's (raw frames: bit-exact)
       equal:jpeg)  # ... within a tolerance with JPEG frames
