@@ -27,6 +27,7 @@ endif()
 add_library(mvpd_inference_core STATIC
   src/checkpoint.cpp
   src/checkpoint_writer.cpp
+  src/cpu_arena.cpp
   src/network.cpp
   src/preprocess.cpp
   src/torch_error.cpp)

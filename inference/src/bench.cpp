@@ -15,6 +15,7 @@
 #include <utility>
 
 #include "mvpd/inference/core/checkpoint.hpp"
+#include "mvpd/inference/core/cpu_arena.hpp"
 #include "mvpd/inference/core/torch_error.hpp"
 
 namespace mvpd::inference {
@@ -177,7 +178,9 @@ Result<BenchResult> run_benchmark(ModelConfig config, const BenchCase& bench) {
   BenchResult result;
   namespace prof = torch::autograd::profiler;
   bool profiling = false;
+  CpuArenaStats arena_before;
   for (int i = 0; i <= bench.iterations; ++i) {
+    if (i == 1) arena_before = cpu_arena_stats();
     if (i == 1 && bench.profile) {
       prof::enableProfilerLegacy(
           torch::profiler::impl::ProfilerConfig(torch::profiler::impl::ProfilerState::CPU));

@@ -9,6 +9,7 @@
 #include <chrono>
 
 #include "mvpd/inference/core/checkpoint.hpp"
+#include "mvpd/inference/core/cpu_arena.hpp"
 #include "mvpd/inference/core/network.hpp"
 #include "mvpd/inference/core/preprocess.hpp"
 #include "mvpd/inference/core/torch_error.hpp"
@@ -83,6 +84,9 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(const ModelConfig& config,
     if (!device.is_cpu() && !device.is_cuda())
       return make_error(ErrorCode::kInvalidInput,
                         "device " + options.device + " is not cpu or cuda");
+    // Activations come from the caching arena: no fresh mmap (and kernel page zeroing) per
+    // large tensor per frame set.
+    if (device.is_cpu()) install_cpu_arena();
     if (options.half && options.bf16)
       return make_error(ErrorCode::kInvalidInput, "choose float16 or bfloat16, not both");
     const auto precision = options.half   ? BackbonePrecision::kFloat16

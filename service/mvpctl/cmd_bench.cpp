@@ -99,7 +99,11 @@ CaseOutcome run_case(const inf::ModelConfig& cfg, const inf::BenchCase& bc) {
                               {"postprocess", t.postprocess_ms},
                               {"total", t.total_ms}};
       };
-      j = {{"median", stage(r->median)}, {"min", stage(r->min)}, {"persons", r->persons}};
+      j = {{"median", stage(r->median)},
+           {"min", stage(r->min)},
+           {"persons", r->persons},
+           {"arena_misses", r->arena_misses_per_run},
+           {"arena_hits", r->arena_hits_per_run}};
       nlohmann::json ops = nlohmann::json::array();
       for (const auto& op : r->profile)
         ops.push_back(
@@ -150,6 +154,8 @@ CaseOutcome run_case(const inf::ModelConfig& cfg, const inf::BenchCase& bc) {
     out.result.median = stage(j["median"]);
     out.result.min = stage(j["min"]);
     out.result.persons = j["persons"];
+    out.result.arena_misses_per_run = j["arena_misses"];
+    out.result.arena_hits_per_run = j["arena_hits"];
     for (const auto& op : j["profile"])
       out.result.profile.push_back({op["stage"], op["op"], op["calls"], op["self_ms"]});
     out.ok = true;
@@ -169,8 +175,8 @@ void run_bench(const BenchArgs& a) {
   std::vector<std::pair<std::string, inf::BenchResult>> profiles;
   std::printf(
       "| views | instances | preprocess ms | backbone ms | decoder ms | postprocess ms | total ms "
-      "| peak RSS MiB |\n");
-  std::printf("|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+      "| peak RSS MiB | new maps/run |\n");
+  std::printf("|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (int v : a.views) {
     for (int n : a.instances) {
       inf::BenchCase bc;
@@ -197,9 +203,11 @@ void run_bench(const BenchArgs& a) {
         fail(o.exit, "bench views=" + std::to_string(v) + " instances=" + std::to_string(n) + ": " +
                          o.error);
       const auto& t = o.result.median;
-      std::printf("| %d | %d | %.1f | %.1f | %.1f | %.2f | %.1f | %.0f |\n", v, n, t.preprocess_ms,
-                  t.backbone_ms, t.decoder_ms, t.postprocess_ms, t.total_ms,
-                  o.peak_rss_kb / 1024.0);
+      // new maps/run: large CPU blocks the arena had to map per timed run (0 in steady state;
+      // 0 too on other devices, whose memory is not the arena's).
+      std::printf("| %d | %d | %.1f | %.1f | %.1f | %.2f | %.1f | %.0f | %.1f |\n", v, n,
+                  t.preprocess_ms, t.backbone_ms, t.decoder_ms, t.postprocess_ms, t.total_ms,
+                  o.peak_rss_kb / 1024.0, o.result.arena_misses_per_run);
       std::fflush(stdout);
       all.push_back({{"views", v},
                      {"instances", n},
@@ -210,6 +218,8 @@ void run_bench(const BenchArgs& a) {
                        {"postprocess", t.postprocess_ms},
                        {"total", t.total_ms}}},
                      {"min_total_ms", o.result.min.total_ms},
+                     {"arena_new_maps_per_run", o.result.arena_misses_per_run},
+                     {"arena_reuses_per_run", o.result.arena_hits_per_run},
                      {"peak_rss_kb", o.peak_rss_kb}});
       if (a.profile > 0) {
         nlohmann::json ops = nlohmann::json::array();

@@ -6,6 +6,7 @@ add_executable(inference_tests
   checkpoint_test.cpp
   checkpoint_integrity_test.cpp
   config_test.cpp
+  cpu_arena_test.cpp
   model_text_test.cpp
   parity_test.cpp
   preprocess_test.cpp

@@ -40,6 +40,10 @@ struct BenchResult {
   StageTimes min;
   int persons = 0;  // persons above the config threshold in the last run (sanity only)
   std::vector<OpProfile> profile;  // with BenchCase::profile: every (stage, op), largest first
+  // CPU arena (cpu_arena.hpp) over the timed runs, per run: large blocks that mapped new memory
+  // (0 in steady state) and those served from the cache.
+  double arena_misses_per_run = 0;
+  double arena_hits_per_run = 0;
 };
 
 Result<BenchResult> run_benchmark(ModelConfig config, const BenchCase& bench);
