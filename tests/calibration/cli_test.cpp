@@ -275,10 +275,12 @@ TEST(CalibCli, SolvedExampleRigDrivesTheModelLikeTheTrueOne) {
       a.centre_mm, a.rotation_deg, 100 * a.focal_rel, a.principal_px, a.full.alignment_deg,
       a.full.alignment_mm);
   // 640x480 cameras 5 m from the volume see the board at a quarter of the 1280x720 test rigs'
-  // resolution: looser bounds than the solver tests' (measured 5.2-6.4 mm, 0.077-0.15 deg).
-  EXPECT_LE(a.centre_mm, 12.0);
-  EXPECT_LE(a.rotation_deg, 0.2);
-  EXPECT_LE(a.focal_rel, 0.003);
+  // resolution: looser bounds than the solver tests'. The recording drops different frames on a
+  // loaded machine, so the figures vary from run to run: measured 5.2-11.9 mm, 0.043-0.15 deg,
+  // focal 0.30 %. Regression guards with margin (a broken solve is centimetres and degrees off).
+  EXPECT_LE(a.centre_mm, 25.0);
+  EXPECT_LE(a.rotation_deg, 0.3);
+  EXPECT_LE(a.focal_rel, 0.006);
   // The floor board, seen at 26 degrees from 5 m (about 130 x 50 px), sets the world within
   // 0.11-0.49 deg and 10-25 mm (measured); a wrong axis or origin would be 90 deg or
   // 500 mm off.
