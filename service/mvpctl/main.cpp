@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
 #ifdef MVPD_HAVE_FAKE_GIGE
   add_helper_stub(app, "fake-gige", argv);
 #endif
-  for (const char* name : {"echo", "pub", "stats", "view"}) add_helper_stub(app, name, argv);
+  for (const char* name : {"echo", "pub", "stats", "frames-stats", "view"}) add_helper_stub(app, name, argv);
   mvpd::cli::add_eval_commands(app);
   for (const char* name : {"train", "predict"}) add_helper_stub(app, name, argv);
   return mvpd::cli::run_main(app, argc, argv, MVPD_VERSION);
