@@ -28,7 +28,8 @@ if(have_gige)
   target_link_libraries(capture_gige_tests PRIVATE mvpd::capture mvpd::capture_testing
     mvpd_test_support ${OpenCV_LIBS})
   gtest_discover_tests(capture_gige_tests TEST_PREFIX "capture." DISCOVERY_TIMEOUT 60
-    PROPERTIES TIMEOUT 120 ${capture_test_env_property} RESOURCE_LOCK gige_fake_camera
-    # GVCP timeouts are tight: on 2 loaded cores a parallel training test made open() time out.
-    RUN_SERIAL TRUE)
+    # Only the lock, not RUN_SERIAL: the open() timeouts once blamed on a parallel training test
+    # were a second fake camera on the port (docs/reliability.md#the-gige-flake); GVCP on
+    # loopback holds up under CPU load (20 runs beside 3 busy loops).
+    PROPERTIES TIMEOUT 120 ${capture_test_env_property} RESOURCE_LOCK gige_fake_camera)
 endif()

@@ -95,6 +95,24 @@ TEST(Gige, FakeGvCameraStreamsOverLoopback) {
   src.close();
 }
 
+// Catches the GigE flake's cause (issue 15): a second fake camera on a GVCP port that is already
+// taken (Aravis logs the failed bind but calls the camera running) being handed to a test, whose
+// client then talks to the other camera and fails with "Controller privilege required for
+// streaming control". The second start must fail, naming the port; the first keeps serving.
+TEST(Gige, SecondFakeCameraOnATakenPortIsRefused) {
+  auto first = FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-7");
+  ASSERT_TRUE(first.ok()) << first.error().message;
+  auto second = FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-8");
+  ASSERT_FALSE(second.ok()) << "a fake camera that cannot bind 127.0.0.1:3956 was called running";
+  EXPECT_EQ(second.error().code, ErrorCode::kUnavailable);
+  EXPECT_NE(second.error().message.find("127.0.0.1:3956"), std::string::npos)
+      << second.error().message;
+  GigeSource src("gige0", 0, gige_config());
+  ASSERT_TRUE(src.open().ok()) << "the first camera stopped serving";
+  EXPECT_NE(src.device_id().find("MVPD-TEST-7"), std::string::npos) << src.device_id();
+  src.close();
+}
+
 // Catches: software trigger not wired (no frame without a trigger, one per trigger).
 TEST(Gige, SoftwareTrigger) {
   auto fake = FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-2");
@@ -146,8 +164,9 @@ TEST(Gige, PipelineFiresSoftwareTriggersForAllCameras) {
 
 // Catches: a vanished camera (control channel lost) not being reported and reconnected.
 TEST(Gige, ControlChannelLossIsRecovered) {
-  auto fake = std::make_unique<FakeGigeCamera>(
-      std::move(FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-3").value()));
+  auto started = FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-3");
+  ASSERT_TRUE(started.ok()) << started.error().message;
+  auto fake = std::make_unique<FakeGigeCamera>(std::move(started.value()));
   std::vector<std::unique_ptr<Source>> sources;
   sources.push_back(std::make_unique<GigeSource>("gige0", 0, gige_config()));
   SynchronizerOptions so;
@@ -164,8 +183,9 @@ TEST(Gige, ControlChannelLossIsRecovered) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   ASSERT_NE(p.camera_status()[0].state, CameraState::kStreaming) << "loss never noticed";
-  fake = std::make_unique<FakeGigeCamera>(
-      std::move(FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-3").value()));
+  auto restarted = FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-3");
+  ASSERT_TRUE(restarted.ok()) << restarted.error().message;
+  fake = std::make_unique<FakeGigeCamera>(std::move(restarted.value()));
   const auto t1 = std::chrono::steady_clock::now();
   while (p.camera_status()[0].counters.reconnects == 0 &&
          std::chrono::steady_clock::now() - t1 < std::chrono::seconds(15)) {

@@ -12,6 +12,10 @@ namespace mvpd::capture::testing {
 // benchmarks. Move-only; the camera thread stops when destroyed.
 class FakeGigeCamera {
  public:
+  // Starts the camera (any thread; returns once its sockets are bound). kUnavailable when this
+  // process does not own the GVCP socket on interface_address:3956 afterwards (the interface is
+  // down, or another process's camera serves there: two tests at once): Aravis itself reports
+  // such a camera as running. kInvalidInput for an address that is not IPv4.
   static Result<FakeGigeCamera> start(const std::string& interface_address,
                                       const std::string& serial);
   FakeGigeCamera(FakeGigeCamera&& other) noexcept : camera_(other.camera_) {
