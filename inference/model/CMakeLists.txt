@@ -15,4 +15,15 @@ target_compile_options(mvpd_inference_model PRIVATE -Wall -Wextra -Wno-unused-pa
 if(NOT MVPD_CORE_STANDALONE)
   target_sources(mvpd_inference_model PRIVATE src/official_config.cpp)
   target_link_libraries(mvpd_inference_model PUBLIC mvpd::base PRIVATE yaml-cpp)
+  # Torch-free checkpoint verification (mvpctl config check): libzip reads the archive and checks
+  # every member's CRC-32. Without libzip it says it cannot (the LibTorch helper verifies then).
+  target_sources(mvpd_inference_model PRIVATE src/checkpoint_index.cpp)
+  find_package(PkgConfig QUIET)
+  if(PkgConfig_FOUND)
+    pkg_check_modules(MVPD_MODEL_LIBZIP IMPORTED_TARGET libzip)
+  endif()
+  if(MVPD_MODEL_LIBZIP_FOUND)
+    target_link_libraries(mvpd_inference_model PRIVATE PkgConfig::MVPD_MODEL_LIBZIP)
+    target_compile_definitions(mvpd_inference_model PRIVATE MVPD_HAVE_LIBZIP=1)
+  endif()
 endif()

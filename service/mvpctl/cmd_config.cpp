@@ -1,21 +1,42 @@
 // mvpctl config check | show
 #include <iostream>
+#include <optional>
 
 #include "commands.hpp"
 #include "dispatch.hpp"
 #include "mvpd/cli/rig.hpp"
 #include "mvpd/config/load.hpp"
+#include "mvpd/inference/model/checkpoint_index.hpp"
+#include "mvpd/inference/model/official_config.hpp"
 
 namespace mvpd::cli {
 namespace {
 
 // The checkpoint a rig names is checked as far as possible without running the model: the rig
-// loader already refused a missing, non-regular or oversized file; this loads the archive
-// (CRC-32 of every member) and matches its names and shapes against the model config. That needs
-// LibTorch, which the light mvpctl must not link, so the helper `mvpctl-model model verify` runs
-// as a child process: about a second (its start-up and the read). A hung child is killed.
+// loader already refused a missing, non-regular or oversized file; this reads the archive
+// (CRC-32 of every member, libzip) and data.pkl's tensor names and shapes, and matches them
+// against the model config, all without LibTorch (inference_model's checkpoint index): tens of
+// milliseconds plus one read of the file. LibTorch's start-up alone costs about 2 s of CPU, which
+// broke issue 15's 2 s bound. A build without libzip falls back to the LibTorch helper
+// `mvpctl-model model verify` as a child process (about a second; a hung child is killed).
 bool checkpoint_ok(const config::RigConfig& rig) {
   if (!rig.inference.enabled || rig.inference.checkpoint.empty()) return true;
+  if (inference::can_verify_checkpoint_without_torch()) {
+    auto model = inference::load_official_config(rig.inference.model_config);
+    std::optional<Error> problem;
+    if (!model.ok()) {
+      problem = model.error();
+    } else if (auto n =
+                   inference::verify_checkpoint_without_torch(rig.inference.checkpoint, *model);
+               !n.ok()) {
+      problem = n.error();
+    }
+    if (!problem) return true;
+    std::cerr << program_name() << ": " << problem->message << "\n"
+              << program_name() << ": " << rig.source_file
+              << ": inference.checkpoint is not usable\n";
+    return false;
+  }
   auto run = run_helper("mvpctl-model",
                         {"model", "verify", "--checkpoint", rig.inference.checkpoint,
                          "--model-config", rig.inference.model_config},
@@ -50,7 +71,7 @@ void add_config_commands(CLI::App& app) {
   static std::vector<std::string> check_files;
   CLI::App* check = config->add_subcommand(
       "check",
-      "Validate rig files and the checkpoints they name (about a second each): exit 0 and a "
+      "Validate rig files and the checkpoints they name (CRC-32, names and shapes): exit 0 and a "
       "summary line each, or exit 2 with every problem");
   check->add_option("FILE", check_files, "rig YAML files")->required();
   check->callback([] {

@@ -5,6 +5,7 @@ add_executable(inference_tests
   fixture.cpp
   checkpoint_test.cpp
   checkpoint_integrity_test.cpp
+  checkpoint_index_test.cpp
   config_test.cpp
   model_text_test.cpp
   parity_test.cpp
@@ -17,7 +18,7 @@ target_compile_options(inference_tests PRIVATE -Wall -Wextra -Wno-unused-paramet
 # One ctest per suite (not per test): the parity suite shares one forward pass inside its process,
 # and every process start loads LibTorch, so per-test processes would triple the suite's time.
 # ResourceExhausted lowers the process's address-space limit: it must run alone in its process.
-foreach(suite Checkpoint CheckpointIntegrity Cases/MalformedArchive OfficialConfig Cases/OfficialConfigErrors ModelText
+foreach(suite Checkpoint CheckpointIntegrity CheckpointIndex Cases/MalformedArchive OfficialConfig Cases/OfficialConfigErrors ModelText
               Cases/ModelTextErrors Parity
               Preprocess Cases/WarpMatchesOpenCv TorchError ResourceExhausted)
   string(REPLACE "Cases/" "" name ${suite})
