@@ -16,6 +16,7 @@ build=${MVPD_FUZZ_BUILD_DIR:-build-fuzz}
 shared=${MVPD_SHARED_DIR:-$root/../shared}
 seconds=60
 jobs=1
+niceness=${MVPD_FUZZ_NICE:-10}
 targets=()
 while [[ $# -gt 0 ]]; do
   case $1 in
@@ -27,7 +28,7 @@ while [[ $# -gt 0 ]]; do
   esac
 done
 all=(fuzz_rig_yaml fuzz_calibration fuzz_eval_input fuzz_model_config fuzz_recording
-     fuzz_checkpoint fuzz_dds_sample)
+     fuzz_checkpoint fuzz_checkpoint_index fuzz_dds_sample)
 [[ ${#targets[@]} -eq 0 ]] && targets=("${all[@]}")
 
 if [[ ! -f $build/build.ninja ]]; then
@@ -44,6 +45,7 @@ seeds() {
     fuzz_model_config) echo "$build/seeds/fuzz_model_config" ;;
     fuzz_recording) echo "$build/seeds/fuzz_recording" ;;
     fuzz_checkpoint) echo "$build/seeds/fuzz_checkpoint" ;;
+    fuzz_checkpoint_index) echo "$build/seeds/fuzz_checkpoint" "$build/seeds/fuzz_checkpoint_index" ;;
     fuzz_dds_sample) ;;
   esac
 }
@@ -51,6 +53,7 @@ seeds() {
 # Seeds that must be made rather than pointed at: the calibration importer takes a selector byte
 # first; the recording target a length-prefixed index line plus a frame; a small checkpoint.
 mkdir -p "$build/seeds/fuzz_calibration" "$build/seeds/fuzz_recording" "$build/seeds/fuzz_checkpoint" \
+  "$build/seeds/fuzz_checkpoint_index" \
   "$build/seeds/fuzz_model_config" "$build/seeds/fuzz_rig_yaml"
 # Rigs: the examples and the unit template (not the models directory's checkpoint).
 for f in config/examples/*.yaml systemd/rig.yaml.in; do
@@ -68,9 +71,19 @@ if [[ ! -f $build/seeds/fuzz_recording/one-set ]]; then
   line='{"set":0,"src":0,"ts":1,"skew":0,"frames":[[0,1,1,0,69]]}'
   printf '%s\n' "$line" > "$build/seeds/fuzz_recording/one-set"
 fi
-if [[ ! -f $build/seeds/fuzz_checkpoint/tiny.pth && -x build/service/mvpctl ]]; then
-  build/service/mvpctl model init --model-config tests/service/data/tiny-3view.yaml --fp16 \
+# A tiny checkpoint from the release build's mvpctl (MVPD_BUILD_DIR, default build/), and its
+# data.pkl alone for the pickle interpreter of fuzz_checkpoint_index.
+release=${MVPD_BUILD_DIR:-build}
+if [[ ! -f $build/seeds/fuzz_checkpoint/tiny.pth && -x $release/service/mvpctl ]]; then
+  "$release/service/mvpctl" model init --model-config tests/service/data/tiny-3view.yaml --fp16 \
     -o "$build/seeds/fuzz_checkpoint/tiny.pth" 2>/dev/null || true
+fi
+if [[ -f $build/seeds/fuzz_checkpoint/tiny.pth && ! -f $build/seeds/fuzz_checkpoint_index/data.pkl ]]; then
+  /usr/bin/python3 -c 'import sys, zipfile
+z = zipfile.ZipFile(sys.argv[1])
+name = next(n for n in z.namelist() if n.endswith("/data.pkl"))
+open(sys.argv[2], "wb").write(z.read(name))' \
+    "$build/seeds/fuzz_checkpoint/tiny.pth" "$build/seeds/fuzz_checkpoint_index/data.pkl"
 fi
 
 status=0
@@ -87,12 +100,16 @@ for t in "${targets[@]}"; do
   echo "== $t: ${seconds}s, corpus $corpus, seeds ${dirs[*]:-none}"
   before=$(ls "$artifacts" | wc -l)
   # rss_limit/malloc_limit: a parser that allocates without bound is a finding, not an OOM kill.
-  nice -n 10 "$build/fuzz/$t" -max_total_time="$seconds" "${par[@]}" \
+  # The fuzzer's own exit status counts too (a crash while loading the corpus, a bad flag), not
+  # only a new artifact; its full log stays in $build/logs/$t.log.
+  mkdir -p "$build/logs"
+  rc=0
+  nice -n "$niceness" "$build/fuzz/$t" -max_total_time="$seconds" "${par[@]}" \
     -rss_limit_mb=2048 -malloc_limit_mb=1024 -timeout=10 -print_final_stats=1 \
-    -artifact_prefix="$artifacts" "${dict[@]}" "$corpus" "${dirs[@]}" 2>&1 | \
-    grep -E '^(#[0-9]+.*(DONE|INITED)|stat::|==[0-9]+==ERROR|SUMMARY|.*artifact)' || true
-  if [[ $(ls "$artifacts" | wc -l) -gt $before ]]; then
-    echo "== $t: FOUND a failing input: $(ls -t "$artifacts" | head -1) in $artifacts" >&2
+    -artifact_prefix="$artifacts" "${dict[@]}" "$corpus" "${dirs[@]}" > "$build/logs/$t.log" 2>&1 || rc=$?
+  grep -E '^(#[0-9]+.*(DONE|INITED)|stat::|==[0-9]+==ERROR|SUMMARY|.*artifact)' "$build/logs/$t.log" || true
+  if [[ $(ls "$artifacts" | wc -l) -gt $before || $rc -ne 0 ]]; then
+    echo "== $t: FAILED (exit $rc): $(ls -t "$artifacts" | head -1) in $artifacts; log $build/logs/$t.log" >&2
     status=1
   fi
 done

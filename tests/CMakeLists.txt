@@ -16,7 +16,7 @@ target_include_directories(mvpd_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DI
 target_link_libraries(mvpd_test_support INTERFACE GTest::gtest_main GTest::gmock)
 
 foreach(module base config calibration http capture inference tracking evaluation training transport service
-               viewer)
+               viewer fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()
