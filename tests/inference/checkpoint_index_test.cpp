@@ -101,7 +101,17 @@ TEST(CheckpointIndex, MalformedPicklesAreErrors) {
       std::string("(((((((t"),                              // no STOP
       std::string("\x8d\xff\xff\xff\xff\xff\xff\xff\xff"),  // 2^64-byte string
   };
-  for (const std::string& bad : cases) {
+  // A million-deep nesting (recursive destruction overflowed the stack) and a list appended to
+  // itself (a shared_ptr cycle: a leak under the asan preset).
+  const std::string deep =
+      std::string("\x80\x02") + std::string(1 << 20, ']') + std::string((1 << 20) - 1, 'a') + ".";
+  const std::string cycle = std::string("\x80\x02]q") + '\0' + "h" + '\0' + "a.";
+  for (const std::string& bad : std::vector<std::string>(std::begin(cases), std::end(cases))) {
+    auto r = parse_state_dict_pickle(bad);
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().code, ErrorCode::kInvalidInput) << r.error().message;
+  }
+  for (const std::string& bad : {deep, cycle}) {
     auto r = parse_state_dict_pickle(bad);
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.error().code, ErrorCode::kInvalidInput) << r.error().message;

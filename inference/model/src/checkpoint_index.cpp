@@ -51,12 +51,6 @@ struct Value {
   StoredTensor tensor;  // kTensor; kStorage: storage_type, element_size, key, numel only
 };
 
-ValuePtr make(Value::Kind kind) {
-  auto v = std::make_shared<Value>();
-  v->kind = kind;
-  return v;
-}
-
 struct PickleError {
   std::string message;
 };
@@ -90,9 +84,32 @@ std::vector<std::int64_t> int_list(const ValuePtr& v, const char* what) {
   return out;
 }
 
+// Values a data.pkl may create: a state dict's pickle has a few per tensor (the ResNet-50 model's:
+// ~10^4); the cap bounds the memory a hostile file can make this take (~300 bytes each).
+constexpr std::size_t kMaxPickleValues = std::size_t{1} << 20;
+
 class Unpickler {
  public:
   explicit Unpickler(std::string_view data) : data_(data) {}
+  Unpickler(const Unpickler&) = delete;
+  Unpickler& operator=(const Unpickler&) = delete;
+  // Every value made is held in values_ until here, where the containers are emptied first: a
+  // hostile pickle can nest lists a million deep (recursive shared_ptr destruction would overflow
+  // the stack) or append a list to itself (a cycle shared_ptr never frees).
+  ~Unpickler() {
+    for (const ValuePtr& v : values_) {
+      v->items.clear();
+      v->dict.clear();
+    }
+  }
+
+  ValuePtr make(Value::Kind kind) {
+    if (values_.size() >= kMaxPickleValues) throw PickleError{"data.pkl holds too many objects"};
+    auto v = std::make_shared<Value>();
+    v->kind = kind;
+    values_.push_back(v);
+    return v;
+  }
 
   ValuePtr run() {
     while (true) {
@@ -435,6 +452,7 @@ class Unpickler {
   std::vector<ValuePtr> stack_;
   std::unordered_map<std::size_t, ValuePtr> memo_;
   std::unordered_map<std::string, ValuePtr> storages_;
+  std::vector<ValuePtr> values_;
 };
 
 Result<std::vector<StoredTensor>> to_tensor_list(const ValuePtr& root) {
