@@ -28,8 +28,12 @@ if(have_gige)
   target_link_libraries(capture_gige_tests PRIVATE mvpd::capture mvpd::capture_testing
     mvpd_test_support ${OpenCV_LIBS})
   gtest_discover_tests(capture_gige_tests TEST_PREFIX "capture." DISCOVERY_TIMEOUT 60
-    # Only the lock, not RUN_SERIAL: the open() timeouts once blamed on a parallel training test
-    # were a second fake camera on the port (docs/reliability.md#the-gige-flake); GVCP on
-    # loopback holds up under CPU load (20 runs beside 3 busy loops).
-    PROPERTIES TIMEOUT 120 ${capture_test_env_property} RESOURCE_LOCK gige_fake_camera)
+    # The lock is for the port. The open() timeouts once blamed on a parallel training test were a
+    # second fake camera on it (docs/reliability.md#the-gige-flake). RUN_SERIAL stays for another
+    # reason: under CPU starvation the GV fake camera merges two software triggers into one frame
+    # and trigger-index matching never pairs its frames again (PipelineFiresSoftwareTriggers...,
+    # seen once in 20 runs beside busy loops); until the synchronizer resyncs, keep heavy tests
+    # away from it.
+    PROPERTIES TIMEOUT 120 ${capture_test_env_property} RESOURCE_LOCK gige_fake_camera
+    RUN_SERIAL TRUE)
 endif()
