@@ -3,6 +3,7 @@
 // refuse what the LibTorch reader refuses (CRC-32, layout), so the 2 s check of issue 15 is not a
 // weaker check.
 #include <ATen/ATen.h>
+#include <caffe2/serialize/inline_container.h>
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -115,6 +116,33 @@ TEST(CheckpointIndex, MalformedPicklesAreErrors) {
     auto r = parse_state_dict_pickle(bad);
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.error().code, ErrorCode::kInvalidInput) << r.error().message;
+  }
+}
+
+// The same two pickles inside a real archive, through both readers (LibTorch's included): each
+// is refused with one error. Catches the stack overflow and the leak in inference/core's
+// interpreter (it had the torch-free one's recursive teardown).
+TEST(CheckpointIndex, BothReadersSurviveDeepAndCyclicPickles) {
+  mvpd_test::TempDir dir;
+  const std::string deep =
+      std::string("\x80\x02") + std::string(1 << 20, ']') + std::string((1 << 20) - 1, 'a') + ".";
+  const std::string cycle = std::string("\x80\x02]q") + '\0' + "h" + '\0' + "a.";
+  int k = 0;
+  for (const std::string& pickle : {deep, cycle}) {
+    const std::string path = dir.file("hostile" + std::to_string(k++) + ".pth");
+    {
+      caffe2::serialize::PyTorchStreamWriter writer(path);
+      writer.writeRecord("data.pkl", pickle.data(), pickle.size());
+      writer.writeEndOfFile();
+    }
+    auto torch_result = read_tensor_file(path);
+    ASSERT_FALSE(torch_result.ok());
+    EXPECT_EQ(torch_result.error().code, ErrorCode::kInvalidInput) << torch_result.error().message;
+    if (can_verify_checkpoint_without_torch()) {
+      auto light = verify_checkpoint_without_torch(path, fixture_config());
+      ASSERT_FALSE(light.ok());
+      EXPECT_EQ(light.error().code, ErrorCode::kInvalidInput) << light.error().message;
+    }
   }
 }
 

@@ -56,12 +56,6 @@ struct Value {
   at::Tensor tensor;  // kTensor, kStorage (flat)
 };
 
-ValuePtr make(Value::Kind kind) {
-  auto v = std::make_shared<Value>();
-  v->kind = kind;
-  return v;
-}
-
 struct PickleError {
   std::string message;
 };
@@ -90,10 +84,33 @@ std::vector<int64_t> int_list(const ValuePtr& v, const char* what) {
   return out;
 }
 
+// Values a data.pkl may create (a state dict's: a few per tensor); bounds what a hostile file
+// can make this allocate. The same bound as the torch-free index (inference/model).
+constexpr std::size_t kMaxPickleValues = std::size_t{1} << 20;
+
 class Unpickler {
  public:
   Unpickler(const std::string& data, caffe2::serialize::PyTorchStreamReader& reader)
       : data_(data), reader_(reader) {}
+  Unpickler(const Unpickler&) = delete;
+  Unpickler& operator=(const Unpickler&) = delete;
+  // Every value made is held in values_ until here, where the containers are emptied first: a
+  // hostile pickle can nest lists a million deep (recursive shared_ptr destruction would overflow
+  // the stack) or append a list to itself (a cycle shared_ptr never frees).
+  ~Unpickler() {
+    for (const ValuePtr& v : values_) {
+      v->items.clear();
+      v->dict.clear();
+    }
+  }
+
+  ValuePtr make(Value::Kind kind) {
+    if (values_.size() >= kMaxPickleValues) throw PickleError{"data.pkl holds too many objects"};
+    auto v = std::make_shared<Value>();
+    v->kind = kind;
+    values_.push_back(v);
+    return v;
+  }
 
   ValuePtr run() {
     while (true) {
@@ -433,6 +450,7 @@ class Unpickler {
   std::vector<ValuePtr> stack_;
   std::unordered_map<std::size_t, ValuePtr> memo_;
   std::unordered_map<std::string, ValuePtr> storages_;
+  std::vector<ValuePtr> values_;
 };
 
 Error file_error(const std::string& path, const std::string& problem,
