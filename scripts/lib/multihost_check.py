@@ -205,7 +205,12 @@ def main():
     q.add_argument("--rig", required=True)
     q.add_argument("--frames", type=int, required=True)
     q.add_argument("--people", type=float, default=3.0)
-    q.add_argument("--tolerance", type=float, default=0.8)
+    # The demo model (issue 16) misses a person in ~20 % of the sets and the synthetic cameras
+    # follow the real clock, so which stretch of the scene a run sees varies: runs measured
+    # 2.18-3.47 persons per frame for the demo's 3 people (one stretch where the model saw 2 of
+    # them for 16 frames). Frames of another rig (tworigs_test.sh: 1 person beside 3) still
+    # move the mean by more than this.
+    q.add_argument("--tolerance", type=float, default=1.0)
     q.add_argument("--warmup", type=int, default=3)
     q.set_defaults(run=cmd_poses)
     c = sub.add_parser("compare")
