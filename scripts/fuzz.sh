@@ -92,7 +92,9 @@ for t in "${targets[@]}"; do
   artifacts=$build/artifacts/$t/
   mkdir -p "$corpus" "$artifacts"
   dirs=()
-  for d in $(seeds "$t"); do [[ -d $d ]] && dirs+=("$d"); done
+  # fuzz/regressions/TARGET: inputs that once crashed a target (checked in; each also has a
+  # regression test in its module's tests), replayed first on every run.
+  for d in $(seeds "$t") "$root/fuzz/regressions/$t"; do [[ -d $d ]] && dirs+=("$d"); done
   dict=()
   [[ -f fuzz/dicts/$t.dict ]] && dict=(-dict="fuzz/dicts/$t.dict")
   par=()

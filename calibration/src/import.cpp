@@ -329,7 +329,10 @@ Result<std::vector<Camera>> load_rig_cameras(const std::string& path) {
     return bad(path, "not an mvpd rig file (no 'cameras' list)");
   }
   double unit_to_mm = 1.0;
-  if ((*root)["rig"] && (*root)["rig"]["units"] && (*root)["rig"]["units"].IsScalar() &&
+  // Every subscript below is on a node checked to be a map first: yaml-cpp throws BadSubscript
+  // for operator[] on a scalar (a fuzzed rig file had `calibration: 5`).
+  if ((*root)["rig"] && (*root)["rig"].IsMap() && (*root)["rig"]["units"] &&
+      (*root)["rig"]["units"].IsScalar() &&
       (*root)["rig"]["units"].Scalar() == "m") {
     unit_to_mm = 1000.0;
   }
@@ -339,6 +342,10 @@ Result<std::vector<Camera>> load_rig_cameras(const std::string& path) {
     if (c.IsMap() && c["name"] && c["name"].IsScalar()) cam.name = c["name"].Scalar();
     if (!c.IsMap() || !c["calibration"]) {
       reader.error(c, "camera '" + cam.name + "' has no calibration");
+      continue;
+    }
+    if (!c["calibration"].IsMap()) {
+      reader.error(c["calibration"], "camera '" + cam.name + "': calibration must be a map");
       continue;
     }
     if (c["calibration"]["file"]) {

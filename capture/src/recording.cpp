@@ -17,6 +17,9 @@
 #include <zlib.h>
 
 #include "mvpd/base/atomic_file.hpp"
+#include <limits>
+#include <type_traits>
+
 #include "mvpd/base/input_file.hpp"
 #include "mvpd/capture/jpeg.hpp"
 
@@ -28,6 +31,34 @@ using nlohmann::json;
 namespace {
 
 constexpr int kFormatVersion = 1;
+
+// nlohmann's get<integer>() converts a floating-point value with a plain cast, which is undefined
+// behaviour when the value does not fit (a fuzzed index had "ts": 7.8e39). Every integer field of
+// the manifest and the index goes through this instead: an integer in T's range, or a
+// json::exception-derived error the readers already turn into one located sentence.
+struct FieldError : json::exception {
+  explicit FieldError(const std::string& what) : json::exception(0, what.c_str()) {}
+};
+
+template <typename T>
+T integer(const json& v, const char* field) {
+  static_assert(std::is_integral<T>::value, "integer fields only");
+  if (v.is_number_unsigned()) {
+    const std::uint64_t u = v.get<std::uint64_t>();
+    if (u <= static_cast<std::uint64_t>(std::numeric_limits<T>::max())) return static_cast<T>(u);
+  } else if (v.is_number_integer()) {
+    const std::int64_t i = v.get<std::int64_t>();
+    const bool fits = std::is_unsigned<T>::value
+                          ? i >= 0 && static_cast<std::uint64_t>(i) <=
+                                          static_cast<std::uint64_t>(std::numeric_limits<T>::max())
+                          : i >= static_cast<std::int64_t>(std::numeric_limits<T>::min()) &&
+                                i <= static_cast<std::int64_t>(std::numeric_limits<T>::max());
+    if (fits) return static_cast<T>(i);
+  } else {
+    throw FieldError(std::string(field) + " is not an integer");
+  }
+  throw FieldError(std::string(field) + " is out of range");
+}
 
 Error io_error(const std::string& path, const std::string& what, int err) {
   return make_error(ErrorCode::kIo, path + ": " + what + ": " + std::strerror(err));
@@ -325,10 +356,10 @@ Result<Recording> Recording::open(const std::string& dir_in) {
       return make_error(ErrorCode::kInvalidInput,
                         manifest_path + ": not an mvpd recording manifest");
     }
-    if (manifest.value("version", 0) != kFormatVersion) {
+    if (integer<int>(manifest.value("version", json(0)), "version") != kFormatVersion) {
       return make_error(ErrorCode::kInvalidInput, manifest_path +
                                                       ": unsupported recording version " +
-                                                      std::to_string(manifest.value("version", 0)));
+                                                      manifest.value("version", json(0)).dump());
     }
     rec.rig_name_ = manifest.value("rig", "");
     const auto& cams = manifest.at("cameras");
@@ -340,8 +371,8 @@ Result<Recording> Recording::open(const std::string& dir_in) {
       const auto& c = cams[i];
       RecordedCamera rc;
       rc.name = c.at("name").get<std::string>();
-      rc.width = c.at("width").get<int>();
-      rc.height = c.at("height").get<int>();
+      rc.width = integer<int>(c.at("width"), "width");
+      rc.height = integer<int>(c.at("height"), "height");
       auto fmt = parse_pixel_format(c.at("pixel_format").get<std::string>());
       auto codec = parse_codec(c.at("codec").get<std::string>());
       rc.file = c.at("file").get<std::string>();
@@ -410,14 +441,14 @@ Result<Recording> Recording::open(const std::string& dir_in) {
     RecordedSet s;
     bool past_end = false;
     try {
-      if (j.at("set").get<std::uint64_t>() != rec.sets_.size()) {
+      if (integer<std::uint64_t>(j.at("set"), "set") != rec.sets_.size()) {
         return make_error(ErrorCode::kInvalidInput,
-                          where + "set number " + std::to_string(j.at("set").get<std::uint64_t>()) +
+                          where + "set number " + std::to_string(integer<std::uint64_t>(j.at("set"), "set")) +
                               " out of order (expected " + std::to_string(rec.sets_.size()) + ")");
       }
-      s.source_index = j.at("src").get<std::uint64_t>();
-      s.timestamp_ns = j.at("ts").get<std::int64_t>();
-      s.skew_ns = j.at("skew").get<std::int64_t>();
+      s.source_index = integer<std::uint64_t>(j.at("src"), "src");
+      s.timestamp_ns = integer<std::int64_t>(j.at("ts"), "ts");
+      s.skew_ns = integer<std::int64_t>(j.at("skew"), "skew");
       const auto& frames = j.at("frames");
       if (!frames.is_array() || frames.size() != n) {
         return make_error(ErrorCode::kInvalidInput,
@@ -426,14 +457,14 @@ Result<Recording> Recording::open(const std::string& dir_in) {
       for (std::size_t c = 0; c < n; ++c) {
         const auto& f = frames[c];
         RecordedFrame rf;
-        rf.seq = f.at(0).get<std::uint64_t>();
-        rf.device_ts_ns = f.at(1).get<std::int64_t>();
-        rf.host_ts_ns = f.at(2).get<std::int64_t>();
-        rf.offset = f.at(3).get<std::uint64_t>();
-        rf.size = f.at(4).get<std::uint32_t>();
+        rf.seq = integer<std::uint64_t>(f.at(0), "frame seq");
+        rf.device_ts_ns = integer<std::int64_t>(f.at(1), "frame device timestamp");
+        rf.host_ts_ns = integer<std::int64_t>(f.at(2), "frame host timestamp");
+        rf.offset = integer<std::uint64_t>(f.at(3), "frame offset");
+        rf.size = integer<std::uint32_t>(f.at(4), "frame size");
         if (f.size() > 5) {
           rf.has_crc = true;
-          rf.crc32 = f.at(5).get<std::uint32_t>();
+          rf.crc32 = integer<std::uint32_t>(f.at(5), "frame crc32");
         }
         all_crc = all_crc && rf.has_crc;
         if (rf.offset != expect_offset[c]) {
@@ -450,7 +481,7 @@ Result<Recording> Recording::open(const std::string& dir_in) {
       if (j.contains("gt")) {
         for (const auto& p : j.at("gt")) {
           PersonPose pose;
-          pose.id = p.at("id").get<int>();
+          pose.id = integer<int>(p.at("id"), "ground truth id");
           const auto& joints = p.at("joints");
           if (joints.size() != kNumJoints) {
             return make_error(ErrorCode::kInvalidInput, where + "ground truth needs 15 joints");

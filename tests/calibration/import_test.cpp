@@ -202,6 +202,21 @@ TEST(RigYaml, WriteThenReadIsExact) {
   EXPECT_EQ(b.t, c.t);
 }
 
+// fuzz_calibration found a rig file whose camera has `calibration: 5`: yaml-cpp threw
+// BadSubscript from operator[] on the scalar and the process aborted. Catches any subscript on
+// an unchecked node: the error names the file and place instead.
+TEST(RigYaml, ScalarCalibrationIsALocatedError) {
+  mvpd_test::TempDir dir;
+  const std::string path = dir.write(
+      "rig.yaml", "rig: 3\ncameras:\n  - name: cam0\n    calibration: 5\n");
+  auto r = load_rig_cameras(path);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, mvpd::ErrorCode::kInvalidInput);
+  EXPECT_NE(r.error().message.find("rig.yaml:4:"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("calibration must be a map"), std::string::npos)
+      << r.error().message;
+}
+
 // End to end through the CLI, as the README shows it: import then show --json reproduces the
 // converted numbers. Catches a CLI that drops or reorders fields.
 TEST(CalibCli, ImportThenShowJson) {

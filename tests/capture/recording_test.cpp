@@ -212,6 +212,21 @@ TEST(Recording, CorruptionGivesClearErrors) {
     ASSERT_FALSE(r.ok());
     EXPECT_NE(r.error().message.find("index.jsonl:2:"), std::string::npos) << r.error().message;
   }
+  {  // an integer field given as a huge number (fuzz_recording found "ts": 7.8e39, which
+     // nlohmann's get<int64_t>() turned into undefined behaviour): a located error, exit 2
+    std::string bad = index;
+    const auto ts = bad.find("\"ts\":", bad.find('\n') + 1);
+    ASSERT_NE(ts, std::string::npos);
+    const auto end = bad.find_first_of(",}", ts);  // keys are sorted: "ts" may come last
+    bad.replace(ts, end - ts, "\"ts\":7777777777777777777777777777777777777771");
+    spit(dir + "/index.jsonl", bad);
+    auto r = Recording::open(dir);
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().code, mvpd::ErrorCode::kInvalidInput);
+    EXPECT_NE(r.error().message.find("index.jsonl:2:"), std::string::npos) << r.error().message;
+    EXPECT_NE(r.error().message.find("ts is not an integer"), std::string::npos)
+        << r.error().message;
+  }
   {  // a partial last line (killed writer): the complete sets are kept
     spit(dir + "/index.jsonl", index.substr(0, index.size() - 40));
     auto r = Recording::open(dir);
