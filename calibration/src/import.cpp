@@ -332,8 +332,7 @@ Result<std::vector<Camera>> load_rig_cameras(const std::string& path) {
   // Every subscript below is on a node checked to be a map first: yaml-cpp throws BadSubscript
   // for operator[] on a scalar (a fuzzed rig file had `calibration: 5`).
   if ((*root)["rig"] && (*root)["rig"].IsMap() && (*root)["rig"]["units"] &&
-      (*root)["rig"]["units"].IsScalar() &&
-      (*root)["rig"]["units"].Scalar() == "m") {
+      (*root)["rig"]["units"].IsScalar() && (*root)["rig"]["units"].Scalar() == "m") {
     unit_to_mm = 1000.0;
   }
   std::vector<Camera> cams;

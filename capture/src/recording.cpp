@@ -16,9 +16,9 @@
 #include <spdlog/spdlog.h>
 #include <zlib.h>
 
-#include "mvpd/base/atomic_file.hpp"
 #include <limits>
 #include <type_traits>
+#include "mvpd/base/atomic_file.hpp"
 
 #include "mvpd/base/input_file.hpp"
 #include "mvpd/capture/jpeg.hpp"
@@ -443,7 +443,8 @@ Result<Recording> Recording::open(const std::string& dir_in) {
     try {
       if (integer<std::uint64_t>(j.at("set"), "set") != rec.sets_.size()) {
         return make_error(ErrorCode::kInvalidInput,
-                          where + "set number " + std::to_string(integer<std::uint64_t>(j.at("set"), "set")) +
+                          where + "set number " +
+                              std::to_string(integer<std::uint64_t>(j.at("set"), "set")) +
                               " out of order (expected " + std::to_string(rec.sets_.size()) + ")");
       }
       s.source_index = integer<std::uint64_t>(j.at("src"), "src");

@@ -207,8 +207,8 @@ TEST(RigYaml, WriteThenReadIsExact) {
 // an unchecked node: the error names the file and place instead.
 TEST(RigYaml, ScalarCalibrationIsALocatedError) {
   mvpd_test::TempDir dir;
-  const std::string path = dir.write(
-      "rig.yaml", "rig: 3\ncameras:\n  - name: cam0\n    calibration: 5\n");
+  const std::string path =
+      dir.write("rig.yaml", "rig: 3\ncameras:\n  - name: cam0\n    calibration: 5\n");
   auto r = load_rig_cameras(path);
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.error().code, mvpd::ErrorCode::kInvalidInput);

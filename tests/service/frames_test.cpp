@@ -150,8 +150,10 @@ class FramesTest : public ::testing::Test {
     mvpd_test::Child capture({kMvpd, "--config", capture_rig(split_domain, encoding)},
                              dir_.file("capture"));
     std::vector<json> a, b;
-    std::thread t([&] { a = echo(single_domain, 12); });
-    b = echo(split_domain, 12);
+    // 40 frames each (about 5 s): the single process starts streaming a second or two before the
+    // three-process split, and with 12 frames the two windows sometimes did not overlap at all.
+    std::thread t([&] { a = echo(single_domain, 40); });
+    b = echo(split_domain, 40);
     t.join();
     EXPECT_TRUE(single.running()) << single.err();
     EXPECT_TRUE(inference.running()) << inference.err();
