@@ -3,6 +3,7 @@
 #include <c10/core/Allocator.h>
 #include <torch/version.h>
 
+#include <atomic>
 #include <cstdlib>
 #include <cstring>
 #include <map>
@@ -73,10 +74,8 @@ class Arena {
     for (void* p : to_free) std::free(p);
   }
 
-  void count_small() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    ++small_;
-  }
+  // Small blocks are most of LibTorch's allocations: counted without the lock.
+  void count_small() { small_.fetch_add(1, std::memory_order_relaxed); }
 
   CpuArenaStats stats() {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -84,7 +83,7 @@ class Arena {
     s.installed = true;
     s.hits = hits_;
     s.misses = misses_;
-    s.small = small_;
+    s.small = small_.load(std::memory_order_relaxed);
     s.cached_bytes = cached_;
     s.live_bytes = live_;
     return s;
@@ -94,7 +93,8 @@ class Arena {
   std::mutex mutex_;
   std::multimap<std::size_t, void*> free_;  // block size (without header) -> header address
   std::size_t cached_ = 0, live_ = 0;
-  std::uint64_t hits_ = 0, misses_ = 0, small_ = 0;
+  std::uint64_t hits_ = 0, misses_ = 0;
+  std::atomic<std::uint64_t> small_{0};
 };
 
 Arena& arena() {
@@ -118,14 +118,20 @@ void release(void* user) {
 class ArenaAllocator final : public c10::Allocator {
  public:
 #if TORCH_VERSION_MAJOR > 2 || (TORCH_VERSION_MAJOR == 2 && TORCH_VERSION_MINOR >= 3)
-  c10::DataPtr allocate(size_t n) override { return make(n); }
+  c10::DataPtr allocate(size_t n) override {
+    return make(n);
+  }
   void copy_data(void* dest, const void* src, std::size_t count) const override {
     std::memcpy(dest, src, count);
   }
 #else
-  c10::DataPtr allocate(size_t n) const override { return make(n); }
+  c10::DataPtr allocate(size_t n) const override {
+    return make(n);
+  }
 #endif
-  c10::DeleterFnPtr raw_deleter() const override { return &release; }
+  c10::DeleterFnPtr raw_deleter() const override {
+    return &release;
+  }
 
  private:
   static c10::DataPtr make(size_t n) {

@@ -279,42 +279,25 @@ std::vector<at::Tensor> MvPNetwork::backbone_deconvs(const at::Tensor& images) c
       const int64_t B = x.size(0), H = x.size(2), W = x.size(3);
       const int64_t C = poly->second.size(0) / 4;
       auto z = at::conv2d(x, poly->second, {}, 1, 1);  // [B, 4C, H + 1, W + 1]
-      if (channels_last_) {
-        // The same interleave on the pixel-major memory: y stays channels-last.
-        auto zn = z.permute({0, 2, 3, 1});  // [B, H + 1, W + 1, 4C]
-        std::vector<at::Tensor> rows;
-        for (int64_t ry = 0; ry < 2; ++ry) {
-          std::vector<at::Tensor> cols;
-          for (int64_t rx = 0; rx < 2; ++rx)
-            cols.push_back(zn.slice(3, (2 * ry + rx) * C, (2 * ry + rx + 1) * C)
-                               .slice(1, ry, ry + H)
-                               .slice(2, rx, rx + W));
-          rows.push_back(at::stack(cols, 3));  // [B, H, W, 2, C]
-        }
-        y = at::stack(rows, 2).reshape({B, 2 * H, 2 * W, C}).permute({0, 3, 1, 2});
-        if (bias.defined()) y = y + bias.view({1, -1, 1, 1});
-        raw.push_back(y);
-        if (i + 1 < n)
-          x = batch_norm(y, "backbone.deconv_layers." + std::to_string(3 * i + 1)).relu_();
-        continue;
-      }
+      // Interleave the four phases on the pixel-major view of z: y comes out channels-last
+      // (free for the decoder's pixel-major rows); its values do not depend on the layout.
+      auto zn = z.permute({0, 2, 3, 1});  // [B, H + 1, W + 1, 4C]
       std::vector<at::Tensor> rows;
       for (int64_t ry = 0; ry < 2; ++ry) {
         std::vector<at::Tensor> cols;
         for (int64_t rx = 0; rx < 2; ++rx)
-          cols.push_back(z.slice(1, (2 * ry + rx) * C, (2 * ry + rx + 1) * C)
-                             .slice(2, ry, ry + H)
-                             .slice(3, rx, rx + W));
-        rows.push_back(at::stack(cols, -1));  // [B, C, H, W, 2]
+          cols.push_back(zn.slice(3, (2 * ry + rx) * C, (2 * ry + rx + 1) * C)
+                             .slice(1, ry, ry + H)
+                             .slice(2, rx, rx + W));
+        rows.push_back(at::stack(cols, 3));  // [B, H, W, 2, C]
       }
-      y = at::stack(rows, 3).reshape({B, C, 2 * H, 2 * W});  // [B, C, H, 2, W, 2]
+      y = at::stack(rows, 2).reshape({B, 2 * H, 2 * W, C}).permute({0, 3, 1, 2});
       if (bias.defined()) y = y + bias.view({1, -1, 1, 1});
     } else {
       y = at::conv_transpose2d(x, m.at(p + ".weight"), bias, 2, padding, output_padding);
     }
     raw.push_back(y);
-    if (i + 1 < n)
-      x = at::relu(batch_norm(y, "backbone.deconv_layers." + std::to_string(3 * i + 1)));
+    if (i + 1 < n) x = relu(batch_norm(y, "backbone.deconv_layers." + std::to_string(3 * i + 1)));
   }
   return raw;
 }
