@@ -282,8 +282,9 @@ TEST(CalibCli, SolvedExampleRigDrivesTheModelLikeTheTrueOne) {
   EXPECT_LE(a.rotation_deg, 0.3);
   EXPECT_LE(a.focal_rel, 0.006);
   // The floor board, seen at 26 degrees from 5 m (about 130 x 50 px), sets the world within
-  // 0.11-0.49 deg and 10-25 mm (measured); a wrong axis or origin would be 90 deg or
-  // 500 mm off.
+  // 0.11-0.49 deg and 10-25 mm (measured; 0.18 deg on a recording that dropped no frame, which
+  // gave 1.59 deg when outliers were judged before the merged floor pose was adjusted); a wrong
+  // axis or origin would be 90 deg or 500 mm off.
   EXPECT_LE(a.full.alignment_deg, 1.0);
   EXPECT_LE(a.full.alignment_mm, 50.0);
 

@@ -512,6 +512,10 @@ Result<SolveResult> solve_rig(const std::vector<CameraViews>& input, const Charu
       }
     }
   }
+  // The merged floor pose is adjusted before residuals decide outliers: frame `at`'s own pose
+  // came from its few views alone, and judging the other still frames' corners against it would
+  // reject the very views that pin the floor.
+  if (merged) MVPD_TRY(adjust("the floor board as one pose"));
   {
     std::set<int> distinct;
     for (const Observation& o : obs) distinct.insert(o.frame);
