@@ -240,7 +240,7 @@ TEST(CalibCli, SolvedExampleRigDrivesTheModelLikeTheTrueOne) {
   mvpd_test::TempDir tmp;
   const std::string board_rec = tmp.file("board");
   auto r = run({kMvpctl, "record", "--config", kExamples + "calibration/synthetic-5cam-board.yaml",
-                "--out", board_rec, "--frames", "150"});
+                "--out", board_rec, "--frames", "600"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string solved_path = tmp.file("solved.yaml"), report = tmp.file("report.json");
   r = run({kMvpctl, "calib", "solve", "--recording", board_rec, "--board",
@@ -275,12 +275,13 @@ TEST(CalibCli, SolvedExampleRigDrivesTheModelLikeTheTrueOne) {
       a.centre_mm, a.rotation_deg, 100 * a.focal_rel, a.principal_px, a.full.alignment_deg,
       a.full.alignment_mm);
   // 640x480 cameras 5 m from the volume see the board at a quarter of the 1280x720 test rigs'
-  // resolution: looser bounds than the solver tests'. The recording drops different frames on a
-  // loaded machine, so the figures vary from run to run: measured 5.2-11.9 mm, 0.043-0.15 deg,
-  // focal 0.30 %. Regression guards with margin (a broken solve is centimetres and degrees off).
-  EXPECT_LE(a.centre_mm, 25.0);
-  EXPECT_LE(a.rotation_deg, 0.3);
-  EXPECT_LE(a.focal_rel, 0.006);
+  // resolution, so the recording is long (600 sets, one minute of waving at 10 fps): measured
+  // 1.69 mm, 0.017 deg, focal 0.07 % (150 sets gave 4.2 mm and 0.053 deg, 300 sets 2.9 mm and
+  // 0.037 deg). The recording drops different frames on a loaded machine, so the bounds have
+  // margin; a broken solve is centimetres and degrees off.
+  EXPECT_LE(a.centre_mm, 4.0);
+  EXPECT_LE(a.rotation_deg, 0.05);
+  EXPECT_LE(a.focal_rel, 0.003);
   // The floor board, seen at 26 degrees from 5 m (about 130 x 50 px), sets the world within
   // 0.11-0.49 deg and 10-25 mm (measured; 0.18 deg on a recording that dropped no frame, which
   // gave 1.59 deg when outliers were judged before the merged floor pose was adjusted); a wrong
@@ -324,11 +325,11 @@ TEST(CalibCli, SolvedExampleRigDrivesTheModelLikeTheTrueOne) {
       "demo model, true rig turned 0.01 deg per camera: MPJPE %.2f mm, worst joint %.2f mm\n",
       n.mpjpe_mm, n.max_mm);
   EXPECT_GT(d.persons, 0);
-  // Issue 17's goal is the same poses within 5 mm (MPJPE). Measured 5.2 mm (worst joint 34 mm),
-  // while turning the true cameras by 0.01 degree alone gives 2.9 mm (worst joint 32 mm): the
-  // demo model amplifies tiny calibration differences (issue 16 retrains it). So this is a
-  // regression guard above the measured figures, not the goal.
-  EXPECT_LE(d.mpjpe_mm, 8.0);
+  // Issue 17's goal: the same poses within 5 mm (MPJPE). Measured 3.26 mm (worst joint 30 mm)
+  // from 600 sets, 5.34 mm from 300 and 5.98 mm from 150, while turning the true cameras by
+  // 0.01 degree alone gives 2.27 mm: the demo model amplifies tiny calibration differences
+  // (issue 16 retrains it), so the goal needs the long recording.
+  EXPECT_LE(d.mpjpe_mm, 5.0);
   EXPECT_LE(d.max_mm, 60.0);
 }
 

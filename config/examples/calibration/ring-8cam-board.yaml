@@ -1,7 +1,7 @@
 # Eight cameras on a 3.2 m ring at 1280x720 with barrel distortion (no other example has this
 # layout): the rig of docs/calibration.md's second walkthrough. Its sources show the ChArUco
 # board of board-7x5.yaml waved through the volume (synthetic scene charuco), so
-#   mvpctl record --config config/examples/calibration/ring-8cam-board.yaml --out /tmp/ring --frames 200
+#   mvpctl record --config config/examples/calibration/ring-8cam-board.yaml --out /tmp/ring --frames 500
 #   mvpctl calib solve --recording /tmp/ring --board config/examples/calibration/board-7x5.yaml -o /tmp/ring.yaml
 # recovers the calibrations below. 2 fps: eight 1280x720 cameras at 10 fps are more than a
 # 2-core machine renders and encodes (PNG) in real time; the board moves per frame, not per second.

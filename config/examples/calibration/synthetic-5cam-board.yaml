@@ -1,6 +1,6 @@
 # The cameras of ../synthetic-5cam.yaml (same calibrations) showing a ChArUco board instead of
 # people: the calibration recording of docs/calibration.md's first walkthrough.
-#   mvpctl record --config config/examples/calibration/synthetic-5cam-board.yaml --out /tmp/board5 --frames 90
+#   mvpctl record --config config/examples/calibration/synthetic-5cam-board.yaml --out /tmp/board5 --frames 600
 #   mvpctl calib solve --recording /tmp/board5 --board config/examples/calibration/board-large.yaml \
 #       --config config/examples/synthetic-5cam.yaml -o /tmp/synthetic-5cam-solved.yaml
 rig:
