@@ -142,3 +142,12 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/rig.yaml DESTINATION ${CMAKE_INSTALL_S
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/examples/ DESTINATION ${CMAKE_INSTALL_DATADIR}/mvpd/examples)
 install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
+
+# The allocation counter scripts/alloc-count.sh preloads into mvpd (service/bench/alloc_count.cpp):
+# a measuring tool, never linked into a product.
+if(MVPD_BUILD_BENCHMARKS)
+  add_library(mvpd_alloc_count MODULE bench/alloc_count.cpp)
+  set_target_properties(mvpd_alloc_count PROPERTIES PREFIX "lib" OUTPUT_NAME "mvpd_alloc_count")
+  target_link_libraries(mvpd_alloc_count PRIVATE ${CMAKE_DL_LIBS} Threads::Threads)
+  target_compile_options(mvpd_alloc_count PRIVATE -Wall -Wextra -fno-exceptions)
+endif()

@@ -1,4 +1,5 @@
 #include "mvpd/capture/pipeline.hpp"
+#include "mvpd/base/thread_name.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -182,6 +183,7 @@ Status CapturePipeline::start() {
 }
 
 void CapturePipeline::run_trigger(double fps) {
+  set_current_thread_name("cap-trigger");
   const auto period = std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / fps));
   auto next = std::chrono::steady_clock::now() + period;
   std::unique_lock<std::mutex> lock(stop_mutex_);
@@ -206,6 +208,7 @@ bool CapturePipeline::wait_backoff(int ms) {
 
 void CapturePipeline::run_camera(Runner& r) {
   Source& src = *r.source;
+  set_current_thread_name("cap-" + src.name());
   int backoff_ms = 100;
   bool lost = false;
   auto set_error = [&](const std::string& msg) {

@@ -7,11 +7,12 @@
 
 #include <vector>
 
+#include "frame_link.hpp"
 #include "mvpd/base/clock.hpp"
+#include "mvpd/base/thread_name.hpp"
 #include "mvpd/capture/pipeline.hpp"
 #include "mvpd/inference/pipeline.hpp"
 #include "mvpd/transport/publisher.hpp"
-#include "frame_link.hpp"
 #include "preview.hpp"
 
 namespace mvpd::service {
@@ -102,6 +103,7 @@ std::optional<Error> InferenceWorker::fatal_error() const {
 }
 
 void InferenceWorker::run() {
+  set_current_thread_name("mvpd-infer");
   capture::FrameSet set;
   std::vector<cv::Mat> views(options_.views);
   std::vector<cv::Mat> converted(options_.views);  // gray -> BGR, reused across sets

@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "mvpd/base/clock.hpp"
+#include "mvpd/base/thread_name.hpp"
 #include "mvpd/transport/preview.hpp"
 
 namespace mvpd::service {
@@ -128,6 +129,7 @@ void PreviewEncoder::offer(std::uint64_t seq, std::int64_t stamp_ns,
 }
 
 void PreviewEncoder::run() {
+  set_current_thread_name("mvpd-preview");
   TjHandle handle(tjInitCompress());
   if (!handle) {
     spdlog::error("previews off: {}",

@@ -1,4 +1,5 @@
 #include "mvpd/transport/frames.hpp"
+#include "mvpd/base/thread_name.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -306,6 +307,7 @@ int FrameSubscriber::matched_publishers() const {
 }
 
 void FrameSubscriber::run() {
+  set_current_thread_name("frames-rx");
   Impl& s = *impl_;
   constexpr int kBatch = 8;
   while (!s.stopping.load()) {
