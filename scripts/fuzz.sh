@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Runs the libFuzzer targets (fuzz/, built by the `fuzz` CMake preset: clang 14, ASan+UBSan).
 #
-#   scripts/fuzz.sh [--seconds N] [--jobs J] [TARGET...]
+#   scripts/fuzz.sh [--seconds N] [--runs R] [--jobs J] [TARGET...]
 #
-# Each target runs for N seconds (default 60) on its corpus build-fuzz/corpus/TARGET (kept between
-# runs, grows) plus the read-only seed directories below (examples and fixtures, used in place,
+# Each target runs for N seconds (default 60), or until R executions with --runs (the long runs:
+# --seconds 1200 --runs 1000000 stop at 20 minutes or 10^6 executions, whichever comes first),
+# on its corpus build-fuzz/corpus/TARGET (kept between runs, grows) plus the read-only seed directories below (examples and fixtures, used in place,
 # never copied into the repo), with its dictionary from fuzz/dicts/ when there is one. No TARGET:
 # every target, one after the other. A crash leaves its input in build-fuzz/artifacts/TARGET/ and
 # the script exits 1 (turn it into a regression test). The machine is shared: nice -n 10 and one
@@ -15,6 +16,7 @@ root=$PWD
 build=${MVPD_FUZZ_BUILD_DIR:-build-fuzz}
 shared=${MVPD_SHARED_DIR:-$root/../shared}
 seconds=60
+runs=
 jobs=1
 niceness=${MVPD_FUZZ_NICE:-10}
 targets=()
@@ -22,7 +24,8 @@ while [[ $# -gt 0 ]]; do
   case $1 in
     --seconds) seconds=$2; shift 2 ;;
     --jobs) jobs=$2; shift 2 ;;
-    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
+    --runs) runs=$2; shift 2 ;;
+    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
     -*) echo "fuzz.sh: unknown option $1" >&2; exit 2 ;;
     *) targets+=("$1"); shift ;;
   esac
@@ -98,7 +101,8 @@ for t in "${targets[@]}"; do
   dict=()
   [[ -f fuzz/dicts/$t.dict ]] && dict=(-dict="fuzz/dicts/$t.dict")
   par=()
-  [[ $jobs -gt 1 ]] && par=(-jobs="$jobs" -workers="$jobs")  # output then goes to fuzz-N.log
+  [[ -n $runs ]] && par+=(-runs="$runs")
+  [[ $jobs -gt 1 ]] && par+=(-jobs="$jobs" -workers="$jobs")  # output then goes to fuzz-N.log
   echo "== $t: ${seconds}s, corpus $corpus, seeds ${dirs[*]:-none}"
   before=$(ls "$artifacts" | wc -l)
   # rss_limit/malloc_limit: a parser that allocates without bound is a finding, not an OOM kill.
