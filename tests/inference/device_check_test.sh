@@ -33,10 +33,11 @@ leaked=$(grep -E '^(spdlog|yaml-cpp|OpenCV|CycloneDDS|CLI11|nlohmann_json|GTest|
   "$work/build-infer/CMakeCache.txt")
 [ -z "$leaked" ] || fail "the inference-only configuration looked for: $leaked"
 # Direct dependencies only (Debian's libtorch itself pulls in OpenCV): LibTorch and the C/C++
-# runtime, nothing of ours from the Debian -dev packages, except libzip where the machine has it
+# runtime (the dynamic loader too: thread-local storage reaches it through __tls_get_addr),
+# nothing of ours from the Debian -dev packages, except libzip where the machine has it
 # (optional: the checkpoint reader then verifies every zip member's CRC-32).
 libs=$(readelf -d "$work/build-infer/inference/standalone/mvpd-infer-check" | grep NEEDED |
-  grep -vE '\[(libtorch[a-z_]*|libc10[a-z_]*|libstdc\+\+|libm|libgcc_s|libc|libpthread|libdl|libzip)\.so')
+  grep -vE '\[(libtorch[a-z_]*|libc10[a-z_]*|libstdc\+\+|libm|libgcc_s|libc|libpthread|libdl|libzip|ld-linux[-a-z0-9_]*)\.so')
 [ -z "$libs" ] || fail "the inference-only mvpd-infer-check links more than LibTorch: $libs"
 
 # The benchmark's code path (pinned upload, device preprocessing, graph capture refused without

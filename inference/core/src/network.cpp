@@ -4,6 +4,7 @@
 
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
+#include <c10/util/SmallVector.h>
 
 #include <algorithm>
 #include <cmath>
@@ -12,6 +13,51 @@
 
 namespace mvpd::inference {
 namespace {
+
+// The parts of a weight name joined in one per-thread buffer, which keeps its capacity: the
+// names of a frame set's lookups ("backbone.layer3.1" + ".conv2.weight") cost no allocation.
+// The reference is valid until the calling thread's next joined(); use it at once.
+const std::string& joined(std::string_view a, std::string_view b, std::string_view c = {}) {
+  thread_local std::string buffer;
+  buffer.assign(a.data(), a.size());
+  buffer.append(b.data(), b.size());
+  buffer.append(c.data(), c.size());
+  return buffer;
+}
+
+// A name prefix such as "decoder.layers.3" in a buffer on the stack (no heap allocation).
+class NamePrefix {
+ public:
+  NamePrefix& add(std::string_view text) {
+    const std::size_t n = std::min(text.size(), sizeof buf_ - 1 - size_);
+    std::memcpy(buf_ + size_, text.data(), n);
+    size_ += n;
+    return *this;
+  }
+  NamePrefix& add(int value) {
+    char digits[16];
+    const int n = std::snprintf(digits, sizeof digits, "%d", value);
+    return add(std::string_view(digits, n > 0 ? static_cast<std::size_t>(n) : 0));
+  }
+  operator std::string_view() const { return std::string_view(buf_, size_); }
+
+ private:
+  char buf_[128];
+  std::size_t size_ = 0;
+};
+
+template <typename Map>
+auto find_part(const Map& map, std::string_view a, std::string_view b, std::string_view c = {}) {
+  return map.find(joined(a, b, c));
+}
+
+template <typename Map>
+const auto& at_part(const Map& map, std::string_view a, std::string_view b,
+                    std::string_view c = {}) {
+  auto it = find_part(map, a, b, c);
+  TORCH_CHECK(it != map.end(), "internal: weight ", joined(a, b, c), " not loaded");
+  return it->second;
+}
 
 // The attention-weighted bilinear gathers of ProjAttn's fast path on the CPU, fused: for every
 // bag b (a (view, query, head), or a (view, query) for the reference features), over levels l
@@ -22,12 +68,12 @@ namespace {
 // which walked the whole [V, Q, H, P] index tensors (the decoder was dominated by them).
 // rows[l]: level l's pixel-major rows [V * h * w, cin], contiguous float32. loc: [bags, L, P, 2]
 // contiguous; attn: [bags, L, P] or nullptr (all 1). out: [bags, cin]; mass: [bags] or nullptr.
-void gather_bags_cpu(const std::vector<at::Tensor>& rows, const std::vector<int64_t>& level_h,
-                     const std::vector<int64_t>& level_w, const float* loc, const float* attn,
+void gather_bags_cpu(c10::ArrayRef<at::Tensor> rows, c10::ArrayRef<int64_t> level_h,
+                     c10::ArrayRef<int64_t> level_w, const float* loc, const float* attn,
                      int64_t bags, int64_t bags_per_view, int64_t P, float* out, float* mass) {
   const int64_t L = static_cast<int64_t>(rows.size());
   const int64_t cin = rows[0].size(1);
-  std::vector<const float*> base(rows.size());
+  c10::SmallVector<const float*, 8> base(rows.size());
   for (int64_t l = 0; l < L; ++l) base[l] = rows[l].data_ptr<float>();
   at::parallel_for(0, bags, 16, [&](int64_t b0, int64_t b1) {
     for (int64_t b = b0; b < b1; ++b) {
@@ -182,20 +228,21 @@ Result<MvPNetwork> MvPNetwork::create(const ModelConfig& config, const TensorDic
   return net;
 }
 
-const at::Tensor& MvPNetwork::w(const std::string& name) const {
-  auto it = weights_.find(name);
-  TORCH_CHECK(it != weights_.end(), "internal: weight ", name, " not loaded");
-  return it->second;
+const at::Tensor& MvPNetwork::w(std::string_view a, std::string_view b, std::string_view c) const {
+  return at_part(weights_, a, b, c);
 }
 
-at::Tensor MvPNetwork::linear(const at::Tensor& x, const std::string& name) const {
-  return at::linear(x, w(name + ".weight"), w(name + ".bias"));
+at::Tensor MvPNetwork::linear(const at::Tensor& x, std::string_view name,
+                              std::string_view sub) const {
+  return at::linear(x, w(name, sub, ".weight"), w(name, sub, ".bias"));
 }
 
-at::Tensor MvPNetwork::batch_norm(const at::Tensor& x, const std::string& name) const {
+at::Tensor MvPNetwork::batch_norm(const at::Tensor& x, std::string_view name,
+                                  std::string_view sub) const {
   const auto& m = backbone_weights();
-  return at::batch_norm(x, m.at(name + ".weight"), m.at(name + ".bias"),
-                        m.at(name + ".running_mean"), m.at(name + ".running_var"),
+  return at::batch_norm(x, at_part(m, name, sub, ".weight"), at_part(m, name, sub, ".bias"),
+                        at_part(m, name, sub, ".running_mean"),
+                        at_part(m, name, sub, ".running_var"),
                         /*training=*/bn_training_, 0.1, 1e-5, /*cudnn_enabled=*/true);
 }
 
@@ -203,10 +250,10 @@ at::Tensor MvPNetwork::activation(const at::Tensor& x) const {
   return config_.activation == "gelu" ? at::gelu(x) : at::relu(x);
 }
 
-at::Tensor MvPNetwork::mlp(const at::Tensor& x, const std::string& name) const {
+at::Tensor MvPNetwork::mlp(const at::Tensor& x, std::string_view name) const {
   at::Tensor y = x;
   for (int i = 0; i < config_.pose_embed_layer; ++i) {
-    y = linear(y, name + ".layers." + std::to_string(i));
+    y = linear(y, name, NamePrefix().add(".layers.").add(i));
     if (i < config_.pose_embed_layer - 1) y = at::relu(y);
   }
   return y;
@@ -225,13 +272,14 @@ std::vector<at::Tensor> MvPNetwork::backbone(const at::Tensor& images) const {
   return levels;
 }
 
-at::Tensor MvPNetwork::conv_bn(const at::Tensor& x, const std::string& conv, const std::string& bn,
-                               int64_t stride, int64_t pad) const {
+at::Tensor MvPNetwork::conv_bn(const at::Tensor& x, std::string_view prefix, std::string_view conv,
+                               std::string_view bn, int64_t stride, int64_t pad) const {
   if (!literal_ && !bn_training_) {
-    const auto& f = folded_.at(conv);
+    const auto& f = at_part(folded_, prefix, conv);
     return at::conv2d(x, f.first, f.second, stride, pad);
   }
-  return batch_norm(at::conv2d(x, backbone_weights().at(conv), {}, stride, pad), bn);
+  return batch_norm(at::conv2d(x, at_part(backbone_weights(), prefix, conv), {}, stride, pad),
+                    prefix, bn);
 }
 
 std::vector<at::Tensor> MvPNetwork::backbone_deconvs(const at::Tensor& images) const {
@@ -242,25 +290,25 @@ std::vector<at::Tensor> MvPNetwork::backbone_deconvs(const at::Tensor& images) c
   // In-place ReLU and residual add on the fast path: the same values without a fresh
   // activation-sized allocation per operation (autograd needs the out-of-place ones).
   auto relu = [&](at::Tensor t) { return fast ? t.relu_() : at::relu(t); };
-  x = relu(conv_bn(x, "backbone.conv1.weight", "backbone.bn1", 2, 3));
+  x = relu(conv_bn(x, "backbone", ".conv1.weight", ".bn1", 2, 3));
   x = at::max_pool2d(x, 3, 2, 1);
   const auto spec = resnet_spec(config_.resnet_layers);
   for (int stage = 0; stage < 4; ++stage) {
     for (int b = 0; b < spec.blocks[stage]; ++b) {
-      const std::string p = "backbone.layer" + std::to_string(stage + 1) + "." + std::to_string(b);
+      const NamePrefix p = NamePrefix().add("backbone.layer").add(stage + 1).add(".").add(b);
       const int64_t stride = (stage > 0 && b == 0) ? 2 : 1;
       at::Tensor out;
       if (spec.bottleneck) {
-        out = relu(conv_bn(x, p + ".conv1.weight", p + ".bn1", 1, 0));
-        out = relu(conv_bn(out, p + ".conv2.weight", p + ".bn2", stride, 1));
-        out = conv_bn(out, p + ".conv3.weight", p + ".bn3", 1, 0);
+        out = relu(conv_bn(x, p, ".conv1.weight", ".bn1", 1, 0));
+        out = relu(conv_bn(out, p, ".conv2.weight", ".bn2", stride, 1));
+        out = conv_bn(out, p, ".conv3.weight", ".bn3", 1, 0);
       } else {
-        out = relu(conv_bn(x, p + ".conv1.weight", p + ".bn1", stride, 1));
-        out = conv_bn(out, p + ".conv2.weight", p + ".bn2", 1, 1);
+        out = relu(conv_bn(x, p, ".conv1.weight", ".bn1", stride, 1));
+        out = conv_bn(out, p, ".conv2.weight", ".bn2", 1, 1);
       }
       at::Tensor residual = x;
-      if (m.count(p + ".downsample.0.weight"))
-        residual = conv_bn(x, p + ".downsample.0.weight", p + ".downsample.1", stride, 0);
+      if (find_part(m, p, ".downsample.0.weight") != m.end())
+        residual = conv_bn(x, p, ".downsample.0.weight", ".downsample.1", stride, 0);
       x = fast ? out.add_(residual).relu_() : at::relu(out + residual);
     }
   }
@@ -270,11 +318,11 @@ std::vector<at::Tensor> MvPNetwork::backbone_deconvs(const at::Tensor& images) c
     const int k = config_.deconv_kernels[i];
     const int64_t padding = k == 2 ? 0 : 1;
     const int64_t output_padding = k == 3 ? 1 : 0;
-    const std::string p = "backbone.deconv_layers." + std::to_string(3 * i);
+    const NamePrefix p = NamePrefix().add("backbone.deconv_layers.").add(3 * i);
     at::Tensor bias;
-    if (config_.deconv_with_bias) bias = m.at(p + ".bias");
+    if (config_.deconv_with_bias) bias = at_part(m, p, ".bias");
     at::Tensor y;
-    auto poly = polyphase_.find(p + ".weight");
+    auto poly = find_part(polyphase_, p, ".weight");
     if (!literal_ && poly != polyphase_.end()) {
       const int64_t B = x.size(0), H = x.size(2), W = x.size(3);
       const int64_t C = poly->second.size(0) / 4;
@@ -282,9 +330,9 @@ std::vector<at::Tensor> MvPNetwork::backbone_deconvs(const at::Tensor& images) c
       // Interleave the four phases on the pixel-major view of z: y comes out channels-last
       // (free for the decoder's pixel-major rows); its values do not depend on the layout.
       auto zn = z.permute({0, 2, 3, 1});  // [B, H + 1, W + 1, 4C]
-      std::vector<at::Tensor> rows;
+      c10::SmallVector<at::Tensor, 2> rows;
       for (int64_t ry = 0; ry < 2; ++ry) {
-        std::vector<at::Tensor> cols;
+        c10::SmallVector<at::Tensor, 2> cols;
         for (int64_t rx = 0; rx < 2; ++rx)
           cols.push_back(zn.slice(3, (2 * ry + rx) * C, (2 * ry + rx + 1) * C)
                              .slice(1, ry, ry + H)
@@ -294,10 +342,11 @@ std::vector<at::Tensor> MvPNetwork::backbone_deconvs(const at::Tensor& images) c
       y = at::stack(rows, 2).reshape({B, 2 * H, 2 * W, C}).permute({0, 3, 1, 2});
       if (bias.defined()) y = y + bias.view({1, -1, 1, 1});
     } else {
-      y = at::conv_transpose2d(x, m.at(p + ".weight"), bias, 2, padding, output_padding);
+      y = at::conv_transpose2d(x, at_part(m, p, ".weight"), bias, 2, padding, output_padding);
     }
     raw.push_back(y);
-    if (i + 1 < n) x = relu(batch_norm(y, "backbone.deconv_layers." + std::to_string(3 * i + 1)));
+    if (i + 1 < n)
+      x = relu(batch_norm(y, NamePrefix().add("backbone.deconv_layers.").add(3 * i + 1)));
   }
   return raw;
 }
@@ -351,10 +400,10 @@ std::vector<at::Tensor> MvPNetwork::camera_embeddings(const std::vector<at::Tens
 
 at::Tensor MvPNetwork::to_mm(const at::Tensor& normalized) const {
   auto opts = normalized.options();
-  auto size =
-      at::tensor(std::vector<float>(config_.space_size.begin(), config_.space_size.end()), opts);
-  auto center = at::tensor(
-      std::vector<float>(config_.space_center.begin(), config_.space_center.end()), opts);
+  c10::SmallVector<float, 4> size_v(config_.space_size.begin(), config_.space_size.end());
+  c10::SmallVector<float, 4> center_v(config_.space_center.begin(), config_.space_center.end());
+  auto size = at::tensor(c10::ArrayRef<float>(size_v), opts);
+  auto center = at::tensor(c10::ArrayRef<float>(center_v), opts);
   return normalized * size + center - size / 2.0;
 }
 
@@ -365,7 +414,7 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
                                             const std::vector<at::Tensor>& features,
                                             const std::vector<at::Tensor>& rays,
                                             const std::vector<at::Tensor>& pixel_rows) const {
-  const std::string p = "decoder.layers." + std::to_string(layer) + ".proj_attn";
+  const NamePrefix p = NamePrefix().add("decoder.layers.").add(layer).add(".proj_attn");
   const int64_t V = query.size(0), Lq = query.size(1), C = query.size(2);
   const int64_t H = config_.nhead, P = config_.dec_n_points, D = C / H;
   const int64_t F = static_cast<int64_t>(features.size());
@@ -409,13 +458,13 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
   const bool cpu_kernels = !literal_ && fused_cpu_ && query.device().is_cpu() &&
                            query.scalar_type() == at::kFloat && !pixel_rows.empty() &&
                            pixel_rows[0].scalar_type() == at::kFloat;
-  std::vector<int64_t> level_h, level_w;
+  c10::SmallVector<int64_t, 8> level_h, level_w;
   for (const auto& f : features) {
     level_h.push_back(f.size(2));
     level_w.push_back(f.size(3));
   }
   auto sample_grid = at::clamp(reference * 2.0 - 1.0, -1.1, 1.1);
-  std::vector<at::Tensor> ref_feats, flat_feats, flat_rays;
+  c10::SmallVector<at::Tensor, 8> ref_feats, flat_feats, flat_rays;
   for (int64_t l = 0; l < F; ++l) {
     if (literal_) {
       auto g = sample_grid.slice(2, l, l + 1);  // [V, Lq, 1, 2]
@@ -430,7 +479,7 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
       at::Tensor sampled;
       if (cpu_kernels) {
         sampled = at::empty({V * Lq, pixel_rows[l].size(1)}, query.options());
-        gather_bags_cpu({pixel_rows[l]}, {level_h[l]}, {level_w[l]}, loc.data_ptr<float>(), nullptr,
+        gather_bags_cpu(pixel_rows[l], level_h[l], level_w[l], loc.data_ptr<float>(), nullptr,
                         V * Lq, Lq, 1, sampled.data_ptr<float>(), nullptr);
       } else {
         auto [idx, wgt] = corners(l, loc, at::Tensor());
@@ -442,16 +491,17 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
   auto x = at::stack(ref_feats, 2) + query.unsqueeze(2);  // [V, Lq, F, C]
   // The official views reinterpret the [.., F, H*1*P*2] linear output as (H, F, P, 2): the level
   // and head axes of the flat memory are scrambled because num_feature_levels is 1 in the config.
-  auto offsets = linear(x, p + ".sampling_offsets").view({V, Lq, H, F, P, 2});
-  auto weights = linear(x, p + ".attention_weights").view({V, Lq, H, F * P});
+  auto offsets = linear(x, p, ".sampling_offsets").view({V, Lq, H, F, P, 2});
+  auto weights = linear(x, p, ".attention_weights").view({V, Lq, H, F * P});
   weights = at::softmax(weights, -1).view({V, Lq, H, F, P});
 
-  std::vector<float> norm;
+  c10::SmallVector<float, 16> norm;
   for (const auto& f : features) {
     norm.push_back(static_cast<float>(f.size(3)));
     norm.push_back(static_cast<float>(f.size(2)));
   }
-  auto normalizer = at::tensor(norm, query.options()).view({1, 1, 1, F, 1, 2});
+  auto normalizer =
+      at::tensor(c10::ArrayRef<float>(norm), query.options()).view({1, 1, 1, F, 1, 2});
   auto locations = reference.unsqueeze(2).unsqueeze(4) + offsets / normalizer;  // [V,Lq,H,F,P,2]
   auto grids = 2 * locations - 1;
 
@@ -460,7 +510,7 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
     at::Tensor input_flatten = at::cat(flat_feats, -1).permute({0, 2, 1});
     if (!rays.empty()) input_flatten = at::cat({input_flatten, at::cat(flat_rays, 1)}, -1);
     const int64_t len_in = input_flatten.size(1);
-    at::Tensor value = linear(input_flatten, p + ".rayconv").view({V, len_in, H, D});
+    at::Tensor value = linear(input_flatten, p, ".rayconv").view({V, len_in, H, D});
     std::vector<at::Tensor> sampled;
     int64_t start = 0;
     for (int64_t l = 0; l < F; ++l) {
@@ -497,15 +547,15 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
       xs = l == 0 ? part : xs.add_(part);
       ones = l == 0 ? mass : ones.add_(mass);
     }
-    xs = xs.view({V, Lq, H, -1});               // [V, Lq, H, Cin]
-    const auto& rw = w(p + ".rayconv.weight");  // [C, Cin]
-    const auto& rb = w(p + ".rayconv.bias");
+    xs = xs.view({V, Lq, H, -1});              // [V, Lq, H, Cin]
+    const auto& rw = w(p, ".rayconv.weight");  // [C, Cin]
+    const auto& rb = w(p, ".rayconv.bias");
     const int64_t cin = rw.size(1);
     auto wh = rw.view({H, D, cin});
     output = at::einsum("vqhc,hdc->vqhd", {xs, wh}) + ones * rb.view({H, D});
     output = output.reshape({V, Lq, H * D});
   }
-  return linear(output, p + ".output_proj");
+  return linear(output, p, ".output_proj");
 }
 
 // lib/models/mvp_decoder.py MvPDecoderLayer.forward (batch 1, post-norm, dropout inactive).
@@ -515,7 +565,7 @@ at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
                                      const std::vector<at::Tensor>& rays,
                                      const std::vector<at::Tensor>& pixel_rows,
                                      const std::vector<ViewInput>& views, LayerTrace* trace) const {
-  const std::string p = "decoder.layers." + std::to_string(layer);
+  const NamePrefix p = NamePrefix().add("decoder.layers.").add(layer);
   const int64_t Q = tgt_in.size(1), C = tgt_in.size(2), H = config_.nhead, hd = C / H;
   const int64_t V = static_cast<int64_t>(views.size());
   const auto fopts = tgt_in.options();
@@ -523,8 +573,8 @@ at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
   // Self-attention (nn.MultiheadAttention, q = k = tgt + pos, v = tgt; torch 1.13 math path).
   at::Tensor tgt = tgt_in;
   {
-    const auto& in_w = w(p + ".self_attn.in_proj_weight");
-    const auto& in_b = w(p + ".self_attn.in_proj_bias");
+    const auto& in_w = w(p, ".self_attn.in_proj_weight");
+    const auto& in_b = w(p, ".self_attn.in_proj_bias");
     auto qk = tgt + query_pos;
     auto q =
         at::linear(qk, in_w.slice(0, 0, C), in_b.slice(0, 0, C)).view({Q, H, hd}).transpose(0, 1);
@@ -537,14 +587,17 @@ at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
     q = q / std::sqrt(static_cast<double>(hd));
     auto attn = at::softmax(at::bmm(q, k.transpose(-2, -1)), -1);
     auto out = at::bmm(attn, v).transpose(0, 1).contiguous().view({1, Q, C});
-    out = linear(out, p + ".self_attn.out_proj");
-    tgt = at::layer_norm(tgt + out, {C}, w(p + ".norm2.weight"), w(p + ".norm2.bias"), 1e-5);
+    out = linear(out, p, ".self_attn.out_proj");
+    tgt = at::layer_norm(tgt + out, {C}, w(p, ".norm2.weight"), w(p, ".norm2.bias"), 1e-5);
   }
 
   // Project the current 3-D estimates into every view (lib/utils/cameras.py, float32).
-  std::vector<float> Rv, Tv, fv, cv, kv, pv, Av;
+  // On the stack for rigs of up to 8 views (more spill to the heap).
+  c10::SmallVector<float, 72> Rv;
+  c10::SmallVector<float, 48> Av;
+  c10::SmallVector<float, 24> Tv, kv;
+  c10::SmallVector<float, 16> fv, cv, pv, whv;
   float max_wh = 0;
-  std::vector<float> whv;
   for (const auto& view : views) {
     const auto& cam = view.camera;
     for (int r = 0; r < 3; ++r)
@@ -558,14 +611,14 @@ at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
     whv.insert(whv.end(), {static_cast<float>(cam.width), static_cast<float>(cam.height)});
     max_wh = std::max({max_wh, static_cast<float>(cam.width), static_cast<float>(cam.height)});
   }
-  auto R = at::tensor(Rv, fopts).view({1, V, 3, 3});
-  auto T = at::tensor(Tv, fopts).view({1, V, 3, 1});
-  auto f = at::tensor(fv, fopts).view({1, V, 2, 1});
-  auto c = at::tensor(cv, fopts).view({1, V, 2, 1});
-  auto kk = at::tensor(kv, fopts).view({1, V, 3, 1});
-  auto pp = at::tensor(pv, fopts).view({1, V, 2, 1});
-  auto trans = at::tensor(Av, fopts).view({1, V, 2, 3});
-  auto wh = at::tensor(whv, fopts).view({1, V, 1, 2});
+  auto R = at::tensor(c10::ArrayRef<float>(Rv), fopts).view({1, V, 3, 3});
+  auto T = at::tensor(c10::ArrayRef<float>(Tv), fopts).view({1, V, 3, 1});
+  auto f = at::tensor(c10::ArrayRef<float>(fv), fopts).view({1, V, 2, 1});
+  auto c = at::tensor(c10::ArrayRef<float>(cv), fopts).view({1, V, 2, 1});
+  auto kk = at::tensor(c10::ArrayRef<float>(kv), fopts).view({1, V, 3, 1});
+  auto pp = at::tensor(c10::ArrayRef<float>(pv), fopts).view({1, V, 2, 1});
+  auto trans = at::tensor(c10::ArrayRef<float>(Av), fopts).view({1, V, 2, 3});
+  auto wh = at::tensor(c10::ArrayRef<float>(whv), fopts).view({1, V, 1, 2});
 
   auto ref_abs = to_mm(reference).unsqueeze(1).expand({1, V, Q, 3});  // [1, V, Q, 3]
   auto xcam = at::matmul(R, ref_abs.transpose(2, 3) - T);             // [1, V, 3, Q]
@@ -584,20 +637,21 @@ at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
   auto clamped = at::clamp(px, -1.0, static_cast<double>(max_wh));
   auto homo = at::cat({clamped, at::ones({1, V, Q, 1}, fopts)}, -1);
   auto net_px = at::matmul(homo, trans.transpose(2, 3));
-  auto img_size = at::tensor(std::vector<float>{static_cast<float>(config_.image_width),
-                                                static_cast<float>(config_.image_height)},
-                             fopts);
+  const float img_wh[2] = {static_cast<float>(config_.image_width),
+                           static_cast<float>(config_.image_height)};
+  auto img_size = at::tensor(c10::ArrayRef<float>(img_wh), fopts);
   auto ref2d = (net_px / img_size).flatten(0, 1).unsqueeze(2);  // [V, Q, 1, 2]
   const int64_t F = static_cast<int64_t>(features.size());
-  std::vector<float> shape_wh, shape_wh1;
+  c10::SmallVector<float, 16> shape_wh, shape_wh1;
   for (const auto& feat : features) {
     shape_wh.insert(shape_wh.end(),
                     {static_cast<float>(feat.size(3)), static_cast<float>(feat.size(2))});
     shape_wh1.insert(shape_wh1.end(),
                      {static_cast<float>(feat.size(3) - 1), static_cast<float>(feat.size(2) - 1)});
   }
-  auto ref_levels = ref2d.expand({V, Q, F, 2}) * at::tensor(shape_wh, fopts).view({F, 2}) /
-                    at::tensor(shape_wh1, fopts).view({F, 2});
+  auto ref_levels = ref2d.expand({V, Q, F, 2}) *
+                    at::tensor(c10::ArrayRef<float>(shape_wh), fopts).view({F, 2}) /
+                    at::tensor(c10::ArrayRef<float>(shape_wh1), fopts).view({F, 2});
 
   auto query = (tgt + query_pos).expand({V, Q, C});
   auto attn_out = projective_attention(layer, query, ref_levels, features, rays, pixel_rows);
@@ -613,22 +667,22 @@ at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
   if (fuse == "mean") {
     tgt2 = tgt2.mean(1);
   } else if (fuse == "cat_proj") {
-    tgt2 = linear(tgt2.permute({0, 2, 1, 3}).contiguous().view({1, Q, V * C}),
-                  p + ".fuse_view_projction");
+    tgt2 = linear(tgt2.permute({0, 2, 1, 3}).contiguous().view({1, Q, V * C}), p,
+                  ".fuse_view_projction");
   } else if (fuse == "sum_proj") {
-    tgt2 = linear(tgt2.sum(1), p + ".fuse_view_projction");
+    tgt2 = linear(tgt2.sum(1), p, ".fuse_view_projction");
   } else if (fuse == "attn_fuse_dot_prod" || fuse == "attn_fuse_dot_prod_proj") {
     auto weight = at::matmul(tgt2.permute({0, 2, 1, 3}), tgt.unsqueeze(-1)).softmax(-2);
     tgt2 = (tgt2.transpose(1, 2) * weight).sum(-2);
-    if (fuse == "attn_fuse_dot_prod_proj") tgt2 = linear(tgt2, p + ".fuse_view_projction");
+    if (fuse == "attn_fuse_dot_prod_proj") tgt2 = linear(tgt2, p, ".fuse_view_projction");
   } else {  // attn_fuse_subtract(_proj)
-    auto weight = linear(at::relu(tgt2 - tgt.unsqueeze(1)), p + ".attn_proj.1");
+    auto weight = linear(at::relu(tgt2 - tgt.unsqueeze(1)), p, ".attn_proj.1");
     tgt2 = (weight * tgt2).sum(1);
-    if (fuse == "attn_fuse_subtract_proj") tgt2 = linear(tgt2, p + ".fuse_view_projction");
+    if (fuse == "attn_fuse_subtract_proj") tgt2 = linear(tgt2, p, ".fuse_view_projction");
   }
-  tgt = at::layer_norm(tgt + tgt2, {C}, w(p + ".norm1.weight"), w(p + ".norm1.bias"), 1e-5);
-  auto ffn = linear(activation(linear(tgt, p + ".linear1")), p + ".linear2");
-  return at::layer_norm(tgt + ffn, {C}, w(p + ".norm3.weight"), w(p + ".norm3.bias"), 1e-5);
+  tgt = at::layer_norm(tgt + tgt2, {C}, w(p, ".norm1.weight"), w(p, ".norm1.bias"), 1e-5);
+  auto ffn = linear(activation(linear(tgt, p, ".linear1")), p, ".linear2");
+  return at::layer_norm(tgt + ffn, {C}, w(p, ".norm3.weight"), w(p, ".norm3.bias"), 1e-5);
 }
 
 // multi_view_pose_transformer.py MultiviewPosetransformer.forward after the backbone, with
@@ -657,7 +711,7 @@ NetworkOutput MvPNetwork::decode(std::vector<at::Tensor> features,
 
   at::Tensor reference;
   if (config_.query_adaptation) {
-    std::vector<at::Tensor> pooled;
+    c10::SmallVector<at::Tensor, 4> pooled;
     for (int l = 0; l < 3; ++l) pooled.push_back(at::adaptive_avg_pool2d(features[l], {1, 1}));
     auto feats = at::cat(pooled, 1).squeeze().view({1, -1});
     auto ref_feats = linear(feats, "reference_feats").unsqueeze(0);
@@ -672,7 +726,7 @@ NetworkOutput MvPNetwork::decode(std::vector<at::Tensor> features,
   std::vector<at::Tensor> pixel_rows;
   if (!literal_) {
     for (std::size_t l = 0; l < features.size(); ++l) {
-      std::vector<at::Tensor> parts{features[l].permute({0, 2, 3, 1})};  // [V, h, w, C]
+      c10::SmallVector<at::Tensor, 2> parts{features[l].permute({0, 2, 3, 1})};  // [V, h, w, C]
       if (!rays.empty()) parts.push_back(rays[l]);
       auto rows = parts.size() == 1 ? parts[0] : at::cat(parts, -1);
       pixel_rows.push_back(rows.reshape({-1, rows.size(3)}).contiguous());
@@ -684,20 +738,21 @@ NetworkOutput MvPNetwork::decode(std::vector<at::Tensor> features,
     LayerTrace lt;
     output = decoder_layer(l, output, query_pos, detach_refs_ ? reference.detach() : reference,
                            features, rays, pixel_rows, views, trace ? &lt : nullptr);
-    const std::string ls = std::to_string(l);
-    auto coord = at::sigmoid(mlp(output, "pose_embed." + ls) + inverse_sigmoid(reference));
+    const NamePrefix pose_embed = NamePrefix().add("pose_embed.").add(l);
+    const NamePrefix class_embed = NamePrefix().add("class_embed.").add(l);
+    auto coord = at::sigmoid(mlp(output, pose_embed) + inverse_sigmoid(reference));
     if (config_.with_pose_refine) reference = detach_refs_ ? coord.detach() : coord;
     out.hs.push_back(output);
     out.references.push_back(reference);
 
-    auto joint_logits = linear(output, "class_embed." + ls).view({1, N, J, 2});
+    auto joint_logits = linear(output, class_embed).view({1, N, J, 2});
     at::Tensor logits;
     if (config_.pred_class_fuse == "mean") {
       logits = inverse_sigmoid(joint_logits.sigmoid().mean(2));
     } else if (config_.pred_class_fuse == "feat_mean_pool") {
       logits = joint_logits.mean(2);
     } else {
-      logits = linear(std::get<0>(output.view({1, N, J, C}).max(2)), "class_embed." + ls);
+      logits = linear(std::get<0>(output.view({1, N, J, C}).max(2)), class_embed);
     }
     if (config_.convert_joint_format_indices) {
       const auto& idx = *config_.convert_joint_format_indices;

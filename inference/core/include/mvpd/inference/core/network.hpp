@@ -12,6 +12,7 @@
 #include <ATen/core/Tensor.h>
 
 #include <string>
+#include <string_view>
 #include <unordered_map>
 #include <utility>
 #include <vector>
@@ -110,17 +111,21 @@ class MvPNetwork {
   void set_detach_references(bool detach) { detach_refs_ = detach; }
 
  private:
-  const at::Tensor& w(const std::string& name) const;
-  at::Tensor linear(const at::Tensor& x, const std::string& name) const;
-  at::Tensor batch_norm(const at::Tensor& x, const std::string& name) const;
-  // conv2d (no bias) then BatchNorm `bn`, or the folded convolution on the fast path.
-  at::Tensor conv_bn(const at::Tensor& x, const std::string& conv, const std::string& bn,
-                     int64_t stride, int64_t pad) const;
+  // Weights by name, the name given in parts (a prefix such as "decoder.layers.2" and suffixes):
+  // the parts are joined in a per-thread buffer that keeps its capacity, so the lookups of a
+  // frame set allocate nothing (scripts/alloc-count.sh). Throws (TORCH_CHECK) on a missing name.
+  const at::Tensor& w(std::string_view a, std::string_view b = {}, std::string_view c = {}) const;
+  at::Tensor linear(const at::Tensor& x, std::string_view name, std::string_view sub = {}) const;
+  at::Tensor batch_norm(const at::Tensor& x, std::string_view name,
+                        std::string_view sub = {}) const;
+  // conv2d (no bias) then BatchNorm `prefix + bn`, or the folded convolution on the fast path.
+  at::Tensor conv_bn(const at::Tensor& x, std::string_view prefix, std::string_view conv,
+                     std::string_view bn, int64_t stride, int64_t pad) const;
   const std::unordered_map<std::string, at::Tensor>& backbone_weights() const {
     return backbone_low_ ? low_weights_ : weights_;
   }
   at::Tensor activation(const at::Tensor& x) const;
-  at::Tensor mlp(const at::Tensor& x, const std::string& name) const;
+  at::Tensor mlp(const at::Tensor& x, std::string_view name) const;
   at::Tensor decoder_layer(int layer, const at::Tensor& tgt, const at::Tensor& query_pos,
                            const at::Tensor& reference, const std::vector<at::Tensor>& features,
                            const std::vector<at::Tensor>& rays,
