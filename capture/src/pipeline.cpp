@@ -233,6 +233,7 @@ void CapturePipeline::run_camera(Runner& r) {
         spdlog::info("camera '{}': reconnected", src.name());
       }
       lost = false;
+      r.reconnecting.store(false, std::memory_order_release);
       backoff_ms = 100;
     }
     Result<Frame> f = src.next(options_.wait_timeout_ms);
@@ -249,6 +250,7 @@ void CapturePipeline::run_camera(Runner& r) {
         spdlog::warn("{}; retrying", e.message);
         set_error(e.message);
         lost = true;
+        r.reconnecting.store(true, std::memory_order_release);
         sync_->tick(monotonic_ns());
         break;
       case ErrorCode::kNotFound:  // end of a non-looping replay: nothing more will come
@@ -301,6 +303,8 @@ std::vector<CameraStatus> CapturePipeline::camera_status() const {
     CameraStatus s;
     s.name = r->source->name();
     s.state = r->source->state();
+    if (s.state != CameraState::kStreaming && r->reconnecting.load(std::memory_order_acquire))
+      s.state = CameraState::kLost;
     s.counters = snapshot(r->source->counters());
     std::lock_guard<std::mutex> lock(r->error_mutex);
     s.last_error = r->last_error;

@@ -5,7 +5,7 @@ and `mvpctl echo --status --json` print them. Standard library only.
   multihost_check.py status --rig R --cameras cam0,cam1 [--lost cam3,cam4] [--out FILE] < statuses
       Picks the newest status of rig R from stdin. Exit 0 when it lists exactly those cameras
       (plus the --lost ones), every listed camera has frames and is streaming (state, when the
-      status has one), and every --lost camera is lost (or closed: being reconnected) and the
+      status has one), and every --lost camera is lost (being reconnected) and the
       rig degraded; --min-fps F: every listed camera at F fps or more; --drops-above D: the
       cameras' drops sum to more than D; --any-state: no check of states and frames. Writes that status to FILE. Exit 1 otherwise, with one
       sentence on stderr.
@@ -67,10 +67,10 @@ def cmd_status(a):
         if a.any_state:
             continue
         if c["name"] in lost:
-            # The capture pipeline reports a camera it is reconnecting to as closed; lost is the
-            # interface's word for a remote camera whose node is gone. Either is not streaming.
-            if state is not None and state not in ("lost", "closed"):
-                problems.append(f"{c['name']} is {state}, expected lost (or closed)")
+            # A camera the pipeline lost and is reconnecting to is reported lost, also while
+            # its source is closed between attempts.
+            if state is not None and state != "lost":
+                problems.append(f"{c['name']} is {state}, expected lost")
             continue
         if c.get("frames", 0) <= 0:
             problems.append(f"{c['name']} has no frames")

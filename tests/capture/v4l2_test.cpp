@@ -292,7 +292,8 @@ TEST(V4l2, SilentLossIsNoticedByTheProbe) {
   EXPECT_EQ(src.state(), CameraState::kStreaming);
 }
 
-// Catches: a lost camera not being reconnected by its thread, or the rest of the rig stopping.
+// Catches: a lost camera not being reconnected by its thread, the rest of the rig stopping, or
+// the status calling a camera that is being reconnected "closed" instead of lost.
 TEST(V4l2, PipelineReconnectsAfterReplugWhileOtherCamerasRun) {
   V4l2Emulator emu0;
   V4l2EmulatorOptions o1;
@@ -322,6 +323,8 @@ TEST(V4l2, PipelineReconnectsAfterReplugWhileOtherCamerasRun) {
   // cam0 keeps capturing while cam1 is away; its frames cannot form sets.
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   EXPECT_GT(p.camera_status()[0].counters.frames, 10u);
+  // Unplugged, its re-opens fail and its source is closed between them: the status says lost.
+  EXPECT_EQ(p.camera_status()[1].state, CameraState::kLost);
   emu1.replug();
   const auto t1 = std::chrono::steady_clock::now();
   while (p.camera_status()[1].counters.reconnects == 0 &&
@@ -329,6 +332,7 @@ TEST(V4l2, PipelineReconnectsAfterReplugWhileOtherCamerasRun) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   EXPECT_EQ(p.camera_status()[1].counters.reconnects, 1u);
+  EXPECT_EQ(p.camera_status()[1].state, CameraState::kStreaming);
   const auto emitted = p.synchronizer().stats().sets_emitted;
   ASSERT_TRUE(p.pop(set, 2000));
   ASSERT_TRUE(p.pop(set, 2000));

@@ -34,8 +34,8 @@ class CharucoScene;
 // capture node arrive through transport, which capture must not include). Called by
 // make_source() on the creating thread; the source it returns is owned by the pipeline like any
 // other. Errors are returned as they are (the daemon's message names the camera).
-using ExternalSourceFactory = std::function<Result<std::unique_ptr<Source>>(
-    const config::RigConfig& rig, int camera_index)>;
+using ExternalSourceFactory =
+    std::function<Result<std::unique_ptr<Source>>(const config::RigConfig& rig, int camera_index)>;
 
 struct PipelineOptions {
   std::optional<RingPolicy> ring_policy;  // overrides sync.ring_policy (recording: lossless)
@@ -92,6 +92,9 @@ class CapturePipeline {
   const Source& source(int index) const {
     return *runners_[static_cast<std::size_t>(index)]->source;
   }
+  // Every camera's state, counters and last error. A camera lost while streaming reads kLost
+  // until it streams again (its source is closed between reconnection attempts); one that never
+  // streamed reads its source's state. Any thread; takes each camera's error mutex briefly.
   std::vector<CameraStatus> camera_status() const;
   // True once every camera has reached the end of its stream (non-looping replays): nothing
   // more will come once the ring is drained. Any thread.
@@ -104,6 +107,9 @@ class CapturePipeline {
     mutable std::mutex error_mutex;
     std::string last_error;
     std::atomic<bool> finished{false};  // the source reached its end (non-looping replay)
+    // Lost while streaming and not streaming again yet: between reconnection attempts the
+    // source itself is closed, but the camera's status says lost (it is expected back).
+    std::atomic<bool> reconnecting{false};
   };
   void run_camera(Runner& runner);
   void run_trigger(double fps);
