@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <iterator>
 #include <limits>
 
 namespace mvpd::capture {
@@ -74,11 +75,19 @@ std::int64_t Synchronizer::key_of(const Frame& frame, int camera) {
     // A rig-wide trigger index (synthetic scenes, remote cameras) is the same number for the same
     // instant on every camera and host: matched as it is. Otherwise the sequence number counted
     // from the camera's first frame (cameras triggered together from their start).
-    if (frame.trigger_index >= 0) return frame.trigger_index;
+    if (frame.trigger_index >= 0) {
+      tl.seq_keys = false;
+      return frame.trigger_index;
+    }
     if (!tl.started) {
       tl.started = true;
       tl.first_seq = frame.seq;
+    } else if (frame.host_ts_ns > tl.last_push_host) {
+      tl.intervals[tl.intervals_seen % 8] = frame.host_ts_ns - tl.last_push_host;
+      ++tl.intervals_seen;
     }
+    tl.seq_keys = true;
+    tl.last_push_host = frame.host_ts_ns;
     return static_cast<std::int64_t>(frame.seq - tl.first_seq);
   }
   if (!options_.use_device_timestamps) return frame.host_ts_ns;
@@ -170,6 +179,53 @@ bool Synchronizer::expire(std::int64_t now_ns) {
   return true;
 }
 
+std::int64_t Synchronizer::trigger_period_ns() const {
+  if (options_.match != SyncMatch::kTrigger) return 0;
+  std::int64_t period = 0;
+  for (const Timeline& tl : timelines_) {
+    if (!tl.seq_keys || tl.intervals_seen < 8) return 0;
+    std::int64_t v[8];
+    std::copy(std::begin(tl.intervals), std::end(tl.intervals), v);
+    std::nth_element(v, v + 4, v + 8);  // the median: a missed trigger's double interval is rare
+    period = period == 0 ? v[4] : std::min(period, v[4]);
+  }
+  return period;
+}
+
+bool Synchronizer::align_triggers(std::int64_t period) {
+  // Host receive times after each camera's learnt offset; before any offset is known the first
+  // set (cameras triggered together from their start) teaches it.
+  std::int64_t newest = std::numeric_limits<std::int64_t>::min();
+  for (std::size_t c = 0; c < queues_.size(); ++c) {
+    if (!timelines_[c].offset_known) return false;
+    newest = std::max(newest, queues_[c].front().frame.host_ts_ns - timelines_[c].host_offset);
+  }
+  bool changed = false;
+  for (std::size_t c = 0; c < queues_.size(); ++c) {
+    auto& q = queues_[c];
+    if (q.front().frame.host_ts_ns - timelines_[c].host_offset < newest - period / 2) {
+      q.pop_front();  // from a trigger another camera missed: its partners will never come
+      ++stats_.cameras[c].unmatched;
+      changed = true;
+    }
+  }
+  if (changed) return true;
+  std::int64_t kmax = std::numeric_limits<std::int64_t>::min();
+  for (auto& q : queues_) kmax = std::max(kmax, q.front().key);
+  for (std::size_t c = 0; c < queues_.size(); ++c) {
+    auto& q = queues_[c];
+    const std::int64_t delta = kmax - q.front().key;
+    if (delta == 0) continue;
+    // Same trigger, fewer frames so far: this camera missed (or merged) triggers. Its queued and
+    // future keys move by the difference.
+    for (std::size_t i = 0; i < q.size; ++i)
+      q.entries[(q.head + i) % q.entries.size()].key += delta;
+    timelines_[c].first_seq -= static_cast<std::uint64_t>(delta);
+    ++stats_.cameras[c].trigger_resyncs;
+  }
+  return false;
+}
+
 void Synchronizer::assemble(std::int64_t now_ns) {
   const std::int64_t tol = options_.match == SyncMatch::kTrigger ? 0 : options_.tolerance_ns;
   for (;;) {
@@ -178,6 +234,9 @@ void Synchronizer::assemble(std::int64_t now_ns) {
     if (!all) {
       if (expire(now_ns)) continue;
       return;
+    }
+    if (const std::int64_t period = trigger_period_ns(); period > 0) {
+      if (align_triggers(period)) continue;
     }
     std::int64_t kmax = std::numeric_limits<std::int64_t>::min();
     for (auto& q : queues_) kmax = std::max(kmax, q.front().key);
@@ -206,6 +265,16 @@ void Synchronizer::assemble(std::int64_t now_ns) {
       set.frames[c] = std::move(f);
       q.pop_front();
       ++stats_.cameras[c].matched;
+    }
+    if (options_.match == SyncMatch::kTrigger) {
+      // Each camera's receive offset to camera 0 (a fixed transfer delay), learnt from the sets.
+      const std::int64_t ref = set.frames[0].host_ts_ns;
+      for (std::size_t c = 0; c < queues_.size(); ++c) {
+        Timeline& tl = timelines_[c];
+        const std::int64_t off = set.frames[c].host_ts_ns - ref;
+        tl.host_offset = tl.offset_known ? tl.host_offset + (off - tl.host_offset) / 8 : off;
+        tl.offset_known = true;
+      }
     }
     set.index = stats_.sets_emitted;
     set.timestamp_ns = tmin;

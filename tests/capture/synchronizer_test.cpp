@@ -167,6 +167,34 @@ TEST(Synchronizer, TriggerIndexMatching) {
   fx.expect_accounted();
 }
 
+// Catches: a camera that misses a trigger without a gap in its sequence numbers (the GigE fake
+// camera makes one frame of two triggers that land in one 40 ms slot; a real camera still
+// exposing ignores one) staying one key behind for good, so that every later set pairs frames of
+// two different triggers or none forms at all. cam1 receives 20 ms after cam0 (a fixed transfer
+// delay, not a misalignment) and misses triggers 12 and 25.
+TEST(Synchronizer, MissedTriggerWithoutSequenceGapIsResynchronised) {
+  Fixture fx(2, SyncMatch::kTrigger, false, 16, RingPolicy::kBlockProducer);
+  std::uint64_t seq1 = 40;
+  for (int k = 0; k < 40; ++k) {
+    const std::int64_t t = 1000 * kMs + k * kPeriod;
+    fx.push(0, 100 + k, t, t);
+    if (k != 12 && k != 25) fx.push(1, seq1++, t + 20 * kMs, t + 20 * kMs);
+  }
+  auto s = fx.sync->stats();
+  EXPECT_EQ(s.sets_emitted, 38u);
+  EXPECT_EQ(s.cameras[1].trigger_resyncs, 2u);
+  EXPECT_EQ(s.cameras[0].unmatched, 2u);  // cam0's frames of triggers 12 and 25
+  fx.expect_accounted();
+  // Every set holds one trigger: cam1's frame 20 ms after cam0's, never a period off.
+  FrameSet out;
+  int sets = 0;
+  while (fx.ring.pop(out, 0)) {
+    EXPECT_EQ(out.frames[1].host_ts_ns - out.frames[0].host_ts_ns, 20 * kMs) << "set " << sets;
+    ++sets;
+  }
+  EXPECT_EQ(sets, 38);
+}
+
 // Catches: the queue growing beyond its depth when nothing can ever match.
 TEST(Synchronizer, QueueDepthBoundsMemory) {
   Fixture fx(2, SyncMatch::kTimestamp, false, 4);

@@ -9,7 +9,8 @@
 // one (synthetic scenes, remote cameras whose capture node sent one), else the sequence number
 // counted from each camera's first frame. Remote cameras (`source: dds`) arrive with their
 // timestamps already moved onto this host's clock by the estimated offset of their capture
-// node (service/src/frame_link.hpp), so timestamp matching works across hosts as it does locally. Memory is bounded: each camera has a fixed queue of `queue_depth` frames.
+// node (service/src/frame_link.hpp), so timestamp matching works across hosts as it does locally.
+// Memory is bounded: each camera has a fixed queue of `queue_depth` frames.
 //
 // Where every frame goes (the tests check the sum exactly):
 //   matched    part of an emitted set
@@ -24,6 +25,14 @@
 // Clock jumps (device timestamps): a frame whose device time goes backwards, or forwards by more
 // than 1 s beyond the host time elapsed, re-bases that camera's timeline so that it continues
 // from its previous frame; counted in clock_jumps.
+// Missed triggers (kTrigger by sequence number): a camera that misses a trigger, or makes one
+// frame of two triggers that came too close, has its sequence numbers one behind the others for
+// good. Once every camera has delivered 8 frames, the synchronizer checks each set against the
+// host receive times: each camera's offset to camera 0 is learnt from the matched sets (a fixed
+// transfer delay is fine), and heads more than half a trigger period (the median interval of
+// each camera's last frames) older than the newest, after that offset, are dropped as unmatched;
+// heads aligned in time whose keys differ have their camera's keys moved onto the others'
+// (counted in trigger_resyncs).
 #pragma once
 
 #include <condition_variable>
@@ -40,6 +49,7 @@ namespace mvpd::capture {
 struct SyncCameraStats {
   std::uint64_t pushed = 0, matched = 0, unmatched = 0, expired = 0, overflow = 0, pending = 0;
   std::uint64_t clock_jumps = 0;
+  std::uint64_t trigger_resyncs = 0;  // kTrigger: this camera's keys moved after a missed trigger
 };
 
 struct SyncStats {
@@ -105,7 +115,20 @@ class Synchronizer {
     bool started = false;
     std::uint64_t first_seq = 0;
     std::int64_t last_device = 0, last_host = 0, correction = 0;
+    // kTrigger by sequence number: the last host intervals (median = the trigger period) and the
+    // host receive offset to camera 0 learnt from matched sets.
+    bool seq_keys = false;
+    std::int64_t intervals[8] = {};
+    int intervals_seen = 0;
+    std::int64_t last_push_host = 0;
+    bool offset_known = false;
+    std::int64_t host_offset = 0;
   };
+  // kTrigger by sequence number with enough history: the trigger period (0 when not known yet).
+  std::int64_t trigger_period_ns() const;
+  // kTrigger by sequence number: drops heads from an earlier trigger and re-keys cameras whose
+  // aligned heads carry other keys. True when it changed a queue (assemble() re-evaluates).
+  bool align_triggers(std::int64_t period);
 
   void push_locked(std::unique_lock<std::mutex>& lock, Frame frame, std::int64_t now_ns);
   std::int64_t key_of(const Frame& frame, int camera);
