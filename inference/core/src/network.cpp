@@ -265,6 +265,7 @@ std::vector<at::Tensor> MvPNetwork::backbone(const at::Tensor& images) const {
   std::vector<at::Tensor> raw = backbone_deconvs(images);
   const int n = static_cast<int>(raw.size());
   std::vector<at::Tensor> levels;
+  levels.reserve(config_.use_feat_level.size());
   for (int i = 0; i < n; ++i)
     for (int l : config_.use_feat_level)
       if (l == i) levels.push_back(raw[i].to(at::kFloat));
@@ -313,6 +314,7 @@ std::vector<at::Tensor> MvPNetwork::backbone_deconvs(const at::Tensor& images) c
     }
   }
   std::vector<at::Tensor> raw;
+  raw.reserve(config_.deconv_kernels.size());
   const int n = static_cast<int>(config_.deconv_kernels.size());
   for (int i = 0; i < n; ++i) {
     const int k = config_.deconv_kernels[i];
@@ -357,6 +359,7 @@ std::vector<at::Tensor> MvPNetwork::backbone_deconvs(const at::Tensor& images) c
 std::vector<at::Tensor> MvPNetwork::camera_embeddings(const std::vector<at::Tensor>& features,
                                                       const std::vector<ViewInput>& views) const {
   std::vector<at::Tensor> out;
+  out.reserve(features.size());
   const auto& mode = config_.projattn_posembed_mode;
   if (mode == "ablation_not_use_rayconv") return out;
   const int64_t V = static_cast<int64_t>(views.size());
@@ -693,6 +696,10 @@ NetworkOutput MvPNetwork::decode(std::vector<at::Tensor> features,
   TORCH_CHECK(static_cast<int>(views.size()) == config_.num_views, "expected ", config_.num_views,
               " views, got ", views.size());
   NetworkOutput out;
+  // One allocation per list instead of one per doubling.
+  const auto layers = static_cast<std::size_t>(std::max(0, config_.num_decoder_layers));
+  for (auto* list : {&out.hs, &out.references, &out.logits, &out.poses, &out.joint_logits})
+    list->reserve(layers);
   const int64_t C = config_.d_model, N = config_.num_instance, J = config_.num_keypoints;
   if (rays.empty()) rays = camera_embeddings(features, views);
 
@@ -724,6 +731,7 @@ NetworkOutput MvPNetwork::decode(std::vector<at::Tensor> features,
   // Pixel-major [feature, ray] rows of every view, one tensor per level ([V * h * w, Cin]),
   // shared by the layers' ProjAttn.
   std::vector<at::Tensor> pixel_rows;
+  pixel_rows.reserve(features.size());
   if (!literal_) {
     for (std::size_t l = 0; l < features.size(); ++l) {
       c10::SmallVector<at::Tensor, 2> parts{features[l].permute({0, 2, 3, 1})};  // [V, h, w, C]
