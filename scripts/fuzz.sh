@@ -81,6 +81,19 @@ if [[ ! -f $build/seeds/fuzz_checkpoint/tiny.pth && -x $release/service/mvpctl ]
   "$release/service/mvpctl" model init --model-config tests/service/data/tiny-3view.yaml --fp16 \
     -o "$build/seeds/fuzz_checkpoint/tiny.pth" 2>/dev/null || true
 fi
+# libFuzzer keeps only the first -max_len bytes of a seed (1 MB here at most), and a cut zip has
+# no central directory: the 37 MB tiny.pth alone never gets past the archive check (measured:
+# coverage 59 after 10^6 executions). A small torch.save archive of the same shape of content
+# (nested dict, float16/float32/int64 tensors, a shared storage) from Debian's python3-torch,
+# where it is installed, fits whole.
+if [[ ! -f $build/seeds/fuzz_checkpoint/small.pth ]] && /usr/bin/python3 -c 'import torch' 2>/dev/null; then
+  /usr/bin/python3 -c 'import sys, torch
+torch.manual_seed(0)
+w = torch.randn(4, 3)
+torch.save({"state_dict": {"backbone.conv1.weight": w.half(), "view_of_it": w[1:],
+            "decoder.layers.0.linear1.bias": torch.zeros(8), "steps": torch.arange(5)},
+            "epoch": 3, "config": ["r18", 0.5]}, sys.argv[1])' "$build/seeds/fuzz_checkpoint/small.pth" || true
+fi
 if [[ -f $build/seeds/fuzz_checkpoint/tiny.pth && ! -f $build/seeds/fuzz_checkpoint_index/data.pkl ]]; then
   /usr/bin/python3 -c 'import sys, zipfile
 z = zipfile.ZipFile(sys.argv[1])
@@ -109,8 +122,12 @@ for t in "${targets[@]}"; do
   # The fuzzer's own exit status counts too (a crash while loading the corpus, a bad flag), not
   # only a new artifact; its full log stays in $build/logs/$t.log.
   mkdir -p "$build/logs"
+  # fuzz/lsan.supp names the one leak inside LibTorch that mvpd cannot free (its comment says
+  # why); matching its frame needs the slow unwinder, paid only where LibTorch parses.
+  san=(env LSAN_OPTIONS="suppressions=$root/fuzz/lsan.supp:print_suppressions=0")
+  [[ $t == fuzz_checkpoint ]] && san+=(ASAN_OPTIONS="fast_unwind_on_malloc=0${ASAN_OPTIONS:+:$ASAN_OPTIONS}")
   rc=0
-  nice -n "$niceness" "$build/fuzz/$t" -max_total_time="$seconds" "${par[@]}" \
+  nice -n "$niceness" "${san[@]}" "$build/fuzz/$t" -max_total_time="$seconds" "${par[@]}" \
     -rss_limit_mb=2048 -malloc_limit_mb=1024 -timeout=10 -print_final_stats=1 \
     -artifact_prefix="$artifacts" "${dict[@]}" "$corpus" "${dirs[@]}" > "$build/logs/$t.log" 2>&1 || rc=$?
   grep -E '^(#[0-9]+.*(DONE|INITED)|stat::|==[0-9]+==ERROR|SUMMARY|.*artifact)' "$build/logs/$t.log" || true
