@@ -83,7 +83,7 @@ std::int64_t Synchronizer::key_of(const Frame& frame, int camera) {
       tl.started = true;
       tl.first_seq = frame.seq;
     } else if (frame.host_ts_ns > tl.last_push_host) {
-      tl.intervals[tl.intervals_seen % 8] = frame.host_ts_ns - tl.last_push_host;
+      tl.intervals[tl.intervals_seen % kPeriodWindow] = frame.host_ts_ns - tl.last_push_host;
       ++tl.intervals_seen;
     }
     tl.seq_keys = true;
@@ -183,11 +183,12 @@ std::int64_t Synchronizer::trigger_period_ns() const {
   if (options_.match != SyncMatch::kTrigger) return 0;
   std::int64_t period = 0;
   for (const Timeline& tl : timelines_) {
-    if (!tl.seq_keys || tl.intervals_seen < 8) return 0;
-    std::int64_t v[8];
+    if (!tl.seq_keys || tl.intervals_seen < kPeriodWindow) return 0;
+    std::int64_t v[kPeriodWindow];
     std::copy(std::begin(tl.intervals), std::end(tl.intervals), v);
-    std::nth_element(v, v + 4, v + 8);  // the median: a missed trigger's double interval is rare
-    period = period == 0 ? v[4] : std::min(period, v[4]);
+    // The median: a missed trigger's double interval is rare.
+    std::nth_element(v, v + kPeriodWindow / 2, v + kPeriodWindow);
+    period = period == 0 ? v[kPeriodWindow / 2] : std::min(period, v[kPeriodWindow / 2]);
   }
   return period;
 }

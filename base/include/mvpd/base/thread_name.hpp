@@ -7,7 +7,7 @@
 
 #include <pthread.h>
 
-#include <string>
+#include <cstddef>
 #include <string_view>
 
 namespace mvpd {

@@ -111,6 +111,9 @@ class Synchronizer {
       return e;
     }
   };
+  // kTrigger by sequence number: host intervals per camera whose median is the trigger period;
+  // the resync starts once every camera has delivered this many.
+  static constexpr int kPeriodWindow = 8;
   struct Timeline {
     bool started = false;
     std::uint64_t first_seq = 0;
@@ -118,7 +121,7 @@ class Synchronizer {
     // kTrigger by sequence number: the last host intervals (median = the trigger period) and the
     // host receive offset to camera 0 learnt from matched sets.
     bool seq_keys = false;
-    std::int64_t intervals[8] = {};
+    std::int64_t intervals[kPeriodWindow] = {};
     int intervals_seen = 0;
     std::int64_t last_push_host = 0;
     bool offset_known = false;
