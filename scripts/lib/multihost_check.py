@@ -209,7 +209,8 @@ def main():
     # follow the real clock, so which stretch of the scene a run sees varies: runs measured
     # 2.18-3.47 persons per frame for the demo's 3 people (one stretch where the model saw 2 of
     # them for 16 frames). Frames of another rig (tworigs_test.sh: 1 person beside 3) still
-    # move the mean by more than this.
+    # move the mean by more than this. The 20-frame demo (demo_test.sh) passes --tolerance 1.5:
+    # see there.
     q.add_argument("--tolerance", type=float, default=1.0)
     q.add_argument("--warmup", type=int, default=3)
     q.set_defaults(run=cmd_poses)

@@ -39,6 +39,7 @@ struct PredictArgs {
   std::int64_t frames = -1;  // synthetic: 100; recording: every set (after the stride)
   std::int64_t stride = -1;  // synthetic: 7 (as mvpctl train); recording: 1
   std::int64_t scene_seed = -1;
+  std::int64_t first_frame = 0;  // synthetic: scene frame of the first sample
   int persons = 0, random_scenes = 0, threads = 0;
   double threshold = 0;
   bool threshold_given = false;
@@ -96,10 +97,14 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
     fail(kExitBadInput, "predict needs --config RIG.yaml (its synthetic scene) or --recording DIR");
   if (!a.recording.empty() && synthetic_flags_given)
     fail(kExitBadInput,
-         "--persons, --scene-seed and --random-scenes choose a synthetic scene; a --recording "
+         "--persons, --scene-seed, --first-frame and --random-scenes choose a synthetic scene; a "
+         "--recording "
          "has its own");
   if (a.frames == 0 || a.frames < -1) fail(kExitBadInput, "--frames must be positive");
   if (a.stride == 0 || a.stride < -1) fail(kExitBadInput, "--frame-stride must be positive");
+  if (a.first_frame < 0) fail(kExitBadInput, "--first-frame must be 0 or positive");
+  if (a.first_frame > 0 && a.random_scenes > 0)
+    fail(kExitBadInput, "--first-frame: --random-scenes draws a scene frame per sample");
   if (a.random_scenes < 0 || a.random_scenes > 64)
     fail(kExitBadInput, "--random-scenes: the most people per scene must be 1..64");
   if (a.threads < 0) fail(kExitBadInput, "--threads must be 0 (all cores) or positive");
@@ -153,6 +158,7 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
     auto source = SyntheticSamples::create(rig, persons, seed, stride, a.random_scenes);
     if (!source.ok()) fail(source.error());
     synthetic = std::move(source).value();
+    synthetic->set_first_frame(a.first_frame);
     const std::int64_t n = a.frames > 0 ? a.frames : 100;
     // Sample i is scene frame i * stride, shown at the rig's frame rate (the scene's clock).
     const double fps = s0.fps > 0 ? s0.fps : 30.0;
@@ -365,6 +371,10 @@ void add_predict_commands(CLI::App& app) {
   auto* seed = cmd->add_option("--scene-seed", args->scene_seed,
                                "synthetic scene seed (default: the rig's); another seed = a "
                                "held-out sequence");
+  auto* first = cmd->add_option(
+      "--first-frame", args->first_frame,
+      "synthetic: scene frame of the first sample (default 0); a daemon shows frame "
+      "(unix time / frame period) mod 2^20");
   auto* persons =
       cmd->add_option("--persons", args->persons, "people in the scene (default: the rig's)");
   auto* random =
@@ -388,9 +398,9 @@ void add_predict_commands(CLI::App& app) {
   cmd->add_option("--raw-output", args->raw_output,
                   "also write the raw output of the same forward passes to this file (for "
                   "mvpctl eval --tracking --raw-predictions)");
-  cmd->callback([args, thr, seed, persons, random] {
+  cmd->callback([args, thr, seed, first, persons, random] {
     args->threshold_given = thr->count() > 0;
-    run_predict(*args, seed->count() + persons->count() + random->count() > 0);
+    run_predict(*args, seed->count() + first->count() + persons->count() + random->count() > 0);
   });
 }
 

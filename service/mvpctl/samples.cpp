@@ -67,7 +67,7 @@ std::vector<capture::PersonPose> SyntheticSamples::poses(std::int64_t index) con
     const auto frame = static_cast<std::int64_t>(next() % 1000000ULL);
     capture::SyntheticScene(persons, seed, scene_->fps(), scene_->style()).poses(frame, out);
   } else {
-    scene_->poses(index * stride_, out);
+    scene_->poses(first_frame_ + index * stride_, out);
   }
   return out;
 }

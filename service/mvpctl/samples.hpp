@@ -31,8 +31,8 @@ class SyntheticSamples final : public training::SampleSource {
  public:
   // Errors: a camera whose render size differs from its calibration, a source that fails to
   // open. `random_max_persons` > 0 selects random scenes of 1..that many people.
-  static Result<std::unique_ptr<SyntheticSamples>> create(const config::RigConfig& rig,
-                                                          int persons, std::uint64_t scene_seed,
+  static Result<std::unique_ptr<SyntheticSamples>> create(const config::RigConfig& rig, int persons,
+                                                          std::uint64_t scene_seed,
                                                           std::int64_t stride,
                                                           int random_max_persons);
 
@@ -40,6 +40,10 @@ class SyntheticSamples final : public training::SampleSource {
   // The people of sample `index` (what sample() renders), without rendering.
   std::vector<capture::PersonPose> poses(std::int64_t index) const;
   int views() const { return static_cast<int>(sources_.size()); }
+  // Sample i shows scene frame first + i * stride (default 0): the stretch a daemon on the
+  // real-time grid showed (its scene frame = real time / period modulo 2^20). Not for random
+  // scenes, which draw a frame per sample.
+  void set_first_frame(std::int64_t first) { first_frame_ = first; }
   // View `v` (0 <= v < views()) of the empty scene: what a camera that sees nobody delivers
   // (mvpctl predict --blank-views measures accuracy with fewer useful views).
   cv::Mat empty_view(int v) const;
@@ -50,6 +54,7 @@ class SyntheticSamples final : public training::SampleSource {
   std::vector<std::unique_ptr<capture::SyntheticSource>> sources_;
   std::vector<cv::Size> sizes_;
   std::int64_t stride_ = 1;
+  std::int64_t first_frame_ = 0;
   std::uint64_t scene_seed_ = 0;
   int random_max_persons_ = 0;
 };

@@ -215,6 +215,29 @@ TEST_F(Predict, RandomScenesFollowTheSceneSeed) {
   EXPECT_NE(a, gt_of("1001"));
 }
 
+// Catches --first-frame ignored or applied once per stride (a daemon's stretch of the wall-clock
+// scene could not be replayed): samples of --first-frame 14 --frame-stride 7 are samples 2, 3
+// of the run from frame 0, ground truth and raw predictions alike.
+TEST_F(Predict, FirstFrameStartsTheSequenceThere) {
+  auto frames_of = [&](const std::string& name, std::vector<std::string> extra) {
+    const std::string out = tmp_.file(name + ".json");
+    const auto r = mvpctl(plus(base(out), plus({"--config", kRig, "--frame-stride", "7",
+                                                "--no-tracking", "--threshold", "0"},
+                                               extra)));
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return json::parse(slurp(out)).at("frames");
+  };
+  const json all = frames_of("from0", {"--frames", "4"});
+  const json later = frames_of("from14", {"--frames", "2", "--first-frame", "14"});
+  ASSERT_EQ(all.size(), 4u);
+  ASSERT_EQ(later.size(), 2u);
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_EQ(later[i].at("gt"), all[i + 2].at("gt")) << i;
+    EXPECT_EQ(later[i].at("pred"), all[i + 2].at("pred")) << i;
+  }
+  EXPECT_NE(later[0].at("gt"), all[0].at("gt"));
+}
+
 // Catches: GT of each recorded set not carried through (or shifted by a set), the recording's
 // rig.yaml not used as its calibration, predictions on the recording differing from those on the
 // same scene frames rendered directly (same pixels, same pipeline), and --config not usable as
@@ -555,6 +578,14 @@ TEST_F(Predict, BadInputExitsTwoNamingTheFile) {
               "-o", out});
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("takes 3 views"), std::string::npos) << r.err;
+
+  // A negative --first-frame, and one beside random scenes (they draw a frame per sample).
+  r = mvpctl(plus(base(out), {"--config", kRig, "--first-frame", "-3"}));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--first-frame must be 0 or positive"), std::string::npos) << r.err;
+  r = mvpctl(plus(base(out), {"--config", kRig, "--first-frame", "5", "--random-scenes", "2"}));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--first-frame: --random-scenes"), std::string::npos) << r.err;
 
   // Neither a rig nor a recording.
   r = mvpctl({"predict", "--model-config", kModel, "--checkpoint", checkpoint(), "-o", out});

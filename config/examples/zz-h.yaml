@@ -1,0 +1,62 @@
+# The mvpd demo: no camera, no download. Five synthetic cameras (the rig of synthetic-5cam.yaml)
+# film three walking people; the demo MvP model runs on the CPU; poses stream on DDS domain 0.
+#
+#   mvpd --config config/examples/demo.yaml        # terminal 1
+#   mvpctl echo --json                             # terminal 2
+#
+# The model (models/demo-r18-5view.pth) was trained by the project on this rig's synthetic people
+# (scripts/train-demo-model.sh); its accuracy is in docs/performance.md. Compare the stream with
+# the ground truth: mvpctl record --config config/examples/demo.yaml --out /tmp/take --frames 30,
+# then mvpctl predict --recording /tmp/take ... and mvpctl eval (docs/evaluation.md).
+rig:
+  name: demo
+  units: mm
+
+cameras:
+  - {name: cam0, source: {type: synthetic, persons: 3, seed: 7, fps: 10}, calibration: {file: synthetic-5cam.yaml}}
+  - {name: cam1, source: {type: synthetic, persons: 3, seed: 7, fps: 10}, calibration: {file: synthetic-5cam.yaml}}
+  - {name: cam2, source: {type: synthetic, persons: 3, seed: 7, fps: 10}, calibration: {file: synthetic-5cam.yaml}}
+  - {name: cam3, source: {type: synthetic, persons: 3, seed: 7, fps: 10}, calibration: {file: synthetic-5cam.yaml}}
+  - {name: cam4, source: {type: synthetic, persons: 3, seed: 7, fps: 10}, calibration: {file: synthetic-5cam.yaml}}
+
+sync:
+  tolerance_ms: 5
+  ring_size: 2
+  ring_policy: latest       # live: inference always takes the newest complete set
+
+inference:
+  model_config: models/demo-r18-5view.yaml
+  checkpoint: models/demo-r18-5view.pth
+  device: cpu
+  score_threshold: 0.3       # the demo model scores its duplicates up to ~0.3 (docs/performance.md)
+  threads: 0
+
+# Tuned for the demo model (checked by service.DemoTracking.OnePersonPerSyntheticPerson): it
+# runs ~3 frame sets/s on the CPU (0.3-1.3 s apart under load), reports each person ~1.6 times
+# (duplicates up to ~600 mm apart, mean over joints) and misses each person in ~20 % of the sets,
+# sometimes for 1-2 s. Hence: a wide NMS that fuses duplicates, a gate that grows with walking
+# speed (a person moves ~1.2 m/s, up to 1.5 m between sets), 2 hits to confirm (the defaults' 3
+# is 1 s here), coasting through the model's misses, and a measurement noise matching the
+# model's joint error (~100 mm rather than 30).
+tracking:
+  enabled: true
+  nms_distance_mm: 700
+  nms_fuse: true
+  gate_mm: 700
+  gate_growth_mm_per_s: 2500
+  confirm_hits: 2
+  confirm_window: 2
+  coast_s: 3.0
+  delete_s: 7.0
+  coast_within_age: true
+  kalman: {process_noise_mm_s2: 4000, measurement_noise_mm: 100, initial_velocity_std_mm_s: 800}
+  bones: skeleton
+
+transport:
+  domain: 0
+  qos: {reliability: reliable, history_depth: 8}
+
+service:
+  log_level: info
+  watchdog_s: 30
+  metrics_interval_s: 5
