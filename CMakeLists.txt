@@ -21,12 +21,16 @@ option(MVPD_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(MVPD_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 set(MVPD_SANITIZE "" CACHE STRING "Sanitizer build: '', 'address' (ASan+UBSan) or 'thread' (TSan)")
 
+# MVPD_SANITIZE_LINK: what a program linking these libraries needs too (the installed client
+# package carries it; transport/CMakeLists.txt).
 if(MVPD_SANITIZE STREQUAL "address")
+  set(MVPD_SANITIZE_LINK -fsanitize=address,undefined)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
+  add_link_options(${MVPD_SANITIZE_LINK})
 elseif(MVPD_SANITIZE STREQUAL "thread")
+  set(MVPD_SANITIZE_LINK -fsanitize=thread)
   add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=thread)
+  add_link_options(${MVPD_SANITIZE_LINK})
 elseif(NOT MVPD_SANITIZE STREQUAL "")
   message(FATAL_ERROR "MVPD_SANITIZE must be '', 'address' or 'thread', not '${MVPD_SANITIZE}'")
 endif()

@@ -33,6 +33,11 @@ if ip -o link show | grep -v ': lo:' | grep -q .; then
   ip -o link show >&2
   exit 1
 fi
+# The asan preset: system libraries' deliberate exit-time memory is suppressed by name
+# (tests/lsan.supp, each entry with its reason); everything else LeakSanitizer finds fails.
+if grep -q '^MVPD_SANITIZE:STRING=address$' "$build/CMakeCache.txt"; then
+  export LSAN_OPTIONS="suppressions=$here/tests/lsan.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
+fi
 cd "$build"
 # No retries: a test that fails once is a bug to find (tests sharing a resource, such as the fake
 # GigE camera's port, declare a RESOURCE_LOCK instead).

@@ -58,6 +58,12 @@ endif()
 include(CMakePackageConfigHelpers)
 set(MVPD_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/mvpd)
 set_target_properties(mvpd_base PROPERTIES EXPORT_NAME base)
+# Instrumented static libraries (a sanitizer build) link only into programs linked with the
+# sanitizer's runtime: the installed package says so (tests/transport/install_test.cmake builds
+# a client against it).
+if(MVPD_SANITIZE_LINK)
+  target_link_options(mvpd_base INTERFACE $<INSTALL_INTERFACE:${MVPD_SANITIZE_LINK}>)
+endif()
 # Component "client": `cmake --install build --component client` installs just the client package.
 install(TARGETS mvpd_transport mvpd_client mvpd_base EXPORT mvpdTargets COMPONENT client
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

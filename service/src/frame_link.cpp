@@ -181,6 +181,7 @@ Result<std::unique_ptr<FrameForwarder>> FrameForwarder::create(
                         std::string("MVPD_TEST_FRAME_CLOCK_OFFSET_MS: '") + env +
                             "' is not a number of milliseconds");
     f->test_offset_ns_ = static_cast<std::int64_t>(ms * 1e6);
+    publisher.set_test_clock_shift(f->test_offset_ns_);
     spdlog::warn(
         "test only: published frame timestamps are shifted by {} ms "
         "(MVPD_TEST_FRAME_CLOCK_OFFSET_MS)",

@@ -26,6 +26,13 @@ foreach(suite Checkpoint CheckpointIntegrity CheckpointIndex Cases/MalformedArch
   add_test(NAME inference.${name} COMMAND inference_tests --gtest_filter=${suite}.*)
   set_tests_properties(inference.${name} PROPERTIES LABELS inference)
 endforeach()
+# Under ASan the allocator is ASan's, which by default aborts on a failed allocation instead of
+# returning null as glibc's malloc does; the test is about LibTorch's and our reaction to that
+# null, so it asks ASan for the glibc behaviour.
+if(MVPD_SANITIZE STREQUAL "address")
+  set_tests_properties(inference.ResourceExhausted PROPERTIES
+    ENVIRONMENT "ASAN_OPTIONS=allocator_may_return_null=1")
+endif()
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/check_infer.py)
 add_test(NAME inference.mvpctl_infer_end_to_end

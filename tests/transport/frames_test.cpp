@@ -51,6 +51,41 @@ TEST(ClockOffsetEstimator, TakesTheWindowedMinimumOfTheDelay) {
   EXPECT_EQ(e.offset_ns(), 520);
 }
 
+// A capture node that takes 300 ms from capture to write (a slow JPEG encoder, a loaded host, a
+// sanitizer build) must not read as a clock 300 ms off: the estimate pairs the write time with
+// the receive time, not the capture time. Catches the capture stamp used as the send time (the
+// remote frames would then be placed 300 ms late and never sync with local cameras).
+TEST(FrameTopic, ClockOffsetLeavesOutTheTimeBeforeTheWrite) {
+  auto o = mvpd_test::loopback_options(mvpd_test::unique_topic("late_poses"), 0);
+  o.frames_topic = mvpd_test::unique_topic("late_frames");
+  auto sub = tp::FrameSubscriber::create(o);
+  ASSERT_TRUE(sub.ok()) << sub.error().message;
+  auto channel = (*sub)->add_camera("capL", "cam0", 4);
+  ASSERT_TRUE(channel.ok());
+  ASSERT_TRUE((*sub)->start().ok());
+  auto pub = tp::FramePublisher::create(o, tp::this_process_identity("capL"));
+  ASSERT_TRUE(pub.ok()) << pub.error().message;
+  for (int i = 0; i < 200 && (*pub)->matched_subscribers() == 0; ++i)
+    std::this_thread::sleep_for(10ms);
+  ASSERT_EQ((*pub)->matched_subscribers(), 1);
+  for (std::uint64_t seq = 1; seq <= 3; ++seq) {
+    tp::CameraFrame f = raw_frame("capL", "cam0", seq, 32, 24);
+    f.host_ts_ns -= 300'000'000;  // captured 300 ms ago
+    const std::int64_t before = mvpd::monotonic_ns();
+    ASSERT_TRUE((*pub)->publish(f).ok());
+    tp::CameraFrame got;
+    std::int64_t receive_ns = 0;
+    ASSERT_TRUE((*channel)->pop(got, 5s, &receive_ns));
+    EXPECT_EQ(got.host_ts_ns, f.host_ts_ns);
+    EXPECT_GE(got.publish_ns, before) << "the write time, stamped by the publisher";
+    EXPECT_LE(got.publish_ns, receive_ns);
+  }
+  const tp::FrameChannelStats st = (*channel)->stats();
+  ASSERT_TRUE(st.clock_offset_valid);
+  EXPECT_GE(st.clock_offset_ns, 0);
+  EXPECT_LT(st.clock_offset_ns, 100'000'000) << "the 300 ms before the write taken for offset";
+}
+
 // A raw frame goes through DDS byte for byte with every field; frames of a camera without a
 // channel are counted as ignored, not delivered; the channel keeps `depth` frames, dropping the
 // oldest and counting it, and counts sequence gaps. Catches field mix-ups in the conversion, a

@@ -214,6 +214,7 @@ void to_wire(const CameraFrame& f, mvpd_msgs_msg_dds__CameraFrame_& out) {
   out.trigger_index = f.trigger_index;
   out.device_ts_ns = f.device_ts_ns;
   out.host_ts_ns = f.host_ts_ns;
+  out.publish_ns = f.publish_ns;
   out.width = f.width;
   out.height = f.height;
   out.stride = f.stride;
@@ -263,6 +264,7 @@ Status from_wire(const mvpd_msgs_msg_dds__CameraFrame_& in, CameraFrame& out) {
   out.trigger_index = in.trigger_index;
   out.device_ts_ns = in.device_ts_ns;
   out.host_ts_ns = in.host_ts_ns;
+  out.publish_ns = in.publish_ns;
   out.width = in.width;
   out.height = in.height;
   out.stride = in.stride;

@@ -1,4 +1,5 @@
 #include "mvpd/transport/frames.hpp"
+#include "mvpd/base/clock.hpp"
 #include "mvpd/base/thread_name.hpp"
 
 #include <spdlog/spdlog.h>
@@ -57,6 +58,7 @@ struct FramePublisher::Impl {
   WriterIdentity identity;
   std::mutex mutex;  // one dds_write at a time (the wire struct borrows the caller's bytes)
   std::atomic<std::uint64_t> published{0}, bytes{0}, timeouts{0}, failures{0};
+  std::atomic<std::int64_t> test_clock_shift_ns{0};
 
   explicit Impl(detail::Participant p) : participant(std::move(p)) {}
 };
@@ -104,6 +106,9 @@ Status FramePublisher::publish(const CameraFrame& frame) {
   wire.writer_host = const_cast<char*>(impl_->identity.host.c_str());
   wire.writer_pid = impl_->identity.pid;
   wire.writer_start_ns = impl_->identity.start_unix_ns;
+  // As late as possible: the receiver's clock offset estimate takes (this, receive time), so
+  // what lies between capture and here (JPEG encoding, waiting for the lock) stays out of it.
+  wire.publish_ns = monotonic_ns() + impl_->test_clock_shift_ns.load(std::memory_order_relaxed);
   const dds_return_t rc = dds_write(impl_->writer.get(), &wire);
   if (rc != DDS_RETCODE_OK) {
     Error e = detail::classify_dds(rc, "cannot publish camera frame '" + frame.camera + "'");
@@ -116,6 +121,10 @@ Status FramePublisher::publish(const CameraFrame& frame) {
   ++impl_->published;
   impl_->bytes += size;
   return {};
+}
+
+void FramePublisher::set_test_clock_shift(std::int64_t shift_ns) {
+  impl_->test_clock_shift_ns.store(shift_ns, std::memory_order_relaxed);
 }
 
 int FramePublisher::matched_subscribers() const {
@@ -189,7 +198,7 @@ void FrameChannel::deliver(CameraFrame& frame, std::int64_t receive_ns) {
     if (have_seq_ && frame.seq > last_seq_ + 1) stats_.seq_gaps += frame.seq - last_seq_ - 1;
     have_seq_ = true;
     last_seq_ = frame.seq;
-    offset_.add(frame.host_ts_ns, receive_ns);
+    offset_.add(frame.publish_ns, receive_ns);
     if (size_ == slots_.size()) {
       // Drop-oldest: the consumer always gets the newest frames.
       head_ = (head_ + 1) % slots_.size();

@@ -28,8 +28,10 @@
 namespace mvpd::transport {
 
 // Estimates the offset between a remote clock and this host's (local minus remote) from pairs
-// (send time on the remote clock, receive time here). Every pair over-estimates it by its
-// one-way delay, which is positive, so the estimate is the minimum over a sliding window
+// (send time on the remote clock, receive time here; FrameChannel gives each frame's publish_ns,
+// stamped at the write, not its capture time, so the capture node's own processing is not
+// taken for clock offset). Every pair over-estimates it by its one-way delay, which is
+// positive, so the estimate is the minimum over a sliding window
 // (between `window` and twice that long: two blocks, the older one dropped as a new one
 // starts), which follows slow drift. Not thread-safe (one owner).
 class ClockOffsetEstimator {
@@ -73,6 +75,10 @@ class FramePublisher {
   // rig/camera name (nothing sent, counted as a failure), kTimeout (counted), kResourceExhausted,
   // kInternal.
   Status publish(const CameraFrame& frame);
+  // Test only: publish stamps are shifted by `shift_ns`, as a capture host whose monotonic clock
+  // is that far ahead would stamp them (with the frames' host_ts_ns shifted alike by the caller).
+  // Thread-safe.
+  void set_test_clock_shift(std::int64_t shift_ns);
 
   int matched_subscribers() const;          // thread-safe
   FramePublisherCounters counters() const;  // thread-safe

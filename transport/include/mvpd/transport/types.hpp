@@ -116,10 +116,10 @@ inline constexpr std::size_t kMaxPreviewBytes = 4u << 20;  // readers refuse lar
 
 struct CameraPreview {
   std::string rig;
-  std::string camera;           // the rig's camera name (the DDS key)
-  std::uint64_t seq = 0;        // frame set the image came from
-  std::int64_t stamp_ns = 0;    // capture time of the image
-  std::uint32_t width = 0;      // of the JPEG
+  std::string camera;         // the rig's camera name (the DDS key)
+  std::uint64_t seq = 0;      // frame set the image came from
+  std::int64_t stamp_ns = 0;  // capture time of the image
+  std::uint32_t width = 0;    // of the JPEG
   std::uint32_t height = 0;
   std::uint32_t source_width = 0;  // of the camera image (the calibration's size)
   std::uint32_t source_height = 0;
@@ -146,6 +146,9 @@ struct CameraFrame {
   std::int64_t trigger_index = -1;
   std::int64_t device_ts_ns = 0;
   std::int64_t host_ts_ns = 0;  // CLOCK_MONOTONIC of the capture host
+  // Received frames: the capture host's CLOCK_MONOTONIC when FramePublisher wrote it (the clock
+  // offset estimate pairs it with the receive time). Ignored by publish(), which stamps it.
+  std::int64_t publish_ns = 0;
   std::uint32_t width = 0;
   std::uint32_t height = 0;
   std::uint32_t stride = 0;
