@@ -205,13 +205,14 @@ def main():
     q.add_argument("--rig", required=True)
     q.add_argument("--frames", type=int, required=True)
     q.add_argument("--people", type=float, default=3.0)
-    # The demo model (issue 16) misses a person in ~20 % of the sets and the synthetic cameras
-    # follow the real clock, so which stretch of the scene a run sees varies: runs measured
-    # 2.18-3.47 persons per frame for the demo's 3 people (one stretch where the model saw 2 of
-    # them for 16 frames). Frames of another rig (tworigs_test.sh: 1 person beside 3) still
-    # move the mean by more than this. The 20-frame demo (demo_test.sh) passes --tolerance 1.5:
-    # see there.
-    q.add_argument("--tolerance", type=float, default=1.0)
+    # The demo model (issue 16) misses a person, or holds a false one, for seconds at a time, and
+    # the synthetic cameras follow the real clock, so which stretch of the scene a run sees
+    # varies. `mvpctl predict --first-frame K --frame-stride 1` over 16 stretches of the demo
+    # scene, each with a fresh tracker as in scripts/multihost-demo.sh, gave 1.88-3.71 persons
+    # per frame over frames 3-19 (2026-12-22; a CI run of the demo saw 1.94), so the default is
+    # 3 +- 1.5. It still catches no people and untracked duplicates (the raw output holds 4.7-5.9
+    # per frame). A steadier scene may pass less (tworigs_test.sh: +- 1 for one person).
+    q.add_argument("--tolerance", type=float, default=1.5)
     q.add_argument("--warmup", type=int, default=3)
     q.set_defaults(run=cmd_poses)
     c = sub.add_parser("compare")

@@ -98,8 +98,7 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
   if (!a.recording.empty() && synthetic_flags_given)
     fail(kExitBadInput,
          "--persons, --scene-seed, --first-frame and --random-scenes choose a synthetic scene; a "
-         "--recording "
-         "has its own");
+         "--recording has its own");
   if (a.frames == 0 || a.frames < -1) fail(kExitBadInput, "--frames must be positive");
   if (a.stride == 0 || a.stride < -1) fail(kExitBadInput, "--frame-stride must be positive");
   if (a.first_frame < 0) fail(kExitBadInput, "--first-frame must be 0 or positive");
@@ -160,7 +159,8 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
     synthetic = std::move(source).value();
     synthetic->set_first_frame(a.first_frame);
     const std::int64_t n = a.frames > 0 ? a.frames : 100;
-    // Sample i is scene frame i * stride, shown at the rig's frame rate (the scene's clock).
+    // Sample i is scene frame first + i * stride, shown at the rig's frame rate (the scene's
+    // clock; stamps count from the first sample).
     const double fps = s0.fps > 0 ? s0.fps : 30.0;
     for (std::int64_t i = 0; i < n; ++i) {
       indices.push_back(i);

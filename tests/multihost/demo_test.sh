@@ -15,15 +15,9 @@ MH_ID="${MH_ID}d" MH_BUILD_DIR="$MH_BUILD_DIR" "$source_dir/scripts/multihost-de
 cat "$tmp/demo.out"
 ip netns list | grep -q "^${MH_ID}d-" && fail "the demo left namespaces: $(ip netns list)"
 [[ "$(grep -c . "$tmp/out/poses.jsonl")" == 20 ]] || fail "poses.jsonl has $(grep -c . "$tmp/out/poses.jsonl") lines, expected 20"
-# 17 frames after the warm-up are ~2 s of whichever stretch of the wall-clock scene this run
-# sees, and the demo model (issue 16) misses a person, or holds a false one, for seconds at a
-# time. `mvpctl predict --first-frame K --frame-stride 1` over 16 stretches of the demo scene,
-# each with a fresh tracker as in this demo, gave 1.88-3.71 persons per frame over frames 3-19
-# (2026-12-22; a CI run of this test saw 1.94), so the bound is 3 +- 1.5. It still catches no
-# people, untracked duplicates (the raw output holds 4.7-5.9 per frame) and poses that are not
-# the scene's (outside the volume); equal_test.sh checks the split rig against a single host.
-"${MH_CHECK[@]}" poses "$tmp/out/poses.jsonl" --rig multihost --frames 20 --tolerance 1.5 ||
-  fail "poses"
+# 3 +- 1.5 persons per frame (multihost_check.py's default: the demo model over ~2 s of the
+# wall-clock scene); equal_test.sh checks the split rig against a single host exactly.
+"${MH_CHECK[@]}" poses "$tmp/out/poses.jsonl" --rig multihost --frames 20 || fail "poses"
 "${MH_CHECK[@]}" status --rig multihost --cameras cam0,cam1,cam2,cam3,cam4 <"$tmp/out/status.json" >/dev/null ||
   fail "status.json"
 # cam0-2 share one capture node, cam3-4 the other; on one machine the clock offsets are ~0.

@@ -29,7 +29,5 @@ mh_wait_file_lines "$tmp/poses.jsonl" 10 "$MH_LAST_PID" 150 "$pid_i:inference" "
   "$pid_b:capture-b" || fail "no poses with delay and loss on the link"
 mh_status 3 "$cfg/inference.yaml" multihost 60 --cameras cam0,cam1,cam2,cam3,cam4 >"$tmp/status.json" ||
   fail "not every camera streams with delay and loss"
-# The demo's bound (demo_test.sh: the demo model over a 2 s stretch of the wall-clock scene).
-"${MH_CHECK[@]}" poses "$tmp/poses.jsonl" --rig multihost --frames 10 --tolerance 1.5 ||
-  fail "poses under netem"
+"${MH_CHECK[@]}" poses "$tmp/poses.jsonl" --rig multihost --frames 10 || fail "poses under netem"
 echo "PASS: poses and streaming cameras with 20 ms delay and 1 % loss"

@@ -43,13 +43,13 @@ for r in 1 2; do
   grep "\"rig\": \"multihost$r\"" "$tmp/poses.jsonl" >"$tmp/own$r.jsonl" ||
     fail "no pose frame of rig $r among 30"
 done
-# Rig 1's ~15 frames are seconds of the wall-clock demo scene: 3 +- 1.5 as in demo_test.sh (the
-# demo model gave 1.88-3.71 over such stretches). Rig 2's one person is tracked steadily (a
-# 400-frame replay: one person in every frame but the first), so +- 1 keeps the rigs apart.
-"${MH_CHECK[@]}" poses "$tmp/own1.jsonl" --rig multihost1 --frames 5 --people 3 --warmup 0 \
-  --tolerance 1.5 ||
+# Rig 1's ~15 frames are seconds of the wall-clock demo scene: the default 3 +- 1.5. Rig 2's one
+# person is tracked steadily (a 400-frame replay: one person in every frame but the first), so
+# +- 1 keeps the rigs apart.
+"${MH_CHECK[@]}" poses "$tmp/own1.jsonl" --rig multihost1 --frames 5 --people 3 --warmup 0 ||
   fail "rig 1's poses are not its three people"
-"${MH_CHECK[@]}" poses "$tmp/own2.jsonl" --rig multihost2 --frames 5 --people 1 --warmup 0 ||
+"${MH_CHECK[@]}" poses "$tmp/own2.jsonl" --rig multihost2 --frames 5 --people 1 --warmup 0 \
+  --tolerance 1.0 ||
   fail "rig 2's poses are not its one person"
 for k in "${!pid[@]}"; do mh_running "${pid[$k]}" || fail "node $k died"; done
 echo "PASS: two rigs on one network, each with its own cameras and people"
