@@ -224,7 +224,8 @@ void CapturePipeline::run_camera(Runner& r) {
       if (!s.ok()) {
         set_error(s.error().message);
         src.close();
-        if (!wait_backoff(backoff_ms)) break;
+        const int max_backoff_ms = src.reopen_backoff_max_ms();
+        if (!wait_backoff(std::min(backoff_ms, max_backoff_ms))) break;
         backoff_ms = std::min(2000, backoff_ms * 2);
         continue;
       }

@@ -43,6 +43,12 @@ void DdsSource::interrupt() {
 }
 
 Status DdsSource::do_open() {
+  // A lost camera comes back when its frames do: wait for one here (woken by the subscriber's
+  // delivery, or by interrupt() when the pipeline stops) instead of the pipeline's back-off, so
+  // that the camera streams again within a frame of its capture node's return.
+  if (lost_at_ns_ >= 0 && channel_.stats().last_receive_ns <= lost_at_ns_) {
+    channel_.wait_for_frame(kReopenWait);
+  }
   if (lost_at_ns_ >= 0 && channel_.stats().last_receive_ns <= lost_at_ns_) {
     return error(ErrorCode::kUnavailable, "no frames from rig '" + channel_.rig() + "' camera '" +
                                               channel_.camera() +

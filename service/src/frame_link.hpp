@@ -13,6 +13,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -31,8 +32,9 @@ namespace mvpd::service {
 //   - the first open() always succeeds (the capture node may start later);
 //   - next() reports the camera lost (kUnavailable) when no frame came for the loss timeout
 //     (max(1 s, 10 frame periods)) or DDS reports its writer gone; the pipeline then re-opens
-//     it with back-off, and a re-open succeeds only once frames flow again, so the camera stays
-//     degraded until the capture node is back, and recovers without a restart.
+//     it without back-off (reopen_backoff_max_ms() is 0): a re-open blocks up to kReopenWait for
+//     a frame and succeeds only once frames flow again, so the camera stays degraded until the
+//     capture node is back, and streams again within a frame of its return, without a restart.
 // Timestamps: host_ts_ns is the capture host's stamp plus the channel's clock offset estimate
 // (ClockOffsetEstimator: this host minus the capture host, minimum delay included), so the
 // synchronizer compares it with local cameras' stamps. The camera thread decodes (JPEG) or
@@ -46,6 +48,7 @@ class DdsSource final : public capture::Source {
   ~DdsSource() override;
 
   void interrupt() override;
+  int reopen_backoff_max_ms() const override { return 0; }  // do_open() waits for a frame
   // The channel's counters and estimate (any thread).
   transport::FrameChannelStats link_stats() const { return channel_.stats(); }
 
@@ -57,6 +60,9 @@ class DdsSource final : public capture::Source {
   void do_close() override;
 
  private:
+  // How long one re-open of a lost camera waits for a frame before it reports the camera still
+  // missing (the pipeline then tries again at once; the status keeps saying why).
+  static constexpr std::chrono::milliseconds kReopenWait{1000};
   Status decode(const transport::CameraFrame& in, capture::Frame& out);
 
   config::CameraConfig camera_;

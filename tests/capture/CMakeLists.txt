@@ -14,7 +14,7 @@ if(MVPD_SANITIZE STREQUAL "thread")
 endif()
 
 add_executable(capture_tests ring_test.cpp synchronizer_test.cpp v4l2_test.cpp synthetic_test.cpp
-  recording_test.cpp stress_test.cpp)
+  recording_test.cpp stress_test.cpp pipeline_test.cpp)
 target_link_libraries(capture_tests PRIVATE mvpd::capture mvpd::capture_testing mvpd_test_support
   ${OpenCV_LIBS})
 mvpd_test_paths(capture_tests)

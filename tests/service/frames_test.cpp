@@ -58,9 +58,15 @@ class FramesTest : public ::testing::Test {
            ", fps: 10}, calibration: {file: " + calibration() + ", camera: cam" +
            std::to_string(i) + "}}\n";
   }
+  // Sync tolerance 30 ms rather than the demo's 5: the inference node's one local camera and its
+  // remote ones are matched by timestamp, and a one-way clock offset estimate cannot tell the
+  // frames' transfer delay from clock offset (docs/multihost.md#clocks), so remote frames arrive
+  // placed that much late: 2-3 ms for a 900 KiB raw frame in the release build, 16-20 ms in the
+  // ASan build. 30 ms still pairs only the frames of one instant (the cameras are 100 ms apart).
   static std::string inference_sections(int domain) {
-    return "sync: {ring_size: 2, ring_policy: latest}\ninference:\n  model_config: " + model() +
-           "\n  checkpoint: " + checkpoint_dir_->file("tiny.pth") +
+    return "sync: {ring_size: 2, ring_policy: latest, tolerance_ms: 30}\ninference:\n"
+           "  model_config: " +
+           model() + "\n  checkpoint: " + checkpoint_dir_->file("tiny.pth") +
            "\n  score_threshold: 0.0\n  threads: 1\ntracking: {enabled: false}\n" +
            "transport: {domain: " + std::to_string(domain) +
            ", qos: {reliability: reliable, history_depth: 16}}\n";

@@ -51,6 +51,37 @@ TEST(ClockOffsetEstimator, TakesTheWindowedMinimumOfTheDelay) {
   EXPECT_EQ(e.offset_ns(), 520);
 }
 
+// A lost remote camera's re-open waits on its channel for the next frame (DdsSource::do_open).
+// Catches a wait that is not woken by the delivery (the camera would come back only when the
+// wait times out), one that consumes the frame it waited for, and one that ignores interrupt()
+// (a stopping daemon would hang in it).
+TEST(FrameChannel, WaitForFrameWakesOnDeliveryAndOnInterrupt) {
+  tp::FrameChannel channel("capW", "cam0", 2);
+  EXPECT_FALSE(channel.wait_for_frame(10ms)) << "empty: times out";
+  auto started = std::chrono::steady_clock::now();
+  std::thread deliverer([&] {
+    std::this_thread::sleep_for(50ms);
+    tp::CameraFrame f = raw_frame("capW", "cam0", 1, 4, 2);
+    channel.deliver(f, mvpd::monotonic_ns());
+  });
+  EXPECT_TRUE(channel.wait_for_frame(20s));
+  EXPECT_LT(std::chrono::steady_clock::now() - started, 10s) << "not woken by the delivery";
+  deliverer.join();
+  tp::CameraFrame got;
+  ASSERT_TRUE(channel.pop(got, 0ms)) << "the frame waited for stays queued";
+  EXPECT_EQ(got.seq, 1u);
+
+  started = std::chrono::steady_clock::now();
+  std::thread interrupter([&] {
+    std::this_thread::sleep_for(50ms);
+    channel.interrupt();
+  });
+  EXPECT_FALSE(channel.wait_for_frame(20s));
+  EXPECT_LT(std::chrono::steady_clock::now() - started, 10s) << "not woken by interrupt()";
+  interrupter.join();
+  EXPECT_FALSE(channel.wait_for_frame(10ms)) << "the interrupt was consumed: this one times out";
+}
+
 // A capture node that takes 300 ms from capture to write (a slow JPEG encoder, a loaded host, a
 // sanitizer build) must not read as a clock 300 ms off: the estimate pairs the write time with
 // the receive time, not the capture time. Catches the capture stamp used as the send time (the

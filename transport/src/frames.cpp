@@ -159,6 +159,16 @@ bool FrameChannel::pop(CameraFrame& out, std::chrono::nanoseconds timeout,
   return true;
 }
 
+bool FrameChannel::wait_for_frame(std::chrono::nanoseconds timeout) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  if (!cv_.wait_for(lock, timeout, [&] { return size_ > 0 || interrupted_; })) return false;
+  if (interrupted_) {
+    interrupted_ = false;
+    return false;
+  }
+  return true;
+}
+
 void FrameChannel::interrupt() {
   {
     std::lock_guard<std::mutex> lock(mutex_);

@@ -54,8 +54,16 @@ class Source {
   Status stop();
   // Any state -> kClosed; releases the device. Never fails.
   void close();
-  // Makes a blocked next() return kTimeout soon (used when stopping). Any thread.
+  // Makes a blocked next() (or an open() that waits for its device) return soon (used when
+  // stopping). Any thread.
   virtual void interrupt() {}
+  // The longest pause (ms) the pipeline leaves between two failed re-opens of a lost camera:
+  // it starts at 100 ms and doubles up to this. A device that cannot say when it is back (a
+  // V4L2 node, a GigE camera) is retried at most every 2 s, so that a camera that stays away
+  // costs next to nothing. A source whose open() itself blocks until the device is back (for a
+  // bounded time, woken by interrupt()) returns 0: it is re-opened at once and recovers the
+  // moment its frames flow again. Any thread.
+  virtual int reopen_backoff_max_ms() const { return 2000; }
   // Software-triggered cameras (trigger: software): the pipeline's trigger thread fires all of
   // them together once per frame interval. Any thread; thread-safe with the camera thread.
   // Errors: kUnavailable while the camera is not streaming.

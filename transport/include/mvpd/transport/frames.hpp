@@ -114,7 +114,10 @@ class FrameChannel {
   // returns true; false after `timeout`, or at once when interrupt() was called since the last
   // pop. `receive_ns` (optional) gets the frame's monotonic_ns() at reception. One consumer.
   bool pop(CameraFrame& out, std::chrono::nanoseconds timeout, std::int64_t* receive_ns = nullptr);
-  // Makes one blocked or next pop() return false. Any thread.
+  // Blocks until a frame is queued (true; it stays queued for pop()), `timeout` passes or
+  // interrupt() is called (false; the interrupt is consumed as by pop()). One consumer.
+  bool wait_for_frame(std::chrono::nanoseconds timeout);
+  // Makes one blocked or next pop() or wait_for_frame() return false. Any thread.
   void interrupt();
   // Drops every queued frame (a camera that re-opens starts from fresh frames). Any thread.
   void clear();
