@@ -38,6 +38,11 @@ fi
 if grep -q '^MVPD_SANITIZE:STRING=address$' "$build/CMakeCache.txt"; then
   export LSAN_OPTIONS="suppressions=$here/tests/lsan.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
 fi
+# The tsan preset: the Debian libraries' own synchronisation, invisible to TSan, is suppressed by
+# library (tests/tsan.supp, each entry with its reason); every other report fails its test.
+if grep -q '^MVPD_SANITIZE:STRING=thread$' "$build/CMakeCache.txt"; then
+  export TSAN_OPTIONS="suppressions=$here/tests/tsan.supp${TSAN_OPTIONS:+:$TSAN_OPTIONS}"
+fi
 cd "$build"
 # No retries: a test that fails once is a bug to find (tests sharing a resource, such as the fake
 # GigE camera's port, declare a RESOURCE_LOCK instead).

@@ -48,7 +48,12 @@ Daemon::Daemon(const config::RigConfig& rig, const DaemonOptions& options)
 
 Daemon::~Daemon() {
   stop();
-  http_.reset();  // joins the HTTP threads while everything they read still exists
+  // Join the HTTP threads while everything they read still exists, http_ itself included: a
+  // /metrics handler reads http_ (its counters), and unique_ptr::reset() clears the pointer
+  // before the server's destructor joins the workers (a data race TSan found while a scrape ran
+  // during shutdown). So stop first, then release.
+  if (http_) http_->stop();
+  http_.reset();
 }
 
 Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,

@@ -4,14 +4,10 @@
 # network namespace). The GigE tests hold the RESOURCE_LOCK "gige_fake_camera": every fake GigE
 # camera binds 127.0.0.1:3956 (GVCP), so two of them must never run at once (ctest -j).
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
-# An ENVIRONMENT property only when there is one: an empty value made gtest_discover_tests read
-# the next word (RESOURCE_LOCK) as the environment, silently dropping the GigE tests' lock and
-# RUN_SERIAL, so two fake cameras ran at once on 127.0.0.1:3956 and timed each other out.
-set(capture_test_env_property "")
-if(MVPD_SANITIZE STREQUAL "thread")
-  set(capture_test_env_property ENVIRONMENT
-      "TSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/tsan.supp")
-endif()
+# No ENVIRONMENT property here: ThreadSanitizer's suppressions are one file for the whole suite
+# (tests/tsan.supp), set by scripts/test.sh. (An empty ENVIRONMENT value once made
+# gtest_discover_tests read the next word, RESOURCE_LOCK, as the environment, silently dropping
+# the GigE tests' lock and RUN_SERIAL.)
 
 add_executable(capture_tests ring_test.cpp synchronizer_test.cpp v4l2_test.cpp synthetic_test.cpp
   recording_test.cpp stress_test.cpp pipeline_test.cpp)
@@ -20,7 +16,7 @@ target_link_libraries(capture_tests PRIVATE mvpd::capture mvpd::capture_testing 
 mvpd_test_paths(capture_tests)
 add_dependencies(capture_tests mvpctl)
 gtest_discover_tests(capture_tests TEST_PREFIX "capture." DISCOVERY_TIMEOUT 60
-  PROPERTIES TIMEOUT 120 ${capture_test_env_property})
+  PROPERTIES TIMEOUT 120)
 
 get_property(have_gige GLOBAL PROPERTY MVPD_CAPTURE_HAVE_GIGE)
 if(have_gige)
@@ -34,6 +30,6 @@ if(have_gige)
     # and trigger-index matching never pairs its frames again (PipelineFiresSoftwareTriggers...,
     # seen once in 20 runs beside busy loops); until the synchronizer resyncs, keep heavy tests
     # away from it.
-    PROPERTIES TIMEOUT 120 ${capture_test_env_property} RESOURCE_LOCK gige_fake_camera
+    PROPERTIES TIMEOUT 120 RESOURCE_LOCK gige_fake_camera
     RUN_SERIAL TRUE)
 endif()

@@ -16,12 +16,10 @@ target_link_libraries(transport_tests PRIVATE mvpd::transport mvpd_test_support
   nlohmann_json::nlohmann_json CycloneDDS::ddsc)
 mvpd_test_paths(transport_tests)
 add_dependencies(transport_tests mvpctl)
-set(transport_test_env "")
-if(MVPD_SANITIZE STREQUAL "thread")
-  set(transport_test_env "TSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/tsan.supp")
-endif()
+# ThreadSanitizer suppressions: one file for the whole suite (tests/tsan.supp), set by
+# scripts/test.sh for a thread-sanitized tree.
 gtest_discover_tests(transport_tests TEST_PREFIX "transport."
-  PROPERTIES TIMEOUT 90 LABELS transport ENVIRONMENT "${transport_test_env}")
+  PROPERTIES TIMEOUT 90 LABELS transport)
 
 # The installed client package: install this build to a temporary prefix and build the example
 # subscriber against it with find_package(mvpd).
