@@ -32,6 +32,10 @@ endforeach()
 if(MVPD_SANITIZE STREQUAL "address")
   set_tests_properties(inference.ResourceExhausted PROPERTIES
     ENVIRONMENT "ASAN_OPTIONS=allocator_may_return_null=1")
+elseif(MVPD_SANITIZE STREQUAL "thread")
+  # TSan's allocator likewise; appended, so that scripts/test.sh's suppressions stay in force.
+  set_tests_properties(inference.ResourceExhausted PROPERTIES
+    ENVIRONMENT_MODIFICATION "TSAN_OPTIONS=string_append::allocator_may_return_null=1")
 endif()
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/check_infer.py)
