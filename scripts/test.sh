@@ -40,8 +40,13 @@ if grep -q '^MVPD_SANITIZE:STRING=address$' "$build/CMakeCache.txt"; then
 fi
 # The tsan preset: the Debian libraries' own synchronisation, invisible to TSan, is suppressed by
 # library (tests/tsan.supp, each entry with its reason); every other report fails its test.
+# ignore_noninstrumented_modules: memcpy and the other interceptors, when an uninstrumented library
+# (OpenCV's TBB workers, LibTorch's OpenMP team) calls them, hand over memory through that
+# library's own invisible synchronisation. Checking those calls gives only reports that have to be
+# suppressed, and TSan's suppressed-report path is linear in the reports so far: the calibration
+# solve went from 45 s to over 10 minutes. Our code's own accesses are still all checked.
 if grep -q '^MVPD_SANITIZE:STRING=thread$' "$build/CMakeCache.txt"; then
-  export TSAN_OPTIONS="suppressions=$here/tests/tsan.supp${TSAN_OPTIONS:+:$TSAN_OPTIONS}"
+  export TSAN_OPTIONS="suppressions=$here/tests/tsan.supp:ignore_noninstrumented_modules=1${TSAN_OPTIONS:+:$TSAN_OPTIONS}"
 fi
 cd "$build"
 # No retries: a test that fails once is a bug to find (tests sharing a resource, such as the fake
