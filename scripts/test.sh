@@ -48,7 +48,13 @@ fi
 if grep -q '^MVPD_SANITIZE:STRING=thread$' "$build/CMakeCache.txt"; then
   export TSAN_OPTIONS="suppressions=$here/tests/tsan.supp:ignore_noninstrumented_modules=1${TSAN_OPTIONS:+:$TSAN_OPTIONS}"
 fi
+# The default limit for a test that states none; sanitizer trees scale it as tests/CMakeLists.txt
+# scales the stated ones (mvpd_timeout).
+timeout=600
+if grep -q '^MVPD_SANITIZE:STRING=.' "$build/CMakeCache.txt"; then
+  timeout=2400
+fi
 cd "$build"
 # No retries: a test that fails once is a bug to find (tests sharing a resource, such as the fake
 # GigE camera's port, declare a RESOURCE_LOCK instead).
-ctest --output-on-failure -j "$jobs" --timeout 600 "$@"
+ctest --output-on-failure -j "$jobs" --timeout "$timeout" "$@"

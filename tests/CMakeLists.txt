@@ -11,6 +11,20 @@ function(mvpd_test_paths target)
     MVPCTL_PATH="$<TARGET_FILE:mvpctl>")
 endfunction()
 
+# mvpd_timeout(var seconds): sets var to a test's time limit in this tree. Each limit is stated
+# for the release build; the sanitizer trees run our code many times slower (the calibration
+# solve: 6 s release, 84 s ASan+UBSan, its eight-camera case past 300 s under both), so their
+# limits are MVPD_TEST_TIMEOUT_SCALE times longer. A limit catches a hang, not slowness.
+if(MVPD_SANITIZE)
+  set(MVPD_TEST_TIMEOUT_SCALE 4)
+else()
+  set(MVPD_TEST_TIMEOUT_SCALE 1)
+endif()
+function(mvpd_timeout var seconds)
+  math(EXPR scaled "${seconds} * ${MVPD_TEST_TIMEOUT_SCALE}")
+  set(${var} ${scaled} PARENT_SCOPE)
+endfunction()
+
 add_library(mvpd_test_support INTERFACE)
 target_include_directories(mvpd_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(mvpd_test_support INTERFACE GTest::gtest_main GTest::gmock)

@@ -13,8 +13,9 @@ if(TARGET mvpd::calibration_solve AND TARGET mvpd::capture)
   target_include_directories(calibration_solve_tests PRIVATE ${OpenCV_INCLUDE_DIRS})
   mvpd_test_paths(calibration_solve_tests)
   add_dependencies(calibration_solve_tests mvpctl)
+  mvpd_timeout(limit 300)
   gtest_discover_tests(calibration_solve_tests TEST_PREFIX "calibration." DISCOVERY_TIMEOUT 60
-    PROPERTIES TIMEOUT 300)
+    PROPERTIES TIMEOUT ${limit})
 
   # mvpctl calib board | solve through the real programs (record, calib, predict).
   add_executable(calibration_cli_tests cli_test.cpp)
@@ -23,6 +24,7 @@ if(TARGET mvpd::calibration_solve AND TARGET mvpd::capture)
   target_include_directories(calibration_cli_tests PRIVATE ${OpenCV_INCLUDE_DIRS})
   mvpd_test_paths(calibration_cli_tests)
   add_dependencies(calibration_cli_tests mvpctl)
+  mvpd_timeout(limit 600)
   gtest_discover_tests(calibration_cli_tests TEST_PREFIX "calibration." DISCOVERY_TIMEOUT 60
-    PROPERTIES TIMEOUT 600)
+    PROPERTIES TIMEOUT ${limit})
 endif()

@@ -15,14 +15,16 @@ target_link_libraries(capture_tests PRIVATE mvpd::capture mvpd::capture_testing 
   ${OpenCV_LIBS})
 mvpd_test_paths(capture_tests)
 add_dependencies(capture_tests mvpctl)
+mvpd_timeout(limit 120)
 gtest_discover_tests(capture_tests TEST_PREFIX "capture." DISCOVERY_TIMEOUT 60
-  PROPERTIES TIMEOUT 120)
+  PROPERTIES TIMEOUT ${limit})
 
 get_property(have_gige GLOBAL PROPERTY MVPD_CAPTURE_HAVE_GIGE)
 if(have_gige)
   add_executable(capture_gige_tests gige_test.cpp)
   target_link_libraries(capture_gige_tests PRIVATE mvpd::capture mvpd::capture_testing
     mvpd_test_support ${OpenCV_LIBS})
+  mvpd_timeout(limit 120)
   gtest_discover_tests(capture_gige_tests TEST_PREFIX "capture." DISCOVERY_TIMEOUT 60
     # The lock is for the port. The open() timeouts once blamed on a parallel training test were a
     # second fake camera on it (docs/reliability.md#the-gige-flake). RUN_SERIAL stays for another
@@ -30,6 +32,6 @@ if(have_gige)
     # and trigger-index matching never pairs its frames again (PipelineFiresSoftwareTriggers...,
     # seen once in 20 runs beside busy loops); until the synchronizer resyncs, keep heavy tests
     # away from it.
-    PROPERTIES TIMEOUT 120 RESOURCE_LOCK gige_fake_camera
+    PROPERTIES TIMEOUT ${limit} RESOURCE_LOCK gige_fake_camera
     RUN_SERIAL TRUE)
 endif()

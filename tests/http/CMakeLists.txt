@@ -3,4 +3,5 @@
 add_executable(http_tests server_test.cpp metrics_test.cpp)
 target_link_libraries(http_tests PRIVATE mvpd::http civetweb::civetweb mvpd_test_support)
 target_compile_options(http_tests PRIVATE -Wall -Wextra)
-gtest_discover_tests(http_tests TEST_PREFIX "http." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+mvpd_timeout(limit 120)
+gtest_discover_tests(http_tests TEST_PREFIX "http." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${limit})

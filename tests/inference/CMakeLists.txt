@@ -52,5 +52,6 @@ endif()
 add_test(NAME inference.device_check_cpu
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/device_check_test.sh ${CMAKE_BINARY_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/device-check ${MVPD_SHARED_DIR}/fixtures/mvp/r18-3view)
+mvpd_timeout(limit 900)
 set_tests_properties(inference.device_check_cpu PROPERTIES LABELS "inference;device_check"
-  SKIP_RETURN_CODE 77 TIMEOUT 900)
+  SKIP_RETURN_CODE 77 TIMEOUT ${limit})

@@ -25,10 +25,11 @@ if(TARGET mvpd)
       set(name ${script}_${args})
     endif()
     add_test(NAME multihost.${name} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${script}_test.sh ${args})
+    mvpd_timeout(limit 300)
     set_tests_properties(multihost.${name} PROPERTIES
       LABELS multihost
       RUN_SERIAL TRUE
-      TIMEOUT 300
+      TIMEOUT ${limit}
       SKIP_RETURN_CODE 77
       ENVIRONMENT "MH_BUILD_DIR=${PROJECT_BINARY_DIR};MH_PYTHON=/usr/bin/python3")
   endforeach()

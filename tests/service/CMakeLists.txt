@@ -2,7 +2,8 @@
 # output): unit tests, no child processes. Each test blocks signals in its own process.
 add_executable(service_cli_tests cli_test.cpp)
 target_link_libraries(service_cli_tests PRIVATE mvpd::cli mvpd_test_support)
-gtest_discover_tests(service_cli_tests TEST_PREFIX "service." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+mvpd_timeout(limit 60)
+gtest_discover_tests(service_cli_tests TEST_PREFIX "service." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${limit})
 
 # mvpctl and its two helpers behind one name (help, dispatch, exit statuses, signals, ldd).
 if(TARGET mvpctl-capture AND TARGET mvpctl-model)
@@ -15,8 +16,9 @@ if(TARGET mvpctl-capture AND TARGET mvpctl-model)
     target_compile_definitions(service_mvpctl_tests PRIVATE MVPD_HAVE_FAKE_GIGE=1)
   endif()
   add_dependencies(service_mvpctl_tests mvpctl mvpctl-capture mvpctl-model)
+  mvpd_timeout(limit 120)
   gtest_discover_tests(service_mvpctl_tests TEST_PREFIX "service." DISCOVERY_TIMEOUT 60
-                       PROPERTIES TIMEOUT 120)
+                       PROPERTIES TIMEOUT ${limit})
 endif()
 
 if(TARGET mvpd)
@@ -26,8 +28,9 @@ if(TARGET mvpd)
   target_compile_definitions(service_tests PRIVATE MVPD_PATH="$<TARGET_FILE:mvpd>")
   add_dependencies(service_tests mvpd mvpctl mvpctl-model)
   # Daemon tests run the model on the CPU: one at a time, each given a few minutes.
+  mvpd_timeout(limit 300)
   gtest_discover_tests(service_tests TEST_PREFIX "service." DISCOVERY_TIMEOUT 60
-                       PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
+                       PROPERTIES RUN_SERIAL TRUE TIMEOUT ${limit})
 endif()
 
 # The demo rig, tracked: one person per synthetic person (issue 12's "Done when"). Runs the demo
@@ -38,8 +41,9 @@ if(TARGET mvpd)
   mvpd_test_paths(service_demo_tracking_tests)
   target_compile_definitions(service_demo_tracking_tests PRIVATE MVPD_PATH="$<TARGET_FILE:mvpd>")
   add_dependencies(service_demo_tracking_tests mvpd mvpctl)
+  mvpd_timeout(limit 300)
   gtest_discover_tests(service_demo_tracking_tests TEST_PREFIX "service." DISCOVERY_TIMEOUT 60
-                       PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
+                       PROPERTIES RUN_SERIAL TRUE TIMEOUT ${limit})
 endif()
 
 # mvpctl predict (synthetic scenes and recordings -> the frames file mvpctl eval reads), on the
@@ -52,8 +56,9 @@ if(TARGET mvpd::training AND TARGET mvpd::capture)
     mvpd_test_support nlohmann_json::nlohmann_json opencv_imgproc)
   mvpd_test_paths(service_predict_tests)
   add_dependencies(service_predict_tests mvpctl mvpctl-model)
+  mvpd_timeout(limit 120)
   gtest_discover_tests(service_predict_tests TEST_PREFIX "service." DISCOVERY_TIMEOUT 60
-                       PROPERTIES TIMEOUT 120)
+                       PROPERTIES TIMEOUT ${limit})
 endif()
 
 # The daemon's HTTP endpoints (/healthz, /metrics): the demo rig scraped by promtool and a real
@@ -66,8 +71,9 @@ if(TARGET mvpd AND TARGET mvpd::http)
   mvpd_test_paths(service_http_tests)
   target_compile_definitions(service_http_tests PRIVATE MVPD_PATH="$<TARGET_FILE:mvpd>")
   add_dependencies(service_http_tests mvpd mvpctl mvpctl-capture)
+  mvpd_timeout(limit 400)
   gtest_discover_tests(service_http_tests TEST_PREFIX "service." DISCOVERY_TIMEOUT 60
-                       PROPERTIES RUN_SERIAL TRUE TIMEOUT 400 RESOURCE_LOCK gige_fake_camera)
+                       PROPERTIES RUN_SERIAL TRUE TIMEOUT ${limit} RESOURCE_LOCK gige_fake_camera)
 endif()
 
 # Issue 15's cases through the real tools: devices, FIFOs, directories and corrupt files as input
@@ -80,8 +86,9 @@ if(TARGET mvpd)
   target_compile_definitions(service_reliability_tests PRIVATE MVPD_PATH="$<TARGET_FILE:mvpd>")
   add_dependencies(service_reliability_tests mvpd mvpctl mvpctl-model mvpctl-capture
                    mvpctl-transport)
+  mvpd_timeout(limit 180)
   gtest_discover_tests(service_reliability_tests TEST_PREFIX "service." DISCOVERY_TIMEOUT 60
-                       PROPERTIES RUN_SERIAL TRUE TIMEOUT 180)
+                       PROPERTIES RUN_SERIAL TRUE TIMEOUT ${limit})
 endif()
 
 # A rig split across processes (issue 18): capture-role and inference-role daemons over DDS,
@@ -93,6 +100,7 @@ if(TARGET mvpd)
   mvpd_test_paths(service_frames_tests)
   target_compile_definitions(service_frames_tests PRIVATE MVPD_PATH="$<TARGET_FILE:mvpd>")
   add_dependencies(service_frames_tests mvpd mvpctl mvpctl-model mvpctl-transport)
+  mvpd_timeout(limit 400)
   gtest_discover_tests(service_frames_tests TEST_PREFIX "service." DISCOVERY_TIMEOUT 60
-                       PROPERTIES RUN_SERIAL TRUE TIMEOUT 400)
+                       PROPERTIES RUN_SERIAL TRUE TIMEOUT ${limit})
 endif()

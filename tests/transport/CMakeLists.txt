@@ -18,8 +18,9 @@ mvpd_test_paths(transport_tests)
 add_dependencies(transport_tests mvpctl)
 # ThreadSanitizer suppressions: one file for the whole suite (tests/tsan.supp), set by
 # scripts/test.sh for a thread-sanitized tree.
+mvpd_timeout(limit 90)
 gtest_discover_tests(transport_tests TEST_PREFIX "transport."
-  PROPERTIES TIMEOUT 90 LABELS transport)
+  PROPERTIES TIMEOUT ${limit} LABELS transport)
 
 # The installed client package: install this build to a temporary prefix and build the example
 # subscriber against it with find_package(mvpd).
@@ -31,5 +32,6 @@ add_test(NAME transport.install.ExampleBuildsAgainstInstalledPackage
     -DGENERATOR=${CMAKE_GENERATOR}
     -DMVPCTL=$<TARGET_FILE:mvpctl>
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
+mvpd_timeout(limit 240)
 set_tests_properties(transport.install.ExampleBuildsAgainstInstalledPackage PROPERTIES
-  TIMEOUT 240 LABELS transport)
+  TIMEOUT ${limit} LABELS transport)
