@@ -28,6 +28,8 @@ endfunction()
 add_library(mvpd_test_support INTERFACE)
 target_include_directories(mvpd_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(mvpd_test_support INTERFACE GTest::gtest_main GTest::gmock)
+target_compile_definitions(mvpd_test_support INTERFACE
+  MVPD_TEST_SLOWDOWN=${MVPD_TEST_TIMEOUT_SCALE})
 
 foreach(module base config calibration http capture inference tracking evaluation training transport service
                viewer fuzz)

@@ -63,8 +63,15 @@ Status DdsSource::do_open() {
   return {};
 }
 
+std::int64_t DdsSource::loss_timeout_now_ns() const {
+  // Capped so that one odd interval cannot make a dead stream look alive for minutes.
+  constexpr std::int64_t kMaxObservedTimeout = 30'000'000'000;
+  return std::max(loss_timeout_ns_, std::min(5 * arrival_interval_ns_, kMaxObservedTimeout));
+}
+
 Status DdsSource::do_start() {
   last_frame_ns_ = monotonic_ns();
+  last_receive_ns_ = -1;
   writers_gone_seen_ = channel_.stats().writers_gone;
   return {};
 }
@@ -85,7 +92,7 @@ Result<capture::Frame> DdsSource::do_next(int timeout_ms) {
   const std::int64_t now = monotonic_ns();
   if (!got) {
     const bool gone = st.writers_gone > writers_gone_seen_ && !st.writer_alive;
-    if (gone || now - last_frame_ns_ > loss_timeout_ns_) {
+    if (gone || now - last_frame_ns_ > loss_timeout_now_ns()) {
       lost_at_ns_ = now;
       writers_gone_seen_ = st.writers_gone;
       return error(
@@ -98,6 +105,11 @@ Result<capture::Frame> DdsSource::do_next(int timeout_ms) {
     return error(ErrorCode::kTimeout, "no frame yet");
   }
   last_frame_ns_ = now;
+  if (last_receive_ns_ >= 0 && receive_ns > last_receive_ns_) {
+    const std::int64_t d = receive_ns - last_receive_ns_;
+    arrival_interval_ns_ = arrival_interval_ns_ == 0 ? d : (7 * arrival_interval_ns_ + d) / 8;
+  }
+  last_receive_ns_ = receive_ns;
   capture::Frame frame;
   frame.buffer = pool_->acquire();
   if (!frame.buffer) {

@@ -31,7 +31,10 @@ namespace mvpd::service {
 // FrameSubscriber fills. Follows the Source state machine:
 //   - the first open() always succeeds (the capture node may start later);
 //   - next() reports the camera lost (kUnavailable) when no frame came for the loss timeout
-//     (max(1 s, 10 frame periods)) or DDS reports its writer gone; the pipeline then re-opens
+//     (max(1 s, 10 frame periods of the rig's fps, 5 of the intervals at which this stream's
+//     frames have been arriving): an inference rig seldom states a remote camera's fps, and a
+//     1 fps camera is not lost each time a frame is late) or DDS reports its writer gone; the
+//     pipeline then re-opens
 //     it without back-off (reopen_backoff_max_ms() is 0): a re-open blocks up to kReopenWait for
 //     a frame and succeeds only once frames flow again, so the camera stays degraded until the
 //     capture node is back, and streams again within a frame of its return, without a restart.
@@ -69,8 +72,15 @@ class DdsSource final : public capture::Source {
   transport::FrameChannel& channel_;
   transport::CameraFrame sample_;  // recycled through the channel
   void* decompressor_ = nullptr;   // tjhandle, created on first JPEG
-  std::int64_t loss_timeout_ns_;
+  // The loss timeout now: loss_timeout_ns_ or 5 arrival intervals, whichever is longer.
+  std::int64_t loss_timeout_now_ns() const;
+
+  std::int64_t loss_timeout_ns_;  // from the rig: max(1 s, 10 frame periods)
   std::int64_t last_frame_ns_ = 0;
+  // Smoothed interval between frame arrivals (receive times), 0 until two frames of one start
+  // came; the first frame after a (re)start is not an interval (it ends a loss).
+  std::int64_t arrival_interval_ns_ = 0;
+  std::int64_t last_receive_ns_ = -1;
   std::int64_t lost_at_ns_ = -1;  // monotonic_ns() when next() reported the loss; -1 = never
   std::uint64_t writers_gone_seen_ = 0;
   std::uint64_t drops_seen_ = 0;  // the channel's gaps + overflow already added to drops

@@ -26,6 +26,13 @@ if [[ $EUID -ne 0 ]]; then
   exit $MH_SKIP
 fi
 mh_check_binaries
+# Sanitizer trees run the daemons several times slower (the demo model's forward pass takes
+# 2.2 s under TSan), so a test that needs some number of inferred frame sets asks for
+# MH_SLOWDOWN times as many frames and waits that much longer.
+MH_SLOWDOWN=1
+if grep -q '^MVPD_SANITIZE:STRING=.' "$MH_BUILD_DIR/CMakeCache.txt" 2>/dev/null; then
+  MH_SLOWDOWN=4
+fi
 
 fail() {
   local log

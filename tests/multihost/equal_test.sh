@@ -26,9 +26,13 @@ mh_node 2 capture-b "$tmp/split/capture-b.yaml" "$tmp"
 pid_b=$MH_LAST_PID
 mh_status 3 "$tmp/split/inference.yaml" multihost 150 --cameras cam0,cam1,cam2,cam3,cam4 >/dev/null ||
   fail "the split rig never streamed"
-# 24 frames of both rigs together: ~12 s at 1 set/s each.
-mh_echo_poses 3 "$tmp/split/inference.yaml" 24 "$tmp/poses.jsonl" 180
-mh_wait_file_lines "$tmp/poses.jsonl" 24 "$MH_LAST_PID" 180 "$pid_i:inference" "$pid_r:reference" \
+# 24 frames of both rigs together: ~12 s at 1 set/s each. A daemon slower than the cameras
+# (a sanitizer tree) infers only some of the sets, each daemon its own, so fewer are common:
+# MH_SLOWDOWN times as many frames then.
+frames=$((24 * MH_SLOWDOWN))
+wait_s=$((180 * MH_SLOWDOWN))
+mh_echo_poses 3 "$tmp/split/inference.yaml" "$frames" "$tmp/poses.jsonl" "$wait_s"
+mh_wait_file_lines "$tmp/poses.jsonl" "$frames" "$MH_LAST_PID" "$wait_s" "$pid_i:inference" "$pid_r:reference" \
   "$pid_a:capture-a" "$pid_b:capture-b" || fail "no poses from the two daemons"
 if [[ "$encoding" == raw ]]; then
   "${MH_CHECK[@]}" compare "$tmp/poses.jsonl" "$tmp/poses.jsonl" --rig-a multihost \

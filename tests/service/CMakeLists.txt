@@ -91,6 +91,17 @@ if(TARGET mvpd)
                        PROPERTIES RUN_SERIAL TRUE TIMEOUT ${limit})
 endif()
 
+# DdsSource, the remote camera, fed by hand through its channel (no DDS, no processes).
+if(TARGET mvpd_daemon)
+  add_executable(service_frame_link_tests frame_link_test.cpp)
+  target_link_libraries(service_frame_link_tests PRIVATE mvpd::daemon mvpd::capture mvpd::transport
+                        mvpd_test_support)
+  target_include_directories(service_frame_link_tests PRIVATE ${PROJECT_SOURCE_DIR}/service/src)
+  mvpd_timeout(limit 60)
+  gtest_discover_tests(service_frame_link_tests TEST_PREFIX "service." DISCOVERY_TIMEOUT 60
+                       PROPERTIES TIMEOUT ${limit})
+endif()
+
 # A rig split across processes (issue 18): capture-role and inference-role daemons over DDS,
 # compared with the single-process rig; capture node loss, recovery, clock offset; bad dds
 # sources. Several daemons with the model on the CPU: serial.

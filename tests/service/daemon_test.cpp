@@ -14,6 +14,7 @@
 
 #include "mvpd_test/child.hpp"
 #include "mvpd_test/process.hpp"
+#include "mvpd_test/slowdown.hpp"
 
 namespace {
 
@@ -103,11 +104,14 @@ TEST_F(DaemonTest, StreamsPosesAndStopsCleanly) {
   EXPECT_NE(daemon.err().find("health:"), std::string::npos) << "no periodic health line";
   const auto t0 = std::chrono::steady_clock::now();
   daemon.signal(SIGTERM);
-  auto code = daemon.wait_for(5s);
+  auto code = daemon.wait_for(5s * mvpd_test::kSlowdown);
   const auto elapsed = std::chrono::steady_clock::now() - t0;
   ASSERT_TRUE(code.has_value()) << "mvpd did not stop after SIGTERM";
   EXPECT_EQ(*code, 0) << daemon.err();
-  EXPECT_LT(elapsed, 2s) << "took " << std::chrono::duration<double>(elapsed).count() << " s";
+  // The stop waits for the forward pass in flight (650 ms alone under TSan, over 1.3 s beside
+  // other tests), hence the sanitizer trees' factor.
+  EXPECT_LT(elapsed, 2s * mvpd_test::kSlowdown)
+      << "took " << std::chrono::duration<double>(elapsed).count() << " s";
 }
 
 // A bad rig file makes mvpd exit 2 with the problems listed and nothing started.

@@ -13,6 +13,7 @@
 
 #include "mvpd_test/child.hpp"
 #include "mvpd_test/process.hpp"
+#include "mvpd_test/slowdown.hpp"
 
 namespace {
 
@@ -59,9 +60,17 @@ TEST(DemoTracking, OnePersonPerSyntheticPerson) {
   // 2.7: a run outside them is a tracker fault, not a stretch the model finds hard.
   EXPECT_LE(mean, 4.2);
   EXPECT_GE(mean, 2.0);
-  EXPECT_LE(ids.size(), 5u);
+  // The id bound is one of 60 frames at the demo's rate (about 6 s of the scene). A sanitizer
+  // tree infers one set in 2-3 s, so its 60 frames are 2.5 minutes of the scene with 2-3 s
+  // between them: every miss of the model then outlasts coast_s, and more ids are right there
+  // (TSan: 6). Such a tree checks the rest; the release tree checks this bound.
+  if (mvpd_test::kSlowdown == 1) {
+    EXPECT_LE(ids.size(), 5u);
+  } else {
+    std::printf("demo tracking: id bound not checked in a sanitizer tree (%zu ids)\n", ids.size());
+  }
   daemon.signal(SIGTERM);
-  auto code = daemon.wait_for(10s);
+  auto code = daemon.wait_for(10s * mvpd_test::kSlowdown);
   ASSERT_TRUE(code.has_value()) << "mvpd did not stop after SIGTERM";
   EXPECT_EQ(*code, 0) << daemon.err();
 }
