@@ -34,12 +34,18 @@ wait_s=$((180 * MH_SLOWDOWN))
 mh_echo_poses 3 "$tmp/split/inference.yaml" "$frames" "$tmp/poses.jsonl" "$wait_s"
 mh_wait_file_lines "$tmp/poses.jsonl" "$frames" "$MH_LAST_PID" "$wait_s" "$pid_i:inference" "$pid_r:reference" \
   "$pid_a:capture-a" "$pid_b:capture-b" || fail "no poses from the two daemons"
+# A remote frame's stamp carries the offset estimate's bias, the one-way delay of its frames
+# (2-3 ms for a raw frame in release, 54-75 ms under TSan): the stamps of one instant agree
+# within 50 ms, MH_SLOWDOWN times that in a sanitizer tree (the sets are 1000 ms apart).
+stamp_ms=$((50 * MH_SLOWDOWN))
 if [[ "$encoding" == raw ]]; then
   "${MH_CHECK[@]}" compare "$tmp/poses.jsonl" "$tmp/poses.jsonl" --rig-a multihost \
-    --rig-b reference --min-frames 6 --exact || fail "raw frames: the split rig's poses differ"
+    --rig-b reference --min-frames 6 --stamp-tolerance-ms "$stamp_ms" --exact ||
+    fail "raw frames: the split rig's poses differ"
 else
   "${MH_CHECK[@]}" compare "$tmp/poses.jsonl" "$tmp/poses.jsonl" --rig-a multihost \
-    --rig-b reference --min-frames 6 --max-mm 30 --min-fraction 0.9 ||
+    --rig-b reference --min-frames 6 --stamp-tolerance-ms "$stamp_ms" --max-mm 30 \
+    --min-fraction 0.9 ||
     fail "jpeg frames: the split rig's poses are too far from the reference"
 fi
 echo "PASS: $encoding frames across hosts give the single-host poses"
