@@ -17,7 +17,8 @@ and `mvpctl echo --status --json` print them. Standard library only.
       Pose frames of rig RA in A and rig RB in B (A and B may be one file) matched by stamp_ns
       (within 50 ms: the same frame set, as the synthetic scenes share a real-time grid); at
       least K common.
-      --exact: every common frame's persons identical (bit for bit as printed). Otherwise at
+      --exact: every common frame's persons identical (bit for bit as printed). --same-persons:
+      as many persons in both on every common frame. Otherwise at
       least F (default 0.9) of A's persons lie within M mm (mean over joints) of one of B's.
 """
 import argparse
@@ -173,6 +174,9 @@ def cmd_compare(a):
             persons += len(pa)
             matched += len(pa)
             continue
+        if a.same_persons and len(pa) != len(pb):
+            fail(f"frame at stamp {stamp}: {len(pa)} persons in {a.a} ({a.rig_a}), {len(pb)} in "
+                 f"{a.b} ({a.rig_b})")
         for x in pa:
             persons += 1
             d = min((mean_mm(x, y) for y in pb), default=math.inf)
@@ -223,6 +227,8 @@ def main():
     c.add_argument("--min-frames", type=int, default=1)
     c.add_argument("--stamp-tolerance-ms", type=float, default=50)
     c.add_argument("--exact", action="store_true")
+    c.add_argument("--same-persons", action="store_true",
+                   help="every common frame has as many persons in A as in B")
     c.add_argument("--max-mm", type=float, default=0)
     c.add_argument("--min-fraction", type=float, default=0.9)
     c.set_defaults(run=cmd_compare)

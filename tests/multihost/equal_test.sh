@@ -6,7 +6,8 @@
 # detections (tracking off, so a frame's poses depend on that frame set alone); the synthetic
 # scenes of all processes count frames on one real-time grid, so a frame set of the same instant
 # has the same stamp_ns in both streams. The cameras run at 1 fps so that both daemons infer every
-# set. raw: every common frame bit-identical. jpeg (quality 90): 90 % of the persons within
+# set. raw: every common frame's persons the same, each within 0.01 mm (mean over joints: two
+# processes' CPU arithmetic may differ in the last digits, service.FramesTest says more). jpeg (quality 90): 90 % of the persons within
 # 30 mm (mean over joints) of one of the reference's (measured: all 52 persons of 11 frames
 # within 10.7 mm; the demo model's own error is ~210 mm).
 # Catches: frames altered on the way (pixel format, stride, colour order, truncated samples),
@@ -40,7 +41,8 @@ mh_wait_file_lines "$tmp/poses.jsonl" "$frames" "$MH_LAST_PID" "$wait_s" "$pid_i
 stamp_ms=$((50 * MH_SLOWDOWN))
 if [[ "$encoding" == raw ]]; then
   "${MH_CHECK[@]}" compare "$tmp/poses.jsonl" "$tmp/poses.jsonl" --rig-a multihost \
-    --rig-b reference --min-frames 6 --stamp-tolerance-ms "$stamp_ms" --exact ||
+    --rig-b reference --min-frames 6 --stamp-tolerance-ms "$stamp_ms" --same-persons \
+    --max-mm 0.01 --min-fraction 1.0 ||
     fail "raw frames: the split rig's poses differ"
 else
   "${MH_CHECK[@]}" compare "$tmp/poses.jsonl" "$tmp/poses.jsonl" --rig-a multihost \

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -189,17 +190,48 @@ class FramesTest : public ::testing::Test {
 };
 mvpd_test::TempDir* FramesTest::checkpoint_dir_ = nullptr;
 
-// Raw frames are the capture node's pixels unchanged: the split rig's poses are bit-identical to
-// the single process's for the same scene frames. Catches any change of the pixels on the way
-// (row stride, colour order, a lossy step), frames of different instants combined into one set
-// (clock offset applied with the wrong sign, trigger/timestamp mix-ups) or cameras swapped.
+// Raw frames are the capture node's pixels unchanged: the split rig's poses equal the single
+// process's for the same scene frames, to float rounding. Bit-identical is not what two
+// processes give every run: LibTorch's CPU arithmetic differed in the last digits on some runs
+// (a joint 0.6 um apart, a confidence of 2e-7 by 6e-6 of itself; the release CI dry run and
+// TSan, 2026-12-22), so joints must agree within 0.01 mm and confidences and scores within 1e-4
+// of themselves. Any change of the pixels on the way (row stride, colour order, a lossy step:
+// JPEG moves joints by millimetres, below), frames of different instants combined into one set
+// (clock offset applied with the wrong sign, trigger/timestamp mix-ups) or cameras swapped moves
+// them by far more.
 TEST_F(FramesTest, SplitRigWithRawFramesGivesTheSamePoses) {
   const auto pairs = side_by_side("raw", 171);
+  auto close = [](double a, double b) {
+    return std::abs(a - b) <= 1e-4 * std::max(std::abs(a), std::abs(b)) + 1e-12;
+  };
+  double worst_mm = 0;
   for (const auto& [single, split] : pairs) {
     ASSERT_EQ(single["persons"].size(), 5u);
-    EXPECT_EQ(single["persons"], split["persons"])
+    ASSERT_EQ(split["persons"].size(), 5u)
         << "stamps " << single["stamp_ns"] << " / " << split["stamp_ns"];
+    for (std::size_t p = 0; p < 5; ++p) {
+      const auto& a = single["persons"][p];
+      const auto& b = split["persons"][p];
+      EXPECT_TRUE(close(a["score"].get<double>(), b["score"].get<double>()))
+          << a["score"] << " / " << b["score"];
+      ASSERT_EQ(a["joints"].size(), b["joints"].size());
+      for (std::size_t j = 0; j < a["joints"].size(); ++j) {
+        const auto& ja = a["joints"][j];
+        const auto& jb = b["joints"][j];
+        for (const char* axis : {"x", "y", "z"}) {
+          const double d_mm = std::abs(ja[axis].get<double>() - jb[axis].get<double>()) * 1000.0;
+          worst_mm = std::max(worst_mm, d_mm);
+          EXPECT_LE(d_mm, 0.01) << "person " << p << " joint " << j << " " << axis << ", stamps "
+                                << single["stamp_ns"] << " / " << split["stamp_ns"];
+        }
+        EXPECT_TRUE(close(ja["confidence"].get<double>(), jb["confidence"].get<double>()))
+            << "person " << p << " joint " << j << ": " << ja["confidence"] << " / "
+            << jb["confidence"];
+      }
+    }
   }
+  std::cout << "raw: worst joint coordinate difference " << worst_mm << " mm over " << pairs.size()
+            << " frame pairs\n";
 }
 
 // JPEG (quality 90, 4:2:0) changes pixels slightly: each person's joints stay within 30 mm of
