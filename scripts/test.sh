@@ -27,8 +27,10 @@ fi
 
 ip link set lo up
 ip link set lo multicast on
-# Nothing but loopback may exist here; fail closed if that ever changes.
-if ip -o link show | grep -v ': lo:' | grep -q .; then
+# Nothing but loopback may exist here; fail closed if that ever changes. (No `cmd | grep -q`
+# under pipefail: grep -q exits at its first match, cmd may then die of SIGPIPE, and the
+# pipeline's status is that failure, so a match would read as none.)
+if [[ -n "$(ip -o link show | grep -v ': lo:')" ]]; then
   echo "test.sh: unexpected network interfaces in the test namespace" >&2
   ip -o link show >&2
   exit 1

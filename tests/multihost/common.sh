@@ -3,6 +3,8 @@
 # namespace, or from a root shell): the harness libraries, a scratch directory, teardown of the
 # namespaces and the scratch directory on every way out. MH_BUILD_DIR comes from CMake.
 set -euo pipefail
+# With pipefail, `cmd | grep -q P` fails when grep -q exits at a match before cmd has written
+# everything (cmd dies of SIGPIPE): the tests write `grep -q P <<<"$(cmd)"` instead.
 source_dir="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 # shellcheck source=../../scripts/lib/netns.sh
 source "$source_dir/scripts/lib/netns.sh"

@@ -13,7 +13,7 @@ MH_ID="${MH_ID}d" MH_BUILD_DIR="$MH_BUILD_DIR" "$source_dir/scripts/multihost-de
   fail "multihost-demo.sh failed"
 }
 cat "$tmp/demo.out"
-ip netns list | grep -q "^${MH_ID}d-" && fail "the demo left namespaces: $(ip netns list)"
+grep -q "^${MH_ID}d-" <<<"$(ip netns list)" && fail "the demo left namespaces: $(ip netns list)"
 [[ "$(grep -c . "$tmp/out/poses.jsonl")" == 20 ]] || fail "poses.jsonl has $(grep -c . "$tmp/out/poses.jsonl") lines, expected 20"
 # 3 +- 1.5 persons per frame (multihost_check.py's default: the demo model over ~2 s of the
 # wall-clock scene); equal_test.sh checks the split rig against a single host exactly.

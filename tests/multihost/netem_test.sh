@@ -22,7 +22,7 @@ pid_b=$MH_LAST_PID
 mh_status 3 "$cfg/inference.yaml" multihost 120 --cameras cam0,cam1,cam2,cam3,cam4 >/dev/null ||
   fail "the rig never streamed"
 mh_netem 3 delay 20ms 5ms loss 1% || fail "netem could not be applied"
-ip netns exec "$(mh_bridge_ns)" tc qdisc show dev "$(mh_bridge_port 3)" | grep -q netem ||
+grep -q netem <<<"$(ip netns exec "$(mh_bridge_ns)" tc qdisc show dev "$(mh_bridge_port 3)")" ||
   fail "netem is not on the link"
 mh_echo_poses 3 "$cfg/inference.yaml" 10 "$tmp/poses.jsonl" 150
 mh_wait_file_lines "$tmp/poses.jsonl" 10 "$MH_LAST_PID" 150 "$pid_i:inference" "$pid_a:capture-a" \

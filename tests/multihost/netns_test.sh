@@ -10,8 +10,8 @@ xml="$examples/multihost/cyclonedds.xml"
 links_before="$(ip -o link show | wc -l)"
 mh_setup 2
 [[ "$(ip -o link show | wc -l)" == "$links_before" ]] || fail "mh_setup added an interface to the caller's namespace"
-ip -o addr show | grep -q "$MH_SUBNET" && fail "a harness address appeared in the caller's namespace"
-mh_exec 1 ip -o addr show dev mh0 | grep -q "$(mh_host_addr 1)/24" || fail "host 1 has no address"
+grep -q "$MH_SUBNET" <<<"$(ip -o addr show)" && fail "a harness address appeared in the caller's namespace"
+grep -q "$(mh_host_addr 1)/24" <<<"$(mh_exec 1 ip -o addr show dev mh0)" || fail "host 1 has no address"
 
 mh_spawn 1 "$tmp/pub.log" "$MH_MVPCTL" pub --synthetic --rate 20 --domain 7 --cyclonedds-xml "$xml"
 pub=$MH_LAST_PID
@@ -26,12 +26,12 @@ MH_ID="$child_id" bash -c 'source "$1/scripts/lib/netns.sh"; mh_install_traps; m
   mh_spawn 1 /dev/null sleep 300; echo "up $MH_LAST_PID"; wait' _ "$source_dir" >"$tmp/child.out" 2>&1 &
 child=$!
 for _ in $(seq 100); do grep -q up "$tmp/child.out" && break; sleep 0.1; done
-ip netns list | grep -q "^${child_id}-h1" || fail "the child made no namespaces: $(cat "$tmp/child.out")"
+grep -q "^${child_id}-h1" <<<"$(ip netns list)" || fail "the child made no namespaces: $(cat "$tmp/child.out")"
 kill -TERM "$child"
 wait "$child" || true
-ip netns list | grep -q "^${child_id}-" && fail "namespaces left after SIGTERM: $(ip netns list | grep "^${child_id}-")"
+grep -q "^${child_id}-" <<<"$(ip netns list)" && fail "namespaces left after SIGTERM: $(ip netns list | grep "^${child_id}-")"
 sleeper="$(awk '/^up /{print $2}' "$tmp/child.out")"
 kill -0 "$sleeper" 2>/dev/null && fail "process $sleeper of the killed script's namespaces survived"
 mh_teardown
-ip netns list | grep -q "^${MH_ID}-" && fail "mh_teardown left namespaces"
+grep -q "^${MH_ID}-" <<<"$(ip netns list)" && fail "mh_teardown left namespaces"
 echo "PASS: pub on $(mh_host_addr 1) reached echo on $(mh_host_addr 2); teardown complete"

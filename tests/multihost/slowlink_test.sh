@@ -22,7 +22,7 @@ mh_status 3 "$cfg/inference.yaml" multihost 120 --cameras "$all" >"$tmp/before.j
 before="$("$MH_PYTHON" -c 'import json,sys; print(sum(c["drops"] for c in json.loads(open(sys.argv[1]).read().splitlines()[-1])["cameras"]))' "$tmp/before.json")"
 
 mh_shape 3 rate 4mbit burst 64kb latency 50ms || fail "tc tbf could not be applied"
-ip netns exec "$(mh_bridge_ns)" tc qdisc show dev "$(mh_bridge_port 3)" | grep -q tbf ||
+grep -q tbf <<<"$(ip netns exec "$(mh_bridge_ns)" tc qdisc show dev "$(mh_bridge_port 3)")" ||
   fail "the rate limit is not on the link"
 # Drops grow at the inference node (sequence gaps)...
 # (the cameras may also turn lost for a while: states are not checked here).
