@@ -50,12 +50,10 @@ fi
 if grep -q '^MVPD_SANITIZE:STRING=thread$' "$build/CMakeCache.txt"; then
   export TSAN_OPTIONS="suppressions=$here/tests/tsan.supp:ignore_noninstrumented_modules=1${TSAN_OPTIONS:+:$TSAN_OPTIONS}"
 fi
-# The default limit for a test that states none; sanitizer trees scale it as tests/CMakeLists.txt
-# scales the stated ones (mvpd_timeout).
-timeout=600
-if grep -q '^MVPD_SANITIZE:STRING=.' "$build/CMakeCache.txt"; then
-  timeout=2400
-fi
+# The default limit for a test that states none, scaled as tests/CMakeLists.txt scales the stated
+# ones (mvpd_timeout, MVPD_TEST_TIMEOUT_SCALE: 4 in a sanitizer tree).
+scale="$(sed -n 's/^MVPD_TEST_TIMEOUT_SCALE:INTERNAL=//p' "$build/CMakeCache.txt")"
+timeout=$((600 * ${scale:-1}))
 cd "$build"
 # No retries: a test that fails once is a bug to find (tests sharing a resource, such as the fake
 # GigE camera's port, declare a RESOURCE_LOCK instead).

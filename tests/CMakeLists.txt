@@ -15,10 +15,12 @@ endfunction()
 # for the release build; the sanitizer trees run our code many times slower (the calibration
 # solve: 6 s release, 84 s ASan+UBSan, its eight-camera case past 300 s under both), so their
 # limits are MVPD_TEST_TIMEOUT_SCALE times longer. A limit catches a hang, not slowness.
+# In the cache so that scripts/test.sh (its default limit) and the multi-host scripts
+# (MH_SLOWDOWN) read the one factor instead of repeating it.
 if(MVPD_SANITIZE)
-  set(MVPD_TEST_TIMEOUT_SCALE 4)
+  set(MVPD_TEST_TIMEOUT_SCALE 4 CACHE INTERNAL "test time limits' factor in this tree")
 else()
-  set(MVPD_TEST_TIMEOUT_SCALE 1)
+  set(MVPD_TEST_TIMEOUT_SCALE 1 CACHE INTERNAL "test time limits' factor in this tree")
 endif()
 function(mvpd_timeout var seconds)
   math(EXPR scaled "${seconds} * ${MVPD_TEST_TIMEOUT_SCALE}")

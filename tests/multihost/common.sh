@@ -30,11 +30,11 @@ fi
 mh_check_binaries
 # Sanitizer trees run the daemons several times slower (the demo model's forward pass takes
 # 2.2 s under TSan), so a test that needs some number of inferred frame sets asks for
-# MH_SLOWDOWN times as many frames and waits that much longer.
-MH_SLOWDOWN=1
-if grep -q '^MVPD_SANITIZE:STRING=.' "$MH_BUILD_DIR/CMakeCache.txt" 2>/dev/null; then
-  MH_SLOWDOWN=4
-fi
+# MH_SLOWDOWN times as many frames and waits that much longer (the tree's
+# MVPD_TEST_TIMEOUT_SCALE, tests/CMakeLists.txt).
+MH_SLOWDOWN="$(sed -n 's/^MVPD_TEST_TIMEOUT_SCALE:INTERNAL=//p' "$MH_BUILD_DIR/CMakeCache.txt" \
+  2>/dev/null || true)"
+MH_SLOWDOWN="${MH_SLOWDOWN:-1}"
 
 fail() {
   local log

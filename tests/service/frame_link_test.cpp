@@ -4,7 +4,6 @@
 
 #include <chrono>
 #include <cstdint>
-#include <thread>
 
 #include "frame_link.hpp"
 #include "mvpd/base/clock.hpp"
