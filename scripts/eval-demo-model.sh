@@ -2,7 +2,8 @@
 # Measures the demo model on held-out synthetic data (scene seeds the training never drew: it
 # drew its scenes from seeds 1 and 2 by splitmix64, these are single scenes and other random
 # draws), with mvpctl predict + mvpctl eval. Prints the paper's table for each set and writes
-# the JSON metrics into OUT_DIR.
+# the JSON metrics into OUT_DIR. The model's own output (--no-tracking): the tracker would merge
+# its duplicates on the single-scene sequences and hide what this measures.
 #   scripts/eval-demo-model.sh [OUT_DIR] [BUILD_DIR] [CHECKPOINT]
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -19,7 +20,7 @@ run() {  # name, predict flags...
   local name="$1"
   shift
   "$mvpctl" predict --config "$rig" --model-config "$model" --checkpoint "$ckpt" \
-    --frames "$frames" "$@" -o "$out/$name.frames.json"
+    --frames "$frames" --no-tracking "$@" -o "$out/$name.frames.json"
   echo "== $name ($*)"
   "$mvpctl" eval "$out/$name.frames.json" --json "$out/$name.metrics.json"
 }

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Reproduces the demo model config/examples/models/demo-r18-5view.pth from scratch on the CPU
-# (about 1.5 h on 2 cores: ~20 min for stage 1 and ~40 min for stage 2 on a quiet machine): the two stages of docs/training.md on the synthetic 5-camera rig,
-# then float16 storage. The run directories keep the logs and curves.
+# (about 2.5 h on 2 cores on a quiet machine: ~20 min for stage 1, ~45 min for stage 2, ~65 min
+# for stage 3): the three stages of docs/training.md on the synthetic 5-camera rig, then float16
+# storage. The run directories keep the logs and curves.
 #   scripts/train-demo-model.sh [RUN_DIR] [BUILD_DIR]
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -24,7 +25,20 @@ model="$here/config/examples/models/demo-r18-5view.yaml"
   --iterations 9000 --epoch-size 250 --lr 1e-3 --lr-milestones 32,35 \
   --save-every 250 --print-every 50 --threads 2
 "$mvpctl" train plot "$runs/mvp"
-
+# Stage 2's float16 checkpoint was the demo model until 2026-12-22; stage 3 starts from it (the
+# float16 file, as the committed run did, so that the script gives the same weights).
 "$mvpctl" model convert "$runs/mvp/model.pth" --model-config "$model" --fp16 \
+  -o "$runs/stage2-fp16.pth"
+
+# Stage 3: a warm restart of stage 2 (the LR back at 1e-3, fresh Adam state) on new scenes
+# (seed 3), 16000 iterations, x0.1 at epochs 58 and 62: stage 2's curve was still falling at
+# 1e-3 when its LR dropped (docs/training.md, "The demo model").
+"$mvpctl" train --config "$rig" --model-config "$model" --init "$runs/stage2-fp16.pth" \
+  --out "$runs/stage3" --freeze-backbone --random-scenes 3 --scene-seed 3 --seed 1 \
+  --iterations 16000 --epoch-size 250 --lr 1e-3 --lr-milestones 58,62 \
+  --save-every 250 --print-every 50 --threads 2
+"$mvpctl" train plot "$runs/stage3"
+
+"$mvpctl" model convert "$runs/stage3/model.pth" --model-config "$model" --fp16 \
   -o "$runs/demo-r18-5view.pth"
 echo "train-demo-model: wrote $runs/demo-r18-5view.pth"

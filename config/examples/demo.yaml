@@ -28,16 +28,19 @@ inference:
   model_config: models/demo-r18-5view.yaml
   checkpoint: models/demo-r18-5view.pth
   device: cpu
-  score_threshold: 0.3       # the demo model scores its duplicates up to ~0.3 (docs/performance.md)
+  score_threshold: 0.25      # the demo model scores people and duplicates alike at 0.25-0.35; the
+                             # tracker merges the duplicates (docs/performance.md)
   threads: 0
 
 # Tuned for the demo model (checked by service.DemoTracking.OnePersonPerSyntheticPerson): it
-# runs ~3 frame sets/s on the CPU (0.3-1.3 s apart under load), reports each person ~1.6 times
-# (duplicates up to ~600 mm apart, mean over joints) and misses each person in ~20 % of the sets,
-# sometimes for 1-2 s. Hence: a wide NMS that fuses duplicates, a gate that grows with walking
-# speed (a person moves ~1.2 m/s, up to 1.5 m between sets), 2 hits to confirm (the defaults' 3
-# is 1 s here), coasting through the model's misses, and a measurement noise matching the
-# model's joint error (~100 mm rather than 30).
+# runs ~3 frame sets/s on the CPU (0.3-1.3 s apart under load) and, above 0.25, reports each
+# person about twice (6.1 detections per frame for 3 people; the stage-2 model's duplicates lay
+# up to ~600 mm apart, mean over joints), scoring duplicates like the person. Hence: a wide NMS
+# that fuses duplicates, a gate that grows with walking speed (a person moves ~1.2 m/s, up to
+# 1.5 m between sets), 2 hits to confirm (the defaults' 3 is 1 s here), coasting through the
+# model's misses, and a measurement noise matching the model's joint error (~100 mm rather
+# than 30). The section was tuned with the stage-2 model and kept for the stage-3 one
+# (docs/performance.md, "With the stage-3 demo model").
 tracking:
   enabled: true
   nms_distance_mm: 700

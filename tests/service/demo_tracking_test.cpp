@@ -21,10 +21,10 @@ namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
 // Catches the published stream not being a tracked one: untracked persons (id 0), duplicates
-// (the raw model gives 4.7-5.9 per frame with ids 0), lost people, and ids churning (the
-// tracker's defaults give ~2.5 per frame with ~17 ids). The issue's numbers are every id >= 1,
-// 3.0 +- 0.3 persons per frame over 60 frames and at most 5 distinct ids; the demo model
-// (issue 16) does not hold the middle one on every stretch of the scene (see the bounds).
+// (the raw model gives 5-6 per frame with ids 0), lost people, and ids churning (with the
+// stage-2 model the tracker's defaults gave ~2.5 per frame with ~17 ids). The issue's numbers are
+// every id >= 1, 3.0 +- 0.3 persons per frame over 60 frames and at most 5 distinct ids; the demo
+// model (issue 16) does not hold the middle one on every stretch of the scene (see the bounds).
 TEST(DemoTracking, OnePersonPerSyntheticPerson) {
   mvpd_test::TempDir dir;
   const std::string rig = (fs::path(MVPD_SOURCE_DIR) / "config/examples/demo.yaml").string();
@@ -52,21 +52,23 @@ TEST(DemoTracking, OnePersonPerSyntheticPerson) {
   std::printf("demo tracking: %.3f persons per frame over %d frames, %zu distinct ids\n", mean,
               frames, ids.size());
   // The daemon's synthetic cameras follow the real clock, so each run sees another 6 s of the
-  // scene, and on some the demo model misses a person for seconds or reports a false one twice
-  // in a row (which the tracker then confirms and coasts for coast_s). `mvpctl predict
-  // --first-frame K --frame-stride 1 --frames 60` over 16 stretches, each with a fresh tracker,
-  // gave 2.40-3.77 persons per frame and 3-5 distinct ids (2026-12-22); 60-frame windows of
-  // 3300 consecutive frames 2.4-4.0 and 3-5 ids. The bounds are those, not the issue's 3.3 and
-  // 2.7: a run outside them is a tracker fault, not a stretch the model finds hard.
-  EXPECT_LE(mean, 4.2);
-  EXPECT_GE(mean, 2.0);
-  // The id bound is one of 60 frames at the demo's rate (about 6 s of the scene). A sanitizer
-  // tree infers one set in 2-3 s, so its 60 frames are 2.5 minutes of the scene with 2-3 s
-  // between them: every miss of the model then outlasts coast_s, and more ids are right there
-  // (TSan: 6). Such a tree checks the rest; the release tree checks this bound.
+  // scene, and on some the demo model misses a person for seconds. With the stage-3 demo model,
+  // `mvpctl predict --first-frame K --frame-stride 1 --frames 60` over 8 stretches, each with a
+  // fresh tracker, gave 2.78-3.18 persons per frame and 3-4 distinct ids, and 11 runs of this
+  // test 2.55-2.95 and 3 ids (2026-12-22, docs/performance.md). The bounds are that range with
+  // a margin, not the issue's 2.7-3.3, which 2 of the 11 runs missed: a run outside them is a
+  // tracker fault, not a stretch the model finds hard.
+  // A sanitizer tree infers one set in 2-3 s, so its 60 frames are 2.5 minutes of the scene
+  // with 2-3 s between them: every miss of the model then outlasts coast_s, and more ids and
+  // fewer persons are right there (TSan, stage-2 model: 6 ids). Such a tree checks the wide
+  // bounds the stage-2 model's stretches needed (2.40-3.77 measured; 2.0-4.2) and not the ids.
   if (mvpd_test::kSlowdown == 1) {
+    EXPECT_LE(mean, 3.5);
+    EXPECT_GE(mean, 2.3);
     EXPECT_LE(ids.size(), 5u);
   } else {
+    EXPECT_LE(mean, 4.2);
+    EXPECT_GE(mean, 2.0);
     std::printf("demo tracking: id bound not checked in a sanitizer tree (%zu ids)\n", ids.size());
   }
   daemon.signal(SIGTERM);

@@ -602,10 +602,10 @@ TEST_F(Predict, BadInputExitsTwoNamingTheFile) {
 // loads with its config, a retrained or converted model that lost its accuracy, and a demo whose
 // skeletons do not follow the synthetic people (the README promises that they do). Bounds are
 // loose against the figures in docs/performance.md so that only a real regression fails.
-// Measured: MPJPE 214 mm, Recall@500 100 % on these 4 frames (docs/performance.md: 213 mm on
+// Measured: MPJPE 194 mm, Recall@500 100 % on these 4 frames (docs/performance.md: 193 mm on
 // 100 held-out frames). The model is far from the paper's accuracy (AP at <= 150 mm is ~0), so
 // only MPJPE and recall are bounded.
-constexpr double kDemoMaxMpjpeMm = 300;
+constexpr double kDemoMaxMpjpeMm = 240;
 
 TEST_F(Predict, DemoModelFollowsTheSyntheticPeople) {
   const std::string examples = std::string(MVPD_SOURCE_DIR) + "/config/examples";
@@ -682,10 +682,11 @@ TEST_F(Predict, BlankViewsRenderTheEmptyScene) {
 }
 
 // The demo model on 10 consecutive frame sets of the demo rig (10 fps, the demo's score threshold
-// 0.3): catches a tracker that is not in predict's path or does not de-duplicate and smooth the
+// 0.25): catches a tracker that is not in predict's path or does not de-duplicate and smooth the
 // real model's output (fewer persons per frame than the raw rows, lower jitter), and tracked
 // and raw files that `mvpctl eval --tracking` cannot score. docs/performance.md has the 200-frame
-// figures (mean 3.7 tracked vs 5.2 raw persons per frame, jitter 94 vs 136 mm/frame^2).
+// figures (at 0.25 with demo.yaml's tracking section: mean 2.97 tracked vs 6.06 raw persons per
+// frame, jitter 56 vs 104 mm/frame^2).
 TEST_F(Predict, DemoModelTrackedStreamIsDeduplicatedAndSmoother) {
   const std::string examples = std::string(MVPD_SOURCE_DIR) + "/config/examples";
   const std::string tracked = tmp_.file("demo-tracked.json"), raw = tmp_.file("demo-raw.json");
@@ -705,7 +706,7 @@ TEST_F(Predict, DemoModelTrackedStreamIsDeduplicatedAndSmoother) {
                    "--frame-stride",
                    "1",
                    "--threshold",
-                   "0.3",
+                   "0.25",
                    "-o",
                    tracked,
                    "--raw-output",

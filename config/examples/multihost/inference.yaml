@@ -31,7 +31,7 @@ inference:
   model_config: ../models/demo-r18-5view.yaml
   checkpoint: ../models/demo-r18-5view.pth
   device: cpu
-  score_threshold: 0.3
+  score_threshold: 0.25     # as config/examples/demo.yaml
   threads: 0
 
 # As config/examples/demo.yaml (tuned for the demo model; see the comment there).
