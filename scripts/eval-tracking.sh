@@ -2,7 +2,7 @@
 # Measures the tracker on held-out synthetic sequences (issue 12's second "done when"): the demo
 # model on the demo rig's five cameras (config/examples/demo.yaml: 10 fps), 3 people, 200
 # consecutive frames (--frame-stride 1) per scene seed. The seeds are ones no other script uses:
-# training drew its scenes from seeds 1 and 2 (scripts/train-demo-model.sh), the demo shows seed
+# training drew its scenes from seeds 1, 2 and 3 (scripts/train-demo-model.sh), the demo shows seed
 # 7, scripts/eval-demo-model.sh takes 1000 and 2001-2004. One mvpctl predict per sequence writes
 # the tracked stream (-o) and the raw network output of the same forward passes
 # (--raw-output); mvpctl eval scores both:
@@ -12,7 +12,7 @@
 # Prints one table row per sequence and stream, and the mean; JSON metrics go to OUT_DIR.
 #
 #   scripts/eval-tracking.sh [OUT_DIR] [BUILD_DIR]
-#   MVPD_TRACKING_SEEDS="3001 3002 3003" MVPD_TRACKING_FRAMES=200 MVPD_TRACKING_THRESHOLD=0.3
+#   MVPD_TRACKING_SEEDS="3001 3002 3003" MVPD_TRACKING_FRAMES=200 MVPD_TRACKING_THRESHOLD=0.25
 #   MVPD_TRACKING_RIG=rig.yaml
 #
 # MVPD_TRACKING_RIG: another rig file (e.g. demo.yaml with a `tracking:` section of other
@@ -30,7 +30,7 @@ seeds="${MVPD_TRACKING_SEEDS:-3001 3002 3003}"
 frames="${MVPD_TRACKING_FRAMES:-200}"
 # The demo's inference.score_threshold (what the daemon publishes from); predict's own default is
 # the model config's 0.1, which keeps about twice as many duplicates.
-threshold="${MVPD_TRACKING_THRESHOLD:-0.3}"
+threshold="${MVPD_TRACKING_THRESHOLD:-0.25}"
 # Spinning OpenMP workers steal the time slice of the thread they wait for on a busy machine
 # (docs/performance.md); passive waiting costs nothing when it is quiet.
 export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-PASSIVE}"

@@ -6,8 +6,8 @@
 // single-process run of the same rig, side by side on two DDS domains, see the same frames.
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <map>
