@@ -57,9 +57,9 @@ Result<std::unique_ptr<GroundTruthSource>> make_ground_truth(const config::RigCo
     for (const auto& c : rig.cameras) {
       const auto* s = c.source.synthetic();
       // Cameras of different scenes see different people: no one ground truth.
-      // A board scene shows nobody: no ground truth of persons.
-      if (s == nullptr || s->scene != SyntheticSceneKind::kPeople || s->persons != y->persons ||
-          s->seed != y->seed || c.source.fps != first.fps) {
+      // A board scene shows nobody: no ground truth of persons. Walkers and actors have one.
+      if (s == nullptr || s->scene == SyntheticSceneKind::kCharuco || s->scene != y->scene ||
+          s->persons != y->persons || s->seed != y->seed || c.source.fps != first.fps) {
         return none;
       }
     }

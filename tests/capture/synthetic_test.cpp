@@ -200,6 +200,42 @@ TEST(Synthetic, EverySetCarriesTheSceneIndexOfItsGroundTruth) {
   EXPECT_EQ(*none, nullptr);
 }
 
+// Catches: recordings of the actors scene (the next demo model's data) written without ground
+// truth, or a ground truth of walkers for actors (same seed, other poses), or one for a rig whose
+// cameras mix the two scenes or show a ChArUco board.
+TEST(Synthetic, ActorsHaveTheirOwnGroundTruth) {
+  auto rig = capture_test::synthetic_rig(3, 64, 48);
+  for (auto& c : rig.cameras) {
+    c.source.device = SyntheticOptions{3, 7, mvpd::capture::SyntheticSceneKind::kActors};
+  }
+  auto gt = make_ground_truth(rig);
+  ASSERT_TRUE(gt.ok()) << gt.error().message;
+  ASSERT_NE(*gt, nullptr);
+  SyntheticScene actors(3, 7, 30, PeopleStyle::kActors), walkers(3, 7, 30);
+  std::vector<PersonPose> got, expect, walking;
+  // Far enough in that every actor has blended in an action (periods of 2.5-5 s).
+  for (std::int64_t index : {0, 45, 90, 200}) {
+    ASSERT_TRUE((*gt)->poses(index, got));
+    actors.poses(index, expect);
+    walkers.poses(index, walking);
+    ASSERT_EQ(got.size(), 3u);
+    for (std::size_t p = 0; p < 3; ++p) {
+      EXPECT_EQ(got[p].joints, expect[p].joints) << "set " << index << ", person " << p;
+      EXPECT_NE(got[p].joints, walking[p].joints) << "set " << index << ", person " << p;
+    }
+  }
+  rig.cameras[1].source.device = SyntheticOptions{3, 7};  // walkers on one camera
+  auto mixed = make_ground_truth(rig);
+  ASSERT_TRUE(mixed.ok());
+  EXPECT_EQ(*mixed, nullptr);
+  for (auto& c : rig.cameras) {
+    c.source.device = SyntheticOptions{3, 7, mvpd::capture::SyntheticSceneKind::kCharuco};
+  }
+  auto board = make_ground_truth(rig);
+  ASSERT_TRUE(board.ok());
+  EXPECT_EQ(*board, nullptr);
+}
+
 // Catches: an image size that is not the calibrated one being accepted silently.
 TEST(Synthetic, BadSizeIsRejected) {
   auto rig = capture_test::synthetic_rig(1, 64, 48);
