@@ -213,7 +213,7 @@ TEST(Synthetic, ActorsHaveTheirOwnGroundTruth) {
   ASSERT_NE(*gt, nullptr);
   SyntheticScene actors(3, 7, 30, PeopleStyle::kActors), walkers(3, 7, 30);
   std::vector<PersonPose> got, expect, walking;
-  // Far enough in that every actor has blended in an action (periods of 2.5-5 s).
+  // From the start to 6.7 s in (30 fps): across the actors' action cycles of 2.5-5 s.
   for (std::int64_t index : {0, 45, 90, 200}) {
     ASSERT_TRUE((*gt)->poses(index, got));
     actors.poses(index, expect);
