@@ -32,11 +32,11 @@ TEST(Criterion, FocalLossHandValues) {
   EXPECT_NEAR(tr::sigmoid_focal_loss(logits, targets, 2, 0.25, 2).item<double>(),
               0.13446012873704882 / 2, 1e-6);
   // Two queries: .mean(1) averages over them.
-  auto l2 = at::tensor({0.0f, static_cast<float>(std::log(3.0)), 0.0f, static_cast<float>(std::log(3.0))})
-                .view({1, 2, 2});
+  auto l2 =
+      at::tensor({0.0f, static_cast<float>(std::log(3.0)), 0.0f, static_cast<float>(std::log(3.0))})
+          .view({1, 2, 2});
   auto t2 = at::tensor({0.0f, 1.0f, 0.0f, 1.0f}).view({1, 2, 2});
-  EXPECT_NEAR(tr::sigmoid_focal_loss(l2, t2, 1, 0.25, 2).item<double>(), 0.13446012873704882,
-              1e-6);
+  EXPECT_NEAR(tr::sigmoid_focal_loss(l2, t2, 1, 0.25, 2).item<double>(), 0.13446012873704882, 1e-6);
 }
 
 // Catches a wrong class-cost sign/column, a missing 0.01 mm scale ('abs') or the wrong space in
@@ -62,6 +62,31 @@ TEST(Criterion, MatchingCostHandValues) {
   EXPECT_NEAR(n[1][0].item<double>(), -1.098195769097457, 1e-5);
   EXPECT_EQ(tr::match(logits, poses, gt, model, norm),
             (std::vector<std::pair<int64_t, int64_t>>{{1, 0}}));
+}
+
+// Catches a peak search that takes another person's same joint, measures from the rounded
+// instead of the exact position, counts joints outside the map, or mixes up joint channels.
+TEST(Criterion, HeatmapPeakErrorsHandValues) {
+  const int64_t J = 2, h = 20, w = 30;
+  auto heat = at::zeros({J, h, w});
+  heat[0][5][7] = 1.0f;    // joint 0: peak 3 right, 4 down of person 0's (4, 1)
+  heat[0][1][25] = 5.0f;   // a stronger joint-0 peak near person 1, outside person 0's window
+  heat[1][12][20] = 1.0f;  // joint 1: exactly at person 0's joint 1
+  // Person 0: joint 0 at (4.0, 1.0), joint 1 at (20.0, 12.0); person 1: joint 0 at (25.4, 1.0),
+  // joint 1 outside the map (x = -1).
+  auto x = at::tensor({4.0f, 20.0f, 25.4f, -1.0f}).view({2, J});
+  auto y = at::tensor({1.0f, 12.0f, 1.0f, 3.0f}).view({2, J});
+  tr::HeatmapPeakErrors e;
+  tr::add_heatmap_peak_errors(heat, x, y, /*search=*/8, /*hit_radius=*/1.0, e);
+  ASSERT_EQ(e.error_sum.size(), 2u);
+  EXPECT_EQ(e.count, (std::vector<int64_t>{2, 1}));
+  EXPECT_NEAR(e.error_sum[0], 5.0 + 0.4, 1e-5);  // 3-4-5 for person 0, 0.4 for person 1
+  EXPECT_NEAR(e.error_sum[1], 0.0, 1e-6);
+  EXPECT_EQ(e.hits, (std::vector<int64_t>{1, 1}));
+  // A second view adds to the same sums.
+  tr::add_heatmap_peak_errors(heat, x, y, 8, 1.0, e);
+  EXPECT_EQ(e.count, (std::vector<int64_t>{4, 2}));
+  EXPECT_NEAR(e.error_sum[0], 10.8, 1e-5);
 }
 
 // Catches a projection that ignores R, T, the principal point or the +1e-5 guard's place.

@@ -4,9 +4,12 @@
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -25,6 +28,9 @@ namespace inf = mvpd::inference;
 namespace {
 
 const std::string kData = std::string(MVPD_SOURCE_DIR) + "/tests/training/data";
+// The tiny rig's 160x120 images padded to the tiny model's 3:2 input (180 raw pixels over its 96),
+// 4 input pixels per heatmap pixel.
+constexpr double kTinyRawPerHeatmapPixel = 180.0 / 96.0 * 4.0;
 
 std::string tmp_dir(const std::string& name) {
   const fs::path p = fs::path(MVPD_BINARY_DIR) / "tests" / "training" / "runs" / name;
@@ -273,7 +279,8 @@ TEST(TrainRun, BackboneTrainsUnlessFrozen) {
 // learn (loss must fall well below its start), a stage that leaks into the transformer's weights
 // (they must be saved unchanged) or leaves the head the MvP graph skips untrained (final_layer
 // and the last deconv's BatchNorm must move), BatchNorm that does not update its running
-// statistics in training mode, and a resume that silently switches stage.
+// statistics in training mode, a resume that silently switches stage, and per-epoch 2-D peak
+// errors that are missing, out of their window's range or not per joint.
 TEST(TrainRun, BackboneStageLearnsHeatmapsOnly) {
   auto cfg = inf::load_official_config(kData + "/tiny-model.yaml");
   ASSERT_TRUE(cfg.ok()) << cfg.error().message;
@@ -303,6 +310,29 @@ TEST(TrainRun, BackboneStageLearnsHeatmapsOnly) {
   }
   const std::string metrics = slurp(dir + "/metrics.jsonl");
   EXPECT_NE(metrics.find("\"stage\":\"backbone\""), std::string::npos) << metrics;
+  {
+    std::istringstream lines(metrics);
+    std::string line;
+    std::vector<double> peak;
+    while (std::getline(lines, line)) {
+      const auto j = nlohmann::json::parse(line);
+      peak.push_back(j.at("heatmap_peak_error_px").get<double>());
+      const double hit = j.at("heatmap_peak_within_2sigma").get<double>();
+      EXPECT_GE(hit, 0.0);
+      EXPECT_LE(hit, 1.0);
+      EXPECT_EQ(j.at("heatmap_peak_error_px_per_joint").size(), 15u) << line;
+    }
+    ASSERT_EQ(peak.size(), 10u);
+    // The search window is 8 heatmap pixels each way: at most 8 * sqrt(2) heatmap pixels, in
+    // raw pixels of the tiny rig's images.
+    for (double p : peak) {
+      EXPECT_GT(p, 0.0);
+      EXPECT_LE(p, 8 * std::sqrt(2.0) * kTinyRawPerHeatmapPixel + 1e-6);
+    }
+    // The head learns, so its peaks move towards the joints. Measured (CPU, 2 threads,
+    // deterministic): 20.3 px in the first epoch, 17.0 px in the last.
+    EXPECT_LT(peak.back(), 0.95 * peak.front());
+  }
   EXPECT_EQ(
       std::system((std::string(MVPCTL_PATH) + " train plot " + dir + " > /dev/null 2>&1").c_str()),
       0);

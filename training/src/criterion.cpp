@@ -3,6 +3,7 @@
 
 #include <ATen/ATen.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "mvpd/base/assignment.hpp"
@@ -17,6 +18,39 @@ at::Tensor space_tensor(const std::array<double, 3>& v, const at::TensorOptions&
 }
 
 }  // namespace
+
+void add_heatmap_peak_errors(const at::Tensor& heat, const at::Tensor& x, const at::Tensor& y,
+                             int search, double hit_radius, HeatmapPeakErrors& into) {
+  const int64_t J = heat.size(0), h = heat.size(1), w = heat.size(2);
+  if (static_cast<int64_t>(into.error_sum.size()) != J) {
+    into.error_sum.assign(J, 0.0);
+    into.count.assign(J, 0);
+    into.hits.assign(J, 0);
+  }
+  const auto map = heat.detach().to(at::kCPU, at::kFloat).contiguous();
+  const auto xs = x.to(at::kFloat).contiguous(), ys = y.to(at::kFloat).contiguous();
+  const auto m = map.accessor<float, 3>();
+  const auto px = xs.accessor<float, 2>(), py = ys.accessor<float, 2>();
+  for (int64_t g = 0; g < xs.size(0); ++g) {
+    for (int64_t j = 0; j < J; ++j) {
+      const double gx = px[g][j], gy = py[g][j];
+      if (!(gx >= 0 && gx <= w - 1 && gy >= 0 && gy <= h - 1)) continue;  // also NaN
+      const int64_t cx = std::lround(gx), cy = std::lround(gy);
+      const int64_t x0 = std::max<int64_t>(0, cx - search),
+                    x1 = std::min<int64_t>(w - 1, cx + search);
+      const int64_t y0 = std::max<int64_t>(0, cy - search),
+                    y1 = std::min<int64_t>(h - 1, cy + search);
+      int64_t bx = x0, by = y0;
+      for (int64_t yy = y0; yy <= y1; ++yy)
+        for (int64_t xx = x0; xx <= x1; ++xx)
+          if (m[j][yy][xx] > m[j][by][bx]) bx = xx, by = yy;
+      const double d = std::hypot(bx - gx, by - gy);
+      into.error_sum[j] += d;
+      ++into.count[j];
+      if (d <= hit_radius) ++into.hits[j];
+    }
+  }
+}
 
 at::Tensor norm_to_mm(const at::Tensor& normalized, const inference::ModelConfig& model) {
   auto size = space_tensor(model.space_size, normalized.options());
@@ -68,7 +102,8 @@ std::vector<std::pair<int64_t, int64_t>> match(const at::Tensor& logits,
                                                const LossConfig& config) {
   std::vector<std::pair<int64_t, int64_t>> out;
   if (gt_mm.size(0) == 0) return out;
-  auto c = matching_cost(logits, poses_norm, gt_mm, model, config).to(at::kCPU, at::kDouble)
+  auto c = matching_cost(logits, poses_norm, gt_mm, model, config)
+               .to(at::kCPU, at::kDouble)
                .contiguous();
   const int rows = static_cast<int>(c.size(0)), cols = static_cast<int>(c.size(1));
   std::vector<double> cost(c.data_ptr<double>(), c.data_ptr<double>() + c.numel());
@@ -76,8 +111,8 @@ std::vector<std::pair<int64_t, int64_t>> match(const at::Tensor& logits,
   return out;
 }
 
-// project_point_radial: x_cam = R (X - T); y = x_cam[:2] / (x_cam[2] + 1e-5); radial (k1 r2 + k2 r4 +
-// k3 r6) and tangential (p1, p2) distortion; pixels = f * y + c.
+// project_point_radial: x_cam = R (X - T); y = x_cam[:2] / (x_cam[2] + 1e-5); radial (k1 r2 + k2 r4
+// + k3 r6) and tangential (p1, p2) distortion; pixels = f * y + c.
 at::Tensor project_pose(const at::Tensor& points_mm, const inference::ViewCamera& cam) {
   auto opts = points_mm.options();
   std::vector<float> Rv;
@@ -85,7 +120,8 @@ at::Tensor project_pose(const at::Tensor& points_mm, const inference::ViewCamera
     for (double x : row) Rv.push_back(static_cast<float>(x));
   auto R = at::tensor(Rv, opts).view({3, 3});
   auto T = at::tensor(std::vector<float>{static_cast<float>(cam.T[0]), static_cast<float>(cam.T[1]),
-                                         static_cast<float>(cam.T[2])}, opts);
+                                         static_cast<float>(cam.T[2])},
+                      opts);
   auto shape = points_mm.sizes().vec();
   auto x = points_mm.reshape({-1, 3});
   auto xcam = at::matmul(x - T, R.t());  // [n, 3]
@@ -96,8 +132,10 @@ at::Tensor project_pose(const at::Tensor& points_mm, const inference::ViewCamera
   auto tan = cam.p[0] * y1 + cam.p[1] * y0;
   auto corr = radial + 2 * tan;
   auto yd = y * corr + at::cat({cam.p[1] * r2, cam.p[0] * r2}, 1);
-  auto f = at::tensor(std::vector<float>{static_cast<float>(cam.fx), static_cast<float>(cam.fy)}, opts);
-  auto c = at::tensor(std::vector<float>{static_cast<float>(cam.cx), static_cast<float>(cam.cy)}, opts);
+  auto f =
+      at::tensor(std::vector<float>{static_cast<float>(cam.fx), static_cast<float>(cam.fy)}, opts);
+  auto c =
+      at::tensor(std::vector<float>{static_cast<float>(cam.cx), static_cast<float>(cam.cy)}, opts);
   auto px = yd * f + c;
   shape.back() = 2;
   return px.reshape(shape);
@@ -148,7 +186,8 @@ Losses compute_losses(const inference::NetworkOutput& out, const Target& target,
     auto tgt_idx = at::tensor(tgt, at::TensorOptions().dtype(at::kLong)).to(opts.device());
     if (!src.empty()) onehot.index_put_({src_idx, at::ones_like(src_idx)}, 1.0);
     ll.ce = sigmoid_focal_loss(logits.unsqueeze(0), onehot.unsqueeze(0), num_samples,
-                               config.focal_alpha, config.focal_gamma) * static_cast<double>(N);
+                               config.focal_alpha, config.focal_gamma) *
+            static_cast<double>(N);
 
     {
       at::NoGradGuard ng;

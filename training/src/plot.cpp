@@ -72,6 +72,12 @@ Status plot_metrics(const std::string& metrics_jsonl, const std::string& png_pat
       if (x.empty() && j.value("stage", std::string("mvp")) == "backbone") {
         keys = {"loss_heatmap", "lr", "iterations_per_s"};
         titles = {"heatmap loss (JointsMSELoss)", "learning rate", "iterations / s"};
+        // Runs logged before the 2-D peak errors existed plot without them.
+        if (j.contains("heatmap_peak_error_px")) {
+          keys.insert(keys.begin() + 1, {"heatmap_peak_error_px", "heatmap_peak_within_2sigma"});
+          titles.insert(titles.begin() + 1,
+                        {"2-D peak error (raw-image px)", "peaks within 2 sigma (fraction)"});
+        }
       }
       if (ys.empty()) ys.resize(keys.size());
       x.push_back(j.at("epoch").get<double>());

@@ -8,6 +8,7 @@
 #include <ATen/Parallel.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -16,6 +17,8 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
+#include <utility>
+#include <vector>
 
 #include "mvpd/base/atomic_file.hpp"
 #include "mvpd/base/input_file.hpp"
@@ -55,6 +58,11 @@ struct EpochSums {
   double loss = 0, ce = 0, perjoint = 0, perprojection = 0, class_error = 0, cardinality = 0,
          mpjpe = 0, seconds = 0;
   std::int64_t count = 0, mpjpe_count = 0;
+  // Backbone stage: the 2-D head's peak errors (raw-image pixels), all joints and per joint.
+  double peak_error = 0;
+  std::int64_t peak_count = 0, peak_hits = 0;
+  std::vector<double> peak_error_joint;
+  std::vector<std::int64_t> peak_count_joint;
   nlohmann::json to_json() const {
     return {{"loss", loss},
             {"ce", ce},
@@ -65,7 +73,12 @@ struct EpochSums {
             {"mpjpe", mpjpe},
             {"seconds", seconds},
             {"count", count},
-            {"mpjpe_count", mpjpe_count}};
+            {"mpjpe_count", mpjpe_count},
+            {"peak_error", peak_error},
+            {"peak_count", peak_count},
+            {"peak_hits", peak_hits},
+            {"peak_error_joint", peak_error_joint},
+            {"peak_count_joint", peak_count_joint}};
   }
   static EpochSums from_json(const nlohmann::json& j) {
     EpochSums s;
@@ -79,6 +92,12 @@ struct EpochSums {
     s.seconds = j.at("seconds");
     s.count = j.at("count");
     s.mpjpe_count = j.at("mpjpe_count");
+    // Runs saved before the peak errors existed resume with them starting at zero.
+    s.peak_error = j.value("peak_error", 0.0);
+    s.peak_count = j.value("peak_count", std::int64_t{0});
+    s.peak_hits = j.value("peak_hits", std::int64_t{0});
+    s.peak_error_joint = j.value("peak_error_joint", std::vector<double>{});
+    s.peak_count_joint = j.value("peak_count_joint", std::vector<std::int64_t>{});
     return s;
   }
 };
@@ -353,33 +372,75 @@ class Run {
   // (sigma in heatmap pixels) at every person's projected joint, persons max-combined as in
   // VoxelPose's generate_target, but centred at the exact sub-pixel position instead of the
   // rounded one (the rounding costs up to half a heatmap pixel of localisation).
+  // Every person's joints projected into view v, in heatmap pixels: {x, y}, each [G * J] float32.
+  std::pair<at::Tensor, at::Tensor> heatmap_coords(const Target& tgt, std::size_t v, int64_t h,
+                                                   int64_t w) const {
+    const int64_t G = tgt.joints_mm.size(0), J = tgt.joints_mm.size(1);
+    const double sx = static_cast<double>(w) / model_.image_width;
+    const double sy = static_cast<double>(h) / model_.image_height;
+    auto uv = project_pose(tgt.joints_mm.reshape({G * J, 3}).to(at::kDouble),
+                           views_[v].camera);  // [P, 2] raw pixels
+    const auto& A = views_[v].affine;
+    auto u = uv.select(1, 0), q = uv.select(1, 1);
+    return {((A[0] * u + A[1] * q + A[2]) * sx).to(at::kFloat),
+            ((A[3] * u + A[4] * q + A[5]) * sy).to(at::kFloat)};
+  }
+
   at::Tensor heatmap_target(const Target& tgt, int64_t h, int64_t w) const {
     const int64_t V = static_cast<int64_t>(views_.size());
     const int64_t G = tgt.joints_mm.size(0), J = tgt.joints_mm.size(1);
     if (G == 0) return at::zeros({V, J, h, w}, at::TensorOptions().device(device_));
-    const double sx = static_cast<double>(w) / model_.image_width;
-    const double sy = static_cast<double>(h) / model_.image_height;
     auto xs = at::arange(w, at::kFloat).view({1, 1, w});
     auto ys = at::arange(h, at::kFloat).view({1, h, 1});
     const double denom = 2 * opt_.heatmap_sigma * opt_.heatmap_sigma;
     std::vector<at::Tensor> maps;
     for (int64_t v = 0; v < V; ++v) {
-      auto uv = project_pose(tgt.joints_mm.reshape({G * J, 3}).to(at::kDouble),
-                             views_[v].camera);  // [P, 2] raw pixels
-      const auto& A = views_[v].affine;
-      auto u = uv.select(1, 0), q = uv.select(1, 1);
-      auto hx = ((A[0] * u + A[1] * q + A[2]) * sx).to(at::kFloat).view({G * J, 1, 1});
-      auto hy = ((A[3] * u + A[4] * q + A[5]) * sy).to(at::kFloat).view({G * J, 1, 1});
-      auto g = at::exp(-((xs - hx).pow(2) + (ys - hy).pow(2)) / denom);  // [P, h, w]
+      auto [hx, hy] = heatmap_coords(tgt, static_cast<std::size_t>(v), h, w);
+      auto g =
+          at::exp(-((xs - hx.view({G * J, 1, 1})).pow(2) + (ys - hy.view({G * J, 1, 1})).pow(2)) /
+                  denom);  // [P, h, w]
       g = at::nan_to_num(g, 0.0, 0.0, 0.0);
       maps.push_back(std::get<0>(g.view({G, J, h, w}).max(0)));
     }
     return at::stack(maps).to(device_);
   }
 
+  // How well the 2-D head localises joints, for the backbone stage's curves: MvP's decoder sees
+  // the world only through these features, so a joint the head cannot find is one the decoder
+  // cannot place. Errors in raw-image pixels, so that rigs of other resolutions compare.
+  static constexpr int kPeakSearch = 8;  // heatmap pixels
+  void add_peak_errors(const at::Tensor& heat, const Target& tgt) {
+    at::NoGradGuard no_grad;
+    const int64_t G = tgt.joints_mm.size(0), J = tgt.joints_mm.size(1);
+    if (G == 0) return;
+    const int64_t h = heat.size(2), w = heat.size(3);
+    const double heat_per_input = static_cast<double>(w) / model_.image_width;
+    for (std::size_t v = 0; v < views_.size(); ++v) {
+      auto [hx, hy] = heatmap_coords(tgt, v, h, w);
+      HeatmapPeakErrors view;
+      add_heatmap_peak_errors(heat[static_cast<int64_t>(v)], hx.view({G, J}), hy.view({G, J}),
+                              kPeakSearch, 2 * opt_.heatmap_sigma, view);
+      // Raw-image pixels per heatmap pixel: the crop's scale (the affine has no shear).
+      const auto& A = views_[v].affine;
+      const double raw_per_heat =
+          1.0 / (heat_per_input * std::sqrt(std::abs(A[0] * A[4] - A[1] * A[3])));
+      if (sums_.peak_error_joint.size() != static_cast<std::size_t>(J)) {
+        sums_.peak_error_joint.assign(J, 0.0);
+        sums_.peak_count_joint.assign(J, 0);
+      }
+      for (int64_t j = 0; j < J; ++j) {
+        sums_.peak_error += view.error_sum[j] * raw_per_heat;
+        sums_.peak_error_joint[j] += view.error_sum[j] * raw_per_heat;
+        sums_.peak_count_joint[j] += view.count[j];
+        sums_.peak_count += view.count[j];
+        sums_.peak_hits += view.hits[j];
+      }
+    }
+  }
+
   // PoseResNet's 2-D head on the last deconv (BatchNorm + ReLU + final_layer) and
   // JointsMSELoss: 0.5 * mean squared error over views, joints and pixels.
-  at::Tensor heatmap_loss(const at::Tensor& images, const Target& tgt) {
+  std::pair<at::Tensor, at::Tensor> heatmap_loss(const at::Tensor& images, const Target& tgt) {
     auto raw = net_->backbone_deconvs(images);
     const int n = static_cast<int>(raw.size());
     const std::string bn = "backbone.deconv_layers." + std::to_string(3 * (n - 1) + 1);
@@ -390,7 +451,7 @@ class Run {
     const at::Tensor& fw = by_name_.at("backbone.final_layer.weight");
     auto heat = at::conv2d(x, fw, by_name_.at("backbone.final_layer.bias"), 1, fw.size(2) / 2);
     auto target = heatmap_target(tgt, heat.size(2), heat.size(3));
-    return 0.5 * (heat - target).pow(2).mean();
+    return {0.5 * (heat - target).pow(2).mean(), heat};
   }
 
   double clip_and_norm() {
@@ -451,6 +512,14 @@ class Run {
     return write_text(od / "state.json", j.dump(2) + "\n");
   }
 
+  std::vector<double> per_joint_peak_errors() const {
+    std::vector<double> e;
+    for (std::size_t j = 0; j < sums_.peak_error_joint.size(); ++j)
+      e.push_back(sums_.peak_count_joint[j] ? sums_.peak_error_joint[j] / sums_.peak_count_joint[j]
+                                            : 0.0);
+    return e;
+  }
+
   Status end_epoch(int epoch, double lr) {
     const double n = std::max<std::int64_t>(1, sums_.count);
     if (backbone_stage()) {
@@ -460,6 +529,10 @@ class Run {
           {"stage", "backbone"},
           {"loss", sums_.loss / n},
           {"loss_heatmap", sums_.loss / n},
+          {"heatmap_peak_error_px", sums_.peak_count ? sums_.peak_error / sums_.peak_count : 0.0},
+          {"heatmap_peak_within_2sigma",
+           sums_.peak_count ? static_cast<double>(sums_.peak_hits) / sums_.peak_count : 0.0},
+          {"heatmap_peak_error_px_per_joint", per_joint_peak_errors()},
           {"lr", lr},
           {"iterations_per_s", sums_.seconds > 0 ? sums_.count / sums_.seconds : 0}};
       sums_ = EpochSums{};
@@ -509,12 +582,13 @@ class Run {
   Status backbone_step(const at::Tensor& images, const Target& tgt, double lr, bool first,
                        TrainSummary& summary) {
     const auto t0 = Clock::now();
-    at::Tensor loss = heatmap_loss(images, tgt);
+    auto [loss, heat] = heatmap_loss(images, tgt);
     const double total = loss.item<double>();
     if (!std::isfinite(total))
       return make_error(ErrorCode::kInternal, "heatmap loss became " + std::to_string(total) +
                                                   " at iteration " + std::to_string(iteration_) +
                                                   " (try a lower --lr)");
+    add_peak_errors(heat, tgt);
     loss.backward();
     const double grad_norm = clip_and_norm();
     adam_step(lr);

@@ -9,27 +9,28 @@
 
 #include <ATen/core/Tensor.h>
 
+#include <cstdint>
 #include <string>
 #include <utility>
 #include <vector>
 
-#include "mvpd/inference/model/model_config.hpp"
 #include "mvpd/inference/core/network.hpp"
+#include "mvpd/inference/model/model_config.hpp"
 #include "mvpd/inference/model/view_geometry.hpp"
 
 namespace mvpd::training {
 
 // DECODER keys of the official config that shape the loss (defaults: lib/core/config.py).
 struct LossConfig {
-  double weight_ce = 2.0;          // DECODER.loss_weight_loss_ce
-  double weight_perjoint = 5.0;    // DECODER.loss_pose_perjoint
+  double weight_ce = 2.0;        // DECODER.loss_weight_loss_ce
+  double weight_perjoint = 5.0;  // DECODER.loss_pose_perjoint
   // The authors compute loss_pose_perprojection (DECODER.use_loss_pose_perprojection) but leave
   // it out of weight_dict, so it only reaches their total with a weight set here (mvpd option).
   double weight_perprojection = 0.0;
-  bool use_perprojection = true;   // DECODER.use_loss_pose_perprojection
-  bool aux_loss = true;            // DECODER.aux_loss
-  bool abs_match = true;           // DECODER.match_coord: 'abs' (mm * 0.01) or 'norm'
-  double cost_class = 2.0;         // HungarianMatcher(cost_class=2., cost_pose=5.)
+  bool use_perprojection = true;  // DECODER.use_loss_pose_perprojection
+  bool aux_loss = true;           // DECODER.aux_loss
+  bool abs_match = true;          // DECODER.match_coord: 'abs' (mm * 0.01) or 'norm'
+  double cost_class = 2.0;        // HungarianMatcher(cost_class=2., cost_pose=5.)
   double cost_pose = 5.0;
   double focal_alpha = 0.25;
   double focal_gamma = 2.0;
@@ -62,6 +63,22 @@ std::vector<std::pair<int64_t, int64_t>> match(const at::Tensor& logits,
 
 // lib/utils/cameras.py project_pose: world mm [..., 3] -> raw-image pixels [..., 2].
 at::Tensor project_pose(const at::Tensor& points_mm, const inference::ViewCamera& camera);
+
+// How well a 2-D heatmap head localises the ground-truth joints of one view (the backbone
+// stage's curves). Per joint type, sums over the ground-truth joints that lie inside the map.
+struct HeatmapPeakErrors {
+  std::vector<double> error_sum;    // [J] distance peak - ground truth, in heatmap pixels
+  std::vector<std::int64_t> count;  // [J] ground-truth joints inside the map
+  std::vector<std::int64_t> hits;   // [J] of those, peaks within hit_radius
+};
+
+// heat [J, h, w]; x, y [G, J] (float32, CPU) the exact joint positions in heatmap pixels. For
+// every ground-truth joint inside the map, the peak of its joint's heatmap within `search`
+// heatmap pixels (a square window around the rounded position: another person's same joint
+// farther away is not taken, a left/right confusion within it is). Adds to `into`, resizing it
+// to J entries on first use.
+void add_heatmap_peak_errors(const at::Tensor& heat, const at::Tensor& x, const at::Tensor& y,
+                             int search, double hit_radius, HeatmapPeakErrors& into);
 
 at::Tensor norm_to_mm(const at::Tensor& normalized, const inference::ModelConfig& model);
 at::Tensor mm_to_norm(const at::Tensor& mm, const inference::ModelConfig& model);
