@@ -2,7 +2,7 @@
 # Measures the tracker on held-out synthetic sequences (issue 12's second "done when"): the demo
 # model on the demo rig's five cameras (config/examples/demo.yaml: 10 fps), 3 people, 200
 # consecutive frames (--frame-stride 1) per scene seed. The seeds are ones no other script uses:
-# training drew its scenes from seeds 1, 2 and 3 (scripts/train-demo-model.sh), the demo shows seed
+# training drew its scenes from seeds 1, 2, 3, 8 and 9 (scripts/train-demo-model.sh), the demo shows seed
 # 7, scripts/eval-demo-model.sh takes 1000 and 2001-2004. One mvpctl predict per sequence writes
 # the tracked stream (-o) and the raw network output of the same forward passes
 # (--raw-output); mvpctl eval scores both:

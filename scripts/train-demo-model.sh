@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Reproduces the demo model config/examples/models/demo-r18-5view.pth from scratch on the CPU
-# (about 2.5 h on 2 cores on a quiet machine: ~20 min for stage 1, ~45 min for stage 2, ~65 min
-# for stage 3): the three stages of docs/training.md on the synthetic 5-camera rig, then float16
-# storage. The run directories keep the logs and curves.
+# (about 3.7 h on 2 cores on a quiet machine: ~20 min for stage 1, ~45 min for stage 2, ~65 min
+# for stage 3, ~42 min for stage 4, ~26 min for stage 5): the five stages of docs/training.md on
+# the synthetic 5-camera rig, then float16 storage. The run directories keep the logs and curves.
 #   scripts/train-demo-model.sh [RUN_DIR] [BUILD_DIR]
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -39,6 +39,28 @@ model="$here/config/examples/models/demo-r18-5view.yaml"
   --save-every 250 --print-every 50 --threads 2
 "$mvpctl" train plot "$runs/stage3"
 
+# Stage 3's float16 checkpoint was the demo model until 2026-12-23; stage 4 starts from it.
 "$mvpctl" model convert "$runs/stage3/model.pth" --model-config "$model" --fp16 \
+  -o "$runs/stage3-fp16.pth"
+
+# Stage 4: stage 1 again, 8000 more iterations of the 2-D heatmaps (scene seed 8), the
+# transformer untouched: stage 1's 2600 iterations left the head's peaks ~27 px from the joints,
+# and the decoder could not do better than its features (docs/training.md, "What limits the
+# decoder").
+"$mvpctl" train --config "$rig" --model-config "$model" --init "$runs/stage3-fp16.pth" \
+  --out "$runs/stage4-backbone" --stage backbone --random-scenes 3 --scene-seed 8 --seed 1 \
+  --iterations 8000 --epoch-size 500 --lr 1e-3 --lr-milestones 14,15 \
+  --save-every 500 --print-every 50 --threads 2
+"$mvpctl" train plot "$runs/stage4-backbone"
+
+# Stage 5: the transformer on the new features, backbone frozen (scene seed 9), x0.1 at epochs
+# 20 and 22.
+"$mvpctl" train --config "$rig" --model-config "$model" --init "$runs/stage4-backbone/model.pth" \
+  --out "$runs/stage5" --freeze-backbone --random-scenes 3 --scene-seed 9 --seed 1 \
+  --iterations 6000 --epoch-size 250 --lr 1e-3 --lr-milestones 20,22 \
+  --save-every 250 --print-every 50 --threads 2
+"$mvpctl" train plot "$runs/stage5"
+
+"$mvpctl" model convert "$runs/stage5/model.pth" --model-config "$model" --fp16 \
   -o "$runs/demo-r18-5view.pth"
 echo "train-demo-model: wrote $runs/demo-r18-5view.pth"

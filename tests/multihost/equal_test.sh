@@ -7,9 +7,12 @@
 # scenes of all processes count frames on one real-time grid, so a frame set of the same instant
 # has the same stamp_ns in both streams. The cameras run at 1 fps so that both daemons infer every
 # set. raw: every common frame's persons the same, each within 0.01 mm (mean over joints: two
-# processes' CPU arithmetic may differ in the last digits, service.FramesTest says more). jpeg (quality 90): 90 % of the persons within
-# 30 mm (mean over joints) of one of the reference's (measured: all 52 persons of 11 frames
-# within 10.7 mm; the demo model's own error is ~210 mm).
+# processes' CPU arithmetic may differ in the last digits, service.FramesTest says more). jpeg
+# (quality 90): half of the persons within 30 mm (mean over joints) of one of the reference's and
+# 90 % within 120 mm. Measured with the stage-5 demo model (2026-12-23): 72 persons of 12 frames,
+# each the reference's person of the same score (within 0.02), median 20 mm, 54 within 30 mm, 69
+# within 60, all within 115; its own error is ~146 mm. (The stage-3 model, whose backbone had
+# learned less fine detail, moved all 52 persons of 11 frames by at most 10.7 mm.)
 # Catches: frames altered on the way (pixel format, stride, colour order, truncated samples),
 # views assigned to the wrong model input, sets assembled from different instants across hosts.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
@@ -47,6 +50,10 @@ if [[ "$encoding" == raw ]]; then
 else
   "${MH_CHECK[@]}" compare "$tmp/poses.jsonl" "$tmp/poses.jsonl" --rig-a multihost \
     --rig-b reference --min-frames 6 --stamp-tolerance-ms "$stamp_ms" --max-mm 30 \
+    --min-fraction 0.5 ||
+    fail "jpeg frames: the split rig's typical pose is too far from the reference"
+  "${MH_CHECK[@]}" compare "$tmp/poses.jsonl" "$tmp/poses.jsonl" --rig-a multihost \
+    --rig-b reference --min-frames 6 --stamp-tolerance-ms "$stamp_ms" --max-mm 120 \
     --min-fraction 0.9 ||
     fail "jpeg frames: the split rig's poses are too far from the reference"
 fi
