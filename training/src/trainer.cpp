@@ -368,10 +368,6 @@ class Run {
 
   bool backbone_stage() const { return opt_.stage == TrainStage::kBackbone; }
 
-  // Ground-truth heatmaps [V, J, h, w] at the network's heatmap resolution: per view, a Gaussian
-  // (sigma in heatmap pixels) at every person's projected joint, persons max-combined as in
-  // VoxelPose's generate_target, but centred at the exact sub-pixel position instead of the
-  // rounded one (the rounding costs up to half a heatmap pixel of localisation).
   // Every person's joints projected into view v, in heatmap pixels: {x, y}, each [G * J] float32.
   std::pair<at::Tensor, at::Tensor> heatmap_coords(const Target& tgt, std::size_t v, int64_t h,
                                                    int64_t w) const {
@@ -386,6 +382,10 @@ class Run {
             ((A[3] * u + A[4] * q + A[5]) * sy).to(at::kFloat)};
   }
 
+  // Ground-truth heatmaps [V, J, h, w] at the network's heatmap resolution: per view, a Gaussian
+  // (sigma in heatmap pixels) at every person's projected joint, persons max-combined as in
+  // VoxelPose's generate_target, but centred at the exact sub-pixel position instead of the
+  // rounded one (the rounding costs up to half a heatmap pixel of localisation).
   at::Tensor heatmap_target(const Target& tgt, int64_t h, int64_t w) const {
     const int64_t V = static_cast<int64_t>(views_.size());
     const int64_t G = tgt.joints_mm.size(0), J = tgt.joints_mm.size(1);
