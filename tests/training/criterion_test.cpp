@@ -77,16 +77,18 @@ TEST(Criterion, HeatmapPeakErrorsHandValues) {
   auto x = at::tensor({4.0f, 20.0f, 25.4f, -1.0f}).view({2, J});
   auto y = at::tensor({1.0f, 12.0f, 1.0f, 3.0f}).view({2, J});
   tr::HeatmapPeakErrors e;
-  tr::add_heatmap_peak_errors(heat, x, y, /*search=*/8, /*hit_radius=*/1.0, e);
+  tr::add_heatmap_peak_errors(heat, x, y, /*search=*/8, /*hit_radius=*/1.0, /*scale=*/1.0, e);
   ASSERT_EQ(e.error_sum.size(), 2u);
   EXPECT_EQ(e.count, (std::vector<int64_t>{2, 1}));
   EXPECT_NEAR(e.error_sum[0], 5.0 + 0.4, 1e-5);  // 3-4-5 for person 0, 0.4 for person 1
   EXPECT_NEAR(e.error_sum[1], 0.0, 1e-6);
   EXPECT_EQ(e.hits, (std::vector<int64_t>{1, 1}));
-  // A second view adds to the same sums.
-  tr::add_heatmap_peak_errors(heat, x, y, 8, 1.0, e);
+  // A second view adds to the same sums, in its own scale (the hit radius stays in heatmap
+  // pixels).
+  tr::add_heatmap_peak_errors(heat, x, y, 8, 1.0, /*scale=*/10.0, e);
   EXPECT_EQ(e.count, (std::vector<int64_t>{4, 2}));
-  EXPECT_NEAR(e.error_sum[0], 10.8, 1e-5);
+  EXPECT_NEAR(e.error_sum[0], 5.4 + 54.0, 1e-4);
+  EXPECT_EQ(e.hits, (std::vector<int64_t>{2, 2}));
 }
 
 // Catches a projection that ignores R, T, the principal point or the +1e-5 guard's place.

@@ -20,7 +20,7 @@ at::Tensor space_tensor(const std::array<double, 3>& v, const at::TensorOptions&
 }  // namespace
 
 void add_heatmap_peak_errors(const at::Tensor& heat, const at::Tensor& x, const at::Tensor& y,
-                             int search, double hit_radius, HeatmapPeakErrors& into) {
+                             int search, double hit_radius, double scale, HeatmapPeakErrors& into) {
   const int64_t J = heat.size(0), h = heat.size(1), w = heat.size(2);
   if (static_cast<int64_t>(into.error_sum.size()) != J) {
     into.error_sum.assign(J, 0.0);
@@ -45,7 +45,7 @@ void add_heatmap_peak_errors(const at::Tensor& heat, const at::Tensor& x, const 
         for (int64_t xx = x0; xx <= x1; ++xx)
           if (m[j][yy][xx] > m[j][by][bx]) bx = xx, by = yy;
       const double d = std::hypot(bx - gx, by - gy);
-      into.error_sum[j] += d;
+      into.error_sum[j] += d * scale;
       ++into.count[j];
       if (d <= hit_radius) ++into.hits[j];
     }

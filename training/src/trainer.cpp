@@ -58,11 +58,7 @@ struct EpochSums {
   double loss = 0, ce = 0, perjoint = 0, perprojection = 0, class_error = 0, cardinality = 0,
          mpjpe = 0, seconds = 0;
   std::int64_t count = 0, mpjpe_count = 0;
-  // Backbone stage: the 2-D head's peak errors (raw-image pixels), all joints and per joint.
-  double peak_error = 0;
-  std::int64_t peak_count = 0, peak_hits = 0;
-  std::vector<double> peak_error_joint;
-  std::vector<std::int64_t> peak_count_joint;
+  HeatmapPeakErrors peaks;  // backbone stage: the 2-D head's peak errors, raw-image pixels
   nlohmann::json to_json() const {
     return {{"loss", loss},
             {"ce", ce},
@@ -74,11 +70,9 @@ struct EpochSums {
             {"seconds", seconds},
             {"count", count},
             {"mpjpe_count", mpjpe_count},
-            {"peak_error", peak_error},
-            {"peak_count", peak_count},
-            {"peak_hits", peak_hits},
-            {"peak_error_joint", peak_error_joint},
-            {"peak_count_joint", peak_count_joint}};
+            {"peak_error", peaks.error_sum},
+            {"peak_count", peaks.count},
+            {"peak_hits", peaks.hits}};
   }
   static EpochSums from_json(const nlohmann::json& j) {
     EpochSums s;
@@ -93,11 +87,9 @@ struct EpochSums {
     s.count = j.at("count");
     s.mpjpe_count = j.at("mpjpe_count");
     // Runs saved before the peak errors existed resume with them starting at zero.
-    s.peak_error = j.value("peak_error", 0.0);
-    s.peak_count = j.value("peak_count", std::int64_t{0});
-    s.peak_hits = j.value("peak_hits", std::int64_t{0});
-    s.peak_error_joint = j.value("peak_error_joint", std::vector<double>{});
-    s.peak_count_joint = j.value("peak_count_joint", std::vector<std::int64_t>{});
+    s.peaks.error_sum = j.value("peak_error", std::vector<double>{});
+    s.peaks.count = j.value("peak_count", std::vector<std::int64_t>{});
+    s.peaks.hits = j.value("peak_hits", std::vector<std::int64_t>{});
     return s;
   }
 };
@@ -417,24 +409,12 @@ class Run {
     const double heat_per_input = static_cast<double>(w) / model_.image_width;
     for (std::size_t v = 0; v < views_.size(); ++v) {
       auto [hx, hy] = heatmap_coords(tgt, v, h, w);
-      HeatmapPeakErrors view;
-      add_heatmap_peak_errors(heat[static_cast<int64_t>(v)], hx.view({G, J}), hy.view({G, J}),
-                              kPeakSearch, 2 * opt_.heatmap_sigma, view);
       // Raw-image pixels per heatmap pixel: the crop's scale (the affine has no shear).
       const auto& A = views_[v].affine;
       const double raw_per_heat =
           1.0 / (heat_per_input * std::sqrt(std::abs(A[0] * A[4] - A[1] * A[3])));
-      if (sums_.peak_error_joint.size() != static_cast<std::size_t>(J)) {
-        sums_.peak_error_joint.assign(J, 0.0);
-        sums_.peak_count_joint.assign(J, 0);
-      }
-      for (int64_t j = 0; j < J; ++j) {
-        sums_.peak_error += view.error_sum[j] * raw_per_heat;
-        sums_.peak_error_joint[j] += view.error_sum[j] * raw_per_heat;
-        sums_.peak_count_joint[j] += view.count[j];
-        sums_.peak_count += view.count[j];
-        sums_.peak_hits += view.hits[j];
-      }
+      add_heatmap_peak_errors(heat[static_cast<int64_t>(v)], hx.view({G, J}), hy.view({G, J}),
+                              kPeakSearch, 2 * opt_.heatmap_sigma, raw_per_heat, sums_.peaks);
     }
   }
 
@@ -512,12 +492,21 @@ class Run {
     return write_text(od / "state.json", j.dump(2) + "\n");
   }
 
-  std::vector<double> per_joint_peak_errors() const {
-    std::vector<double> e;
-    for (std::size_t j = 0; j < sums_.peak_error_joint.size(); ++j)
-      e.push_back(sums_.peak_count_joint[j] ? sums_.peak_error_joint[j] / sums_.peak_count_joint[j]
-                                            : 0.0);
-    return e;
+  // Per joint and over all joints: mean peak error (raw-image pixels) and fraction of hits.
+  nlohmann::json peak_metrics() const {
+    const auto& p = sums_.peaks;
+    std::vector<double> per_joint;
+    double error = 0;
+    std::int64_t count = 0, hits = 0;
+    for (std::size_t j = 0; j < p.error_sum.size(); ++j) {
+      per_joint.push_back(p.count[j] ? p.error_sum[j] / p.count[j] : 0.0);
+      error += p.error_sum[j];
+      count += p.count[j];
+      hits += p.hits[j];
+    }
+    return {{"heatmap_peak_error_px", count ? error / count : 0.0},
+            {"heatmap_peak_within_2sigma", count ? static_cast<double>(hits) / count : 0.0},
+            {"heatmap_peak_error_px_per_joint", per_joint}};
   }
 
   Status end_epoch(int epoch, double lr) {
@@ -529,12 +518,9 @@ class Run {
           {"stage", "backbone"},
           {"loss", sums_.loss / n},
           {"loss_heatmap", sums_.loss / n},
-          {"heatmap_peak_error_px", sums_.peak_count ? sums_.peak_error / sums_.peak_count : 0.0},
-          {"heatmap_peak_within_2sigma",
-           sums_.peak_count ? static_cast<double>(sums_.peak_hits) / sums_.peak_count : 0.0},
-          {"heatmap_peak_error_px_per_joint", per_joint_peak_errors()},
           {"lr", lr},
           {"iterations_per_s", sums_.seconds > 0 ? sums_.count / sums_.seconds : 0}};
+      j.update(peak_metrics());
       sums_ = EpochSums{};
       return append_line(fs::path(opt_.out_dir) / "metrics.jsonl", j.dump());
     }

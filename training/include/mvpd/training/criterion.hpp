@@ -67,7 +67,7 @@ at::Tensor project_pose(const at::Tensor& points_mm, const inference::ViewCamera
 // How well a 2-D heatmap head localises the ground-truth joints of one view (the backbone
 // stage's curves). Per joint type, sums over the ground-truth joints that lie inside the map.
 struct HeatmapPeakErrors {
-  std::vector<double> error_sum;    // [J] distance peak - ground truth, in heatmap pixels
+  std::vector<double> error_sum;    // [J] distance peak - ground truth, heatmap pixels x scale
   std::vector<std::int64_t> count;  // [J] ground-truth joints inside the map
   std::vector<std::int64_t> hits;   // [J] of those, peaks within hit_radius
 };
@@ -75,10 +75,11 @@ struct HeatmapPeakErrors {
 // heat [J, h, w]; x, y [G, J] (float32, CPU) the exact joint positions in heatmap pixels. For
 // every ground-truth joint inside the map, the peak of its joint's heatmap within `search`
 // heatmap pixels (a square window around the rounded position: another person's same joint
-// farther away is not taken, a left/right confusion within it is). Adds to `into`, resizing it
-// to J entries on first use.
+// farther away is not taken, a left/right confusion within it is). `hit_radius` is in heatmap
+// pixels; distances are added multiplied by `scale` (e.g. raw-image pixels per heatmap pixel).
+// Adds to `into`, resizing it to J entries on first use.
 void add_heatmap_peak_errors(const at::Tensor& heat, const at::Tensor& x, const at::Tensor& y,
-                             int search, double hit_radius, HeatmapPeakErrors& into);
+                             int search, double hit_radius, double scale, HeatmapPeakErrors& into);
 
 at::Tensor norm_to_mm(const at::Tensor& normalized, const inference::ModelConfig& model);
 at::Tensor mm_to_norm(const at::Tensor& mm, const inference::ModelConfig& model);
