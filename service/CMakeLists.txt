@@ -46,9 +46,10 @@ add_executable(mvpctl
   mvpctl/dispatch.cpp
   mvpctl/cmd_config.cpp
   mvpctl/cmd_calib.cpp
-  mvpctl/cmd_eval.cpp)
+  mvpctl/cmd_eval.cpp
+  mvpctl/cmd_track.cpp)
 target_link_libraries(mvpctl PRIVATE mvpd::cli mvpd::config mvpd::calibration mvpd::evaluation
-  mvpd::inference_model mvpd::base CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog)
+  mvpd::inference_model mvpd::tracking mvpd::base CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog)
 get_property(mvpd_have_fake_gige GLOBAL PROPERTY MVPD_CAPTURE_HAVE_GIGE)
 if(mvpd_have_fake_gige)
   target_compile_definitions(mvpctl PRIVATE MVPD_HAVE_FAKE_GIGE=1)  # lists mvpctl-capture's

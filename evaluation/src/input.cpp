@@ -216,6 +216,22 @@ class Parser {
                    "has no \"valid\" flag and no score threshold was given "
                    "(mvpctl eval --threshold T sets valid = score > T ? 0 : -1)");
     }
+    if (value.contains("joint_scores")) {
+      const json& js = value.at("joint_scores");
+      const std::string here = where + ".joint_scores";
+      if (!js.is_array() || js.size() != p.joints_mm.size()) {
+        return error(here, "expected " + std::to_string(p.joints_mm.size()) +
+                               " joint scores (one per joint), got " + describe(js));
+      }
+      for (std::size_t j = 0; j < js.size(); ++j) {
+        MVPD_ASSIGN_OR_RETURN(const double c, number(js[j], here + "[" + std::to_string(j) + "]"));
+        if (c < 0.0 || c > 1.0) {
+          return error(here + "[" + std::to_string(j) + "]",
+                       "a joint score is 0..1, got " + describe(js[j]));
+        }
+        p.joint_scores.push_back(c);
+      }
+    }
     if (!has_score)
       missing_score_place_ = missing_score_place_.empty() ? where : missing_score_place_;
     if (options_.round_predictions_to_float32) {
@@ -283,6 +299,15 @@ class Parser {
           return error(where + ".frame", "expected an integer, got " + describe(f.at("frame")));
         }
         frame.frame = f.at("frame").get<std::int64_t>();
+      }
+      if (f.contains("stamp_ns")) {
+        const json& st = f.at("stamp_ns");
+        if (!st.is_number_integer() || st.get<std::int64_t>() < 0) {
+          return error(
+              where + ".stamp_ns",
+              "expected a capture time in nanoseconds (an integer >= 0), got " + describe(st));
+        }
+        frame.stamp_ns = st.get<std::int64_t>();
       }
       for (const char* key : {"gt", "pred"}) {
         if (!f.contains(key)) return error(where, std::string("missing \"") + key + "\"");

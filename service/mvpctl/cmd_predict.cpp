@@ -85,10 +85,13 @@ nlohmann::json pred_entry(const inf::PoseBatch& batch, int p) {
   for (int j = 0; j < batch.joints_per_person(); ++j)
     joints.push_back({xyz[3 * j], xyz[3 * j + 1], xyz[3 * j + 2]});
   // valid 0: above the threshold the pipeline kept it with (`mvpctl eval` keeps it as is);
-  // score: so that `mvpctl eval --sweep` / `--threshold T --threshold-all-rows` can re-threshold.
+  // score: so that `mvpctl eval --sweep` / `--threshold T --threshold-all-rows` can re-threshold;
+  // joint_scores: what the tracker weighs each joint by, so that `mvpctl track` can replay it.
+  const float* conf = batch.joint_scores(p);
   return {{"query", batch.query(p)},
           {"joints_mm", std::move(joints)},
           {"score", batch.score(p)},
+          {"joint_scores", std::vector<float>(conf, conf + batch.joints_per_person())},
           {"valid", 0}};
 }
 
@@ -279,6 +282,9 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
     const inf::PoseBatch& batch = result->persons;
     nlohmann::json frame = {
         {"frame", i}, {"gt", nlohmann::json::array()}, {"pred", nlohmann::json::array()}};
+    // The capture time the tracker is fed (`mvpctl track` replays it); random scenes are no
+    // sequence and have none.
+    if (a.random_scenes == 0) frame["stamp_ns"] = stamps[k];
     for (const auto& p : gt) frame["gt"].push_back(gt_entry(p));
     nlohmann::json raw = nlohmann::json::array();
     if (!tracker || !a.raw_output.empty()) {
@@ -302,7 +308,10 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
       for (const auto& t : tracker->update(detections, stamps[k]))
         frame["pred"].push_back(track_entry(t, batch));
       if (!a.raw_output.empty()) {
-        nlohmann::json raw_frame = {{"frame", i}, {"gt", frame["gt"]}, {"pred", std::move(raw)}};
+        nlohmann::json raw_frame = {{"frame", i},
+                                    {"stamp_ns", stamps[k]},
+                                    {"gt", frame["gt"]},
+                                    {"pred", std::move(raw)}};  // tracked: never random scenes
         raw_text += raw_frame.dump();
         raw_text += k + 1 < indices.size() ? ",\n" : "\n";
       }

@@ -46,6 +46,10 @@ inline constexpr CommandInfo kCommands[] = {
      "mvpctl-view"},
     {"eval", "Accuracy metrics of the MvP paper (AP/Recall/MPJPE or PCP) on predictions with GT",
      "mvpctl"},
+    {"track",
+     "Replay the rig's tracker over raw predictions (mvpctl predict --raw-output); write the "
+     "tracked frames file",
+     "mvpctl"},
     {"train",
      "Train or fine-tune MvP on the rig's synthetic cameras or CMU Panoptic data (official loss "
      "and schedule)",
@@ -97,7 +101,8 @@ inline const NestedCommandInfo* find_nested_command(std::string_view command,
 // mvpctl
 void add_config_commands(CLI::App& app);
 void add_calib_commands(CLI::App& app);
-void add_eval_commands(CLI::App& app);  // eval (cmd_eval.cpp)
+void add_eval_commands(CLI::App& app);   // eval (cmd_eval.cpp)
+void add_track_commands(CLI::App& app);  // track (cmd_track.cpp)
 // mvpctl-transport
 void add_transport_commands(CLI::App& app);  // echo, pub, stats, frames-stats (cmd_transport.cpp)
 // mvpctl-view

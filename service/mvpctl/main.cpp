@@ -55,6 +55,7 @@ int main(int argc, char** argv) {
 #endif
   for (const char* name : {"echo", "pub", "stats", "frames-stats", "view"}) add_helper_stub(app, name, argv);
   mvpd::cli::add_eval_commands(app);
+  mvpd::cli::add_track_commands(app);
   for (const char* name : {"train", "predict"}) add_helper_stub(app, name, argv);
   return mvpd::cli::run_main(app, argc, argv, MVPD_VERSION);
 }

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <vector>
 
 #include "mvpd/evaluation/input.hpp"
 
@@ -40,6 +41,22 @@ TEST(Input, PanopticListIsAccepted) {
   EXPECT_EQ(r->frames[0].frame, 7);
   EXPECT_EQ(r->frames[0].gt[0].visible.size(), 15u);
   EXPECT_TRUE(r->frames[0].pred[0].kept());
+}
+
+// Catches the tracker's inputs lost on the way in (what `mvpctl track` replays): a frame's
+// "stamp_ns" and a row's "joint_scores" are kept as given, and their absence reads as -1 / empty.
+TEST(Input, StampsAndJointScoresAreKept) {
+  const std::string with =
+      "[{\"frame\": 2, \"stamp_ns\": 66666667, \"gt\": [], \"pred\": "
+      "[{\"joints_mm\": " +
+      joints(2) + ", \"score\": 0.5, \"valid\": 0, \"joint_scores\": [0.25, 1]}]}, " +
+      panoptic_frame(2) + "]";
+  auto r = ev::parse_eval_input(with, "x.json");
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->frames[0].stamp_ns, 66666667);
+  EXPECT_EQ(r->frames[0].pred[0].joint_scores, (std::vector<double>{0.25, 1.0}));
+  EXPECT_EQ(r->frames[1].stamp_ns, -1);
+  EXPECT_TRUE(r->frames[1].pred[0].joint_scores.empty());
 }
 
 // Catches Shelf-style files misread: "actor", null joints and "joints_m" (metres, times 1000.0)
@@ -173,7 +190,19 @@ INSTANTIATE_TEST_SUITE_P(
                 "shelf-style PCP needs the 14 Shelf joints"},
         BadCase{"format", "{\"format\": \"coco\", \"frames\": []}",
                 "format: unknown evaluation format"},
-        BadCase{"unknown key", "{\"frame\": [], \"frames\": []}", "frame: unknown key"}),
+        BadCase{"unknown key", "{\"frame\": [], \"frames\": []}", "frame: unknown key"},
+        BadCase{"joint scores length",
+                "[{\"gt\": [], \"pred\": [{\"joints_mm\": " + joints(3) +
+                    ", \"score\": 1, \"valid\": 0, \"joint_scores\": [1, 1]}]}]",
+                "frames[0].pred[0].joint_scores: expected 3 joint scores"},
+        BadCase{"joint score range",
+                "[{\"gt\": [], \"pred\": [{\"joints_mm\": " + joints(2) +
+                    ", \"score\": 1, \"valid\": 0, \"joint_scores\": [1, 1.5]}]}]",
+                "frames[0].pred[0].joint_scores[1]: a joint score is 0..1, got 1.5"},
+        BadCase{"stamp",
+                "[{\"gt\": [], \"stamp_ns\": -3, \"pred\": [{\"joints_mm\": " + joints(2) +
+                    ", \"score\": 1, \"valid\": 0}]}]",
+                "frames[0].stamp_ns: expected a capture time in nanoseconds"}),
     [](const ::testing::TestParamInfo<BadCase>& info) {
       std::string n = info.param.name;
       for (char& ch : n) {

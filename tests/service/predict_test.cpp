@@ -387,6 +387,89 @@ TEST_F(Predict, TracksByDefaultOnTheScenesClock) {
   EXPECT_EQ(e.exit_code, 2) << e.err;  // no ids: not a tracked stream
 }
 
+// Catches `mvpctl track` replaying anything but the tracker predict ran (the rig's options, the
+// kept rows, their joint scores, the frames' capture times): on predict's --raw-output it must
+// give predict's tracked file exactly ("row" naming the raw row predict's "query" came from);
+// frames without "stamp_ns" refused unless --fps times them; --threshold not filtering; joint
+// scores ignored (all 0: no joint is usable, so no track); a rig without tracking accepted.
+TEST_F(Predict, TrackReplaysPredictsTracker) {
+  const std::string eager = tmp_.write("eager-track.yaml", slurp(kRig) + R"(
+tracking:
+  confirm_hits: 1
+  confirm_window: 1
+)");
+  const std::string off =
+      tmp_.write("off-track.yaml", slurp(kRig) + "\ntracking: {enabled: false}\n");
+  const std::string tracked = tmp_.file("t.json"), raw = tmp_.file("r.json"),
+                    replay = tmp_.file("replay.json");
+  auto r = mvpctl(plus(base(tracked), {"--config", eager, "--frames", "8", "--frame-stride", "2",
+                                       "--threshold", "0", "--raw-output", raw}));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = mvpctl({"track", raw, "--config", eager, "-o", replay});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("tracked persons"), std::string::npos) << r.out;
+  const json t = json::parse(slurp(tracked)).at("frames");
+  const json w = json::parse(slurp(raw)).at("frames");
+  const json p = json::parse(slurp(replay)).at("frames");
+  ASSERT_EQ(p.size(), t.size());
+  std::size_t rows = 0;
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    EXPECT_EQ(t[k].at("stamp_ns").get<std::int64_t>(),
+              std::llround(static_cast<double>(k) * 2.0 * 1e9 / 30.0));
+    EXPECT_EQ(p[k].at("stamp_ns"), t[k].at("stamp_ns"));
+    EXPECT_EQ(p[k].at("gt"), t[k].at("gt"));
+    ASSERT_EQ(p[k].at("pred").size(), t[k].at("pred").size()) << "frame " << k;
+    for (std::size_t i = 0; i < t[k].at("pred").size(); ++i) {
+      json a = t[k].at("pred")[i], b = p[k].at("pred")[i];
+      const int query = a.at("query"), row = b.at("row");
+      if (query < 0) {
+        EXPECT_EQ(row, -1);
+      } else {
+        ASSERT_GE(row, 0);
+        EXPECT_EQ(w[k].at("pred").at(static_cast<std::size_t>(row)).at("query").get<int>(), query);
+      }
+      a.erase("query");
+      b.erase("row");
+      EXPECT_EQ(a, b) << "frame " << k << " track " << i;
+      ++rows;
+    }
+  }
+  EXPECT_GT(rows, 0u) << "confirm_hits 1 published nothing";
+  EXPECT_EQ(mvpctl({"eval", "--tracking", replay}).exit_code, 0);
+
+  // Without stamps: refused, then timed by --fps (frame k of stride 2 at 30 fps is k / 15 s).
+  json unstamped = json::parse(slurp(raw));
+  for (auto& f : unstamped.at("frames")) f.erase("stamp_ns");
+  const std::string bare = tmp_.write("bare.json", unstamped.dump());
+  r = mvpctl({"track", bare, "--config", eager, "-o", tmp_.file("x.json")});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("bare.json: frames[0] has no \"stamp_ns\""), std::string::npos) << r.err;
+  r = mvpctl({"track", bare, "--config", eager, "--fps", "15", "-o", tmp_.file("fps.json")});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(json::parse(slurp(tmp_.file("fps.json"))).at("frames"), p);
+
+  auto published = [&](const std::string& file) {
+    std::size_t n = 0;
+    for (const auto& f : json::parse(slurp(file)).at("frames")) n += f.at("pred").size();
+    return n;
+  };
+  r = mvpctl({"track", raw, "--config", eager, "--threshold", "1", "-o", tmp_.file("none.json")});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(published(tmp_.file("none.json")), 0u);
+  json blind = json::parse(slurp(raw));
+  for (auto& f : blind.at("frames"))
+    for (auto& q : f.at("pred")) q["joint_scores"] = std::vector<double>(15, 0.0);
+  r = mvpctl({"track", tmp_.write("blind.json", blind.dump()), "--config", eager, "-o",
+              tmp_.file("blind-out.json")});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(published(tmp_.file("blind-out.json")), 0u);
+
+  r = mvpctl({"track", raw, "--config", off, "-o", tmp_.file("off.json")});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("tracking.enabled is false"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(tmp_.file("off.json")));
+}
+
 // Catches the tracker fed with anything but the recording's own capture times (a track's age
 // must grow as the recorded timestamps do), and a recording's GT without its ids.
 TEST_F(Predict, TracksARecordingOnItsTimestamps) {

@@ -46,6 +46,10 @@ struct PredRow {
   // The track id the tracker published ("id" in the file); 0 (or no "id") = untracked, as in the
   // wire type (PersonPose_.id). Only the tracking metrics read it.
   std::int64_t id = 0;
+  // Per-joint confidences of the network ("joint_scores" in the file, each 0..1, one per joint);
+  // empty when the file gave none. No metric reads them; `mvpctl track` feeds them to the tracker
+  // as the daemon does.
+  std::vector<double> joint_scores;
 
   bool kept() const { return valid >= 0.0; }
   bool tracked() const { return id > 0; }
@@ -55,6 +59,9 @@ struct Frame {
   // The input's label, for messages and per-entry reports; the tracking metrics also require it
   // to increase along the file and use its spacing for accelerations.
   std::int64_t frame = 0;
+  // The frame set's capture time ("stamp_ns", CLOCK_MONOTONIC ns, what the tracker was fed); -1
+  // when the file gave none. No metric reads it; `mvpctl track` replays the tracker on it.
+  std::int64_t stamp_ns = -1;
   std::vector<GtPerson> gt;
   std::vector<PredRow> pred;
 };
