@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Reproduces the demo model config/examples/models/demo-r18-5view.pth from scratch on the CPU
-# (about 3.7 h on 2 cores on a quiet machine: ~20 min for stage 1, ~45 min for stage 2, ~65 min
-# for stage 3, ~42 min for stage 4, ~26 min for stage 5): the five stages of docs/training.md on
-# the synthetic 5-camera rig, then float16 storage. The run directories keep the logs and curves.
+# (about 4.3 h on 2 cores on a quiet machine: ~20 min for stage 1, ~45 min for stage 2, ~65 min
+# for stage 3, ~42 min for stage 4, ~26 min for stage 5, ~39 min for stage 6): the six stages of
+# docs/training.md on the synthetic 5-camera rig, then float16 storage. The run directories keep
+# the logs and curves.
 #   scripts/train-demo-model.sh [RUN_DIR] [BUILD_DIR]
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -61,6 +62,14 @@ model="$here/config/examples/models/demo-r18-5view.yaml"
   --save-every 250 --print-every 50 --threads 2
 "$mvpctl" train plot "$runs/stage5"
 
-"$mvpctl" model convert "$runs/stage5/model.pth" --model-config "$model" --fp16 \
+# Stage 6: the same decoder at 1e-4 for 8000 iterations, then 1e-5 (scene seed 10): stage 5's
+# curve fell fastest in its 500 iterations at 1e-4.
+"$mvpctl" train --config "$rig" --model-config "$model" --init "$runs/stage5/model.pth" \
+  --out "$runs/stage6" --freeze-backbone --random-scenes 3 --scene-seed 10 --seed 1 \
+  --iterations 9000 --epoch-size 250 --lr 1e-4 --lr-milestones 32 \
+  --save-every 250 --print-every 50 --threads 2
+"$mvpctl" train plot "$runs/stage6"
+
+"$mvpctl" model convert "$runs/stage6/model.pth" --model-config "$model" --fp16 \
   -o "$runs/demo-r18-5view.pth"
 echo "train-demo-model: wrote $runs/demo-r18-5view.pth"

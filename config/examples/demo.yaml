@@ -51,6 +51,7 @@ tracking:
   confirm_window: 2
   coast_s: 3.0
   delete_s: 7.0
+  extrapolate_s: 3.0
   kalman: {process_noise_mm_s2: 4000, measurement_noise_mm: 100, initial_velocity_std_mm_s: 800}
   bones: skeleton
 

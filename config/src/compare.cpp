@@ -185,6 +185,7 @@ class Walker {
     field(T, p, "confirm_window", x.confirm_window, y.confirm_window, R, kTracking);
     field(T, p, "coast_s", x.coast_s, y.coast_s, R, kTracking);
     field(T, p, "delete_s", x.delete_s, y.delete_s, R, kTracking);
+    field(T, p, "extrapolate_s", x.extrapolate_s, y.extrapolate_s, R, kTracking);
     field(T, p, "include_tentative", x.include_tentative, y.include_tentative, R, kTracking);
     field(T, p, "filter", x.filter, y.filter, R, kTracking);
     if (seen_ != nullptr) seen_->emplace(T, "one_euro");

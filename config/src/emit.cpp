@@ -93,6 +93,7 @@ void emit_tracking(YAML::Emitter& out, const TrackingConfig& t) {
   kv(out, "confirm_window", o.confirm_window);
   kv(out, "coast_s", num(o.coast_s));
   kv(out, "delete_s", num(o.delete_s));
+  kv(out, "extrapolate_s", num(o.extrapolate_s));
   kv(out, "include_tentative", o.include_tentative);
   kv(out, "filter", o.filter == tracking::FilterType::kOneEuro ? "one_euro" : "kalman");
   out << YAML::Key << "one_euro" << YAML::Value << YAML::Flow << YAML::BeginMap;

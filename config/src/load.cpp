@@ -115,6 +115,7 @@ const std::vector<std::string> kTrackingKeys = {"enabled",
                                                 "confirm_window",
                                                 "coast_s",
                                                 "delete_s",
+                                                "extrapolate_s",
                                                 "include_tentative",
                                                 "filter",
                                                 "one_euro",
@@ -613,7 +614,8 @@ class Loader {
       }
     }
     if (node["precision"])
-      if (auto v = reader_.choice(node["precision"], "inference.precision", {"fp32", "fp16", "bf16"})) {
+      if (auto v =
+              reader_.choice(node["precision"], "inference.precision", {"fp32", "fp16", "bf16"})) {
         s.precision = *v;
         if (*v == "fp16" && s.device == "cpu")
           reader_.error(node["precision"], "inference.precision fp16 needs a cuda device");
@@ -673,6 +675,7 @@ class Loader {
     whole(node, "confirm_window", o.confirm_window);
     real(node, "", "coast_s", o.coast_s);
     real(node, "", "delete_s", o.delete_s);
+    real(node, "", "extrapolate_s", o.extrapolate_s);
     flag(node, "", "include_tentative", o.include_tentative);
     if (node["filter"]) {
       at.emplace("filter", node["filter"]);

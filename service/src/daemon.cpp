@@ -130,9 +130,10 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
     const auto& o = rig.tracking.options;
     spdlog::info(
         "tracking on: {} filter, NMS {} mm, gate {} mm, {} hits in {} to confirm, coast {} s, "
-        "delete {} s, {} bones checked",
+        "delete {} s, extrapolate {} s, {} bones checked",
         o.filter == tracking::FilterType::kKalman ? "kalman" : "one_euro", o.nms_distance_mm,
-        o.gate_mm, o.confirm_hits, o.confirm_window, o.coast_s, o.delete_s, o.bones.size());
+        o.gate_mm, o.confirm_hits, o.confirm_window, o.coast_s, o.delete_s, o.extrapolate_s,
+        o.bones.size());
   } else if (d->inference_) {
     spdlog::info("tracking off: publishing the network's persons with id 0");
   }

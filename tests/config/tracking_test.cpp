@@ -34,6 +34,7 @@ const char* kEveryKey = R"(tracking:
   confirm_window: 4
   coast_s: 0.5
   delete_s: 3
+  extrapolate_s: 2.5
   include_tentative: true
   filter: one_euro
   one_euro: {min_cutoff_hz: 0.5, beta_per_mm: 0.01, d_cutoff_hz: 2}
@@ -93,6 +94,7 @@ TEST(TrackingSection, EveryKeyIsRead) {
   EXPECT_EQ(o.confirm_window, 4);
   EXPECT_DOUBLE_EQ(o.coast_s, 0.5);
   EXPECT_DOUBLE_EQ(o.delete_s, 3);
+  EXPECT_DOUBLE_EQ(o.extrapolate_s, 2.5);
   EXPECT_TRUE(o.include_tentative);
   EXPECT_EQ(o.filter, tracking::FilterType::kOneEuro);
   EXPECT_DOUBLE_EQ(o.one_euro.min_cutoff_hz, 0.5);

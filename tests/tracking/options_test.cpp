@@ -55,6 +55,7 @@ TEST(Options, EachBadFieldIsNamed) {
          o.delete_s = -1;
        }},
       {"delete_s", [](TrackerOptions& o) { o.delete_s = 0.5; }},
+      {"extrapolate_s", [](TrackerOptions& o) { o.extrapolate_s = -0.5; }},
       {"filter", [](TrackerOptions& o) { o.filter = static_cast<FilterType>(7); }},
       {"one_euro.min_cutoff_hz", [](TrackerOptions& o) { o.one_euro.min_cutoff_hz = 0; }},
       {"one_euro.beta_per_mm", [](TrackerOptions& o) { o.one_euro.beta_per_mm = -1; }},

@@ -314,6 +314,36 @@ TEST(Tracker, HiddenTrackRecoversItsId) {
   EXPECT_EQ(out[0].id, 1u);
 }
 
+// A track hidden soon (coast_s 0.2 s) is still predicted on for extrapolate_s, so a walker missed
+// for 1.5 s is found where he walked on (900 mm further, beyond the fixed 500 mm gate) and keeps
+// his id; with extrapolation stopping at 0.2 s the same walker gets a new id. Catches the
+// prediction horizon tied to coast_s again, or hidden tracks published.
+TEST(Tracker, HiddenTrackIsPredictedForExtrapolateS) {
+  for (const double horizon : {2.0, 0.2}) {
+    std::mt19937 rng(8);
+    TrackerOptions o;
+    o.coast_s = 0.2;
+    o.delete_s = 3.0;
+    o.extrapolate_s = horizon;
+    o.gate_growth_mm_per_s = 0;
+    Tracker t = make(o);
+    Walker w{0, 0, 600, 0};
+    for (int f = 0; f < 20; ++f)
+      t.update({noisy(walker_pose(w, f * 0.04), 15, rng)}, kT0 + ns(f * 0.04));
+    const double back = 19 * 0.04 + 1.5;
+    EXPECT_TRUE(t.update(std::vector<Detection>{}, kT0 + ns(back - 1.0)).empty());
+    const auto& out = t.update({noisy(walker_pose(w, back), 15, rng)}, kT0 + ns(back));
+    if (horizon > 1.5) {
+      ASSERT_EQ(out.size(), 1u);
+      EXPECT_EQ(out[0].id, 1u);
+      EXPECT_EQ(t.stats().tracks_created, 1u);
+    } else {
+      for (const auto& p : out) EXPECT_NE(p.id, 1u) << "found 780 mm beyond a 500 mm gate";
+      EXPECT_EQ(t.stats().tracks_created, 2u);  // a new tentative track
+    }
+  }
+}
+
 // "A camera drops out for a second": three people; for 1 s one person is not detected at all and
 // the others are measured with three times the noise and some joints missing. Catches tracks
 // lost, duplicated or swapped through the dropout: the same three ids before and after.

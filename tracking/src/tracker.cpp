@@ -251,9 +251,9 @@ void Tracker::predict(Track& t, std::int64_t stamp_ns) {
   for (JointTrack& j : t.joints) {
     j.weight = 1;
     if (!j.initialised) continue;
-    // Extrapolation stops at coast_s: a track hidden longer waits where it was last heading
-    // rather than walking on through walls.
-    const double h = std::min(seconds(stamp_ns - j.last_ns), options_.coast_s);
+    // Extrapolation stops at extrapolate_s: a track unseen longer waits where it was last
+    // heading rather than walking on through walls.
+    const double h = std::min(seconds(stamp_ns - j.last_ns), options_.extrapolate_s);
     // A limb swings: its velocity relative to the body decays (time constant kLimbMemory_s), so
     // over one frame a joint follows its own velocity, over a second the body's. Constant
     // velocity per joint would throw a coasting person's feet a metre ahead.

@@ -66,6 +66,7 @@ std::vector<OptionProblem> option_problems(const TrackerOptions& o) {
   if (c.finite("delete_s", o.delete_s) && std::isfinite(o.coast_s) && o.delete_s < o.coast_s)
     c.add("delete_s",
           "delete_s must be >= coast_s (" + show(o.coast_s) + "), got " + show(o.delete_s));
+  c.non_negative("extrapolate_s", o.extrapolate_s);
   if (o.filter != FilterType::kKalman && o.filter != FilterType::kOneEuro)
     c.add("filter", "filter must be kalman or one_euro");
   c.positive("one_euro.min_cutoff_hz", o.one_euro.min_cutoff_hz);

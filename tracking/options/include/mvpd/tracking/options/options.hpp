@@ -81,6 +81,11 @@ struct TrackerOptions {
   // is hidden but can still take its id back until delete_s, when it is deleted.
   double coast_s = 1.0;   // >= 0
   double delete_s = 2.0;  // >= coast_s
+  // An unmatched track's pose is predicted forward (the body at its velocity, the limbs' own
+  // motion fading) for up to extrapolate_s since each joint's last measurement, published or
+  // hidden; after that it waits where it was heading. Separate from coast_s so that a track can
+  // be hidden soon (a coasting pose is a guess) and still be found where its person walked on.
+  double extrapolate_s = 1.0;  // >= 0
   // Publish tentative tracks too (state kTentative). Off: only confirmed and coasting tracks.
   bool include_tentative = false;
 
