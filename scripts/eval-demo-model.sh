@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Measures the demo model on held-out synthetic data (scene seeds the training never drew: it
-# drew its scenes from seeds 1, 2, 3, 8 and 9 by splitmix64, these are single scenes and other random
-# draws), with mvpctl predict + mvpctl eval. Prints the paper's table for each set and writes
+# drew its scenes from seeds 1, 2, 3, 8, 9 and 10 by splitmix64, these are single scenes and
+# other random draws), with mvpctl predict + mvpctl eval. Prints the paper's table for each set and writes
 # the JSON metrics into OUT_DIR. The model's own output (--no-tracking): the tracker would merge
 # its duplicates on the single-scene sequences and hide what this measures.
 #   scripts/eval-demo-model.sh [OUT_DIR] [BUILD_DIR] [CHECKPOINT]

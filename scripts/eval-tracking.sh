@@ -2,9 +2,10 @@
 # Measures the tracker on held-out synthetic sequences (issue 12's second "done when"): the demo
 # model on the demo rig's five cameras (config/examples/demo.yaml: 10 fps), 3 people, 200
 # consecutive frames (--frame-stride 1) per scene seed. The seeds are ones no other script uses:
-# training drew its scenes from seeds 1, 2, 3, 8 and 9 (scripts/train-demo-model.sh), the demo shows seed
-# 7, scripts/eval-demo-model.sh takes 1000 and 2001-2004. One mvpctl predict per sequence writes
-# the tracked stream (-o) and the raw network output of the same forward passes
+# training drew its scenes from seeds 1, 2, 3, 8, 9 and 10 (scripts/train-demo-model.sh), the
+# demo shows seed 7, scripts/eval-demo-model.sh takes 1000 and 2001-2004, and demo.yaml's
+# tracking section was tuned on 4001-4006 (docs/performance.md). One mvpctl predict per
+# sequence writes the tracked stream (-o) and the raw network output of the same forward passes
 # (--raw-output); mvpctl eval scores both:
 #   - `eval --tracking` (tracked) and `eval --tracking --raw-predictions` (raw): IDF1, MOTA, id
 #     switches, false positives, misses, jitter (mm/frame^2; x 100 for mm/s^2 at 10 fps);

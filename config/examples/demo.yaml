@@ -34,17 +34,18 @@ inference:
 
 # Tuned for the demo model (checked by service.DemoTracking.OnePersonPerSyntheticPerson): it
 # runs ~3 frame sets/s on the CPU (0.3-1.3 s apart under load) and, above 0.25, reports each
-# person about twice (6.1 detections per frame for 3 people; the stage-2 model's duplicates lay
-# up to ~600 mm apart, mean over joints), scoring duplicates like the person. Hence: a wide NMS
-# that fuses duplicates, a gate that grows with walking speed (a person moves ~1.2 m/s, up to
-# 1.5 m between sets), 2 hits to confirm (the defaults' 3 is 1 s here), coasting through the
-# model's misses, and a measurement noise matching the model's joint error (~100 mm rather
-# than 30). The section was tuned with the stage-2 model and kept for the stage-3 one
-# (docs/performance.md, "With the stage-3 demo model").
+# person about twice (6.3 detections per frame for 3 people, up to ~600 mm apart, mean over
+# joints), scoring duplicates like the person. Hence: a wide NMS that drops duplicates (fusing
+# them pulled the pose towards the worse ones), a gate that grows with walking speed (a person
+# moves ~1.2 m/s, up to 1.5 m between sets), 2 hits to confirm (the defaults' 3 is 1 s here),
+# coasting through the model's misses (3 s: at ~3 sets/s a shorter coast drops persons from
+# the live stream), and a measurement noise matching the model's joint error (~100 mm rather
+# than 30). Retuned for the stage-6 model with `mvpctl track` on sequences of seeds 4001-4006
+# (docs/performance.md, "With the stage-6 demo model and a retuned section").
 tracking:
   enabled: true
-  nms_distance_mm: 700
-  nms_fuse: true
+  nms_distance_mm: 600
+  nms_fuse: false
   gate_mm: 700
   gate_growth_mm_per_s: 2500
   confirm_hits: 2

@@ -37,8 +37,8 @@ inference:
 # As config/examples/demo.yaml (tuned for the demo model; see the comment there).
 tracking:
   enabled: true
-  nms_distance_mm: 700
-  nms_fuse: true
+  nms_distance_mm: 600
+  nms_fuse: false
   gate_mm: 700
   gate_growth_mm_per_s: 2500
   confirm_hits: 2
