@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,8 +28,8 @@ struct TrackArgs {
   std::string input;
   std::string rig;
   std::string output;
-  double threshold = -1;  // < 0: the file's "valid" flags
-  double fps = 0;         // > 0: frames without stamp_ns are at frame / fps seconds
+  std::optional<double> threshold;  // none: the file's "valid" flags
+  double fps = 0;                   // > 0: frames without stamp_ns are at frame / fps seconds
 };
 
 nlohmann::json gt_entry(const ev::GtPerson& g) {
@@ -56,7 +57,7 @@ nlohmann::json track_row(const tracking::TrackedPerson& t, const std::vector<int
 
 void run_track(const TrackArgs& a) {
   if (a.fps < 0 || !std::isfinite(a.fps)) fail(kExitBadInput, "--fps must be positive");
-  if (a.threshold > 1 || std::isnan(a.threshold))
+  if (a.threshold && !(*a.threshold >= 0 && *a.threshold <= 1))
     fail(kExitBadInput, "--threshold must be a score 0..1");
   const config::RigConfig rig = load_rig_or_fail(a.rig, "--config");
   if (!rig.tracking.enabled)
@@ -93,9 +94,8 @@ void run_track(const TrackArgs& a) {
     for (std::size_t r = 0; r < f.pred.size(); ++r) {
       const ev::PredRow& p = f.pred[r];
       // Compared in float32, as the pipeline compares its float scores with the threshold.
-      const bool keep = a.threshold >= 0
-                            ? static_cast<float>(p.score) > static_cast<float>(a.threshold)
-                            : p.kept();
+      const bool keep =
+          a.threshold ? static_cast<float>(p.score) > static_cast<float>(*a.threshold) : p.kept();
       if (!keep) continue;
       tracking::Detection d;
       d.score = static_cast<float>(p.score);

@@ -464,6 +464,9 @@ tracking:
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(published(tmp_.file("blind-out.json")), 0u);
 
+  r = mvpctl({"track", raw, "--config", eager, "--threshold", "-0.5", "-o", tmp_.file("neg.json")});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--threshold must be a score 0..1"), std::string::npos) << r.err;
   r = mvpctl({"track", raw, "--config", off, "-o", tmp_.file("off.json")});
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("tracking.enabled is false"), std::string::npos) << r.err;
