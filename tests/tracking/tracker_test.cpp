@@ -298,20 +298,37 @@ TEST(Tracker, LeavingAndReentering) {
   EXPECT_EQ(again[0].id, 2u);
 }
 
-// A hidden (coasted out, not yet deleted) track takes its id back: between coast_s and delete_s
-// the person is not published but not forgotten. Catches deletion at coast_s.
-TEST(Tracker, HiddenTrackRecoversItsId) {
+namespace {
+
+// A walker at 600 mm/s seen in 20 frame sets at 25 Hz, then unseen for 1.5 s, then seen where he
+// walked on: whether an empty frame set `quiet_s` before his return published nothing, and the
+// output of his return.
+struct Return {
+  bool quiet_was_empty = false;
+  std::vector<TrackedPerson> back;
+};
+Return walk_away_and_back(Tracker& t, double quiet_s) {
   std::mt19937 rng(8);
-  Tracker t = make();
   Walker w{0, 0, 600, 0};
   for (int f = 0; f < 20; ++f)
     t.update({noisy(walker_pose(w, f * 0.04), 15, rng)}, kT0 + ns(f * 0.04));
-  // 1.5 s without detections, then back.
   const double back = 19 * 0.04 + 1.5;
-  EXPECT_TRUE(t.update(std::vector<Detection>{}, kT0 + ns(back - 0.1)).empty());
-  const auto& out = t.update({noisy(walker_pose(w, back), 15, rng)}, kT0 + ns(back));
-  ASSERT_EQ(out.size(), 1u);
-  EXPECT_EQ(out[0].id, 1u);
+  Return r;
+  r.quiet_was_empty = t.update(std::vector<Detection>{}, kT0 + ns(back - quiet_s)).empty();
+  r.back = t.update({noisy(walker_pose(w, back), 15, rng)}, kT0 + ns(back));
+  return r;
+}
+
+}  // namespace
+
+// A hidden (coasted out, not yet deleted) track takes its id back: between coast_s and delete_s
+// the person is not published but not forgotten. Catches deletion at coast_s.
+TEST(Tracker, HiddenTrackRecoversItsId) {
+  Tracker t = make();
+  const Return r = walk_away_and_back(t, 0.1);
+  EXPECT_TRUE(r.quiet_was_empty);
+  ASSERT_EQ(r.back.size(), 1u);
+  EXPECT_EQ(r.back[0].id, 1u);
 }
 
 // A track hidden soon (coast_s 0.2 s) is still predicted on for extrapolate_s, so a walker missed
@@ -320,25 +337,20 @@ TEST(Tracker, HiddenTrackRecoversItsId) {
 // prediction horizon tied to coast_s again, or hidden tracks published.
 TEST(Tracker, HiddenTrackIsPredictedForExtrapolateS) {
   for (const double horizon : {2.0, 0.2}) {
-    std::mt19937 rng(8);
     TrackerOptions o;
     o.coast_s = 0.2;
     o.delete_s = 3.0;
     o.extrapolate_s = horizon;
     o.gate_growth_mm_per_s = 0;
     Tracker t = make(o);
-    Walker w{0, 0, 600, 0};
-    for (int f = 0; f < 20; ++f)
-      t.update({noisy(walker_pose(w, f * 0.04), 15, rng)}, kT0 + ns(f * 0.04));
-    const double back = 19 * 0.04 + 1.5;
-    EXPECT_TRUE(t.update(std::vector<Detection>{}, kT0 + ns(back - 1.0)).empty());
-    const auto& out = t.update({noisy(walker_pose(w, back), 15, rng)}, kT0 + ns(back));
+    const Return r = walk_away_and_back(t, 1.0);
+    EXPECT_TRUE(r.quiet_was_empty);
     if (horizon > 1.5) {
-      ASSERT_EQ(out.size(), 1u);
-      EXPECT_EQ(out[0].id, 1u);
+      ASSERT_EQ(r.back.size(), 1u);
+      EXPECT_EQ(r.back[0].id, 1u);
       EXPECT_EQ(t.stats().tracks_created, 1u);
     } else {
-      for (const auto& p : out) EXPECT_NE(p.id, 1u) << "found 780 mm beyond a 500 mm gate";
+      for (const auto& p : r.back) EXPECT_NE(p.id, 1u) << "found 780 mm beyond a 500 mm gate";
       EXPECT_EQ(t.stats().tracks_created, 2u);  // a new tentative track
     }
   }
