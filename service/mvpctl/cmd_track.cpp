@@ -29,7 +29,7 @@ struct TrackArgs {
   std::string rig;
   std::string output;
   std::optional<double> threshold;  // none: the file's "valid" flags
-  double fps = 0;                   // > 0: frames without stamp_ns are at frame / fps seconds
+  std::optional<double> fps;        // frames without stamp_ns are at frame / fps seconds
 };
 
 nlohmann::json gt_entry(const ev::GtPerson& g) {
@@ -56,7 +56,8 @@ nlohmann::json track_row(const tracking::TrackedPerson& t, const std::vector<int
 }
 
 void run_track(const TrackArgs& a) {
-  if (a.fps < 0 || !std::isfinite(a.fps)) fail(kExitBadInput, "--fps must be positive");
+  if (a.fps && !(std::isfinite(*a.fps) && *a.fps > 0))
+    fail(kExitBadInput, "--fps must be positive");
   if (a.threshold && !(*a.threshold >= 0 && *a.threshold <= 1))
     fail(kExitBadInput, "--threshold must be a score 0..1");
   const config::RigConfig rig = load_rig_or_fail(a.rig, "--config");
@@ -83,11 +84,11 @@ void run_track(const TrackArgs& a) {
     const ev::Frame& f = input->frames[k];
     std::int64_t stamp = f.stamp_ns;
     if (stamp < 0) {
-      if (a.fps <= 0)
+      if (!a.fps)
         fail(kExitBadInput, a.input + ": frames[" + std::to_string(k) +
                                 "] has no \"stamp_ns\" (mvpctl predict writes it); give --fps "
                                 "to time the frames by their \"frame\" numbers");
-      stamp = std::llround(static_cast<double>(f.frame) * 1e9 / a.fps);
+      stamp = std::llround(static_cast<double>(f.frame) * 1e9 / *a.fps);
     }
     detections.clear();
     rows.clear();

@@ -444,6 +444,9 @@ tracking:
   r = mvpctl({"track", bare, "--config", eager, "-o", tmp_.file("x.json")});
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("bare.json: frames[0] has no \"stamp_ns\""), std::string::npos) << r.err;
+  r = mvpctl({"track", bare, "--config", eager, "--fps", "0", "-o", tmp_.file("x.json")});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--fps must be positive"), std::string::npos) << r.err;
   r = mvpctl({"track", bare, "--config", eager, "--fps", "15", "-o", tmp_.file("fps.json")});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(json::parse(slurp(tmp_.file("fps.json"))).at("frames"), p);
