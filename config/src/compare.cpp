@@ -180,11 +180,13 @@ class Walker {
     field(T, p, "gate_mm", x.gate_mm, y.gate_mm, R, kTracking);
     field(T, p, "gate_growth_mm_per_s", x.gate_growth_mm_per_s, y.gate_growth_mm_per_s, R,
           kTracking);
+    field(T, p, "rescue_s", x.rescue_s, y.rescue_s, R, kTracking);
     field(T, p, "new_track_min_score", x.new_track_min_score, y.new_track_min_score, R, kTracking);
     field(T, p, "confirm_hits", x.confirm_hits, y.confirm_hits, R, kTracking);
     field(T, p, "confirm_window", x.confirm_window, y.confirm_window, R, kTracking);
     field(T, p, "coast_s", x.coast_s, y.coast_s, R, kTracking);
     field(T, p, "delete_s", x.delete_s, y.delete_s, R, kTracking);
+    field(T, p, "coast_age_ratio", x.coast_age_ratio, y.coast_age_ratio, R, kTracking);
     field(T, p, "extrapolate_s", x.extrapolate_s, y.extrapolate_s, R, kTracking);
     field(T, p, "include_tentative", x.include_tentative, y.include_tentative, R, kTracking);
     field(T, p, "filter", x.filter, y.filter, R, kTracking);

@@ -88,11 +88,13 @@ void emit_tracking(YAML::Emitter& out, const TrackingConfig& t) {
   kv(out, "nms_fuse", o.nms_fuse);
   kv(out, "gate_mm", num(o.gate_mm));
   kv(out, "gate_growth_mm_per_s", num(o.gate_growth_mm_per_s));
+  kv(out, "rescue_s", num(o.rescue_s));
   kv(out, "new_track_min_score", num32(o.new_track_min_score));
   kv(out, "confirm_hits", o.confirm_hits);
   kv(out, "confirm_window", o.confirm_window);
   kv(out, "coast_s", num(o.coast_s));
   kv(out, "delete_s", num(o.delete_s));
+  kv(out, "coast_age_ratio", num(o.coast_age_ratio));
   kv(out, "extrapolate_s", num(o.extrapolate_s));
   kv(out, "include_tentative", o.include_tentative);
   kv(out, "filter", o.filter == tracking::FilterType::kOneEuro ? "one_euro" : "kalman");

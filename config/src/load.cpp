@@ -110,11 +110,13 @@ const std::vector<std::string> kTrackingKeys = {"enabled",
                                                 "nms_fuse",
                                                 "gate_mm",
                                                 "gate_growth_mm_per_s",
+                                                "rescue_s",
                                                 "new_track_min_score",
                                                 "confirm_hits",
                                                 "confirm_window",
                                                 "coast_s",
                                                 "delete_s",
+                                                "coast_age_ratio",
                                                 "extrapolate_s",
                                                 "include_tentative",
                                                 "filter",
@@ -670,11 +672,13 @@ class Loader {
     flag(node, "", "nms_fuse", o.nms_fuse);
     real(node, "", "gate_mm", o.gate_mm);
     real(node, "", "gate_growth_mm_per_s", o.gate_growth_mm_per_s);
+    real(node, "", "rescue_s", o.rescue_s);
     real32(node, "new_track_min_score", o.new_track_min_score);
     whole(node, "confirm_hits", o.confirm_hits);
     whole(node, "confirm_window", o.confirm_window);
     real(node, "", "coast_s", o.coast_s);
     real(node, "", "delete_s", o.delete_s);
+    real(node, "", "coast_age_ratio", o.coast_age_ratio);
     real(node, "", "extrapolate_s", o.extrapolate_s);
     flag(node, "", "include_tentative", o.include_tentative);
     if (node["filter"]) {

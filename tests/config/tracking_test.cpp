@@ -29,11 +29,13 @@ const char* kEveryKey = R"(tracking:
   nms_fuse: true
   gate_mm: 650
   gate_growth_mm_per_s: 150
+  rescue_s: 0.3
   new_track_min_score: 0.3
   confirm_hits: 2
   confirm_window: 4
   coast_s: 0.5
   delete_s: 3
+  coast_age_ratio: 0.75
   extrapolate_s: 2.5
   include_tentative: true
   filter: one_euro
@@ -89,11 +91,13 @@ TEST(TrackingSection, EveryKeyIsRead) {
   EXPECT_TRUE(o.nms_fuse);
   EXPECT_DOUBLE_EQ(o.gate_mm, 650);
   EXPECT_DOUBLE_EQ(o.gate_growth_mm_per_s, 150);
+  EXPECT_DOUBLE_EQ(o.rescue_s, 0.3);
   EXPECT_FLOAT_EQ(o.new_track_min_score, 0.3f);
   EXPECT_EQ(o.confirm_hits, 2);
   EXPECT_EQ(o.confirm_window, 4);
   EXPECT_DOUBLE_EQ(o.coast_s, 0.5);
   EXPECT_DOUBLE_EQ(o.delete_s, 3);
+  EXPECT_DOUBLE_EQ(o.coast_age_ratio, 0.75);
   EXPECT_DOUBLE_EQ(o.extrapolate_s, 2.5);
   EXPECT_TRUE(o.include_tentative);
   EXPECT_EQ(o.filter, tracking::FilterType::kOneEuro);

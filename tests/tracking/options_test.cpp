@@ -42,6 +42,7 @@ TEST(Options, EachBadFieldIsNamed) {
       {"nms_distance_mm", [](TrackerOptions& o) { o.nms_distance_mm = -1; }},
       {"gate_mm", [](TrackerOptions& o) { o.gate_mm = 0; }},
       {"gate_growth_mm_per_s", [](TrackerOptions& o) { o.gate_growth_mm_per_s = -3; }},
+      {"rescue_s", [](TrackerOptions& o) { o.rescue_s = -0.1; }},
       {"new_track_min_score", [](TrackerOptions& o) { o.new_track_min_score = -0.1f; }},
       {"confirm_hits",
        [](TrackerOptions& o) {
@@ -55,6 +56,7 @@ TEST(Options, EachBadFieldIsNamed) {
          o.delete_s = -1;
        }},
       {"delete_s", [](TrackerOptions& o) { o.delete_s = 0.5; }},
+      {"coast_age_ratio", [](TrackerOptions& o) { o.coast_age_ratio = -1; }},
       {"extrapolate_s", [](TrackerOptions& o) { o.extrapolate_s = -0.5; }},
       {"filter", [](TrackerOptions& o) { o.filter = static_cast<FilterType>(7); }},
       {"one_euro.min_cutoff_hz", [](TrackerOptions& o) { o.one_euro.min_cutoff_hz = 0; }},

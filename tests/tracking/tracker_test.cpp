@@ -461,6 +461,128 @@ TEST(Tracker, ClosePeopleAreNotSuppressed) {
   EXPECT_EQ(t.stats().duplicates_suppressed, 0u);
 }
 
+namespace {
+
+// A walker's pose moved sideways (y) by dy mm.
+std::vector<Joint3> shifted_y(std::vector<Joint3> pose, double dy) {
+  for (auto& j : pose) j.y += static_cast<float>(dy);
+  return pose;
+}
+
+}  // namespace
+
+// Two people walk side by side: 1500 mm apart for 1 s, then 400 mm apart (closer than the
+// 600 mm NMS, as the demo sets it) for 1.7 s, then apart again, at 10 Hz; A's detections score
+// higher, so the NMS drops B's while they are close. With rescue_s B's track takes its suppressed
+// detection back every frame set: two confirmed tracks throughout, the same two ids. Without it
+// B's track coasts and is hidden after coast_s. Catches the rescue not running, taking the kept
+// detection's track's own measurement, or letting B's track follow A.
+TEST(Tracker, RescueKeepsClosePeopleTheNmsMerges) {
+  const auto apart = [](double time) {
+    if (time < 1.0) return 1500.0;
+    if (time < 1.39) return 1500.0 - 2750.0 * (time - 1.0);  // 1225, 950, 675 mm
+    if (time < 2.99) return 400.0;
+    if (time < 3.39) return 400.0 + 2750.0 * (time - 3.0);  // 400, 675, 950, 1225 mm
+    return 1500.0;
+  };
+  for (const double rescue : {0.2, 0.0}) {
+    TrackerOptions o;
+    o.nms_distance_mm = 600;
+    o.rescue_s = rescue;
+    o.confirm_hits = 2;
+    Tracker t = make(o);
+    std::mt19937 rng(21);
+    const Walker a{0, 0, 1400, 0};
+    bool b_lost = false;
+    for (int f = 0; f < 45; ++f) {
+      const double time = f * 0.1;
+      const auto pa = walker_pose(a, time), pb = shifted_y(pa, apart(time));
+      const auto& out =
+          t.update({noisy(pa, 20, rng, 0.9f), noisy(pb, 20, rng, 0.8f)}, kT0 + ns(time));
+      if (f < 1) continue;
+      const TrackedPerson* ta = nearest(out, pa, 200);
+      const TrackedPerson* tb = nearest(out, pb, 200);
+      ASSERT_NE(ta, nullptr) << "frame " << f;
+      EXPECT_EQ(ta->id, 1u) << "frame " << f;
+      if (rescue > 0) {
+        ASSERT_NE(tb, nullptr) << "frame " << f;
+        EXPECT_EQ(tb->id, 2u) << "frame " << f;
+        EXPECT_EQ(tb->state, TrackState::kConfirmed) << "frame " << f;
+      } else {
+        b_lost = b_lost || tb == nullptr || tb->state != TrackState::kConfirmed;
+      }
+    }
+    if (rescue > 0) {
+      EXPECT_EQ(t.stats().duplicates_rescued, 17u);  // t = 1.4 .. 3.0 s, 400 mm apart
+      EXPECT_EQ(t.stats().tracks_created, 2u);
+    } else {
+      EXPECT_TRUE(b_lost) << "without rescue the NMS should hide B";
+      EXPECT_EQ(t.stats().duplicates_rescued, 0u);
+    }
+  }
+}
+
+// A person's duplicate lying between him and a second track (whose person has just left) stays
+// suppressed: it is within that track's gate, but nearer the track of its own person. Catches a
+// rescue that checks only the gate (the second track would be revived on the first person).
+TEST(Tracker, RescueLeavesADuplicateSuppressed) {
+  TrackerOptions o;
+  o.nms_distance_mm = 600;
+  o.rescue_s = 0.5;
+  o.gate_mm = 800;
+  o.confirm_hits = 2;
+  Tracker t = make(o);
+  std::mt19937 rng(22);
+  const Walker a{0, 0, 1400, 0};
+  for (int f = 0; f < 10; ++f) {
+    const double time = f * 0.1;
+    const auto pa = walker_pose(a, time);
+    t.update({noisy(pa, 20, rng, 0.9f), noisy(shifted_y(pa, 900), 20, rng, 0.8f)}, kT0 + ns(time));
+  }
+  // B is gone; A arrives with a duplicate 350 mm towards where B was (550 mm from B's track).
+  for (int f = 10; f < 15; ++f) {
+    const double time = f * 0.1;
+    const auto pa = walker_pose(a, time);
+    const auto& out = t.update({noisy(pa, 20, rng, 0.9f), noisy(shifted_y(pa, 350), 20, rng, 0.8f)},
+                               kT0 + ns(time));
+    for (const auto& p : out) {
+      if (p.id != 2u) continue;
+      EXPECT_EQ(p.state, TrackState::kCoasting) << "frame " << f;
+    }
+  }
+  EXPECT_EQ(t.stats().duplicates_rescued, 0u);
+  EXPECT_EQ(t.stats().duplicates_suppressed, 5u);
+}
+
+// coast_age_ratio 0.5 with coast_s 1 s, at 25 Hz: a track seen for 0.44 s coasts 0.22 s (5 frame
+// sets) when its person vanishes; one seen for 4 s coasts the full 1 s (25); with the ratio 0
+// the young track coasts 1 s too. Catches the limit ignored, measured from the wrong stamps
+// (age at the miss instead of time seen), or applied to long-lived tracks.
+TEST(Tracker, CoastAgeRatioHidesYoungTracks) {
+  const auto coasting_frames = [](double ratio, double seen_s) {
+    TrackerOptions o;
+    o.coast_age_ratio = ratio;
+    Tracker t = make(o);
+    std::mt19937 rng(23);
+    const Walker w;
+    const int seen = static_cast<int>(std::lround(seen_s * 25)) + 1;
+    for (int f = 0; f < seen; ++f)
+      t.update({noisy(walker_pose(w, f * 0.04), 10, rng)}, kT0 + ns(f * 0.04));
+    int coasting = 0;
+    for (int f = seen; f < seen + 60; ++f) {
+      const auto& out = t.update(std::vector<Detection>{}, kT0 + ns(f * 0.04));
+      for (const auto& p : out) {
+        EXPECT_EQ(p.state, TrackState::kCoasting);
+        coasting++;
+      }
+    }
+    return coasting;
+  };
+  EXPECT_EQ(coasting_frames(0.5, 0.44), 5);
+  EXPECT_EQ(coasting_frames(0.5, 4.0), 25);
+  EXPECT_EQ(coasting_frames(0.0, 0.44), 25);
+}
+
 // ---- time -----------------------------------------------------------------------------------
 
 // Frame sets at 25 Hz, then a 0.7 s gap, 10 Hz, 50 Hz, jittered stamps and a repeated stamp:

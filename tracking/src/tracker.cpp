@@ -184,6 +184,7 @@ const std::vector<TrackedPerson>& Tracker::run(std::int64_t stamp_ns) {
   for (int s : order_) predict(slots_[s], stamp_ns);
   suppress_duplicates();
   associate();
+  rescue_suppressed();
 
   // Matched tracks take their detection; the others miss.
   for (int s : order_) {
@@ -387,6 +388,55 @@ void Tracker::associate() {
   }
 }
 
+void Tracker::rescue_suppressed() {
+  if (options_.rescue_s <= 0) return;
+  const int n = static_cast<int>(det_score_.size());
+  det_kept_.assign(n, -1);
+  for (std::size_t k = 0; k < kept_.size(); ++k) det_kept_[kept_[k]] = static_cast<int>(k);
+  rescue_rows_.clear();
+  rescue_cols_.clear();
+  for (int s : order_) {
+    const Track& t = slots_[s];
+    if (t.detection < 0 && t.confirmed &&
+        seconds(last_stamp_ns_ - t.last_hit_ns) <= options_.rescue_s)
+      rescue_rows_.push_back(s);
+  }
+  if (rescue_rows_.empty()) return;
+  // Suppressed detections whose cluster went to a track (the person that track follows has this
+  // detection's neighbour; this one may be a second person's).
+  for (int d = 0; d < n; ++d) {
+    const int owner = det_owner_[d];
+    if (owner >= 0 && kept_track_[det_kept_[owner]] >= 0) rescue_cols_.push_back(d);
+  }
+  if (rescue_cols_.empty()) return;
+  const int rows = static_cast<int>(rescue_rows_.size());
+  const int cols = static_cast<int>(rescue_cols_.size());
+  cost_.resize(static_cast<std::size_t>(rows) * cols);
+  for (int r = 0; r < rows; ++r) {
+    const Track& t = slots_[rescue_rows_[r]];
+    const double gate =
+        options_.gate_mm + options_.gate_growth_mm_per_s * seconds(last_stamp_ns_ - t.last_hit_ns);
+    for (int c = 0; c < cols; ++c) {
+      const int d = rescue_cols_[c];
+      const Track& holder = slots_[kept_track_[det_kept_[det_owner_[d]]]];
+      const double mine = track_distance(t, d, gate);
+      const double theirs = track_distance(holder, d, std::numeric_limits<double>::infinity());
+      cost_[static_cast<std::size_t>(r) * cols + c] =
+          mine <= gate && mine < theirs ? mine : kForbidden;
+    }
+  }
+  for (auto [r, c] : solver_.solve(cost_.data(), rows, cols)) {
+    if (cost_[static_cast<std::size_t>(r) * cols + c] >= kForbidden) continue;
+    slots_[rescue_rows_[r]].detection = rescue_cols_[c];
+    stats_.duplicates_rescued++;
+  }
+}
+
+double Tracker::coast_limit_s(const Track& t) const {
+  if (options_.coast_age_ratio <= 0) return options_.coast_s;
+  return std::min(options_.coast_s, options_.coast_age_ratio * seconds(t.last_hit_ns - t.first_ns));
+}
+
 // ---- track update ---------------------------------------------------------------------------
 
 void Tracker::update_track(Track& t, int det, std::int64_t stamp_ns) {
@@ -499,7 +549,8 @@ void Tracker::publish(std::int64_t stamp_ns) {
     const Track& t = slots_[s];
     const double since_hit = seconds(stamp_ns - t.last_hit_ns);
     const bool matched = t.detection >= 0;
-    if (t.confirmed ? since_hit > options_.coast_s : !options_.include_tentative) continue;
+    const double coast_s = coast_limit_s(t);
+    if (t.confirmed ? since_hit > coast_s : !options_.include_tentative) continue;
     if (count == out_.size()) {
       if (spare_.empty()) {
         out_.emplace_back();
@@ -537,10 +588,9 @@ void Tracker::publish(std::int64_t stamp_ns) {
         p.joint_confidence[jn] = 0;
         continue;
       }
-      // Falls linearly to 0 over coast_s of not being measured.
+      // Falls linearly to 0 over the track's coasting time of not being measured.
       const double stale = seconds(stamp_ns - j.last_ns);
-      const double fresh = options_.coast_s > 0 ? std::max(0.0, 1.0 - stale / options_.coast_s)
-                                                : (stale > 0 ? 0 : 1);
+      const double fresh = coast_s > 0 ? std::max(0.0, 1.0 - stale / coast_s) : (stale > 0 ? 0 : 1);
       p.joint_confidence[jn] = static_cast<float>(j.net_conf * j.agreement * fresh);
     }
   }

@@ -56,6 +56,7 @@ std::vector<OptionProblem> option_problems(const TrackerOptions& o) {
   c.non_negative("nms_distance_mm", o.nms_distance_mm);
   c.positive("gate_mm", o.gate_mm);
   c.non_negative("gate_growth_mm_per_s", o.gate_growth_mm_per_s);
+  c.non_negative("rescue_s", o.rescue_s);
   c.unit("new_track_min_score", o.new_track_min_score);
   c.at_least("confirm_hits", o.confirm_hits, 1);
   if (o.confirm_window < o.confirm_hits)
@@ -66,6 +67,7 @@ std::vector<OptionProblem> option_problems(const TrackerOptions& o) {
   if (c.finite("delete_s", o.delete_s) && std::isfinite(o.coast_s) && o.delete_s < o.coast_s)
     c.add("delete_s",
           "delete_s must be >= coast_s (" + show(o.coast_s) + "), got " + show(o.delete_s));
+  c.non_negative("coast_age_ratio", o.coast_age_ratio);
   c.non_negative("extrapolate_s", o.extrapolate_s);
   if (o.filter != FilterType::kKalman && o.filter != FilterType::kOneEuro)
     c.add("filter", "filter must be kalman or one_euro");

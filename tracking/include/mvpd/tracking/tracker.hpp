@@ -1,7 +1,8 @@
 // The tracker: turns each frame set's detections into persons with persistent ids, duplicates
 // suppressed and joints smoothed. Stages per update(): duplicate suppression (3D pose NMS),
 // association (optimal assignment on the mean joint distance to each track's predicted pose,
-// gated), track life (tentative -> confirmed -> coasting -> deleted), per-joint smoothing (Kalman
+// gated; a recently matched track may take back a detection the NMS suppressed), track life
+// (tentative -> confirmed -> coasting -> deleted), per-joint smoothing (Kalman
 // or One Euro, real dt), bone-length consistency, per-joint confidence. docs/tracking.md
 // explains each stage and its options.
 //
@@ -71,6 +72,7 @@ struct TrackerStats {
   std::uint64_t ignored_detections = 0;     // wrong joint count, non-finite score, no usable joint
   std::uint64_t duplicates_suppressed = 0;  // removed by the NMS
   std::uint64_t duplicate_spawns_suppressed = 0;  // unmatched, but too close to a track
+  std::uint64_t duplicates_rescued = 0;  // suppressed by the NMS, then taken by a track (rescue_s)
   std::uint64_t tracks_created = 0;
   std::uint64_t tracks_confirmed = 0;
   std::uint64_t tracks_deleted = 0;
@@ -138,6 +140,8 @@ class Tracker {
   void refresh_centroid(Track& t) const;
   void suppress_duplicates();
   void associate();
+  void rescue_suppressed();
+  double coast_limit_s(const Track& t) const;
   void update_track(Track& t, int det, std::int64_t stamp_ns);
   void start_track(int det, std::int64_t stamp_ns);
   void publish(std::int64_t stamp_ns);
@@ -162,10 +166,13 @@ class Tracker {
   std::vector<float> det_conf_;  // 0 where the joint is unusable
   std::vector<Vec3d> det_centroid_;
   std::vector<char> det_all_usable_;
-  std::vector<int> det_order_;   // by score, descending
-  std::vector<int> det_owner_;   // NMS: -1 kept, else the detection that suppressed it
-  std::vector<int> kept_;        // detections surviving the NMS
-  std::vector<int> kept_track_;  // per kept detection: matched slot, or -1
+  std::vector<int> det_order_;    // by score, descending
+  std::vector<int> det_owner_;    // NMS: -1 kept, else the detection that suppressed it
+  std::vector<int> kept_;         // detections surviving the NMS
+  std::vector<int> kept_track_;   // per kept detection: matched slot, or -1
+  std::vector<int> det_kept_;     // per detection: its index in kept_, or -1 (suppressed)
+  std::vector<int> rescue_rows_;  // rescue_suppressed(): candidate track slots
+  std::vector<int> rescue_cols_;  // ... and suppressed detections
 
   // Tracks live in recycled slots, so their per-joint buffers survive deletion; order_ lists the
   // live slots by id (ids only grow, so appending keeps it sorted).

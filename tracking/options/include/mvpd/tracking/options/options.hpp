@@ -66,6 +66,13 @@ struct TrackerOptions {
   // every second the track has not been seen, because its predicted pose grows less certain.
   double gate_mm = 500.0;               // > 0
   double gate_growth_mm_per_s = 300.0;  // >= 0
+  // Two people closer than nms_distance_mm arrive as one cluster of detections, and the NMS keeps
+  // one of them. So a confirmed track matched within the last rescue_s seconds that finds no
+  // detection may take one the NMS suppressed, when its cluster's kept detection went to another
+  // track and the suppressed one lies nearer this track's predicted pose than that track's
+  // (within this track's gate). A duplicate of one person stays suppressed: it lies nearer the
+  // track of its person. 0 turns this off.
+  double rescue_s = 0.3;  // >= 0
 
   // A detection that matches no track starts a tentative track when its score is at least this
   // and its pose is not within nms_distance_mm of an existing track's (a duplicate the NMS let
@@ -81,6 +88,11 @@ struct TrackerOptions {
   // is hidden but can still take its id back until delete_s, when it is deleted.
   double coast_s = 1.0;   // >= 0
   double delete_s = 2.0;  // >= coast_s
+  // A track coasts at most coast_age_ratio x the time it was seen (its first to its last match),
+  // and never longer than coast_s: a track a few frame sets old, often born on a false or
+  // duplicate detection, is hidden soon, while a person followed for seconds is published through
+  // a longer miss. 0: no such limit (every confirmed track coasts coast_s).
+  double coast_age_ratio = 0.0;  // >= 0
   // An unmatched track's pose is predicted forward (the body at its velocity, the limbs' own
   // motion fading) for up to extrapolate_s since each joint's last measurement, published or
   // hidden; after that it waits where it was heading. Separate from coast_s so that a track can
@@ -104,7 +116,8 @@ struct TrackerOptions {
 
   // Published per-joint confidence = the network's joint score (smoothed over hits) x the track's
   // agreement, exp(-r^2 / (2 agreement_mm^2)) of the distance r between the measured and the
-  // predicted joint (smoothed), x a linear fall to 0 over coast_s while the track coasts. Both
+  // predicted joint (smoothed), x a linear fall to 0 over the track's coasting time (coast_s, or
+  // less by coast_age_ratio) while the track coasts. Both
   // averages have the time constant confidence_time_constant_s.
   double agreement_mm = 100.0;              // > 0
   double confidence_time_constant_s = 0.2;  // > 0
