@@ -2,9 +2,10 @@
 # Measures the tracker on held-out synthetic sequences (issue 12's second "done when"): the demo
 # model on the demo rig's five cameras (config/examples/demo.yaml: 10 fps), 3 people, 200
 # consecutive frames (--frame-stride 1) per scene seed. The seeds are ones no other script uses:
-# training drew its scenes from seeds 1, 2, 3, 8, 9 and 10 (scripts/train-demo-model.sh), the
-# demo shows seed 7, scripts/eval-demo-model.sh takes 1000 and 2001-2004, and demo.yaml's
-# tracking section was tuned on 4001-4006 (docs/performance.md). One mvpctl predict per
+# training drew its scenes from seeds 1, 2, 3 and 8-11 (scripts/train-demo-model.sh), the demo
+# shows seed 7, scripts/eval-demo-model.sh takes 1000 and 2001-2004, and demo.yaml's tracking
+# section was tuned on 4001-4016 (docs/performance.md). Of the twelve held-out seeds, 3001-3006
+# were read frame by frame while the tracker was developed (2026-12-24); 3007-3012 were not. One mvpctl predict per
 # sequence writes the tracked stream (-o) and the raw network output of the same forward passes
 # (--raw-output); mvpctl eval scores both:
 #   - `eval --tracking` (tracked) and `eval --tracking --raw-predictions` (raw): IDF1, MOTA, id
@@ -13,12 +14,13 @@
 # Prints one table row per sequence and stream, and the mean; JSON metrics go to OUT_DIR.
 #
 #   scripts/eval-tracking.sh [OUT_DIR] [BUILD_DIR]
-#   MVPD_TRACKING_SEEDS="3001 3002 3003" MVPD_TRACKING_FRAMES=200 MVPD_TRACKING_THRESHOLD=0.25
+#   MVPD_TRACKING_SEEDS="3001 ... 3012" MVPD_TRACKING_FRAMES=200 MVPD_TRACKING_THRESHOLD=0.25
 #   MVPD_TRACKING_RIG=rig.yaml
 #
 # MVPD_TRACKING_RIG: another rig file (e.g. demo.yaml with a `tracking:` section of other
-# options) to compare tracker settings on the same sequences. The model runs on the CPU at
-# ~0.25-0.5 s per frame set: 200 frames take 1-2 minutes per seed on 2 cores.
+# options) to compare tracker settings on the same sequences (`mvpctl track` replays one
+# predict's raw output faster: docs/tracking.md). The demo model runs at ~10 frame sets/s here
+# (2 cores, quiet): about 25 s per seed, 5 minutes for the twelve.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 out="${1:-/tmp/mvpd-tracking-eval}"
@@ -27,7 +29,7 @@ mvpctl="$build/service/mvpctl"
 rig="${MVPD_TRACKING_RIG:-$here/config/examples/demo.yaml}"
 model="$here/config/examples/models/demo-r18-5view.yaml"
 ckpt="$here/config/examples/models/demo-r18-5view.pth"
-seeds="${MVPD_TRACKING_SEEDS:-3001 3002 3003}"
+seeds="${MVPD_TRACKING_SEEDS:-3001 3002 3003 3004 3005 3006 3007 3008 3009 3010 3011 3012}"
 frames="${MVPD_TRACKING_FRAMES:-200}"
 # The demo's inference.score_threshold (what the daemon publishes from); predict's own default is
 # the model config's 0.1, which keeps about twice as many duplicates.

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Reproduces the demo model config/examples/models/demo-r18-5view.pth from scratch on the CPU
-# (about 4.3 h on 2 cores on a quiet machine: ~20 min for stage 1, ~45 min for stage 2, ~65 min
-# for stage 3, ~42 min for stage 4, ~26 min for stage 5, ~39 min for stage 6): the six stages of
-# docs/training.md on the synthetic 5-camera rig, then float16 storage. The run directories keep
+# (about 4.9 h on 2 cores on a quiet machine: ~20 min for stage 1, ~45 min for stage 2, ~65 min
+# for stage 3, ~42 min for stage 4, ~26 min for stage 5, ~39 min for stage 6, ~34 min for stage
+# 7): the seven stages of docs/training.md on the synthetic 5-camera rig, then float16 storage. The run directories keep
 # the logs and curves.
 #   scripts/train-demo-model.sh [RUN_DIR] [BUILD_DIR]
 set -euo pipefail
@@ -70,6 +70,14 @@ model="$here/config/examples/models/demo-r18-5view.yaml"
   --save-every 250 --print-every 50 --threads 2
 "$mvpctl" train plot "$runs/stage6"
 
-"$mvpctl" model convert "$runs/stage6/model.pth" --model-config "$model" --fp16 \
+# Stage 7: 8000 more iterations of the same, from stage 6's float32 weights (1e-4, then 1e-5
+# at epoch 28; scene seed 11). Its curve had flattened to ~7 mm per 8000 iterations.
+"$mvpctl" train --config "$rig" --model-config "$model" --init "$runs/stage6/model.pth" \
+  --out "$runs/stage7" --freeze-backbone --random-scenes 3 --scene-seed 11 --seed 1 \
+  --iterations 8000 --epoch-size 250 --lr 1e-4 --lr-milestones 28 \
+  --save-every 250 --print-every 50 --threads 2
+"$mvpctl" train plot "$runs/stage7"
+
+"$mvpctl" model convert "$runs/stage7/model.pth" --model-config "$model" --fp16 \
   -o "$runs/demo-r18-5view.pth"
 echo "train-demo-model: wrote $runs/demo-r18-5view.pth"

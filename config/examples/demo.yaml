@@ -33,27 +33,33 @@ inference:
   threads: 0
 
 # Tuned for the demo model (checked by service.DemoTracking.OnePersonPerSyntheticPerson): it
-# runs ~3 frame sets/s on the CPU (0.3-1.3 s apart under load) and, above 0.25, reports each
+# keeps up with the cameras' 10 fps on a quiet 2-core CPU (2026-12-24; ~3 frame sets/s when it
+# was slower, 0.3-1.3 s apart under load) and, above 0.25, reports each
 # person about twice (6.3 detections per frame for 3 people, up to ~600 mm apart, mean over
 # joints), scoring duplicates like the person. Hence: a wide NMS that drops duplicates (fusing
 # them pulled the pose towards the worse ones), a gate that grows with walking speed (a person
 # moves ~1.2 m/s, up to 1.5 m between sets), 2 hits to confirm (the defaults' 3 is 1 s here),
 # coasting through the model's misses (3 s: at ~3 sets/s a shorter coast drops persons from
 # the live stream), and a measurement noise matching the model's joint error (~100 mm rather
-# than 30). Retuned for the stage-6 model with `mvpctl track` on sequences of seeds 4001-4006
-# (docs/performance.md, "With the stage-6 demo model and a retuned section").
+# than 30). Retuned for the stage-7 model with `mvpctl track` on sequences of seeds 4001-4016
+# (docs/performance.md, "With the stage-7 demo model, rescue of close people and a retuned
+# section"): a track seen in the last 0.35 s takes back a detection the NMS dropped when two
+# people walk closer than 600 mm (rescue_s), a track coasts at most as long as it was seen
+# (coast_age_ratio), and a quicker Kalman filter (8000 mm/s^2) lags less behind turns.
 tracking:
   enabled: true
   nms_distance_mm: 600
   nms_fuse: false
   gate_mm: 700
   gate_growth_mm_per_s: 2500
+  rescue_s: 0.35
   confirm_hits: 2
   confirm_window: 2
   coast_s: 3.0
   delete_s: 7.0
+  coast_age_ratio: 1.0
   extrapolate_s: 3.0
-  kalman: {process_noise_mm_s2: 4000, measurement_noise_mm: 100, initial_velocity_std_mm_s: 800}
+  kalman: {process_noise_mm_s2: 8000, measurement_noise_mm: 100, initial_velocity_std_mm_s: 800}
   bones: skeleton
 
 transport:

@@ -41,12 +41,14 @@ tracking:
   nms_fuse: false
   gate_mm: 700
   gate_growth_mm_per_s: 2500
+  rescue_s: 0.35
   confirm_hits: 2
   confirm_window: 2
   coast_s: 3.0
   delete_s: 7.0
+  coast_age_ratio: 1.0
   extrapolate_s: 3.0
-  kalman: {process_noise_mm_s2: 4000, measurement_noise_mm: 100, initial_velocity_std_mm_s: 800}
+  kalman: {process_noise_mm_s2: 8000, measurement_noise_mm: 100, initial_velocity_std_mm_s: 800}
   bones: skeleton
 
 transport:
