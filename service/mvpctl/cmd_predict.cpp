@@ -335,10 +335,12 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
     const tracking::TrackerStats& st = tracker->stats();
     std::printf(
         "wrote %zu frames (%zu ground-truth persons, %zu tracked persons from %llu detections "
-        "with score > %g; %llu tracks confirmed, %llu duplicates suppressed) to %s in %.1f s\n",
+        "with score > %g; %llu tracks confirmed, %llu duplicates suppressed, %llu rescued) to %s "
+        "in %.1f s\n",
         indices.size(), gt_total, pred_total, static_cast<unsigned long long>(st.detections),
         threshold, static_cast<unsigned long long>(st.tracks_confirmed),
-        static_cast<unsigned long long>(st.duplicates_suppressed), a.output.c_str(),
+        static_cast<unsigned long long>(st.duplicates_suppressed),
+        static_cast<unsigned long long>(st.duplicates_rescued), a.output.c_str(),
         seconds_since(start));
     if (!a.raw_output.empty()) {
       raw_text += "]}\n";

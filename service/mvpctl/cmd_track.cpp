@@ -123,13 +123,14 @@ void run_track(const TrackArgs& a) {
   text += "]}\n";
   write_output(a.output, text, "-o");
   const tracking::TrackerStats& st = tracker.stats();
-  std::fprintf(a.output == "-" ? stderr : stdout,
-               "wrote %zu frames (%zu ground-truth persons, %zu tracked persons from %llu "
-               "detections; %llu tracks confirmed, %llu duplicates suppressed) to %s\n",
-               input->frames.size(), gt_total, out_total,
-               static_cast<unsigned long long>(st.detections),
-               static_cast<unsigned long long>(st.tracks_confirmed),
-               static_cast<unsigned long long>(st.duplicates_suppressed), a.output.c_str());
+  std::fprintf(
+      a.output == "-" ? stderr : stdout,
+      "wrote %zu frames (%zu ground-truth persons, %zu tracked persons from %llu "
+      "detections; %llu tracks confirmed, %llu duplicates suppressed, %llu rescued) to %s\n",
+      input->frames.size(), gt_total, out_total, static_cast<unsigned long long>(st.detections),
+      static_cast<unsigned long long>(st.tracks_confirmed),
+      static_cast<unsigned long long>(st.duplicates_suppressed),
+      static_cast<unsigned long long>(st.duplicates_rescued), a.output.c_str());
 }
 
 }  // namespace
