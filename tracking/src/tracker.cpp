@@ -372,8 +372,7 @@ void Tracker::associate() {
   cost_.resize(static_cast<std::size_t>(rows) * cols);
   for (int r = 0; r < rows; ++r) {
     const Track& t = slots_[order_[r]];
-    const double gate =
-        options_.gate_mm + options_.gate_growth_mm_per_s * seconds(last_stamp_ns_ - t.last_hit_ns);
+    const double gate = gate_mm(t);
     for (int c = 0; c < cols; ++c) {
       const double d = track_distance(t, kept_[c], gate);
       cost_[static_cast<std::size_t>(r) * cols + c] = d <= gate ? d : kForbidden;
@@ -414,8 +413,7 @@ void Tracker::rescue_suppressed() {
   cost_.resize(static_cast<std::size_t>(rows) * cols);
   for (int r = 0; r < rows; ++r) {
     const Track& t = slots_[rescue_rows_[r]];
-    const double gate =
-        options_.gate_mm + options_.gate_growth_mm_per_s * seconds(last_stamp_ns_ - t.last_hit_ns);
+    const double gate = gate_mm(t);
     for (int c = 0; c < cols; ++c) {
       const int d = rescue_cols_[c];
       const Track& holder = slots_[kept_track_[det_kept_[det_owner_[d]]]];
@@ -430,6 +428,10 @@ void Tracker::rescue_suppressed() {
     slots_[rescue_rows_[r]].detection = rescue_cols_[c];
     stats_.duplicates_rescued++;
   }
+}
+
+double Tracker::gate_mm(const Track& t) const {
+  return options_.gate_mm + options_.gate_growth_mm_per_s * seconds(last_stamp_ns_ - t.last_hit_ns);
 }
 
 double Tracker::coast_limit_s(const Track& t) const {

@@ -141,6 +141,9 @@ class Tracker {
   void suppress_duplicates();
   void associate();
   void rescue_suppressed();
+  // The association gate of a track at this frame set: gate_mm, widened while it is unseen.
+  double gate_mm(const Track& t) const;
+  // How long a confirmed track is published while coasting (coast_s, or less by coast_age_ratio).
   double coast_limit_s(const Track& t) const;
   void update_track(Track& t, int det, std::int64_t stamp_ns);
   void start_track(int det, std::int64_t stamp_ns);
