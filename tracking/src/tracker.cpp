@@ -196,8 +196,8 @@ const std::vector<TrackedPerson>& Tracker::run(std::int64_t stamp_ns) {
   // did not catch, or a person the gate refused: a second track would be a duplicate person).
   const std::size_t live_before = order_.size();
   for (std::size_t k = 0; k < kept_.size(); ++k) {
-    if (kept_track_[k] >= 0) continue;
     const int d = kept_[k];
+    if (det_track_[d] >= 0) continue;
     if (det_score_[d] < options_.new_track_min_score) continue;
     bool near_track = false;
     for (std::size_t i = 0; i < live_before && options_.nms_distance_mm > 0; ++i)
@@ -367,7 +367,7 @@ double Tracker::track_distance(const Track& t, int det, double limit) const {
 
 void Tracker::associate() {
   const int rows = static_cast<int>(order_.size()), cols = static_cast<int>(kept_.size());
-  kept_track_.assign(cols, -1);
+  det_track_.assign(det_score_.size(), -1);
   if (rows == 0 || cols == 0) return;
   cost_.resize(static_cast<std::size_t>(rows) * cols);
   for (int r = 0; r < rows; ++r) {
@@ -383,15 +383,13 @@ void Tracker::associate() {
   for (auto [r, c] : solver_.solve(cost_.data(), rows, cols)) {
     if (cost_[static_cast<std::size_t>(r) * cols + c] >= kForbidden) continue;
     slots_[order_[r]].detection = kept_[c];
-    kept_track_[c] = order_[r];
+    det_track_[kept_[c]] = order_[r];
   }
 }
 
 void Tracker::rescue_suppressed() {
   if (options_.rescue_s <= 0) return;
   const int n = static_cast<int>(det_score_.size());
-  det_kept_.assign(n, -1);
-  for (std::size_t k = 0; k < kept_.size(); ++k) det_kept_[kept_[k]] = static_cast<int>(k);
   rescue_rows_.clear();
   rescue_cols_.clear();
   for (int s : order_) {
@@ -405,7 +403,7 @@ void Tracker::rescue_suppressed() {
   // detection's neighbour; this one may be a second person's).
   for (int d = 0; d < n; ++d) {
     const int owner = det_owner_[d];
-    if (owner >= 0 && kept_track_[det_kept_[owner]] >= 0) rescue_cols_.push_back(d);
+    if (owner >= 0 && det_track_[owner] >= 0) rescue_cols_.push_back(d);
   }
   if (rescue_cols_.empty()) return;
   const int rows = static_cast<int>(rescue_rows_.size());
@@ -416,7 +414,7 @@ void Tracker::rescue_suppressed() {
     const double gate = gate_mm(t);
     for (int c = 0; c < cols; ++c) {
       const int d = rescue_cols_[c];
-      const Track& holder = slots_[kept_track_[det_kept_[det_owner_[d]]]];
+      const Track& holder = slots_[det_track_[det_owner_[d]]];
       const double mine = track_distance(t, d, gate);
       const double theirs = track_distance(holder, d, std::numeric_limits<double>::infinity());
       cost_[static_cast<std::size_t>(r) * cols + c] =

@@ -2,9 +2,9 @@
 // suppressed and joints smoothed. Stages per update(): duplicate suppression (3D pose NMS),
 // association (optimal assignment on the mean joint distance to each track's predicted pose,
 // gated; a recently matched track may take back a detection the NMS suppressed), track life
-// (tentative -> confirmed -> coasting -> deleted), per-joint smoothing (Kalman
-// or One Euro, real dt), bone-length consistency, per-joint confidence. docs/tracking.md
-// explains each stage and its options.
+// (tentative -> confirmed -> coasting -> deleted), per-joint smoothing (Kalman or One Euro, real
+// dt), bone-length consistency, per-joint confidence. docs/tracking.md explains each stage and
+// its options.
 //
 // Thread context: a Tracker is a plain object for one thread (the daemon's inference worker,
 // `mvpctl predict`'s loop); it has no locks, starts no threads, never blocks and does no I/O.
@@ -172,8 +172,7 @@ class Tracker {
   std::vector<int> det_order_;    // by score, descending
   std::vector<int> det_owner_;    // NMS: -1 kept, else the detection that suppressed it
   std::vector<int> kept_;         // detections surviving the NMS
-  std::vector<int> kept_track_;   // per kept detection: matched slot, or -1
-  std::vector<int> det_kept_;     // per detection: its index in kept_, or -1 (suppressed)
+  std::vector<int> det_track_;    // per detection: the slot it was matched to, or -1
   std::vector<int> rescue_rows_;  // rescue_suppressed(): candidate track slots
   std::vector<int> rescue_cols_;  // ... and suppressed detections
 
