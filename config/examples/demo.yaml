@@ -39,13 +39,16 @@ inference:
 # joints), scoring duplicates like the person. Hence: a wide NMS that drops duplicates (fusing
 # them pulled the pose towards the worse ones), a gate that grows with walking speed (a person
 # moves ~1.2 m/s, up to 1.5 m between sets), 2 hits to confirm (the defaults' 3 is 1 s here),
-# coasting through the model's misses (3 s: at ~3 sets/s a shorter coast drops persons from
-# the live stream), and a measurement noise matching the model's joint error (~100 mm rather
-# than 30). Retuned for the stage-7 model with `mvpctl track` on sequences of seeds 4001-4016
+# coasting through the model's misses (1.5 s: under load sets come up to 1.3 s apart, and a
+# person must survive one missed set; a pose coasting longer is mostly > 500 mm off), and a
+# measurement noise matching the model's joint error (~100 mm rather than 30). Retuned for the stage-7 model with `mvpctl track` on sequences of seeds 4001-4016
 # (docs/performance.md, "With the stage-7 demo model, rescue of close people and a retuned
 # section"): a track seen in the last 0.35 s takes back a detection the NMS dropped when two
 # people walk closer than 600 mm (rescue_s), a track coasts at most as long as it was seen
-# (coast_age_ratio), and a quicker Kalman filter (8000 mm/s^2) lags less behind turns.
+# (coast_age_ratio), and a quicker Kalman filter (8000 mm/s^2) lags less behind turns. The
+# published pose comes from a second, quicker filter (output_process_noise_mm_s2: 16000): 4 mm
+# lower MPJPE than the raw stream's instead of 1 mm higher, jitter still 40 % below raw, ids
+# unchanged.
 tracking:
   enabled: true
   nms_distance_mm: 600
@@ -55,11 +58,12 @@ tracking:
   rescue_s: 0.35
   confirm_hits: 2
   confirm_window: 2
-  coast_s: 3.0
+  coast_s: 1.5
   delete_s: 7.0
   coast_age_ratio: 1.0
   extrapolate_s: 3.0
-  kalman: {process_noise_mm_s2: 8000, measurement_noise_mm: 100, initial_velocity_std_mm_s: 800}
+  kalman: {process_noise_mm_s2: 8000, measurement_noise_mm: 100, initial_velocity_std_mm_s: 800,
+           output_process_noise_mm_s2: 16000}
   bones: skeleton
 
 transport:

@@ -205,6 +205,8 @@ class Walker {
           y.kalman.measurement_noise_mm, R, kTracking);
     field(K, k, "initial_velocity_std_mm_s", x.kalman.initial_velocity_std_mm_s,
           y.kalman.initial_velocity_std_mm_s, R, kTracking);
+    field(K, k, "output_process_noise_mm_s2", x.kalman.output_process_noise_mm_s2,
+          y.kalman.output_process_noise_mm_s2, R, kTracking);
     field(T, p, "bones", x.bones, y.bones, R, kTracking);
     field(T, p, "bone_tolerance", x.bone_tolerance, y.bone_tolerance, R, kTracking);
     field(T, p, "bone_outlier_weight", x.bone_outlier_weight, y.bone_outlier_weight, R, kTracking);

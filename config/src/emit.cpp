@@ -107,6 +107,7 @@ void emit_tracking(YAML::Emitter& out, const TrackingConfig& t) {
   kv(out, "process_noise_mm_s2", num(o.kalman.process_noise_mm_s2));
   kv(out, "measurement_noise_mm", num(o.kalman.measurement_noise_mm));
   kv(out, "initial_velocity_std_mm_s", num(o.kalman.initial_velocity_std_mm_s));
+  kv(out, "output_process_noise_mm_s2", num(o.kalman.output_process_noise_mm_s2));
   out << YAML::EndMap;
   // The skeleton's bones by name, as a user writes them; any other list as pairs.
   if (o.bones == tracking::panoptic15_bones()) {

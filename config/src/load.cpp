@@ -130,7 +130,8 @@ const std::vector<std::string> kTrackingKeys = {"enabled",
                                                 "confidence_time_constant_s"};
 const std::vector<std::string> kOneEuroKeys = {"min_cutoff_hz", "beta_per_mm", "d_cutoff_hz"};
 const std::vector<std::string> kKalmanKeys = {"process_noise_mm_s2", "measurement_noise_mm",
-                                              "initial_velocity_std_mm_s"};
+                                              "initial_velocity_std_mm_s",
+                                              "output_process_noise_mm_s2"};
 const std::vector<std::string> kServiceKeys = {
     "role", "frames", "log_level", "watchdog_s", "metrics_interval_s", "preview", "http"};
 const std::vector<std::string> kFramesKeys = {"encoding", "jpeg_quality"};
@@ -699,6 +700,7 @@ class Loader {
       real(k, "kalman.", "process_noise_mm_s2", o.kalman.process_noise_mm_s2);
       real(k, "kalman.", "measurement_noise_mm", o.kalman.measurement_noise_mm);
       real(k, "kalman.", "initial_velocity_std_mm_s", o.kalman.initial_velocity_std_mm_s);
+      real(k, "kalman.", "output_process_noise_mm_s2", o.kalman.output_process_noise_mm_s2);
     }
     if (node["bones"]) {
       parse_bones(node["bones"], o, at);

@@ -129,12 +129,13 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
     tracker.emplace(std::move(t));
     const auto& o = rig.tracking.options;
     spdlog::info(
-        "tracking on: {} filter, NMS {} mm, gate {} mm, rescue {} s, {} hits in {} to confirm, "
-        "coast {} s (at most {} x the time seen; 0: no limit), delete {} s, extrapolate {} s, {} "
-        "bones checked",
-        o.filter == tracking::FilterType::kKalman ? "kalman" : "one_euro", o.nms_distance_mm,
-        o.gate_mm, o.rescue_s, o.confirm_hits, o.confirm_window, o.coast_s, o.coast_age_ratio,
-        o.delete_s, o.extrapolate_s, o.bones.size());
+        "tracking on: {} filter (kalman output process noise {} mm/s^2; 0: none), NMS {} mm, "
+        "gate {} mm, rescue {} s, {} hits in {} to confirm, coast {} s (at most {} x the time "
+        "seen; 0: no limit), delete {} s, extrapolate {} s, {} bones checked",
+        o.filter == tracking::FilterType::kKalman ? "kalman" : "one_euro",
+        o.kalman.output_process_noise_mm_s2, o.nms_distance_mm, o.gate_mm, o.rescue_s,
+        o.confirm_hits, o.confirm_window, o.coast_s, o.coast_age_ratio, o.delete_s, o.extrapolate_s,
+        o.bones.size());
   } else if (d->inference_) {
     spdlog::info("tracking off: publishing the network's persons with id 0");
   }

@@ -40,7 +40,8 @@ const char* kEveryKey = R"(tracking:
   include_tentative: true
   filter: one_euro
   one_euro: {min_cutoff_hz: 0.5, beta_per_mm: 0.01, d_cutoff_hz: 2}
-  kalman: {process_noise_mm_s2: 5000, measurement_noise_mm: 40, initial_velocity_std_mm_s: 1000}
+  kalman: {process_noise_mm_s2: 5000, measurement_noise_mm: 40, initial_velocity_std_mm_s: 1000,
+           output_process_noise_mm_s2: 12000}
   bones: [[0, 1], [1, 2]]
   bone_tolerance: 0.3
   bone_outlier_weight: 0.2
@@ -107,6 +108,7 @@ TEST(TrackingSection, EveryKeyIsRead) {
   EXPECT_DOUBLE_EQ(o.kalman.process_noise_mm_s2, 5000);
   EXPECT_DOUBLE_EQ(o.kalman.measurement_noise_mm, 40);
   EXPECT_DOUBLE_EQ(o.kalman.initial_velocity_std_mm_s, 1000);
+  EXPECT_DOUBLE_EQ(o.kalman.output_process_noise_mm_s2, 12000);
   EXPECT_EQ(o.bones, (std::vector<std::pair<int, int>>{{0, 1}, {1, 2}}));
   EXPECT_DOUBLE_EQ(o.bone_tolerance, 0.3);
   EXPECT_DOUBLE_EQ(o.bone_outlier_weight, 0.2);

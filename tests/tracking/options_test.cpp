@@ -66,6 +66,8 @@ TEST(Options, EachBadFieldIsNamed) {
       {"kalman.measurement_noise_mm", [](TrackerOptions& o) { o.kalman.measurement_noise_mm = 0; }},
       {"kalman.initial_velocity_std_mm_s",
        [](TrackerOptions& o) { o.kalman.initial_velocity_std_mm_s = -5; }},
+      {"kalman.output_process_noise_mm_s2",
+       [](TrackerOptions& o) { o.kalman.output_process_noise_mm_s2 = -1; }},
       {"bones[1]",
        [](TrackerOptions& o) {
          o.bones = {{0, 1}, {3, 15}};

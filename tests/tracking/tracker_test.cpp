@@ -770,6 +770,71 @@ TEST(Tracker, LagBoundedAtWalkingSpeed) {
   }
 }
 
+// A walker on a circle (radius 1.5 m at 1.4 m/s, 15 mm of noise) tracked with demo.yaml's
+// Kalman filter, with and without kalman.output_process_noise_mm_s2. Catches an output filter
+// that is not what gets published (the error does not fall).
+TEST(Tracker, OutputFilterFollowsATurn) {
+  const double radius = 1500, speed = 1400, dt = 0.04;
+  const auto error = [&](double output_noise) {
+    TrackerOptions o;
+    o.kalman = {8000, 100, 800, output_noise};  // demo.yaml's: a filter that smooths hard
+    Tracker t = make(o);
+    std::mt19937 rng(31);
+    double sum = 0;
+    int n = 0;
+    for (int f = 0; f < 200; ++f) {
+      const double a = speed / radius * f * dt;
+      const Walker w{radius * std::cos(a), radius * std::sin(a), -speed * std::sin(a),
+                     speed * std::cos(a), 2 * kPi * 0.9 * f * dt};
+      const auto truth = walker_pose(w, 0);
+      const auto& out = t.update({noisy(truth, 15, rng)}, kT0 + ns(f * dt));
+      if (f < 10) continue;  // filters settle
+      EXPECT_EQ(out.size(), 1u) << f;
+      if (out.empty()) return 1e9;
+      sum += mean_joint_distance(out[0].joints_mm, truth);
+      n++;
+    }
+    return sum / n;
+  };
+  const double plain = error(0), quick = error(16000);
+  std::printf("turn: mean joint error %.1f mm (association filter) vs %.1f mm (output filter)\n",
+              plain, quick);
+  EXPECT_LT(quick, 0.8 * plain);
+}
+
+// Four walkers, two of them passing 150 mm apart, with 150 mm of noise and a fifth of the
+// detections missing, so that which detection each track takes depends on its predicted pose:
+// every frame set's (id, detection) pairs are the same with and without an output filter, while
+// a quicker association filter changes them. Catches an output filter that feeds back into
+// association (measuring distances from the published pose fails it).
+TEST(Tracker, OutputFilterLeavesAssociationAlone) {
+  const auto matches = [](KalmanOptions k) {
+    TrackerOptions o;
+    o.kalman = k;
+    o.nms_distance_mm = 0;  // both detections reach association however close
+    Tracker t = make(o);
+    std::mt19937 rng(32);
+    std::uniform_real_distribution<double> u(0, 1);
+    const Walker walkers[] = {{-3000, -1050, 1400, 350},
+                              {-3000, 1050, 1400, -350},
+                              {-3000, 3000, 1400, -350},
+                              {3000, -1500, -1400, 600}};
+    std::vector<std::vector<std::pair<std::uint32_t, int>>> out;
+    for (int f = 0; f < 150; ++f) {
+      std::vector<Detection> dets;
+      for (const Walker& w : walkers)
+        if (u(rng) > 0.2) dets.push_back(noisy(walker_pose(w, f * 0.04), 150, rng));
+      std::vector<std::pair<std::uint32_t, int>> frame;
+      for (const auto& p : t.update(dets, kT0 + ns(f * 0.04))) frame.push_back({p.id, p.detection});
+      out.push_back(frame);
+    }
+    return out;
+  };
+  const auto plain = matches({8000, 100, 800, 0});
+  EXPECT_EQ(matches({8000, 100, 800, 16000}), plain);
+  EXPECT_NE(matches({16000, 100, 800, 0}), plain);
+}
+
 // Bone lengths converge to the skeleton's, and a joint that suddenly breaks its bone (a wrist
 // mislocated 250 mm for one frame set) is followed much less than without the bone check.
 // Catches bone estimates never updated, the wrong endpoint blamed, or no down-weighting.

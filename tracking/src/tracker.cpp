@@ -54,7 +54,12 @@ Result<Tracker> Tracker::create(const TrackerOptions& options) {
   return Tracker(options);
 }
 
-Tracker::Tracker(const TrackerOptions& options) : options_(options) {
+Tracker::Tracker(const TrackerOptions& options)
+    : options_(options),
+      output_kalman_(options.kalman),
+      output_filter_(options.filter == FilterType::kKalman &&
+                     options.kalman.output_process_noise_mm_s2 > 0) {
+  output_kalman_.process_noise_mm_s2 = options.kalman.output_process_noise_mm_s2;
   joint_bones_.resize(static_cast<std::size_t>(options_.num_joints));
   for (std::size_t b = 0; b < options_.bones.size(); ++b) {
     joint_bones_[options_.bones[b].first].push_back(static_cast<int>(b));
@@ -265,6 +270,14 @@ void Tracker::predict(Track& t, std::int64_t stamp_ns) {
     const Vec3d& p = kalman ? j.kalman.position() : j.euro.position();
     const Vec3d& v = kalman ? j.kalman.velocity() : j.euro.velocity();
     for (int k = 0; k < 3; ++k) j.pred[k] = p[k] + body[k] * h + (v[k] - body[k]) * own;
+    // The published pose moves as the prediction does, from the output filter's position, so a
+    // joint that goes unmeasured does not jump from one filter's estimate to the other's.
+    if (output_filter_) {
+      const Vec3d& q = j.output.position();
+      for (int k = 0; k < 3; ++k) j.shown[k] = q[k] + (j.pred[k] - p[k]);
+    } else {
+      j.shown = j.pred;
+    }
   }
   refresh_centroid(t);
 }
@@ -478,11 +491,13 @@ void Tracker::update_track(Track& t, int det, std::int64_t stamp_ns) {
     if (!jt.initialised) {
       jt.euro.reset(z);
       jt.kalman.reset(z, options_.kalman);
+      jt.output.reset(z, output_kalman_);
       jt.initialised = true;
       jt.net_conf = conf;
       jt.agreement = 1;
       jt.last_ns = stamp_ns;
       jt.pred = z;
+      jt.shown = z;
       continue;
     }
     const double dt = std::max(seconds(stamp_ns - jt.last_ns), seconds(kMinStepNs));
@@ -490,6 +505,10 @@ void Tracker::update_track(Track& t, int det, std::int64_t stamp_ns) {
     if (kalman) {
       jt.kalman.predict(dt, options_.kalman);
       jt.kalman.correct(z, conf * jt.weight, options_.kalman);
+      if (output_filter_) {
+        jt.output.predict(dt, output_kalman_);
+        jt.output.correct(z, conf * jt.weight, output_kalman_);
+      }
     } else {
       // The One Euro filter has no measurement variance: a down-weighted joint's measurement is
       // pulled towards the prediction instead.
@@ -506,6 +525,7 @@ void Tracker::update_track(Track& t, int det, std::int64_t stamp_ns) {
     jt.net_conf = static_cast<float>(jt.net_conf + a * (conf - jt.net_conf));
     jt.last_ns = stamp_ns;
     jt.pred = kalman ? jt.kalman.position() : jt.euro.position();
+    jt.shown = output_filter_ ? jt.output.position() : jt.pred;
   }
   t.hits++;
   t.last_hit_ns = stamp_ns;
@@ -575,13 +595,13 @@ void Tracker::publish(std::int64_t stamp_ns) {
     int measured = 0;
     for (const JointTrack& j : t.joints) {
       if (!j.initialised) continue;
-      for (int k = 0; k < 3; ++k) centroid[k] += j.pred[k];
+      for (int k = 0; k < 3; ++k) centroid[k] += j.shown[k];
       ++measured;
     }
     for (int k = 0; k < 3 && measured; ++k) centroid[k] /= measured;
     for (int jn = 0; jn < nj; ++jn) {
       const JointTrack& j = t.joints[jn];
-      const Vec3d& q = j.initialised ? j.pred : centroid;
+      const Vec3d& q = j.initialised ? j.shown : centroid;
       p.joints_mm[jn] = {static_cast<float>(q[0]), static_cast<float>(q[1]),
                          static_cast<float>(q[2])};
       if (!j.initialised) {

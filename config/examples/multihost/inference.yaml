@@ -44,11 +44,12 @@ tracking:
   rescue_s: 0.35
   confirm_hits: 2
   confirm_window: 2
-  coast_s: 3.0
+  coast_s: 1.5
   delete_s: 7.0
   coast_age_ratio: 1.0
   extrapolate_s: 3.0
-  kalman: {process_noise_mm_s2: 8000, measurement_noise_mm: 100, initial_velocity_std_mm_s: 800}
+  kalman: {process_noise_mm_s2: 8000, measurement_noise_mm: 100, initial_velocity_std_mm_s: 800,
+           output_process_noise_mm_s2: 16000}
   bones: skeleton
 
 transport:

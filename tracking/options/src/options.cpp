@@ -77,6 +77,7 @@ std::vector<OptionProblem> option_problems(const TrackerOptions& o) {
   c.positive("kalman.process_noise_mm_s2", o.kalman.process_noise_mm_s2);
   c.positive("kalman.measurement_noise_mm", o.kalman.measurement_noise_mm);
   c.positive("kalman.initial_velocity_std_mm_s", o.kalman.initial_velocity_std_mm_s);
+  c.non_negative("kalman.output_process_noise_mm_s2", o.kalman.output_process_noise_mm_s2);
   for (std::size_t i = 0; i < o.bones.size(); ++i) {
     const auto [a, b] = o.bones[i];
     const std::string field = "bones[" + std::to_string(i) + "]";

@@ -110,11 +110,13 @@ class Tracker {
   struct JointTrack {
     OneEuroFilter euro;
     KalmanCvFilter kalman;
+    KalmanCvFilter output;     // the published estimate (kalman.output_process_noise_mm_s2 > 0)
     std::int64_t last_ns = 0;  // last measurement; meaningless until initialised
     float net_conf = 0;        // network confidence, averaged over measurements
     float agreement = 1;       // measurement vs prediction agreement, averaged
     bool initialised = false;  // measured at least once
     Vec3d pred{};              // predicted position at this frame set's stamp
+    Vec3d shown{};             // published position at this frame set's stamp
     double weight = 1;         // this frame set's measurement weight (bone check)
   };
   struct Track {
@@ -156,6 +158,8 @@ class Tracker {
   bool usable(float conf) const;
 
   TrackerOptions options_;
+  KalmanOptions output_kalman_;  // options_.kalman with the output filter's process noise
+  bool output_filter_ = false;   // a Kalman tracker with output_process_noise_mm_s2 > 0
   TrackerStats stats_;
   std::uint32_t next_id_ = 1;
   std::int64_t last_stamp_ns_ = 0;

@@ -41,6 +41,13 @@ struct KalmanOptions {
   double measurement_noise_mm = 30.0;
   // > 0: standard deviation of the unknown velocity of a new track (walking is ~1400 mm/s).
   double initial_velocity_std_mm_s = 1500.0;
+  // >= 0: process noise of a second filter per joint, fed the same measurements, whose estimate
+  // is what the tracker publishes; 0: publish the association filter's own estimate. Association
+  // wants a steady velocity (a quick filter's prediction follows the network's noise and picks
+  // the wrong detection when people are close), a consumer wants little lag behind a turning
+  // person: higher than process_noise_mm_s2 gives the published pose less lag for some jitter,
+  // and leaves the ids as they are.
+  double output_process_noise_mm_s2 = 0.0;
 };
 
 struct TrackerOptions {
