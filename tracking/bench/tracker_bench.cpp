@@ -60,12 +60,15 @@ std::vector<std::vector<Detection>> make_scene(int persons, bool duplicates) {
 
 void BM_TrackerUpdate(benchmark::State& state) {
   const int persons = static_cast<int>(state.range(0));
+  // 0: Kalman; 1: One Euro; 2: Kalman with the output filter (demo.yaml's section).
   const bool one_euro = state.range(1) == 1;
+  const bool output_filter = state.range(1) == 2;
   const bool duplicates = state.range(2) == 1;
   const auto frames = make_scene(persons, duplicates);
   TrackerOptions o;
   o.filter = one_euro ? FilterType::kOneEuro : FilterType::kKalman;
   o.bones = panoptic15_bones();
+  if (output_filter) o.kalman.output_process_noise_mm_s2 = 16000;
   auto created = Tracker::create(o);
   if (!created.ok()) {
     state.SkipWithError(created.error().message.c_str());
@@ -88,18 +91,23 @@ void BM_TrackerUpdate(benchmark::State& state) {
   state.counters["allocs"] =
       static_cast<double>(mvpd_test::allocation_count() - before) / iterations;
   state.counters["tracks"] = static_cast<double>(published) / iterations;
-  state.SetLabel(std::string(one_euro ? "one_euro" : "kalman") +
+  state.SetLabel(std::string(one_euro        ? "one_euro"
+                             : output_filter ? "kalman+output"
+                                             : "kalman") +
                  (duplicates ? ", duplicates" : ""));
 }
 
 BENCHMARK(BM_TrackerUpdate)
-    ->ArgNames({"persons", "one_euro", "dup"})
+    ->ArgNames({"persons", "filter", "dup"})
     ->Args({1, 0, 0})
     ->Args({10, 0, 0})
     ->Args({50, 0, 0})
     ->Args({1, 1, 0})
     ->Args({10, 1, 0})
     ->Args({50, 1, 0})
+    ->Args({1, 2, 0})
+    ->Args({10, 2, 0})
+    ->Args({50, 2, 0})
     ->Args({10, 0, 1})
     ->Unit(benchmark::kMicrosecond);
 
