@@ -3,8 +3,9 @@
 // association (optimal assignment on the mean joint distance to each track's predicted pose,
 // gated; a recently matched track may take back a detection the NMS suppressed), track life
 // (tentative -> confirmed -> coasting -> deleted), per-joint smoothing (Kalman or One Euro, real
-// dt), bone-length consistency, per-joint confidence. docs/tracking.md explains each stage and
-// its options.
+// dt; optionally published from a second, quicker Kalman filter that association never reads),
+// bone-length consistency, per-joint confidence. docs/tracking.md explains each stage and its
+// options.
 //
 // Thread context: a Tracker is a plain object for one thread (the daemon's inference worker,
 // `mvpctl predict`'s loop); it has no locks, starts no threads, never blocks and does no I/O.
