@@ -46,9 +46,9 @@ inference:
 # section"): a track seen in the last 0.35 s takes back a detection the NMS dropped when two
 # people walk closer than 600 mm (rescue_s), a track coasts at most as long as it was seen
 # (coast_age_ratio), and a quicker Kalman filter (8000 mm/s^2) lags less behind turns. The
-# published pose comes from a second, quicker filter (output_process_noise_mm_s2: 16000): 4 mm
-# lower MPJPE than the raw stream's instead of 1 mm higher, jitter still 40 % below raw, ids
-# unchanged.
+# published pose comes from a second, quicker filter (output_process_noise_mm_s2: 16000): on
+# the tuning sequences MPJPE 3 mm below the raw stream's instead of 1 mm above, jitter still 38 %
+# below raw, ids unchanged.
 tracking:
   enabled: true
   nms_distance_mm: 600

@@ -437,6 +437,7 @@ void Tracker::rescue_suppressed() {
   for (auto [r, c] : solver_.solve(cost_.data(), rows, cols)) {
     if (cost_[static_cast<std::size_t>(r) * cols + c] >= kForbidden) continue;
     slots_[rescue_rows_[r]].detection = rescue_cols_[c];
+    det_track_[rescue_cols_[c]] = rescue_rows_[r];
     stats_.duplicates_rescued++;
   }
 }
