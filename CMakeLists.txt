@@ -79,7 +79,7 @@ add_subdirectory(calibration)
 add_subdirectory(http)
 # Middle layer: side by side, ignorant of each other. evaluation/ is torch-free; training/ builds
 # on inference's core.
-foreach(module capture inference tracking evaluation training transport)
+foreach(module capture inference tracking evaluation training transport appearance)
   add_subdirectory(${module})
 endforeach()
 # Top layer. viewer/ (the web viewer's scene, stream messages and DDS hub) sits beside service/,

@@ -21,7 +21,8 @@ if(TARGET mvpd::capture AND TARGET mvpd::inference AND TARGET mvpd::transport)
     src/http_endpoints.cpp)
   add_library(mvpd::daemon ALIAS mvpd_daemon)
   target_link_libraries(mvpd_daemon PUBLIC mvpd::service mvpd::config
-    PRIVATE mvpd::capture mvpd::inference mvpd::tracking mvpd::transport mvpd::calibration
+    PRIVATE mvpd::capture mvpd::inference mvpd::tracking mvpd::appearance mvpd::transport
+            mvpd::calibration
             mvpd::http nlohmann_json::nlohmann_json spdlog::spdlog PkgConfig::TURBOJPEG
             ${OpenCV_LIBS})
   target_compile_options(mvpd_daemon PRIVATE -Wall -Wextra)
@@ -109,7 +110,8 @@ if(TARGET mvpd::inference)
   if(TARGET mvpd::training AND TARGET mvpd::capture)
     target_sources(mvpctl-model PRIVATE mvpctl/cmd_train.cpp mvpctl/samples.cpp
       mvpctl/cmd_predict.cpp)
-    target_link_libraries(mvpctl-model PRIVATE mvpd::training mvpd::capture mvpd::tracking)
+    target_link_libraries(mvpctl-model PRIVATE mvpd::training mvpd::capture mvpd::tracking
+      mvpd::appearance)
   endif()
   list(APPEND mvpd_cli_programs mvpctl-model)
 endif()

@@ -49,6 +49,9 @@ inference:
 # published pose comes from a second, quicker filter (output_process_noise_mm_s2: 16000): on
 # the tuning sequences MPJPE 3 mm below the raw stream's instead of 1 mm above, jitter still 38 %
 # below raw, ids unchanged.
+# The appearance cue (each person's bone colours in the images, docs/tracking.md "Appearance")
+# keeps ids where poses cannot: on the same tuning sequences IDF1 78.4 -> 97.0 %, MOTA 91.9 ->
+# 94.3 %, id switches 3.0 -> 0.1 per 200 frames.
 tracking:
   enabled: true
   nms_distance_mm: 600
@@ -65,6 +68,7 @@ tracking:
   kalman: {process_noise_mm_s2: 8000, measurement_noise_mm: 100, initial_velocity_std_mm_s: 800,
            output_process_noise_mm_s2: 16000}
   bones: skeleton
+  appearance: {enabled: true, weight_mm: 1000, gate: 0.25, min_bones: 4, window: 20}
 
 transport:
   domain: 0

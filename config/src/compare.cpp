@@ -214,6 +214,14 @@ class Walker {
     field(T, p, "agreement_mm", x.agreement_mm, y.agreement_mm, R, kTracking);
     field(T, p, "confidence_time_constant_s", x.confidence_time_constant_s,
           y.confidence_time_constant_s, R, kTracking);
+    if (seen_ != nullptr) seen_->emplace(T, "appearance");
+    const char* A = "AppearanceOptions";
+    const std::string ap = "tracking.appearance.";
+    field(A, ap, "enabled", x.appearance.enabled, y.appearance.enabled, R, kTracking);
+    field(A, ap, "weight_mm", x.appearance.weight_mm, y.appearance.weight_mm, R, kTracking);
+    field(A, ap, "gate", x.appearance.gate, y.appearance.gate, R, kTracking);
+    field(A, ap, "min_bones", x.appearance.min_bones, y.appearance.min_bones, R, kTracking);
+    field(A, ap, "window", x.appearance.window, y.appearance.window, R, kTracking);
   }
 
   void transport(const TransportConfig& a, const TransportConfig& b) {

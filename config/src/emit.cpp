@@ -123,6 +123,13 @@ void emit_tracking(YAML::Emitter& out, const TrackingConfig& t) {
   kv(out, "bone_warmup_hits", o.bone_warmup_hits);
   kv(out, "agreement_mm", num(o.agreement_mm));
   kv(out, "confidence_time_constant_s", num(o.confidence_time_constant_s));
+  out << YAML::Key << "appearance" << YAML::Value << YAML::Flow << YAML::BeginMap;
+  kv(out, "enabled", o.appearance.enabled);
+  kv(out, "weight_mm", num(o.appearance.weight_mm));
+  kv(out, "gate", num(o.appearance.gate));
+  kv(out, "min_bones", o.appearance.min_bones);
+  kv(out, "window", num(o.appearance.window));
+  out << YAML::EndMap;
   out << YAML::EndMap;
 }
 

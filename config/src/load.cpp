@@ -127,11 +127,14 @@ const std::vector<std::string> kTrackingKeys = {"enabled",
                                                 "bone_outlier_weight",
                                                 "bone_warmup_hits",
                                                 "agreement_mm",
-                                                "confidence_time_constant_s"};
+                                                "confidence_time_constant_s",
+                                                "appearance"};
 const std::vector<std::string> kOneEuroKeys = {"min_cutoff_hz", "beta_per_mm", "d_cutoff_hz"};
 const std::vector<std::string> kKalmanKeys = {"process_noise_mm_s2", "measurement_noise_mm",
                                               "initial_velocity_std_mm_s",
                                               "output_process_noise_mm_s2"};
+const std::vector<std::string> kAppearanceKeys = {"enabled", "weight_mm", "gate", "min_bones",
+                                                  "window"};
 const std::vector<std::string> kServiceKeys = {
     "role", "frames", "log_level", "watchdog_s", "metrics_interval_s", "preview", "http"};
 const std::vector<std::string> kFramesKeys = {"encoding", "jpeg_quality"};
@@ -713,6 +716,20 @@ class Loader {
     whole(node, "bone_warmup_hits", o.bone_warmup_hits);
     real(node, "", "agreement_mm", o.agreement_mm);
     real(node, "", "confidence_time_constant_s", o.confidence_time_constant_s);
+    if (node["appearance"] && reader_.expect_map(node["appearance"], "tracking.appearance")) {
+      const YAML::Node a = node["appearance"];
+      reader_.check_keys(a, kAppearanceKeys, "tracking.appearance");
+      flag(a, "appearance.", "enabled", o.appearance.enabled);
+      real(a, "appearance.", "weight_mm", o.appearance.weight_mm);
+      real(a, "appearance.", "gate", o.appearance.gate);
+      if (a["min_bones"]) {
+        at.emplace("appearance.min_bones", a["min_bones"]);
+        if (auto v =
+                reader_.integer(a["min_bones"], "tracking.appearance.min_bones", INT_MIN, INT_MAX))
+          o.appearance.min_bones = static_cast<int>(*v);
+      }
+      real(a, "appearance.", "window", o.appearance.window);
+    }
 
     for (const auto& p : tracking::option_problems(o)) {
       const YAML::Node* where = &node;
@@ -730,6 +747,8 @@ class Loader {
           placed("coast_s");
         } else if (p.field.rfind("bones[", 0) == 0 && !placed("bones")) {
           placed("num_joints");
+        } else if (p.field == "appearance.enabled" || p.field == "appearance.min_bones") {
+          placed("bones") || placed("appearance.enabled") || placed("appearance.min_bones");
         }
       }
       // "gate_mm must be > 0 (got -5)" -> "tracking.gate_mm: must be > 0 (got -5)".

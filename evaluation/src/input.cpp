@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -230,6 +231,28 @@ class Parser {
                        "a joint score is 0..1, got " + describe(js[j]));
         }
         p.joint_scores.push_back(c);
+      }
+    }
+    if (value.contains("appearance")) {
+      const json& ap = value.at("appearance");
+      const std::string here = where + ".appearance";
+      // A descriptor is a few values per bone; far more is not one (a bounded read).
+      constexpr std::size_t kMaxAppearance = 3 * 256;
+      if (!ap.is_array() || ap.size() % 3 != 0 || ap.size() > kMaxAppearance) {
+        return error(here, "expected 3 colour values per bone (at most " +
+                               std::to_string(kMaxAppearance) + "), got " + describe(ap));
+      }
+      for (std::size_t i = 0; i < ap.size(); ++i) {
+        if (ap[i].is_null()) {
+          p.appearance.push_back(std::numeric_limits<double>::quiet_NaN());
+          continue;
+        }
+        MVPD_ASSIGN_OR_RETURN(const double c, number(ap[i], here + "[" + std::to_string(i) + "]"));
+        if (c < 0.0 || c > 1.0) {
+          return error(here + "[" + std::to_string(i) + "]",
+                       "a colour value is 0..1 (or null: unseen), got " + describe(ap[i]));
+        }
+        p.appearance.push_back(c);
       }
     }
     if (!has_score)

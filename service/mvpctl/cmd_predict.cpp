@@ -22,6 +22,7 @@
 
 #include "../src/inference_setup.hpp"
 #include "commands.hpp"
+#include "mvpd/appearance/describer.hpp"
 #include "mvpd/cli/output.hpp"
 #include "mvpd/cli/rig.hpp"
 #include "mvpd/inference/model/official_config.hpp"
@@ -79,7 +80,7 @@ nlohmann::json track_entry(const tracking::TrackedPerson& t, const inf::PoseBatc
           {"valid", 0}};
 }
 
-nlohmann::json pred_entry(const inf::PoseBatch& batch, int p) {
+nlohmann::json pred_entry(const inf::PoseBatch& batch, int p, const float* appearance, int dims) {
   nlohmann::json joints = nlohmann::json::array();
   const float* xyz = batch.joints_mm(p);
   for (int j = 0; j < batch.joints_per_person(); ++j)
@@ -88,11 +89,24 @@ nlohmann::json pred_entry(const inf::PoseBatch& batch, int p) {
   // score: so that `mvpctl eval --sweep` / `--threshold T --threshold-all-rows` can re-threshold;
   // joint_scores: what the tracker weighs each joint by, so that `mvpctl track` can replay it.
   const float* conf = batch.joint_scores(p);
-  return {{"query", batch.query(p)},
-          {"joints_mm", std::move(joints)},
-          {"score", batch.score(p)},
-          {"joint_scores", std::vector<float>(conf, conf + batch.joints_per_person())},
-          {"valid", 0}};
+  nlohmann::json row = {
+      {"query", batch.query(p)},
+      {"joints_mm", std::move(joints)},
+      {"score", batch.score(p)},
+      {"joint_scores", std::vector<float>(conf, conf + batch.joints_per_person())},
+      {"valid", 0}};
+  // appearance: the tracker's colour descriptor of this person (NaN, unseen bones: null).
+  if (appearance) {
+    nlohmann::json a = nlohmann::json::array();
+    for (int i = 0; i < dims; ++i) {
+      if (std::isfinite(appearance[i]))
+        a.push_back(std::round(appearance[i] * 1e4) / 1e4);
+      else
+        a.push_back(nullptr);
+    }
+    row["appearance"] = std::move(a);
+  }
+  return row;
 }
 
 void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
@@ -246,6 +260,19 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
     if (!t.ok()) fail(t.error(), "tracking");
     tracker.emplace(std::move(t).value());
   }
+  std::optional<appearance::Describer> describer;
+  std::vector<float> descriptors;
+  if (!rig.tracking.options.bones.empty()) {
+    appearance::DescriberOptions o;
+    o.bones = rig.tracking.options.bones;
+    o.num_joints = rig.tracking.options.num_joints;
+    o.min_joint_confidence = rig.tracking.options.joint_confidence_threshold;
+    std::vector<calib::Camera> cams;
+    for (const auto& c : rig.cameras) cams.push_back(c.calibration);
+    auto d = appearance::Describer::create(o, std::move(cams));
+    if (!d.ok()) fail(d.error(), "appearance");
+    describer.emplace(std::move(d).value());
+  }
   // The tracker's input, reused: the batch's rows as DetectionBatch arrays.
   std::vector<float> det_scores;
   std::vector<tracking::Joint3> det_joints;
@@ -280,6 +307,11 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
     auto result = pipeline.value()->run(images, threshold);
     if (!result.ok()) fail(result.error(), source_name + ": sample " + std::to_string(i));
     const inf::PoseBatch& batch = result->persons;
+    if (describer)
+      describer->describe(images, batch.empty() ? nullptr : batch.joints_mm(0),
+                          batch.empty() ? nullptr : batch.joint_scores(0),
+                          static_cast<std::size_t>(batch.size()), descriptors);
+    const int dims = describer ? describer->dims() : 0;
     nlohmann::json frame = {
         {"frame", i}, {"gt", nlohmann::json::array()}, {"pred", nlohmann::json::array()}};
     // The capture time the tracker is fed (`mvpctl track` replays it); random scenes are no
@@ -288,7 +320,9 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
     for (const auto& p : gt) frame["gt"].push_back(gt_entry(p));
     nlohmann::json raw = nlohmann::json::array();
     if (!tracker || !a.raw_output.empty()) {
-      for (int p = 0; p < batch.size(); ++p) raw.push_back(pred_entry(batch, p));
+      for (int p = 0; p < batch.size(); ++p)
+        raw.push_back(
+            pred_entry(batch, p, describer ? descriptors.data() + p * dims : nullptr, dims));
       raw_total += static_cast<std::size_t>(batch.size());
     }
     if (tracker) {
@@ -305,6 +339,10 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
       detections.scores = det_scores.data();
       detections.joints_mm = det_joints.data();
       detections.joint_confidence = batch.empty() ? nullptr : batch.joint_scores(0);
+      if (describer && !batch.empty()) {
+        detections.appearance = descriptors.data();
+        detections.appearance_dims = static_cast<std::size_t>(dims);
+      }
       for (const auto& t : tracker->update(detections, stamps[k]))
         frame["pred"].push_back(track_entry(t, batch));
       if (!a.raw_output.empty()) {

@@ -104,6 +104,7 @@ void run_track(const TrackArgs& a) {
         d.joints_mm.push_back(
             {static_cast<float>(j[0]), static_cast<float>(j[1]), static_cast<float>(j[2])});
       for (double c : p.joint_scores) d.joint_confidence.push_back(static_cast<float>(c));
+      for (double c : p.appearance) d.appearance.push_back(static_cast<float>(c));
       detections.push_back(std::move(d));
       rows.push_back(static_cast<int>(r));
     }

@@ -139,8 +139,25 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
   } else if (d->inference_) {
     spdlog::info("tracking off: publishing the network's persons with id 0");
   }
+  std::optional<appearance::Describer> describer;
+  if (tracker && rig.tracking.options.appearance.enabled) {
+    // The tracker's bones in the rig's cameras (the views the worker hands the model).
+    appearance::DescriberOptions ao;
+    ao.bones = rig.tracking.options.bones;
+    ao.num_joints = rig.tracking.options.num_joints;
+    ao.min_joint_confidence = rig.tracking.options.joint_confidence_threshold;
+    std::vector<calib::Camera> cameras;
+    for (const auto& c : rig.cameras) cameras.push_back(c.calibration);
+    MVPD_ASSIGN_OR_RETURN(appearance::Describer made,
+                          appearance::Describer::create(std::move(ao), std::move(cameras)));
+    describer.emplace(std::move(made));
+    const auto& a = rig.tracking.options.appearance;
+    spdlog::info("tracking appearance on: {} bone colours, weight {} mm, gate {}, window {}",
+                 rig.tracking.options.bones.size(), a.weight_mm, a.gate, a.window);
+  }
   d->worker_ = std::make_unique<InferenceWorker>(*d->capture_, d->inference_.get(), *d->publisher_,
                                                  std::move(wo), std::move(tracker));
+  if (describer) d->worker_->set_describer(std::move(*describer));
   if (d->forwarder_) d->worker_->set_forwarder(d->forwarder_.get());
   if (rig.service.preview.enabled) {
     MVPD_ASSIGN_OR_RETURN(d->preview_,

@@ -154,6 +154,15 @@ void InferenceWorker::run() {
     // Bounded: only the cameras whose preview is due are downscaled (preview.hpp).
     if (preview_) preview_->offer(n, stamp, views);
     Status result = inference_->run(views, threshold_.load(), inferred);
+    // The descriptors are sampled from the views before their buffers go back to the pool.
+    const bool described = result.ok() && describer_ && tracker_ &&
+                           inferred.persons.joints_per_person() == tracker_->options().num_joints;
+    if (described) {
+      const bool any = !inferred.persons.empty();
+      describer_->describe(views, any ? inferred.persons.joints_mm(0) : nullptr,
+                           any ? inferred.persons.joint_scores(0) : nullptr,
+                           static_cast<std::size_t>(inferred.persons.size()), descriptors_);
+    }
     for (auto& v : views) v.release();
     set.clear();
     if (!result.ok() && result.error().code == ErrorCode::kCancelled) break;
@@ -199,6 +208,10 @@ void InferenceWorker::run() {
         batch.scores = track_scores_.data();
         batch.joints_mm = reinterpret_cast<const tracking::Joint3*>(r.persons.joints_mm(0));
         batch.joint_confidence = r.persons.joint_scores(0);
+        if (described) {
+          batch.appearance = descriptors_.data();
+          batch.appearance_dims = static_cast<std::size_t>(describer_->dims());
+        }
       }
       // The frame set's capture time, as published: the filters' time steps come from it.
       const std::vector<tracking::TrackedPerson>& tracks = tracker_->update(batch, stamp);

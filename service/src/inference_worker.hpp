@@ -19,6 +19,7 @@
 #include <thread>
 #include <vector>
 
+#include "mvpd/appearance/describer.hpp"
 #include "mvpd/base/result.hpp"
 #include "mvpd/service/latency.hpp"
 #include "mvpd/tracking/tracker.hpp"
@@ -89,6 +90,10 @@ class InferenceWorker {
   // `forwarder` (borrowed; it must outlive the worker), which publishes its frames. Call before
   // start().
   void set_forwarder(FrameForwarder* forwarder) { forwarder_ = forwarder; }
+  // Appearance cue (rig tracking.appearance.enabled): each run's persons are described from the
+  // frame set's views (the tracker's bones, the rig's cameras) and the tracker reads the
+  // descriptors. Call before start(); only with a tracker.
+  void set_describer(appearance::Describer describer) { describer_.emplace(std::move(describer)); }
 
   void start();
   // Asks the thread to finish and joins it. It returns within one pop timeout (200 ms) plus the
@@ -114,9 +119,11 @@ class InferenceWorker {
   PreviewEncoder* preview_ = nullptr;
   FrameForwarder* forwarder_ = nullptr;
   WorkerOptions options_;
-  std::optional<tracking::Tracker> tracker_;      // worker thread only, once started
-  std::vector<float> track_scores_;               // the tracker's score input, reused
-  std::vector<transport::Person> spare_persons_;  // shrunk off the frame, buffers kept
+  std::optional<tracking::Tracker> tracker_;        // worker thread only, once started
+  std::vector<float> track_scores_;                 // the tracker's score input, reused
+  std::optional<appearance::Describer> describer_;  // worker thread only, once started
+  std::vector<float> descriptors_;                  // its output, reused
+  std::vector<transport::Person> spare_persons_;    // shrunk off the frame, buffers kept
   std::thread thread_;
 
   std::mutex stop_mutex_;

@@ -69,13 +69,15 @@ TEST(Compare, EverySchemaFieldIsClassified) {
   EXPECT_EQ(classified("OneEuroOptions"),
             static_cast<int>(field_count<tracking::OneEuroOptions>()));
   EXPECT_EQ(classified("KalmanOptions"), static_cast<int>(field_count<tracking::KalmanOptions>()));
+  EXPECT_EQ(classified("AppearanceOptions"),
+            static_cast<int>(field_count<tracking::AppearanceOptions>()));
   EXPECT_EQ(classified("TransportConfig"), static_cast<int>(field_count<TransportConfig>()));
   EXPECT_EQ(classified("QosConfig"), static_cast<int>(field_count<QosConfig>()));
   EXPECT_EQ(classified("ServiceConfig"), static_cast<int>(field_count<ServiceConfig>()));
   EXPECT_EQ(classified("PreviewConfig"), static_cast<int>(field_count<PreviewConfig>()));
   EXPECT_EQ(classified("DdsOptions"), static_cast<int>(field_count<capture::DdsOptions>()));
   EXPECT_EQ(classified("FramesConfig"), static_cast<int>(field_count<FramesConfig>()));
-  EXPECT_EQ(counts.size(), 20u) << "a struct is classified that this test does not count";
+  EXPECT_EQ(counts.size(), 21u) << "a struct is classified that this test does not count";
 }
 
 RigConfig two_camera_rig() {

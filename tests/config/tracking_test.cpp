@@ -48,6 +48,7 @@ const char* kEveryKey = R"(tracking:
   bone_warmup_hits: 7
   agreement_mm: 120
   confidence_time_constant_s: 0.4
+  appearance: {enabled: true, weight_mm: 700, gate: 0.3, min_bones: 2, window: 12}
 )";
 
 Result<RigConfig> load_text(mvpd_test::TempDir& dir, const std::string& yaml, Diagnostics& d) {
@@ -115,6 +116,11 @@ TEST(TrackingSection, EveryKeyIsRead) {
   EXPECT_EQ(o.bone_warmup_hits, 7);
   EXPECT_DOUBLE_EQ(o.agreement_mm, 120);
   EXPECT_DOUBLE_EQ(o.confidence_time_constant_s, 0.4);
+  EXPECT_TRUE(o.appearance.enabled);
+  EXPECT_DOUBLE_EQ(o.appearance.weight_mm, 700);
+  EXPECT_DOUBLE_EQ(o.appearance.gate, 0.3);
+  EXPECT_EQ(o.appearance.min_bones, 2);
+  EXPECT_DOUBLE_EQ(o.appearance.window, 12);
 
   // The bone list's other spellings.
   Diagnostics d2;
@@ -239,7 +245,20 @@ INSTANTIATE_TEST_SUITE_P(
         BadTracking{"huge", "tracking:\n  coast_s: 1e999\n", "14:12",
                     "tracking.coast_s '1e999' is not a finite number"},
         BadTracking{"bad_bool", "tracking:\n  enabled: maybe\n", "14:12",
-                    "tracking.enabled must be true or false"}),
+                    "tracking.enabled must be true or false"},
+        BadTracking{"appearance_unknown_key", "tracking:\n  appearance: {enable: true}\n", "14:16",
+                    "unknown key"},
+        BadTracking{"appearance_gate", "tracking:\n  appearance:\n    gate: -0.5\n", "15:11",
+                    "^tracking\\.appearance\\.gate: must be >= 0 \\(got -0\\.5\\)"},
+        BadTracking{"appearance_without_bones",
+                    "tracking:\n  bones: []\n  appearance: {enabled: true}\n", "15:25",
+                    "^tracking\\.appearance\\.enabled: needs bones"},
+        BadTracking{"appearance_min_bones",
+                    "tracking:\n  bones: [[0, 1], [0, 2]]\n  appearance: {enabled: true, "
+                    "min_bones: 3}\n",
+                    "15:42",
+                    "^tracking\\.appearance\\.min_bones: must be <= the number of bones "
+                    "\\(2\\), got 3"}),
     [](const auto& info) { return std::string(info.param.name); });
 
 // The CLI contract for the section: `mvpctl config check` and `mvpd --check` exit 2 (the exit

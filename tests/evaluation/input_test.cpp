@@ -2,6 +2,7 @@
 // clear message naming file and place for every kind of bad input.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -57,6 +58,24 @@ TEST(Input, StampsAndJointScoresAreKept) {
   EXPECT_EQ(r->frames[0].pred[0].joint_scores, (std::vector<double>{0.25, 1.0}));
   EXPECT_EQ(r->frames[1].stamp_ns, -1);
   EXPECT_TRUE(r->frames[1].pred[0].joint_scores.empty());
+}
+
+// Catches the appearance descriptor lost or misread on the way in: values kept, null (a bone no
+// camera saw) read as NaN, absence as empty.
+TEST(Input, AppearanceIsKept) {
+  const std::string with = "[{\"frame\": 2, \"gt\": [], \"pred\": [{\"joints_mm\": " + joints(2) +
+                           ", \"score\": 0.5, \"valid\": 0, \"appearance\": [0.25, 1, 0, null, "
+                           "null, null]}]}, " +
+                           panoptic_frame(2) + "]";
+  auto r = ev::parse_eval_input(with, "x.json");
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  const auto& a = r->frames[0].pred[0].appearance;
+  ASSERT_EQ(a.size(), 6u);
+  EXPECT_EQ(a[0], 0.25);
+  EXPECT_EQ(a[1], 1.0);
+  EXPECT_EQ(a[2], 0.0);
+  for (int i = 3; i < 6; ++i) EXPECT_TRUE(std::isnan(a[i]));
+  EXPECT_TRUE(r->frames[1].pred[0].appearance.empty());
 }
 
 // Catches Shelf-style files misread: "actor", null joints and "joints_m" (metres, times 1000.0)
@@ -199,6 +218,18 @@ INSTANTIATE_TEST_SUITE_P(
                 "[{\"gt\": [], \"pred\": [{\"joints_mm\": " + joints(2) +
                     ", \"score\": 1, \"valid\": 0, \"joint_scores\": [1, 1.5]}]}]",
                 "frames[0].pred[0].joint_scores[1]: a joint score is 0..1, got 1.5"},
+        BadCase{"appearance length",
+                "[{\"gt\": [], \"pred\": [{\"joints_mm\": " + joints(2) +
+                    ", \"score\": 1, \"valid\": 0, \"appearance\": [0.5, 0.5]}]}]",
+                "frames[0].pred[0].appearance: expected 3 colour values per bone"},
+        BadCase{"appearance range",
+                "[{\"gt\": [], \"pred\": [{\"joints_mm\": " + joints(2) +
+                    ", \"score\": 1, \"valid\": 0, \"appearance\": [0.5, 2, 0.5]}]}]",
+                "frames[0].pred[0].appearance[1]: a colour value is 0..1"},
+        BadCase{"appearance type",
+                "[{\"gt\": [], \"pred\": [{\"joints_mm\": " + joints(2) +
+                    ", \"score\": 1, \"valid\": 0, \"appearance\": [0.5, \"x\", 0.5]}]}]",
+                "frames[0].pred[0].appearance[1]"},
         BadCase{"stamp",
                 "[{\"gt\": [], \"stamp_ns\": -3, \"pred\": [{\"joints_mm\": " + joints(2) +
                     ", \"score\": 1, \"valid\": 0}]}]",

@@ -81,6 +81,17 @@ TEST(Options, EachBadFieldIsNamed) {
       {"bone_warmup_hits", [](TrackerOptions& o) { o.bone_warmup_hits = 0; }},
       {"agreement_mm", [](TrackerOptions& o) { o.agreement_mm = -100; }},
       {"confidence_time_constant_s", [](TrackerOptions& o) { o.confidence_time_constant_s = 0; }},
+      {"appearance.weight_mm", [](TrackerOptions& o) { o.appearance.weight_mm = -1; }},
+      {"appearance.gate", [](TrackerOptions& o) { o.appearance.gate = -0.1; }},
+      {"appearance.min_bones", [](TrackerOptions& o) { o.appearance.min_bones = 0; }},
+      {"appearance.window", [](TrackerOptions& o) { o.appearance.window = 0.5; }},
+      {"appearance.enabled", [](TrackerOptions& o) { o.appearance.enabled = true; }},  // no bones
+      {"appearance.min_bones",
+       [](TrackerOptions& o) {
+         o.appearance.enabled = true;
+         o.bones = {{0, 1}, {0, 2}};
+         o.appearance.min_bones = 3;
+       }},
   };
   for (const auto& c : cases) {
     TrackerOptions o;

@@ -909,3 +909,146 @@ TEST(Tracker, JointConfidenceCombinesNetworkAndAgreement) {
   ASSERT_EQ(coasting.size(), 1u);
   EXPECT_NEAR(coasting[0].joint_confidence[0], c[0] * (1 - 12 * 0.04), 0.03);
 }
+
+// ---- appearance -----------------------------------------------------------------------------
+
+namespace {
+
+// A colour descriptor (3 values per bone of panoptic15_bones()) of one colour with noise, as
+// mvpd::appearance gives for a person in one-coloured clothes.
+std::vector<float> dressed(float b, float g, float r, std::mt19937& rng, double sigma = 0.03) {
+  std::normal_distribution<double> n(0, sigma);
+  std::vector<float> out;
+  for (int bone = 0; bone < 14; ++bone)
+    for (float c : {b, g, r}) out.push_back(std::clamp(static_cast<float>(c + n(rng)), 0.0f, 1.0f));
+  return out;
+}
+
+TrackerOptions with_appearance(bool on) {
+  TrackerOptions o;
+  o.bones = panoptic15_bones();
+  o.gate_growth_mm_per_s = 2500;  // a track unseen for a while may be found far from its guess
+  o.appearance.enabled = on;
+  return o;
+}
+
+// Two people walk at each other 300 mm apart, are missed together for 0.6 s as they meet (one
+// hides the other from most cameras), and have turned back when they are seen again: each is
+// now where the other's prediction points. Returns person -> id before and after the miss.
+std::pair<std::vector<std::uint32_t>, std::vector<std::uint32_t>> meet_and_turn_back(
+    Tracker& t, bool describe) {
+  std::mt19937 rng(21);
+  const Walker a{-2000, 150, 1400, 0, 0.0}, b{2000, -150, -1400, 0, 1.0};
+  std::vector<std::uint32_t> before(2), after(2);
+  for (int f = 0; f <= 30; ++f) {  // 10 Hz; they meet at 1.43 s
+    const double time = f * 0.1;
+    if (time > 1.15 && time < 1.85) {
+      t.update(std::vector<Detection>{}, kT0 + ns(time));
+      continue;
+    }
+    // After the miss they walk back the way they came, from where they met.
+    auto pose = [&](const Walker& w) {
+      if (time < 1.43) return walker_pose(w, time);
+      Walker back = w;
+      back.x0 = w.x0 + w.vx * 1.43 - (-w.vx) * 1.43;
+      back.vx = -w.vx;
+      return walker_pose(back, time);
+    };
+    std::vector<Detection> d = {noisy(pose(a), 20, rng), noisy(pose(b), 20, rng)};
+    if (describe) {
+      d[0].appearance = dressed(0.1f, 0.1f, 0.9f, rng);  // red
+      d[1].appearance = dressed(0.9f, 0.3f, 0.1f, rng);  // blue
+    }
+    const auto& out = t.update(d, kT0 + ns(time));
+    for (int p = 0; p < 2; ++p) {
+      const TrackedPerson* tp = nearest(out, p == 0 ? pose(a) : pose(b));
+      if (f == 11) before[p] = tp ? tp->id : 0;
+      if (f == 30) after[p] = tp ? tp->id : 0;
+    }
+  }
+  return {before, after};
+}
+
+}  // namespace
+
+// Where positions cannot tell people apart, clothes can: two people who meet unseen and turn
+// back are each found where the other's prediction points. Pose alone swaps their ids (checked,
+// so that the scene stays a hard one); with appearance.enabled the ids stay with their people.
+// Catches the appearance cost or gate not reaching the association.
+TEST(Tracker, AppearanceKeepsIdsWherePosesSwapThem) {
+  {
+    Tracker t = make(with_appearance(false));
+    const auto [before, after] = meet_and_turn_back(t, true);
+    ASSERT_NE(before[0], 0u);
+    ASSERT_NE(before[1], 0u);
+    EXPECT_EQ(after[0], before[1]) << "pose alone no longer swaps: the scene tests nothing";
+    EXPECT_EQ(after[1], before[0]);
+  }
+  Tracker t = make(with_appearance(true));
+  const auto [before, after] = meet_and_turn_back(t, true);
+  ASSERT_NE(before[0], 0u);
+  ASSERT_NE(before[1], 0u);
+  EXPECT_NE(before[0], before[1]);
+  EXPECT_EQ(after, before);
+  EXPECT_GT(t.stats().appearance_refused, 0u);
+  EXPECT_EQ(t.stats().tracks_created, 2u);
+}
+
+// Catches the cue acting when it has nothing to say: descriptors that are all NaN (no camera saw
+// the person), too few bones seen, a descriptor of the wrong length (ignored and counted), or
+// appearance.enabled false must give exactly the pose-only result.
+TEST(Tracker, SilentOrMissingAppearanceIsPoseOnly) {
+  auto run = [](const TrackerOptions& o, int variant) {
+    Tracker t = make(o);
+    std::mt19937 rng(22), look(23);
+    const std::vector<Walker> people = {{-4000, 200, 1400, 0, 0.0}, {4000, -200, -1400, 0, 1.0}};
+    std::vector<std::vector<std::uint32_t>> ids;
+    for (int f = 0; f < 60; ++f) {
+      std::vector<Detection> d;
+      for (const auto& w : people) {
+        d.push_back(noisy(walker_pose(w, f * 0.1), 20, rng));
+        std::vector<float> a = dressed(0.5f, 0.5f, 0.5f, look);
+        if (variant == 1) std::fill(a.begin(), a.end(), NAN);
+        if (variant == 2) std::fill(a.begin() + 9, a.end(), NAN);  // 3 bones < min_bones
+        if (variant == 3) a.resize(a.size() - 3);
+        if (variant != 4) d.back().appearance = a;
+      }
+      std::vector<std::uint32_t> frame;
+      for (const auto& p : t.update(d, kT0 + ns(f * 0.1))) frame.push_back(p.id);
+      ids.push_back(frame);
+    }
+    return std::make_pair(ids, t.stats().appearance_ignored);
+  };
+  const auto pose_only = run(with_appearance(true), 4);
+  for (int variant : {1, 2, 3}) {
+    const auto r = run(with_appearance(true), variant);
+    EXPECT_EQ(r.first, pose_only.first) << "variant " << variant;
+    EXPECT_EQ(r.second, variant == 3 ? 120u : 0u) << "variant " << variant;
+  }
+  EXPECT_EQ(run(with_appearance(false), 0).first, pose_only.first);
+}
+
+// A detection dressed differently from the only track near it is another person: it is not
+// matched to that track, and (two people standing together before either has a track of its own
+// is left to the NMS) the track does not take it when its own person is missed. Catches the gate
+// applied to the cost only (a cheap pose match would still win).
+TEST(Tracker, AppearanceGateRefusesAnotherPersonsDetection) {
+  Tracker t = make(with_appearance(true));
+  std::mt19937 rng(24);
+  const Walker a{0, 0, 600, 0};
+  for (int f = 0; f < 10; ++f) {
+    Detection d = noisy(walker_pose(a, f * 0.1), 15, rng);
+    d.appearance = dressed(0.1f, 0.8f, 0.1f, rng);  // green
+    t.update({d}, kT0 + ns(f * 0.1));
+  }
+  // Now only a person in red, 150 mm from the green track's prediction.
+  Walker b = a;
+  b.y0 = 150;
+  Detection d = noisy(walker_pose(b, 1.0), 15, rng);
+  d.appearance = dressed(0.1f, 0.1f, 0.9f, rng);
+  const auto& out = t.update({d}, kT0 + ns(1.0));
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].id, 1u);
+  EXPECT_EQ(out[0].state, TrackState::kCoasting) << "the green track took the red detection";
+  EXPECT_EQ(t.stats().appearance_refused, 1u);
+}

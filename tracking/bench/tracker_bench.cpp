@@ -4,7 +4,9 @@
 //
 // One update() per iteration in steady state: 1, 10 and 50 people walking circles (so the
 // sequence loops without a jump), 15 joints with 15 mm noise, the Panoptic bones checked, Kalman
-// and One Euro; plus 10 people with a duplicate each (the NMS at work). Reports the time per
+// and One Euro, Kalman with the output filter, and that with the appearance cue as well (each
+// person one colour with noise: demo.yaml's section); plus 10 people with a duplicate each (the
+// NMS at work). Reports the time per
 // frame set and `allocs`, heap allocations per update() counted by this binary's operator new
 // (the goal is 0 in steady state; docs/tracking.md).
 #include <benchmark/benchmark.h>
@@ -46,6 +48,12 @@ std::vector<std::vector<Detection>> make_scene(int persons, bool duplicates) {
       for (int copy = 0; copy < (duplicates ? 2 : 1); ++copy) {
         Detection d;
         d.score = copy ? 0.5f : 0.8f;
+        // 3 values per bone of the Panoptic skeleton: the person's colour, with noise.
+        std::normal_distribution<double> shade(0, 0.03);
+        for (int b = 0; b < 14; ++b)
+          for (int k = 0; k < 3; ++k)
+            d.appearance.push_back(
+                static_cast<float>(0.5 + 0.4 * std::sin(p * 2.1 + k) + shade(rng)));
         d.joint_confidence.assign(kJoints, 0.9f);
         for (const Joint3& j : kTemplate)
           d.joints_mm.push_back({static_cast<float>(cx + 600 * std::cos(a) + j.x + noise(rng)),
@@ -60,15 +68,18 @@ std::vector<std::vector<Detection>> make_scene(int persons, bool duplicates) {
 
 void BM_TrackerUpdate(benchmark::State& state) {
   const int persons = static_cast<int>(state.range(0));
-  // 0: Kalman; 1: One Euro; 2: Kalman with the output filter (demo.yaml's section).
+  // 0: Kalman; 1: One Euro; 2: Kalman with the output filter; 3: that and the appearance cue
+  // (demo.yaml's section).
   const bool one_euro = state.range(1) == 1;
-  const bool output_filter = state.range(1) == 2;
+  const bool output_filter = state.range(1) >= 2;
+  const bool appearance = state.range(1) == 3;
   const bool duplicates = state.range(2) == 1;
   const auto frames = make_scene(persons, duplicates);
   TrackerOptions o;
   o.filter = one_euro ? FilterType::kOneEuro : FilterType::kKalman;
   o.bones = panoptic15_bones();
   if (output_filter) o.kalman.output_process_noise_mm_s2 = 16000;
+  o.appearance.enabled = appearance;
   auto created = Tracker::create(o);
   if (!created.ok()) {
     state.SkipWithError(created.error().message.c_str());
@@ -92,6 +103,7 @@ void BM_TrackerUpdate(benchmark::State& state) {
       static_cast<double>(mvpd_test::allocation_count() - before) / iterations;
   state.counters["tracks"] = static_cast<double>(published) / iterations;
   state.SetLabel(std::string(one_euro        ? "one_euro"
+                             : appearance    ? "kalman+output+appearance"
                              : output_filter ? "kalman+output"
                                              : "kalman") +
                  (duplicates ? ", duplicates" : ""));
@@ -108,6 +120,9 @@ BENCHMARK(BM_TrackerUpdate)
     ->Args({1, 2, 0})
     ->Args({10, 2, 0})
     ->Args({50, 2, 0})
+    ->Args({1, 3, 0})
+    ->Args({10, 3, 0})
+    ->Args({50, 3, 0})
     ->Args({10, 0, 1})
     ->Unit(benchmark::kMicrosecond);
 

@@ -60,6 +60,8 @@ Tracker::Tracker(const TrackerOptions& options)
       output_filter_(options.filter == FilterType::kKalman &&
                      options.kalman.output_process_noise_mm_s2 > 0) {
   output_kalman_.process_noise_mm_s2 = options.kalman.output_process_noise_mm_s2;
+  look_dims_ = options_.appearance.enabled ? 3 * options_.bones.size() : 0;
+  look_scratch_.reserve(options_.bones.size());
   joint_bones_.resize(static_cast<std::size_t>(options_.num_joints));
   for (std::size_t b = 0; b < options_.bones.size(); ++b) {
     joint_bones_[options_.bones[b].first].push_back(static_cast<int>(b));
@@ -99,6 +101,8 @@ void Tracker::begin_frame(std::size_t persons) {
   det_source_.clear();
   det_pos_.clear();
   det_conf_.clear();
+  det_look_.clear();
+  det_look_.reserve(persons * look_dims_);
   det_centroid_.clear();
   det_all_usable_.clear();
   det_centroid_.reserve(persons);
@@ -111,7 +115,8 @@ void Tracker::begin_frame(std::size_t persons) {
   stats_.detections += persons;
 }
 
-void Tracker::add_detection(int source, float score, const Joint3* joints, const float* conf) {
+void Tracker::add_detection(int source, float score, const Joint3* joints, const float* conf,
+                            const float* appearance) {
   if (!std::isfinite(score)) {
     stats_.ignored_detections++;
     return;
@@ -145,6 +150,14 @@ void Tracker::add_detection(int source, float score, const Joint3* joints, const
   det_all_usable_.push_back(good == nj);
   det_score_.push_back(score);
   det_source_.push_back(source);
+  // A bone with any non-finite value is unseen (all three NaN), so that a distance only ever
+  // checks a bone's first value.
+  for (std::size_t b = 0; b < look_dims_; b += 3) {
+    const bool seen = appearance && std::isfinite(appearance[b]) &&
+                      std::isfinite(appearance[b + 1]) && std::isfinite(appearance[b + 2]);
+    for (std::size_t k = 0; k < 3; ++k)
+      det_look_.push_back(seen ? appearance[b + k] : std::numeric_limits<float>::quiet_NaN());
+  }
 }
 
 const std::vector<TrackedPerson>& Tracker::update(const std::vector<Detection>& detections,
@@ -158,8 +171,11 @@ const std::vector<TrackedPerson>& Tracker::update(const std::vector<Detection>& 
       stats_.ignored_detections++;
       continue;
     }
+    const bool look = look_dims_ > 0 && d.appearance.size() == look_dims_;
+    if (look_dims_ > 0 && !d.appearance.empty() && !look) stats_.appearance_ignored++;
     add_detection(static_cast<int>(i), d.score, d.joints_mm.data(),
-                  d.joint_confidence.empty() ? nullptr : d.joint_confidence.data());
+                  d.joint_confidence.empty() ? nullptr : d.joint_confidence.data(),
+                  look ? d.appearance.data() : nullptr);
   }
   return run(stamp_ns);
 }
@@ -170,9 +186,13 @@ const std::vector<TrackedPerson>& Tracker::update(const DetectionBatch& batch,
   begin_frame(readable ? batch.persons : 0);
   if (!readable) stats_.ignored_detections += batch.persons;
   const std::size_t nj = static_cast<std::size_t>(options_.num_joints);
+  const bool look = look_dims_ > 0 && batch.appearance && batch.appearance_dims == look_dims_;
+  if (readable && look_dims_ > 0 && batch.appearance && !look)
+    stats_.appearance_ignored += batch.persons;
   for (std::size_t i = 0; readable && i < batch.persons; ++i)
     add_detection(static_cast<int>(i), batch.scores[i], batch.joints_mm + i * nj,
-                  batch.joint_confidence ? batch.joint_confidence + i * nj : nullptr);
+                  batch.joint_confidence ? batch.joint_confidence + i * nj : nullptr,
+                  look ? batch.appearance + i * look_dims_ : nullptr);
   return run(stamp_ns);
 }
 
@@ -205,6 +225,9 @@ const std::vector<TrackedPerson>& Tracker::run(std::int64_t stamp_ns) {
     if (det_track_[d] >= 0) continue;
     if (det_score_[d] < options_.new_track_min_score) continue;
     bool near_track = false;
+    // Pose only, whatever the appearance says: a detection placed off its person samples the
+    // colours of whatever it lands on, and would start a false second track beside him (on the
+    // demo's tuning sequences, trusting the cue here tripled the false positives).
     for (std::size_t i = 0; i < live_before && options_.nms_distance_mm > 0; ++i)
       near_track = near_track || track_distance(slots_[order_[i]], d, options_.nms_distance_mm) <
                                      options_.nms_distance_mm;
@@ -378,6 +401,31 @@ double Tracker::track_distance(const Track& t, int det, double limit) const {
   return n ? sum / n : std::numeric_limits<double>::infinity();
 }
 
+double Tracker::appearance_distance(const float* a, const float* b) const {
+  const std::size_t bones = look_dims_ / 3;
+  look_scratch_.clear();
+  for (std::size_t i = 0; i < bones; ++i) {
+    const float* x = a + 3 * i;
+    const float* y = b + 3 * i;
+    if (!std::isfinite(x[0]) || !std::isfinite(y[0])) continue;
+    const double d0 = x[0] - y[0], d1 = x[1] - y[1], d2 = x[2] - y[2];
+    look_scratch_.push_back(std::sqrt(d0 * d0 + d1 * d1 + d2 * d2));
+  }
+  const std::size_t n = look_scratch_.size();
+  if (n == 0 || n < static_cast<std::size_t>(options_.appearance.min_bones))
+    return std::numeric_limits<double>::quiet_NaN();
+  auto mid = look_scratch_.begin() + static_cast<std::ptrdiff_t>(n / 2);
+  std::nth_element(look_scratch_.begin(), mid, look_scratch_.end());
+  if (n % 2) return *mid;
+  return 0.5 * (*mid + *std::max_element(look_scratch_.begin(), mid));
+}
+
+double Tracker::track_appearance(const Track& t, int det) const {
+  if (look_dims_ == 0 || t.look.size() != look_dims_)
+    return std::numeric_limits<double>::quiet_NaN();
+  return appearance_distance(t.look.data(), &det_look_[static_cast<std::size_t>(det) * look_dims_]);
+}
+
 void Tracker::associate() {
   const int rows = static_cast<int>(order_.size()), cols = static_cast<int>(kept_.size());
   det_track_.assign(det_score_.size(), -1);
@@ -387,7 +435,18 @@ void Tracker::associate() {
     const Track& t = slots_[order_[r]];
     const double gate = gate_mm(t);
     for (int c = 0; c < cols; ++c) {
-      const double d = track_distance(t, kept_[c], gate);
+      double d = track_distance(t, kept_[c], gate);
+      if (d <= gate && look_dims_ > 0) {
+        // Appearance: a cost on top of the pose distance, and a gate of its own. A silent cue
+        // (too few bones seen) adds nothing.
+        const double look = track_appearance(t, kept_[c]);
+        if (apart(look)) {
+          stats_.appearance_refused++;
+          d = kForbidden;
+        } else if (std::isfinite(look)) {
+          d += options_.appearance.weight_mm * look;
+        }
+      }
       cost_[static_cast<std::size_t>(r) * cols + c] = d <= gate ? d : kForbidden;
     }
   }
@@ -430,8 +489,10 @@ void Tracker::rescue_suppressed() {
       const Track& holder = slots_[det_track_[det_owner_[d]]];
       const double mine = track_distance(t, d, gate);
       const double theirs = track_distance(holder, d, std::numeric_limits<double>::infinity());
+      const bool refused = mine <= gate && mine < theirs && apart(track_appearance(t, d));
+      stats_.appearance_refused += refused;
       cost_[static_cast<std::size_t>(r) * cols + c] =
-          mine <= gate && mine < theirs ? mine : kForbidden;
+          mine <= gate && mine < theirs && !refused ? mine : kForbidden;
     }
   }
   for (auto [r, c] : solver_.solve(cost_.data(), rows, cols)) {
@@ -528,6 +589,19 @@ void Tracker::update_track(Track& t, int det, std::int64_t stamp_ns) {
     jt.pred = kalman ? jt.kalman.position() : jt.euro.position();
     jt.shown = output_filter_ ? jt.output.position() : jt.pred;
   }
+  // Appearance: a running mean per bone over up to `window` measurements.
+  if (look_dims_ > 0) {
+    const float* x = &det_look_[static_cast<std::size_t>(det) * look_dims_];
+    for (std::size_t b = 0; b < look_dims_ / 3; ++b) {
+      if (!std::isfinite(x[3 * b])) continue;
+      std::uint32_t& n = t.look_n[b];
+      if (n < options_.appearance.window) n++;
+      for (int k = 0; k < 3; ++k) {
+        float& m = t.look[3 * b + k];
+        m = n == 1 ? x[3 * b + k] : m + (x[3 * b + k] - m) / static_cast<float>(n);
+      }
+    }
+  }
   t.hits++;
   t.last_hit_ns = stamp_ns;
   t.score = det_score_[det];
@@ -556,6 +630,8 @@ void Tracker::start_track(int det, std::int64_t stamp_ns) {
   for (JointTrack& j : t.joints) j = JointTrack{};
   t.bone_len.assign(options_.bones.size(), 0.0);
   t.bone_n.assign(options_.bones.size(), 0);
+  t.look.assign(look_dims_, std::numeric_limits<float>::quiet_NaN());
+  t.look_n.assign(look_dims_ / 3, 0);
   update_track(t, det, stamp_ns);
   order_.push_back(s);
   stats_.tracks_created++;

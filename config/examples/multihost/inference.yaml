@@ -51,6 +51,7 @@ tracking:
   kalman: {process_noise_mm_s2: 8000, measurement_noise_mm: 100, initial_velocity_std_mm_s: 800,
            output_process_noise_mm_s2: 16000}
   bones: skeleton
+  appearance: {enabled: true, weight_mm: 1000, gate: 0.25, min_bones: 4, window: 20}
 
 transport:
   domain: 0

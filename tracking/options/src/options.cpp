@@ -94,6 +94,19 @@ std::vector<OptionProblem> option_problems(const TrackerOptions& o) {
   c.at_least("bone_warmup_hits", o.bone_warmup_hits, 1);
   c.positive("agreement_mm", o.agreement_mm);
   c.positive("confidence_time_constant_s", o.confidence_time_constant_s);
+  c.non_negative("appearance.weight_mm", o.appearance.weight_mm);
+  c.non_negative("appearance.gate", o.appearance.gate);
+  c.at_least("appearance.min_bones", o.appearance.min_bones, 1);
+  if (c.finite("appearance.window", o.appearance.window) && !(o.appearance.window >= 1))
+    c.add("appearance.window",
+          "appearance.window must be >= 1 (got " + show(o.appearance.window) + ")");
+  if (o.appearance.enabled && o.bones.empty())
+    c.add("appearance.enabled",
+          "appearance.enabled needs bones (the descriptor has one colour per bone)");
+  else if (o.appearance.enabled && o.appearance.min_bones > static_cast<int>(o.bones.size()))
+    c.add("appearance.min_bones", "appearance.min_bones must be <= the number of bones (" +
+                                      std::to_string(o.bones.size()) + "), got " +
+                                      std::to_string(o.appearance.min_bones));
   return out;
 }
 

@@ -50,6 +50,10 @@ struct PredRow {
   // empty when the file gave none. No metric reads them; `mvpctl track` feeds them to the tracker
   // as the daemon does.
   std::vector<double> joint_scores;
+  // The colour descriptor the tracker reads with tracking.appearance ("appearance" in the file:
+  // 3 values 0..1 per bone, null where no camera saw the bone, stored here as NaN); empty when
+  // the file gave none. No metric reads it; `mvpctl track` feeds it to the tracker.
+  std::vector<double> appearance;
 
   bool kept() const { return valid >= 0.0; }
   bool tracked() const { return id > 0; }

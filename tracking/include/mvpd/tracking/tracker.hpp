@@ -4,8 +4,9 @@
 // gated; a recently matched track may take back a detection the NMS suppressed), track life
 // (tentative -> confirmed -> coasting -> deleted), per-joint smoothing (Kalman or One Euro, real
 // dt; optionally published from a second, quicker Kalman filter that association never reads),
-// bone-length consistency, per-joint confidence. docs/tracking.md explains each stage and its
-// options.
+// bone-length consistency, per-joint confidence. With appearance.enabled, detections' colour
+// descriptors (mvpd::appearance) keep different people apart in association and rescue.
+// docs/tracking.md explains each stage and its options.
 //
 // Thread context: a Tracker is a plain object for one thread (the daemon's inference worker,
 // `mvpctl predict`'s loop); it has no locks, starts no threads, never blocks and does no I/O.
@@ -35,6 +36,9 @@ struct Detection {
   float score = 0;                      // 0..1
   std::vector<Joint3> joints_mm;        // TrackerOptions::num_joints entries
   std::vector<float> joint_confidence;  // same length, 0..1; or empty: all 1
+  // 3 values per bone of TrackerOptions::bones (NaN: unseen), or empty: none. Read only with
+  // appearance.enabled; another length is ignored (TrackerStats::appearance_ignored).
+  std::vector<float> appearance;
 };
 
 // The same input without a vector per person (what an inference output can point at directly):
@@ -44,6 +48,8 @@ struct DetectionBatch {
   const float* scores = nullptr;            // persons values
   const Joint3* joints_mm = nullptr;        // persons * num_joints
   const float* joint_confidence = nullptr;  // persons * num_joints, or nullptr: all 1
+  const float* appearance = nullptr;        // persons * appearance_dims, or nullptr: none
+  std::size_t appearance_dims = 0;          // 3 x bones (another count is ignored)
 };
 
 enum class TrackState : std::uint8_t {
@@ -78,6 +84,8 @@ struct TrackerStats {
   std::uint64_t tracks_confirmed = 0;
   std::uint64_t tracks_deleted = 0;
   std::uint64_t non_monotonic_stamps = 0;  // stamps not after the previous one (taken as +1 ms)
+  std::uint64_t appearance_ignored = 0;    // descriptors of the wrong length (appearance.enabled)
+  std::uint64_t appearance_refused = 0;    // pairs the appearance gate kept apart
 };
 
 class Tracker {
@@ -132,12 +140,15 @@ class Tracker {
     std::vector<std::uint32_t> bone_n;
     Vec3d centroid{};         // of the predicted joints
     bool all_usable = false;  // every joint initialised and confident enough to compare
+    std::vector<float> look;  // appearance: running mean descriptor (NaN: bone never seen)
+    std::vector<std::uint32_t> look_n;  // per bone: measurements in the mean (capped at window)
   };
 
   explicit Tracker(const TrackerOptions& options);
 
   void begin_frame(std::size_t persons);
-  void add_detection(int source, float score, const Joint3* joints, const float* conf);
+  void add_detection(int source, float score, const Joint3* joints, const float* conf,
+                     const float* appearance);
   const std::vector<TrackedPerson>& run(std::int64_t stamp_ns);
   void predict(Track& t, std::int64_t stamp_ns);
   void refresh_centroid(Track& t) const;
@@ -157,6 +168,14 @@ class Tracker {
   double det_distance(int a, int b, double limit) const;
   double track_distance(const Track& t, int det, double limit) const;
   bool usable(float conf) const;
+  // Appearance distance (AppearanceOptions) of a track and a detection; NaN when the cue is off
+  // or silent (too few bones seen in both).
+  double track_appearance(const Track& t, int det) const;
+  double appearance_distance(const float* a, const float* b) const;
+  // The gate: true when the distance says they are different persons.
+  bool apart(double appearance) const {
+    return options_.appearance.gate > 0 && appearance > options_.appearance.gate;
+  }
 
   TrackerOptions options_;
   KalmanOptions output_kalman_;  // options_.kalman with the output filter's process noise
@@ -174,12 +193,15 @@ class Tracker {
   std::vector<float> det_conf_;  // 0 where the joint is unusable
   std::vector<Vec3d> det_centroid_;
   std::vector<char> det_all_usable_;
-  std::vector<int> det_order_;    // by score, descending
-  std::vector<int> det_owner_;    // NMS: -1 kept, else the detection that suppressed it
-  std::vector<int> kept_;         // detections surviving the NMS
-  std::vector<int> det_track_;    // per detection: the slot it was matched to, or -1
-  std::vector<int> rescue_rows_;  // rescue_suppressed(): candidate track slots
-  std::vector<int> rescue_cols_;  // ... and suppressed detections
+  std::vector<float> det_look_;               // appearance: det * look_dims_ values (NaN: unseen)
+  std::size_t look_dims_ = 0;                 // 3 x bones with appearance.enabled, else 0
+  mutable std::vector<double> look_scratch_;  // per-bone distances for the median
+  std::vector<int> det_order_;                // by score, descending
+  std::vector<int> det_owner_;                // NMS: -1 kept, else the detection that suppressed it
+  std::vector<int> kept_;                     // detections surviving the NMS
+  std::vector<int> det_track_;                // per detection: the slot it was matched to, or -1
+  std::vector<int> rescue_rows_;              // rescue_suppressed(): candidate track slots
+  std::vector<int> rescue_cols_;              // ... and suppressed detections
 
   // Tracks live in recycled slots, so their per-joint buffers survive deletion; order_ lists the
   // live slots by id (ids only grow, so appending keeps it sorted).

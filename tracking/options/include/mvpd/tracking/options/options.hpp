@@ -50,6 +50,29 @@ struct KalmanOptions {
   double output_process_noise_mm_s2 = 0.0;
 };
 
+// The appearance cue (docs/tracking.md, "Appearance"): detections may carry a colour descriptor,
+// 3 values (B G R, 0..1, NaN where unseen) per bone of `bones`, which mvpd::appearance samples
+// from the camera images. The distance of two descriptors is the median, over the bones seen in
+// both (at least min_bones), of their colours' Euclidean distance (0..1.73). Positions tell two
+// people apart while they are apart; clothes tell them apart when they stand close, cross, or one
+// comes back after a miss.
+struct AppearanceOptions {
+  // Off: descriptors are ignored (and the daemon computes none).
+  bool enabled = false;
+  // Association cost added per unit of distance (mm per unit): at 1000, a track whose clothes
+  // differ by 0.1 must be 100 mm nearer in pose to win the same detection.
+  double weight_mm = 1000.0;  // >= 0
+  // Distance above which a detection is another person: never matched to the track (nor
+  // rescued by it). 0: no gate. On the demo's walkers one person's descriptors differ by < 0.1
+  // in nine frame sets of ten, two persons' by > 0.34 in 99 pairs of 100. The NMS and the spawn
+  // check stay by pose: a badly placed detection samples other colours (docs/tracking.md).
+  double gate = 0.25;  // >= 0
+  int min_bones = 4;   // >= 1: fewer bones seen in both: no distance (the cue is silent)
+  // A track's descriptor is the running mean of its matched detections', over about this many
+  // matches (a person turning shows another side).
+  double window = 20.0;  // >= 1
+};
+
 struct TrackerOptions {
   // Number of joints of every detection (15 for the Panoptic skeleton MvP predicts). Detections
   // with another count are ignored (counted in TrackerStats::ignored_detections).
@@ -128,6 +151,9 @@ struct TrackerOptions {
   // averages have the time constant confidence_time_constant_s.
   double agreement_mm = 100.0;              // > 0
   double confidence_time_constant_s = 0.2;  // > 0
+
+  // Appearance descriptors (needs bones: one colour per bone).
+  AppearanceOptions appearance;
 };
 
 // The fields, in YAML key form, of the one sentence each that validate() reports.
