@@ -5,8 +5,9 @@
 # training drew its scenes from seeds 1, 2, 3 and 8-11 (scripts/train-demo-model.sh), the demo
 # shows seed 7, scripts/eval-demo-model.sh takes 1000 and 2001-2004, and demo.yaml's tracking
 # section was tuned on 4001-4016 (docs/performance.md). Of the twelve held-out seeds, 3001-3006
-# were read frame by frame while the tracker was developed (2026-12-24); 3007-3012 were not. One mvpctl predict per
-# sequence writes the tracked stream (-o) and the raw network output of the same forward passes
+# were read frame by frame while the tracker was developed (2026-12-24); 3007-3012 were not.
+# 3013-3024 (MVPD_TRACKING_SEEDS) were first run for the appearance cue's check and are the
+# unseen set for the next change. One mvpctl predict per sequence writes the tracked stream (-o) and the raw network output of the same forward passes
 # (--raw-output); mvpctl eval scores both:
 #   - `eval --tracking` (tracked) and `eval --tracking --raw-predictions` (raw): IDF1, MOTA, id
 #     switches, false positives, misses, jitter (mm/frame^2; x 100 for mm/s^2 at 10 fps);

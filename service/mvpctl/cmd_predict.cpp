@@ -99,8 +99,10 @@ nlohmann::json pred_entry(const inf::PoseBatch& batch, int p, const float* appea
   if (appearance) {
     nlohmann::json a = nlohmann::json::array();
     for (int i = 0; i < dims; ++i) {
+      // Exact (the shortest text that reads back to the same float): `mvpctl track` must feed
+      // the tracker what predict fed it.
       if (std::isfinite(appearance[i]))
-        a.push_back(std::round(appearance[i] * 1e4) / 1e4);
+        a.push_back(appearance[i]);
       else
         a.push_back(nullptr);
     }

@@ -59,7 +59,9 @@ TEST(DemoTracking, OnePersonPerSyntheticPerson) {
   // a margin, not the 2.7-3.3, which 2 of the 11 runs missed: a run outside them is a
   // tracker fault, not a stretch the model finds hard. With the stage-7 model and the section
   // of 2026-12-24: 8 stretches 2.77-2.95, 10 runs 2.58-2.95 with 3 ids (the daemon at 10 sets/s);
-  // with the output filter and 1.5 s coasting, 8 stretches 2.77-2.95, 6 runs 2.73-2.95, 3 ids.
+  // with the output filter and 1.5 s coasting, 8 stretches 2.77-2.95, 6 runs 2.73-2.95, 3 ids;
+  // with the appearance cue, 8 stretches 2.77-3.05 (3-4 ids), 8 runs 2.60-2.95, 3 ids (4 runs
+  // without it in the same hour: 2.55-2.95), under four busy loops 2.78 and 2.80 with 3 and 4.
   // A sanitizer tree infers one set in 2-3 s, so its 60 frames are 2.5 minutes of the scene
   // with 2-3 s between them: every miss of the model then outlasts coast_s, and more ids and
   // fewer persons are right there (TSan, stage-2 model: 6 ids). Such a tree checks the wide

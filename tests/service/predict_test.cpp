@@ -388,15 +388,18 @@ TEST_F(Predict, TracksByDefaultOnTheScenesClock) {
 }
 
 // Catches `mvpctl track` replaying anything but the tracker predict ran (the rig's options, the
-// kept rows, their joint scores, the frames' capture times): on predict's --raw-output it must
-// give predict's tracked file exactly ("row" naming the raw row predict's "query" came from);
-// frames without "stamp_ns" refused unless --fps times them; --threshold not filtering; joint
-// scores ignored (all 0: no joint is usable, so no track); a rig without tracking accepted.
+// kept rows, their joint scores and appearance descriptors, the frames' capture times): on
+// predict's --raw-output it must give predict's tracked file exactly ("row" naming the raw row
+// predict's "query" came from); frames without "stamp_ns" refused unless --fps times them;
+// --threshold not filtering; joint scores ignored (all 0: no joint is usable, so no track); a rig
+// without tracking accepted.
 TEST_F(Predict, TrackReplaysPredictsTracker) {
+  // With the appearance cue, so that the descriptors predict writes are what it tracked with.
   const std::string eager = tmp_.write("eager-track.yaml", slurp(kRig) + R"(
 tracking:
   confirm_hits: 1
   confirm_window: 1
+  appearance: {enabled: true}
 )");
   const std::string off =
       tmp_.write("off-track.yaml", slurp(kRig) + "\ntracking: {enabled: false}\n");
@@ -436,6 +439,21 @@ tracking:
   }
   EXPECT_GT(rows, 0u) << "confirm_hits 1 published nothing";
   EXPECT_EQ(mvpctl({"eval", "--tracking", replay}).exit_code, 0);
+  // Every raw row carries its descriptor: 3 values per bone of the skeleton, a number 0..1 or
+  // null (unseen).
+  std::size_t described = 0;
+  for (const auto& f : w) {
+    for (const auto& q : f.at("pred")) {
+      ASSERT_EQ(q.at("appearance").size(), 42u);
+      for (const auto& v : q.at("appearance")) {
+        if (v.is_null()) continue;
+        EXPECT_GE(v.get<double>(), 0.0);
+        EXPECT_LE(v.get<double>(), 1.0);
+        ++described;
+      }
+    }
+  }
+  EXPECT_GT(described, 0u) << "no bone of any row was seen";
 
   // Without stamps: refused, then timed by --fps (frame k of stride 2 at 30 fps is k / 15 s).
   json unstamped = json::parse(slurp(raw));
