@@ -105,6 +105,8 @@ void Describer::describe(const std::vector<cv::Mat>& views, const float* joints_
   seen.resize(np * nb * nv * 3);
   seen_n.assign(np * nb, 0);
   segments.resize(np * nb);
+  std::vector<Box>& boxes = boxes_;
+  boxes.resize(np);
   world.resize(static_cast<std::size_t>(nj) * 3);
   pixels.resize(static_cast<std::size_t>(nj) * 2);
   for (std::size_t v = 0; v < nv; ++v) {
@@ -133,10 +135,27 @@ void Describer::describe(const std::vector<cv::Mat>& views, const float* joints_
         s.valid = std::isfinite(s.u0) && std::isfinite(s.v0) && std::isfinite(s.u1) &&
                   std::isfinite(s.v1);
       }
+      // The person's footprint in this view: its bones' box, widened by the largest capsule
+      // radius, and its nearest depth. Most samples lie outside most persons' boxes.
+      Box& box = boxes[p];
+      box = Box{};
+      for (int b = 0; b < nb; ++b) {
+        const Segment& s = segments[p * nb + b];
+        if (!s.valid) continue;
+        const double r = options_.occluder_radius_mm * cam.fx() / std::min(s.z0, s.z1);
+        box.u0 = std::min({box.u0, s.u0 - r, s.u1 - r});
+        box.u1 = std::max({box.u1, s.u0 + r, s.u1 + r});
+        box.v0 = std::min({box.v0, s.v0 - r, s.v1 - r});
+        box.v1 = std::max({box.v1, s.v0 + r, s.v1 + r});
+        box.z = std::min({box.z, s.z0, s.z1});
+      }
     }
     auto hidden = [&](std::size_t p, double u, double w, double z) {
       for (std::size_t q = 0; q < np; ++q) {
         if (q == p || same[p * np + q]) continue;
+        const Box& box = boxes[q];
+        if (box.z >= z - kOcclusionMarginMm || u < box.u0 || u > box.u1 || w < box.v0 || w > box.v1)
+          continue;
         for (int b = 0; b < nb; ++b) {
           const Segment& s = segments[q * nb + b];
           if (!s.valid) continue;

@@ -79,6 +79,10 @@ class Describer {
     double z0 = 0, z1 = 0;                  // camera depth, mm
   };
   mutable std::vector<Segment> segments_;
+  struct Box {  // a person's footprint in one view: pixels, and its nearest depth (mm)
+    double u0 = 1e300, u1 = -1e300, v0 = 1e300, v1 = -1e300, z = 1e300;
+  };
+  mutable std::vector<Box> boxes_;
 };
 
 }  // namespace mvpd::appearance
