@@ -16,41 +16,18 @@
 
 #include "mvpd/appearance/describer.hpp"
 #include "mvpd_test/count_allocations.hpp"
+#include "mvpd_test/ring_camera.hpp"
 
 namespace {
 
 using mvpd::appearance::Describer;
-
-constexpr double kPi = 3.14159265358979323846;
-
-mvpd::calib::Camera ring_camera(int i, int n, int w, int h) {
-  const double a = 2 * kPi * i / n + 0.3;
-  const double C[3] = {4500 * std::cos(a), 4500 * std::sin(a), 2200};
-  double f[3] = {-C[0], -C[1], 1000 - C[2]};
-  const double nf = std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
-  for (double& v : f) v /= nf;
-  double r[3] = {f[1], -f[0], 0};
-  const double nr = std::hypot(r[0], r[1]);
-  for (double& v : r) v /= nr;
-  const double d[3] = {f[1] * r[2] - f[2] * r[1], f[2] * r[0] - f[0] * r[2],
-                       f[0] * r[1] - f[1] * r[0]};
-  mvpd::calib::Camera cam;
-  cam.width = w;
-  cam.height = h;
-  const double fx = 0.875 * w;
-  cam.K = {{{fx, 0, w / 2.0}, {0, fx, h / 2.0}, {0, 0, 1}}};
-  cam.R = {{{r[0], r[1], r[2]}, {d[0], d[1], d[2]}, {f[0], f[1], f[2]}}};
-  for (int k = 0; k < 3; ++k)
-    cam.t[k] = -(cam.R[k][0] * C[0] + cam.R[k][1] * C[1] + cam.R[k][2] * C[2]);
-  return cam;
-}
 
 void BM_Describe(benchmark::State& state) {
   const int persons = static_cast<int>(state.range(0));
   std::vector<mvpd::calib::Camera> cams;
   std::vector<cv::Mat> views;
   for (int c = 0; c < 5; ++c) {
-    cams.push_back(ring_camera(c, 5, 640, 480));
+    cams.push_back(mvpd_test::ring_camera(c, 5, 640, 480));
     cv::Mat img(480, 640, CV_8UC3);
     cv::randu(img, cv::Scalar::all(0), cv::Scalar::all(255));
     views.push_back(img);

@@ -20,6 +20,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "../src/appearance_setup.hpp"
 #include "../src/inference_setup.hpp"
 #include "commands.hpp"
 #include "mvpd/appearance/describer.hpp"
@@ -264,14 +265,10 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
   }
   std::optional<appearance::Describer> describer;
   std::vector<float> descriptors;
+  // Whenever the rig's tracking has bones, so that the raw rows can be replayed with the cue on
+  // or off (`mvpctl track`); the tracker reads them only with tracking.appearance.enabled.
   if (!rig.tracking.options.bones.empty()) {
-    appearance::DescriberOptions o;
-    o.bones = rig.tracking.options.bones;
-    o.num_joints = rig.tracking.options.num_joints;
-    o.min_joint_confidence = rig.tracking.options.joint_confidence_threshold;
-    std::vector<calib::Camera> cams;
-    for (const auto& c : rig.cameras) cams.push_back(c.calibration);
-    auto d = appearance::Describer::create(o, std::move(cams));
+    auto d = service::make_describer(rig);
     if (!d.ok()) fail(d.error(), "appearance");
     describer.emplace(std::move(d).value());
   }

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <thread>
 
+#include "appearance_setup.hpp"
 #include "frame_link.hpp"
 #include "inference_setup.hpp"
 #include "inference_worker.hpp"
@@ -141,15 +142,7 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
   }
   std::optional<appearance::Describer> describer;
   if (tracker && rig.tracking.options.appearance.enabled) {
-    // The tracker's bones in the rig's cameras (the views the worker hands the model).
-    appearance::DescriberOptions ao;
-    ao.bones = rig.tracking.options.bones;
-    ao.num_joints = rig.tracking.options.num_joints;
-    ao.min_joint_confidence = rig.tracking.options.joint_confidence_threshold;
-    std::vector<calib::Camera> cameras;
-    for (const auto& c : rig.cameras) cameras.push_back(c.calibration);
-    MVPD_ASSIGN_OR_RETURN(appearance::Describer made,
-                          appearance::Describer::create(std::move(ao), std::move(cameras)));
+    MVPD_ASSIGN_OR_RETURN(appearance::Describer made, make_describer(rig));
     describer.emplace(std::move(made));
     const auto& a = rig.tracking.options.appearance;
     spdlog::info("tracking appearance on: {} bone colours, weight {} mm, gate {}, window {}",
