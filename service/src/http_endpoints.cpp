@@ -212,6 +212,14 @@ void Daemon::write_metrics(http::MetricsWriter& w) const {
             static_cast<double>(wc.live_tracks));
     w.counter("mvpd_tracks_created_total", "Track ids handed out so far.", none,
               static_cast<double>(wc.tracks_created));
+    if (rig_.tracking.options.appearance.enabled) {
+      w.counter("mvpd_appearance_persons_described_total",
+                "Detections given a colour descriptor from the camera views.", none,
+                static_cast<double>(wc.persons_described));
+      w.counter("mvpd_appearance_refused_total",
+                "Detection-track pairs the appearance gate kept apart.", none,
+                static_cast<double>(wc.appearance_refused));
+    }
   }
   w.gauge("mvpd_process_resident_memory_bytes", "Resident set size of the daemon.", none,
           resident_bytes());

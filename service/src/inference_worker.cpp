@@ -94,6 +94,8 @@ WorkerCounters InferenceWorker::counters() const {
   c.publish_errors = publish_errors_.load(std::memory_order_relaxed);
   c.live_tracks = live_tracks_.load(std::memory_order_relaxed);
   c.tracks_created = tracks_created_.load(std::memory_order_relaxed);
+  c.persons_described = persons_described_.load(std::memory_order_relaxed);
+  c.appearance_refused = appearance_refused_.load(std::memory_order_relaxed);
   return c;
 }
 
@@ -162,6 +164,8 @@ void InferenceWorker::run() {
       describer_->describe(views, any ? inferred.persons.joints_mm(0) : nullptr,
                            any ? inferred.persons.joint_scores(0) : nullptr,
                            static_cast<std::size_t>(inferred.persons.size()), descriptors_);
+      persons_described_.fetch_add(static_cast<std::uint64_t>(inferred.persons.size()),
+                                   std::memory_order_relaxed);
     }
     for (auto& v : views) v.release();
     set.clear();
@@ -217,6 +221,7 @@ void InferenceWorker::run() {
       const std::vector<tracking::TrackedPerson>& tracks = tracker_->update(batch, stamp);
       live_tracks_.store(tracker_->live_tracks(), std::memory_order_relaxed);
       tracks_created_.store(tracker_->stats().tracks_created, std::memory_order_relaxed);
+      appearance_refused_.store(tracker_->stats().appearance_refused, std::memory_order_relaxed);
       resize_persons(frame.persons, tracks.size(), spare_persons_);
       for (std::size_t t = 0; t < tracks.size(); ++t) {
         const tracking::TrackedPerson& src = tracks[t];

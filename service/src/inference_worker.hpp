@@ -62,6 +62,10 @@ struct WorkerCounters {
   // (tentative, confirmed, coasting, hidden) after the last frame set.
   std::uint64_t live_tracks = 0;
   std::uint64_t tracks_created = 0;  // ids handed out so far (the last id)
+  // Appearance cue (zero when it is off): persons described from the views, and
+  // detection-track pairs its gate kept apart (TrackerStats::appearance_refused).
+  std::uint64_t persons_described = 0;
+  std::uint64_t appearance_refused = 0;
 };
 
 struct WorkerLatency {
@@ -133,7 +137,8 @@ class InferenceWorker {
   std::atomic<double> threshold_;
   std::atomic<std::int64_t> heartbeat_ns_{0};
   std::atomic<std::uint64_t> sets_in_{0}, sets_inferred_{0}, inference_errors_{0},
-      frames_published_{0}, publish_errors_{0}, live_tracks_{0}, tracks_created_{0};
+      frames_published_{0}, publish_errors_{0}, live_tracks_{0}, tracks_created_{0},
+      persons_described_{0}, appearance_refused_{0};
   WorkerLatency latency_;
 
   mutable std::mutex fatal_mutex_;

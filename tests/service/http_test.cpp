@@ -129,6 +129,18 @@ TEST(DaemonHttp, DemoHealthMetricsAndPrometheusScrape) {
             0);
   EXPECT_EQ(sample_value(metrics.body, "mvpd_health_state{state=\"running\"}"), 1);
   EXPECT_GT(sample_value(metrics.body, "mvpd_process_resident_memory_bytes"), 1e6);
+  // demo.yaml turns the appearance cue on: the worker describes every inferred set's persons
+  // (catches a describer that is configured but never fed the views).
+  // The first sets may hold nobody yet: give the scene's three people a few seconds.
+  EXPECT_GE(sample_value(metrics.body, "mvpd_appearance_refused_total"), 0);
+  double described = sample_value(metrics.body, "mvpd_appearance_persons_described_total");
+  for (const auto until = std::chrono::steady_clock::now() + 30s;
+       described <= 0 && std::chrono::steady_clock::now() < until;) {
+    std::this_thread::sleep_for(200ms);
+    described =
+        sample_value(http_get(9464, "/metrics").body, "mvpd_appearance_persons_described_total");
+  }
+  EXPECT_GT(described, 0);
   EXPECT_EQ(http_get(9464, "/nope").status, 404);
 
   if (!fs::exists("/usr/bin/prometheus")) {
