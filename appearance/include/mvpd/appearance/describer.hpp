@@ -12,7 +12,7 @@
 //
 // Layout: persons x dims() floats, dims() = 3 x bones, B G R in 0..1 per bone. The tracker
 // compares two descriptors by the median colour distance over the bones seen in both
-// (tracking/options/options.hpp, appearance_*).
+// (tracking::AppearanceOptions in mvpd/tracking/options/options.hpp).
 //
 // Thread context: a Describer belongs to one thread at a time (describe() reuses its scratch
 // buffers: the daemon's inference worker, `mvpctl predict`'s loop). It never blocks, does no I/O
