@@ -6,6 +6,8 @@
 #include <limits>
 #include <string>
 
+#include "mvpd/base/median.hpp"
+
 namespace mvpd::appearance {
 namespace {
 
@@ -20,13 +22,6 @@ constexpr double kLimbRadiusMm = 60;
 // Where along a bone the samples sit (fractions from its first joint).
 constexpr std::array<double, 3> kAlong = {0.3, 0.5, 0.7};
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
-
-float median(float* v, int n) {
-  std::nth_element(v, v + n / 2, v + n);
-  const float hi = v[n / 2];
-  if (n % 2) return hi;
-  return 0.5f * (hi + *std::max_element(v, v + n / 2));
-}
 
 double depth(const calib::Camera& c, const double* X) {
   return c.R[2][0] * X[0] + c.R[2][1] * X[1] + c.R[2][2] * X[2] + c.t[2];
@@ -210,7 +205,7 @@ void Describer::describe(const std::vector<cv::Mat>& views, const float* joints_
         for (int k = 0; k < 3; ++k) {
           float c[kAlong.size()];
           for (int i = 0; i < n; ++i) c[i] = colour[i][k];
-          dst[k] = median(c, n);
+          dst[k] = median_in_place(c, c + n);
         }
         seen_n[pb]++;
       }
@@ -224,7 +219,7 @@ void Describer::describe(const std::vector<cv::Mat>& views, const float* joints_
     if (n == 0) continue;
     for (int k = 0; k < 3; ++k) {
       for (int i = 0; i < n; ++i) channel[i] = seen[(pb * nv + i) * 3 + k];
-      out[pb * 3 + k] = median(channel.data(), n);
+      out[pb * 3 + k] = median_in_place(channel.data(), channel.data() + n);
     }
   }
 }

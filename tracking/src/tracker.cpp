@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "mvpd/base/median.hpp"
+
 namespace mvpd::tracking {
 namespace {
 
@@ -414,15 +416,11 @@ double Tracker::appearance_distance(const float* a, const float* b) const {
   const std::size_t n = look_scratch_.size();
   if (n == 0 || n < static_cast<std::size_t>(options_.appearance.min_bones))
     return std::numeric_limits<double>::quiet_NaN();
-  auto mid = look_scratch_.begin() + static_cast<std::ptrdiff_t>(n / 2);
-  std::nth_element(look_scratch_.begin(), mid, look_scratch_.end());
-  if (n % 2) return *mid;
-  return 0.5 * (*mid + *std::max_element(look_scratch_.begin(), mid));
+  return median_in_place(look_scratch_.begin(), look_scratch_.end());
 }
 
 double Tracker::track_appearance(const Track& t, int det) const {
-  if (look_dims_ == 0 || t.look.size() != look_dims_)
-    return std::numeric_limits<double>::quiet_NaN();
+  if (look_dims_ == 0) return std::numeric_limits<double>::quiet_NaN();
   return appearance_distance(t.look.data(), &det_look_[static_cast<std::size_t>(det) * look_dims_]);
 }
 
