@@ -73,7 +73,7 @@ for r in rows[1:]:
         sites[(thread, offset)] += int(n)
         continue
     thread, obj, n = r.split("\t")
-    group = re.sub(r"\d+$", "N", thread) if thread.startswith(("cap-cam", "civetweb")) else thread
+    group = re.sub(r"\d+$", "N", thread) if thread.startswith(("cap-cam", "http-io")) else thread
     by[(group, obj)] += int(n)
 print(f"{'thread':16s} {'code':24s} {'allocations':>12s} {'per set':>10s} {'per s':>10s}")
 for (thread, obj), n in sorted(by.items(), key=lambda kv: -kv[1]):

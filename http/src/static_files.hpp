@@ -1,5 +1,5 @@
 // Static files from one asset folder (internal to mvpd::http). The request path arrives
-// percent-decoded exactly once (by civetweb's mg_url_decode, in server.cpp); what is left must be
+// percent-decoded exactly once (decode_path, in server.cpp); what is left must be
 // a plain relative path whose canonical form stays inside the folder.
 #pragma once
 

@@ -66,8 +66,7 @@ Status Daemon::start_http() {
   }
   http::HttpOptions o;
   o.listen = listen;
-  o.max_connections = 8;
-  o.max_stream_clients = 0;  // no streams here: every worker answers requests
+  o.max_stream_clients = 0;  // no streams here
   o.request_timeout_ms = 5000;
   // http_ is set before the server starts: the handlers (write_metrics) read it.
   http_ = std::make_unique<http::HttpServer>(o);

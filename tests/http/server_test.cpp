@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include "mvpd/http/server.hpp"
@@ -89,7 +90,7 @@ class HttpServerTest : public ::testing::Test {
 
 // Routes answer with their status, type and body; the query string reaches the handler; an
 // unknown path is 404 and a throwing handler 500, and the server keeps serving. Catches broken
-// dispatch and an exception escaping into civetweb.
+// dispatch and an exception escaping into the I/O threads.
 TEST_F(HttpServerTest, RoutesNotFoundAndHandlerErrors) {
   HttpServer server = start();
   auto r = http_get(server.port(), "/hello?x=1");
@@ -102,19 +103,89 @@ TEST_F(HttpServerTest, RoutesNotFoundAndHandlerErrors) {
   EXPECT_GE(server.counters().not_found, 1u);
 }
 
-// Read-only: every method but GET is refused with 405 and Allow: GET, and nothing is written.
-// Catches a route or file reachable by POST/PUT/DELETE.
-TEST_F(HttpServerTest, EveryMethodButGetIs405) {
+// Read-only: every method but GET and HEAD is refused with 405 and Allow: GET, HEAD, and nothing
+// is written. Catches a route or file reachable by POST/PUT/DELETE.
+TEST_F(HttpServerTest, EveryMethodButGetAndHeadIs405) {
   HttpServer server = start();
-  for (const std::string method : {"POST", "PUT", "DELETE", "PATCH", "OPTIONS", "HEAD"}) {
+  for (const std::string method : {"POST", "PUT", "DELETE", "PATCH", "OPTIONS", "CONNECT"}) {
     for (const std::string target : {"/hello", "/index.html", "/new.txt"}) {
       auto c = exchange(server.port(), method + " " + target +
                                            " HTTP/1.1\r\nHost: x\r\nContent-Length: 3\r\n\r\nabc");
       EXPECT_EQ(c.status(), 405) << method << " " << target << ": " << c.received;
-      EXPECT_NE(c.received.find("Allow: GET"), std::string::npos) << c.received;
+      EXPECT_NE(c.received.find("Allow: GET, HEAD"), std::string::npos) << c.received;
     }
   }
   EXPECT_FALSE(fs::exists(assets_ / "new.txt"));
+}
+
+// HEAD of a GET route, a static file or a stream answers what GET would (status, type, length)
+// with no body; HEAD of an unknown path is 404. Catches HEAD refused with 405 (probes and
+// caches use it) and a body sent after a HEAD's headers.
+TEST_F(HttpServerTest, HeadAnswersLikeGetWithoutBody) {
+  HttpServer server(HttpOptions{});
+  server.get("/hello", [](const Request&) {
+    return Response{200, "text/plain; charset=utf-8", "hello world", {}};
+  });
+  server.stream("/events");
+  ASSERT_TRUE(server.start().ok());
+  for (const auto& [target, type, length] :
+       std::vector<std::tuple<std::string, std::string, std::string>>{
+           {"/hello", "text/plain; charset=utf-8", "11"}}) {
+    auto c = exchange(server.port(), "HEAD " + target + " HTTP/1.1\r\nHost: x\r\n\r\n");
+    EXPECT_EQ(c.status(), 200) << c.received;
+    EXPECT_NE(c.received.find("Content-Type: " + type + "\r\n"), std::string::npos) << c.received;
+    EXPECT_NE(c.received.find("Content-Length: " + length + "\r\n"), std::string::npos)
+        << c.received;
+    EXPECT_EQ(c.received.substr(c.received.find("\r\n\r\n") + 4), "") << "a body after HEAD";
+  }
+  auto s = exchange(server.port(), "HEAD /events HTTP/1.1\r\nHost: x\r\n\r\n");
+  EXPECT_EQ(s.status(), 200) << s.received;
+  EXPECT_NE(s.received.find("Content-Type: text/event-stream"), std::string::npos);
+  EXPECT_EQ(s.received.substr(s.received.find("\r\n\r\n") + 4), "") << "events after HEAD";
+  EXPECT_EQ(exchange(server.port(), "HEAD /nope HTTP/1.1\r\nHost: x\r\n\r\n").status(), 404);
+}
+
+// HEAD of a static file: the file's type and length, no content.
+TEST_F(HttpServerTest, HeadOfStaticFile) {
+  HttpServer server = start();
+  auto c = exchange(server.port(), "HEAD /app.js HTTP/1.1\r\nHost: x\r\n\r\n");
+  EXPECT_EQ(c.status(), 200) << c.received;
+  EXPECT_NE(c.received.find("Content-Type: text/javascript; charset=utf-8\r\n"), std::string::npos);
+  EXPECT_NE(c.received.find("Content-Length: 15\r\n"), std::string::npos) << c.received;
+  EXPECT_EQ(c.received.find("console.log"), std::string::npos) << "a body after HEAD";
+}
+
+// Declared request bodies are judged before a byte of them is read: a POST declaring 100 MB gets
+// 405 at once, a GET declaring 100 MB (or a chunked one) 413 at once, and a GET with a small
+// body that trickles in is cut off after body_timeout_ms. Catches a server that reads (or waits
+// for) a body no route takes.
+TEST_F(HttpServerTest, DeclaredBodiesAreRefusedAtOnceAndSlowBodiesCutOff) {
+  HttpOptions o;
+  o.body_timeout_ms = 500;
+  HttpServer server = start(o);
+  const auto quick = [&](const std::string& request, int status) {
+    const auto t0 = std::chrono::steady_clock::now();
+    RawConnection c(server.port());
+    c.send(request);
+    c.read(5s, "\r\n\r\n");
+    EXPECT_EQ(c.status(), status) << request << " -> " << c.received;
+    EXPECT_LT(std::chrono::steady_clock::now() - t0, 1s) << request;
+  };
+  quick("POST /hello HTTP/1.1\r\nHost: x\r\nContent-Length: 104857600\r\n\r\n", 405);
+  quick("GET /hello HTTP/1.1\r\nHost: x\r\nContent-Length: 104857600\r\n\r\n", 413);
+  quick("GET /hello HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: chunked\r\n\r\n", 413);
+  // A small body sent whole is read and ignored.
+  auto small =
+      exchange(server.port(), "GET /hello?b HTTP/1.1\r\nHost: x\r\nContent-Length: 4\r\n\r\nbody");
+  EXPECT_EQ(small.status(), 200) << small.received;
+  // A declared body of 100 bytes of which 2 arrive: closed without an answer after ~500 ms.
+  RawConnection slow(server.port());
+  const auto t0 = std::chrono::steady_clock::now();
+  slow.send("GET /hello HTTP/1.1\r\nHost: x\r\nContent-Length: 100\r\n\r\nab");
+  EXPECT_TRUE(slow.read(5s)) << "the slow body was never cut off";
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 3s);
+  EXPECT_EQ(slow.status(), 0) << slow.received;
+  EXPECT_GE(server.counters().body_timeouts, 1u);
 }
 
 // Static files: / is index.html, nested files and symlinks that stay inside are served, each
@@ -192,8 +263,8 @@ TEST_F(HttpServerTest, RefusesEveryTraversalVariant) {
   EXPECT_EQ(http_get(server.port(), "/app.js").status, 200) << "the server stopped serving";
 }
 
-// A request head over max_request_bytes is refused at once: civetweb 1.15 answers 400 (431 is
-// accepted too, should a later civetweb send it). Catches an unbounded read of headers.
+// A request head over max_request_bytes is refused at once with 431 (400 is accepted too: both
+// say the head was not taken). Catches an unbounded read of headers.
 TEST_F(HttpServerTest, OversizedHeaderIsRefused) {
   HttpOptions o;
   o.max_request_bytes = 4096;
@@ -242,6 +313,28 @@ TEST_F(HttpServerTest, SlowClientDoesNotBlockOthers) {
   EXPECT_EQ(http_get(server.port(), "/hello").status, 200);
   EXPECT_LT(std::chrono::steady_clock::now() - t0, 400ms) << "waited for the slow client";
   EXPECT_TRUE(slow.read(5s)) << "the stalled connection was never closed";
+}
+
+// A slow loris that keeps sending one header line at a time is cut off when its request head is
+// not whole request_timeout_ms after the accept: progress does not extend the deadline. Catches
+// a per-read timeout, which a client sending a byte now and then never trips.
+TEST_F(HttpServerTest, SlowlorisWithProgressIsCutOffAtTheHeadDeadline) {
+  HttpOptions o;
+  o.request_timeout_ms = 1000;
+  HttpServer server = start(o);
+  RawConnection loris(server.port());
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_TRUE(loris.send("GET /hello HTTP/1.1\r\n"));
+  bool closed = false;
+  for (int i = 0; i < 40 && !closed; ++i) {  // at most 8 s of lines, one each 200 ms
+    closed = loris.read(200ms) || !loris.send("X-Line-" + std::to_string(i) + ": x\r\n");
+  }
+  const auto took = std::chrono::steady_clock::now() - t0;
+  EXPECT_TRUE(closed) << "the slow loris was never cut off";
+  EXPECT_LT(took, 3s);
+  EXPECT_GE(took, 900ms) << "cut off before its deadline";
+  EXPECT_EQ(loris.received.find("hello"), std::string::npos) << "the route ran";
+  EXPECT_GE(server.counters().header_timeouts, 1u);
 }
 
 // More idle connections than workers (3x max_connections, each silent) only delay others by

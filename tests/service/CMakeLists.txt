@@ -66,7 +66,7 @@ endif()
 # CPU and holds the default port 9464 and the fake camera's ports: serial, with the GigE lock.
 if(TARGET mvpd AND TARGET mvpd::http)
   add_executable(service_http_tests http_test.cpp)
-  target_link_libraries(service_http_tests PRIVATE civetweb::civetweb mvpd_test_support
+  target_link_libraries(service_http_tests PRIVATE mvpd_test_support
     nlohmann_json::nlohmann_json)
   mvpd_test_paths(service_http_tests)
   target_compile_definitions(service_http_tests PRIVATE MVPD_PATH="$<TARGET_FILE:mvpd>")

@@ -1,21 +1,21 @@
-// HTTP on loopback for tests: well-formed GETs through civetweb's client (mg_download, which
-// parses the response), and a raw socket for the malformed, slow and streaming cases where the
-// test must control every byte. Header-only; a test that includes it links civetweb::civetweb.
+// HTTP on loopback for tests: well-formed GETs (http_get, which parses the response: status,
+// Content-Type, a body delimited by Content-Length, chunks or the close), and a raw socket for
+// the malformed, slow and streaming cases where the test must control every byte. Header-only,
+// sockets only (no HTTP library: the client must not share the server's parser).
 #pragma once
 
 #include <arpa/inet.h>
-#include <civetweb.h>
 #include <netinet/in.h>
 #include <poll.h>
 #include <strings.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
-#include <mutex>
 #include <string>
 
 namespace mvpd_test {
@@ -24,36 +24,8 @@ struct HttpReply {
   int status = 0;  // 0: no connection or no response
   std::string content_type;
   std::string body;
-  std::string error;  // civetweb's message when status is 0
+  std::string error;  // why, when status is 0
 };
-
-// GET http://127.0.0.1:port<target> (target sent exactly as given). Reads the body to the end.
-inline HttpReply http_get(int port, const std::string& target) {
-  static std::once_flag once;
-  std::call_once(once, [] { mg_init_library(0); });
-  HttpReply reply;
-  char error[256] = {0};
-  const std::string request =
-      "GET " + target + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n";
-  mg_connection* conn =
-      mg_download("127.0.0.1", port, 0, error, sizeof error, "%s", request.c_str());
-  if (conn == nullptr) {
-    reply.error = error;
-    return reply;
-  }
-  const mg_response_info* info = mg_get_response_info(conn);
-  reply.status = info->status_code;
-  for (int i = 0; i < info->num_headers; ++i) {
-    if (strcasecmp(info->http_headers[i].name, "Content-Type") == 0)
-      reply.content_type = info->http_headers[i].value;
-  }
-  char buf[16384];
-  int n = 0;
-  while ((n = mg_read(conn, buf, sizeof buf)) > 0)
-    reply.body.append(buf, static_cast<std::size_t>(n));
-  mg_close_connection(conn);
-  return reply;
-}
 
 // A TCP connection to 127.0.0.1:port, closed by the destructor. rcvbuf > 0 shrinks the receive
 // buffer before connecting (a client that stops reading then fills up quickly).
@@ -67,6 +39,7 @@ class RawConnection {
     a.sin_port = htons(static_cast<std::uint16_t>(port));
     a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
     connected_ = ::connect(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
+    if (!connected_) errno_ = errno;
   }
   ~RawConnection() {
     if (fd_ >= 0) ::close(fd_);
@@ -75,6 +48,7 @@ class RawConnection {
   RawConnection& operator=(const RawConnection&) = delete;
 
   bool connected() const { return connected_; }
+  int connect_errno() const { return errno_; }
   bool send(const std::string& bytes) {
     return ::send(fd_, bytes.data(), bytes.size(), MSG_NOSIGNAL) ==
            static_cast<ssize_t>(bytes.size());
@@ -109,6 +83,73 @@ class RawConnection {
  private:
   int fd_ = -1;
   bool connected_ = false;
+  int errno_ = 0;
 };
+
+// GET http://127.0.0.1:port<target> (target sent exactly as given, with Connection: close).
+// Reads the answer to the end, at most `limit` in all (a server that never finishes is a failed
+// request, not a hung test).
+inline HttpReply http_get(int port, const std::string& target,
+                          std::chrono::milliseconds limit = std::chrono::seconds(30)) {
+  HttpReply reply;
+  RawConnection c(port);
+  if (!c.connected()) {
+    reply.error = std::string("connect: ") + std::strerror(c.connect_errno());
+    return reply;
+  }
+  if (!c.send("GET " + target + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n")) {
+    reply.error = "send failed";
+    return reply;
+  }
+  if (!c.read(limit)) {
+    reply.error = "no complete answer within the limit";
+    return reply;
+  }
+  const std::string& r = c.received;
+  const std::size_t end = r.find("\r\n\r\n");
+  if (r.rfind("HTTP/1.", 0) != 0 || r.size() < 12 || end == std::string::npos) {
+    reply.error = "not an HTTP response: " + r.substr(0, 80);
+    return reply;
+  }
+  reply.status = std::atoi(r.substr(9, 3).c_str());
+  bool chunked = false;
+  long long length = -1;
+  std::size_t line = r.find("\r\n") + 2;
+  while (line < end) {
+    const std::size_t next = r.find("\r\n", line);
+    const std::string header = r.substr(line, next - line);
+    const std::size_t colon = header.find(':');
+    if (colon != std::string::npos) {
+      const std::string name = header.substr(0, colon);
+      std::string value = header.substr(colon + 1);
+      value.erase(0, value.find_first_not_of(" \t"));
+      value.erase(value.find_last_not_of(" \t") + 1);
+      if (strcasecmp(name.c_str(), "Content-Type") == 0) reply.content_type = value;
+      if (strcasecmp(name.c_str(), "Content-Length") == 0) length = std::atoll(value.c_str());
+      if (strcasecmp(name.c_str(), "Transfer-Encoding") == 0 &&
+          strcasecmp(value.c_str(), "chunked") == 0)
+        chunked = true;
+    }
+    line = next + 2;
+  }
+  std::string body = r.substr(end + 4);
+  if (chunked) {
+    std::string joined;
+    std::size_t at = 0;
+    while (true) {
+      const std::size_t eol = body.find("\r\n", at);
+      if (eol == std::string::npos) break;
+      const unsigned long size = std::strtoul(body.substr(at, eol - at).c_str(), nullptr, 16);
+      if (size == 0 || eol + 2 + size > body.size()) break;
+      joined.append(body, eol + 2, size);
+      at = eol + 2 + size + 2;
+    }
+    body = joined;
+  } else if (length >= 0 && static_cast<std::size_t>(length) < body.size()) {
+    body.resize(static_cast<std::size_t>(length));
+  }
+  reply.body = std::move(body);
+  return reply;
+}
 
 }  // namespace mvpd_test

@@ -1,6 +1,7 @@
-// mvpd::http — a small read-only HTTP server on civetweb (Debian's libcivetweb1): GET routes,
-// static files from one asset folder, and Server-Sent Events streams to browsers. civetweb parses
-// every request; this module only decides what to answer.
+// mvpd::http — a small read-only HTTP server on Boost.Beast and Boost.Asio (Debian's Boost 1.74,
+// header-only): GET (and HEAD) routes, static files from one asset folder, and Server-Sent
+// Events streams to browsers. Beast parses every request; this module only decides what to
+// answer and enforces the limits.
 //
 // Usage (e.g. the viewer):
 //
@@ -20,16 +21,27 @@
 //
 //   // browser: new EventSource("/events").addEventListener("pose", e => JSON.parse(e.data))
 //
-// Read-only: every method but GET gets 405. Limits (HttpOptions): the request head must arrive
-// whole within request_timeout_ms (slow clients are cut off) and fit in max_request_bytes (400
-// otherwise); max_connections requests are served at once, each on one civetweb worker thread;
-// malformed requests get 400 from civetweb.
+// Read-only: GET, and HEAD (the GET answer's status and headers, no body); every other method
+// gets 405 at once, before any body is read. One request per connection. All I/O is
+// asynchronous, so a slow or silent client holds a connection slot, never a thread. Limits
+// (HttpOptions):
+// - the request head must arrive whole within request_timeout_ms of the accept (progress does
+//   not extend it: one header line per second is cut off like silence) and fit in
+//   max_request_bytes (431 otherwise); malformed requests get 400;
+// - a GET may carry a body of at most max_body_bytes (read within body_timeout_ms, ignored);
+//   a larger declared one, or a chunked one, gets 413 at once;
+// - at most max_connections connections are open at once. Overflow policy "evict oldest
+//   unanswered": a new connection closes the oldest one that is still sending its request (or
+//   lingering after its answer); when every open connection is being answered or streaming,
+//   the newcomer gets 503 and is closed. Both are counted (ServerCounters). A health probe
+//   therefore always gets a slot: slow clients are the ones evicted;
+// - a response must be written within request_timeout_ms per started MiB, a stream event batch
+//   within request_timeout_ms; a client that reads slower is disconnected.
 //
-// Threads: civetweb's master and worker threads, started by start() and joined by stop(). Route
-// handlers run on the worker threads, several at once: they must be thread-safe and quick (a
-// handler that blocks holds one of max_connections workers). A stream client holds one worker
-// for as long as it stays connected (at most max_stream_clients of them, so routes stay
-// reachable).
+// Threads: io_threads I/O threads (named http-io), started by start() and joined by stop(),
+// with ordinary stacks. Route handlers run on them, several at once: they must be thread-safe
+// and quick (a handler that blocks delays the other connections served by that thread). Stream
+// clients cost no thread (at most max_stream_clients of them, so routes stay reachable).
 #pragma once
 
 #include <cstddef>
@@ -53,12 +65,20 @@ struct HttpOptions {
   // separators and dots, absolute paths, symlinks that lead out of the folder and anything but
   // regular files are refused.
   std::string static_dir;
-  int max_connections = 16;       // requests served at once (civetweb worker threads)
-  int max_stream_clients = 8;     // over all streams; must be below max_connections
-  int accept_queue = 32;          // accepted connections waiting for a worker (civetweb's queue)
-  int request_timeout_ms = 5000;  // whole request head; also bounds one blocked write to a client
-  int max_request_bytes = 8192;   // request line + headers
+  // Connections open at once, in every state (see the overflow policy above). Lowered at
+  // start() to half the file descriptors the process has left, should its limit be tighter.
+  int max_connections = 64;
+  int max_stream_clients = 8;  // over all streams; must be below max_connections
+  // Listen backlog: connections the kernel completes before they are accepted (it caps the
+  // value at net.core.somaxconn). Large, so a burst of connects does not drop a probe's SYN
+  // (a dropped SYN costs the client a 1 s retransmission).
+  int accept_queue = 4096;
+  int request_timeout_ms = 5000;           // whole request head from the accept; also bounds writes
+  int body_timeout_ms = 5000;              // a declared request body, whole
+  int max_request_bytes = 8192;            // request line + headers
+  std::size_t max_body_bytes = 4096;       // declared request body a GET may carry (ignored)
   std::size_t max_file_bytes = 64u << 20;  // larger static files are refused (500)
+  int io_threads = 2;                      // I/O threads running handlers, 1..64
 };
 
 struct Request {
@@ -73,8 +93,8 @@ struct Response {
   std::vector<std::pair<std::string, std::string>> headers;  // extra response headers
 };
 
-// Called on a civetweb worker thread, possibly on several at once. Must not throw (an exception
-// is answered with 500 and logged).
+// Called on an I/O thread, possibly on several at once, for GET and HEAD. Must not throw (an
+// exception is answered with 500 and logged).
 using Handler = std::function<Response(const Request&)>;
 
 struct StreamOptions {
@@ -98,9 +118,9 @@ struct StreamCounters {
 // One Server-Sent Events channel (text/event-stream) at one path. Created by
 // HttpServer::stream(); lives as long as its server.
 // Thread safety: broadcast(), retain(), counters() from any thread. broadcast() never waits for
-// a client: it formats the event once and appends it to each client's bounded queue; the
-// client's own worker thread writes it. A client whose writes stall for request_timeout_ms (it
-// stopped reading) is disconnected and counted in clients_dropped.
+// a client: it formats the event once and appends it to each client's bounded queue; an I/O
+// thread writes it. A client whose writes stall for request_timeout_ms (it stopped reading) is
+// disconnected and counted in clients_dropped.
 class EventStream {
  public:
   ~EventStream();
@@ -124,9 +144,17 @@ class EventStream {
 };
 
 struct ServerCounters {
-  std::uint64_t requests = 0;      // requests answered by a route, a file or a stream
-  std::uint64_t not_found = 0;     // 404
-  std::uint64_t bad_requests = 0;  // 4xx but 404, answered by this module or civetweb
+  std::uint64_t requests = 0;              // requests answered by a route, a file or a stream
+  std::uint64_t not_found = 0;             // 404
+  std::uint64_t bad_requests = 0;          // other 4xx (400, 405, 413, 431, ...)
+  std::uint64_t connections_open = 0;      // gauge, at most max_connections
+  std::uint64_t connections_accepted = 0;  // accepted so far
+  std::uint64_t connections_evicted = 0;   // closed unanswered to make room (overflow policy)
+  std::uint64_t connections_refused = 0;   // 503 at once: no connection could be evicted
+  std::uint64_t header_timeouts = 0;       // request head not whole within request_timeout_ms
+  std::uint64_t body_timeouts = 0;         // request body not whole within body_timeout_ms
+  std::uint64_t write_timeouts = 0;        // a response not written within its deadline
+  std::uint64_t accept_errors = 0;         // accept() failed (e.g. out of file descriptors)
 };
 
 class HttpServer {
@@ -147,11 +175,12 @@ class HttpServer {
 
   // Checks the options, binds and starts serving. Blocking: the bind only. Errors:
   // kInvalidInput for a bad listen address, static_dir that is not a folder, or inconsistent
-  // limits; kUnavailable when civetweb cannot start (address in use, not permitted); kInternal
-  // when called twice.
+  // limits; kUnavailable when the address cannot be bound (in use, not permitted, no such local
+  // address); kInternal when called twice.
   Status start();
-  // Disconnects stream clients, stops civetweb and joins its threads (a write blocked on a
-  // client is abandoned). Idempotent. Main/owning thread; never from a handler.
+  // Closes the listening socket and every connection (stream clients included; a write to a
+  // client is abandoned) and joins the I/O threads. Idempotent. Main/owning thread; never from
+  // a handler.
   void stop();
 
   // The bound port after a successful start() (the real one when listen asked for port 0).
