@@ -86,6 +86,12 @@ endforeach()
 # which builds `mvpctl view` on it.
 add_subdirectory(viewer)
 add_subdirectory(service)
+# python/ (the `mvpd` Python package): the client library and the file readers, for Python.
+# Not in sanitizer trees: an instrumented extension cannot load into Debian's python3.
+option(MVPD_BUILD_PYTHON "Build the Python module mvpd (pybind11-dev)" ON)
+if(MVPD_BUILD_PYTHON AND MVPD_SANITIZE STREQUAL "")
+  add_subdirectory(python)
+endif()
 
 if(MVPD_BUILD_TESTS)
   add_subdirectory(tests)
