@@ -4,7 +4,7 @@
 if(NOT TARGET mvpd_python)
   return()  # sanitizer trees, or MVPD_BUILD_PYTHON off (python/CMakeLists.txt)
 endif()
-foreach(name subscriber files)
+foreach(name subscriber files doc_example)
   add_test(NAME python.${name}
     COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
             ${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.py
