@@ -4,6 +4,7 @@
 #include <dirent.h>
 #include <pthread.h>
 #include <spdlog/spdlog.h>
+#include <sys/ioctl.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
@@ -326,6 +327,7 @@ struct Session : std::enable_shared_from_this<Session> {
   // Guarded by Impl::mutex.
   Phase phase = Phase::kHead;
   bool registered = false;
+  bool spoke = false;  // bytes were waiting at the accept
   std::list<std::shared_ptr<Session>>::iterator it;
 
   // Stream client state (strand only, but `client` under the stream's mutex).
@@ -474,6 +476,7 @@ struct Session : std::enable_shared_from_this<Session> {
   // Writes `out`, then lingers. The deadline grows with the size: request_timeout_ms per
   // started MiB, so a large file to a slow but reading client completes, a stalled one does not.
   void write_out() {
+    no_delay();
     const auto mib = static_cast<long>(out.size() >> 20) + 1;
     arm(std::chrono::milliseconds(o().request_timeout_ms) * mib, [](Session& s) {
       ++s.server.write_timeouts;
@@ -567,6 +570,7 @@ struct Session : std::enable_shared_from_this<Session> {
       s.clients.push_back(client);
       ++s.counters.clients_accepted;
     }
+    no_delay();
     watch_peer();
     tick();
     pump();
@@ -640,6 +644,13 @@ struct Session : std::enable_shared_from_this<Session> {
                       });
   }
 
+  // Small writes (stream events, a last short answer) go out at once. Set only once there is
+  // something to write: a flood's connections never need the system call.
+  void no_delay() {
+    error_code ignored;
+    socket.set_option(tcp::no_delay(true), ignored);
+  }
+
   void release_stream_slot() {
     if (stream_slot) server.stream_clients.fetch_sub(1);
     stream_slot = false;
@@ -711,13 +722,27 @@ void HttpServer::Impl::on_accept(const error_code& ec, tcp::socket socket) {
     return;
   }
   ++accepted;
-  error_code ignored;
-  socket.set_option(tcp::no_delay(true), ignored);
   admit(std::make_shared<Session>(*this, std::move(socket)));
+  // Take what else the backlog holds now in one go (the acceptor is non-blocking): under a flood
+  // a probe waits behind every connection queued before it, and one asynchronous round trip per
+  // connection is the slower way to get there.
+  for (int i = 0; i < 16; ++i) {
+    tcp::socket next(asio::make_strand(*io));
+    error_code e;
+    acceptor->accept(next, e);
+    if (e) break;  // would_block: the backlog is empty; errors show up in the next async accept
+    ++accepted;
+    admit(std::make_shared<Session>(*this, std::move(next)));
+  }
   do_accept();
 }
 
 void HttpServer::Impl::admit(std::shared_ptr<Session> s) {
+  // Whether the client has sent anything yet: a flood's connections are silent, a probe's
+  // request is usually in the socket before the accept. Silent ones are evicted first, so a
+  // burst of silent connections cannot push out a request that is already here.
+  int pending = 0;
+  const bool spoke = ::ioctl(s->socket.native_handle(), FIONREAD, &pending) == 0 && pending > 0;
   std::shared_ptr<Session> victim;
   bool refuse = false;
   {
@@ -725,14 +750,19 @@ void HttpServer::Impl::admit(std::shared_ptr<Session> s) {
     if (stopping) {
       refuse = true;
     } else if (sessions.size() >= static_cast<std::size_t>(max_connections)) {
-      for (auto i = sessions.begin(); i != sessions.end(); ++i) {
-        if (evictable((*i)->phase)) {
-          victim = *i;
-          victim->phase = Phase::kClosed;
-          victim->registered = false;
-          sessions.erase(i);
-          break;
-        }
+      // Oldest first: a silent or answered connection, else any still unanswered one.
+      auto pick = std::find_if(sessions.begin(), sessions.end(), [](const auto& c) {
+        return (c->phase == Phase::kHead && !c->spoke) || c->phase == Phase::kLinger;
+      });
+      if (pick == sessions.end()) {
+        pick = std::find_if(sessions.begin(), sessions.end(),
+                            [](const auto& c) { return evictable(c->phase); });
+      }
+      if (pick != sessions.end()) {
+        victim = *pick;
+        victim->phase = Phase::kClosed;
+        victim->registered = false;
+        sessions.erase(pick);
       }
       refuse = !victim;
     }
@@ -741,6 +771,7 @@ void HttpServer::Impl::admit(std::shared_ptr<Session> s) {
       s->it = std::prev(sessions.end());
       s->registered = true;
       s->phase = Phase::kHead;
+      s->spoke = spoke;
     }
   }
   if (victim) {
@@ -916,6 +947,14 @@ Status HttpServer::start() {
     // After our own checks above, what fails is the socket (in use, not permitted, no such
     // local address).
     return make_error(ErrorCode::kUnavailable, "http: cannot listen on " + o.listen + ": " + why);
+  }
+  if (!ec) m.acceptor->non_blocking(true, ec);  // for the batched accepts (on_accept)
+  if (ec) {
+    m.acceptor.reset();
+    m.accept_backoff.reset();
+    m.io.reset();
+    return make_error(ErrorCode::kUnavailable,
+                      "http: cannot listen on " + o.listen + ": " + ec.message());
   }
   m.port = m.acceptor->local_endpoint().port();
   m.work.emplace(m.io->get_executor());

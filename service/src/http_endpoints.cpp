@@ -233,6 +233,22 @@ void Daemon::write_metrics(http::MetricsWriter& w) const {
     w.counter("mvpd_http_bad_requests_total",
               "HTTP requests refused as malformed, oversized or not GET.", none,
               static_cast<double>(hc.bad_requests));
+    w.gauge("mvpd_http_connections_open", "HTTP connections open now.", none,
+            static_cast<double>(hc.connections_open));
+    w.counter("mvpd_http_connections_evicted_total",
+              "HTTP connections closed unanswered to make room for a new one.", none,
+              static_cast<double>(hc.connections_evicted));
+    w.counter("mvpd_http_connections_refused_total",
+              "HTTP connections refused with 503: every open one was being answered.", none,
+              static_cast<double>(hc.connections_refused));
+    const char* timeouts_help =
+        "HTTP connections closed for a request or answer that was too slow.";
+    w.counter("mvpd_http_timeouts_total", timeouts_help, {{"phase", "head"}},
+              static_cast<double>(hc.header_timeouts));
+    w.counter("mvpd_http_timeouts_total", timeouts_help, {{"phase", "body"}},
+              static_cast<double>(hc.body_timeouts));
+    w.counter("mvpd_http_timeouts_total", timeouts_help, {{"phase", "write"}},
+              static_cast<double>(hc.write_timeouts));
   }
 }
 

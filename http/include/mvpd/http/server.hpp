@@ -32,11 +32,14 @@
 //   a larger declared one, or a chunked one, gets 413 at once;
 // - at most max_connections connections are open at once. Overflow policy "evict oldest
 //   unanswered": a new connection closes the oldest one that is still sending its request (or
-//   lingering after its answer); when every open connection is being answered or streaming,
-//   the newcomer gets 503 and is closed. Both are counted (ServerCounters). A health probe
-//   therefore always gets a slot: slow clients are the ones evicted;
+//   lingering after its answer), silent ones (nothing had arrived when they were accepted)
+//   first; when every open connection is being answered or streaming, the newcomer gets 503
+//   and is closed. Both are counted (ServerCounters). A health probe therefore gets a slot:
+//   slow and silent clients are the ones evicted;
 // - a response must be written within request_timeout_ms per started MiB, a stream event batch
-//   within request_timeout_ms; a client that reads slower is disconnected.
+//   within request_timeout_ms; a client that reads slower is disconnected;
+// - after its answer a connection is half-closed and what the client still sends (a refused
+//   body) is drained for at most 1 s and 1 MiB, so the client reads the answer before the close.
 //
 // Threads: io_threads I/O threads (named http-io), started by start() and joined by stop(),
 // with ordinary stacks. Route handlers run on them, several at once: they must be thread-safe
