@@ -15,3 +15,10 @@ foreach(name subscriber files doc_example)
     LABELS python
     ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;MVPCTL=$<TARGET_FILE:mvpctl>;MVPD_SHARED_DIR=${MVPD_SHARED_DIR};MVPD_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
 endforeach()
+
+# `cmake --install --component python` into a temporary prefix; the package imported from there.
+add_test(NAME python.install
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR}
+          ${Python3_EXECUTABLE} ${MVPD_PYTHON_INSTALL_DIR})
+mvpd_timeout(limit 120)
+set_tests_properties(python.install PROPERTIES TIMEOUT ${limit} LABELS python)
