@@ -30,6 +30,6 @@ for p in 1 2 3 4; do
   run "persons-$p" --persons "$p" --scene-seed $((2000 + p)) --frame-stride 7
 done
 # Fewer useful views: the model's input stays 5 views (cat_proj fusion fixes the count), the
-# blanked cameras see the empty scene. Same scenes as mixed-1to3.
+# lost cameras are absent views (masked out of the network, as the daemon does). Same scenes as mixed-1to3.
 run views-4 --random-scenes 3 --scene-seed 1000 --blank-views cam4
 run views-3 --random-scenes 3 --scene-seed 1000 --blank-views cam2,cam4

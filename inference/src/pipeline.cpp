@@ -42,6 +42,7 @@ struct Pipeline::Impl {
   std::vector<cv::Mat> crops;
   at::Tensor input;
   std::unique_ptr<InputNormalizer> normalizer;
+  std::vector<bool> present;  // per run: which views have an image
 };
 
 Pipeline::Pipeline(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -119,10 +120,18 @@ Status Pipeline::run(const std::vector<cv::Mat>& frames, double threshold, Frame
     return make_error(ErrorCode::kInvalidInput, "the model takes " + std::to_string(c.num_views) +
                                                     " images, got " +
                                                     std::to_string(frames.size()));
+  std::vector<bool>& present = s.present;
+  present.assign(frames.size(), true);
+  bool any = false;
   for (std::size_t v = 0; v < frames.size(); ++v) {
     const auto& f = frames[v];
     const auto& cam = s.views[v].camera;
-    if (f.empty() || f.type() != CV_8UC3)
+    if (f.empty()) {
+      present[v] = false;  // a lost camera: masked out, not shown black
+      continue;
+    }
+    any = true;
+    if (f.type() != CV_8UC3)
       return make_error(ErrorCode::kInvalidInput,
                         "image " + std::to_string(v) + " is not an 8-bit 3-channel image");
     if (f.cols != cam.width || f.rows != cam.height)
@@ -131,6 +140,7 @@ Status Pipeline::run(const std::vector<cv::Mat>& frames, double threshold, Frame
                             std::to_string(f.rows) + " but its camera is calibrated for " +
                             std::to_string(cam.width) + "x" + std::to_string(cam.height));
   }
+  if (!any) return make_error(ErrorCode::kInvalidInput, "every view is absent: no image to run on");
   try {
     at::NoGradGuard no_grad;
     const auto device = s.net->device();
@@ -142,6 +152,10 @@ Status Pipeline::run(const std::vector<cv::Mat>& frames, double threshold, Frame
       // Upload the raw uint8 frame once; crop, swap and normalise with tensor ops on the device.
       std::vector<at::Tensor> inputs;
       for (std::size_t v = 0; v < frames.size(); ++v) {
+        if (!present[v]) {
+          inputs.push_back(at::zeros({3, H, W}, at::TensorOptions().device(device)));
+          continue;
+        }
         cv::Mat f = frames[v].isContinuous() ? frames[v] : frames[v].clone();
         auto raw = at::from_blob(f.data, {f.rows, f.cols, 3}, at::kByte).to(device);
         auto crop = warp_affine_linear_u8(raw, s.views[v].affine, W, H);
@@ -156,6 +170,10 @@ Status Pipeline::run(const std::vector<cv::Mat>& frames, double threshold, Frame
       if (!s.input.defined()) s.input = at::empty({V, 3, H, W}, at::kFloat);
       float* planes = s.input.data_ptr<float>();
       for (std::size_t v = 0; v < frames.size(); ++v) {
+        if (!present[v]) {
+          std::fill_n(planes + v * std::size_t(3) * H * W, std::size_t(3) * H * W, 0.0f);
+          continue;
+        }
         cv::Mat& crop = s.crops[v];
         warp_crop(frames[v], s.views[v].affine, W, H, crop);
         (*s.normalizer)(crop.data, W, H, crop.step[0], c.color_rgb,
@@ -167,6 +185,10 @@ Status Pipeline::run(const std::vector<cv::Mat>& frames, double threshold, Frame
       // normalise at network size on the device.
       std::vector<at::Tensor> inputs;
       for (std::size_t v = 0; v < frames.size(); ++v) {
+        if (!present[v]) {
+          inputs.push_back(at::zeros({3, H, W}, at::TensorOptions().device(device)));
+          continue;
+        }
         cv::Mat& crop = s.crops[v];
         warp_crop(frames[v], s.views[v].affine, W, H, crop);
         auto t = at::from_blob(crop.data, {H, W, 3}, {static_cast<int64_t>(crop.step[0]), 3, 1},
@@ -194,7 +216,7 @@ Status Pipeline::run(const std::vector<cv::Mat>& frames, double threshold, Frame
     {
       RECORD_USER_SCOPE("mvpd::decoder");
       if (s.rays.empty()) s.rays = s.net->camera_embeddings(features, s.views);
-      out = s.net->decode(features, s.views, s.rays, false);
+      out = s.net->decode(features, s.views, s.rays, false, present);
       sync(out.poses.back());
     }
     const auto t3 = Clock::now();

@@ -47,7 +47,7 @@ struct PredictArgs {
   bool threshold_given = false;
   bool no_tracking = false;
   std::string raw_output;  // also write the untracked predictions of the same forward passes
-  std::vector<std::string> blank_views;  // synthetic: these cameras render the empty scene
+  std::vector<std::string> blank_views;  // these cameras are lost (absent views)
 };
 
 config::RigConfig load_rig(const std::string& path, const std::string& flag) {
@@ -233,21 +233,19 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
                             " cameras but the model " + a.model_config + " takes " +
                             std::to_string(model->num_views) + " views");
 
-  // --blank-views: those cameras keep their place in the model's input but see nobody, which is
-  // how accuracy falls when fewer views see the people (the model's view count is fixed).
-  std::vector<cv::Mat> blank(rig.cameras.size());
+  // --blank-views: those cameras are lost, as the daemon sees a camera that stopped delivering:
+  // their views are absent (masked out of the network, inference::Pipeline::run).
+  std::vector<bool> lost(rig.cameras.size(), false);
   for (const auto& name : a.blank_views) {
-    if (!synthetic)
-      fail(kExitBadInput,
-           "--blank-views applies to the synthetic scene (--config), not to a "
-           "--recording");
     auto it = std::find_if(rig.cameras.begin(), rig.cameras.end(),
                            [&](const config::CameraConfig& c) { return c.name == name; });
     if (it == rig.cameras.end())
       fail(kExitBadInput, "--blank-views: " + a.rig + " has no camera '" + name + "'");
-    const int v = static_cast<int>(it - rig.cameras.begin());
-    blank[v] = synthetic->empty_view(v);
+    lost[static_cast<std::size_t>(it - rig.cameras.begin())] = true;
   }
+  if (!lost.empty() && std::all_of(lost.begin(), lost.end(), [](bool l) { return l; }))
+    fail(kExitBadInput,
+         "--blank-views names every camera of " + a.rig + ": at least one view must remain");
 
   // The daemon's pipeline set-up, with this command's model, device and threads.
   rig.inference.model_config = a.model_config;
@@ -295,14 +293,14 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
       if (!s.ok()) fail(s.error());
       images = std::move(s->images);
       gt = synthetic->poses(i);
-      for (std::size_t v = 0; v < blank.size(); ++v)
-        if (!blank[v].empty()) images[v] = blank[v];
     } else {
       auto imgs = recorded->images(i);
       if (!imgs.ok()) fail(imgs.error());
       images = std::move(imgs).value();
       gt = recorded->poses(i);
     }
+    for (std::size_t v = 0; v < lost.size() && v < images.size(); ++v)
+      if (lost[v]) images[v] = cv::Mat();
     auto result = pipeline.value()->run(images, threshold);
     if (!result.ok()) fail(result.error(), source_name + ": sample " + std::to_string(i));
     const inf::PoseBatch& batch = result->persons;
@@ -432,8 +430,8 @@ void add_predict_commands(CLI::App& app) {
                               "write the persons with score > T (default: "
                               "DECODER.inference_conf_thr[0])");
   cmd->add_option("--blank-views", args->blank_views,
-                  "synthetic: these cameras (NAME,...) see the empty scene, as if nobody were "
-                  "in their view")
+                  "these cameras (NAME,...) are lost: their views are absent, as in the daemon "
+                  "when a camera stops delivering")
       ->delimiter(',');
   cmd->add_option("--threads", args->threads, "CPU threads (default: all cores)");
   cmd->add_option("--device", args->device, "cpu, cuda or cuda:N")->capture_default_str();

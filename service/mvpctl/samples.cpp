@@ -72,12 +72,6 @@ std::vector<capture::PersonPose> SyntheticSamples::poses(std::int64_t index) con
   return out;
 }
 
-cv::Mat SyntheticSamples::empty_view(int v) const {
-  cv::Mat img(sizes_[v].height, sizes_[v].width, CV_8UC3);
-  sources_[v]->render_poses({}, img.data);
-  return img;
-}
-
 Result<training::TrainSample> SyntheticSamples::sample(std::int64_t index) {
   training::TrainSample out;
   const std::vector<capture::PersonPose> people = poses(index);

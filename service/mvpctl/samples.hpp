@@ -44,9 +44,6 @@ class SyntheticSamples final : public training::SampleSource {
   // real-time grid showed (its scene frame = real time / period modulo 2^20). Not for random
   // scenes, which draw a frame per sample.
   void set_first_frame(std::int64_t first) { first_frame_ = first; }
-  // View `v` (0 <= v < views()) of the empty scene: what a camera that sees nobody delivers
-  // (mvpctl predict --blank-views measures accuracy with fewer useful views).
-  cv::Mat empty_view(int v) const;
 
  private:
   SyntheticSamples() = default;

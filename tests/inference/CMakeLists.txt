@@ -8,18 +8,19 @@ add_executable(inference_tests
   checkpoint_index_test.cpp
   config_test.cpp
   cpu_arena_test.cpp
+  init_test.cpp
   model_text_test.cpp
   parity_test.cpp
   preprocess_test.cpp
   torch_error_test.cpp)
 target_link_libraries(inference_tests PRIVATE mvpd::inference mvpd::inference_core
-  mvpd_test_support opencv_imgproc opencv_imgcodecs)
+  mvpd_test_support opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
 mvpd_test_paths(inference_tests)
 target_compile_options(inference_tests PRIVATE -Wall -Wextra -Wno-unused-parameter)
 # One ctest per suite (not per test): the parity suite shares one forward pass inside its process,
 # and every process start loads LibTorch, so per-test processes would triple the suite's time.
 # ResourceExhausted lowers the process's address-space limit: it must run alone in its process.
-foreach(suite Checkpoint CheckpointIntegrity CheckpointIndex Cases/MalformedArchive OfficialConfig Cases/OfficialConfigErrors ModelText
+foreach(suite Checkpoint CheckpointIntegrity Initialisation InitialisationVariants CheckpointIndex Cases/MalformedArchive OfficialConfig Cases/OfficialConfigErrors ModelText
               Cases/ModelTextErrors Parity
               Preprocess Cases/WarpMatchesOpenCv TorchError ResourceExhausted)
   string(REPLACE "Cases/" "" name ${suite})

@@ -202,6 +202,31 @@ TEST_F(Parity, LiteralOperationOrderAlsoMatches) {
   }
 }
 
+// An absent view (a lost camera): catches a presence mask that changes the all-present graph,
+// one that leaves the absent view's features in the query adaptation or the view fusion (the
+// output would then depend on them), and a mask without effect.
+TEST_F(Parity, AbsentViewIsMaskedOut) {
+  at::NoGradGuard no_grad;
+  const auto views = test::views_from_inputs(run().inputs);
+  auto all =
+      run().net->decode(out_features(), views, {}, false, std::vector<bool>(views.size(), true));
+  EXPECT_LE(max_abs_diff(all.poses.back(), out().poses.back()), 1e-6);
+  EXPECT_LE(max_abs_diff(all.logits.back(), out().logits.back()), 1e-6);
+  std::vector<bool> present(views.size(), true);
+  present[1] = false;
+  auto lost = run().net->decode(out_features(), views, {}, false, present);
+  auto noisy = out_features();
+  for (auto& f : noisy) {
+    f = f.clone();
+    f.select(0, 1).normal_();
+  }
+  auto lost_noisy = run().net->decode(noisy, views, {}, false, present);
+  EXPECT_LE(max_abs_diff(lost.poses.back(), lost_noisy.poses.back()), 1e-6);
+  EXPECT_LE(max_abs_diff(lost.logits.back(), lost_noisy.logits.back()), 1e-6);
+  EXPECT_GT(max_abs_diff(run().net->to_mm(lost.poses.back()), run().net->to_mm(all.poses.back())),
+            1.0);
+}
+
 // Catches a divergence between the fused CPU gathers of the fast order and the ATen ops that
 // CUDA runs for the same step (index arithmetic + embedding_bag): both must meet the
 // acceptance tolerances, so the GPU path's arithmetic is checked on every CPU-only machine.

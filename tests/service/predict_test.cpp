@@ -33,6 +33,8 @@ const std::string kData = std::string(MVPD_SOURCE_DIR) + "/tests/training/data";
 const std::string kRig = kData + "/tiny-rig.yaml";  // 2 synthetic cameras, 1 person, seed 3, 30 fps
 // 2 views, 3 person queries; no DECODER.inference_conf_thr: the official default 0.1 applies.
 const std::string kModel = kData + "/tiny-model.yaml";
+// A tracking option line for the untrained tiny model (see Predict::tracked_rig()).
+const std::string kUntrained = "  joint_confidence_threshold: 0.0\n";
 
 std::string slurp(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
@@ -71,17 +73,27 @@ class Predict : public ::testing::Test {
     return a;
   }
 
+  // The tiny rig with a tracking section the untrained tiny model can be tracked with: it starts
+  // at the authors' focal prior, every joint score about 0.01, below the default joint threshold
+  // (the tracker would see no joint and confirm nothing).
+  const std::string& tracked_rig() {
+    if (tracked_rig_.empty())
+      tracked_rig_ = tmp_.write("tracked-rig.yaml", slurp(kRig) + "\ntracking:\n" + kUntrained);
+    return tracked_rig_;
+  }
+
   // Records `frames` sets of the tiny synthetic rig (lossless PNG) into DIR.
-  std::string record(const std::string& name, int frames) const {
+  std::string record(const std::string& name, int frames, const std::string& rig = kRig) const {
     const std::string dir = tmp_.file(name);
     const auto r =
-        mvpctl({"record", "--config", kRig, "--out", dir, "--frames", std::to_string(frames)});
+        mvpctl({"record", "--config", rig, "--out", dir, "--frames", std::to_string(frames)});
     EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
     return dir;
   }
 
   mvpd_test::TempDir tmp_;
   std::string checkpoint_;
+  std::string tracked_rig_;
 };
 
 void expect_same_joints(const json& joints, const mvpd::capture::PersonPose& pose,
@@ -337,8 +349,8 @@ void expect_no_ids(const json& frames, const std::string& what) {
 TEST_F(Predict, TracksByDefaultOnTheScenesClock) {
   const std::string tracked = tmp_.file("tracked.json"), raw = tmp_.file("raw.json"),
                     untracked = tmp_.file("untracked.json"), again = tmp_.file("again.json");
-  const std::vector<std::string> seq = {"--config",       kRig, "--frames",    "10",
-                                        "--frame-stride", "2",  "--threshold", "0"};
+  const std::vector<std::string> seq = {"--config",       tracked_rig(), "--frames",    "10",
+                                        "--frame-stride", "2",           "--threshold", "0"};
   auto r = mvpctl(plus(plus(base(tracked), seq), {"--raw-output", raw}));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("tracked persons"), std::string::npos) << r.out;
@@ -400,7 +412,7 @@ tracking:
   confirm_hits: 1
   confirm_window: 1
   appearance: {enabled: true}
-)");
+)" + kUntrained);
   const std::string off =
       tmp_.write("off-track.yaml", slurp(kRig) + "\ntracking: {enabled: false}\n");
   const std::string tracked = tmp_.file("t.json"), raw = tmp_.file("r.json"),
@@ -497,7 +509,7 @@ tracking:
 // Catches the tracker fed with anything but the recording's own capture times (a track's age
 // must grow as the recorded timestamps do), and a recording's GT without its ids.
 TEST_F(Predict, TracksARecordingOnItsTimestamps) {
-  const std::string dir = record("tracked-take", 8);
+  const std::string dir = record("tracked-take", 8, tracked_rig());
   auto rec = mvpd::capture::Recording::open(dir);
   ASSERT_TRUE(rec.ok()) << rec.error().message;
   const std::string out = tmp_.file("rec-tracked.json");
@@ -529,7 +541,7 @@ TEST_F(Predict, FollowsTheRigsTrackingSection) {
 tracking:
   confirm_hits: 1
   confirm_window: 1
-)");
+)" + kUntrained);
   const std::string off = tmp_.write("off.yaml", rig_text + "\ntracking: {enabled: false}\n");
   const std::vector<std::string> seq = {"--frames", "3", "--frame-stride", "2", "--threshold", "0"};
   const std::string out = tmp_.file("eager.json"), defaults = tmp_.file("defaults.json"),
@@ -731,57 +743,29 @@ TEST_F(Predict, DemoModelFollowsTheSyntheticPeople) {
   EXPECT_LT(m.at("mpjpe_mm").get<double>(), kDemoMaxMpjpeMm) << r.out;
   EXPECT_GT(m.at("recall_500mm").get<double>(), 0.9) << r.out;
 
-  // With every camera blanked (--blank-views) the people vanish from the input, and so must
-  // most of the model's detections: catches a predict that ignores the option and a model whose
-  // output does not come from its images.
-  r = mvpctl({"predict",
-              "--config",
-              examples + "/synthetic-5cam.yaml",
-              "--model-config",
-              examples + "/models/demo-r18-5view.yaml",
-              "--checkpoint",
-              examples + "/models/demo-r18-5view.pth",
-              "--persons",
-              "3",
-              "--scene-seed",
-              "7",
-              "--frames",
-              "4",
-              "--frame-stride",
-              "40",
-              "--blank-views",
-              "cam0,cam1,cam2,cam3,cam4",
-              "--no-tracking",
-              "-o",
-              frames});
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  r = mvpctl({"eval", frames, "--json", metrics});
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  const json blind = json::parse(slurp(metrics)).at("metrics");
-  EXPECT_LT(blind.at("recall_500mm").get<double>(), 0.5) << r.out;
+  // With every camera lost nothing is left to run on: refused with a sentence, not a guess.
+  r = mvpctl({"predict", "--config", examples + "/synthetic-5cam.yaml", "--model-config",
+              examples + "/models/demo-r18-5view.yaml", "--checkpoint",
+              examples + "/models/demo-r18-5view.pth", "--frames", "1", "--blank-views",
+              "cam0,cam1,cam2,cam3,cam4", "--no-tracking", "-o", frames});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("at least one view must remain"), std::string::npos) << r.err;
 }
 
-// --blank-views: catches a blanked camera that still shows the people (the option would measure
-// nothing) and an unknown camera name accepted silently.
-TEST_F(Predict, BlankViewsRenderTheEmptyScene) {
-  mvpd::Diagnostics diag;
-  auto rig = mvpd::config::load_rig_config(kRig, diag);
-  ASSERT_TRUE(rig.ok()) << rig.error().message;
-  auto samples = mvpd::cli::SyntheticSamples::create(rig.value(), 1, 3, 5, 0);
-  ASSERT_TRUE(samples.ok()) << samples.error().message;
-  auto s = samples.value()->sample(2);
-  ASSERT_TRUE(s.ok()) << s.error().message;
-  const cv::Mat empty = samples.value()->empty_view(1);
-  EXPECT_GT(cv::norm(s->images[1], empty, cv::NORM_L1), 0.0);  // the person is in view 1
-  EXPECT_EQ(
-      cv::norm(samples.value()->empty_view(0), samples.value()->empty_view(1), cv::NORM_L1) > 0,
-      true);  // the two cameras' backgrounds differ
-  // That predict feeds the blank views to the model is checked with the trained demo model
-  // (DemoModelFollowsTheSyntheticPeople): the tiny untrained model here ignores its images.
+// --blank-views: catches a lost camera that predict still feeds to the model as an image (an
+// option that would measure nothing), one applied to the synthetic scene only, a list that
+// leaves no view, and an unknown camera name accepted silently.
+TEST_F(Predict, BlankViewsAreAbsentViews) {
   const std::string out = tmp_.file("blank.json");
   auto r = mvpctl({"predict", "--config", kRig, "--model-config", kModel, "--checkpoint",
-                   checkpoint(), "--frames", "2", "--blank-views", "cam1", "-o", out});
+                   checkpoint(), "--frames", "2", "--no-tracking", "--threshold", "0", "-o", out});
   ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string all_views = slurp(out);
+  r = mvpctl({"predict", "--config", kRig, "--model-config", kModel, "--checkpoint", checkpoint(),
+              "--frames", "2", "--no-tracking", "--threshold", "0", "--blank-views", "cam1", "-o",
+              out});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(slurp(out), all_views) << "a lost camera changed nothing";
   r = mvpctl({"predict", "--config", kRig, "--model-config", kModel, "--checkpoint", checkpoint(),
               "--frames", "2", "--blank-views", "cam9", "-o", out});
   EXPECT_EQ(r.exit_code, 2);

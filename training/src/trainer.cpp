@@ -231,6 +231,8 @@ class Run {
     net_->set_literal_order(true);
     net_->set_detach_references(true);
     net_->set_batchnorm_training(backbone_stage());
+    // The authors train the decoder with DECODER.dropout (0.1 unless the config says otherwise).
+    if (!backbone_stage()) net_->set_dropout(model_.dropout);
     for (auto& [n, t] : state_.entries) by_name_[n] = t;
 
     for (const auto& spec : layout) {
@@ -626,6 +628,9 @@ class Run {
         } else {
           features = net_->backbone(features_in);
         }
+        // Masks from the run's seed and the iteration: a resumed run draws the same ones.
+        net_->seed_dropout(opt_.seed * 0x9E3779B97F4A7C15ULL +
+                           static_cast<std::uint64_t>(iteration_));
         auto out = net_->decode(features, views_);
         Losses losses = compute_losses(out, tgt, views_, model_, loss_);
         const double total = losses.total.item<double>();

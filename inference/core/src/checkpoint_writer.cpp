@@ -181,61 +181,181 @@ Status write_tensor_file(const std::string& path, const TensorDict& dict) {
   });
 }
 
+namespace {
+
+bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+bool starts_with(const std::string& s, const std::string& prefix) {
+  return s.rfind(prefix, 0) == 0;
+}
+
+// "<prefix>.<k>.<rest>" -> ("<prefix>.", k, "<rest>") when `name` starts with `prefix` followed by
+// an index; used to find the module a cloned tensor copies.
+bool split_index(const std::string& name, const std::string& prefix, int& index,
+                 std::string& rest) {
+  if (!starts_with(name, prefix)) return false;
+  std::size_t pos = prefix.size();
+  std::size_t dot = name.find('.', pos);
+  if (dot == std::string::npos || dot == pos) return false;
+  for (std::size_t i = pos; i < dot; ++i)
+    if (name[i] < '0' || name[i] > '9') return false;
+  index = std::stoi(name.substr(pos, dot - pos));
+  rest = name.substr(dot + 1);
+  return true;
+}
+
+// nn.init.xavier_uniform_ on a 2-D weight [out, in].
+at::Tensor xavier(const std::vector<int64_t>& shape, at::Generator& gen) {
+  const double bound = std::sqrt(6.0 / static_cast<double>(shape[0] + shape[1]));
+  return at::empty(shape).uniform_(-bound, bound, gen);
+}
+
+// nn.Linear's own reset_parameters: kaiming_uniform_(a=sqrt(5)) for the weight and
+// U(-1/sqrt(fan_in), 1/sqrt(fan_in)) for the bias; both bounds come to 1/sqrt(fan_in).
+at::Tensor linear_default(const std::vector<int64_t>& shape, int64_t fan_in, at::Generator& gen) {
+  const double bound = fan_in > 0 ? 1.0 / std::sqrt(static_cast<double>(fan_in)) : 0.0;
+  return at::empty(shape).uniform_(-bound, bound, gen);
+}
+
+// ProjAttn._reset_parameters: the sampling offsets of head h point in direction 2*pi*h/H
+// (scaled to the unit square's border), point p at distance p + 1; the same float32 operations
+// in the same order, so the values equal the authors' bit for bit.
+at::Tensor sampling_offset_grid(int64_t heads, int64_t levels, int64_t points) {
+  auto thetas = at::arange(heads, at::kFloat).mul(2.0 * M_PI / static_cast<double>(heads));
+  auto grid = at::stack({thetas.cos(), thetas.sin()}, -1);
+  grid = grid.div(std::get<0>(grid.abs().max(-1, true)))
+             .view({heads, 1, 1, 2})
+             .repeat({1, levels, points, 1});
+  for (int64_t i = 0; i < points; ++i) grid.select(2, i).mul_(static_cast<double>(i + 1));
+  return grid.reshape({-1}).contiguous();
+}
+
+// One freshly initialised tensor the way the authors' constructors leave it (before any copy:
+// the caller clones decoder layers and per-layer heads).
+at::Tensor initial_tensor(const ModelConfig& config, const ParameterSpec& spec,
+                          const std::map<std::string, std::vector<int64_t>>& shapes,
+                          at::Generator& gen) {
+  const std::string& n = spec.name;
+  std::vector<int64_t> shape(spec.shape.begin(), spec.shape.end());
+  if (spec.integer) return at::zeros(shape, at::kLong);
+  auto fan_in_of_weight = [&](const std::string& bias_name) -> int64_t {
+    const std::string weight = bias_name.substr(0, bias_name.size() - 4) + "weight";
+    auto it = shapes.find(weight);
+    if (it == shapes.end() || it->second.size() < 2) return 0;
+    int64_t fan_in = it->second[1];
+    for (std::size_t i = 2; i < it->second.size(); ++i) fan_in *= it->second[i];
+    return fan_in;
+  };
+
+  // PoseResNet.init_weights without a pretrained file: every convolution N(0, 0.001), every
+  // BatchNorm weight 1 and bias 0, fresh running statistics; the deconvolutions' biases 0, the
+  // one biased Conv2d (final_layer) keeps nn.Conv2d's own U(-1/sqrt(fan_in), 1/sqrt(fan_in)).
+  if (starts_with(n, "backbone.")) {
+    if (starts_with(n, "backbone.final_layer.") && ends_with(n, ".bias"))
+      return linear_default(shape, fan_in_of_weight(n), gen);
+    if (ends_with(n, "running_var")) return at::ones(shape);
+    if (ends_with(n, "running_mean") || ends_with(n, ".bias")) return at::zeros(shape);
+    if (shape.size() >= 2) return at::normal(0.0, 0.001, shape, gen);
+    return at::ones(shape);  // BatchNorm weight
+  }
+  // nn.Embedding and the nn.Parameters the authors normal_() (view_embed). level_embed is an
+  // uninitialised torch.Tensor in their code that the forward pass never reads: N(0, 1) too.
+  if (n == "view_embed" || n == "level_embed" || ends_with(n, "embedding.weight") ||
+      n == "query_embed.weight")
+    return at::normal(0.0, 1.0, shape, gen);
+  if (n == "criterion.empty_weight") {
+    auto t = at::ones(shape);
+    t[t.size(0) - 1].fill_(0.1);  // SetCriterion.eos_coef
+    return t;
+  }
+  if (n == "reference_points.weight") return xavier(shape, gen);
+  if (n == "reference_points.bias") return at::zeros(shape);
+  if (n.find(".proj_attn.") != std::string::npos) {
+    if (ends_with(n, "sampling_offsets.bias")) {
+      return sampling_offset_grid(config.nhead, config.num_feature_levels, config.dec_n_points);
+    }
+    if (ends_with(n, "rayconv.weight") || ends_with(n, "output_proj.weight"))
+      return xavier(shape, gen);
+    return at::zeros(shape);  // sampling_offsets.weight, attention_weights.*, the biases
+  }
+  if (n.find(".norm") != std::string::npos)
+    return ends_with(n, ".weight") ? at::ones(shape) : at::zeros(shape);  // nn.LayerNorm
+  // nn.MultiheadAttention._reset_parameters: xavier in-projection, zero biases; its out_proj
+  // keeps nn.Linear's own weight initialisation.
+  if (ends_with(n, "self_attn.in_proj_weight")) return xavier(shape, gen);
+  if (ends_with(n, "self_attn.in_proj_bias") || ends_with(n, "self_attn.out_proj.bias"))
+    return at::zeros(shape);
+  if (starts_with(n, "class_embed.") && ends_with(n, ".bias")) {
+    // Focal-loss prior: every query starts as "no person" with p = 0.01.
+    return at::full(shape, -std::log((1 - 0.01) / 0.01));
+  }
+  if (starts_with(n, "pose_embed.") || starts_with(n, "decoder.pose_embed.")) {
+    // The pose head's last layer starts at zero: the first offsets leave the reference points
+    // where they are. Without per-layer refinement the authors also start z's logit at -2.
+    const std::string last = ".layers." + std::to_string(config.pose_embed_layer - 1) + ".";
+    if (n.find(last) != std::string::npos) {
+      auto t = at::zeros(shape);
+      if (!config.with_pose_refine && ends_with(n, ".bias") && t.size(0) > 2)
+        t.slice(0, 2).fill_(-2.0);
+      return t;
+    }
+  }
+  // Every other linear: nn.Linear's own initialisation.
+  if (shape.size() == 2) return linear_default(shape, shape[1], gen);
+  if (shape.size() == 1 && ends_with(n, ".bias"))
+    return linear_default(shape, fan_in_of_weight(n), gen);
+  return at::normal(0.0, 0.02, shape, gen);  // no official tensor reaches this
+}
+
+}  // namespace
+
 Result<TensorDict> initialized_state_dict(const ModelConfig& config, std::uint64_t seed,
                                           bool half) {
   MVPD_TRY(config.validate());
   return torch_guard("cannot initialise the model", [&]() -> Result<TensorDict> {
     at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(seed);
-    TensorDict dict;
-    std::map<std::string, at::Tensor> by_name;
     const auto layout = official_state_dict_layout(config);
-    auto ends_with = [](const std::string& s, const std::string& suffix) {
-      return s.size() >= suffix.size() &&
-             s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-    };
+    std::map<std::string, std::vector<int64_t>> shapes;
+    for (const auto& spec : layout) shapes[spec.name] = {spec.shape.begin(), spec.shape.end()};
+
+    // The authors build one decoder layer and deep-copy it (_get_clones), and likewise the
+    // per-layer class and pose heads (with_pose_refine) or repeat the same module (without);
+    // decoder.pose_embed is the same modules as pose_embed.
+    std::map<std::string, at::Tensor> by_name;
+    TensorDict dict;
     for (const auto& spec : layout) {
-      // The official model registers decoder.pose_embed as the same modules as pose_embed.
-      const std::string alias_prefix = "decoder.pose_embed.";
-      if (spec.name.rfind(alias_prefix, 0) == 0) {
-        auto it = by_name.find(spec.name.substr(std::string("decoder.").size()));
-        if (it != by_name.end()) {
-          dict.entries.emplace_back(spec.name, it->second);
-          continue;
-        }
+      std::string name = spec.name;
+      bool alias = false;
+      if (starts_with(name, "decoder.pose_embed.")) {
+        name = name.substr(std::string("decoder.").size());
+        alias = true;
       }
-      std::vector<int64_t> shape(spec.shape.begin(), spec.shape.end());
+      int index = 0;
+      std::string rest;
+      std::string source;
+      bool share = false;
+      if (split_index(name, "decoder.layers.", index, rest) && index > 0) {
+        source = "decoder.layers.0." + rest;
+      } else if ((split_index(name, "pose_embed.", index, rest) ||
+                  split_index(name, "class_embed.", index, rest)) &&
+                 index > 0) {
+        source = name.substr(0, name.find('.') + 1) + "0." + rest;
+        share = !config.with_pose_refine;
+      }
       at::Tensor t;
-      if (spec.integer) {
-        t = at::zeros(shape, at::kLong);
-      } else if (ends_with(spec.name, "running_var")) {
-        t = at::ones(shape);
-      } else if (ends_with(spec.name, "running_mean") || ends_with(spec.name, ".bias")) {
-        t = at::zeros(shape);
-        if (spec.name.rfind("class_embed.", 0) == 0) {
-          // Focal-loss prior: every query starts as "no person" with p = 0.01.
-          t.fill_(-std::log((1 - 0.01) / 0.01));
-        }
-      } else if (spec.name.find(".bn") != std::string::npos ||
-                 spec.name.find("downsample.1.") != std::string::npos ||
-                 spec.name.find("norm") != std::string::npos ||
-                 (spec.name.rfind("backbone.deconv_layers.", 0) == 0 && shape.size() == 1)) {
-        t = at::ones(shape);  // BatchNorm / LayerNorm weight
-      } else if (shape.size() >= 2 && spec.name.rfind("backbone.", 0) == 0) {
-        t = at::normal(0.0, 0.001, shape, gen);
-      } else if (shape.size() == 2 && spec.name.find("embed") != std::string::npos &&
-                 !ends_with(spec.name, "layers.0.weight") &&
-                 spec.name.find("layers.") == std::string::npos) {
-        t = at::normal(0.0, 1.0, shape, gen);  // nn.Embedding
-      } else if (shape.size() >= 2) {
-        const double fan_in = static_cast<double>(shape[1]);
-        const double fan_out = static_cast<double>(shape[0]);
-        const double bound = std::sqrt(6.0 / (fan_in + fan_out));
-        t = at::empty(shape).uniform_(-bound, bound, gen);
+      if (auto it = by_name.find(name); it != by_name.end()) {
+        t = it->second;
+      } else if (!source.empty() && by_name.count(source)) {
+        t = share ? by_name[source] : by_name[source].clone();
       } else {
-        t = at::normal(0.0, 0.02, shape, gen);
+        ParameterSpec canonical = spec;
+        canonical.name = name;
+        t = initial_tensor(config, canonical, shapes, gen);
+        if (half && !spec.integer) t = t.to(at::kHalf);
       }
-      if (half && !spec.integer) t = t.to(at::kHalf);
-      by_name[spec.name] = t;
+      if (!alias || !by_name.count(name)) by_name[name] = t;
       dict.entries.emplace_back(spec.name, t);
     }
     return dict;

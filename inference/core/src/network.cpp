@@ -3,6 +3,7 @@
 #include "mvpd/inference/core/network.hpp"
 
 #include <ATen/ATen.h>
+#include <ATen/CPUGeneratorImpl.h>
 #include <ATen/Parallel.h>
 #include <c10/util/SmallVector.h>
 
@@ -248,6 +249,20 @@ at::Tensor MvPNetwork::batch_norm(const at::Tensor& x, std::string_view name,
 
 at::Tensor MvPNetwork::activation(const at::Tensor& x) const {
   return config_.activation == "gelu" ? at::gelu(x) : at::relu(x);
+}
+
+void MvPNetwork::seed_dropout(std::uint64_t seed) {
+  dropout_gen_ = at::make_generator<at::CPUGeneratorImpl>(seed);
+}
+
+// nn.Dropout in train mode: zero with probability p, scale the rest by 1 / (1 - p).
+at::Tensor MvPNetwork::dropout(const at::Tensor& x) const {
+  if (dropout_ <= 0) return x;
+  if (!dropout_gen_.defined()) dropout_gen_ = at::make_generator<at::CPUGeneratorImpl>(0);
+  auto keep = at::empty(x.sizes(), at::TensorOptions().dtype(at::kFloat));
+  keep.bernoulli_(1.0 - dropout_, dropout_gen_);
+  keep.div_(1.0 - dropout_);
+  return x * keep.to(x.device(), x.scalar_type());
 }
 
 at::Tensor MvPNetwork::mlp(const at::Tensor& x, std::string_view name) const {
@@ -561,13 +576,15 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
   return linear(output, p, ".output_proj");
 }
 
-// lib/models/mvp_decoder.py MvPDecoderLayer.forward (batch 1, post-norm, dropout inactive).
+// lib/models/mvp_decoder.py MvPDecoderLayer.forward (batch 1, post-norm; dropout only when
+// set_dropout() gave a probability, as in train mode).
 at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
                                      const at::Tensor& query_pos, const at::Tensor& reference,
                                      const std::vector<at::Tensor>& features,
                                      const std::vector<at::Tensor>& rays,
                                      const std::vector<at::Tensor>& pixel_rows,
-                                     const std::vector<ViewInput>& views, LayerTrace* trace) const {
+                                     const std::vector<ViewInput>& views,
+                                     const at::Tensor& view_mask, LayerTrace* trace) const {
   const NamePrefix p = NamePrefix().add("decoder.layers.").add(layer);
   const int64_t Q = tgt_in.size(1), C = tgt_in.size(2), H = config_.nhead, hd = C / H;
   const int64_t V = static_cast<int64_t>(views.size());
@@ -588,10 +605,10 @@ at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
                  .view({Q, H, hd})
                  .transpose(0, 1);
     q = q / std::sqrt(static_cast<double>(hd));
-    auto attn = at::softmax(at::bmm(q, k.transpose(-2, -1)), -1);
+    auto attn = dropout(at::softmax(at::bmm(q, k.transpose(-2, -1)), -1));
     auto out = at::bmm(attn, v).transpose(0, 1).contiguous().view({1, Q, C});
     out = linear(out, p, ".self_attn.out_proj");
-    tgt = at::layer_norm(tgt + out, {C}, w(p, ".norm2.weight"), w(p, ".norm2.bias"), 1e-5);
+    tgt = at::layer_norm(tgt + dropout(out), {C}, w(p, ".norm2.weight"), w(p, ".norm2.bias"), 1e-5);
   }
 
   // Project the current 3-D estimates into every view (lib/utils/cameras.py, float32).
@@ -664,6 +681,8 @@ at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
     trace->projattn_reference_points = ref_levels;
     trace->projattn_output = attn_out;
   }
+  // An absent view contributes nothing, as a view that none of the points projects into.
+  if (view_mask.defined()) bounding = bounding & view_mask.view({1, V, 1});
   auto tgt2 = bounding.unsqueeze(-1) * attn_out.view({1, V, Q, C});  // [1, V, Q, C]
 
   const auto& fuse = config_.fuse_view_feats;
@@ -683,16 +702,16 @@ at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
     tgt2 = (weight * tgt2).sum(1);
     if (fuse == "attn_fuse_subtract_proj") tgt2 = linear(tgt2, p, ".fuse_view_projction");
   }
-  tgt = at::layer_norm(tgt + tgt2, {C}, w(p, ".norm1.weight"), w(p, ".norm1.bias"), 1e-5);
-  auto ffn = linear(activation(linear(tgt, p, ".linear1")), p, ".linear2");
-  return at::layer_norm(tgt + ffn, {C}, w(p, ".norm3.weight"), w(p, ".norm3.bias"), 1e-5);
+  tgt = at::layer_norm(tgt + dropout(tgt2), {C}, w(p, ".norm1.weight"), w(p, ".norm1.bias"), 1e-5);
+  auto ffn = linear(dropout(activation(linear(tgt, p, ".linear1"))), p, ".linear2");
+  return at::layer_norm(tgt + dropout(ffn), {C}, w(p, ".norm3.weight"), w(p, ".norm3.bias"), 1e-5);
 }
 
 // multi_view_pose_transformer.py MultiviewPosetransformer.forward after the backbone, with
 // MvPDecoder's refinement loop and the per-layer heads.
 NetworkOutput MvPNetwork::decode(std::vector<at::Tensor> features,
                                  const std::vector<ViewInput>& views, std::vector<at::Tensor> rays,
-                                 bool trace) const {
+                                 bool trace, const std::vector<bool>& present) const {
   TORCH_CHECK(static_cast<int>(views.size()) == config_.num_views, "expected ", config_.num_views,
               " views, got ", views.size());
   NetworkOutput out;
@@ -702,6 +721,20 @@ NetworkOutput MvPNetwork::decode(std::vector<at::Tensor> features,
     list->reserve(layers);
   const int64_t C = config_.d_model, N = config_.num_instance, J = config_.num_keypoints;
   if (rays.empty()) rays = camera_embeddings(features, views);
+
+  // Absent views (lost cameras): zero features (what the query adaptation pools and the
+  // projective attention samples) and a mask that keeps them out of the view fusion.
+  at::Tensor view_mask;
+  if (!present.empty()) {
+    TORCH_CHECK(present.size() == views.size(), "expected ", views.size(), " presence flags, got ",
+                present.size());
+    if (std::find(present.begin(), present.end(), false) != present.end()) {
+      std::vector<std::uint8_t> flags(present.begin(), present.end());
+      view_mask = at::tensor(c10::ArrayRef<std::uint8_t>(flags), at::kByte).to(device_, at::kBool);
+      for (auto& f : features)
+        f = f * view_mask.to(f.scalar_type()).view({static_cast<int64_t>(views.size()), 1, 1, 1});
+    }
+  }
 
   at::Tensor embeds;
   if (config_.query_embed_type == "per_joint") {
@@ -745,7 +778,7 @@ NetworkOutput MvPNetwork::decode(std::vector<at::Tensor> features,
   for (int l = 0; l < config_.num_decoder_layers; ++l) {
     LayerTrace lt;
     output = decoder_layer(l, output, query_pos, detach_refs_ ? reference.detach() : reference,
-                           features, rays, pixel_rows, views, trace ? &lt : nullptr);
+                           features, rays, pixel_rows, views, view_mask, trace ? &lt : nullptr);
     const NamePrefix pose_embed = NamePrefix().add("pose_embed.").add(l);
     const NamePrefix class_embed = NamePrefix().add("class_embed.").add(l);
     auto coord = at::sigmoid(mlp(output, pose_embed) + inverse_sigmoid(reference));

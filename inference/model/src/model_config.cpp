@@ -46,6 +46,8 @@ struct Layout {
 
 Status ModelConfig::validate() const {
   if (num_views < 1) return invalid("DATASET.CAMERA_NUM must be at least 1");
+  if (!(dropout >= 0 && dropout < 1))
+    return invalid("DECODER.dropout must be at least 0 and below 1");
   if (image_width < 32 || image_height < 32)
     return invalid("NETWORK.IMAGE_SIZE must be at least 32x32");
   if (!one_of(std::to_string(resnet_layers), {"18", "34", "50", "101", "152"}))

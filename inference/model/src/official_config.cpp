@@ -200,6 +200,7 @@ Result<ModelConfig> parse_official_config(const std::string& text, const std::st
     r.integer(d, s, "d_model", c.d_model);
     r.integer(d, s, "nhead", c.nhead);
     r.integer(d, s, "dim_feedforward", c.dim_feedforward);
+    r.scalar(d, s, "dropout", c.dropout, "a number");
     r.string(d, s, "activation", c.activation);
     r.integer(d, s, "num_feature_levels", c.num_feature_levels);
     r.integer(d, s, "dec_n_points", c.dec_n_points);

@@ -105,7 +105,9 @@ class Pipeline {
   Pipeline& operator=(const Pipeline&) = delete;
 
   // frames: 8-bit BGR images as cv::imread returns them, in view order, each of its camera's
-  // raw size. threshold: keep persons with score > threshold. Fills `out` (its buffers are
+  // raw size; an empty cv::Mat is an absent view (a lost camera), masked out of the network
+  // (MvPNetwork::decode), and at least one view must be present. threshold: keep persons with
+  // score > threshold. Fills `out` (its buffers are
   // reused: a caller that keeps one FrameResult across frame sets allocates nothing per person).
   // On error `out` holds no persons.
   Status run(const std::vector<cv::Mat>& frames, double threshold, FrameResult& out,

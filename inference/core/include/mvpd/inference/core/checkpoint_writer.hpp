@@ -20,10 +20,14 @@ namespace mvpd::inference {
 // Errors: kIo naming the file; kInvalidInput for a dtype torch.save cannot name.
 Status write_tensor_file(const std::string& path, const TensorDict& dict);
 
-// A state dict in the official layout for `config`, initialised from `seed` the way the authors'
-// constructors do (PoseResNet: normal(0, 0.001) convs, BN weight 1 bias 0; transformer: Xavier
-// uniform linears, zero biases, normal embeddings; class bias at prior 0.01), in float32, or
-// float16 when `half`. Deterministic for a seed on CPU.
+// A state dict in the official layout for `config`, initialised as the authors' get_mvp leaves
+// a fresh model (fixtures/init/ holds their statistics): PoseResNet convolutions N(0, 0.001) and
+// BatchNorm 1/0; nn.Linear's own kaiming-uniform weights and uniform biases; xavier where their
+// _reset_parameters says so (projective attention's value and output projections, the
+// self-attention in-projection, reference_points); the sampling-offset grid, zero attention
+// weights, a zero last pose layer and the focal prior bias; N(0, 1) embeddings; empty_weight
+// [1, 1, 0.1]; decoder layers and per-layer heads as copies of the first. Float32, or float16
+// when `half`. Deterministic for a seed on CPU.
 Result<TensorDict> initialized_state_dict(const ModelConfig& config, std::uint64_t seed, bool half);
 
 }  // namespace mvpd::inference

@@ -9,8 +9,10 @@
 // callers at the module boundary convert them (see pipeline.cpp).
 #pragma once
 
+#include <ATen/core/Generator.h>
 #include <ATen/core/Tensor.h>
 
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <unordered_map>
@@ -83,8 +85,13 @@ class MvPNetwork {
                                             const std::vector<ViewInput>& views) const;
 
   // The transformer part. `rays` from camera_embeddings() (computed here when empty).
+  // `present` (empty = every view) marks the views that have an image: an absent view (a lost
+  // camera) is masked out of the network, its features zeroed for the query adaptation and its
+  // projective attention treated as if no point projected into it, so the network decides from
+  // the views it has. With every view present the graph is exactly the one without a mask.
   NetworkOutput decode(std::vector<at::Tensor> features, const std::vector<ViewInput>& views,
-                       std::vector<at::Tensor> rays = {}, bool trace = false) const;
+                       std::vector<at::Tensor> rays = {}, bool trace = false,
+                       const std::vector<bool>& present = {}) const;
 
   // Normalised [.., 3] -> world mm (norm2absolute, float32).
   at::Tensor to_mm(const at::Tensor& normalized) const;
@@ -110,6 +117,14 @@ class MvPNetwork {
   // the first layer's pose output still back-propagates into the initial reference points.
   void set_detach_references(bool detach) { detach_refs_ = detach; }
 
+  // Training only: dropout with probability `p` where the authors' MvPDecoderLayer has it in
+  // train mode (the self-attention weights, the self-attention, projective-attention and
+  // feed-forward residual branches, the feed-forward hidden layer). The masks are drawn on the
+  // CPU from a generator seeded by seed_dropout(), so a run (and its resume) draws the same
+  // masks. p = 0, the default, is inference: the graph is the one without dropout.
+  void set_dropout(double p) { dropout_ = p; }
+  void seed_dropout(std::uint64_t seed);
+
  private:
   // Weights by name, the name given in parts (a prefix such as "decoder.layers.2" and suffixes):
   // the parts are joined in a per-thread buffer that keeps its capacity, so the lookups of a
@@ -125,12 +140,14 @@ class MvPNetwork {
     return backbone_low_ ? low_weights_ : weights_;
   }
   at::Tensor activation(const at::Tensor& x) const;
+  at::Tensor dropout(const at::Tensor& x) const;
   at::Tensor mlp(const at::Tensor& x, std::string_view name) const;
   at::Tensor decoder_layer(int layer, const at::Tensor& tgt, const at::Tensor& query_pos,
                            const at::Tensor& reference, const std::vector<at::Tensor>& features,
                            const std::vector<at::Tensor>& rays,
                            const std::vector<at::Tensor>& pixel_rows,
-                           const std::vector<ViewInput>& views, LayerTrace* trace) const;
+                           const std::vector<ViewInput>& views, const at::Tensor& view_mask,
+                           LayerTrace* trace) const;
   at::Tensor projective_attention(int layer, const at::Tensor& query, const at::Tensor& reference,
                                   const std::vector<at::Tensor>& features,
                                   const std::vector<at::Tensor>& rays,
@@ -147,6 +164,8 @@ class MvPNetwork {
   bool fused_cpu_ = true;
   bool detach_refs_ = false;
   bool bn_training_ = false;
+  double dropout_ = 0;
+  mutable at::Generator dropout_gen_;
   // Polyphase 2x2 kernels of the k4/s2/p1 deconvs ([4 * Cout, Cin, 2, 2]), by weight name.
   std::unordered_map<std::string, at::Tensor> polyphase_;
   std::unordered_map<std::string, at::Tensor> weights_;

@@ -17,14 +17,14 @@ namespace mvpd::inference {
 
 struct ModelConfig {
   // DATASET
-  int num_views = 5;            // DATASET.CAMERA_NUM
-  bool color_rgb = false;       // DATASET.COLOR_RGB (network input channel order RGB when true)
+  int num_views = 5;       // DATASET.CAMERA_NUM
+  bool color_rgb = false;  // DATASET.COLOR_RGB (network input channel order RGB when true)
   // NETWORK
-  int image_width = 320;        // NETWORK.IMAGE_SIZE[0]
-  int image_height = 320;       // NETWORK.IMAGE_SIZE[1]
-  int backbone_num_joints = 20; // NETWORK.NUM_JOINTS (only shapes backbone.final_layer)
+  int image_width = 320;         // NETWORK.IMAGE_SIZE[0]
+  int image_height = 320;        // NETWORK.IMAGE_SIZE[1]
+  int backbone_num_joints = 20;  // NETWORK.NUM_JOINTS (only shapes backbone.final_layer)
   // POSE_RESNET
-  int resnet_layers = 50;       // 18, 34, 50, 101, 152
+  int resnet_layers = 50;  // 18, 34, 50, 101, 152
   bool deconv_with_bias = false;
   std::vector<int> deconv_filters{256, 256, 256};
   std::vector<int> deconv_kernels{4, 4, 4};
@@ -36,6 +36,7 @@ struct ModelConfig {
   int d_model = 256;
   int nhead = 8;
   int dim_feedforward = 1024;
+  double dropout = 0.1;             // training only (mvpctl train); inference has none
   std::string activation = "relu";  // relu, gelu
   int num_feature_levels = 1;       // shapes the projective-attention linears; must be 1
   int dec_n_points = 4;
@@ -43,11 +44,11 @@ struct ModelConfig {
   int num_instance = 10;
   int num_keypoints = 15;
   bool with_pose_refine = true;
-  std::string pred_class_fuse = "mean";          // mean, feat_mean_pool, feat_max_pool
-  std::string fuse_view_feats = "cat_proj";      // mean, cat_proj, sum_proj, attn_fuse_*
-  std::string query_embed_type = "person_joint"; // person_joint, image_person_joint, per_joint
-  std::string projattn_posembed_mode = "no_use"; // use_rayconv, use_2d_coordconv,
-                                                 // ablation_not_use_rayconv
+  std::string pred_class_fuse = "mean";           // mean, feat_mean_pool, feat_max_pool
+  std::string fuse_view_feats = "cat_proj";       // mean, cat_proj, sum_proj, attn_fuse_*
+  std::string query_embed_type = "person_joint";  // person_joint, image_person_joint, per_joint
+  std::string projattn_posembed_mode = "no_use";  // use_rayconv, use_2d_coordconv,
+                                                  // ablation_not_use_rayconv
   int pose_embed_layer = 3;
   std::vector<int> use_feat_level{0, 1, 2};
   bool query_adaptation = true;
