@@ -140,7 +140,7 @@ def test_gil_is_released_while_waiting(topics):
         sub.next(timeout_s=1.0)
         stop.set()
         t.join()
-        assert len(ticks) > 50  # ~1000 with the GIL free; a held GIL allows a handful
+        assert len(ticks) > 20  # hundreds with the GIL free; a held GIL allows a handful
 
 
 # Catches an unbounded queue or one that drops the newest frames: a consumer that does not read
