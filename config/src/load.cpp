@@ -3,7 +3,9 @@
 #include <arpa/inet.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <climits>
+#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <regex>
@@ -186,8 +188,37 @@ class Loader {
     if ((*root)["transport"]) parse_transport((*root)["transport"]);
     if ((*root)["service"]) parse_service((*root)["service"]);
     check_role(*root);
+    if (diagnostics_.empty()) check_frame_buffers((*root)["cameras"]);
     if (!diagnostics_.empty()) return diagnostics_.to_error();
     return std::move(rig_);
+  }
+
+  // The frame buffers the capture pipeline allocates up front for this rig must fit the
+  // machine's memory. Each camera gets a pool of (synchronizer queue 16 + ring slots + one per
+  // camera thread's outbox + 4) frames (capture/pipeline.cpp), so the total grows with the square
+  // of the camera count: 10,000 cameras of 640x360 would pin 7 TB. Counted at 3 bytes a pixel.
+  void check_frame_buffers(const YAML::Node& cameras_node) {
+    const std::uint64_t n = rig_.cameras.size();
+    const std::uint64_t frames =
+        16 + static_cast<std::uint64_t>(std::max(1, rig_.sync.ring_size)) + n + 4;
+    long double bytes = 0;
+    for (const CameraConfig& c : rig_.cameras) {
+      const long double w = c.source.width > 0 ? c.source.width : c.calibration.width;
+      const long double h = c.source.height > 0 ? c.source.height : c.calibration.height;
+      bytes += w * h * 3 * static_cast<long double>(frames);
+    }
+    const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
+    if (pages <= 0 || page <= 0) return;
+    const long double memory = static_cast<long double>(pages) * static_cast<long double>(page);
+    if (bytes <= memory) return;
+    char text[256];
+    std::snprintf(text, sizeof text,
+                  "the rig's frame buffers would take %.1f GiB (%llu cameras, %llu frames each), "
+                  "more than this machine's %.1f GiB of memory",
+                  static_cast<double>(bytes / (1024.0L * 1024 * 1024)),
+                  static_cast<unsigned long long>(n), static_cast<unsigned long long>(frames),
+                  static_cast<double>(memory / (1024.0L * 1024 * 1024)));
+    reader_.error(cameras_node, text);
   }
 
  private:
@@ -228,6 +259,11 @@ class Loader {
     if (node["name"]) {
       if (auto s = reader_.string(node["name"], "rig.name")) {
         if (s->empty()) reader_.error(node["name"], "rig.name must not be empty");
+        if (s->size() > kMaxRigNameBytes)
+          reader_.error(node["name"], "rig.name is " + std::to_string(s->size()) +
+                                          " bytes long, more than the " +
+                                          std::to_string(kMaxRigNameBytes) +
+                                          " that fit a DDS writer's user data");
         rig_.name = *s;
       }
     }
@@ -247,6 +283,14 @@ class Loader {
     if (!reader_.expect_sequence(node, "cameras")) return;
     if (node.size() == 0) {
       reader_.error(node, "cameras must list at least one camera");
+      return;
+    }
+    if (node.size() > kMaxCameras) {
+      // Refused before any camera is parsed: ten thousand cameras would each get a ring, a
+      // thread and a calibration before anything else could say no.
+      reader_.error(node, "cameras lists " + std::to_string(node.size()) +
+                              " cameras, more than the " + std::to_string(kMaxCameras) +
+                              " a rig may have");
       return;
     }
     std::map<std::string, YAML::Mark> names;
@@ -516,6 +560,10 @@ class Loader {
         } else if (auto v = reader_.string(node[key], where + "." + key)) {
           if (v->empty())
             reader_.error(node[key], where + "." + key + " is empty");
+          else if (v->size() > kMaxRigNameBytes)
+            reader_.error(node[key], where + "." + key + " is " + std::to_string(v->size()) +
+                                         " bytes long, more than the " +
+                                         std::to_string(kMaxRigNameBytes) + " a name may have");
           else
             out = *v;
         }

@@ -1,5 +1,7 @@
-add_executable(config_tests config_test.cpp diagnostics_test.cpp compare_test.cpp tracking_test.cpp)
-target_link_libraries(config_tests PRIVATE mvpd::config mvpd_test_support yaml-cpp)
+add_executable(config_tests config_test.cpp diagnostics_test.cpp compare_test.cpp tracking_test.cpp
+  limits_test.cpp)
+# limits_test.cpp checks the rig-name limit against transport's user-data bound.
+target_link_libraries(config_tests PRIVATE mvpd::config mvpd::transport mvpd_test_support yaml-cpp)
 mvpd_test_paths(config_tests)
 add_dependencies(config_tests mvpctl)
 # `mvpd --check` on a bad tracking section (tracking_test.cpp), where the daemon is built.

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <thread>
 
+#include "mvpd/transport/frames.hpp"
 #include "mvpd/transport/publisher.hpp"
 #include "mvpd/transport/subscriber.hpp"
 
@@ -83,6 +84,35 @@ TEST(WriterIdentity, DiscoveryReportsTheOtherWriterOfTheRig) {
   auto none = (*plain)->other_writers_of_rig();
   ASSERT_TRUE(none.ok());
   EXPECT_TRUE(none->empty());
+}
+
+}  // namespace
+}  // namespace mvpd::transport
+
+namespace mvpd::transport {
+namespace {
+
+// Catches mvpd crashing (SIGSEGV in dds_create_writer) on a rig name too long for USER_DATA: the
+// largest identity that fits kMaxUserDataBytes creates its writers, one byte more is an error
+// naming the limit, and neither crashes.
+TEST(WriterIdentity, UserDataAtTheDdsLimitWorksAndBeyondIsRefused) {
+  Options o;
+  o.domain = 191;
+  WriterIdentity id{"h", 1, "", 1, ""};
+  const std::size_t overhead = encode_user_data(id).size();
+  id.rig = std::string(kMaxUserDataBytes - overhead, 'r');
+  ASSERT_EQ(encode_user_data(id).size(), kMaxUserDataBytes);
+  auto fits = PosePublisher::create(o, id);
+  ASSERT_TRUE(fits.ok()) << fits.error().message;
+  id.rig += 'r';
+  auto beyond = PosePublisher::create(o, id);
+  ASSERT_FALSE(beyond.ok());
+  EXPECT_EQ(beyond.error().code, ErrorCode::kInvalidInput);
+  EXPECT_NE(beyond.error().message.find("at most 65528"), std::string::npos)
+      << beyond.error().message;
+  auto frames = FramePublisher::create(o, id);
+  ASSERT_FALSE(frames.ok());
+  EXPECT_EQ(frames.error().code, ErrorCode::kInvalidInput);
 }
 
 }  // namespace

@@ -4,10 +4,18 @@
 
 namespace mvpd::transport::detail {
 
-void set_identity(dds_qos_t* qos, const WriterIdentity& identity) {
-  if (identity.empty()) return;
+Status set_identity(dds_qos_t* qos, const WriterIdentity& identity) {
+  if (identity.empty()) return {};
   const std::string bytes = encode_user_data(identity);
+  if (bytes.size() > kMaxUserDataBytes) {
+    return make_error(ErrorCode::kInvalidInput,
+                      "rig name of " + std::to_string(identity.rig.size()) +
+                          " bytes does not fit the DDS writer's user data (" +
+                          std::to_string(bytes.size()) + " bytes, at most " +
+                          std::to_string(kMaxUserDataBytes) + ")");
+  }
   dds_qset_userdata(qos, bytes.data(), bytes.size());
+  return {};
 }
 
 std::string guid_hex(const dds_guid_t& guid) {

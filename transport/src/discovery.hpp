@@ -16,7 +16,8 @@
 namespace mvpd::transport::detail {
 
 // Puts encode_user_data(identity) into `qos` (USER_DATA). An empty identity sets nothing.
-void set_identity(dds_qos_t* qos, const WriterIdentity& identity);
+// Errors: kInvalidInput when the bytes exceed kMaxUserDataBytes (a rig name too long for DDS).
+Status set_identity(dds_qos_t* qos, const WriterIdentity& identity);
 
 // The identity in a discovered endpoint's QoS (nullopt when its user data is not ours), with
 // its GUID filled in.

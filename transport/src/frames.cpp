@@ -77,7 +77,7 @@ Result<std::unique_ptr<FramePublisher>> FramePublisher::create(const Options& op
                       "cannot create DDS topic '" + name + "'", detail::DdsInput::kUserConfig));
   detail::DdsQos qos;
   detail::fill_qos(qos.get(), options, detail::TopicKind::kFrames, /*for_writer=*/true);
-  detail::set_identity(qos.get(), identity);
+  MVPD_TRY(detail::set_identity(qos.get(), identity));
   MVPD_ASSIGN_OR_RETURN(
       impl->writer, detail::checked(dds_create_writer(pp, impl->topic.get(), qos.get(), nullptr),
                                     "cannot create DDS writer for '" + name + "'",

@@ -46,7 +46,7 @@ Result<DdsEntity> make_writer(dds_entity_t participant, dds_entity_t topic, cons
                               detail::TopicKind kind, const WriterIdentity& identity = {}) {
   detail::DdsQos qos;
   detail::fill_qos(qos.get(), options, kind, /*for_writer=*/true);
-  detail::set_identity(qos.get(), identity);
+  MVPD_TRY(detail::set_identity(qos.get(), identity));
   // The QoS holds the user's reliability, history, deadline and liveliness settings.
   return detail::checked(dds_create_writer(participant, topic, qos.get(), nullptr),
                          "cannot create DDS writer", detail::DdsInput::kUserConfig);

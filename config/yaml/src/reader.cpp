@@ -7,6 +7,8 @@
 
 #include "mvpd/config/yaml/reader.hpp"
 
+#include <yaml-cpp/depthguard.h>
+
 namespace mvpd {
 namespace {
 
@@ -102,7 +104,23 @@ std::optional<YAML::Node> YamlReader::load_string(const std::string& text) {
     return std::nullopt;
   }
   try {
-    return YAML::Load(text);
+    std::vector<YAML::Node> documents = YAML::LoadAll(text);
+    if (documents.empty()) return YAML::Node();
+    if (documents.size() > 1) {
+      // YAML::Load would return the first and drop the rest without a word.
+      const YAML::Mark m = documents[1].Mark();
+      diagnostics_.add(file_, m.is_null() ? 0 : m.line + 1, m.is_null() ? 0 : m.column + 1,
+                       "the file holds " + std::to_string(documents.size()) +
+                           " YAML documents (separated by '---'); it must hold one");
+      return std::nullopt;
+    }
+    if (!refuse_merge_keys(documents[0])) return std::nullopt;
+    return documents[0];
+  } catch (const YAML::DeepRecursion& e) {
+    diagnostics_.add(
+        file_, e.mark.is_null() ? 0 : e.mark.line + 1, e.mark.is_null() ? 0 : e.mark.column + 1,
+        "YAML nesting too deep: lists and mappings nest deeper than the parser's limit of " +
+            std::to_string(kYamlMaxDepth) + " levels");
   } catch (const YAML::Exception& e) {
     diagnostics_.add(file_, e.mark.is_null() ? 0 : e.mark.line + 1,
                      e.mark.is_null() ? 0 : e.mark.column + 1, "YAML syntax error: " + e.msg);
@@ -110,6 +128,30 @@ std::optional<YAML::Node> YamlReader::load_string(const std::string& text) {
     diagnostics_.add(file_, 0, 0, std::string("cannot parse the file: ") + e.what());
   }
   return std::nullopt;
+}
+
+bool YamlReader::refuse_merge_keys(const YAML::Node& root) {
+  // yaml-cpp takes '<<' for an ordinary key, so a merge would surface as missing keys far from
+  // their cause. Walks every node once per path; aliases can make that exponential in the
+  // text, so the walk stops (refusing nothing more) after a budget proportional to real files.
+  std::vector<YAML::Node> stack{root};
+  std::size_t budget = 1u << 20;
+  while (!stack.empty() && budget-- > 0) {
+    const YAML::Node node = stack.back();
+    stack.pop_back();
+    if (node.IsMap()) {
+      for (auto it = node.begin(); it != node.end(); ++it) {
+        if (it->first.IsScalar() && it->first.Scalar() == "<<" && it->first.Tag() != "!") {
+          error(it->first, "YAML merge keys ('<<') are not supported: write the merged keys out");
+          return false;
+        }
+        stack.push_back(it->second);
+      }
+    } else if (node.IsSequence()) {
+      for (const YAML::Node& child : node) stack.push_back(child);
+    }
+  }
+  return true;
 }
 
 bool YamlReader::expect_map(const YAML::Node& node, const std::string& what) {

@@ -4,6 +4,7 @@
 // unique, every camera has a calibration, referenced files exist.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -77,7 +78,7 @@ struct TransportConfig {
   std::string status_topic = "mvpd/status";
   std::string preview_topic = "mvpd/preview";  // camera previews (service.preview)
   std::string frames_topic = "mvpd/frames";    // camera frames of capture nodes (service.role)
-  bool ros2_compatible = false;  // "rt/" prefix and ROS 2 type names
+  bool ros2_compatible = false;                // "rt/" prefix and ROS 2 type names
   QosConfig qos;
   std::string cyclonedds_xml;     // inline XML or a file path ("file://..." or an existing path)
   double publish_timeout_ms = 5;  // bound on how long a publish may block the inference worker
@@ -123,6 +124,18 @@ struct ServiceConfig {
   // any other address is the operator's explicit choice (docs/service.md).
   std::string http_listen = "127.0.0.1:9464";
 };
+
+// Limits of a rig file, each refused by the loader (so `mvpctl config check` refuses what mvpd
+// would); docs/reliability.md#limits says where each comes from.
+//
+// rig.name (and a dds source's rig) travels in the DDS writers' USER_DATA, whose bytes are at
+// most 65528 (a 16-bit RTPS parameter length); the writer identity around the name takes at
+// most 256 of them (transport/writer_identity.hpp; a test checks the sum).
+inline constexpr std::size_t kMaxRigNameBytes = 65528 - 256;
+// Cameras per rig: twice the largest multi-camera capture rig in use, the CMU Panoptic Studio's
+// 521 sensors (480 VGA, 31 HD cameras, 10 Kinects). A model bounds its own rig further (its
+// view count).
+inline constexpr std::size_t kMaxCameras = 1024;
 
 struct RigConfig {
   std::string source_file;  // absolute path of the YAML it came from

@@ -7,6 +7,7 @@
 // Plain data and pure functions: no DDS here. Thread-safe.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -29,8 +30,18 @@ struct WriterIdentity {
 // The identity of this process for `rig`: host name, pid and the current CLOCK_REALTIME.
 WriterIdentity this_process_identity(const std::string& rig);
 
+// The most user-data bytes a DDS writer can carry: USER_DATA travels in discovery as one RTPS
+// parameter, whose length field is 16 bits (at most 65535 bytes, a multiple of 4), holding the
+// octet sequence's 4-byte length and the bytes. Cyclone DDS 0.10 does not check it: a larger
+// USER_DATA crashes inside dds_create_writer.
+inline constexpr std::size_t kMaxUserDataBytes = 65532 - 4;
+// What encode_user_data adds to the rig name, at most: the magic, the keys, a 64-byte host name
+// (HOST_NAME_MAX), a 20-digit pid and start time; rounded up. A rig name of at most
+// kMaxUserDataBytes - kUserDataOverheadBytes always fits (config's limit on rig.name is that).
+inline constexpr std::size_t kUserDataOverheadBytes = 256;
+
 // User-data bytes: "mvpd-writer/1\nhost=H\npid=P\nrig=R\nstart_ns=S\n" (newlines in values
-// replaced by spaces). At most a few hundred bytes.
+// replaced by spaces). The rig name's length plus at most kUserDataOverheadBytes.
 std::string encode_user_data(const WriterIdentity& identity);
 // The identity in user data written by encode_user_data; nullopt for anything else (another
 // program's writer, an older mvpd without user data).

@@ -14,6 +14,11 @@
 
 namespace mvpd {
 
+// The deepest nesting of lists and mappings yaml-cpp 0.7 parses, the document itself included
+// (its parser guards its recursion with DepthGuard<500>, which throws at a depth of 500): a
+// guard against stack exhaustion. Deeper input is refused naming this limit.
+inline constexpr int kYamlMaxDepth = 499;
+
 class YamlReader {
  public:
   YamlReader(std::string file, Diagnostics& diagnostics)
@@ -29,6 +34,8 @@ class YamlReader {
   // its place and yields nullopt. The file is opened through mvpd/base/input_file.hpp: only a
   // regular file no larger than the limit of `kind` is read (a FIFO, device or directory is
   // refused at once, without blocking).
+  // A file of more than one YAML document, a `<<` merge key (yaml-cpp reads it as a plain key)
+  // or nesting deeper than kYamlMaxDepth is refused with a sentence saying so.
   std::optional<YAML::Node> load_file(InputKind kind = InputKind::kRigYaml);
   std::optional<YAML::Node> load_string(const std::string& text);
 
@@ -53,6 +60,8 @@ class YamlReader {
   bool matrix(const YAML::Node& node, const std::string& what, int rows, int cols, double* out);
 
  private:
+  bool refuse_merge_keys(const YAML::Node& root);
+
   std::string file_;
   Diagnostics& diagnostics_;
 };
