@@ -1,6 +1,9 @@
 #include "participant.hpp"
 
+#include <dirent.h>
+#include <errno.h>
 #include <spdlog/spdlog.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 
 #include <map>
@@ -71,6 +74,39 @@ Result<std::string> resolve_xml(const std::string& xml) {
                         "' is neither inline XML (starting with '<') nor an existing file");
 }
 
+// File descriptors the first participant of a process needs free: Cyclone DDS opens its sockets
+// (discovery and data, unicast and multicast) and wake-up pipes when the domain starts. Measured
+// with Cyclone 0.10.2 on Debian 12: a participant holds 6 more descriptors once created and needs
+// 7 free while it is created on a multicast loopback (with 6 it crashes in its own error path: a
+// SIGSEGV in dds_create_participant, `mvpctl view` under `ulimit -n 10`); on a loopback without
+// multicast 8 free were not enough (a clean "Out Of Resources"). So the headroom is checked
+// before calling in, with a margin over both.
+constexpr long kDomainFds = 12;
+
+// Descriptors still free below the soft RLIMIT_NOFILE (-1 when it cannot be told).
+long free_fds() {
+  rlimit limit{};
+  if (::getrlimit(RLIMIT_NOFILE, &limit) != 0 || limit.rlim_cur == RLIM_INFINITY) return -1;
+  DIR* dir = ::opendir("/proc/self/fd");
+  if (dir == nullptr) return errno == EMFILE ? 0 : -1;  // not even one descriptor left
+  long open = -1;  // the directory's own descriptor is counted below
+  while (const dirent* e = ::readdir(dir)) {
+    if (e->d_name[0] != '.') ++open;
+  }
+  ::closedir(dir);
+  return static_cast<long>(limit.rlim_cur) - open;
+}
+
+Status check_fd_headroom(const std::string& domain_text) {
+  const long free = free_fds();
+  if (free < 0 || free >= kDomainFds) return {};
+  return make_error(ErrorCode::kResourceExhausted,
+                    "cannot join " + domain_text + ": only " + std::to_string(free) +
+                        " file descriptors are free below the limit (ulimit -n), Cyclone DDS "
+                        "needs " +
+                        std::to_string(kDomainFds));
+}
+
 }  // namespace
 
 Participant::~Participant() = default;
@@ -91,6 +127,7 @@ Result<Participant> Participant::create(const Options& options) {
                    domain_text);
     }
     if (!p.domain_) {
+      MVPD_TRY(check_fd_headroom(domain_text));
       dds_entity_t d = dds_create_domain(static_cast<dds_domainid_t>(options.domain), xml.c_str());
       if (d == DDS_RETCODE_PRECONDITION_NOT_MET) {
         // Created implicitly by a participant without XML: join it as it is.
@@ -110,6 +147,7 @@ Result<Participant> Participant::create(const Options& options) {
       }
     }
   }
+  MVPD_TRY(check_fd_headroom(domain_text));
   dds_entity_t pp =
       dds_create_participant(static_cast<dds_domainid_t>(options.domain), nullptr, nullptr);
   if (pp < 0) {
