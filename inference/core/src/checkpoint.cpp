@@ -11,6 +11,7 @@
 #include <caffe2/serialize/inline_container.h>
 
 #include "mvpd/base/input_file.hpp"
+#include "mvpd/inference/model/checkpoint_index.hpp"
 
 #include <cerrno>
 #include <cstdint>
@@ -458,7 +459,7 @@ Error file_error(const std::string& path, const std::string& problem,
   return make_error(code, "checkpoint " + path + ": " + problem);
 }
 
-#ifdef MVPD_HAVE_LIBZIP
+#if defined(MVPD_HAVE_LIBZIP) && !defined(MVPD_HAVE_CHECKPOINT_INDEX)
 std::string zip_message(zip_error_t* error) {
   return zip_error_strerror(error);
 }
@@ -584,7 +585,11 @@ Result<TensorDict> read_tensor_file(const std::string& path) {
     if (std::memcmp(magic, "PK\x03\x04", 4) != 0)
       return file_error(path, "not a torch.save zip archive");
   }
-#ifdef MVPD_HAVE_LIBZIP
+#if defined(MVPD_HAVE_CHECKPOINT_INDEX)
+  // CRC-32 of every member, and a member inflating beyond what its tensors need refused before
+  // it is inflated (checkpoint_index.hpp).
+  MVPD_TRY(verify_checkpoint_members(path));
+#elif defined(MVPD_HAVE_LIBZIP)
   MVPD_TRY(verify_zip_members(path));
 #endif
   try {

@@ -449,6 +449,22 @@ class Unpickler {
 
   std::string_view data_;
   std::size_t pos_ = 0;
+
+ public:
+  // Bytes each storage record must hold (numel x element size), by key, after run().
+  std::map<std::string, std::uint64_t> storage_bytes() const {
+    std::map<std::string, std::uint64_t> out;
+    for (const auto& [key, v] : storages_) {
+      std::uint64_t bytes = 0;
+      if (__builtin_mul_overflow(static_cast<std::uint64_t>(v->tensor.storage_numel),
+                                 static_cast<std::uint64_t>(v->tensor.element_size), &bytes))
+        bytes = UINT64_MAX;
+      out[key] = bytes;
+    }
+    return out;
+  }
+
+ private:
   std::vector<ValuePtr> stack_;
   std::unordered_map<std::size_t, ValuePtr> memo_;
   std::unordered_map<std::string, ValuePtr> storages_;
@@ -513,6 +529,16 @@ Result<std::vector<StoredTensor>> parse_state_dict_pickle(std::string_view data_
   }
 }
 
+Result<std::map<std::string, std::uint64_t>> storage_sizes_in_pickle(std::string_view data_pkl) {
+  try {
+    Unpickler unpickler(data_pkl);
+    (void)unpickler.run();
+    return unpickler.storage_bytes();
+  } catch (const PickleError& e) {
+    return make_error(ErrorCode::kInvalidInput, e.message);
+  }
+}
+
 Status match_state_dict_layout(const std::vector<TensorShape>& tensors, const ModelConfig& config,
                                const std::string& path) {
   const auto layout = official_state_dict_layout(config);
@@ -562,12 +588,15 @@ namespace {
 // data.pkl of a state dict is kilobytes (the ResNet-50 model's: ~60 KiB); a member claiming
 // more is not read into memory.
 constexpr std::uint64_t kPickleLimit = 256ull << 20;
+// The other records torch.save writes besides data.pkl and the storages (version, byteorder,
+// .data/serialization_id, ...) hold a few bytes each.
+constexpr std::uint64_t kSmallRecordLimit = 1ull << 20;
 
 using Archive = std::unique_ptr<zip_t, decltype(&zip_discard)>;
 using Member = std::unique_ptr<zip_file_t, decltype(&zip_fclose)>;
 
-// Reads member `index` whole (CRC-32 checked by libzip at its end), at most `limit` bytes
-// (`out` == nullptr: read and discard).
+// Reads member `index` whole (CRC-32 checked by libzip at its end), refusing it once more than
+// `limit` bytes come out (`out` == nullptr: read and discard).
 Status read_member(zip_t* archive, zip_uint64_t index, const std::string& path, std::string* out,
                    std::uint64_t limit) {
   const char* raw_name = zip_get_name(archive, index, 0);
@@ -578,6 +607,7 @@ Status read_member(zip_t* archive, zip_uint64_t index, const std::string& path, 
                                 zip_error_strerror(zip_get_error(archive)) + ")");
   }
   std::vector<char> buffer(1 << 20);
+  std::uint64_t total = 0;
   for (;;) {
     const zip_int64_t n = zip_fread(member.get(), buffer.data(), buffer.size());
     if (n == 0) break;
@@ -590,19 +620,29 @@ Status read_member(zip_t* archive, zip_uint64_t index, const std::string& path, 
       return file_error(
           path, "zip member '" + name + "' cannot be read (" + zip_error_strerror(error) + ")");
     }
-    if (out != nullptr) {
-      if (out->size() + static_cast<std::uint64_t>(n) > limit)
-        return file_error(path, "zip member '" + name + "' is larger than expected");
-      out->append(buffer.data(), static_cast<std::size_t>(n));
-    }
+    total += static_cast<std::uint64_t>(n);
+    if (total > limit)
+      return file_error(path, "zip member '" + name + "' inflates to more than the " +
+                                  std::to_string(limit) + " bytes it may hold");
+    if (out != nullptr) out->append(buffer.data(), static_cast<std::size_t>(n));
   }
   return {};
 }
 
-}  // namespace
+// What a checkpoint's zip holds once every member has been checked.
+struct ZipIndex {
+  std::string prefix;                         // the top folder every record is under ("name/")
+  std::string pickle;                         // data.pkl
+  std::map<std::string, zip_uint64_t> sizes;  // member name -> uncompressed size
+};
 
-Result<std::size_t> verify_checkpoint_without_torch(const std::string& path,
-                                                    const ModelConfig& config) {
+// The hygiene-checked zip at `path`, members verified: data.pkl is read first and interpreted
+// for the storages it references; then every member's declared size is compared with what it
+// may hold (a storage record: its numel x element size; data.pkl: kPickleLimit; anything else:
+// kSmallRecordLimit) before a byte of it is inflated, and every member is read through libzip
+// (CRC-32) with that bound. torch.save writes members stored, so a member that inflates beyond
+// its tensors is a decompression bomb or a damaged file either way.
+Result<ZipIndex> index_zip(const std::string& path) {
   Result<InputFile> in = open_input_file(path, InputKind::kCheckpoint);
   if (!in.ok()) return make_error(in.error().code, "checkpoint " + in.error().message);
   char magic[4] = {0, 0, 0, 0};
@@ -630,10 +670,9 @@ Result<std::size_t> verify_checkpoint_without_torch(const std::string& path,
   }
 
   // torch.save puts every record under one top folder (named after the file when it was saved).
+  ZipIndex index;
   const zip_int64_t members = zip_get_num_entries(archive.get(), 0);
-  std::string prefix;
   zip_int64_t pickle_index = -1;
-  std::map<std::string, zip_uint64_t> sizes;  // member name -> uncompressed size
   for (zip_int64_t i = 0; i < members; ++i) {
     zip_stat_t st;
     if (zip_stat_index(archive.get(), static_cast<zip_uint64_t>(i), 0, &st) != 0 ||
@@ -641,32 +680,79 @@ Result<std::size_t> verify_checkpoint_without_torch(const std::string& path,
       return file_error(path, "zip member #" + std::to_string(i) + " has no name or size");
     }
     const std::string name = st.name;
-    sizes[name] = st.size;
+    index.sizes[name] = st.size;
     const auto slash = name.find('/');
     if (slash != std::string::npos && name.compare(slash, std::string::npos, "/data.pkl") == 0) {
-      prefix = name.substr(0, slash + 1);
+      index.prefix = name.substr(0, slash + 1);
       pickle_index = i;
     }
   }
   if (pickle_index < 0) return file_error(path, "the archive has no data.pkl");
+  const std::string pickle_name = index.prefix + "data.pkl";
+  if (index.sizes[pickle_name] > kPickleLimit)
+    return file_error(path, "zip member '" + pickle_name + "' declares " +
+                                std::to_string(index.sizes[pickle_name]) +
+                                " bytes, more than the " + std::to_string(kPickleLimit) +
+                                " a state dict's data.pkl may hold");
+  MVPD_TRY(read_member(archive.get(), static_cast<zip_uint64_t>(pickle_index), path, &index.pickle,
+                       kPickleLimit));
+  auto storages = storage_sizes_in_pickle(index.pickle);
+  if (!storages.ok()) return file_error(path, storages.error().message);
 
-  // Every member's CRC-32 (data.pkl kept: it is interpreted next).
-  std::string pickle;
+  const std::string data_prefix = index.prefix + "data/";
   for (zip_int64_t i = 0; i < members; ++i) {
-    const bool is_pickle = i == pickle_index;
-    MVPD_TRY(read_member(archive.get(), static_cast<zip_uint64_t>(i), path,
-                         is_pickle ? &pickle : nullptr, kPickleLimit));
+    if (i == pickle_index) continue;
+    const std::string name = zip_get_name(archive.get(), static_cast<zip_uint64_t>(i), 0);
+    std::uint64_t limit = kSmallRecordLimit;
+    std::string what = "a record other than data.pkl and the tensors' storages";
+    if (name.rfind(data_prefix, 0) == 0) {
+      auto it = storages->find(name.substr(data_prefix.size()));
+      if (it != storages->end()) {
+        limit = it->second;
+        what = "its tensors need";
+      }
+    }
+    const zip_uint64_t declared = index.sizes[name];
+    if (declared > limit) {
+      return file_error(path, "zip member '" + name + "' declares " + std::to_string(declared) +
+                                  " bytes inflated, more than the " + std::to_string(limit) + " " +
+                                  what + (what[0] == 'i' ? "" : " may hold") +
+                                  ": refused before inflating (a decompression bomb or a "
+                                  "damaged file)");
+    }
+    MVPD_TRY(read_member(archive.get(), static_cast<zip_uint64_t>(i), path, nullptr, limit));
   }
+  return index;
+}
+
+}  // namespace
+
+Status verify_checkpoint_members(const std::string& path) {
+  MVPD_ASSIGN_OR_RETURN(ZipIndex index, index_zip(path));
+  (void)index;
+  return {};
+}
+
+Result<std::size_t> verify_checkpoint_without_torch(const std::string& path,
+                                                    const ModelConfig& config) {
+  MVPD_ASSIGN_OR_RETURN(ZipIndex index, index_zip(path));
+  const std::string& prefix = index.prefix;
+  const auto& sizes = index.sizes;
   auto order = sizes.find(prefix + "byteorder");
   if (order != sizes.end()) {
+    // Read again (it was verified above): a few bytes.
+    int code = 0;
+    Archive archive(zip_open(path.c_str(), ZIP_RDONLY, &code), &zip_discard);
     std::string value;
-    const zip_int64_t index = zip_name_locate(archive.get(), order->first.c_str(), 0);
-    if (index >= 0)
-      MVPD_TRY(read_member(archive.get(), static_cast<zip_uint64_t>(index), path, &value, 64));
+    if (archive) {
+      const zip_int64_t at = zip_name_locate(archive.get(), order->first.c_str(), 0);
+      if (at >= 0)
+        MVPD_TRY(read_member(archive.get(), static_cast<zip_uint64_t>(at), path, &value, 64));
+    }
     if (value != "little") return file_error(path, "big-endian checkpoints are not supported");
   }
 
-  auto tensors = parse_state_dict_pickle(pickle);
+  auto tensors = parse_state_dict_pickle(index.pickle);
   if (!tensors.ok()) return file_error(path, tensors.error().message);
   std::vector<TensorShape> shapes;
   for (const StoredTensor& t : *tensors) {
@@ -693,6 +779,11 @@ Result<std::size_t> verify_checkpoint_without_torch(const std::string& path,
 
 bool can_verify_checkpoint_without_torch() {
   return false;
+}
+
+Status verify_checkpoint_members(const std::string& path) {
+  return file_error(path, "this build has no libzip: cannot verify its members",
+                    ErrorCode::kUnavailable);
 }
 
 Result<std::size_t> verify_checkpoint_without_torch(const std::string& path, const ModelConfig&) {

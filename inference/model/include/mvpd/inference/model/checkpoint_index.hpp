@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -38,6 +39,11 @@ struct StoredTensor {
 // name: the caller adds it) for anything else.
 Result<std::vector<StoredTensor>> parse_state_dict_pickle(std::string_view data_pkl);
 
+// Every storage data.pkl references (the state dict's and any other object's, e.g. an
+// optimizer's), by record key: the bytes the record must hold (numel x element size).
+// kInvalidInput as parse_state_dict_pickle.
+Result<std::map<std::string, std::uint64_t>> storage_sizes_in_pickle(std::string_view data_pkl);
+
 // Name, shape and floating-pointness of each tensor against official_state_dict_layout(config):
 // the error (kInvalidInput, "checkpoint PATH: does not match the model config (missing: ...;
 // unexpected: ...; mis-shaped: ...)") lists what differs. Shared with inference/core.
@@ -51,6 +57,14 @@ Status match_state_dict_layout(const std::vector<TensorShape>& tensors, const Mo
 
 // True when this build can verify checkpoints without LibTorch (it has libzip).
 bool can_verify_checkpoint_without_torch();
+
+// The archive's members checked without interpreting the state dict: input hygiene, a torch.save
+// zip, data.pkl read first (at most 256 MiB) and its storages listed, then every member's
+// declared inflated size against what it may hold (a storage record: what its tensors need; any
+// other record: 1 MiB) before a byte of it is inflated (a decompression bomb is refused from its
+// header), and every member's CRC-32 and header agreement. Used by inference/core before
+// PyTorchStreamReader reads the file. Errors as below; kUnavailable without libzip.
+Status verify_checkpoint_members(const std::string& path);
 
 // Everything a load would check short of building tensors: input hygiene (a regular file within
 // the checkpoint limit), a torch.save zip (not legacy, little-endian), every member's CRC-32 and
