@@ -3,6 +3,11 @@
 
 #include <algorithm>
 #include <chrono>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <thread>
+#include <vector>
 
 #include <spdlog/spdlog.h>
 
@@ -168,17 +173,32 @@ Status CapturePipeline::start() {
     }
   }
   started_ = true;
-  for (auto& r : runners_) {
-    Runner* runner = r.get();
-    r->thread = std::thread([this, runner] { run_camera(*runner); });
-  }
   double trigger_fps = 0;
   for (auto& r : runners_) {
     if (r->source->software_triggered())
       trigger_fps = std::max(trigger_fps, r->source->geometry().fps);
   }
-  if (trigger_fps > 0)
-    trigger_thread_ = std::thread([this, trigger_fps] { run_trigger(trigger_fps); });
+  std::string starting = "trigger";
+  try {
+    for (auto& r : runners_) {
+      Runner* runner = r.get();
+      starting = "camera '" + r->source->name() + "'";
+      r->thread = std::thread([this, runner] { run_camera(*runner); });
+    }
+    starting = "trigger";
+    if (trigger_fps > 0)
+      trigger_thread_ = std::thread([this, trigger_fps] { run_trigger(trigger_fps); });
+  } catch (const std::system_error& e) {
+    // No thread to be had (ulimit -u or -v, the kernel's pid limit): undo, say which.
+    std::vector<Source*> unowned;  // sources whose thread never started close here
+    for (auto& r : runners_)
+      if (!r->thread.joinable()) unowned.push_back(r->source.get());
+    stop();
+    for (Source* source : unowned) source->close();
+    return make_error(ErrorCode::kResourceExhausted,
+                      "cannot create the capture thread of " + starting + " (" + e.what() +
+                          "): the process's thread or memory limit (ulimit -u, -v) is too low");
+  }
   return {};
 }
 
@@ -205,6 +225,11 @@ bool CapturePipeline::wait_backoff(int ms) {
   std::unique_lock<std::mutex> lock(stop_mutex_);
   return !stop_cv_.wait_for(lock, std::chrono::milliseconds(ms), [&] { return stopping_.load(); });
 }
+
+namespace {
+// A camera streaming corrupt frames logs one warning per 10 s at most (with the count since).
+constexpr std::int64_t kBadFrameLogPeriodNs = 10'000'000'000;
+}  // namespace
 
 void CapturePipeline::run_camera(Runner& r) {
   Source& src = *r.source;
@@ -262,11 +287,28 @@ void CapturePipeline::run_camera(Runner& r) {
           stop_cv_.wait(lock, [&] { return stopping_.load(); });
         }
         break;
-      default:  // one bad frame (counted by the source): keep streaming
-        spdlog::debug("{}", e.message);
+      default: {  // one bad frame (counted by the source): keep streaming, say so now and then
+        const std::int64_t now = monotonic_ns();
+        r.last_bad_frame_ns.store(now, std::memory_order_release);
+        if (r.last_bad_frame_log_ns == 0 || now - r.last_bad_frame_log_ns >= kBadFrameLogPeriodNs) {
+          std::string_view what = e.message;  // without the source's own "camera 'X': "
+          const std::string own = "camera '" + src.name() + "': ";
+          if (what.substr(0, own.size()) == own) what.remove_prefix(own.size());
+          if (r.bad_frames_unlogged > 0) {
+            spdlog::warn("camera '{}': bad frame: {} ({} more since the last warning)", src.name(),
+                         what, r.bad_frames_unlogged);
+          } else {
+            spdlog::warn("camera '{}': bad frame: {}", src.name(), what);
+          }
+          r.last_bad_frame_log_ns = now;
+          r.bad_frames_unlogged = 0;
+        } else {
+          ++r.bad_frames_unlogged;
+        }
         set_error(e.message);
-        sync_->tick(monotonic_ns());
+        sync_->tick(now);
         break;
+      }
     }
   }
   src.close();
@@ -307,6 +349,7 @@ std::vector<CameraStatus> CapturePipeline::camera_status() const {
     if (s.state != CameraState::kStreaming && r->reconnecting.load(std::memory_order_acquire))
       s.state = CameraState::kLost;
     s.counters = snapshot(r->source->counters());
+    s.last_bad_frame_ns = r->last_bad_frame_ns.load(std::memory_order_acquire);
     std::lock_guard<std::mutex> lock(r->error_mutex);
     s.last_error = r->last_error;
     out.push_back(s);

@@ -40,6 +40,21 @@ struct FieldError : json::exception {
   explicit FieldError(const std::string& what) : json::exception(0, what.c_str()) {}
 };
 
+// One sentence for a json::exception: nlohmann's "[json.exception.type_error.304] cannot use at()
+// with array" becomes "an entry has the wrong shape (cannot use at() with array)"; a FieldError
+// (our own) is already a sentence.
+std::string json_problem(const json::exception& e) {
+  if (e.id == 0) return e.what();
+  std::string text = e.what();
+  if (text.rfind("[json.exception.", 0) == 0) {
+    const std::size_t close = text.find("] ");
+    if (close != std::string::npos) text.erase(0, close + 2);
+  }
+  if (e.id >= 300 && e.id < 400) return "an entry has the wrong shape (" + text + ")";
+  if (e.id >= 400 && e.id < 500) return "an entry is missing or out of range (" + text + ")";
+  return text;
+}
+
 template <typename T>
 T integer(const json& v, const char* field) {
   static_assert(std::is_integral<T>::value, "integer fields only");
@@ -390,8 +405,16 @@ Result<Recording> Recording::open(const std::string& dir_in) {
       rec.cameras_.push_back(rc);
     }
   } catch (const json::exception& e) {
-    return make_error(ErrorCode::kInvalidInput, manifest_path + ": " + e.what());
+    return make_error(ErrorCode::kInvalidInput, manifest_path + ": " + json_problem(e));
   }
+      for (std::size_t k = 0; k < rec.cameras_.size(); ++k) {
+        if (rec.cameras_[k].name == rc.name || rec.cameras_[k].file == rc.file) {
+          const bool same_name = rec.cameras_[k].name == rc.name;
+          return make_error(ErrorCode::kInvalidInput,
+                            where + (same_name ? "name '" + rc.name : "file '" + rc.file) +
+                                "' is camera " + std::to_string(k) + "'s already");
+        }
+      }
 
   const std::size_t n = rec.cameras_.size();
   std::vector<std::uint64_t> data_size(n);
@@ -443,6 +466,11 @@ Result<Recording> Recording::open(const std::string& dir_in) {
     try {
       if (integer<std::uint64_t>(j.at("set"), "set") != rec.sets_.size()) {
         return make_error(ErrorCode::kInvalidInput,
+    if (!j.is_object()) {
+      return make_error(ErrorCode::kInvalidInput, where + "index line is " +
+                                                      std::string(j.type_name()) +
+                                                      ", not an object (corrupt index)");
+    }
                           where + "set number " +
                               std::to_string(integer<std::uint64_t>(j.at("set"), "set")) +
                               " out of order (expected " + std::to_string(rec.sets_.size()) + ")");
@@ -494,7 +522,7 @@ Result<Recording> Recording::open(const std::string& dir_in) {
         }
       }
     } catch (const json::exception& e) {
-      return make_error(ErrorCode::kInvalidInput, where + e.what());
+      return make_error(ErrorCode::kInvalidInput, where + json_problem(e) + " (corrupt index)");
     }
     if (past_end) {
       // Frame bytes missing: the data file was cut (power loss). Everything from here is gone.
@@ -513,6 +541,27 @@ Status Recording::read_frame(int camera, std::size_t set, std::uint8_t* out,
   if (camera < 0 || camera >= static_cast<int>(cameras_.size()) || set >= sets_.size()) {
     return make_error(ErrorCode::kInternal, "read_frame: no such camera or set");
   }
+Status check_png_header(const std::uint8_t* data, std::size_t size, int width, int height) {
+  // Signature (8), then the IHDR chunk first: length 13 (4, big-endian), "IHDR", width, height.
+  static const std::uint8_t kPngSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+  if (size < 8 || std::memcmp(data, kPngSignature, 8) != 0)
+    return make_error(ErrorCode::kInvalidInput, "not a PNG image (corrupt data)");
+  auto be32 = [&](std::size_t at) {
+    return (std::uint32_t{data[at]} << 24) | (std::uint32_t{data[at + 1]} << 16) |
+           (std::uint32_t{data[at + 2]} << 8) | std::uint32_t{data[at + 3]};
+  };
+  if (size < 8 + 8 + 13 || be32(8) != 13 || std::memcmp(data + 12, "IHDR", 4) != 0)
+    return make_error(ErrorCode::kInvalidInput, "corrupt PNG image (no IHDR header)");
+  const std::uint32_t w = be32(16), h = be32(20);
+  if (w != static_cast<std::uint32_t>(width) || h != static_cast<std::uint32_t>(height)) {
+    return make_error(ErrorCode::kInvalidInput,
+                      "corrupt PNG image: its header declares " + std::to_string(w) + "x" +
+                          std::to_string(h) + " pixels, the camera is " + std::to_string(width) +
+                          "x" + std::to_string(height) + " (not decoded)");
+  }
+  return {};
+}
+
   const RecordedCamera& cam = cameras_[static_cast<std::size_t>(camera)];
   const RecordedFrame& rf = sets_[set].frames[static_cast<std::size_t>(camera)];
   const std::string where = dir_ + "/" + cam.file + ": frame " + std::to_string(set) + " (set " +
@@ -555,6 +604,11 @@ Status Recording::read_frame(int camera, std::size_t set, std::uint8_t* out,
     img = cv::imdecode(cv::Mat(1, static_cast<int>(scratch_.size()), CV_8UC1, scratch_.data()),
                        cv::IMREAD_UNCHANGED);
   } catch (const cv::Exception& e) {
+  // The size the header declares, checked before decoding: a few bytes can declare 20000x20000
+  // pixels (a decompression bomb), and OpenCV would allocate and inflate them before saying no.
+  if (auto s = check_png_header(scratch_.data(), scratch_.size(), cam.width, cam.height); !s.ok()) {
+    return make_error(ErrorCode::kInvalidInput, where + s.error().message);
+  }
     return make_error(ErrorCode::kInvalidInput, where + "PNG decoding failed: " + e.what());
   }
   const int want_type = cam.format == PixelFormat::kGray8 ? CV_8UC1 : CV_8UC3;

@@ -8,6 +8,9 @@
 #include <thread>
 #include <vector>
 
+#include <spdlog/sinks/ringbuffer_sink.h>
+#include <spdlog/spdlog.h>
+
 #include "mvpd/base/clock.hpp"
 #include "mvpd/capture/pipeline.hpp"
 #include "mvpd/capture/source.hpp"
@@ -130,6 +133,73 @@ TEST(Pipeline, SourceThatWaitsForItsDeviceIsReopenedWithoutBackoff) {
   EXPECT_LT(Clock::now() - plugged_at, std::chrono::milliseconds(700));
   ASSERT_TRUE(p.pop(set, 2000));
   p.stop();
+}
+
+// A camera whose every other frame is corrupt (what ReplaySource returns for a frame failing
+// its CRC or its PNG header): kInvalidInput from next().
+class CorruptingSource final : public Source {
+ public:
+  CorruptingSource() : Source("bad0", 0) {}
+
+ protected:
+  Status do_open() override {
+    geometry_ = {8, 8, PixelFormat::kGray8, 50};
+    pool_ = BufferPool::create(pool_size_, 64);
+    return {};
+  }
+  Status do_start() override { return {}; }
+  Result<Frame> do_next(int) override {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    if (++calls_ % 2 == 0) {
+      counters_.decode_errors.fetch_add(1, std::memory_order_relaxed);
+      return error(ErrorCode::kInvalidInput, "frame 7: checksum mismatch");
+    }
+    Frame f;
+    f.buffer = pool_->acquire();
+    if (!f.buffer) return error(ErrorCode::kIo, "no free buffer");
+    f.width = f.height = f.stride = 8;
+    f.format = PixelFormat::kGray8;
+    f.seq = calls_;
+    f.host_ts_ns = f.device_ts_ns = monotonic_ns();
+    return f;
+  }
+  void do_stop() override {}
+  void do_close() override { pool_.reset(); }
+
+ private:
+  std::uint64_t calls_ = 0;
+};
+
+// Catches corrupt frames during a replay going unlogged (counted in decode_errors, a debug line
+// at most) and unseen by health: the camera's status carries the time of its last bad frame,
+// and the warning comes once, not once per frame (about 100 bad frames in the second here).
+TEST(Pipeline, BadFramesAreWarnedAboutAtALimitedRateAndStamped) {
+  auto sink = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(1000);
+  auto logger = std::make_shared<spdlog::logger>("capture-test", sink);
+  auto previous = spdlog::default_logger();
+  spdlog::set_default_logger(logger);
+  std::vector<std::unique_ptr<Source>> sources;
+  sources.push_back(std::make_unique<CorruptingSource>());
+  SynchronizerOptions so;
+  PipelineOptions po;
+  po.wait_timeout_ms = 100;
+  CapturePipeline p(std::move(sources), so, 4, config::RingPolicy::kKeepNewest, po);
+  const std::int64_t started = monotonic_ns();
+  ASSERT_TRUE(p.start().ok());
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  const CameraStatus status = p.camera_status()[0];
+  p.stop();
+  spdlog::set_default_logger(previous);
+  EXPECT_GE(status.counters.decode_errors, 10u);
+  EXPECT_GT(status.last_bad_frame_ns, started);
+  int warnings = 0;
+  for (const std::string& line : sink->last_formatted()) {
+    if (line.find("camera 'bad0': bad frame: frame 7: checksum mismatch\n") != std::string::npos)
+      ++warnings;
+  }
+  std::string all;
+  for (const std::string& line : sink->last_formatted()) all += line;
+  EXPECT_EQ(warnings, 1) << "one warning per 10 s, not one per bad frame:\n" << all;
 }
 
 }  // namespace

@@ -63,6 +63,9 @@ struct CameraStatus {
   CameraState state = CameraState::kClosed;
   CameraCountersSnapshot counters;
   std::string last_error;
+  // Monotonic time of the last frame the source could not deliver (corrupt, undecodable), 0
+  // when none: a camera that streams bad frames is degraded, not running.
+  std::int64_t last_bad_frame_ns = 0;
 };
 
 class CapturePipeline {
@@ -110,6 +113,10 @@ class CapturePipeline {
     // Lost while streaming and not streaming again yet: between reconnection attempts the
     // source itself is closed, but the camera's status says lost (it is expected back).
     std::atomic<bool> reconnecting{false};
+    std::atomic<std::int64_t> last_bad_frame_ns{0};
+    // The camera thread's own: bad frames are logged at most once per kBadFrameLogPeriodNs.
+    std::int64_t last_bad_frame_log_ns = 0;
+    std::uint64_t bad_frames_unlogged = 0;
   };
   void run_camera(Runner& runner);
   void run_trigger(double fps);

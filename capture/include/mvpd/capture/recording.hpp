@@ -33,6 +33,11 @@ enum class Codec { kPng, kMjpeg };  // PNG is lossless (bit-exact replay); MJPEG
 const char* to_string(Codec codec);
 Result<Codec> parse_codec(const std::string& name);
 
+// A PNG's signature and IHDR header declaring exactly width x height pixels; checked on every
+// recorded frame before it is decoded (a small file can declare a huge image). kInvalidInput
+// with the declared and expected sizes. Pure, thread-safe.
+Status check_png_header(const std::uint8_t* data, std::size_t size, int width, int height);
+
 struct RecordedCamera {
   std::string name;
   int width = 0;
