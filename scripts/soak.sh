@@ -13,7 +13,8 @@
 #
 # Every 10 s each long-lived process's resident memory, open file descriptors and threads are
 # sampled (DIR/<phase>.samples.tsv). At the end scripts/lib/soak_report.py prints, per phase,
-# the drift of those, the subscriber's sequence gaps, the viewer's events and, for the flapping
+# the drift of those, the subscriber's sequence gaps, the latency's slope (a second subscriber's
+# line per minute), the viewer's events and, for the flapping
 # camera, the time from each restart of node b to the inference node's "camera 'cam4':
 # reconnected" (DIR/report.json), and exits 1 when a goal is missed: memory not flat (the last
 # 10 minutes' median more than 5 % or 8 MiB above the first 10 minutes' after the warm-up), file
@@ -129,6 +130,10 @@ attach() {
   mh_spawn "$host" "$out/$phase.stats.json" "$MH_MVPCTL" stats --config "$config" \
     --duration "$seconds" --timeout 300 --reliability reliable --history 8 --json
   pid_stats=$MH_LAST_PID
+  # A second subscriber printing a line per minute (capture->receipt p50/p99): the latency slope.
+  mh_spawn "$host" "$out/$phase.latency.log" "$MH_MVPCTL" stats --config "$config" \
+    --duration "$seconds" --timeout 300 --interval 60
+  pid_latency=$MH_LAST_PID
 }
 
 # Stops the viewer's processes and the subscriber (which has printed its summary by then).
@@ -138,6 +143,7 @@ detach() {
     sleep 1
   done
   mh_stop "$pid_stats" 5 || true
+  mh_stop "$pid_latency" 5 || true
   mh_exec 3 curl -s --max-time 5 "http://127.0.0.1:$view_port/stats.json" \
     >"$out/$phase.view-stats.json" 2>/dev/null || true
   mh_stop "$pid_events" 5 || true

@@ -151,6 +151,34 @@ def subscriber(path, failures, phase):
     return s
 
 
+def latency(path):
+    """Capture->receipt p50 per minute from `mvpctl stats --interval 60` and its least-squares
+    slope. Reported, not a goal: the machine is shared, so the figures are not quiet ones."""
+    rows = []
+    pattern = re.compile(r"^\s*([0-9.]+) s .* capture p50 ([0-9.]+) ms\s+p99 ([0-9.]+) ms")
+    try:
+        for line in open(path):
+            m = pattern.match(line)
+            if m:
+                rows.append((float(m.group(1)), float(m.group(2)), float(m.group(3))))
+    except OSError:
+        return None
+    if len(rows) < 3:
+        return {"minutes": len(rows)}
+    n = len(rows)
+    mt = sum(r[0] for r in rows) / n
+    mp = sum(r[1] for r in rows) / n
+    var = sum((r[0] - mt) ** 2 for r in rows)
+    slope = sum((r[0] - mt) * (r[1] - mp) for r in rows) / var if var else 0.0
+    return {
+        "minutes": n,
+        "capture_p50_ms_first_10": round(statistics.median(r[1] for r in rows[:10]), 1),
+        "capture_p50_ms_last_10": round(statistics.median(r[1] for r in rows[-10:]), 1),
+        "capture_p99_ms_max": round(max(r[2] for r in rows), 1),
+        "capture_p50_ms_per_hour": round(slope * 3600, 2),
+    }
+
+
 def viewer(out, failures, phase):
     lines = []
     path = os.path.join(out, f"{phase}.events.jsonl")
@@ -224,6 +252,7 @@ def report(args):
         r = {"processes": {n: drift(rows, n, failures, phase) for n in names}}
         r["subscriber"] = subscriber(os.path.join(out, f"{phase}.stats.json"), failures, phase)
         r["viewer"] = viewer(out, failures, phase)
+        r["latency"] = latency(os.path.join(out, f"{phase}.latency.log"))
         if os.path.exists(os.path.join(out, f"{phase}.died")):
             failures.append(f"{phase}: a node died (see the logs in {out})")
         for rc in ("mvpd", "inference"):

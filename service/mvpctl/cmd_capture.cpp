@@ -162,6 +162,12 @@ void run_replay_info(const std::string& dir, bool verify) {
   }
   if (!r.truncation_note().empty()) std::printf("truncated: %s\n", r.truncation_note().c_str());
   if (verify) {
+    if (sets.empty()) {
+      // Nothing to check is not a pass: an index cut before its first set leaves no frame.
+      fail(kExitBadInput,
+           r.dir() + ": no readable frame set to verify" +
+               (r.truncation_note().empty() ? "" : " (" + r.truncation_note() + ")"));
+    }
     std::vector<std::uint8_t> buf;
     for (std::size_t s = 0; s < sets.size(); ++s) {
       for (int c = 0; c < static_cast<int>(r.cameras().size()); ++c) {

@@ -360,7 +360,10 @@ void run_pub(const PubArgs& args) {
   if (!a.rig_set && !rig_name.empty()) a.rig = rig_name;
   if (!a.synthetic) fail(kExitBadInput, "pub needs --synthetic (the only frame source so far)");
   if (a.persons < 0 || a.persons > 1000) fail(kExitBadInput, "--persons must be in 0..1000");
-  if (!(a.rate >= 0) || a.rate > 100000) fail(kExitBadInput, "--rate must be in 0..100000 Hz");
+  // 0 is "unpaced"; any other rate must give a period the pacer can wait (1e-300 Hz would make
+  // a period past the clock's range, cast to a negative one: unpaced by accident).
+  if (!(a.rate >= 0) || a.rate > 100000 || (a.rate > 0 && a.rate < 0.001))
+    fail(kExitBadInput, "--rate must be 0 (as fast as possible) or 0.001..100000 Hz");
   const auto signals = start_signal_stop();
   StopToken& stop = signals->token();
   // Announces itself like the daemon does (host, pid, rig in the writer's user data), so that
@@ -458,7 +461,8 @@ void run_stats(const StatsArgs& a) {
   std::uint64_t frames = 0, gaps = 0, missing = 0, restarts = 0, persons = 0;
   std::optional<std::uint64_t> last_seq;
   std::int64_t first_ns = 0, last_ns = 0;
-  std::vector<double> window_ms;  // --interval: publish->receipt latencies of this interval
+  std::vector<double> window_ms;          // --interval: publish->receipt latencies of this interval
+  std::vector<double> window_latency_ms;  // --interval: capture->receipt latencies
   std::int64_t window_start_ns = 0;
   std::uint64_t window_frames = 0;
   // The wait for the first frame is bounded by --timeout; measuring then runs --duration.
@@ -498,17 +502,23 @@ void run_stats(const StatsArgs& a) {
     // Live view: one line per interval of what arrived in it.
     if (a.interval_s > 0 && !a.json) {
       window_ms.push_back(transit_ms.back());
+      window_latency_ms.push_back(latency_ms.back());
       const double since_s = static_cast<double>(rf.receive_ns - window_start_ns) / 1e9;
       if (frames == 1) {
         window_start_ns = rf.receive_ns;
         window_frames = frames;
       } else if (since_s >= a.interval_s) {
-        std::cout << fmt::format("{:7.1f} s  {:6.1f} Hz  p50 {:.3f} ms  p99 {:.3f} ms  gaps {}\n",
-                                 static_cast<double>(rf.receive_ns - first_ns) / 1e9,
-                                 static_cast<double>(frames - window_frames) / since_s,
-                                 percentile(window_ms, 0.50), percentile(window_ms, 0.99), gaps)
+        // publish->receipt, then capture->receipt (what a soak watches for a slope).
+        std::cout << fmt::format(
+                         "{:7.1f} s  {:6.1f} Hz  p50 {:.3f} ms  p99 {:.3f} ms  gaps {}  "
+                         "capture p50 {:.1f} ms  p99 {:.1f} ms\n",
+                         static_cast<double>(rf.receive_ns - first_ns) / 1e9,
+                         static_cast<double>(frames - window_frames) / since_s,
+                         percentile(window_ms, 0.50), percentile(window_ms, 0.99), gaps,
+                         percentile(window_latency_ms, 0.50), percentile(window_latency_ms, 0.99))
                   << std::flush;
         window_ms.clear();
+        window_latency_ms.clear();
         window_start_ns = rf.receive_ns;
         window_frames = frames;
       }

@@ -8,13 +8,17 @@
 
 #include <CLI/CLI.hpp>
 
+#include <atomic>
 #include <chrono>
 #include <csignal>
 #include <iostream>
+#include <optional>
+#include <system_error>
 #include <thread>
 
 #include "mvpd/base/exit_code.hpp"
 #include "mvpd/base/log.hpp"
+#include "mvpd/cli/address_space.hpp"
 #include "mvpd/cli/exit.hpp"
 #include "mvpd/cli/openmp.hpp"
 #include "mvpd/cli/rig.hpp"
@@ -25,11 +29,50 @@
 #include "mvpd/service/daemon.hpp"
 #include "mvpd/service/notify.hpp"
 
+MVPD_CLI_ADDRESS_SPACE_CHECK(mvpd);
+
 namespace {
 
 using mvpd::kExitBadInput;
 using mvpd::kExitFailure;
 using mvpd::kExitOk;
+
+// Answers SIGTERM/SIGINT while the main thread is busy starting (model load, opening the
+// cameras), which can take seconds: nothing is written yet, so the process exits at once. A
+// SIGHUP meanwhile is remembered for the main loop. Owned by main, joined by finish().
+class StartupSignalWatcher {
+ public:
+  explicit StartupSignalWatcher(mvpd::cli::SignalSet& signals)
+      : thread_([this, &signals] { run(signals); }) {}
+  ~StartupSignalWatcher() { finish(); }
+  StartupSignalWatcher(const StartupSignalWatcher&) = delete;
+  StartupSignalWatcher& operator=(const StartupSignalWatcher&) = delete;
+
+  // Stops watching (the main loop reads the signals from here on); true when a SIGHUP came.
+  bool finish() {
+    done_.store(true);
+    if (thread_.joinable()) thread_.join();
+    return hup_.load();
+  }
+
+ private:
+  void run(mvpd::cli::SignalSet& signals) {
+    while (!done_.load()) {
+      const auto signal = signals.wait(std::chrono::milliseconds(100));
+      if (signal == SIGTERM || signal == SIGINT) {
+        spdlog::info("{} during start-up: exiting before streaming",
+                     signal == SIGTERM ? "SIGTERM" : "SIGINT");
+        spdlog::shutdown();
+        std::_Exit(kExitOk);
+      }
+      if (signal == SIGHUP) hup_.store(true);
+    }
+  }
+
+  std::atomic<bool> done_{false};
+  std::atomic<bool> hup_{false};
+  std::thread thread_;
+};
 
 }  // namespace
 
@@ -75,8 +118,24 @@ int main(int argc, char** argv) {
   if (!rig) return kExitBadInput;
   if (log_level.empty()) (void)mvpd::set_log_level(rig->service.log_level);
 
+  std::optional<StartupSignalWatcher> startup;
+  try {
+    startup.emplace(*signals);
+  } catch (const std::system_error& e) {
+    std::cerr << "mvpd: cannot create a thread (" << e.what()
+              << "): the process's thread or memory limit (ulimit -u, -v) is too low\n";
+    return kExitFailure;
+  }
+
   if (check_only) {
-    auto report = mvpd::service::check_rig(rig.value());
+    mvpd::service::CheckReport report;
+    try {
+      report = mvpd::service::check_rig(rig.value());
+    } catch (const std::system_error& e) {
+      std::cerr << "mvpd: " << config_path << ": cannot create a thread (" << e.what()
+                << "): the process's thread or memory limit (ulimit -u, -v) is too low\n";
+      return kExitFailure;
+    }
     for (const auto& line : report.lines) std::cout << line << "\n";
     if (!report.ok) {
       std::cerr << "mvpd: " << config_path << ": check failed\n";
@@ -90,23 +149,61 @@ int main(int argc, char** argv) {
   notifier.status("starting");
   mvpd::service::DaemonOptions options;
   options.stall_after_sets = stall_after;
-  auto daemon = mvpd::service::Daemon::create(rig.value(), options);
+  // A thread that cannot be created (ulimit -u or -v too low) throws std::system_error from
+  // wherever it is started: one sentence and exit 1, not std::terminate.
+  auto no_thread = [](const std::system_error& e) {
+    spdlog::critical(
+        "cannot start: cannot create a thread ({}): the process's thread or memory "
+        "limit (ulimit -u, -v) is too low",
+        e.what());
+    return kExitFailure;
+  };
+  mvpd::Result<std::unique_ptr<mvpd::service::Daemon>> daemon =
+      mvpd::make_error(mvpd::ErrorCode::kInternal, "not created");
+  try {
+    daemon = mvpd::service::Daemon::create(rig.value(), options);
+  } catch (const std::system_error& e) {
+    return no_thread(e);
+  }
   if (!daemon.ok()) {
     spdlog::critical("{}", daemon.error().message);
     return mvpd::exit_status(daemon.error());
   }
-  if (auto s = (*daemon)->start(); !s.ok()) {
-    spdlog::critical("cannot start: {}", s.error().message);
-    return mvpd::exit_status(s.error());
+  try {
+    if (auto s = (*daemon)->start(); !s.ok()) {
+      spdlog::critical("cannot start: {}", s.error().message);
+      return mvpd::exit_status(s.error());
+    }
+  } catch (const std::system_error& e) {
+    return no_thread(e);
   }
   spdlog::info("mvpd started: rig '{}', {} cameras", rig->name, rig->cameras.size());
+  const bool hup_during_startup = startup->finish();
+  startup.reset();
 
   int exit_code = kExitOk;
   bool stopping = false;
   std::thread stopper;
   std::atomic<bool> stopped{false};
+  bool hup_handled = false;
+  auto start_stopper = [&] {
+    try {
+      stopper = std::thread([&] {
+        (*daemon)->stop();
+        stopped.store(true);
+      });
+    } catch (const std::system_error&) {
+      // No thread to be had: stop here (a second SIGTERM then waits for this one).
+      (*daemon)->stop();
+      stopped.store(true);
+    }
+  };
   while (!stopped.load()) {
-    const auto signal = signals->wait(std::chrono::milliseconds(250));
+    auto signal = signals->wait(std::chrono::milliseconds(250));
+    if (!signal && hup_during_startup && !hup_handled) {
+      hup_handled = true;
+      signal = SIGHUP;
+    }
     if (signal == SIGTERM || signal == SIGINT) {
       if (stopping) {
         // A second request while the first is in progress: the operator wants out now.
@@ -118,10 +215,7 @@ int main(int argc, char** argv) {
       spdlog::info("{}: stopping", signal == SIGTERM ? "SIGTERM" : "SIGINT");
       notifier.stopping();
       // Stop on another thread so this one keeps answering signals (a second SIGTERM).
-      stopper = std::thread([&] {
-        (*daemon)->stop();
-        stopped.store(true);
-      });
+      start_stopper();
     } else if (signal == SIGHUP && !stopping) {
       notifier.reloading();
       mvpd::Diagnostics reload_diagnostics;
@@ -143,10 +237,7 @@ int main(int argc, char** argv) {
         exit_code = mvpd::exit_status(*fatal);
         stopping = true;
         notifier.stopping();
-        stopper = std::thread([&] {
-          (*daemon)->stop();
-          stopped.store(true);
-        });
+        start_stopper();
       }
     }
   }

@@ -206,6 +206,12 @@ Health Daemon::health() const {
   return assess_health(health_inputs());
 }
 
+namespace {
+// A camera whose last bad frame is this recent keeps the daemon degraded: two health ticks at the
+// default metrics interval, so one corrupt frame shows and a recovered camera clears soon.
+constexpr std::int64_t kBadFrameWindowNs = 5'000'000'000;
+}  // namespace
+
 HealthInputs Daemon::health_inputs() const {
   HealthInputs in;
   in.stopping = stopping_.load();
@@ -224,6 +230,10 @@ HealthInputs Daemon::health_inputs() const {
     if (!ch.streaming) {
       ch.detail = std::string(state_name(cam.state)) +
                   (cam.last_error.empty() ? "" : " (" + cam.last_error + ")");
+    } else if (cam.last_bad_frame_ns != 0 &&
+               in.now_ns - cam.last_bad_frame_ns < kBadFrameWindowNs) {
+      ch.problem = "delivers bad frames (" + std::to_string(cam.counters.decode_errors) +
+                   " so far; last: " + cam.last_error + ")";
     }
     in.cameras.push_back(std::move(ch));
   }

@@ -26,9 +26,11 @@ Health assess_health(const HealthInputs& in) {
   h.frames_flowing = in.frames_flowing;
   std::string missing;
   int streaming = 0;
+  std::string troubled;
   for (const auto& c : in.cameras) {
     if (c.streaming) {
       ++streaming;
+      if (!c.problem.empty()) troubled += (troubled.empty() ? "" : ", ") + c.name + " " + c.problem;
     } else {
       missing += (missing.empty() ? "" : ", ") + c.name + " " + c.detail;
     }
@@ -39,6 +41,9 @@ Health assess_health(const HealthInputs& in) {
   } else if (!missing.empty()) {
     h.state = HealthState::kDegraded;
     h.reason = "missing: " + missing;
+  } else if (!troubled.empty()) {
+    h.state = HealthState::kDegraded;
+    h.reason = troubled;
   } else if (!h.frames_flowing) {
     h.state = HealthState::kStarting;
     h.reason = "no frame set has been published yet";
@@ -53,6 +58,7 @@ Health assess_health(const HealthInputs& in) {
                 static_cast<unsigned long long>(in.frames_published), in.inference_p50_ms);
   h.summary = line;
   if (!missing.empty()) h.summary += "; missing: " + missing;
+  if (!troubled.empty()) h.summary += "; " + troubled;
   if (!h.worker_alive) {
     h.summary += "; inference worker stalled";
     if (h.reason.empty()) h.reason = "inference worker stalled";

@@ -28,6 +28,19 @@ HealthInputs healthy_inputs() {
   return in;
 }
 
+// Catches a camera that streams corrupt frames (a damaged recording replayed) leaving health at
+// "running" (or "starting" when no set ever formed): its problem degrades the state and is named.
+TEST(Health, CameraDeliveringBadFramesIsDegraded) {
+  HealthInputs in = healthy_inputs();
+  in.cameras[1].problem = "delivers bad frames (12 so far; last: checksum mismatch)";
+  Health h = assess_health(in);
+  EXPECT_EQ(h.state, HealthState::kDegraded);
+  EXPECT_NE(h.reason.find("cam1 delivers bad frames"), std::string::npos) << h.reason;
+  EXPECT_NE(h.summary.find("cam1 delivers bad frames"), std::string::npos) << h.summary;
+  in.frames_flowing = false;
+  EXPECT_EQ(assess_health(in).state, HealthState::kDegraded);
+}
+
 // Catches a wrong precedence between the states (stopping over degraded over starting) and a
 // summary that stops naming the missing camera, which operators read in `systemctl status`.
 TEST(Health, StatePrecedenceAndReasons) {

@@ -339,3 +339,309 @@ TEST_F(Reliability, SubscriberWarnsAboutTwoWritersOfOneRig) {
 }
 
 }  // namespace
+
+// ---- A hostile user's second round: names, counts, bombs, limits ---------------------------
+
+namespace {
+
+// `argv` run by sh under `limits` (ulimit arguments, e.g. "-n 11").
+std::vector<std::string> under_ulimit(const std::string& limits,
+                                      const std::vector<std::string>& argv) {
+  std::string cmd = "ulimit " + limits + " && exec";
+  for (const auto& a : argv) cmd += " '" + a + "'";
+  return {"/bin/sh", "-c", cmd};
+}
+
+// The minimal rig with `name` as its rig name, HTTP off, on a domain no other test uses.
+std::string named_rig(const mvpd_test::TempDir& dir, const std::string& name) {
+  std::string rig = mvpd_test::kMinimalRig;
+  rig.replace(rig.find("name: unit"), 10, "name: " + name);
+  rig += "transport: {domain: 195}\nservice: {http: {listen: \"\"}}\n";
+  return dir.write("named.yaml", rig);
+}
+
+}  // namespace
+
+// A 70 KB rig name passed config check and crashed mvpd with SIGSEGV inside dds_create_writer
+// (the name goes into the pose writer's USER_DATA). Catches the crash and config check and mvpd
+// disagreeing: both refuse with exit 2, naming the limit.
+TEST_F(Reliability, LongRigNameIsRefusedByMvpdAndConfigCheckAlike) {
+  const std::string rig = named_rig(dir_, std::string(70000, 'r'));
+  auto check = mvpd_test::run_bounded({kMvpctl, "config", "check", rig}, dir_, "check");
+  expect_refused(check, 2, "named.yaml:", "config check, 70 KB rig name");
+  EXPECT_NE(check.err.find("fit a DDS writer's user data"), std::string::npos) << check.err;
+  auto daemon = mvpd_test::run_bounded({kMvpd, "--config", rig}, dir_, "mvpd", 60s);
+  expect_refused(daemon, 2, "rig.name is 70000 bytes long", "mvpd, 70 KB rig name", kModelBound);
+}
+
+// 10,000 synthetic cameras without a model: config check said OK, mvpd grew 250 MB/s to
+// 10.5 GB and ignored SIGTERM. Catches either tool accepting such a rig: refused at once.
+TEST_F(Reliability, TenThousandCamerasAreRefusedAtOnce) {
+  std::string rig = "rig: {name: many}\ncameras:\n";
+  for (int i = 0; i < 10000; ++i) {
+    rig += "  - {name: c" + std::to_string(i) +
+           ", source: {type: synthetic, fps: 30}, calibration: {width: 640, height: 360, "
+           "K: [[500, 0, 320], [0, 500, 180], [0, 0, 1]], dist: [0, 0, 0, 0, 0], "
+           "R: [[1, 0, 0], [0, 0, -1], [0, 1, 0]], t: [0, 0, 3000]}}\n";
+  }
+  const std::string path = dir_.write("many.yaml", rig);
+  expect_refused(mvpd_test::run_bounded({kMvpctl, "config", "check", path}, dir_, "check"), 2,
+                 "more than the 1024 a rig may have", "config check, 10000 cameras");
+  expect_refused(mvpd_test::run_bounded({kMvpd, "--config", path}, dir_, "mvpd", 60s), 2,
+                 "more than the 1024 a rig may have", "mvpd, 10000 cameras", kModelBound);
+}
+
+// SIGTERM during a long start-up (a rig of many cameras opening) waited for the start-up to end
+// (over 30 s on the 10,000-camera rig). Catches the signal being left pending: the daemon
+// exits 0 within a few seconds of it, before streaming, saying so.
+TEST_F(Reliability, SigtermDuringStartupIsHonoured) {
+  std::string rig = "rig: {name: slow-start}\ncameras:\n";
+  for (int i = 0; i < 400; ++i) {
+    rig += "  - {name: c" + std::to_string(i) +
+           ", source: {type: synthetic, fps: 5}, calibration: {width: 64, height: 48, "
+           "K: [[50, 0, 32], [0, 50, 24], [0, 0, 1]], dist: [0, 0, 0, 0, 0], "
+           "R: [[1, 0, 0], [0, 0, -1], [0, 1, 0]], t: [0, 0, 3000]}}\n";
+  }
+  rig += "transport: {domain: 196}\nservice: {http: {listen: \"\"}}\n";
+  mvpd_test::Child daemon({kMvpd, "--config", dir_.write("slow.yaml", rig)}, dir_.file("slow"));
+  // Wait for the start-up to be under way (the rig loaded, the cameras being built).
+  const auto deadline = std::chrono::steady_clock::now() + 60s;
+  while (daemon.running() && std::chrono::steady_clock::now() < deadline &&
+         daemon.err().find("http: off") == std::string::npos) {
+    std::this_thread::sleep_for(20ms);
+  }
+  ASSERT_TRUE(daemon.running()) << daemon.err();
+  const bool still_starting = daemon.err().find("mvpd started") == std::string::npos;
+  const auto sent = std::chrono::steady_clock::now();
+  daemon.signal(SIGTERM);
+  auto code = daemon.wait_for(20s);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - sent).count();
+  ASSERT_TRUE(code.has_value()) << "SIGTERM ignored for 20 s:\n" << daemon.err().substr(0, 2000);
+  EXPECT_EQ(*code, 0) << daemon.err().substr(0, 2000);
+  EXPECT_LT(seconds, 5.0);
+  std::printf("[ timing ] SIGTERM during start-up: exit %d after %.2f s (%s)\n", *code, seconds,
+              still_starting ? "still starting" : "had started");
+  if (still_starting)
+    EXPECT_NE(daemon.err().find("SIGTERM during start-up"), std::string::npos) << daemon.err();
+}
+
+// A 46 MB checkpoint whose member data/0 inflated to 4 GiB passed config check, model verify
+// and infer (25 s, 4.35 GB RSS). Catches a member being inflated before its size is compared
+// with what its tensors need: here one storage record deflated with 256 MiB of zeros appended
+// (declared in its header) is refused by the torch-free check and by LibTorch's loader alike,
+// before inflating (well within the hang bound, however large the declared size).
+TEST_F(Reliability, DeflateBombInACheckpointIsRefusedBeforeInflating) {
+  const std::string good = models_->file("tiny.pth");
+  const std::string bomb = dir_.file("bomb.pth");
+  // Python's zipfile (stdlib) rewrites the archive: every member stored as torch.save writes
+  // it, but the first storage record deflated with a long run of zeros after its bytes.
+  const std::string script =
+      "import sys, zipfile\n"
+      "src, dst = sys.argv[1], sys.argv[2]\n"
+      "with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, 'w') as zout:\n"
+      "    done = False\n"
+      "    for info in zin.infolist():\n"
+      "        data = zin.read(info)\n"
+      "        if not done and '/data/' in info.filename:\n"
+      "            done = True\n"
+      "            zout.writestr(info.filename, data + bytes(256 << 20), zipfile.ZIP_DEFLATED)\n"
+      "        else:\n"
+      "            zout.writestr(info.filename, data, zipfile.ZIP_STORED)\n";
+  auto made = mvpd_test::run({"/usr/bin/python3", "-c", script, good, bomb});
+  ASSERT_EQ(made.exit_code, 0) << made.err;
+  ASSERT_LT(fs::file_size(bomb), fs::file_size(good) + (4u << 20)) << "256 MiB deflate to ~256 KiB";
+  const std::string rig = rig_with_model(dir_, kTinyModel, bomb, "bomb.yaml");
+  auto check = mvpd_test::run_bounded({kMvpctl, "config", "check", rig}, dir_, "check");
+  expect_refused(check, 2, "bomb.pth", "config check, deflate bomb");
+  EXPECT_NE(check.err.find("refused before inflating"), std::string::npos) << check.err;
+  auto verify = mvpd_test::run_bounded(
+      {kMvpctl, "model", "verify", "--model-config", kTinyModel, "--checkpoint", bomb}, dir_,
+      "verify", 60s);
+  expect_refused(verify, 2, "refused before inflating", "model verify, deflate bomb", kModelBound);
+  // The untouched file still verifies (the check refuses sizes, not deflate itself).
+  auto ok = mvpd_test::run(
+      {kMvpctl, "config", "check", rig_with_model(dir_, kTinyModel, good, "good.yaml")});
+  EXPECT_EQ(ok.exit_code, 0) << ok.err;
+}
+
+// Under `ulimit -v 800000` mvpd --check spun at 100 % CPU with no output: OpenBLAS retries its
+// start-up allocation forever, in a library constructor before main. Catches any hang there:
+// the limit is refused before the libraries initialise, with one sentence and exit 1.
+TEST_F(Reliability, AddressSpaceLimitTooLowIsRefusedBeforeOpenBlasSpins) {
+  const std::string rig = named_rig(dir_, "small-vm");
+  auto r = mvpd_test::run_bounded(under_ulimit("-v 800000", {kMvpd, "--config", rig, "--check"}),
+                                  dir_, "vm", 30s);
+  expect_refused(r, 1, "address-space limit (ulimit -v 800000 KiB) is too low", "mvpd, ulimit -v");
+}
+
+// Under `ulimit -v 1500000` the demo's CapturePipeline::start() threw std::system_error that
+// nothing caught: "terminate called ...", rc 134. Catches the abort: exit 1 and a sentence
+// naming the limits. 256 MiB thread stacks (ulimit -s) under a 1.3 GB address space leave room
+// for the start-up but not for mvpd's own threads, whatever the machine. (A tighter -v makes
+// other allocations fail first, some of them in libraries or threads that still abort: see
+// docs/reliability.md.)
+TEST_F(Reliability, ThreadCreationFailureIsASentenceNotAnAbort) {
+  const std::string rig = named_rig(dir_, "no-threads");
+  auto r = mvpd_test::run_bounded(
+      under_ulimit("-v 1300000 && ulimit -s 262144", {kMvpd, "--config", rig}), dir_, "threads",
+      60s);
+  ASSERT_TRUE(r.exit_code.has_value()) << r.err;
+  EXPECT_NE(*r.exit_code, 134) << "aborted:\n" << r.err;
+  expect_refused(r, 1, "cannot create", "mvpd, no thread to be had", kModelBound);
+  EXPECT_NE(r.err.find("ulimit -u, -v"), std::string::npos) << r.err;
+}
+
+// `mvpctl view` died with SIGSEGV (in Cyclone's dds_create_participant error path) under
+// `ulimit -n 10` or 11. Catches the crash: exit 1 with a sentence naming the descriptors.
+TEST_F(Reliability, ViewerOutOfFileDescriptorsSaysSoInsteadOfCrashing) {
+  const std::string rig = named_rig(dir_, "few-fds");
+  for (const char* n : {"10", "11", "12"}) {
+    auto r = mvpd_test::run_bounded(
+        under_ulimit(std::string("-n ") + n,
+                     {kMvpctl, "view", "--config", rig, "--listen", "127.0.0.1:0"}),
+        dir_, std::string("view") + n, 30s);
+    // Whichever runs out first, the HTTP listener or DDS, says so in a sentence.
+    ASSERT_TRUE(r.exit_code.has_value());
+    EXPECT_EQ(*r.exit_code, 1) << n << ": " << r.err;
+    EXPECT_TRUE(r.err.find("file descriptors") != std::string::npos ||
+                r.err.find("Too many open files") != std::string::npos)
+        << n << ": " << r.err;
+  }
+}
+
+namespace {
+
+std::uint32_t crc32_bytes(const std::string& s) {
+  std::uint32_t crc = 0xffffffffu;
+  for (unsigned char c : s) {
+    crc ^= c;
+    for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xedb88320u & (0u - (crc & 1u)));
+  }
+  return ~crc;
+}
+
+std::string be32(std::uint32_t v) {
+  return {static_cast<char>(v >> 24), static_cast<char>(v >> 16), static_cast<char>(v >> 8),
+          static_cast<char>(v)};
+}
+
+std::string png_chunk(const std::string& type, const std::string& data) {
+  return be32(static_cast<std::uint32_t>(data.size())) + type + data +
+         be32(crc32_bytes(type + data));
+}
+
+// Replaces the last set's frame of camera 0 (the data file's last bytes: frames are contiguous)
+// by `bytes`, index entry and CRC updated.
+void replace_last_frame(const std::string& rec, const std::string& bytes) {
+  const std::string data_file = rec + "/a.png.bin";
+  std::istringstream lines(slurp(rec + "/index.jsonl"));
+  std::vector<nlohmann::json> sets;
+  for (std::string line; std::getline(lines, line);) sets.push_back(nlohmann::json::parse(line));
+  auto& f = sets.back().at("frames").at(0);
+  const std::size_t offset = f[3].get<std::size_t>();
+  std::string data = slurp(data_file);
+  data.resize(offset);
+  spit(data_file, data + bytes);
+  f[4] = bytes.size();
+  f[5] = crc32_bytes(bytes);
+  std::string out;
+  for (const auto& j : sets) out += j.dump() + "\n";
+  spit(rec + "/index.jsonl", out);
+}
+
+}  // namespace
+
+// A 1.1 MB frame with valid CRCs declaring 20000x20000 pixels: replay-info --verify took 10 s
+// and 1.24 GB before "corrupt PNG image". Catches decoding before the header's size is
+// compared with the camera's: refused naming both sizes, at once.
+TEST_F(Reliability, PngBombInARecordingIsRefusedFromItsHeader) {
+  const std::string rec = record(dir_);
+  std::string ihdr = be32(20000) + be32(20000);
+  ihdr += std::string("\x08\x00\x00\x00\x00", 5);  // 8-bit grey, deflate, no filter, no interlace
+  std::string png = std::string("\x89PNG\r\n\x1a\n", 8) + png_chunk("IHDR", ihdr) +
+                    png_chunk("IDAT", std::string(1 << 16, '\0')) + png_chunk("IEND", "");
+  replace_last_frame(rec, png);
+  auto r = mvpd_test::run_bounded({kMvpctl, "replay-info", rec, "--verify"}, dir_, "verify");
+  expect_refused(r, 2, "declares 20000x20000 pixels, the camera is 640x360",
+                 "replay-info --verify, PNG bomb");
+  EXPECT_NE(r.err.find("frame 3"), std::string::npos) << r.err;
+}
+
+// Unclear answers about damaged recordings. Catches: nlohmann's raw
+// "[json.exception.type_error.304]" for a deeply nested index line; `--verify` of a recording
+// with no readable set claiming to be an old recording without checksums (it verified nothing);
+// duplicate camera names in recording.json passing replay-info.
+TEST_F(Reliability, DamagedRecordingsGetSentencesNotLibraryText) {
+  const std::string rec = record(dir_);
+  const std::string nested = dir_.file("nested");
+  fs::copy(rec, nested, fs::copy_options::recursive);
+  spit(nested + "/index.jsonl",
+       std::string(10000, '[') + std::string(10000, ']') + "\n" + slurp(rec + "/index.jsonl"));
+  auto n = mvpd_test::run_bounded({kMvpctl, "replay-info", nested}, dir_, "nested");
+  expect_refused(n, 2, "index.jsonl:1: index line is array, not an object", "nested index line");
+  EXPECT_EQ(n.err.find("json.exception"), std::string::npos) << n.err;
+
+  const std::string empty = dir_.file("empty");
+  fs::copy(rec, empty, fs::copy_options::recursive);
+  spit(empty + "/index.jsonl", "{\"set\": 0, \"src\"");  // cut inside its first line
+  auto e = mvpd_test::run_bounded({kMvpctl, "replay-info", empty, "--verify"}, dir_, "empty");
+  expect_refused(e, 2, "no readable frame set to verify", "--verify, no readable set");
+  EXPECT_EQ(e.out.find("no per-frame checksums"), std::string::npos) << e.out;
+
+  const std::string twins = dir_.file("twins");
+  fs::copy(rec, twins, fs::copy_options::recursive);
+  auto manifest = nlohmann::json::parse(slurp(twins + "/recording.json"));
+  auto second = manifest.at("cameras").at(0);
+  second["file"] = "b.png.bin";
+  manifest.at("cameras").push_back(second);
+  spit(twins + "/recording.json", manifest.dump());
+  auto t = mvpd_test::run_bounded({kMvpctl, "replay-info", twins}, dir_, "twins");
+  expect_refused(t, 2, "name 'a' is camera 0's already", "duplicate camera names");
+}
+
+// `mvpctl pub --rate 1e-300` published unpaced (1e9 / 1e-300 ns overflowed into a negative
+// period). Catches a rate whose period cannot be waited being accepted.
+TEST_F(Reliability, PubRateTooSmallToPaceIsRefused) {
+  auto r = mvpd_test::run_bounded(
+      {kMvpctl, "pub", "--synthetic", "--rate", "1e-300", "--domain", "197"}, dir_, "pub");
+  expect_refused(r, 2, "--rate must be 0 (as fast as possible) or 0.001..100000 Hz",
+                 "pub --rate 1e-300");
+}
+
+// Corrupt frames in a replayed recording were counted in mvpd_camera_decode_errors_total but
+// never logged, and health stayed "running". Catches both: a warning line naming the camera
+// and the problem (not one per frame), and the daemon's state degraded.
+TEST_F(Reliability, CorruptFramesDuringReplayAreWarnedAboutAndDegradeHealth) {
+  const std::string rec = record(dir_);
+  std::string data = slurp(rec + "/a.png.bin");
+  const std::size_t second = data.find("\x89PNG", 8);
+  ASSERT_NE(second, std::string::npos);
+  data[second + 200] ^= 0x01;  // frame 1 fails its CRC-32 on every loop
+  spit(rec + "/a.png.bin", data);
+  std::string rig = mvpd_test::kMinimalRig;
+  rig.replace(rig.find("{type: synthetic, fps: 30}"), 26,
+              "{type: replay, path: " + rec + ", loop: true}");
+  rig += "transport: {domain: 198}\nservice: {metrics_interval_s: 1, http: {listen: \"\"}}\n";
+  mvpd_test::Child daemon({kMvpd, "--config", dir_.write("replay.yaml", rig)}, dir_.file("replay"));
+  const auto deadline = std::chrono::steady_clock::now() + 60s;
+  auto seen = [&](const std::string& needle) {
+    return daemon.err().find(needle) != std::string::npos;
+  };
+  while (daemon.running() && std::chrono::steady_clock::now() < deadline &&
+         !(seen("camera 'a': bad frame") && seen("degraded"))) {
+    std::this_thread::sleep_for(100ms);
+  }
+  std::this_thread::sleep_for(2s);  // a few more loops: more bad frames, no more warnings
+  daemon.signal(SIGTERM);
+  ASSERT_TRUE(daemon.wait_for(20s).has_value());
+  const std::string log = daemon.err();
+  EXPECT_NE(log.find("camera 'a': bad frame:"), std::string::npos) << log;
+  EXPECT_NE(log.find("checksum mismatch"), std::string::npos) << log;
+  EXPECT_NE(log.find("a delivers bad frames"), std::string::npos) << log;
+  std::size_t warnings = 0;
+  for (std::size_t at = log.find("bad frame:"); at != std::string::npos;
+       at = log.find("bad frame:", at + 1))
+    ++warnings;
+  EXPECT_LE(warnings, 2u) << "one warning per 10 s, not one per bad frame:\n" << log;
+}

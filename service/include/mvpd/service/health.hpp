@@ -18,7 +18,7 @@ namespace mvpd::service {
 enum class HealthState {
   kStarting,  // cameras up, no frame set has gone through the whole pipeline yet
   kRunning,   // every camera streams and frames flow
-  kDegraded,  // a camera is not streaming (the rest of the rig keeps running)
+  kDegraded,  // a camera is not streaming or delivers bad frames (the rest of the rig runs on)
   kStopping,  // shutdown requested
 };
 // "starting", "running", "degraded", "stopping": the words of the status topic and the log.
@@ -28,6 +28,8 @@ struct CameraHealth {
   std::string name;
   bool streaming = false;
   std::string detail;  // "lost (no frame for 2.0 s)" when not streaming; shown in the summary
+  // A streaming camera's recent trouble ("bad frames: ..."), "" when none: degrades the state.
+  std::string problem;
 };
 
 // What the assessment looks at, sampled by the caller at one instant.
