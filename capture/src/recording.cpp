@@ -402,11 +402,6 @@ Result<Recording> Recording::open(const std::string& dir_in) {
         return make_error(ErrorCode::kInvalidInput,
                           where + "invalid size, pixel format or file name");
       }
-      rec.cameras_.push_back(rc);
-    }
-  } catch (const json::exception& e) {
-    return make_error(ErrorCode::kInvalidInput, manifest_path + ": " + json_problem(e));
-  }
       for (std::size_t k = 0; k < rec.cameras_.size(); ++k) {
         if (rec.cameras_[k].name == rc.name || rec.cameras_[k].file == rc.file) {
           const bool same_name = rec.cameras_[k].name == rc.name;
@@ -415,6 +410,11 @@ Result<Recording> Recording::open(const std::string& dir_in) {
                                 "' is camera " + std::to_string(k) + "'s already");
         }
       }
+      rec.cameras_.push_back(rc);
+    }
+  } catch (const json::exception& e) {
+    return make_error(ErrorCode::kInvalidInput, manifest_path + ": " + json_problem(e));
+  }
 
   const std::size_t n = rec.cameras_.size();
   std::vector<std::uint64_t> data_size(n);
@@ -461,16 +461,16 @@ Result<Recording> Recording::open(const std::string& dir_in) {
       }
       return make_error(ErrorCode::kInvalidInput, where + "not a valid index line (corrupt index)");
     }
-    RecordedSet s;
-    bool past_end = false;
-    try {
-      if (integer<std::uint64_t>(j.at("set"), "set") != rec.sets_.size()) {
-        return make_error(ErrorCode::kInvalidInput,
     if (!j.is_object()) {
       return make_error(ErrorCode::kInvalidInput, where + "index line is " +
                                                       std::string(j.type_name()) +
                                                       ", not an object (corrupt index)");
     }
+    RecordedSet s;
+    bool past_end = false;
+    try {
+      if (integer<std::uint64_t>(j.at("set"), "set") != rec.sets_.size()) {
+        return make_error(ErrorCode::kInvalidInput,
                           where + "set number " +
                               std::to_string(integer<std::uint64_t>(j.at("set"), "set")) +
                               " out of order (expected " + std::to_string(rec.sets_.size()) + ")");
@@ -536,11 +536,6 @@ Result<Recording> Recording::open(const std::string& dir_in) {
   return rec;
 }
 
-Status Recording::read_frame(int camera, std::size_t set, std::uint8_t* out,
-                             std::size_t out_bytes) {
-  if (camera < 0 || camera >= static_cast<int>(cameras_.size()) || set >= sets_.size()) {
-    return make_error(ErrorCode::kInternal, "read_frame: no such camera or set");
-  }
 Status check_png_header(const std::uint8_t* data, std::size_t size, int width, int height) {
   // Signature (8), then the IHDR chunk first: length 13 (4, big-endian), "IHDR", width, height.
   static const std::uint8_t kPngSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
@@ -562,6 +557,11 @@ Status check_png_header(const std::uint8_t* data, std::size_t size, int width, i
   return {};
 }
 
+Status Recording::read_frame(int camera, std::size_t set, std::uint8_t* out,
+                             std::size_t out_bytes) {
+  if (camera < 0 || camera >= static_cast<int>(cameras_.size()) || set >= sets_.size()) {
+    return make_error(ErrorCode::kInternal, "read_frame: no such camera or set");
+  }
   const RecordedCamera& cam = cameras_[static_cast<std::size_t>(camera)];
   const RecordedFrame& rf = sets_[set].frames[static_cast<std::size_t>(camera)];
   const std::string where = dir_ + "/" + cam.file + ": frame " + std::to_string(set) + " (set " +
@@ -599,16 +599,16 @@ Status check_png_header(const std::uint8_t* data, std::size_t size, int width, i
   if (scratch_.size() < 8 || std::memcmp(scratch_.data(), kPngSignature, 8) != 0) {
     return make_error(ErrorCode::kInvalidInput, where + "not a PNG image (corrupt data)");
   }
-  cv::Mat img;
-  try {
-    img = cv::imdecode(cv::Mat(1, static_cast<int>(scratch_.size()), CV_8UC1, scratch_.data()),
-                       cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& e) {
   // The size the header declares, checked before decoding: a few bytes can declare 20000x20000
   // pixels (a decompression bomb), and OpenCV would allocate and inflate them before saying no.
   if (auto s = check_png_header(scratch_.data(), scratch_.size(), cam.width, cam.height); !s.ok()) {
     return make_error(ErrorCode::kInvalidInput, where + s.error().message);
   }
+  cv::Mat img;
+  try {
+    img = cv::imdecode(cv::Mat(1, static_cast<int>(scratch_.size()), CV_8UC1, scratch_.data()),
+                       cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
     return make_error(ErrorCode::kInvalidInput, where + "PNG decoding failed: " + e.what());
   }
   const int want_type = cam.format == PixelFormat::kGray8 ? CV_8UC1 : CV_8UC3;
