@@ -66,7 +66,7 @@ target_link_libraries(mvpctl-transport PRIVATE mvpd::cli mvpd::transport mvpd::c
   CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog)
 list(APPEND mvpd_cli_programs mvpctl-transport)
 
-# mvpctl-view: view (Cyclone DDS and the civetweb HTTP server; the page from viewer/web).
+# mvpctl-view: view (Cyclone DDS and the HTTP server; the page from viewer/web).
 if(TARGET mvpd::http AND TARGET mvpd::viewer)
   add_executable(mvpctl-view mvpctl/main_view.cpp mvpctl/cmd_view.cpp)
   target_include_directories(mvpctl-view PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)

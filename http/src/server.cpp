@@ -2,12 +2,15 @@
 
 #include <arpa/inet.h>
 #include <dirent.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <pthread.h>
 #include <spdlog/spdlog.h>
 #include <sys/ioctl.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <strings.h>
 #include <algorithm>
@@ -246,6 +249,8 @@ enum class Phase {
   kClosed,  // closed or chosen for eviction
 };
 
+constexpr std::uint32_t kShedSilentMs = 20;
+
 bool evictable(Phase p) {
   return p == Phase::kHead || p == Phase::kBody || p == Phase::kLinger;
 }
@@ -276,7 +281,7 @@ struct HttpServer::Impl {
   std::atomic<int> stream_clients{0};
   std::atomic<std::uint64_t> requests{0}, not_found{0}, bad_requests{0};
   std::atomic<std::uint64_t> accepted{0}, evicted{0}, refused{0}, header_timeouts{0},
-      body_timeouts{0}, write_timeouts{0}, accept_errors{0};
+      body_timeouts{0}, write_timeouts{0}, accept_errors{0}, shed{0};
 
   void count_status(int status) {
     if (status == 404) {
@@ -289,7 +294,10 @@ struct HttpServer::Impl {
   }
   void do_accept();
   void on_accept(const error_code& ec, tcp::socket socket);
-  void admit(std::shared_ptr<Session> s);
+  void admit(std::shared_ptr<Session> s, bool spoke);
+  // Whether a new connection has sent anything (true, false), or nullopt when it is to be shed:
+  // silent for kShedSilentMs since its handshake while the bound is reached.
+  std::optional<bool> sort_out(int fd);
   // Sets a session's phase unless it was closed or chosen for eviction meanwhile (false then).
   bool set_phase(Session& s, Phase p);
   void unregister(Session& s);
@@ -722,27 +730,65 @@ void HttpServer::Impl::on_accept(const error_code& ec, tcp::socket socket) {
     return;
   }
   ++accepted;
-  admit(std::make_shared<Session>(*this, std::move(socket)));
-  // Take what else the backlog holds now in one go (the acceptor is non-blocking): under a flood
-  // a probe waits behind every connection queued before it, and one asynchronous round trip per
-  // connection is the slower way to get there.
-  for (int i = 0; i < 16; ++i) {
+  const int first = socket.native_handle();
+  if (const auto spoke = sort_out(first)) {
+    admit(std::make_shared<Session>(*this, std::move(socket)), *spoke);
+  } else {
+    error_code ignored;
+    socket.close(ignored);
+  }
+  // Take what else the backlog holds now in one go (the listening socket is non-blocking):
+  // under a flood a probe waits behind every connection queued before it, and one asynchronous
+  // round trip per connection is the slower way to get there. Plain accept4(): a connection that
+  // is shed then never costs a registration with the reactor.
+  for (int i = 0; i < 32; ++i) {
+    const int fd = ::accept4(acceptor->native_handle(), nullptr, nullptr, SOCK_CLOEXEC);
+    if (fd < 0) break;  // EAGAIN: the backlog is empty; errors show up in the next async accept
+    ++accepted;
+    const auto spoke = sort_out(fd);
+    if (!spoke) {
+      ::close(fd);
+      continue;
+    }
     tcp::socket next(asio::make_strand(*io));
     error_code e;
-    acceptor->accept(next, e);
-    if (e) break;  // would_block: the backlog is empty; errors show up in the next async accept
-    ++accepted;
-    admit(std::make_shared<Session>(*this, std::move(next)));
+    next.assign(tcp::v4(), fd, e);
+    if (e) {
+      ::close(fd);
+      continue;
+    }
+    admit(std::make_shared<Session>(*this, std::move(next)), *spoke);
   }
   do_accept();
 }
 
-void HttpServer::Impl::admit(std::shared_ptr<Session> s) {
+std::optional<bool> HttpServer::Impl::sort_out(int fd) {
   // Whether the client has sent anything yet: a flood's connections are silent, a probe's
-  // request is usually in the socket before the accept. Silent ones are evicted first, so a
-  // burst of silent connections cannot push out a request that is already here.
+  // request is usually in the socket before the accept.
   int pending = 0;
-  const bool spoke = ::ioctl(s->socket.native_handle(), FIONREAD, &pending) == 0 && pending > 0;
+  const bool spoke = ::ioctl(fd, FIONREAD, &pending) == 0 && pending > 0;
+  if (spoke) return true;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (sessions.size() < static_cast<std::size_t>(max_connections)) return false;
+  }
+  // At the bound, a connection still silent long after its handshake (it waited in a deep
+  // backlog: a flood) is closed at once instead of getting a session that the next silent one
+  // evicts; HTTP clients speak first and at once. The kernel's "last data received" is the
+  // handshake for a connection that sent nothing.
+  tcp_info info{};
+  socklen_t len = sizeof info;
+  if (::getsockopt(fd, IPPROTO_TCP, TCP_INFO, &info, &len) == 0 &&
+      info.tcpi_last_data_recv >= kShedSilentMs) {
+    ++shed;
+    return std::nullopt;
+  }
+  return false;
+}
+
+void HttpServer::Impl::admit(std::shared_ptr<Session> s, bool spoke) {
+  // Silent connections are evicted first, so a burst of silent connections cannot push out a
+  // request that is already here.
   std::shared_ptr<Session> victim;
   bool refuse = false;
   {
@@ -1006,6 +1052,7 @@ ServerCounters HttpServer::counters() const {
   c.connections_accepted = impl_->accepted.load();
   c.connections_evicted = impl_->evicted.load();
   c.connections_refused = impl_->refused.load();
+  c.connections_shed = impl_->shed.load();
   c.header_timeouts = impl_->header_timeouts.load();
   c.body_timeouts = impl_->body_timeouts.load();
   c.write_timeouts = impl_->write_timeouts.load();

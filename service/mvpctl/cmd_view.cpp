@@ -87,7 +87,7 @@ void run_view(const ViewArgs& a) {
   const std::string scene = viewer::scene_json(rig, *volume);
   const std::string assets = find_assets(a.assets);
 
-  // Signals blocked before any thread (civetweb's, DDS's) exists.
+  // Signals blocked before any thread (the HTTP server's, DDS's) exists.
   auto signals = SignalStop::start();
   if (!signals.ok()) fail(signals.error());
   StopToken& stop = (*signals)->token();

@@ -1,4 +1,4 @@
-// mvpctl-view: `mvpctl view`, the live web viewer (Cyclone DDS and the civetweb HTTP server: kept
+// mvpctl-view: `mvpctl view`, the live web viewer (Cyclone DDS and the Beast HTTP server: kept
 // out of the light mvpctl and out of mvpctl-transport). Users run it through mvpctl, which execs
 // it with their arguments (dispatch.hpp); it can also be run directly.
 #include "commands.hpp"

@@ -241,6 +241,9 @@ void Daemon::write_metrics(http::MetricsWriter& w) const {
     w.counter("mvpd_http_connections_refused_total",
               "HTTP connections refused with 503: every open one was being answered.", none,
               static_cast<double>(hc.connections_refused));
+    w.counter("mvpd_http_connections_shed_total",
+              "HTTP connections closed at once: silent long after their handshake, bound reached.",
+              none, static_cast<double>(hc.connections_shed));
     const char* timeouts_help =
         "HTTP connections closed for a request or answer that was too slow.";
     w.counter("mvpd_http_timeouts_total", timeouts_help, {{"phase", "head"}},

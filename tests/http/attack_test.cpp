@@ -228,20 +228,17 @@ TEST_F(HttpAttackTest, ConnectionFloodKeepsHealthUnder100ms) {
 
   std::atomic<bool> done{false};
   std::atomic<int> open_now{0}, refused_connects{0}, waves{0};
-  std::atomic<double> wave_ms{0};
   std::thread attacker([&] {
     // At most 4 waves of `flood` connections; the probes end it sooner.
     for (int wave = 0; wave < 4 && !done.load(); ++wave) {
       std::vector<std::unique_ptr<RawConnection>> conns;
       conns.reserve(static_cast<std::size_t>(flood));
-      const auto t0 = Clock::now();
       for (int i = 0; i < flood && !done.load(); ++i) {
         conns.push_back(std::make_unique<RawConnection>(port_));
         if (!conns.back()->connected()) ++refused_connects;
         open_now.store(static_cast<int>(conns.size()));
       }
       ++waves;
-      wave_ms.store(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
       // Hold the whole wave a moment, then let it go and start over.
       for (int i = 0; i < 25 && !done.load(); ++i) std::this_thread::sleep_for(20ms);
       conns.clear();
@@ -255,12 +252,15 @@ TEST_F(HttpAttackTest, ConnectionFloodKeepsHealthUnder100ms) {
   ::setrlimit(RLIMIT_NOFILE, &rl);
   expect_fast(p, "10,000-connection flood");
   const auto c = server_->counters();
-  std::printf("flood: the last wave opened its connections in %.0f ms\n", wave_ms.load());
-  std::printf("flood: %d waves, %llu accepted, %llu evicted, %llu refused, %d connects failed\n",
-              waves.load(), static_cast<unsigned long long>(c.connections_accepted),
-              static_cast<unsigned long long>(c.connections_evicted),
-              static_cast<unsigned long long>(c.connections_refused), refused_connects.load());
-  EXPECT_GT(c.connections_evicted, 1000u) << "the flood never reached the connection bound";
+  std::printf(
+      "flood: %d waves, %llu accepted, %llu evicted, %llu shed, %llu refused, %d connects "
+      "failed\n",
+      waves.load(), static_cast<unsigned long long>(c.connections_accepted),
+      static_cast<unsigned long long>(c.connections_evicted),
+      static_cast<unsigned long long>(c.connections_shed),
+      static_cast<unsigned long long>(c.connections_refused), refused_connects.load());
+  EXPECT_GT(c.connections_evicted + c.connections_shed, 1000u)
+      << "the flood never reached the connection bound";
   expect_drained();
 }
 

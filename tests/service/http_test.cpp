@@ -114,15 +114,26 @@ TEST(DaemonHttp, DemoHealthMetricsAndPrometheusScrape) {
   if (fs::exists("/usr/bin/promtool")) {
     EXPECT_EQ(promtool_findings(metrics.body), "") << metrics.body;
   }
-  for (const std::string family :
-       {"mvpd_camera_frames_total", "mvpd_camera_drops_total", "mvpd_camera_fps",
-        "mvpd_sync_sets_total", "mvpd_sync_incomplete_sets_total", "mvpd_ring_overwritten_total",
-        "mvpd_inference_sets_total", "mvpd_inference_errors_total",
-        "mvpd_inference_duration_seconds", "mvpd_end_to_end_latency_seconds",
-        "mvpd_publish_drops_total", "mvpd_published_frames_total",
-        "mvpd_process_resident_memory_bytes", "mvpd_uptime_seconds", "mvpd_health_state",
-        "mvpd_http_connections_open", "mvpd_http_connections_evicted_total",
-        "mvpd_http_connections_refused_total", "mvpd_http_timeouts_total"}) {
+  for (const std::string family : {"mvpd_camera_frames_total",
+                                   "mvpd_camera_drops_total",
+                                   "mvpd_camera_fps",
+                                   "mvpd_sync_sets_total",
+                                   "mvpd_sync_incomplete_sets_total",
+                                   "mvpd_ring_overwritten_total",
+                                   "mvpd_inference_sets_total",
+                                   "mvpd_inference_errors_total",
+                                   "mvpd_inference_duration_seconds",
+                                   "mvpd_end_to_end_latency_seconds",
+                                   "mvpd_publish_drops_total",
+                                   "mvpd_published_frames_total",
+                                   "mvpd_process_resident_memory_bytes",
+                                   "mvpd_uptime_seconds",
+                                   "mvpd_health_state",
+                                   "mvpd_http_connections_open",
+                                   "mvpd_http_connections_evicted_total",
+                                   "mvpd_http_connections_refused_total",
+                                   "mvpd_http_connections_shed_total",
+                                   "mvpd_http_timeouts_total"}) {
     EXPECT_NE(metrics.body.find("# TYPE " + family + " "), std::string::npos) << family;
   }
   const std::string cam0 = doc["cameras"][0]["name"];

@@ -34,8 +34,10 @@
 //   unanswered": a new connection closes the oldest one that is still sending its request (or
 //   lingering after its answer), silent ones (nothing had arrived when they were accepted)
 //   first; when every open connection is being answered or streaming, the newcomer gets 503
-//   and is closed. Both are counted (ServerCounters). A health probe therefore gets a slot:
-//   slow and silent clients are the ones evicted;
+//   and is closed. A newcomer that is still silent 20 ms after its handshake (it waited in a
+//   deep backlog: a flood) is closed at once when the bound is reached ("shed"). All are
+//   counted (ServerCounters). A health probe therefore gets a slot and a short queue: slow and
+//   silent clients are the ones evicted;
 // - a response must be written within request_timeout_ms per started MiB, a stream event batch
 //   within request_timeout_ms; a client that reads slower is disconnected;
 // - after its answer a connection is half-closed and what the client still sends (a refused
@@ -154,10 +156,12 @@ struct ServerCounters {
   std::uint64_t connections_accepted = 0;  // accepted so far
   std::uint64_t connections_evicted = 0;   // closed unanswered to make room (overflow policy)
   std::uint64_t connections_refused = 0;   // 503 at once: no connection could be evicted
-  std::uint64_t header_timeouts = 0;       // request head not whole within request_timeout_ms
-  std::uint64_t body_timeouts = 0;         // request body not whole within body_timeout_ms
-  std::uint64_t write_timeouts = 0;        // a response not written within its deadline
-  std::uint64_t accept_errors = 0;         // accept() failed (e.g. out of file descriptors)
+  std::uint64_t connections_shed =
+      0;  // closed at accept: silent 20 ms after the handshake, bound reached
+  std::uint64_t header_timeouts = 0;  // request head not whole within request_timeout_ms
+  std::uint64_t body_timeouts = 0;    // request body not whole within body_timeout_ms
+  std::uint64_t write_timeouts = 0;   // a response not written within its deadline
+  std::uint64_t accept_errors = 0;    // accept() failed (e.g. out of file descriptors)
 };
 
 class HttpServer {
