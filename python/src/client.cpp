@@ -541,8 +541,7 @@ PYBIND11_MODULE(_client, m) {
       .value("UNTRACKED", tr::TrackState::kUntracked)
       .value("TENTATIVE", tr::TrackState::kTentative)
       .value("CONFIRMED", tr::TrackState::kConfirmed)
-      .value("COASTING", tr::TrackState::kCoasting)
-      .def("__str__", [](tr::TrackState s) { return std::string(tr::to_string(s)); });
+      .value("COASTING", tr::TrackState::kCoasting);
 
   py::class_<PySkeleton>(m, "Skeleton", "The skeleton the frames' joint indices follow.")
       .def_readonly("rig", &PySkeleton::rig)

@@ -67,6 +67,48 @@ def test_receives_the_synthetic_stream(topics, publish):
         assert sub.received >= 30 and sub.rejected == 0
 
 
+# Catches a packing bug that synthetic_frame() (the same packing code) would share: the arrays
+# must equal, value for value, what `mvpctl echo --json` (the C++ reader, printing shortest
+# round-trip floats) prints for the same frames.
+def test_frames_equal_mvpctl_echo(topics, publish):
+    import json
+    from conftest import MVPCTL
+
+    with mvpd.Subscriber(**topics.kwargs()) as sub:
+        echo = subprocess.Popen([MVPCTL, "echo", "--json", "--count", "20", "--timeout", "60",
+                                 "--loopback", "--topic", topics.poses],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            time.sleep(1.0)  # echo's reader discovered before the first frame
+            publish("--persons", "5", "--rate", "50")
+            frames = {f.seq: f for f in collect(sub, 40)}
+            out, err = echo.communicate(timeout=60)
+        finally:
+            if echo.poll() is None:
+                echo.kill()
+                echo.wait()
+    assert echo.returncode == 0, err
+    compared = 0
+    for line in out.splitlines():
+        want = json.loads(line)
+        got = frames.get(want["seq"])
+        if got is None:
+            continue
+        compared += 1
+        assert (got.stamp_ns, got.publish_ns) == (want["stamp_ns"], want["publish_ns"])
+        joints = np.array([[[j["x"], j["y"], j["z"], j["confidence"]] for j in p["joints"]]
+                           for p in want["persons"]], dtype=np.float32)
+        np.testing.assert_array_equal(got.joints, joints)
+        assert got.ids.tolist() == [p["id"] for p in want["persons"]]
+        np.testing.assert_array_equal(got.age_s, np.array([p["age_s"] for p in want["persons"]],
+                                                          dtype=np.float32))
+        np.testing.assert_array_equal(got.scores, np.array([p["score"] for p in want["persons"]],
+                                                           dtype=np.float32))
+        assert [mvpd.TrackState(int(s)).name.lower() for s in got.states] == \
+            [p["state"] for p in want["persons"]]
+    assert compared >= 10
+
+
 # Catches a callback form that never calls back, calls from several threads at once, or whose
 # thread outlives close().
 def test_callback_form(topics, publish):
