@@ -5,6 +5,7 @@ import json
 import os
 import shutil
 import subprocess
+import zlib
 
 import numpy as np
 import pytest
@@ -85,6 +86,36 @@ def test_recording_reads_back_exactly(recording):
         rec[4]
     with pytest.raises(KeyError):
         sets[0]["no-such-camera"]
+
+
+# Catches grey cameras read as 3-channel images (or garbled): a recording of one gray8 camera,
+# written here as docs/recording.md lays it out, reads back as H x W arrays equal to the PNGs.
+def test_gray_recording_reads_as_2d_images(tmp_path):
+    rec_dir = tmp_path / "gray"
+    rec_dir.mkdir()
+    rng = np.random.default_rng(7)
+    images = [rng.integers(0, 256, size=(6, 10), dtype=np.uint8) for _ in range(3)]
+    lines, offset = [], 0
+    with open(rec_dir / "g.png.bin", "wb") as data:
+        for k, image in enumerate(images):
+            buf = io.BytesIO()
+            Image.fromarray(image, mode="L").save(buf, format="PNG")
+            png = buf.getvalue()
+            data.write(png)
+            lines.append(json.dumps({"set": k, "src": k, "ts": 1000 + k, "skew": 0,
+                                     "frames": [[k, 10 + k, 1000 + k, offset, len(png),
+                                                 zlib.crc32(png)]]}))
+            offset += len(png)
+    (rec_dir / "index.jsonl").write_text("\n".join(lines) + "\n")
+    (rec_dir / "recording.json").write_text(json.dumps({
+        "format": "mvpd-recording", "version": 1, "rig": "gray", "codec": "png",
+        "cameras": [{"name": "g", "width": 10, "height": 6, "pixel_format": "gray8",
+                     "codec": "png", "file": "g.png.bin", "fps": 30}]}))
+    sets = list(mvpd.read_recording(str(rec_dir)))
+    assert [s.frames[0].host_ts_ns for s in sets] == [1000, 1001, 1002]
+    for s, image in zip(sets, images):
+        assert s.frames[0].image.shape == (6, 10)
+        np.testing.assert_array_equal(s.frames[0].image, image)
 
 
 # Catches a killed recorder's partial last line being refused (it is not corruption: the sets
