@@ -218,7 +218,7 @@ class Subscriber {
     topics.status = true;
     std::optional<Result<std::unique_ptr<tr::PoseReader>>> created;
     {
-      py::gil_scoped_release nogil;  // not during finalization: a constructor runs user code
+      py::gil_scoped_release nogil;  // safe here: never runs while the interpreter finalizes
       created.emplace(tr::PoseReader::create(options, topics));
     }
     reader_ = value_or_raise(std::move(*created));
