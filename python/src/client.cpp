@@ -266,17 +266,15 @@ class Subscriber {
 
   // The latest skeleton (waiting up to timeout_s for the first); None if none came.
   py::object skeleton(std::optional<double> timeout_s) {
-    if (timeout_s.value_or(1) > 0) {
-      wait_for([this] { return skeleton_ != nullptr; }, deadline_of(timeout_s));
-    }
+    const auto deadline = deadline_of(timeout_s);  // checks the value even when it is 0
+    if (timeout_s.value_or(1) > 0) wait_for([this] { return skeleton_ != nullptr; }, deadline);
     return skeleton_object();
   }
 
   // The latest PipelineStatus as a dict (waiting up to timeout_s for the first); None if none.
   py::object status(std::optional<double> timeout_s) {
-    if (timeout_s.value_or(1) > 0) {
-      wait_for([this] { return status_.has_value(); }, deadline_of(timeout_s));
-    }
+    const auto deadline = deadline_of(timeout_s);
+    if (timeout_s.value_or(1) > 0) wait_for([this] { return status_.has_value(); }, deadline);
     std::optional<tr::PipelineStatus> copy;
     {
       std::lock_guard<std::mutex> lock(mutex_);

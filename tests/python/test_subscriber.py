@@ -228,6 +228,8 @@ def test_bad_use_raises_python_exceptions(topics):
     sub = mvpd.Subscriber(**topics.kwargs())
     with pytest.raises(mvpd.InvalidInputError):
         sub.next(timeout_s=-1)
+    with pytest.raises(mvpd.InvalidInputError):
+        sub.skeleton(timeout_s=float("nan"))
     with pytest.raises(TypeError):
         sub.next(timeout_s="soon")
     sub.close()
