@@ -2,6 +2,7 @@
 // read-only methods, static files and every traversal variant we know, request limits
 // (oversized head, malformed request, slow and many clients) and Server-Sent Events streams.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 
 #include <algorithm>
@@ -9,6 +10,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <thread>
 #include <tuple>
 #include <vector>
@@ -364,6 +366,43 @@ TEST_F(HttpServerTest, ManyConnections) {
   }
   for (auto& c : clients) c.join();
   EXPECT_EQ(ok.load(), 64);
+}
+
+// When the process runs out of file descriptors, the server neither spins on the failing accept
+// nor stops: connections wait in the backlog, accepting resumes once descriptors are free again,
+// and the connection bound was lowered at start to what the limit leaves. Catches a busy loop
+// on EMFILE (100 % CPU) and a listener that gives up.
+TEST_F(HttpServerTest, OutOfFileDescriptorsNeitherSpinsNorStops) {
+  rlimit saved{};
+  ASSERT_EQ(::getrlimit(RLIMIT_NOFILE, &saved), 0);
+  std::size_t open_now = 0;
+  for (const auto& e : fs::directory_iterator("/proc/self/fd")) {
+    (void)e;
+    ++open_now;
+  }
+  rlimit tight = saved;
+  tight.rlim_cur = open_now + 60;
+  ASSERT_EQ(::setrlimit(RLIMIT_NOFILE, &tight), 0);
+  HttpServer server = start();
+  std::vector<std::unique_ptr<RawConnection>> hogs;
+  // Fill the process: each connection costs this test one descriptor and the server one, until
+  // socket() fails; the last handshakes then wait in the backlog behind a failing accept().
+  for (int i = 0; i < 200; ++i) {
+    auto c = std::make_unique<RawConnection>(server.port());
+    if (c->fd() < 0) break;
+    hogs.push_back(std::move(c));
+  }
+  // A busy loop fails thousands of accepts a second; the back-off (50 ms) about 20.
+  const std::uint64_t errors_before = server.counters().accept_errors;
+  std::this_thread::sleep_for(1s);
+  const auto counters = server.counters();
+  hogs.clear();
+  ::setrlimit(RLIMIT_NOFILE, &saved);
+  EXPECT_GT(counters.accept_errors, 0u) << "the process never ran out of descriptors";
+  EXPECT_LT(counters.accept_errors - errors_before, 100u)
+      << "the server spun on the failing accept";
+  EXPECT_LE(counters.connections_open, 30u) << "the bound ignored the descriptor limit";
+  EXPECT_EQ(http_get(server.port(), "/hello").status, 200) << "the server stopped accepting";
 }
 
 // Start errors: a listen address that is not HOST:PORT or not IPv4 is kInvalidInput, a port in
