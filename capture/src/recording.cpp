@@ -228,7 +228,12 @@ void Recorder::worker() {
 Status Recorder::encode(const FrameSet& set, std::size_t c) {
   const Frame& f = set.frames[c];
   const RecordedCamera& cam = cameras_[c];
-  if (f.empty() || f.width != cam.width || f.height != cam.height || f.format != cam.format) {
+  if (f.empty())
+    return make_error(ErrorCode::kInternal,
+                      "camera '" + cam.name +
+                          "' is absent from this frame set (sync.incomplete: partial); a "
+                          "recording needs every view (sync.incomplete: drop)");
+  if (f.width != cam.width || f.height != cam.height || f.format != cam.format) {
     return make_error(ErrorCode::kInternal,
                       "camera '" + cam.name + "': frame does not match the recording's " +
                           std::to_string(cam.width) + "x" + std::to_string(cam.height) + " " +

@@ -16,6 +16,7 @@ SynchronizerOptions SynchronizerOptions::from(const SyncOptions& sync, int num_c
   o.num_cameras = num_cameras;
   o.match = sync.match;
   o.use_device_timestamps = sync.use_device_timestamps;
+  o.incomplete = sync.incomplete;
   o.tolerance_ns = static_cast<std::int64_t>(sync.tolerance_ms * 1e6);
   o.max_wait_ns = static_cast<std::int64_t>(sync.max_wait_ms * 1e6);
   return o;
@@ -27,6 +28,7 @@ Synchronizer::Synchronizer(const SynchronizerOptions& options, FrameSetRing& rin
   queues_.resize(n);
   for (auto& q : queues_) q.entries.resize(std::max<std::size_t>(1, options_.queue_depth));
   timelines_.resize(n);
+  last_arrival_.assign(n, 0);
   stats_.cameras.resize(n);
   // One completed set per concurrent push() at most waits in the outbox: reserving for one per
   // camera (plus slack for tick()) keeps the steady state allocation-free.
@@ -138,6 +140,8 @@ void Synchronizer::push_locked(std::unique_lock<std::mutex>& lock, Frame frame,
     ++cs.overflow;
   }
   const std::int64_t key = key_of(frame, cam);
+  if (started_ns_ == 0) started_ns_ = now_ns;  // the callers' clock: the first frame's arrival
+  last_arrival_[static_cast<std::size_t>(cam)] = now_ns;
   Entry& e = q.push_back();
   e.frame = std::move(frame);
   e.key = key;
@@ -167,6 +171,10 @@ bool Synchronizer::expire(std::int64_t now_ns) {
   if (now_ns - o.arrival <= options_.max_wait_ns) return false;
   const std::int64_t tol = options_.match == SyncMatch::kTrigger ? 0 : options_.tolerance_ns;
   const std::int64_t limit = o.key + tol;
+  if (options_.incomplete == IncompletePolicy::kPartial) {
+    take_set(limit);  // the views that came, rather than none
+    return true;
+  }
   for (std::size_t c = 0; c < queues_.size(); ++c) {
     auto& q = queues_[c];
     if (q.size > 0 && q.front().key <= limit) {
@@ -227,20 +235,35 @@ bool Synchronizer::align_triggers(std::int64_t period) {
   return false;
 }
 
+bool Synchronizer::lost(std::size_t c, std::int64_t now_ns) const {
+  if (options_.incomplete != IncompletePolicy::kPartial) return false;
+  const std::int64_t since = last_arrival_[c] > 0 ? last_arrival_[c] : started_ns_;
+  return now_ns - since > options_.max_wait_ns;
+}
+
 void Synchronizer::assemble(std::int64_t now_ns) {
   const std::int64_t tol = options_.match == SyncMatch::kTrigger ? 0 : options_.tolerance_ns;
   for (;;) {
-    bool all = true;
-    for (auto& q : queues_) all = all && q.size > 0;
-    if (!all) {
+    bool all = true, any = false, every = true;
+    for (std::size_t c = 0; c < queues_.size(); ++c) {
+      if (queues_[c].size > 0) {
+        any = true;
+      } else {
+        every = false;
+        if (!lost(c, now_ns)) all = false;  // still expected: wait for it
+      }
+    }
+    if (!all || !any) {
       if (expire(now_ns)) continue;
       return;
     }
-    if (const std::int64_t period = trigger_period_ns(); period > 0) {
+    // Trigger re-alignment compares every camera's head: only when no camera is lost.
+    if (const std::int64_t period = every ? trigger_period_ns() : 0; period > 0) {
       if (align_triggers(period)) continue;
     }
     std::int64_t kmax = std::numeric_limits<std::int64_t>::min();
-    for (auto& q : queues_) kmax = std::max(kmax, q.front().key);
+    for (auto& q : queues_)
+      if (q.size > 0) kmax = std::max(kmax, q.front().key);
     bool dropped = false;
     for (std::size_t c = 0; c < queues_.size(); ++c) {
       auto& q = queues_[c];
@@ -251,43 +274,57 @@ void Synchronizer::assemble(std::int64_t now_ns) {
       }
     }
     if (dropped) continue;  // some queue may be empty now, or hold a later head: re-evaluate
-    // All heads lie in [kmax - tol, kmax]: a complete set, handed to the ring by emit() once the
-    // lock is released.
-    FrameSet& set = outbox_slot();
-    std::int64_t tmin = std::numeric_limits<std::int64_t>::max();
-    std::int64_t tmax = std::numeric_limits<std::int64_t>::min();
-    for (std::size_t c = 0; c < queues_.size(); ++c) {
-      auto& q = queues_[c];
-      Frame& f = q.front().frame;
-      const std::int64_t ts =
-          options_.use_device_timestamps ? f.device_ts_ns + timelines_[c].correction : f.host_ts_ns;
-      tmin = std::min(tmin, ts);
-      tmax = std::max(tmax, ts);
-      set.frames[c] = std::move(f);
-      q.pop_front();
-      ++stats_.cameras[c].matched;
-    }
-    if (options_.match == SyncMatch::kTrigger) {
-      // Each camera's receive offset to camera 0 (a fixed transfer delay), learnt from the sets.
-      const std::int64_t ref = set.frames[0].host_ts_ns;
-      for (std::size_t c = 0; c < queues_.size(); ++c) {
-        Timeline& tl = timelines_[c];
-        const std::int64_t off = set.frames[c].host_ts_ns - ref;
-        tl.host_offset = tl.offset_known ? tl.host_offset + (off - tl.host_offset) / 8 : off;
-        tl.offset_known = true;
-      }
-    }
-    set.index = stats_.sets_emitted;
-    set.timestamp_ns = tmin;
-    set.skew_ns = tmax - tmin;
-    set.scene_index = set.frames[0].scene_index;
-    stats_.skew_last_ns = set.skew_ns;
-    stats_.skew_max_ns = std::max(stats_.skew_max_ns, set.skew_ns);
-    skew_sum_ += static_cast<double>(set.skew_ns);
-    ++stats_.sets_emitted;
-    set.emitted_ns = monotonic_ns();
-    space_.notify_all();
+    // All heads lie in [kmax - tol, kmax] (lost cameras absent): a set, handed to the ring by
+    // emit() once the lock is released.
+    take_set(kmax);
   }
+}
+
+void Synchronizer::take_set(std::int64_t limit) {
+  FrameSet& set = outbox_slot();
+  std::int64_t tmin = std::numeric_limits<std::int64_t>::max();
+  std::int64_t tmax = std::numeric_limits<std::int64_t>::min();
+  std::size_t first = queues_.size();
+  bool partial = false;
+  for (std::size_t c = 0; c < queues_.size(); ++c) {
+    auto& q = queues_[c];
+    if (q.size == 0 || q.front().key > limit) {
+      set.frames[c] = Frame{};  // absent
+      ++stats_.cameras[c].absent;
+      partial = true;
+      continue;
+    }
+    Frame& f = q.front().frame;
+    const std::int64_t ts =
+        options_.use_device_timestamps ? f.device_ts_ns + timelines_[c].correction : f.host_ts_ns;
+    tmin = std::min(tmin, ts);
+    tmax = std::max(tmax, ts);
+    set.frames[c] = std::move(f);
+    q.pop_front();
+    ++stats_.cameras[c].matched;
+    if (first == queues_.size()) first = c;
+  }
+  if (options_.match == SyncMatch::kTrigger && !partial) {
+    // Each camera's receive offset to camera 0 (a fixed transfer delay), learnt from the sets.
+    const std::int64_t ref = set.frames[0].host_ts_ns;
+    for (std::size_t c = 0; c < queues_.size(); ++c) {
+      Timeline& tl = timelines_[c];
+      const std::int64_t off = set.frames[c].host_ts_ns - ref;
+      tl.host_offset = tl.offset_known ? tl.host_offset + (off - tl.host_offset) / 8 : off;
+      tl.offset_known = true;
+    }
+  }
+  set.index = stats_.sets_emitted;
+  set.timestamp_ns = tmin;
+  set.skew_ns = tmax - tmin;
+  set.scene_index = first < queues_.size() ? set.frames[first].scene_index : -1;
+  stats_.skew_last_ns = set.skew_ns;
+  stats_.skew_max_ns = std::max(stats_.skew_max_ns, set.skew_ns);
+  skew_sum_ += static_cast<double>(set.skew_ns);
+  ++stats_.sets_emitted;
+  if (partial) ++stats_.partial_sets;
+  set.emitted_ns = monotonic_ns();
+  space_.notify_all();
 }
 
 SyncStats Synchronizer::stats() const {

@@ -23,6 +23,7 @@ sync:
   tolerance_ms: 5
   ring_size: 2
   ring_policy: latest       # live: inference always takes the newest complete set
+  incomplete: partial       # a lost camera: the model runs on the views that still come
 
 inference:
   model_config: models/demo-r18-5view.yaml

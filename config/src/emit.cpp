@@ -162,7 +162,7 @@ std::string to_yaml(const RigConfig& rig) {
   kv(out, "tolerance_ms", num(s.tolerance_ms));
   kv(out, "match", s.match == SyncMatch::kTrigger ? "trigger" : "timestamp");
   kv(out, "use_device_timestamps", s.use_device_timestamps);
-  kv(out, "incomplete", "drop");
+  kv(out, "incomplete", s.incomplete == IncompletePolicy::kPartial ? "partial" : "drop");
   kv(out, "ring_size", s.ring_size);
   kv(out, "ring_policy", to_string(s.ring_policy));
   kv(out, "max_wait_ms", num(s.max_wait_ms));

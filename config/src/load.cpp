@@ -617,7 +617,9 @@ class Loader {
     if (node["use_device_timestamps"])
       if (auto v = reader_.boolean(node["use_device_timestamps"], "sync.use_device_timestamps"))
         s.use_device_timestamps = *v;
-    if (node["incomplete"]) reader_.choice(node["incomplete"], "sync.incomplete", {"drop"});
+    if (node["incomplete"])
+      if (auto v = reader_.choice(node["incomplete"], "sync.incomplete", {"drop", "partial"}))
+        s.incomplete = *v == "partial" ? IncompletePolicy::kPartial : IncompletePolicy::kDrop;
     if (node["ring_size"])
       if (auto v = reader_.integer(node["ring_size"], "sync.ring_size", 1, 1024)) s.ring_size = *v;
     if (node["ring_policy"])

@@ -137,9 +137,15 @@ void InferenceWorker::run() {
       continue;
     }
     std::int64_t stamp_sum = 0;
+    std::int64_t present = 0;
     for (std::size_t i = 0; i < set.frames.size() && i < views.size(); ++i) {
       const capture::Frame& f = set.frames[i];
+      if (f.empty()) {
+        views[i].release();  // a lost camera (sync.incomplete: partial): an absent view
+        continue;
+      }
       stamp_sum += f.host_ts_ns;
+      ++present;
       cv::Mat wrapped(f.height, f.width,
                       f.format == capture::PixelFormat::kGray8 ? CV_8UC1 : CV_8UC3,
                       const_cast<std::uint8_t*>(f.data()), static_cast<std::size_t>(f.stride));
@@ -150,9 +156,7 @@ void InferenceWorker::run() {
         views[i] = wrapped;  // no copy: the pooled buffer stays alive until set.clear()
       }
     }
-    const std::int64_t stamp = set.frames.empty()
-                                   ? set.timestamp_ns
-                                   : stamp_sum / static_cast<std::int64_t>(set.frames.size());
+    const std::int64_t stamp = present == 0 ? set.timestamp_ns : stamp_sum / present;
     // Bounded: only the cameras whose preview is due are downscaled (preview.hpp).
     if (preview_) preview_->offer(n, stamp, views);
     Status result = inference_->run(views, threshold_.load(), inferred);

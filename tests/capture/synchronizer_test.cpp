@@ -19,9 +19,11 @@ constexpr std::int64_t kPeriod = 33 * kMs;
 
 struct Fixture {
   explicit Fixture(int cams, SyncMatch match = SyncMatch::kTimestamp, bool device = false,
-                   std::size_t depth = 16, RingPolicy policy = RingPolicy::kKeepNewest)
+                   std::size_t depth = 16, RingPolicy policy = RingPolicy::kKeepNewest,
+                   IncompletePolicy incomplete = IncompletePolicy::kDrop)
       : pool(BufferPool::create(4096, 1)), ring(1024, cams, policy) {
     SynchronizerOptions o;
+    o.incomplete = incomplete;
     o.num_cameras = cams;
     o.match = match;
     o.use_device_timestamps = device;
@@ -50,6 +52,59 @@ struct Fixture {
   FrameSetRing ring;
   std::unique_ptr<Synchronizer> sync;
 };
+
+// incomplete: partial. Catches a lost camera that stops the stream (no set without it), one
+// whose absent view is filled with another frame, a camera that is declared lost before
+// max_wait_ms of silence (sets without a view that was only late), and one whose return does not
+// bring back complete sets.
+TEST(Synchronizer, LostCameraSetsComeWithoutItUntilItReturns) {
+  Fixture fx(3, SyncMatch::kTimestamp, false, 16, RingPolicy::kBlockProducer,
+             IncompletePolicy::kPartial);
+  FrameSet set;
+  std::int64_t t = 1000 * kMs;
+  for (int k = 0; k < 3; ++k, t += kPeriod)
+    for (int c = 0; c < 3; ++c) fx.push(c, k, t, t);
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_TRUE(fx.ring.pop(set, 0));
+    for (const auto& f : set.frames) EXPECT_FALSE(f.empty());
+  }
+  // Camera 2 goes silent. Its partners wait for it up to max_wait (100 ms), then go without it.
+  const std::int64_t silent_from = t - kPeriod;
+  int partial = 0;
+  for (int k = 3; k < 15; ++k, t += kPeriod) {
+    fx.push(0, k, t, t);
+    fx.push(1, k, t, t);
+    while (fx.ring.pop(set, 0)) {
+      EXPECT_FALSE(set.frames[0].empty());
+      EXPECT_FALSE(set.frames[1].empty());
+      EXPECT_TRUE(set.frames[2].empty()) << "set " << set.index;
+      EXPECT_GT(t - silent_from, 100 * kMs) << "camera 2 declared lost too early";
+      ++partial;
+    }
+  }
+  EXPECT_GE(partial, 10);
+  // It returns: complete sets again.
+  for (int k = 15; k < 18; ++k, t += kPeriod)
+    for (int c = 0; c < 3; ++c) fx.push(c, k, t, t);
+  int complete = 0;
+  while (fx.ring.pop(set, 0)) complete += set.frames[2].empty() ? 0 : 1;
+  EXPECT_GE(complete, 2);
+  const auto s = fx.sync->stats();
+  EXPECT_EQ(s.partial_sets, static_cast<std::uint64_t>(s.cameras[2].absent));
+  EXPECT_GE(s.partial_sets, 10u);
+  for (const auto& c : s.cameras)
+    EXPECT_EQ(c.pushed, c.matched + c.unmatched + c.expired + c.overflow + c.pending);
+}
+
+// incomplete: drop (the default). Catches partial sets emitted without the rig asking for them.
+TEST(Synchronizer, DropPolicyNeverEmitsAPartialSet) {
+  Fixture fx(2, SyncMatch::kTimestamp, false, 16, RingPolicy::kBlockProducer);
+  std::int64_t t = 1000 * kMs;
+  for (int k = 0; k < 10; ++k, t += kPeriod) fx.push(0, k, t, t);
+  FrameSet set;
+  EXPECT_FALSE(fx.ring.pop(set, 0));
+  EXPECT_EQ(fx.sync->stats().partial_sets, 0u);
+}
 
 // Catches: sets not emitted when all cameras agree, wrong skew, wrong frame order in the set.
 TEST(Synchronizer, MatchesWithinToleranceAndRecordsSkew) {

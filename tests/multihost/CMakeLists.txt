@@ -9,6 +9,7 @@ if(TARGET mvpd)
       configs      # config/examples/multihost/ validates and matches the demo's calibrations
       demo         # scripts/multihost-demo.sh --frames 20
       restart      # a capture node killed and restarted
+      losecamera   # one camera of five lost: the stream keeps its people
       netem        # delay and loss on a link (skipped without sch_netem)
       slowlink     # a rate-limited link: drops counted, capture nodes never stall
       tworigs      # two rigs on one network do not mix

@@ -17,7 +17,8 @@
 //   unmatched  older than the other cameras' oldest frames by more than the tolerance: its
 //              partners will never come (a faster camera, a dropped frame elsewhere)
 //   expired    waited max_wait_ms for the missing views; the group it belonged to is counted
-//              once in incomplete_sets (MvP needs every view, so partial sets are not emitted)
+//              once in incomplete_sets (incomplete: drop; with incomplete: partial the group is
+//              emitted without the missing views instead, its frames matched)
 //   overflow   the camera's queue was full (all others stalled for longer than the queue);
 //              with a kBlockProducer ring the camera thread waits for room instead (bounded
 //              waits, expiry keeps running), so overflow happens only with kKeepNewest
@@ -48,6 +49,7 @@ namespace mvpd::capture {
 
 struct SyncCameraStats {
   std::uint64_t pushed = 0, matched = 0, unmatched = 0, expired = 0, overflow = 0, pending = 0;
+  std::uint64_t absent = 0;  // incomplete: partial: sets emitted without this camera's view
   std::uint64_t clock_jumps = 0;
   std::uint64_t trigger_resyncs = 0;  // kTrigger: this camera's keys moved after a missed trigger
 };
@@ -55,6 +57,7 @@ struct SyncCameraStats {
 struct SyncStats {
   std::uint64_t sets_emitted = 0;
   std::uint64_t incomplete_sets = 0;
+  std::uint64_t partial_sets = 0;   // incomplete: partial: emitted with at least one view absent
   std::uint64_t sets_rejected = 0;  // ring closed
   std::int64_t skew_last_ns = 0;
   std::int64_t skew_max_ns = 0;
@@ -68,6 +71,7 @@ struct SynchronizerOptions {
   int num_cameras = 1;
   SyncMatch match = SyncMatch::kTimestamp;
   bool use_device_timestamps = false;
+  IncompletePolicy incomplete = IncompletePolicy::kDrop;
   std::int64_t tolerance_ns = 5'000'000;
   std::int64_t max_wait_ns = 100'000'000;
   std::size_t queue_depth = 16;  // per camera
@@ -137,7 +141,13 @@ class Synchronizer {
   std::int64_t key_of(const Frame& frame, int camera);
   void assemble(std::int64_t now_ns);  // under mutex_
   bool expire(std::int64_t now_ns);    // under mutex_
-  FrameSet& outbox_slot();             // under mutex_: an empty set appended to the outbox
+  // kPartial, under mutex_: camera c has delivered nothing for max_wait_ns (or never, for that
+  // long since the first frame of any camera): sets are made without it.
+  bool lost(std::size_t c, std::int64_t now_ns) const;
+  // Under mutex_: the heads with key <= limit (of the non-empty queues) become one set in the
+  // outbox; the cameras without such a head are absent from it.
+  void take_set(std::int64_t limit);
+  FrameSet& outbox_slot();  // under mutex_: an empty set appended to the outbox
   // Without mutex_: hands the outbox to the ring, in order, until it is empty. Serialised by
   // emit_mutex_, which is never taken while mutex_ is held.
   void emit();
@@ -148,6 +158,8 @@ class Synchronizer {
   std::condition_variable space_;  // kBlockProducer: a queue has room again
   std::vector<Queue> queues_;
   std::vector<Timeline> timelines_;
+  std::vector<std::int64_t> last_arrival_;  // per camera, now_ns of its last push (0: none yet)
+  std::int64_t started_ns_ = 0;             // now_ns of the first frame pushed (0: none yet)
   // Completed sets waiting for the ring (FIFO). Sets are recycled through spare_, so the steady
   // state allocates nothing; the outbox holds at most one set per camera thread in push().
   std::vector<FrameSet> outbox_;

@@ -93,7 +93,12 @@ struct SourceOptions {
   const DdsOptions* dds() const { return std::get_if<DdsOptions>(&device); }
 };
 
-enum class IncompletePolicy { kDrop };  // MvP needs every view: incomplete sets are dropped
+// What the synchronizer does when a view is missing:
+//   kDrop     a set that lacks a view is dropped (counted): every set has every view.
+//   kPartial  a camera that has delivered nothing for max_wait_ms is lost, and sets are made of
+//             the views that came (its frame absent, Frame::empty()), as is a set whose last view
+//             waited longer than max_wait_ms; the network runs on the views it has.
+enum class IncompletePolicy { kDrop, kPartial };
 enum class SyncMatch { kTimestamp, kTrigger };
 
 // What the FrameSetRing between capture and its consumer does when the consumer is slower than
