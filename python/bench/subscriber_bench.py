@@ -58,7 +58,13 @@ def main():
     else:
         with mvpd.Subscriber(callback=consume, **kw) as sub:
             print("ready", flush=True)
-            done.wait(a.timeout + a.count / 10.0)
+            # Ends after `count` frames, or 5 s without a frame once they came (best effort may
+            # lose one), as the iterating consumer does.
+            seen = 0
+            while not done.wait(5.0):
+                if len(seqs) == seen and (seen or time.monotonic() - start > a.timeout):
+                    break
+                seen = len(seqs)
             dropped, rejected = sub.dropped, sub.rejected
     gaps = sum(1 for x, y in zip(seqs, seqs[1:]) if y != x + 1)
     missing = sum(y - x - 1 for x, y in zip(seqs, seqs[1:]) if y > x + 1)
