@@ -231,6 +231,32 @@ TEST(TrainResume, ReproducesUninterruptedRun) {
             std::regex_replace(slurp(a + "/metrics.jsonl"), speed, ""));
 }
 
+// --drop-views: catches views that are not dropped (the losses equal a run without), drops that
+// a resumed run draws differently (the views must come from the seed and the iteration), and an
+// out-of-range probability accepted.
+TEST(TrainRun, DropViewsIsReproducibleAcrossResume) {
+  const std::string a = tmp_dir("drop-straight"), b = tmp_dir("drop-stopped"),
+                    c = tmp_dir("drop-resumed"), d = tmp_dir("drop-none");
+  const std::string common = " --iterations 8 --epoch-size 4 --lr 0.002";
+  ASSERT_EQ(run(base_args(a) + common + " --drop-views 0.5", a + ".log"), 0) << slurp(a + ".log");
+  ASSERT_EQ(run(base_args(b) + common + " --drop-views 0.5 --stop-after 4", b + ".log"), 0)
+      << slurp(b + ".log");
+  ASSERT_EQ(run(base_args(c) + common + " --drop-views 0.5 --resume " + b, c + ".log"), 0)
+      << slurp(c + ".log");
+  ASSERT_EQ(run(base_args(d) + common, d + ".log"), 0) << slurp(d + ".log");
+  const auto la = losses(a), lc = losses(c), ld = losses(d);
+  ASSERT_EQ(la.size(), 8u);
+  ASSERT_EQ(lc.size(), 8u);
+  ASSERT_EQ(ld.size(), 8u);
+  bool differs = false;
+  for (std::size_t i = 0; i < la.size(); ++i) {
+    EXPECT_NEAR(lc[i], la[i], 1e-4 * std::abs(la[i])) << "iteration " << i;
+    differs |= std::abs(la[i] - ld[i]) > 1e-4 * std::abs(ld[i]);
+  }
+  EXPECT_TRUE(differs) << "--drop-views 0.5 changed no loss";
+  EXPECT_EQ(run(base_args(tmp_dir("drop-bad")) + common + " --drop-views 1", d + ".bad.log"), 2);
+}
+
 // Bad input: a missing model config, a non-synthetic rig and --init with --resume exit 2.
 TEST(TrainCli, BadInputExits2) {
   const std::string d = tmp_dir("bad");

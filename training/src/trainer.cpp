@@ -15,6 +15,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <set>
 #include <sstream>
 #include <utility>
@@ -189,6 +190,20 @@ class Run {
   }
 
  private:
+  // --drop-views: the views present in this iteration's sample (empty: every view), from the seed
+  // and the iteration, so a resumed run drops the same ones.
+  std::vector<bool> dropped_views() const {
+    if (!(opt_.drop_views > 0) || views_.size() < 2) return {};
+    std::mt19937_64 rng(opt_.seed * 0xD1B54A32D192ED03ULL + static_cast<std::uint64_t>(iteration_));
+    std::bernoulli_distribution drop(opt_.drop_views);
+    std::vector<bool> present(views_.size());
+    bool any = false;
+    for (std::size_t v = 0; v < present.size(); ++v) any |= (present[v] = !drop(rng));
+    if (!any)
+      present[std::uniform_int_distribution<std::size_t>(0, present.size() - 1)(rng)] = true;
+    return present;
+  }
+
   Status load_weights() {
     inf::TensorDict dict;
     std::string from;
@@ -488,6 +503,7 @@ class Run {
                         {"model_config", opt_.model_config},
                         {"base_lr", base_lr_},
                         {"freeze_backbone", opt_.freeze_backbone},
+                        {"drop_views", opt_.drop_views},
                         {"stage", backbone_stage() ? "backbone" : "mvp"},
                         {"projection_weight", loss_.weight_perprojection},
                         {"epoch_sums", sums_.to_json()}};
@@ -631,7 +647,7 @@ class Run {
         // Masks from the run's seed and the iteration: a resumed run draws the same ones.
         net_->seed_dropout(opt_.seed * 0x9E3779B97F4A7C15ULL +
                            static_cast<std::uint64_t>(iteration_));
-        auto out = net_->decode(features, views_);
+        auto out = net_->decode(features, views_, {}, false, dropped_views());
         Losses losses = compute_losses(out, tgt, views_, model_, loss_);
         const double total = losses.total.item<double>();
         if (!std::isfinite(total))

@@ -66,6 +66,9 @@ struct TrainOptions {
   std::int64_t iterations = 1000;  // total iterations of the run (a resume continues to here)
   std::uint64_t seed = 1;          // weight initialisation (and the data order, via the source)
   bool freeze_backbone = false;    // backbone parameters get no gradient
+  // kMvP: each view of each sample is absent (masked out of the network, as a lost camera in
+  // the daemon) with this probability, at least one kept; drawn from the seed and the iteration.
+  double drop_views = 0;
   double lr = 0;                   // > 0 overrides TRAIN.LR
   std::vector<int> lr_milestones;  // non-empty: MultiStepLR epochs, overriding lr_decay_epoch
   double projection_weight = -1;   // >= 0 overrides the 2-D projection loss weight (official: 0)
