@@ -172,7 +172,7 @@ TEST_F(HttpAttackTest, SlowlorisKeepsHealthUnder100ms) {
 TEST_F(HttpAttackTest, HugeDeclaredBodiesKeepHealthUnder100ms) {
   std::atomic<bool> done{false};
   std::atomic<int> posts{0};
-  std::atomic<long long> longest_ms{0};
+  std::atomic<long long> longest_ms{0}, most_sent{0};
   std::vector<std::thread> senders;
   for (int t = 0; t < 8; ++t) {
     senders.emplace_back([&] {
@@ -186,8 +186,11 @@ TEST_F(HttpAttackTest, HugeDeclaredBodiesKeepHealthUnder100ms) {
         const auto t0 = Clock::now();
         bool ok = c.send("POST /healthz HTTP/1.1\r\nHost: x\r\nContent-Length: 104857600\r\n\r\n");
         ++posts;
-        for (long long sent = 0; ok && sent < 104857600 && !done.load(); sent += chunk.size())
-          ok = c.send(chunk);
+        long long sent = 0;
+        for (; ok && sent < 104857600 && !done.load(); sent += chunk.size()) ok = c.send(chunk);
+        long long most = most_sent.load();
+        while (sent > most && !most_sent.compare_exchange_weak(most, sent)) {
+        }
         if (!ok) {
           const long long ms =
               std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - t0).count();
@@ -204,10 +207,13 @@ TEST_F(HttpAttackTest, HugeDeclaredBodiesKeepHealthUnder100ms) {
   done.store(true);
   for (auto& s : senders) s.join();
   expect_fast(p, "100 MB POST x8");
-  std::printf("100 MB POSTs: %d sent, the longest was cut off after %lld ms\n", posts.load(),
-              longest_ms.load());
-  // Each is answered 405 at once, drained for at most 1 s, then closed.
+  std::printf(
+      "100 MB POSTs: %d sent, the longest was cut off after %lld ms, the most taken %lld KiB\n",
+      posts.load(), longest_ms.load(), most_sent.load() / 1024);
+  // Each is answered 405 at once, drained for at most 1 s and 1 MiB, then closed: what a sender
+  // gets rid of is that plus the sockets' buffers (up to about 10 MiB on loopback).
   EXPECT_LT(longest_ms.load(), 4000) << "a 100 MB POST was read for too long";
+  EXPECT_LT(most_sent.load(), 16ll << 20) << "a 100 MB POST body was read";
   EXPECT_GE(server_->counters().bad_requests, 8u);
   expect_drained();
 }
