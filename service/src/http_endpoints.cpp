@@ -160,11 +160,14 @@ void Daemon::write_metrics(http::MetricsWriter& w) const {
     w.gauge("mvpd_camera_streaming", "1 while the camera streams, 0 when closed or lost.", cam,
             cams[i].state == capture::CameraState::kStreaming ? 1 : 0);
   }
-  w.counter("mvpd_sync_sets_total", "Complete frame sets the synchronizer emitted.", none,
+  w.counter("mvpd_sync_sets_total", "Frame sets the synchronizer emitted.", none,
             static_cast<double>(sync.sets_emitted));
   w.counter("mvpd_sync_incomplete_sets_total",
             "Frame sets dropped because a camera's frame was missing.", none,
             static_cast<double>(sync.incomplete_sets));
+  w.counter("mvpd_sync_partial_sets_total",
+            "Frame sets emitted without some camera's view (sync.incomplete: partial).", none,
+            static_cast<double>(sync.partial_sets));
   w.gauge("mvpd_sync_skew_max_seconds",
           "Largest timestamp spread within one emitted frame set so far.", none,
           static_cast<double>(sync.skew_max_ns) / 1e9);

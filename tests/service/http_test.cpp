@@ -119,6 +119,7 @@ TEST(DaemonHttp, DemoHealthMetricsAndPrometheusScrape) {
                                    "mvpd_camera_fps",
                                    "mvpd_sync_sets_total",
                                    "mvpd_sync_incomplete_sets_total",
+                                   "mvpd_sync_partial_sets_total",
                                    "mvpd_ring_overwritten_total",
                                    "mvpd_inference_sets_total",
                                    "mvpd_inference_errors_total",
