@@ -335,7 +335,8 @@ struct Session : std::enable_shared_from_this<Session> {
   // Guarded by Impl::mutex.
   Phase phase = Phase::kHead;
   bool registered = false;
-  bool spoke = false;  // bytes were waiting at the accept
+  bool spoke = false;  // bytes were waiting at the accept (or at an eviction's look)
+  int fd = -1;         // the socket's descriptor at the accept
   std::list<std::shared_ptr<Session>>::iterator it;
 
   // Stream client state (strand only, but `client` under the stream's mutex).
@@ -796,9 +797,16 @@ void HttpServer::Impl::admit(std::shared_ptr<Session> s, bool spoke) {
     if (stopping) {
       refuse = true;
     } else if (sessions.size() >= static_cast<std::size_t>(max_connections)) {
-      // Oldest first: a silent or answered connection, else any still unanswered one.
+      // Oldest first: a silent or answered connection, else any still unanswered one. A silent
+      // one is looked at again first: a client whose request came just after its accept has
+      // spoken by now. (`fd` may be closed and reused meanwhile: a wrong reading only changes
+      // which connection goes.)
       auto pick = std::find_if(sessions.begin(), sessions.end(), [](const auto& c) {
-        return (c->phase == Phase::kHead && !c->spoke) || c->phase == Phase::kLinger;
+        if (c->phase == Phase::kLinger) return true;
+        if (c->phase != Phase::kHead || c->spoke) return false;
+        int waiting = 0;
+        c->spoke = ::ioctl(c->fd, FIONREAD, &waiting) == 0 && waiting > 0;
+        return !c->spoke;
       });
       if (pick == sessions.end()) {
         pick = std::find_if(sessions.begin(), sessions.end(),
@@ -818,6 +826,7 @@ void HttpServer::Impl::admit(std::shared_ptr<Session> s, bool spoke) {
       s->registered = true;
       s->phase = Phase::kHead;
       s->spoke = spoke;
+      s->fd = s->socket.native_handle();
     }
   }
   if (victim) {

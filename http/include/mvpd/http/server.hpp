@@ -32,8 +32,8 @@
 //   a larger declared one, or a chunked one, gets 413 at once;
 // - at most max_connections connections are open at once. Overflow policy "evict oldest
 //   unanswered": a new connection closes the oldest one that is still sending its request (or
-//   lingering after its answer), silent ones (nothing had arrived when they were accepted)
-//   first; when every open connection is being answered or streaming, the newcomer gets 503
+//   lingering after its answer), silent ones (nothing has arrived from them yet) first;
+//   when every open connection is being answered or streaming, the newcomer gets 503
 //   and is closed. A newcomer that is still silent 20 ms after its handshake (it waited in a
 //   deep backlog: a flood) is closed at once when the bound is reached ("shed"). All are
 //   counted (ServerCounters). A health probe therefore gets a slot and a short queue: slow and
