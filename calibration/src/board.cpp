@@ -51,20 +51,21 @@ void CharucoBoardSpec::corner_position(int id, double& x, double& y) const {
   y = (id / per_row + 1) * square_mm;
 }
 
-std::vector<std::string> board_problems(const CharucoBoardSpec& b) {
-  std::vector<std::string> out;
+std::vector<BoardProblem> board_problems(const CharucoBoardSpec& b) {
+  std::vector<BoardProblem> out;
   if (b.squares_x < 3 || b.squares_y < 3 || b.squares_x > 100 || b.squares_y > 100)
-    out.push_back("the board needs 3 to 100 squares per side, not " + std::to_string(b.squares_x) +
-                  "x" + std::to_string(b.squares_y));
+    out.push_back({BoardField::kSquares, "the board needs 3 to 100 squares per side, not " +
+                                             std::to_string(b.squares_x) + "x" +
+                                             std::to_string(b.squares_y)});
   if (!(b.square_mm > 0) || !std::isfinite(b.square_mm))
-    out.push_back("square_mm must be a positive length");
+    out.push_back({BoardField::kSquareMm, "square_mm must be a positive length"});
   if (!(b.marker_mm > 0) || !std::isfinite(b.marker_mm))
-    out.push_back("marker_mm must be a positive length");
+    out.push_back({BoardField::kMarkerMm, "marker_mm must be a positive length"});
   if (b.square_mm > 0 && b.marker_mm > 0 && b.marker_mm > 0.95 * b.square_mm) {
     std::ostringstream s;
     s << "marker_mm (" << b.marker_mm << ") must be smaller than square_mm (" << b.square_mm
       << "): at most 95 % of it, so that a white rim separates the marker from the corners";
-    out.push_back(s.str());
+    out.push_back({BoardField::kMarkerMm, s.str()});
   }
   const ArucoDictionaryInfo* d = find_aruco_dictionary(b.dictionary);
   if (d == nullptr) {
@@ -72,12 +73,14 @@ std::vector<std::string> board_problems(const CharucoBoardSpec& b) {
     for (const auto& x : aruco_dictionaries()) names.emplace_back(x.name);
     const std::string near = closest_match(b.dictionary, names);
     out.push_back(
-        "unknown dictionary '" + b.dictionary + "'" +
-        (near.empty() ? std::string(" (e.g. DICT_5X5_100)") : " (did you mean '" + near + "'?)"));
+        {BoardField::kDictionary, "unknown dictionary '" + b.dictionary + "'" +
+                                      (near.empty() ? std::string(" (e.g. DICT_5X5_100)")
+                                                    : " (did you mean '" + near + "'?)")});
   } else if (b.squares_x >= 3 && b.squares_y >= 3 && b.markers() > d->markers) {
-    out.push_back("a " + std::to_string(b.squares_x) + "x" + std::to_string(b.squares_y) +
-                  " board needs " + std::to_string(b.markers()) + " markers but " + d->name +
-                  " has only " + std::to_string(d->markers));
+    out.push_back({BoardField::kMarkers, "a " + std::to_string(b.squares_x) + "x" +
+                                             std::to_string(b.squares_y) + " board needs " +
+                                             std::to_string(b.markers()) + " markers but " +
+                                             d->name + " has only " + std::to_string(d->markers)});
   }
   return out;
 }
@@ -128,14 +131,23 @@ Result<CharucoBoardSpec> load_board(const std::string& path) {
   }
   if (numbers_ok) {
     // The cross-field checks, each placed at the key it is about.
-    for (const std::string& p : board_problems(b)) {
-      const char* key =
-          p.rfind("unknown dictionary", 0) == 0 || p.find(" markers but ") != std::string::npos
-              ? "dictionary"
-          : p.rfind("marker_mm", 0) == 0 ? "marker_mm"
-          : p.rfind("square_mm", 0) == 0 ? "square_mm"
-                                         : "squares_x";
-      reader.error(n[key] ? n[key] : n, "board: " + p);
+    for (const BoardProblem& p : board_problems(b)) {
+      const char* key = "squares_x";
+      switch (p.field) {
+        case BoardField::kDictionary:
+        case BoardField::kMarkers:
+          key = "dictionary";
+          break;
+        case BoardField::kMarkerMm:
+          key = "marker_mm";
+          break;
+        case BoardField::kSquareMm:
+          key = "square_mm";
+          break;
+        case BoardField::kSquares:
+          break;
+      }
+      reader.error(n[key] ? n[key] : n, "board: " + p.message);
     }
   }
   if (!diagnostics.empty()) return diagnostics.to_error();

@@ -10,6 +10,8 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "mvpd/base/clock.hpp"
+
 namespace mvpd::capture {
 
 namespace {
@@ -79,7 +81,7 @@ Result<std::shared_ptr<CharucoScene>> CharucoScene::create(const calib::CharucoB
                                                            int floor_frames) {
   const auto problems = calib::board_problems(board);
   if (!problems.empty())
-    return make_error(ErrorCode::kInvalidInput, board_path + ": " + problems.front());
+    return make_error(ErrorCode::kInvalidInput, board_path + ": " + problems.front().message);
   if (cameras.empty())
     return make_error(ErrorCode::kInvalidInput, "a charuco scene needs at least one camera");
   for (const auto& c : cameras)
@@ -120,6 +122,50 @@ Result<std::shared_ptr<CharucoScene>> CharucoScene::create(const calib::CharucoB
     dist /= static_cast<double>(s->cameras_.size());
     s->volume_centre_ = centre;
     s->volume_half_ = {dist / 3, dist / 3, dist / 6};
+  }
+  // Neighbouring pairs: the cameras in order of azimuth about the volume's centre (z up), each
+  // with the next; the widest gap closes the ring only when it is at most 150 degrees (cameras
+  // all on one side of the volume are a row, not a ring).
+  {
+    const int n = static_cast<int>(s->cameras_.size());
+    std::vector<std::pair<double, int>> order;
+    for (int i = 0; i < n; ++i) {
+      const calib::Vec3 d =
+          sub(s->cameras_[static_cast<std::size_t>(i)].center(), s->volume_centre_);
+      order.emplace_back(std::atan2(d[1], d[0]), i);
+    }
+    std::sort(order.begin(), order.end());
+    int widest = -1;
+    double widest_gap = 0;
+    for (int i = 0; i < n && n > 1; ++i) {
+      const double next =
+          i + 1 < n ? order[static_cast<std::size_t>(i + 1)].first : order[0].first + 2 * kPi;
+      const double gap = next - order[static_cast<std::size_t>(i)].first;
+      if (gap > widest_gap) {
+        widest_gap = gap;
+        widest = i;
+      }
+    }
+    if (n == 2) s->pairs_.emplace_back(order[0].second, order[1].second);
+    for (int i = 0; i < n && n > 2; ++i) {
+      if (i == widest && widest_gap > 150 * kPi / 180) continue;
+      s->pairs_.emplace_back(order[static_cast<std::size_t>(i)].second,
+                             order[static_cast<std::size_t>((i + 1) % n)].second);
+    }
+    // The wider a pair, the fewer spots both its cameras detect the board from: its visit holds
+    // the board there for more key poses (2 for neighbours 50 degrees apart or less, 5 from 125).
+    s->cycle_keys_ = 0;
+    for (const auto& [a, b] : s->pairs_) {
+      const calib::Vec3 da =
+          normalized(sub(s->cameras_[static_cast<std::size_t>(a)].center(), s->volume_centre_));
+      const calib::Vec3 db =
+          normalized(sub(s->cameras_[static_cast<std::size_t>(b)].center(), s->volume_centre_));
+      const double deg = std::acos(std::clamp(dot(da, db), -1.0, 1.0)) * 180 / kPi;
+      s->pair_keys_.push_back(std::clamp(static_cast<int>(std::lround(deg / 25)), 2, 5));
+      s->visit_start_.push_back(s->cycle_keys_);
+      s->cycle_keys_ += kCloseUpKeys + s->pair_keys_.back();
+    }
+    s->cycle_keys_ = std::max(1, s->cycle_keys_);
   }
 
   // The printed board: whole pixels per square (so that every chessboard corner falls on a pixel
@@ -172,60 +218,85 @@ std::int64_t CharucoScene::epoch_ns() {
   return epoch_;
 }
 
-CharucoScene::Key CharucoScene::key(std::int64_t k) const {
-  std::mt19937_64 rng(seed_ * 1000003ULL + static_cast<std::uint64_t>(k) * 7919ULL + 17);
-  const std::size_t n = cameras_.size();
-  calib::Vec3 p, normal;
-  double max_tilt_deg = 30;
-  if (uniform(rng, 0, 1) < 0.5 || n == 1) {
-    // A close-up in front of one camera (people fill each camera's image, corners included, at
-    // strong tilts for its intrinsics): the board spans 35 % to 80 % of the image width, mostly
-    // seen by this camera alone.
-    const calib::Camera& cam = cameras_[static_cast<std::size_t>(rng() % n)];
-    const double u = uniform(rng, 0.15, 0.85) * cam.width,
-                 v = uniform(rng, 0.15, 0.85) * cam.height;
-    const double board_w = board_.width_mm();
-    const double depth = uniform(rng, cam.fx() * board_w / (0.8 * cam.width),
-                                 cam.fx() * board_w / (0.35 * cam.width));
-    double pix[2] = {u, v}, xy[2];
-    calib::undistort_points(cam, pix, 1, xy);
-    const calib::Vec3 ray =
-        calib::multiply(calib::transpose(cam.R), calib::Vec3{xy[0], xy[1], 1.0});
-    const calib::Vec3 c = cam.center();
-    p = {c[0] + depth * ray[0], c[1] + depth * ray[1], c[2] + depth * ray[2]};
-    normal = normalized(sub(c, p));
-    max_tilt_deg = 50;
-  } else {
-    // Somewhere in the capture volume, turned toward two cameras that see the spot (or one).
-    for (int attempt = 0;; ++attempt) {
-      for (int i = 0; i < 3; ++i) p[i] = volume_centre_[i] + uniform(rng, -1, 1) * volume_half_[i];
-      std::vector<const calib::Camera*> viewers;
-      for (const auto& o : cameras_)
-        if (sees(o, p, 0.15)) viewers.push_back(&o);
-      if (viewers.empty() && attempt < 20) continue;
-      if (viewers.empty()) viewers.push_back(&cameras_[static_cast<std::size_t>(rng() % n)]);
-      const std::size_t a = static_cast<std::size_t>(rng() % viewers.size());
-      normal = normalized(sub(viewers[a]->center(), p));
-      if (viewers.size() > 1) {
-        std::size_t b = static_cast<std::size_t>(rng() % (viewers.size() - 1));
-        if (b >= a) ++b;
-        const calib::Vec3 n2 = normalized(sub(viewers[b]->center(), p));
-        normal = normalized({normal[0] + n2[0], normal[1] + n2[1], normal[2] + n2[2]});
-      }
-      break;
+int CharucoScene::join(std::int64_t& first_index) {
+  std::lock_guard<std::mutex> lock(step_mutex_);
+  // A camera that (re)starts while others stream joins at the frame they are at.
+  std::int64_t least = -1;
+  bool any = false;
+  for (std::int64_t d : done_)
+    if (d != kFree) {
+      least = any ? std::min(least, d) : d;
+      any = true;
     }
+  first_index = any ? least + 1 : 0;
+  std::size_t slot = 0;
+  while (slot < done_.size() && done_[slot] != kFree) ++slot;
+  if (slot == done_.size()) {
+    done_.push_back(kFree);
+    interrupted_.push_back(false);
   }
-  // Tilt about a random axis in the board plane.
-  calib::Vec3 any = std::fabs(normal[2]) < 0.9 ? calib::Vec3{0, 0, 1} : calib::Vec3{1, 0, 0};
-  calib::Vec3 a1 = normalized(cross(normal, any));
-  const double phi = uniform(rng, 0, 2 * kPi);
-  const calib::Vec3 axis = rotate(a1, normal, phi);
-  normal = normalized(rotate(normal, axis, uniform(rng, -1, 1) * max_tilt_deg * kPi / 180));
-  // Board axes: z into the board (away from the viewers), x along the columns rolled at random.
+  done_[slot] = first_index - 1;
+  interrupted_[slot] = false;
+  return static_cast<int>(slot);
+}
+
+void CharucoScene::leave(int slot) {
+  {
+    std::lock_guard<std::mutex> lock(step_mutex_);
+    if (slot >= 0 && slot < static_cast<int>(done_.size()))
+      done_[static_cast<std::size_t>(slot)] = kFree;
+  }
+  step_cv_.notify_all();
+}
+
+void CharucoScene::rendered(int slot, std::int64_t index) {
+  {
+    std::lock_guard<std::mutex> lock(step_mutex_);
+    done_[static_cast<std::size_t>(slot)] = index;
+  }
+  step_cv_.notify_all();
+}
+
+bool CharucoScene::wait_rendered(int slot, std::int64_t index, std::int64_t deadline_ns) {
+  std::unique_lock<std::mutex> lock(step_mutex_);
+  const bool all = step_cv_.wait_until(
+      lock, std::chrono::steady_clock::time_point(std::chrono::nanoseconds(deadline_ns)), [&] {
+        if (interrupted_[static_cast<std::size_t>(slot)]) return true;
+        for (std::int64_t d : done_)
+          if (d != kFree && d < index) return false;
+        return true;
+      });
+  const bool woken = interrupted_[static_cast<std::size_t>(slot)];
+  interrupted_[static_cast<std::size_t>(slot)] = false;
+  return all && !woken;
+}
+
+bool CharucoScene::wait_until(int slot, std::int64_t due_ns, std::int64_t deadline_ns) {
+  std::unique_lock<std::mutex> lock(step_mutex_);
+  const std::int64_t until = std::min(due_ns, deadline_ns);
+  step_cv_.wait_until(lock, std::chrono::steady_clock::time_point(std::chrono::nanoseconds(until)),
+                      [&] { return interrupted_[static_cast<std::size_t>(slot)]; });
+  const bool woken = interrupted_[static_cast<std::size_t>(slot)];
+  interrupted_[static_cast<std::size_t>(slot)] = false;
+  return !woken && monotonic_ns() >= due_ns;
+}
+
+void CharucoScene::interrupt(int slot) {
+  {
+    std::lock_guard<std::mutex> lock(step_mutex_);
+    if (slot >= 0 && slot < static_cast<int>(interrupted_.size()))
+      interrupted_[static_cast<std::size_t>(slot)] = true;
+  }
+  step_cv_.notify_all();
+}
+
+CharucoScene::Key CharucoScene::oriented(const calib::Vec3& p, const calib::Vec3& normal,
+                                         double roll) const {
+  // Board axes: z into the board (away from the viewers), x along the columns rolled by `roll`.
   const calib::Vec3 zb = {-normal[0], -normal[1], -normal[2]};
-  any = std::fabs(zb[2]) < 0.9 ? calib::Vec3{0, 0, 1} : calib::Vec3{1, 0, 0};
+  const calib::Vec3 any = std::fabs(zb[2]) < 0.9 ? calib::Vec3{0, 0, 1} : calib::Vec3{1, 0, 0};
   calib::Vec3 xb = normalized(cross(any, zb));
-  xb = normalized(rotate(xb, zb, uniform(rng, -kPi, kPi)));
+  xb = normalized(rotate(xb, zb, roll));
   const calib::Vec3 yb = cross(zb, xb);
   calib::Mat3 R;
   for (int i = 0; i < 3; ++i) {
@@ -240,6 +311,108 @@ CharucoScene::Key CharucoScene::key(std::int64_t k) const {
   out.t = {p[0] - R[0][0] * hw - R[0][1] * hh, p[1] - R[1][0] * hw - R[1][1] * hh,
            p[2] - R[2][0] * hw - R[2][1] * hh};
   return out;
+}
+
+namespace {
+
+// `normal` tilted by up to `max_deg` about a random axis in the board plane.
+calib::Vec3 tilted(std::mt19937_64& rng, const calib::Vec3& normal, double max_deg) {
+  const calib::Vec3 any = std::fabs(normal[2]) < 0.9 ? calib::Vec3{0, 0, 1} : calib::Vec3{1, 0, 0};
+  const calib::Vec3 a1 = normalized(cross(normal, any));
+  const calib::Vec3 axis = rotate(a1, normal, uniform(rng, 0, 2 * kPi));
+  return normalized(rotate(normal, axis, uniform(rng, -1, 1) * max_deg * kPi / 180));
+}
+
+}  // namespace
+
+CharucoScene::Key CharucoScene::close_up(std::mt19937_64& rng, int camera) const {
+  // In front of one camera (people fill each camera's image, corners included, at strong tilts
+  // for its intrinsics): the board spans 35 % to 80 % of the image width, mostly seen by this
+  // camera alone.
+  const calib::Camera& cam = cameras_[static_cast<std::size_t>(camera)];
+  const double u = uniform(rng, 0.15, 0.85) * cam.width, v = uniform(rng, 0.15, 0.85) * cam.height;
+  const double board_w = board_.width_mm();
+  const double depth =
+      uniform(rng, cam.fx() * board_w / (0.8 * cam.width), cam.fx() * board_w / (0.35 * cam.width));
+  double pix[2] = {u, v}, xy[2];
+  calib::undistort_points(cam, pix, 1, xy);
+  const calib::Vec3 ray = calib::multiply(calib::transpose(cam.R), calib::Vec3{xy[0], xy[1], 1.0});
+  const calib::Vec3 c = cam.center();
+  const calib::Vec3 p = {c[0] + depth * ray[0], c[1] + depth * ray[1], c[2] + depth * ray[2]};
+  const calib::Vec3 normal = tilted(rng, normalized(sub(c, p)), 50);
+  return oriented(p, normal, uniform(rng, -kPi, kPi));
+}
+
+CharucoScene::Key CharucoScene::pair_view(std::mt19937_64& rng, int a, int b) const {
+  // Somewhere between the volume's centre and the pair's side of it, turned toward the bisector
+  // of the two cameras' directions (then tilted a little): a spot where both see the whole board
+  // within the detector's limits. The first random spot that keeps them with a margin is taken
+  // (so the views vary); failing that, the best of those tried.
+  const calib::Camera& A = cameras_[static_cast<std::size_t>(a)];
+  const calib::Camera& B = cameras_[static_cast<std::size_t>(b)];
+  const calib::Vec3 ca = A.center(), cb = B.center();
+  const calib::Vec3 mid = {0.5 * (ca[0] + cb[0]), 0.5 * (ca[1] + cb[1]), volume_centre_[2]};
+  const double hw = 0.5 * board_.width_mm(), hh = 0.5 * board_.height_mm();
+  const double cos_max = std::cos(kMaxObliquityDeg * kPi / 180);
+  // How well a camera sees the board at `p` facing `normal`: >= 1 within both limits.
+  auto quality = [&](const calib::Camera& cam, const calib::Vec3& p, const calib::Vec3& normal,
+                     const Key& key) {
+    const calib::Vec3 to = sub(cam.center(), p);
+    const double d = std::sqrt(dot(to, to));
+    const double c = dot(normal, to) / d;
+    if (c <= 0) return 0.0;
+    const calib::Mat3 R = from_rodrigues(key.rotation);
+    for (double x : {0.0, 2 * hw})
+      for (double y : {0.0, 2 * hh}) {
+        const calib::Vec3 q = {key.t[0] + R[0][0] * x + R[0][1] * y,
+                               key.t[1] + R[1][0] * x + R[1][1] * y,
+                               key.t[2] + R[2][0] * x + R[2][1] * y};
+        if (!sees(cam, q, 0.02)) return 0.0;
+      }
+    const double square_px = cam.fx() * board_.square_mm / d;
+    return std::min({c / cos_max, square_px * c / kMinSquarePx, square_px / kMinFacingSquarePx});
+  };
+  Key best{};
+  double best_q = -1;
+  for (int attempt = 0; attempt < 64; ++attempt) {
+    // 0: the volume's centre, 1: the pair's chord; wide pairs see the board best from behind the
+    // centre (where their directions meet at a right angle).
+    const double s = uniform(rng, -1.2, 1.0);
+    calib::Vec3 p;
+    for (int i = 0; i < 2; ++i)
+      p[i] = volume_centre_[i] + s * (mid[i] - volume_centre_[i]) +
+             uniform(rng, -0.5, 0.5) * volume_half_[i];
+    p[2] = volume_centre_[2] + uniform(rng, -1, 1) * volume_half_[2];
+    const calib::Vec3 na = normalized(sub(ca, p)), nb = normalized(sub(cb, p));
+    const calib::Vec3 bisector = normalized({na[0] + nb[0], na[1] + nb[1], na[2] + nb[2]});
+    const calib::Vec3 normal = attempt % 2 == 0 ? tilted(rng, bisector, 20) : bisector;
+    const Key key = oriented(p, normal, uniform(rng, -kPi, kPi));
+    const double q = std::min(quality(A, p, normal, key), quality(B, p, normal, key));
+    if (q >= 1.2) return key;
+    if (q > best_q) {
+      best_q = q;
+      best = key;
+    }
+  }
+  return best;
+}
+
+CharucoScene::Key CharucoScene::key(std::int64_t k) const {
+  std::mt19937_64 rng(seed_ * 1000003ULL + static_cast<std::uint64_t>(k) * 7919ULL + 17);
+  const int n = static_cast<int>(cameras_.size());
+  const int P = static_cast<int>(pairs_.size());
+  if (P == 0) return close_up(rng, static_cast<int>(k % n));
+  // Visits of the pairs in turn: kCloseUpKeys close-ups of one of the pair's cameras
+  // (alternately the first and the second; the frames between them are close-ups too), then the
+  // pair's key poses where both see the board.
+  const std::int64_t cycle = k / cycle_keys_;
+  const int in_cycle = static_cast<int>(k % cycle_keys_);
+  int p = P - 1;
+  while (visit_start_[static_cast<std::size_t>(p)] > in_cycle) --p;
+  const int step = in_cycle - visit_start_[static_cast<std::size_t>(p)];
+  const auto& [a, b] = pairs_[static_cast<std::size_t>(p)];
+  if (step < kCloseUpKeys) return close_up(rng, cycle % 2 == 0 ? a : b);
+  return pair_view(rng, a, b);
 }
 
 CharucoScene::Key CharucoScene::floor_key() const {
@@ -415,43 +588,59 @@ void CharucoSource::render(std::int64_t index, std::uint8_t* out) {
 }
 
 Status CharucoSource::do_start() {
-  pacer_.start(scene_->epoch_ns(), scene_->period_ns());
+  slot_ = scene_->join(next_index_);
+  have_pending_ = false;
   return {};
 }
 
 void CharucoSource::interrupt() {
-  pacer_.interrupt();
+  scene_->interrupt(slot_);
 }
 
-// Paced like every synthetic camera (FramePacer): frame k is due at epoch + k * period;
-// a camera that fell behind skips to the current frame and counts the skipped ones as drops.
+// Lockstep and lossless (file comment): frame k is rendered once it is due (epoch + k * period),
+// then handed on once every streaming camera of the scene has rendered it too. A camera that
+// falls behind delays the others instead of skipping frames; nothing counts as a drop.
 Result<Frame> CharucoSource::do_next(int timeout_ms) {
   const std::int64_t epoch = scene_->epoch_ns();
   const std::int64_t period = scene_->period_ns();
-  auto due = pacer_.next(epoch, period, timeout_ms, counters_.drops);
-  if (!due.ok()) return error(due.error().code, due.error().message);
-  const std::int64_t index = *due;
-  Frame frame;
-  frame.buffer = pool_->acquire();
-  if (!frame.buffer) {
-    counters_.drops.fetch_add(1, std::memory_order_relaxed);
-    return error(ErrorCode::kIo, "no free frame buffer (consumer too slow)");
+  const std::int64_t deadline = monotonic_ns() + static_cast<std::int64_t>(timeout_ms) * 1000000;
+  if (!have_pending_) {
+    const std::int64_t due = epoch + next_index_ * period;
+    if (monotonic_ns() < due && !scene_->wait_until(slot_, due, deadline))
+      return error(ErrorCode::kTimeout, "next frame not due yet");
+    Frame frame;
+    frame.buffer = pool_->acquire();
+    // Every buffer held downstream: the frame waits (the scene waits with it), nothing is lost.
+    if (!frame.buffer) return error(ErrorCode::kTimeout, "no free frame buffer yet");
+    render(next_index_, frame.buffer.data());
+    frame.width = geometry_.width;
+    frame.height = geometry_.height;
+    frame.stride = geometry_.width * bytes_per_pixel(geometry_.format);
+    frame.format = geometry_.format;
+    frame.seq = static_cast<std::uint64_t>(next_index_);
+    frame.device_ts_ns = epoch + next_index_ * period;
+    frame.host_ts_ns = frame.device_ts_ns;
+    frame.scene_index = next_index_;
+    pending_ = std::move(frame);
+    have_pending_ = true;
+    scene_->rendered(slot_, next_index_);
   }
-  render(index, frame.buffer.data());
-  frame.width = geometry_.width;
-  frame.height = geometry_.height;
-  frame.stride = geometry_.width * bytes_per_pixel(geometry_.format);
-  frame.format = geometry_.format;
-  frame.seq = static_cast<std::uint64_t>(index);
-  frame.device_ts_ns = epoch + index * period;
-  frame.host_ts_ns = frame.device_ts_ns;
-  frame.scene_index = index;
-  return frame;
+  if (!scene_->wait_rendered(slot_, next_index_, deadline))
+    return error(ErrorCode::kTimeout, "waiting for the scene's other cameras");
+  have_pending_ = false;
+  ++next_index_;
+  return std::move(pending_);
 }
 
-void CharucoSource::do_stop() {}
+void CharucoSource::do_stop() {
+  scene_->leave(slot_);
+  slot_ = -1;
+  have_pending_ = false;
+  pending_ = Frame{};
+}
 
 void CharucoSource::do_close() {
+  pending_ = Frame{};
   pool_.reset();
 }
 

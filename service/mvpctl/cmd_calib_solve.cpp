@@ -6,6 +6,8 @@
 #include <iostream>
 #include <regex>
 
+#include <unistd.h>
+
 #include "commands.hpp"
 #include "mvpd/base/atomic_file.hpp"
 #include "mvpd/calibration/board.hpp"
@@ -55,14 +57,25 @@ void run_board(const BoardArgs& a) {
   board.dictionary = a.dictionary;
   const auto problems = calib::board_problems(board);
   if (!problems.empty()) {
-    const std::string& p = problems.front();
-    const std::string flags = p.find(" markers but ") != std::string::npos
-                                  ? "--squares, --dictionary"
-                              : p.rfind("unknown dictionary", 0) == 0 ? "--dictionary"
-                              : p.rfind("marker_mm", 0) == 0          ? "--marker-mm"
-                              : p.rfind("square_mm", 0) == 0          ? "--square-mm"
-                                                                      : "--squares";
-    fail(kExitBadInput, "calib board: " + flags + ": " + p);
+    const calib::BoardProblem& p = problems.front();
+    const char* flags = "--squares";
+    switch (p.field) {
+      case calib::BoardField::kMarkers:
+        flags = "--squares, --dictionary";
+        break;
+      case calib::BoardField::kDictionary:
+        flags = "--dictionary";
+        break;
+      case calib::BoardField::kMarkerMm:
+        flags = "--marker-mm";
+        break;
+      case calib::BoardField::kSquareMm:
+        flags = "--square-mm";
+        break;
+      case calib::BoardField::kSquares:
+        break;
+    }
+    fail(kExitBadInput, std::string("calib board: ") + flags + ": " + p.message);
   }
   // Everything is made before anything is written: a board that does not fit the paper leaves
   // no files behind.
@@ -96,6 +109,7 @@ struct SolveArgs {
   std::string distortion = "k1k2p1p2k3";
   std::string origin;
   int min_corners = 6;
+  int min_shared = -1;  // -1: weak links are reported, not refused
   int every = 1;
   int threads = 2;
   bool quiet = false;
@@ -120,7 +134,47 @@ calib::WorldOrigin parse_origin(const std::string& text) {
   return o;
 }
 
+// An output file's directory must exist and be writable, and the path must not be a directory:
+// checked before the work, so that a long solve does not end in an unwritable path.
+void check_output_file(const std::string& path, const std::string& flag) {
+  if (path.empty() || path == "-") return;
+  std::error_code ec;
+  const fs::path p(path);
+  const fs::path dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
+  if (fs::is_directory(p, ec))
+    fail(kExitBadInput, "calib solve: " + flag + " " + path + " is a directory, not a file");
+  if (!fs::is_directory(dir, ec))
+    fail(kExitBadInput,
+         "calib solve: " + flag + " " + path + ": directory " + dir.string() + " does not exist");
+  if (::access(dir.c_str(), W_OK) != 0)
+    fail(kExitBadInput,
+         "calib solve: " + flag + " " + path + ": directory " + dir.string() + " is not writable");
+}
+
+// The coverage images' directory: created now (with its parents) or refused.
+std::string prepare_coverage_dir(const SolveArgs& a) {
+  std::string dir = a.coverage;
+  if (dir.empty()) {
+    const std::string beside = a.report.empty() ? a.output : a.report;
+    if (beside == "-") return {};
+    dir = fs::path(beside).parent_path().string();
+    return dir.empty() ? "." : dir;  // checked with its file
+  }
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (!fs::is_directory(dir, ec))
+    fail(kExitBadInput,
+         "calib solve: --coverage " + dir + ": cannot create the directory" +
+             (ec ? " (" + ec.message() + ")" : std::string(" (a file is in the way)")));
+  if (::access(dir.c_str(), W_OK) != 0)
+    fail(kExitBadInput, "calib solve: --coverage " + dir + ": the directory is not writable");
+  return dir;
+}
+
 void run_solve(const SolveArgs& a) {
+  check_output_file(a.output, "-o");
+  check_output_file(a.report, "--report");
+  const std::string coverage_dir = prepare_coverage_dir(a);
   const calib::WorldOrigin origin = parse_origin(a.origin);
   auto board = calib::load_board(a.board);
   if (!board.ok()) fail(board.error(), "--board");
@@ -199,6 +253,7 @@ void run_solve(const SolveArgs& a) {
                                                     : calib::DistortionModel::kK1K2P1P2K3;
   options.origin = origin;
   options.min_corners = a.min_corners;
+  if (a.min_shared >= 0) options.min_shared = a.min_shared;
   options.threads = a.threads;
   if (!a.quiet)
     options.progress = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
@@ -213,6 +268,21 @@ void run_solve(const SolveArgs& a) {
   const calib::SolveResult& result = solved.value();
 
   // 3. Outputs: the rig (sources and settings kept, calibrations replaced), report, coverage.
+  // A rig with an excluded camera, or (with --min-shared) a weak link, is refused: the report is
+  // written (it holds the other cameras' calibrations and says why), the rig is not.
+  if (!a.report.empty())
+    write_output(a.report, calib::report_json(result, board.value(), a.recording), "--report");
+  std::string refusal;
+  for (const auto& e : result.report.excluded) refusal += (refusal.empty() ? "" : "; ") + e.reason;
+  if (a.min_shared >= 0)
+    for (const auto& w : result.report.weak_links)
+      refusal += (refusal.empty() ? "" : "; ") + w.sentence + " (--min-shared " +
+                 std::to_string(a.min_shared) + ")";
+  if (!refusal.empty()) {
+    std::cout << calib::report_summary(result);
+    fail(kExitFailure, "calib solve: " + refusal + "; no rig written" +
+                           (a.report.empty() ? "" : " (the report " + a.report + " says more)"));
+  }
   for (std::size_t i = 0; i < rig.cameras.size(); ++i) {
     calib::Camera c = result.cameras[i];
     c.name = rig.cameras[i].name;
@@ -222,14 +292,6 @@ void run_solve(const SolveArgs& a) {
                      a.board + "); rms " + std::to_string(result.report.rms_px) + " px\n" +
                      config::to_yaml(rig);
   write_output(a.output, text, "-o");
-  if (!a.report.empty())
-    write_output(a.report, calib::report_json(result, board.value(), a.recording), "--report");
-  std::string coverage_dir = a.coverage;
-  if (coverage_dir.empty()) {
-    const std::string beside = a.report.empty() ? a.output : a.report;
-    coverage_dir = beside == "-" ? std::string() : fs::path(beside).parent_path().string();
-    if (coverage_dir.empty() && beside != "-") coverage_dir = ".";
-  }
   if (!coverage_dir.empty()) {
     for (const auto& cam : result.report.cameras) {
       auto png = calib::coverage_png(cam);
@@ -326,6 +388,10 @@ void add_calib_solve_commands(CLI::App& app) {
   s->add_option("--min-corners", solve.min_corners, "views with fewer corners are skipped")
       ->check(CLI::Range(4, 10000))
       ->capture_default_str();
+  s->add_option("--min-shared", solve.min_shared,
+                "refuse a rig whose spanning tree ties a camera by fewer shared views (exit 1, "
+                "naming what to record); without it weak links under 20 are reported")
+      ->check(CLI::Range(0, 1000000));
   s->add_option("--every", solve.every, "use every Nth frame set")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();

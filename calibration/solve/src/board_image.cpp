@@ -54,7 +54,7 @@ Result<std::vector<std::uint8_t>> board_png(const CharucoBoardSpec& board, doubl
                                                     std::to_string(static_cast<int>(dpi)) +
                                                     " dpi: lower --dpi");
   const auto problems = board_problems(board);
-  if (!problems.empty()) return make_error(ErrorCode::kInvalidInput, problems.front());
+  if (!problems.empty()) return make_error(ErrorCode::kInvalidInput, problems.front().message);
   const cv::Mat img = draw_board(board, ppmm);
   std::vector<std::uint8_t> png;
   if (!cv::imencode(".png", img, png) || png.size() < 33)
@@ -117,7 +117,7 @@ Result<std::vector<std::uint8_t>> board_pdf(const CharucoBoardSpec& board,
     return make_error(ErrorCode::kInvalidInput, "--paper: unknown paper '" + paper +
                                                     "' (A4, A3, A2, A1, A0, letter or tabloid)");
   const auto problems = board_problems(board);
-  if (!problems.empty()) return make_error(ErrorCode::kInvalidInput, problems.front());
+  if (!problems.empty()) return make_error(ErrorCode::kInvalidInput, problems.front().message);
   // Board plus 5 mm margins (what printers leave blank) and 7 mm for the caption below it.
   const double need_w = board.width_mm() + 10, need_h = board.height_mm() + 17;
   bool landscape = false;

@@ -64,6 +64,16 @@ CharucoDetector::CharucoDetector(const CharucoBoardSpec& board) : board_(board) 
   // Markers only locate the board; the chessboard corners are what calibration uses, and
   // interpolateCornersCharuco refines those (cornerSubPix) itself.
   impl->parameters->cornerRefinementMethod = cv::aruco::CORNER_REFINE_NONE;
+  // Small and oblique markers (an 80 mm board 4-6 m away at 1280x720: 12-16 px squares, turned
+  // up to 60 degrees): more threshold windows, smaller contours, finer bit sampling. Measured on
+  // the synthetic renderer (docs/calibration.md): at 5 m the defaults find 5 of 24 corners face
+  // on and none at 30 degrees, these all 24 up to 40 degrees.
+  impl->parameters->adaptiveThreshWinSizeStep = 4;
+  impl->parameters->minMarkerPerimeterRate = 0.01;
+  impl->parameters->polygonalApproxAccuracyRate = 0.05;
+  impl->parameters->perspectiveRemovePixelPerCell = 8;
+  impl->parameters->perspectiveRemoveIgnoredMarginPerCell = 0.25;
+  impl->parameters->minCornerDistanceRate = 0.02;
   impl->offset = pixel_convention_offset(*impl, board);
   impl_ = impl;
 }
@@ -92,6 +102,10 @@ BoardView CharucoDetector::detect(const std::uint8_t* pixels, int width, int hei
       kept_ids.push_back(marker_ids[i]);
     }
   }
+  // Markers the first pass missed, found among the rejected candidates where the board's layout
+  // puts them.
+  if (kept_ids.size() >= 2 && !rejected.empty())
+    cv::aruco::refineDetectedMarkers(image, impl_->board, kept, kept_ids, rejected);
   view.markers = static_cast<int>(kept_ids.size());
   if (kept_ids.size() < 2) return view;
   std::vector<cv::Point2f> corners;

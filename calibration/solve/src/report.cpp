@@ -59,6 +59,24 @@ std::string report_json(const SolveResult& result, const CharucoBoardSpec& board
                     {"t", s.t},
                     {"centre_mm", centre},
                     {"coverage", c.name + ".coverage.png"}});
+    auto& cam = cams.back();
+    cam["excluded"] = c.excluded;
+    cam["intrinsics_fit"] = {{"rms_px", round_to(c.intrinsics_rms_px, 1e-4)},
+                             {"views", c.intrinsics_views},
+                             {"resolved", c.resolved},
+                             {"reason", c.resolve_reason}};
+    cam["precision"] = {{"centre_sd_mm", round_to(c.sigma_centre_mm, 1e-4)},
+                        {"rotation_sd_deg", round_to(c.sigma_rotation_deg, 1e-5)},
+                        {"relative_to", r.cameras[static_cast<std::size_t>(r.root)].name}};
+    nlohmann::ordered_json links = nlohmann::ordered_json::array();
+    for (std::size_t o = 0; o < r.cameras.size(); ++o)
+      if (o != i && !r.shared_frames.empty() && r.shared_frames[i][o] > 0)
+        links.push_back({{"camera", r.cameras[o].name}, {"shared_frames", r.shared_frames[i][o]}});
+    cam["links"] = links;
+    nlohmann::ordered_json parent = nullptr;
+    for (const auto& [p, ch] : r.tree)
+      if (static_cast<std::size_t>(ch) == i) parent = r.cameras[static_cast<std::size_t>(p)].name;
+    cam["tree_parent"] = parent;
   }
   j["cameras"] = cams;
   nlohmann::ordered_json pairs = nlohmann::ordered_json::array();
@@ -80,6 +98,20 @@ std::string report_json(const SolveResult& result, const CharucoBoardSpec& board
                         {"corner", o.corner},
                         {"error_px", round_to(o.error_px, 1e-3)}});
   j["outliers"] = outliers;
+  j["min_shared"] = r.min_shared;
+  nlohmann::ordered_json weak = nlohmann::ordered_json::array();
+  for (const WeakLink& w : r.weak_links)
+    weak.push_back({{"cameras",
+                     {r.cameras[static_cast<std::size_t>(w.child)].name,
+                      r.cameras[static_cast<std::size_t>(w.parent)].name}},
+                    {"shared_frames", w.shared},
+                    {"sentence", w.sentence}});
+  j["weak_links"] = weak;
+  nlohmann::ordered_json excluded = nlohmann::ordered_json::array();
+  for (const Exclusion& e : r.excluded)
+    excluded.push_back(
+        {{"camera", r.cameras[static_cast<std::size_t>(e.camera)].name}, {"reason", e.reason}});
+  j["excluded"] = excluded;
   return j.dump(2) + "\n";
 }
 
@@ -87,17 +119,27 @@ std::string report_summary(const SolveResult& result) {
   const SolveReport& r = result.report;
   std::ostringstream s;
   char line[512];
-  std::snprintf(line, sizeof line, "%-12s %7s %7s %7s %7s %8s %8s %8s %9s\n", "camera", "frames",
-                "board", "skipped", "used", "corners", "outliers", "rms px", "fx");
+  std::snprintf(line, sizeof line, "%-12s %7s %7s %7s %7s %8s %8s %8s %9s %8s %8s\n", "camera",
+                "frames", "board", "skipped", "used", "corners", "outliers", "rms px", "fx",
+                "sd mm", "sd deg");
   s << line;
   for (std::size_t i = 0; i < r.cameras.size(); ++i) {
     const CameraReport& c = r.cameras[i];
-    std::snprintf(line, sizeof line, "%-12s %7lld %7d %7d %7d %8d %8d %8.3f %9.2f\n",
+    if (c.excluded) {
+      std::snprintf(line, sizeof line, "%-12s %7lld %7d %7d   excluded (below)\n", c.name.c_str(),
+                    static_cast<long long>(c.frames), c.frames_with_board, c.frames_skipped);
+      s << line;
+      continue;
+    }
+    std::snprintf(line, sizeof line, "%-12s %7lld %7d %7d %7d %8d %8d %8.3f %9.2f %8.3f %8.4f\n",
                   c.name.c_str(), static_cast<long long>(c.frames), c.frames_with_board,
                   c.frames_skipped, c.frames_used, c.corners_used, c.outliers, c.rms_px,
-                  result.cameras[i].fx());
+                  result.cameras[i].fx(), c.sigma_centre_mm, c.sigma_rotation_deg);
     s << line;
   }
+  s << "(sd: the expected precision of the camera's centre and rotation from the adjustment, "
+       "relative to "
+    << r.cameras[static_cast<std::size_t>(r.root)].name << ")\n";
   std::snprintf(
       line, sizeof line,
       "all: rms %.3f px (initial %.3f px), %d board poses, %d iterations, intrinsics %s\n",
@@ -126,8 +168,15 @@ std::string report_summary(const SolveResult& result) {
   s << "spanning tree from " << r.cameras[static_cast<std::size_t>(r.root)].name << ":";
   for (const auto& [p, c] : r.tree)
     s << " " << r.cameras[static_cast<std::size_t>(p)].name << "-"
-      << r.cameras[static_cast<std::size_t>(c)].name;
-  s << "\nworld: " << r.world << "\n";
+      << r.cameras[static_cast<std::size_t>(c)].name << " (" << r.shared_frames[p][c] << ")";
+  s << "\n";
+  for (const WeakLink& w : r.weak_links) s << "weak link: " << w.sentence << "\n";
+  for (const CameraReport& c : r.cameras)
+    if (c.resolved && !c.excluded)
+      s << "intrinsics solved again: " << c.resolve_reason
+        << " (views and corners that did not agree dropped; now plausible)\n";
+  for (const Exclusion& e : r.excluded) s << "excluded: " << e.reason << "\n";
+  s << "world: " << r.world << "\n";
   if (!r.outliers.empty()) {
     s << r.outliers.size() << " outlier observations dropped";
     const std::size_t show = std::min<std::size_t>(5, r.outliers.size());

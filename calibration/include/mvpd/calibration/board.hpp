@@ -53,10 +53,24 @@ struct CharucoBoardSpec {
   void corner_position(int id, double& x, double& y) const;
 };
 
-// The board's problems as sentences (empty: valid): at least 3x3 squares and at most 100 per
-// side, positive sizes, the marker smaller than its square (at most 95 %: a marker must leave a
-// white rim for the chessboard corner), a known dictionary with enough markers for the board.
-std::vector<std::string> board_problems(const CharucoBoardSpec& board);
+// What a board problem is about, for callers to route on (a flag, a file key) without reading
+// the sentence.
+enum class BoardField {
+  kSquares,     // squares_x / squares_y
+  kSquareMm,    // square_mm
+  kMarkerMm,    // marker_mm (also: too large for its square)
+  kDictionary,  // an unknown dictionary
+  kMarkers,     // the dictionary has too few markers for the squares (squares and dictionary)
+};
+struct BoardProblem {
+  BoardField field;
+  std::string message;  // one sentence
+};
+
+// The board's problems (empty: valid): at least 3x3 squares and at most 100 per side, positive
+// sizes, the marker smaller than its square (at most 95 %: a marker must leave a white rim for
+// the chessboard corner), a known dictionary with enough markers for the board.
+std::vector<BoardProblem> board_problems(const CharucoBoardSpec& board);
 
 // Reads a board file. Errors: kNotFound (no such file), kInvalidInput with every problem as
 // `file:line:column: message` (unknown keys, bad numbers, the checks of board_problems).
