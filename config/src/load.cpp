@@ -143,7 +143,7 @@ const std::vector<std::string> kFramesKeys = {"encoding", "jpeg_quality"};
 const std::vector<std::string> kPreviewKeys = {"enabled", "rate_hz", "width", "quality"};
 const std::vector<std::string> kServiceHttpKeys = {"listen"};
 
-// "HOST:PORT" with an IPv4 literal and a port 0-65535 (what civetweb binds; the http module
+// "HOST:PORT" with an IPv4 literal and a port 0-65535 (what the HTTP server binds; the http module
 // checks the same when it starts), or "".
 bool valid_listen_address(const std::string& s) {
   if (s.empty()) return true;
