@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Heap allocations of the demo daemon in steady state, per frame set, by thread and by whose code
-# asked for them (issue 14: no allocation in the frame loop outside LibTorch's own). Runs mvpd on
+# asked for them (no allocation in the frame loop outside LibTorch's own). Runs mvpd on
 # config/examples/demo.yaml (five synthetic cameras at --fps, default 10) in a private network
 # namespace with build/service/libmvpd_alloc_count.so preloaded (service/bench/alloc_count.cpp),
 # counts every malloc/calloc/realloc/memalign from --start seconds after start for --seconds,

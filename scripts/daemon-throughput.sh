@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Demo daemon throughput (docs/performance.md, issue 14): runs mvpd on config/examples/demo.yaml
+# Demo daemon throughput (docs/performance.md): runs mvpd on config/examples/demo.yaml
 # with its five synthetic cameras at --fps (default 30), --precision fp32|bf16, for --seconds
 # (default 40), in a private network namespace, and prints the last health line (inference
 # sets/s, stage and end-to-end latency p50/p99). The daemon is stopped on exit, also when

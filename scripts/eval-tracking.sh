@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Measures the tracker on held-out synthetic sequences (issue 12's second "done when"): the demo
+# Measures the tracker on held-out synthetic sequences (the tracking goals): the demo
 # model on the demo rig's five cameras (config/examples/demo.yaml: 10 fps), 3 people, 200
 # consecutive frames (--frame-stride 1) per scene seed. The seeds are ones no other script uses:
 # training drew its scenes from seeds 1, 2, 3 and 8-11 (scripts/train-demo-model.sh), the demo

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Soak run of the daemon (issue 15; not part of the test suite, see docs/reliability.md#soak).
+# Soak run of the daemon (not part of the test suite, see docs/reliability.md#soak).
 # Two phases on scripts/lib/netns.sh's private namespaces (nothing reaches a real network):
 #
 #   steady  the demo daemon (config/examples/demo.yaml, camera previews on) for STEADY minutes

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The web viewer under load (issue 13): `mvpctl pub --synthetic` at 30 frames/s of 20 persons into
+# The web viewer under load: `mvpctl pub --synthetic` at 30 frames/s of 20 persons into
 # `mvpctl view`, the page open in headless chromium for a couple of minutes; prints the page's
 # frame rate, the browser's JS heap and the server's RSS at start and end (docs/performance.md).
 # Runs in a private network namespace (loopback only), like scripts/test.sh.

@@ -209,7 +209,7 @@ def main():
     q.add_argument("--rig", required=True)
     q.add_argument("--frames", type=int, required=True)
     q.add_argument("--people", type=float, default=3.0)
-    # The demo model (issue 16) misses a person, or holds a false one, for seconds at a time, and
+    # The demo model misses a person, or holds a false one, for seconds at a time, and
     # the synthetic cameras follow the real clock, so which stretch of the scene a run sees
     # varies. `mvpctl predict --first-frame K --frame-stride 1` over 16 stretches of the demo
     # scene, each with a fresh tracker as in scripts/multihost-demo.sh, gave 1.88-3.71 persons

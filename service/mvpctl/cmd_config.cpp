@@ -17,7 +17,7 @@ namespace {
 // (CRC-32 of every member, libzip) and data.pkl's tensor names and shapes, and matches them
 // against the model config, all without LibTorch (inference_model's checkpoint index): tens of
 // milliseconds plus one read of the file. LibTorch's start-up alone costs about 2 s of CPU, which
-// broke issue 15's 2 s bound. A build without libzip falls back to the LibTorch helper
+// broke the 2 s bound. A build without libzip falls back to the LibTorch helper
 // `mvpctl-model model verify` as a child process (about a second; a hung child is killed).
 bool checkpoint_ok(const config::RigConfig& rig) {
   if (!rig.inference.enabled || rig.inference.checkpoint.empty()) return true;

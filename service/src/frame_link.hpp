@@ -1,4 +1,4 @@
-// The daemon's bridge between capture frames and the DDS frames topic (issue 18: a rig split
+// The daemon's bridge between capture frames and the DDS frames topic (a rig split
 // across hosts). capture and transport never include each other; this is where they meet.
 //
 //   capture node (service.role: capture):

@@ -42,7 +42,7 @@ TEST(InputFile, MissingIsNotFound) {
 }
 
 // Devices and directories are refused before a byte is read, saying what they are. Catches the
-// hang and 2.4 GB growth of reading /dev/zero or /dev/urandom as a calibration (issue 15).
+// hang and 2.4 GB growth of reading /dev/zero or /dev/urandom as a calibration.
 TEST(InputFile, DevicesAndDirectoriesAreRefusedAtOnce) {
   mvpd_test::TempDir dir;
   struct Case {
@@ -63,7 +63,7 @@ TEST(InputFile, DevicesAndDirectoriesAreRefusedAtOnce) {
   }
 }
 
-// A FIFO without a writer: a plain open() would block forever (issue 15). Catches a lost
+// A FIFO without a writer: a plain open() would block forever. Catches a lost
 // O_NONBLOCK.
 TEST(InputFile, FifoWithoutWriterDoesNotBlock) {
   mvpd_test::TempDir dir;

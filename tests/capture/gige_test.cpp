@@ -95,7 +95,7 @@ TEST(Gige, FakeGvCameraStreamsOverLoopback) {
   src.close();
 }
 
-// Catches the GigE flake's cause (issue 15): a second fake camera on a GVCP port that is already
+// Catches the GigE flake's cause: a second fake camera on a GVCP port that is already
 // taken (Aravis logs the failed bind but calls the camera running) being handed to a test, whose
 // client then talks to the other camera and fails with "Controller privilege required for
 // streaming control". The second start must fail, naming the port; the first keeps serving.

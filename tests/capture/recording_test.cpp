@@ -256,7 +256,7 @@ TEST(Recording, CorruptionGivesClearErrors) {
   }
 }
 
-// Issue 15: one flipped byte in a frame that still decodes (or a damaged data file) must not
+// One flipped byte in a frame that still decodes (or a damaged data file) must not
 // pass. The recorder writes a CRC-32 per frame; a mismatch is kInvalidInput naming file and
 // frame; a missing or non-regular data file is kInvalidInput (exit 2, corruption), not kIo.
 TEST(Recording, ChecksumsCatchEveryFlippedByte) {

@@ -35,7 +35,7 @@ std::string without_pred_ids() {
 
 }  // namespace
 
-// Catches the flag not wired or the JSON shape drifting from issue 12's contract: format
+// Catches the flag not wired or the JSON shape drifting from the contract: format
 // "tracking" and every required key under "metrics", with the worked example's values; the table
 // is printed when the JSON goes to a file.
 TEST(TrackingCli, JsonShapeAndTable) {

@@ -1,6 +1,6 @@
 // The torch-free checkpoint index (inference/model/checkpoint_index.hpp) that `mvpctl config
 // check` uses: it must see what the LibTorch reader sees (names, shapes, floating point) and
-// refuse what the LibTorch reader refuses (CRC-32, layout), so the 2 s check of issue 15 is not a
+// refuse what the LibTorch reader refuses (CRC-32, layout), so the 2 s check is not a
 // weaker check.
 #include <ATen/ATen.h>
 #include <caffe2/serialize/inline_container.h>

@@ -1,5 +1,5 @@
 // Checkpoint integrity: the CRC-32 of every zip member is verified on load (PyTorch's reader
-// skips CRC checks) and the path must be a regular file before anything opens it (issue 15).
+// skips CRC checks) and the path must be a regular file before anything opens it.
 #include <ATen/ATen.h>
 #include <caffe2/serialize/inline_container.h>
 #include <gtest/gtest.h>
@@ -41,7 +41,7 @@ void flip(const std::string& path, std::size_t offset) {
   f.write(&c, 1);
 }
 
-// Issue 15: one flipped byte inside a tensor loaded "successfully" with different weights.
+// One flipped byte inside a tensor loaded "successfully" with different weights.
 // Catches the CRC check being skipped, and a message that does not name member and file.
 TEST(CheckpointIntegrity, FlippedTensorByteNamesTheMember) {
   mvpd_test::TempDir dir;
@@ -72,7 +72,7 @@ TEST(CheckpointIntegrity, FlippedTensorByteNamesTheMember) {
   EXPECT_NE(bad.error().message.find("CRC-32"), std::string::npos) << bad.error().message;
 }
 
-// Every byte of the archive's members counts, data.pkl included (issue 15: a mutated data.pkl
+// Every byte of the archive's members counts, data.pkl included (a mutated data.pkl
 // loaded). Catches a check limited to tensor records.
 TEST(CheckpointIntegrity, FlippedPickleByteIsFound) {
   mvpd_test::TempDir dir;

@@ -1,4 +1,4 @@
-# Multi-host tests (issue 18, docs/multihost.md): "hosts" are network namespaces joined through a
+# Multi-host tests (docs/multihost.md): "hosts" are network namespaces joined through a
 # bridge namespace (scripts/lib/netns.sh), created and removed by each test; real mvpd processes,
 # real Cyclone DDS over veth links. Shell scripts (they drive ip, tc and several daemons), run by
 # ctest inside scripts/test.sh's private namespace. Label `multihost`; exit 77 = skipped (no root,

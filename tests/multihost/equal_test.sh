@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The split rig's poses equal the single-host demo's for the same frames (issue 18), across
+# The split rig's poses equal the single-host demo's for the same frames, across
 # namespaces: capture-a and capture-b (frames as ENCODING, raw or jpeg) feed the inference node
 # on host 3, and on the same host a single-process daemon runs the demo rig (service.role all,
 # rig `reference`) with the same cameras and model at the same time. Both publish raw

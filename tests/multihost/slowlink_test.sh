@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# A link too slow for the frames (issue 18: "a slow inference node must never stall a capture
+# A link too slow for the frames ("a slow inference node must never stall a capture
 # node: drops are counted on both sides"): the inference host's link is limited to 4 Mbit/s with
 # a token bucket (tc tbf, which this kernel has, unlike netem), a quarter of what the five JPEG
 # cameras send (~18 Mbit/s). The capture nodes' cameras keep their 10 fps (their status, >= 8 fps),

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Two rigs on one network (issue 18): two capture+inference sets with different rig names in the
+# Two rigs on one network: two capture+inference sets with different rig names in the
 # same three namespaces and DDS domain (host 1: capture-a1 and capture-a2, host 2: capture-b1 and
 # capture-b2, host 3: multihost1 and multihost2). Rig 1 films the demo's three people, rig 2 one
 # other person (persons 1, seed 11), so each inference node's poses show which frames it used.

@@ -33,7 +33,7 @@ if(TARGET mvpd)
                        PROPERTIES RUN_SERIAL TRUE TIMEOUT ${limit})
 endif()
 
-# The demo rig, tracked: one person per synthetic person (issue 12's "Done when"). Runs the demo
+# The demo rig, tracked: one person per synthetic person (the tracking goal). Runs the demo
 # model on the CPU for about 30 s.
 if(TARGET mvpd)
   add_executable(service_demo_tracking_tests demo_tracking_test.cpp)
@@ -76,7 +76,7 @@ if(TARGET mvpd AND TARGET mvpd::http)
                        PROPERTIES RUN_SERIAL TRUE TIMEOUT ${limit} RESOURCE_LOCK gige_fake_camera)
 endif()
 
-# Issue 15's cases through the real tools: devices, FIFOs, directories and corrupt files as input
+# Hostile and careless input through the real tools: devices, FIFOs, directories and corrupt files as input
 # (exit 2 within a bound), checkpoint CRC-32, recording checksums, a second daemon for one rig
 # (exit 1 naming the first). Daemons and DDS: serial.
 if(TARGET mvpd)
@@ -102,7 +102,7 @@ if(TARGET mvpd_daemon)
                        PROPERTIES TIMEOUT ${limit})
 endif()
 
-# A rig split across processes (issue 18): capture-role and inference-role daemons over DDS,
+# A rig split across processes: capture-role and inference-role daemons over DDS,
 # compared with the single-process rig; capture node loss, recovery, clock offset; bad dds
 # sources. Several daemons with the model on the CPU: serial.
 if(TARGET mvpd)

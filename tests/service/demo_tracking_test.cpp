@@ -1,4 +1,4 @@
-// The demo's "Done when" of issue 12, end to end: `mvpd --config config/examples/demo.yaml`
+// The demo's tracking goal, end to end: `mvpd --config config/examples/demo.yaml`
 // (five synthetic cameras filming three walking people, the demo model on the CPU, tracking as
 // the demo rig configures it) and `mvpctl echo --json --count 60`, in scripts/test.sh's private
 // network namespace. Real processes, real DDS, the shipped rig unchanged.
@@ -24,7 +24,7 @@ using namespace std::chrono_literals;
 // (the raw model gives 5-6 per frame with ids 0), lost people, and ids churning (with the
 // stage-2 model the tracker's defaults gave ~2.5 per frame with ~17 ids). The issue's numbers are
 // every id >= 1, 3.0 +- 0.3 persons per frame over 60 frames and at most 5 distinct ids; the demo
-// model (issue 16) does not hold the middle one on every stretch of the scene (see the bounds).
+// model does not hold the middle one on every stretch of the scene (see the bounds).
 TEST(DemoTracking, OnePersonPerSyntheticPerson) {
   mvpd_test::TempDir dir;
   const std::string rig = (fs::path(MVPD_SOURCE_DIR) / "config/examples/demo.yaml").string();

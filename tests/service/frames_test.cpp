@@ -1,4 +1,4 @@
-// A rig split across processes (issue 18): capture-role mvpd nodes publish their cameras' frames
+// A rig split across processes: capture-role mvpd nodes publish their cameras' frames
 // on DDS, an inference-role mvpd receives them as `source: dds` cameras. Real processes, real
 // Cyclone DDS inside scripts/test.sh's private network namespace (loopback), the tiny model on
 // the CPU. The synthetic cameras of every daemon run on the real-time grid, so two daemons

@@ -1,4 +1,4 @@
-// Issue 15's cases, end to end through the real tools: every input an adversarial user or a
+// Hostile and careless input, end to end through the real tools: every input an adversarial user or a
 // damaged disk gives (devices, FIFOs, directories, flipped bytes, deleted files) ends with exit 2
 // and a sentence naming the file, promptly; a second mvpd for one rig exits 1 naming the first.
 // Runs inside scripts/test.sh's private network namespace (record and the daemons use DDS).
@@ -131,7 +131,7 @@ class Reliability : public ::testing::Test {
 };
 mvpd_test::TempDir* Reliability::models_ = nullptr;
 
-// Issue 15: config check on a rig whose calibration is /dev/zero or /dev/urandom hung and grew
+// Config check on a rig whose calibration is /dev/zero or /dev/urandom hung and grew
 // to 2.4 GB; a FIFO without a writer hung forever. Now: exit 2 at once, naming the file.
 TEST_F(Reliability, ConfigCheckRefusesDeviceAndFifoCalibrations) {
   const std::string fifo = dir_.file("calibration.json");
@@ -144,7 +144,7 @@ TEST_F(Reliability, ConfigCheckRefusesDeviceAndFifoCalibrations) {
   }
 }
 
-// Issue 15: /dev/zero given directly took 12-17 s to be refused by config check, calib import,
+// /dev/zero given directly took 12-17 s to be refused by config check, calib import,
 // eval and a rig's model_config. Catches any of those reading a device again.
 TEST_F(Reliability, DevZeroAsDirectInputIsRefusedAtOnce) {
   expect_refused(mvpd_test::run_bounded({kMvpctl, "config", "check", "/dev/zero"}, dir_, "a"), 2,
@@ -161,7 +161,7 @@ TEST_F(Reliability, DevZeroAsDirectInputIsRefusedAtOnce) {
   EXPECT_FALSE(fs::exists(dir_.file("out.yaml")));
 }
 
-// Issue 15: config check said OK for a checkpoint that is a directory or /dev/zero. Catches the
+// Config check said OK for a checkpoint that is a directory or /dev/zero. Catches the
 // checkpoint being checked for existence only.
 TEST_F(Reliability, ConfigCheckRefusesCheckpointThatIsNotAFile) {
   fs::create_directories(dir_.file("ckpt.pth"));
@@ -173,7 +173,7 @@ TEST_F(Reliability, ConfigCheckRefusesCheckpointThatIsNotAFile) {
   }
 }
 
-// Issue 15: a checkpoint with one flipped byte inside a tensor loaded silently (PyTorch's reader
+// A checkpoint with one flipped byte inside a tensor loaded silently (PyTorch's reader
 // skips CRC checks). config check (through mvpctl-model model verify) and mvpd --check now name
 // the member and the file and exit 2; the intact checkpoint still passes both.
 TEST_F(Reliability, FlippedByteInATensorIsFoundByConfigCheckAndMvpdCheck) {
@@ -211,7 +211,7 @@ std::string record(const mvpd_test::TempDir& dir) {
   return out;
 }
 
-// Issue 15: a recording with a camera data file deleted exited 1 (docs/recording.md promises 2
+// A recording with a camera data file deleted exited 1 (docs/recording.md promises 2
 // for corruption). Catches the missing file being reported as an I/O failure again.
 TEST_F(Reliability, RecordingWithDeletedDataFileIsExit2) {
   const std::string rec = record(dir_);
@@ -221,7 +221,7 @@ TEST_F(Reliability, RecordingWithDeletedDataFileIsExit2) {
                  "a.png.bin", "replay-info, deleted data file");
 }
 
-// Issue 15: some mutated .png.bin files passed replay-info --verify. Every frame now carries a
+// Some mutated .png.bin files passed replay-info --verify. Every frame now carries a
 // CRC-32 in the index: one flipped byte anywhere in a frame is found and named. A recording
 // without checksums (made before) still verifies by decoding, and says it cannot check bytes.
 TEST_F(Reliability, MutatedFrameFailsVerifyAndOldRecordingsStillRead) {
@@ -279,7 +279,7 @@ bool wait_started(mvpd_test::Child& daemon, std::chrono::seconds limit) {
   return false;
 }
 
-// Issue 15: a second mvpd with the same rig in the same domain started silently and both
+// A second mvpd with the same rig in the same domain started silently and both
 // published on one topic (interleaved sequence numbers). Now the newcomer exits 1 within the
 // bound naming the first instance's pid; the first keeps running.
 TEST_F(Reliability, SecondDaemonForOneRigExitsNamingTheFirst) {

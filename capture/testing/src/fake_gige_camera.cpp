@@ -78,7 +78,7 @@ Result<FakeGigeCamera> FakeGigeCamera::start(const std::string& interface_addres
   // that way serves nothing, and the clients of the test then talk to whichever process does
   // hold the port: with two test processes at once, the other test's camera, which ignores a
   // second controller, so `open()` ends in "Controller privilege required for streaming
-  // control" or in GVCP timeouts (the GigE flake of issue 15). So check that a socket bound to
+  // control" or in GVCP timeouts (the GigE flake). So check that a socket bound to
   // the GVCP port appeared with this camera and belongs to this process (a camera already
   // serving in this process holds the port too: hence the set difference).
   std::set<unsigned long> appeared;
