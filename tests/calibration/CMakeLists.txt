@@ -7,7 +7,7 @@ gtest_discover_tests(calibration_tests TEST_PREFIX "calibration." DISCOVERY_TIME
 # The calibration solver (calibration_solve) on synthetic charuco rigs rendered by capture.
 if(TARGET mvpd::calibration_solve AND TARGET mvpd::capture)
   find_package(OpenCV REQUIRED COMPONENTS core imgproc aruco)
-  add_executable(calibration_solve_tests solve_test.cpp)
+  add_executable(calibration_solve_tests solve_test.cpp unseen_rigs_test.cpp)
   target_link_libraries(calibration_solve_tests PRIVATE mvpd::calibration_solve mvpd::capture
     mvpd::config mvpd_test_support ${OpenCV_LIBS})
   target_include_directories(calibration_solve_tests PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -76,6 +76,56 @@ inline std::vector<Camera> ring_cameras(int n, double radius, std::uint64_t seed
   return cams;
 }
 
+// A rig nobody tuned for: `n` cameras around the volume in order of azimuth, neighbours spaced
+// unevenly (each gap 360/n degrees +- 30 %), `lo`-`hi` mm from the centre, 1.7-2.5 m high,
+// looking at a point near (0, 0, 1 m), each with its own focal length (900-1150 px), principal
+// point and barrel distortion.
+inline std::vector<Camera> random_rig(int n, double lo, double hi, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  auto u = [&](double a, double b) {
+    return a + (b - a) * static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0);
+  };
+  std::vector<double> gaps;
+  double sum = 0;
+  for (int i = 0; i < n; ++i) {
+    gaps.push_back(u(0.7, 1.3));
+    sum += gaps.back();
+  }
+  std::vector<Camera> cams;
+  double a = u(0, 2 * M_PI);
+  for (int i = 0; i < n; ++i) {
+    const double r = u(lo, hi);
+    const Vec3 c{r * std::cos(a), r * std::sin(a), u(1700, 2500)};
+    cams.push_back(look_at(
+        "cam" + std::to_string(i), c, {u(-300, 300), u(-300, 300), u(800, 1200)}, u(900, 1150),
+        {u(-0.28, -0.10), u(0.02, 0.09), u(-8e-4, 8e-4), u(-8e-4, 8e-4), u(-0.02, 0.0)}, u(-15, 15),
+        u(-10, 10)));
+    a += 2 * M_PI * gaps[static_cast<std::size_t>(i)] / sum;
+  }
+  return cams;
+}
+
+// The most common rig there is: four cameras in the corners of a room (about 5.6 m square, so
+// about 4 m from its centre and 90 degrees apart), 2.2-2.5 m high, looking at its middle.
+inline std::vector<Camera> four_corner_studio(std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  auto u = [&](double a, double b) {
+    return a + (b - a) * static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0);
+  };
+  const double w = u(5400, 5900), d = u(5400, 5900);
+  const double corners[4][2] = {{1, 1}, {-1, 1}, {-1, -1}, {1, -1}};
+  std::vector<Camera> cams;
+  for (int i = 0; i < 4; ++i) {
+    const Vec3 c{corners[i][0] * w / 2 + u(-100, 100), corners[i][1] * d / 2 + u(-100, 100),
+                 u(2200, 2500)};
+    cams.push_back(look_at("tcam" + std::to_string(i), c,
+                           {u(-200, 200), u(-200, 200), u(900, 1100)}, u(980, 1100),
+                           {u(-0.25, -0.12), u(0.03, 0.08), u(-5e-4, 5e-4), u(-5e-4, 5e-4), 0.0},
+                           u(-12, 12), u(-8, 8)));
+  }
+  return cams;
+}
+
 // The rig: every camera a synthetic charuco source of `board_path` (the first `floor_frames`
 // frames with the board lying on the floor at the world origin).
 inline mvpd::config::RigConfig charuco_rig(const std::vector<Camera>& cams,

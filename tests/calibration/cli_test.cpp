@@ -13,6 +13,7 @@
 
 #include "charuco_rig.hpp"
 #include "mvpd/calibration/import.hpp"
+#include "mvpd/capture/recording.hpp"
 #include "mvpd/config/load.hpp"
 #include "mvpd_test/process.hpp"
 
@@ -331,6 +332,117 @@ TEST(CalibCli, SolvedExampleRigDrivesTheModelLikeTheTrueOne) {
   // (issue 16 retrains it), so the goal needs the long recording.
   EXPECT_LE(d.mpjpe_mm, 5.0);
   EXPECT_LE(d.max_mm, 60.0);
+}
+
+}  // namespace
+
+namespace {
+
+// A small rig of the synthetic take, as a user's rig file: three cameras 2.5-2.8 m from the
+// centre (close enough to see the 80 mm board lying on the floor), the board on the floor for the
+// first 6 frames.
+struct SmallTake {
+  explicit SmallTake(const mvpd_test::TempDir& tmp) {
+    board = tmp.write("board.yaml", mvpd::calib::board_yaml(mvpd::calib::CharucoBoardSpec{}));
+    truth = mvpd_test::random_rig(3, 2500, 2800, 808);
+    auto config = mvpd_test::charuco_rig(truth, board, 808, 6);
+    for (auto& c : config.cameras) c.source.pixel_format = "rgb24";  // what rig files allow
+    rig = tmp.write("rig.yaml", mvpd::config::to_yaml(config));
+  }
+  std::string board, rig;
+  std::vector<mvpd::calib::Camera> truth;
+};
+
+// Catches a recording of a synthetic rig that depends on the machine's load (the realtime
+// recording dropped different frames each time, and which frames decided whether the rig
+// solved), a solve that checks its output paths only after the work, a weak rig accepted under
+// --min-shared, and `--origin board-on-floor` through the CLI putting the world elsewhere than
+// on the floor board.
+TEST(CalibCli, SyntheticTakeIsTheSameEveryTimeAndSolvesOnTheFloor) {
+  mvpd_test::TempDir tmp;
+  const SmallTake take(tmp);
+  const int frames = 90;
+  for (const char* out : {"a", "b"}) {
+    auto r = run({kMvpctl, "record", "--config", take.rig, "--out", tmp.file(out), "--frames",
+                  std::to_string(frames)});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  auto a = mvpd::capture::Recording::open(tmp.file("a"));
+  auto b = mvpd::capture::Recording::open(tmp.file("b"));
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_EQ(a.value().sets().size(), static_cast<std::size_t>(frames));
+  ASSERT_EQ(b.value().sets().size(), static_cast<std::size_t>(frames));
+  const auto& cam = a.value().cameras()[0];
+  const std::size_t channels = cam.format == mvpd::capture::PixelFormat::kGray8 ? 1 : 3;
+  std::vector<std::uint8_t> pa(static_cast<std::size_t>(cam.width) * cam.height * channels);
+  std::vector<std::uint8_t> pb = pa;
+  int differ = 0;
+  for (std::size_t s = 0; s < static_cast<std::size_t>(frames); ++s)
+    for (int c = 0; c < 3; ++c) {
+      ASSERT_TRUE(a.value().read_frame(c, s, pa.data(), pa.size()).ok());
+      ASSERT_TRUE(b.value().read_frame(c, s, pb.data(), pb.size()).ok());
+      differ += pa == pb ? 0 : 1;
+    }
+  EXPECT_EQ(differ, 0) << "frames that differ between two recordings of the same synthetic rig";
+
+  // Output paths are checked before the work: no detection starts.
+  const std::string rec = tmp.file("a");
+  auto r = run({kMvpctl, "calib", "solve", "--recording", rec, "--board", take.board, "-o",
+                tmp.file("missing/rig.yaml")});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("-o " + tmp.file("missing/rig.yaml") + ": directory " + tmp.file("missing") +
+                       " does not exist"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(r.err.find("detecting:"), std::string::npos) << r.err;
+  r = run({kMvpctl, "calib", "solve", "--recording", rec, "--board", take.board, "-o",
+           tmp.file("rig-out.yaml"), "--report", tmp.file("board.yaml/report.json")});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--report"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("detecting:"), std::string::npos) << r.err;
+  r = run({kMvpctl, "calib", "solve", "--recording", rec, "--board", take.board, "-o",
+           tmp.file("rig-out.yaml"), "--coverage", tmp.file("board.yaml/cov")});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--coverage " + tmp.file("board.yaml/cov") + ": cannot create"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(tmp.file("rig-out.yaml")));
+
+  // A weak rig under --min-shared: exit 1, the sentence, the report but no rig.
+  r = run({kMvpctl, "calib", "solve", "--recording", rec, "--board", take.board, "-o",
+           tmp.file("weak.yaml"), "--report", tmp.file("weak.json"), "--min-shared", "100000"});
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("shared views (between '"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("hold the board where"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("(--min-shared 100000)"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(tmp.file("weak.yaml")));
+  EXPECT_TRUE(fs::exists(tmp.file("weak.json")));
+
+  // board-on-floor: the world is the floor board's, with no alignment. A coverage directory that
+  // does not exist yet is made.
+  const std::string solved = tmp.file("solved.yaml"), report = tmp.file("report.json");
+  r = run({kMvpctl, "calib", "solve", "--recording", rec, "--board", take.board, "-o", solved,
+           "--report", report, "--coverage", tmp.file("cov/new"), "--origin", "board-on-floor"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(tmp.file("cov/new/cam0.coverage.png")));
+  EXPECT_NE(r.out.find("sd mm"), std::string::npos) << r.out;
+  const auto doc = nlohmann::json::parse(slurp(report));
+  EXPECT_EQ(doc.at("world").at("frame").get<int>(), 0);
+  for (const auto& c : doc.at("cameras")) {
+    EXPECT_TRUE(c.contains("precision")) << c.at("name");
+    EXPECT_TRUE(c.contains("links")) << c.at("name");
+    EXPECT_TRUE(c.contains("intrinsics_fit")) << c.at("name");
+  }
+  EXPECT_TRUE(doc.contains("weak_links"));
+  const auto solved_rig = load(solved);
+  const auto direct = mvpd_test::compare_rigs(take.truth, cameras_of(solved_rig), false);
+  const auto best = mvpd_test::compare_rigs(take.truth, cameras_of(solved_rig), true);
+  std::printf("%s%s", mvpd::calib::agreement_summary(direct.full).c_str(),
+              mvpd::calib::agreement_summary(best.full).c_str());
+  // The floor's world within a fraction of a degree and a centimetre or two of the true one (a
+  // wrong axis or origin would be 90 degrees or 200 mm off).
+  EXPECT_LE(best.full.alignment_deg, 0.5);
+  EXPECT_LE(best.full.alignment_mm, 25.0);
 }
 
 }  // namespace
