@@ -13,8 +13,8 @@ error, rms, the weakest neighbouring pair and the weak links named.
 
     scripts/calib-unseen-rigs.py [--mvpctl build/service/mvpctl] [--work /tmp/unseen] \\
         KIND:SEED[:FRAMES] ...
-KIND: ring6 (6 cameras ~60 deg apart, 3.2-4.6 m), corners4 (4 cameras 97-119 deg apart,
-3.3-4.4 m, 1.7-2.5 m high), randomN (N cameras, 3-5 m, gaps +-30 %). Plain python3, no numpy.
+KIND: ring6 (6 cameras ~60 deg apart, 3.2-4.6 m), corners4 (4 cameras, azimuth gaps 90 +- 12
+deg, 3.3-4.4 m), randomN (N cameras, 3-5 m, gaps +-30 %); heights 1.7-2.5 m. Plain python3.
 """
 import argparse
 import json
@@ -46,13 +46,13 @@ def draw(kind, seed):
         n, lo, hi, az = 6, 3200, 4600, None
         az = [math.radians(60 * i + u(-8, 8)) for i in range(n)]
     elif kind == "corners4":
+        # Four cameras around the room, each gap 90 +- 12 degrees (scaled to 360).
         n, lo, hi = 4, 3300, 4400
-        gaps = [u(97, 119) for _ in range(3)]
-        gaps.append(360 - sum(gaps))
+        gaps = [u(78, 102) for _ in range(4)]
         a0, az = u(0, 360), []
         for g in gaps:
             az.append(math.radians(a0))
-            a0 += g
+            a0 += 360 * g / sum(gaps)
     elif kind.startswith("random"):
         n, lo, hi = int(kind[6:]), 3000, 5000
         gaps = [u(0.7, 1.3) for _ in range(n)]

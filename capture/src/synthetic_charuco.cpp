@@ -153,7 +153,7 @@ Result<std::shared_ptr<CharucoScene>> CharucoScene::create(const calib::CharucoB
                              order[static_cast<std::size_t>((i + 1) % n)].second);
     }
     // The wider a pair, the fewer spots both its cameras detect the board from: its visit holds
-    // the board there for more key poses (2 for neighbours 50 degrees apart or less, 5 from 125).
+    // the board there for more key poses (2 for neighbours 75 degrees apart or less, 5 from 135).
     s->cycle_keys_ = 0;
     for (const auto& [a, b] : s->pairs_) {
       const calib::Vec3 da =
@@ -161,7 +161,7 @@ Result<std::shared_ptr<CharucoScene>> CharucoScene::create(const calib::CharucoB
       const calib::Vec3 db =
           normalized(sub(s->cameras_[static_cast<std::size_t>(b)].center(), s->volume_centre_));
       const double deg = std::acos(std::clamp(dot(da, db), -1.0, 1.0)) * 180 / kPi;
-      s->pair_keys_.push_back(std::clamp(static_cast<int>(std::lround(deg / 25)), 2, 5));
+      s->pair_keys_.push_back(std::clamp(static_cast<int>(std::lround(deg / 30)), 2, 5));
       s->visit_start_.push_back(s->cycle_keys_);
       s->cycle_keys_ += kCloseUpKeys + s->pair_keys_.back();
     }
