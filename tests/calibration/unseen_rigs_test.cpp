@@ -38,9 +38,9 @@ struct DefaultBoard {
 constexpr int kFrames = 300;
 
 // The goals are centres <= 3 mm, rotations <= 0.1 degree, focal <= 0.3 %; measured over
-// seeds 7001-7003 and the studio (docs/calibration.md): centres 2.3-7.2 mm, rotations
-// 0.10-0.23 degree, focal <= 0.18 %, limited by the principal points (1.5-3.9 px) that 300 frames
-// of an 80 mm board 3-5 m away give. The bounds here guard that level (a broken solve is
+// seeds 7001-7003 and the studio (docs/calibration.md): centres 1.4-7.0 mm, rotations
+// 0.083-0.119 degree, focal <= 0.11 %, limited by the principal points (1.1-3.5 px) that 300
+// frames of an 80 mm board 3-5 m away give. The bounds here guard that level (a broken solve is
 // centimetres and degrees off); they are not the goal.
 void expect_measured_level(const mvpd_test::Agreement& a) {
   EXPECT_LE(a.centre_mm, 9.0);
@@ -49,7 +49,7 @@ void expect_measured_level(const mvpd_test::Agreement& a) {
 }
 
 // Every pair of neighbours (the cameras are made in azimuth order) shares views; the 20
-// are met by most pairs (15-66 measured), and a pair under 20 is named as a weak link when the
+// are met by most pairs (13-45 measured), and a pair under 20 is named as a weak link when the
 // spanning tree hangs on it.
 void expect_neighbours_tied(const SolveResult& r) {
   const int n = static_cast<int>(r.report.cameras.size());
