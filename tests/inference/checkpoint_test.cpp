@@ -251,7 +251,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadPickle{"memo", "b'\\x80\\x02h\\x07.'", "memo entry 7 missing"},
         BadPickle{"not_dict", "b'\\x80\\x02K\\x05.'", "not a dict of tensors"},
         BadPickle{"missing_storage",
-                  "b'\\x80\\x02}X\\x01\\x00\\x00\\x00actorch._utils\\n_rebuild_tensor_v2\\n("
+                  "b'\\x80\\x02}X\\x01\\x00\\x00\\x00actorch._utils\\n_rebuild_tensor_v2\\n(("
                   "X\\x07\\x00\\x00\\x00storagectorch\\nFloatStorage\\nX\\x01\\x00\\x00\\x000X\\x03"
                   "\\x00\\x00\\x00cpuK\\x04tQK\\x00K\\x04\\x85K\\x01\\x85\\x89NtRs.'",
                   "storage record data/0 is missing"},
