@@ -797,17 +797,19 @@ void HttpServer::Impl::admit(std::shared_ptr<Session> s, bool spoke) {
     if (stopping) {
       refuse = true;
     } else if (sessions.size() >= static_cast<std::size_t>(max_connections)) {
-      // Oldest first: a silent or answered connection, else any still unanswered one. A silent
-      // one is looked at again first: a client whose request came just after its accept has
-      // spoken by now. (`fd` may be closed and reused meanwhile: a wrong reading only changes
-      // which connection goes.)
-      auto pick = std::find_if(sessions.begin(), sessions.end(), [](const auto& c) {
-        if (c->phase == Phase::kLinger) return true;
-        if (c->phase != Phase::kHead || c->spoke) return false;
-        int waiting = 0;
-        c->spoke = ::ioctl(c->fd, FIONREAD, &waiting) == 0 && waiting > 0;
-        return !c->spoke;
-      });
+      // Oldest first: an answered connection (it costs nobody anything), else a silent one,
+      // else any still unanswered one. A silent one is looked at again first: a client whose
+      // request came just after its accept has spoken by now. (`fd` may be closed and reused
+      // meanwhile: a wrong reading only changes which connection goes.)
+      auto pick = std::find_if(sessions.begin(), sessions.end(),
+                               [](const auto& c) { return c->phase == Phase::kLinger; });
+      if (pick == sessions.end())
+        pick = std::find_if(sessions.begin(), sessions.end(), [](const auto& c) {
+          if (c->phase != Phase::kHead || c->spoke) return false;
+          int waiting = 0;
+          c->spoke = ::ioctl(c->fd, FIONREAD, &waiting) == 0 && waiting > 0;
+          return !c->spoke;
+        });
       if (pick == sessions.end()) {
         pick = std::find_if(sessions.begin(), sessions.end(),
                             [](const auto& c) { return evictable(c->phase); });

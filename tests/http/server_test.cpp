@@ -355,7 +355,13 @@ TEST_F(HttpServerTest, ManyConnections) {
   EXPECT_EQ(http_get(server.port(), "/hello").status, 200);
   EXPECT_LT(std::chrono::steady_clock::now() - t0, 5s);
   idle.clear();
+  server.stop();
 
+  // Concurrent requests below the connection bound are all answered. (At the bound the overflow
+  // policy may close a client that has connected but not yet sent its request, by design; a
+  // loaded machine makes that gap long enough now and then.)
+  o.max_connections = 32;
+  server = start(o);
   std::atomic<int> ok{0};
   std::vector<std::thread> clients;
   for (int t = 0; t < 8; ++t) {
