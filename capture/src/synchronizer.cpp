@@ -29,6 +29,7 @@ Synchronizer::Synchronizer(const SynchronizerOptions& options, FrameSetRing& rin
   for (auto& q : queues_) q.entries.resize(std::max<std::size_t>(1, options_.queue_depth));
   timelines_.resize(n);
   last_arrival_.assign(n, 0);
+  last_interval_.assign(n, 0);
   stats_.cameras.resize(n);
   // One completed set per concurrent push() at most waits in the outbox: reserving for one per
   // camera (plus slack for tick()) keeps the steady state allocation-free.
@@ -141,6 +142,9 @@ void Synchronizer::push_locked(std::unique_lock<std::mutex>& lock, Frame frame,
   }
   const std::int64_t key = key_of(frame, cam);
   if (started_ns_ == 0) started_ns_ = now_ns;  // the callers' clock: the first frame's arrival
+  if (last_arrival_[static_cast<std::size_t>(cam)] > 0)
+    last_interval_[static_cast<std::size_t>(cam)] =
+        now_ns - last_arrival_[static_cast<std::size_t>(cam)];
   last_arrival_[static_cast<std::size_t>(cam)] = now_ns;
   Entry& e = q.push_back();
   e.frame = std::move(frame);
@@ -237,8 +241,12 @@ bool Synchronizer::align_triggers(std::int64_t period) {
 
 bool Synchronizer::lost(std::size_t c, std::int64_t now_ns) const {
   if (options_.incomplete != IncompletePolicy::kPartial) return false;
+  // Silent for max_wait beyond two frame intervals of the rig (the longest interval any camera
+  // showed last): a 1 fps rig's cameras are silent for a second between frames, and not lost.
+  std::int64_t interval = 0;
+  for (std::int64_t i : last_interval_) interval = std::max(interval, i);
   const std::int64_t since = last_arrival_[c] > 0 ? last_arrival_[c] : started_ns_;
-  return now_ns - since > options_.max_wait_ns;
+  return now_ns - since > options_.max_wait_ns + 2 * interval;
 }
 
 void Synchronizer::assemble(std::int64_t now_ns) {

@@ -55,8 +55,8 @@ struct Fixture {
 
 // incomplete: partial. Catches a lost camera that stops the stream (no set without it), one
 // whose absent view is filled with another frame, a camera that is declared lost before
-// max_wait_ms of silence (sets without a view that was only late), and one whose return does not
-// bring back complete sets.
+// max_wait_ms beyond two frame intervals of silence (sets without a view that was only late, or
+// of a slow rig between its frames), and one whose return does not bring back complete sets.
 TEST(Synchronizer, LostCameraSetsComeWithoutItUntilItReturns) {
   Fixture fx(3, SyncMatch::kTimestamp, false, 16, RingPolicy::kBlockProducer,
              IncompletePolicy::kPartial);
@@ -68,23 +68,25 @@ TEST(Synchronizer, LostCameraSetsComeWithoutItUntilItReturns) {
     ASSERT_TRUE(fx.ring.pop(set, 0));
     for (const auto& f : set.frames) EXPECT_FALSE(f.empty());
   }
-  // Camera 2 goes silent. Its partners wait for it up to max_wait (100 ms), then go without it.
+  // Camera 2 goes silent. Its partners wait for it max_wait (100 ms) beyond two frame intervals,
+  // then go without it.
   const std::int64_t silent_from = t - kPeriod;
   int partial = 0;
-  for (int k = 3; k < 15; ++k, t += kPeriod) {
+  for (int k = 3; k < 23; ++k, t += kPeriod) {
     fx.push(0, k, t, t);
     fx.push(1, k, t, t);
     while (fx.ring.pop(set, 0)) {
       EXPECT_FALSE(set.frames[0].empty());
       EXPECT_FALSE(set.frames[1].empty());
       EXPECT_TRUE(set.frames[2].empty()) << "set " << set.index;
-      EXPECT_GT(t - silent_from, 100 * kMs) << "camera 2 declared lost too early";
+      // Its first missing frame was due a period after its last; that set waited max_wait.
+      EXPECT_GT(t - silent_from, 100 * kMs + kPeriod) << "camera 2 declared lost too early";
       ++partial;
     }
   }
   EXPECT_GE(partial, 10);
   // It returns: complete sets again.
-  for (int k = 15; k < 18; ++k, t += kPeriod)
+  for (int k = 23; k < 26; ++k, t += kPeriod)
     for (int c = 0; c < 3; ++c) fx.push(c, k, t, t);
   int complete = 0;
   while (fx.ring.pop(set, 0)) complete += set.frames[2].empty() ? 0 : 1;
@@ -94,6 +96,27 @@ TEST(Synchronizer, LostCameraSetsComeWithoutItUntilItReturns) {
   EXPECT_GE(s.partial_sets, 10u);
   for (const auto& c : s.cameras)
     EXPECT_EQ(c.pushed, c.matched + c.unmatched + c.expired + c.overflow + c.pending);
+}
+
+// incomplete: partial on a 1 fps rig. Catches cameras declared lost between their frames (each
+// camera is silent for a second; a set then lacks views that were only not due yet).
+TEST(Synchronizer, SlowRigIsNotLostBetweenFrames) {
+  Fixture fx(2, SyncMatch::kTimestamp, false, 16, RingPolicy::kBlockProducer,
+             IncompletePolicy::kPartial);
+  FrameSet set;
+  std::int64_t t = 1000 * kMs;
+  for (int k = 0; k < 6; ++k, t += 1000 * kMs) {
+    fx.push(0, k, t, t);
+    fx.push(1, k, t + 1 * kMs, t + 40 * kMs);  // arrives 40 ms after its partner
+  }
+  int sets = 0;
+  while (fx.ring.pop(set, 0)) {
+    ++sets;
+    EXPECT_FALSE(set.frames[0].empty());
+    EXPECT_FALSE(set.frames[1].empty()) << "set " << set.index;
+  }
+  EXPECT_EQ(sets, 6);
+  EXPECT_EQ(fx.sync->stats().partial_sets, 0u);
 }
 
 // incomplete: drop (the default). Catches partial sets emitted without the rig asking for them.

@@ -141,8 +141,9 @@ class Synchronizer {
   std::int64_t key_of(const Frame& frame, int camera);
   void assemble(std::int64_t now_ns);  // under mutex_
   bool expire(std::int64_t now_ns);    // under mutex_
-  // kPartial, under mutex_: camera c has delivered nothing for max_wait_ns (or never, for that
-  // long since the first frame of any camera): sets are made without it.
+  // kPartial, under mutex_: camera c has delivered nothing for max_wait_ns plus two frame
+  // intervals of the rig (or never, for that long since the first frame of any camera): sets are
+  // made without it.
   bool lost(std::size_t c, std::int64_t now_ns) const;
   // Under mutex_: the heads with key <= limit (of the non-empty queues) become one set in the
   // outbox; the cameras without such a head are absent from it.
@@ -158,8 +159,9 @@ class Synchronizer {
   std::condition_variable space_;  // kBlockProducer: a queue has room again
   std::vector<Queue> queues_;
   std::vector<Timeline> timelines_;
-  std::vector<std::int64_t> last_arrival_;  // per camera, now_ns of its last push (0: none yet)
-  std::int64_t started_ns_ = 0;             // now_ns of the first frame pushed (0: none yet)
+  std::vector<std::int64_t> last_arrival_;   // per camera, now_ns of its last push (0: none yet)
+  std::vector<std::int64_t> last_interval_;  // per camera, between its last two pushes
+  std::int64_t started_ns_ = 0;              // now_ns of the first frame pushed (0: none yet)
   // Completed sets waiting for the ring (FIFO). Sets are recycled through spare_, so the steady
   // state allocates nothing; the outbox holds at most one set per camera thread in push().
   std::vector<FrameSet> outbox_;

@@ -95,7 +95,8 @@ struct SourceOptions {
 
 // What the synchronizer does when a view is missing:
 //   kDrop     a set that lacks a view is dropped (counted): every set has every view.
-//   kPartial  a camera that has delivered nothing for max_wait_ms is lost, and sets are made of
+//   kPartial  a camera that has delivered nothing for max_wait_ms (beyond two frame intervals)
+//             is lost, and sets are made of
 //             the views that came (its frame absent, Frame::empty()), as is a set whose last view
 //             waited longer than max_wait_ms; the network runs on the views it has.
 enum class IncompletePolicy { kDrop, kPartial };
