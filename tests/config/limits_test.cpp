@@ -110,14 +110,23 @@ TEST(Limits, DeepNestingNamesTheLimit) {
   EXPECT_EQ(shallow.format().find("too deep"), std::string::npos) << shallow.format();
 }
 
+// Catches a hang: on this input yaml-cpp 0.7's parser finds a new empty document after every
+// other without end (YAML::LoadAll never returned; fuzz/regressions/fuzz_rig_yaml).
+TEST(Limits, InputWithEndlessDocumentsIsRefusedAtOnce) {
+  mvpd_test::TempDir dir;
+  Diagnostics d;
+  EXPECT_FALSE(load(dir, "# c\n      persons: 3\n,     x", d).ok());
+  EXPECT_NE(d.format().find("more than one YAML document"), std::string::npos) << d.format();
+}
+
 // Catches a second YAML document in a rig file being ignored silently (YAML::Load reads the
-// first only): the file is refused at the second document's place.
+// first only): the file is refused at the second document's separator.
 TEST(Limits, SecondYamlDocumentIsRefused) {
   mvpd_test::TempDir dir;
   Diagnostics d;
   EXPECT_FALSE(load(dir, rig_named("one") + "---\n" + rig_named("two"), d).ok());
-  EXPECT_NE(d.format().find("holds 2 YAML documents"), std::string::npos) << d.format();
-  EXPECT_NE(d.format().find("rig.yaml:5:"), std::string::npos) << d.format();
+  EXPECT_NE(d.format().find("holds more than one YAML document"), std::string::npos) << d.format();
+  EXPECT_NE(d.format().find("rig.yaml:4:"), std::string::npos) << d.format();
   Diagnostics single;
   EXPECT_TRUE(load(dir, "---\n" + rig_named("one"), single).ok()) << single.format();
 }

@@ -8,9 +8,39 @@
 #include "mvpd/config/yaml/reader.hpp"
 
 #include <yaml-cpp/depthguard.h>
+#include <yaml-cpp/eventhandler.h>
 
 namespace mvpd {
 namespace {
+
+// The start of the text's second YAML document (a null mark when it holds at most one), from at
+// most two documents' parser events.
+YAML::Mark second_document(const std::string& text) {
+  struct Starts : YAML::EventHandler {
+    int documents = 0;
+    YAML::Mark second = YAML::Mark::null_mark();
+    void OnDocumentStart(const YAML::Mark& mark) override {
+      if (++documents == 2) second = mark;
+    }
+    void OnDocumentEnd() override {}
+    void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+    void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+    void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                  const std::string&) override {}
+    void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                         YAML::EmitterStyle::value) override {}
+    void OnSequenceEnd() override {}
+    void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                    YAML::EmitterStyle::value) override {}
+    void OnMapEnd() override {}
+  };
+  std::istringstream in(text);
+  YAML::Parser parser(in);
+  Starts starts;
+  for (int i = 0; i < 2 && starts.documents < 2 && parser.HandleNextDocument(starts); ++i) {
+  }
+  return starts.documents >= 2 ? starts.second : YAML::Mark::null_mark();
+}
 
 // yaml-cpp accepts arbitrary bytes in scalars; a config with broken UTF-8 is almost always a
 // mangled file, and echoing its bytes back would garble the terminal, so reject it up front.
@@ -104,18 +134,18 @@ std::optional<YAML::Node> YamlReader::load_string(const std::string& text) {
     return std::nullopt;
   }
   try {
-    std::vector<YAML::Node> documents = YAML::LoadAll(text);
-    if (documents.empty()) return YAML::Node();
-    if (documents.size() > 1) {
-      // YAML::Load would return the first and drop the rest without a word.
-      const YAML::Mark m = documents[1].Mark();
-      diagnostics_.add(file_, m.is_null() ? 0 : m.line + 1, m.is_null() ? 0 : m.column + 1,
-                       "the file holds " + std::to_string(documents.size()) +
-                           " YAML documents (separated by '---'); it must hold one");
+    // YAML::Load returns the first document and drops the rest without a word; YAML::LoadAll
+    // never returns on some malformed input (yaml-cpp 0.7 keeps finding new empty documents).
+    // So the first document is loaded, and the parser is asked for at most a second one.
+    YAML::Node root = YAML::Load(text);
+    if (const YAML::Mark second = second_document(text); !second.is_null()) {
+      diagnostics_.add(file_, second.line + 1, second.column + 1,
+                       "the file holds more than one YAML document (separated by '---'); it "
+                       "must hold one");
       return std::nullopt;
     }
-    if (!refuse_merge_keys(documents[0])) return std::nullopt;
-    return documents[0];
+    if (!refuse_merge_keys(root)) return std::nullopt;
+    return root;
   } catch (const YAML::DeepRecursion& e) {
     diagnostics_.add(
         file_, e.mark.is_null() ? 0 : e.mark.line + 1, e.mark.is_null() ? 0 : e.mark.column + 1,
