@@ -43,8 +43,7 @@ inference:
 # coasting through the model's misses (1.5 s: under load sets come up to 1.3 s apart, and a
 # person must survive one missed set; a pose coasting longer is mostly > 500 mm off), and a
 # measurement noise matching the model's joint error (~100 mm rather than 30). Retuned for the stage-7 model with `mvpctl track` on sequences of seeds 4001-4016
-# (docs/performance.md, "With the stage-7 demo model, rescue of close people and a retuned
-# section"): a track seen in the last 0.35 s takes back a detection the NMS dropped when two
+# (docs/experiments.md has the options tried): a track seen in the last 0.35 s takes back a detection the NMS dropped when two
 # people walk closer than 600 mm (rescue_s), a track coasts at most as long as it was seen
 # (coast_age_ratio), and a quicker Kalman filter (8000 mm/s^2) lags less behind turns. The
 # published pose comes from a second, quicker filter (output_process_noise_mm_s2: 16000): on
