@@ -42,7 +42,6 @@ if(MVPD_FUZZ)
 endif()
 
 include(GNUInstallDirs)
-list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 
 # Fixture root: golden data made with the MvP authors' code, never copied into the repo.
 set(MVPD_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH "Location of the shared fixtures")
