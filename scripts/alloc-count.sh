@@ -8,10 +8,10 @@
 # second). Not a test: figures go to docs/performance.md.
 #   scripts/alloc-count.sh [--fps N] [--precision fp32|bf16] [--start S] [--seconds S] [--build DIR]
 set -euo pipefail
-if [[ "${MVPD_IN_NETNS:-}" != 1 ]]; then
-  exec unshare -n env MVPD_IN_NETNS=1 "$0" "$@"
-fi
 here=$(cd "$(dirname "$0")/.." && pwd)
+# shellcheck source=lib/private_netns.sh
+source "$here/scripts/lib/private_netns.sh"
+private_netns "$@"
 fps=10 precision=fp32 start=20 seconds=20 build="$here/build"
 while [[ $# -gt 0 ]]; do
   case "$1" in
@@ -26,7 +26,6 @@ done
 build=$(cd "$build" && pwd)
 lib="$build/service/libmvpd_alloc_count.so"
 [[ -f "$lib" ]] || { echo "alloc-count: $lib not built (MVPD_BUILD_BENCHMARKS=ON)" >&2; exit 1; }
-ip link set lo up
 examples="$here/config/examples"
 rig=$(mktemp "$examples/.alloc-count-XXXXXX.yaml")  # beside demo.yaml: its relative paths hold
 log=$(mktemp /tmp/alloc-count.XXXXXX.log)

@@ -6,10 +6,10 @@
 # interrupted.
 #   scripts/daemon-throughput.sh [--fps N] [--precision fp32|bf16] [--seconds S] [--build DIR]
 set -euo pipefail
-if [[ "${MVPD_IN_NETNS:-}" != 1 ]]; then
-  exec unshare -n env MVPD_IN_NETNS=1 "$0" "$@"
-fi
 here=$(cd "$(dirname "$0")/.." && pwd)
+# shellcheck source=lib/private_netns.sh
+source "$here/scripts/lib/private_netns.sh"
+private_netns "$@"
 fps=30 precision=fp32 seconds=40 build="$here/build"
 while [[ $# -gt 0 ]]; do
   case "$1" in
@@ -20,7 +20,6 @@ while [[ $# -gt 0 ]]; do
     *) echo "daemon-throughput: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
-ip link set lo up
 examples="$here/config/examples"
 rig=$(mktemp "$examples/.throughput-XXXXXX.yaml")  # beside demo.yaml: its relative paths hold
 log=$(mktemp /tmp/daemon-throughput.XXXXXX.log)

@@ -10,10 +10,10 @@
 #
 # Prints frames-stats' report. Everything it starts is stopped on exit, also when interrupted.
 set -euo pipefail
-if [[ "${MVPD_IN_NETNS:-}" != 1 ]]; then
-  exec unshare -n env MVPD_IN_NETNS=1 "$0" "$@"
-fi
 here=$(cd "$(dirname "$0")/.." && pwd)
+# shellcheck source=lib/private_netns.sh
+source "$here/scripts/lib/private_netns.sh"
+private_netns "$@"
 encoding=jpeg shm=false width=1920 height=1080 fps=30 seconds=10 build="$here/build"
 while [[ $# -gt 0 ]]; do
   case "$1" in
@@ -41,8 +41,6 @@ cleanup() {
 }
 trap cleanup EXIT
 trap 'exit 130' INT TERM
-ip link set lo up
-ip link set lo multicast on
 
 cat > "$work/cyclonedds.xml" <<XML
 <CycloneDDS><Domain id="any">

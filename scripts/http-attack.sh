@@ -3,18 +3,15 @@
 # /healthz (port 9464) and `mvpctl view`'s /scene.json (port 8080), each under 300 slow loris
 # connections, 8 POSTs declaring 100 MB and a 10,000-connection flood, with 20 timed probes each
 # (scripts/lib/http_attack.py). Not part of the test suite (http.HttpAttackTest.* is). Loopback
-# only: run it in a private namespace,
+# only: it runs itself in a private network namespace (scripts/lib/private_netns.sh),
 #
-#   unshare -n scripts/http-attack.sh          (build/ by default; MVPD_BUILD_DIR=... for another)
+#   scripts/http-attack.sh          (build/ by default; MVPD_BUILD_DIR=... for another)
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${MVPD_BUILD_DIR:-$here/build}"
-if [[ -n "$(ip -o link show | grep -v ': lo:')" ]]; then
-  echo "http-attack.sh: run me in a private network namespace (unshare -n $0)" >&2
-  exit 1
-fi
-ip link set lo up
-ip link set lo multicast on
+# shellcheck source=lib/private_netns.sh
+source "$here/scripts/lib/private_netns.sh"
+private_netns "$@"
 log="$(mktemp -d)"
 trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$log"' EXIT
 attack() {  # port path

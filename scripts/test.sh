@@ -16,25 +16,9 @@ if [[ ! -f "$build/CMakeCache.txt" ]]; then
 fi
 cmake --build "$build" -j "$jobs"
 
-if [[ "${MVPD_IN_NETNS:-0}" != "1" ]]; then
-  if ! unshare -n true 2>/dev/null; then
-    echo "test.sh: cannot create a private network namespace (needs root or user namespaces);" \
-         "refusing to run tests that could reach a real network" >&2
-    exit 1
-  fi
-  exec unshare -n env MVPD_IN_NETNS=1 "$0" "$@"
-fi
-
-ip link set lo up
-ip link set lo multicast on
-# Nothing but loopback may exist here; fail closed if that ever changes. (No `cmd | grep -q`
-# under pipefail: grep -q exits at its first match, cmd may then die of SIGPIPE, and the
-# pipeline's status is that failure, so a match would read as none.)
-if [[ -n "$(ip -o link show | grep -v ': lo:')" ]]; then
-  echo "test.sh: unexpected network interfaces in the test namespace" >&2
-  ip -o link show >&2
-  exit 1
-fi
+# shellcheck source=lib/private_netns.sh
+source "$here/scripts/lib/private_netns.sh"
+private_netns "$@"
 # The asan preset: system libraries' deliberate exit-time memory is suppressed by name
 # (tests/lsan.supp, each entry with its reason); everything else LeakSanitizer finds fails.
 if grep -q '^MVPD_SANITIZE:STRING=address$' "$build/CMakeCache.txt"; then

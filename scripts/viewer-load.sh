@@ -11,10 +11,8 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${MVPD_BUILD_DIR:-build}"
 [[ "$build" = /* ]] || build="$here/$build"
-if [[ "${MVPD_IN_NETNS:-0}" != "1" ]]; then
-  exec unshare -n env MVPD_IN_NETNS=1 "$0" "$@"
-fi
-ip link set lo up
-ip link set lo multicast on
+# shellcheck source=lib/private_netns.sh
+source "$here/scripts/lib/private_netns.sh"
+private_netns "$@"
 export MVPCTL_PATH="$build/service/mvpctl" MVPD_SOURCE_DIR="$here"
 exec node "$here/tests/viewer/load.mjs"
