@@ -44,27 +44,9 @@ else()
   target_link_libraries(mvpd_inference_core PRIVATE mvpd::base)
 endif()
 target_compile_options(mvpd_inference_core PRIVATE -Wall -Wextra -Wno-unused-parameter)
-# Input hygiene (base/input_file.cpp: libc only) for the checkpoint path; in the full tree it comes
-# with mvpd::base.
-if(MVPD_CORE_STANDALONE)
-  target_sources(mvpd_inference_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../../base/src/input_file.cpp)
-endif()
-# libzip verifies the CRC-32 of every zip member of a checkpoint (PyTorch's reader skips CRC
-# checks, so a flipped byte inside a tensor would load silently). Required in the full tree; a
-# stand-alone GPU build without libzip loads checkpoints unverified (verify them on the host with
-# `mvpctl model verify`).
-find_package(PkgConfig QUIET)
-if(PkgConfig_FOUND)
-  if(MVPD_CORE_STANDALONE)
-    pkg_check_modules(LIBZIP IMPORTED_TARGET libzip)
-  else()
-    pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
-  endif()
-endif()
-if(LIBZIP_FOUND)
-  target_link_libraries(mvpd_inference_core PRIVATE PkgConfig::LIBZIP)
-  target_compile_definitions(mvpd_inference_core PRIVATE MVPD_HAVE_LIBZIP=1
-    $<$<NOT:$<BOOL:${MVPD_CORE_STANDALONE}>>:MVPD_HAVE_CHECKPOINT_INDEX=1>)
-else()
-  message(WARNING "libzip not found: checkpoints are loaded without CRC-32 verification")
+# The decoder's fused CPU loops (network.cpp) run under at::parallel_for, which is a serial loop
+# unless the translation unit is compiled with OpenMP, the runtime LibTorch's CPU build uses.
+find_package(OpenMP QUIET COMPONENTS CXX)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(mvpd_inference_core PRIVATE OpenMP::OpenMP_CXX)
 endif()

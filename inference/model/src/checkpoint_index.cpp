@@ -1,8 +1,8 @@
-// Torch-free reading of torch.save archives: a pickle interpreter that keeps tensors as
-// descriptions (storage record, dtype, shape, stride, offset) instead of building them, and
-// libzip for the archive (every member's CRC-32). The opcodes and globals understood are those
-// of inference/core's reader (the ones torch.save emits for dicts of tensors); anything else
-// becomes an opaque object (harmless inside e.g. an optimizer entry) or an error.
+// Torch-free reading of torch.save archives: the pickle interpreter, which keeps tensors as
+// descriptions (storage record, dtype, shape, stride, offset) that inference/core turns into
+// tensors, and libzip for the archive (every member's CRC-32). Only the opcodes and globals
+// torch.save emits for dicts of tensors are understood; anything else becomes an opaque object
+// (harmless inside e.g. an optimizer entry) or an error.
 #include "mvpd/inference/model/checkpoint_index.hpp"
 
 #include <unistd.h>
@@ -56,17 +56,24 @@ struct PickleError {
 };
 
 struct StorageType {
+  StorageDtype dtype;
   int element_size;
   bool floating;
 };
 
 StorageType storage_type(const std::string& global) {
+  using D = StorageDtype;
   static const std::map<std::string, StorageType> kTypes = {
-      {"torch.FloatStorage", {4, true}},  {"torch.HalfStorage", {2, true}},
-      {"torch.DoubleStorage", {8, true}}, {"torch.BFloat16Storage", {2, true}},
-      {"torch.LongStorage", {8, false}},  {"torch.IntStorage", {4, false}},
-      {"torch.ShortStorage", {2, false}}, {"torch.CharStorage", {1, false}},
-      {"torch.ByteStorage", {1, false}},  {"torch.BoolStorage", {1, false}}};
+      {"torch.FloatStorage", {D::kFloat32, 4, true}},
+      {"torch.HalfStorage", {D::kFloat16, 2, true}},
+      {"torch.DoubleStorage", {D::kFloat64, 8, true}},
+      {"torch.BFloat16Storage", {D::kBFloat16, 2, true}},
+      {"torch.LongStorage", {D::kInt64, 8, false}},
+      {"torch.IntStorage", {D::kInt32, 4, false}},
+      {"torch.ShortStorage", {D::kInt16, 2, false}},
+      {"torch.CharStorage", {D::kInt8, 1, false}},
+      {"torch.ByteStorage", {D::kUInt8, 1, false}},
+      {"torch.BoolStorage", {D::kBool, 1, false}}};
   auto it = kTypes.find(global);
   if (it == kTypes.end()) throw PickleError{"unsupported storage type " + global};
   return it->second;
@@ -439,11 +446,13 @@ class Unpickler {
     if (cached != storages_.end()) return cached->second;
     auto v = make(Value::Kind::kStorage);
     v->tensor.storage_type = pid->items[1]->s;
+    v->tensor.dtype = type.dtype;
     v->tensor.element_size = type.element_size;
     v->tensor.floating = type.floating;
     v->tensor.storage_key = key;
     v->tensor.storage_numel = numel;
     storages_[key] = v;
+    storage_order_.push_back(v);
     return v;
   }
 
@@ -451,15 +460,19 @@ class Unpickler {
   std::size_t pos_ = 0;
 
  public:
-  // Bytes each storage record must hold (numel x element size), by key, after run().
-  std::map<std::string, std::uint64_t> storage_bytes() const {
-    std::map<std::string, std::uint64_t> out;
-    for (const auto& [key, v] : storages_) {
-      std::uint64_t bytes = 0;
-      if (__builtin_mul_overflow(static_cast<std::uint64_t>(v->tensor.storage_numel),
-                                 static_cast<std::uint64_t>(v->tensor.element_size), &bytes))
-        bytes = UINT64_MAX;
-      out[key] = bytes;
+  // Every storage referenced, first reference first, after run().
+  std::vector<StorageRef> storages() const {
+    std::vector<StorageRef> out;
+    for (const ValuePtr& v : storage_order_) {
+      StorageRef ref;
+      ref.key = v->tensor.storage_key;
+      ref.dtype = v->tensor.dtype;
+      ref.element_size = v->tensor.element_size;
+      ref.numel = v->tensor.storage_numel;
+      if (__builtin_mul_overflow(static_cast<std::uint64_t>(ref.numel),
+                                 static_cast<std::uint64_t>(ref.element_size), &ref.bytes))
+        ref.bytes = UINT64_MAX;
+      out.push_back(std::move(ref));
     }
     return out;
   }
@@ -468,6 +481,7 @@ class Unpickler {
   std::vector<ValuePtr> stack_;
   std::unordered_map<std::size_t, ValuePtr> memo_;
   std::unordered_map<std::string, ValuePtr> storages_;
+  std::vector<ValuePtr> storage_order_;
   std::vector<ValuePtr> values_;
 };
 
@@ -520,24 +534,48 @@ Error file_error(const std::string& path, const std::string& problem,
 
 }  // namespace
 
-Result<std::vector<StoredTensor>> parse_state_dict_pickle(std::string_view data_pkl) {
+Result<PickledStateDict> interpret_checkpoint_pickle(std::string_view data_pkl) {
   try {
     Unpickler unpickler(data_pkl);
-    return to_tensor_list(unpickler.run());
+    const ValuePtr root = unpickler.run();
+    PickledStateDict out;
+    out.storages = unpickler.storages();
+    Result<std::vector<StoredTensor>> tensors = to_tensor_list(root);
+    if (tensors.ok())
+      out.tensors = std::move(tensors).value();
+    else
+      out.dict = std::move(tensors).error();
+    return out;
   } catch (const PickleError& e) {
     return make_error(ErrorCode::kInvalidInput, e.message);
   }
 }
 
-Result<std::map<std::string, std::uint64_t>> storage_sizes_in_pickle(std::string_view data_pkl) {
-  try {
-    Unpickler unpickler(data_pkl);
-    (void)unpickler.run();
-    return unpickler.storage_bytes();
-  } catch (const PickleError& e) {
-    return make_error(ErrorCode::kInvalidInput, e.message);
-  }
+Result<std::vector<StoredTensor>> parse_state_dict_pickle(std::string_view data_pkl) {
+  MVPD_ASSIGN_OR_RETURN(PickledStateDict pickled, interpret_checkpoint_pickle(data_pkl));
+  if (!pickled.dict.ok()) return pickled.dict.error();
+  return std::move(pickled.tensors);
 }
+
+namespace {
+
+// Input hygiene and the torch.save header: the checkpoint opened for the zip reader.
+Result<InputFile> open_checkpoint(const std::string& path) {
+  Result<InputFile> in = open_input_file(path, InputKind::kCheckpoint);
+  if (!in.ok()) return make_error(in.error().code, "checkpoint " + in.error().message);
+  char magic[4] = {0, 0, 0, 0};
+  if (::pread(in->fd.get(), magic, 4, 0) != 4)
+    return file_error(path, "the file is too short to be a checkpoint");
+  if (static_cast<std::uint8_t>(magic[0]) == 0x80)
+    return file_error(path,
+                      "legacy (pre-PyTorch-1.6, non-zip) torch.save format is not supported; "
+                      "re-save it with a current PyTorch");
+  if (std::memcmp(magic, "PK\x03\x04", 4) != 0)
+    return file_error(path, "not a torch.save zip archive");
+  return in;
+}
+
+}  // namespace
 
 Status match_state_dict_layout(const std::vector<TensorShape>& tensors, const ModelConfig& config,
                                const std::string& path) {
@@ -632,7 +670,7 @@ Status read_member(zip_t* archive, zip_uint64_t index, const std::string& path, 
 // What a checkpoint's zip holds once every member has been checked.
 struct ZipIndex {
   std::string prefix;                         // the top folder every record is under ("name/")
-  std::string pickle;                         // data.pkl
+  PickledStateDict pickled;                   // data.pkl, interpreted
   std::map<std::string, zip_uint64_t> sizes;  // member name -> uncompressed size
 };
 
@@ -643,20 +681,10 @@ struct ZipIndex {
 // (CRC-32) with that bound. torch.save writes members stored, so a member that inflates beyond
 // its tensors is a decompression bomb or a damaged file either way.
 Result<ZipIndex> index_zip(const std::string& path) {
-  Result<InputFile> in = open_input_file(path, InputKind::kCheckpoint);
-  if (!in.ok()) return make_error(in.error().code, "checkpoint " + in.error().message);
-  char magic[4] = {0, 0, 0, 0};
-  if (::pread(in->fd.get(), magic, 4, 0) != 4)
-    return file_error(path, "the file is too short to be a checkpoint");
-  if (static_cast<std::uint8_t>(magic[0]) == 0x80)
-    return file_error(path,
-                      "legacy (pre-PyTorch-1.6, non-zip) torch.save format is not supported; "
-                      "re-save it with a current PyTorch");
-  if (std::memcmp(magic, "PK\x03\x04", 4) != 0)
-    return file_error(path, "not a torch.save zip archive");
+  MVPD_ASSIGN_OR_RETURN(InputFile in, open_checkpoint(path));
 
   // libzip takes the descriptor that passed the hygiene checks (no second open of the path).
-  const int fd = ::dup(in->fd.get());
+  const int fd = ::dup(in.fd.get());
   if (fd < 0) return file_error(path, "cannot duplicate its descriptor", ErrorCode::kIo);
   int code = 0;
   Archive archive(zip_fdopen(fd, ZIP_RDONLY | ZIP_CHECKCONS, &code), &zip_discard);
@@ -694,10 +722,14 @@ Result<ZipIndex> index_zip(const std::string& path) {
                                 std::to_string(index.sizes[pickle_name]) +
                                 " bytes, more than the " + std::to_string(kPickleLimit) +
                                 " a state dict's data.pkl may hold");
-  MVPD_TRY(read_member(archive.get(), static_cast<zip_uint64_t>(pickle_index), path, &index.pickle,
+  std::string pickle;
+  MVPD_TRY(read_member(archive.get(), static_cast<zip_uint64_t>(pickle_index), path, &pickle,
                        kPickleLimit));
-  auto storages = storage_sizes_in_pickle(index.pickle);
-  if (!storages.ok()) return file_error(path, storages.error().message);
+  auto pickled = interpret_checkpoint_pickle(pickle);
+  if (!pickled.ok()) return file_error(path, pickled.error().message);
+  index.pickled = std::move(pickled).value();
+  std::map<std::string, std::uint64_t> storage_bytes;
+  for (const StorageRef& ref : index.pickled.storages) storage_bytes[ref.key] = ref.bytes;
 
   const std::string data_prefix = index.prefix + "data/";
   for (zip_int64_t i = 0; i < members; ++i) {
@@ -706,8 +738,8 @@ Result<ZipIndex> index_zip(const std::string& path) {
     std::uint64_t limit = kSmallRecordLimit;
     std::string what = "a record other than data.pkl and the tensors' storages";
     if (name.rfind(data_prefix, 0) == 0) {
-      auto it = storages->find(name.substr(data_prefix.size()));
-      if (it != storages->end()) {
+      auto it = storage_bytes.find(name.substr(data_prefix.size()));
+      if (it != storage_bytes.end()) {
         limit = it->second;
         what = "its tensors need";
       }
@@ -727,10 +759,12 @@ Result<ZipIndex> index_zip(const std::string& path) {
 
 }  // namespace
 
-Status verify_checkpoint_members(const std::string& path) {
+Result<CheckpointIndex> index_checkpoint(const std::string& path) {
   MVPD_ASSIGN_OR_RETURN(ZipIndex index, index_zip(path));
-  (void)index;
-  return {};
+  CheckpointIndex out;
+  out.members_verified = true;
+  out.pickle = std::move(index.pickled);
+  return out;
 }
 
 Result<std::size_t> verify_checkpoint_without_torch(const std::string& path,
@@ -752,10 +786,10 @@ Result<std::size_t> verify_checkpoint_without_torch(const std::string& path,
     if (value != "little") return file_error(path, "big-endian checkpoints are not supported");
   }
 
-  auto tensors = parse_state_dict_pickle(index.pickle);
-  if (!tensors.ok()) return file_error(path, tensors.error().message);
+  if (!index.pickled.dict.ok()) return file_error(path, index.pickled.dict.error().message);
+  const std::vector<StoredTensor>& tensors = index.pickled.tensors;
   std::vector<TensorShape> shapes;
-  for (const StoredTensor& t : *tensors) {
+  for (const StoredTensor& t : tensors) {
     const std::string record = prefix + "data/" + t.storage_key;
     auto it = sizes.find(record);
     if (it == sizes.end())
@@ -772,7 +806,7 @@ Result<std::size_t> verify_checkpoint_without_torch(const std::string& path,
     shapes.push_back({t.name, t.shape, t.floating});
   }
   MVPD_TRY(match_state_dict_layout(shapes, config, path));
-  return tensors->size();
+  return tensors.size();
 }
 
 #else
@@ -781,9 +815,9 @@ bool can_verify_checkpoint_without_torch() {
   return false;
 }
 
-Status verify_checkpoint_members(const std::string& path) {
-  return file_error(path, "this build has no libzip: cannot verify its members",
-                    ErrorCode::kUnavailable);
+Result<CheckpointIndex> index_checkpoint(const std::string& path) {
+  MVPD_TRY(open_checkpoint(path));
+  return CheckpointIndex{};
 }
 
 Result<std::size_t> verify_checkpoint_without_torch(const std::string& path, const ModelConfig&) {
