@@ -37,7 +37,7 @@ struct DefaultBoard {
 
 constexpr int kFrames = 300;
 
-// The issue's goals are centres <= 3 mm, rotations <= 0.1 degree, focal <= 0.3 %; measured over
+// The goals are centres <= 3 mm, rotations <= 0.1 degree, focal <= 0.3 %; measured over
 // seeds 7001-7003 and the studio (docs/calibration.md): centres 1.4-7.0 mm, rotations
 // 0.083-0.119 degree, focal <= 0.11 %, limited by the principal points (1.1-3.5 px) that 300
 // frames of an 80 mm board 3-5 m away give. The bounds here guard that level (a broken solve is
@@ -48,8 +48,8 @@ void expect_measured_level(const mvpd_test::Agreement& a) {
   EXPECT_LE(a.focal_rel, 0.003);
 }
 
-// Every pair of neighbours (the cameras are made in azimuth order) shares views; the issue's 20
-// are met by most pairs (13-45 measured), and a pair under 20 is named as a weak link when the
+// Every pair of neighbours (the cameras are made in azimuth order) shares views; the goal of 20
+// is met by most pairs (13-45 measured), and a pair under 20 is named as a weak link when the
 // spanning tree hangs on it.
 void expect_neighbours_tied(const SolveResult& r) {
   const int n = static_cast<int>(r.report.cameras.size());
@@ -107,7 +107,7 @@ TEST_P(UnseenRig, MeetsTheAccuracyGoals) {
 
 INSTANTIATE_TEST_SUITE_P(Seeds, UnseenRig, ::testing::Values(7001, 7002, 7003));
 
-// Catches the rig of the issue failing again (four cameras in the corners of a room, 90 degrees
+// Catches the room rig failing again (four cameras in the corners of a room, 90 degrees
 // or more apart, ~4 m away: the take never tied them, a camera hung on one shared frame).
 // (The 80 mm board lying on the floor in its middle is 4.6 m from each camera at 60 degrees: 9 px
 // squares, below the detector; `board-on-floor` is checked on a closer rig by the CLI test.)
@@ -132,7 +132,7 @@ std::vector<CameraViews> small_take(const DefaultBoard& board, std::vector<Camer
   return mvpd_test::render_and_detect(rig, board.spec, 120);
 }
 
-// Catches a camera that hangs on a few shared views passing unnoticed (the issue's 4-camera rig:
+// Catches a camera that hangs on a few shared views passing unnoticed (the 4-camera room rig once:
 // one camera tied by a single frame, 10 mm and 0.33 degrees off, nothing said): cam2 keeps only 3
 // of the views it shares with the others. The report must name it with what to record, and its
 // expected precision must be worse than the well-tied cameras'.
@@ -195,7 +195,7 @@ TEST(UnseenRigs, WeakLinkIsNamedWithWhatToRecord) {
   EXPECT_TRUE(l.value().report.weak_links.empty());
 }
 
-// Catches an absurd intrinsic fit accepted without a word (the issue: fx 2985.8, fy 2463.2 at
+// Catches an absurd intrinsic fit accepted without a word (as once: fx 2985.8, fy 2463.2 at
 // rms 2.08 px against a true 1038.7 while the others fit at 0.12-0.19 px). Two causes:
 //  - two views in five of cam0 disagree (every corner moved by up to 6 px, as in blurred or
 //    misread views): the fit must be solved again without them and the rig still solved;

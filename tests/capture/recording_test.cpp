@@ -357,7 +357,7 @@ TEST(Recording, SigkilledRecorderLeavesReadableRecording) {
       << info.out;
 }
 
-// Catches: the CLI flow of the issue (record N sets, replay-info reports them) and its errors.
+// Catches: the recording CLI flow (record N sets, replay-info reports them) and its errors.
 TEST(Recording, MvpctlRecordAndReplayInfo) {
   mvpd_test::TempDir tmp;
   const std::string rig = tmp.write("rig.yaml", capture_test::synthetic_rig_yaml(3, 64, 48));

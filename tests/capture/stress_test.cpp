@@ -10,7 +10,7 @@ namespace {
 
 using namespace mvpd::capture;
 
-// The stress case of the issue: 8 synthetic cameras at 30 fps into a consumer that takes 100 ms
+// The stress case: 8 synthetic cameras at 30 fps into a consumer that takes 100 ms
 // per set (3x too slow), latest policy.
 // Catches: drops not counted exactly (every set the synchronizer emitted is popped, overwritten
 // or still in the ring), frame buffers leaking (each camera's fixed pool must get back every

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The "Done when": scripts/multihost-demo.sh --frames 20 --out DIR succeeds, DIR holds 20
+# Acceptance: scripts/multihost-demo.sh --frames 20 --out DIR succeeds, DIR holds 20
 # pose frames of the inference node with the synthetic people (about three tracked persons per
 # frame, 15 joints each inside the capture volume: multihost_check.py poses) and a status in
 # which all five cameras stream, cam0-cam2 from one capture node and cam3-cam4 from the other.

@@ -22,7 +22,7 @@ using namespace std::chrono_literals;
 
 // Catches the published stream not being a tracked one: untracked persons (id 0), duplicates
 // (the raw model gives 5-6 per frame with ids 0), lost people, and ids churning (with the
-// stage-2 model the tracker's defaults gave ~2.5 per frame with ~17 ids). The numbers are
+// stage-2 model the tracker's defaults gave ~2.5 per frame with ~17 ids). The goals are
 // every id >= 1, 3.0 +- 0.3 persons per frame over 60 frames and at most 5 distinct ids; the demo
 // model does not hold the middle one on every stretch of the scene (see the bounds).
 TEST(DemoTracking, OnePersonPerSyntheticPerson) {
@@ -56,7 +56,7 @@ TEST(DemoTracking, OnePersonPerSyntheticPerson) {
   // `mvpctl predict --first-frame K --frame-stride 1 --frames 60` over 8 stretches, each with a
   // fresh tracker, gave 2.78-3.18 persons per frame and 3-4 distinct ids, and 11 runs of this
   // test 2.55-2.95 and 3 ids (2026-12-22, docs/performance.md). The bounds are that range with
-  // a margin, not the 2.7-3.3, which 2 of the 11 runs missed: a run outside them is a
+  // a margin, not the goal's 2.7-3.3, which 2 of the 11 runs missed: a run outside them is a
   // tracker fault, not a stretch the model finds hard. With the stage-7 model and the section
   // of 2026-12-24: 8 stretches 2.77-2.95, 10 runs 2.58-2.95 with 3 ids (the daemon at 10 sets/s);
   // with the output filter and 1.5 s coasting, 8 stretches 2.77-2.95, 6 runs 2.73-2.95, 3 ids;

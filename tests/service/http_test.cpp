@@ -88,7 +88,7 @@ int free_port() {
   return ntohs(a.sin_port);
 }
 
-// The "Done when" on the bundled demo rig, unchanged (default service.http.listen,
+// The endpoints' acceptance on the bundled demo rig, unchanged (default service.http.listen,
 // 127.0.0.1:9464): /healthz answers 200 with the JSON health document once frames flow,
 // /metrics passes promtool with every metric family the daemon promises, and a real Prometheus
 // server scrapes it (up == 1, camera frames > 0 through its query API). Catches endpoints that

@@ -37,7 +37,7 @@ int count_lines(const std::string& s) {
   return n;
 }
 
-// The "done when": pub --synthetic --persons 10 --rate 30 in one process, echo --json
+// The CLI's acceptance: pub --synthetic --persons 10 --rate 30 in one process, echo --json
 // --count 5 --timeout 20 in another. Catches wrong JSON shape, person/joint counts, sequence
 // order, or echo not exiting 0 after --count frames; and the track fields (ids 1..10, state
 // "confirmed" as a word, age_s) lost between pub and echo.
