@@ -15,11 +15,9 @@ mvpctl="$build/service/mvpctl"
 python="${MVPD_PYTHON:-/usr/bin/python3}"
 [[ -x "$mvpctl" ]] || { echo "bench_python: $mvpctl not built" >&2; exit 1; }
 [[ -f "$build/python/mvpd/__init__.py" ]] || { echo "bench_python: mvpd_python not built" >&2; exit 1; }
-if [[ "${MVPD_IN_NETNS:-0}" != "1" ]]; then
-  exec unshare -n env MVPD_IN_NETNS=1 "$0" "$@"
-fi
-ip link set lo up
-ip link set lo multicast on
+# shellcheck source=../../scripts/lib/private_netns.sh
+source "$here/scripts/lib/private_netns.sh"
+private_netns "$@"
 export PYTHONPATH="$build/python"
 tmp="$(mktemp -d)"
 trap 'kill $(jobs -p) 2>/dev/null; rm -rf "$tmp"' EXIT
