@@ -14,11 +14,9 @@ secs="${2:-10}"
 mvpctl="$build/service/mvpctl"
 [[ -x "$mvpctl" ]] || { echo "latency_vs_ddsperf: $mvpctl not built" >&2; exit 1; }
 command -v ddsperf > /dev/null || { echo "latency_vs_ddsperf: ddsperf not installed (cyclonedds-tools)" >&2; exit 1; }
-if [[ "${MVPD_IN_NETNS:-0}" != "1" ]]; then
-  exec unshare -n env MVPD_IN_NETNS=1 "$0" "$@"
-fi
-ip link set lo up
-ip link set lo multicast on
+# shellcheck source=../../scripts/lib/private_netns.sh
+source "$here/scripts/lib/private_netns.sh"
+private_netns "$@"
 # The configuration `mvpctl --loopback` gives its participants (transport/src/options.cpp).
 export CYCLONEDDS_URI='<CycloneDDS><Domain id="any"><General><Interfaces><NetworkInterface address="127.0.0.1"/></Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>32</MaxAutoParticipantIndex><Peers><Peer address="127.0.0.1"/></Peers></Discovery></Domain></CycloneDDS>'
 tmp=$(mktemp -d)
