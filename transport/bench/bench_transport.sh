@@ -11,11 +11,9 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 build="${1:-$here/build}"
 mvpctl="$build/service/mvpctl"
 [[ -x "$mvpctl" ]] || { echo "bench_transport: $mvpctl not built" >&2; exit 1; }
-if [[ "${MVPD_IN_NETNS:-0}" != "1" ]]; then
-  exec unshare -n env MVPD_IN_NETNS=1 "$0" "$@"
-fi
-ip link set lo up
-ip link set lo multicast on
+# shellcheck source=../../scripts/lib/private_netns.sh
+source "$here/scripts/lib/private_netns.sh"
+private_netns "$@"
 
 common=(--loopback --reliability reliable)
 run() {  # persons rate count -> stats JSON
