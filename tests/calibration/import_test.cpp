@@ -23,7 +23,7 @@ json read_json(const std::filesystem::path& p) {
   return json::parse(in);
 }
 
-// The acceptance check of the foundation issue: our Panoptic import reproduces what MvP's
+// The import's acceptance check: our Panoptic import reproduces what MvP's
 // panoptic.py makes of the same file (R, T, standard_T, fx, fy, cx, cy, k, p) to 1e-9.
 // Catches a wrong axis change, unit, sign or distortion-coefficient order.
 TEST(PanopticImport, MatchesMvpConversion) {
