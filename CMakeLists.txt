@@ -81,10 +81,17 @@ add_subdirectory(http)
 foreach(module capture inference tracking evaluation training transport appearance)
   add_subdirectory(${module})
 endforeach()
-# Top layer. viewer/ (the web viewer's scene, stream messages and DDS hub) sits beside service/,
-# which builds `mvpctl view` on it.
+# stage/ (mvpd::stage): the frame stage, a frame set's views through the model, the describer and
+# the tracker; what the daemon and `mvpctl predict` share. Above inference, appearance, tracking.
+if(TARGET mvpd::inference)
+  add_subdirectory(stage)
+endif()
+# Top layer. viewer/ (the web viewer's scene, stream messages and DDS hub) sits beside service/
+# (the mvpd daemon) and mvpctl/ (the command family and mvpd::cli, which builds `mvpctl view` on
+# the viewer).
 add_subdirectory(viewer)
 add_subdirectory(service)
+add_subdirectory(mvpctl)
 # python/ (the `mvpd` Python package): the client library and the file readers, for Python.
 # Not in sanitizer trees: an instrumented extension cannot load into Debian's python3.
 option(MVPD_BUILD_PYTHON "Build the Python module mvpd (pybind11-dev)" ON)

@@ -11,7 +11,7 @@ camera a synthetic charuco source of the 80 mm board), then runs
 and prints one line per rig: cameras, spacing, distance, frames, worst centre / rotation / focal
 error, rms, the weakest neighbouring pair and the weak links named.
 
-    scripts/calib-unseen-rigs.py [--mvpctl build/service/mvpctl] [--work /tmp/unseen] \\
+    scripts/calib-unseen-rigs.py [--mvpctl build/mvpctl/mvpctl] [--work /tmp/unseen] \\
         KIND:SEED[:FRAMES] ...
 KIND: ring6 (6 cameras ~60 deg apart, 3.2-4.6 m), corners4 (4 cameras, azimuth gaps 90 +- 12
 deg, 3.3-4.4 m), randomN (N cameras, 3-5 m, gaps +-30 %); heights 1.7-2.5 m. Plain python3.
@@ -93,7 +93,7 @@ def run(cmd):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--mvpctl", default="build/service/mvpctl")
+    ap.add_argument("--mvpctl", default="build/mvpctl/mvpctl")
     ap.add_argument("--work", default="/tmp/unseen-rigs")
     ap.add_argument("rigs", nargs="+")
     a = ap.parse_args()

@@ -26,7 +26,7 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 out="${1:-/tmp/mvpd-tracking-eval}"
 build="${2:-$here/build}"
-mvpctl="$build/service/mvpctl"
+mvpctl="$build/mvpctl/mvpctl"
 rig="${MVPD_TRACKING_RIG:-$here/config/examples/demo.yaml}"
 model="$here/config/examples/models/demo-r18-5view.yaml"
 ckpt="$here/config/examples/models/demo-r18-5view.pth"

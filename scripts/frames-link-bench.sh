@@ -69,5 +69,5 @@ fi
 "$build/service/mvpd" --config "$work/capture.yaml" > "$work/mvpd.log" 2>&1 &
 pids+=($!)
 echo "frames-link-bench: ${width}x${height} at $fps fps, $encoding, shared memory $shm"
-CYCLONEDDS_URI="file://$work/cyclonedds.xml" "$build/service/mvpctl" frames-stats --rig linkbench \
+CYCLONEDDS_URI="file://$work/cyclonedds.xml" "$build/mvpctl/mvpctl" frames-stats --rig linkbench \
   --camera cam --duration "$seconds" || { tail -5 "$work/mvpd.log" >&2; exit 1; }

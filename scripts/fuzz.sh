@@ -77,8 +77,8 @@ fi
 # A tiny checkpoint from the release build's mvpctl (MVPD_BUILD_DIR, default build/), and its
 # data.pkl alone for the pickle interpreter of fuzz_checkpoint_index.
 release=${MVPD_BUILD_DIR:-build}
-if [[ ! -f $build/seeds/fuzz_checkpoint/tiny.pth && -x $release/service/mvpctl ]]; then
-  "$release/service/mvpctl" model init --model-config tests/service/data/tiny-3view.yaml --fp16 \
+if [[ ! -f $build/seeds/fuzz_checkpoint/tiny.pth && -x $release/mvpctl/mvpctl ]]; then
+  "$release/mvpctl/mvpctl" model init --model-config tests/service/data/tiny-3view.yaml --fp16 \
     -o "$build/seeds/fuzz_checkpoint/tiny.pth" 2>/dev/null || true
 fi
 # libFuzzer keeps only the first -max_len bytes of a seed (1 MB here at most), and a cut zip has

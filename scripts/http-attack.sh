@@ -29,7 +29,7 @@ attack 9464 /healthz
 curl -s http://127.0.0.1:9464/metrics | grep '^mvpd_http_'
 kill -TERM "$daemon" && wait "$daemon"
 
-"$build/service/mvpctl" view --config "$here/config/examples/demo.yaml" --listen 127.0.0.1:8080 \
+"$build/mvpctl/mvpctl" view --config "$here/config/examples/demo.yaml" --listen 127.0.0.1:8080 \
   >"$log/view" 2>&1 &
 view=$!
 for _ in $(seq 1 120); do

@@ -40,4 +40,4 @@ cmake_args=(-S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release)
 [[ -n "${CMAKE_PREFIX_PATH:-}" ]] && cmake_args+=("-DCMAKE_PREFIX_PATH=${CMAKE_PREFIX_PATH}")
 cmake "${cmake_args[@]}"
 cmake --build build -j "$jobs"
-echo "setup: built into $here/build (binaries: build/service/mvpctl, build/service/mvpd)"
+echo "setup: built into $here/build (binaries: build/mvpctl/mvpctl, build/service/mvpd)"

@@ -9,7 +9,7 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 runs="${1:-$here/runs/demo}"
 build="${2:-$here/build}"
-mvpctl="$build/service/mvpctl"
+mvpctl="$build/mvpctl/mvpctl"
 rig="$here/config/examples/synthetic-5cam.yaml"
 model="$here/config/examples/models/demo-r18-5view.yaml"
 

@@ -14,5 +14,5 @@ build="${MVPD_BUILD_DIR:-build}"
 # shellcheck source=lib/private_netns.sh
 source "$here/scripts/lib/private_netns.sh"
 private_netns "$@"
-export MVPCTL_PATH="$build/service/mvpctl" MVPD_SOURCE_DIR="$here"
+export MVPCTL_PATH="$build/mvpctl/mvpctl" MVPD_SOURCE_DIR="$here"
 exec node "$here/tests/viewer/load.mjs"

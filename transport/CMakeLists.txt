@@ -44,6 +44,10 @@ add_library(mvpd::client ALIAS mvpd_client)
 set_target_properties(mvpd_client PROPERTIES EXPORT_NAME client)
 target_link_libraries(mvpd_client INTERFACE mvpd_transport)
 
+# rig/ (mvpd::transport_rig): the rig YAML's transport section as Options, for the daemon and
+# mvpctl; never installed.
+add_subdirectory(rig)
+
 # Publish cost benchmark (Google Benchmark); transport/bench/bench_transport.sh runs it.
 if(MVPD_BUILD_BENCHMARKS)
   find_package(benchmark QUIET)

@@ -1,7 +1,7 @@
 # mvpd::viewer — the live web viewer's server side without the HTTP server: the scene document
 # from the rig (cameras, capture volume), the JSON messages of the stream, and the hub that
 # subscribes to the pose, skeleton, status and preview topics. `mvpctl view`
-# (service/mvpctl/cmd_view.cpp, in the mvpctl-view executable) wires it to mvpd::http.
+# (mvpctl/cmd_view.cpp, in the mvpctl-view executable) wires it to mvpd::http.
 # viewer/web/ is the page; its three.js comes from node_modules (npm ci in scripts/setup.sh) and is
 # copied into the build tree at build time, so the page works offline.
 add_library(mvpd_viewer src/scene.cpp src/messages.cpp src/hub.cpp)

@@ -11,7 +11,7 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 build="$(cd "${1:-$here/build}" && pwd)"
 frames="${2:-3000}"
-mvpctl="$build/service/mvpctl"
+mvpctl="$build/mvpctl/mvpctl"
 python="${MVPD_PYTHON:-/usr/bin/python3}"
 [[ -x "$mvpctl" ]] || { echo "bench_python: $mvpctl not built" >&2; exit 1; }
 [[ -f "$build/python/mvpd/__init__.py" ]] || { echo "bench_python: mvpd_python not built" >&2; exit 1; }

@@ -23,7 +23,7 @@ MH_LIB_DIR="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 MH_SOURCE_DIR="$(cd "$MH_LIB_DIR/../.." && pwd)"
 MH_BUILD_DIR="${MH_BUILD_DIR:-$MH_SOURCE_DIR/build}"
 MH_MVPD="${MH_MVPD:-$MH_BUILD_DIR/service/mvpd}"
-MH_MVPCTL="${MH_MVPCTL:-$MH_BUILD_DIR/service/mvpctl}"
+MH_MVPCTL="${MH_MVPCTL:-$MH_BUILD_DIR/mvpctl/mvpctl}"
 MH_PYTHON="${MH_PYTHON:-$(command -v python3 || echo /usr/bin/python3)}"
 MH_CHECK=("$MH_PYTHON" "$MH_LIB_DIR/multihost_check.py")
 

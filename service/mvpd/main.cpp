@@ -19,12 +19,12 @@
 #include "mvpd/base/exit_code.hpp"
 #include "mvpd/base/log.hpp"
 #include "mvpd/cli/address_space.hpp"
+#include "mvpd/cli/allocator.hpp"
 #include "mvpd/cli/exit.hpp"
 #include "mvpd/cli/openmp.hpp"
 #include "mvpd/cli/rig.hpp"
 #include "mvpd/cli/stop.hpp"
 #include "mvpd/config/load.hpp"
-#include "mvpd/service/allocator.hpp"
 #include "mvpd/service/check.hpp"
 #include "mvpd/service/daemon.hpp"
 #include "mvpd/service/notify.hpp"
@@ -78,7 +78,7 @@ class StartupSignalWatcher {
 
 int main(int argc, char** argv) {
   mvpd::cli::reexec_with_omp_wait_policy(argv);  // first: libgomp reads it when loaded
-  mvpd::service::tune_allocator_for_tensors();   // before any thread exists
+  mvpd::cli::tune_allocator_for_tensors();       // before any thread exists
   mvpd::cli::set_program_name("mvpd");
   CLI::App app{"mvpd — real-time multi-camera 3D human pose service"};
   std::string config_path;

@@ -1,10 +1,10 @@
 #include "mvpd/service/check.hpp"
 
-#include "inference_setup.hpp"
 #include "mvpd/calibration/import.hpp"
 #include "mvpd/capture/pipeline.hpp"
-#include "mvpd/service/transport_options.hpp"
+#include "mvpd/stage/setup.hpp"
 #include "mvpd/transport/options.hpp"
+#include "mvpd/transport/rig_options.hpp"
 
 namespace mvpd::service {
 
@@ -24,7 +24,7 @@ CheckReport check_rig(const config::RigConfig& rig) {
   if (rig.service.role == config::ServiceRole::kCapture) {
     pass("service.role capture: no model is loaded");
   } else if (rig.inference.enabled) {
-    auto pipeline = make_inference_pipeline(rig, nullptr);
+    auto pipeline = stage::make_inference_pipeline(rig, nullptr);
     if (pipeline.ok()) {
       pass("checkpoint " + rig.inference.checkpoint + " matches " + rig.inference.model_config +
            " (" + std::to_string((*pipeline)->config().num_views) + " views) on " +
@@ -56,7 +56,7 @@ CheckReport check_rig(const config::RigConfig& rig) {
     pass("camera " + name + " (" +
          config::to_string(rig.cameras[static_cast<std::size_t>(i)].source.type()) + ") opens");
   }
-  if (auto s = transport::validate(to_transport_options(rig.transport)); !s.ok()) {
+  if (auto s = transport::validate(transport::to_transport_options(rig.transport)); !s.ok()) {
     fail(s.error().message);
   } else {
     pass("transport options valid (DDS domain " + std::to_string(rig.transport.domain) + ")");

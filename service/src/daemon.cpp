@@ -7,9 +7,7 @@
 #include <cstdio>
 #include <thread>
 
-#include "appearance_setup.hpp"
 #include "frame_link.hpp"
-#include "inference_setup.hpp"
 #include "inference_worker.hpp"
 #include "mvpd/base/clock.hpp"
 #include "mvpd/base/log.hpp"
@@ -17,10 +15,11 @@
 #include "mvpd/config/compare.hpp"
 #include "mvpd/http/server.hpp"
 #include "mvpd/inference/pipeline.hpp"
-#include "mvpd/service/transport_options.hpp"
+#include "mvpd/stage/setup.hpp"
 #include "mvpd/tracking/tracker.hpp"
 #include "mvpd/transport/frames.hpp"
 #include "mvpd/transport/publisher.hpp"
+#include "mvpd/transport/rig_options.hpp"
 #include "preview.hpp"
 
 namespace mvpd::service {
@@ -61,7 +60,7 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
                                                const DaemonOptions& options) {
   std::unique_ptr<Daemon> d(new Daemon(rig, options));
   const bool capture_role = rig.service.role == config::ServiceRole::kCapture;
-  const transport::Options topts = to_transport_options(rig.transport);
+  const transport::Options topts = transport::to_transport_options(rig.transport);
   capture::PipelineOptions po;
   // Synthetic people on the real-time grid: the synthetic cameras of separate nodes (a rig split
   // across capture nodes) and of a single-process run show the same frame at the same instant.
@@ -100,12 +99,13 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
   }
   // The publisher before the model: DDS discovery of another publisher of this rig (checked by
   // start()) runs while the model loads. Its identity goes into the pose writer's user data.
-  MVPD_ASSIGN_OR_RETURN(
-      d->publisher_, transport::PosePublisher::create(to_transport_options(rig.transport),
-                                                      transport::this_process_identity(rig.name)));
+  MVPD_ASSIGN_OR_RETURN(d->publisher_, transport::PosePublisher::create(
+                                           transport::to_transport_options(rig.transport),
+                                           transport::this_process_identity(rig.name)));
   if (rig.inference.enabled && !capture_role) {
     spdlog::info("loading model {} on {}", rig.inference.checkpoint, rig.inference.device);
-    MVPD_ASSIGN_OR_RETURN(d->inference_, make_inference_pipeline(rig, &d->cancel_inference_));
+    MVPD_ASSIGN_OR_RETURN(d->inference_,
+                          stage::make_inference_pipeline(rig, &d->cancel_inference_));
   }
   WorkerOptions wo;
   wo.rig_name = rig.name;
@@ -142,7 +142,7 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
   }
   std::optional<appearance::Describer> describer;
   if (tracker && rig.tracking.options.appearance.enabled) {
-    MVPD_ASSIGN_OR_RETURN(appearance::Describer made, make_describer(rig));
+    MVPD_ASSIGN_OR_RETURN(appearance::Describer made, stage::make_describer(rig));
     describer.emplace(std::move(made));
     const auto& a = rig.tracking.options.appearance;
     spdlog::info("tracking appearance on: {} bone colours, weight {} mm, gate {}, window {}",
@@ -153,8 +153,8 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
   if (describer) d->worker_->set_describer(std::move(*describer));
   if (d->forwarder_) d->worker_->set_forwarder(d->forwarder_.get());
   if (rig.service.preview.enabled) {
-    MVPD_ASSIGN_OR_RETURN(d->preview_,
-                          PreviewEncoder::create(rig, to_transport_options(rig.transport)));
+    MVPD_ASSIGN_OR_RETURN(
+        d->preview_, PreviewEncoder::create(rig, transport::to_transport_options(rig.transport)));
     d->worker_->set_preview(d->preview_.get());
     spdlog::info("camera previews on: {} Hz, {} px wide, quality {}, topic {}",
                  rig.service.preview.rate_hz, rig.service.preview.width,
@@ -252,7 +252,7 @@ Status Daemon::check_duplicate_publishers() {
     return {};
   }
   const transport::WriterIdentity& self = publisher_->identity();
-  const std::string topic = to_transport_options(rig_.transport).pose_topic;
+  const std::string topic = transport::to_transport_options(rig_.transport).pose_topic;
   for (const auto& other : *others) {
     const bool reported = std::find(peers_reported_.begin(), peers_reported_.end(), other.guid) !=
                           peers_reported_.end();

@@ -1,26 +1,3 @@
-# mvpd::cli (exit statuses, load_rig_or_report, stop token and signals, percentile, atomic
-# output): unit tests, no child processes. Each test blocks signals in its own process.
-add_executable(service_cli_tests cli_test.cpp)
-target_link_libraries(service_cli_tests PRIVATE mvpd::cli mvpd_test_support)
-mvpd_timeout(limit 60)
-gtest_discover_tests(service_cli_tests TEST_PREFIX "service." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${limit})
-
-# mvpctl and its two helpers behind one name (help, dispatch, exit statuses, signals, ldd).
-if(TARGET mvpctl-capture AND TARGET mvpctl-model)
-  add_executable(service_mvpctl_tests mvpctl_test.cpp)
-  target_include_directories(service_mvpctl_tests PRIVATE ${PROJECT_SOURCE_DIR}/service/mvpctl)
-  target_link_libraries(service_mvpctl_tests PRIVATE mvpd::cli mvpd_test_support)
-  mvpd_test_paths(service_mvpctl_tests)
-  get_property(mvpd_have_fake_gige GLOBAL PROPERTY MVPD_CAPTURE_HAVE_GIGE)
-  if(mvpd_have_fake_gige)
-    target_compile_definitions(service_mvpctl_tests PRIVATE MVPD_HAVE_FAKE_GIGE=1)
-  endif()
-  add_dependencies(service_mvpctl_tests mvpctl mvpctl-capture mvpctl-model)
-  mvpd_timeout(limit 120)
-  gtest_discover_tests(service_mvpctl_tests TEST_PREFIX "service." DISCOVERY_TIMEOUT 60
-                       PROPERTIES TIMEOUT ${limit})
-endif()
-
 if(TARGET mvpd)
   add_executable(service_tests daemon_test.cpp latency_test.cpp health_test.cpp)
   target_link_libraries(service_tests PRIVATE mvpd::service mvpd_test_support nlohmann_json::nlohmann_json)
@@ -44,21 +21,6 @@ if(TARGET mvpd)
   mvpd_timeout(limit 300)
   gtest_discover_tests(service_demo_tracking_tests TEST_PREFIX "service." DISCOVERY_TIMEOUT 60
                        PROPERTIES RUN_SERIAL TRUE TIMEOUT ${limit})
-endif()
-
-# mvpctl predict (synthetic scenes and recordings -> the frames file mvpctl eval reads), on the
-# tiny training model: a few seconds each.
-if(TARGET mvpd::training AND TARGET mvpd::capture)
-  # RecordingSamples / SyntheticSamples live in mvpctl's sources: compiled in to test them directly.
-  add_executable(service_predict_tests predict_test.cpp ${PROJECT_SOURCE_DIR}/service/mvpctl/samples.cpp)
-  target_include_directories(service_predict_tests PRIVATE ${PROJECT_SOURCE_DIR}/service/mvpctl)
-  target_link_libraries(service_predict_tests PRIVATE mvpd::capture mvpd::config mvpd::training
-    mvpd_test_support nlohmann_json::nlohmann_json opencv_imgproc)
-  mvpd_test_paths(service_predict_tests)
-  add_dependencies(service_predict_tests mvpctl mvpctl-model)
-  mvpd_timeout(limit 120)
-  gtest_discover_tests(service_predict_tests TEST_PREFIX "service." DISCOVERY_TIMEOUT 60
-                       PROPERTIES TIMEOUT ${limit})
 endif()
 
 # The daemon's HTTP endpoints (/healthz, /metrics): the demo rig scraped by promtool and a real

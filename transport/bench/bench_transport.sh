@@ -9,7 +9,7 @@
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 build="${1:-$here/build}"
-mvpctl="$build/service/mvpctl"
+mvpctl="$build/mvpctl/mvpctl"
 [[ -x "$mvpctl" ]] || { echo "bench_transport: $mvpctl not built" >&2; exit 1; }
 # shellcheck source=../../scripts/lib/private_netns.sh
 source "$here/scripts/lib/private_netns.sh"

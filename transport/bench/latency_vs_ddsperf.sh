@@ -11,7 +11,7 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 build="${1:-$here/build}"
 secs="${2:-10}"
-mvpctl="$build/service/mvpctl"
+mvpctl="$build/mvpctl/mvpctl"
 [[ -x "$mvpctl" ]] || { echo "latency_vs_ddsperf: $mvpctl not built" >&2; exit 1; }
 command -v ddsperf > /dev/null || { echo "latency_vs_ddsperf: ddsperf not installed (cyclonedds-tools)" >&2; exit 1; }
 # shellcheck source=../../scripts/lib/private_netns.sh

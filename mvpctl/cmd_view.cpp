@@ -23,8 +23,8 @@
 #include "mvpd/cli/rig.hpp"
 #include "mvpd/cli/stop.hpp"
 #include "mvpd/http/server.hpp"
-#include "mvpd/service/transport_options.hpp"
 #include "mvpd/transport/options.hpp"
+#include "mvpd/transport/rig_options.hpp"
 #include "mvpd/viewer/hub.hpp"
 #include "mvpd/viewer/scene.hpp"
 
@@ -73,7 +73,7 @@ std::string find_assets(const std::string& flag) {
 
 void run_view(const ViewArgs& a) {
   const config::RigConfig rig = load_rig_or_fail(a.config_file, "--config");
-  transport::Options options = service::to_transport_options(rig.transport);
+  transport::Options options = transport::to_transport_options(rig.transport);
   if (!a.xml.empty()) {
     options.cyclonedds_xml = a.xml;
   } else if (a.loopback) {

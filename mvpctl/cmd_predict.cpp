@@ -1,7 +1,7 @@
 // mvpctl predict: run a model over a sequence with ground truth (the rig's synthetic scene, or a
 // recording of a synthetic rig) and write the frames file `mvpctl eval` reads
 // (docs/evaluation.md). The forward pass is the daemon's: the pipeline is built by
-// service::make_inference_pipeline and called with the same BGR views. The predictions are
+// stage::make_inference_pipeline and called with the same BGR views. The predictions are
 // tracked by default, by the tracker the daemon publishes through (mvpd::tracking, fed with each
 // frame set's capture time), so that `mvpctl eval --tracking` scores what a subscriber receives;
 // --no-tracking writes the network's raw output.
@@ -20,13 +20,12 @@
 
 #include <nlohmann/json.hpp>
 
-#include "../src/appearance_setup.hpp"
-#include "../src/inference_setup.hpp"
 #include "commands.hpp"
 #include "mvpd/appearance/describer.hpp"
 #include "mvpd/cli/output.hpp"
 #include "mvpd/cli/rig.hpp"
 #include "mvpd/inference/model/official_config.hpp"
+#include "mvpd/stage/setup.hpp"
 #include "mvpd/tracking/tracker.hpp"
 #include "samples.hpp"
 
@@ -253,7 +252,7 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
   rig.inference.device = a.device;
   rig.inference.threads = a.threads;
   rig.inference.precision = "fp32";
-  auto pipeline = service::make_inference_pipeline(rig, nullptr);
+  auto pipeline = stage::make_inference_pipeline(rig, nullptr);
   if (!pipeline.ok()) fail(pipeline.error());
   std::optional<tracking::Tracker> tracker;
   if (tracked) {
@@ -266,7 +265,7 @@ void run_predict(const PredictArgs& a, bool synthetic_flags_given) {
   // Whenever the rig's tracking has bones, so that the raw rows can be replayed with the cue on
   // or off (`mvpctl track`); the tracker reads them only with tracking.appearance.enabled.
   if (!rig.tracking.options.bones.empty()) {
-    auto d = service::make_describer(rig);
+    auto d = stage::make_describer(rig);
     if (!d.ok()) fail(d.error(), "appearance");
     describer.emplace(std::move(d).value());
   }

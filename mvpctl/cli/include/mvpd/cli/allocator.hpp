@@ -14,8 +14,8 @@
 // libraries: no-op, true).
 #pragma once
 
-namespace mvpd::service {
+namespace mvpd::cli {
 
 bool tune_allocator_for_tensors();
 
-}  // namespace mvpd::service
+}  // namespace mvpd::cli

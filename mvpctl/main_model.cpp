@@ -2,12 +2,12 @@
 // LibTorch. Users run it through mvpctl, which execs it with their arguments (dispatch.hpp); it
 // can also be run directly.
 #include "commands.hpp"
+#include "mvpd/cli/allocator.hpp"
 #include "mvpd/cli/openmp.hpp"
-#include "mvpd/service/allocator.hpp"
 
 int main(int argc, char** argv) {
   mvpd::cli::reexec_with_omp_wait_policy(argv);  // first: libgomp reads it when loaded
-  mvpd::service::tune_allocator_for_tensors();   // before any thread (LibTorch's pools) exists
+  mvpd::cli::tune_allocator_for_tensors();       // before any thread (LibTorch's pools) exists
   mvpd::cli::set_program_name("mvpctl");         // what the user typed
   CLI::App app{"mvpctl-model — the model commands of mvpctl (LibTorch)"};
   mvpd::cli::add_model_commands(app);

@@ -1,4 +1,4 @@
-#include "mvpd/service/allocator.hpp"
+#include "mvpd/cli/allocator.hpp"
 
 #include <limits>
 
@@ -6,7 +6,7 @@
 #include <malloc.h>
 #endif
 
-namespace mvpd::service {
+namespace mvpd::cli {
 
 bool tune_allocator_for_tensors() {
 #if defined(__GLIBC__)
@@ -24,4 +24,4 @@ bool tune_allocator_for_tensors() {
 #endif
 }
 
-}  // namespace mvpd::service
+}  // namespace mvpd::cli

@@ -22,7 +22,7 @@
 #include "mvpd/capture/synthetic.hpp"
 #include "mvpd/config/load.hpp"
 #include "mvpd_test/process.hpp"
-#include "samples.hpp"  // service/mvpctl: compiled into this test
+#include "samples.hpp"  // mvpctl/: compiled into this test
 
 namespace fs = std::filesystem;
 using nlohmann::json;

@@ -1,14 +1,16 @@
 // The one place where the rig YAML's transport section (config::TransportConfig) becomes
-// transport::Options. mvpctl and the mvpd daemon both use it. Header-only.
+// transport::Options. The mvpd daemon, mvpctl-transport and mvpctl-view use it. Header-only
+// (mvpd::transport_rig, transport/rig/): it sits beside mvpd::transport, not in it, because the
+// installed client library (mvpd::transport) must not depend on the rig schema.
 #pragma once
 
 #include "mvpd/config/rig.hpp"
 #include "mvpd/transport/options.hpp"
 
-namespace mvpd::service {
+namespace mvpd::transport {
 
-inline transport::Options to_transport_options(const config::TransportConfig& c) {
-  transport::Options o;
+inline Options to_transport_options(const config::TransportConfig& c) {
+  Options o;
   o.domain = c.domain;
   o.pose_topic = c.pose_topic;
   o.skeleton_topic = c.skeleton_topic;
@@ -17,8 +19,8 @@ inline transport::Options to_transport_options(const config::TransportConfig& c)
   o.frames_topic = c.frames_topic;
   o.ros2_compatible = c.ros2_compatible;
   o.qos.reliability = c.qos.reliability == config::Reliability::kReliable
-                          ? transport::Reliability::kReliable
-                          : transport::Reliability::kBestEffort;
+                          ? Reliability::kReliable
+                          : Reliability::kBestEffort;
   o.qos.history_depth = c.qos.history_depth;
   o.qos.deadline_ms = c.qos.deadline_ms;
   o.qos.liveliness_ms = c.qos.liveliness_ms;
@@ -27,4 +29,4 @@ inline transport::Options to_transport_options(const config::TransportConfig& c)
   return o;
 }
 
-}  // namespace mvpd::service
+}  // namespace mvpd::transport

@@ -1,6 +1,6 @@
 // Git-style dispatch: the subcommands that need LibTorch (mvpctl-model) or capture's OpenCV and
 // Aravis (mvpctl-capture) live in helper executables installed beside mvpctl (the same directory
-// as /proc/self/exe: build/service/ in the build tree, bindir when installed). mvpctl replaces
+// as /proc/self/exe: build/mvpctl/ in the build tree, bindir when installed). mvpctl replaces
 // itself with the helper (execv, same pid), passing every argument unchanged, argv[0] included,
 // so exit status, stdout/stderr, signals and `--help` are the helper's own and its usage line
 // reads "mvpctl infer ...".
