@@ -16,3 +16,4 @@ add_library(mvpd_base_headers INTERFACE)
 add_library(mvpd::base_headers ALIAS mvpd_base_headers)
 target_include_directories(mvpd_base_headers INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+add_subdirectory(json)

@@ -9,6 +9,6 @@ add_library(mvpd::calibration ALIAS mvpd_calibration)
 target_include_directories(mvpd_calibration PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(mvpd_calibration PUBLIC mvpd::base mvpd::config_yaml yaml-cpp PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(mvpd_calibration PUBLIC mvpd::base mvpd::config_yaml yaml-cpp PRIVATE mvpd::base_json)
 target_compile_options(mvpd_calibration PRIVATE -Wall -Wextra)
 add_subdirectory(solve)

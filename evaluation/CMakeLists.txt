@@ -13,7 +13,7 @@ add_library(mvpd::evaluation ALIAS mvpd_evaluation)
 target_include_directories(mvpd_evaluation PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(mvpd_evaluation PUBLIC mvpd::base nlohmann_json::nlohmann_json)
+target_link_libraries(mvpd_evaluation PUBLIC mvpd::base nlohmann_json::nlohmann_json PRIVATE mvpd::base_json)
 target_compile_options(mvpd_evaluation PRIVATE -Wall -Wextra)
 # The metrics must round exactly like numpy does: no fused multiply-add contraction, no fast-math.
 target_compile_options(mvpd_evaluation PRIVATE -ffp-contract=off -fno-fast-math)

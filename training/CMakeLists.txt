@@ -18,5 +18,5 @@ target_include_directories(mvpd_training PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(mvpd_training
   PUBLIC mvpd::base mvpd::calibration mvpd::inference mvpd::inference_core mvpd::inference_model opencv_core
-  PRIVATE yaml-cpp nlohmann_json::nlohmann_json spdlog::spdlog opencv_imgproc opencv_imgcodecs)
+  PRIVATE yaml-cpp mvpd::base_json spdlog::spdlog opencv_imgproc opencv_imgcodecs)
 target_compile_options(mvpd_training PRIVATE -Wall -Wextra -Wno-unused-parameter)

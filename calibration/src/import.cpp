@@ -8,6 +8,7 @@
 
 #include "mvpd/base/diagnostics.hpp"
 #include "mvpd/base/input_file.hpp"
+#include "mvpd/base/json/reader.hpp"
 #include "mvpd/calibration/yaml_io.hpp"
 #include "mvpd/config/yaml/reader.hpp"
 
@@ -28,17 +29,12 @@ Result<std::string> read_text(const std::string& path) {
 
 Result<json> read_json(const std::string& path) {
   MVPD_ASSIGN_OR_RETURN(std::string text, read_text(path));
-  try {
-    return json::parse(text);
-  } catch (const json::out_of_range&) {
-    return make_error(ErrorCode::kInvalidInput,
-                      path + ": not valid JSON (a number is out of range)");
-  } catch (const json::parse_error& e) {
-    const TextPosition at = text_position(text, e.byte > 0 ? e.byte - 1 : 0);
-    const int line = static_cast<int>(at.line), column = static_cast<int>(at.column);
-    return make_error(ErrorCode::kInvalidInput, path + ":" + std::to_string(line) + ":" +
-                                                    std::to_string(column) + ": not valid JSON");
+  ParsedJson parsed = parse_json(text);
+  if (parsed.error) {
+    return bad(parsed.error->place(path),
+               parsed.error->at ? "not valid JSON" : "not valid JSON (a number is out of range)");
   }
+  return std::move(parsed.value);
 }
 
 // Reads a rows x cols matrix from nested or flat JSON arrays at `where`.

@@ -21,6 +21,7 @@
 #include "mvpd/base/atomic_file.hpp"
 
 #include "mvpd/base/input_file.hpp"
+#include "mvpd/base/json/reader.hpp"
 #include "mvpd/capture/jpeg.hpp"
 
 namespace mvpd::capture {
@@ -365,12 +366,12 @@ Result<Recording> Recording::open(const std::string& dir_in) {
     }
     return manifest_text.error();
   }
-  json manifest;
-  try {
-    manifest = json::parse(*manifest_text);
-  } catch (const json::exception& e) {
-    return make_error(ErrorCode::kInvalidInput, manifest_path + ": not valid JSON: " + e.what());
+  ParsedJson parsed = parse_json(*manifest_text);
+  if (parsed.error) {
+    return make_error(ErrorCode::kInvalidInput,
+                      manifest_path + ": not valid JSON: " + parsed.error->what);
   }
+  json manifest = std::move(parsed.value);
   try {
     if (manifest.value("format", "") != "mvpd-recording") {
       return make_error(ErrorCode::kInvalidInput,

@@ -2,6 +2,7 @@
 
 #include "mvpd/base/diagnostics.hpp"
 #include "mvpd/base/input_file.hpp"
+#include "mvpd/base/json/reader.hpp"
 
 #include <cmath>
 #include <filesystem>
@@ -406,41 +407,23 @@ class Parser {
   bool saw_vis_ = false;
 };
 
-// "[json.exception.parse_error.101] parse error at line 1, column 2: syntax error ..." -> the
-// part after the first ": ".
-std::string strip_prefix(const std::string& what) {
-  const std::size_t colon = what.find(": ");
-  if (what.rfind("[json.exception.", 0) == 0 && colon != std::string::npos) {
-    return what.substr(colon + 2);
-  }
-  const std::size_t bracket = what.find("] ");
-  return bracket != std::string::npos ? what.substr(bracket + 2) : what;
-}
-
 }  // namespace
 
 Result<EvalInput> parse_eval_input(std::string_view text, const std::string& file,
                                    const InputOptions& options) {
-  json doc;
-  try {
-    doc = json::parse(text.begin(), text.end());
-  } catch (const json::parse_error& e) {
-    // e.byte is 1-based and points just past the offending character.
-    const TextPosition at = text_position(text, e.byte > 0 ? e.byte - 1 : 0);
-    return make_error(ErrorCode::kInvalidInput, file + ":" + std::to_string(at.line) + ":" +
-                                                    std::to_string(at.column) +
-                                                    ": invalid JSON: " + strip_prefix(e.what()));
-  } catch (const json::exception& e) {
-    // e.g. out_of_range 406, "number overflow parsing '1e400'": no position is known.
-    return make_error(ErrorCode::kInvalidInput, file + ": invalid JSON: " + strip_prefix(e.what()));
+  ParsedJson parsed = parse_json(text);
+  if (parsed.error) {
+    return make_error(ErrorCode::kInvalidInput,
+                      parsed.error->place(file) + ": invalid JSON: " + parsed.error->detail);
   }
+  json doc = std::move(parsed.value);
   // The parser checks types before every access; this is the choke point should one be missed.
   try {
     Parser parser(file, options);
     return parser.document(doc);
   } catch (const json::exception& e) {
     return make_error(ErrorCode::kInvalidInput,
-                      file + ": unexpected JSON content: " + strip_prefix(e.what()));
+                      file + ": unexpected JSON content: " + json_exception_text(e));
   }
 }
 

@@ -15,6 +15,7 @@
 
 #include "mvpd/base/diagnostics.hpp"
 #include "mvpd/base/input_file.hpp"
+#include "mvpd/base/json/reader.hpp"
 #include "mvpd/calibration/import.hpp"
 
 namespace mvpd::training {
@@ -44,15 +45,9 @@ bool is_file(const fs::path& p) {
 Result<json> read_json(const std::string& path) {
   MVPD_ASSIGN_OR_RETURN(const std::string text,
                         read_input_file(path, InputKind::kDatasetAnnotation));
-  try {
-    return json::parse(text);
-  } catch (const json::parse_error& e) {
-    const TextPosition at = text_position(text, e.byte > 0 ? e.byte - 1 : 0);
-    const int line = static_cast<int>(at.line), column = static_cast<int>(at.column);
-    return bad(path + ":" + std::to_string(line) + ":" + std::to_string(column), "not valid JSON");
-  } catch (const json::exception&) {
-    return bad(path, "not valid JSON");
-  }
+  ParsedJson parsed = parse_json(text);
+  if (parsed.error) return bad(parsed.error->place(path), "not valid JSON");
+  return std::move(parsed.value);
 }
 
 // The image the authors' loader pairs with a pose file: basename with "body3DScene" removed and
