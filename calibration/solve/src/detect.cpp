@@ -5,6 +5,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 namespace mvpd::calib {
@@ -111,6 +112,61 @@ BoardView CharucoDetector::detect(const std::uint8_t* pixels, int width, int hei
   std::vector<cv::Point2f> corners;
   std::vector<int> ids;
   cv::aruco::interpolateCornersCharuco(kept, kept_ids, image, impl_->board, corners, ids);
+  // interpolateCornersCharuco's own refinement shrinks its window to 3x3 pixels on small squares
+  // (its size is the distance to the nearest marker corner less 2 px), where cornerSubPix barely
+  // moves the corner; it then adds the half pixel of its convention all the same, so small views
+  // came out up to half a pixel off toward the bottom right (measured against the renderer's
+  // truth: 0.65 px rms with squares of 15-20 px, mean offset -0.24/-0.30 px after the shift).
+  // Each corner is therefore refined again here (cornerSubPix works in pixel-centre
+  // coordinates), with a window as large as the white margin between the chessboard corner and
+  // the markers allows (no marker edge inside it from 16 px squares on; at least 5x5 pixels),
+  // started from interpolateCornersCharuco's output as it is: 0.23 px rms against the truth on
+  // 15-20 px squares, 0.25 when started half a pixel up-left (where its shift says the corner is).
+  std::vector<cv::Point2f> board_points;
+  for (int id : ids) {
+    double x, y;
+    board_.corner_position(id, x, y);
+    board_points.emplace_back(static_cast<float>(x), static_cast<float>(y));
+  }
+  if (ids.size() >= 4) {
+    const cv::Mat H = cv::findHomography(board_points, corners, 0);
+    const double margin = 0.5 * (board_.square_mm - board_.marker_mm) / board_.square_mm;
+    const float s = static_cast<float>(board_.square_mm);
+    std::vector<int> refined_ids;
+    std::vector<cv::Point2f> refined, refined_board;
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      double square_px = 0;
+      if (!H.empty()) {
+        std::vector<cv::Point2f> q = {board_points[i], board_points[i] + cv::Point2f(s, 0),
+                                      board_points[i] + cv::Point2f(0, s)},
+                                 r;
+        cv::perspectiveTransform(q, r, H);
+        square_px = std::min(cv::norm(r[1] - r[0]), cv::norm(r[2] - r[0]));
+      }
+      if (!(square_px > 0)) {  // no homography: keep OpenCV's corner
+        refined.push_back(corners[i] - cv::Point2f(impl_->offset, impl_->offset));
+        refined_ids.push_back(ids[i]);
+        refined_board.push_back(board_points[i]);
+        continue;
+      }
+      const int win = std::clamp(static_cast<int>(std::lround(margin * square_px)), 2, 10);
+      std::vector<cv::Point2f> one = {corners[i]};
+      cv::cornerSubPix(
+          image, one, cv::Size(win, win), cv::Size(-1, -1),
+          cv::TermCriteria(cv::TermCriteria::MAX_ITER | cv::TermCriteria::EPS, 100, 0.001));
+      // A corner that wanders a quarter square away is not a clean chessboard corner.
+      if (!(cv::norm(one[0] - corners[i]) < 0.25 * square_px)) {
+        ++view.rejected_corners;
+        continue;
+      }
+      refined.push_back(one[0]);
+      refined_ids.push_back(ids[i]);
+      refined_board.push_back(board_points[i]);
+    }
+    corners.swap(refined);
+    ids.swap(refined_ids);
+    board_points.swap(refined_board);
+  }
   if (ids.size() < 4) {
     for (std::size_t i = 0; i < ids.size(); ++i) {
       view.ids.push_back(ids[i]);
@@ -121,12 +177,6 @@ BoardView CharucoDetector::detect(const std::uint8_t* pixels, int width, int hei
   // Consistency: the board is a plane, so its corners follow one homography up to the lens
   // distortion. A threshold of 4 % of the view's extent tolerates strong distortion and still
   // catches a corner placed from a wrong marker (at least a square away).
-  std::vector<cv::Point2f> board_points;
-  for (int id : ids) {
-    double x, y;
-    board_.corner_position(id, x, y);
-    board_points.emplace_back(static_cast<float>(x), static_cast<float>(y));
-  }
   const cv::Rect box = cv::boundingRect(corners);
   const double threshold = std::max(3.0, 0.04 * std::max(box.width, box.height));
   std::vector<unsigned char> inliers;
@@ -138,7 +188,7 @@ BoardView CharucoDetector::detect(const std::uint8_t* pixels, int width, int hei
       continue;
     }
     view.ids.push_back(ids[i]);
-    view.pixels.push_back({corners[i].x - impl_->offset, corners[i].y - impl_->offset});
+    view.pixels.push_back({corners[i].x, corners[i].y});
   }
   return view;
 }
