@@ -121,168 +121,182 @@ bool within(double d, double threshold) {
   return d < threshold;
 }
 
-}  // namespace
+// The GT and prediction track ids over the whole sequence, each with a dense index.
+struct TrackIds {
+  std::map<std::int64_t, std::size_t> gt, pred;  // id -> dense index
+};
 
-Result<TrackingMetrics> evaluate_tracking(const std::vector<Frame>& frames,
-                                          const TrackingOptions& options) {
-  const double t = options.threshold_mm;
-  if (!(std::isfinite(t) && t > 0 && t <= 1e9)) {
-    return bad("the tracking match threshold must be a number of mm in (0, 1e9], got " +
-               std::to_string(t));
-  }
-  MVPD_ASSIGN_OR_RETURN(std::vector<FrameView> views, build_views(frames, options));
-
-  TrackingMetrics m;
-  m.threshold_mm = t;
-  m.identities = !options.untracked_predictions;
-  m.frames = frames.size();
-  std::map<std::int64_t, std::size_t> gt_tracks, pred_tracks;  // id -> dense index
-  for (std::size_t fi = 0; fi < frames.size(); ++fi) {
-    const FrameView& v = views[fi];
+// Persons and tracks counted over all frames (m.gt_persons, pred_persons, gt_tracks, pred_tracks).
+TrackIds count_persons_and_tracks(const std::vector<FrameView>& views, TrackingMetrics& m) {
+  TrackIds ids;
+  for (const FrameView& v : views) {
     m.gt_persons += v.gts.size();
     m.pred_persons += v.preds.size();
-    for (const auto& [id, a] : v.gt_by_id) gt_tracks.emplace(id, gt_tracks.size());
-    for (const auto& [id, b] : v.pred_by_id) pred_tracks.emplace(id, pred_tracks.size());
+    for (const auto& [id, a] : v.gt_by_id) ids.gt.emplace(id, ids.gt.size());
+    for (const auto& [id, b] : v.pred_by_id) ids.pred.emplace(id, ids.pred.size());
   }
-  if (m.gt_persons == 0) {
-    return bad("no frame has a ground-truth person, so MOTA and IDF1 are undefined");
-  }
-  m.gt_tracks = gt_tracks.size();
-  m.pred_tracks = pred_tracks.size();
+  m.gt_tracks = ids.gt.size();
+  m.pred_tracks = ids.pred.size();
+  return ids;
+}
 
-  // --- CLEAR MOT, frame by frame.
-  std::map<std::int64_t, std::int64_t> previous;      // GT id -> pred id, previous frame
-  std::map<std::int64_t, std::int64_t> last_matched;  // GT id -> pred id, last frame it matched
+// What CLEAR MOT carries from one frame to the next.
+struct MotState {
   struct FragState {
     bool ever_tracked = false;
     bool in_gap = false;
   };
+  std::map<std::int64_t, std::int64_t> previous;      // GT id -> pred id, previous frame
+  std::map<std::int64_t, std::int64_t> last_matched;  // GT id -> pred id, last frame it matched
   std::map<std::int64_t, FragState> frag;
   double distance_sum = 0.0;
-  std::vector<double> cost;
-  for (std::size_t fi = 0; fi < frames.size(); ++fi) {
-    const Frame& frame = frames[fi];
-    FrameView& v = views[fi];
-    const std::size_t ng = v.gts.size(), np = v.preds.size();
-    std::vector<char> pred_used(np, 0);
-    std::vector<char> carried(ng, 0);
-    // Step 1: a correspondence of the previous frame stays while both exist and are within the
-    // threshold, even if another pairing would be closer (that is what makes it a track).
+  std::vector<double> cost;  // scratch of the assignment
+};
+
+// Step 1: a correspondence of the previous frame stays while both exist and are within the
+// threshold, even if another pairing would be closer (that is what makes it a track).
+void carry_correspondences(const Frame& frame, FrameView& v, const MotState& state, double t,
+                           std::vector<char>& pred_used, std::vector<char>& carried) {
+  for (std::size_t a = 0; a < v.gts.size(); ++a) {
+    const auto prev = state.previous.find(frame.gt[v.gts[a]].id);
+    if (prev == state.previous.end()) continue;
+    const auto b = v.pred_by_id.find(prev->second);
+    if (b == v.pred_by_id.end() || pred_used[b->second]) continue;
+    if (!within(v.d(a, b->second), t)) continue;
+    v.match[a] = static_cast<int>(b->second);
+    pred_used[b->second] = 1;
+    carried[a] = 1;
+  }
+}
+
+// Step 2: the rest by minimum total distance among the pairs within the threshold. A pair
+// outside costs more than all inside pairs together, so the assignment first maximises the
+// number of correspondences, then minimises their distance; outside pairs are dropped.
+void assign_the_rest(FrameView& v, double t, std::vector<double>& cost,
+                     std::vector<char>& pred_used) {
+  std::vector<std::size_t> rows, cols;
+  for (std::size_t a = 0; a < v.gts.size(); ++a)
+    if (v.match[a] < 0) rows.push_back(a);
+  for (std::size_t b = 0; b < v.preds.size(); ++b)
+    if (!pred_used[b]) cols.push_back(b);
+  if (rows.empty() || cols.empty()) return;
+  const double outside = t * static_cast<double>(std::min(rows.size(), cols.size()) + 1) + 1.0;
+  cost.assign(rows.size() * cols.size(), outside);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    for (std::size_t j = 0; j < cols.size(); ++j) {
+      const double d = v.d(rows[i], cols[j]);
+      if (within(d, t)) cost[i * cols.size() + j] = d;
+    }
+  }
+  for (const auto& [i, j] :
+       linear_sum_assignment(cost, static_cast<int>(rows.size()), static_cast<int>(cols.size()))) {
+    const std::size_t a = rows[static_cast<std::size_t>(i)];
+    const std::size_t b = cols[static_cast<std::size_t>(j)];
+    if (!within(v.d(a, b), t)) continue;
+    v.match[a] = static_cast<int>(b);
+    pred_used[b] = 1;
+  }
+}
+
+// Step 3: misses, fragmentations, matches, identity switches and false positives of the frame.
+void count_frame(std::size_t fi, const Frame& frame, const FrameView& v,
+                 const std::vector<char>& pred_used, const std::vector<char>& carried,
+                 MotState& state, TrackingMetrics& m) {
+  std::map<std::int64_t, std::int64_t> current;
+  for (std::size_t a = 0; a < v.gts.size(); ++a) {
+    const std::int64_t gid = frame.gt[v.gts[a]].id;
+    MotState::FragState& frag = state.frag[gid];
+    if (v.match[a] < 0) {
+      ++m.misses;
+      if (frag.ever_tracked) frag.in_gap = true;
+      continue;
+    }
+    if (frag.in_gap) ++m.fragmentations;  // tracked again after an interruption
+    frag.ever_tracked = true;
+    frag.in_gap = false;
+    const std::size_t b = static_cast<std::size_t>(v.match[a]);
+    TrackingMatch match;
+    match.frame_index = fi;
+    match.gt = v.gts[a];
+    match.row = v.preds[b];
+    match.distance_mm = v.d(a, b);
+    match.carried = carried[a] != 0;
+    ++m.matches;
+    state.distance_sum += match.distance_mm;
     if (m.identities) {
-      for (std::size_t a = 0; a < ng; ++a) {
-        const auto prev = previous.find(frame.gt[v.gts[a]].id);
-        if (prev == previous.end()) continue;
-        const auto b = v.pred_by_id.find(prev->second);
-        if (b == v.pred_by_id.end() || pred_used[b->second]) continue;
-        if (!within(v.d(a, b->second), t)) continue;
-        v.match[a] = static_cast<int>(b->second);
-        pred_used[b->second] = 1;
-        carried[a] = 1;
+      const std::int64_t pid = frame.pred[v.preds[b]].id;
+      const auto last = state.last_matched.find(gid);
+      if (last != state.last_matched.end() && last->second != pid) {
+        match.id_switch = true;
+        ++m.id_switches;
       }
+      state.last_matched[gid] = pid;
+      current[gid] = pid;
     }
-    // Step 2: the rest by minimum total distance among the pairs within the threshold. A pair
-    // outside costs more than all inside pairs together, so the assignment first maximises the
-    // number of correspondences, then minimises their distance; outside pairs are dropped.
-    std::vector<std::size_t> rows, cols;
-    for (std::size_t a = 0; a < ng; ++a)
-      if (v.match[a] < 0) rows.push_back(a);
-    for (std::size_t b = 0; b < np; ++b)
-      if (!pred_used[b]) cols.push_back(b);
-    if (!rows.empty() && !cols.empty()) {
-      const double outside = t * static_cast<double>(std::min(rows.size(), cols.size()) + 1) + 1.0;
-      cost.assign(rows.size() * cols.size(), outside);
-      for (std::size_t i = 0; i < rows.size(); ++i) {
-        for (std::size_t j = 0; j < cols.size(); ++j) {
-          const double d = v.d(rows[i], cols[j]);
-          if (within(d, t)) cost[i * cols.size() + j] = d;
-        }
-      }
-      for (const auto& [i, j] : linear_sum_assignment(cost, static_cast<int>(rows.size()),
-                                                      static_cast<int>(cols.size()))) {
-        const std::size_t a = rows[static_cast<std::size_t>(i)];
-        const std::size_t b = cols[static_cast<std::size_t>(j)];
-        if (!within(v.d(a, b), t)) continue;
-        v.match[a] = static_cast<int>(b);
-        pred_used[b] = 1;
-      }
-    }
-    // Step 3: count.
-    std::map<std::int64_t, std::int64_t> current;
-    for (std::size_t a = 0; a < ng; ++a) {
-      const std::int64_t gid = frame.gt[v.gts[a]].id;
-      FragState& state = frag[gid];
-      if (v.match[a] < 0) {
-        ++m.misses;
-        if (state.ever_tracked) state.in_gap = true;
-        continue;
-      }
-      if (state.in_gap) ++m.fragmentations;  // tracked again after an interruption
-      state.ever_tracked = true;
-      state.in_gap = false;
-      const std::size_t b = static_cast<std::size_t>(v.match[a]);
-      TrackingMatch match;
-      match.frame_index = fi;
-      match.gt = v.gts[a];
-      match.row = v.preds[b];
-      match.distance_mm = v.d(a, b);
-      match.carried = carried[a] != 0;
-      ++m.matches;
-      distance_sum += match.distance_mm;
-      if (m.identities) {
-        const std::int64_t pid = frame.pred[v.preds[b]].id;
-        const auto last = last_matched.find(gid);
-        if (last != last_matched.end() && last->second != pid) {
-          match.id_switch = true;
-          ++m.id_switches;
-        }
-        last_matched[gid] = pid;
-        current[gid] = pid;
-      }
-      m.match_list.push_back(match);
-    }
-    for (std::size_t b = 0; b < np; ++b)
-      if (!pred_used[b]) ++m.false_positives;
-    previous = std::move(current);
+    m.match_list.push_back(match);
   }
-  m.motp_mm = m.matches ? distance_sum / static_cast<double>(m.matches) : kNaN;
+  for (std::size_t b = 0; b < v.preds.size(); ++b)
+    if (!pred_used[b]) ++m.false_positives;
+  state.previous = std::move(current);
+}
 
-  // --- Identity metrics: IDTP of a (GT track, pred track) pair = frames where both exist within
-  // the threshold; one global assignment of GT tracks to pred tracks maximises the summed IDTP.
-  if (m.identities) {
-    m.mota = 1.0 - static_cast<double>(m.misses + m.false_positives + m.id_switches) /
-                       static_cast<double>(m.gt_persons);
-    const std::size_t gn = gt_tracks.size(), pn = pred_tracks.size();
-    std::vector<double> together(gn * pn, 0.0);
-    for (std::size_t fi = 0; fi < frames.size(); ++fi) {
-      const FrameView& v = views[fi];
-      for (std::size_t a = 0; a < v.gts.size(); ++a) {
-        const std::size_t gi = gt_tracks.at(frames[fi].gt[v.gts[a]].id);
-        for (std::size_t b = 0; b < v.preds.size(); ++b) {
-          if (!within(v.d(a, b), t)) continue;
-          together[gi * pn + pred_tracks.at(frames[fi].pred[v.preds[b]].id)] += 1.0;
-        }
-      }
-    }
-    if (gn > 0 && pn > 0) {
-      std::vector<double> negated(together.size());
-      for (std::size_t i = 0; i < together.size(); ++i) negated[i] = -together[i];
-      for (const auto& [i, j] :
-           linear_sum_assignment(negated, static_cast<int>(gn), static_cast<int>(pn))) {
-        m.idtp += static_cast<std::size_t>(
-            together[static_cast<std::size_t>(i) * pn + static_cast<std::size_t>(j)]);
-      }
-    }
-    m.idfn = m.gt_persons - m.idtp;
-    m.idfp = m.pred_persons - m.idtp;
-    m.idf1 = 2.0 * static_cast<double>(m.idtp) / static_cast<double>(m.gt_persons + m.pred_persons);
-    m.idp =
-        m.pred_persons ? static_cast<double>(m.idtp) / static_cast<double>(m.pred_persons) : kNaN;
-    m.idr = static_cast<double>(m.idtp) / static_cast<double>(m.gt_persons);
-  } else {
+// CLEAR MOT, frame by frame: fills every view's match and the counts, matches and MOTP of `m`.
+void clear_mot(const std::vector<Frame>& frames, std::vector<FrameView>& views, double t,
+               TrackingMetrics& m) {
+  MotState state;
+  for (std::size_t fi = 0; fi < frames.size(); ++fi) {
+    FrameView& v = views[fi];
+    std::vector<char> pred_used(v.preds.size(), 0);
+    std::vector<char> carried(v.gts.size(), 0);
+    if (m.identities) carry_correspondences(frames[fi], v, state, t, pred_used, carried);
+    assign_the_rest(v, t, state.cost, pred_used);
+    count_frame(fi, frames[fi], v, pred_used, carried, state, m);
+  }
+  m.motp_mm = m.matches ? state.distance_sum / static_cast<double>(m.matches) : kNaN;
+}
+
+// Identity metrics: IDTP of a (GT track, pred track) pair = frames where both exist within the
+// threshold; one global assignment of GT tracks to pred tracks maximises the summed IDTP. MOTA
+// too, which needs identities for its switches; all NaN for untracked predictions.
+void identity_metrics(const std::vector<Frame>& frames, const std::vector<FrameView>& views,
+                      double t, const TrackIds& ids, TrackingMetrics& m) {
+  if (!m.identities) {
     m.mota = m.idf1 = m.idp = m.idr = kNaN;
+    return;
   }
+  m.mota = 1.0 - static_cast<double>(m.misses + m.false_positives + m.id_switches) /
+                     static_cast<double>(m.gt_persons);
+  const std::size_t gn = ids.gt.size(), pn = ids.pred.size();
+  std::vector<double> together(gn * pn, 0.0);
+  for (std::size_t fi = 0; fi < frames.size(); ++fi) {
+    const FrameView& v = views[fi];
+    for (std::size_t a = 0; a < v.gts.size(); ++a) {
+      const std::size_t gi = ids.gt.at(frames[fi].gt[v.gts[a]].id);
+      for (std::size_t b = 0; b < v.preds.size(); ++b) {
+        if (!within(v.d(a, b), t)) continue;
+        together[gi * pn + ids.pred.at(frames[fi].pred[v.preds[b]].id)] += 1.0;
+      }
+    }
+  }
+  if (gn > 0 && pn > 0) {
+    std::vector<double> negated(together.size());
+    for (std::size_t i = 0; i < together.size(); ++i) negated[i] = -together[i];
+    for (const auto& [i, j] :
+         linear_sum_assignment(negated, static_cast<int>(gn), static_cast<int>(pn))) {
+      m.idtp += static_cast<std::size_t>(
+          together[static_cast<std::size_t>(i) * pn + static_cast<std::size_t>(j)]);
+    }
+  }
+  m.idfn = m.gt_persons - m.idtp;
+  m.idfp = m.pred_persons - m.idtp;
+  m.idf1 = 2.0 * static_cast<double>(m.idtp) / static_cast<double>(m.gt_persons + m.pred_persons);
+  m.idp = m.pred_persons ? static_cast<double>(m.idtp) / static_cast<double>(m.pred_persons) : kNaN;
+  m.idr = static_cast<double>(m.idtp) / static_cast<double>(m.gt_persons);
+}
 
-  // --- Jitter: second differences over three adjacent, evenly spaced entries.
+// Jitter: second differences over three adjacent, evenly spaced entries.
+void jitter(const std::vector<Frame>& frames, const std::vector<FrameView>& views,
+            TrackingMetrics& m) {
   double error_sum = 0.0, pred_sum = 0.0, gt_sum = 0.0;
   for (std::size_t fi = 1; fi + 1 < frames.size(); ++fi) {
     const std::int64_t h = frames[fi].frame - frames[fi - 1].frame;
@@ -341,6 +355,29 @@ Result<TrackingMetrics> evaluate_tracking(const std::vector<Frame>& frames,
   m.jitter_mm_per_frame2 = m.jitter_triples ? error_sum / triples : kNaN;
   m.pred_accel_mm_per_frame2 = m.jitter_triples ? pred_sum / triples : kNaN;
   m.gt_accel_mm_per_frame2 = m.jitter_triples ? gt_sum / triples : kNaN;
+}
+
+}  // namespace
+
+Result<TrackingMetrics> evaluate_tracking(const std::vector<Frame>& frames,
+                                          const TrackingOptions& options) {
+  const double t = options.threshold_mm;
+  if (!(std::isfinite(t) && t > 0 && t <= 1e9)) {
+    return bad("the tracking match threshold must be a number of mm in (0, 1e9], got " +
+               std::to_string(t));
+  }
+  MVPD_ASSIGN_OR_RETURN(std::vector<FrameView> views, build_views(frames, options));
+  TrackingMetrics m;
+  m.threshold_mm = t;
+  m.identities = !options.untracked_predictions;
+  m.frames = frames.size();
+  const TrackIds ids = count_persons_and_tracks(views, m);
+  if (m.gt_persons == 0) {
+    return bad("no frame has a ground-truth person, so MOTA and IDF1 are undefined");
+  }
+  clear_mot(frames, views, t, m);
+  identity_metrics(frames, views, t, ids, m);
+  jitter(frames, views, m);
   return m;
 }
 
