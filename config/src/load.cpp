@@ -1,6 +1,5 @@
 #include "mvpd/config/load.hpp"
 
-#include <arpa/inet.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -16,6 +15,7 @@
 #include "mvpd/calibration/import.hpp"
 #include "mvpd/calibration/yaml_io.hpp"
 #include "mvpd/config/yaml/reader.hpp"
+#include "schema.hpp"
 
 namespace mvpd::config {
 namespace fs = std::filesystem;
@@ -89,73 +89,6 @@ const std::map<std::string, std::vector<std::string>> kPixelFormats = {
     {"dds", {"rgb24"}},
 };
 const std::vector<std::string> kCalibrationRefKeys = {"file", "camera", "format"};
-const std::vector<std::string> kSyncKeys = {"tolerance_ms", "match",     "use_device_timestamps",
-                                            "incomplete",   "ring_size", "ring_policy",
-                                            "max_wait_ms"};
-const std::vector<std::string> kInferenceKeys = {"model_config", "checkpoint",      "device",
-                                                 "precision",    "score_threshold", "threads"};
-const std::vector<std::string> kTransportKeys = {"domain",
-                                                 "topics",
-                                                 "ros2_compatible",
-                                                 "qos",
-                                                 "cyclonedds_xml",
-                                                 "publish_timeout_ms",
-                                                 "allow_redundant_publishers"};
-const std::vector<std::string> kTopicKeys = {"poses", "skeleton", "status", "preview", "frames"};
-const std::vector<std::string> kQosKeys = {"reliability", "history_depth", "deadline_ms",
-                                           "liveliness_ms"};
-// The keys of TrackerOptions' fields (docs/tracking.md), plus the config's own `enabled`.
-const std::vector<std::string> kTrackingKeys = {"enabled",
-                                                "num_joints",
-                                                "joint_confidence_threshold",
-                                                "nms_distance_mm",
-                                                "nms_fuse",
-                                                "gate_mm",
-                                                "gate_growth_mm_per_s",
-                                                "rescue_s",
-                                                "new_track_min_score",
-                                                "confirm_hits",
-                                                "confirm_window",
-                                                "coast_s",
-                                                "delete_s",
-                                                "coast_age_ratio",
-                                                "extrapolate_s",
-                                                "include_tentative",
-                                                "filter",
-                                                "one_euro",
-                                                "kalman",
-                                                "bones",
-                                                "bone_tolerance",
-                                                "bone_outlier_weight",
-                                                "bone_warmup_hits",
-                                                "agreement_mm",
-                                                "confidence_time_constant_s",
-                                                "appearance"};
-const std::vector<std::string> kOneEuroKeys = {"min_cutoff_hz", "beta_per_mm", "d_cutoff_hz"};
-const std::vector<std::string> kKalmanKeys = {"process_noise_mm_s2", "measurement_noise_mm",
-                                              "initial_velocity_std_mm_s",
-                                              "output_process_noise_mm_s2"};
-const std::vector<std::string> kAppearanceKeys = {"enabled", "weight_mm", "gate", "min_bones",
-                                                  "window"};
-const std::vector<std::string> kServiceKeys = {
-    "role", "frames", "log_level", "watchdog_s", "metrics_interval_s", "preview", "http"};
-const std::vector<std::string> kFramesKeys = {"encoding", "jpeg_quality"};
-const std::vector<std::string> kPreviewKeys = {"enabled", "rate_hz", "width", "quality"};
-const std::vector<std::string> kServiceHttpKeys = {"listen"};
-
-// "HOST:PORT" with an IPv4 literal and a port 0-65535 (what the HTTP server binds; the http module
-// checks the same when it starts), or "".
-bool valid_listen_address(const std::string& s) {
-  if (s.empty()) return true;
-  const std::size_t colon = s.rfind(':');
-  if (colon == std::string::npos || colon == 0 || colon + 1 >= s.size() || s.size() - colon > 6)
-    return false;
-  for (std::size_t i = colon + 1; i < s.size(); ++i)
-    if (s[i] < '0' || s[i] > '9') return false;
-  if (std::stoi(s.substr(colon + 1)) > 65535) return false;
-  in_addr addr{};
-  return ::inet_pton(AF_INET, s.substr(0, colon).c_str(), &addr) == 1;
-}
 
 class Loader {
  public:
@@ -601,187 +534,56 @@ class Loader {
     }
   }
 
+  // The sections declared in schema.cpp: their keys, reads and checks come from the tables.
+  schema::ReadContext context() {
+    return schema::ReadContext{reader_,
+                               [this](const std::string& p) { return resolve_path(p); },
+                               [this](const YAML::Node& node, const std::string& what,
+                                      InputKind kind) { return existing_file(node, what, kind); },
+                               nullptr,
+                               nullptr,
+                               ""};
+  }
+
   void parse_sync(const YAML::Node& node) {
-    if (!reader_.expect_map(node, "sync")) return;
-    reader_.check_keys(node, kSyncKeys, "sync");
-    SyncConfig& s = rig_.sync;
-    if (node["tolerance_ms"])
-      if (auto v = reader_.number(node["tolerance_ms"], "sync.tolerance_ms", 0, 10000))
-        s.tolerance_ms = *v;
-    if (node["max_wait_ms"])
-      if (auto v = reader_.number(node["max_wait_ms"], "sync.max_wait_ms", 0, 60000))
-        s.max_wait_ms = *v;
-    if (node["match"])
-      if (auto v = reader_.choice(node["match"], "sync.match", {"timestamp", "trigger"}))
-        s.match = *v == "trigger" ? SyncMatch::kTrigger : SyncMatch::kTimestamp;
-    if (node["use_device_timestamps"])
-      if (auto v = reader_.boolean(node["use_device_timestamps"], "sync.use_device_timestamps"))
-        s.use_device_timestamps = *v;
-    if (node["incomplete"])
-      if (auto v = reader_.choice(node["incomplete"], "sync.incomplete", {"drop", "partial"}))
-        s.incomplete = *v == "partial" ? IncompletePolicy::kPartial : IncompletePolicy::kDrop;
-    if (node["ring_size"])
-      if (auto v = reader_.integer(node["ring_size"], "sync.ring_size", 1, 1024)) s.ring_size = *v;
-    if (node["ring_policy"])
-      if (auto v = reader_.choice(node["ring_policy"], "sync.ring_policy", {"latest", "lossless"}))
-        s.ring_policy = *v == "latest" ? RingPolicy::kKeepNewest : RingPolicy::kBlockProducer;
+    schema::ReadContext ctx = context();
+    schema::sync_table().read_map(ctx, node, "sync", rig_.sync);
   }
 
   void parse_inference(const YAML::Node& node, const YAML::Node& cameras_node) {
+    schema::ReadContext ctx = context();
+    ctx.model_config_read = [&](const YAML::Node& at, const std::string& path) {
+      if (!options_.model_views) return;
+      // The caller reads the model file (inference owns its format); config only checks that
+      // the rig fits it, at the place a user would fix.
+      Result<int> views = options_.model_views(path);
+      if (!views.ok()) {
+        reader_.error(at, "inference.model_config: " + views.error().message);
+        return;
+      }
+      rig_.inference.model_views = *views;
+      const int cameras = static_cast<int>(rig_.cameras.size());
+      if (cameras > 0 && cameras != *views) {
+        reader_.error(cameras_node, "the rig has " + std::to_string(cameras) +
+                                        " cameras but the model in '" + path + "' takes " +
+                                        std::to_string(*views) + " views");
+      }
+    };
     if (!reader_.expect_map(node, "inference")) return;
-    reader_.check_keys(node, kInferenceKeys, "inference");
-    InferenceConfig& s = rig_.inference;
-    s.enabled = true;
-    if (!node["model_config"]) reader_.error(node, "inference needs 'model_config'");
-    if (!node["checkpoint"]) reader_.error(node, "inference needs 'checkpoint'");
-    if (node["model_config"]) {
-      if (auto p = existing_file(node["model_config"], "inference.model_config",
-                                 InputKind::kModelConfig)) {
-        s.model_config = *p;
-        if (options_.model_views) {
-          // The caller reads the model file (inference owns its format); config only checks that
-          // the rig fits it, at the place a user would fix.
-          Result<int> views = options_.model_views(*p);
-          if (!views.ok()) {
-            reader_.error(node["model_config"], "inference.model_config: " + views.error().message);
-          } else {
-            s.model_views = *views;
-            const int cameras = static_cast<int>(rig_.cameras.size());
-            if (cameras > 0 && cameras != *views) {
-              reader_.error(cameras_node, "the rig has " + std::to_string(cameras) +
-                                              " cameras but the model in '" + *p + "' takes " +
-                                              std::to_string(*views) + " views");
-            }
-          }
-        }
-      }
-    }
-    if (node["checkpoint"])
-      if (auto p =
-              existing_file(node["checkpoint"], "inference.checkpoint", InputKind::kCheckpoint))
-        s.checkpoint = *p;
-    if (node["device"]) {
-      if (auto v = reader_.string(node["device"], "inference.device")) {
-        static const std::regex kDevice("cpu|cuda(:[0-9]{1,2})?");
-        if (!std::regex_match(*v, kDevice))
-          reader_.error(node["device"],
-                        "inference.device must be cpu, cuda or cuda:N, not '" + *v + "'");
-        s.device = *v;
-      }
-    }
-    if (node["precision"])
-      if (auto v =
-              reader_.choice(node["precision"], "inference.precision", {"fp32", "fp16", "bf16"})) {
-        s.precision = *v;
-        if (*v == "fp16" && s.device == "cpu")
-          reader_.error(node["precision"], "inference.precision fp16 needs a cuda device");
-      }
-    if (node["score_threshold"])
-      if (auto v = reader_.number(node["score_threshold"], "inference.score_threshold", 0, 1))
-        s.score_threshold = *v;
-    if (node["threads"])
-      if (auto v = reader_.integer(node["threads"], "inference.threads", 0, 256)) s.threads = *v;
+    rig_.inference.enabled = true;
+    reader_.check_keys(node, schema::inference_table().keys(), "inference");
+    schema::inference_table().read_fields(ctx, node, "inference.", rig_.inference);
   }
 
-  // Types are checked here (YamlReader); ranges only by the tracker's option_problems(), the one
-  // statement of what the tracker accepts, each problem placed at the key it names.
+  // Types are checked by the table (YamlReader); ranges only by the tracker's option_problems(),
+  // the one statement of what the tracker accepts, each problem placed at the key it names.
   void parse_tracking(const YAML::Node& node) {
-    if (!reader_.expect_map(node, "tracking")) return;
-    reader_.check_keys(node, kTrackingKeys, "tracking");
-    TrackingConfig& t = rig_.tracking;
-    tracking::TrackerOptions& o = t.options;
-    // Field key (as option_problems() names it) -> the node it was read from. Nodes are stored
-    // by copy construction only: assigning a YAML::Node would overwrite the document.
+    // Field key (as option_problems() names it) -> the node it was read from.
     std::map<std::string, YAML::Node> at;
-    // Wide bounds: only what the type can hold; the tracker's checks give the real ranges.
-    constexpr double kHuge = 1e300;
-    constexpr double kFloatMax = 3.0e38;
-    auto flag = [&](const YAML::Node& map, const std::string& prefix, const char* key, bool& out) {
-      if (!map[key]) return;
-      at.emplace(prefix + key, map[key]);
-      if (auto v = reader_.boolean(map[key], "tracking." + prefix + key)) out = *v;
-    };
-    auto real = [&](const YAML::Node& map, const std::string& prefix, const char* key,
-                    double& out) {
-      if (!map[key]) return;
-      at.emplace(prefix + key, map[key]);
-      if (auto v = reader_.number(map[key], "tracking." + prefix + key, -kHuge, kHuge)) out = *v;
-    };
-    auto real32 = [&](const YAML::Node& map, const char* key, float& out) {
-      if (!map[key]) return;
-      at.emplace(key, map[key]);
-      if (auto v = reader_.number(map[key], std::string("tracking.") + key, -kFloatMax, kFloatMax))
-        out = static_cast<float>(*v);
-    };
-    auto whole = [&](const YAML::Node& map, const char* key, int& out) {
-      if (!map[key]) return;
-      at.emplace(key, map[key]);
-      if (auto v = reader_.integer(map[key], std::string("tracking.") + key, INT_MIN, INT_MAX))
-        out = static_cast<int>(*v);
-    };
-    flag(node, "", "enabled", t.enabled);
-    whole(node, "num_joints", o.num_joints);
-    real32(node, "joint_confidence_threshold", o.joint_confidence_threshold);
-    real(node, "", "nms_distance_mm", o.nms_distance_mm);
-    flag(node, "", "nms_fuse", o.nms_fuse);
-    real(node, "", "gate_mm", o.gate_mm);
-    real(node, "", "gate_growth_mm_per_s", o.gate_growth_mm_per_s);
-    real(node, "", "rescue_s", o.rescue_s);
-    real32(node, "new_track_min_score", o.new_track_min_score);
-    whole(node, "confirm_hits", o.confirm_hits);
-    whole(node, "confirm_window", o.confirm_window);
-    real(node, "", "coast_s", o.coast_s);
-    real(node, "", "delete_s", o.delete_s);
-    real(node, "", "coast_age_ratio", o.coast_age_ratio);
-    real(node, "", "extrapolate_s", o.extrapolate_s);
-    flag(node, "", "include_tentative", o.include_tentative);
-    if (node["filter"]) {
-      at.emplace("filter", node["filter"]);
-      if (auto v = reader_.choice(node["filter"], "tracking.filter", {"kalman", "one_euro"}))
-        o.filter = *v == "kalman" ? tracking::FilterType::kKalman : tracking::FilterType::kOneEuro;
-    }
-    if (node["one_euro"] && reader_.expect_map(node["one_euro"], "tracking.one_euro")) {
-      const YAML::Node e = node["one_euro"];
-      reader_.check_keys(e, kOneEuroKeys, "tracking.one_euro");
-      real(e, "one_euro.", "min_cutoff_hz", o.one_euro.min_cutoff_hz);
-      real(e, "one_euro.", "beta_per_mm", o.one_euro.beta_per_mm);
-      real(e, "one_euro.", "d_cutoff_hz", o.one_euro.d_cutoff_hz);
-    }
-    if (node["kalman"] && reader_.expect_map(node["kalman"], "tracking.kalman")) {
-      const YAML::Node k = node["kalman"];
-      reader_.check_keys(k, kKalmanKeys, "tracking.kalman");
-      real(k, "kalman.", "process_noise_mm_s2", o.kalman.process_noise_mm_s2);
-      real(k, "kalman.", "measurement_noise_mm", o.kalman.measurement_noise_mm);
-      real(k, "kalman.", "initial_velocity_std_mm_s", o.kalman.initial_velocity_std_mm_s);
-      real(k, "kalman.", "output_process_noise_mm_s2", o.kalman.output_process_noise_mm_s2);
-    }
-    if (node["bones"]) {
-      parse_bones(node["bones"], o, at);
-    } else if (o.num_joints != tracking::TrackerOptions{}.num_joints) {
-      // The default bones are the 15-joint skeleton's; another skeleton has no default.
-      o.bones.clear();
-    }
-    real(node, "", "bone_tolerance", o.bone_tolerance);
-    real(node, "", "bone_outlier_weight", o.bone_outlier_weight);
-    whole(node, "bone_warmup_hits", o.bone_warmup_hits);
-    real(node, "", "agreement_mm", o.agreement_mm);
-    real(node, "", "confidence_time_constant_s", o.confidence_time_constant_s);
-    if (node["appearance"] && reader_.expect_map(node["appearance"], "tracking.appearance")) {
-      const YAML::Node a = node["appearance"];
-      reader_.check_keys(a, kAppearanceKeys, "tracking.appearance");
-      flag(a, "appearance.", "enabled", o.appearance.enabled);
-      real(a, "appearance.", "weight_mm", o.appearance.weight_mm);
-      real(a, "appearance.", "gate", o.appearance.gate);
-      if (a["min_bones"]) {
-        at.emplace("appearance.min_bones", a["min_bones"]);
-        if (auto v =
-                reader_.integer(a["min_bones"], "tracking.appearance.min_bones", INT_MIN, INT_MAX))
-          o.appearance.min_bones = static_cast<int>(*v);
-      }
-      real(a, "appearance.", "window", o.appearance.window);
-    }
-
-    for (const auto& p : tracking::option_problems(o)) {
+    schema::ReadContext ctx = context();
+    ctx.placed = &at;
+    if (!schema::tracking_table().read_map(ctx, node, "tracking", rig_.tracking)) return;
+    for (const auto& p : tracking::option_problems(rig_.tracking.options)) {
       const YAML::Node* where = &node;
       auto placed = [&](const std::string& field) {
         auto it = at.find(field);
@@ -808,182 +610,14 @@ class Loader {
     }
   }
 
-  // `bones: skeleton` (the published 15-joint skeleton) or a list of [a, b] joint pairs.
-  void parse_bones(const YAML::Node& b, tracking::TrackerOptions& o,
-                   std::map<std::string, YAML::Node>& at) {
-    at.emplace("bones", b);
-    if (b.IsScalar()) {
-      if (reader_.choice(b, "tracking.bones (or a list of [a, b] joint pairs)", {"skeleton"}))
-        o.bones = tracking::panoptic15_bones();
-      return;
-    }
-    if (!reader_.expect_sequence(b, "tracking.bones (skeleton or a list of [a, b] joint pairs)"))
-      return;
-    o.bones.clear();
-    for (std::size_t i = 0; i < b.size(); ++i) {
-      const YAML::Node pair = b[i];
-      const std::string what = "tracking.bones[" + std::to_string(i) + "]";
-      if (!pair.IsSequence() || pair.size() != 2) {
-        reader_.error(pair, what + " must be a pair [a, b] of joint indices");
-        continue;
-      }
-      auto first = reader_.integer(pair[0], what + "[0]", INT_MIN, INT_MAX);
-      auto second = reader_.integer(pair[1], what + "[1]", INT_MIN, INT_MAX);
-      if (!first || !second) continue;
-      // Keyed by its index in o.bones, which option_problems() names.
-      at.emplace("bones[" + std::to_string(o.bones.size()) + "]", pair);
-      o.bones.emplace_back(static_cast<int>(*first), static_cast<int>(*second));
-    }
-  }
-
   void parse_transport(const YAML::Node& node) {
-    if (!reader_.expect_map(node, "transport")) return;
-    reader_.check_keys(node, kTransportKeys, "transport");
-    TransportConfig& s = rig_.transport;
-    // DDS maps domain ids to UDP ports; ids above 232 overflow the port range.
-    if (node["domain"])
-      if (auto v = reader_.integer(node["domain"], "transport.domain", 0, 232)) s.domain = *v;
-    if (node["topics"] && reader_.expect_map(node["topics"], "transport.topics")) {
-      const YAML::Node t = node["topics"];
-      reader_.check_keys(t, kTopicKeys, "transport.topics");
-      static const std::regex kTopic("[A-Za-z_][A-Za-z0-9_/]{0,200}");
-      auto topic = [&](const char* key, std::string& out) {
-        if (!t[key]) return;
-        auto v = reader_.string(t[key], std::string("transport.topics.") + key);
-        if (!v) return;
-        if (!std::regex_match(*v, kTopic)) {
-          reader_.error(t[key], std::string("transport.topics.") + key + " '" + *v +
-                                    "' must start with a letter or '_' and hold only letters, "
-                                    "digits, '_' and '/'");
-          return;
-        }
-        out = *v;
-      };
-      topic("poses", s.pose_topic);
-      topic("skeleton", s.skeleton_topic);
-      topic("status", s.status_topic);
-      topic("preview", s.preview_topic);
-      topic("frames", s.frames_topic);
-    }
-    if (node["ros2_compatible"])
-      if (auto v = reader_.boolean(node["ros2_compatible"], "transport.ros2_compatible"))
-        s.ros2_compatible = *v;
-    if (node["qos"] && reader_.expect_map(node["qos"], "transport.qos")) {
-      const YAML::Node q = node["qos"];
-      reader_.check_keys(q, kQosKeys, "transport.qos");
-      if (q["reliability"])
-        if (auto v = reader_.choice(q["reliability"], "transport.qos.reliability",
-                                    {"best-effort", "reliable"}))
-          s.qos.reliability = *v == "reliable" ? Reliability::kReliable : Reliability::kBestEffort;
-      if (q["history_depth"])
-        if (auto v = reader_.integer(q["history_depth"], "transport.qos.history_depth", 1, 10000))
-          s.qos.history_depth = *v;
-      if (q["deadline_ms"])
-        if (auto v = reader_.number(q["deadline_ms"], "transport.qos.deadline_ms", 0, 3.6e6))
-          s.qos.deadline_ms = *v;
-      if (q["liveliness_ms"])
-        if (auto v = reader_.number(q["liveliness_ms"], "transport.qos.liveliness_ms", 0, 3.6e6))
-          s.qos.liveliness_ms = *v;
-    }
-    if (node["cyclonedds_xml"]) {
-      if (auto v = reader_.string(node["cyclonedds_xml"], "transport.cyclonedds_xml")) {
-        const bool inline_xml = v->find('<') != std::string::npos;
-        if (inline_xml) {
-          s.cyclonedds_xml = *v;
-        } else {
-          std::string p = v->rfind("file://", 0) == 0 ? v->substr(7) : *v;
-          p = resolve_path(p);
-          // Cyclone DDS reads the file itself: check here that it is a regular file of sane
-          // size, so a FIFO or device never reaches it.
-          Status usable = check_input_file(p, InputKind::kDdsConfig);
-          if (!usable.ok() && usable.error().code == ErrorCode::kNotFound) {
-            reader_.error(node["cyclonedds_xml"], "transport.cyclonedds_xml: file '" + p +
-                                                      "' does not exist (inline XML must start "
-                                                      "with '<')");
-          } else if (!usable.ok()) {
-            reader_.error(node["cyclonedds_xml"],
-                          "transport.cyclonedds_xml: " + usable.error().message);
-          }
-          s.cyclonedds_xml = "file://" + p;
-        }
-      }
-    }
-    if (node["publish_timeout_ms"])
-      if (auto v =
-              reader_.number(node["publish_timeout_ms"], "transport.publish_timeout_ms", 0, 1000))
-        s.publish_timeout_ms = *v;
-    if (node["allow_redundant_publishers"])
-      if (auto v = reader_.boolean(node["allow_redundant_publishers"],
-                                   "transport.allow_redundant_publishers"))
-        s.allow_redundant_publishers = *v;
+    schema::ReadContext ctx = context();
+    schema::transport_table().read_map(ctx, node, "transport", rig_.transport);
   }
 
   void parse_service(const YAML::Node& node) {
-    if (!reader_.expect_map(node, "service")) return;
-    reader_.check_keys(node, kServiceKeys, "service");
-    ServiceConfig& s = rig_.service;
-    if (node["role"])
-      if (auto v = reader_.choice(node["role"], "service.role", {"all", "capture", "inference"}))
-        s.role = *v == "capture"     ? ServiceRole::kCapture
-                 : *v == "inference" ? ServiceRole::kInference
-                                     : ServiceRole::kAll;
-    if (const YAML::Node f = node["frames"]) {
-      if (reader_.expect_map(f, "service.frames")) {
-        reader_.check_keys(f, kFramesKeys, "service.frames");
-        if (f["encoding"])
-          if (auto v = reader_.choice(f["encoding"], "service.frames.encoding", {"jpeg", "raw"}))
-            s.frames.encoding = *v == "raw" ? FrameEncoding::kRaw : FrameEncoding::kJpeg;
-        if (f["jpeg_quality"])
-          if (auto v = reader_.integer(f["jpeg_quality"], "service.frames.jpeg_quality", 1, 100))
-            s.frames.jpeg_quality = static_cast<int>(*v);
-      }
-    }
-    if (node["log_level"])
-      if (auto v = reader_.choice(node["log_level"], "service.log_level",
-                                  {"trace", "debug", "info", "warn", "error", "critical", "off"}))
-        s.log_level = *v;
-    if (node["watchdog_s"])
-      if (auto v = reader_.number(node["watchdog_s"], "service.watchdog_s", 0.1, 3600))
-        s.watchdog_s = *v;
-    if (node["metrics_interval_s"])
-      if (auto v =
-              reader_.number(node["metrics_interval_s"], "service.metrics_interval_s", 0.1, 3600))
-        s.metrics_interval_s = *v;
-    if (const YAML::Node http = node["http"]) {
-      if (reader_.expect_map(http, "service.http")) {
-        reader_.check_keys(http, kServiceHttpKeys, "service.http");
-        if (http["listen"]) {
-          if (auto v = reader_.string(http["listen"], "service.http.listen")) {
-            if (valid_listen_address(*v)) {
-              s.http_listen = *v;
-            } else {
-              reader_.error(http["listen"],
-                            "service.http.listen: '" + *v +
-                                "' is not HOST:PORT with an IPv4 address and a port 0-65535 "
-                                "(e.g. 127.0.0.1:9464), or '' to turn the endpoints off");
-            }
-          }
-        }
-      }
-    }
-    if (node["preview"]) parse_preview(node["preview"]);
-  }
-
-  void parse_preview(const YAML::Node& node) {
-    if (!reader_.expect_map(node, "service.preview")) return;
-    reader_.check_keys(node, kPreviewKeys, "service.preview");
-    PreviewConfig& p = rig_.service.preview;
-    if (node["enabled"])
-      if (auto v = reader_.boolean(node["enabled"], "service.preview.enabled")) p.enabled = *v;
-    if (node["rate_hz"])
-      if (auto v = reader_.number(node["rate_hz"], "service.preview.rate_hz", 0.1, 30))
-        p.rate_hz = *v;
-    if (node["width"])
-      if (auto v = reader_.integer(node["width"], "service.preview.width", 16, 4096))
-        p.width = static_cast<int>(*v);
-    if (node["quality"])
-      if (auto v = reader_.integer(node["quality"], "service.preview.quality", 1, 100))
-        p.quality = static_cast<int>(*v);
+    schema::ReadContext ctx = context();
+    schema::service_table().read_map(ctx, node, "service", rig_.service);
   }
 
   // service.role against the rest of the file: a capture node publishes its own cameras only,

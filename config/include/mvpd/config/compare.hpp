@@ -1,5 +1,6 @@
 // Which settings of a rig can change while mvpd runs (SIGHUP reload) and which need a restart.
-// Every field of every schema struct is classified here, beside the schema, so that a new field
+// Every field of every schema struct is classified beside the schema (the field tables of
+// config/src/schema.cpp; the rig, camera and source fields in compare.cpp), so that a new field
 // cannot be forgotten: tests/config/compare_test.cpp counts each struct's fields at compile time
 // and fails when the comparison classifies a different number.
 //
@@ -46,6 +47,10 @@ RigDiff compare(const RigConfig& old, const RigConfig& now);
 inline bool restart_needed(const RigConfig& old, const RigConfig& now) {
   return compare(old, now).restart_needed();
 }
+
+// Copies every hot field (Reload::kHot) of `now` into `running`: what the daemon does on reload
+// once it has applied those fields, so that the next reload compares against what runs.
+void take_hot(RigConfig& running, const RigConfig& now);
 
 // For the completeness test: per schema struct ("RigConfig", "SourceOptions", "GigeOptions", ...)
 // the number of its fields compare() classifies. Computed by running the comparison itself over
