@@ -1,9 +1,10 @@
-// mvpctl's subcommands and the four programs that implement them. Users only ever type
+// mvpctl's subcommands and the six programs that implement them. Users only ever type
 // `mvpctl <subcommand>`: the light `mvpctl` (no LibTorch, OpenCV, Aravis or Cyclone DDS, so it
-// starts in a few milliseconds) implements config, calib and eval and runs the helpers for the
-// rest, git-style (dispatch.hpp): `mvpctl-transport` links Cyclone DDS (which loads OpenSSL and
-// iceoryx: about 10 ms per start, half the light binary's budget), `mvpctl-capture` links capture
-// (OpenCV, Aravis), `mvpctl-model` links LibTorch.
+// starts in a few milliseconds) implements config, calib import and show, eval and track and runs
+// the helpers for the rest, git-style (dispatch.hpp): `mvpctl-transport` links Cyclone DDS (which
+// loads OpenSSL and iceoryx: about 10 ms per start, half the light binary's budget), `mvpctl-view`
+// the viewer and the HTTP server, `mvpctl-capture` capture (OpenCV, Aravis), `mvpctl-calib` the
+// ChArUco solve (OpenCV aruco, Ceres), `mvpctl-model` LibTorch.
 //
 // Each add_*_commands() registers one module's subcommands on an app; a subcommand reports
 // failure through fail() (mvpd/cli/exit.hpp: one line on stderr, exit status from base's table).
@@ -19,7 +20,7 @@ namespace mvpd::cli {
 struct CommandInfo {
   const char* name;
   const char* description;  // the one line `mvpctl --help` prints
-  const char* program;      // the executable: mvpctl, mvpctl-transport, -capture or -model
+  const char* program;      // the executable: mvpctl, mvpctl-transport, -view, -capture or -model
 };
 
 // Every subcommand, in the order `mvpctl --help` lists them. The programs register their own

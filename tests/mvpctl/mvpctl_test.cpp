@@ -1,5 +1,5 @@
-// mvpctl as three executables behind one name: the light mvpctl (no LibTorch, OpenCV, Aravis)
-// runs mvpctl-capture and mvpctl-model for their subcommands, git-style. Run inside
+// mvpctl as executables behind one name: the light mvpctl (no LibTorch, OpenCV, Aravis) runs
+// its helpers (here mvpctl-capture and mvpctl-model) for their subcommands, git-style. Run inside
 // scripts/test.sh's network namespace (record starts camera threads, fake-gige binds loopback).
 #include <gtest/gtest.h>
 #include <signal.h>
