@@ -17,7 +17,8 @@ add_executable(mvpctl
   cmd_config.cpp
   cmd_calib.cpp
   cmd_eval.cpp
-  cmd_track.cpp)
+  cmd_track.cpp
+  frames_file.cpp)
 target_link_libraries(mvpctl PRIVATE mvpd::cli mvpd::config mvpd::calibration mvpd::evaluation
   mvpd::inference_model mvpd::tracking mvpd::base CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog)
 get_property(mvpd_have_fake_gige GLOBAL PROPERTY MVPD_CAPTURE_HAVE_GIGE)
@@ -75,7 +76,7 @@ if(TARGET mvpd::inference)
   # truth -> the file mvpctl eval reads). samples.cpp wires capture's synthetic scene and
   # recordings to training's SampleSource.
   if(TARGET mvpd::training AND TARGET mvpd::capture)
-    target_sources(mvpctl-model PRIVATE cmd_train.cpp samples.cpp cmd_predict.cpp)
+    target_sources(mvpctl-model PRIVATE cmd_train.cpp samples.cpp cmd_predict.cpp frames_file.cpp)
     target_link_libraries(mvpctl-model PRIVATE mvpd::training mvpd::capture mvpd::stage
       mvpd::tracking mvpd::appearance)
   endif()

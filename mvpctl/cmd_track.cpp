@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "frames_file.hpp"
 #include "mvpd/cli/output.hpp"
 #include "mvpd/cli/rig.hpp"
 #include "mvpd/evaluation/input.hpp"
@@ -31,29 +32,6 @@ struct TrackArgs {
   std::optional<double> threshold;  // none: the file's "valid" flags
   std::optional<double> fps;        // frames without stamp_ns are at frame / fps seconds
 };
-
-nlohmann::json gt_entry(const ev::GtPerson& g) {
-  nlohmann::json joints = nlohmann::json::array();
-  for (const auto& p : g.joints_mm) joints.push_back({p[0], p[1], p[2]});
-  nlohmann::json e = {{"joints_mm", std::move(joints)}};
-  if (g.has_id()) e["id"] = g.id;
-  if (!g.visible.empty()) e["vis"] = g.visible;
-  return e;
-}
-
-// A published track, as predict writes it; "row" is the index in the input frame's "pred" list
-// of the detection it matched (-1 while coasting).
-nlohmann::json track_row(const tracking::TrackedPerson& t, const std::vector<int>& rows) {
-  nlohmann::json joints = nlohmann::json::array();
-  for (const auto& j : t.joints_mm) joints.push_back({j.x, j.y, j.z});
-  return {{"id", t.id},
-          {"state", tracking::to_string(t.state)},
-          {"age_s", t.age_s},
-          {"row", t.detection >= 0 ? rows[static_cast<std::size_t>(t.detection)] : -1},
-          {"joints_mm", std::move(joints)},
-          {"score", t.score},
-          {"valid", 0}};
-}
 
 void run_track(const TrackArgs& a) {
   if (a.fps && !(std::isfinite(*a.fps) && *a.fps > 0))
@@ -113,9 +91,13 @@ void run_track(const TrackArgs& a) {
                             {"gt", nlohmann::json::array()},
                             {"pred", nlohmann::json::array()}};
     for (const auto& g : f.gt)
-      if (g.present()) frame["gt"].push_back(gt_entry(g));
+      if (g.present())
+        frame["gt"].push_back(gt_row(g.joints_mm.data(), g.joints_mm.size(),
+                                     g.has_id() ? std::optional<std::int64_t>(g.id) : std::nullopt,
+                                     g.visible));
     for (const auto& t : tracker.update(detections, stamp))
-      frame["pred"].push_back(track_row(t, rows));
+      frame["pred"].push_back(
+          track_row(t, "row", t.detection >= 0 ? rows[static_cast<std::size_t>(t.detection)] : -1));
     gt_total += frame["gt"].size();
     out_total += frame["pred"].size();
     text += frame.dump();

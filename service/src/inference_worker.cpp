@@ -31,11 +31,6 @@ transport::TrackState to_wire(tracking::TrackState state) {
   return transport::TrackState::kUntracked;
 }
 
-// The tracker reads the pose batch's flat x, y, z floats as its Joint3 records in place.
-static_assert(sizeof(tracking::Joint3) == 3 * sizeof(float) &&
-                  alignof(tracking::Joint3) == alignof(float),
-              "tracking::Joint3 must be three packed floats");
-
 // Sets the number of persons without freeing: persons cut off the end keep their joint buffers
 // in `spare` for the next frame set that needs them (a vector's resize would free them and
 // allocate again when the count comes back).
@@ -72,6 +67,7 @@ InferenceWorker::~InferenceWorker() {
 }
 
 void InferenceWorker::start() {
+  if (inference_) stage_.emplace(*inference_, std::move(tracker_), std::move(describer_));
   heartbeat_ns_.store(monotonic_ns());
   thread_ = std::thread([this] { run(); });
 }
@@ -107,15 +103,12 @@ std::optional<Error> InferenceWorker::fatal_error() const {
 void InferenceWorker::run() {
   set_current_thread_name("mvpd-infer");
   capture::FrameSet set;
-  std::vector<cv::Mat> views(options_.views);
-  std::vector<cv::Mat> converted(options_.views);  // gray -> BGR, reused across sets
-  transport::PoseFrame frame;
-  inference::FrameResult inferred;  // poses and stage times, buffers reused across sets
-  frame.rig = options_.rig_name;
-  frame.skeleton_id = inference_ && inference_->config().output_joints() == 14
-                          ? transport::kSkeletonShelf14
-                          : transport::kSkeletonPanoptic15;
-  std::int64_t last_error_log_ns = 0;
+  views_.assign(options_.views, cv::Mat());
+  converted_.assign(options_.views, cv::Mat());
+  frame_.rig = options_.rig_name;
+  frame_.skeleton_id = inference_ && inference_->config().output_joints() == 14
+                           ? transport::kSkeletonShelf14
+                           : transport::kSkeletonPanoptic15;
   while (!stopping_.load()) {
     heartbeat_ns_.store(monotonic_ns());
     if (!capture_.pop(set, 200)) {
@@ -125,152 +118,158 @@ void InferenceWorker::run() {
     const std::uint64_t n = sets_in_.fetch_add(1) + 1;
     if (options_.stall_after_sets >= 0 &&
         n > static_cast<std::uint64_t>(options_.stall_after_sets)) {
-      spdlog::warn("debug: inference worker stalls now (--debug-stall-after {})",
-                   options_.stall_after_sets);
-      std::unique_lock<std::mutex> lock(stop_mutex_);
-      stop_cv_.wait(lock, [this] { return stopping_.load(); });
+      stall_until_stopped();
       break;
     }
-    if (!inference_) {
+    if (!stage_) {  // a capture node: no model
       if (forwarder_) forwarder_->forward(set);
       set.clear();
       continue;
     }
-    std::int64_t stamp_sum = 0;
-    std::int64_t present = 0;
-    for (std::size_t i = 0; i < set.frames.size() && i < views.size(); ++i) {
-      const capture::Frame& f = set.frames[i];
-      if (f.empty()) {
-        views[i].release();  // a lost camera (sync.incomplete: partial): an absent view
-        continue;
-      }
-      stamp_sum += f.host_ts_ns;
-      ++present;
-      cv::Mat wrapped(f.height, f.width,
-                      f.format == capture::PixelFormat::kGray8 ? CV_8UC1 : CV_8UC3,
-                      const_cast<std::uint8_t*>(f.data()), static_cast<std::size_t>(f.stride));
-      if (f.format == capture::PixelFormat::kGray8) {
-        cv::cvtColor(wrapped, converted[i], cv::COLOR_GRAY2BGR);
-        views[i] = converted[i];
-      } else {
-        views[i] = wrapped;  // no copy: the pooled buffer stays alive until set.clear()
-      }
-    }
-    const std::int64_t stamp = present == 0 ? set.timestamp_ns : stamp_sum / present;
+    const std::int64_t stamp = wrap_views(set);
     // Bounded: only the cameras whose preview is due are downscaled (preview.hpp).
-    if (preview_) preview_->offer(n, stamp, views);
-    Status result = inference_->run(views, threshold_.load(), inferred);
-    // The descriptors are sampled from the views before their buffers go back to the pool.
-    const bool described = result.ok() && describer_ && tracker_ &&
-                           inferred.persons.joints_per_person() == tracker_->options().num_joints;
-    if (described) {
-      const bool any = !inferred.persons.empty();
-      describer_->describe(views, any ? inferred.persons.joints_mm(0) : nullptr,
-                           any ? inferred.persons.joint_scores(0) : nullptr,
-                           static_cast<std::size_t>(inferred.persons.size()), descriptors_);
-      persons_described_.fetch_add(static_cast<std::uint64_t>(inferred.persons.size()),
-                                   std::memory_order_relaxed);
-    }
-    for (auto& v : views) v.release();
+    if (preview_) preview_->offer(n, stamp, views_);
+    const Status result = stage_->infer(views_, threshold_.load());
+    // The stage has described the persons: the views' buffers go back to the pool.
+    for (auto& v : views_) v.release();
     set.clear();
-    if (!result.ok() && result.error().code == ErrorCode::kCancelled) break;
     if (!result.ok()) {
-      inference_errors_.fetch_add(1);
-      const Error& error = result.error();
-      // Out of memory does not heal by retrying the next set: give up and let the daemon exit
-      // (systemd may restart it with another configuration). Decided by code (inference's
-      // LibTorch classifier), never by text.
-      if (error.code == ErrorCode::kResourceExhausted) {
-        std::lock_guard<std::mutex> lock(fatal_mutex_);
-        fatal_error_ = error.with_context("inference ran out of memory on " + options_.device +
-                                          " (use a smaller model or another device): ");
-        break;
-      }
-      // One line per second at most: a persistent fault must not flood the journal.
-      if (monotonic_ns() - last_error_log_ns > 1'000'000'000) {
-        spdlog::error("inference failed on frame set {}: {}", set.index, error.message);
-        last_error_log_ns = monotonic_ns();
-      }
+      if (give_up_on(result.error(), set.index)) break;
       continue;
     }
     sets_inferred_.fetch_add(1);
-    const inference::FrameResult& r = inferred;
-    latency_.inference.record_ns(static_cast<std::int64_t>(r.timing.total_ms * 1e6));
-    latency_.preprocess.record_ns(static_cast<std::int64_t>(r.timing.preprocess_ms * 1e6));
-    latency_.backbone.record_ns(static_cast<std::int64_t>(r.timing.backbone_ms * 1e6));
-    latency_.decoder.record_ns(static_cast<std::int64_t>(r.timing.decoder_ms * 1e6));
+    if (stage_->described())
+      persons_described_.fetch_add(static_cast<std::uint64_t>(stage_->persons().size()),
+                                   std::memory_order_relaxed);
+    record_stage_times(stage_->result());
+    fill_pose_frame(n, stamp);
+    publish(stamp);
+  }
+}
 
-    frame.seq = n;
-    frame.stamp_ns = stamp;
-    frame.publish_ns = 0;
-    const int joints = r.persons.joints_per_person();
-    const std::size_t count = static_cast<std::size_t>(r.persons.size());
-    if (tracker_ && joints == tracker_->options().num_joints) {
-      // The tracker reads the batch's flat arrays in place; only the scores are gathered.
-      track_scores_.resize(count);
-      for (std::size_t p = 0; p < count; ++p)
-        track_scores_[p] = r.persons.score(static_cast<int>(p));
-      tracking::DetectionBatch batch;
-      batch.persons = count;
-      if (count > 0) {
-        batch.scores = track_scores_.data();
-        batch.joints_mm = reinterpret_cast<const tracking::Joint3*>(r.persons.joints_mm(0));
-        batch.joint_confidence = r.persons.joint_scores(0);
-        if (described) {
-          batch.appearance = descriptors_.data();
-          batch.appearance_dims = static_cast<std::size_t>(describer_->dims());
-        }
-      }
-      // The frame set's capture time, as published: the filters' time steps come from it.
-      const std::vector<tracking::TrackedPerson>& tracks = tracker_->update(batch, stamp);
-      live_tracks_.store(tracker_->live_tracks(), std::memory_order_relaxed);
-      tracks_created_.store(tracker_->stats().tracks_created, std::memory_order_relaxed);
-      appearance_refused_.store(tracker_->stats().appearance_refused, std::memory_order_relaxed);
-      resize_persons(frame.persons, tracks.size(), spare_persons_);
-      for (std::size_t t = 0; t < tracks.size(); ++t) {
-        const tracking::TrackedPerson& src = tracks[t];
-        auto& dst = frame.persons[t];
-        dst.score = src.score;
-        dst.id = src.id;
-        dst.state = to_wire(src.state);
-        dst.age_s = static_cast<float>(src.age_s);
-        dst.joints.resize(src.joints_mm.size());
-        for (std::size_t j = 0; j < src.joints_mm.size(); ++j) {
-          dst.joints[j].x = src.joints_mm[j].x / 1000.0f;
-          dst.joints[j].y = src.joints_mm[j].y / 1000.0f;
-          dst.joints[j].z = src.joints_mm[j].z / 1000.0f;
-          dst.joints[j].confidence = src.joint_confidence[j];
-        }
-      }
-    } else {
-      // Untracked (tracking off, or a joint count the daemon did not let through): the
-      // network's persons as they come, id 0.
-      resize_persons(frame.persons, count, spare_persons_);
-      for (std::size_t p = 0; p < count; ++p) {
-        const float* xyz = r.persons.joints_mm(static_cast<int>(p));
-        const float* confidence = r.persons.joint_scores(static_cast<int>(p));
-        auto& dst = frame.persons[p];
-        dst.score = r.persons.score(static_cast<int>(p));
-        dst.id = 0;
-        dst.state = transport::TrackState::kUntracked;
-        dst.age_s = 0.0f;
-        dst.joints.resize(static_cast<std::size_t>(joints));
-        for (int j = 0; j < joints; ++j) {
-          dst.joints[j].x = xyz[3 * j] / 1000.0f;
-          dst.joints[j].y = xyz[3 * j + 1] / 1000.0f;
-          dst.joints[j].z = xyz[3 * j + 2] / 1000.0f;
-          dst.joints[j].confidence = confidence[j];
-        }
-      }
-    }
-    if (auto s = publisher_.publish(frame); !s.ok()) {
-      publish_errors_.fetch_add(1);
-      spdlog::debug("publish failed: {}", s.error().message);
+// Test hook (--debug-stall-after): blocks as a hung GPU would, until stop().
+void InferenceWorker::stall_until_stopped() {
+  spdlog::warn("debug: inference worker stalls now (--debug-stall-after {})",
+               options_.stall_after_sets);
+  std::unique_lock<std::mutex> lock(stop_mutex_);
+  stop_cv_.wait(lock, [this] { return stopping_.load(); });
+}
+
+// The set's frames as the model's BGR views, wrapped without a copy (gray ones converted); a
+// lost camera (sync.incomplete: partial) is an absent view. Returns the mean capture time of the
+// frames present (the set's own time when none is).
+std::int64_t InferenceWorker::wrap_views(const capture::FrameSet& set) {
+  std::int64_t stamp_sum = 0;
+  std::int64_t present = 0;
+  for (std::size_t i = 0; i < set.frames.size() && i < views_.size(); ++i) {
+    const capture::Frame& f = set.frames[i];
+    if (f.empty()) {
+      views_[i].release();
       continue;
     }
-    frames_published_.fetch_add(1);
-    latency_.end_to_end.record_ns(monotonic_ns() - stamp);
+    stamp_sum += f.host_ts_ns;
+    ++present;
+    cv::Mat wrapped(f.height, f.width, f.format == capture::PixelFormat::kGray8 ? CV_8UC1 : CV_8UC3,
+                    const_cast<std::uint8_t*>(f.data()), static_cast<std::size_t>(f.stride));
+    if (f.format == capture::PixelFormat::kGray8) {
+      cv::cvtColor(wrapped, converted_[i], cv::COLOR_GRAY2BGR);
+      views_[i] = converted_[i];
+    } else {
+      views_[i] = wrapped;  // no copy: the pooled buffer stays alive until set.clear()
+    }
   }
+  return present == 0 ? set.timestamp_ns : stamp_sum / present;
+}
+
+// A failed run: the set is dropped. Returns true when the worker must stop: a shutdown
+// (kCancelled), or out of memory, which does not heal by retrying the next set (the daemon exits
+// with its status; systemd may restart it with another configuration). Decided by code
+// (inference's LibTorch classifier), never by text.
+bool InferenceWorker::give_up_on(const Error& error, std::uint64_t set_index) {
+  if (error.code == ErrorCode::kCancelled) return true;
+  inference_errors_.fetch_add(1);
+  if (error.code == ErrorCode::kResourceExhausted) {
+    std::lock_guard<std::mutex> lock(fatal_mutex_);
+    fatal_error_ = error.with_context("inference ran out of memory on " + options_.device +
+                                      " (use a smaller model or another device): ");
+    return true;
+  }
+  // One line per second at most: a persistent fault must not flood the journal.
+  if (monotonic_ns() - last_error_log_ns_ > 1'000'000'000) {
+    spdlog::error("inference failed on frame set {}: {}", set_index, error.message);
+    last_error_log_ns_ = monotonic_ns();
+  }
+  return false;
+}
+
+void InferenceWorker::record_stage_times(const inference::FrameResult& r) {
+  latency_.inference.record_ns(static_cast<std::int64_t>(r.timing.total_ms * 1e6));
+  latency_.preprocess.record_ns(static_cast<std::int64_t>(r.timing.preprocess_ms * 1e6));
+  latency_.backbone.record_ns(static_cast<std::int64_t>(r.timing.backbone_ms * 1e6));
+  latency_.decoder.record_ns(static_cast<std::int64_t>(r.timing.decoder_ms * 1e6));
+}
+
+// The pose frame of this set (metres): the tracker's tracks (ids >= 1, smoothed joints) when the
+// stage tracks, else the network's persons as they come, id 0 (tracking off, or a joint count the
+// daemon did not let through).
+void InferenceWorker::fill_pose_frame(std::uint64_t seq, std::int64_t stamp) {
+  frame_.seq = seq;
+  frame_.stamp_ns = stamp;
+  frame_.publish_ns = 0;
+  // The frame set's capture time, as published: the filters' time steps come from it.
+  if (const std::vector<tracking::TrackedPerson>* tracks = stage_->track(stamp)) {
+    const tracking::Tracker& tracker = stage_->tracker();
+    live_tracks_.store(tracker.live_tracks(), std::memory_order_relaxed);
+    tracks_created_.store(tracker.stats().tracks_created, std::memory_order_relaxed);
+    appearance_refused_.store(tracker.stats().appearance_refused, std::memory_order_relaxed);
+    resize_persons(frame_.persons, tracks->size(), spare_persons_);
+    for (std::size_t t = 0; t < tracks->size(); ++t) {
+      const tracking::TrackedPerson& src = (*tracks)[t];
+      auto& dst = frame_.persons[t];
+      dst.score = src.score;
+      dst.id = src.id;
+      dst.state = to_wire(src.state);
+      dst.age_s = static_cast<float>(src.age_s);
+      dst.joints.resize(src.joints_mm.size());
+      for (std::size_t j = 0; j < src.joints_mm.size(); ++j) {
+        dst.joints[j].x = src.joints_mm[j].x / 1000.0f;
+        dst.joints[j].y = src.joints_mm[j].y / 1000.0f;
+        dst.joints[j].z = src.joints_mm[j].z / 1000.0f;
+        dst.joints[j].confidence = src.joint_confidence[j];
+      }
+    }
+    return;
+  }
+  const inference::PoseBatch& persons = stage_->persons();
+  const int joints = persons.joints_per_person();
+  const std::size_t count = static_cast<std::size_t>(persons.size());
+  resize_persons(frame_.persons, count, spare_persons_);
+  for (std::size_t p = 0; p < count; ++p) {
+    const float* xyz = persons.joints_mm(static_cast<int>(p));
+    const float* confidence = persons.joint_scores(static_cast<int>(p));
+    auto& dst = frame_.persons[p];
+    dst.score = persons.score(static_cast<int>(p));
+    dst.id = 0;
+    dst.state = transport::TrackState::kUntracked;
+    dst.age_s = 0.0f;
+    dst.joints.resize(static_cast<std::size_t>(joints));
+    for (int j = 0; j < joints; ++j) {
+      dst.joints[j].x = xyz[3 * j] / 1000.0f;
+      dst.joints[j].y = xyz[3 * j + 1] / 1000.0f;
+      dst.joints[j].z = xyz[3 * j + 2] / 1000.0f;
+      dst.joints[j].confidence = confidence[j];
+    }
+  }
+}
+
+void InferenceWorker::publish(std::int64_t stamp) {
+  if (auto s = publisher_.publish(frame_); !s.ok()) {
+    publish_errors_.fetch_add(1);
+    spdlog::debug("publish failed: {}", s.error().message);
+    return;
+  }
+  frames_published_.fetch_add(1);
+  latency_.end_to_end.record_ns(monotonic_ns() - stamp);
 }
 
 }  // namespace mvpd::service

@@ -1,7 +1,8 @@
 // The inference worker: one owned thread that pops frame sets from the capture ring, runs the
-// model, tracks the persons (rig.tracking), converts them to a pose frame and publishes it,
-// counting each step. Internal to the daemon (service/src); it is the only code that sees
-// capture, inference, tracking and transport at once, per frame.
+// frame stage on their views (mvpd::stage: the model, the describer, the tracker), converts the
+// result to a pose frame and publishes it, counting each step. Internal to the daemon
+// (service/src); it is the only code that sees capture, the frame stage and transport at once,
+// per frame.
 //
 // Thread context: start()/stop()/counters()/fatal_error() from the daemon's main thread; the
 // worker thread runs run() and is the only user of the tracker it owns. The borrowed parts
@@ -22,12 +23,14 @@
 #include "mvpd/appearance/describer.hpp"
 #include "mvpd/base/result.hpp"
 #include "mvpd/service/latency.hpp"
+#include "mvpd/stage/frame_stage.hpp"
 #include "mvpd/tracking/tracker.hpp"
 #include "mvpd/transport/types.hpp"
 
 namespace mvpd::capture {
 class CapturePipeline;
-}
+struct FrameSet;
+}  // namespace mvpd::capture
 namespace mvpd::inference {
 class Pipeline;
 }
@@ -115,7 +118,14 @@ class InferenceWorker {
   std::optional<Error> fatal_error() const;
 
  private:
+  // The worker thread's loop and its steps, in order.
   void run();
+  void stall_until_stopped();
+  std::int64_t wrap_views(const capture::FrameSet& set);         // -> the set's capture time
+  bool give_up_on(const Error& error, std::uint64_t set_index);  // true: leave the loop
+  void record_stage_times(const inference::FrameResult& r);
+  void fill_pose_frame(std::uint64_t seq, std::int64_t stamp);
+  void publish(std::int64_t stamp);
 
   capture::CapturePipeline& capture_;
   inference::Pipeline* inference_;
@@ -123,11 +133,16 @@ class InferenceWorker {
   PreviewEncoder* preview_ = nullptr;
   FrameForwarder* forwarder_ = nullptr;
   WorkerOptions options_;
-  std::optional<tracking::Tracker> tracker_;        // worker thread only, once started
-  std::vector<float> track_scores_;                 // the tracker's score input, reused
-  std::optional<appearance::Describer> describer_;  // worker thread only, once started
-  std::vector<float> descriptors_;                  // its output, reused
-  std::vector<transport::Person> spare_persons_;    // shrunk off the frame, buffers kept
+  // Until start(); then the frame stage owns them (null inference: no stage).
+  std::optional<tracking::Tracker> tracker_;
+  std::optional<appearance::Describer> describer_;
+  std::optional<stage::FrameStage> stage_;  // worker thread only, once started
+  // Worker thread only, reused across frame sets: the views (gray cameras converted to BGR),
+  // the pose frame and the persons shrunk off it (their joint buffers kept).
+  std::vector<cv::Mat> views_, converted_;
+  transport::PoseFrame frame_;
+  std::vector<transport::Person> spare_persons_;
+  std::int64_t last_error_log_ns_ = 0;
   std::thread thread_;
 
   std::mutex stop_mutex_;

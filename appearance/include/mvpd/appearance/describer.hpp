@@ -53,6 +53,7 @@ class Describer {
   static Result<Describer> create(DescriberOptions options, std::vector<calib::Camera> cameras);
 
   int dims() const { return 3 * static_cast<int>(options_.bones.size()); }
+  int num_joints() const { return options_.num_joints; }  // joints per person describe() reads
   std::size_t cameras() const { return cameras_.size(); }
 
   // views: one 8-bit BGR image (CV_8UC3) per camera, in the cameras' order and at their size (a
