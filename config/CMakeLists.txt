@@ -3,7 +3,8 @@
 add_subdirectory(yaml)
 
 # mvpd::config — rig YAML schema, validation, resolution.
-add_library(mvpd_config src/load.cpp src/emit.cpp src/compare.cpp src/schema.cpp)
+add_library(mvpd_config src/load.cpp src/emit.cpp src/compare.cpp src/schema.cpp
+  src/options_table.cpp)
 add_library(mvpd::config ALIAS mvpd_config)
 target_include_directories(mvpd_config PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -1,5 +1,5 @@
 add_executable(config_tests config_test.cpp diagnostics_test.cpp compare_test.cpp tracking_test.cpp
-  limits_test.cpp)
+  limits_test.cpp options_table_test.cpp)
 # limits_test.cpp checks the rig-name limit against transport's user-data bound.
 target_link_libraries(config_tests PRIVATE mvpd::config mvpd::transport mvpd_test_support yaml-cpp)
 mvpd_test_paths(config_tests)

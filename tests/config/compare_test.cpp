@@ -170,5 +170,29 @@ TEST(Compare, TrackingChangesNeedRestart) {
   EXPECT_TRUE(compare(old, now).restart_needed());
 }
 
+// Catches a hot field that reload applies but does not remember (the next SIGHUP would apply and
+// log it again) and a restart field copied as if it were live (its change would never be named).
+TEST(Compare, TakeHotCopiesExactlyTheHotFields) {
+  RigConfig running;
+  RigConfig now;
+  now.service.log_level = "debug";
+  now.service.watchdog_s = 3;
+  now.service.metrics_interval_s = 2;
+  now.inference.score_threshold = 0.7;
+  now.transport.domain = 9;
+  now.sync.tolerance_ms = 1;
+  now.service.preview.rate_hz = 5;
+  ASSERT_EQ(compare(running, now).changes.size(), 7u);
+  take_hot(running, now);
+  const RigDiff left = compare(running, now);
+  ASSERT_EQ(left.changes.size(), 3u);
+  EXPECT_EQ(left.changes[0].field, "sync.tolerance_ms");
+  EXPECT_EQ(left.changes[1].field, "transport.domain");
+  EXPECT_EQ(left.changes[2].field, "service.preview.rate_hz");
+  EXPECT_EQ(running.service.log_level, "debug");
+  EXPECT_EQ(running.inference.score_threshold, 0.7);
+  EXPECT_EQ(running.transport.domain, 0);
+}
+
 }  // namespace
 }  // namespace mvpd::config
