@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <thread>
 
 #include "frame_link.hpp"
 #include "inference_worker.hpp"
@@ -178,10 +177,10 @@ Status Daemon::start() {
     // shown the first instance (it takes tens of milliseconds). The duplicate is the error
     // that names what to do, so give discovery up to a second to report it; this path runs
     // once, only when the start has failed already.
-    for (int i = 0; i < 10; ++i) {
-      MVPD_TRY(check_duplicate_publishers());
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
+    if (auto others = publisher_->wait_for_other_writers_of_rig(std::chrono::seconds(1));
+        !others.ok())
+      spdlog::debug("cannot read DDS discovery: {}", others.error().message);
+    MVPD_TRY(check_duplicate_publishers());
     return http;
   }
   if (frame_subscriber_) MVPD_TRY(frame_subscriber_->start());
@@ -405,25 +404,20 @@ void Daemon::tick(SystemdNotifier& notifier) {
 }
 
 std::string Daemon::reload(const config::RigConfig& rig) {
-  if (rig.service.log_level != rig_.service.log_level) {
-    if (set_log_level(rig.service.log_level).ok()) {
-      spdlog::info("reload: log level {} -> {}", rig_.service.log_level, rig.service.log_level);
-    }
-  }
-  if (rig.inference.score_threshold != rig_.inference.score_threshold) {
+  // The schema classifies every field (config/compare.hpp). Of the hot ones, these two need an
+  // action; the others (the watchdog and metrics periods) are read from rig_ as the daemon runs.
+  // Everything else is baked into open devices, loaded weights or DDS entities.
+  const config::RigDiff diff = config::compare(rig_, rig);
+  if (diff.changed("service.log_level") && set_log_level(rig.service.log_level).ok())
+    spdlog::info("reload: log level {} -> {}", rig_.service.log_level, rig.service.log_level);
+  if (diff.changed("inference.score_threshold")) {
     worker_->set_score_threshold(rig.inference.score_threshold);
     spdlog::info("reload: score threshold {} -> {}", rig_.inference.score_threshold,
                  rig.inference.score_threshold);
   }
-  // Everything else is baked into open devices, loaded weights or DDS entities: the
-  // classification beside the schema says which (config/compare.hpp).
-  const std::string restart = config::compare(rig_, rig).restart_sentence();
   // Keep what is live; remember the rest as it runs now so the next SIGHUP compares correctly.
-  rig_.service.log_level = rig.service.log_level;
-  rig_.inference.score_threshold = rig.inference.score_threshold;
-  rig_.service.metrics_interval_s = rig.service.metrics_interval_s;
-  rig_.service.watchdog_s = rig.service.watchdog_s;
-  return restart;
+  config::take_hot(rig_, rig);
+  return diff.restart_sentence();
 }
 
 }  // namespace mvpd::service
