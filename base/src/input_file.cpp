@@ -31,70 +31,6 @@ Error input_error(ErrorCode code, const std::string& path, const std::string& pr
 
 }  // namespace
 
-std::uint64_t input_size_limit(InputKind kind) {
-  switch (kind) {
-    case InputKind::kRigYaml:
-      return 16 * kMiB;
-    case InputKind::kCalibration:
-      return 64 * kMiB;
-    case InputKind::kModelConfig:
-      return 16 * kMiB;
-    case InputKind::kEvaluationInput:
-      return 2 * kGiB;
-    case InputKind::kRecordingManifest:
-      return 16 * kMiB;
-    case InputKind::kRecordingIndex:
-      return 2 * kGiB;
-    case InputKind::kRecordingData:
-      return 16 * 1024 * kGiB;
-    case InputKind::kCheckpoint:
-      return 16 * kGiB;
-    case InputKind::kTrainingConfig:
-      return 16 * kMiB;
-    case InputKind::kDatasetAnnotation:
-      return 1 * kGiB;
-    case InputKind::kTextState:
-      return 64 * kMiB;
-    case InputKind::kDdsConfig:
-      return 16 * kMiB;
-    case InputKind::kImage:
-      return 256 * kMiB;
-  }
-  return 16 * kMiB;
-}
-
-const char* input_kind_name(InputKind kind) {
-  switch (kind) {
-    case InputKind::kRigYaml:
-      return "rig YAML";
-    case InputKind::kCalibration:
-      return "calibration file";
-    case InputKind::kModelConfig:
-      return "model config";
-    case InputKind::kEvaluationInput:
-      return "evaluation input";
-    case InputKind::kRecordingManifest:
-      return "recording manifest";
-    case InputKind::kRecordingIndex:
-      return "recording index";
-    case InputKind::kRecordingData:
-      return "recording data file";
-    case InputKind::kCheckpoint:
-      return "checkpoint";
-    case InputKind::kTrainingConfig:
-      return "training config";
-    case InputKind::kDatasetAnnotation:
-      return "dataset annotation";
-    case InputKind::kTextState:
-      return "state file";
-    case InputKind::kDdsConfig:
-      return "Cyclone DDS XML file";
-    case InputKind::kImage:
-      return "image";
-  }
-  return "input file";
-}
-
 std::string describe_file_type(unsigned mode) {
   switch (mode & S_IFMT) {
     case S_IFREG:
@@ -114,8 +50,8 @@ std::string describe_file_type(unsigned mode) {
   }
 }
 
-Result<InputFile> open_input_file(const std::string& path, InputKind kind) {
-  const char* what = input_kind_name(kind);
+Result<InputFile> open_input_file(const std::string& path, const InputLimits& limits) {
+  const char* what = limits.name;
   if (path.empty())
     return make_error(ErrorCode::kInvalidInput, std::string("empty path for the ") + what);
   // O_NONBLOCK: opening a FIFO that has no writer returns at once instead of waiting for one;
@@ -141,7 +77,7 @@ Result<InputFile> open_input_file(const std::string& path, InputKind kind) {
                            with_article(what) + ")");
   }
   const std::uint64_t size = static_cast<std::uint64_t>(st.st_size);
-  const std::uint64_t limit = input_size_limit(kind);
+  const std::uint64_t limit = limits.max_bytes;
   if (size > limit) {
     return input_error(ErrorCode::kInvalidInput, path,
                        "is " + size_text(size) + ", more than the " + size_text(limit) + " " +
@@ -152,9 +88,9 @@ Result<InputFile> open_input_file(const std::string& path, InputKind kind) {
   return InputFile{std::move(fd), size};
 }
 
-Result<std::string> read_input_file(const std::string& path, InputKind kind) {
-  MVPD_ASSIGN_OR_RETURN(InputFile file, open_input_file(path, kind));
-  const std::uint64_t limit = input_size_limit(kind);
+Result<std::string> read_input_file(const std::string& path, const InputLimits& limits) {
+  MVPD_ASSIGN_OR_RETURN(InputFile file, open_input_file(path, limits));
+  const std::uint64_t limit = limits.max_bytes;
   std::string text;
   text.resize(static_cast<std::size_t>(file.size));
   std::size_t got = 0;
@@ -167,8 +103,7 @@ Result<std::string> read_input_file(const std::string& path, InputKind kind) {
         const ssize_t n = ::read(file.fd.get(), &probe, 1);
         if (n > 0) {
           return input_error(ErrorCode::kInvalidInput, path,
-                             "grew past the " + size_text(limit) + " " +
-                                 with_article(input_kind_name(kind)) +
+                             "grew past the " + size_text(limit) + " " + with_article(limits.name) +
                                  " may have while it was read");
         }
         break;
@@ -181,7 +116,7 @@ Result<std::string> read_input_file(const std::string& path, InputKind kind) {
       if (errno == EINTR) continue;
       return input_error(
           ErrorCode::kInvalidInput, path,
-          std::string("cannot read the ") + input_kind_name(kind) + ": " + std::strerror(errno));
+          std::string("cannot read the ") + limits.name + ": " + std::strerror(errno));
     }
     if (n == 0) break;
     got += static_cast<std::size_t>(n);
@@ -190,8 +125,8 @@ Result<std::string> read_input_file(const std::string& path, InputKind kind) {
   return text;
 }
 
-Status check_input_file(const std::string& path, InputKind kind) {
-  MVPD_ASSIGN_OR_RETURN(InputFile file, open_input_file(path, kind));
+Status check_input_file(const std::string& path, const InputLimits& limits) {
+  MVPD_ASSIGN_OR_RETURN(InputFile file, open_input_file(path, limits));
   (void)file;
   return {};
 }

@@ -24,7 +24,7 @@ Error bad(const std::string& path, const std::string& message) {
 // Through base's input hygiene: a regular file within the calibration size limit, never a
 // FIFO or device (kNotFound when missing, kInvalidInput otherwise; the message names the file).
 Result<std::string> read_text(const std::string& path) {
-  return read_input_file(path, InputKind::kCalibration);
+  return read_input_file(path, kCalibrationInput);
 }
 
 Result<json> read_json(const std::string& path) {
@@ -319,7 +319,7 @@ Result<Camera> import_opencv(const std::string& path, const std::string& name, d
 Result<std::vector<Camera>> load_rig_cameras(const std::string& path) {
   Diagnostics diagnostics;
   YamlReader reader(path, diagnostics);
-  auto root = reader.load_file(InputKind::kCalibration);
+  auto root = reader.load_file(kCalibrationInput);
   if (!root) return diagnostics.to_error();
   if (!root->IsMap() || !(*root)["cameras"] || !(*root)["cameras"].IsSequence()) {
     return bad(path, "not an mvpd rig file (no 'cameras' list)");

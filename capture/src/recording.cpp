@@ -31,6 +31,18 @@ using nlohmann::json;
 
 namespace {
 
+// The files of a recording and the most bytes the reader accepts of each.
+// recording.json: ~2 KiB.
+constexpr InputLimits kRecordingManifestInput{"recording manifest", std::uint64_t{16} << 20};
+// index.jsonl of a day at 25 Hz (2.2 M lines): ~1 GiB.
+constexpr InputLimits kRecordingIndexInput{"recording index", std::uint64_t{2} << 30};
+// One camera's frames back to back (only opened, read with pread).
+constexpr InputLimits kRecordingDataInput{"recording data file", std::uint64_t{16} << 40};
+
+}  // namespace
+
+namespace {
+
 constexpr int kFormatVersion = 1;
 
 // nlohmann's get<integer>() converts a floating-point value with a plain cast, which is undefined
@@ -358,7 +370,7 @@ Result<Recording> Recording::open(const std::string& dir_in) {
   if (!fs::is_directory(dir, ec)) {
     return make_error(ErrorCode::kNotFound, dir + ": no such recording directory");
   }
-  Result<std::string> manifest_text = read_input_file(manifest_path, InputKind::kRecordingManifest);
+  Result<std::string> manifest_text = read_input_file(manifest_path, kRecordingManifestInput);
   if (!manifest_text.ok()) {
     if (manifest_text.error().code == ErrorCode::kNotFound) {
       return make_error(ErrorCode::kNotFound,
@@ -426,7 +438,7 @@ Result<Recording> Recording::open(const std::string& dir_in) {
   std::vector<std::uint64_t> data_size(n);
   for (std::size_t c = 0; c < n; ++c) {
     const std::string path = dir + "/" + rec.cameras_[c].file;
-    Result<InputFile> data = open_input_file(path, InputKind::kRecordingData);
+    Result<InputFile> data = open_input_file(path, kRecordingDataInput);
     if (!data.ok()) {
       // The manifest names the file: a missing or unusable one is a corrupt recording (exit 2).
       return make_error(ErrorCode::kInvalidInput, data.error().message + " (camera '" +
@@ -439,7 +451,7 @@ Result<Recording> Recording::open(const std::string& dir_in) {
   }
 
   const std::string index_path = dir + "/index.jsonl";
-  Result<std::string> index_text = read_input_file(index_path, InputKind::kRecordingIndex);
+  Result<std::string> index_text = read_input_file(index_path, kRecordingIndexInput);
   if (!index_text.ok()) return index_text.error();
   const std::string& text = *index_text;
   bool all_crc = true;

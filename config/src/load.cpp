@@ -166,7 +166,7 @@ class Loader {
   // The path must name a regular file within the size limit of its kind (base/input_file.hpp):
   // a directory, FIFO or device (/dev/zero) is refused here, before any reader opens it.
   std::optional<std::string> existing_file(const YAML::Node& node, const std::string& what,
-                                           InputKind kind) {
+                                           InputLimits kind) {
     auto s = reader_.string(node, what);
     if (!s) return std::nullopt;
     const std::string path = resolve_path(*s);
@@ -280,7 +280,7 @@ class Loader {
       return;
     }
     reader_.check_keys(node, kCalibrationRefKeys, label + " calibration");
-    auto file = existing_file(node["file"], label + " calibration.file", InputKind::kCalibration);
+    auto file = existing_file(node["file"], label + " calibration.file", calib::kCalibrationInput);
     std::string wanted = cam.name;
     if (node["camera"]) {
       if (auto s = reader_.string(node["camera"], label + " calibration.camera")) wanted = *s;
@@ -299,7 +299,7 @@ class Loader {
       if (format == "rig") {
         // OpenCV FileStorage files announce themselves on their first line.
         char head[6] = {0};
-        if (auto f = open_input_file(*file, InputKind::kCalibration); f.ok()) {
+        if (auto f = open_input_file(*file, calib::kCalibrationInput); f.ok()) {
           const ssize_t n = ::read(f->fd.get(), head, 5);
           head[n > 0 ? n : 0] = '\0';
         }
@@ -539,7 +539,7 @@ class Loader {
     return schema::ReadContext{reader_,
                                [this](const std::string& p) { return resolve_path(p); },
                                [this](const YAML::Node& node, const std::string& what,
-                                      InputKind kind) { return existing_file(node, what, kind); },
+                                      InputLimits kind) { return existing_file(node, what, kind); },
                                nullptr,
                                nullptr,
                                ""};

@@ -1,5 +1,7 @@
 #include "schema.hpp"
 
+#include "input_limits.hpp"
+
 #include <climits>
 #include <cstdio>
 #include <cstdlib>
@@ -351,7 +353,7 @@ Field<tracking::TrackerOptions> bones_field() {
 
 // A file the loader checks exists (and is usable as `kind`), stored as its absolute path.
 template <typename S>
-Field<S> existing(const std::string& key, std::string S::*m, InputKind kind,
+Field<S> existing(const std::string& key, std::string S::*m, InputLimits kind,
                   bool model_config = false) {
   Field<S> f = scalar(key, m);
   f.values = "an existing file";
@@ -388,7 +390,7 @@ Field<TransportConfig> cyclonedds_xml_field() {
     p = ctx.resolve_path(p);
     // Cyclone DDS reads the file itself: check here that it is a regular file of sane size, so
     // a FIFO or device never reaches it.
-    Status usable = check_input_file(p, InputKind::kDdsConfig);
+    Status usable = check_input_file(p, kDdsConfigInput);
     if (!usable.ok() && usable.error().code == ErrorCode::kNotFound) {
       ctx.reader.error(node,
                        what + ": file '" + p + "' does not exist (inline XML must start with '<')");
@@ -453,10 +455,10 @@ const Table<InferenceConfig>& inference_table() {
       kInferenceGroup,
       {
           derived("enabled", &I::enabled),
-          existing("model_config", &I::model_config, InputKind::kModelConfig, true)
+          existing("model_config", &I::model_config, kModelConfigInput, true)
               .needed("inference needs 'model_config'")
               .about("official MvP config YAML"),
-          existing("checkpoint", &I::checkpoint, InputKind::kCheckpoint)
+          existing("checkpoint", &I::checkpoint, kCheckpointInput)
               .needed("inference needs 'checkpoint'")
               .about("official state dict"),
           text<I>("device", &I::device,

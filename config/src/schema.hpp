@@ -32,7 +32,7 @@ struct ReadContext {
   std::function<std::string(const std::string&)> resolve_path;
   // A path that must name a usable file of `kind`; the problem is recorded at `node` otherwise.
   std::function<std::optional<std::string>(const YAML::Node& node, const std::string& what,
-                                           InputKind kind)>
+                                           InputLimits kind)>
       existing_file;
   // Called with inference.model_config once it names an existing file (the model check).
   std::function<void(const YAML::Node& node, const std::string& path)> model_config_read;

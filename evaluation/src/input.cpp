@@ -430,7 +430,7 @@ Result<EvalInput> parse_eval_input(std::string_view text, const std::string& fil
 Result<EvalInput> load_eval_input(const std::string& path, const InputOptions& options) {
   // base's input hygiene: a regular file within the evaluation-input limit; a directory, FIFO or
   // device (/dev/zero) is refused at once, naming the file.
-  MVPD_ASSIGN_OR_RETURN(std::string text, read_input_file(path, InputKind::kEvaluationInput));
+  MVPD_ASSIGN_OR_RETURN(std::string text, read_input_file(path, kEvaluationInput));
   return parse_eval_input(text, path, options);
 }
 

@@ -11,7 +11,7 @@ namespace mvpd::inference {
 
 Result<cv::Mat> load_image(const std::string& path) {
   // base's input hygiene (regular file, size limit, never a FIFO), then decoding from memory.
-  Result<std::string> bytes = read_input_file(path, InputKind::kImage);
+  Result<std::string> bytes = read_input_file(path, kImageInput);
   if (!bytes.ok()) return make_error(bytes.error().code, "image " + bytes.error().message);
   cv::Mat img;
   try {

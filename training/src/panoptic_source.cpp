@@ -13,10 +13,12 @@
 #include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 
+#include "input_limits.hpp"
 #include "mvpd/base/diagnostics.hpp"
 #include "mvpd/base/input_file.hpp"
 #include "mvpd/base/json/reader.hpp"
 #include "mvpd/calibration/import.hpp"
+#include "mvpd/inference/image.hpp"
 
 namespace mvpd::training {
 namespace {
@@ -43,8 +45,7 @@ bool is_file(const fs::path& p) {
 }
 
 Result<json> read_json(const std::string& path) {
-  MVPD_ASSIGN_OR_RETURN(const std::string text,
-                        read_input_file(path, InputKind::kDatasetAnnotation));
+  MVPD_ASSIGN_OR_RETURN(const std::string text, read_input_file(path, kDatasetAnnotationInput));
   ParsedJson parsed = parse_json(text);
   if (parsed.error) return bad(parsed.error->place(path), "not valid JSON");
   return std::move(parsed.value);
@@ -252,7 +253,7 @@ Result<TrainSample> PanopticSamples::sample(std::int64_t index) {
   for (std::size_t c = 0; c < f.images.size(); ++c) {
     const std::string& path = f.images[c];
     cv::Mat img;
-    auto bytes = read_input_file(path, InputKind::kImage);  // never a FIFO or device
+    auto bytes = read_input_file(path, inference::kImageInput);  // never a FIFO or device
     if (!bytes.ok()) return bytes.error();
     try {
       const cv::Mat raw(1, static_cast<int>(bytes->size()), CV_8UC1, bytes->data());

@@ -5,9 +5,10 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <sstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
+#include "input_limits.hpp"
 #include "mvpd/base/input_file.hpp"
 #include "mvpd/training/trainer.hpp"
 
@@ -29,7 +30,8 @@ void panel(cv::Mat& img, cv::Rect r, const std::string& title, const std::vector
   const int L = r.x + 60, R = r.x + r.width - 10, T = r.y + 28, B = r.y + r.height - 24;
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.4g", hi);
-  cv::putText(img, buf, {r.x + 4, T + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.35, {60, 60, 60}, 1, cv::LINE_AA);
+  cv::putText(img, buf, {r.x + 4, T + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.35, {60, 60, 60}, 1,
+              cv::LINE_AA);
   std::snprintf(buf, sizeof buf, "%.4g", lo);
   cv::putText(img, buf, {r.x + 4, B}, cv::FONT_HERSHEY_SIMPLEX, 0.35, {60, 60, 60}, 1, cv::LINE_AA);
   std::snprintf(buf, sizeof buf, "epoch %.0f .. %.0f", x0, x.back());
@@ -49,16 +51,16 @@ void panel(cv::Mat& img, cv::Rect r, const std::string& title, const std::vector
 }  // namespace
 
 Status plot_metrics(const std::string& metrics_jsonl, const std::string& png_path) {
-  MVPD_ASSIGN_OR_RETURN(const std::string metrics,
-                        read_input_file(metrics_jsonl, InputKind::kTextState));
+  MVPD_ASSIGN_OR_RETURN(const std::string metrics, read_input_file(metrics_jsonl, kTextStateInput));
   std::istringstream f(metrics);
   // The MvP stage logs the authors' loss terms; the backbone stage (2-D heatmap pretraining)
   // logs its heatmap loss. The first line's "stage" picks the panels.
-  std::vector<std::string> keys = {"loss", "loss_ce", "loss_pose_perjoint", "mpjpe_mm",
-                                   "loss_pose_perprojection", "class_error"};
+  std::vector<std::string> keys = {
+      "loss",       "loss_ce", "loss_pose_perjoint", "mpjpe_mm", "loss_pose_perprojection",
+      "class_error"};
   std::vector<std::string> titles = {
-      "total loss (all layers, weighted)", "focal loss (final layer)",
-      "3-D joint L1 (final layer, mm)",    "MPJPE matched (final layer, mm)",
+      "total loss (all layers, weighted)",   "focal loss (final layer)",
+      "3-D joint L1 (final layer, mm)",      "MPJPE matched (final layer, mm)",
       "2-D projection L1 (final layer, px)", "class error (%)"};
   std::vector<double> x;
   std::vector<std::vector<double>> ys;
@@ -92,7 +94,8 @@ Status plot_metrics(const std::string& metrics_jsonl, const std::string& png_pat
   const int rows = static_cast<int>((keys.size() + 1) / 2);
   cv::Mat img(rows * 240, 960, CV_8UC3, cv::Scalar(255, 255, 255));
   for (std::size_t k = 0; k < keys.size(); ++k)
-    panel(img, cv::Rect(static_cast<int>(k % 2) * 480 + 5, static_cast<int>(k / 2) * 240 + 5, 470, 230),
+    panel(img,
+          cv::Rect(static_cast<int>(k % 2) * 480 + 5, static_cast<int>(k / 2) * 240 + 5, 470, 230),
           titles[k], x, ys[k]);
   try {
     if (!cv::imwrite(png_path, img)) return make_error(ErrorCode::kIo, "cannot write " + png_path);

@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include "input_limits.hpp"
 #include "mvpd/base/input_file.hpp"
 
 namespace mvpd::training {
@@ -21,7 +22,7 @@ double TrainConfig::lr_at(int epoch, double base) const {
 Result<TrainConfig> load_train_config(const std::string& path) {
   TrainConfig c;
   YAML::Node root;
-  MVPD_ASSIGN_OR_RETURN(const std::string text, read_input_file(path, InputKind::kTrainingConfig));
+  MVPD_ASSIGN_OR_RETURN(const std::string text, read_input_file(path, kTrainingConfigInput));
   try {
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {

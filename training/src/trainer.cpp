@@ -21,6 +21,7 @@
 #include <utility>
 #include <vector>
 
+#include "input_limits.hpp"
 #include "mvpd/base/atomic_file.hpp"
 #include "mvpd/base/input_file.hpp"
 #include "mvpd/inference/core/checkpoint.hpp"
@@ -112,7 +113,7 @@ Status append_line(const fs::path& path, const std::string& line) {
 // Keeps the first `keep` data rows of a per-iteration CSV (the header stays), so that a resume
 // from an older checkpoint does not leave rows of iterations it will redo.
 Status truncate_csv(const fs::path& path, std::int64_t keep) {
-  auto text = read_input_file(path.string(), InputKind::kTextState);
+  auto text = read_input_file(path.string(), kTextStateInput);
   if (!text.ok() && text.error().code == ErrorCode::kNotFound) return {};
   if (!text.ok()) return text.error();
   std::istringstream in(*text);
@@ -127,7 +128,7 @@ Status truncate_csv(const fs::path& path, std::int64_t keep) {
 }
 
 Status truncate_jsonl(const fs::path& path, std::int64_t keep) {
-  auto text = read_input_file(path.string(), InputKind::kTextState);
+  auto text = read_input_file(path.string(), kTextStateInput);
   if (!text.ok() && text.error().code == ErrorCode::kNotFound) return {};
   if (!text.ok()) return text.error();
   std::istringstream in(*text);
@@ -273,7 +274,7 @@ class Run {
     if (!opt_.resume_dir.empty()) {
       const fs::path rd(opt_.resume_dir);
       const std::string spath = (rd / "state.json").string();
-      MVPD_ASSIGN_OR_RETURN(const std::string state, read_input_file(spath, InputKind::kTextState));
+      MVPD_ASSIGN_OR_RETURN(const std::string state, read_input_file(spath, kTextStateInput));
       try {
         auto j = nlohmann::json::parse(state);
         iteration_ = j.at("iteration").get<std::int64_t>();

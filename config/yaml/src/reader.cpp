@@ -108,8 +108,8 @@ void YamlReader::error(const YAML::Node& node, const std::string& message) {
   }
 }
 
-std::optional<YAML::Node> YamlReader::load_file(InputKind kind) {
-  Result<std::string> text = read_input_file(file_, kind);
+std::optional<YAML::Node> YamlReader::load_file(const InputLimits& limits) {
+  Result<std::string> text = read_input_file(file_, limits);
   if (!text.ok()) {
     // The message starts with the path; the diagnostic adds it again.
     std::string message = text.error().message;

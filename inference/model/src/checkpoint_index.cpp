@@ -561,7 +561,7 @@ namespace {
 
 // Input hygiene and the torch.save header: the checkpoint opened for the zip reader.
 Result<InputFile> open_checkpoint(const std::string& path) {
-  Result<InputFile> in = open_input_file(path, InputKind::kCheckpoint);
+  Result<InputFile> in = open_input_file(path, kCheckpointInput);
   if (!in.ok()) return make_error(in.error().code, "checkpoint " + in.error().message);
   char magic[4] = {0, 0, 0, 0};
   if (::pread(in->fd.get(), magic, 4, 0) != 4)

@@ -15,28 +15,63 @@ namespace {
 // Keys of the authors' lib/core/config.py, per section (unknown keys raise ValueError there).
 const std::map<std::string, std::set<std::string>>& known_keys() {
   static const std::map<std::string, std::set<std::string>> kKeys = {
-      {"NETWORK", {"PRETRAINED", "PRETRAINED_BACKBONE", "NUM_JOINTS", "INPUT_SIZE", "HEATMAP_SIZE",
-                   "IMAGE_SIZE", "SIGMA", "TARGET_TYPE", "AGGRE", "USE_GT", "BETA"}},
-      {"POSE_RESNET", {"NUM_LAYERS", "DECONV_WITH_BIAS", "NUM_DECONV_LAYERS", "NUM_DECONV_FILTERS",
-                       "NUM_DECONV_KERNELS", "FINAL_CONV_KERNEL"}},
-      {"DATASET", {"ROOT", "TRAIN_DATASET", "TEST_DATASET", "TRAIN_SUBSET", "TEST_SUBSET",
-                   "ROOTIDX", "DATA_FORMAT", "BBOX", "CROP", "COLOR_RGB", "FLIP",
-                   "DATA_AUGMENTATION", "CAMERA_NUM", "DATA_ROOT", "SCALE_FACTOR", "ROT_FACTOR",
-                   "PESUDO_GT"}},
-      {"MULTI_PERSON", {"SPACE_SIZE", "SPACE_CENTER", "INITIAL_CUBE_SIZE", "MAX_PEOPLE_NUM",
-                        "THRESHOLD"}},
+      {"NETWORK",
+       {"PRETRAINED", "PRETRAINED_BACKBONE", "NUM_JOINTS", "INPUT_SIZE", "HEATMAP_SIZE",
+        "IMAGE_SIZE", "SIGMA", "TARGET_TYPE", "AGGRE", "USE_GT", "BETA"}},
+      {"POSE_RESNET",
+       {"NUM_LAYERS", "DECONV_WITH_BIAS", "NUM_DECONV_LAYERS", "NUM_DECONV_FILTERS",
+        "NUM_DECONV_KERNELS", "FINAL_CONV_KERNEL"}},
+      {"DATASET",
+       {"ROOT", "TRAIN_DATASET", "TEST_DATASET", "TRAIN_SUBSET", "TEST_SUBSET", "ROOTIDX",
+        "DATA_FORMAT", "BBOX", "CROP", "COLOR_RGB", "FLIP", "DATA_AUGMENTATION", "CAMERA_NUM",
+        "DATA_ROOT", "SCALE_FACTOR", "ROT_FACTOR", "PESUDO_GT"}},
+      {"MULTI_PERSON",
+       {"SPACE_SIZE", "SPACE_CENTER", "INITIAL_CUBE_SIZE", "MAX_PEOPLE_NUM", "THRESHOLD"}},
       {"DECODER",
-       {"d_model", "nhead", "dim_feedforward", "dropout", "activation", "num_feature_levels",
-        "dec_n_points", "num_decoder_layers", "return_intermediate_dec", "num_instance",
-        "num_keypoints", "num_views", "with_pose_refine", "aux_loss", "lr_linear_proj_mult",
-        "loss_pose_normalize", "loss_joint_type", "pred_class_fuse", "pred_conf_threshold",
-        "match_coord", "detach_refpoints_cameraprj_firstlayer", "fuse_view_feats",
-        "use_loss_pose_perbone", "use_loss_pose_perjoint_aligned", "use_loss_pose_perprojection",
-        "use_quality_focal_loss", "loss_weight_loss_ce", "loss_pose_perjoint", "loss_pose_perbone",
-        "loss_pose_perjoint_aligned", "loss_heatmap2d", "epipolar_encoder", "REGRESS_GRID_SIZE",
-        "REGRESS_CUBE_SIZE", "agnostic_v2vnet", "voxel_regression_type", "pose_embed_layer",
-        "query_embed_type", "optimizer", "lr_decay_epoch", "projattn_posembed_mode",
-        "use_feat_level", "query_adaptation", "inference_conf_thr",
+       {"d_model",
+        "nhead",
+        "dim_feedforward",
+        "dropout",
+        "activation",
+        "num_feature_levels",
+        "dec_n_points",
+        "num_decoder_layers",
+        "return_intermediate_dec",
+        "num_instance",
+        "num_keypoints",
+        "num_views",
+        "with_pose_refine",
+        "aux_loss",
+        "lr_linear_proj_mult",
+        "loss_pose_normalize",
+        "loss_joint_type",
+        "pred_class_fuse",
+        "pred_conf_threshold",
+        "match_coord",
+        "detach_refpoints_cameraprj_firstlayer",
+        "fuse_view_feats",
+        "use_loss_pose_perbone",
+        "use_loss_pose_perjoint_aligned",
+        "use_loss_pose_perprojection",
+        "use_quality_focal_loss",
+        "loss_weight_loss_ce",
+        "loss_pose_perjoint",
+        "loss_pose_perbone",
+        "loss_pose_perjoint_aligned",
+        "loss_heatmap2d",
+        "epipolar_encoder",
+        "REGRESS_GRID_SIZE",
+        "REGRESS_CUBE_SIZE",
+        "agnostic_v2vnet",
+        "voxel_regression_type",
+        "pose_embed_layer",
+        "query_embed_type",
+        "optimizer",
+        "lr_decay_epoch",
+        "projattn_posembed_mode",
+        "use_feat_level",
+        "query_adaptation",
+        "inference_conf_thr",
         "convert_joint_format_indices"}},
   };
   return kKeys;
@@ -44,9 +79,10 @@ const std::map<std::string, std::set<std::string>>& known_keys() {
 
 const std::set<std::string>& top_level_keys() {
   static const std::set<std::string> kTop = {
-      "OUTPUT_DIR", "LOG_DIR", "DATA_DIR", "BACKBONE_MODEL", "MODEL", "GPUS", "WORKERS",
-      "PRINT_FREQ", "MODEL_EXTRA", "CUDNN", "NETWORK", "POSE_RESNET", "LOSS", "DATASET", "TRAIN",
-      "TEST", "DEBUG", "PICT_STRUCT", "MULTI_PERSON", "DECODER", "SMPL"};
+      "OUTPUT_DIR",   "LOG_DIR",    "DATA_DIR",    "BACKBONE_MODEL", "MODEL",   "GPUS",
+      "WORKERS",      "PRINT_FREQ", "MODEL_EXTRA", "CUDNN",          "NETWORK", "POSE_RESNET",
+      "LOSS",         "DATASET",    "TRAIN",       "TEST",           "DEBUG",   "PICT_STRUCT",
+      "MULTI_PERSON", "DECODER",    "SMPL"};
   return kTop;
 }
 
@@ -78,8 +114,8 @@ class Reader {
     scalar(s, sec, key, out, "a string");
   }
   template <typename T>
-  bool list(const YAML::Node& section, const std::string& sec, const char* key,
-            std::vector<T>& out, const char* type, bool allow_scalar = false) {
+  bool list(const YAML::Node& section, const std::string& sec, const char* key, std::vector<T>& out,
+            const char* type, bool allow_scalar = false) {
     const YAML::Node n = section[key];
     if (!n) return false;
     std::vector<T> values;
@@ -112,7 +148,9 @@ class Reader {
   Diagnostics& diag_;
 };
 
-std::vector<std::string> sorted(const std::set<std::string>& keys) { return {keys.begin(), keys.end()}; }
+std::vector<std::string> sorted(const std::set<std::string>& keys) {
+  return {keys.begin(), keys.end()};
+}
 
 }  // namespace
 
@@ -180,12 +218,14 @@ Result<ModelConfig> parse_official_config(const std::string& text, const std::st
     r.integer(pr, "POSE_RESNET", "NUM_DECONV_LAYERS", n);
     if (n != static_cast<int>(c.deconv_filters.size()) ||
         n != static_cast<int>(c.deconv_kernels.size()))
-      r.problem(pr, "POSE_RESNET.NUM_DECONV_LAYERS must equal the length of NUM_DECONV_FILTERS "
-                    "and NUM_DECONV_KERNELS");
+      r.problem(pr,
+                "POSE_RESNET.NUM_DECONV_LAYERS must equal the length of NUM_DECONV_FILTERS "
+                "and NUM_DECONV_KERNELS");
   }
   if (const YAML::Node mp = root["MULTI_PERSON"]) {
-    for (auto [key, target] : {std::pair<const char*, std::array<double, 3>*>{"SPACE_SIZE", &c.space_size},
-                               {"SPACE_CENTER", &c.space_center}}) {
+    for (auto [key, target] :
+         {std::pair<const char*, std::array<double, 3>*>{"SPACE_SIZE", &c.space_size},
+          {"SPACE_CENTER", &c.space_center}}) {
       std::vector<double> v;
       if (r.list(mp, "MULTI_PERSON", key, v, "numbers")) {
         if (v.size() != 3)
@@ -236,7 +276,7 @@ Result<ModelConfig> parse_official_config(const std::string& text, const std::st
 
 Result<ModelConfig> load_official_config(const std::string& path) {
   // base's input hygiene: a regular file within the model-config limit, never a FIFO or device.
-  MVPD_ASSIGN_OR_RETURN(std::string text, read_input_file(path, InputKind::kModelConfig));
+  MVPD_ASSIGN_OR_RETURN(std::string text, read_input_file(path, kModelConfigInput));
   return parse_official_config(text, path);
 }
 

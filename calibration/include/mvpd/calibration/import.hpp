@@ -6,10 +6,14 @@
 #include <string>
 #include <vector>
 
+#include "mvpd/base/input_file.hpp"
 #include "mvpd/base/result.hpp"
 #include "mvpd/calibration/camera.hpp"
 
 namespace mvpd::calib {
+
+// A calibration file (the largest seen, Panoptic calibration JSON of ~500 cameras: ~1 MiB).
+inline constexpr InputLimits kCalibrationInput{"calibration file", std::uint64_t{64} << 20};
 
 // The axis change MvP applies to CMU Panoptic data (Panoptic world is y-down; MvP's is z-up):
 // R_mvp = R_panoptic * M, and world points X_mvp = M^T X_panoptic.

@@ -21,10 +21,14 @@
 #include <string>
 #include <string_view>
 
+#include "mvpd/base/input_file.hpp"
 #include "mvpd/base/result.hpp"
 #include "mvpd/evaluation/frames.hpp"
 
 namespace mvpd::evaluation {
+
+// An evaluation input (the frames JSON of a long Panoptic sequence: ~300 MiB).
+inline constexpr InputLimits kEvaluationInput{"evaluation input", std::uint64_t{2} << 30};
 
 struct InputOptions {
   // The protocol; nullopt: the file's "format" key, else detected (Shelf-style when GT entries

@@ -9,10 +9,14 @@
 
 #include <string>
 
+#include "mvpd/base/input_file.hpp"
 #include "mvpd/base/result.hpp"
 #include "mvpd/inference/model/view_geometry.hpp"
 
 namespace mvpd::inference {
+
+// An input image, PNG or JPEG decoded from memory (an 8K PNG: ~100 MiB).
+inline constexpr InputLimits kImageInput{"image", std::uint64_t{256} << 20};
 
 // 8-bit 3-channel BGR image; kNotFound / kInvalidInput naming the file when unreadable.
 Result<cv::Mat> load_image(const std::string& path);

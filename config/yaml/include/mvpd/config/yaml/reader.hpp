@@ -19,6 +19,9 @@ namespace mvpd {
 // guard against stack exhaustion. Deeper input is refused naming this limit.
 inline constexpr int kYamlMaxDepth = 499;
 
+// A rig YAML (the largest seen, a rig with inline calibration of 31 cameras: ~40 KiB).
+inline constexpr InputLimits kRigYamlInput{"rig YAML", std::uint64_t{16} << 20};
+
 class YamlReader {
  public:
   YamlReader(std::string file, Diagnostics& diagnostics)
@@ -32,11 +35,11 @@ class YamlReader {
 
   // Parses the whole file. A syntax error, unreadable file or non-UTF-8 text is recorded with
   // its place and yields nullopt. The file is opened through mvpd/base/input_file.hpp: only a
-  // regular file no larger than the limit of `kind` is read (a FIFO, device or directory is
+  // regular file no larger than `limits` allows is read (a FIFO, device or directory is
   // refused at once, without blocking).
   // A file of more than one YAML document, a `<<` merge key (yaml-cpp reads it as a plain key)
   // or nesting deeper than kYamlMaxDepth is refused with a sentence saying so.
-  std::optional<YAML::Node> load_file(InputKind kind = InputKind::kRigYaml);
+  std::optional<YAML::Node> load_file(const InputLimits& limits = kRigYamlInput);
   std::optional<YAML::Node> load_string(const std::string& text);
 
   // Unknown keys of a mapping, each reported with the closest allowed key suggested.
