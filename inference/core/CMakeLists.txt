@@ -45,8 +45,10 @@ else()
 endif()
 target_compile_options(mvpd_inference_core PRIVATE -Wall -Wextra -Wno-unused-parameter)
 # The decoder's fused CPU loops (network.cpp) run under at::parallel_for, which is a serial loop
-# unless the translation unit is compiled with OpenMP, the runtime LibTorch's CPU build uses.
-find_package(OpenMP QUIET COMPONENTS CXX)
-if(OpenMP_CXX_FOUND)
+# unless the translation unit is compiled with OpenMP (libgomp, which Debian's LibTorch uses
+# too). Not in the stand-alone build: it links LibTorch alone (a wheel's LibTorch carries its own
+# copy of libgomp, and its GPU path does not use these loops).
+if(NOT MVPD_CORE_STANDALONE)
+  find_package(OpenMP REQUIRED COMPONENTS CXX)
   target_link_libraries(mvpd_inference_core PRIVATE OpenMP::OpenMP_CXX)
 endif()

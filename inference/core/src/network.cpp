@@ -115,6 +115,172 @@ void gather_bags_cpu(c10::ArrayRef<at::Tensor> rows, c10::ArrayRef<int64_t> leve
   });
 }
 
+// GCC and clang build these loops for AVX-512, AVX2+FMA and baseline x86-64 and pick one at
+// load time (ifunc): the project is built for the baseline, where they would be 4 floats wide.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__) && \
+    !defined(__clang__)
+#define MVPD_SIMD_CLONES \
+  __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#else
+#define MVPD_SIMD_CLONES
+#endif
+
+// ProjAttn's fast path on the CPU in one pass per bag b = (view, query, head), for one layer:
+// the softmax of the bag's F * P attention logits, the sampling locations (reference + offset /
+// level size), the attention-weighted bilinear sum s of [feature, ray] rows and its weight mass
+// m (as gather_bags_cpu), then the head's slice of rayconv on the sum:
+//   out[b] = W_h s + b_h m.
+// It replaces the materialised [bags, cin] sums, the einsum over heads and the ~15 elementwise
+// ATen operations on [V, Q, H, F, P, 2] of every layer.
+struct ProjAttnCpu {
+  c10::SmallVector<const float*, 8> feats;  // per level: pixel-major [V * h * w, cf]
+  c10::SmallVector<const float*, 8> rays;   // per level: pixel-major [V * h * w, cr] (cr may be 0)
+  c10::SmallVector<int64_t, 8> h, w;
+  const float* reference;  // [V * Lq, F, 2]
+  const float* offsets;    // [V * Lq, H, F, P, 2] (the official views of the linear's output)
+  const float* logits;     // [V * Lq, H, F * P]
+  const float* wt;         // rayconv weight per head, transposed: [H, cin, D]
+  const float* bias;       // [H * D]
+  int64_t Lq, H, F, P, D, cf, cr;  // rayconv's input is [feature (cf), ray (cr)]
+  float* out;                      // [V * Lq, H * D]
+};
+
+MVPD_SIMD_CLONES
+void projattn_bag(const ProjAttnCpu& k, int64_t b, float* s, float* a, float* acc) {
+  const int64_t FP = k.F * k.P;
+  const int64_t vq = b / k.H, head = b % k.H, v = vq / k.Lq;
+  const float* lg = k.logits + b * FP;
+  float mx = lg[0];
+  for (int64_t i = 1; i < FP; ++i) mx = std::max(mx, lg[i]);
+  float sum = 0;
+  for (int64_t i = 0; i < FP; ++i) {
+    a[i] = std::exp(lg[i] - mx);
+    sum += a[i];
+  }
+  for (int64_t i = 0; i < FP; ++i) a[i] /= sum;
+
+  const int64_t cf = k.cf, cr = k.cr, cin = cf + cr;
+  std::fill(s, s + cin, 0.0f);
+  float m = 0;
+  for (int64_t l = 0; l < k.F; ++l) {
+    const int64_t h = k.h[l], w = k.w[l];
+    const float fw = static_cast<float>(w), fh = static_cast<float>(h);
+    const float* view_feats = k.feats[l] + v * h * w * cf;
+    const float* view_rays = cr > 0 ? k.rays[l] + v * h * w * cr : nullptr;
+    const float* ref = k.reference + (vq * k.F + l) * 2;
+    for (int64_t p = 0; p < k.P; ++p) {
+      const float* off = k.offsets + ((b * k.F + l) * k.P + p) * 2;
+      const float wgt_a = a[l * k.P + p];
+      const float x = (ref[0] + off[0] / fw) * fw - 0.5f;
+      const float y = (ref[1] + off[1] / fh) * fh - 0.5f;
+      // Outside (-1, w) x (-1, h) every corner is outside or has weight 0 (NaN too).
+      if (!(x > -1.0f && x < fw && y > -1.0f && y < fh)) continue;
+      const float x0f = std::floor(x), y0f = std::floor(y);
+      const int64_t x0 = static_cast<int64_t>(x0f), y0 = static_cast<int64_t>(y0f);
+      const float fx = x - x0f, fy = y - y0f;
+      for (int dy = 0; dy < 2; ++dy) {
+        const int64_t cy = y0 + dy;
+        if (cy < 0 || cy >= h) continue;
+        for (int dx = 0; dx < 2; ++dx) {
+          const int64_t cx = x0 + dx;
+          if (cx < 0 || cx >= w) continue;
+          const float wgt = (dx ? fx : 1.0f - fx) * (dy ? fy : 1.0f - fy) * wgt_a;
+          m += wgt;
+          const float* r = view_feats + (cy * w + cx) * cf;
+          for (int64_t c = 0; c < cf; ++c) s[c] += wgt * r[c];
+          if (cr > 0) {
+            const float* ray = view_rays + (cy * w + cx) * cr;
+            for (int64_t c = 0; c < cr; ++c) s[cf + c] += wgt * ray[c];
+          }
+        }
+      }
+    }
+  }
+
+  const int64_t D = k.D;
+  const float* wt = k.wt + head * cin * D;
+  std::fill(acc, acc + D, 0.0f);
+  for (int64_t c = 0; c < cin; ++c) {
+    const float sc = s[c];
+    const float* wc = wt + c * D;
+    for (int64_t d = 0; d < D; ++d) acc[d] += wc[d] * sc;
+  }
+  float* o = k.out + vq * k.H * D + head * D;
+  const float* bh = k.bias + head * D;
+  for (int64_t d = 0; d < D; ++d) o[d] = acc[d] + bh[d] * m;
+}
+
+void projattn_cpu(const ProjAttnCpu& k, int64_t bags) {
+  at::parallel_for(0, bags, 16, [&](int64_t b0, int64_t b1) {
+    // On the stack for d_model up to 1021 and F * P up to 64 (larger spill to the heap).
+    c10::SmallVector<float, 1024> s(static_cast<std::size_t>(k.cf + k.cr));
+    c10::SmallVector<float, 64> a(static_cast<std::size_t>(k.F * k.P));
+    c10::SmallVector<float, 64> acc(static_cast<std::size_t>(k.D));
+    for (int64_t b = b0; b < b1; ++b) projattn_bag(k, b, s.data(), a.data(), acc.data());
+  });
+}
+
+// The decoder layer's camera projection of the current 3-D estimates on the CPU: the float32
+// arithmetic of the ATen path below (lib/utils/cameras.py project_pose, then the crop's affine
+// and the level scaling), in one loop over views and queries instead of ~45 small tensor
+// operations per layer. ref_mm: [Q, 3] world mm. Out: px [V, Q, 2] image pixels, inside [V, Q],
+// levels [V, Q, F, 2] normalised per level.
+void project_references_cpu(const std::vector<ViewInput>& views, const float* ref_mm, int64_t Q,
+                            float image_w, float image_h, c10::ArrayRef<int64_t> level_h,
+                            c10::ArrayRef<int64_t> level_w, float* px, bool* inside,
+                            float* levels) {
+  const int64_t V = static_cast<int64_t>(views.size());
+  const int64_t F = static_cast<int64_t>(level_h.size());
+  float max_wh = 0;
+  for (const auto& view : views)
+    max_wh = std::max(
+        {max_wh, static_cast<float>(view.camera.width), static_cast<float>(view.camera.height)});
+  for (int64_t v = 0; v < V; ++v) {
+    const auto& cam = views[static_cast<std::size_t>(v)].camera;
+    const auto& aff = views[static_cast<std::size_t>(v)].affine;
+    float R[3][3], T[3], A[6];
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) R[r][c] = static_cast<float>(cam.R[r][c]);
+    for (int i = 0; i < 3; ++i) T[i] = static_cast<float>(cam.T[i]);
+    for (int i = 0; i < 6; ++i) A[i] = static_cast<float>(aff[i]);
+    const float fx = static_cast<float>(cam.fx), fy = static_cast<float>(cam.fy);
+    const float cx = static_cast<float>(cam.cx), cy = static_cast<float>(cam.cy);
+    const float k0 = static_cast<float>(cam.k[0]), k1 = static_cast<float>(cam.k[1]),
+                k2 = static_cast<float>(cam.k[2]);
+    const float p0 = static_cast<float>(cam.p[0]), p1 = static_cast<float>(cam.p[1]);
+    const float width = static_cast<float>(cam.width), height = static_cast<float>(cam.height);
+    for (int64_t q = 0; q < Q; ++q) {
+      const float* X = ref_mm + 3 * q;
+      const float d0 = X[0] - T[0], d1 = X[1] - T[1], d2 = X[2] - T[2];
+      const float xc0 = R[0][0] * d0 + R[0][1] * d1 + R[0][2] * d2;
+      const float xc1 = R[1][0] * d0 + R[1][1] * d1 + R[1][2] * d2;
+      const float xc2 = R[2][0] * d0 + R[2][1] * d1 + R[2][2] * d2;
+      const float z = xc2 + 1e-5f;
+      float y0 = xc0 / z, y1 = xc1 / z;
+      const float r2 = y0 * y0 + y1 * y1;
+      const float r4 = r2 * r2, r6 = r4 * r2;
+      const float radial = 1 + (k0 * r2 + k1 * r4 + k2 * r6);
+      const float tan = p0 * y1 + p1 * y0;
+      const float corr = radial + 2 * tan;
+      const float u0 = y0 * corr + p1 * r2, u1 = y1 * corr + p0 * r2;
+      const float px0 = fx * u0 + cx, px1 = fy * u1 + cy;
+      const int64_t vq = v * Q + q;
+      px[2 * vq] = px0;
+      px[2 * vq + 1] = px1;
+      inside[vq] = px0 >= 0 && px1 >= 0 && px0 < width && px1 < height;
+      const float c0 = std::min(std::max(px0, -1.0f), max_wh);
+      const float c1 = std::min(std::max(px1, -1.0f), max_wh);
+      const float n0 = (c0 * A[0] + c1 * A[1] + A[2]) / image_w;
+      const float n1 = (c0 * A[3] + c1 * A[4] + A[5]) / image_h;
+      for (int64_t l = 0; l < F; ++l) {
+        const float lw = static_cast<float>(level_w[l]), lh = static_cast<float>(level_h[l]);
+        levels[(vq * F + l) * 2] = n0 * lw / (lw - 1);
+        levels[(vq * F + l) * 2 + 1] = n1 * lh / (lh - 1);
+      }
+    }
+  }
+}
+
 at::Tensor inverse_sigmoid(const at::Tensor& x, double eps = 1e-5) {
   auto y = x.clamp(0, 1);
   auto x1 = y.clamp_min(eps);
@@ -225,6 +391,17 @@ Result<MvPNetwork> MvPNetwork::create(const ModelConfig& config, const TensorDic
       }
     at::Tensor poly = at::cat(phases, 0).contiguous();  // [4 * Cout, Cin, 2, 2]
     net.polyphase_[name] = poly.to(net.backbone_dtype_).contiguous(fast_format);
+  }
+  for (int l = 0; l < config.num_decoder_layers; ++l) {
+    const auto it =
+        net.weights_.find("decoder.layers." + std::to_string(l) + ".proj_attn.rayconv.weight");
+    if (it == net.weights_.end() || config.nhead <= 0 || it->second.size(0) % config.nhead != 0) {
+      net.rayconv_by_head_.clear();
+      break;
+    }
+    const int64_t H = config.nhead, D = it->second.size(0) / H, cin = it->second.size(1);
+    net.rayconv_by_head_.push_back(
+        it->second.to(at::kFloat).view({H, D, cin}).transpose(1, 2).contiguous());
   }
   return net;
 }
@@ -431,7 +608,7 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
                                             const at::Tensor& reference,
                                             const std::vector<at::Tensor>& features,
                                             const std::vector<at::Tensor>& rays,
-                                            const std::vector<at::Tensor>& pixel_rows) const {
+                                            const SampleRows& rows) const {
   const NamePrefix p = NamePrefix().add("decoder.layers.").add(layer).add(".proj_attn");
   const int64_t V = query.size(0), Lq = query.size(1), C = query.size(2);
   const int64_t H = config_.nhead, P = config_.dec_n_points, D = C / H;
@@ -439,7 +616,7 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
 
   // Bilinear sampling (zeros outside, align_corners=False) of level l at normalised locations
   // loc [V, ..., 2] in [0, 1] as one weighted bag of four pixel-major rows per location, scaled
-  // by `scale` [V, ...] (or 1): the indices into pixel_rows[l] and the weights, both
+  // by `scale` [V, ...] (or 1): the indices into rows.features[l] and the weights, both
   // [V, ..., 4]. The same arithmetic as grid_sample at 2 * loc - 1.
   const auto long_opts = at::TensorOptions().dtype(at::kLong).device(query.device());
   auto corners = [&](int64_t l, const at::Tensor& loc, const at::Tensor& scale) {
@@ -473,9 +650,7 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
   };
 
   // The fused CPU gathers need float32 rows; other devices and types take the ATen ops.
-  const bool cpu_kernels = !literal_ && fused_cpu_ && query.device().is_cpu() &&
-                           query.scalar_type() == at::kFloat && !pixel_rows.empty() &&
-                           pixel_rows[0].scalar_type() == at::kFloat;
+  const bool cpu_kernels = rows.fused;
   c10::SmallVector<int64_t, 8> level_h, level_w;
   for (const auto& f : features) {
     level_h.push_back(f.size(2));
@@ -496,12 +671,12 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
       auto loc = ((sample_grid.select(2, l) + 1) * 0.5).contiguous();  // [V, Lq, 2]
       at::Tensor sampled;
       if (cpu_kernels) {
-        sampled = at::empty({V * Lq, pixel_rows[l].size(1)}, query.options());
-        gather_bags_cpu(pixel_rows[l], level_h[l], level_w[l], loc.data_ptr<float>(), nullptr,
+        sampled = at::empty({V * Lq, rows.features[l].size(1)}, query.options());
+        gather_bags_cpu(rows.features[l], level_h[l], level_w[l], loc.data_ptr<float>(), nullptr,
                         V * Lq, Lq, 1, sampled.data_ptr<float>(), nullptr);
       } else {
         auto [idx, wgt] = corners(l, loc, at::Tensor());
-        sampled = bag_sum(pixel_rows[l], idx, wgt, 4);
+        sampled = bag_sum(rows.features[l], idx, wgt, 4);
       }
       ref_feats.push_back(sampled.view({V, Lq, -1}).slice(2, 0, C));
     }
@@ -509,8 +684,38 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
   auto x = at::stack(ref_feats, 2) + query.unsqueeze(2);  // [V, Lq, F, C]
   // The official views reinterpret the [.., F, H*1*P*2] linear output as (H, F, P, 2): the level
   // and head axes of the flat memory are scrambled because num_feature_levels is 1 in the config.
-  auto offsets = linear(x, p, ".sampling_offsets").view({V, Lq, H, F, P, 2});
-  auto weights = linear(x, p, ".attention_weights").view({V, Lq, H, F * P});
+  auto offsets_flat = linear(x, p, ".sampling_offsets");
+  auto logits_flat = linear(x, p, ".attention_weights");
+  if (cpu_kernels) {
+    // decode() fuses only when every layer's rayconv_by_head_ fits these rows.
+    const auto& wt = rayconv_by_head_[static_cast<std::size_t>(layer)];  // [H, cin, D]
+    auto ref = reference.contiguous();
+    auto offs = offsets_flat.contiguous();
+    auto lgt = logits_flat.contiguous();
+    auto output = at::empty({V, Lq, H * D}, query.options());
+    ProjAttnCpu k;
+    for (const auto& r : rows.features) k.feats.push_back(r.data_ptr<float>());
+    for (const auto& r : rows.rays) k.rays.push_back(r.data_ptr<float>());
+    k.h = level_h;
+    k.w = level_w;
+    k.reference = ref.data_ptr<float>();
+    k.offsets = offs.data_ptr<float>();
+    k.logits = lgt.data_ptr<float>();
+    k.wt = wt.data_ptr<float>();
+    k.bias = w(p, ".rayconv.bias").data_ptr<float>();
+    k.Lq = Lq;
+    k.H = H;
+    k.F = F;
+    k.P = P;
+    k.D = D;
+    k.cf = rows.features[0].size(1);
+    k.cr = rows.rays.empty() ? 0 : rows.rays[0].size(1);
+    k.out = output.data_ptr<float>();
+    projattn_cpu(k, V * Lq * H);
+    return linear(output, p, ".output_proj");
+  }
+  auto offsets = offsets_flat.view({V, Lq, H, F, P, 2});
+  auto weights = logits_flat.view({V, Lq, H, F * P});
   weights = at::softmax(weights, -1).view({V, Lq, H, F, P});
 
   c10::SmallVector<float, 16> norm;
@@ -550,17 +755,9 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
     // The bilinear corners of every point of a level are one weighted bag per (view, query,
     // head) over that level's pixel-major rows; the levels' bags add up.
     at::Tensor xs, ones;
-    if (cpu_kernels) {
-      auto loc = locations.contiguous();  // [V, Lq, H, F, P, 2]
-      auto attn = weights.contiguous();   // [V, Lq, H, F, P]
-      xs = at::empty({V * Lq * H, pixel_rows[0].size(1)}, query.options());
-      ones = at::empty({V, Lq, H, 1}, query.options());
-      gather_bags_cpu(pixel_rows, level_h, level_w, loc.data_ptr<float>(), attn.data_ptr<float>(),
-                      V * Lq * H, Lq * H, P, xs.data_ptr<float>(), ones.data_ptr<float>());
-    }
-    for (int64_t l = 0; l < F && !cpu_kernels; ++l) {
+    for (int64_t l = 0; l < F; ++l) {
       auto [idx, wgt] = corners(l, locations.select(3, l), weights.select(3, l));  // [V,Lq,H,P,4]
-      auto part = bag_sum(pixel_rows[l], idx, wgt, P * 4);                         // [V*Lq*H, Cin]
+      auto part = bag_sum(rows.features[l], idx, wgt, P * 4);                      // [V*Lq*H, Cin]
       auto mass = wgt.sum({-2, -1}).unsqueeze(-1);                                 // [V, Lq, H, 1]
       xs = l == 0 ? part : xs.add_(part);
       ones = l == 0 ? mass : ones.add_(mass);
@@ -581,8 +778,7 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
 at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
                                      const at::Tensor& query_pos, const at::Tensor& reference,
                                      const std::vector<at::Tensor>& features,
-                                     const std::vector<at::Tensor>& rays,
-                                     const std::vector<at::Tensor>& pixel_rows,
+                                     const std::vector<at::Tensor>& rays, const SampleRows& rows,
                                      const std::vector<ViewInput>& views,
                                      const at::Tensor& view_mask, LayerTrace* trace) const {
   const NamePrefix p = NamePrefix().add("decoder.layers.").add(layer);
@@ -611,70 +807,87 @@ at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
     tgt = at::layer_norm(tgt + dropout(out), {C}, w(p, ".norm2.weight"), w(p, ".norm2.bias"), 1e-5);
   }
 
-  // Project the current 3-D estimates into every view (lib/utils/cameras.py, float32).
-  // On the stack for rigs of up to 8 views (more spill to the heap).
-  c10::SmallVector<float, 72> Rv;
-  c10::SmallVector<float, 48> Av;
-  c10::SmallVector<float, 24> Tv, kv;
-  c10::SmallVector<float, 16> fv, cv, pv, whv;
-  float max_wh = 0;
-  for (const auto& view : views) {
-    const auto& cam = view.camera;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) Rv.push_back(static_cast<float>(cam.R[r][c]));
-    for (double t : cam.T) Tv.push_back(static_cast<float>(t));
-    fv.insert(fv.end(), {static_cast<float>(cam.fx), static_cast<float>(cam.fy)});
-    cv.insert(cv.end(), {static_cast<float>(cam.cx), static_cast<float>(cam.cy)});
-    for (double k : cam.k) kv.push_back(static_cast<float>(k));
-    for (double q : cam.p) pv.push_back(static_cast<float>(q));
-    for (double a : view.affine) Av.push_back(static_cast<float>(a));
-    whv.insert(whv.end(), {static_cast<float>(cam.width), static_cast<float>(cam.height)});
-    max_wh = std::max({max_wh, static_cast<float>(cam.width), static_cast<float>(cam.height)});
-  }
-  auto R = at::tensor(c10::ArrayRef<float>(Rv), fopts).view({1, V, 3, 3});
-  auto T = at::tensor(c10::ArrayRef<float>(Tv), fopts).view({1, V, 3, 1});
-  auto f = at::tensor(c10::ArrayRef<float>(fv), fopts).view({1, V, 2, 1});
-  auto c = at::tensor(c10::ArrayRef<float>(cv), fopts).view({1, V, 2, 1});
-  auto kk = at::tensor(c10::ArrayRef<float>(kv), fopts).view({1, V, 3, 1});
-  auto pp = at::tensor(c10::ArrayRef<float>(pv), fopts).view({1, V, 2, 1});
-  auto trans = at::tensor(c10::ArrayRef<float>(Av), fopts).view({1, V, 2, 3});
-  auto wh = at::tensor(c10::ArrayRef<float>(whv), fopts).view({1, V, 1, 2});
-
-  auto ref_abs = to_mm(reference).unsqueeze(1).expand({1, V, Q, 3});  // [1, V, Q, 3]
-  auto xcam = at::matmul(R, ref_abs.transpose(2, 3) - T);             // [1, V, 3, Q]
-  auto y = xcam.slice(2, 0, 2) / (xcam.slice(2, 2, 3) + 1e-5);        // [1, V, 2, Q]
-  auto r2 = (y * y).sum(2, true);                                     // [1, V, 1, Q]
-  auto r2exp = at::cat({r2, r2 * r2, r2 * r2 * r2}, 2);               // [1, V, 3, Q]
-  auto radial = 1 + (kk * r2exp).sum(2);                              // [1, V, Q]
-  auto tan = pp.select(2, 0) * y.select(2, 1) + pp.select(2, 1) * y.select(2, 0);
-  auto corr = (radial + 2 * tan).unsqueeze(2);
-  auto ptan = at::stack({pp.select(2, 1), pp.select(2, 0)}, 2);  // [1, V, 2, 1]
-  y = y * corr + at::matmul(ptan, r2);
-  auto px = (f * y + c).transpose(2, 3);  // [1, V, Q, 2]
-
-  auto bounding = (px.select(3, 0) >= 0) & (px.select(3, 1) >= 0) &
-                  (px.select(3, 0) < wh.select(3, 0)) & (px.select(3, 1) < wh.select(3, 1));
-  auto clamped = at::clamp(px, -1.0, static_cast<double>(max_wh));
-  auto homo = at::cat({clamped, at::ones({1, V, Q, 1}, fopts)}, -1);
-  auto net_px = at::matmul(homo, trans.transpose(2, 3));
-  const float img_wh[2] = {static_cast<float>(config_.image_width),
-                           static_cast<float>(config_.image_height)};
-  auto img_size = at::tensor(c10::ArrayRef<float>(img_wh), fopts);
-  auto ref2d = (net_px / img_size).flatten(0, 1).unsqueeze(2);  // [V, Q, 1, 2]
   const int64_t F = static_cast<int64_t>(features.size());
-  c10::SmallVector<float, 16> shape_wh, shape_wh1;
-  for (const auto& feat : features) {
-    shape_wh.insert(shape_wh.end(),
-                    {static_cast<float>(feat.size(3)), static_cast<float>(feat.size(2))});
-    shape_wh1.insert(shape_wh1.end(),
-                     {static_cast<float>(feat.size(3) - 1), static_cast<float>(feat.size(2) - 1)});
+  at::Tensor px, bounding, ref_levels;
+  if (!literal_ && fused_cpu_ && tgt.device().is_cpu() && reference.scalar_type() == at::kFloat) {
+    c10::SmallVector<int64_t, 8> level_h, level_w;
+    for (const auto& feat : features) {
+      level_h.push_back(feat.size(2));
+      level_w.push_back(feat.size(3));
+    }
+    auto ref_mm = to_mm(reference).reshape({Q, 3}).contiguous();
+    px = at::empty({1, V, Q, 2}, fopts);
+    bounding = at::empty({1, V, Q}, fopts.dtype(at::kBool));
+    ref_levels = at::empty({V, Q, F, 2}, fopts);
+    project_references_cpu(
+        views, ref_mm.data_ptr<float>(), Q, static_cast<float>(config_.image_width),
+        static_cast<float>(config_.image_height), level_h, level_w, px.data_ptr<float>(),
+        bounding.data_ptr<bool>(), ref_levels.data_ptr<float>());
+  } else {
+    // Project the current 3-D estimates into every view (lib/utils/cameras.py, float32).
+    // On the stack for rigs of up to 8 views (more spill to the heap).
+    c10::SmallVector<float, 72> Rv;
+    c10::SmallVector<float, 48> Av;
+    c10::SmallVector<float, 24> Tv, kv;
+    c10::SmallVector<float, 16> fv, cv, pv, whv;
+    float max_wh = 0;
+    for (const auto& view : views) {
+      const auto& cam = view.camera;
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) Rv.push_back(static_cast<float>(cam.R[r][c]));
+      for (double t : cam.T) Tv.push_back(static_cast<float>(t));
+      fv.insert(fv.end(), {static_cast<float>(cam.fx), static_cast<float>(cam.fy)});
+      cv.insert(cv.end(), {static_cast<float>(cam.cx), static_cast<float>(cam.cy)});
+      for (double k : cam.k) kv.push_back(static_cast<float>(k));
+      for (double q : cam.p) pv.push_back(static_cast<float>(q));
+      for (double a : view.affine) Av.push_back(static_cast<float>(a));
+      whv.insert(whv.end(), {static_cast<float>(cam.width), static_cast<float>(cam.height)});
+      max_wh = std::max({max_wh, static_cast<float>(cam.width), static_cast<float>(cam.height)});
+    }
+    auto R = at::tensor(c10::ArrayRef<float>(Rv), fopts).view({1, V, 3, 3});
+    auto T = at::tensor(c10::ArrayRef<float>(Tv), fopts).view({1, V, 3, 1});
+    auto f = at::tensor(c10::ArrayRef<float>(fv), fopts).view({1, V, 2, 1});
+    auto c = at::tensor(c10::ArrayRef<float>(cv), fopts).view({1, V, 2, 1});
+    auto kk = at::tensor(c10::ArrayRef<float>(kv), fopts).view({1, V, 3, 1});
+    auto pp = at::tensor(c10::ArrayRef<float>(pv), fopts).view({1, V, 2, 1});
+    auto trans = at::tensor(c10::ArrayRef<float>(Av), fopts).view({1, V, 2, 3});
+    auto wh = at::tensor(c10::ArrayRef<float>(whv), fopts).view({1, V, 1, 2});
+
+    auto ref_abs = to_mm(reference).unsqueeze(1).expand({1, V, Q, 3});  // [1, V, Q, 3]
+    auto xcam = at::matmul(R, ref_abs.transpose(2, 3) - T);             // [1, V, 3, Q]
+    auto y = xcam.slice(2, 0, 2) / (xcam.slice(2, 2, 3) + 1e-5);        // [1, V, 2, Q]
+    auto r2 = (y * y).sum(2, true);                                     // [1, V, 1, Q]
+    auto r2exp = at::cat({r2, r2 * r2, r2 * r2 * r2}, 2);               // [1, V, 3, Q]
+    auto radial = 1 + (kk * r2exp).sum(2);                              // [1, V, Q]
+    auto tan = pp.select(2, 0) * y.select(2, 1) + pp.select(2, 1) * y.select(2, 0);
+    auto corr = (radial + 2 * tan).unsqueeze(2);
+    auto ptan = at::stack({pp.select(2, 1), pp.select(2, 0)}, 2);  // [1, V, 2, 1]
+    y = y * corr + at::matmul(ptan, r2);
+    px = (f * y + c).transpose(2, 3);  // [1, V, Q, 2]
+
+    bounding = (px.select(3, 0) >= 0) & (px.select(3, 1) >= 0) &
+               (px.select(3, 0) < wh.select(3, 0)) & (px.select(3, 1) < wh.select(3, 1));
+    auto clamped = at::clamp(px, -1.0, static_cast<double>(max_wh));
+    auto homo = at::cat({clamped, at::ones({1, V, Q, 1}, fopts)}, -1);
+    auto net_px = at::matmul(homo, trans.transpose(2, 3));
+    const float img_wh[2] = {static_cast<float>(config_.image_width),
+                             static_cast<float>(config_.image_height)};
+    auto img_size = at::tensor(c10::ArrayRef<float>(img_wh), fopts);
+    auto ref2d = (net_px / img_size).flatten(0, 1).unsqueeze(2);  // [V, Q, 1, 2]
+    c10::SmallVector<float, 16> shape_wh, shape_wh1;
+    for (const auto& feat : features) {
+      shape_wh.insert(shape_wh.end(),
+                      {static_cast<float>(feat.size(3)), static_cast<float>(feat.size(2))});
+      shape_wh1.insert(shape_wh1.end(), {static_cast<float>(feat.size(3) - 1),
+                                         static_cast<float>(feat.size(2) - 1)});
+    }
+    ref_levels = ref2d.expand({V, Q, F, 2}) *
+                 at::tensor(c10::ArrayRef<float>(shape_wh), fopts).view({F, 2}) /
+                 at::tensor(c10::ArrayRef<float>(shape_wh1), fopts).view({F, 2});
   }
-  auto ref_levels = ref2d.expand({V, Q, F, 2}) *
-                    at::tensor(c10::ArrayRef<float>(shape_wh), fopts).view({F, 2}) /
-                    at::tensor(c10::ArrayRef<float>(shape_wh1), fopts).view({F, 2});
 
   auto query = (tgt + query_pos).expand({V, Q, C});
-  auto attn_out = projective_attention(layer, query, ref_levels, features, rays, pixel_rows);
+  auto attn_out = projective_attention(layer, query, ref_levels, features, rays, rows);
   if (trace) {
     trace->ref_points_2d_px = px;
     trace->bounding = bounding;
@@ -761,16 +974,24 @@ NetworkOutput MvPNetwork::decode(std::vector<at::Tensor> features,
   }
   out.reference_points_init = reference;
 
-  // Pixel-major [feature, ray] rows of every view, one tensor per level ([V * h * w, Cin]),
-  // shared by the layers' ProjAttn.
-  std::vector<at::Tensor> pixel_rows;
-  pixel_rows.reserve(features.size());
+  // Pixel-major rows of every view, one tensor per level, shared by the layers' ProjAttn.
+  SampleRows rows;
   if (!literal_) {
+    const int64_t R = rays.empty() ? 0 : rays[0].size(-1);
+    rows.fused = fused_cpu_ && device_.is_cpu() && tgt.scalar_type() == at::kFloat &&
+                 rayconv_by_head_.size() == layers;
+    for (const auto& wt : rayconv_by_head_)
+      rows.fused = rows.fused && wt.size(1) == C + R && wt.size(2) == C / config_.nhead;
     for (std::size_t l = 0; l < features.size(); ++l) {
-      c10::SmallVector<at::Tensor, 2> parts{features[l].permute({0, 2, 3, 1})};  // [V, h, w, C]
-      if (!rays.empty()) parts.push_back(rays[l]);
-      auto rows = parts.size() == 1 ? parts[0] : at::cat(parts, -1);
-      pixel_rows.push_back(rows.reshape({-1, rows.size(3)}).contiguous());
+      auto f = features[l].permute({0, 2, 3, 1});  // [V, h, w, C]
+      if (rows.fused) {
+        // A view of the channels-last backbone output (no copy); rays as rows of their own.
+        rows.features.push_back(f.reshape({-1, f.size(3)}).to(at::kFloat).contiguous());
+        if (R > 0) rows.rays.push_back(rays[l].reshape({-1, R}).to(at::kFloat).contiguous());
+      } else {
+        auto joined = R > 0 ? at::cat({f, rays[l]}, -1) : f;
+        rows.features.push_back(joined.reshape({-1, joined.size(3)}).contiguous());
+      }
     }
   }
 
@@ -778,7 +999,7 @@ NetworkOutput MvPNetwork::decode(std::vector<at::Tensor> features,
   for (int l = 0; l < config_.num_decoder_layers; ++l) {
     LayerTrace lt;
     output = decoder_layer(l, output, query_pos, detach_refs_ ? reference.detach() : reference,
-                           features, rays, pixel_rows, views, view_mask, trace ? &lt : nullptr);
+                           features, rays, rows, views, view_mask, trace ? &lt : nullptr);
     const NamePrefix pose_embed = NamePrefix().add("pose_embed.").add(l);
     const NamePrefix class_embed = NamePrefix().add("class_embed.").add(l);
     auto coord = at::sigmoid(mlp(output, pose_embed) + inverse_sigmoid(reference));

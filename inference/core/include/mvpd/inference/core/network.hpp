@@ -142,16 +142,24 @@ class MvPNetwork {
   at::Tensor activation(const at::Tensor& x) const;
   at::Tensor dropout(const at::Tensor& x) const;
   at::Tensor mlp(const at::Tensor& x, std::string_view name) const;
+  // The rows ProjAttn samples, built once per frame set by decode(). Fused CPU kernels: the
+  // features and the rays as two pixel-major row sets per level (the features a free view of the
+  // channels-last backbone output, no copy); other devices: one [feature, ray] row set per level
+  // for the ATen gathers. Empty in the literal order.
+  struct SampleRows {
+    bool fused = false;
+    std::vector<at::Tensor> features;  // per level: [V * h * w, C] (fused) or [V * h * w, C + R]
+    std::vector<at::Tensor> rays;      // per level: [V * h * w, R] (fused, when there are rays)
+  };
   at::Tensor decoder_layer(int layer, const at::Tensor& tgt, const at::Tensor& query_pos,
                            const at::Tensor& reference, const std::vector<at::Tensor>& features,
-                           const std::vector<at::Tensor>& rays,
-                           const std::vector<at::Tensor>& pixel_rows,
+                           const std::vector<at::Tensor>& rays, const SampleRows& rows,
                            const std::vector<ViewInput>& views, const at::Tensor& view_mask,
                            LayerTrace* trace) const;
   at::Tensor projective_attention(int layer, const at::Tensor& query, const at::Tensor& reference,
                                   const std::vector<at::Tensor>& features,
                                   const std::vector<at::Tensor>& rays,
-                                  const std::vector<at::Tensor>& pixel_rows) const;
+                                  const SampleRows& rows) const;
 
   ModelConfig config_;
   at::Device device_{at::kCPU};
@@ -168,6 +176,10 @@ class MvPNetwork {
   mutable at::Generator dropout_gen_;
   // Polyphase 2x2 kernels of the k4/s2/p1 deconvs ([4 * Cout, Cin, 2, 2]), by weight name.
   std::unordered_map<std::string, at::Tensor> polyphase_;
+  // Per decoder layer, ProjAttn's rayconv weight [C, cin] as [H, cin, D] for the fused CPU
+  // kernel, copied at create(): a network whose weights change afterwards (training) runs in the
+  // literal order, which does not use them.
+  std::vector<at::Tensor> rayconv_by_head_;
   std::unordered_map<std::string, at::Tensor> weights_;
   std::unordered_map<std::string, at::Tensor> low_weights_;  // backbone in backbone_dtype_
   // Fast path: every backbone convolution followed by a BatchNorm, with the (inference-mode)
