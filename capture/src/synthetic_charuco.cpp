@@ -153,7 +153,8 @@ Result<std::shared_ptr<CharucoScene>> CharucoScene::create(const calib::CharucoB
                              order[static_cast<std::size_t>((i + 1) % n)].second);
     }
     // The wider a pair, the fewer spots both its cameras detect the board from: its visit holds
-    // the board there for more key poses (2 for neighbours 75 degrees apart or less, 5 from 135).
+    // the board there for more key poses (4 for neighbours 105 degrees apart or less, 6 from
+    // 135): enough for 20 shared views per pair in 300 frames of 4-8 cameras.
     s->cycle_keys_ = 0;
     for (const auto& [a, b] : s->pairs_) {
       const calib::Vec3 da =
@@ -161,7 +162,7 @@ Result<std::shared_ptr<CharucoScene>> CharucoScene::create(const calib::CharucoB
       const calib::Vec3 db =
           normalized(sub(s->cameras_[static_cast<std::size_t>(b)].center(), s->volume_centre_));
       const double deg = std::acos(std::clamp(dot(da, db), -1.0, 1.0)) * 180 / kPi;
-      s->pair_keys_.push_back(std::clamp(static_cast<int>(std::lround(deg / 30)), 2, 5));
+      s->pair_keys_.push_back(std::clamp(static_cast<int>(std::lround(deg / 30)) + 1, 4, 6));
       s->visit_start_.push_back(s->cycle_keys_);
       s->cycle_keys_ += kCloseUpKeys + s->pair_keys_.back();
     }
@@ -346,8 +347,9 @@ CharucoScene::Key CharucoScene::close_up(std::mt19937_64& rng, int camera) const
 CharucoScene::Key CharucoScene::pair_view(std::mt19937_64& rng, int a, int b) const {
   // Somewhere between the volume's centre and the pair's side of it, turned toward the bisector
   // of the two cameras' directions (then tilted a little): a spot where both see the whole board
-  // within the detector's limits. The first random spot that keeps them with a margin is taken
-  // (so the views vary); failing that, the best of those tried.
+  // within the detector's limits. The first random spot that keeps them with a margin of 40 % is
+  // taken (so the views vary; at the limits themselves the detector finds few corners); failing
+  // that, the best of those tried.
   const calib::Camera& A = cameras_[static_cast<std::size_t>(a)];
   const calib::Camera& B = cameras_[static_cast<std::size_t>(b)];
   const calib::Vec3 ca = A.center(), cb = B.center();
@@ -374,7 +376,7 @@ CharucoScene::Key CharucoScene::pair_view(std::mt19937_64& rng, int a, int b) co
   };
   Key best{};
   double best_q = -1;
-  for (int attempt = 0; attempt < 64; ++attempt) {
+  for (int attempt = 0; attempt < 128; ++attempt) {
     // 0: the volume's centre, 1: the pair's chord; wide pairs see the board best from behind the
     // centre (where their directions meet at a right angle).
     const double s = uniform(rng, -1.2, 1.0);
@@ -388,7 +390,7 @@ CharucoScene::Key CharucoScene::pair_view(std::mt19937_64& rng, int a, int b) co
     const calib::Vec3 normal = attempt % 2 == 0 ? tilted(rng, bisector, 20) : bisector;
     const Key key = oriented(p, normal, uniform(rng, -kPi, kPi));
     const double q = std::min(quality(A, p, normal, key), quality(B, p, normal, key));
-    if (q >= 1.2) return key;
+    if (q >= 1.4) return key;
     if (q > best_q) {
       best_q = q;
       best = key;

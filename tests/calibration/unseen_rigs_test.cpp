@@ -37,14 +37,12 @@ struct DefaultBoard {
 
 constexpr int kFrames = 300;
 
-// The goals are centres <= 3 mm, rotations <= 0.1 degree, focal <= 0.3 %; measured over
-// seeds 7001-7003 and the studio (docs/calibration.md): centres 1.4-7.0 mm, rotations
-// 0.083-0.119 degree, focal <= 0.11 %, limited by the principal points (1.1-3.5 px) that 300
-// frames of an 80 mm board 3-5 m away give. The bounds here guard that level (a broken solve is
-// centimetres and degrees off); they are not the goal.
-void expect_measured_level(const mvpd_test::Agreement& a) {
-  EXPECT_LE(a.centre_mm, 9.0);
-  EXPECT_LE(a.rotation_deg, 0.3);
+// The goals: centres <= 3 mm, rotations <= 0.1 degree, focal lengths <= 0.3 % of the truth
+// after the best rigid alignment (measured on seeds 7001-7003 and the studio:
+// docs/calibration.md).
+void expect_goals(const mvpd_test::Agreement& a) {
+  EXPECT_LE(a.centre_mm, 3.0);
+  EXPECT_LE(a.rotation_deg, 0.1);
   EXPECT_LE(a.focal_rel, 0.003);
 }
 
@@ -101,7 +99,7 @@ TEST_P(UnseenRig, MeetsTheAccuracyGoals) {
   ASSERT_TRUE(r.ok()) << r.error().message;
   const auto a = mvpd_test::compare_rigs(truth, r.value().cameras);
   print(r.value(), a);
-  expect_measured_level(a);
+  expect_goals(a);
   expect_neighbours_tied(r.value());
 }
 
@@ -121,7 +119,7 @@ TEST(UnseenRigs, FourCornerStudio) {
   ASSERT_TRUE(r.ok()) << r.error().message;
   const auto a = mvpd_test::compare_rigs(truth, r.value().cameras);
   print(r.value(), a);
-  expect_measured_level(a);
+  expect_goals(a);
   expect_neighbours_tied(r.value());
 }
 

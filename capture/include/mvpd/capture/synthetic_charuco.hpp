@@ -6,7 +6,7 @@
 // 150 degrees):
 //   - kCloseUpKeys close-ups of one camera of the pair (the board 35 % to 80 % of its image
 //     width, tilted by up to 50 degrees: views for its intrinsics), then
-//   - pair_keys() key poses (2 to 5, more for wider pairs) where both cameras of the pair see and
+//   - pair_keys() key poses (4 to 6, more for wider pairs) where both cameras of the pair see and
 //     detect it: the board turned
 //     toward the bisector of their directions (tilted by up to 20 degrees more), at a spot chosen
 //     so that for both cameras the obliquity is at most kMaxObliquityDeg and a square spans at
