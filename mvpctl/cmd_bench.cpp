@@ -1,6 +1,7 @@
 // mvpctl bench: per-stage inference timing and peak memory over views x query instances.
 // Each configuration runs in a forked child (the parent never touches LibTorch before forking),
 // so its peak resident memory is that child's own ru_maxrss.
+#include <fcntl.h>
 #include <spawn.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -17,6 +18,7 @@
 
 #include "commands.hpp"
 #include "mvpd/base/exit_code.hpp"
+#include "mvpd/base/unique_fd.hpp"
 #include "mvpd/cli/output.hpp"
 #include "mvpd/inference/bench.hpp"
 #include "mvpd/inference/model/official_config.hpp"
@@ -77,10 +79,11 @@ struct CaseOutcome {
 CaseOutcome run_case(const inf::ModelConfig& cfg, const inf::BenchCase& bc) {
   CaseOutcome out;
   int fds[2];
-  if (::pipe(fds) != 0) {
+  if (::pipe2(fds, O_CLOEXEC) != 0) {
     out.error = "pipe() failed";
     return out;
   }
+  UniqueFd read_end(fds[0]), write_end(fds[1]);
   std::fflush(nullptr);
   const pid_t pid = ::fork();
   if (pid < 0) {
@@ -88,7 +91,7 @@ CaseOutcome run_case(const inf::ModelConfig& cfg, const inf::BenchCase& bc) {
     return out;
   }
   if (pid == 0) {
-    ::close(fds[0]);
+    read_end.reset();
     nlohmann::json j;
     auto r = inf::run_benchmark(cfg, bc);
     if (r.ok()) {
@@ -115,18 +118,18 @@ CaseOutcome run_case(const inf::ModelConfig& cfg, const inf::BenchCase& bc) {
     const std::string s = j.dump();
     ssize_t off = 0;
     while (off < static_cast<ssize_t>(s.size())) {
-      const ssize_t n = ::write(fds[1], s.data() + off, s.size() - off);
+      const ssize_t n = ::write(write_end.get(), s.data() + off, s.size() - off);
       if (n <= 0) break;
       off += n;
     }
-    ::close(fds[1]);
+    write_end.reset();
     ::_exit(0);
   }
-  ::close(fds[1]);
+  write_end.reset();  // the child's copy is the only writer: EOF when it exits
   std::string text;
   char buf[4096];
-  for (ssize_t n; (n = ::read(fds[0], buf, sizeof buf)) > 0;) text.append(buf, n);
-  ::close(fds[0]);
+  for (ssize_t n; (n = ::read(read_end.get(), buf, sizeof buf)) > 0;) text.append(buf, n);
+  read_end.reset();
   int status = 0;
   struct rusage usage {};
   ::wait4(pid, &status, 0, &usage);

@@ -3,7 +3,7 @@
 # on every decoder layer), Adam with the official schedule, gradient clipping, checkpoints in the
 # official format with the optimizer state beside them, resume, metrics log and plot.
 # Data comes through the torch-free SampleSource interface (trainer.hpp); inference/ stays
-# ignorant of capture/, so the synthetic source is wired in by service/mvpctl/cmd_train.cpp.
+# ignorant of capture/, so the synthetic source is wired in by mvpctl/cmd_train.cpp.
 # The CMU Panoptic source (panoptic_source.cpp) reads files only and lives here.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 

@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <thread>
 
 #include "frame_link.hpp"
 #include "inference_worker.hpp"
@@ -178,10 +177,10 @@ Status Daemon::start() {
     // shown the first instance (it takes tens of milliseconds). The duplicate is the error
     // that names what to do, so give discovery up to a second to report it; this path runs
     // once, only when the start has failed already.
-    for (int i = 0; i < 10; ++i) {
-      MVPD_TRY(check_duplicate_publishers());
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
+    if (auto others = publisher_->wait_for_other_writers_of_rig(std::chrono::seconds(1));
+        !others.ok())
+      spdlog::debug("cannot read DDS discovery: {}", others.error().message);
+    MVPD_TRY(check_duplicate_publishers());
     return http;
   }
   if (frame_subscriber_) MVPD_TRY(frame_subscriber_->start());

@@ -1,7 +1,6 @@
 #include "frame_link.hpp"
 
 #include <spdlog/spdlog.h>
-#include <turbojpeg.h>
 
 #include <algorithm>
 #include <chrono>
@@ -10,20 +9,9 @@
 #include <string>
 
 #include "mvpd/base/clock.hpp"
+#include "turbojpeg.hpp"
 
 namespace mvpd::service {
-namespace {
-
-// libturbojpeg's classifier for the frame link: a frame that does not decode came from the
-// network (kIo: one bad frame, counted, streaming goes on); a failing encoder or decoder
-// initialisation is kInternal.
-Error turbojpeg_error(void* handle, ErrorCode code, const std::string& what) {
-  const char* why = tjGetErrorStr2(static_cast<tjhandle>(handle));
-  return make_error(code, what + ": libturbojpeg: " + (why ? why : "unknown error"));
-}
-
-}  // namespace
-
 // ---- DdsSource ----------------------------------------------------------------------------------
 
 DdsSource::DdsSource(std::string name, int camera_index, const config::CameraConfig& camera,
@@ -34,9 +22,7 @@ DdsSource::DdsSource(std::string name, int camera_index, const config::CameraCon
       loss_timeout_ns_(std::max<std::int64_t>(
           1'000'000'000, static_cast<std::int64_t>(10e9 / std::max(0.1, camera.source.fps)))) {}
 
-DdsSource::~DdsSource() {
-  if (decompressor_ != nullptr) tjDestroy(static_cast<tjhandle>(decompressor_));
-}
+DdsSource::~DdsSource() = default;
 
 void DdsSource::interrupt() {
   channel_.interrupt();
@@ -151,16 +137,16 @@ Status DdsSource::decode(const transport::CameraFrame& in, capture::Frame& out) 
                   static_cast<std::size_t>(out.stride));
     return {};
   }
-  if (decompressor_ == nullptr) {
-    decompressor_ = tjInitDecompress();
-    if (decompressor_ == nullptr)
-      return turbojpeg_error(nullptr, ErrorCode::kInternal, "cannot initialise the JPEG decoder");
+  if (!decompressor_) {
+    decompressor_.reset(tjInitDecompress());
+    if (!decompressor_)
+      return turbojpeg_error(nullptr, TjData::kOwn, "cannot initialise the JPEG decoder");
   }
   int w = 0, h = 0, samp = 0, colorspace = 0;
-  auto* handle = static_cast<tjhandle>(decompressor_);
+  tjhandle handle = decompressor_.get();
   if (tjDecompressHeader3(handle, in.data.data(), static_cast<unsigned long>(in.data.size()), &w,
                           &h, &samp, &colorspace) != 0)
-    return turbojpeg_error(handle, ErrorCode::kIo, "camera frame is not a JPEG");
+    return turbojpeg_error(handle, TjData::kForeign, "camera frame is not a JPEG");
   if (w != out.width || h != out.height)
     return error(ErrorCode::kIo, "JPEG of " + std::to_string(w) + "x" + std::to_string(h) +
                                      " in a frame that says " + std::to_string(out.width) + "x" +
@@ -168,7 +154,7 @@ Status DdsSource::decode(const transport::CameraFrame& in, capture::Frame& out) 
   if (tjDecompress2(handle, in.data.data(), static_cast<unsigned long>(in.data.size()),
                     out.buffer.data(), out.width, out.stride, out.height,
                     gray ? TJPF_GRAY : TJPF_BGR, 0) != 0)
-    return turbojpeg_error(handle, ErrorCode::kIo, "camera frame JPEG does not decode");
+    return turbojpeg_error(handle, TjData::kForeign, "camera frame JPEG does not decode");
   return {};
 }
 
@@ -179,17 +165,15 @@ FrameForwarder::FrameForwarder(const config::RigConfig& rig, transport::FramePub
   for (const auto& c : rig.cameras) cameras_.push_back(c.name);
 }
 
-FrameForwarder::~FrameForwarder() {
-  if (compressor_ != nullptr) tjDestroy(static_cast<tjhandle>(compressor_));
-}
+FrameForwarder::~FrameForwarder() = default;
 
 Result<std::unique_ptr<FrameForwarder>> FrameForwarder::create(
     const config::RigConfig& rig, transport::FramePublisher& publisher) {
   std::unique_ptr<FrameForwarder> f(new FrameForwarder(rig, publisher));
   if (f->config_.encoding == config::FrameEncoding::kJpeg) {
-    f->compressor_ = tjInitCompress();
-    if (f->compressor_ == nullptr)
-      return turbojpeg_error(nullptr, ErrorCode::kInternal, "cannot initialise the JPEG encoder");
+    f->compressor_.reset(tjInitCompress());
+    if (!f->compressor_)
+      return turbojpeg_error(nullptr, TjData::kOwn, "cannot initialise the JPEG encoder");
   }
   if (const char* env = std::getenv("MVPD_TEST_FRAME_CLOCK_OFFSET_MS")) {
     char* end = nullptr;
@@ -234,14 +218,14 @@ void FrameForwarder::forward(const capture::FrameSet& set) {
       if (jpeg_.size() < bound) jpeg_.resize(bound);  // grown once, reused
       unsigned char* out = jpeg_.data();
       unsigned long size = bound;
-      auto* handle = static_cast<tjhandle>(compressor_);
+      tjhandle handle = compressor_.get();
       if (tjCompress2(handle, f.data(), f.width, f.stride, f.height, gray ? TJPF_GRAY : TJPF_BGR,
                       &out, &size, samp, config_.jpeg_quality,
                       TJFLAG_NOREALLOC | TJFLAG_FASTDCT) != 0) {
         if (encode_errors_.fetch_add(1) % 1000 == 0)
-          spdlog::error("{}", turbojpeg_error(handle, ErrorCode::kInternal,
-                                              "frame of camera '" + s.camera + "'")
-                                  .message);
+          spdlog::error(
+              "{}",
+              turbojpeg_error(handle, TjData::kOwn, "frame of camera '" + s.camera + "'").message);
         continue;
       }
       s.borrowed = jpeg_.data();

@@ -24,6 +24,7 @@
 #include "mvpd/capture/source.hpp"
 #include "mvpd/config/rig.hpp"
 #include "mvpd/transport/frames.hpp"
+#include "turbojpeg.hpp"
 
 namespace mvpd::service {
 
@@ -71,7 +72,7 @@ class DdsSource final : public capture::Source {
   config::CameraConfig camera_;
   transport::FrameChannel& channel_;
   transport::CameraFrame sample_;  // recycled through the channel
-  void* decompressor_ = nullptr;   // tjhandle, created on first JPEG
+  TjHandle decompressor_;          // created on first JPEG
   // The loss timeout now: loss_timeout_ns_ or 5 arrival intervals, whichever is longer.
   std::int64_t loss_timeout_now_ns() const;
 
@@ -119,7 +120,7 @@ class FrameForwarder {
   std::vector<std::string> cameras_;
   config::FramesConfig config_;
   transport::FramePublisher& publisher_;
-  void* compressor_ = nullptr;  // tjhandle
+  TjHandle compressor_;  // with encoding: jpeg
   std::vector<std::uint8_t> jpeg_;
   transport::CameraFrame sample_;
   std::int64_t test_offset_ns_ = 0;

@@ -1,7 +1,6 @@
 #include "preview.hpp"
 
 #include <spdlog/spdlog.h>
-#include <turbojpeg.h>
 
 #include <algorithm>
 #include <cmath>
@@ -10,6 +9,7 @@
 #include "mvpd/base/clock.hpp"
 #include "mvpd/base/thread_name.hpp"
 #include "mvpd/transport/preview.hpp"
+#include "turbojpeg.hpp"
 
 namespace mvpd::service {
 
@@ -24,35 +24,21 @@ struct PreviewEncoder::Slot {
 
 namespace {
 
-// libturbojpeg's one classifier: every failure of the library is a bug or an image it cannot
-// take, never the user's input (the daemon made the image), hence kInternal with its sentence.
-Error turbojpeg_error(tjhandle handle, const std::string& what) {
-  const char* why = handle ? tjGetErrorStr2(handle) : tjGetErrorStr2(nullptr);
-  return make_error(ErrorCode::kInternal,
-                    what + ": libturbojpeg: " + (why ? why : "unknown error"));
-}
-
-struct TjDeleter {
-  void operator()(void* handle) const {
-    if (handle) tjDestroy(handle);
-  }
-};
-using TjHandle = std::unique_ptr<void, TjDeleter>;
-
 // Encodes `image` (8-bit BGR or gray) into out.jpeg, reusing its capacity: the buffer is grown
 // to libturbojpeg's worst case once and never reallocated by the library (TJFLAG_NOREALLOC).
 Status encode(tjhandle handle, const cv::Mat& image, int quality, transport::CameraPreview& out) {
   const bool gray = image.channels() == 1;
   const int samp = gray ? TJSAMP_GRAY : TJSAMP_420;
   const unsigned long bound = tjBufSize(image.cols, image.rows, samp);
-  if (bound == static_cast<unsigned long>(-1)) return turbojpeg_error(handle, "preview size");
+  if (bound == static_cast<unsigned long>(-1))
+    return turbojpeg_error(handle, TjData::kOwn, "preview size");
   out.jpeg.resize(bound);
   unsigned char* buffer = out.jpeg.data();
   unsigned long size = bound;
   const int rc = tjCompress2(handle, image.data, image.cols, static_cast<int>(image.step[0]),
                              image.rows, gray ? TJPF_GRAY : TJPF_BGR, &buffer, &size, samp, quality,
                              TJFLAG_NOREALLOC | TJFLAG_FASTDCT);
-  if (rc != 0) return turbojpeg_error(handle, "preview encoding");
+  if (rc != 0) return turbojpeg_error(handle, TjData::kOwn, "preview encoding");
   out.jpeg.resize(size);  // shrinks: the capacity stays for the next image
   out.width = static_cast<std::uint32_t>(image.cols);
   out.height = static_cast<std::uint32_t>(image.rows);
@@ -75,7 +61,8 @@ Result<std::unique_ptr<PreviewEncoder>> PreviewEncoder::create(
   e->scratch_.resize(e->cameras_.size());
   // Checked here so that a broken library is a start-up error, not a silent encoder thread.
   TjHandle probe(tjInitCompress());
-  if (!probe) return turbojpeg_error(nullptr, "cannot initialise the preview encoder");
+  if (!probe)
+    return turbojpeg_error(nullptr, TjData::kOwn, "cannot initialise the preview encoder");
   MVPD_ASSIGN_OR_RETURN(e->publisher_, transport::PreviewPublisher::create(transport));
   return e;
 }
@@ -132,8 +119,9 @@ void PreviewEncoder::run() {
   set_current_thread_name("mvpd-preview");
   TjHandle handle(tjInitCompress());
   if (!handle) {
-    spdlog::error("previews off: {}",
-                  turbojpeg_error(nullptr, "cannot initialise the preview encoder").message);
+    spdlog::error(
+        "previews off: {}",
+        turbojpeg_error(nullptr, TjData::kOwn, "cannot initialise the preview encoder").message);
     return;
   }
   cv::Mat work;

@@ -72,4 +72,20 @@ Result<std::vector<WriterIdentity>> PublicationWatch::writers(const std::string&
   return out;
 }
 
+Result<bool> PublicationWatch::wait_for_news(std::chrono::nanoseconds timeout) const {
+  MVPD_ASSIGN_OR_RETURN(
+      DdsEntity waitset,
+      checked(dds_create_waitset(dds_get_participant(reader_.get())), "cannot create DDS waitset"));
+  // The reader triggers the waitset on DATA_AVAILABLE, which writers()' dds_read resets: each
+  // wake-up is news since the last read, never a busy loop.
+  dds_return_t rc = dds_set_status_mask(reader_.get(), DDS_DATA_AVAILABLE_STATUS);
+  if (rc < 0) return classify_dds(rc, "cannot watch DDS discovery");
+  rc = dds_waitset_attach(waitset.get(), reader_.get(), 0);
+  if (rc < 0) return classify_dds(rc, "cannot watch DDS discovery");
+  rc = dds_waitset_wait(waitset.get(), nullptr, 0, timeout.count());
+  dds_waitset_detach(waitset.get(), reader_.get());
+  if (rc < 0) return classify_dds(rc, "waiting for DDS discovery");
+  return rc > 0;
+}
+
 }  // namespace mvpd::transport::detail

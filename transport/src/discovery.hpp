@@ -5,6 +5,7 @@
 
 #include <dds/dds.h>
 
+#include <chrono>
 #include <optional>
 #include <string>
 #include <vector>
@@ -33,6 +34,10 @@ class PublicationWatch {
   // writer with GUID `exclude` (this process's own). Non-blocking: reads the discovery cache.
   Result<std::vector<WriterIdentity>> writers(const std::string& topic_name,
                                               const dds_guid_t* exclude) const;
+  // Blocks until the discovery cache holds a sample that writers() has not read yet (a writer
+  // discovered, changed or gone) or `timeout` passes; returns whether one came. Woken by a DDS
+  // waitset, never by polling. Errors: DDS failures, classified.
+  Result<bool> wait_for_news(std::chrono::nanoseconds timeout) const;
 
  private:
   DdsEntity reader_;

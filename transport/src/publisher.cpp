@@ -184,6 +184,23 @@ Result<std::vector<WriterIdentity>> PosePublisher::other_writers_of_rig() const 
   return same_rig;
 }
 
+Result<std::vector<WriterIdentity>> PosePublisher::wait_for_other_writers_of_rig(
+    std::chrono::milliseconds timeout) const {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (true) {
+    MVPD_ASSIGN_OR_RETURN(std::vector<WriterIdentity> others, other_writers_of_rig());
+    const auto left = deadline - std::chrono::steady_clock::now();
+    if (!others.empty() || !impl_->publications ||
+        left <= std::chrono::steady_clock::duration::zero())
+      return others;
+    // Not under discovery_mutex: the wait only watches the reader.
+    MVPD_ASSIGN_OR_RETURN(bool news,
+                          impl_->publications->wait_for_news(
+                              std::chrono::duration_cast<std::chrono::nanoseconds>(left)));
+    (void)news;  // a timeout ends the loop on the deadline check above
+  }
+}
+
 const WriterIdentity& PosePublisher::identity() const {
   return impl_->identity;
 }

@@ -70,6 +70,10 @@ class PosePublisher {
   // so an mvpd started elsewhere shows up within discovery time (tens of ms on one host).
   // Non-blocking. Thread-safe. Errors: kInternal for DDS failures.
   Result<std::vector<WriterIdentity>> other_writers_of_rig() const;
+  // The same, waiting up to `timeout` for discovery to show one (woken by discovery, not by
+  // polling); empty when none appeared in time. Blocking. Thread-safe. Errors: kInternal.
+  Result<std::vector<WriterIdentity>> wait_for_other_writers_of_rig(
+      std::chrono::milliseconds timeout) const;
   // What this publisher announces (its guid filled in).
   const WriterIdentity& identity() const;
 
