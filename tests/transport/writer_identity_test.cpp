@@ -86,6 +86,31 @@ TEST(WriterIdentity, DiscoveryReportsTheOtherWriterOfTheRig) {
   EXPECT_TRUE(none->empty());
 }
 
+// The daemon's failed start waits for discovery to show a duplicate instead of sleep-polling:
+// with no other writer of the rig the wait runs to its deadline and returns none; once another
+// publisher of the rig exists, it returns that writer before a long deadline. Catches a wait that
+// returns at once (the duplicate then goes unreported) or never wakes on discovery.
+TEST(WriterIdentity, WaitForOtherWritersWakesOnDiscovery) {
+  Options o;
+  o.domain = 183;
+  auto a = PosePublisher::create(o, this_process_identity("waited"));
+  ASSERT_TRUE(a.ok()) << a.error().message;
+  auto start = std::chrono::steady_clock::now();
+  auto none = (*a)->wait_for_other_writers_of_rig(300ms);
+  ASSERT_TRUE(none.ok()) << none.error().message;
+  EXPECT_TRUE(none->empty());
+  EXPECT_GE(std::chrono::steady_clock::now() - start, 300ms);
+
+  auto b = PosePublisher::create(o, WriterIdentity{"other-host", 77, "waited", 1, ""});
+  ASSERT_TRUE(b.ok()) << b.error().message;
+  start = std::chrono::steady_clock::now();
+  auto found = (*a)->wait_for_other_writers_of_rig(60s);
+  ASSERT_TRUE(found.ok()) << found.error().message;
+  ASSERT_EQ(found->size(), 1u);
+  EXPECT_EQ((*found)[0].host, "other-host");
+  EXPECT_LT(std::chrono::steady_clock::now() - start, 60s);
+}
+
 }  // namespace
 }  // namespace mvpd::transport
 
