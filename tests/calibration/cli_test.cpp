@@ -277,16 +277,14 @@ TEST(CalibCli, SolvedExampleRigDrivesTheModelLikeTheTrueOne) {
       a.full.alignment_mm);
   // 640x480 cameras 5 m from the volume see the board at a quarter of the 1280x720 test rigs'
   // resolution, so the recording is long (600 sets, one minute of waving at 10 fps): measured
-  // 1.69 mm, 0.017 deg, focal 0.07 % (150 sets gave 4.2 mm and 0.053 deg, 300 sets 2.9 mm and
-  // 0.037 deg). The recording drops different frames on a loaded machine, so the bounds have
-  // margin; a broken solve is centimetres and degrees off.
+  // 2.07 mm, 0.029 deg, focal 0.081 %, principal points 0.38 px. The recording holds every frame
+  // the scene defines; the bounds have margin over that, and a broken solve is centimetres and
+  // degrees off.
   EXPECT_LE(a.centre_mm, 4.0);
   EXPECT_LE(a.rotation_deg, 0.05);
   EXPECT_LE(a.focal_rel, 0.003);
   // The floor board, seen at 26 degrees from 5 m (about 130 x 50 px), sets the world within
-  // 0.11-0.49 deg and 10-25 mm (measured; 0.18 deg on a recording that dropped no frame, which
-  // gave 1.59 deg when outliers were judged before the merged floor pose was adjusted); a wrong
-  // axis or origin would be 90 deg or 500 mm off.
+  // 0.14 deg and 1.1 mm (measured); a wrong axis or origin would be 90 deg or 500 mm off.
   EXPECT_LE(a.full.alignment_deg, 1.0);
   EXPECT_LE(a.full.alignment_mm, 50.0);
 
@@ -326,13 +324,10 @@ TEST(CalibCli, SolvedExampleRigDrivesTheModelLikeTheTrueOne) {
       "demo model, true rig turned 0.01 deg per camera: MPJPE %.2f mm, worst joint %.2f mm\n",
       n.mpjpe_mm, n.max_mm);
   EXPECT_GT(d.persons, 0);
-  // The goal is the same poses within 5 mm (MPJPE). The take that ties wide rigs (pair views
-  // between neighbours, docs/calibration.md) gives this 640x480 rig fewer close-ups than the
-  // earlier one (3.26 mm from 600 sets): measured 6.49 mm from 600 sets and 5.69 mm from 900,
-  // while turning the true cameras by 0.01 degree alone gives 2.40 mm (the demo model amplifies
-  // tiny calibration differences). The bound is the measured level with margin, not the goal; a
-  // broken calibration is centimetres off.
-  EXPECT_LE(d.mpjpe_mm, 7.5);
+  // The goal: the same poses within 5 mm (MPJPE). Measured 4.06 mm (worst joint 25.8 mm) from
+  // 600 sets, while turning the true cameras by 0.01 degree alone gives 2.85 mm: the demo model
+  // amplifies tiny calibration differences, so this guards the rotations near 0.03 degree.
+  EXPECT_LE(d.mpjpe_mm, 5.0);
   EXPECT_LE(d.max_mm, 60.0);
 }
 

@@ -46,16 +46,16 @@ void expect_goals(const mvpd_test::Agreement& a) {
   EXPECT_LE(a.focal_rel, 0.003);
 }
 
-// Every pair of neighbours (the cameras are made in azimuth order) shares views; the goal of 20
-// is met by most pairs (13-45 measured), and a pair under 20 is named as a weak link when the
-// spanning tree hangs on it.
+// Every pair of neighbours (the cameras are made in azimuth order) shares 20 views or more (23-54
+// measured), and a pair under min_shared is named as a weak link when the spanning tree hangs on
+// it.
 void expect_neighbours_tied(const SolveResult& r) {
   const int n = static_cast<int>(r.report.cameras.size());
   for (int i = 0; i < n; ++i) {
     const int j = (i + 1) % n;
     const int shared =
         r.report.shared_frames[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
-    EXPECT_GE(shared, 10) << r.report.cameras[static_cast<std::size_t>(i)].name << "-"
+    EXPECT_GE(shared, 20) << r.report.cameras[static_cast<std::size_t>(i)].name << "-"
                           << r.report.cameras[static_cast<std::size_t>(j)].name;
   }
   for (const auto& [p, c] : r.report.tree) {
