@@ -145,10 +145,18 @@ struct ProjAttnCpu {
   float* out;                      // [V * Lq, H * D]
 };
 
+struct Corner {
+  const float* feature;
+  const float* ray;
+  float weight;
+};
+
 MVPD_SIMD_CLONES
-void projattn_bag(const ProjAttnCpu& k, int64_t b, float* s, float* a, float* acc) {
+// Phase 1 of a bag: the softmax of its logits into a, its in-image corners (row, weight) into
+// corners, each row prefetched; returns the number of corners, the weight mass in *mass.
+int64_t projattn_corners(const ProjAttnCpu& k, int64_t b, float* a, Corner* corners, float* mass) {
   const int64_t FP = k.F * k.P;
-  const int64_t vq = b / k.H, head = b % k.H, v = vq / k.Lq;
+  const int64_t vq = b / k.H, v = vq / k.Lq;
   const float* lg = k.logits + b * FP;
   float mx = lg[0];
   for (int64_t i = 1; i < FP; ++i) mx = std::max(mx, lg[i]);
@@ -159,14 +167,13 @@ void projattn_bag(const ProjAttnCpu& k, int64_t b, float* s, float* a, float* ac
   }
   for (int64_t i = 0; i < FP; ++i) a[i] /= sum;
 
-  const int64_t cf = k.cf, cr = k.cr, cin = cf + cr;
-  std::fill(s, s + cin, 0.0f);
+  const int64_t cf = k.cf, cr = k.cr;
+  int64_t n = 0;
   float m = 0;
   for (int64_t l = 0; l < k.F; ++l) {
     const int64_t h = k.h[l], w = k.w[l];
     const float fw = static_cast<float>(w), fh = static_cast<float>(h);
-    const float* view_feats = k.feats[l] + v * h * w * cf;
-    const float* view_rays = cr > 0 ? k.rays[l] + v * h * w * cr : nullptr;
+    const int64_t view_base = v * h * w;
     const float* ref = k.reference + (vq * k.F + l) * 2;
     for (int64_t p = 0; p < k.P; ++p) {
       const float* off = k.offsets + ((b * k.F + l) * k.P + p) * 2;
@@ -186,15 +193,32 @@ void projattn_bag(const ProjAttnCpu& k, int64_t b, float* s, float* a, float* ac
           if (cx < 0 || cx >= w) continue;
           const float wgt = (dx ? fx : 1.0f - fx) * (dy ? fy : 1.0f - fy) * wgt_a;
           m += wgt;
-          const float* r = view_feats + (cy * w + cx) * cf;
-          for (int64_t c = 0; c < cf; ++c) s[c] += wgt * r[c];
-          if (cr > 0) {
-            const float* ray = view_rays + (cy * w + cx) * cr;
-            for (int64_t c = 0; c < cr; ++c) s[cf + c] += wgt * ray[c];
-          }
+          const int64_t pixel = view_base + cy * w + cx;
+          const float* r = k.feats[l] + pixel * cf;
+          for (int64_t byte = 0; byte < cf * 4; byte += 64)
+            __builtin_prefetch(reinterpret_cast<const char*>(r) + byte);
+          corners[n++] = {r, cr > 0 ? k.rays[l] + pixel * cr : nullptr, wgt};
         }
       }
     }
+  }
+  *mass = m;
+  return n;
+}
+
+// Phase 2: the weighted sum of the corners' [feature, ray] rows, then the head's rayconv slice.
+MVPD_SIMD_CLONES
+void projattn_sum(const ProjAttnCpu& k, int64_t b, const Corner* corners, int64_t n, float m,
+                  float* s, float* acc) {
+  const int64_t vq = b / k.H, head = b % k.H;
+  const int64_t cf = k.cf, cr = k.cr, cin = cf + cr;
+  std::fill(s, s + cin, 0.0f);
+  for (int64_t i = 0; i < n; ++i) {
+    const float wgt = corners[i].weight;
+    const float* r = corners[i].feature;
+    for (int64_t c = 0; c < cf; ++c) s[c] += wgt * r[c];
+    if (cr > 0)
+      for (int64_t c = 0; c < cr; ++c) s[cf + c] += wgt * corners[i].ray[c];
   }
 
   const int64_t D = k.D;
@@ -210,13 +234,27 @@ void projattn_bag(const ProjAttnCpu& k, int64_t b, float* s, float* a, float* ac
   for (int64_t d = 0; d < D; ++d) o[d] = acc[d] + bh[d] * m;
 }
 
+// The bags of a chunk in a pipeline: the next bag's corners are found and prefetched before the
+// current bag's rows are summed, so its rows arrive while the current ones are added (waiting on
+// each scattered row in turn left the loop stalled on memory).
 void projattn_cpu(const ProjAttnCpu& k, int64_t bags) {
   at::parallel_for(0, bags, 16, [&](int64_t b0, int64_t b1) {
     // On the stack for d_model up to 1021 and F * P up to 64 (larger spill to the heap).
     c10::SmallVector<float, 1024> s(static_cast<std::size_t>(k.cf + k.cr));
     c10::SmallVector<float, 64> a(static_cast<std::size_t>(k.F * k.P));
     c10::SmallVector<float, 64> acc(static_cast<std::size_t>(k.D));
-    for (int64_t b = b0; b < b1; ++b) projattn_bag(k, b, s.data(), a.data(), acc.data());
+    const int64_t most = 4 * k.F * k.P;
+    c10::SmallVector<Corner, 512> corners(static_cast<std::size_t>(2 * most));
+    float mass[2];
+    int64_t count[2];
+    count[0] = projattn_corners(k, b0, a.data(), corners.data(), &mass[0]);
+    for (int64_t b = b0; b < b1; ++b) {
+      const int cur = static_cast<int>((b - b0) & 1), next = 1 - cur;
+      if (b + 1 < b1)
+        count[next] =
+            projattn_corners(k, b + 1, a.data(), corners.data() + next * most, &mass[next]);
+      projattn_sum(k, b, corners.data() + cur * most, count[cur], mass[cur], s.data(), acc.data());
+    }
   });
 }
 
