@@ -29,11 +29,7 @@ class Walker {
   void rig(const RigConfig& a, const RigConfig& b) {
     const char* T = "RigConfig";
     field(T, "", "source_file", a.source_file, b.source_file, Reload::kIgnored, "");
-    field(T, "rig.", "name", a.name, b.name, Reload::kRestart, kRigName);
-    // Units only say how the file spells lengths: RigConfig holds mm, so the lengths themselves
-    // are compared where they are used.
-    field(T, "rig.", "units", a.units, b.units, Reload::kIgnored, "");
-    field(T, "rig.", "axes", a.axes, b.axes, Reload::kIgnored, "");
+    schema::rig_table().compare(sink_, "", a, b);
     if (seen_ != nullptr) seen_->emplace(T, "cameras");
     if (a.cameras.size() != b.cameras.size()) {
       if (diff_ != nullptr) diff_->changes.push_back({"cameras", Reload::kRestart, kCameras});
@@ -172,6 +168,7 @@ RigDiff compare(const RigConfig& old, const RigConfig& now) {
 }
 
 void take_hot(RigConfig& running, const RigConfig& now) {
+  schema::rig_table().take_hot(running, now);
   schema::sync_table().take_hot(running.sync, now.sync);
   schema::inference_table().take_hot(running.inference, now.inference);
   schema::tracking_table().take_hot(running.tracking, now.tracking);

@@ -76,9 +76,7 @@ std::string to_yaml(const RigConfig& rig) {
   out << YAML::Comment("resolved from " + rig.source_file + " (lengths in mm)") << YAML::Newline;
   out << YAML::BeginMap;
   out << YAML::Key << "rig" << YAML::Value << YAML::BeginMap;
-  kv(out, "name", rig.name);
-  kv(out, "units", "mm");
-  kv(out, "axes", rig.axes);
+  schema::rig_table().emit_fields(out, rig);
   out << YAML::EndMap;
 
   out << YAML::Key << "cameras" << YAML::Value << YAML::BeginSeq;

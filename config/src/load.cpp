@@ -68,7 +68,6 @@ namespace {
 
 const std::vector<std::string> kTopKeys = {"rig",      "cameras",   "sync",   "inference",
                                            "tracking", "transport", "service"};
-const std::vector<std::string> kRigKeys = {"name", "units", "axes"};
 const std::vector<std::string> kCameraKeys = {"name", "source", "calibration"};
 const std::vector<std::string> kCommonSourceKeys = {
     "type",        "width",   "height",  "fps",          "pixel_format",
@@ -187,27 +186,8 @@ class Loader {
   void parse_rig(const YAML::Node& node) {
     rig_.name = fs::path(rig_.source_file).stem().string();
     if (!node) return;
-    if (!reader_.expect_map(node, "rig")) return;
-    reader_.check_keys(node, kRigKeys, "rig");
-    if (node["name"]) {
-      if (auto s = reader_.string(node["name"], "rig.name")) {
-        if (s->empty()) reader_.error(node["name"], "rig.name must not be empty");
-        if (s->size() > kMaxRigNameBytes)
-          reader_.error(node["name"], "rig.name is " + std::to_string(s->size()) +
-                                          " bytes long, more than the " +
-                                          std::to_string(kMaxRigNameBytes) +
-                                          " that fit a DDS writer's user data");
-        rig_.name = *s;
-      }
-    }
-    if (node["units"]) {
-      if (auto s = reader_.choice(node["units"], "rig.units", {"mm", "m"})) rig_.units = *s;
-    }
-    if (node["axes"]) {
-      // MvP regresses joints in a z-up world: a y-down (Panoptic) calibration must be converted
-      // on import (`mvpctl calib import --panoptic` does), not declared here.
-      if (auto s = reader_.choice(node["axes"], "rig.axes", {"z-up"})) rig_.axes = *s;
-    }
+    schema::ReadContext ctx = context();
+    schema::rig_table().read_map(ctx, node, "rig", rig_);
   }
 
   double unit_to_mm() const { return rig_.units == "m" ? 1000.0 : 1.0; }

@@ -120,7 +120,7 @@ using TextCheck = std::function<bool(ReadContext&, const YAML::Node& node, const
 template <typename S>
 Field<S> text(const std::string& key, std::string S::*m, TextCheck<S> check = nullptr) {
   Field<S> f = scalar(key, m);
-  f.values = "text";
+  f.values = check ? "" : "text";
   f.read = [key, m, check](ReadContext& ctx, const YAML::Node& map, const std::string& path, S& s) {
     if (!map[key]) return;
     place(ctx, map, key);
@@ -406,6 +406,8 @@ Field<TransportConfig> cyclonedds_xml_field() {
   return f;
 }
 
+constexpr const char* kTopicRule = "a letter or '_', then letters, digits, '_', '/'";
+
 bool topic_name(ReadContext& ctx, const YAML::Node& node, const std::string& what,
                 const std::string& v, const TransportConfig&) {
   static const std::regex kTopic("[A-Za-z_][A-Za-z0-9_/]{0,200}");
@@ -417,6 +419,44 @@ bool topic_name(ReadContext& ctx, const YAML::Node& node, const std::string& wha
 }
 
 }  // namespace
+
+const Table<RigConfig>& rig_table() {
+  using R = RigConfig;
+  // Lengths are held in mm whatever the file used, so the resolved file says mm.
+  Field<R> units = word<R>("units", &R::units, {"mm", "m"});
+  units.emit = [](YAML::Emitter& out, const R&) { kv(out, "units", "mm"); };
+  static const Table<R> table{
+      "RigConfig",
+      kRigNameGroup,
+      {
+          text<R>("name", &R::name,
+                  [](ReadContext& ctx, const YAML::Node& node, const std::string& what,
+                     const std::string& v, const R&) {
+                    if (v.empty()) ctx.reader.error(node, what + " must not be empty");
+                    if (v.size() > kMaxRigNameBytes)
+                      ctx.reader.error(node, what + " is " + std::to_string(v.size()) +
+                                                 " bytes long, more than the " +
+                                                 std::to_string(kMaxRigNameBytes) +
+                                                 " that fit a DDS writer's user data");
+                    return true;
+                  })
+              .named("rig.name")
+              .accepts("non-empty text")
+              .about("the rig's name on DDS; absent: the file name without extension"),
+          // Units only say how the file spells lengths: RigConfig holds mm, so the lengths
+          // themselves are compared where they are used.
+          std::move(units).named("rig.units").ignored().about("unit of the translations `t`"),
+          // MvP regresses joints in a z-up world: a y-down (Panoptic) calibration must be
+          // converted on import (`mvpctl calib import --panoptic` does), not declared here.
+          word<R>("axes", &R::axes, {"z-up"})
+              .named("rig.axes")
+              .ignored()
+              .about("the world frame (MvP's convention)"),
+      },
+      {},
+      {}};
+  return table;
+}
 
 const Table<SyncConfig>& sync_table() {
   using S = SyncConfig;
@@ -668,18 +708,23 @@ const Table<TransportConfig>& transport_table() {
                                  {
                                      text<T>("poses", &T::pose_topic, topic_name)
                                          .named("pose_topic")
+                                         .accepts(kTopicRule)
                                          .about("tracked poses"),
                                      text<T>("skeleton", &T::skeleton_topic, topic_name)
                                          .named("skeleton_topic")
+                                         .accepts(kTopicRule)
                                          .about("the skeleton description"),
                                      text<T>("status", &T::status_topic, topic_name)
                                          .named("status_topic")
+                                         .accepts(kTopicRule)
                                          .about("health and counters"),
                                      text<T>("preview", &T::preview_topic, topic_name)
                                          .named("preview_topic")
+                                         .accepts(kTopicRule)
                                          .about("camera previews (service.preview)"),
                                      text<T>("frames", &T::frames_topic, topic_name)
                                          .named("frames_topic")
+                                         .accepts(kTopicRule)
                                          .about("camera frames of capture nodes (service.role)"),
                                  },
                                  {},
@@ -789,6 +834,7 @@ const Table<ServiceConfig>& service_table() {
 
 std::vector<DocRow> doc_rows() {
   std::vector<DocRow> rows;
+  rig_table().rows(rows, "rig.", RigConfig{});
   sync_table().rows(rows, "sync.", SyncConfig{});
   inference_table().rows(rows, "inference.", InferenceConfig{});
   tracking_table().rows(rows, "tracking.", TrackingConfig{});

@@ -216,8 +216,10 @@ struct Table {
   }
 };
 
-// The tables of the sections that are declared here; the rig, camera and source sections are
-// still read, written and compared by hand (load.cpp, emit.cpp, compare.cpp).
+// The tables of the sections that are declared here; the `cameras` list (camera, source and
+// calibration fields) is still read, written and compared by hand (load.cpp, emit.cpp,
+// compare.cpp). rig_table(): the `rig:` map (fields of RigConfig itself).
+const Table<RigConfig>& rig_table();
 const Table<SyncConfig>& sync_table();
 const Table<InferenceConfig>& inference_table();
 const Table<TrackingConfig>& tracking_table();

@@ -46,6 +46,7 @@ TEST(OptionsTable, EveryDeclaredSectionHasItsRows) {
       ++n;
     return n;
   };
+  EXPECT_EQ(rows("rig."), 3);
   EXPECT_EQ(rows("sync."), 7);
   EXPECT_EQ(rows("inference."), 6);
   EXPECT_EQ(rows("tracking."), 35);
