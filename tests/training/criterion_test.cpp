@@ -5,8 +5,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
+#include <vector>
 
 #include "mvpd/training/criterion.hpp"
+#include "mvpd/transport/types.hpp"
 
 namespace inf = mvpd::inference;
 namespace tr = mvpd::training;
@@ -77,7 +80,8 @@ TEST(Criterion, HeatmapPeakErrorsHandValues) {
   auto x = at::tensor({4.0f, 20.0f, 25.4f, -1.0f}).view({2, J});
   auto y = at::tensor({1.0f, 12.0f, 1.0f, 3.0f}).view({2, J});
   tr::HeatmapPeakErrors e;
-  tr::add_heatmap_peak_errors(heat, x, y, /*search=*/8, /*hit_radius=*/1.0, /*scale=*/1.0, e);
+  tr::add_heatmap_peak_errors(heat, x, y, /*search=*/8, /*hit_radius=*/1.0, /*scale=*/1.0,
+                              /*input_scale=*/1.0, /*mirror=*/{}, e);
   ASSERT_EQ(e.error_sum.size(), 2u);
   EXPECT_EQ(e.count, (std::vector<int64_t>{2, 1}));
   EXPECT_NEAR(e.error_sum[0], 5.0 + 0.4, 1e-5);  // 3-4-5 for person 0, 0.4 for person 1
@@ -85,10 +89,110 @@ TEST(Criterion, HeatmapPeakErrorsHandValues) {
   EXPECT_EQ(e.hits, (std::vector<int64_t>{1, 1}));
   // A second view adds to the same sums, in its own scale (the hit radius stays in heatmap
   // pixels).
-  tr::add_heatmap_peak_errors(heat, x, y, 8, 1.0, /*scale=*/10.0, e);
+  tr::add_heatmap_peak_errors(heat, x, y, 8, 1.0, /*scale=*/10.0, /*input_scale=*/1.0, {}, e);
   EXPECT_EQ(e.count, (std::vector<int64_t>{4, 2}));
   EXPECT_NEAR(e.error_sum[0], 5.4 + 54.0, 1e-4);
   EXPECT_EQ(e.hits, (std::vector<int64_t>{2, 2}));
+  // Without a mirror nothing is swapped and every error is same-side, at the input size.
+  EXPECT_EQ(e.swapped, (std::vector<int64_t>{0, 0}));
+  EXPECT_NEAR(e.same_side_error_sum[0], 2 * 5.4, 1e-4);
+  EXPECT_NEAR(e.swapped_error_sum[0], 0.0, 1e-9);
+}
+
+// A peak on the same person's mirror joint counts as swapped, with its error (to the joint
+// itself) in the swapped sum and at the input size. Catches a swap test against another
+// person's mirror joint, one that counts a mirror outside the map, a swap given to a joint
+// without a mirror, and errors scaled by the raw-image instead of the input scale.
+TEST(Criterion, HeatmapPeakOnMirrorJointIsSwapped) {
+  const int64_t J = 3, h = 30, w = 30;
+  const std::vector<int> mirror = {-1, 2, 1};  // joint 0 unpaired, 1 <-> 2 (left, right)
+  auto heat = at::zeros({J, h, w});
+  heat[0][10][11] = 1.0f;  // joint 0: 1 px off, and on person 0's joint 1: no mirror, no swap
+  heat[1][10][14] = 1.0f;  // joint 1: on person 0's joint 2 (swapped), 3 px off person 2's
+  heat[1][29][29] = 0.5f;  // joint 1 of person 1, beside its mirror outside the map
+  heat[2][10][14] = 1.0f;  // joint 2 of person 0, exact
+  heat[2][25][25] = 1.0f;  // joint 2 of person 2, exact
+  // Person 0: (10, 10), (10, 10), (14, 10). Person 1: joint 0 outside, (24, 25), joint 2 just
+  // outside at (29.4, 29.2). Person 2: joint 0 outside, (17, 10), (25, 25).
+  auto x = at::tensor({10.0f, 10.0f, 14.0f, -5.0f, 24.0f, 29.4f, -5.0f, 17.0f, 25.0f}).view({3, J});
+  auto y = at::tensor({10.0f, 10.0f, 10.0f, 0.0f, 25.0f, 29.2f, 0.0f, 10.0f, 25.0f}).view({3, J});
+  tr::HeatmapPeakErrors e;
+  tr::add_heatmap_peak_errors(heat, x, y, /*search=*/5, /*hit_radius=*/1.0, /*scale=*/10.0,
+                              /*input_scale=*/4.0, mirror, e);
+  const double p1 = std::hypot(5.0, 4.0);  // person 1's joint 1 to its peak (29, 29)
+  EXPECT_EQ(e.count, (std::vector<int64_t>{1, 3, 2}));
+  EXPECT_EQ(e.swapped, (std::vector<int64_t>{0, 1, 0}));
+  EXPECT_NEAR(e.swapped_error_sum[1], 4.0 * 4.0, 1e-5);           // person 0: 4 heatmap px
+  EXPECT_NEAR(e.same_side_error_sum[1], (p1 + 3.0) * 4.0, 1e-4);  // persons 1 and 2
+  EXPECT_NEAR(e.same_side_error_sum[0], 1.0 * 4.0, 1e-5);
+  EXPECT_NEAR(e.same_side_error_sum[2], 0.0, 1e-6);
+  EXPECT_NEAR(e.swapped_error_sum[0] + e.swapped_error_sum[2], 0.0, 1e-9);
+  EXPECT_NEAR(e.error_sum[1], (4.0 + p1 + 3.0) * 10.0, 1e-3);  // raw pixels as before
+  // A mirror table of the wrong size is no mirror, not an out-of-range read.
+  tr::HeatmapPeakErrors none;
+  tr::add_heatmap_peak_errors(heat, x, y, 5, 1.0, 10.0, 4.0, {2, 1}, none);
+  EXPECT_EQ(none.swapped, (std::vector<int64_t>{0, 0, 0}));
+}
+
+// The median comes from the histogram at the input size: per joint, over all joints, and an
+// error past the histogram's end reads as its end. Catches a mean passed off as the median, a
+// histogram binned in heatmap or raw pixels, joints mixed up, and an overflow dropped.
+TEST(Criterion, HeatmapPeakMedianFromHistogram) {
+  using E = tr::HeatmapPeakErrors;
+  const int64_t J = 2, h = 40, w = 40;
+  auto heat = at::zeros({J, h, w});
+  tr::HeatmapPeakErrors e;
+  EXPECT_EQ(tr::heatmap_peak_median_px(e, -1), 0.0);  // nothing counted yet
+  // Joint 0 of five people, one per view: errors 0, 1, 2, 3 and 10 heatmap px; joint 1 of
+  // each person always 0 px.
+  for (int d : {0, 1, 2, 3, 10}) {
+    heat.zero_();
+    heat[0][20][10 + d] = 1.0f;
+    heat[1][5][5] = 1.0f;
+    auto x = at::tensor({10.0f, 5.0f}).view({1, J});
+    auto y = at::tensor({20.0f, 5.0f}).view({1, J});
+    tr::add_heatmap_peak_errors(heat, x, y, /*search=*/12, 1.0, /*scale=*/1.0,
+                                /*input_scale=*/2.0, {}, e);
+  }
+  ASSERT_EQ(e.histogram.size(), static_cast<std::size_t>(J * (E::kHistogramBins + 1)));
+  // Joint 0 at input size: 0, 2, 4, 6, 20 -> median 4 (mean would be 6.4); within a bin.
+  EXPECT_NEAR(tr::heatmap_peak_median_px(e, 0), 4.0, E::kHistogramBinPx);
+  EXPECT_NEAR(tr::heatmap_peak_median_px(e, 1), 0.0, E::kHistogramBinPx);
+  // All ten: five zeros, 0, 2, 4, 6, 20 -> the lower median is 0.
+  EXPECT_NEAR(tr::heatmap_peak_median_px(e, -1), 0.0, E::kHistogramBinPx);
+  // Past the end: with input_scale 100 every nonzero error of joint 0 overflows.
+  tr::HeatmapPeakErrors far;
+  for (int d : {1, 2, 3}) {
+    heat.zero_();
+    heat[0][20][10 + d] = 1.0f;
+    tr::add_heatmap_peak_errors(heat, at::tensor({10.0f, 5.0f}).view({1, J}),
+                                at::tensor({20.0f, 5.0f}).view({1, J}), 12, 1.0, 1.0,
+                                /*input_scale=*/100.0, {}, far);
+  }
+  EXPECT_EQ(far.histogram[E::kHistogramBins], 3);  // joint 0's overflow bin
+  EXPECT_EQ(tr::heatmap_peak_median_px(far, 0), E::kHistogramMaxPx);
+}
+
+// The trainer's Panoptic-15 mirror pairs every l_ joint of transport's skeleton with its r_
+// joint and leaves the others alone. Catches the table drifting from the skeleton the stream
+// publishes, an off-by-one or a pair mixed up (right-side peaks would count as swapped).
+TEST(Criterion, Panoptic15JointMirror) {
+  const auto m = tr::joint_mirror(15);
+  ASSERT_EQ(m.size(), 15u);
+  const auto names = mvpd::transport::panoptic15_skeleton("rig").joint_names;
+  ASSERT_EQ(names.size(), m.size());
+  for (std::size_t j = 0; j < names.size(); ++j) {
+    SCOPED_TRACE(names[j]);
+    const auto& n = names[j];
+    if (n.rfind("l_", 0) != 0 && n.rfind("r_", 0) != 0) {
+      EXPECT_EQ(m[j], -1);
+      continue;
+    }
+    ASSERT_GE(m[j], 0);
+    const std::string want = (n[0] == 'l' ? "r_" : "l_") + n.substr(2);
+    EXPECT_EQ(names[static_cast<std::size_t>(m[j])], want);
+  }
+  EXPECT_TRUE(tr::joint_mirror(14).empty());  // no table for a format it does not know
 }
 
 // Catches a projection that ignores R, T, the principal point or the +1e-5 guard's place.

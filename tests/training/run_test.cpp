@@ -30,7 +30,8 @@ namespace {
 const std::string kData = std::string(MVPD_SOURCE_DIR) + "/tests/training/data";
 // The tiny rig's 160x120 images padded to the tiny model's 3:2 input (180 raw pixels over its 96),
 // 4 input pixels per heatmap pixel.
-constexpr double kTinyRawPerHeatmapPixel = 180.0 / 96.0 * 4.0;
+constexpr double kTinyInputPerHeatmapPixel = 4.0;
+constexpr double kTinyRawPerHeatmapPixel = 180.0 / 96.0 * kTinyInputPerHeatmapPixel;
 
 std::string tmp_dir(const std::string& name) {
   const fs::path p = fs::path(MVPD_BINARY_DIR) / "tests" / "training" / "runs" / name;
@@ -347,6 +348,20 @@ TEST(TrainRun, BackboneStageLearnsHeatmapsOnly) {
       EXPECT_GE(hit, 0.0);
       EXPECT_LE(hit, 1.0);
       EXPECT_EQ(j.at("heatmap_peak_error_px_per_joint").size(), 15u) << line;
+      // The input-size median and the same-side / swapped split, per joint and overall.
+      for (const char* key :
+           {"heatmap_peak_median_input_px", "heatmap_peak_error_input_px",
+            "heatmap_peak_swapped_fraction", "heatmap_peak_same_side_error_input_px",
+            "heatmap_peak_swapped_error_input_px"}) {
+        SCOPED_TRACE(key);
+        EXPECT_EQ(j.at(std::string(key) + "_per_joint").size(), 15u) << line;
+        EXPECT_GE(j.at(key).get<double>(), 0.0) << line;
+      }
+      EXPECT_LE(j.at("heatmap_peak_swapped_fraction").get<double>(), 1.0) << line;
+      // At most the search window's corner (8 heatmap pixels each way), plus half a bin.
+      EXPECT_LE(j.at("heatmap_peak_median_input_px").get<double>(),
+                8 * std::sqrt(2.0) * kTinyInputPerHeatmapPixel + 0.125)
+          << line;
     }
     ASSERT_EQ(peak.size(), 10u);
     // The search window is 8 heatmap pixels each way: at most 8 * sqrt(2) heatmap pixels, in

@@ -17,24 +17,39 @@ at::Tensor space_tensor(const std::array<double, 3>& v, const at::TensorOptions&
                     opts.dtype(at::kFloat));
 }
 
+template <typename T>
+void size_to(std::vector<T>& v, std::size_t n) {
+  if (v.size() != n) v.assign(n, T{});
+}
+
 }  // namespace
 
 void add_heatmap_peak_errors(const at::Tensor& heat, const at::Tensor& x, const at::Tensor& y,
-                             int search, double hit_radius, double scale, HeatmapPeakErrors& into) {
+                             int search, double hit_radius, double scale, double input_scale,
+                             const std::vector<int>& mirror, HeatmapPeakErrors& into) {
+  using E = HeatmapPeakErrors;
   const int64_t J = heat.size(0), h = heat.size(1), w = heat.size(2);
-  if (static_cast<int64_t>(into.error_sum.size()) != J) {
-    into.error_sum.assign(J, 0.0);
-    into.count.assign(J, 0);
-    into.hits.assign(J, 0);
-  }
+  const auto nj = static_cast<std::size_t>(J);
+  // Each field separately: a state saved before the newer ones existed has the older ones sized.
+  size_to(into.error_sum, nj);
+  size_to(into.count, nj);
+  size_to(into.hits, nj);
+  size_to(into.swapped, nj);
+  size_to(into.same_side_error_sum, nj);
+  size_to(into.swapped_error_sum, nj);
+  size_to(into.histogram, nj * (E::kHistogramBins + 1));
+  const bool has_mirror = static_cast<int64_t>(mirror.size()) == J;
   const auto map = heat.detach().to(at::kCPU, at::kFloat).contiguous();
   const auto xs = x.to(at::kFloat).contiguous(), ys = y.to(at::kFloat).contiguous();
   const auto m = map.accessor<float, 3>();
   const auto px = xs.accessor<float, 2>(), py = ys.accessor<float, 2>();
+  const auto inside = [&](double gx, double gy) {
+    return gx >= 0 && gx <= w - 1 && gy >= 0 && gy <= h - 1;  // also false for NaN
+  };
   for (int64_t g = 0; g < xs.size(0); ++g) {
     for (int64_t j = 0; j < J; ++j) {
       const double gx = px[g][j], gy = py[g][j];
-      if (!(gx >= 0 && gx <= w - 1 && gy >= 0 && gy <= h - 1)) continue;  // also NaN
+      if (!inside(gx, gy)) continue;
       const int64_t cx = std::lround(gx), cy = std::lround(gy);
       const int64_t x0 = std::max<int64_t>(0, cx - search),
                     x1 = std::min<int64_t>(w - 1, cx + search);
@@ -48,8 +63,53 @@ void add_heatmap_peak_errors(const at::Tensor& heat, const at::Tensor& x, const 
       into.error_sum[j] += d * scale;
       ++into.count[j];
       if (d <= hit_radius) ++into.hits[j];
+      bool swapped = false;
+      if (has_mirror) {
+        const int k = mirror[j];
+        if (k >= 0 && k < J && k != j) {
+          const double mx = px[g][k], my = py[g][k];
+          swapped = inside(mx, my) && std::hypot(bx - mx, by - my) < d;
+        }
+      }
+      const double d_input = d * input_scale;
+      if (swapped) {
+        ++into.swapped[j];
+        into.swapped_error_sum[j] += d_input;
+      } else {
+        into.same_side_error_sum[j] += d_input;
+      }
+      const auto bin = static_cast<std::size_t>(
+          std::min<double>(E::kHistogramBins, std::floor(d_input / E::kHistogramBinPx)));
+      ++into.histogram[static_cast<std::size_t>(j) * (E::kHistogramBins + 1) + bin];
     }
   }
+}
+
+double heatmap_peak_median_px(const HeatmapPeakErrors& errors, int joint) {
+  using E = HeatmapPeakErrors;
+  constexpr std::size_t kRow = E::kHistogramBins + 1;
+  const std::size_t joints = errors.histogram.size() / kRow;
+  std::vector<std::int64_t> bins(kRow, 0);
+  for (std::size_t j = 0; j < joints; ++j) {
+    if (joint >= 0 && j != static_cast<std::size_t>(joint)) continue;
+    for (std::size_t b = 0; b < kRow; ++b) bins[b] += errors.histogram[j * kRow + b];
+  }
+  std::int64_t n = 0;
+  for (auto c : bins) n += c;
+  if (n == 0) return 0.0;
+  const std::int64_t rank = (n - 1) / 2;  // the lower median, 0-based
+  std::int64_t seen = 0;
+  for (std::size_t b = 0; b < E::kHistogramBins; ++b) {
+    seen += bins[b];
+    if (seen > rank) return (static_cast<double>(b) + 0.5) * E::kHistogramBinPx;
+  }
+  return E::kHistogramMaxPx;
+}
+
+std::vector<int> joint_mirror(int num_joints) {
+  if (num_joints != 15) return {};
+  // 0 neck, 1 nose, 2 mid-hip; 3-8 l-shoulder .. l-ankle; 9-14 r-shoulder .. r-ankle.
+  return {-1, -1, -1, 9, 10, 11, 12, 13, 14, 3, 4, 5, 6, 7, 8};
 }
 
 at::Tensor norm_to_mm(const at::Tensor& normalized, const inference::ModelConfig& model) {

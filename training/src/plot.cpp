@@ -80,6 +80,12 @@ Status plot_metrics(const std::string& metrics_jsonl, const std::string& png_pat
           titles.insert(titles.begin() + 1,
                         {"2-D peak error (raw-image px)", "peaks within 2 sigma (fraction)"});
         }
+        if (j.contains("heatmap_peak_median_input_px")) {
+          keys.insert(keys.begin() + 3,
+                      {"heatmap_peak_median_input_px", "heatmap_peak_swapped_fraction"});
+          titles.insert(titles.begin() + 3, {"2-D peak error, median (model input px)",
+                                             "peaks nearer the mirror joint (fraction)"});
+        }
       }
       if (ys.empty()) ys.resize(keys.size());
       x.push_back(j.at("epoch").get<double>());

@@ -60,7 +60,7 @@ struct EpochSums {
   double loss = 0, ce = 0, perjoint = 0, perprojection = 0, class_error = 0, cardinality = 0,
          mpjpe = 0, seconds = 0;
   std::int64_t count = 0, mpjpe_count = 0;
-  HeatmapPeakErrors peaks;  // backbone stage: the 2-D head's peak errors, raw-image pixels
+  HeatmapPeakErrors peaks;  // backbone stage: the 2-D head's peak errors
   nlohmann::json to_json() const {
     return {{"loss", loss},
             {"ce", ce},
@@ -74,7 +74,11 @@ struct EpochSums {
             {"mpjpe_count", mpjpe_count},
             {"peak_error", peaks.error_sum},
             {"peak_count", peaks.count},
-            {"peak_hits", peaks.hits}};
+            {"peak_hits", peaks.hits},
+            {"peak_swapped", peaks.swapped},
+            {"peak_same_side_error", peaks.same_side_error_sum},
+            {"peak_swapped_error", peaks.swapped_error_sum},
+            {"peak_histogram", peaks.histogram}};
   }
   static EpochSums from_json(const nlohmann::json& j) {
     EpochSums s;
@@ -92,6 +96,10 @@ struct EpochSums {
     s.peaks.error_sum = j.value("peak_error", std::vector<double>{});
     s.peaks.count = j.value("peak_count", std::vector<std::int64_t>{});
     s.peaks.hits = j.value("peak_hits", std::vector<std::int64_t>{});
+    s.peaks.swapped = j.value("peak_swapped", std::vector<std::int64_t>{});
+    s.peaks.same_side_error_sum = j.value("peak_same_side_error", std::vector<double>{});
+    s.peaks.swapped_error_sum = j.value("peak_swapped_error", std::vector<double>{});
+    s.peaks.histogram = j.value("peak_histogram", std::vector<std::int64_t>{});
     return s;
   }
 };
@@ -417,7 +425,9 @@ class Run {
 
   // How well the 2-D head localises joints, for the backbone stage's curves: MvP's decoder sees
   // the world only through these features, so a joint the head cannot find is one the decoder
-  // cannot place. Errors in raw-image pixels, so that rigs of other resolutions compare.
+  // cannot place. Errors in raw-image pixels, so that rigs of other resolutions compare, and at
+  // the model's input size (what the network sees), split by whether the peak took the
+  // same person's mirror joint.
   static constexpr int kPeakSearch = 8;  // heatmap pixels
   void add_peak_errors(const at::Tensor& heat, const Target& tgt) {
     at::NoGradGuard no_grad;
@@ -425,6 +435,7 @@ class Run {
     if (G == 0) return;
     const int64_t h = heat.size(2), w = heat.size(3);
     const double heat_per_input = static_cast<double>(w) / model_.image_width;
+    const auto mirror = joint_mirror(static_cast<int>(J));
     for (std::size_t v = 0; v < views_.size(); ++v) {
       auto [hx, hy] = heatmap_coords(tgt, v, h, w);
       // Raw-image pixels per heatmap pixel: the crop's scale (the affine has no shear).
@@ -432,7 +443,8 @@ class Run {
       const double raw_per_heat =
           1.0 / (heat_per_input * std::sqrt(std::abs(A[0] * A[4] - A[1] * A[3])));
       add_heatmap_peak_errors(heat[static_cast<int64_t>(v)], hx.view({G, J}), hy.view({G, J}),
-                              kPeakSearch, 2 * opt_.heatmap_sigma, raw_per_heat, sums_.peaks);
+                              kPeakSearch, 2 * opt_.heatmap_sigma, raw_per_heat,
+                              1.0 / heat_per_input, mirror, sums_.peaks);
     }
   }
 
@@ -511,21 +523,46 @@ class Run {
     return write_text(od / "state.json", j.dump(2) + "\n");
   }
 
-  // Per joint and over all joints: mean peak error (raw-image pixels) and fraction of hits.
+  // Per joint and over all joints: mean peak error (raw-image pixels), fraction of hits, and at
+  // the model's input size the median, the mean, the fraction of swapped peaks and the mean of
+  // the same-side and of the swapped peaks. Fields a resumed old state lacks read as zero.
   nlohmann::json peak_metrics() const {
     const auto& p = sums_.peaks;
-    std::vector<double> per_joint;
-    double error = 0;
-    std::int64_t count = 0, hits = 0;
+    const auto get = [](const auto& v, std::size_t j) {
+      return j < v.size() ? static_cast<double>(v[j]) : 0.0;
+    };
+    const auto ratio = [](double a, double b) { return b > 0 ? a / b : 0.0; };
+    std::vector<double> per_joint, median, input, swapped, same_side, swapped_error;
+    double error = 0, count = 0, hits = 0, n_swapped = 0, same_sum = 0, swapped_sum = 0;
     for (std::size_t j = 0; j < p.error_sum.size(); ++j) {
-      per_joint.push_back(p.count[j] ? p.error_sum[j] / p.count[j] : 0.0);
+      const double c = get(p.count, j), s = get(p.swapped, j);
+      const double e_same = get(p.same_side_error_sum, j), e_swapped = get(p.swapped_error_sum, j);
+      per_joint.push_back(ratio(p.error_sum[j], c));
+      median.push_back(heatmap_peak_median_px(p, static_cast<int>(j)));
+      input.push_back(ratio(e_same + e_swapped, c));
+      swapped.push_back(ratio(s, c));
+      same_side.push_back(ratio(e_same, c - s));
+      swapped_error.push_back(ratio(e_swapped, s));
       error += p.error_sum[j];
-      count += p.count[j];
-      hits += p.hits[j];
+      count += c;
+      hits += get(p.hits, j);
+      n_swapped += s;
+      same_sum += e_same;
+      swapped_sum += e_swapped;
     }
-    return {{"heatmap_peak_error_px", count ? error / count : 0.0},
-            {"heatmap_peak_within_2sigma", count ? static_cast<double>(hits) / count : 0.0},
-            {"heatmap_peak_error_px_per_joint", per_joint}};
+    return {{"heatmap_peak_error_px", ratio(error, count)},
+            {"heatmap_peak_within_2sigma", ratio(hits, count)},
+            {"heatmap_peak_error_px_per_joint", per_joint},
+            {"heatmap_peak_median_input_px", heatmap_peak_median_px(p, -1)},
+            {"heatmap_peak_median_input_px_per_joint", median},
+            {"heatmap_peak_error_input_px", ratio(same_sum + swapped_sum, count)},
+            {"heatmap_peak_error_input_px_per_joint", input},
+            {"heatmap_peak_swapped_fraction", ratio(n_swapped, count)},
+            {"heatmap_peak_swapped_fraction_per_joint", swapped},
+            {"heatmap_peak_same_side_error_input_px", ratio(same_sum, count - n_swapped)},
+            {"heatmap_peak_same_side_error_input_px_per_joint", same_side},
+            {"heatmap_peak_swapped_error_input_px", ratio(swapped_sum, n_swapped)},
+            {"heatmap_peak_swapped_error_input_px_per_joint", swapped_error}};
   }
 
   Status end_epoch(int epoch, double lr) {

@@ -66,20 +66,51 @@ at::Tensor project_pose(const at::Tensor& points_mm, const inference::ViewCamera
 
 // How well a 2-D heatmap head localises the ground-truth joints of one view (the backbone
 // stage's curves). Per joint type, sums over the ground-truth joints that lie inside the map.
+// A peak is "swapped" when it lies nearer the same person's mirror joint (left for right) than
+// the joint itself: on a left/right symmetric person a heatmap can only split its mass between
+// the two sides, and this says how often the peak took the wrong one.
 struct HeatmapPeakErrors {
-  std::vector<double> error_sum;    // [J] distance peak - ground truth, heatmap pixels x scale
-  std::vector<std::int64_t> count;  // [J] ground-truth joints inside the map
-  std::vector<std::int64_t> hits;   // [J] of those, peaks within hit_radius
+  // Histogram of the errors at the model's input size, per joint, for medians in bounded memory:
+  // kHistogramBins bins of kHistogramBinPx, then one overflow bin (errors >= kHistogramMaxPx).
+  static constexpr double kHistogramBinPx = 0.25;
+  static constexpr int kHistogramBins = 256;
+  static constexpr double kHistogramMaxPx = kHistogramBinPx * kHistogramBins;  // 64 px
+
+  std::vector<double> error_sum;      // [J] distance peak - ground truth, heatmap pixels x scale
+  std::vector<std::int64_t> count;    // [J] ground-truth joints inside the map
+  std::vector<std::int64_t> hits;     // [J] of those, peaks within hit_radius
+  std::vector<std::int64_t> swapped;  // [J] of those, peaks nearer the mirror joint
+  std::vector<double> same_side_error_sum;  // [J] input pixels, peaks not swapped
+  std::vector<double> swapped_error_sum;    // [J] input pixels, swapped peaks (to the joint)
+  std::vector<std::int64_t> histogram;      // [J * (kHistogramBins + 1)] input pixels
 };
 
 // heat [J, h, w]; x, y [G, J] (float32, CPU) the exact joint positions in heatmap pixels. For
 // every ground-truth joint inside the map, the peak of its joint's heatmap within `search`
 // heatmap pixels (a square window around the rounded position: another person's same joint
 // farther away is not taken, a left/right confusion within it is). `hit_radius` is in heatmap
-// pixels; distances are added multiplied by `scale` (e.g. raw-image pixels per heatmap pixel).
-// Adds to `into`, resizing it to J entries on first use.
+// pixels; distances are added multiplied by `scale` (e.g. raw-image pixels per heatmap pixel)
+// into error_sum, and by `input_scale` (the model's input pixels per heatmap pixel) into the
+// same-side / swapped sums and the histogram. `mirror` [J]: each joint's left/right counterpart,
+// -1 for none (a joint whose mirror is outside the map or absent is never swapped); empty: no
+// joint has one. Adds to `into`, resizing each of its vectors to its size for J on first use (a
+// run saved before a field existed resumes with it at zero). Errors: none (a `mirror` of the
+// wrong size or with entries out of range counts as no mirror).
 void add_heatmap_peak_errors(const at::Tensor& heat, const at::Tensor& x, const at::Tensor& y,
-                             int search, double hit_radius, double scale, HeatmapPeakErrors& into);
+                             int search, double hit_radius, double scale, double input_scale,
+                             const std::vector<int>& mirror, HeatmapPeakErrors& into);
+
+// The median error at the model's input size of `joint` (-1: all joints together), from the
+// histogram: the centre of the bin holding the lower median, kHistogramMaxPx when that is the
+// overflow bin, 0 when nothing was counted.
+double heatmap_peak_median_px(const HeatmapPeakErrors& errors, int joint);
+
+// Each joint's left/right mirror for a pose format of `num_joints` joints, -1 for none; empty
+// for a format without a known mirror. 15: Panoptic-15, the order of the MvP Panoptic models,
+// capture/'s synthetic people and transport's panoptic15_skeleton (training may not depend on
+// transport; a test checks the two agree): neck, nose, mid-hip unpaired, shoulders, elbows,
+// wrists, hips, knees and ankles left <-> right.
+std::vector<int> joint_mirror(int num_joints);
 
 at::Tensor norm_to_mm(const at::Tensor& normalized, const inference::ModelConfig& model);
 at::Tensor mm_to_norm(const at::Tensor& mm, const inference::ModelConfig& model);
