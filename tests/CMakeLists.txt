@@ -33,8 +33,8 @@ target_link_libraries(mvpd_test_support INTERFACE GTest::gtest_main GTest::gmock
 target_compile_definitions(mvpd_test_support INTERFACE
   MVPD_TEST_SLOWDOWN=${MVPD_TEST_TIMEOUT_SCALE})
 
-foreach(module base config calibration http capture inference tracking appearance evaluation training transport service
-               mvpctl viewer python fuzz)
+foreach(module base config calibration http capture inference tracking appearance evaluation training transport stage
+               service mvpctl viewer python fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()
