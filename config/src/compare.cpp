@@ -97,15 +97,7 @@ class Walker {
       field("DdsOptions", p, "rig", x->rig, y->rig, R, kCameras);
       field("DdsOptions", p, "camera", x->camera, y->camera, R, kCameras);
     }
-    field(T, p, "width", a.width, b.width, R, kCameras);
-    field(T, p, "height", a.height, b.height, R, kCameras);
-    field(T, p, "fps", a.fps, b.fps, R, kCameras);
-    field(T, p, "pixel_format", a.pixel_format, b.pixel_format, R, kCameras);
-    field(T, p, "exposure_us", a.exposure_us, b.exposure_us, R, kCameras);
-    field(T, p, "gain_db", a.gain_db, b.gain_db, R, kCameras);
-    field(T, p, "trigger", a.trigger, b.trigger, R, kCameras);
-    field(T, p, "trigger_line", a.trigger_line, b.trigger_line, R, kCameras);
-    field(T, p, "buffers", a.buffers, b.buffers, R, kCameras);
+    schema::source_table().compare(sink_, p, a, b);
   }
 
   void calibration(const std::string& p, const calib::Camera& a, const calib::Camera& b) {

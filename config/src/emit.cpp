@@ -51,21 +51,7 @@ void emit_source(YAML::Emitter& out, const SourceConfig& s) {
     kv(out, "rig", d->rig);
     kv(out, "camera", d->camera);
   }
-  kv(out, "width", s.width);
-  kv(out, "height", s.height);
-  kv(out, "fps", num(s.fps));
-  kv(out, "pixel_format", s.pixel_format);
-  if (s.exposure_us)
-    kv(out, "exposure_us", num(*s.exposure_us));
-  else
-    kv(out, "exposure_us", "auto");
-  if (s.gain_db)
-    kv(out, "gain_db", num(*s.gain_db));
-  else
-    kv(out, "gain_db", "auto");
-  kv(out, "trigger", to_string(s.trigger));
-  kv(out, "trigger_line", s.trigger_line);
-  kv(out, "buffers", s.buffers);
+  schema::source_table().emit_fields(out, s);
   out << YAML::EndMap;
 }
 

@@ -69,9 +69,6 @@ namespace {
 const std::vector<std::string> kTopKeys = {"rig",      "cameras",   "sync",   "inference",
                                            "tracking", "transport", "service"};
 const std::vector<std::string> kCameraKeys = {"name", "source", "calibration"};
-const std::vector<std::string> kCommonSourceKeys = {
-    "type",        "width",   "height",  "fps",          "pixel_format",
-    "exposure_us", "gain_db", "trigger", "trigger_line", "buffers"};
 const std::map<std::string, std::vector<std::string>> kSourceKeys = {
     {"v4l2", {"device"}},
     {"gige",
@@ -79,13 +76,6 @@ const std::map<std::string, std::vector<std::string>> kSourceKeys = {
     {"replay", {"path", "camera", "loop", "realtime"}},
     {"synthetic", {"persons", "seed", "scene", "board", "floor_frames"}},
     {"dds", {"rig", "camera"}},
-};
-const std::map<std::string, std::vector<std::string>> kPixelFormats = {
-    {"v4l2", {"yuyv", "mjpeg", "grey", "rgb24", "nv12"}},
-    {"gige", {"mono8", "bayer_rg8", "bayer_gr8", "bayer_bg8", "rgb8"}},
-    {"replay", {"rgb24"}},
-    {"synthetic", {"rgb24"}},
-    {"dds", {"rgb24"}},
 };
 const std::vector<std::string> kCalibrationRefKeys = {"file", "camera", "format"};
 
@@ -370,7 +360,8 @@ class Loader {
     } else {
       s.device = capture::SyntheticOptions{};
     }
-    std::vector<std::string> allowed = kCommonSourceKeys;
+    std::vector<std::string> allowed = {"type"};
+    for (const auto& k : schema::source_table().keys()) allowed.push_back(k);
     const auto& specific = kSourceKeys.at(*type);
     allowed.insert(allowed.end(), specific.begin(), specific.end());
     reader_.check_keys(node, allowed, where + " (type " + *type + ")");
@@ -388,36 +379,8 @@ class Loader {
       if (node[key])
         if (auto v = reader_.boolean(node[key], where + "." + key)) out = *v;
     };
-    auto auto_or_number = [&](const char* key, std::optional<double>& out, double lo, double hi) {
-      if (!node[key]) return;
-      if (node[key].IsScalar() && node[key].Scalar() == "auto") {
-        out.reset();
-      } else if (auto v = reader_.number(node[key], where + "." + key + " (a number or 'auto')", lo,
-                                         hi)) {
-        out = *v;
-      }
-    };
-    int_field("width", s.width, 1, 16384);
-    int_field("height", s.height, 1, 16384);
-    if (node["fps"])
-      if (auto v = reader_.number(node["fps"], where + ".fps", 0.1, 1000)) s.fps = *v;
-    const auto& formats = kPixelFormats.at(*type);
-    s.pixel_format = formats.front();
-    if (node["pixel_format"])
-      if (auto v = reader_.choice(node["pixel_format"], where + ".pixel_format", formats))
-        s.pixel_format = *v;
-    auto_or_number("exposure_us", s.exposure_us, 1, 1e7);
-    auto_or_number("gain_db", s.gain_db, -20, 60);
-    if (node["trigger"]) {
-      if (auto v = reader_.choice(node["trigger"], where + ".trigger",
-                                  {"free-run", "software", "hardware"})) {
-        s.trigger = *v == "free-run"   ? TriggerMode::kFreeRun
-                    : *v == "software" ? TriggerMode::kSoftware
-                                       : TriggerMode::kHardware;
-      }
-    }
-    text_field("trigger_line", s.trigger_line);
-    int_field("buffers", s.buffers, 2, 64);
+    schema::ReadContext ctx = context();
+    schema::source_table().read_fields(ctx, node, where + ".", s);
 
     if (auto* v = std::get_if<capture::V4l2Options>(&s.device)) {
       if (!node["device"]) reader_.error(node, where + " (v4l2) needs 'device', e.g. /dev/video0");

@@ -5,6 +5,7 @@
 #include <climits>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
 #include <memory>
 #include <regex>
 
@@ -458,6 +459,93 @@ const Table<RigConfig>& rig_table() {
   return table;
 }
 
+namespace {
+
+// A number or `auto` (unset: the device decides).
+template <typename S>
+Field<S> auto_or_number(const std::string& key, std::optional<double> S::*m, double lo, double hi) {
+  Field<S> f = scalar(key, m);
+  f.values = "auto, " + range(lo, hi);
+  f.read = [key, m, lo, hi](ReadContext& ctx, const YAML::Node& map, const std::string& path,
+                            S& s) {
+    if (!map[key]) return;
+    if (map[key].IsScalar() && map[key].Scalar() == "auto") {
+      (s.*m).reset();
+    } else if (auto v = ctx.reader.number(map[key], path + key + " (a number or 'auto')", lo, hi)) {
+      s.*m = *v;
+    }
+  };
+  f.emit = [key, m](YAML::Emitter& out, const S& s) {
+    if (s.*m)
+      kv(out, key, emit_number(*(s.*m)));
+    else
+      kv(out, key, "auto");
+  };
+  f.text = [m](const S& s) { return s.*m ? format_double(*(s.*m)) : std::string("auto"); };
+  return f;
+}
+
+// The pixel formats of each source type, the first the default.
+const std::vector<std::string>& pixel_formats(SourceType type) {
+  static const std::map<std::string, std::vector<std::string>> kFormats = {
+      {"v4l2", {"yuyv", "mjpeg", "grey", "rgb24", "nv12"}},
+      {"gige", {"mono8", "bayer_rg8", "bayer_gr8", "bayer_bg8", "rgb8"}},
+      {"replay", {"rgb24"}},
+      {"synthetic", {"rgb24"}},
+      {"dds", {"rgb24"}},
+  };
+  return kFormats.at(to_string(type));
+}
+
+Field<SourceConfig> pixel_format_field() {
+  using S = SourceConfig;
+  Field<S> f = scalar("pixel_format", &S::pixel_format);
+  f.values =
+      "v4l2: yuyv, mjpeg, grey, rgb24, nv12; gige: mono8, bayer_rg8, bayer_gr8, "
+      "bayer_bg8, rgb8; replay, synthetic, dds: rgb24";
+  f.default_text = "the type's first";
+  f.read = [](ReadContext& ctx, const YAML::Node& map, const std::string& path, S& s) {
+    const auto& formats = pixel_formats(s.type());
+    s.pixel_format = formats.front();
+    if (map["pixel_format"])
+      if (auto v = ctx.reader.choice(map["pixel_format"], path + "pixel_format", formats))
+        s.pixel_format = *v;
+  };
+  f.emit = [](YAML::Emitter& out, const S& s) { kv(out, "pixel_format", s.pixel_format); };
+  f.text = [](const S& s) { return s.pixel_format; };
+  return f;
+}
+
+}  // namespace
+
+const Table<SourceConfig>& source_table() {
+  using S = SourceConfig;
+  // Every source setting is applied when the device is opened.
+  static const Table<S> table{
+      "SourceOptions",
+      kCamerasGroup,
+      {
+          std::move(integer("width", &S::width, 1, 16384).defaults_to("the calibration's"))
+              .about("image width; must equal the calibration's"),
+          std::move(integer("height", &S::height, 1, 16384).defaults_to("the calibration's"))
+              .about("image height; must equal the calibration's"),
+          number("fps", &S::fps, 0.1, 1000).about("frames per second"),
+          pixel_format_field().about("the pixels the device delivers"),
+          auto_or_number("exposure_us", &S::exposure_us, 1, 1e7).about("exposure time"),
+          auto_or_number("gain_db", &S::gain_db, -20, 60).about("analog gain"),
+          choice("trigger", &S::trigger,
+                 {{"free-run", TriggerMode::kFreeRun},
+                  {"software", TriggerMode::kSoftware},
+                  {"hardware", TriggerMode::kHardware}})
+              .about("software: every software-triggered camera fired together (not v4l2, dds)"),
+          text("trigger_line", &S::trigger_line).about("hardware trigger input"),
+          integer("buffers", &S::buffers, 2, 64).about("driver buffers"),
+      },
+      {},
+      {}};
+  return table;
+}
+
 const Table<SyncConfig>& sync_table() {
   using S = SyncConfig;
   static const Table<S> table{
@@ -835,6 +923,7 @@ const Table<ServiceConfig>& service_table() {
 std::vector<DocRow> doc_rows() {
   std::vector<DocRow> rows;
   rig_table().rows(rows, "rig.", RigConfig{});
+  source_table().rows(rows, "cameras[].source.", SourceConfig{});
   sync_table().rows(rows, "sync.", SyncConfig{});
   inference_table().rows(rows, "inference.", InferenceConfig{});
   tracking_table().rows(rows, "tracking.", TrackingConfig{});

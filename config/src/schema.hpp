@@ -105,6 +105,7 @@ struct Field {
   std::function<std::vector<std::string>()> inline_keys;
   // When the key is absent and must not be: the sentence, at the section's map.
   std::string required;
+  std::string default_text;  // overrides text(defaults) in the doc table
 
   Field&& hot() && {
     reload = Reload::kHot;
@@ -128,6 +129,11 @@ struct Field {
   }
   Field&& accepts(std::string v) && {
     values = std::move(v);
+    return std::move(*this);
+  }
+  // The doc table's default when the struct's own is not what a reader needs to know.
+  Field&& defaults_to(std::string text) && {
+    default_text = std::move(text);
     return std::move(*this);
   }
   Field&& needed(std::string sentence) && {
@@ -210,16 +216,22 @@ struct Table {
       if (f.rows) {
         f.rows(out, f.key.empty() ? path : path + f.key + ".", defaults);
       } else if (!f.key.empty()) {
-        out.push_back({path + f.key, f.text ? f.text(defaults) : "", f.values, f.reload, f.doc});
+        const std::string def = !f.default_text.empty() ? f.default_text
+                                : f.text                ? f.text(defaults)
+                                                        : "";
+        out.push_back({path + f.key, def, f.values, f.reload, f.doc});
       }
     }
   }
 };
 
-// The tables of the sections that are declared here; the `cameras` list (camera, source and
-// calibration fields) is still read, written and compared by hand (load.cpp, emit.cpp,
-// compare.cpp). rig_table(): the `rig:` map (fields of RigConfig itself).
+// The tables of the sections that are declared here; the rest of the `cameras` list (camera,
+// per-type source and calibration fields) is still read, written and compared by hand (load.cpp,
+// emit.cpp, compare.cpp). rig_table(): the `rig:` map (fields of RigConfig itself).
 const Table<RigConfig>& rig_table();
+// A source's fields of every type (SourceOptions less its per-type `device`); read once the
+// source's type is known (pixel_format's choices and default depend on it).
+const Table<SourceConfig>& source_table();
 const Table<SyncConfig>& sync_table();
 const Table<InferenceConfig>& inference_table();
 const Table<TrackingConfig>& tracking_table();
