@@ -1,33 +1,28 @@
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 
-# service/: the mvpd daemon alone (its building blocks, the daemon library and the mvpd
-# executable). The command family, mvpctl, and the CLI code mvpd shares with it (mvpd::cli) live in
-# mvpctl/.
-
-# mvpd::service — daemon building blocks: systemd notification, health state and statistics.
-add_library(mvpd_service src/notify.cpp src/latency.cpp src/health.cpp)
-add_library(mvpd::service ALIAS mvpd_service)
-target_include_directories(mvpd_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(mvpd_service PUBLIC mvpd::base PRIVATE PkgConfig::SYSTEMD Threads::Threads)
-target_compile_options(mvpd_service PRIVATE -Wall -Wextra)
-
-# The daemon: wires capture, inference, tracking and transport (the only place that knows them
-# all).
+# service/: the mvpd daemon alone, one library (mvpd::service) and the mvpd executable. The
+# command family, mvpctl, and the CLI code mvpd shares with it (mvpd::cli) live in mvpctl/.
+#
+# mvpd::service — the daemon: it wires capture, the frame stage and transport (the only place
+# that knows them all), with its systemd notification, health state and latency statistics, the
+# camera previews, the frame link of split rigs and the HTTP endpoints.
 if(TARGET mvpd::capture AND TARGET mvpd::inference AND TARGET mvpd::transport)
   find_package(OpenCV REQUIRED COMPONENTS core imgproc)
   pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)  # camera previews
-  add_library(mvpd_daemon src/daemon.cpp src/inference_worker.cpp src/check.cpp src/preview.cpp src/frame_link.cpp
+  add_library(mvpd_service src/notify.cpp src/latency.cpp src/health.cpp src/daemon.cpp
+    src/inference_worker.cpp src/check.cpp src/preview.cpp src/frame_link.cpp
     src/http_endpoints.cpp)
-  add_library(mvpd::daemon ALIAS mvpd_daemon)
-  target_link_libraries(mvpd_daemon PUBLIC mvpd::service mvpd::config
+  add_library(mvpd::service ALIAS mvpd_service)
+  target_include_directories(mvpd_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(mvpd_service PUBLIC mvpd::base mvpd::config
     PRIVATE mvpd::capture mvpd::stage mvpd::inference mvpd::tracking mvpd::appearance mvpd::transport
             mvpd::transport_rig mvpd::calibration
             mvpd::http nlohmann_json::nlohmann_json spdlog::spdlog PkgConfig::TURBOJPEG
-            ${OpenCV_LIBS})
-  target_compile_options(mvpd_daemon PRIVATE -Wall -Wextra)
+            PkgConfig::SYSTEMD Threads::Threads ${OpenCV_LIBS})
+  target_compile_options(mvpd_service PRIVATE -Wall -Wextra)
 
   add_executable(mvpd mvpd/main.cpp)
-  target_link_libraries(mvpd PRIVATE mvpd::daemon mvpd::cli mvpd::config mvpd::base CLI11::CLI11
+  target_link_libraries(mvpd PRIVATE mvpd::service mvpd::cli mvpd::config mvpd::base CLI11::CLI11
     spdlog::spdlog)
   target_compile_definitions(mvpd PRIVATE MVPD_VERSION="${PROJECT_VERSION}")
   target_compile_options(mvpd PRIVATE -Wall -Wextra)

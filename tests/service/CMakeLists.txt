@@ -54,9 +54,9 @@ if(TARGET mvpd)
 endif()
 
 # DdsSource, the remote camera, fed by hand through its channel (no DDS, no processes).
-if(TARGET mvpd_daemon)
+if(TARGET mvpd_service)
   add_executable(service_frame_link_tests frame_link_test.cpp)
-  target_link_libraries(service_frame_link_tests PRIVATE mvpd::daemon mvpd::capture mvpd::transport
+  target_link_libraries(service_frame_link_tests PRIVATE mvpd::service mvpd::capture mvpd::transport
                         mvpd_test_support)
   target_include_directories(service_frame_link_tests PRIVATE ${PROJECT_SOURCE_DIR}/service/src)
   mvpd_timeout(limit 60)
