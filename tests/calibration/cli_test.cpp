@@ -324,9 +324,10 @@ TEST(CalibCli, SolvedExampleRigDrivesTheModelLikeTheTrueOne) {
       "demo model, true rig turned 0.01 deg per camera: MPJPE %.2f mm, worst joint %.2f mm\n",
       n.mpjpe_mm, n.max_mm);
   EXPECT_GT(d.persons, 0);
-  // The goal: the same poses within 5 mm (MPJPE). Measured 4.06 mm (worst joint 25.8 mm) from
-  // 600 sets, while turning the true cameras by 0.01 degree alone gives 2.85 mm: the demo model
-  // amplifies tiny calibration differences, so this guards the rotations near 0.03 degree.
+  // The goal: the same poses within 5 mm (MPJPE). Measured 3.74-4.06 mm (two runs, worst joint
+  // 26-27 mm) from 600 sets, while turning the true cameras by 0.01 degree alone gives 2.40-2.85
+  // mm: the demo model amplifies tiny calibration differences, so this guards the rotations near
+  // 0.03 degree.
   EXPECT_LE(d.mpjpe_mm, 5.0);
   EXPECT_LE(d.max_mm, 60.0);
 }
