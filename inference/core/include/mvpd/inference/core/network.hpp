@@ -11,6 +11,7 @@
 
 #include <ATen/core/Generator.h>
 #include <ATen/core/Tensor.h>
+#include <c10/util/SmallVector.h>
 
 #include <cstdint>
 #include <string>
@@ -148,8 +149,9 @@ class MvPNetwork {
   // for the ATen gathers. Empty in the literal order.
   struct SampleRows {
     bool fused = false;
-    std::vector<at::Tensor> features;  // per level: [V * h * w, C] (fused) or [V * h * w, C + R]
-    std::vector<at::Tensor> rays;      // per level: [V * h * w, R] (fused, when there are rays)
+    // On the stack for up to 4 levels: no heap allocation per frame set (scripts/alloc-count.sh).
+    c10::SmallVector<at::Tensor, 4> features;  // per level: [V * h * w, C] (fused) or [.., C + R]
+    c10::SmallVector<at::Tensor, 4> rays;      // per level: [V * h * w, R] (fused, with rays)
   };
   at::Tensor decoder_layer(int layer, const at::Tensor& tgt, const at::Tensor& query_pos,
                            const at::Tensor& reference, const std::vector<at::Tensor>& features,
