@@ -60,6 +60,27 @@ const auto& at_part(const Map& map, std::string_view a, std::string_view b,
   return it->second;
 }
 
+// The bilinear corners of a sampling point at pixel coordinates (x, y) of a w x h level, weighed
+// as grid_sample weighs them (zeros outside, align_corners=False) and scaled by a: f(cy * w + cx,
+// weight) for each corner inside the level.
+template <typename F>
+inline void for_each_corner(float x, float y, int64_t w, int64_t h, float a, const F& f) {
+  // Outside (-1, w) x (-1, h) every corner is outside or has weight 0 (NaN too).
+  if (!(x > -1.0f && x < static_cast<float>(w) && y > -1.0f && y < static_cast<float>(h))) return;
+  const float x0f = std::floor(x), y0f = std::floor(y);
+  const int64_t x0 = static_cast<int64_t>(x0f), y0 = static_cast<int64_t>(y0f);
+  const float fx = x - x0f, fy = y - y0f;
+  for (int dy = 0; dy < 2; ++dy) {
+    const int64_t cy = y0 + dy;
+    if (cy < 0 || cy >= h) continue;
+    for (int dx = 0; dx < 2; ++dx) {
+      const int64_t cx = x0 + dx;
+      if (cx < 0 || cx >= w) continue;
+      f(cy * w + cx, (dx ? fx : 1.0f - fx) * (dy ? fy : 1.0f - fy) * a);
+    }
+  }
+}
+
 // The attention-weighted bilinear gathers of ProjAttn's fast path on the CPU, fused: for every
 // bag b (a (view, query, head), or a (view, query) for the reference features), over levels l
 // and points p with normalised location loc and attention weight a:
@@ -90,24 +111,11 @@ void gather_bags_cpu(c10::ArrayRef<at::Tensor> rows, c10::ArrayRef<int64_t> leve
           const float a = attn != nullptr ? attn[k] : 1.0f;
           const float x = loc[2 * k] * static_cast<float>(w) - 0.5f;
           const float y = loc[2 * k + 1] * static_cast<float>(h) - 0.5f;
-          // Outside (-1, w) x (-1, h) every corner is outside or has weight 0 (NaN too).
-          if (!(x > -1.0f && x < static_cast<float>(w) && y > -1.0f && y < static_cast<float>(h)))
-            continue;
-          const float x0f = std::floor(x), y0f = std::floor(y);
-          const int64_t x0 = static_cast<int64_t>(x0f), y0 = static_cast<int64_t>(y0f);
-          const float fx = x - x0f, fy = y - y0f;
-          for (int dy = 0; dy < 2; ++dy) {
-            const int64_t cy = y0 + dy;
-            if (cy < 0 || cy >= h) continue;
-            for (int dx = 0; dx < 2; ++dx) {
-              const int64_t cx = x0 + dx;
-              if (cx < 0 || cx >= w) continue;
-              const float wgt = (dx ? fx : 1.0f - fx) * (dy ? fy : 1.0f - fy) * a;
-              m += wgt;
-              const float* r = view_rows + (cy * w + cx) * cin;
-              for (int64_t c = 0; c < cin; ++c) o[c] += wgt * r[c];
-            }
-          }
+          for_each_corner(x, y, w, h, a, [&](int64_t pixel, float wgt) {
+            m += wgt;
+            const float* r = view_rows + pixel * cin;
+            for (int64_t c = 0; c < cin; ++c) o[c] += wgt * r[c];
+          });
         }
       }
       if (mass != nullptr) mass[b] = m;
@@ -180,26 +188,14 @@ int64_t projattn_corners(const ProjAttnCpu& k, int64_t b, float* a, Corner* corn
       const float wgt_a = a[l * k.P + p];
       const float x = (ref[0] + off[0] / fw) * fw - 0.5f;
       const float y = (ref[1] + off[1] / fh) * fh - 0.5f;
-      // Outside (-1, w) x (-1, h) every corner is outside or has weight 0 (NaN too).
-      if (!(x > -1.0f && x < fw && y > -1.0f && y < fh)) continue;
-      const float x0f = std::floor(x), y0f = std::floor(y);
-      const int64_t x0 = static_cast<int64_t>(x0f), y0 = static_cast<int64_t>(y0f);
-      const float fx = x - x0f, fy = y - y0f;
-      for (int dy = 0; dy < 2; ++dy) {
-        const int64_t cy = y0 + dy;
-        if (cy < 0 || cy >= h) continue;
-        for (int dx = 0; dx < 2; ++dx) {
-          const int64_t cx = x0 + dx;
-          if (cx < 0 || cx >= w) continue;
-          const float wgt = (dx ? fx : 1.0f - fx) * (dy ? fy : 1.0f - fy) * wgt_a;
-          m += wgt;
-          const int64_t pixel = view_base + cy * w + cx;
-          const float* r = k.feats[l] + pixel * cf;
-          for (int64_t byte = 0; byte < cf * 4; byte += 64)
-            __builtin_prefetch(reinterpret_cast<const char*>(r) + byte);
-          corners[n++] = {r, cr > 0 ? k.rays[l] + pixel * cr : nullptr, wgt};
-        }
-      }
+      for_each_corner(x, y, w, h, wgt_a, [&](int64_t level_pixel, float wgt) {
+        m += wgt;
+        const int64_t pixel = view_base + level_pixel;
+        const float* r = k.feats[l] + pixel * cf;
+        for (int64_t byte = 0; byte < cf * 4; byte += 64)
+          __builtin_prefetch(reinterpret_cast<const char*>(r) + byte);
+        corners[n++] = {r, cr > 0 ? k.rays[l] + pixel * cr : nullptr, wgt};
+      });
     }
   }
   *mass = m;
