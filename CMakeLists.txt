@@ -69,11 +69,11 @@ if(MVPD_BUILD_TESTS)
   enable_testing()
 endif()
 
-# Bottom layer. config/ comes before calibration/ only for config/yaml (YamlReader), which the
-# calibration reader uses; mvpd::config itself links calibration (CMake resolves the order).
+# Bottom layer: base/ (with base/json and base/yaml, the located JSON and YAML readers),
+# calibration/ on base, config/ (the rig schema) on both.
 add_subdirectory(base)
-add_subdirectory(config)
 add_subdirectory(calibration)
+add_subdirectory(config)
 # http/ (mvpd::http): the read-only HTTP server and the Prometheus exposition; base only.
 add_subdirectory(http)
 # Middle layer: side by side, ignorant of each other. evaluation/ is torch-free; training/ builds

@@ -17,3 +17,4 @@ add_library(mvpd::base_headers ALIAS mvpd_base_headers)
 target_include_directories(mvpd_base_headers INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 add_subdirectory(json)
+add_subdirectory(yaml)

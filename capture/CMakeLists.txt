@@ -26,7 +26,7 @@ target_include_directories(mvpd_capture PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(mvpd_capture
-  PUBLIC mvpd::base mvpd::capture_options mvpd::config mvpd::calibration Threads::Threads
+  PUBLIC mvpd::base mvpd::capture_options mvpd::calibration Threads::Threads
   PRIVATE ${OpenCV_LIBS} JPEG::JPEG ZLIB::ZLIB mvpd::base_json spdlog::spdlog)
 target_include_directories(mvpd_capture PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_options(mvpd_capture PRIVATE -Wall -Wextra)

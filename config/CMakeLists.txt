@@ -1,7 +1,3 @@
-# Typed, placed YAML reading (mvpd::config_yaml, config/yaml/): every YAML parser of the project
-# (rig, calibration, board, tracking) reports through it.
-add_subdirectory(yaml)
-
 # mvpd::config — rig YAML schema, validation, resolution.
 add_library(mvpd_config src/load.cpp src/emit.cpp src/compare.cpp src/schema.cpp
   src/options_table.cpp)
@@ -10,5 +6,6 @@ target_include_directories(mvpd_config PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(mvpd_config PUBLIC mvpd::base mvpd::calibration mvpd::capture_options
-  mvpd::tracking_options PRIVATE mvpd::config_yaml yaml-cpp)
+  mvpd::tracking_options mvpd::transport_options
+  mvpd::inference_options PRIVATE mvpd::base_yaml yaml-cpp)
 target_compile_options(mvpd_config PRIVATE -Wall -Wextra)

@@ -2,6 +2,9 @@
 # description and config reader; core/ (mvpd::inference_core) needs LibTorch only; this target
 # adds OpenCV image loading / exact warpAffine, the calibration adapter and the torch-free
 # Pipeline facade used by service/. Its headers (mvpd/inference/*.hpp) never include ATen.
+# options/ (mvpd::inference_options): the rig's inference section, which config parses into.
+add_subdirectory(options)
+
 find_package(Torch REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 # Torch's imported targets are directory-scoped; tests/ and service/ link through them.

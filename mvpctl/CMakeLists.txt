@@ -30,7 +30,7 @@ set(mvpd_cli_programs mvpctl)
 # mvpctl-transport: echo, pub, stats (Cyclone DDS, which loads OpenSSL and iceoryx at start: about
 # 10 ms, half of the light mvpctl's start-up budget).
 add_executable(mvpctl-transport main_transport.cpp cmd_transport.cpp)
-target_link_libraries(mvpctl-transport PRIVATE mvpd::cli mvpd::transport mvpd::transport_rig
+target_link_libraries(mvpctl-transport PRIVATE mvpd::cli mvpd::transport
   mvpd::config mvpd::base CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog)
 list(APPEND mvpd_cli_programs mvpctl-transport)
 
@@ -38,7 +38,7 @@ list(APPEND mvpd_cli_programs mvpctl-transport)
 if(TARGET mvpd::http AND TARGET mvpd::viewer)
   add_executable(mvpctl-view main_view.cpp cmd_view.cpp)
   target_link_libraries(mvpctl-view PRIVATE mvpd::cli mvpd::viewer mvpd::http mvpd::transport
-    mvpd::transport_rig mvpd::config mvpd::base CLI11::CLI11 nlohmann_json::nlohmann_json
+    mvpd::config mvpd::base CLI11::CLI11 nlohmann_json::nlohmann_json
     spdlog::spdlog)
   target_compile_definitions(mvpctl-view PRIVATE MVPD_VIEWER_BUILD_DIR="${MVPD_VIEWER_WEB_DIR}")
   add_dependencies(mvpctl-view mvpd_viewer_web)

@@ -24,8 +24,8 @@
 #include "mvpd/cli/rig.hpp"
 #include "mvpd/cli/stop.hpp"
 #include "mvpd/transport/frames.hpp"
+#include "mvpd/transport/options.hpp"
 #include "mvpd/transport/publisher.hpp"
-#include "mvpd/transport/rig_options.hpp"
 #include "mvpd/transport/subscriber.hpp"
 #include "mvpd/transport/synthetic.hpp"
 
@@ -85,7 +85,7 @@ tp::Options resolve_options(const TransportFlags& f, std::string* rig_name = nul
   tp::Options o;
   if (!f.config_file.empty()) {
     const config::RigConfig rig = load_rig_or_fail(f.config_file, "--config");
-    o = transport::to_transport_options(rig.transport);
+    o = rig.transport;
     if (rig_name) *rig_name = rig.name;
   }
   if (f.domain_opt->count()) o.domain = f.domain;

@@ -24,7 +24,6 @@
 #include "mvpd/cli/stop.hpp"
 #include "mvpd/http/server.hpp"
 #include "mvpd/transport/options.hpp"
-#include "mvpd/transport/rig_options.hpp"
 #include "mvpd/viewer/hub.hpp"
 #include "mvpd/viewer/scene.hpp"
 
@@ -73,7 +72,7 @@ std::string find_assets(const std::string& flag) {
 
 void run_view(const ViewArgs& a) {
   const config::RigConfig rig = load_rig_or_fail(a.config_file, "--config");
-  transport::Options options = transport::to_transport_options(rig.transport);
+  transport::Options options = rig.transport;
   if (!a.xml.empty()) {
     options.cyclonedds_xml = a.xml;
   } else if (a.loopback) {

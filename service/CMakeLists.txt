@@ -16,7 +16,7 @@ if(TARGET mvpd::capture AND TARGET mvpd::inference AND TARGET mvpd::transport)
   target_include_directories(mvpd_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(mvpd_service PUBLIC mvpd::base mvpd::config
     PRIVATE mvpd::capture mvpd::stage mvpd::inference mvpd::tracking mvpd::appearance mvpd::transport
-            mvpd::transport_rig mvpd::calibration
+            mvpd::calibration
             mvpd::http nlohmann_json::nlohmann_json spdlog::spdlog PkgConfig::TURBOJPEG
             PkgConfig::SYSTEMD Threads::Threads ${OpenCV_LIBS})
   target_compile_options(mvpd_service PRIVATE -Wall -Wextra)

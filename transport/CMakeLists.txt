@@ -2,6 +2,9 @@
 # Also the installed client library: find_package(mvpd) gives mvpd::transport and mvpd::client.
 find_package(CycloneDDS REQUIRED)
 
+# options/ (mvpd::transport_options): the plain Options, which config parses the rig into.
+add_subdirectory(options)
+
 # IDL -> C with idlc. Not idlc_generate(): its INTERFACE library would make every consumer of the
 # installed package compile the generated sources; here they are compiled into mvpd_transport.
 set(MVPD_IDL_OUT ${CMAKE_CURRENT_BINARY_DIR}/idl)
@@ -34,7 +37,7 @@ target_include_directories(mvpd_transport
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${MVPD_IDL_OUT} ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(mvpd_transport PUBLIC mvpd::base Threads::Threads
+target_link_libraries(mvpd_transport PUBLIC mvpd::base mvpd::transport_options Threads::Threads
   PRIVATE CycloneDDS::ddsc spdlog::spdlog)
 target_compile_options(mvpd_transport PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra>)
 
@@ -43,10 +46,6 @@ add_library(mvpd_client INTERFACE)
 add_library(mvpd::client ALIAS mvpd_client)
 set_target_properties(mvpd_client PROPERTIES EXPORT_NAME client)
 target_link_libraries(mvpd_client INTERFACE mvpd_transport)
-
-# rig/ (mvpd::transport_rig): the rig YAML's transport section as Options, for the daemon and
-# mvpctl; never installed.
-add_subdirectory(rig)
 
 # Publish cost benchmark (Google Benchmark); transport/bench/bench_transport.sh runs it.
 if(MVPD_BUILD_BENCHMARKS)
@@ -69,12 +68,14 @@ if(MVPD_SANITIZE_LINK)
   target_link_options(mvpd_base INTERFACE $<INSTALL_INTERFACE:${MVPD_SANITIZE_LINK}>)
 endif()
 # Component "client": `cmake --install build --component client` installs just the client package.
-install(TARGETS mvpd_transport mvpd_client mvpd_base EXPORT mvpdTargets COMPONENT client
+install(TARGETS mvpd_transport mvpd_transport_options mvpd_client mvpd_base EXPORT mvpdTargets COMPONENT client
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY include/mvpd/transport DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mvpd
   COMPONENT client)
+install(DIRECTORY options/include/mvpd/transport/options
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mvpd/transport COMPONENT client)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/base/include/mvpd/base
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mvpd COMPONENT client)
 install(FILES idl/mvpd_msgs.idl DESTINATION ${CMAKE_INSTALL_DATADIR}/mvpd/idl COMPONENT client)

@@ -1,5 +1,5 @@
 # mvpd::base_json — parse_json: nlohmann_json parsing that never throws and places a syntax error
-# at its line and column (the JSON counterpart of config/yaml's YamlReader). Below every module
+# at its line and column (the JSON counterpart of base/yaml's YamlReader). Below every module
 # that reads JSON input (calibration, capture, evaluation, training); a target of its own so that
 # mvpd::base, which the installed client package carries, needs nothing but spdlog.
 add_library(mvpd_base_json src/reader.cpp)

@@ -7,7 +7,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "mvpd/base/diagnostics.hpp"
-#include "mvpd/config/yaml/reader.hpp"
+#include "mvpd/base/yaml/reader.hpp"
 
 namespace mvpd::calib {
 

@@ -9,8 +9,8 @@
 #include "mvpd/base/diagnostics.hpp"
 #include "mvpd/base/input_file.hpp"
 #include "mvpd/base/json/reader.hpp"
+#include "mvpd/base/yaml/reader.hpp"
 #include "mvpd/calibration/yaml_io.hpp"
-#include "mvpd/config/yaml/reader.hpp"
 
 namespace mvpd::calib {
 namespace {

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "mvpd/config/yaml/reader.hpp"
+#include "mvpd/base/yaml/reader.hpp"
 
 namespace mvpd::calib {
 

@@ -22,7 +22,6 @@
 namespace {
 
 using namespace mvpd::capture;
-namespace cfg = mvpd::config;
 
 constexpr int kW = 1920, kH = 1080;
 
@@ -71,8 +70,8 @@ void BM_BayerToBgr(benchmark::State& state) {
 }
 BENCHMARK(BM_BayerToBgr)->Unit(benchmark::kMillisecond);
 
-cfg::CameraConfig bench_camera() {
-  cfg::CameraConfig c;
+CameraOptions bench_camera() {
+  CameraOptions c;
   c.name = "cam0";
   c.source.device = mvpd::capture::SyntheticOptions{};
   c.source.width = kW;
@@ -154,7 +153,7 @@ void BM_CapturePath(benchmark::State& state) {
   so.tolerance_ns = 1'000'000;
   so.max_wait_ns = 1'000'000'000;
   // Lossless: cameras that run ahead wait, so the figure is the throughput of the hot path.
-  CapturePipeline p(std::move(sources), so, 4, cfg::RingPolicy::kBlockProducer);
+  CapturePipeline p(std::move(sources), so, 4, RingPolicy::kBlockProducer);
   if (!p.start().ok()) {
     state.SkipWithError("start failed");
     return;
@@ -201,14 +200,14 @@ BENCHMARK(BM_CapturePath)
 // Synthetic cameras at 1080p, 30 fps: does the machine keep up, and how old is the newest set?
 void BM_Synthetic1080p30(benchmark::State& state) {
   const int cams = static_cast<int>(state.range(0));
-  cfg::RigConfig rig;
+  RigOptions rig;
   for (int i = 0; i < cams; ++i) {
     auto c = bench_camera();
     c.name = "cam" + std::to_string(i);
     c.source.fps = 30;
     rig.cameras.push_back(c);
   }
-  rig.sync.ring_policy = cfg::RingPolicy::kKeepNewest;
+  rig.sync.ring_policy = RingPolicy::kKeepNewest;
   auto p = CapturePipeline::create(rig);
   if (!p.ok() || !(*p)->start().ok()) {
     state.SkipWithError("start failed");

@@ -49,7 +49,7 @@ std::unique_ptr<GroundTruthSource> recorded_ground_truth(const Recording& record
   return std::make_unique<RecordedGroundTruth>(std::move(sets));
 }
 
-Result<std::unique_ptr<GroundTruthSource>> make_ground_truth(const config::RigConfig& rig) {
+Result<std::unique_ptr<GroundTruthSource>> make_ground_truth(const RigOptions& rig) {
   std::unique_ptr<GroundTruthSource> none;
   if (rig.cameras.empty()) return none;
   const SourceOptions& first = rig.cameras.front().source;

@@ -26,9 +26,8 @@ namespace {
 // same board, seed and fps (they see the same board at the same instant), placed in front of
 // all of them.
 Result<std::shared_ptr<CharucoScene>> charuco_scene(
-    const config::RigConfig& rig, int camera_index,
-    std::vector<std::shared_ptr<CharucoScene>>* scenes) {
-  const config::CameraConfig& cam = rig.cameras[static_cast<std::size_t>(camera_index)];
+    const RigOptions& rig, int camera_index, std::vector<std::shared_ptr<CharucoScene>>* scenes) {
+  const CameraOptions& cam = rig.cameras[static_cast<std::size_t>(camera_index)];
   const SyntheticOptions& y = *cam.source.synthetic();
   if (scenes != nullptr) {
     for (const auto& s : *scenes)
@@ -56,10 +55,10 @@ Result<std::shared_ptr<CharucoScene>> charuco_scene(
 }  // namespace
 
 Result<std::unique_ptr<Source>> make_source(
-    const config::RigConfig& rig, int camera_index, const PipelineOptions& options,
+    const RigOptions& rig, int camera_index, const PipelineOptions& options,
     std::vector<std::shared_ptr<SyntheticScene>>& scenes,
     std::vector<std::shared_ptr<CharucoScene>>* charuco_scenes) {
-  const config::CameraConfig& cam = rig.cameras[static_cast<std::size_t>(camera_index)];
+  const CameraOptions& cam = rig.cameras[static_cast<std::size_t>(camera_index)];
   const SourceOptions& src = cam.source;
   switch (src.type()) {
     case SourceType::kV4l2:
@@ -106,7 +105,7 @@ Result<std::unique_ptr<Source>> make_source(
   return make_error(ErrorCode::kInternal, "unknown source type");
 }
 
-Result<std::unique_ptr<CapturePipeline>> CapturePipeline::create(const config::RigConfig& rig,
+Result<std::unique_ptr<CapturePipeline>> CapturePipeline::create(const RigOptions& rig,
                                                                  const PipelineOptions& options) {
   if (rig.cameras.empty()) return make_error(ErrorCode::kInvalidInput, "the rig has no cameras");
   std::vector<std::unique_ptr<Source>> sources;

@@ -299,8 +299,7 @@ void SyntheticScene::poses(std::int64_t index, std::vector<PersonPose>& out) con
   }
 }
 
-SyntheticSource::SyntheticSource(std::string name, int camera_index,
-                                 const config::CameraConfig& camera,
+SyntheticSource::SyntheticSource(std::string name, int camera_index, const CameraOptions& camera,
                                  std::shared_ptr<SyntheticScene> scene)
     : Source(std::move(name), camera_index), camera_(camera), scene_(std::move(scene)) {}
 

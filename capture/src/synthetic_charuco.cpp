@@ -451,7 +451,7 @@ void CharucoScene::pose(std::int64_t index, calib::Mat3& R, calib::Vec3& t) cons
   for (int i = 0; i < 3; ++i) t[i] = c0[i] + w * (c1[i] - c0[i]) - R[i][0] * hw - R[i][1] * hh;
 }
 
-CharucoSource::CharucoSource(std::string name, int camera_index, const config::CameraConfig& camera,
+CharucoSource::CharucoSource(std::string name, int camera_index, const CameraOptions& camera,
                              std::shared_ptr<CharucoScene> scene)
     : Source(std::move(name), camera_index), camera_(camera), scene_(std::move(scene)) {}
 

@@ -3,9 +3,9 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "mvpd/base/yaml/reader.hpp"
 #include "mvpd/calibration/yaml_io.hpp"
 #include "mvpd/config/load.hpp"
-#include "mvpd/config/yaml/reader.hpp"
 #include "schema.hpp"
 
 namespace mvpd::config {

@@ -11,10 +11,10 @@
 #include <set>
 
 #include "mvpd/base/input_file.hpp"
+#include "mvpd/base/yaml/reader.hpp"
 #include "mvpd/calibration/board.hpp"
 #include "mvpd/calibration/import.hpp"
 #include "mvpd/calibration/yaml_io.hpp"
-#include "mvpd/config/yaml/reader.hpp"
 #include "schema.hpp"
 
 namespace mvpd::config {

@@ -375,7 +375,7 @@ Field<S> existing(const std::string& key, std::string S::*m, InputLimits kind,
 // written back as file://ABSOLUTE-PATH; not written when empty.
 Field<TransportConfig> cyclonedds_xml_field() {
   using T = TransportConfig;
-  Field<T> f = scalar("cyclonedds_xml", &T::cyclonedds_xml);
+  Field<T> f = scalar<T, std::string>("cyclonedds_xml", &T::cyclonedds_xml);
   f.values = "XML or a file";
   f.read = [](ReadContext& ctx, const YAML::Node& map, const std::string& path, T& s) {
     const YAML::Node node = map["cyclonedds_xml"];
@@ -789,7 +789,7 @@ const Table<TransportConfig>& transport_table() {
       "TransportConfig",
       kTransportGroup,
       {
-          integer("domain", &T::domain, 0, 232)
+          integer<T>("domain", &T::domain, 0, 232)
               .about("DDS domain (ids above 232 overflow the UDP port range)"),
           group_of<T>("topics", {"TransportConfig",
                                  kTransportGroup,
@@ -817,11 +817,12 @@ const Table<TransportConfig>& transport_table() {
                                  },
                                  {},
                                  {}}),
-          flag("ros2_compatible", &T::ros2_compatible).about("\"rt/\" prefix and ROS 2 type names"),
-          sub("qos", &T::qos, qos_table()),
+          flag<T>("ros2_compatible", &T::ros2_compatible)
+              .about("\"rt/\" prefix and ROS 2 type names"),
+          sub<T, QosConfig>("qos", &T::qos, qos_table()),
           cyclonedds_xml_field().about("Cyclone DDS configuration; absent: Cyclone's default"),
           // The publisher is created with its timeout.
-          number("publish_timeout_ms", &T::publish_timeout_ms, 0, 1000)
+          number<T>("publish_timeout_ms", &T::publish_timeout_ms, 0, 1000)
               .about("bound on how long a publish may block the inference worker"),
           // Checked against discovery by the running daemon from its start.
           flag("allow_redundant_publishers", &T::allow_redundant_publishers)

@@ -19,9 +19,9 @@
 #include <vector>
 
 #include "mvpd/base/input_file.hpp"
+#include "mvpd/base/yaml/reader.hpp"
 #include "mvpd/config/compare.hpp"
 #include "mvpd/config/rig.hpp"
-#include "mvpd/config/yaml/reader.hpp"
 
 namespace mvpd::config::schema {
 

@@ -4,7 +4,6 @@
 #include "mvpd/capture/pipeline.hpp"
 #include "mvpd/stage/setup.hpp"
 #include "mvpd/transport/options.hpp"
-#include "mvpd/transport/rig_options.hpp"
 
 namespace mvpd::service {
 
@@ -56,7 +55,7 @@ CheckReport check_rig(const config::RigConfig& rig) {
     pass("camera " + name + " (" +
          config::to_string(rig.cameras[static_cast<std::size_t>(i)].source.type()) + ") opens");
   }
-  if (auto s = transport::validate(transport::to_transport_options(rig.transport)); !s.ok()) {
+  if (auto s = transport::validate(rig.transport); !s.ok()) {
     fail(s.error().message);
   } else {
     pass("transport options valid (DDS domain " + std::to_string(rig.transport.domain) + ")");

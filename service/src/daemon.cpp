@@ -17,8 +17,8 @@
 #include "mvpd/stage/setup.hpp"
 #include "mvpd/tracking/tracker.hpp"
 #include "mvpd/transport/frames.hpp"
+#include "mvpd/transport/options.hpp"
 #include "mvpd/transport/publisher.hpp"
-#include "mvpd/transport/rig_options.hpp"
 #include "preview.hpp"
 
 namespace mvpd::service {
@@ -59,7 +59,7 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
                                                const DaemonOptions& options) {
   std::unique_ptr<Daemon> d(new Daemon(rig, options));
   const bool capture_role = rig.service.role == config::ServiceRole::kCapture;
-  const transport::Options topts = transport::to_transport_options(rig.transport);
+  const transport::Options& topts = rig.transport;
   capture::PipelineOptions po;
   // Synthetic people on the real-time grid: the synthetic cameras of separate nodes (a rig split
   // across capture nodes) and of a single-process run show the same frame at the same instant.
@@ -70,9 +70,9 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
   if (any_remote) {
     MVPD_ASSIGN_OR_RETURN(d->frame_subscriber_, transport::FrameSubscriber::create(topts));
     Daemon* self = d.get();
-    po.external_sources = [self](const config::RigConfig& r,
+    po.external_sources = [self](const capture::RigOptions& r,
                                  int index) -> Result<std::unique_ptr<capture::Source>> {
-      const config::CameraConfig& cam = r.cameras[static_cast<std::size_t>(index)];
+      const capture::CameraOptions& cam = r.cameras[static_cast<std::size_t>(index)];
       const capture::DdsOptions* o = cam.source.dds();
       if (o == nullptr) return make_error(ErrorCode::kInternal, "not a dds camera");
       MVPD_ASSIGN_OR_RETURN(transport::FrameChannel * channel,
@@ -98,9 +98,9 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
   }
   // The publisher before the model: DDS discovery of another publisher of this rig (checked by
   // start()) runs while the model loads. Its identity goes into the pose writer's user data.
-  MVPD_ASSIGN_OR_RETURN(d->publisher_, transport::PosePublisher::create(
-                                           transport::to_transport_options(rig.transport),
-                                           transport::this_process_identity(rig.name)));
+  MVPD_ASSIGN_OR_RETURN(
+      d->publisher_,
+      transport::PosePublisher::create(rig.transport, transport::this_process_identity(rig.name)));
   if (rig.inference.enabled && !capture_role) {
     spdlog::info("loading model {} on {}", rig.inference.checkpoint, rig.inference.device);
     MVPD_ASSIGN_OR_RETURN(d->inference_,
@@ -152,8 +152,7 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const config::RigConfig& rig,
   if (describer) d->worker_->set_describer(std::move(*describer));
   if (d->forwarder_) d->worker_->set_forwarder(d->forwarder_.get());
   if (rig.service.preview.enabled) {
-    MVPD_ASSIGN_OR_RETURN(
-        d->preview_, PreviewEncoder::create(rig, transport::to_transport_options(rig.transport)));
+    MVPD_ASSIGN_OR_RETURN(d->preview_, PreviewEncoder::create(rig, rig.transport));
     d->worker_->set_preview(d->preview_.get());
     spdlog::info("camera previews on: {} Hz, {} px wide, quality {}, topic {}",
                  rig.service.preview.rate_hz, rig.service.preview.width,
@@ -251,7 +250,7 @@ Status Daemon::check_duplicate_publishers() {
     return {};
   }
   const transport::WriterIdentity& self = publisher_->identity();
-  const std::string topic = transport::to_transport_options(rig_.transport).pose_topic;
+  const std::string topic = rig_.transport.pose_topic;
   for (const auto& other : *others) {
     const bool reported = std::find(peers_reported_.begin(), peers_reported_.end(), other.guid) !=
                           peers_reported_.end();

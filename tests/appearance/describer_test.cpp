@@ -50,7 +50,7 @@ struct Rendered {
 
 // The synthetic scene (walkers, one colour each) in a ring of cameras at frame `index`, with
 // its ground-truth poses as the detections.
-Rendered render(const mvpd::config::RigConfig& rig, std::int64_t index,
+Rendered render(const mvpd::capture::RigOptions& rig, std::int64_t index,
                 const std::vector<capture::PersonPose>* poses_override = nullptr) {
   const auto& syn = *rig.cameras[0].source.synthetic();
   auto scene = std::make_shared<capture::SyntheticScene>(syn.persons, syn.seed, 30);
@@ -75,7 +75,7 @@ Rendered render(const mvpd::config::RigConfig& rig, std::int64_t index,
   return r;
 }
 
-std::vector<mvpd::calib::Camera> cameras(const mvpd::config::RigConfig& rig) {
+std::vector<mvpd::calib::Camera> cameras(const mvpd::capture::RigOptions& rig) {
   std::vector<mvpd::calib::Camera> out;
   for (const auto& c : rig.cameras) out.push_back(c.calibration);
   return out;

@@ -6,22 +6,21 @@
 #include <string>
 
 #include "mvpd/capture/frame.hpp"
-#include "mvpd/config/rig.hpp"
+#include "mvpd/capture/options/options.hpp"
 #include "mvpd_test/ring_camera.hpp"
 
 namespace capture_test {
 
-namespace cfg = mvpd::config;
+namespace cap = mvpd::capture;
 
 // Camera i of n on a 4.5 m circle looking at (0, 0, 1 m), world z up; image w x h.
 using mvpd_test::ring_camera;
 
-inline cfg::RigConfig synthetic_rig(int n, int w, int h, double fps = 30, int persons = 3,
-                                    std::uint64_t seed = 7) {
-  cfg::RigConfig rig;
-  rig.name = "test-synthetic";
+inline cap::RigOptions synthetic_rig(int n, int w, int h, double fps = 30, int persons = 3,
+                                     std::uint64_t seed = 7) {
+  cap::RigOptions rig;
   for (int i = 0; i < n; ++i) {
-    cfg::CameraConfig c;
+    cap::CameraOptions c;
     c.name = "cam" + std::to_string(i);
     c.source.device = mvpd::capture::SyntheticOptions{persons, seed};
     c.source.width = w;

@@ -23,15 +23,15 @@ using namespace mvpd::capture;
 using namespace mvpd::capture::testing;
 using mvpd::ErrorCode;
 using mvpd::Result;
-namespace cfg = mvpd::config;
+namespace cap = mvpd::capture;
 
 // The GigE part of a source's options, for the tests to edit.
-GigeOptions& gige(cfg::SourceConfig& c) {
+GigeOptions& gige(cap::SourceOptions& c) {
   return std::get<GigeOptions>(c.device);
 }
 
-cfg::SourceConfig gige_config() {
-  cfg::SourceConfig c;
+cap::SourceOptions gige_config() {
+  cap::SourceOptions c;
   c.device = GigeOptions{};
   gige(c).address = "127.0.0.1";
   c.pixel_format = "mono8";
@@ -118,7 +118,7 @@ TEST(Gige, SoftwareTrigger) {
   auto fake = FakeGigeCamera::start("127.0.0.1", "MVPD-TEST-2");
   ASSERT_TRUE(fake.ok());
   auto c = gige_config();
-  c.trigger = cfg::TriggerMode::kSoftware;
+  c.trigger = cap::TriggerMode::kSoftware;
   GigeSource src("gige0", 0, c);
   ASSERT_TRUE(src.open().ok());
   ASSERT_TRUE(src.start().ok());
@@ -140,21 +140,21 @@ TEST(Gige, PipelineFiresSoftwareTriggersForAllCameras) {
   ASSERT_TRUE(fake.ok());
   arv_enable_interface("Fake");
   auto gv = gige_config();
-  gv.trigger = cfg::TriggerMode::kSoftware;
+  gv.trigger = cap::TriggerMode::kSoftware;
   gv.fps = 20;
   auto inproc = gige_config();
   gige(inproc).address.clear();
   gige(inproc).camera_name = "Fake_1";
   gige(inproc).packet_size = 0;
-  inproc.trigger = cfg::TriggerMode::kSoftware;
+  inproc.trigger = cap::TriggerMode::kSoftware;
   inproc.fps = 20;
   std::vector<std::unique_ptr<Source>> sources;
   sources.push_back(std::make_unique<GigeSource>("gv", 0, gv));
   sources.push_back(std::make_unique<GigeSource>("inproc", 1, inproc));
   SynchronizerOptions so;
-  so.match = cfg::SyncMatch::kTrigger;
+  so.match = cap::SyncMatch::kTrigger;
   so.max_wait_ns = 500'000'000;
-  CapturePipeline p(std::move(sources), so, 8, cfg::RingPolicy::kBlockProducer);
+  CapturePipeline p(std::move(sources), so, 8, cap::RingPolicy::kBlockProducer);
   ASSERT_TRUE(p.start().ok());
   FrameSet set;
   for (int i = 0; i < 5; ++i) ASSERT_TRUE(p.pop(set, 3000)) << "no triggered set " << i;
@@ -172,7 +172,7 @@ TEST(Gige, ControlChannelLossIsRecovered) {
   SynchronizerOptions so;
   PipelineOptions po;
   po.wait_timeout_ms = 200;
-  CapturePipeline p(std::move(sources), so, 4, cfg::RingPolicy::kKeepNewest, po);
+  CapturePipeline p(std::move(sources), so, 4, cap::RingPolicy::kKeepNewest, po);
   ASSERT_TRUE(p.start().ok());
   FrameSet set;
   ASSERT_TRUE(p.pop(set, 3000));

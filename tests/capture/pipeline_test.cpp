@@ -107,7 +107,7 @@ TEST(Pipeline, SourceThatWaitsForItsDeviceIsReopenedWithoutBackoff) {
   SynchronizerOptions so;
   PipelineOptions po;
   po.wait_timeout_ms = 100;
-  CapturePipeline p(std::move(sources), so, 4, config::RingPolicy::kKeepNewest, po);
+  CapturePipeline p(std::move(sources), so, 4, capture::RingPolicy::kKeepNewest, po);
   ASSERT_TRUE(p.start().ok());
   FrameSet set;
   ASSERT_TRUE(p.pop(set, 2000));
@@ -183,7 +183,7 @@ TEST(Pipeline, BadFramesAreWarnedAboutAtALimitedRateAndStamped) {
   SynchronizerOptions so;
   PipelineOptions po;
   po.wait_timeout_ms = 100;
-  CapturePipeline p(std::move(sources), so, 4, config::RingPolicy::kKeepNewest, po);
+  CapturePipeline p(std::move(sources), so, 4, capture::RingPolicy::kKeepNewest, po);
   const std::int64_t started = monotonic_ns();
   ASSERT_TRUE(p.start().ok());
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));

@@ -22,7 +22,7 @@
 namespace {
 
 using namespace mvpd::capture;
-namespace cfg = mvpd::config;
+namespace cap = mvpd::capture;
 
 struct Kept {
   std::vector<std::vector<std::uint8_t>> pixels;  // per camera
@@ -33,7 +33,7 @@ struct Kept {
 std::vector<Kept> record(const std::string& dir, int cams, int sets, Codec codec) {
   auto rig = capture_test::synthetic_rig(cams, 96, 72);
   PipelineOptions po;
-  po.ring_policy = cfg::RingPolicy::kBlockProducer;
+  po.ring_policy = cap::RingPolicy::kBlockProducer;
   auto p = CapturePipeline::create(rig, po);
   EXPECT_TRUE(p.ok());
   EXPECT_TRUE((*p)->start().ok());
@@ -45,7 +45,7 @@ std::vector<Kept> record(const std::string& dir, int cams, int sets, Codec codec
   }
   RecorderOptions ro;
   ro.codec = codec;
-  auto rec = Recorder::create(dir, rig.name, "rig: {name: test}\n", names, geom, ro);
+  auto rec = Recorder::create(dir, "test-synthetic", "rig: {name: test}\n", names, geom, ro);
   EXPECT_TRUE(rec.ok()) << rec.error().message;
   // The recorder's consumer owns the ground truth, as `mvpctl record` does.
   auto gt = make_ground_truth(rig);
@@ -73,11 +73,10 @@ std::vector<Kept> record(const std::string& dir, int cams, int sets, Codec codec
   return kept;
 }
 
-cfg::RigConfig replay_rig(const std::string& dir, int cams, bool loop = false) {
-  cfg::RigConfig rig;
-  rig.name = "replay";
+cap::RigOptions replay_rig(const std::string& dir, int cams, bool loop = false) {
+  cap::RigOptions rig;
   for (int i = 0; i < cams; ++i) {
-    cfg::CameraConfig c;
+    cap::CameraOptions c;
     c.name = "cam" + std::to_string(i);
     ReplayOptions replay;
     replay.path = dir;
@@ -88,7 +87,7 @@ cfg::RigConfig replay_rig(const std::string& dir, int cams, bool loop = false) {
     c.calibration = capture_test::ring_camera(i, cams, 96, 72);
     rig.cameras.push_back(c);
   }
-  rig.sync.ring_policy = cfg::RingPolicy::kBlockProducer;
+  rig.sync.ring_policy = cap::RingPolicy::kBlockProducer;
   return rig;
 }
 

@@ -9,7 +9,7 @@
 namespace {
 
 using namespace mvpd::capture;
-using mvpd::config::RingPolicy;
+using mvpd::capture::RingPolicy;
 
 FrameSet make_set(BufferPool& pool, int cams, std::uint64_t index) {
   FrameSet s;

@@ -19,7 +19,7 @@ using namespace mvpd::capture;
 TEST(Stress, EightCamerasIntoSlowConsumer) {
   auto rig = capture_test::synthetic_rig(8, 64, 48, 30, 3);
   rig.sync.ring_size = 4;
-  rig.sync.ring_policy = mvpd::config::RingPolicy::kKeepNewest;
+  rig.sync.ring_policy = mvpd::capture::RingPolicy::kKeepNewest;
   auto p = CapturePipeline::create(rig);
   ASSERT_TRUE(p.ok()) << p.error().message;
   CapturePipeline& pipe = **p;

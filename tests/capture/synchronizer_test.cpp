@@ -11,8 +11,8 @@ namespace {
 
 using namespace mvpd::capture;
 using capture_test::make_frame;
-using mvpd::config::RingPolicy;
-using mvpd::config::SyncMatch;
+using mvpd::capture::RingPolicy;
+using mvpd::capture::SyncMatch;
 
 constexpr std::int64_t kMs = 1'000'000;
 constexpr std::int64_t kPeriod = 33 * kMs;

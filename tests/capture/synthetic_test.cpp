@@ -11,7 +11,8 @@ namespace {
 
 using namespace mvpd::capture;
 
-std::vector<std::uint8_t> render(const mvpd::config::RigConfig& rig, int cam, std::int64_t index) {
+std::vector<std::uint8_t> render(const mvpd::capture::RigOptions& rig, int cam,
+                                 std::int64_t index) {
   auto scene = std::make_shared<SyntheticScene>(rig.cameras[cam].source.synthetic()->persons,
                                                 rig.cameras[cam].source.synthetic()->seed, 30);
   SyntheticSource src("s", cam, rig.cameras[cam], scene);
@@ -171,7 +172,7 @@ TEST(Synthetic, LeftAndRightLimbsLookDifferent) {
 // the rig) of another instant than the pixels.
 TEST(Synthetic, EverySetCarriesTheSceneIndexOfItsGroundTruth) {
   auto rig = capture_test::synthetic_rig(3, 64, 48);
-  rig.sync.ring_policy = mvpd::config::RingPolicy::kBlockProducer;
+  rig.sync.ring_policy = mvpd::capture::RingPolicy::kBlockProducer;
   auto gt = make_ground_truth(rig);
   ASSERT_TRUE(gt.ok()) << gt.error().message;
   ASSERT_NE(*gt, nullptr);

@@ -16,10 +16,11 @@ using namespace mvpd::capture;
 using namespace mvpd::capture::testing;
 using mvpd::ErrorCode;
 using mvpd::Result;
-namespace cfg = mvpd::config;
+namespace cap = mvpd::capture;
 
-cfg::SourceConfig v4l2_config(const std::string& format, int w = 64, int h = 48, double fps = 100) {
-  cfg::SourceConfig c;
+cap::SourceOptions v4l2_config(const std::string& format, int w = 64, int h = 48,
+                               double fps = 100) {
+  cap::SourceOptions c;
   c.device = V4l2Options{"/dev/video0"};
   c.pixel_format = format;
   c.width = w;
@@ -309,7 +310,7 @@ TEST(V4l2, PipelineReconnectsAfterReplugWhileOtherCamerasRun) {
   so.max_wait_ns = 100'000'000;
   PipelineOptions po;
   po.wait_timeout_ms = 100;
-  CapturePipeline p(std::move(sources), so, 4, cfg::RingPolicy::kKeepNewest, po);
+  CapturePipeline p(std::move(sources), so, 4, cap::RingPolicy::kKeepNewest, po);
   ASSERT_TRUE(p.start().ok());
   FrameSet set;
   ASSERT_TRUE(p.pop(set, 2000));

@@ -52,7 +52,10 @@ TEST(Compare, EverySchemaFieldIsClassified) {
     auto it = counts.find(name);
     return it == counts.end() ? 0 : it->second;
   };
-  EXPECT_EQ(classified("RigConfig"), static_cast<int>(field_count<RigConfig>()));
+  // A base class counts as one initializer: RigConfig's fields are its own and capture's
+  // RigOptions', TransportConfig's its own and transport's Options'.
+  EXPECT_EQ(classified("RigConfig"),
+            static_cast<int>(field_count<RigConfig>() - 1 + field_count<capture::RigOptions>()));
   EXPECT_EQ(classified("CameraConfig"), static_cast<int>(field_count<CameraConfig>()));
   EXPECT_EQ(classified("SourceOptions"), static_cast<int>(field_count<capture::SourceOptions>()));
   EXPECT_EQ(classified("V4l2Options"), static_cast<int>(field_count<capture::V4l2Options>()));
@@ -71,7 +74,8 @@ TEST(Compare, EverySchemaFieldIsClassified) {
   EXPECT_EQ(classified("KalmanOptions"), static_cast<int>(field_count<tracking::KalmanOptions>()));
   EXPECT_EQ(classified("AppearanceOptions"),
             static_cast<int>(field_count<tracking::AppearanceOptions>()));
-  EXPECT_EQ(classified("TransportConfig"), static_cast<int>(field_count<TransportConfig>()));
+  EXPECT_EQ(classified("TransportConfig"), static_cast<int>(field_count<TransportConfig>() - 1 +
+                                                            field_count<transport::Options>()));
   EXPECT_EQ(classified("QosConfig"), static_cast<int>(field_count<QosConfig>()));
   EXPECT_EQ(classified("ServiceConfig"), static_cast<int>(field_count<ServiceConfig>()));
   EXPECT_EQ(classified("PreviewConfig"), static_cast<int>(field_count<PreviewConfig>()));

@@ -6,8 +6,8 @@
 
 #include <string>
 
+#include "mvpd/base/yaml/reader.hpp"
 #include "mvpd/config/load.hpp"
-#include "mvpd/config/yaml/reader.hpp"
 #include "mvpd/transport/writer_identity.hpp"
 #include "mvpd_test/process.hpp"
 #include "mvpd_test/rigs.hpp"

@@ -10,7 +10,7 @@
 
 #include "mvpd/base/result.hpp"
 #include "mvpd/capture/frame.hpp"
-#include "mvpd/config/rig.hpp"
+#include "mvpd/capture/options/options.hpp"
 
 namespace mvpd::capture {
 
@@ -36,6 +36,6 @@ std::unique_ptr<GroundTruthSource> recorded_ground_truth(const Recording& record
 // The ground truth of a rig's frame sets, or nullptr when it has none: all cameras synthetic and
 // sharing one scene, or all replaying one recording that holds ground truth. Blocking: opens the
 // recording's index. Errors: those of Recording::open for a replay rig.
-Result<std::unique_ptr<GroundTruthSource>> make_ground_truth(const config::RigConfig& rig);
+Result<std::unique_ptr<GroundTruthSource>> make_ground_truth(const RigOptions& rig);
 
 }  // namespace mvpd::capture

@@ -19,11 +19,11 @@
 #include <thread>
 #include <vector>
 
+#include "mvpd/capture/options/options.hpp"
 #include "mvpd/capture/ring.hpp"
 #include "mvpd/capture/source.hpp"
 #include "mvpd/capture/synchronizer.hpp"
 #include "mvpd/capture/synthetic.hpp"
-#include "mvpd/config/rig.hpp"
 
 namespace mvpd::capture {
 
@@ -35,7 +35,7 @@ class CharucoScene;
 // make_source() on the creating thread; the source it returns is owned by the pipeline like any
 // other. Errors are returned as they are (the daemon's message names the camera).
 using ExternalSourceFactory =
-    std::function<Result<std::unique_ptr<Source>>(const config::RigConfig& rig, int camera_index)>;
+    std::function<Result<std::unique_ptr<Source>>(const RigOptions& rig, int camera_index)>;
 
 struct PipelineOptions {
   std::optional<RingPolicy> ring_policy;  // overrides sync.ring_policy (recording: lossless)
@@ -54,7 +54,7 @@ struct PipelineOptions {
 // `charuco_scenes` entries (nullptr: a scene of its own). Errors: kInvalidInput for a source
 // type this build lacks or a board file that does not load.
 Result<std::unique_ptr<Source>> make_source(
-    const config::RigConfig& rig, int camera_index, const PipelineOptions& options,
+    const RigOptions& rig, int camera_index, const PipelineOptions& options,
     std::vector<std::shared_ptr<SyntheticScene>>& scenes,
     std::vector<std::shared_ptr<CharucoScene>>* charuco_scenes = nullptr);
 
@@ -71,7 +71,7 @@ struct CameraStatus {
 class CapturePipeline {
  public:
   // From a rig: one source per camera. Blocking: none (devices are opened by start()).
-  static Result<std::unique_ptr<CapturePipeline>> create(const config::RigConfig& rig,
+  static Result<std::unique_ptr<CapturePipeline>> create(const RigOptions& rig,
                                                          const PipelineOptions& options = {});
   // From ready-made sources (tests, benchmarks). sources[i] must have camera_index i.
   CapturePipeline(std::vector<std::unique_ptr<Source>> sources, const SynchronizerOptions& sync,

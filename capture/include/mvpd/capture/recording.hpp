@@ -24,8 +24,8 @@
 #include "mvpd/base/result.hpp"
 #include "mvpd/base/unique_fd.hpp"
 #include "mvpd/capture/frame.hpp"
+#include "mvpd/capture/options/options.hpp"
 #include "mvpd/capture/source.hpp"
-#include "mvpd/config/rig.hpp"
 
 namespace mvpd::capture {
 

@@ -24,8 +24,8 @@
 #include <vector>
 
 #include "mvpd/capture/frame_pacer.hpp"
+#include "mvpd/capture/options/options.hpp"
 #include "mvpd/capture/source.hpp"
-#include "mvpd/config/rig.hpp"
 
 namespace mvpd::capture {
 
@@ -84,7 +84,7 @@ class SyntheticScene {
 class SyntheticSource final : public Source {
  public:
   // `scene` is shared by every synthetic camera of the rig with the same seed/persons/fps.
-  SyntheticSource(std::string name, int camera_index, const config::CameraConfig& camera,
+  SyntheticSource(std::string name, int camera_index, const CameraOptions& camera,
                   std::shared_ptr<SyntheticScene> scene);
   ~SyntheticSource() override;
 
@@ -104,7 +104,7 @@ class SyntheticSource final : public Source {
   void do_close() override;
 
  private:
-  config::CameraConfig camera_;
+  CameraOptions camera_;
   calib::Camera calib_;  // scaled to the output size
   std::shared_ptr<SyntheticScene> scene_;
   std::vector<std::uint8_t> background_;  // BGR

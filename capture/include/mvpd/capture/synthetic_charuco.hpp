@@ -46,8 +46,8 @@
 #include "mvpd/base/result.hpp"
 #include "mvpd/calibration/board.hpp"
 #include "mvpd/calibration/camera.hpp"
+#include "mvpd/capture/options/options.hpp"
 #include "mvpd/capture/source.hpp"
-#include "mvpd/config/rig.hpp"
 
 namespace mvpd::capture {
 
@@ -156,7 +156,7 @@ class CharucoScene {
 
 class CharucoSource final : public Source {
  public:
-  CharucoSource(std::string name, int camera_index, const config::CameraConfig& camera,
+  CharucoSource(std::string name, int camera_index, const CameraOptions& camera,
                 std::shared_ptr<CharucoScene> scene);
   ~CharucoSource() override;
 
@@ -175,7 +175,7 @@ class CharucoSource final : public Source {
   void do_close() override;
 
  private:
-  config::CameraConfig camera_;
+  CameraOptions camera_;
   calib::Camera calib_;  // scaled to the output size
   std::shared_ptr<CharucoScene> scene_;
   std::vector<float> rays_;  // per pixel: undistorted normalised (x, y)

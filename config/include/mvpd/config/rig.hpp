@@ -12,39 +12,28 @@
 
 #include "mvpd/calibration/camera.hpp"
 #include "mvpd/capture/options/options.hpp"
+#include "mvpd/inference/options/options.hpp"
 #include "mvpd/tracking/options/options.hpp"
+#include "mvpd/transport/options/options.hpp"
 
 namespace mvpd::config {
 
-// The source, sync and ring options are capture's types (mvpd/capture/options/options.hpp):
-// config parses into them. The names below spell them in the schema's terms for its callers.
+// The cameras, source, sync and ring options are capture's types
+// (mvpd/capture/options/options.hpp): config parses into them. The names below spell them in the
+// schema's terms for its callers.
 using SourceType = capture::SourceType;
 using TriggerMode = capture::TriggerMode;
 using SourceConfig = capture::SourceOptions;
 
-struct CameraConfig {
-  std::string name;
-  SourceConfig source;
-  calib::Camera calibration;  // name, size and parameters, in mm
-};
+using CameraConfig = capture::CameraOptions;
 
 using IncompletePolicy = capture::IncompletePolicy;
 using SyncMatch = capture::SyncMatch;
 using RingPolicy = capture::RingPolicy;
 using SyncConfig = capture::SyncOptions;
 
-struct InferenceConfig {
-  bool enabled = false;            // false when the section is absent
-  std::string model_config;        // official MvP config YAML (absolute path)
-  std::string checkpoint;          // official state-dict file (absolute path)
-  std::string device = "cpu";      // cpu | cuda | cuda:N
-  std::string precision = "fp32";  // fp32 | fp16 (CUDA only) | bf16 (backbone; AVX512_BF16 or CUDA)
-  double score_threshold = 0.1;
-  int threads = 0;  // CPU intra-op threads; 0 = number of cores
-  // Views the model was built for: filled in by LoadOptions::model_views when the caller gives
-  // one (config itself does not read the model file); 0 = not read.
-  int model_views = 0;
-};
+// The `inference:` section: inference's own RunOptions (mvpd/inference/options/options.hpp).
+using InferenceConfig = inference::RunOptions;
 
 // The `tracking:` section (docs/configuration.md, docs/tracking.md). The options are the
 // tracker's own type (mvpd/tracking/options/options.hpp), validated by its option_problems().
@@ -62,26 +51,12 @@ struct TrackingConfig {
   }
 };
 
-enum class Reliability { kBestEffort, kReliable };
+// The `transport:` section: transport's own Options (mvpd/transport/options/options.hpp), which
+// the daemon and mvpctl hand to transport as they are, and what the rig adds.
+using Reliability = transport::Reliability;
+using QosConfig = transport::Qos;
 
-struct QosConfig {
-  Reliability reliability = Reliability::kBestEffort;
-  int history_depth = 1;
-  double deadline_ms = 0;    // 0 = infinite
-  double liveliness_ms = 0;  // 0 = automatic, infinite lease
-};
-
-struct TransportConfig {
-  int domain = 0;
-  std::string pose_topic = "mvpd/poses";
-  std::string skeleton_topic = "mvpd/skeleton";
-  std::string status_topic = "mvpd/status";
-  std::string preview_topic = "mvpd/preview";  // camera previews (service.preview)
-  std::string frames_topic = "mvpd/frames";    // camera frames of capture nodes (service.role)
-  bool ros2_compatible = false;                // "rt/" prefix and ROS 2 type names
-  QosConfig qos;
-  std::string cyclonedds_xml;     // inline XML or a file path ("file://..." or an existing path)
-  double publish_timeout_ms = 5;  // bound on how long a publish may block the inference worker
+struct TransportConfig : transport::Options {
   // false (default): a second mvpd publishing this rig on the same topic and domain is refused
   // (the one started later exits 1); true: redundant publishers are intended (hot standby).
   bool allow_redundant_publishers = false;
@@ -137,13 +112,13 @@ inline constexpr std::size_t kMaxRigNameBytes = 65528 - 256;
 // view count).
 inline constexpr std::size_t kMaxCameras = 1024;
 
-struct RigConfig {
+// The cameras and sync (`cameras`, `sync`) are capture's RigOptions, a base so that capture takes
+// a RigConfig as what it is to capture and nothing more.
+struct RigConfig : capture::RigOptions {
   std::string source_file;  // absolute path of the YAML it came from
   std::string name;
   std::string units = "mm";  // length unit used in the file (mm or m); RigConfig holds mm
   std::string axes = "z-up";
-  std::vector<CameraConfig> cameras;
-  SyncConfig sync;
   InferenceConfig inference;
   TrackingConfig tracking;  // absent section: enabled, defaults
   TransportConfig transport;

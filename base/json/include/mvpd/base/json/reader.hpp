@@ -2,7 +2,7 @@
 // syntax error into the line and column of the offending character, so every reader of JSON
 // input (calibration import, Panoptic annotations, evaluation inputs, recording manifests) places
 // its errors the same way; each caller says in its own sentence what the file should have been.
-// The JSON counterpart of YamlReader (mvpd/config/yaml/reader.hpp).
+// The JSON counterpart of YamlReader (mvpd/base/yaml/reader.hpp).
 //
 // Thread-safe (no shared state); never blocks.
 #pragma once

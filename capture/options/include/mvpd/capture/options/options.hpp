@@ -1,14 +1,19 @@
-// What a rig asks of capture: the options of each camera source (one struct per source type, held
-// in a variant), the frame-set synchronization and the ring policy. Capture owns these types;
-// config/ parses the rig YAML (docs/configuration.md) into them. Header-only and std-only, so that
-// the bottom layer (config) can include it without linking capture. Plain data: no functions that
-// block or fail; thread safety as for any value type.
+// What a rig asks of capture: its cameras (name, calibration and the options of each source, one
+// struct per source type held in a variant), the frame-set synchronization and the ring policy.
+// Capture owns these types and takes nothing else of a rig; config/ parses the rig YAML
+// (docs/configuration.md) into them (config::RigConfig is a RigOptions with the other sections).
+// Header-only, on the standard library and calibration's camera type, so that the bottom layer
+// (config) can include it without linking capture. Plain data: no functions that block or fail;
+// thread safety as for any value type.
 #pragma once
 
 #include <cstdint>
 #include <optional>
 #include <string>
 #include <variant>
+#include <vector>
+
+#include "mvpd/calibration/camera.hpp"
 
 namespace mvpd::capture {
 
@@ -123,6 +128,19 @@ struct SyncOptions {
   int ring_size = 4;  // frame sets between capture and inference; kBlockProducer only
   RingPolicy ring_policy = RingPolicy::kKeepNewest;
   double max_wait_ms = 100.0;  // how long a partial set may wait for its last view
+};
+
+// One camera of a rig (`cameras:` entry).
+struct CameraOptions {
+  std::string name;
+  SourceOptions source;
+  calib::Camera calibration;  // name, size and parameters, in mm
+};
+
+// What capture takes of a rig: its cameras, in the rig's order, and how their frames are matched.
+struct RigOptions {
+  std::vector<CameraOptions> cameras;
+  SyncOptions sync;
 };
 
 }  // namespace mvpd::capture

@@ -5,7 +5,7 @@
 #include <set>
 #include <sstream>
 
-#include "mvpd/config/yaml/reader.hpp"
+#include "mvpd/base/yaml/reader.hpp"
 
 #include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/eventhandler.h>
