@@ -34,7 +34,7 @@ target_compile_definitions(mvpd_test_support INTERFACE
   MVPD_TEST_SLOWDOWN=${MVPD_TEST_TIMEOUT_SCALE})
 
 foreach(module base config calibration http capture inference tracking appearance evaluation training transport stage
-               service mvpctl viewer python fuzz)
+               service mvpctl viewer python fuzz architecture)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()
