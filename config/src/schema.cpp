@@ -1,6 +1,5 @@
 #include "schema.hpp"
 
-#include "input_limits.hpp"
 
 #include <climits>
 #include <cstdio>
@@ -12,6 +11,13 @@
 #include <arpa/inet.h>
 
 namespace mvpd::config::schema {
+
+// The inference files' bounds are inference's (kModelConfigInput, kCheckpointInput:
+// mvpd/inference/options/options.hpp), so that config refuses what the model readers would.
+using inference::kCheckpointInput;
+using inference::kModelConfigInput;
+// A Cyclone DDS XML file: checked only, Cyclone reads it (~2 KiB).
+inline constexpr InputLimits kDdsConfigInput{"Cyclone DDS XML file", std::uint64_t{16} << 20};
 
 YAML::Node emit_number(double v) {
   return YAML::Node(format_double(v));

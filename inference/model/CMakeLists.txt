@@ -9,7 +9,11 @@ add_library(mvpd_inference_model STATIC src/model_config.cpp src/model_text.cpp 
 add_library(mvpd::inference_model ALIAS mvpd_inference_model)
 target_include_directories(mvpd_inference_model PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(mvpd_inference_model PUBLIC mvpd::base_headers)
+# The stand-alone core build has no inference/CMakeLists.txt to add options/ (its file bounds).
+if(NOT TARGET mvpd::inference_options)
+  add_subdirectory(../options ${CMAKE_CURRENT_BINARY_DIR}/options)
+endif()
+target_link_libraries(mvpd_inference_model PUBLIC mvpd::base_headers mvpd::inference_options)
 target_compile_options(mvpd_inference_model PRIVATE -Wall -Wextra -Wno-unused-parameter)
 # The checkpoint index (checkpoint_index.cpp) is the one reader of a torch.save archive's
 # structure and its data.pkl, for inference/core's loader and for torch-free verification

@@ -18,11 +18,9 @@
 #include "mvpd/base/input_file.hpp"
 #include "mvpd/base/result.hpp"
 #include "mvpd/inference/model/model_config.hpp"
+#include "mvpd/inference/options/options.hpp"  // kCheckpointInput
 
 namespace mvpd::inference {
-
-// A torch.save checkpoint (the official MvP ResNet-50 one: ~700 MiB).
-inline constexpr InputLimits kCheckpointInput{"checkpoint", std::uint64_t{16} << 30};
 
 // The element type of a storage (torch.FloatStorage, torch.HalfStorage, ...).
 enum class StorageDtype {

@@ -11,11 +11,9 @@
 #include "mvpd/base/input_file.hpp"
 #include "mvpd/base/result.hpp"
 #include "mvpd/inference/model/model_config.hpp"
+#include "mvpd/inference/options/options.hpp"  // kModelConfigInput
 
 namespace mvpd::inference {
-
-// A model config (the official MvP config YAML: ~5 KiB).
-inline constexpr InputLimits kModelConfigInput{"model config", std::uint64_t{16} << 20};
 
 // Parses and validates `path`. Errors name the file, the key and its line ("cfg.yaml:12:
 // DECODER.nhead must be an integer").

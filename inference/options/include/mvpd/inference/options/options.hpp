@@ -1,14 +1,24 @@
 // What a rig asks of inference (its `inference:` section): which model to run, on which device,
 // at which precision, and the score threshold of the persons it reports. Inference owns the type;
 // config/ parses the rig YAML into it (docs/configuration.md), and the frame stage turns it into a
-// Pipeline (stage/setup.hpp). Header-only and standard-library-only, so that the bottom layer
-// (config) can include it without linking inference. Plain data; thread safety as for any value
+// Pipeline (stage/setup.hpp). Header-only (standard library and base's InputLimits), so that the
+// bottom layer (config) can include it without linking inference. Plain data; thread safety as for any value
 // type.
 #pragma once
 
+#include <cstdint>
 #include <string>
 
+#include "mvpd/base/input_file.hpp"
+
 namespace mvpd::inference {
+
+// The bounds of the two files a rig names for inference, which the model readers
+// (mvpd/inference/model/) and config's loader (before the daemon starts) both check.
+// A model config (the official MvP config YAML: ~5 KiB).
+inline constexpr InputLimits kModelConfigInput{"model config", std::uint64_t{16} << 20};
+// A torch.save checkpoint (the official MvP ResNet-50 one: ~700 MiB).
+inline constexpr InputLimits kCheckpointInput{"checkpoint", std::uint64_t{16} << 30};
 
 struct RunOptions {
   bool enabled = false;            // false when the section is absent
