@@ -66,36 +66,15 @@ class Walker {
     if (a.type() != b.type()) {
       if (diff_ != nullptr) diff_->changes.push_back({p + "type", R, kCameras});
     } else if (const auto* x = a.v4l2()) {
-      const auto* y = b.v4l2();
-      field("V4l2Options", p, "device", x->device, y->device, R, kCameras);
+      schema::v4l2_table().compare(sink_, p, *x, *b.v4l2());
     } else if (const auto* x = a.gige()) {
-      const auto* y = b.gige();
-      const char* G = "GigeOptions";
-      field(G, p, "address", x->address, y->address, R, kCameras);
-      field(G, p, "serial", x->serial, y->serial, R, kCameras);
-      field(G, p, "camera_name", x->camera_name, y->camera_name, R, kCameras);
-      field(G, p, "packet_size", x->packet_size, y->packet_size, R, kCameras);
-      field(G, p, "packet_resend", x->packet_resend, y->packet_resend, R, kCameras);
-      field(G, p, "offset_x", x->offset_x, y->offset_x, R, kCameras);
-      field(G, p, "offset_y", x->offset_y, y->offset_y, R, kCameras);
+      schema::gige_table().compare(sink_, p, *x, *b.gige());
     } else if (const auto* x = a.replay()) {
-      const auto* y = b.replay();
-      const char* P = "ReplayOptions";
-      field(P, p, "path", x->path, y->path, R, kCameras);
-      field(P, p, "camera", x->camera, y->camera, R, kCameras);
-      field(P, p, "loop", x->loop, y->loop, R, kCameras);
-      field(P, p, "realtime", x->realtime, y->realtime, R, kCameras);
+      schema::replay_table().compare(sink_, p, *x, *b.replay());
     } else if (const auto* x = a.synthetic()) {
-      const auto* y = b.synthetic();
-      field("SyntheticOptions", p, "persons", x->persons, y->persons, R, kCameras);
-      field("SyntheticOptions", p, "seed", x->seed, y->seed, R, kCameras);
-      field("SyntheticOptions", p, "scene", x->scene, y->scene, R, kCameras);
-      field("SyntheticOptions", p, "board", x->board, y->board, R, kCameras);
-      field("SyntheticOptions", p, "floor_frames", x->floor_frames, y->floor_frames, R, kCameras);
+      schema::synthetic_table().compare(sink_, p, *x, *b.synthetic());
     } else if (const auto* x = a.dds()) {
-      const auto* y = b.dds();
-      field("DdsOptions", p, "rig", x->rig, y->rig, R, kCameras);
-      field("DdsOptions", p, "camera", x->camera, y->camera, R, kCameras);
+      schema::dds_table().compare(sink_, p, *x, *b.dds());
     }
     schema::source_table().compare(sink_, p, a, b);
   }

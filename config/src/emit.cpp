@@ -24,32 +24,15 @@ void emit_source(YAML::Emitter& out, const SourceConfig& s) {
   out << YAML::BeginMap;
   kv(out, "type", to_string(s.type()));
   if (const auto* v = s.v4l2()) {
-    kv(out, "device", v->device);
+    schema::v4l2_table().emit_fields(out, *v);
   } else if (const auto* g = s.gige()) {
-    if (!g->address.empty()) kv(out, "address", g->address);
-    if (!g->serial.empty()) kv(out, "serial", g->serial);
-    if (!g->camera_name.empty()) kv(out, "camera_name", g->camera_name);
-    kv(out, "packet_size", g->packet_size);
-    kv(out, "packet_resend", g->packet_resend);
-    kv(out, "offset_x", g->offset_x);
-    kv(out, "offset_y", g->offset_y);
+    schema::gige_table().emit_fields(out, *g);
   } else if (const auto* r = s.replay()) {
-    kv(out, "path", r->path);
-    kv(out, "camera", r->camera);
-    kv(out, "loop", r->loop);
-    kv(out, "realtime", r->realtime);
+    schema::replay_table().emit_fields(out, *r);
   } else if (const auto* y = s.synthetic()) {
-    kv(out, "persons", y->persons);
-    kv(out, "seed", y->seed);
-    if (y->scene == capture::SyntheticSceneKind::kActors) kv(out, "scene", "actors");
-    if (y->scene == capture::SyntheticSceneKind::kCharuco) {
-      kv(out, "scene", "charuco");
-      kv(out, "board", y->board);
-      if (y->floor_frames > 0) kv(out, "floor_frames", y->floor_frames);
-    }
+    schema::synthetic_table().emit_fields(out, *y);
   } else if (const auto* d = s.dds()) {
-    kv(out, "rig", d->rig);
-    kv(out, "camera", d->camera);
+    schema::dds_table().emit_fields(out, *d);
   }
   schema::source_table().emit_fields(out, s);
   out << YAML::EndMap;

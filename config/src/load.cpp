@@ -69,14 +69,6 @@ namespace {
 const std::vector<std::string> kTopKeys = {"rig",      "cameras",   "sync",   "inference",
                                            "tracking", "transport", "service"};
 const std::vector<std::string> kCameraKeys = {"name", "source", "calibration"};
-const std::map<std::string, std::vector<std::string>> kSourceKeys = {
-    {"v4l2", {"device"}},
-    {"gige",
-     {"address", "serial", "camera_name", "packet_size", "packet_resend", "offset_x", "offset_y"}},
-    {"replay", {"path", "camera", "loop", "realtime"}},
-    {"synthetic", {"persons", "seed", "scene", "board", "floor_frames"}},
-    {"dds", {"rig", "camera"}},
-};
 const std::vector<std::string> kCalibrationRefKeys = {"file", "camera", "format"};
 
 class Loader {
@@ -307,37 +299,6 @@ class Loader {
                   label + " calibration: '" + *file + "' has no camera named '" + wanted + "'");
   }
 
-  // `scene: people | actors | charuco` and, for charuco, `board: FILE` (read and checked here, so
-  // that a bad board is reported at its place in the rig, not when the camera opens).
-  void parse_synthetic_scene(const YAML::Node& node, const std::string& where,
-                             capture::SyntheticOptions& y) {
-    if (node["scene"])
-      if (auto v = reader_.choice(node["scene"], where + ".scene", {"people", "actors", "charuco"}))
-        y.scene = *v == "charuco"  ? capture::SyntheticSceneKind::kCharuco
-                  : *v == "actors" ? capture::SyntheticSceneKind::kActors
-                                   : capture::SyntheticSceneKind::kPeople;
-    if (y.scene != capture::SyntheticSceneKind::kCharuco) {
-      if (node["board"]) reader_.error(node["board"], where + ".board needs scene: charuco");
-      if (node["floor_frames"])
-        reader_.error(node["floor_frames"], where + ".floor_frames needs scene: charuco");
-      return;
-    }
-    if (node["floor_frames"])
-      if (auto v = reader_.integer(node["floor_frames"], where + ".floor_frames", 0, 1000000))
-        y.floor_frames = static_cast<int>(*v);
-    if (!node["board"]) {
-      reader_.error(node, where +
-                              " (scene charuco) needs 'board', a board file from "
-                              "`mvpctl calib board`");
-      return;
-    }
-    auto p = reader_.string(node["board"], where + ".board");
-    if (!p) return;
-    y.board = resolve_path(*p);
-    auto board = calib::load_board(y.board);
-    if (!board.ok()) reader_.error(node["board"], where + ".board: " + board.error().message);
-  }
-
   void parse_source(const YAML::Node& node, const std::string& label, CameraConfig& cam) {
     const std::string where = label + " source";
     if (!reader_.expect_map(node, where)) return;
@@ -360,90 +321,34 @@ class Loader {
     } else {
       s.device = capture::SyntheticOptions{};
     }
+    // The fields every type has, then the type's own (schema.cpp), then the rules across fields.
+    schema::ReadContext ctx = context();
     std::vector<std::string> allowed = {"type"};
     for (const auto& k : schema::source_table().keys()) allowed.push_back(k);
-    const auto& specific = kSourceKeys.at(*type);
-    allowed.insert(allowed.end(), specific.begin(), specific.end());
-    reader_.check_keys(node, allowed, where + " (type " + *type + ")");
-
-    auto int_field = [&](const char* key, int& out, long long lo, long long hi) {
-      if (node[key])
-        if (auto v = reader_.integer(node[key], where + "." + key, lo, hi))
-          out = static_cast<int>(*v);
+    auto own = [&](const auto& table, auto& options) {
+      for (const auto& k : table.keys()) allowed.push_back(k);
+      reader_.check_keys(node, allowed, where + " (type " + *type + ")");
+      schema::source_table().read_fields(ctx, node, where + ".", s);
+      table.read_fields(ctx, node, where + ".", options);
     };
-    auto text_field = [&](const char* key, std::string& out) {
-      if (node[key])
-        if (auto v = reader_.string(node[key], where + "." + key)) out = *v;
-    };
-    auto bool_field = [&](const char* key, bool& out) {
-      if (node[key])
-        if (auto v = reader_.boolean(node[key], where + "." + key)) out = *v;
-    };
-    schema::ReadContext ctx = context();
-    schema::source_table().read_fields(ctx, node, where + ".", s);
-
     if (auto* v = std::get_if<capture::V4l2Options>(&s.device)) {
-      if (!node["device"]) reader_.error(node, where + " (v4l2) needs 'device', e.g. /dev/video0");
-      text_field("device", v->device);
+      own(schema::v4l2_table(), *v);
       if (s.trigger == TriggerMode::kSoftware)
         reader_.error(node["trigger"], where + ": V4L2 cameras cannot be software-triggered");
     } else if (auto* g = std::get_if<capture::GigeOptions>(&s.device)) {
-      text_field("address", g->address);
-      text_field("serial", g->serial);
-      text_field("camera_name", g->camera_name);
+      own(schema::gige_table(), *g);
       const int given = !g->address.empty() + !g->serial.empty() + !g->camera_name.empty();
       if (given != 1)
         reader_.error(node, where +
                                 " (gige) needs exactly one of 'address', 'serial' or "
                                 "'camera_name'");
-      if (!g->address.empty()) {
-        static const std::regex kIpv4(
-            "((25[0-5]|2[0-4][0-9]|1?[0-9]?[0-9])\\.){3}(25[0-5]|2[0-4][0-9]|1?[0-9]?[0-9])");
-        if (!std::regex_match(g->address, kIpv4))
-          reader_.error(node["address"],
-                        where + ".address '" + g->address + "' is not an IPv4 address");
-      }
-      int_field("packet_size", g->packet_size, 0, 16384);
-      bool_field("packet_resend", g->packet_resend);
-      int_field("offset_x", g->offset_x, 0, 16384);
-      int_field("offset_y", g->offset_y, 0, 16384);
     } else if (auto* r = std::get_if<capture::ReplayOptions>(&s.device)) {
-      if (!node["path"]) {
-        reader_.error(node, where + " (replay) needs 'path', the recording directory");
-      } else if (auto p = reader_.string(node["path"], where + ".path")) {
-        r->path = resolve_path(*p);
-        std::error_code ec;
-        if (!fs::is_directory(r->path, ec))
-          reader_.error(node["path"],
-                        where + ".path: recording directory '" + r->path + "' does not exist");
-      }
-      text_field("camera", r->camera);
+      own(schema::replay_table(), *r);
       if (r->camera.empty()) r->camera = cam.name;
-      bool_field("loop", r->loop);
-      bool_field("realtime", r->realtime);
     } else if (auto* y = std::get_if<capture::SyntheticOptions>(&s.device)) {
-      int_field("persons", y->persons, 0, 100);
-      if (node["seed"])
-        if (auto v = reader_.integer(node["seed"], where + ".seed", 0, (1LL << 62)))
-          y->seed = static_cast<std::uint64_t>(*v);
-      parse_synthetic_scene(node, where, *y);
+      own(schema::synthetic_table(), *y);
     } else if (auto* d = std::get_if<capture::DdsOptions>(&s.device)) {
-      for (const char* key : {"rig", "camera"}) {
-        std::string& out = std::string(key) == "rig" ? d->rig : d->camera;
-        if (!node[key]) {
-          reader_.error(node, where + " (dds) needs '" + key + "': the capture node's " +
-                                  (std::string(key) == "rig" ? "rig name" : "camera name"));
-        } else if (auto v = reader_.string(node[key], where + "." + key)) {
-          if (v->empty())
-            reader_.error(node[key], where + "." + key + " is empty");
-          else if (v->size() > kMaxRigNameBytes)
-            reader_.error(node[key], where + "." + key + " is " + std::to_string(v->size()) +
-                                         " bytes long, more than the " +
-                                         std::to_string(kMaxRigNameBytes) + " a name may have");
-          else
-            out = *v;
-        }
-      }
+      own(schema::dds_table(), *d);
       if (!d->rig.empty() && !d->camera.empty()) {
         const std::string key = d->rig + "/" + d->camera;
         for (const auto& [other, other_label] : dds_sources_) {

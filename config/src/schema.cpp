@@ -1,14 +1,17 @@
 #include "schema.hpp"
 
-
 #include <climits>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <regex>
 
 #include <arpa/inet.h>
+
+#include "mvpd/calibration/board.hpp"
 
 namespace mvpd::config::schema {
 
@@ -552,6 +555,210 @@ const Table<SourceConfig>& source_table() {
   return table;
 }
 
+namespace {
+
+// A text written only when set (a gige camera's address, serial or name: one of them is).
+template <typename S>
+Field<S> optional_text(const std::string& key, std::string S::*m, TextCheck<S> check = nullptr) {
+  return text<S>(key, m, std::move(check)).written_if([m](const S& s) { return !(s.*m).empty(); });
+}
+
+// A name another mvpd gave (a capture node's rig or camera): not empty, and short enough for a
+// DDS writer's user data.
+bool node_name(ReadContext& ctx, const YAML::Node& node, const std::string& what,
+               const std::string& v) {
+  if (v.empty()) {
+    ctx.reader.error(node, what + " is empty");
+    return false;
+  }
+  if (v.size() > kMaxRigNameBytes) {
+    ctx.reader.error(node, what + " is " + std::to_string(v.size()) +
+                               " bytes long, more than the " + std::to_string(kMaxRigNameBytes) +
+                               " a name may have");
+    return false;
+  }
+  return true;
+}
+
+bool is_charuco(const capture::SyntheticOptions& y) {
+  return y.scene == capture::SyntheticSceneKind::kCharuco;
+}
+
+}  // namespace
+
+const Table<capture::V4l2Options>& v4l2_table() {
+  using V = capture::V4l2Options;
+  static const Table<V> table{"V4l2Options",
+                              kCamerasGroup,
+                              {
+                                  text<V>("device", &V::device)
+                                      .needed_after_path("(v4l2) needs 'device', e.g. /dev/video0")
+                                      .about("v4l2: the device node"),
+                              },
+                              {},
+                              {}};
+  return table;
+}
+
+const Table<capture::GigeOptions>& gige_table() {
+  using G = capture::GigeOptions;
+  auto ipv4 = [](ReadContext& ctx, const YAML::Node& node, const std::string& what,
+                 const std::string& v, const G&) {
+    static const std::regex kIpv4(
+        "((25[0-5]|2[0-4][0-9]|1?[0-9]?[0-9])\\.){3}(25[0-5]|2[0-4][0-9]|1?[0-9]?[0-9])");
+    if (!std::regex_match(v, kIpv4))
+      ctx.reader.error(node, what + " '" + v + "' is not an IPv4 address");
+    return true;
+  };
+  static const Table<G> table{
+      "GigeOptions",
+      kCamerasGroup,
+      {
+          optional_text<G>("address", &G::address, ipv4)
+              .accepts("an IPv4 address")
+              .about("gige: the camera's address, opened without discovery (one of address, "
+                     "serial, camera_name)"),
+          optional_text<G>("serial", &G::serial).about("gige: the camera's serial number"),
+          optional_text<G>("camera_name", &G::camera_name)
+              .about("gige: the Aravis device id (Vendor-Model-Serial)"),
+          std::move(
+              integer<G>("packet_size", &G::packet_size, 0, 16384).defaults_to("0 (negotiate)"))
+              .about("gige: stream packet size in bytes"),
+          flag<G>("packet_resend", &G::packet_resend)
+              .about("gige: ask for resends of lost packets"),
+          integer<G>("offset_x", &G::offset_x, 0, 16384).about("gige: ROI offset"),
+          integer<G>("offset_y", &G::offset_y, 0, 16384).about("gige: ROI offset"),
+      },
+      {},
+      {}};
+  return table;
+}
+
+const Table<capture::ReplayOptions>& replay_table() {
+  using P = capture::ReplayOptions;
+  Field<P> path = scalar<P, std::string>("path", &P::path);
+  path.values = "an existing directory";
+  path.read = [](ReadContext& ctx, const YAML::Node& map, const std::string& where, P& s) {
+    if (!map["path"]) return;
+    if (auto v = ctx.reader.string(map["path"], where + "path")) {
+      s.path = ctx.resolve_path(*v);
+      std::error_code ec;
+      if (!std::filesystem::is_directory(s.path, ec))
+        ctx.reader.error(map["path"],
+                         where + "path: recording directory '" + s.path + "' does not exist");
+    }
+  };
+  path.emit = [](YAML::Emitter& out, const P& s) { kv(out, "path", s.path); };
+  path.text = [](const P& s) { return s.path; };
+  static const Table<P> table{
+      "ReplayOptions",
+      kCamerasGroup,
+      {
+          std::move(path)
+              .needed_after_path("(replay) needs 'path', the recording directory")
+              .about("replay: the recording directory"),
+          std::move(text<P>("camera", &P::camera).defaults_to("the camera's name"))
+              .about("replay: the camera's name in the recording"),
+          flag<P>("loop", &P::loop).about("replay: start again at the end"),
+          flag<P>("realtime", &P::realtime)
+              .about("replay: pace by the recorded timestamps (false: as fast as consumed)"),
+      },
+      {},
+      {}};
+  return table;
+}
+
+const Table<capture::SyntheticOptions>& synthetic_table() {
+  using Y = capture::SyntheticOptions;
+  Field<Y> seed = scalar<Y, std::uint64_t>("seed", &Y::seed);
+  seed.values = "0 .. " + std::to_string(1LL << 62);
+  seed.read = [](ReadContext& ctx, const YAML::Node& map, const std::string& where, Y& s) {
+    if (!map["seed"]) return;
+    if (auto v = ctx.reader.integer(map["seed"], where + "seed", 0, (1LL << 62)))
+      s.seed = static_cast<std::uint64_t>(*v);
+  };
+  seed.emit = [](YAML::Emitter& out, const Y& s) { kv(out, "seed", s.seed); };
+  seed.text = [](const Y& s) { return std::to_string(s.seed); };
+  // board and floor_frames belong to scene charuco (read after scene: the table's order).
+  Field<Y> board = scalar<Y, std::string>("board", &Y::board);
+  board.values = "a board file (`mvpctl calib board`)";
+  board.read = [](ReadContext& ctx, const YAML::Node& map, const std::string& where, Y& s) {
+    if (!is_charuco(s)) {
+      if (map["board"]) ctx.reader.error(map["board"], where + "board needs scene: charuco");
+      return;
+    }
+    if (!map["board"]) {
+      ctx.reader.error(map, where.substr(0, where.size() - 1) +
+                                " (scene charuco) needs 'board', a board file from "
+                                "`mvpctl calib board`");
+      return;
+    }
+    auto p = ctx.reader.string(map["board"], where + "board");
+    if (!p) return;
+    s.board = ctx.resolve_path(*p);
+    // Read and checked here, so that a bad board is reported at its place in the rig, not when
+    // the camera opens.
+    auto loaded = calib::load_board(s.board);
+    if (!loaded.ok()) ctx.reader.error(map["board"], where + "board: " + loaded.error().message);
+  };
+  board.emit = [](YAML::Emitter& out, const Y& s) { kv(out, "board", s.board); };
+  board.text = [](const Y& s) { return s.board; };
+  Field<Y> floor = integer<Y>("floor_frames", &Y::floor_frames, 0, 1000000);
+  auto read_floor = floor.read;
+  floor.read = [read_floor](ReadContext& ctx, const YAML::Node& map, const std::string& where,
+                            Y& s) {
+    if (!is_charuco(s)) {
+      if (map["floor_frames"])
+        ctx.reader.error(map["floor_frames"], where + "floor_frames needs scene: charuco");
+      return;
+    }
+    read_floor(ctx, map, where, s);
+  };
+  static const Table<Y> table{
+      "SyntheticOptions",
+      kCamerasGroup,
+      {
+          integer<Y>("persons", &Y::persons, 0, 100).about("synthetic: people in the scene"),
+          std::move(seed).about("synthetic: the scene's random seed"),
+          choice<Y>("scene", &Y::scene,
+                    {{"people", capture::SyntheticSceneKind::kPeople},
+                     {"actors", capture::SyntheticSceneKind::kActors},
+                     {"charuco", capture::SyntheticSceneKind::kCharuco}})
+              .written_if(
+                  [](const Y& y) { return y.scene != capture::SyntheticSceneKind::kPeople; })
+              .about("synthetic: walkers, actors (side-coloured, acting) or a ChArUco board"),
+          std::move(board).written_if(is_charuco).about("synthetic, scene charuco: the board file"),
+          std::move(floor)
+              .written_if([](const Y& y) { return is_charuco(y) && y.floor_frames > 0; })
+              .about("synthetic, scene charuco: first frames with the board on the floor"),
+      },
+      {},
+      {}};
+  return table;
+}
+
+const Table<capture::DdsOptions>& dds_table() {
+  using D = capture::DdsOptions;
+  auto name = [](ReadContext& ctx, const YAML::Node& node, const std::string& what,
+                 const std::string& v, const D&) { return node_name(ctx, node, what, v); };
+  static const Table<D> table{
+      "DdsOptions",
+      kCamerasGroup,
+      {
+          text<D>("rig", &D::rig, name)
+              .needed_after_path("(dds) needs 'rig': the capture node's rig name")
+              .accepts("non-empty text")
+              .about("dds: the capture node's rig name"),
+          text<D>("camera", &D::camera, name)
+              .needed_after_path("(dds) needs 'camera': the capture node's camera name")
+              .accepts("non-empty text")
+              .about("dds: the camera's name in the capture node's rig"),
+      },
+      {},
+      {}};
+  return table;
+}
+
 const Table<SyncConfig>& sync_table() {
   using S = SyncConfig;
   static const Table<S> table{
@@ -931,6 +1138,11 @@ std::vector<DocRow> doc_rows() {
   std::vector<DocRow> rows;
   rig_table().rows(rows, "rig.", RigConfig{});
   source_table().rows(rows, "cameras[].source.", SourceConfig{});
+  v4l2_table().rows(rows, "cameras[].source.", capture::V4l2Options{});
+  gige_table().rows(rows, "cameras[].source.", capture::GigeOptions{});
+  replay_table().rows(rows, "cameras[].source.", capture::ReplayOptions{});
+  synthetic_table().rows(rows, "cameras[].source.", capture::SyntheticOptions{});
+  dds_table().rows(rows, "cameras[].source.", capture::DdsOptions{});
   sync_table().rows(rows, "sync.", SyncConfig{});
   inference_table().rows(rows, "inference.", InferenceConfig{});
   tracking_table().rows(rows, "tracking.", TrackingConfig{});

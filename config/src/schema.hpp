@@ -105,7 +105,8 @@ struct Field {
   std::function<std::vector<std::string>()> inline_keys;
   // When the key is absent and must not be: the sentence, at the section's map.
   std::string required;
-  std::string default_text;  // overrides text(defaults) in the doc table
+  std::string default_text;          // overrides text(defaults) in the doc table
+  bool required_after_path = false;  // `required` follows the section's path
 
   Field&& hot() && {
     reload = Reload::kHot;
@@ -138,6 +139,21 @@ struct Field {
   }
   Field&& needed(std::string sentence) && {
     required = std::move(sentence);
+    return std::move(*this);
+  }
+  // Required, the sentence said after the section's path ("camera 'a' source" + " (v4l2) needs
+  // 'device'"): for sections that occur more than once (a camera's source).
+  Field&& needed_after_path(std::string sentence) && {
+    required = std::move(sentence);
+    required_after_path = true;
+    return std::move(*this);
+  }
+  // Written only when `when` holds (an empty optional text, a scene's own keys).
+  Field&& written_if(std::function<bool(const S&)> when) && {
+    auto write = emit;
+    emit = [when, write](YAML::Emitter& out, const S& s) {
+      if (when(s)) write(out, s);
+    };
     return std::move(*this);
   }
 };
@@ -180,7 +196,10 @@ struct Table {
   // Required keys first, then every field present, in read order. `path`: "sync.".
   void read_fields(ReadContext& ctx, const YAML::Node& map, const std::string& path, S& s) const {
     for (const auto& f : fields)
-      if (!f.required.empty() && !map[f.key]) ctx.reader.error(map, f.required);
+      if (!f.required.empty() && !map[f.key])
+        ctx.reader.error(map, f.required_after_path
+                                  ? path.substr(0, path.size() - 1) + " " + f.required
+                                  : f.required);
     for (const Field<S>* f : ordered(read_order))
       if (f->read) f->read(ctx, map, path, s);
   }
@@ -225,13 +244,20 @@ struct Table {
   }
 };
 
-// The tables of the sections that are declared here; the rest of the `cameras` list (camera,
-// per-type source and calibration fields) is still read, written and compared by hand (load.cpp,
-// emit.cpp, compare.cpp). rig_table(): the `rig:` map (fields of RigConfig itself).
+// The tables of the sections that are declared here; the rest of the `cameras` list (a camera's
+// name and calibration) is read, written and compared by hand (load.cpp, emit.cpp, compare.cpp),
+// and so are the rules across fields (a gige camera's one address, a dds camera received twice).
+// rig_table(): the `rig:` map (fields of RigConfig itself).
 const Table<RigConfig>& rig_table();
 // A source's fields of every type (SourceOptions less its per-type `device`); read once the
 // source's type is known (pixel_format's choices and default depend on it).
 const Table<SourceConfig>& source_table();
+// The fields of each source type (SourceOptions::device's alternatives), in the source's map.
+const Table<capture::V4l2Options>& v4l2_table();
+const Table<capture::GigeOptions>& gige_table();
+const Table<capture::ReplayOptions>& replay_table();
+const Table<capture::SyntheticOptions>& synthetic_table();
+const Table<capture::DdsOptions>& dds_table();
 const Table<SyncConfig>& sync_table();
 const Table<InferenceConfig>& inference_table();
 const Table<TrackingConfig>& tracking_table();

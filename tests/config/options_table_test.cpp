@@ -47,7 +47,7 @@ TEST(OptionsTable, EveryDeclaredSectionHasItsRows) {
     return n;
   };
   EXPECT_EQ(rows("rig."), 3);
-  EXPECT_EQ(rows("cameras[].source."), 9);
+  EXPECT_EQ(rows("cameras[].source."), 28);
   EXPECT_EQ(rows("sync."), 7);
   EXPECT_EQ(rows("inference."), 6);
   EXPECT_EQ(rows("tracking."), 35);
