@@ -2,8 +2,8 @@
 // at which precision, and the score threshold of the persons it reports. Inference owns the type;
 // config/ parses the rig YAML into it (docs/configuration.md), and the frame stage turns it into a
 // Pipeline (stage/setup.hpp). Header-only (standard library and base's InputLimits), so that the
-// bottom layer (config) can include it without linking inference. Plain data; thread safety as for any value
-// type.
+// bottom layer (config) can include it without linking inference. Plain data; thread safety as for
+// any value type.
 #pragma once
 
 #include <cstdint>
