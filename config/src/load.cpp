@@ -321,7 +321,8 @@ class Loader {
     } else {
       s.device = capture::SyntheticOptions{};
     }
-    // The fields every type has, then the type's own (schema.cpp), then the rules across fields.
+    // The fields every type has, then the type's own (schema.cpp, with a gige camera's one
+    // address), then the rules that involve the rest of the rig.
     schema::ReadContext ctx = context();
     std::vector<std::string> allowed = {"type"};
     for (const auto& k : schema::source_table().keys()) allowed.push_back(k);
@@ -337,11 +338,6 @@ class Loader {
         reader_.error(node["trigger"], where + ": V4L2 cameras cannot be software-triggered");
     } else if (auto* g = std::get_if<capture::GigeOptions>(&s.device)) {
       own(schema::gige_table(), *g);
-      const int given = !g->address.empty() + !g->serial.empty() + !g->camera_name.empty();
-      if (given != 1)
-        reader_.error(node, where +
-                                " (gige) needs exactly one of 'address', 'serial' or "
-                                "'camera_name'");
     } else if (auto* r = std::get_if<capture::ReplayOptions>(&s.device)) {
       own(schema::replay_table(), *r);
       if (r->camera.empty()) r->camera = cam.name;

@@ -602,25 +602,33 @@ const Table<capture::V4l2Options>& v4l2_table() {
 
 const Table<capture::GigeOptions>& gige_table() {
   using G = capture::GigeOptions;
-  auto ipv4 = [](ReadContext& ctx, const YAML::Node& node, const std::string& what,
-                 const std::string& v, const G&) {
+  // Read last of the three ways to name the camera, camera_name also checks them together: exactly
+  // one is given, and an address is an IPv4 address (in that order, before the stream settings).
+  Field<G> camera_name = optional_text<G>("camera_name", &G::camera_name);
+  auto read_name = camera_name.read;
+  camera_name.read = [read_name](ReadContext& ctx, const YAML::Node& map, const std::string& path,
+                                 G& g) {
+    read_name(ctx, map, path, g);
+    const int given = !g.address.empty() + !g.serial.empty() + !g.camera_name.empty();
+    if (given != 1)
+      ctx.reader.error(map, path.substr(0, path.size() - 1) +
+                                " (gige) needs exactly one of 'address', 'serial' or "
+                                "'camera_name'");
     static const std::regex kIpv4(
         "((25[0-5]|2[0-4][0-9]|1?[0-9]?[0-9])\\.){3}(25[0-5]|2[0-4][0-9]|1?[0-9]?[0-9])");
-    if (!std::regex_match(v, kIpv4))
-      ctx.reader.error(node, what + " '" + v + "' is not an IPv4 address");
-    return true;
+    if (!g.address.empty() && !std::regex_match(g.address, kIpv4))
+      ctx.reader.error(map["address"], path + "address '" + g.address + "' is not an IPv4 address");
   };
   static const Table<G> table{
       "GigeOptions",
       kCamerasGroup,
       {
-          optional_text<G>("address", &G::address, ipv4)
+          optional_text<G>("address", &G::address)
               .accepts("an IPv4 address")
               .about("gige: the camera's address, opened without discovery (one of address, "
                      "serial, camera_name)"),
           optional_text<G>("serial", &G::serial).about("gige: the camera's serial number"),
-          optional_text<G>("camera_name", &G::camera_name)
-              .about("gige: the Aravis device id (Vendor-Model-Serial)"),
+          std::move(camera_name).about("gige: the Aravis device id (Vendor-Model-Serial)"),
           std::move(
               integer<G>("packet_size", &G::packet_size, 0, 16384).defaults_to("0 (negotiate)"))
               .about("gige: stream packet size in bytes"),

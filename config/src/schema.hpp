@@ -246,7 +246,8 @@ struct Table {
 
 // The tables of the sections that are declared here; the rest of the `cameras` list (a camera's
 // name and calibration) is read, written and compared by hand (load.cpp, emit.cpp, compare.cpp),
-// and so are the rules across fields (a gige camera's one address, a dds camera received twice).
+// and so are the rules that involve more than one source (a dds camera received twice) or the
+// source's type (the trigger it allows).
 // rig_table(): the `rig:` map (fields of RigConfig itself).
 const Table<RigConfig>& rig_table();
 // A source's fields of every type (SourceOptions less its per-type `device`); read once the
