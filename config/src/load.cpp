@@ -12,7 +12,6 @@
 
 #include "mvpd/base/input_file.hpp"
 #include "mvpd/base/yaml/reader.hpp"
-#include "mvpd/calibration/board.hpp"
 #include "mvpd/calibration/import.hpp"
 #include "mvpd/calibration/yaml_io.hpp"
 #include "schema.hpp"
