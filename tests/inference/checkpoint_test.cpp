@@ -17,11 +17,27 @@ namespace {
 
 namespace fs = std::filesystem;
 
+fs::path temp_dir_path() {
+  return fs::temp_directory_path() / ("mvpd_inference_test_" + std::to_string(::getpid()));
+}
+
 fs::path temp_dir() {
-  auto dir = fs::temp_directory_path() / ("mvpd_inference_test_" + std::to_string(::getpid()));
+  auto dir = temp_dir_path();
   fs::create_directories(dir);
   return dir;
 }
+
+// Removes this process's scratch folder when its tests end: the checkpoint variants written
+// there are ~120 MB per process, and /tmp filled up with them run after run.
+class ScratchCleanup : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(temp_dir_path(), ec);
+  }
+};
+[[maybe_unused]] ::testing::Environment* const kScratchCleanup =
+    ::testing::AddGlobalTestEnvironment(new ScratchCleanup);
 
 // Writes `python` (run by /usr/bin/python3 with torch) and returns its exit status; used to
 // produce checkpoint variants exactly as torch.save writes them.

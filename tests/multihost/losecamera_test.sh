@@ -30,15 +30,26 @@ pid_c=$MH_LAST_PID
 mh_status 3 "$tmp/inference.yaml" multihost 120 --cameras cam0,cam1,cam2,cam3,cam4 >/dev/null ||
   fail "the rig never streamed"
 
-# persons per frame over N frames of the tracked stream (at least MIN on average)
+# persons per frame over N frames of the tracked stream (at least MIN on average); with a third
+# file, also how many of its track ids (the frames before the loss) are still in the stream
+# (at least KEPT)
 persons_per_frame() {
-  "$MH_PYTHON" - "$1" "$2" <<'PY'
+  "$MH_PYTHON" - "$@" <<'PY'
 import json, sys
-frames = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
+def read(path):
+    return [json.loads(l) for l in open(path) if l.strip()]
+frames = read(sys.argv[1])
 persons = [len(f["persons"]) for f in frames]
 mean = sum(persons) / max(1, len(persons))
-print(f"{len(frames)} frames, {mean:.2f} persons per frame: {persons}")
-sys.exit(0 if len(frames) >= 10 and mean >= float(sys.argv[2]) else 1)
+ids = {p["id"] for f in frames for p in f["persons"]}
+ok = len(frames) >= 10 and mean >= float(sys.argv[2])
+kept = ""
+if len(sys.argv) > 4:
+    before = {p["id"] for f in read(sys.argv[3]) for p in f["persons"]}
+    ok = ok and len(ids & before) >= int(sys.argv[4])
+    kept = f", {len(ids & before)} of them from before"
+print(f"{len(frames)} frames, {mean:.2f} persons per frame: {persons}; ids {sorted(ids)}{kept}")
+sys.exit(0 if ok else 1)
 PY
 }
 mh_echo_poses 3 "$tmp/inference.yaml" 10 "$tmp/before.jsonl" 120
@@ -53,10 +64,12 @@ mh_status 3 "$tmp/inference.yaml" multihost 60 --cameras cam0,cam1,cam2,cam3 --l
 mh_echo_poses 3 "$tmp/inference.yaml" 10 "$tmp/during.jsonl" 120
 mh_wait_file_lines "$tmp/during.jsonl" 10 "$MH_LAST_PID" 120 "$pid_i:inference" ||
   fail "no poses after cam4 was lost"
-# Three synthetic people walk in the demo. The demo model, not trained with views dropped, keeps
-# about two of them with cam4 lost (1.9 persons per frame on a loaded machine; the blank image it
-# saw before gave it nothing to hold on to with two views gone): at least 1.5 on average.
-out="$(persons_per_frame "$tmp/during.jsonl" 1.5)" || fail "cam4 lost, the stream lost its people: $out"
+# Three synthetic people walk in the demo. With cam4 lost the stream keeps about three of them
+# (3.0 persons per frame and the same three ids in a run beside a training job; 1.9 on a loaded
+# machine with an older model): at least 1.5 on average, and at least two of the people keep
+# the track ids they had with five views (a loss that reset the tracker would give new ones).
+out="$(persons_per_frame "$tmp/during.jsonl" 1.5 "$tmp/before.jsonl" 2)" ||
+  fail "cam4 lost, the stream lost its people: $out"
 echo "cam4 lost: $out"
 mh_running "$pid_i" || fail "the inference node died"
 echo "PASS: cam4 lost, the stream kept its people"
