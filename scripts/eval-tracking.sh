@@ -16,11 +16,13 @@
 #
 #   scripts/eval-tracking.sh [OUT_DIR] [BUILD_DIR]
 #   MVPD_TRACKING_SEEDS="3001 ... 3012" MVPD_TRACKING_FRAMES=200 MVPD_TRACKING_THRESHOLD=0.25
-#   MVPD_TRACKING_RIG=rig.yaml
+#   MVPD_TRACKING_RIG=rig.yaml MVPD_TRACKING_CHECKPOINT=model.pth MVPD_TRACKING_BLANK_VIEWS=cam4
 #
 # MVPD_TRACKING_RIG: another rig file (e.g. demo.yaml with a `tracking:` section of other
 # options) to compare tracker settings on the same sequences (`mvpctl track` replays one
-# predict's raw output faster: docs/tracking.md). The demo model runs at ~10 frame sets/s here
+# predict's raw output faster: docs/tracking.md). MVPD_TRACKING_CHECKPOINT: another model of the
+# demo's config (a candidate demo model). MVPD_TRACKING_BLANK_VIEWS: those cameras lost for the
+# whole sequence (predict --blank-views, as the daemon runs without them). The demo model runs at ~10 frame sets/s here
 # (2 cores, quiet): about 25 s per seed, 5 minutes for the twelve.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -29,7 +31,9 @@ build="${2:-$here/build}"
 mvpctl="$build/mvpctl/mvpctl"
 rig="${MVPD_TRACKING_RIG:-$here/config/examples/demo.yaml}"
 model="$here/config/examples/models/demo-r18-5view.yaml"
-ckpt="$here/config/examples/models/demo-r18-5view.pth"
+ckpt="${MVPD_TRACKING_CHECKPOINT:-$here/config/examples/models/demo-r18-5view.pth}"
+blank=()
+if [[ -n "${MVPD_TRACKING_BLANK_VIEWS:-}" ]]; then blank=(--blank-views "$MVPD_TRACKING_BLANK_VIEWS"); fi
 seeds="${MVPD_TRACKING_SEEDS:-3001 3002 3003 3004 3005 3006 3007 3008 3009 3010 3011 3012}"
 frames="${MVPD_TRACKING_FRAMES:-200}"
 # The demo's inference.score_threshold (what the daemon publishes from); predict's own default is
@@ -44,7 +48,7 @@ for seed in $seeds; do
   base="$out/seed-$seed"
   "$mvpctl" predict --config "$rig" --model-config "$model" --checkpoint "$ckpt" \
     --persons 3 --scene-seed "$seed" --frames "$frames" --frame-stride 1 --threshold "$threshold" \
-    -o "$base.tracked.json" --raw-output "$base.raw.json" >&2
+    "${blank[@]}" -o "$base.tracked.json" --raw-output "$base.raw.json" >&2
   "$mvpctl" eval --tracking "$base.tracked.json" --json "$base.tracked.tracking.json" >/dev/null
   "$mvpctl" eval --tracking --raw-predictions "$base.raw.json" \
     --json "$base.raw.tracking.json" >/dev/null
