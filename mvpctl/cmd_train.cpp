@@ -28,7 +28,7 @@ struct TrainArgs {
   std::int64_t iterations = 1000;
   std::uint64_t seed = 1;
   bool freeze_backbone = false;
-  double lr = 0, projection_weight = -1, drop_views = 0;
+  double lr = 0, projection_weight = -1, drop_views = 0, dropout = -1;
   int epoch_size = 100, save_every = 0, print_every = 10, threads = 0, persons = 0;
   std::int64_t stride = 7, stop_after = -1;
   std::int64_t scene_seed = -1;
@@ -184,6 +184,9 @@ void run_train(const TrainArgs& a) {
   if (!(a.drop_views >= 0 && a.drop_views < 1))
     fail(kExitBadInput, "--drop-views must be a probability at least 0 and below 1");
   o.drop_views = a.drop_views;
+  if (a.dropout != -1 && !(a.dropout >= 0 && a.dropout < 1))
+    fail(kExitBadInput, "--dropout must be a probability at least 0 and below 1");
+  o.dropout = a.dropout;
   o.stage = a.stage == "backbone" ? training::TrainStage::kBackbone : training::TrainStage::kMvP;
   // Checked for every data source, not only the synthetic one.
   if (!(a.heatmap_sigma > 0 && a.heatmap_sigma < 100))
@@ -229,6 +232,9 @@ void add_train_commands(CLI::App& app) {
   train->add_option("--drop-views", a.drop_views,
                     "probability that a view is absent from a sample (lost cameras; 0: none)")
       ->capture_default_str();
+  train->add_option("--dropout", a.dropout,
+                    "the decoder's dropout in training (default DECODER.dropout of the model "
+                    "config; 0: none)");
   train->add_option("--lr", a.lr, "learning rate (default TRAIN.LR of the model config)");
   train
       ->add_option("--lr-milestones", a.lr_milestones,

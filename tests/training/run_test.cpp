@@ -258,6 +258,41 @@ TEST(TrainRun, DropViewsIsReproducibleAcrossResume) {
   EXPECT_EQ(run(base_args(tmp_dir("drop-bad")) + common + " --drop-views 1", d + ".bad.log"), 2);
 }
 
+// --dropout: catches a flag that is not applied (the losses equal the model config's dropout,
+// 0.1 by default), one that differs from the same probability given as DECODER.dropout, and an
+// out-of-range probability accepted.
+TEST(TrainRun, DropoutFlagOverridesTheModelConfig) {
+  const std::string a = tmp_dir("dropout-default"), b = tmp_dir("dropout-flag"),
+                    c = tmp_dir("dropout-config");
+  const std::string common = " --iterations 6 --epoch-size 3 --lr 0.002";
+  std::ifstream in(kData + "/tiny-model.yaml");
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string yaml = text.str();
+  const std::size_t at = yaml.find("DECODER:\n");
+  ASSERT_NE(at, std::string::npos);
+  yaml.insert(at + 9, "  dropout: 0.0\n");
+  const std::string no_dropout = c + ".yaml";
+  std::ofstream(no_dropout) << yaml;
+  ASSERT_EQ(run(base_args(a) + common, a + ".log"), 0) << slurp(a + ".log");
+  ASSERT_EQ(run(base_args(b) + common + " --dropout 0", b + ".log"), 0) << slurp(b + ".log");
+  const std::string config_args = "--config " + kData + "/tiny-rig.yaml --model-config " +
+                                  no_dropout + " --out " + c +
+                                  " --seed 3 --threads 2 --print-every 50 --freeze-backbone";
+  ASSERT_EQ(run(config_args + common, c + ".log"), 0) << slurp(c + ".log");
+  const auto la = losses(a), lb = losses(b), lc = losses(c);
+  ASSERT_EQ(la.size(), 6u);
+  ASSERT_EQ(lb.size(), 6u);
+  ASSERT_EQ(lc.size(), 6u);
+  bool differs = false;
+  for (std::size_t i = 0; i < lb.size(); ++i) {
+    EXPECT_NEAR(lb[i], lc[i], 1e-4 * std::abs(lc[i])) << "iteration " << i;
+    differs |= std::abs(la[i] - lb[i]) > 1e-4 * std::abs(lb[i]);
+  }
+  EXPECT_TRUE(differs) << "--dropout 0 changed no loss against the default 0.1";
+  EXPECT_EQ(run(base_args(tmp_dir("dropout-bad")) + common + " --dropout 1", a + ".bad.log"), 2);
+}
+
 // Bad input: a missing model config, a non-synthetic rig and --init with --resume exit 2.
 TEST(TrainCli, BadInputExits2) {
   const std::string d = tmp_dir("bad");

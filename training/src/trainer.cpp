@@ -256,7 +256,7 @@ class Run {
     net_->set_detach_references(true);
     net_->set_batchnorm_training(backbone_stage());
     // The authors train the decoder with DECODER.dropout (0.1 unless the config says otherwise).
-    if (!backbone_stage()) net_->set_dropout(model_.dropout);
+    if (!backbone_stage()) net_->set_dropout(opt_.dropout >= 0 ? opt_.dropout : model_.dropout);
     for (auto& [n, t] : state_.entries) by_name_[n] = t;
 
     for (const auto& spec : layout) {
@@ -517,6 +517,7 @@ class Run {
                         {"base_lr", base_lr_},
                         {"freeze_backbone", opt_.freeze_backbone},
                         {"drop_views", opt_.drop_views},
+                        {"dropout", opt_.dropout >= 0 ? opt_.dropout : model_.dropout},
                         {"stage", backbone_stage() ? "backbone" : "mvp"},
                         {"projection_weight", loss_.weight_perprojection},
                         {"epoch_sums", sums_.to_json()}};

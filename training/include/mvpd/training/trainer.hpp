@@ -69,6 +69,9 @@ struct TrainOptions {
   // kMvP: each view of each sample is absent (masked out of the network, as a lost camera in
   // the daemon) with this probability, at least one kept; drawn from the seed and the iteration.
   double drop_views = 0;
+  // kMvP: the decoder's dropout probability in training; < 0 takes DECODER.dropout of the model
+  // config (the authors' 0.1 unless it says otherwise).
+  double dropout = -1;
   double lr = 0;                   // > 0 overrides TRAIN.LR
   std::vector<int> lr_milestones;  // non-empty: MultiStepLR epochs, overriding lr_decay_epoch
   double projection_weight = -1;   // >= 0 overrides the 2-D projection loss weight (official: 0)
