@@ -229,8 +229,9 @@ void add_train_commands(CLI::App& app) {
       ->capture_default_str();
   train->add_option("--seed", a.seed, "weight initialisation seed")->capture_default_str();
   train->add_flag("--freeze-backbone", a.freeze_backbone, "train the transformer only");
-  train->add_option("--drop-views", a.drop_views,
-                    "probability that a view is absent from a sample (lost cameras; 0: none)")
+  train
+      ->add_option("--drop-views", a.drop_views,
+                   "probability that a view is absent from a sample (lost cameras; 0: none)")
       ->capture_default_str();
   train->add_option("--dropout", a.dropout,
                     "the decoder's dropout in training (default DECODER.dropout of the model "

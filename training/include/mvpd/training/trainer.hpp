@@ -58,11 +58,11 @@ enum class TrainStage { kMvP, kBackbone };
 
 struct TrainOptions {
   TrainStage stage = TrainStage::kMvP;
-  double heatmap_sigma = 2.0;   // kBackbone: Gaussian sigma in heatmap pixels
-  std::string model_config;     // official MvP YAML (network + DECODER/TRAIN training keys)
-  std::string init_checkpoint;  // start from these weights ("" = initialise from seed)
-  std::string resume_dir;       // continue the run saved there ("" = new run)
-  std::string out_dir;          // run directory (created)
+  double heatmap_sigma = 2.0;      // kBackbone: Gaussian sigma in heatmap pixels
+  std::string model_config;        // official MvP YAML (network + DECODER/TRAIN training keys)
+  std::string init_checkpoint;     // start from these weights ("" = initialise from seed)
+  std::string resume_dir;          // continue the run saved there ("" = new run)
+  std::string out_dir;             // run directory (created)
   std::int64_t iterations = 1000;  // total iterations of the run (a resume continues to here)
   std::uint64_t seed = 1;          // weight initialisation (and the data order, via the source)
   bool freeze_backbone = false;    // backbone parameters get no gradient
@@ -94,8 +94,7 @@ struct TrainSummary {
 
 // `cameras` are the model's views in order (their count must equal DATASET.CAMERA_NUM).
 Result<TrainSummary> train(const TrainOptions& options,
-                           const std::vector<inference::ViewCamera>& cameras,
-                           SampleSource& source);
+                           const std::vector<inference::ViewCamera>& cameras, SampleSource& source);
 
 // Draws the curves of a metrics.jsonl (total loss, loss terms, MPJPE of the matched final-layer
 // predictions) into a PNG. Errors: kNotFound / kInvalidInput naming the file, kIo on writing.
