@@ -1,9 +1,8 @@
 #!/usr/bin/env bash
 # Reproduces the demo model config/examples/models/demo-r18-5view.pth from scratch on the CPU
-# (about 5.5 h on 2 cores on a quiet machine: ~20 min for stage 1, ~45 min for stage 2, ~65 min
+# (about 4.9 h on 2 cores on a quiet machine: ~20 min for stage 1, ~45 min for stage 2, ~65 min
 # for stage 3, ~42 min for stage 4, ~26 min for stage 5, ~39 min for stage 6, ~34 min for stage
-# 7, ~35 min for stage 8): the eight stages of docs/training.md on the synthetic 5-camera rig,
-# then float16 storage. The run directories keep
+# 7): the seven stages of docs/training.md on the synthetic 5-camera rig, then float16 storage. The run directories keep
 # the logs and curves.
 #   scripts/train-demo-model.sh [RUN_DIR] [BUILD_DIR]
 set -euo pipefail
@@ -78,17 +77,7 @@ model="$here/config/examples/models/demo-r18-5view.yaml"
   --iterations 8000 --epoch-size 250 --lr 1e-4 --lr-milestones 28 \
   --save-every 250 --print-every 50 --threads 2
 "$mvpctl" train plot "$runs/stage7"
-# Stage 7's float16 checkpoint was the demo model until 2026-12-25; stage 8 starts from it.
+
 "$mvpctl" model convert "$runs/stage7/model.pth" --model-config "$model" --fp16 \
-  -o "$runs/stage7-fp16.pth"
-# Stage 8: 8000 more iterations at 1e-4 (then 1e-5 at epoch 28; scene seed 15) without dropout:
-# from a trained start at 1e-4, dropout 0.1 slowed the decoder down (docs/training.md,
-# "Initialisation and learning rate, measured").
-"$mvpctl" train --config "$rig" --model-config "$model" --init "$runs/stage7-fp16.pth" \
-  --out "$runs/stage8" --freeze-backbone --random-scenes 3 --scene-seed 15 --seed 1 \
-  --iterations 8000 --epoch-size 250 --lr 1e-4 --lr-milestones 28 --dropout 0 \
-  --save-every 250 --print-every 50 --threads 2
-"$mvpctl" train plot "$runs/stage8"
-"$mvpctl" model convert "$runs/stage8/model.pth" --model-config "$model" --fp16 \
   -o "$runs/demo-r18-5view.pth"
 echo "train-demo-model: wrote $runs/demo-r18-5view.pth"
