@@ -249,6 +249,30 @@ TEST_F(Parity, AtenGatherPathAlsoMatches) {
   }
 }
 
+// Catches a divergence between the two orders of the fused CPU ProjAttn (rayconv on the touched
+// pixels before the sampling, the default, and on each sampled sum after it): both must meet the
+// acceptance tolerances, and they differ only by float32 rounding.
+TEST_F(Parity, RayconvAfterSamplingAlsoMatches) {
+  auto cfg = load_official_config(test::fixture("model_config.yaml"));
+  ASSERT_TRUE(cfg.ok());
+  const std::string ckpt = test::fixture("model.pth.tar");
+  auto weights = read_tensor_file(ckpt);
+  ASSERT_TRUE(weights.ok());
+  auto net = MvPNetwork::create(cfg.value(), weights.value(), ckpt, at::kCPU);
+  ASSERT_TRUE(net.ok());
+  net->set_project_before_sampling(false);
+  at::NoGradGuard no_grad;
+  auto out = net->decode(out_features(), test::views_from_inputs(run().inputs));
+  for (int l = 0; l < 3; ++l) {
+    const std::string s = std::to_string(l);
+    EXPECT_LE(MEASURED(max_abs_diff(out.logits[l], expected("pred_logits_" + s))), 1e-4);
+    EXPECT_LE(MEASURED(max_abs_diff(net->to_mm(out.poses[l]), expected("pred_poses_mm_" + s))),
+              0.05);
+    EXPECT_LE(MEASURED(max_abs_diff(net->to_mm(out.poses[l]), net->to_mm(run().out.poses[l]))),
+              0.05);
+  }
+}
+
 // bfloat16 backbone (opt-in precision, AVX512_BF16 CPUs): catches a broken low-precision path
 // (wrong dtype conversions, channels-last layout mix-ups, folded BatchNorm in the wrong type)
 // while measuring what bfloat16's 8-bit mantissa costs against the authors' float32 output.

@@ -133,6 +133,30 @@ void gather_bags_cpu(c10::ArrayRef<at::Tensor> rows, c10::ArrayRef<int64_t> leve
 #define MVPD_SIMD_CLONES
 #endif
 
+// e^x in float32 within ~1 ulp (Cephes' expf: x = n ln2 + r, |r| <= ln2 / 2, a degree-6
+// polynomial in r, times 2^n), written so the compiler vectorises it: the softmaxes of the
+// CPU loops take thousands of exponentials per query, and std::exp is a scalar call.
+// Arguments below -87.3 give e^-87.3 (the smallest normal float) instead of a subnormal.
+inline float vector_exp(float x) {
+  x = std::min(std::max(x, -87.3f), 88.7f);
+  // Round x / ln2 to the nearest integer with the 1.5 * 2^23 trick (no libm call).
+  const float n = (x * 1.44269504088896341f + 12582912.0f) - 12582912.0f;
+  const float r = (x - n * 0.693359375f) + n * 2.12194440e-4f;
+  const float z = r * r;
+  const float p = ((((((1.9875691500e-4f * r + 1.3981999507e-3f) * r + 8.3334519073e-3f) * r +
+                      4.1665795894e-2f) *
+                         r +
+                     1.6666665459e-1f) *
+                        r +
+                    5.0000001201e-1f) *
+                   z) +
+                  r + 1.0f;
+  const int32_t bits = (static_cast<int32_t>(n) + 127) << 23;
+  float scale;
+  std::memcpy(&scale, &bits, sizeof scale);
+  return p * scale;
+}
+
 // ProjAttn's fast path on the CPU in one pass per bag b = (view, query, head), for one layer:
 // the softmax of the bag's F * P attention logits, the sampling locations (reference + offset /
 // level size), the attention-weighted bilinear sum s of [feature, ray] rows and its weight mass
@@ -251,6 +275,212 @@ void projattn_cpu(const ProjAttnCpu& k, int64_t bags) {
             projattn_corners(k, b + 1, a.data(), corners.data() + next * most, &mass[next]);
       projattn_sum(k, b, corners.data() + cur * most, count[cur], mass[cur], s.data(), acc.data());
     }
+  });
+}
+
+// ProjAttn's fast path on the CPU with rayconv's feature part applied before the sampling, as
+// the authors and Deformable DETR order it: sum a * w * (W_f x) over the corners. Bilinear
+// sampling is linear, so this equals projattn_cpu's W (sum a * w * [x, r]) + b m up to rounding,
+// but each corner reads the head's D projected channels (one or two cache lines) instead of
+// the whole cf-float feature row (8-16 lines): those scattered reads were what the per-bag loop
+// waited on. The few ray channels stay after the sampling (W_r sum a * w * r): projecting them
+// first would write a whole [pixels, C] matrix for a 3-channel input.
+//   1. per bag (parallel): the softmax, the corners (level, pixel, weight) and the mass;
+//   2. the touched pixels of each level: a level mostly touched is projected whole, straight
+//      from the channels-last backbone output; otherwise its touched rows are copied out;
+//   3. Y_l = W_f x per pixel, a 1x1 convolution on oneDNN (faster here than the BLAS GEMM);
+//   4. per bag (parallel): out = sum w * Y_l[pixel][head] + W_r,h sum w * r + b_h m, with the
+//      next bag's rows prefetched.
+struct CornerRef {
+  int32_t pixel;  // level << kLevelShift | pixel of the level's V * h * w
+  float weight;
+};
+constexpr int kLevelShift = 28;
+constexpr int32_t kPixelMask = (int32_t{1} << kLevelShift) - 1;
+
+MVPD_SIMD_CLONES
+int64_t projattn_refs(const ProjAttnCpu& k, int64_t b, float* a, CornerRef* corners, float* mass) {
+  const int64_t FP = k.F * k.P;
+  const int64_t vq = b / k.H, v = vq / k.Lq;
+  const float* lg = k.logits + b * FP;
+  float mx = lg[0];
+  for (int64_t i = 1; i < FP; ++i) mx = std::max(mx, lg[i]);
+  float sum = 0;
+  for (int64_t i = 0; i < FP; ++i) a[i] = vector_exp(lg[i] - mx);
+  for (int64_t i = 0; i < FP; ++i) sum += a[i];
+  for (int64_t i = 0; i < FP; ++i) a[i] /= sum;
+  int64_t n = 0;
+  float m = 0;
+  for (int64_t l = 0; l < k.F; ++l) {
+    const int64_t h = k.h[l], w = k.w[l];
+    const float fw = static_cast<float>(w), fh = static_cast<float>(h);
+    const int64_t base = (l << kLevelShift) + v * h * w;
+    const float* ref = k.reference + (vq * k.F + l) * 2;
+    for (int64_t p = 0; p < k.P; ++p) {
+      const float* off = k.offsets + ((b * k.F + l) * k.P + p) * 2;
+      const float x = (ref[0] + off[0] / fw) * fw - 0.5f;
+      const float y = (ref[1] + off[1] / fh) * fh - 0.5f;
+      for_each_corner(x, y, w, h, a[l * k.P + p], [&](int64_t level_pixel, float wgt) {
+        m += wgt;
+        corners[n++] = {static_cast<int32_t>(base + level_pixel), wgt};
+      });
+    }
+  }
+  *mass = m;
+  return n;
+}
+
+// The per-level inputs of phase 4: the projected rows Y_l [rows, C] and the pixel -> row map.
+struct ProjectedLevels {
+  c10::SmallVector<const float*, 4> y;
+  c10::SmallVector<const int32_t*, 4> row_of;
+  int64_t C;
+  const float* wr;  // rayconv's ray part per head, [H, cr, D]
+};
+
+MVPD_SIMD_CLONES
+void projattn_projected_sum(const ProjAttnCpu& k, const ProjectedLevels& pl, int64_t b,
+                            const CornerRef* corners, int64_t n, float m) {
+  const int64_t vq = b / k.H, head = b % k.H, D = k.D, C = pl.C, cr = k.cr;
+  float* o = k.out + vq * k.H * D + head * D;
+  const float* bh = k.bias + head * D;
+  for (int64_t d = 0; d < D; ++d) o[d] = bh[d] * m;
+  float sr[8] = {0, 0, 0, 0, 0, 0, 0, 0};  // cr <= 8 (checked by the caller)
+  for (int64_t i = 0; i < n; ++i) {
+    const float wgt = corners[i].weight;
+    const int64_t l = corners[i].pixel >> kLevelShift, px = corners[i].pixel & kPixelMask;
+    const float* r = pl.y[l] + static_cast<int64_t>(pl.row_of[l][px]) * C + head * D;
+    for (int64_t d = 0; d < D; ++d) o[d] += wgt * r[d];
+    if (cr > 0) {
+      const float* ray = k.rays[l] + px * cr;
+      for (int64_t c = 0; c < cr; ++c) sr[c] += wgt * ray[c];
+    }
+  }
+  const float* wr = pl.wr + head * cr * D;
+  for (int64_t c = 0; c < cr; ++c)
+    for (int64_t d = 0; d < D; ++d) o[d] += wr[c * D + d] * sr[c];
+}
+
+// feats: per level the channels-last backbone output [V, cf, h, w]; wf: rayconv's feature part
+// as a [C, cf, 1, 1] channels-last convolution weight; wr: its ray part as [H, cr, D].
+void projattn_cpu_projected(const ProjAttnCpu& k, int64_t bags, c10::ArrayRef<at::Tensor> feats,
+                            const at::Tensor& wf, const at::Tensor& wr) {
+  const int64_t F = k.F, most = 4 * k.F * k.P, C = wf.size(0), cf = k.cf;
+  TORCH_CHECK(k.cr <= 8, "the projected ProjAttn path takes at most 8 ray channels");
+  auto corner_buf = at::empty({bags * most * 2}, at::kInt);  // CornerRef is 8 bytes
+  auto counts_buf = at::empty({bags}, at::kLong);
+  auto mass_buf = at::empty({bags}, at::kFloat);
+  auto* corners = reinterpret_cast<CornerRef*>(corner_buf.data_ptr<int32_t>());
+  auto* counts = counts_buf.data_ptr<int64_t>();
+  auto* mass = mass_buf.data_ptr<float>();
+  at::parallel_for(0, bags, 64, [&](int64_t b0, int64_t b1) {
+    c10::SmallVector<float, 64> a(static_cast<std::size_t>(k.F * k.P));
+    for (int64_t b = b0; b < b1; ++b)
+      counts[b] = projattn_refs(k, b, a.data(), corners + b * most, &mass[b]);
+  });
+
+  ProjectedLevels pl;
+  pl.C = C;
+  pl.wr = wr.defined() ? wr.data_ptr<float>() : nullptr;
+  c10::SmallVector<at::Tensor, 4> maps, ys;
+  c10::SmallVector<int32_t*, 4> row_of;
+  for (int64_t l = 0; l < F; ++l) {
+    maps.push_back(at::zeros({feats[l].size(0) * k.h[l] * k.w[l]}, at::kInt));
+    row_of.push_back(maps.back().data_ptr<int32_t>());
+  }
+  for (int64_t b = 0; b < bags; ++b)
+    for (int64_t i = 0; i < counts[b]; ++i) {
+      const int32_t c = corners[b * most + i].pixel;
+      row_of[c >> kLevelShift][c & kPixelMask] = 1;
+    }
+  for (int64_t l = 0; l < F; ++l) {
+    const int64_t V = feats[l].size(0), h = k.h[l], w = k.w[l], n = V * h * w;
+    int32_t* map = row_of[l];
+    int64_t touched = 0;
+    for (int64_t i = 0; i < n; ++i) touched += map[i];
+    at::Tensor y;
+    // Copying a touched row out costs about as much as projecting it: past half, project all.
+    if (2 * touched > n) {
+      for (int64_t i = 0; i < n; ++i) map[i] = static_cast<int32_t>(i);
+      y = at::conv2d(feats[l], wf);  // [V, C, h, w] channels-last: pixel-major rows
+    } else {
+      int32_t next = 0;
+      for (int64_t i = 0; i < n; ++i) map[i] = map[i] ? next++ : -1;
+      // The touched rows as a [1, cf, next, 1] channels-last image for the same convolution.
+      auto x = at::empty({1, next, 1, cf}, at::kFloat);
+      float* dst = x.data_ptr<float>();
+      const float* src = k.feats[l];
+      at::parallel_for(0, n, 256, [&](int64_t i0, int64_t i1) {
+        for (int64_t i = i0; i < i1; ++i)
+          if (map[i] >= 0) std::copy_n(src + i * cf, cf, dst + map[i] * cf);
+      });
+      y = at::conv2d(x.permute({0, 3, 1, 2}), wf);
+    }
+    TORCH_CHECK(y.is_contiguous(at::MemoryFormat::ChannelsLast), "rayconv rows not pixel-major");
+    pl.y.push_back(y.data_ptr<float>());
+    pl.row_of.push_back(map);
+    ys.push_back(std::move(y));
+  }
+
+  at::parallel_for(0, bags, 16, [&](int64_t b0, int64_t b1) {
+    for (int64_t b = b0; b < b1; ++b) {
+      if (b + 1 < b1) {
+        const int64_t head = (b + 1) % k.H;
+        const CornerRef* nc = corners + (b + 1) * most;
+        for (int64_t i = 0; i < counts[b + 1]; ++i) {
+          const int64_t l = nc[i].pixel >> kLevelShift, px = nc[i].pixel & kPixelMask;
+          const char* r = reinterpret_cast<const char*>(
+              pl.y[l] + static_cast<int64_t>(pl.row_of[l][px]) * C + head * k.D);
+          for (int64_t byte = 0; byte < k.D * 4; byte += 64) __builtin_prefetch(r + byte);
+        }
+      }
+      projattn_projected_sum(k, pl, b, corners + b * most, counts[b], mass[b]);
+    }
+  });
+}
+
+// The decoder's self-attention on the CPU (nn.MultiheadAttention's math after its input
+// projections): per head and query, the scaled dot products with every key, their softmax and
+// the weighted sum of the values, in one loop. ATen's bmm runs each of these tiny per-head
+// products as its own BLAS call, which cost more than the arithmetic. qk: [Q, 2 C] rows (the
+// query projection, then the key projection), v: [Q, C]; out: [Q, C].
+MVPD_SIMD_CLONES
+void self_attention_row(const float* qk, const float* v, const float* kt, int64_t Q, int64_t C,
+                        int64_t hd, float scale, int64_t h, int64_t i, float* scores, float* out) {
+  const float* q = qk + i * 2 * C + h * hd;
+  const float* kth = kt + h * hd * Q;
+  std::fill(scores, scores + Q, 0.0f);
+  for (int64_t d = 0; d < hd; ++d) {
+    const float qd = q[d] / scale;
+    const float* kd = kth + d * Q;
+    for (int64_t j = 0; j < Q; ++j) scores[j] += qd * kd[j];
+  }
+  float mx = scores[0];
+  for (int64_t j = 1; j < Q; ++j) mx = std::max(mx, scores[j]);
+  float sum = 0;
+  for (int64_t j = 0; j < Q; ++j) scores[j] = vector_exp(scores[j] - mx);
+  for (int64_t j = 0; j < Q; ++j) sum += scores[j];
+  float* o = out + i * C + h * hd;
+  std::fill(o, o + hd, 0.0f);
+  for (int64_t j = 0; j < Q; ++j) {
+    const float a = scores[j] / sum;
+    const float* vj = v + j * C + h * hd;
+    for (int64_t d = 0; d < hd; ++d) o[d] += a * vj[d];
+  }
+}
+
+void self_attention_cpu(const float* qk, const float* v, int64_t Q, int64_t H, int64_t hd,
+                        float scale, float* out) {
+  const int64_t C = H * hd;
+  // The keys per head transposed, [H, hd, Q], so the dot products run along the keys.
+  auto kt_buf = at::empty({H * hd * Q}, at::kFloat);
+  float* kt = kt_buf.data_ptr<float>();
+  for (int64_t j = 0; j < Q; ++j)
+    for (int64_t c = 0; c < C; ++c) kt[c * Q + j] = qk[j * 2 * C + C + c];
+  at::parallel_for(0, H * Q, 16, [&](int64_t r0, int64_t r1) {
+    c10::SmallVector<float, 512> scores(static_cast<std::size_t>(Q));
+    for (int64_t r = r0; r < r1; ++r)
+      self_attention_row(qk, v, kt, Q, C, hd, scale, r / Q, r % Q, scores.data(), out);
   });
 }
 
@@ -431,11 +661,19 @@ Result<MvPNetwork> MvPNetwork::create(const ModelConfig& config, const TensorDic
         net.weights_.find("decoder.layers." + std::to_string(l) + ".proj_attn.rayconv.weight");
     if (it == net.weights_.end() || config.nhead <= 0 || it->second.size(0) % config.nhead != 0) {
       net.rayconv_by_head_.clear();
+      net.rayconv_f_.clear();
+      net.rayconv_r_.clear();
       break;
     }
     const int64_t H = config.nhead, D = it->second.size(0) / H, cin = it->second.size(1);
     net.rayconv_by_head_.push_back(
         it->second.to(at::kFloat).view({H, D, cin}).transpose(1, 2).contiguous());
+    const int64_t cf = config.d_model, cr = cin - cf;
+    auto rw = it->second.to(at::kFloat);
+    net.rayconv_f_.push_back(
+        rw.narrow(1, 0, cf).reshape({H * D, cf, 1, 1}).contiguous(at::MemoryFormat::ChannelsLast));
+    net.rayconv_r_.push_back(
+        cr > 0 ? rw.narrow(1, cf, cr).view({H, D, cr}).transpose(1, 2).contiguous() : at::Tensor());
   }
   return net;
 }
@@ -745,7 +983,11 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
     k.cf = rows.features[0].size(1);
     k.cr = rows.rays.empty() ? 0 : rows.rays[0].size(1);
     k.out = output.data_ptr<float>();
-    projattn_cpu(k, V * Lq * H);
+    if (project_first_)
+      projattn_cpu_projected(k, V * Lq * H, features, rayconv_f_[static_cast<std::size_t>(layer)],
+                             rayconv_r_[static_cast<std::size_t>(layer)]);
+    else
+      projattn_cpu(k, V * Lq * H);
     return linear(output, p, ".output_proj");
   }
   auto offsets = offsets_flat.view({V, Lq, H, F, P, 2});
@@ -822,7 +1064,23 @@ at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
 
   // Self-attention (nn.MultiheadAttention, q = k = tgt + pos, v = tgt; torch 1.13 math path).
   at::Tensor tgt = tgt_in;
-  {
+  const bool cpu_loops =
+      !literal_ && fused_cpu_ && tgt.device().is_cpu() && tgt.scalar_type() == at::kFloat;
+  if (cpu_loops && dropout_ == 0) {
+    const auto& in_w = w(p, ".self_attn.in_proj_weight");
+    const auto& in_b = w(p, ".self_attn.in_proj_bias");
+    auto qk = at::linear(tgt + query_pos, in_w.slice(0, 0, 2 * C), in_b.slice(0, 0, 2 * C))
+                  .reshape({Q, 2 * C})
+                  .contiguous();
+    auto v =
+        at::linear(tgt, in_w.slice(0, 2 * C), in_b.slice(0, 2 * C)).reshape({Q, C}).contiguous();
+    auto out = at::empty({1, Q, C}, fopts);
+    self_attention_cpu(qk.data_ptr<float>(), v.data_ptr<float>(), Q, H, hd,
+                       static_cast<float>(std::sqrt(static_cast<double>(hd))),
+                       out.data_ptr<float>());
+    out = linear(out, p, ".self_attn.out_proj");
+    tgt = at::layer_norm(tgt + out, {C}, w(p, ".norm2.weight"), w(p, ".norm2.bias"), 1e-5);
+  } else {
     const auto& in_w = w(p, ".self_attn.in_proj_weight");
     const auto& in_b = w(p, ".self_attn.in_proj_bias");
     auto qk = tgt + query_pos;
@@ -843,7 +1101,7 @@ at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
 
   const int64_t F = static_cast<int64_t>(features.size());
   at::Tensor px, bounding, ref_levels;
-  if (!literal_ && fused_cpu_ && tgt.device().is_cpu() && reference.scalar_type() == at::kFloat) {
+  if (cpu_loops && reference.scalar_type() == at::kFloat) {
     c10::SmallVector<int64_t, 8> level_h, level_w;
     for (const auto& feat : features) {
       level_h.push_back(feat.size(2));

@@ -110,6 +110,10 @@ class MvPNetwork {
   // gather_bags_cpu) instead of ATen's index arithmetic + embedding_bag, which other devices
   // use. Off: the ATen ops on the CPU too (tests compare the two).
   void set_fused_cpu_kernels(bool fused) { fused_cpu_ = fused; }
+  // Fused CPU kernels: rayconv applied to the touched pixels before the sampling (the authors'
+  // order; each sampled corner then reads one head's channels), the default, or to each
+  // sampled sum after it (reads whole rows). Equal up to rounding; tests compare the two.
+  void set_project_before_sampling(bool first) { project_first_ = first; }
   bool literal_order() const { return literal_; }
 
   // Training graph (values unchanged): the reference points fed to each layer's camera
@@ -172,6 +176,7 @@ class MvPNetwork {
   bool channels_last_ = false;
   bool literal_ = false;
   bool fused_cpu_ = true;
+  bool project_first_ = true;
   bool detach_refs_ = false;
   bool bn_training_ = false;
   double dropout_ = 0;
@@ -182,6 +187,9 @@ class MvPNetwork {
   // kernel, copied at create(): a network whose weights change afterwards (training) runs in the
   // literal order, which does not use them.
   std::vector<at::Tensor> rayconv_by_head_;
+  // The same weights for rayconv before the sampling: the feature part as a [C, d_model, 1, 1]
+  // channels-last convolution, the ray part per head [H, cin - d_model, D] (undefined if none).
+  std::vector<at::Tensor> rayconv_f_, rayconv_r_;
   std::unordered_map<std::string, at::Tensor> weights_;
   std::unordered_map<std::string, at::Tensor> low_weights_;  // backbone in backbone_dtype_
   // Fast path: every backbone convolution followed by a BatchNorm, with the (inference-mode)
