@@ -684,7 +684,25 @@ const at::Tensor& MvPNetwork::w(std::string_view a, std::string_view b, std::str
 
 at::Tensor MvPNetwork::linear(const at::Tensor& x, std::string_view name,
                               std::string_view sub) const {
-  return at::linear(x, w(name, sub, ".weight"), w(name, sub, ".bias"));
+  return dense(x, w(name, sub, ".weight"), w(name, sub, ".bias"));
+}
+
+// On the CPU fast path a linear layer is a 1x1 convolution over the rows (a [1, in, rows, 1]
+// channels-last image, no copy), which oneDNN runs about twice as fast as the BLAS GEMM behind
+// at::linear for the decoder's shapes; the same sums, in another order.
+at::Tensor MvPNetwork::dense(const at::Tensor& x, const at::Tensor& weight,
+                             const at::Tensor& bias) const {
+  if (literal_ || !fused_cpu_ || !x.device().is_cpu() || x.scalar_type() != at::kFloat ||
+      !weight.is_contiguous())
+    return at::linear(x, weight, bias);
+  const int64_t cin = weight.size(1), cout = weight.size(0);
+  auto rows = x.reshape({-1, cin}).contiguous();
+  const int64_t n = rows.size(0);
+  auto y = at::conv2d(rows.view({1, n, 1, cin}).permute({0, 3, 1, 2}),
+                      weight.view({cout, cin, 1, 1}), bias);
+  c10::SmallVector<int64_t, 6> shape(x.sizes().begin(), x.sizes().end());
+  shape.back() = cout;
+  return y.permute({0, 2, 3, 1}).reshape(shape);
 }
 
 at::Tensor MvPNetwork::batch_norm(const at::Tensor& x, std::string_view name,
@@ -1069,7 +1087,7 @@ at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
   if (cpu_loops && dropout_ == 0) {
     const auto& in_w = w(p, ".self_attn.in_proj_weight");
     const auto& in_b = w(p, ".self_attn.in_proj_bias");
-    auto qk = at::linear(tgt + query_pos, in_w.slice(0, 0, 2 * C), in_b.slice(0, 0, 2 * C))
+    auto qk = dense(tgt + query_pos, in_w.slice(0, 0, 2 * C), in_b.slice(0, 0, 2 * C))
                   .reshape({Q, 2 * C})
                   .contiguous();
     auto v =
@@ -1089,9 +1107,8 @@ at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
     auto k = at::linear(qk, in_w.slice(0, C, 2 * C), in_b.slice(0, C, 2 * C))
                  .view({Q, H, hd})
                  .transpose(0, 1);
-    auto v = at::linear(tgt, in_w.slice(0, 2 * C), in_b.slice(0, 2 * C))
-                 .view({Q, H, hd})
-                 .transpose(0, 1);
+    auto v =
+        dense(tgt, in_w.slice(0, 2 * C), in_b.slice(0, 2 * C)).view({Q, H, hd}).transpose(0, 1);
     q = q / std::sqrt(static_cast<double>(hd));
     auto attn = dropout(at::softmax(at::bmm(q, k.transpose(-2, -1)), -1));
     auto out = at::bmm(attn, v).transpose(0, 1).contiguous().view({1, Q, C});

@@ -136,6 +136,8 @@ class MvPNetwork {
   // frame set allocate nothing (scripts/alloc-count.sh). Throws (TORCH_CHECK) on a missing name.
   const at::Tensor& w(std::string_view a, std::string_view b = {}, std::string_view c = {}) const;
   at::Tensor linear(const at::Tensor& x, std::string_view name, std::string_view sub = {}) const;
+  // x @ weight^T + bias over x's last axis (weight [out, in] contiguous, as at::linear).
+  at::Tensor dense(const at::Tensor& x, const at::Tensor& weight, const at::Tensor& bias) const;
   at::Tensor batch_norm(const at::Tensor& x, std::string_view name,
                         std::string_view sub = {}) const;
   // conv2d (no bias) then BatchNorm `prefix + bn`, or the folded convolution on the fast path.
