@@ -687,22 +687,25 @@ at::Tensor MvPNetwork::linear(const at::Tensor& x, std::string_view name,
   return dense(x, w(name, sub, ".weight"), w(name, sub, ".bias"));
 }
 
-// On the CPU fast path a linear layer is a 1x1 convolution over the rows (a [1, in, rows, 1]
-// channels-last image, no copy), which oneDNN runs about twice as fast as the BLAS GEMM behind
-// at::linear for the decoder's shapes; the same sums, in another order.
+// On the CPU fast path a linear layer is a 1x1 convolution over its rows as one channels-last
+// [1, in, rows, 1] image (no copy), which oneDNN runs about twice as fast as the BLAS GEMM
+// behind at::linear for the decoder's shapes; the same sums in another order. LibTorch sends a
+// single image of at most 20480 values to its slow convolution instead of oneDNN, so those stay
+// at::linear.
 at::Tensor MvPNetwork::dense(const at::Tensor& x, const at::Tensor& weight,
                              const at::Tensor& bias) const {
-  if (literal_ || !fused_cpu_ || !x.device().is_cpu() || x.scalar_type() != at::kFloat ||
-      !weight.is_contiguous())
-    return at::linear(x, weight, bias);
   const int64_t cin = weight.size(1), cout = weight.size(0);
+  if (literal_ || !fused_cpu_ || !x.device().is_cpu() || x.scalar_type() != at::kFloat ||
+      !weight.is_contiguous() || x.numel() <= 20480)
+    return at::linear(x, weight, bias);
   auto rows = x.reshape({-1, cin}).contiguous();
   const int64_t n = rows.size(0);
   auto y = at::conv2d(rows.view({1, n, 1, cin}).permute({0, 3, 1, 2}),
                       weight.view({cout, cin, 1, 1}), bias);
+  TORCH_CHECK(y.is_contiguous(at::MemoryFormat::ChannelsLast), "1x1 convolution not channels-last");
   c10::SmallVector<int64_t, 6> shape(x.sizes().begin(), x.sizes().end());
   shape.back() = cout;
-  return y.permute({0, 2, 3, 1}).reshape(shape);
+  return y.permute({0, 2, 3, 1}).view(shape);
 }
 
 at::Tensor MvPNetwork::batch_norm(const at::Tensor& x, std::string_view name,
