@@ -361,10 +361,10 @@ void projattn_projected_sum(const ProjAttnCpu& k, const ProjectedLevels& pl, int
     for (int64_t d = 0; d < D; ++d) o[d] += wr[c * D + d] * sr[c];
 }
 
-// feats: per level the channels-last backbone output [V, cf, h, w]; wf: rayconv's feature part
-// as a [C, cf, 1, 1] channels-last convolution weight; wr: its ray part as [H, cr, D].
-void projattn_cpu_projected(const ProjAttnCpu& k, int64_t bags, c10::ArrayRef<at::Tensor> feats,
-                            const at::Tensor& wf, const at::Tensor& wr) {
+// V views; wf: rayconv's feature part as a [C, cf, 1, 1] channels-last convolution weight; wr:
+// its ray part as [H, cr, D] (undefined without rays).
+void projattn_cpu_projected(const ProjAttnCpu& k, int64_t bags, int64_t V, const at::Tensor& wf,
+                            const at::Tensor& wr) {
   const int64_t F = k.F, most = 4 * k.F * k.P, C = wf.size(0), cf = k.cf;
   TORCH_CHECK(k.cr <= 8, "the projected ProjAttn path takes at most 8 ray channels");
   auto corner_buf = at::empty({bags * most * 2}, at::kInt);  // CornerRef is 8 bytes
@@ -385,7 +385,7 @@ void projattn_cpu_projected(const ProjAttnCpu& k, int64_t bags, c10::ArrayRef<at
   c10::SmallVector<at::Tensor, 4> maps, ys;
   c10::SmallVector<int32_t*, 4> row_of;
   for (int64_t l = 0; l < F; ++l) {
-    maps.push_back(at::zeros({feats[l].size(0) * k.h[l] * k.w[l]}, at::kInt));
+    maps.push_back(at::zeros({V * k.h[l] * k.w[l]}, at::kInt));
     row_of.push_back(maps.back().data_ptr<int32_t>());
   }
   for (int64_t b = 0; b < bags; ++b)
@@ -394,7 +394,7 @@ void projattn_cpu_projected(const ProjAttnCpu& k, int64_t bags, c10::ArrayRef<at
       row_of[c >> kLevelShift][c & kPixelMask] = 1;
     }
   for (int64_t l = 0; l < F; ++l) {
-    const int64_t V = feats[l].size(0), h = k.h[l], w = k.w[l], n = V * h * w;
+    const int64_t h = k.h[l], w = k.w[l], n = V * h * w;
     int32_t* map = row_of[l];
     int64_t touched = 0;
     for (int64_t i = 0; i < n; ++i) touched += map[i];
@@ -402,7 +402,10 @@ void projattn_cpu_projected(const ProjAttnCpu& k, int64_t bags, c10::ArrayRef<at
     // Copying a touched row out costs about as much as projecting it: past half, project all.
     if (2 * touched > n) {
       for (int64_t i = 0; i < n; ++i) map[i] = static_cast<int32_t>(i);
-      y = at::conv2d(feats[l], wf);  // [V, C, h, w] channels-last: pixel-major rows
+      // The float32 rows as the channels-last [V, cf, h, w] image they are (no copy).
+      auto image = at::from_blob(const_cast<float*>(k.feats[l]), {V, cf, h, w},
+                                 {h * w * cf, 1, w * cf, cf}, at::kFloat);
+      y = at::conv2d(image, wf);  // [V, C, h, w] channels-last: pixel-major rows
     } else {
       int32_t next = 0;
       for (int64_t i = 0; i < n; ++i) map[i] = map[i] ? next++ : -1;
@@ -1005,7 +1008,7 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
     k.cr = rows.rays.empty() ? 0 : rows.rays[0].size(1);
     k.out = output.data_ptr<float>();
     if (project_first_)
-      projattn_cpu_projected(k, V * Lq * H, features, rayconv_f_[static_cast<std::size_t>(layer)],
+      projattn_cpu_projected(k, V * Lq * H, V, rayconv_f_[static_cast<std::size_t>(layer)],
                              rayconv_r_[static_cast<std::size_t>(layer)]);
     else
       projattn_cpu(k, V * Lq * H);
