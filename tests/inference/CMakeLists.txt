@@ -21,7 +21,7 @@ target_compile_options(inference_tests PRIVATE -Wall -Wextra -Wno-unused-paramet
 # and every process start loads LibTorch, so per-test processes would triple the suite's time.
 # ResourceExhausted lowers the process's address-space limit: it must run alone in its process.
 foreach(suite Checkpoint CheckpointIntegrity Initialisation InitialisationVariants CheckpointIndex Cases/MalformedArchive OfficialConfig Cases/OfficialConfigErrors ModelText
-              Cases/ModelTextErrors Parity
+              Cases/ModelTextErrors Parity Cases/RayconvOrders
               Preprocess Cases/WarpMatchesOpenCv TorchError ResourceExhausted)
   string(REPLACE "Cases/" "" name ${suite})
   add_test(NAME inference.${name} COMMAND inference_tests --gtest_filter=${suite}.*)

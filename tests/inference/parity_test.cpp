@@ -249,10 +249,14 @@ TEST_F(Parity, AtenGatherPathAlsoMatches) {
   }
 }
 
-// Catches a divergence between the two orders of the fused CPU ProjAttn (rayconv on the touched
-// pixels before the sampling, the default, and on each sampled sum after it): both must meet the
-// acceptance tolerances, and they differ only by float32 rounding.
-TEST_F(Parity, RayconvAfterSamplingAlsoMatches) {
+// Catches a divergence between the orders of the fused CPU ProjAttn (rayconv on the touched
+// pixels before the sampling, on each sampled sum after it, and the default that picks the
+// cheaper per layer): each must meet the acceptance tolerances, and they differ only by float32
+// rounding.
+class RayconvOrders : public Parity,
+                      public ::testing::WithParamInterface<MvPNetwork::RayconvOrder> {};
+
+TEST_P(RayconvOrders, MatchTheAuthors) {
   auto cfg = load_official_config(test::fixture("model_config.yaml"));
   ASSERT_TRUE(cfg.ok());
   const std::string ckpt = test::fixture("model.pth.tar");
@@ -260,7 +264,7 @@ TEST_F(Parity, RayconvAfterSamplingAlsoMatches) {
   ASSERT_TRUE(weights.ok());
   auto net = MvPNetwork::create(cfg.value(), weights.value(), ckpt, at::kCPU);
   ASSERT_TRUE(net.ok());
-  net->set_project_before_sampling(false);
+  net->set_rayconv_order(GetParam());
   at::NoGradGuard no_grad;
   auto out = net->decode(out_features(), test::views_from_inputs(run().inputs));
   for (int l = 0; l < 3; ++l) {
@@ -272,6 +276,10 @@ TEST_F(Parity, RayconvAfterSamplingAlsoMatches) {
               0.05);
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Cases, RayconvOrders,
+                         ::testing::Values(MvPNetwork::RayconvOrder::kBeforeSampling,
+                                           MvPNetwork::RayconvOrder::kAfterSampling));
 
 // bfloat16 backbone (opt-in precision, AVX512_BF16 CPUs): catches a broken low-precision path
 // (wrong dtype conversions, channels-last layout mix-ups, folded BatchNorm in the wrong type)

@@ -291,11 +291,15 @@ void projattn_cpu(const ProjAttnCpu& k, int64_t bags) {
 //   3. Y_l = W_f x per pixel, a 1x1 convolution on oneDNN (faster here than the BLAS GEMM);
 //   4. per bag (parallel): out = sum w * Y_l[pixel][head] + W_r,h sum w * r + b_h m, with the
 //      next bag's rows prefetched.
+// Unless `force`, step 2 first compares the two orders' costs and runs projattn_cpu instead where
+// projecting would cost more (many touched pixels for few sampled corners).
 struct CornerRef {
   int32_t pixel;  // level << kLevelShift | pixel of the level's V * h * w
   float weight;
 };
 constexpr int kLevelShift = 28;
+// Projected rows x cf x C over sampled corners x cin above which projecting first costs more.
+constexpr int64_t kProjectBreakEven = 20;
 constexpr int32_t kPixelMask = (int32_t{1} << kLevelShift) - 1;
 
 MVPD_SIMD_CLONES
@@ -364,7 +368,7 @@ void projattn_projected_sum(const ProjAttnCpu& k, const ProjectedLevels& pl, int
 // V views; wf: rayconv's feature part as a [C, cf, 1, 1] channels-last convolution weight; wr:
 // its ray part as [H, cr, D] (undefined without rays).
 void projattn_cpu_projected(const ProjAttnCpu& k, int64_t bags, int64_t V, const at::Tensor& wf,
-                            const at::Tensor& wr) {
+                            const at::Tensor& wr, bool force) {
   const int64_t F = k.F, most = 4 * k.F * k.P, C = wf.size(0), cf = k.cf;
   TORCH_CHECK(k.cr <= 8, "the projected ProjAttn path takes at most 8 ray channels");
   auto corner_buf = at::empty({bags * most * 2}, at::kInt);  // CornerRef is 8 bytes
@@ -393,14 +397,31 @@ void projattn_cpu_projected(const ProjAttnCpu& k, int64_t bags, int64_t V, const
       const int32_t c = corners[b * most + i].pixel;
       row_of[c >> kLevelShift][c & kPixelMask] = 1;
     }
+  // The rows each level projects: all of a mostly touched level (copying a touched row out
+  // costs about as much as projecting it), else the touched ones.
+  c10::SmallVector<bool, 4> whole;
+  int64_t projected = 0, sampled = 0;
+  for (int64_t b = 0; b < bags; ++b) sampled += counts[b];
+  for (int64_t l = 0; l < F; ++l) {
+    const int64_t n = V * k.h[l] * k.w[l];
+    int64_t touched = 0;
+    for (int64_t i = 0; i < n; ++i) touched += row_of[l][i];
+    whole.push_back(2 * touched > n);
+    projected += whole.back() ? n : touched;
+  }
+  // Projecting costs cf * C multiply-adds per projected row (oneDNN), summing after the sampling
+  // reads cin floats per sampled corner at scattered places. On dev-2c the demo model's layers
+  // (ratio 3-14) ran faster projecting first, the r18-3view fixture's (ratio ~40, whole levels
+  // for few corners) summing after: kProjectBreakEven lies between.
+  if (!force && projected * cf * C > kProjectBreakEven * sampled * (cf + k.cr)) {
+    projattn_cpu(k, bags);
+    return;
+  }
   for (int64_t l = 0; l < F; ++l) {
     const int64_t h = k.h[l], w = k.w[l], n = V * h * w;
     int32_t* map = row_of[l];
-    int64_t touched = 0;
-    for (int64_t i = 0; i < n; ++i) touched += map[i];
     at::Tensor y;
-    // Copying a touched row out costs about as much as projecting it: past half, project all.
-    if (2 * touched > n) {
+    if (whole[l]) {
       for (int64_t i = 0; i < n; ++i) map[i] = static_cast<int32_t>(i);
       // The float32 rows as the channels-last [V, cf, h, w] image they are (no copy).
       auto image = at::from_blob(const_cast<float*>(k.feats[l]), {V, cf, h, w},
@@ -1007,11 +1028,12 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
     k.cf = rows.features[0].size(1);
     k.cr = rows.rays.empty() ? 0 : rows.rays[0].size(1);
     k.out = output.data_ptr<float>();
-    if (project_first_)
-      projattn_cpu_projected(k, V * Lq * H, V, rayconv_f_[static_cast<std::size_t>(layer)],
-                             rayconv_r_[static_cast<std::size_t>(layer)]);
-    else
+    if (rayconv_order_ == RayconvOrder::kAfterSampling)
       projattn_cpu(k, V * Lq * H);
+    else
+      projattn_cpu_projected(k, V * Lq * H, V, rayconv_f_[static_cast<std::size_t>(layer)],
+                             rayconv_r_[static_cast<std::size_t>(layer)],
+                             rayconv_order_ == RayconvOrder::kBeforeSampling);
     return linear(output, p, ".output_proj");
   }
   auto offsets = offsets_flat.view({V, Lq, H, F, P, 2});

@@ -110,10 +110,13 @@ class MvPNetwork {
   // gather_bags_cpu) instead of ATen's index arithmetic + embedding_bag, which other devices
   // use. Off: the ATen ops on the CPU too (tests compare the two).
   void set_fused_cpu_kernels(bool fused) { fused_cpu_ = fused; }
-  // Fused CPU kernels: rayconv applied to the touched pixels before the sampling (the authors'
-  // order; each sampled corner then reads one head's channels), the default, or to each
-  // sampled sum after it (reads whole rows). Equal up to rounding; tests compare the two.
-  void set_project_before_sampling(bool first) { project_first_ = first; }
+  // Fused CPU kernels, where ProjAttn's rayconv runs: before the sampling on the pixels the layer
+  // touches (the authors' order; each sampled corner then reads one head's channels), after it
+  // on each sampled sum (each corner reads its whole row), or whichever costs less for the
+  // layer's counts of touched pixels and sampled corners (the default). Equal up to rounding;
+  // the parity tests run each.
+  enum class RayconvOrder { kCheaper, kBeforeSampling, kAfterSampling };
+  void set_rayconv_order(RayconvOrder order) { rayconv_order_ = order; }
   bool literal_order() const { return literal_; }
 
   // Training graph (values unchanged): the reference points fed to each layer's camera
@@ -178,7 +181,7 @@ class MvPNetwork {
   bool channels_last_ = false;
   bool literal_ = false;
   bool fused_cpu_ = true;
-  bool project_first_ = true;
+  RayconvOrder rayconv_order_ = RayconvOrder::kCheaper;
   bool detach_refs_ = false;
   bool bn_training_ = false;
   double dropout_ = 0;
