@@ -344,22 +344,26 @@ struct ProjectedLevels {
 
 MVPD_SIMD_CLONES
 void projattn_projected_sum(const ProjAttnCpu& k, const ProjectedLevels& pl, int64_t b,
-                            const CornerRef* corners, int64_t n, float m) {
+                            const CornerRef* corners, int64_t n, float m, float* acc) {
   const int64_t vq = b / k.H, head = b % k.H, D = k.D, C = pl.C, cr = k.cr;
-  float* o = k.out + vq * k.H * D + head * D;
-  const float* bh = k.bias + head * D;
-  for (int64_t d = 0; d < D; ++d) o[d] = bh[d] * m;
+  // Two accumulators over the corners (one would make every corner wait for the last): acc
+  // holds 2 * D floats.
+  std::fill(acc, acc + 2 * D, 0.0f);
   float sr[8] = {0, 0, 0, 0, 0, 0, 0, 0};  // cr <= 8 (checked by the caller)
   for (int64_t i = 0; i < n; ++i) {
     const float wgt = corners[i].weight;
     const int64_t l = corners[i].pixel >> kLevelShift, px = corners[i].pixel & kPixelMask;
     const float* r = pl.y[l] + static_cast<int64_t>(pl.row_of[l][px]) * C + head * D;
-    for (int64_t d = 0; d < D; ++d) o[d] += wgt * r[d];
+    float* a = acc + (i & 1) * D;
+    for (int64_t d = 0; d < D; ++d) a[d] += wgt * r[d];
     if (cr > 0) {
       const float* ray = k.rays[l] + px * cr;
       for (int64_t c = 0; c < cr; ++c) sr[c] += wgt * ray[c];
     }
   }
+  float* o = k.out + vq * k.H * D + head * D;
+  const float* bh = k.bias + head * D;
+  for (int64_t d = 0; d < D; ++d) o[d] = bh[d] * m + (acc[d] + acc[D + d]);
   const float* wr = pl.wr + head * cr * D;
   for (int64_t c = 0; c < cr; ++c)
     for (int64_t d = 0; d < D; ++d) o[d] += wr[c * D + d] * sr[c];
@@ -447,6 +451,7 @@ void projattn_cpu_projected(const ProjAttnCpu& k, int64_t bags, int64_t V, const
   }
 
   at::parallel_for(0, bags, 16, [&](int64_t b0, int64_t b1) {
+    c10::SmallVector<float, 128> acc(static_cast<std::size_t>(2 * k.D));
     for (int64_t b = b0; b < b1; ++b) {
       if (b + 1 < b1) {
         const int64_t head = (b + 1) % k.H;
@@ -458,7 +463,7 @@ void projattn_cpu_projected(const ProjAttnCpu& k, int64_t bags, int64_t V, const
           for (int64_t byte = 0; byte < k.D * 4; byte += 64) __builtin_prefetch(r + byte);
         }
       }
-      projattn_projected_sum(k, pl, b, corners + b * most, counts[b], mass[b]);
+      projattn_projected_sum(k, pl, b, corners + b * most, counts[b], mass[b], acc.data());
     }
   });
 }
@@ -470,7 +475,9 @@ void projattn_cpu_projected(const ProjAttnCpu& k, int64_t bags, int64_t V, const
 // query projection, then the key projection), v: [Q, C]; out: [Q, C].
 MVPD_SIMD_CLONES
 void self_attention_row(const float* qk, const float* v, const float* kt, int64_t Q, int64_t C,
-                        int64_t hd, float scale, int64_t h, int64_t i, float* scores, float* out) {
+                        int64_t hd, float scale, int64_t h, int64_t i, float* scores, float* acc,
+                        float* out) {
+  constexpr int64_t kLanes = 16;  // partial maxima and sums, so those reductions vectorise
   const float* q = qk + i * 2 * C + h * hd;
   const float* kth = kt + h * hd * Q;
   std::fill(scores, scores + Q, 0.0f);
@@ -479,18 +486,39 @@ void self_attention_row(const float* qk, const float* v, const float* kt, int64_
     const float* kd = kth + d * Q;
     for (int64_t j = 0; j < Q; ++j) scores[j] += qd * kd[j];
   }
-  float mx = scores[0];
-  for (int64_t j = 1; j < Q; ++j) mx = std::max(mx, scores[j]);
+  float part[kLanes];
+  std::fill(part, part + kLanes, scores[0]);
+  int64_t j = 0;
+  for (; j + kLanes <= Q; j += kLanes)
+    for (int64_t l = 0; l < kLanes; ++l) part[l] = std::max(part[l], scores[j + l]);
+  for (; j < Q; ++j) part[0] = std::max(part[0], scores[j]);
+  float mx = part[0];
+  for (int64_t l = 1; l < kLanes; ++l) mx = std::max(mx, part[l]);
+  for (j = 0; j < Q; ++j) scores[j] = vector_exp(scores[j] - mx);
+  std::fill(part, part + kLanes, 0.0f);
+  for (j = 0; j + kLanes <= Q; j += kLanes)
+    for (int64_t l = 0; l < kLanes; ++l) part[l] += scores[j + l];
+  for (; j < Q; ++j) part[0] += scores[j];
   float sum = 0;
-  for (int64_t j = 0; j < Q; ++j) scores[j] = vector_exp(scores[j] - mx);
-  for (int64_t j = 0; j < Q; ++j) sum += scores[j];
-  float* o = out + i * C + h * hd;
-  std::fill(o, o + hd, 0.0f);
-  for (int64_t j = 0; j < Q; ++j) {
-    const float a = scores[j] / sum;
+  for (int64_t l = 0; l < kLanes; ++l) sum += part[l];
+  const float inv = 1.0f / sum;
+  for (j = 0; j < Q; ++j) scores[j] *= inv;
+  // Four independent accumulators over the keys: one would make every key wait for the last.
+  std::fill(acc, acc + 4 * hd, 0.0f);
+  for (j = 0; j + 4 <= Q; j += 4)
+    for (int64_t u = 0; u < 4; ++u) {
+      const float a = scores[j + u];
+      const float* vj = v + (j + u) * C + h * hd;
+      float* au = acc + u * hd;
+      for (int64_t d = 0; d < hd; ++d) au[d] += a * vj[d];
+    }
+  for (; j < Q; ++j) {
     const float* vj = v + j * C + h * hd;
-    for (int64_t d = 0; d < hd; ++d) o[d] += a * vj[d];
+    for (int64_t d = 0; d < hd; ++d) acc[d] += scores[j] * vj[d];
   }
+  float* o = out + i * C + h * hd;
+  for (int64_t d = 0; d < hd; ++d)
+    o[d] = (acc[d] + acc[hd + d]) + (acc[2 * hd + d] + acc[3 * hd + d]);
 }
 
 void self_attention_cpu(const float* qk, const float* v, int64_t Q, int64_t H, int64_t hd,
@@ -503,8 +531,9 @@ void self_attention_cpu(const float* qk, const float* v, int64_t Q, int64_t H, i
     for (int64_t c = 0; c < C; ++c) kt[c * Q + j] = qk[j * 2 * C + C + c];
   at::parallel_for(0, H * Q, 16, [&](int64_t r0, int64_t r1) {
     c10::SmallVector<float, 512> scores(static_cast<std::size_t>(Q));
+    c10::SmallVector<float, 256> acc(static_cast<std::size_t>(4 * hd));
     for (int64_t r = r0; r < r1; ++r)
-      self_attention_row(qk, v, kt, Q, C, hd, scale, r / Q, r % Q, scores.data(), out);
+      self_attention_row(qk, v, kt, Q, C, hd, scale, r / Q, r % Q, scores.data(), acc.data(), out);
   });
 }
 
