@@ -241,17 +241,28 @@ void projattn_sum(const ProjAttnCpu& k, int64_t b, const Corner* corners, int64_
       for (int64_t c = 0; c < cr; ++c) s[cf + c] += wgt * corners[i].ray[c];
   }
 
+  // The head's rayconv slice with four independent accumulators over the cin inputs (acc holds
+  // 4 * D floats): one would make every input wait for the last.
   const int64_t D = k.D;
   const float* wt = k.wt + head * cin * D;
-  std::fill(acc, acc + D, 0.0f);
-  for (int64_t c = 0; c < cin; ++c) {
+  std::fill(acc, acc + 4 * D, 0.0f);
+  int64_t c = 0;
+  for (; c + 4 <= cin; c += 4)
+    for (int64_t u = 0; u < 4; ++u) {
+      const float sc = s[c + u];
+      const float* wc = wt + (c + u) * D;
+      float* au = acc + u * D;
+      for (int64_t d = 0; d < D; ++d) au[d] += wc[d] * sc;
+    }
+  for (; c < cin; ++c) {
     const float sc = s[c];
     const float* wc = wt + c * D;
     for (int64_t d = 0; d < D; ++d) acc[d] += wc[d] * sc;
   }
   float* o = k.out + vq * k.H * D + head * D;
   const float* bh = k.bias + head * D;
-  for (int64_t d = 0; d < D; ++d) o[d] = acc[d] + bh[d] * m;
+  for (int64_t d = 0; d < D; ++d)
+    o[d] = ((acc[d] + acc[D + d]) + (acc[2 * D + d] + acc[3 * D + d])) + bh[d] * m;
 }
 
 // The bags of a chunk in a pipeline: the next bag's corners are found and prefetched before the
@@ -262,7 +273,7 @@ void projattn_cpu(const ProjAttnCpu& k, int64_t bags) {
     // On the stack for d_model up to 1021 and F * P up to 64 (larger spill to the heap).
     c10::SmallVector<float, 1024> s(static_cast<std::size_t>(k.cf + k.cr));
     c10::SmallVector<float, 64> a(static_cast<std::size_t>(k.F * k.P));
-    c10::SmallVector<float, 64> acc(static_cast<std::size_t>(k.D));
+    c10::SmallVector<float, 256> acc(static_cast<std::size_t>(4 * k.D));
     const int64_t most = 4 * k.F * k.P;
     c10::SmallVector<Corner, 512> corners(static_cast<std::size_t>(2 * most));
     float mass[2];
