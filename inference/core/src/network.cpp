@@ -123,6 +123,36 @@ void gather_bags_cpu(c10::ArrayRef<at::Tensor> rows, c10::ArrayRef<int64_t> leve
   });
 }
 
+// ProjAttn's input on the CPU fast path in one pass: x[v, q, l] = query[q] + the bilinear sample
+// of level l at the layer's reference point, grid_sample's arithmetic at the clamped location
+// clamp(2 ref - 1, -1.1, 1.1) (zeros outside, align_corners=False), as the ATen path computes it
+// with ~15 small operations and a stack per layer. rows[l]: [V * h * w, C]; ref: [V * Lq, F, 2];
+// query: [Lq, C]; x: [V * Lq, F, C].
+void reference_features_cpu(c10::ArrayRef<const float*> rows, c10::ArrayRef<int64_t> level_h,
+                            c10::ArrayRef<int64_t> level_w, const float* ref, const float* query,
+                            int64_t V, int64_t Lq, int64_t C, float* x) {
+  const int64_t F = static_cast<int64_t>(rows.size());
+  at::parallel_for(0, V * Lq * F, 64, [&](int64_t i0, int64_t i1) {
+    for (int64_t i = i0; i < i1; ++i) {
+      const int64_t vq = i / F, l = i % F, v = vq / Lq, q = vq % Lq;
+      const int64_t h = level_h[l], w = level_w[l];
+      const float gx = std::min(std::max(ref[2 * i] * 2.0f - 1.0f, -1.1f), 1.1f);
+      const float gy = std::min(std::max(ref[2 * i + 1] * 2.0f - 1.0f, -1.1f), 1.1f);
+      const float px = (gx + 1.0f) * 0.5f * static_cast<float>(w) - 0.5f;
+      const float py = (gy + 1.0f) * 0.5f * static_cast<float>(h) - 0.5f;
+      float* o = x + i * C;
+      std::fill(o, o + C, 0.0f);
+      const float* view_rows = rows[l] + v * h * w * C;
+      for_each_corner(px, py, w, h, 1.0f, [&](int64_t pixel, float wgt) {
+        const float* r = view_rows + pixel * C;
+        for (int64_t c = 0; c < C; ++c) o[c] += wgt * r[c];
+      });
+      const float* qr = query + q * C;
+      for (int64_t c = 0; c < C; ++c) o[c] += qr[c];
+    }
+  });
+}
+
 // GCC and clang build these loops for AVX-512, AVX2+FMA and baseline x86-64 and pick one at
 // load time (ifunc): the project is built for the baseline, where they would be 4 floats wide.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__) && \
@@ -1013,9 +1043,19 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
     level_h.push_back(f.size(2));
     level_w.push_back(f.size(3));
   }
-  auto sample_grid = at::clamp(reference * 2.0 - 1.0, -1.1, 1.1);
+  at::Tensor x;  // [V, Lq, F, C]: the query plus the features at the reference points
+  if (cpu_kernels && rows.features[0].size(1) == C && (query.stride(0) == 0 || V == 1)) {
+    auto ref = reference.contiguous();
+    auto q0 = query.select(0, 0).contiguous();  // query is [Lq, C] expanded over the views
+    x = at::empty({V, Lq, F, C}, query.options());
+    c10::SmallVector<const float*, 8> level_rows;
+    for (const auto& r : rows.features) level_rows.push_back(r.data_ptr<float>());
+    reference_features_cpu(level_rows, level_h, level_w, ref.data_ptr<float>(),
+                           q0.data_ptr<float>(), V, Lq, C, x.data_ptr<float>());
+  }
+  auto sample_grid = x.defined() ? at::Tensor() : at::clamp(reference * 2.0 - 1.0, -1.1, 1.1);
   c10::SmallVector<at::Tensor, 8> ref_feats, flat_feats, flat_rays;
-  for (int64_t l = 0; l < F; ++l) {
+  for (int64_t l = 0; l < F && !x.defined(); ++l) {
     if (literal_) {
       auto g = sample_grid.slice(2, l, l + 1);  // [V, Lq, 1, 2]
       ref_feats.push_back(
@@ -1038,7 +1078,7 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
       ref_feats.push_back(sampled.view({V, Lq, -1}).slice(2, 0, C));
     }
   }
-  auto x = at::stack(ref_feats, 2) + query.unsqueeze(2);  // [V, Lq, F, C]
+  if (!x.defined()) x = at::stack(ref_feats, 2) + query.unsqueeze(2);
   // The official views reinterpret the [.., F, H*1*P*2] linear output as (H, F, P, 2): the level
   // and head axes of the flat memory are scrambled because num_feature_levels is 1 in the config.
   auto offsets_flat = linear(x, p, ".sampling_offsets");
