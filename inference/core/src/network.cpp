@@ -415,7 +415,9 @@ void projattn_projected_sum(const ProjAttnCpu& k, const ProjectedLevels& pl, int
 void projattn_cpu_projected(const ProjAttnCpu& k, int64_t bags, int64_t V, const at::Tensor& wf,
                             const at::Tensor& wr, bool force) {
   const int64_t F = k.F, most = 4 * k.F * k.P, C = wf.size(0), cf = k.cf;
-  TORCH_CHECK(k.cr <= 8, "the projected ProjAttn path takes at most 8 ray channels");
+  TORCH_CHECK(k.cr <= 8 && F <= 7,
+              "the projected ProjAttn path takes at most 8 ray channels "
+              "and 7 levels");
   auto corner_buf = at::empty({bags * most * 2}, at::kInt);  // CornerRef is 8 bytes
   auto counts_buf = at::empty({bags}, at::kLong);
   auto mass_buf = at::empty({bags}, at::kFloat);
@@ -1108,7 +1110,13 @@ at::Tensor MvPNetwork::projective_attention(int layer, const at::Tensor& query,
     k.cf = rows.features[0].size(1);
     k.cr = rows.rays.empty() ? 0 : rows.rays[0].size(1);
     k.out = output.data_ptr<float>();
-    if (rayconv_order_ == RayconvOrder::kAfterSampling)
+    // The projected path packs (level, pixel) into 31 bits and sums at most 8 ray channels.
+    int64_t level_pixels = 0;
+    for (int64_t l = 0; l < F; ++l)
+      level_pixels = std::max(level_pixels, V * level_h[l] * level_w[l]);
+    const bool packable = F <= 7 && level_pixels <= kPixelMask && k.cr <= 8 &&
+                          static_cast<int64_t>(rayconv_f_.size()) > layer;
+    if (rayconv_order_ == RayconvOrder::kAfterSampling || !packable)
       projattn_cpu(k, V * Lq * H);
     else
       projattn_cpu_projected(k, V * Lq * H, V, rayconv_f_[static_cast<std::size_t>(layer)],
