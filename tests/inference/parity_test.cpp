@@ -65,6 +65,17 @@ const Run& run() {
   return *r;
 }
 
+// A network of its own on the fixture's config and checkpoint, for a test that changes its
+// evaluation settings (the shared run() keeps the defaults).
+Result<MvPNetwork> fixture_network() {
+  auto cfg = load_official_config(test::fixture("model_config.yaml"));
+  if (!cfg.ok()) return cfg.error();
+  const std::string ckpt = test::fixture("model.pth.tar");
+  auto weights = read_tensor_file(ckpt);
+  if (!weights.ok()) return weights.error();
+  return MvPNetwork::create(cfg.value(), weights.value(), ckpt, at::kCPU);
+}
+
 class Parity : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -74,6 +85,15 @@ class Parity : public ::testing::Test {
   const NetworkOutput& out() const { return run().out; }
   std::vector<at::Tensor> out_features() const { return run().out.features; }
   at::Tensor expected(const std::string& key) const { return get(run().expected, key); }
+  // Every decoder layer's logits and poses of `out` (from `net`) at the acceptance tolerances.
+  void expect_layers_match_the_authors(const MvPNetwork& net, const NetworkOutput& out) const {
+    for (int l = 0; l < 3; ++l) {
+      const std::string s = std::to_string(l);
+      EXPECT_LE(MEASURED(max_abs_diff(out.logits[l], expected("pred_logits_" + s))), 1e-4);
+      EXPECT_LE(MEASURED(max_abs_diff(net.to_mm(out.poses[l]), expected("pred_poses_mm_" + s))),
+                0.05);
+    }
+  }
 };
 
 // Catches a wrong PoseResNet (block layout, deconv padding, BN in eval mode, level order, taking
@@ -179,13 +199,8 @@ TEST_F(Parity, FinalScoresAndValidFlags) {
 // Catches a divergence between the fast evaluation order (polyphase deconvs, rayconv after
 // sampling) and the authors' literal order: both must meet the acceptance tolerances.
 TEST_F(Parity, LiteralOperationOrderAlsoMatches) {
-  auto cfg = load_official_config(test::fixture("model_config.yaml"));
-  ASSERT_TRUE(cfg.ok());
-  const std::string ckpt = test::fixture("model.pth.tar");
-  auto weights = read_tensor_file(ckpt);
-  ASSERT_TRUE(weights.ok());
-  auto net = MvPNetwork::create(cfg.value(), weights.value(), ckpt, at::kCPU);
-  ASSERT_TRUE(net.ok());
+  auto net = fixture_network();
+  ASSERT_TRUE(net.ok()) << net.error().message;
   net->set_literal_order(true);
   at::NoGradGuard no_grad;
   auto features = net->backbone(get(run().inputs, "views"));
@@ -194,12 +209,7 @@ TEST_F(Parity, LiteralOperationOrderAlsoMatches) {
     EXPECT_LE(MEASURED(max_abs_diff(features[l], want) / want.abs().max().item<double>()), 1e-4);
   }
   auto out = net->decode(features, test::views_from_inputs(run().inputs));
-  for (int l = 0; l < 3; ++l) {
-    const std::string s = std::to_string(l);
-    EXPECT_LE(MEASURED(max_abs_diff(out.logits[l], expected("pred_logits_" + s))), 1e-4);
-    EXPECT_LE(MEASURED(max_abs_diff(net->to_mm(out.poses[l]), expected("pred_poses_mm_" + s))),
-              0.05);
-  }
+  expect_layers_match_the_authors(*net, out);
 }
 
 // An absent view (a lost camera): catches a presence mask that changes the all-present graph,
@@ -231,22 +241,12 @@ TEST_F(Parity, AbsentViewIsMaskedOut) {
 // CUDA runs for the same step (index arithmetic + embedding_bag): both must meet the
 // acceptance tolerances, so the GPU path's arithmetic is checked on every CPU-only machine.
 TEST_F(Parity, AtenGatherPathAlsoMatches) {
-  auto cfg = load_official_config(test::fixture("model_config.yaml"));
-  ASSERT_TRUE(cfg.ok());
-  const std::string ckpt = test::fixture("model.pth.tar");
-  auto weights = read_tensor_file(ckpt);
-  ASSERT_TRUE(weights.ok());
-  auto net = MvPNetwork::create(cfg.value(), weights.value(), ckpt, at::kCPU);
-  ASSERT_TRUE(net.ok());
+  auto net = fixture_network();
+  ASSERT_TRUE(net.ok()) << net.error().message;
   net->set_fused_cpu_kernels(false);
   at::NoGradGuard no_grad;
   auto out = net->decode(out_features(), test::views_from_inputs(run().inputs));
-  for (int l = 0; l < 3; ++l) {
-    const std::string s = std::to_string(l);
-    EXPECT_LE(MEASURED(max_abs_diff(out.logits[l], expected("pred_logits_" + s))), 1e-4);
-    EXPECT_LE(MEASURED(max_abs_diff(net->to_mm(out.poses[l]), expected("pred_poses_mm_" + s))),
-              0.05);
-  }
+  expect_layers_match_the_authors(*net, out);
 }
 
 // Catches a divergence between the orders of the fused CPU ProjAttn (rayconv on the touched
@@ -257,24 +257,15 @@ class RayconvOrders : public Parity,
                       public ::testing::WithParamInterface<MvPNetwork::RayconvOrder> {};
 
 TEST_P(RayconvOrders, MatchTheAuthors) {
-  auto cfg = load_official_config(test::fixture("model_config.yaml"));
-  ASSERT_TRUE(cfg.ok());
-  const std::string ckpt = test::fixture("model.pth.tar");
-  auto weights = read_tensor_file(ckpt);
-  ASSERT_TRUE(weights.ok());
-  auto net = MvPNetwork::create(cfg.value(), weights.value(), ckpt, at::kCPU);
-  ASSERT_TRUE(net.ok());
+  auto net = fixture_network();
+  ASSERT_TRUE(net.ok()) << net.error().message;
   net->set_rayconv_order(GetParam());
   at::NoGradGuard no_grad;
   auto out = net->decode(out_features(), test::views_from_inputs(run().inputs));
-  for (int l = 0; l < 3; ++l) {
-    const std::string s = std::to_string(l);
-    EXPECT_LE(MEASURED(max_abs_diff(out.logits[l], expected("pred_logits_" + s))), 1e-4);
-    EXPECT_LE(MEASURED(max_abs_diff(net->to_mm(out.poses[l]), expected("pred_poses_mm_" + s))),
-              0.05);
+  expect_layers_match_the_authors(*net, out);
+  for (int l = 0; l < 3; ++l)
     EXPECT_LE(MEASURED(max_abs_diff(net->to_mm(out.poses[l]), net->to_mm(run().out.poses[l]))),
               0.05);
-  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Cases, RayconvOrders,

@@ -207,6 +207,17 @@ struct ProjAttnCpu {
   float* out;                      // [V * Lq, H * D]
 };
 
+// The softmax of a bag's n attention logits into a (float32; max subtracted, as ATen's).
+// Inline, so each SIMD build of its callers gets its own.
+inline void bag_softmax(const float* logits, int64_t n, float* a) {
+  float mx = logits[0];
+  for (int64_t i = 1; i < n; ++i) mx = std::max(mx, logits[i]);
+  float sum = 0;
+  for (int64_t i = 0; i < n; ++i) a[i] = vector_exp(logits[i] - mx);
+  for (int64_t i = 0; i < n; ++i) sum += a[i];
+  for (int64_t i = 0; i < n; ++i) a[i] /= sum;
+}
+
 struct Corner {
   const float* feature;
   const float* ray;
@@ -219,15 +230,7 @@ MVPD_SIMD_CLONES
 int64_t projattn_corners(const ProjAttnCpu& k, int64_t b, float* a, Corner* corners, float* mass) {
   const int64_t FP = k.F * k.P;
   const int64_t vq = b / k.H, v = vq / k.Lq;
-  const float* lg = k.logits + b * FP;
-  float mx = lg[0];
-  for (int64_t i = 1; i < FP; ++i) mx = std::max(mx, lg[i]);
-  float sum = 0;
-  for (int64_t i = 0; i < FP; ++i) {
-    a[i] = std::exp(lg[i] - mx);
-    sum += a[i];
-  }
-  for (int64_t i = 0; i < FP; ++i) a[i] /= sum;
+  bag_softmax(k.logits + b * FP, FP, a);
 
   const int64_t cf = k.cf, cr = k.cr;
   int64_t n = 0;
@@ -347,13 +350,7 @@ MVPD_SIMD_CLONES
 int64_t projattn_refs(const ProjAttnCpu& k, int64_t b, float* a, CornerRef* corners, float* mass) {
   const int64_t FP = k.F * k.P;
   const int64_t vq = b / k.H, v = vq / k.Lq;
-  const float* lg = k.logits + b * FP;
-  float mx = lg[0];
-  for (int64_t i = 1; i < FP; ++i) mx = std::max(mx, lg[i]);
-  float sum = 0;
-  for (int64_t i = 0; i < FP; ++i) a[i] = vector_exp(lg[i] - mx);
-  for (int64_t i = 0; i < FP; ++i) sum += a[i];
-  for (int64_t i = 0; i < FP; ++i) a[i] /= sum;
+  bag_softmax(k.logits + b * FP, FP, a);
   int64_t n = 0;
   float m = 0;
   for (int64_t l = 0; l < k.F; ++l) {
