@@ -413,8 +413,7 @@ void projattn_cpu_projected(const ProjAttnCpu& k, int64_t bags, int64_t V, const
                             const at::Tensor& wr, bool force) {
   const int64_t F = k.F, most = 4 * k.F * k.P, C = wf.size(0), cf = k.cf;
   TORCH_CHECK(k.cr <= 8 && F <= 7,
-              "the projected ProjAttn path takes at most 8 ray channels "
-              "and 7 levels");
+              "the projected ProjAttn path takes at most 8 ray channels and 7 levels");
   auto corner_buf = at::empty({bags * most * 2}, at::kInt);  // CornerRef is 8 bytes
   auto counts_buf = at::empty({bags}, at::kLong);
   auto mass_buf = at::empty({bags}, at::kFloat);
@@ -1203,8 +1202,7 @@ at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
     auto qk = dense(tgt + query_pos, in_w.slice(0, 0, 2 * C), in_b.slice(0, 0, 2 * C))
                   .reshape({Q, 2 * C})
                   .contiguous();
-    auto v =
-        at::linear(tgt, in_w.slice(0, 2 * C), in_b.slice(0, 2 * C)).reshape({Q, C}).contiguous();
+    auto v = dense(tgt, in_w.slice(0, 2 * C), in_b.slice(0, 2 * C)).reshape({Q, C}).contiguous();
     auto out = at::empty({1, Q, C}, fopts);
     self_attention_cpu(qk.data_ptr<float>(), v.data_ptr<float>(), Q, H, hd,
                        static_cast<float>(std::sqrt(static_cast<double>(hd))),
@@ -1220,8 +1218,9 @@ at::Tensor MvPNetwork::decoder_layer(int layer, const at::Tensor& tgt_in,
     auto k = at::linear(qk, in_w.slice(0, C, 2 * C), in_b.slice(0, C, 2 * C))
                  .view({Q, H, hd})
                  .transpose(0, 1);
-    auto v =
-        dense(tgt, in_w.slice(0, 2 * C), in_b.slice(0, 2 * C)).view({Q, H, hd}).transpose(0, 1);
+    auto v = at::linear(tgt, in_w.slice(0, 2 * C), in_b.slice(0, 2 * C))
+                 .view({Q, H, hd})
+                 .transpose(0, 1);
     q = q / std::sqrt(static_cast<double>(hd));
     auto attn = dropout(at::softmax(at::bmm(q, k.transpose(-2, -1)), -1));
     auto out = at::bmm(attn, v).transpose(0, 1).contiguous().view({1, Q, C});

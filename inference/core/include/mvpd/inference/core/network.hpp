@@ -101,14 +101,15 @@ class MvPNetwork {
   // (measured against the fixture in tests/inference/test_parity.cpp):
   //  - fast (default): stride-2 k4 ConvTranspose2d as four 2x2 polyphase convolutions (which run
   //    on oneDNN instead of LibTorch's im2col + BLAS transposed-conv path), and ProjAttn's rayconv
-  //    applied after the bilinear sampling (sample(Wx + b) = W sample(x) + b sample(1)), so the
-  //    linear runs on the V*Q*H sampled vectors instead of on every pixel of every level; the
-  //    attention-weighted bilinear gather itself is one embedding_bag over pixel-major rows;
+  //    applied after the bilinear sampling (sample(Wx + b) = W sample(x) + b sample(1)), or on the
+  //    CPU to the touched pixels only (set_rayconv_order), never on every pixel of every level;
+  //    the attention-weighted bilinear gather itself is one embedding_bag over pixel-major rows;
   //  - literal: the authors' operation order (conv_transpose2d; rayconv on all pixels).
   void set_literal_order(bool literal) { literal_ = literal; }
-  // Fast order on the CPU: ProjAttn's bilinear gathers run in one fused loop (network.cpp's
-  // gather_bags_cpu) instead of ATen's index arithmetic + embedding_bag, which other devices
-  // use. Off: the ATen ops on the CPU too (tests compare the two).
+  // Fast order on the CPU in float32: ProjAttn's gathers, the camera projection and the
+  // self-attention run as fused loops (network.cpp) and the linears above 20480 inputs as oneDNN
+  // 1x1 convolutions, instead of ATen's index arithmetic + embedding_bag, bmm and linear, which
+  // other devices use. Off: the ATen ops on the CPU too (tests compare the two).
   void set_fused_cpu_kernels(bool fused) { fused_cpu_ = fused; }
   // Fused CPU kernels, where ProjAttn's rayconv runs: before the sampling on the pixels the layer
   // touches (the authors' order; each sampled corner then reads one head's channels), after it
