@@ -3,6 +3,7 @@
 # LibTorch-free on purpose: it depends only on mvpd::base and nlohmann_json, so evaluation builds
 # and tests on machines without the network.
 add_library(mvpd_evaluation
+  src/breakdown.cpp
   src/numpy_sum.cpp
   src/panoptic.cpp
   src/pcp.cpp

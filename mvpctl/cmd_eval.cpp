@@ -13,6 +13,7 @@
 
 #include "commands.hpp"
 #include "mvpd/cli/output.hpp"
+#include "mvpd/evaluation/breakdown.hpp"
 #include "mvpd/evaluation/input.hpp"
 #include "mvpd/evaluation/panoptic.hpp"
 #include "mvpd/evaluation/pcp.hpp"
@@ -172,6 +173,11 @@ void run_eval(const EvalArgs& a) {
     const ev::PanopticMetrics metrics = run_panoptic(a, *input);
     doc = ev::to_json(metrics, a.entries);
     table = ev::format_table(metrics);
+    auto breakdown =
+        ev::pose_breakdown(input->frames, metrics, panoptic_options(a).mpjpe_threshold_mm);
+    if (!breakdown.ok()) fail(breakdown.error(), a.input);
+    doc["breakdown"] = ev::to_json(*breakdown);
+    table += ev::format_table(*breakdown);
   } else {
     const ev::PcpMetrics metrics = run_pcp(a, *input);
     doc = ev::to_json(metrics);

@@ -245,6 +245,59 @@ std::string format_table(const TrackingMetrics& m) {
   return out.str();
 }
 
+nlohmann::json to_json(const PoseBreakdown& b) {
+  nlohmann::json joints = nlohmann::json::array(), widths = nlohmann::json::array();
+  for (double v : b.per_joint_mm) joints.push_back(finite_or_null(v));
+  for (const WidthResult& w : b.widths) {
+    widths.push_back({{"name", w.name},
+                      {"pred_mm", finite_or_null(w.pred_mm)},
+                      {"gt_mm", finite_or_null(w.gt_mm)},
+                      {"ratio", finite_or_null(w.ratio)},
+                      {"count", w.count}});
+  }
+  return {{"matched", b.matched},
+          {"gt_persons", b.gt_persons},
+          {"kept_rows", b.kept_rows},
+          {"rows_per_gt_person", finite_or_null(b.rows_per_gt_person)},
+          {"centre_error_mm", finite_or_null(b.centre_error_mm)},
+          {"centred_mpjpe_mm", finite_or_null(b.centred_mpjpe_mm)},
+          {"mean_offset_mm",
+           {finite_or_null(b.mean_offset_mm[0]), finite_or_null(b.mean_offset_mm[1]),
+            finite_or_null(b.mean_offset_mm[2])}},
+          {"per_joint_mm", joints},
+          {"widths", widths}};
+}
+
+std::string format_table(const PoseBreakdown& b) {
+  std::ostringstream out;
+  out << "\nWhere the error of the " << count(b.matched, "matched person", "matched persons")
+      << " comes from:\n";
+  out << "  centre (mean of the joints) " << fixed(b.centre_error_mm, 0, 1)
+      << " mm off; shape, once centred, " << fixed(b.centred_mpjpe_mm, 0, 1)
+      << " mm; mean offset x " << fixed(b.mean_offset_mm[0], 0, 1) << ", y "
+      << fixed(b.mean_offset_mm[1], 0, 1) << ", z " << fixed(b.mean_offset_mm[2], 0, 1) << " mm\n";
+  out << "  kept rows per GT person " << fixed(b.rows_per_gt_person, 0, 2) << " (" << b.kept_rows
+      << " for " << b.gt_persons << ")\n";
+  const auto& names = panoptic15_joint_names();
+  out << "  per joint (mm):";
+  for (std::size_t j = 0; j < b.per_joint_mm.size(); ++j) {
+    out << (j ? ", " : " ")
+        << (b.per_joint_mm.size() == names.size() ? names[j] : std::to_string(j)) << " "
+        << fixed(b.per_joint_mm[j], 0, 1);
+  }
+  out << "\n";
+  if (!b.widths.empty()) {
+    out << "  widths, predicted / true mm (ratio):";
+    for (std::size_t w = 0; w < b.widths.size(); ++w) {
+      const WidthResult& r = b.widths[w];
+      out << (w ? ", " : " ") << r.name << " " << fixed(r.pred_mm, 0, 0) << " / "
+          << fixed(r.gt_mm, 0, 0) << " (" << fixed(r.ratio, 0, 3) << ")";
+    }
+    out << "\n";
+  }
+  return out.str();
+}
+
 std::string format_sweep(const std::vector<PanopticSweepPoint>& points) {
   std::ostringstream out;
   out << "Confidence sweep (a row is kept iff score > T):\n\n";

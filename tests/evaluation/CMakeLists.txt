@@ -7,7 +7,8 @@ add_executable(evaluation_tests
   cli_test.cpp
   worked_example_test.cpp
   tracking_test.cpp
-  tracking_cli_test.cpp)
+  tracking_cli_test.cpp
+  breakdown_test.cpp)
 target_link_libraries(evaluation_tests PRIVATE mvpd::evaluation mvpd_test_support
   nlohmann_json::nlohmann_json)
 mvpd_test_paths(evaluation_tests)

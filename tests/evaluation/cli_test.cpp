@@ -52,6 +52,10 @@ TEST(Cli, PanopticFixture) {
   for (const char* key : {"ap", "recall", "mpjpe_mm", "recall_500mm"}) {
     EXPECT_LE(max_abs_diff(ours.at("metrics").at(key), expected.at(key)), 1e-9) << key;
   }
+  // The breakdown describes the MPJPE's own matches, in the table and the JSON.
+  EXPECT_NE(r.out.find("kept rows per GT person"), std::string::npos) << r.out;
+  EXPECT_EQ(ours.at("breakdown").at("matched"), ours.at("counts").at("mpjpe_matched"));
+  EXPECT_EQ(ours.at("breakdown").at("widths").size(), 6u);
 }
 
 // Catches Shelf-style input evaluated with the wrong protocol.

@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "mvpd/evaluation/breakdown.hpp"
 #include "mvpd/evaluation/frames.hpp"
 #include "mvpd/evaluation/panoptic.hpp"
 #include "mvpd/evaluation/pcp.hpp"
@@ -29,12 +30,20 @@ nlohmann::json to_json(const PcpMetrics& metrics);
 // written as null.
 nlohmann::json to_json(const TrackingMetrics& metrics);
 
+// {"matched", "gt_persons", "kept_rows", "rows_per_gt_person", "centre_error_mm",
+// "centred_mpjpe_mm", "mean_offset_mm": [x, y, z], "per_joint_mm": [...], "widths": [{name,
+// pred_mm, gt_mm, ratio, count}]}; NaN written as null.
+nlohmann::json to_json(const PoseBreakdown& breakdown);
+
 // The layout of the MvP paper's tables: AP25..AP150, Recall@500 and MPJPE (percent, mm), then
 // recall per threshold; or PCP per bone group and actor with the average.
 std::string format_table(const PanopticMetrics& metrics);
 std::string format_table(const PcpMetrics& metrics, Style style);
 // MOTA, MOTP, IDF1, IDP, IDR and the counts on one line each, then the jitter.
 std::string format_table(const TrackingMetrics& metrics);
+// The breakdown under the Panoptic table: centre and shape error, offset per axis, rows per
+// person, error per joint (named for 15 joints) and the widths across the body.
+std::string format_table(const PoseBreakdown& breakdown);
 
 // One line per confidence threshold T of a sweep (rows kept iff score > T).
 struct PanopticSweepPoint {
