@@ -253,3 +253,86 @@ TEST(Criterion, SetCriterionHandValues) {
   cfg.aux_loss = false;
   EXPECT_NEAR(tr::compute_losses(out, target, {}, model, cfg).total.item<double>(), 2 * ce, 1e-4);
 }
+
+namespace {
+
+// A camera at `eye` looking at `target` (z up), 640x480, f = 500 px, with `k1` radial distortion.
+inf::ViewInput look_at(std::array<double, 3> eye, std::array<double, 3> target, double k1) {
+  auto sub = [](auto a, auto b) {
+    return std::array<double, 3>{a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+  };
+  auto norm = [](std::array<double, 3> a) {
+    const double n = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+    return std::array<double, 3>{a[0] / n, a[1] / n, a[2] / n};
+  };
+  auto cross = [](auto a, auto b) {
+    return std::array<double, 3>{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                                 a[0] * b[1] - a[1] * b[0]};
+  };
+  const auto z = norm(sub(target, eye));
+  const auto x = norm(cross(z, std::array<double, 3>{0, 0, 1}));
+  const auto y = cross(z, x);
+  inf::ViewInput v;
+  v.camera.R = {x, y, z};
+  v.camera.T = eye;
+  v.camera.fx = v.camera.fy = 500;
+  v.camera.cx = 320;
+  v.camera.cy = 240;
+  v.camera.k = {k1, 0, 0};
+  v.camera.width = 640;
+  v.camera.height = 480;
+  v.affine = inf::official_affine(640, 480, 256, 192);
+  return v;
+}
+
+}  // namespace
+
+// Catches a triangulation that does not invert the projection (rotation, affine, distortion or
+// heatmap scale wrong): Gaussians at the exact projections of three joints in four views, one
+// of them distorted, triangulate to within the quarter-pixel rounding (1 heatmap pixel is 10
+// raw pixels, ~80 mm at 4 m); and one view's peak moved 6 heatmap pixels away pulls the
+// all-views point far off while the consensus drops that view.
+TEST(Criterion, TriangulatedPeakErrors) {
+  std::vector<inf::ViewInput> views{
+      look_at({4000, 0, 1500}, {0, 0, 1000}, 0.0), look_at({0, 4000, 1500}, {0, 0, 1000}, -0.1),
+      look_at({-4000, 0, 1500}, {0, 0, 1000}, 0.0), look_at({0, -4000, 1500}, {0, 0, 1000}, 0.0)};
+  const auto gt =
+      at::tensor({0.0, 0.0, 1000.0, 300.0, -200.0, 1500.0, -250.0, 150.0, 300.0}, at::kDouble)
+          .view({1, 3, 3});
+  const int64_t J = 3, h = 48, w = 64;
+  const double input_per_heat = 4.0;
+  std::vector<at::Tensor> heat, xs, ys;
+  for (const auto& v : views) {
+    auto uv = tr::project_pose(gt.view({J, 3}), v.camera);  // raw pixels
+    const auto& a = v.affine;
+    auto u = uv.select(1, 0), q = uv.select(1, 1);
+    auto hx = ((a[0] * u + a[1] * q + a[2]) / input_per_heat).to(at::kFloat).view({1, J});
+    auto hy = ((a[3] * u + a[4] * q + a[5]) / input_per_heat).to(at::kFloat).view({1, J});
+    auto gx = at::arange(w, at::kFloat).view({1, 1, w}),
+         gy = at::arange(h, at::kFloat).view({1, h, 1});
+    heat.push_back(
+        at::exp(-((gx - hx.view({J, 1, 1})).pow(2) + (gy - hy.view({J, 1, 1})).pow(2)) / 8.0));
+    xs.push_back(hx);
+    ys.push_back(hy);
+  }
+  tr::TriangulatedPeakErrors exact;
+  tr::add_triangulated_peak_errors(heat, xs, ys, views, input_per_heat, gt, 8, 4.0, exact);
+  ASSERT_EQ(exact.all_views.count, (std::vector<std::int64_t>{1, 1, 1}));
+  for (int j = 0; j < J; ++j) {
+    EXPECT_LT(exact.all_views.error_sum[j], 25.0) << j;
+    EXPECT_EQ(exact.consensus.views[j], 4) << j;  // every view agrees
+  }
+  EXPECT_LT(tr::triangulated_median_mm(exact.all_views, -1), 25.0);
+
+  // View 0's joint 0 peak moved 6 heatmap pixels to the right.
+  auto moved = heat;
+  const double px = xs[0][0][0].item<double>(), py = ys[0][0][0].item<double>();
+  auto gx = at::arange(w, at::kFloat).view({1, w}), gy = at::arange(h, at::kFloat).view({h, 1});
+  moved[0] = heat[0].clone();
+  moved[0][0] = at::exp(-((gx - (px + 6)).pow(2) + (gy - py).pow(2)) / 8.0);
+  tr::TriangulatedPeakErrors off;
+  tr::add_triangulated_peak_errors(moved, xs, ys, views, input_per_heat, gt, 8, 4.0, off);
+  EXPECT_GT(off.all_views.error_sum[0], 100.0);
+  EXPECT_LT(off.consensus.error_sum[0], 25.0);
+  EXPECT_EQ(off.consensus.views[0], 3);
+}

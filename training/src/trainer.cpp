@@ -60,7 +60,20 @@ struct EpochSums {
   double loss = 0, ce = 0, perjoint = 0, perprojection = 0, class_error = 0, cardinality = 0,
          mpjpe = 0, seconds = 0;
   std::int64_t count = 0, mpjpe_count = 0;
-  HeatmapPeakErrors peaks;  // backbone stage: the 2-D head's peak errors
+  HeatmapPeakErrors peaks;              // backbone stage: the 2-D head's peak errors
+  TriangulatedPeakErrors triangulated;  // backbone stage: the joints triangulated from them
+  static nlohmann::json sums_json(const TriangulatedPeakErrors::Sums& t) {
+    return {
+        {"error", t.error_sum}, {"count", t.count}, {"views", t.views}, {"histogram", t.histogram}};
+  }
+  static TriangulatedPeakErrors::Sums sums_from(const nlohmann::json& j) {
+    TriangulatedPeakErrors::Sums t;
+    t.error_sum = j.value("error", std::vector<double>{});
+    t.count = j.value("count", std::vector<std::int64_t>{});
+    t.views = j.value("views", std::vector<std::int64_t>{});
+    t.histogram = j.value("histogram", std::vector<std::int64_t>{});
+    return t;
+  }
   nlohmann::json to_json() const {
     return {{"loss", loss},
             {"ce", ce},
@@ -78,7 +91,9 @@ struct EpochSums {
             {"peak_swapped", peaks.swapped},
             {"peak_same_side_error", peaks.same_side_error_sum},
             {"peak_swapped_error", peaks.swapped_error_sum},
-            {"peak_histogram", peaks.histogram}};
+            {"peak_histogram", peaks.histogram},
+            {"triangulated", sums_json(triangulated.all_views)},
+            {"triangulated_consensus", sums_json(triangulated.consensus)}};
   }
   static EpochSums from_json(const nlohmann::json& j) {
     EpochSums s;
@@ -100,6 +115,9 @@ struct EpochSums {
     s.peaks.same_side_error_sum = j.value("peak_same_side_error", std::vector<double>{});
     s.peaks.swapped_error_sum = j.value("peak_swapped_error", std::vector<double>{});
     s.peaks.histogram = j.value("peak_histogram", std::vector<std::int64_t>{});
+    s.triangulated.all_views = sums_from(j.value("triangulated", nlohmann::json::object()));
+    s.triangulated.consensus =
+        sums_from(j.value("triangulated_consensus", nlohmann::json::object()));
     return s;
   }
 };
@@ -436,8 +454,12 @@ class Run {
     const int64_t h = heat.size(2), w = heat.size(3);
     const double heat_per_input = static_cast<double>(w) / model_.image_width;
     const auto mirror = joint_mirror(static_cast<int>(J));
+    std::vector<at::Tensor> maps, xs, ys;
     for (std::size_t v = 0; v < views_.size(); ++v) {
       auto [hx, hy] = heatmap_coords(tgt, v, h, w);
+      maps.push_back(heat[static_cast<int64_t>(v)]);
+      xs.push_back(hx.view({G, J}));
+      ys.push_back(hy.view({G, J}));
       // Raw-image pixels per heatmap pixel: the crop's scale (the affine has no shear).
       const auto& A = views_[v].affine;
       const double raw_per_heat =
@@ -446,6 +468,8 @@ class Run {
                               kPeakSearch, 2 * opt_.heatmap_sigma, raw_per_heat,
                               1.0 / heat_per_input, mirror, sums_.peaks);
     }
+    add_triangulated_peak_errors(maps, xs, ys, views_, 1.0 / heat_per_input, tgt.joints_mm,
+                                 kPeakSearch, 2 * opt_.heatmap_sigma, sums_.triangulated);
   }
 
   // PoseResNet's 2-D head on the last deconv (BatchNorm + ReLU + final_layer) and
@@ -566,6 +590,33 @@ class Run {
             {"heatmap_peak_swapped_error_input_px_per_joint", swapped_error}};
   }
 
+  // The joints triangulated from the peaks, from all views and from the consensus: mean and
+  // median error (mm) overall and per joint, how many and from how many views on average.
+  nlohmann::json triangulated_metrics() const {
+    nlohmann::json out;
+    const auto add = [&](const std::string& prefix, const TriangulatedPeakErrors::Sums& t) {
+      std::vector<double> mean, median;
+      double error = 0, count = 0, views = 0;
+      for (std::size_t j = 0; j < t.error_sum.size(); ++j) {
+        const double c = j < t.count.size() ? static_cast<double>(t.count[j]) : 0.0;
+        mean.push_back(c > 0 ? t.error_sum[j] / c : 0.0);
+        median.push_back(triangulated_median_mm(t, static_cast<int>(j)));
+        error += t.error_sum[j];
+        count += c;
+        views += j < t.views.size() ? static_cast<double>(t.views[j]) : 0.0;
+      }
+      out[prefix + "_error_mm"] = count > 0 ? error / count : 0.0;
+      out[prefix + "_median_mm"] = triangulated_median_mm(t, -1);
+      out[prefix + "_error_mm_per_joint"] = mean;
+      out[prefix + "_median_mm_per_joint"] = median;
+      out[prefix + "_joints"] = count;
+      out[prefix + "_views_per_joint"] = count > 0 ? views / count : 0.0;
+    };
+    add("heatmap_triangulated", sums_.triangulated.all_views);
+    add("heatmap_triangulated_consensus", sums_.triangulated.consensus);
+    return out;
+  }
+
   Status end_epoch(int epoch, double lr) {
     const double n = std::max<std::int64_t>(1, sums_.count);
     if (backbone_stage()) {
@@ -578,6 +629,7 @@ class Run {
           {"lr", lr},
           {"iterations_per_s", sums_.seconds > 0 ? sums_.count / sums_.seconds : 0}};
       j.update(peak_metrics());
+      j.update(triangulated_metrics());
       sums_ = EpochSums{};
       return append_line(fs::path(opt_.out_dir) / "metrics.jsonl", j.dump());
     }

@@ -100,6 +100,44 @@ void add_heatmap_peak_errors(const at::Tensor& heat, const at::Tensor& x, const 
                              int search, double hit_radius, double scale, double input_scale,
                              const std::vector<int>& mirror, HeatmapPeakErrors& into);
 
+// The joints triangulated from the heatmap peaks of every view: what a classical 2-D-then-3-D
+// pipeline would make of the same heatmaps, so that the decoder's error can be set against what
+// its features hold. For every ground-truth joint inside the map of at least two views, in each
+// such view the peak of its heatmap within `search` heatmap pixels of its projection (moved a
+// quarter pixel towards the higher neighbour on each axis, as SimpleBaselines' get_final_preds
+// does), taken back to raw-image pixels and undistorted; then the linear least-squares point of
+// those rays (DLT) from all of them, and from the consensus, as RANSAC over view pairs: the
+// point of a pair, the views that reproject within `inlier_heat_px` of their peaks, the pair
+// with the most such views, then the point of those (a peak on an occluded or mirrored joint
+// pulls a plain least-squares point far off). Errors are to the ground-truth joint, in mm.
+struct TriangulatedPeakErrors {
+  static constexpr double kHistogramBinMm = 2.0;
+  static constexpr int kHistogramBins = 500;  // to 1000 mm, then one overflow bin
+  struct Sums {
+    std::vector<double> error_sum;        // [J] mm
+    std::vector<std::int64_t> count;      // [J] joints triangulated
+    std::vector<std::int64_t> views;      // [J] views used, summed (per joint: / count)
+    std::vector<std::int64_t> histogram;  // [J * (kHistogramBins + 1)]
+  };
+  Sums all_views, consensus;
+};
+
+// heat[v] [J, h, w] of view v; x[v], y[v] [G, J] (float32, CPU) the exact joint positions in
+// heatmap pixels; `input_per_heat` the model's input pixels per heatmap pixel; each view's
+// camera and raw-image -> input affine; gt_mm [G, J, 3]. Adds to `into` (vectors sized for J on
+// first use). At most 16 views (more: nothing is added). Errors: none (a joint whose rays are
+// degenerate is skipped).
+void add_triangulated_peak_errors(const std::vector<at::Tensor>& heat,
+                                  const std::vector<at::Tensor>& x,
+                                  const std::vector<at::Tensor>& y,
+                                  const std::vector<inference::ViewInput>& views,
+                                  double input_per_heat, const at::Tensor& gt_mm, int search,
+                                  double inlier_heat_px, TriangulatedPeakErrors& into);
+
+// The median of `joint` (-1: all joints) from the histogram: the centre of the bin holding the
+// lower median, the histogram's end when that is the overflow bin, 0 when nothing was counted.
+double triangulated_median_mm(const TriangulatedPeakErrors::Sums& errors, int joint);
+
 // The median error at the model's input size of `joint` (-1: all joints together), from the
 // histogram: the centre of the bin holding the lower median, kHistogramMaxPx when that is the
 // overflow bin, 0 when nothing was counted.
