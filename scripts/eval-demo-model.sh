@@ -26,6 +26,12 @@ run() {  # name, predict flags...
 }
 
 run mixed-1to3 --random-scenes 3 --scene-seed 1000
+# The same rows at the demo's score threshold (config/examples/demo.yaml): what the daemon hands
+# the tracker; the breakdown's "kept rows per GT person" counts its duplicates.
+demo_threshold="$(sed -n 's/^ *score_threshold: *\([0-9.]*\).*/\1/p' "$here/config/examples/demo.yaml")"
+echo "== mixed-1to3 at the demo's score threshold $demo_threshold"
+"$mvpctl" eval "$out/mixed-1to3.frames.json" --threshold "$demo_threshold" --threshold-all-rows \
+  --json "$out/mixed-1to3-demo-threshold.metrics.json"
 for p in 1 2 3 4; do
   run "persons-$p" --persons "$p" --scene-seed $((2000 + p)) --frame-stride 7
 done
