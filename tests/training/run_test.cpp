@@ -342,7 +342,8 @@ TEST(TrainRun, BackboneTrainsUnlessFrozen) {
 // (they must be saved unchanged) or leaves the head the MvP graph skips untrained (final_layer
 // and the last deconv's BatchNorm must move), BatchNorm that does not update its running
 // statistics in training mode, a resume that silently switches stage, and per-epoch 2-D peak
-// errors that are missing, out of their window's range or not per joint.
+// errors (and their triangulation) that are missing, out of their window's range or not per
+// joint.
 TEST(TrainRun, BackboneStageLearnsHeatmapsOnly) {
   auto cfg = inf::load_official_config(kData + "/tiny-model.yaml");
   ASSERT_TRUE(cfg.ok()) << cfg.error().message;
@@ -397,6 +398,16 @@ TEST(TrainRun, BackboneStageLearnsHeatmapsOnly) {
       EXPECT_LE(j.at("heatmap_peak_median_input_px").get<double>(),
                 8 * std::sqrt(2.0) * kTinyInputPerHeatmapPixel + 0.125)
           << line;
+      // The peaks triangulated: every joint the two views see, from both (the consensus of two
+      // views is the pair), per joint.
+      for (const char* prefix : {"heatmap_triangulated", "heatmap_triangulated_consensus"}) {
+        SCOPED_TRACE(prefix);
+        const std::string p(prefix);
+        EXPECT_GT(j.at(p + "_joints").get<double>(), 0.0) << line;
+        EXPECT_DOUBLE_EQ(j.at(p + "_views_per_joint").get<double>(), 2.0) << line;
+        EXPECT_GT(j.at(p + "_error_mm").get<double>(), 0.0) << line;
+        EXPECT_EQ(j.at(p + "_median_mm_per_joint").size(), 15u) << line;
+      }
     }
     ASSERT_EQ(peak.size(), 10u);
     // The search window is 8 heatmap pixels each way: at most 8 * sqrt(2) heatmap pixels, in
