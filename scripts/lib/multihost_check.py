@@ -175,8 +175,11 @@ def cmd_compare(a):
             matched += len(pa)
             continue
         if a.same_persons and len(pa) != len(pb):
+            # The scores tell a detection that crossed the threshold from frames that differ.
+            def scores(persons):
+                return sorted(round(p.get("score", math.nan), 6) for p in persons)
             fail(f"frame at stamp {stamp}: {len(pa)} persons in {a.a} ({a.rig_a}), {len(pb)} in "
-                 f"{a.b} ({a.rig_b})")
+                 f"{a.b} ({a.rig_b}); scores {scores(pa)} against {scores(pb)}")
         for x in pa:
             persons += 1
             d = min((mean_mm(x, y) for y in pb), default=math.inf)
