@@ -86,6 +86,12 @@ Status plot_metrics(const std::string& metrics_jsonl, const std::string& png_pat
           titles.insert(titles.begin() + 3, {"2-D peak error, median (model input px)",
                                              "peaks nearer the mirror joint (fraction)"});
         }
+        if (j.contains("heatmap_triangulated_consensus_median_mm")) {
+          keys.insert(keys.end() - 2, {"heatmap_triangulated_consensus_median_mm",
+                                       "heatmap_triangulated_consensus_error_mm"});
+          titles.insert(titles.end() - 2, {"peaks triangulated (consensus): median error (mm)",
+                                           "peaks triangulated (consensus): mean error (mm)"});
+        }
       }
       if (ys.empty()) ys.resize(keys.size());
       x.push_back(j.at("epoch").get<double>());
