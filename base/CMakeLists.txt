@@ -1,5 +1,6 @@
 # mvpd::base — what every module uses: Result/Error and the exit-code table, diagnostics, logging
-# (spdlog), UniqueFd, input-file hygiene (input_file.hpp), atomic file writes, the monotonic clock. spdlog is its only dependency, so
+# (spdlog), UniqueFd, input-file hygiene (input_file.hpp), atomic file writes, the monotonic clock,
+# the Panoptic-15 joint table (panoptic15.hpp). spdlog is its only dependency, so
 # the installed client package (transport) needs nothing else of ours.
 add_library(mvpd_base src/log.cpp src/diagnostics.cpp src/atomic_file.cpp src/assignment.cpp
   src/input_file.cpp)

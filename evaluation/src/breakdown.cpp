@@ -5,22 +5,30 @@
 #include <limits>
 #include <set>
 
+#include "mvpd/base/panoptic15.hpp"
+
 namespace mvpd::evaluation {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
+// The widths across the body: each left joint of Panoptic-15 and its mirror.
 struct Pair {
-  const char* name;
+  std::string name;  // "shoulders" for l_shoulder / r_shoulder
   std::size_t left, right;
 };
-// Panoptic-15: 3-8 l-shoulder .. l-ankle, 9-14 r-shoulder .. r-ankle.
-constexpr std::array<Pair, 6> kWidthPairs{{{"shoulders", 3, 9},
-                                           {"elbows", 4, 10},
-                                           {"wrists", 5, 11},
-                                           {"hips", 6, 12},
-                                           {"knees", 7, 13},
-                                           {"ankles", 8, 14}}};
+const std::vector<Pair>& width_pairs() {
+  static const std::vector<Pair> pairs = [] {
+    std::vector<Pair> p;
+    for (std::size_t j = 0; j < kPanoptic15Joints; ++j) {
+      const std::string name = kPanoptic15JointNames[j];
+      if (kPanoptic15Mirror[j] > static_cast<int>(j) && name.rfind("l_", 0) == 0)
+        p.push_back({name.substr(2) + "s", j, static_cast<std::size_t>(kPanoptic15Mirror[j])});
+    }
+    return p;
+  }();
+  return pairs;
+}
 
 double distance(const Point3& a, const Point3& b) {
   const double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
@@ -32,13 +40,6 @@ bool visible(const GtPerson& g, std::size_t j) {
 }
 
 }  // namespace
-
-const std::vector<std::string>& panoptic15_joint_names() {
-  static const std::vector<std::string> names{
-      "neck",    "nose",       "mid-hip", "l-shoulder", "l-elbow", "l-wrist", "l-hip",  "l-knee",
-      "l-ankle", "r-shoulder", "r-elbow", "r-wrist",    "r-hip",   "r-knee",  "r-ankle"};
-  return names;
-}
 
 Result<PoseBreakdown> pose_breakdown(const std::vector<Frame>& frames,
                                      const PanopticMetrics& metrics, double mpjpe_threshold_mm) {
@@ -61,8 +62,9 @@ Result<PoseBreakdown> pose_breakdown(const std::vector<Frame>& frames,
 
   std::size_t joints = 0;
   std::vector<double> joint_sum;
-  std::array<double, kWidthPairs.size()> pred_width{}, gt_width{};
-  std::array<std::size_t, kWidthPairs.size()> width_count{};
+  const auto& pairs = width_pairs();
+  std::vector<double> pred_width(pairs.size()), gt_width(pairs.size());
+  std::vector<std::size_t> width_count(pairs.size());
   double centre_sum = 0.0, centred_sum = 0.0;
   Point3 offset_sum{0.0, 0.0, 0.0};
   std::size_t offset_count = 0;
@@ -126,9 +128,9 @@ Result<PoseBreakdown> pose_breakdown(const std::vector<Frame>& frames,
     }
     centred_sum += shape / static_cast<double>(n);
     ++b.matched;
-    if (joints == 15) {
-      for (std::size_t w = 0; w < kWidthPairs.size(); ++w) {
-        const Pair& q = kWidthPairs[w];
+    if (joints == kPanoptic15Joints) {
+      for (std::size_t w = 0; w < pairs.size(); ++w) {
+        const Pair& q = pairs[w];
         if (!visible(g, q.left) || !visible(g, q.right)) continue;
         pred_width[w] += distance(p.joints_mm[q.left], p.joints_mm[q.right]);
         gt_width[w] += distance(g.joints_mm[q.left], g.joints_mm[q.right]);
@@ -145,10 +147,10 @@ Result<PoseBreakdown> pose_breakdown(const std::vector<Frame>& frames,
   for (std::size_t j = 0; j < joints; ++j)
     b.per_joint_mm[j] =
         b.per_joint_count[j] ? joint_sum[j] / static_cast<double>(b.per_joint_count[j]) : kNaN;
-  if (joints == 15) {
-    for (std::size_t w = 0; w < kWidthPairs.size(); ++w) {
+  if (joints == kPanoptic15Joints) {
+    for (std::size_t w = 0; w < pairs.size(); ++w) {
       WidthResult r;
-      r.name = kWidthPairs[w].name;
+      r.name = pairs[w].name;
       r.count = width_count[w];
       const double c = static_cast<double>(r.count);
       r.pred_mm = r.count ? pred_width[w] / c : kNaN;

@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <sstream>
 
+#include "mvpd/base/panoptic15.hpp"
+
 namespace mvpd::evaluation {
 namespace {
 
@@ -278,12 +280,12 @@ std::string format_table(const PoseBreakdown& b) {
       << fixed(b.mean_offset_mm[1], 0, 1) << ", z " << fixed(b.mean_offset_mm[2], 0, 1) << " mm\n";
   out << "  kept rows per GT person " << fixed(b.rows_per_gt_person, 0, 2) << " (" << b.kept_rows
       << " for " << b.gt_persons << ")\n";
-  const auto& names = panoptic15_joint_names();
   out << "  per joint (mm):";
   for (std::size_t j = 0; j < b.per_joint_mm.size(); ++j) {
     out << (j ? ", " : " ")
-        << (b.per_joint_mm.size() == names.size() ? names[j] : std::to_string(j)) << " "
-        << fixed(b.per_joint_mm[j], 0, 1);
+        << (b.per_joint_mm.size() == kPanoptic15Joints ? kPanoptic15JointNames[j]
+                                                       : std::to_string(j))
+        << " " << fixed(b.per_joint_mm[j], 0, 1);
   }
   out << "\n";
   if (!b.widths.empty()) {

@@ -10,6 +10,7 @@
 #include <opencv2/core.hpp>
 
 #include "mvpd/base/assignment.hpp"
+#include "mvpd/base/panoptic15.hpp"
 
 namespace mvpd::training {
 namespace {
@@ -23,6 +24,20 @@ at::Tensor space_tensor(const std::array<double, 3>& v, const at::TensorOptions&
 template <typename T>
 void size_to(std::vector<T>& v, std::size_t n) {
   if (v.size() != n) v.assign(n, T{});
+}
+
+// The highest pixel of map [h, w] in the square of `search` pixels each way around the rounded
+// (gx, gy), first in row order on ties.
+std::pair<int64_t, int64_t> window_peak(const at::TensorAccessor<float, 2>& m, int64_t h, int64_t w,
+                                        double gx, double gy, int search) {
+  const int64_t cx = std::lround(gx), cy = std::lround(gy);
+  const int64_t x0 = std::max<int64_t>(0, cx - search), x1 = std::min<int64_t>(w - 1, cx + search);
+  const int64_t y0 = std::max<int64_t>(0, cy - search), y1 = std::min<int64_t>(h - 1, cy + search);
+  int64_t bx = x0, by = y0;
+  for (int64_t yy = y0; yy <= y1; ++yy)
+    for (int64_t xx = x0; xx <= x1; ++xx)
+      if (m[yy][xx] > m[by][bx]) bx = xx, by = yy;
+  return {bx, by};
 }
 
 }  // namespace
@@ -53,15 +68,7 @@ void add_heatmap_peak_errors(const at::Tensor& heat, const at::Tensor& x, const 
     for (int64_t j = 0; j < J; ++j) {
       const double gx = px[g][j], gy = py[g][j];
       if (!inside(gx, gy)) continue;
-      const int64_t cx = std::lround(gx), cy = std::lround(gy);
-      const int64_t x0 = std::max<int64_t>(0, cx - search),
-                    x1 = std::min<int64_t>(w - 1, cx + search);
-      const int64_t y0 = std::max<int64_t>(0, cy - search),
-                    y1 = std::min<int64_t>(h - 1, cy + search);
-      int64_t bx = x0, by = y0;
-      for (int64_t yy = y0; yy <= y1; ++yy)
-        for (int64_t xx = x0; xx <= x1; ++xx)
-          if (m[j][yy][xx] > m[j][by][bx]) bx = xx, by = yy;
+      const auto [bx, by] = window_peak(m[j], h, w, gx, gy, search);
       const double d = std::hypot(bx - gx, by - gy);
       into.error_sum[j] += d * scale;
       ++into.count[j];
@@ -109,13 +116,7 @@ std::array<double, 2> undistort(const inference::ViewCamera& c, double xd, doubl
 // neighbour on each axis.
 std::array<double, 2> refined_peak(const at::TensorAccessor<float, 2>& m, int64_t h, int64_t w,
                                    double gx, double gy, int search) {
-  const int64_t cx = std::lround(gx), cy = std::lround(gy);
-  const int64_t x0 = std::max<int64_t>(0, cx - search), x1 = std::min<int64_t>(w - 1, cx + search);
-  const int64_t y0 = std::max<int64_t>(0, cy - search), y1 = std::min<int64_t>(h - 1, cy + search);
-  int64_t bx = x0, by = y0;
-  for (int64_t yy = y0; yy <= y1; ++yy)
-    for (int64_t xx = x0; xx <= x1; ++xx)
-      if (m[yy][xx] > m[by][bx]) bx = xx, by = yy;
+  const auto [bx, by] = window_peak(m, h, w, gx, gy, search);
   double px = static_cast<double>(bx), py = static_cast<double>(by);
   if (bx > 0 && bx < w - 1) {
     const float d = m[by][bx + 1] - m[by][bx - 1];
@@ -127,10 +128,6 @@ std::array<double, 2> refined_peak(const at::TensorAccessor<float, 2>& m, int64_
   }
   return {px, py};
 }
-
-}  // namespace
-
-namespace {
 
 // One view's observation of a joint: the undistorted normalised ray and the peak in heatmap
 // pixels, for the reprojection test.
@@ -329,9 +326,8 @@ double heatmap_peak_median_px(const HeatmapPeakErrors& errors, int joint) {
 }
 
 std::vector<int> joint_mirror(int num_joints) {
-  if (num_joints != 15) return {};
-  // 0 neck, 1 nose, 2 mid-hip; 3-8 l-shoulder .. l-ankle; 9-14 r-shoulder .. r-ankle.
-  return {-1, -1, -1, 9, 10, 11, 12, 13, 14, 3, 4, 5, 6, 7, 8};
+  if (num_joints != static_cast<int>(kPanoptic15Joints)) return {};
+  return {kPanoptic15Mirror.begin(), kPanoptic15Mirror.end()};
 }
 
 at::Tensor norm_to_mm(const at::Tensor& normalized, const inference::ModelConfig& model) {

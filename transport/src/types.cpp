@@ -3,6 +3,8 @@
 #include "mvpd/transport/synthetic.hpp"
 #include "mvpd/transport/types.hpp"
 
+#include "mvpd/base/panoptic15.hpp"
+
 #include <cmath>
 
 namespace mvpd::transport {
@@ -27,9 +29,7 @@ Skeleton panoptic15_skeleton(const std::string& rig) {
   s.skeleton_id = kSkeletonPanoptic15;
   s.name = "panoptic15";
   // Joint order of the MvP / VoxelPose Panoptic models.
-  s.joint_names = {"neck",    "nose",    "mid_hip", "l_shoulder", "l_elbow",
-                   "l_wrist", "l_hip",   "l_knee",  "l_ankle",    "r_shoulder",
-                   "r_elbow", "r_wrist", "r_hip",   "r_knee",     "r_ankle"};
+  s.joint_names.assign(kPanoptic15JointNames.begin(), kPanoptic15JointNames.end());
   s.bones = {{0, 1},   {0, 2}, {0, 3},  {3, 4}, {4, 5}, {0, 9},   {9, 10},
              {10, 11}, {2, 6}, {2, 12}, {6, 7}, {7, 8}, {12, 13}, {13, 14}};
   return s;

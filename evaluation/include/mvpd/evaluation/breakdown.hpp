@@ -44,8 +44,8 @@ struct PoseBreakdown {
   Point3 mean_offset_mm{0.0, 0.0, 0.0};
   std::vector<double> per_joint_mm;  // mean error of joint j over the matches seeing it
   std::vector<std::size_t> per_joint_count;
-  // Only for the 15 Panoptic joints (neck, nose, mid-hip, l-shoulder .. l-ankle, r-shoulder ..
-  // r-ankle, the order of the authors' Panoptic data and of mvpd's synthetic source).
+  // Only for the 15 Panoptic joints (base/panoptic15.hpp: the order of the authors' Panoptic data
+  // and of mvpd's synthetic source), left to right in that order.
   std::vector<WidthResult> widths;
 };
 
@@ -53,8 +53,5 @@ struct PoseBreakdown {
 // metrics do not belong to these frames (an entry naming a frame, row or GT person they lack).
 Result<PoseBreakdown> pose_breakdown(const std::vector<Frame>& frames,
                                      const PanopticMetrics& metrics, double mpjpe_threshold_mm);
-
-// Names of the 15 Panoptic joints, for the per-joint lines ("neck", "nose", "mid-hip", ...).
-const std::vector<std::string>& panoptic15_joint_names();
 
 }  // namespace mvpd::evaluation
