@@ -22,13 +22,14 @@ add_library(mvpd_inference
   src/cameras.cpp
   src/pipeline.cpp
   src/model_init.cpp
-  src/bench.cpp)
+  src/bench.cpp
+  src/peak_triangulation.cpp)
 add_library(mvpd::inference ALIAS mvpd_inference)
 target_include_directories(mvpd_inference PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(mvpd_inference
-  PUBLIC mvpd::base mvpd::calibration mvpd::inference_model opencv_core
+  PUBLIC mvpd::base mvpd::calibration mvpd::inference_model mvpd::inference_options opencv_core
   PRIVATE mvpd::inference_core yaml-cpp opencv_imgproc opencv_imgcodecs)
 target_compile_options(mvpd_inference PRIVATE -Wall -Wextra -Wno-unused-parameter)
 

@@ -49,6 +49,7 @@ struct PredictArgs {
   bool no_tracking = false;
   std::string raw_output;  // also write the untracked predictions of the same forward passes
   std::vector<std::string> blank_views;  // these cameras are lost (absent views)
+  std::string post = "rig";              // "rig", "none" or "all": the steps after the network
 };
 
 config::RigConfig load_rig(const std::string& path, const std::string& flag) {
@@ -258,6 +259,10 @@ std::unique_ptr<inf::Pipeline> make_pipeline(const PredictArgs& a, config::RigCo
   rig.inference.device = a.device;
   rig.inference.threads = a.threads;
   rig.inference.precision = "fp32";
+  if (a.post != "rig") {
+    rig.inference.refine.enabled = a.post == "all";
+    rig.inference.duplicates.enabled = a.post == "all";
+  }
   auto pipeline = stage::make_inference_pipeline(rig, nullptr);
   if (!pipeline.ok()) fail(pipeline.error());
   return std::move(pipeline).value();
@@ -456,6 +461,12 @@ void add_predict_commands(CLI::App& app) {
                   "these cameras (NAME,...) are lost: their views are absent, as in the daemon "
                   "when a camera stops delivering")
       ->delimiter(',');
+  cmd->add_option("--post", args->post,
+                  "the steps after the network: rig (its inference.heatmap_refinement and "
+                  "inference.duplicates), none (the network's poses) or all (both on, with the "
+                  "rig's settings)")
+      ->check(CLI::IsMember({"rig", "none", "all"}))
+      ->default_val("rig");
   cmd->add_option("--threads", args->threads, "CPU threads (default: all cores)");
   cmd->add_option("--device", args->device, "cpu, cuda or cuda:N")->capture_default_str();
   cmd->add_option("-o,--output", args->output, "frames JSON to write (mvpctl eval FILE)")

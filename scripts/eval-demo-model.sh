@@ -14,13 +14,17 @@ mvpctl="$build/mvpctl/mvpctl"
 rig="${MVPD_EVAL_RIG:-$here/config/examples/synthetic-5cam.yaml}"  # MVPD_EVAL_RIG: e.g. the actors rig
 model="$here/config/examples/models/demo-r18-5view.yaml"
 frames="${MVPD_EVAL_FRAMES:-100}"
+# The steps after the network (mvpctl predict --post): all = the demo's (config/examples/demo.yaml
+# switches on the heatmap refinement and the duplicate suppression with their default
+# settings); none = the network's own poses.
+post="${MVPD_EVAL_POST:-all}"
 mkdir -p "$out"
 
 run() {  # name, predict flags...
   local name="$1"
   shift
   "$mvpctl" predict --config "$rig" --model-config "$model" --checkpoint "$ckpt" \
-    --frames "$frames" --no-tracking "$@" -o "$out/$name.frames.json"
+    --frames "$frames" --no-tracking --post "$post" "$@" -o "$out/$name.frames.json"
   echo "== $name ($*)"
   "$mvpctl" eval "$out/$name.frames.json" --json "$out/$name.metrics.json"
 }

@@ -29,9 +29,14 @@ inference:
   model_config: models/demo-r18-5view.yaml
   checkpoint: models/demo-r18-5view.pth
   device: cpu
-  score_threshold: 0.25      # the demo model scores people and duplicates alike at 0.25-0.35; the
-                             # tracker merges the duplicates (docs/performance.md)
+  score_threshold: 0.25      # the demo model scores people and duplicates alike at 0.25-0.35
   threads: 0
+  # After the network: each joint moved onto the point where the backbone's heatmaps of three or
+  # more views agree (the demo model's joints are ~117 mm off, its heatmap peaks ~2.4 input
+  # pixels), then the duplicates that now share a person's joints dropped. Default settings;
+  # their figures in docs/performance.md (scripts/eval-demo-model.sh).
+  heatmap_refinement: {enabled: true}
+  duplicates: {enabled: true}
 
 # Tuned for the demo model (checked by service.DemoTracking.OnePersonPerSyntheticPerson): it
 # keeps up with the cameras' 10 fps on a quiet 2-core CPU (2026-12-24; ~3 frame sets/s when it

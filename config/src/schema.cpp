@@ -797,6 +797,45 @@ const Table<SyncConfig>& sync_table() {
   return table;
 }
 
+const Table<inference::HeatmapRefinement>& heatmap_refinement_table() {
+  using H = inference::HeatmapRefinement;
+  static const Table<H> table{
+      "HeatmapRefinement",
+      kInferenceGroup,
+      {
+          flag("enabled", &H::enabled)
+              .about("move joints onto the point the views' heatmaps agree on"),
+          integer("search_px", &H::search_px, 0, 64)
+              .about("heatmap pixels searched each way around a projected joint"),
+          number("inlier_px", &H::inlier_px, 0.01, 64)
+              .about("heatmap pixels within which a view agrees with the point"),
+          integer("min_views", &H::min_views, 2, 16).about("agreeing views needed to move a joint"),
+          number32("min_peak", &H::min_peak, 0, 1e6)
+              .about("heatmap height below which a view does not see the joint"),
+          number("max_shift_mm", &H::max_shift_mm, 0, 1e6)
+              .about("a point farther from the network's joint is not taken"),
+      },
+      {},
+      {}};
+  return table;
+}
+
+const Table<inference::DuplicateSuppression>& duplicate_suppression_table() {
+  using D = inference::DuplicateSuppression;
+  static const Table<D> table{
+      "DuplicateSuppression",
+      kInferenceGroup,
+      {
+          flag("enabled", &D::enabled).about("drop persons a higher-scored person already covers"),
+          number("joint_mm", &D::joint_mm, 0, 1e6).about("joints this close are the same joint"),
+          number("joint_fraction", &D::joint_fraction, 0.01, 1)
+              .about("share of the same joints that makes a duplicate"),
+      },
+      {},
+      {}};
+  return table;
+}
+
 const Table<InferenceConfig>& inference_table() {
   using I = InferenceConfig;
   static const Table<I> table{
@@ -832,6 +871,8 @@ const Table<InferenceConfig>& inference_table() {
           // The worker reads the threshold per frame set.
           number("score_threshold", &I::score_threshold, 0, 1).hot().about("person score cut"),
           integer("threads", &I::threads, 0, 256).about("CPU intra-op threads, 0 = all cores"),
+          sub("heatmap_refinement", &I::refine, heatmap_refinement_table()),
+          sub("duplicates", &I::duplicates, duplicate_suppression_table()),
           // Derived from model_config, which is compared above.
           derived("model_views", &I::model_views).ignored(),
       },

@@ -31,6 +31,40 @@ void sync(const at::Tensor& t) {
 
 }  // namespace
 
+int suppress_duplicates(PoseBatch& persons, const DuplicateSuppression& options,
+                        std::vector<int>& scratch) {
+  const int n = persons.size(), J = persons.joints_per_person();
+  if (n < 2 || J <= 0) return 0;
+  std::vector<int>& order = scratch;
+  order.resize(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) order[static_cast<std::size_t>(i)] = i;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return persons.score(a) > persons.score(b); });
+  const double limit2 = options.joint_mm * options.joint_mm;
+  const double needed = options.joint_fraction * J;
+  // order[0..kept) are the survivors so far, by score.
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    const float* a = persons.joints_mm(order[i]);
+    bool duplicate = false;
+    for (std::size_t k = 0; k < kept && !duplicate; ++k) {
+      const float* b = persons.joints_mm(order[k]);
+      int close = 0;
+      for (int j = 0; j < J; ++j) {
+        const double dx = a[3 * j] - b[3 * j], dy = a[3 * j + 1] - b[3 * j + 1],
+                     dz = a[3 * j + 2] - b[3 * j + 2];
+        if (dx * dx + dy * dy + dz * dz <= limit2) ++close;
+      }
+      duplicate = close >= needed;
+    }
+    if (!duplicate) order[kept++] = order[i];
+  }
+  order.resize(kept);
+  std::sort(order.begin(), order.end());
+  persons.retain(order);
+  return n - static_cast<int>(kept);
+}
+
 struct Pipeline::Impl {
   ModelConfig config;
   PipelineOptions options;
@@ -42,7 +76,9 @@ struct Pipeline::Impl {
   std::vector<cv::Mat> crops;
   at::Tensor input;
   std::unique_ptr<InputNormalizer> normalizer;
-  std::vector<bool> present;  // per run: which views have an image
+  std::vector<bool> present;              // per run: which views have an image
+  std::vector<const float*> refine_maps;  // per run: each present view's heatmaps
+  std::vector<int> kept;                  // per run: the duplicate suppression's survivors
 };
 
 Pipeline::Pipeline(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -96,6 +132,12 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(const ModelConfig& config,
     MVPD_ASSIGN_OR_RETURN(TensorDict weights, read_tensor_file(checkpoint_path));
     MVPD_ASSIGN_OR_RETURN(MvPNetwork net,
                           MvPNetwork::create(config, weights, checkpoint_path, device, precision));
+    if (options.refine.enabled && !net.has_heatmap_head())
+      return make_error(ErrorCode::kInvalidInput,
+                        "checkpoint " + checkpoint_path +
+                            ": heatmap refinement needs the backbone's 2-D head "
+                            "(backbone.final_layer and the last deconv's BatchNorm, one map per "
+                            "joint), which it lacks");
     impl->net = std::make_unique<MvPNetwork>(std::move(net));
     return {};
   }));
@@ -115,6 +157,8 @@ Status Pipeline::run(const std::vector<cv::Mat>& frames, double threshold, Frame
   const ModelConfig& c = s.config;
   result.persons.clear(c.output_joints());
   result.layers.clear();
+  result.refined_joints = 0;
+  result.suppressed = 0;
   result.timing = StageTimes{};
   if (static_cast<int>(frames.size()) != c.num_views)
     return make_error(ErrorCode::kInvalidInput, "the model takes " + std::to_string(c.num_views) +
@@ -203,11 +247,13 @@ Status Pipeline::run(const std::vector<cv::Mat>& frames, double threshold, Frame
     auto cancelled = [&] { return s.options.cancel != nullptr && s.options.cancel->load(); };
     if (cancelled()) return make_error(ErrorCode::kCancelled, "inference cancelled");
     std::vector<at::Tensor> features;
+    at::Tensor heatmaps;
     {
       // Named scopes let `mvpctl bench --profile` attribute operators to stages; free when no
       // profiler is active.
       RECORD_USER_SCOPE("mvpd::backbone");
-      features = s.net->backbone(batch);
+      features =
+          s.options.refine.enabled ? s.net->backbone(batch, heatmaps) : s.net->backbone(batch);
       sync(features.back());
     }
     const auto t2 = Clock::now();
@@ -236,6 +282,20 @@ Status Pipeline::run(const std::vector<cv::Mat>& frames, double threshold, Frame
       if (!(sa[n] > threshold)) continue;
       result.persons.add(n, sa[n], pa + std::size_t(n) * J * 3, ja + std::size_t(n) * J);
     }
+    if (s.options.refine.enabled && !result.persons.empty()) {
+      const auto maps = to_host(heatmaps);  // [V, J, h, w]
+      const int h = static_cast<int>(maps.size(2)), w = static_cast<int>(maps.size(3));
+      std::vector<const float*>& views = s.refine_maps;
+      views.assign(frames.size(), nullptr);
+      for (std::size_t v = 0; v < frames.size(); ++v)
+        if (present[v]) views[v] = maps.data_ptr<float>() + v * std::size_t(J) * h * w;
+      const double heat_per_input = static_cast<double>(w) / c.image_width;
+      for (int p = 0; p < result.persons.size(); ++p)
+        result.refined_joints += refine_joints(result.persons.mutable_joints_mm(p), J, views, h, w,
+                                               s.views, heat_per_input, s.options.refine);
+    }
+    if (s.options.duplicates.enabled)
+      result.suppressed = suppress_duplicates(result.persons, s.options.duplicates, s.kept);
     if (with_layers) {
       for (std::size_t l = 0; l < out.logits.size(); ++l) {
         auto logits = to_host(out.logits[l].select(2, 1).view({N}));

@@ -81,7 +81,11 @@ TEST(Compare, EverySchemaFieldIsClassified) {
   EXPECT_EQ(classified("PreviewConfig"), static_cast<int>(field_count<PreviewConfig>()));
   EXPECT_EQ(classified("DdsOptions"), static_cast<int>(field_count<capture::DdsOptions>()));
   EXPECT_EQ(classified("FramesConfig"), static_cast<int>(field_count<FramesConfig>()));
-  EXPECT_EQ(counts.size(), 21u) << "a struct is classified that this test does not count";
+  EXPECT_EQ(classified("HeatmapRefinement"),
+            static_cast<int>(field_count<inference::HeatmapRefinement>()));
+  EXPECT_EQ(classified("DuplicateSuppression"),
+            static_cast<int>(field_count<inference::DuplicateSuppression>()));
+  EXPECT_EQ(counts.size(), 23u) << "a struct is classified that this test does not count";
 }
 
 RigConfig two_camera_rig() {

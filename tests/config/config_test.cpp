@@ -198,7 +198,17 @@ INSTANTIATE_TEST_SUITE_P(
                 "service.preview.quality must be between 1 and 100"},
         BadCase{"model_missing",
                 std::string(kGoodRig) + "inference: {model_config: m.yaml, checkpoint: c.pth}\n",
-                "", "does not exist"}),
+                "", "does not exist"},
+        BadCase{"refinement_views",
+                std::string(kGoodRig) +
+                    "inference: {heatmap_refinement: {enabled: true, min_views: 1}}\n",
+                "", "inference.heatmap_refinement.min_views must be between 2 and 16"},
+        BadCase{"refinement_key",
+                std::string(kGoodRig) + "inference: {heatmap_refinement: {serch_px: 3}}\n", "",
+                "unknown key 'serch_px'.*did you mean 'search_px'"},
+        BadCase{"duplicates_fraction",
+                std::string(kGoodRig) + "inference: {duplicates: {joint_fraction: 0}}\n", "",
+                "inference.duplicates.joint_fraction must be between 0.01 and 1"}),
     [](const auto& info) { return std::string(info.param.name); });
 
 // A stand-in for the caller's model reader (the service passes inference's official-config

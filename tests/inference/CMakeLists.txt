@@ -1,5 +1,6 @@
 # Inference tests: one GoogleTest binary (checkpoint reader, config reader, network parity
-# against the r18-3view reference fixture, preprocessing, the LibTorch error classifier) plus an end-to-end run of
+# against the r18-3view reference fixture, preprocessing, the LibTorch error classifier, the
+# heatmap refinement and duplicate suppression after the network) plus an end-to-end run of
 # `mvpctl infer --raw` on the fixture checked by a small script.
 add_executable(inference_tests
   fixture.cpp
@@ -11,6 +12,7 @@ add_executable(inference_tests
   init_test.cpp
   model_text_test.cpp
   parity_test.cpp
+  peak_triangulation_test.cpp
   preprocess_test.cpp
   torch_error_test.cpp)
 target_link_libraries(inference_tests PRIVATE mvpd::inference mvpd::inference_core
@@ -20,7 +22,7 @@ target_compile_options(inference_tests PRIVATE -Wall -Wextra -Wno-unused-paramet
 # One ctest per suite (not per test): the parity suite shares one forward pass inside its process,
 # and every process start loads LibTorch, so per-test processes would triple the suite's time.
 # ResourceExhausted lowers the process's address-space limit: it must run alone in its process.
-foreach(suite Checkpoint CheckpointIntegrity Initialisation InitialisationVariants CheckpointIndex Cases/MalformedArchive OfficialConfig Cases/OfficialConfigErrors ModelText
+foreach(suite PeakTriangulation DuplicateSuppression Checkpoint CheckpointIntegrity Initialisation InitialisationVariants CheckpointIndex Cases/MalformedArchive OfficialConfig Cases/OfficialConfigErrors ModelText
               Cases/ModelTextErrors Parity Cases/RayconvOrders
               Preprocess Cases/WarpMatchesOpenCv TorchError ResourceExhausted)
   string(REPLACE "Cases/" "" name ${suite})

@@ -752,6 +752,63 @@ TEST_F(Predict, DemoModelFollowsTheSyntheticPeople) {
   EXPECT_NE(r.err.find("at least one view must remain"), std::string::npos) << r.err;
 }
 
+// The demo's steps after the network (--post all: heatmap refinement, duplicate suppression) on
+// 12 frame sets of the demo's own scene: catches steps that are not wired through predict (all
+// equal to none), a refinement that does not pull the joints onto the people, and a suppression
+// that leaves the duplicates. Measured on these sets: none 137 mm, AP100 6 %, 113 rows above
+// 0.1 for 36 people; all 69 mm, AP100 82 %, 60 rows (docs/performance.md: 117.0 and 56.9 mm on
+// 100 held-out sets of 1-3 people). A rig without the section (synthetic-5cam.yaml) gives the
+// network's poses by default.
+TEST_F(Predict, DemoPostStepsPutTheJointsOnThePeople) {
+  const std::string examples = std::string(MVPD_SOURCE_DIR) + "/config/examples";
+  auto run = [&](const std::string& post) {
+    const std::string frames = tmp_.file("post-" + post + ".frames.json");
+    const std::string metrics = tmp_.file("post-" + post + ".metrics.json");
+    std::vector<std::string> args = {"predict",
+                                     "--config",
+                                     examples + "/synthetic-5cam.yaml",
+                                     "--model-config",
+                                     examples + "/models/demo-r18-5view.yaml",
+                                     "--checkpoint",
+                                     examples + "/models/demo-r18-5view.pth",
+                                     "--persons",
+                                     "3",
+                                     "--scene-seed",
+                                     "7",
+                                     "--frames",
+                                     "12",
+                                     "--frame-stride",
+                                     "7",
+                                     "--no-tracking",
+                                     "-o",
+                                     frames};
+    if (!post.empty()) args.insert(args.end(), {"--post", post});
+    auto r = mvpctl(args);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    r = mvpctl({"eval", frames, "--json", metrics});
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return std::make_pair(slurp(frames), json::parse(slurp(metrics)));
+  };
+  const auto [none_frames, none] = run("none");
+  const auto [all_frames, all] = run("all");
+  const auto [rig_frames, rig] = run("");
+  EXPECT_EQ(rig_frames, none_frames) << "the rig has no steps after the network";
+  const json& nm = none.at("metrics");
+  const json& am = all.at("metrics");
+  const double none_mpjpe = nm.at("mpjpe_mm").get<double>();
+  const double all_mpjpe = am.at("mpjpe_mm").get<double>();
+  EXPECT_LT(all_mpjpe, 90.0);
+  EXPECT_LT(all_mpjpe, none_mpjpe - 40.0);
+  // AP at 100 mm (thresholds 25, 50, ..., 150).
+  EXPECT_LT(nm.at("ap").at(3).get<double>(), 0.3);
+  EXPECT_GT(am.at("ap").at(3).get<double>(), 0.6);
+  const double gt = none.at("breakdown").at("gt_persons").get<double>();
+  ASSERT_EQ(gt, 36.0);
+  EXPECT_GT(none.at("breakdown").at("kept_rows").get<double>(), 2.5 * gt);
+  EXPECT_LE(all.at("breakdown").at("kept_rows").get<double>(), 2.0 * gt);
+  EXPECT_GE(am.at("recall_500mm").get<double>(), 0.9);
+}
+
 // --blank-views: catches a lost camera that predict still feeds to the model as an image (an
 // option that would measure nothing), one applied to the synthetic scene only, a list that
 // leaves no view, and an unknown camera name accepted silently.
@@ -773,8 +830,9 @@ TEST_F(Predict, BlankViewsAreAbsentViews) {
 }
 
 // The demo model on 10 consecutive frame sets of the demo rig (10 fps, the demo's score threshold
-// 0.25): catches a tracker that is not in predict's path or does not de-duplicate and smooth the
-// real model's output (fewer persons per frame than the raw rows, lower jitter), and tracked
+// 0.25, the network's own rows: --post none, without the rig's duplicate suppression): catches
+// a tracker that is not in predict's path or does not de-duplicate and smooth the real model's
+// output (fewer persons per frame than the raw rows, lower jitter), and tracked
 // and raw files that `mvpctl eval --tracking` cannot score. docs/performance.md has the 200-frame
 // figures (at 0.25 with demo.yaml's tracking section: mean 2.97 tracked vs 6.06 raw persons per
 // frame, jitter 56 vs 104 mm/frame^2).
@@ -798,6 +856,8 @@ TEST_F(Predict, DemoModelTrackedStreamIsDeduplicatedAndSmoother) {
                    "1",
                    "--threshold",
                    "0.25",
+                   "--post",
+                   "none",
                    "-o",
                    tracked,
                    "--raw-output",

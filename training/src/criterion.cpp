@@ -7,10 +7,9 @@
 #include <array>
 #include <cmath>
 
-#include <opencv2/core.hpp>
-
 #include "mvpd/base/assignment.hpp"
 #include "mvpd/base/panoptic15.hpp"
+#include "mvpd/inference/peak_triangulation.hpp"
 
 namespace mvpd::training {
 namespace {
@@ -24,20 +23,6 @@ at::Tensor space_tensor(const std::array<double, 3>& v, const at::TensorOptions&
 template <typename T>
 void size_to(std::vector<T>& v, std::size_t n) {
   if (v.size() != n) v.assign(n, T{});
-}
-
-// The highest pixel of map [h, w] in the square of `search` pixels each way around the rounded
-// (gx, gy), first in row order on ties.
-std::pair<int64_t, int64_t> window_peak(const at::TensorAccessor<float, 2>& m, int64_t h, int64_t w,
-                                        double gx, double gy, int search) {
-  const int64_t cx = std::lround(gx), cy = std::lround(gy);
-  const int64_t x0 = std::max<int64_t>(0, cx - search), x1 = std::min<int64_t>(w - 1, cx + search);
-  const int64_t y0 = std::max<int64_t>(0, cy - search), y1 = std::min<int64_t>(h - 1, cy + search);
-  int64_t bx = x0, by = y0;
-  for (int64_t yy = y0; yy <= y1; ++yy)
-    for (int64_t xx = x0; xx <= x1; ++xx)
-      if (m[yy][xx] > m[by][bx]) bx = xx, by = yy;
-  return {bx, by};
 }
 
 }  // namespace
@@ -59,7 +44,7 @@ void add_heatmap_peak_errors(const at::Tensor& heat, const at::Tensor& x, const 
   const bool has_mirror = static_cast<int64_t>(mirror.size()) == J;
   const auto map = heat.detach().to(at::kCPU, at::kFloat).contiguous();
   const auto xs = x.to(at::kFloat).contiguous(), ys = y.to(at::kFloat).contiguous();
-  const auto m = map.accessor<float, 3>();
+  const float* m = map.data_ptr<float>();
   const auto px = xs.accessor<float, 2>(), py = ys.accessor<float, 2>();
   const auto inside = [&](double gx, double gy) {
     return gx >= 0 && gx <= w - 1 && gy >= 0 && gy <= h - 1;  // also false for NaN
@@ -68,7 +53,8 @@ void add_heatmap_peak_errors(const at::Tensor& heat, const at::Tensor& x, const 
     for (int64_t j = 0; j < J; ++j) {
       const double gx = px[g][j], gy = py[g][j];
       if (!inside(gx, gy)) continue;
-      const auto [bx, by] = window_peak(m[j], h, w, gx, gy, search);
+      const auto [bx, by] = inference::window_peak(m + j * h * w, static_cast<int>(h),
+                                                   static_cast<int>(w), gx, gy, search);
       const double d = std::hypot(bx - gx, by - gy);
       into.error_sum[j] += d * scale;
       ++into.count[j];
@@ -96,86 +82,6 @@ void add_heatmap_peak_errors(const at::Tensor& heat, const at::Tensor& x, const 
 }
 
 namespace {
-
-// lib/utils/cameras.py's distortion, inverted by fixed-point iteration (as OpenCV's
-// undistortPoints): distorted normalised (xd, yd) -> undistorted (x, y).
-std::array<double, 2> undistort(const inference::ViewCamera& c, double xd, double yd) {
-  double x = xd, y = yd;
-  for (int i = 0; i < 20; ++i) {
-    const double r2 = x * x + y * y;
-    const double radial = 1 + c.k[0] * r2 + c.k[1] * r2 * r2 + c.k[2] * r2 * r2 * r2;
-    const double tan = c.p[0] * y + c.p[1] * x;
-    const double corr = radial + 2 * tan;
-    x = (xd - c.p[1] * r2) / corr;
-    y = (yd - c.p[0] * r2) / corr;
-  }
-  return {x, y};
-}
-
-// The peak of map [h, w] within `search` of (gx, gy), a quarter pixel towards the higher
-// neighbour on each axis.
-std::array<double, 2> refined_peak(const at::TensorAccessor<float, 2>& m, int64_t h, int64_t w,
-                                   double gx, double gy, int search) {
-  const auto [bx, by] = window_peak(m, h, w, gx, gy, search);
-  double px = static_cast<double>(bx), py = static_cast<double>(by);
-  if (bx > 0 && bx < w - 1) {
-    const float d = m[by][bx + 1] - m[by][bx - 1];
-    px += d > 0 ? 0.25 : (d < 0 ? -0.25 : 0.0);
-  }
-  if (by > 0 && by < h - 1) {
-    const float d = m[by + 1][bx] - m[by - 1][bx];
-    py += d > 0 ? 0.25 : (d < 0 ? -0.25 : 0.0);
-  }
-  return {px, py};
-}
-
-// One view's observation of a joint: the undistorted normalised ray and the peak in heatmap
-// pixels, for the reprojection test.
-struct Ray {
-  std::size_t view;
-  std::array<double, 2> n;
-  std::array<double, 2> peak;
-};
-
-// The least-squares point of the rays in `mask` (DLT rows (x r3 - r1) . (X - T) = 0 and
-// (y r3 - r2) . (X - T) = 0, solved by SVD); false when degenerate.
-bool dlt(const std::vector<Ray>& rays, unsigned mask,
-         const std::vector<inference::ViewInput>& views, cv::Vec3d& X) {
-  cv::Matx33d A = cv::Matx33d::zeros();
-  cv::Vec3d b(0, 0, 0);
-  for (std::size_t i = 0; i < rays.size(); ++i) {
-    if (!(mask >> i & 1u)) continue;
-    const auto& c = views[rays[i].view].camera;
-    for (int r = 0; r < 2; ++r) {
-      cv::Vec3d row;
-      for (int k = 0; k < 3; ++k) row[k] = rays[i].n[r] * c.R[2][k] - c.R[r][k];
-      const double rhs = row.dot(cv::Vec3d(c.T[0], c.T[1], c.T[2]));
-      A += row * row.t();
-      b += row * rhs;
-    }
-  }
-  return cv::solve(A, b, X, cv::DECOMP_SVD) && std::isfinite(X[0]) && std::isfinite(X[1]) &&
-         std::isfinite(X[2]);
-}
-
-// X projected into view v (project_pose in double), in heatmap pixels; NaN behind the camera.
-std::array<double, 2> heat_projection(const cv::Vec3d& X, const inference::ViewInput& view,
-                                      double heat_per_input) {
-  const auto& c = view.camera;
-  double xc[3];
-  for (int i = 0; i < 3; ++i)
-    xc[i] = c.R[i][0] * (X[0] - c.T[0]) + c.R[i][1] * (X[1] - c.T[1]) + c.R[i][2] * (X[2] - c.T[2]);
-  if (!(xc[2] > 0)) return {NAN, NAN};
-  const double y0 = xc[0] / xc[2], y1 = xc[1] / xc[2];
-  const double r2 = y0 * y0 + y1 * y1;
-  const double radial = 1 + c.k[0] * r2 + c.k[1] * r2 * r2 + c.k[2] * r2 * r2 * r2;
-  const double corr = radial + 2 * (c.p[0] * y1 + c.p[1] * y0);
-  const double u = (y0 * corr + c.p[1] * r2) * c.fx + c.cx;
-  const double q = (y1 * corr + c.p[0] * r2) * c.fy + c.cy;
-  const auto& a = view.affine;
-  return {(a[0] * u + a[1] * q + a[2]) * heat_per_input,
-          (a[3] * u + a[4] * q + a[5]) * heat_per_input};
-}
 
 void add_error(TriangulatedPeakErrors::Sums& sums, std::size_t j, double err, int views) {
   using E = TriangulatedPeakErrors;
@@ -215,68 +121,33 @@ void add_triangulated_peak_errors(const std::vector<at::Tensor>& heat,
   }
   const auto gt = gt_mm.to(at::kCPU, at::kDouble).contiguous();
   const auto g3 = gt.accessor<double, 3>();
-  std::vector<Ray> rays;
+  const double heat_per_input = 1.0 / input_per_heat;
+  std::vector<inference::PeakRay> rays;
   for (int64_t g = 0; g < gt.size(0); ++g) {
     for (int64_t j = 0; j < J; ++j) {
       rays.clear();
       for (std::size_t v = 0; v < V; ++v) {
         const double gx = xs[v].accessor<float, 2>()[g][j], gy = ys[v].accessor<float, 2>()[g][j];
         if (!(gx >= 0 && gx <= w - 1 && gy >= 0 && gy <= h - 1)) continue;
-        const auto peak = refined_peak(maps[v].accessor<float, 3>()[j], h, w, gx, gy, search);
-        // Heatmap -> input pixels -> raw pixels through the inverse of the crop's affine.
-        const double ix = peak[0] * input_per_heat, iy = peak[1] * input_per_heat;
-        const auto& a = views[v].affine;
-        const double det = a[0] * a[4] - a[1] * a[3];
-        if (det == 0) continue;
-        const double u = (a[4] * (ix - a[2]) - a[1] * (iy - a[5])) / det;
-        const double q = (-a[3] * (ix - a[2]) + a[0] * (iy - a[5])) / det;
-        const auto& c = views[v].camera;
-        rays.push_back({v, undistort(c, (u - c.cx) / c.fx, (q - c.cy) / c.fy), peak});
+        const float* map = maps[v].data_ptr<float>() + j * h * w;
+        const auto peak = inference::refined_window_peak(map, static_cast<int>(h),
+                                                         static_cast<int>(w), gx, gy, search);
+        inference::PeakRay r;
+        if (inference::peak_ray(peak, v, views[v], input_per_heat, r)) rays.push_back(r);
       }
       if (rays.size() < 2) continue;
-      const auto error_to_gt = [&](const cv::Vec3d& X) {
+      const auto error_to_gt = [&](const std::array<double, 3>& X) {
         return std::sqrt((X[0] - g3[g][j][0]) * (X[0] - g3[g][j][0]) +
                          (X[1] - g3[g][j][1]) * (X[1] - g3[g][j][1]) +
                          (X[2] - g3[g][j][2]) * (X[2] - g3[g][j][2]));
       };
-      cv::Vec3d X;
-      if (!dlt(rays, (1u << rays.size()) - 1, views, X)) continue;
+      std::array<double, 3> X;
+      if (!inference::rays_point(rays, (1u << rays.size()) - 1, views, X)) continue;
       const auto nj = static_cast<std::size_t>(j);
       add_error(into.all_views, nj, error_to_gt(X), static_cast<int>(rays.size()));
-      // The consensus (as RANSAC over view pairs): each pair's point, the views reprojecting
-      // within the inlier radius of it; the pair with the most (fewest squared pixels on ties),
-      // then the point of those views. No pair with a second view in agreement: the pair whose
-      // own reprojection is smallest.
-      const auto residual = [&](const cv::Vec3d& P, std::size_t i) {
-        const auto r = heat_projection(P, views[rays[i].view], 1.0 / input_per_heat);
-        const double d = std::hypot(r[0] - rays[i].peak[0], r[1] - rays[i].peak[1]);
-        return std::isfinite(d) ? d : INFINITY;
-      };
-      unsigned best_mask = 0;
-      int best_count = 0;
-      double best_cost = INFINITY;
-      for (std::size_t a = 0; a < rays.size(); ++a) {
-        for (std::size_t b = a + 1; b < rays.size(); ++b) {
-          cv::Vec3d P;
-          if (!dlt(rays, (1u << a) | (1u << b), views, P)) continue;
-          unsigned mask = 0;
-          int count = 0;
-          double cost = 0;
-          for (std::size_t i = 0; i < rays.size(); ++i) {
-            const double d = residual(P, i);
-            if (d <= inlier_heat_px || i == a || i == b) {
-              mask |= 1u << i;
-              cost += d * d;
-              count += d <= inlier_heat_px ? 1 : 0;
-            }
-          }
-          if (count > best_count || (count == best_count && cost < best_cost))
-            best_mask = mask, best_count = count, best_cost = cost;
-        }
-      }
-      cv::Vec3d P;
-      if (best_mask && dlt(rays, best_mask, views, P))
-        add_error(into.consensus, nj, error_to_gt(P), __builtin_popcount(best_mask));
+      inference::RayConsensus c;
+      if (inference::consensus_point(rays, views, heat_per_input, inlier_heat_px, c))
+        add_error(into.consensus, nj, error_to_gt(c.point), __builtin_popcount(c.mask));
     }
   }
 }

@@ -712,6 +712,26 @@ Result<MvPNetwork> MvPNetwork::create(const ModelConfig& config, const TensorDic
       net.low_weights_[spec.name] = t.to(net.backbone_dtype_);
     net.weights_[spec.name] = std::move(t);
   }
+  // PoseResNet's 2-D head, which official_state_dict_layout marks unused (the MvP graph leaves
+  // it out): kept when the checkpoint has it and it gives one heatmap per output joint.
+  {
+    const std::string bn =
+        "backbone.deconv_layers." +
+        std::to_string(3 * (static_cast<int>(config.deconv_kernels.size()) - 1) + 1);
+    const std::vector<std::string> head = {bn + ".weight",
+                                           bn + ".bias",
+                                           bn + ".running_mean",
+                                           bn + ".running_var",
+                                           "backbone.final_layer.weight",
+                                           "backbone.final_layer.bias"};
+    bool all = !config.deconv_kernels.empty();
+    for (const auto& n : head) all = all && weights.find(n) != nullptr;
+    if (all && weights.find("backbone.final_layer.weight")->size(0) == config.output_joints()) {
+      for (const auto& n : head)
+        net.weights_[n] = weights.find(n)->to(device, at::kFloat).contiguous();
+      net.heatmap_head_ = true;
+    }
+  }
   // Fold each inference-mode BatchNorm into the convolution before it (fast path only).
   auto fold = [&](const std::string& conv, const std::string& bn) {
     const auto& wt = net.weights_.at(conv);
@@ -838,16 +858,39 @@ at::Tensor MvPNetwork::mlp(const at::Tensor& x, std::string_view name) const {
 
 // lib/models/pose_resnet.py PoseResNet.forward; the decoder consumes the raw ConvTranspose2d
 // outputs (before their BatchNorm + ReLU), reversed.
-std::vector<at::Tensor> MvPNetwork::backbone(const at::Tensor& images) const {
-  std::vector<at::Tensor> raw = backbone_deconvs(images);
+namespace {
+
+std::vector<at::Tensor> select_levels(const std::vector<at::Tensor>& raw,
+                                      const std::vector<int>& use_feat_level) {
   const int n = static_cast<int>(raw.size());
   std::vector<at::Tensor> levels;
-  levels.reserve(config_.use_feat_level.size());
+  levels.reserve(use_feat_level.size());
   for (int i = 0; i < n; ++i)
-    for (int l : config_.use_feat_level)
+    for (int l : use_feat_level)
       if (l == i) levels.push_back(raw[i].to(at::kFloat));
   std::reverse(levels.begin(), levels.end());
   return levels;
+}
+
+}  // namespace
+
+std::vector<at::Tensor> MvPNetwork::backbone(const at::Tensor& images) const {
+  return select_levels(backbone_deconvs(images), config_.use_feat_level);
+}
+
+std::vector<at::Tensor> MvPNetwork::backbone(const at::Tensor& images, at::Tensor& heatmaps) const {
+  TORCH_CHECK(heatmap_head_, "the checkpoint has no 2-D heatmap head");
+  std::vector<at::Tensor> raw = backbone_deconvs(images);
+  const std::string bn =
+      "backbone.deconv_layers." + std::to_string(3 * (static_cast<int>(raw.size()) - 1) + 1);
+  auto x = at::relu(at::batch_norm(raw.back().to(at::kFloat), weights_.at(bn + ".weight"),
+                                   weights_.at(bn + ".bias"), weights_.at(bn + ".running_mean"),
+                                   weights_.at(bn + ".running_var"), /*training=*/false, 0.1, 1e-5,
+                                   /*cudnn_enabled=*/true));
+  const at::Tensor& fw = weights_.at("backbone.final_layer.weight");
+  heatmaps =
+      at::conv2d(x, fw, weights_.at("backbone.final_layer.bias"), 1, fw.size(2) / 2).contiguous();
+  return select_levels(raw, config_.use_feat_level);
 }
 
 at::Tensor MvPNetwork::conv_bn(const at::Tensor& x, std::string_view prefix, std::string_view conv,

@@ -11,6 +11,7 @@
 
 #include <opencv2/core/mat.hpp>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <memory>
@@ -20,6 +21,7 @@
 #include "mvpd/base/result.hpp"
 #include "mvpd/inference/model/model_config.hpp"
 #include "mvpd/inference/model/view_geometry.hpp"
+#include "mvpd/inference/peak_triangulation.hpp"
 
 namespace mvpd::inference {
 
@@ -36,6 +38,12 @@ struct PipelineOptions {
   // Borrowed; when set and true, run() gives up between stages (after preprocessing, after the
   // backbone) with kCancelled, so a shutdown need not wait for a whole forward pass.
   const std::atomic<bool>* cancel = nullptr;
+  // After the network: each reported person's joints moved onto the point where the backbone's
+  // heatmaps of several views agree (peak_triangulation.hpp). Off: the authors' poses. Needs a
+  // checkpoint with the 2-D head (create() refuses one without).
+  HeatmapRefinement refine;
+  // Then the persons a higher-scored person already covers dropped (suppress_duplicates).
+  DuplicateSuppression duplicates;
 };
 
 // The persons of one frame set in flat buffers that keep their capacity across runs (no heap
@@ -50,6 +58,7 @@ class PoseBatch {
   float score(int p) const { return scores_[p]; }    // sigmoid of the grouped class logit
   // J joints as x, y, z (3 J floats), world millimetres.
   const float* joints_mm(int p) const { return joints_mm_.data() + std::size_t(p) * joints_ * 3; }
+  float* mutable_joints_mm(int p) { return joints_mm_.data() + std::size_t(p) * joints_ * 3; }
   // J per-joint sigmoids of the class logit.
   const float* joint_scores(int p) const { return joint_scores_.data() + std::size_t(p) * joints_; }
 
@@ -68,6 +77,23 @@ class PoseBatch {
     joints_mm_.insert(joints_mm_.end(), xyz, xyz + std::size_t(joints_) * 3);
     joint_scores_.insert(joint_scores_.end(), joint_scores, joint_scores + joints_);
   }
+  // Keeps only the persons at `ascending` (strictly increasing indices), in place.
+  void retain(const std::vector<int>& ascending) {
+    std::size_t to = 0;
+    const std::size_t J = static_cast<std::size_t>(joints_);
+    for (int from : ascending) {
+      const auto f = static_cast<std::size_t>(from);
+      queries_[to] = queries_[f];
+      scores_[to] = scores_[f];
+      std::copy_n(joints_mm_.begin() + f * J * 3, J * 3, joints_mm_.begin() + to * J * 3);
+      std::copy_n(joint_scores_.begin() + f * J, J, joint_scores_.begin() + to * J);
+      ++to;
+    }
+    queries_.resize(to);
+    scores_.resize(to);
+    joints_mm_.resize(to * J * 3);
+    joint_scores_.resize(to * J);
+  }
 
  private:
   int joints_ = 0;
@@ -76,6 +102,13 @@ class PoseBatch {
   std::vector<float> joints_mm_;     // size() x J x 3
   std::vector<float> joint_scores_;  // size() x J
 };
+
+// DuplicateSuppression (options.hpp) on `persons`, in place: in order of score (the higher
+// first, the earlier query on ties) each person is kept unless it duplicates one already kept.
+// The survivors stay in query order. `scratch` keeps its capacity between calls. Returns the
+// number dropped. Pure, never blocks.
+int suppress_duplicates(PoseBatch& persons, const DuplicateSuppression& options,
+                        std::vector<int>& scratch);
 
 struct LayerCandidates {
   std::vector<float> logits;                                // N values, before sigmoid
@@ -88,7 +121,9 @@ struct StageTimes {
 
 struct FrameResult {
   PoseBatch persons;                    // score > threshold, query order
-  std::vector<LayerCandidates> layers;  // every decoder layer, when requested
+  std::vector<LayerCandidates> layers;  // every decoder layer, when requested (not refined)
+  int refined_joints = 0;               // joints of `persons` the heatmap refinement moved
+  int suppressed = 0;                   // persons the duplicate suppression dropped
   StageTimes timing;
 };
 

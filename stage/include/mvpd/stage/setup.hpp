@@ -36,6 +36,8 @@ inline Result<std::unique_ptr<inference::Pipeline>> make_inference_pipeline(
   options.half = rig.inference.precision == "fp16";
   options.bf16 = rig.inference.precision == "bf16";
   options.cancel = cancel;
+  options.refine = rig.inference.refine;
+  options.duplicates = rig.inference.duplicates;
   return inference::Pipeline::create(model, rig.inference.checkpoint, std::move(cameras), options);
 }
 

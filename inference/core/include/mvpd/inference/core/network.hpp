@@ -75,6 +75,13 @@ class MvPNetwork {
   // final_layer on.
   std::vector<at::Tensor> backbone_deconvs(const at::Tensor& images) const;
 
+  // Whether the checkpoint holds PoseResNet's 2-D head (the last deconv's BatchNorm and
+  // final_layer, which the MvP graph leaves out) with one heatmap per output joint.
+  bool has_heatmap_head() const { return heatmap_head_; }
+  // backbone(), and into `heatmaps` [V, J, h, w] float32 the 2-D head on the last deconv
+  // (inference-mode BatchNorm + ReLU + final_layer). Needs has_heatmap_head() (TORCH_CHECK).
+  std::vector<at::Tensor> backbone(const at::Tensor& images, at::Tensor& heatmaps) const;
+
   // Backbone pretraining (mvpctl train --stage backbone): BatchNorm normalises with the batch's
   // statistics and updates the running statistics in place, as nn.BatchNorm2d.train() does.
   // Off (the default) for inference and for the authors' MvP stage (backbone.eval()).
@@ -185,6 +192,7 @@ class MvPNetwork {
   RayconvOrder rayconv_order_ = RayconvOrder::kCheaper;
   bool detach_refs_ = false;
   bool bn_training_ = false;
+  bool heatmap_head_ = false;
   double dropout_ = 0;
   mutable at::Generator dropout_gen_;
   // Polyphase 2x2 kernels of the k4/s2/p1 deconvs ([4 * Cout, Cin, 2, 2]), by weight name.
