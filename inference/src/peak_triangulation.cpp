@@ -44,19 +44,18 @@ std::array<long, 2> window_peak(const float* map, int h, int w, double gx, doubl
 }
 
 std::array<double, 2> refined_window_peak(const float* map, int h, int w, double gx, double gy,
-                                          int search, float* value) {
+                                          int search, float* value, SubPixel sub) {
   const auto [bx, by] = window_peak(map, h, w, gx, gy, search);
   const auto at = [&](long y, long x) { return map[y * w + x]; };
+  // lower, centre, higher neighbour on one axis -> the offset from the centre.
+  const auto offset = [sub](double lo, double c, double hi) {
+    if (sub == SubPixel::kQuarter) return hi > lo ? 0.25 : (hi < lo ? -0.25 : 0.0);
+    const double curvature = lo - 2 * c + hi;
+    return curvature < 0 ? std::clamp(0.5 * (lo - hi) / curvature, -0.5, 0.5) : 0.0;
+  };
   double px = static_cast<double>(bx), py = static_cast<double>(by);
-  // SimpleBaselines' get_final_preds: a quarter pixel towards the higher neighbour.
-  if (bx > 0 && bx < w - 1) {
-    const float d = at(by, bx + 1) - at(by, bx - 1);
-    px += d > 0 ? 0.25 : (d < 0 ? -0.25 : 0.0);
-  }
-  if (by > 0 && by < h - 1) {
-    const float d = at(by + 1, bx) - at(by - 1, bx);
-    py += d > 0 ? 0.25 : (d < 0 ? -0.25 : 0.0);
-  }
+  if (bx > 0 && bx < w - 1) px += offset(at(by, bx - 1), at(by, bx), at(by, bx + 1));
+  if (by > 0 && by < h - 1) py += offset(at(by - 1, bx), at(by, bx), at(by + 1, bx));
   if (value != nullptr) *value = at(by, bx);
   return {px, py};
 }
@@ -171,7 +170,7 @@ int refine_joints(float* xyz, int joints, const std::vector<const float*>& maps,
       if (!(g[0] >= 0 && g[0] <= w - 1 && g[1] >= 0 && g[1] <= h - 1)) continue;
       float height = 0;
       const auto peak = refined_window_peak(maps[v] + static_cast<std::size_t>(j) * h * w, h, w,
-                                            g[0], g[1], o.search_px, &height);
+                                            g[0], g[1], o.search_px, &height, SubPixel::kParabola);
       if (!(height >= o.min_peak)) continue;
       PeakRay r;
       if (peak_ray(peak, v, views[v], 1.0 / heat_per_input, r)) rays.push_back(r);

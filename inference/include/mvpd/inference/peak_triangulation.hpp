@@ -22,10 +22,17 @@ namespace mvpd::inference {
 // rounded (gx, gy), clipped to the map; the first in row order on ties.
 std::array<long, 2> window_peak(const float* map, int h, int w, double gx, double gy, int search);
 
-// window_peak() moved a quarter pixel towards the higher neighbour on
-// each axis. `value`, when given, receives the pixel's height.
+// How a peak pixel becomes a sub-pixel position: a quarter pixel towards the higher neighbour on
+// each axis (SimpleBaselines' get_final_preds, what the training statistics report), or the
+// vertex of the parabola through the pixel and its two neighbours on each axis (at most half a
+// pixel; the quarter step's error is up to a quarter pixel, ~20 mm at 4.5 m on the demo rig).
+enum class SubPixel { kQuarter, kParabola };
+
+// window_peak(), refined to sub-pixel on each axis. `value`, when given, receives the peak
+// pixel's height.
 std::array<double, 2> refined_window_peak(const float* map, int h, int w, double gx, double gy,
-                                          int search, float* value = nullptr);
+                                          int search, float* value = nullptr,
+                                          SubPixel sub = SubPixel::kQuarter);
 
 // The world point X (mm) projected through view's camera (the official project_pose, with its
 // distortion) and crop, in heatmap pixels (heat_per_input: heatmap pixels per input pixel);
