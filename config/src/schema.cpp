@@ -814,6 +814,10 @@ const Table<inference::HeatmapRefinement>& heatmap_refinement_table() {
               .about("heatmap height below which a view does not see the joint"),
           number("max_shift_mm", &H::max_shift_mm, 0, 1e6)
               .about("a point farther from the network's joint is not taken"),
+          integer("retry_search_px", &H::retry_search_px, 0, 64)
+              .about("a joint that did not move: tried again this wide (0 = not)"),
+          number("retry_max_shift_mm", &H::retry_max_shift_mm, 0, 1e6)
+              .about("the second try's farthest move"),
       },
       {},
       {}};

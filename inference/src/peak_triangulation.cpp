@@ -160,7 +160,8 @@ int refine_joints(float* xyz, int joints, const std::vector<const float*>& maps,
   const int need = std::max(2, o.min_views);
   int moved = 0;
   std::vector<PeakRay> rays;
-  for (int j = 0; j < joints; ++j) {
+  // One try at joint j with a window of `search` pixels; true when the joint moved.
+  const auto attempt = [&](int j, int search, double max_shift) {
     float* p = xyz + 3 * j;
     const std::array<double, 3> X{p[0], p[1], p[2]};
     rays.clear();
@@ -170,20 +171,26 @@ int refine_joints(float* xyz, int joints, const std::vector<const float*>& maps,
       if (!(g[0] >= 0 && g[0] <= w - 1 && g[1] >= 0 && g[1] <= h - 1)) continue;
       float height = 0;
       const auto peak = refined_window_peak(maps[v] + static_cast<std::size_t>(j) * h * w, h, w,
-                                            g[0], g[1], o.search_px, &height, SubPixel::kParabola);
+                                            g[0], g[1], search, &height, SubPixel::kParabola);
       if (!(height >= o.min_peak)) continue;
       PeakRay r;
       if (peak_ray(peak, v, views[v], 1.0 / heat_per_input, r)) rays.push_back(r);
     }
-    if (static_cast<int>(rays.size()) < need) continue;
+    if (static_cast<int>(rays.size()) < need) return false;
     RayConsensus c;
-    if (!consensus_point(rays, views, heat_per_input, o.inlier_px, c) || c.inliers < need) continue;
+    if (!consensus_point(rays, views, heat_per_input, o.inlier_px, c) || c.inliers < need)
+      return false;
     const double shift = std::sqrt((c.point[0] - X[0]) * (c.point[0] - X[0]) +
                                    (c.point[1] - X[1]) * (c.point[1] - X[1]) +
                                    (c.point[2] - X[2]) * (c.point[2] - X[2]));
-    if (!(shift <= o.max_shift_mm)) continue;
+    if (!(shift <= max_shift)) return false;
     for (int k = 0; k < 3; ++k) p[k] = static_cast<float>(c.point[k]);
-    ++moved;
+    return true;
+  };
+  for (int j = 0; j < joints; ++j) {
+    if (attempt(j, o.search_px, o.max_shift_mm) ||
+        (o.retry_search_px > 0 && attempt(j, o.retry_search_px, o.retry_max_shift_mm)))
+      ++moved;
   }
   return moved;
 }

@@ -49,7 +49,7 @@ TEST(OptionsTable, EveryDeclaredSectionHasItsRows) {
   EXPECT_EQ(rows("rig."), 3);
   EXPECT_EQ(rows("cameras[].source."), 28);
   EXPECT_EQ(rows("sync."), 7);
-  EXPECT_EQ(rows("inference."), 15);
+  EXPECT_EQ(rows("inference."), 17);
   EXPECT_EQ(rows("tracking."), 35);
   EXPECT_EQ(rows("transport."), 14);
   EXPECT_EQ(rows("service."), 11);

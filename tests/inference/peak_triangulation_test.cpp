@@ -177,12 +177,36 @@ TEST(PeakTriangulation, PointsBeyondTheShiftLimitAreNotTaken) {
   const auto maps = heatmaps(views, truth);
   auto wide = on();
   wide.search_px = 12;
+  wide.retry_search_px = 0;
   auto xyz = offset_joints(truth, 400);
   const auto before = xyz;
   EXPECT_EQ(refine_joints(xyz.data(), 15, pointers(maps), kH, kW, views, kHeatPerInput, wide), 0);
   EXPECT_EQ(xyz, before);
   wide.max_shift_mm = 1000;
   EXPECT_EQ(refine_joints(xyz.data(), 15, pointers(maps), kH, kW, views, kHeatPerInput, wide), 15);
+  for (std::size_t j = 0; j < truth.size(); ++j)
+    EXPECT_LT(distance(&xyz[3 * j], truth[j]), 35.0) << "joint " << j;
+}
+
+// Catches a second try that is not made, or made with the first window: joints 280 mm off,
+// where the first window (2 pixels) holds only the flanks of their peaks (below a min_peak of
+// 0.8), are moved onto the truth by the retry's 3 pixels, and only by it.
+TEST(PeakTriangulation, RetryReachesJointsFartherOff) {
+  const auto views = ring();
+  const auto truth = person();
+  const auto maps = heatmaps(views, truth);
+  auto o = on();
+  o.min_peak = 0.8f;
+  o.retry_search_px = 0;
+  auto xyz = offset_joints(truth, 280);
+  const int first_only =
+      refine_joints(xyz.data(), 15, pointers(maps), kH, kW, views, kHeatPerInput, o);
+  xyz = offset_joints(truth, 280);
+  o.retry_search_px = 3;
+  const int with_retry =
+      refine_joints(xyz.data(), 15, pointers(maps), kH, kW, views, kHeatPerInput, o);
+  EXPECT_LT(first_only, 8) << "the first window reaches the peaks: the test is weak";
+  EXPECT_EQ(with_retry, 15);
   for (std::size_t j = 0; j < truth.size(); ++j)
     EXPECT_LT(distance(&xyz[3 * j], truth[j]), 35.0) << "joint " << j;
 }

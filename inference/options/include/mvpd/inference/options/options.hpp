@@ -24,16 +24,20 @@ inline constexpr InputLimits kCheckpointInput{"checkpoint", std::uint64_t{16} <<
 // Moving the decoder's joints onto the point where the heatmaps of several views agree: a
 // classical 2-D -> 3-D step after MvP (off by default; the authors' poses are the network's).
 // Each joint is projected into every present view, the peak of its heatmap sought within
-// `search_px`, and the peaks of `min_views` or more views that reach `min_peak` triangulated by
-// consensus. The joint moves there when at least `min_views` views agree within `inlier_px` and
-// the point lies within `max_shift_mm` of the decoder's; otherwise it stays.
+// `search_px`, and the peaks that reach `min_peak` triangulated by consensus. The joint moves
+// there when at least `min_views` views agree within `inlier_px` and the point lies within
+// `max_shift_mm` of the decoder's; a joint that did not move gets a second try with the wider
+// `retry_search_px` and `retry_max_shift_mm` (0: none), for the joints the decoder put farther
+// off. Otherwise it stays.
 struct HeatmapRefinement {
   bool enabled = false;
-  int search_px = 2;          // heatmap pixels each way around the projected joint
-  double inlier_px = 1.5;     // heatmap pixels
-  int min_views = 3;          // agreeing views needed to move a joint
-  float min_peak = 0.2f;      // heatmap height below which a view does not see the joint
-  double max_shift_mm = 250;  // farther than this from the decoder's joint: kept as it was
+  int search_px = 2;                // heatmap pixels each way around the projected joint
+  double inlier_px = 1.5;           // heatmap pixels
+  int min_views = 3;                // agreeing views needed to move a joint
+  float min_peak = 0.2f;            // heatmap height below which a view does not see the joint
+  double max_shift_mm = 250;        // farther than this from the decoder's joint: kept as it was
+  int retry_search_px = 3;          // the second try's window; 0: no second try
+  double retry_max_shift_mm = 450;  // and its farthest move
 };
 
 // Dropping the persons a higher-scored person already covers: the network (queries trained one
