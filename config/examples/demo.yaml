@@ -40,20 +40,23 @@ inference:
 
 # Tuned for the demo model (checked by service.DemoTracking.OnePersonPerSyntheticPerson): it
 # keeps up with the cameras' 10 fps on a quiet 2-core CPU (2026-12-24; ~3 frame sets/s when it
-# was slower, 0.3-1.3 s apart under load) and, above 0.25, reports each
-# person about twice (6.3 detections per frame for 3 people, up to ~600 mm apart, mean over
-# joints), scoring duplicates like the person. Hence: a wide NMS that drops duplicates (fusing
-# them pulled the pose towards the worse ones), a gate that grows with walking speed (a person
-# moves ~1.2 m/s, up to 1.5 m between sets), 2 hits to confirm (the defaults' 3 is 1 s here),
-# coasting through the model's misses (1.5 s: under load sets come up to 1.3 s apart, and a
-# person must survive one missed set; a pose coasting longer is mostly > 500 mm off), and a
-# measurement noise matching the model's joint error (~100 mm rather than 30). Retuned for the stage-7 model with `mvpctl track` on sequences of seeds 4001-4016
-# (docs/experiments.md has the options tried): a track seen in the last 0.35 s takes back a detection the NMS dropped when two
-# people walk closer than 600 mm (rescue_s), a track coasts at most as long as it was seen
-# (coast_age_ratio), and a quicker Kalman filter (8000 mm/s^2) lags less behind turns. The
-# published pose comes from a second, quicker filter (output_process_noise_mm_s2: 16000): on
-# the tuning sequences MPJPE 3 mm below the raw stream's instead of 1 mm above, jitter still 38 %
-# below raw, ids unchanged.
+# was slower, 0.3-1.3 s apart under load). The section was tuned on the network's own output,
+# which reported each person about twice above 0.25 (6.3 detections per frame for 3 people, up
+# to ~600 mm apart, mean over joints), scoring duplicates like the person. Hence: a wide NMS
+# that drops duplicates (fusing them pulled the pose towards the worse ones), a gate that grows
+# with walking speed (a person moves ~1.2 m/s, up to 1.5 m between sets), 2 hits to confirm (the
+# defaults' 3 is 1 s here), coasting through the model's misses (1.5 s: under load sets come up
+# to 1.3 s apart, and a person must survive one missed set; a pose coasting longer is mostly
+# > 500 mm off), and a measurement noise matching the model's joint error (~100 mm rather than
+# 30). Retuned for the stage-7 model with `mvpctl track` on sequences of seeds 4001-4016
+# (docs/experiments.md has the options tried): a track seen in the last 0.35 s takes back a
+# detection the NMS dropped when two people walk closer than 600 mm (rescue_s), a track coasts
+# at most as long as it was seen (coast_age_ratio), and a quicker Kalman filter (8000 mm/s^2)
+# lags less behind turns. The published pose comes from a second, quicker filter
+# (output_process_noise_mm_s2: 16000). With the heatmap refinement and the duplicate
+# suppression above (3.0 detections per frame, ~65 mm), the same section on those sequences
+# keeps IDF1 97.0 %, MOTA 94.1 %; a narrower NMS (300 mm) lets the few remaining far duplicates
+# through (IDF1 93.3 %), a measurement noise of 50 mm gains 2 mm and loses 0.1 % of IDF1.
 # The appearance cue (each person's bone colours in the images, docs/tracking.md "Appearance")
 # keeps ids where poses cannot: on the same tuning sequences IDF1 78.4 -> 97.0 %, MOTA 91.9 ->
 # 94.3 %, id switches 3.0 -> 0.1 per 200 frames.
