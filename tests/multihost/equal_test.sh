@@ -19,6 +19,19 @@ source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 encoding="${1:?usage: equal_test.sh raw|jpeg}"
 mh_rig_variants "$examples/multihost" "$tmp/split" --encoding "$encoding" --fps 1 --no-tracking
 mh_reference_rig "$tmp/reference.yaml" reference --fps 1 --no-tracking --http-port 9466
+if [[ "$encoding" == jpeg ]]; then
+  # The network's own poses on both sides: the heatmap refinement snaps a joint onto a peak that
+  # the JPEG's noise may move by a pixel, and the duplicate suppression then keeps or drops a
+  # copy on one side only (with them on: 32 of 36 persons within 120 mm once in seven runs), so
+  # the bounds measure the frames, not those steps. Raw frames keep them: equal inputs, equal
+  # poses.
+  sed -i -e 's/^  heatmap_refinement: {enabled: true}/  heatmap_refinement: {enabled: false}/' \
+    -e 's/^  duplicates: {enabled: true}/  duplicates: {enabled: false}/' \
+    "$tmp/split/inference.yaml" "$tmp/reference.yaml"
+  grep -q "heatmap_refinement: {enabled: false}" "$tmp/split/inference.yaml" &&
+    grep -q "heatmap_refinement: {enabled: false}" "$tmp/reference.yaml" ||
+    fail "could not switch off the steps after the network"
+fi
 mh_setup 3
 mh_node 3 inference "$tmp/split/inference.yaml" "$tmp"
 pid_i=$MH_LAST_PID

@@ -34,6 +34,8 @@ inference:
   device: cpu
   score_threshold: 0.25     # as config/examples/demo.yaml
   threads: 0
+  heatmap_refinement: {enabled: true}   # as config/examples/demo.yaml
+  duplicates: {enabled: true}
 
 # As config/examples/demo.yaml (tuned for the demo model; see the comment there).
 tracking:
