@@ -752,6 +752,28 @@ TEST_F(Predict, DemoModelFollowsTheSyntheticPeople) {
   EXPECT_NE(r.err.find("at least one view must remain"), std::string::npos) << r.err;
 }
 
+// mvpctl predict with the demo model on `rig` (of config/examples): the demo's scene (seed 7,
+// 3 people), `frames` samples `stride` scene frames apart.
+std::vector<std::string> demo_predict(const std::string& rig, const std::string& frames,
+                                      const std::string& stride) {
+  const std::string examples = std::string(MVPD_SOURCE_DIR) + "/config/examples";
+  return {"predict",
+          "--config",
+          examples + "/" + rig,
+          "--model-config",
+          examples + "/models/demo-r18-5view.yaml",
+          "--checkpoint",
+          examples + "/models/demo-r18-5view.pth",
+          "--persons",
+          "3",
+          "--scene-seed",
+          "7",
+          "--frames",
+          frames,
+          "--frame-stride",
+          stride};
+}
+
 // The demo's steps after the network (--post all: heatmap refinement, duplicate suppression) on
 // 12 frame sets of the demo's own scene: catches steps that are not wired through predict (all
 // equal to none), a refinement that does not pull the joints onto the people, and a suppression
@@ -760,28 +782,11 @@ TEST_F(Predict, DemoModelFollowsTheSyntheticPeople) {
 // 100 held-out sets of 1-3 people). A rig without the section (synthetic-5cam.yaml) gives the
 // network's poses by default.
 TEST_F(Predict, DemoPostStepsPutTheJointsOnThePeople) {
-  const std::string examples = std::string(MVPD_SOURCE_DIR) + "/config/examples";
   auto run = [&](const std::string& post) {
     const std::string frames = tmp_.file("post-" + post + ".frames.json");
     const std::string metrics = tmp_.file("post-" + post + ".metrics.json");
-    std::vector<std::string> args = {"predict",
-                                     "--config",
-                                     examples + "/synthetic-5cam.yaml",
-                                     "--model-config",
-                                     examples + "/models/demo-r18-5view.yaml",
-                                     "--checkpoint",
-                                     examples + "/models/demo-r18-5view.pth",
-                                     "--persons",
-                                     "3",
-                                     "--scene-seed",
-                                     "7",
-                                     "--frames",
-                                     "12",
-                                     "--frame-stride",
-                                     "7",
-                                     "--no-tracking",
-                                     "-o",
-                                     frames};
+    auto args = demo_predict("synthetic-5cam.yaml", "12", "7");
+    args.insert(args.end(), {"--no-tracking", "-o", frames});
     if (!post.empty()) args.insert(args.end(), {"--post", post});
     auto r = mvpctl(args);
     EXPECT_EQ(r.exit_code, 0) << r.err;
@@ -837,31 +842,11 @@ TEST_F(Predict, BlankViewsAreAbsentViews) {
 // figures (at 0.25 with demo.yaml's tracking section: mean 2.97 tracked vs 6.06 raw persons per
 // frame, jitter 56 vs 104 mm/frame^2).
 TEST_F(Predict, DemoModelTrackedStreamIsDeduplicatedAndSmoother) {
-  const std::string examples = std::string(MVPD_SOURCE_DIR) + "/config/examples";
   const std::string tracked = tmp_.file("demo-tracked.json"), raw = tmp_.file("demo-raw.json");
-  auto r = mvpctl({"predict",
-                   "--config",
-                   examples + "/demo.yaml",
-                   "--model-config",
-                   examples + "/models/demo-r18-5view.yaml",
-                   "--checkpoint",
-                   examples + "/models/demo-r18-5view.pth",
-                   "--persons",
-                   "3",
-                   "--scene-seed",
-                   "7",
-                   "--frames",
-                   "10",
-                   "--frame-stride",
-                   "1",
-                   "--threshold",
-                   "0.25",
-                   "--post",
-                   "none",
-                   "-o",
-                   tracked,
-                   "--raw-output",
-                   raw});
+  auto args = demo_predict("demo.yaml", "10", "1");
+  args.insert(args.end(),
+              {"--threshold", "0.25", "--post", "none", "-o", tracked, "--raw-output", raw});
+  auto r = mvpctl(args);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json t = json::parse(slurp(tracked)).at("frames");
   const json w = json::parse(slurp(raw)).at("frames");
