@@ -55,8 +55,7 @@ inference:
 # lags less behind turns. The published pose comes from a second, quicker filter
 # (output_process_noise_mm_s2: 16000). With the heatmap refinement and the duplicate
 # suppression above (3.0 detections per frame, ~65 mm), the same section on those sequences
-# keeps IDF1 97.0 %, MOTA 94.1 %; a narrower NMS (300 mm) lets the few remaining far duplicates
-# through (IDF1 93.3 %), a measurement noise of 50 mm gains 2 mm and loses 0.1 % of IDF1.
+# keeps IDF1 97.0 %, MOTA 94.1 % (retuning it for them did not pay: docs/experiments.md).
 # The appearance cue (each person's bone colours in the images, docs/tracking.md "Appearance")
 # keeps ids where poses cannot: on the same tuning sequences IDF1 78.4 -> 97.0 %, MOTA 91.9 ->
 # 94.3 %, id switches 3.0 -> 0.1 per 200 frames.

@@ -154,12 +154,11 @@ bool consensus_point(const std::vector<PeakRay>& rays, const std::vector<ViewInp
 
 int refine_joints(float* xyz, int joints, const std::vector<const float*>& maps, int h, int w,
                   const std::vector<ViewInput>& views, double heat_per_input,
-                  const HeatmapRefinement& o) {
+                  const HeatmapRefinement& o, std::vector<PeakRay>& rays) {
   if (maps.size() != views.size() || views.size() < 2 || views.size() > 16 || h <= 0 || w <= 0)
     return 0;
   const int need = std::max(2, o.min_views);
   int moved = 0;
-  std::vector<PeakRay> rays;
   // One try at joint j with a window of `search` pixels; true when the joint moved.
   const auto attempt = [&](int j, int search, double max_shift) {
     float* p = xyz + 3 * j;
@@ -193,6 +192,13 @@ int refine_joints(float* xyz, int joints, const std::vector<const float*>& maps,
       ++moved;
   }
   return moved;
+}
+
+int refine_joints(float* xyz, int joints, const std::vector<const float*>& maps, int h, int w,
+                  const std::vector<ViewInput>& views, double heat_per_input,
+                  const HeatmapRefinement& options) {
+  std::vector<PeakRay> scratch;
+  return refine_joints(xyz, joints, maps, h, w, views, heat_per_input, options, scratch);
 }
 
 }  // namespace mvpd::inference

@@ -38,8 +38,10 @@ int suppress_duplicates(PoseBatch& persons, const DuplicateSuppression& options,
   std::vector<int>& order = scratch;
   order.resize(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) order[static_cast<std::size_t>(i)] = i;
-  std::stable_sort(order.begin(), order.end(),
-                   [&](int a, int b) { return persons.score(a) > persons.score(b); });
+  // Ties by query order; std::sort, unlike stable_sort, needs no buffer.
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    return persons.score(a) > persons.score(b) || (persons.score(a) == persons.score(b) && a < b);
+  });
   const double limit2 = options.joint_mm * options.joint_mm;
   const double needed = options.joint_fraction * J;
   // order[0..kept) are the survivors so far, by score.
@@ -79,6 +81,7 @@ struct Pipeline::Impl {
   std::vector<bool> present;              // per run: which views have an image
   std::vector<const float*> refine_maps;  // per run: each present view's heatmaps
   std::vector<int> kept;                  // per run: the duplicate suppression's survivors
+  std::vector<PeakRay> refine_rays;       // per run: the refinement's rays of one joint
 };
 
 Pipeline::Pipeline(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -291,8 +294,9 @@ Status Pipeline::run(const std::vector<cv::Mat>& frames, double threshold, Frame
         if (present[v]) views[v] = maps.data_ptr<float>() + v * std::size_t(J) * h * w;
       const double heat_per_input = static_cast<double>(w) / c.image_width;
       for (int p = 0; p < result.persons.size(); ++p)
-        result.refined_joints += refine_joints(result.persons.mutable_joints_mm(p), J, views, h, w,
-                                               s.views, heat_per_input, s.options.refine);
+        result.refined_joints +=
+            refine_joints(result.persons.mutable_joints_mm(p), J, views, h, w, s.views,
+                          heat_per_input, s.options.refine, s.refine_rays);
     }
     if (s.options.duplicates.enabled)
       result.suppressed = suppress_duplicates(result.persons, s.options.duplicates, s.kept);

@@ -727,8 +727,14 @@ Result<MvPNetwork> MvPNetwork::create(const ModelConfig& config, const TensorDic
     bool all = !config.deconv_kernels.empty();
     for (const auto& n : head) all = all && weights.find(n) != nullptr;
     if (all && weights.find("backbone.final_layer.weight")->size(0) == config.output_joints()) {
-      for (const auto& n : head)
-        net.weights_[n] = weights.find(n)->to(device, at::kFloat).contiguous();
+      std::vector<at::Tensor> t;
+      for (const auto& n : head) t.push_back(weights.find(n)->to(device, at::kFloat).contiguous());
+      net.head_bn_weight_ = t[0];
+      net.head_bn_bias_ = t[1];
+      net.head_bn_mean_ = t[2];
+      net.head_bn_var_ = t[3];
+      net.head_weight_ = t[4];
+      net.head_bias_ = t[5];
       net.heatmap_head_ = true;
     }
   }
@@ -881,15 +887,10 @@ std::vector<at::Tensor> MvPNetwork::backbone(const at::Tensor& images) const {
 std::vector<at::Tensor> MvPNetwork::backbone(const at::Tensor& images, at::Tensor& heatmaps) const {
   TORCH_CHECK(heatmap_head_, "the checkpoint has no 2-D heatmap head");
   std::vector<at::Tensor> raw = backbone_deconvs(images);
-  const std::string bn =
-      "backbone.deconv_layers." + std::to_string(3 * (static_cast<int>(raw.size()) - 1) + 1);
-  auto x = at::relu(at::batch_norm(raw.back().to(at::kFloat), weights_.at(bn + ".weight"),
-                                   weights_.at(bn + ".bias"), weights_.at(bn + ".running_mean"),
-                                   weights_.at(bn + ".running_var"), /*training=*/false, 0.1, 1e-5,
-                                   /*cudnn_enabled=*/true));
-  const at::Tensor& fw = weights_.at("backbone.final_layer.weight");
-  heatmaps =
-      at::conv2d(x, fw, weights_.at("backbone.final_layer.bias"), 1, fw.size(2) / 2).contiguous();
+  auto x = at::batch_norm(raw.back().to(at::kFloat), head_bn_weight_, head_bn_bias_, head_bn_mean_,
+                          head_bn_var_, /*training=*/false, 0.1, 1e-5, /*cudnn_enabled=*/true)
+               .relu_();
+  heatmaps = at::conv2d(x, head_weight_, head_bias_, 1, head_weight_.size(2) / 2).contiguous();
   return select_levels(raw, config_.use_feat_level);
 }
 

@@ -74,7 +74,11 @@ bool consensus_point(const std::vector<PeakRay>& rays, const std::vector<ViewInp
 
 // HeatmapRefinement (options.hpp): refines one person's J joints `xyz` (3 J floats, world mm) in
 // place from `maps`: per view a [J, h, w] array, nullptr for an absent view. Returns the number of
-// joints moved.
+// joints moved. `scratch` keeps its capacity between calls (the per-frame path allocates nothing
+// once it holds one ray per view); the overload without it allocates its own.
+int refine_joints(float* xyz, int joints, const std::vector<const float*>& maps, int h, int w,
+                  const std::vector<ViewInput>& views, double heat_per_input,
+                  const HeatmapRefinement& options, std::vector<PeakRay>& scratch);
 int refine_joints(float* xyz, int joints, const std::vector<const float*>& maps, int h, int w,
                   const std::vector<ViewInput>& views, double heat_per_input,
                   const HeatmapRefinement& options);

@@ -193,6 +193,9 @@ class MvPNetwork {
   bool detach_refs_ = false;
   bool bn_training_ = false;
   bool heatmap_head_ = false;
+  // The 2-D head's tensors (the last deconv's BatchNorm, final_layer), held directly so that
+  // backbone(images, heatmaps) looks up no names per frame set.
+  at::Tensor head_bn_weight_, head_bn_bias_, head_bn_mean_, head_bn_var_, head_weight_, head_bias_;
   double dropout_ = 0;
   mutable at::Generator dropout_gen_;
   // Polyphase 2x2 kernels of the k4/s2/p1 deconvs ([4 * Cout, Cin, 2, 2]), by weight name.
